@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(EigenpackStudio VERSION 0.1.0 LANGUAGES C CXX)
+
+# Optional parts switch whole subtrees off cleanly.
+option(EIGENPACK_WITH_GUI "Build the ImGui studio (GLFW + OpenGL 3.3)" ON)
+option(EIGENPACK_WITH_OPENCL "Build the OpenCL reconstruction backend" ON)
+option(EIGENPACK_WITH_CUDA "Build the CUDA backends (needs the CUDA toolkit)" OFF)
+option(EIGENPACK_CORE_ONLY "Build only core + renderer without OpenCV/ImGui (GPU machine)" OFF)
+option(EIGENPACK_WERROR "Treat warnings as errors (CI)" OFF)
+option(EIGENPACK_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(EIGENPACK_BUILD_BENCH "Build the benchmarks" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(EigenpackDependencies)
+include(EigenpackWarnings)
+
+add_subdirectory(core)
+add_subdirectory(renderer)
+if(NOT EIGENPACK_CORE_ONLY)
+  add_subdirectory(studio)
+endif()
+
+if(EIGENPACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(EIGENPACK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

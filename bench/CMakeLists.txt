@@ -1,0 +1,12 @@
+# Benchmarks (Google Benchmark); figures and commands live in docs/benchmarks.md.
+file(GLOB bench_sources CONFIGURE_DEPENDS *_bench.cpp)
+foreach(source ${bench_sources})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE eigenpack_renderer benchmark::benchmark)
+  if(TARGET eigenpack_core_io)
+    target_link_libraries(${name} PRIVATE eigenpack_core_io)
+  endif()
+  target_compile_definitions(${name} PRIVATE EIGENPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  eigenpack_warnings(${name})
+endforeach()

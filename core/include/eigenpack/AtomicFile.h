@@ -1,0 +1,22 @@
+// Atomic file writes: write to a temporary file beside the target, fsync, rename.
+// A crash leaves either the old file or the new one, never a torn one.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <string_view>
+
+namespace eigenpack {
+
+// Writes bytes to path atomically. Throws Error naming the path on failure.
+void writeFileAtomic(const std::filesystem::path& path, std::span<const std::byte> bytes);
+void writeFileAtomic(const std::filesystem::path& path, std::string_view text);
+
+// For writers that need a file name (OpenEXR, PNG encoders): `write` fills the temporary
+// path it is given; on success it is renamed over `path`, on an exception it is removed.
+void writeFileAtomicVia(const std::filesystem::path& path,
+                        const std::function<void(const std::filesystem::path& tmp)>& write);
+
+} // namespace eigenpack

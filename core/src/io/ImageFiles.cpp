@@ -1,0 +1,1 @@
+// Image files (OpenEXR / PNG) for image sets: filled in by ImageSet.

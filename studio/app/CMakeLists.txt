@@ -1,0 +1,1 @@
+# placeholder: the studio app arrives with the studio issue

@@ -1,0 +1,22 @@
+# One test file per source file, named after it; one executable per library.
+# Tests run from the repository root so ../shared/volumes resolves as in the docs.
+function(eigenpack_test_suite name dir)
+  file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources} support/TestSupport.cpp)
+  target_include_directories(${name} PRIVATE support)
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE EIGENPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  eigenpack_warnings(${name})
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+eigenpack_test_suite(core_tests core eigenpack_core)
+eigenpack_test_suite(renderer_tests renderer eigenpack_renderer)
+if(NOT EIGENPACK_CORE_ONLY)
+  eigenpack_test_suite(core_io_tests core_io eigenpack_core_io eigenpack_renderer)
+  eigenpack_test_suite(studio_tests studio eigenpack_renderer eigenpack_core_io)
+  add_subdirectory(cli)
+endif()
