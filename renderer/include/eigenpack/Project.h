@@ -1,0 +1,56 @@
+// A project: everything needed to turn a volume into a pack, in one versioned JSON file.
+// Paths inside a project are relative to the project file's folder.
+#pragma once
+
+#include "eigenpack/Bake.h"
+#include "eigenpack/RayCaster.h"
+#include "eigenpack/Smoothing.h"
+#include "eigenpack/TransferFunction.h"
+#include "eigenpack/ViewSet.h"
+#include "eigenpack/Volume.h"
+
+#include <filesystem>
+#include <nlohmann/json_fwd.hpp>
+#include <optional>
+#include <string>
+
+namespace eigenpack {
+
+// Bump when a project file written by this version cannot be read by the previous one.
+constexpr int kProjectVersion = 1;
+
+struct VolumeSource {
+    std::filesystem::path path; // a volume file (.json sidecar, .nrrd, .mhd/.mha); empty when phantom
+    int phantomSize = 0;        // > 0: the built-in Shepp-Logan phantom at this size
+    std::optional<ValueWindow> window;
+
+    bool isPhantom() const { return phantomSize > 0; }
+};
+
+struct Project {
+    std::string name = "untitled";
+    VolumeSource volume;
+    TransferFunction transferFunction;
+    ViewSetSettings viewSet;
+    int imageWidth = 256;
+    int imageHeight = 256;
+    RenderSettings render;
+    BakeSettings bake;
+    SeamSmoothing seams;
+    std::filesystem::path file; // where it was loaded from / saved to (not serialised)
+
+    // Resolves a path written in the project relative to the project file's folder.
+    std::filesystem::path resolve(const std::filesystem::path& p) const;
+};
+
+Project loadProject(const std::filesystem::path& file); // throws Error naming the file and the key
+void saveProject(const std::filesystem::path& file, const Project& project); // atomic
+nlohmann::json projectToJson(const Project& project);
+Project projectFromJson(const nlohmann::json& j, const std::filesystem::path& file);
+
+// Loads the project's volume (or generates its phantom).
+Volume loadProjectVolume(const Project& project);
+// The project's view set, framed on the volume's bounding sphere.
+ViewSet projectViewSet(const Project& project, const Volume& volume);
+
+} // namespace eigenpack

@@ -1,0 +1,98 @@
+// eigenpack bake PROJECT|IMAGEDIR -o PACK: cell PCA over a view set, written as a pack.
+#include "CommandSupport.h"
+#include "Commands.h"
+#include "Progress.h"
+
+#include "eigenpack/Bake.h"
+#include "eigenpack/Budget.h"
+#include "eigenpack/ImageIo.h"
+#include "eigenpack/PackInfo.h"
+#include "eigenpack/PackWriter.h"
+#include "eigenpack/Project.h"
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+namespace eigenpack::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct BakeOptions {
+    std::string input;
+    std::string out;
+    std::string kMap;
+    std::string settingsFrom;
+    BakeOverrides overrides;
+};
+
+void runBake(const BakeOptions& o) {
+    BakeSettings settings;
+    std::string name;
+    auto t0 = std::chrono::steady_clock::now();
+    ImageSet set = imageSetFromInput(o.input, &settings, nullptr, &name);
+    if (!o.settingsFrom.empty()) settings = loadProject(o.settingsFrom).bake;
+    settings = applyOverrides(settings, o.overrides);
+
+    std::printf("bake     %s: %d views of %d x %d, %d px cells, %s, %s, %s\n", name.c_str(), set.size(), set.width(),
+                set.height(), settings.cellSize,
+                settings.channelMode == ChannelMode::JointRgba ? "joint RGBA" : "per channel",
+                settings.budget.mode == BudgetMode::FixedK
+                    ? ("fixed k = " + std::to_string(settings.budget.fixedK)).c_str()
+                    : ("explained variance " + std::to_string(settings.budget.explainedVariance)).c_str(),
+                settings.storage == StorageType::Float16 ? "fp16" : "fp32");
+    std::fflush(stdout);
+
+    std::map<std::string, std::unique_ptr<Progress>> bars;
+    BakeProgress progress;
+    progress.report = [&](const char* stage, int done, int total) {
+        auto& bar = bars[stage];
+        if (!bar) bar = std::make_unique<Progress>(stage, total);
+        bar->update(done);
+        if (done >= total) bar->finish();
+    };
+    auto tBake = std::chrono::steady_clock::now();
+    PackModel model = bakePack(set, settings, progress);
+    for (auto& [stage, bar] : bars) bar->finish();
+    double bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
+
+    fs::path out = o.out;
+    if (out.has_parent_path()) fs::create_directories(out.parent_path());
+    writePack(out, model);
+    std::vector<std::byte> bytes = serializePack(model);
+    double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    if (!o.kMap.empty()) {
+        int w = 0, h = 0;
+        std::vector<uint8_t> rgb = kMapRgb(model, w, h);
+        writePngRgb8(o.kMap, w, h, rgb);
+    }
+    double raw = double(set.size()) * set.width() * set.height() * 4 * 4;
+    std::printf("\n%s", packInfoText(model, bytes).c_str());
+    std::printf("\nbaked in %.2f s (PCA stage), %.2f s in all; pack %s = %.1f%% of the float views (%s)\n",
+                bakeSeconds, total, formatBytes(double(bytes.size())).c_str(), 100.0 * double(bytes.size()) / raw,
+                formatBytes(raw).c_str());
+    std::printf("wrote    %s%s%s\n", out.string().c_str(), o.kMap.empty() ? "" : " + k map ", o.kMap.c_str());
+}
+
+} // namespace
+
+void addBakeCommand(CLI::App& app) {
+    auto options = std::make_shared<BakeOptions>();
+    CLI::App* cmd = app.add_subcommand("bake", "Cell PCA of a view set (project or image folder) into a pack");
+    cmd->add_option("input", options->input, "Project file (.json) or image-set folder (with manifest.json)")
+        ->required()
+        ->check(CLI::ExistingPath);
+    cmd->add_option("-o,--out", options->out, "Pack file to write")->required();
+    cmd->add_option("--k-map", options->kMap, "Also write the k-per-cell map as a PNG");
+    cmd->add_option("--settings-from", options->settingsFrom,
+                    "Take the bake settings from this project (e.g. when baking its rendered image folder)")
+        ->check(CLI::ExistingFile);
+    addBakeOverrideOptions(*cmd, options->overrides);
+    cmd->callback([options] { runBake(*options); });
+}
+
+} // namespace eigenpack::cli

@@ -1,0 +1,109 @@
+#include "CommandSupport.h"
+
+#include "Progress.h"
+
+#include "eigenpack/Error.h"
+#include "eigenpack/ImageSetIo.h"
+#include "eigenpack/PackReader.h"
+#include "eigenpack/Project.h"
+#include "eigenpack/RayCaster.h"
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+namespace eigenpack::cli {
+namespace fs = std::filesystem;
+
+LoadedPack loadPackFile(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(path, "cannot open pack file");
+    in.seekg(0, std::ios::end);
+    std::streamoff size = in.tellg();
+    in.seekg(0);
+    LoadedPack p;
+    p.bytes.resize(size_t(size));
+    in.read(reinterpret_cast<char*>(p.bytes.data()), size);
+    if (!in) throw Error(path, "cannot read pack file");
+    p.model = parsePack(p.bytes, path.string());
+    return p;
+}
+
+void addBakeOverrideOptions(CLI::App& cmd, BakeOverrides& o) {
+    cmd.add_option("--cell", o.cellSize, "Cell size in pixels");
+    cmd.add_option("--k", o.fixedK, "Fixed number of components per cell (thesis mode)");
+    cmd.add_option("--variance", o.explainedVariance, "Per-cell k from this explained-variance fraction");
+    cmd.add_option("--max-k", o.maxK, "Upper bound on k per cell");
+    cmd.add_option("--channels", o.channelMode, "joint-rgba (default) or per-channel")
+        ->check(CLI::IsMember({"joint-rgba", "per-channel"}));
+    cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")->check(CLI::IsMember({"fp16", "fp32"}));
+}
+
+BakeSettings applyOverrides(BakeSettings s, const BakeOverrides& o) {
+    if (o.cellSize) s.cellSize = *o.cellSize;
+    if (o.fixedK) {
+        s.budget.mode = BudgetMode::FixedK;
+        s.budget.fixedK = *o.fixedK;
+        s.budget.maxK = std::max(s.budget.maxK, *o.fixedK);
+    }
+    if (o.explainedVariance) {
+        s.budget.mode = BudgetMode::ExplainedVariance;
+        s.budget.explainedVariance = *o.explainedVariance;
+    }
+    if (o.maxK) s.budget.maxK = *o.maxK;
+    if (!o.channelMode.empty())
+        s.channelMode = o.channelMode == "per-channel" ? ChannelMode::PerChannel : ChannelMode::JointRgba;
+    if (!o.storage.empty()) s.storage = o.storage == "fp32" ? StorageType::Float32 : StorageType::Float16;
+    if (s.cellSize < 1) throw Error("--cell must be at least 1");
+    if (s.budget.fixedK < 0) throw Error("--k must not be negative");
+    if (!(s.budget.explainedVariance > 0 && s.budget.explainedVariance <= 1))
+        throw Error("--variance must be in (0, 1]");
+    return s;
+}
+
+void addSeamOption(CLI::App& cmd, std::string& mode, int& kernel) {
+    cmd.add_option("--seams", mode, "Seam smoothing: off, band (median on cell borders) or whole")
+        ->check(CLI::IsMember({"off", "band", "whole"}));
+    cmd.add_option("--seam-kernel", kernel, "Median kernel for seam smoothing (3 or 5)")
+        ->check(CLI::IsMember({3, 5}));
+}
+
+SeamSmoothing seamSmoothingFrom(const std::string& mode, int kernel) {
+    SeamSmoothing s;
+    if (!mode.empty()) s.mode = *seamModeFromName(mode);
+    s.kernel = kernel;
+    return s;
+}
+
+ImageSet imageSetFromInput(const fs::path& input, BakeSettings* projectBake, SeamSmoothing* projectSeams,
+                           std::string* name) {
+    if (fs::is_directory(input)) {
+        if (name) *name = input.filename().string();
+        std::unique_ptr<Progress> progress;
+        ImageSet set = loadImageSet(input, [&](int done, int total) {
+            if (!progress) progress = std::make_unique<Progress>("load", total);
+            progress->update(done);
+        });
+        if (progress) progress->finish();
+        return set;
+    }
+    Project project = loadProject(input);
+    if (projectBake) *projectBake = project.bake;
+    if (projectSeams) *projectSeams = project.seams;
+    if (name) *name = project.name;
+    Volume volume = loadProjectVolume(project);
+    ViewSet viewSet = projectViewSet(project, volume);
+    RayCaster caster(volume, project.transferFunction, project.render);
+    ImageSet set;
+    set.viewSet = viewSet;
+    set.images.resize(size_t(viewSet.size()));
+    Progress progress("render", viewSet.size(), "rays/s", double(project.imageWidth) * project.imageHeight);
+    for (int i = 0; i < viewSet.size(); ++i) {
+        set.images[size_t(i)] = caster.render(viewSet[i].camera, project.imageWidth, project.imageHeight);
+        progress.update(i + 1);
+    }
+    progress.finish();
+    return set;
+}
+
+} // namespace eigenpack::cli

@@ -1,0 +1,144 @@
+// eigenpack eval PACK --views DIR: reconstruct every view and compare it with the ground truth.
+#include "CommandSupport.h"
+#include "Commands.h"
+#include "Progress.h"
+
+#include "eigenpack/Error.h"
+#include "eigenpack/ImageIo.h"
+#include "eigenpack/ImageSetIo.h"
+#include "eigenpack/Metrics.h"
+#include "eigenpack/PackInfo.h"
+#include "eigenpack/Reconstructor.h"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+namespace eigenpack::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct EvalOptions {
+    std::string pack;
+    std::string views;
+    bool json = false;
+    std::string heatMap;
+    std::string seams;
+    int seamKernel = 3;
+};
+
+double finiteOr(double v, double fallback) { return std::isfinite(v) ? v : fallback; }
+
+void runEval(const EvalOptions& o) {
+    LoadedPack p = loadPackFile(o.pack);
+    ImageSet truth = imageSetFromInput(o.views);
+    const PackModel& m = p.model;
+    if (truth.size() != m.viewCount())
+        throw Error(o.views, "has " + std::to_string(truth.size()) + " views, the pack " + std::to_string(m.viewCount()));
+    if (truth.width() != m.imageWidth || truth.height() != m.imageHeight)
+        throw Error(o.views, "images are " + std::to_string(truth.width()) + " x " + std::to_string(truth.height()) +
+                                 ", the pack's " + std::to_string(m.imageWidth) + " x " + std::to_string(m.imageHeight));
+    SeamSmoothing seams = seamSmoothingFrom(o.seams, o.seamKernel);
+
+    // Reconstruction time: the reference CPU path, one frame after another on one thread.
+    std::vector<ImageRGBA> recon(size_t(m.viewCount()));
+    auto t0 = std::chrono::steady_clock::now();
+    for (int v = 0; v < m.viewCount(); ++v) reconstructView(m, v, recon[size_t(v)]);
+    double reconSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    auto t1 = std::chrono::steady_clock::now();
+    for (auto& image : recon) smoothSeams(image, m.cellSize, seams);
+    double smoothSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+
+    std::vector<ViewMetrics> metrics(size_t(m.viewCount()));
+    std::atomic<int> next{0}, done{0};
+    Progress progress("metrics", m.viewCount());
+    auto worker = [&] {
+        for (int v; (v = next++) < m.viewCount();) {
+            const ImageRGBA& ref = truth.images[size_t(v)];
+            const ImageRGBA& test = recon[size_t(v)];
+            ViewMetrics& vm = metrics[size_t(v)];
+            vm.mse = mse(ref, test);
+            vm.psnr = psnr(ref, test);
+            vm.ssim = ssim(ref, test, SsimWindow::Gaussian11);
+            vm.ssimUniform7 = ssim(ref, test, SsimWindow::Uniform7);
+            progress.update(++done);
+        }
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    progress.finish();
+    SetMetrics s = summarize(metrics);
+
+    if (!o.heatMap.empty())
+        writeImage(o.heatMap, errorHeatMap(truth.images[size_t(s.worstPsnrView)], recon[size_t(s.worstPsnrView)]));
+
+    double msPerFrame = 1000.0 * reconSeconds / m.viewCount();
+    double msSmooth = 1000.0 * smoothSeconds / m.viewCount();
+    std::vector<SectionBytes> sections = bytesBySection(p.bytes);
+    if (o.json) {
+        nlohmann::json j;
+        j["pack"] = o.pack;
+        j["views"] = m.viewCount();
+        j["width"] = m.imageWidth;
+        j["height"] = m.imageHeight;
+        // JSON has no infinity: a lossless pack reports PSNR as null.
+        auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+        j["psnr_mean"] = num(s.psnrMean);
+        j["psnr_worst"] = num(s.psnrWorst);
+        j["psnr_overall"] = num(s.psnrOverall);
+        j["ssim_mean"] = s.ssimMean;
+        j["ssim_worst"] = s.ssimWorst;
+        j["ssim_uniform7_mean"] = s.ssimUniform7Mean;
+        j["ssim_uniform7_worst"] = s.ssimUniform7Worst;
+        j["worst_psnr_view"] = s.worstPsnrView;
+        j["worst_ssim_view"] = s.worstSsimView;
+        j["pack_bytes"] = p.bytes.size();
+        j["ms_per_frame"] = msPerFrame;
+        j["seam_ms_per_frame"] = msSmooth;
+        j["seams"] = toString(seams.mode);
+        auto& b = j["bytes_by_section"] = nlohmann::json::object();
+        for (const auto& sec : sections) b[sec.id] = sec.bytes;
+        std::printf("%s\n", j.dump().c_str());
+        return;
+    }
+    std::printf("\neval     %s against %s (%d views, %d x %d), seams %s\n", o.pack.c_str(), o.views.c_str(),
+                m.viewCount(), m.imageWidth, m.imageHeight, toString(seams.mode));
+    std::printf("  PSNR   mean %6.2f dB   worst %6.2f dB (view %d)   overall %6.2f dB\n", finiteOr(s.psnrMean, 999),
+                finiteOr(s.psnrWorst, 999), s.worstPsnrView, finiteOr(s.psnrOverall, 999));
+    std::printf("  SSIM   mean %.4f      worst %.4f (view %d)      [Wang 2004, 11x11 Gaussian]\n", s.ssimMean,
+                s.ssimWorst, s.worstSsimView);
+    std::printf("  SSIM7  mean %.4f      worst %.4f              [scikit-image default, 7x7 uniform]\n",
+                s.ssimUniform7Mean, s.ssimUniform7Worst);
+    std::printf("  pack   %s:", formatBytes(double(p.bytes.size())).c_str());
+    for (const auto& sec : sections) std::printf("  %s %s", sec.id.c_str(), formatBytes(double(sec.bytes)).c_str());
+    std::printf("\n  time   %.3f ms per frame reconstruction (reference CPU path, 1 thread) = %.0f FPS", msPerFrame,
+                1000.0 / msPerFrame);
+    if (seams.mode != SeamMode::Off) std::printf("; seams +%.3f ms", msSmooth);
+    std::printf("\n");
+    if (!o.heatMap.empty()) std::printf("  heat   error map of view %d -> %s\n", s.worstPsnrView, o.heatMap.c_str());
+}
+
+} // namespace
+
+void addEvalCommand(CLI::App& app) {
+    auto o = std::make_shared<EvalOptions>();
+    CLI::App* cmd = app.add_subcommand("eval", "Reconstruct every view of a pack and measure PSNR / SSIM");
+    cmd->add_option("pack", o->pack, "Pack file")->required();
+    cmd->add_option("--views", o->views, "Ground truth: image-set folder or project file")
+        ->required()
+        ->check(CLI::ExistingPath);
+    cmd->add_flag("--json", o->json, "Print one JSON object");
+    cmd->add_option("--heat-map", o->heatMap, "Write the worst view's error heat map (PNG)");
+    addSeamOption(*cmd, o->seams, o->seamKernel);
+    cmd->callback([o] { runEval(*o); });
+}
+
+} // namespace eigenpack::cli

@@ -1,0 +1,95 @@
+// eigenpack render PROJECT [-o DIR]: ray-casts the project's view set and writes an image set.
+#include "Commands.h"
+#include "Progress.h"
+
+#include "eigenpack/ImageSetIo.h"
+#include "eigenpack/Project.h"
+#include "eigenpack/RayCaster.h"
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+
+namespace eigenpack::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RenderOptions {
+    std::string project;
+    std::string out;
+    bool noPng = false;
+    bool noExr = false;
+    int sheetViews = 36;
+};
+
+void runRender(const RenderOptions& o) {
+    Project project = loadProject(o.project);
+    Volume volume = loadProjectVolume(project);
+    ViewSet viewSet = projectViewSet(project, volume);
+    fs::path out = o.out.empty() ? fs::path("out") / project.name / "views" : fs::path(o.out);
+
+    std::printf("project  %s (%s)\n", project.name.c_str(), o.project.c_str());
+    std::printf("volume   %s  %d x %d x %d  %s\n", volume.name.c_str(), volume.dims[0], volume.dims[1], volume.dims[2],
+                toString(volume.sourceType));
+    std::printf("views    %d (%d azimuth x %d elevation) at %d x %d\n", viewSet.size(), project.viewSet.azimuthCount,
+                project.viewSet.elevationCount, project.imageWidth, project.imageHeight);
+    std::fflush(stdout);
+
+    RayCaster caster(volume, project.transferFunction, project.render);
+    ImageSet set;
+    set.viewSet = viewSet;
+    set.images.resize(size_t(viewSet.size()));
+    double rays = double(project.imageWidth) * project.imageHeight;
+    Progress progress("render", viewSet.size(), "rays/s", rays);
+    RenderStats total;
+    for (int i = 0; i < viewSet.size(); ++i) {
+        RenderStats stats;
+        set.images[size_t(i)] = caster.render(viewSet[i].camera, project.imageWidth, project.imageHeight, &stats);
+        total.rays += stats.rays;
+        total.samples += stats.samples;
+        progress.update(i + 1);
+    }
+    progress.finish();
+    double renderSeconds = progress.seconds();
+
+    fs::create_directories(out);
+    ImageSetWriteOptions write;
+    write.png = !o.noPng;
+    write.exr = !o.noExr;
+    Progress saving("write", viewSet.size());
+    saveImageSet(out, set, write, [&](int done, int) { saving.update(done); });
+    saving.finish();
+
+    if (o.sheetViews > 0) {
+        std::vector<int> picks;
+        int n = std::min(o.sheetViews, set.size());
+        for (int i = 0; i < n; ++i) picks.push_back(int(int64_t(i) * set.size() / n));
+        int columns = int(std::ceil(std::sqrt(double(n))));
+        writeImage(out / "contact_sheet.png", contactSheet(set, picks, columns, std::min(160, project.imageWidth)));
+    }
+
+    std::printf("\nrendered %d views of %d x %d in %.2f s  (%s rays/s, %s samples/s, %.1f samples/ray)\n",
+                set.size(), project.imageWidth, project.imageHeight, renderSeconds,
+                formatCount(double(total.rays) / renderSeconds).c_str(),
+                formatCount(double(total.samples) / renderSeconds).c_str(),
+                total.rays ? double(total.samples) / double(total.rays) : 0.0);
+    std::printf("wrote    %s/manifest.json%s%s%s\n", out.string().c_str(), write.exr ? " + EXR" : "",
+                write.png ? " + PNG" : "", o.sheetViews > 0 ? " + contact_sheet.png" : "");
+}
+
+} // namespace
+
+void addRenderCommand(CLI::App& app) {
+    auto options = std::make_shared<RenderOptions>();
+    CLI::App* cmd = app.add_subcommand("render", "Ray-cast a project's view set into an image set");
+    cmd->add_option("project", options->project, "Project file (.json)")->required()->check(CLI::ExistingFile);
+    cmd->add_option("-o,--out", options->out, "Output folder (default out/<project name>/views)");
+    cmd->add_flag("--no-png", options->noPng, "Skip the 8-bit PNG copies");
+    cmd->add_flag("--no-exr", options->noExr, "Skip the half-float EXR images (then PNG is the image set)");
+    cmd->add_option("--sheet", options->sheetViews, "Views on the contact sheet (0: none)")->capture_default_str();
+    cmd->callback([options] { runRender(*options); });
+}
+
+} // namespace eigenpack::cli

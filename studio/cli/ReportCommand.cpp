@@ -1,0 +1,232 @@
+// eigenpack report PROJECT|IMAGEDIR -o DIR: sweep cell sizes x budgets; a table (CSV + Markdown)
+// and plots of quality against pack bytes and against reconstruction time (the thesis'
+// figures 4.17-4.19, for our data). One PCA per cell size: every budget is a truncation of it.
+#include "CommandSupport.h"
+#include "Commands.h"
+#include "Progress.h"
+#include "SvgPlot.h"
+
+#include "eigenpack/AtomicFile.h"
+#include "eigenpack/Bake.h"
+#include "eigenpack/Error.h"
+#include "eigenpack/Metrics.h"
+#include "eigenpack/PackWriter.h"
+#include "eigenpack/Rebudget.h"
+#include "eigenpack/Reconstructor.h"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+namespace eigenpack::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ReportOptions {
+    std::string input;
+    std::string out;
+    std::vector<int> cells{5, 10, 20, 30};
+    std::vector<int> fixedK{1, 2, 4, 8, 16, 32};
+    std::vector<double> variances{0.9, 0.95, 0.98, 0.99, 0.995, 0.999};
+    int maxK = 64;
+    int metricViews = 0; // 0: all
+    std::string storage = "fp16";
+};
+
+struct Row {
+    int cell;
+    std::string budget;
+    double meanK;
+    uint64_t bytes;
+    double psnrMean, psnrWorst, ssimMean, ssimWorst, ssim7Mean;
+    double msPerFrame;
+};
+
+Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<int>& views, int cell,
+             std::string budget) {
+    Row r{};
+    r.cell = cell;
+    r.budget = std::move(budget);
+    r.bytes = serializePack(model).size();
+    double sumK = 0;
+    int pcaBlocks = 0;
+    for (const auto& b : model.blocks) {
+        sumK += b.k;
+        pcaBlocks += b.kind != BlockKind::Empty;
+    }
+    r.meanK = pcaBlocks ? sumK / pcaBlocks : 0;
+
+    std::vector<ViewMetrics> metrics(views.size());
+    std::atomic<size_t> next{0};
+    std::atomic<int64_t> reconNs{0};
+    auto worker = [&] {
+        ImageRGBA image;
+        for (size_t i; (i = next++) < views.size();) {
+            auto t0 = std::chrono::steady_clock::now();
+            reconstructView(model, views[i], image);
+            reconNs += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count();
+            const ImageRGBA& ref = truth.images[size_t(views[i])];
+            ViewMetrics& m = metrics[i];
+            m.mse = mse(ref, image);
+            m.psnr = psnr(ref, image);
+            m.ssim = ssim(ref, image, SsimWindow::Gaussian11);
+            m.ssimUniform7 = ssim(ref, image, SsimWindow::Uniform7);
+        }
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    SetMetrics s = summarize(metrics);
+    r.psnrMean = s.psnrMean;
+    r.psnrWorst = s.psnrWorst;
+    r.ssimMean = s.ssimMean;
+    r.ssimWorst = s.ssimWorst;
+    r.ssim7Mean = s.ssimUniform7Mean;
+    r.msPerFrame = double(reconNs) / 1e6 / double(views.size()); // per frame on one thread (both busy)
+    return r;
+}
+
+void runReport(const ReportOptions& o) {
+    std::string name;
+    BakeSettings base;
+    ImageSet set = imageSetFromInput(o.input, &base, nullptr, &name);
+    fs::path out = o.out;
+    fs::create_directories(out);
+
+    std::vector<int> views;
+    int n = o.metricViews > 0 ? std::min(o.metricViews, set.size()) : set.size();
+    for (int i = 0; i < n; ++i) views.push_back(int(int64_t(i) * set.size() / n));
+
+    std::vector<Row> rows;
+    for (int cell : o.cells) {
+        BakeSettings bake = base;
+        bake.cellSize = cell;
+        bake.storage = o.storage == "fp32" ? StorageType::Float32 : StorageType::Float16;
+        bake.budget.mode = BudgetMode::FixedK;
+        bake.budget.fixedK = o.maxK;
+        bake.budget.maxK = o.maxK;
+        std::printf("cell %2d px: PCA with up to %d components\n", cell, o.maxK);
+        std::fflush(stdout);
+        auto t0 = std::chrono::steady_clock::now();
+        PackModel full = bakePack(set, bake);
+        double bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+        std::vector<std::pair<std::string, BudgetSettings>> budgets;
+        for (int k : o.fixedK) {
+            BudgetSettings b = bake.budget;
+            b.mode = BudgetMode::FixedK;
+            b.fixedK = k;
+            budgets.push_back({"k=" + std::to_string(k), b});
+        }
+        for (double v : o.variances) {
+            BudgetSettings b = bake.budget;
+            b.mode = BudgetMode::ExplainedVariance;
+            b.explainedVariance = v;
+            std::ostringstream label;
+            label << "ev=" << v;
+            budgets.push_back({label.str(), b});
+        }
+        Progress progress("settings", int(budgets.size()));
+        int done = 0;
+        for (const auto& [label, b] : budgets) {
+            rows.push_back(evaluate(rebudget(full, b), set, views, cell, label));
+            progress.update(++done);
+        }
+        progress.finish();
+        std::printf("  PCA %.1f s\n", bakeSeconds);
+    }
+
+    // Table: CSV for scripts, Markdown for docs.
+    std::string csv = "cell_px,budget,mean_k,pack_bytes,psnr_mean_db,psnr_worst_db,ssim_mean,ssim_worst,"
+                      "ssim7_mean,ms_per_frame\n";
+    std::string md = "| cell px | budget | mean k | pack bytes | PSNR mean / worst (dB) | SSIM mean / worst | "
+                     "SSIM 7x7 mean | ms / frame |\n|---|---|---|---|---|---|---|---|\n";
+    for (const Row& r : rows) {
+        char line[512];
+        std::snprintf(line, sizeof line, "%d,%s,%.2f,%llu,%.3f,%.3f,%.5f,%.5f,%.5f,%.3f\n", r.cell, r.budget.c_str(),
+                      r.meanK, static_cast<unsigned long long>(r.bytes), r.psnrMean, r.psnrWorst, r.ssimMean,
+                      r.ssimWorst, r.ssim7Mean, r.msPerFrame);
+        csv += line;
+        std::snprintf(line, sizeof line, "| %d | %s | %.1f | %s | %.2f / %.2f | %.4f / %.4f | %.4f | %.2f |\n", r.cell,
+                      r.budget.c_str(), r.meanK, formatBytes(double(r.bytes)).c_str(), r.psnrMean, r.psnrWorst,
+                      r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame);
+        md += line;
+    }
+    writeFileAtomic(out / "report.csv", csv);
+    writeFileAtomic(out / "report.md", "# Report: " + name + "\n\n" + std::to_string(set.size()) + " views of " +
+                                           std::to_string(set.width()) + " x " + std::to_string(set.height()) +
+                                           ", metrics over " + std::to_string(views.size()) + " views, storage " +
+                                           o.storage + ".\n\n" + md);
+
+    // Plots: one series per (cell size, budget family).
+    auto series = [&](auto xOf, auto yOf) {
+        std::vector<PlotSeries> all;
+        for (int cell : o.cells)
+            for (const char* family : {"k=", "ev="}) {
+                PlotSeries s;
+                s.label = std::to_string(cell) + " px, " + (family[0] == 'k' ? "fixed k" : "expl. var.");
+                for (const Row& r : rows)
+                    if (r.cell == cell && r.budget.rfind(family, 0) == 0) {
+                        s.x.push_back(xOf(r));
+                        s.y.push_back(yOf(r));
+                    }
+                std::vector<size_t> order(s.x.size());
+                for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+                std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return s.x[a] < s.x[b]; });
+                PlotSeries sorted{s.label, {}, {}, {}};
+                for (size_t i : order) {
+                    sorted.x.push_back(s.x[i]);
+                    sorted.y.push_back(s.y[i]);
+                }
+                all.push_back(sorted);
+            }
+        return all;
+    };
+    auto bytesOf = [](const Row& r) { return double(r.bytes); };
+    auto msOf = [](const Row& r) { return r.msPerFrame; };
+    auto psnrOf = [](const Row& r) { return r.psnrMean; };
+    auto ssimOf = [](const Row& r) { return r.ssimMean; };
+    std::string where = name + ", " + std::to_string(set.size()) + " views";
+    writeSvgPlot(out / "psnr_vs_bytes.svg", {"PSNR against pack bytes (" + where + ")", "pack bytes", "mean PSNR (dB)", true},
+                 series(bytesOf, psnrOf));
+    writeSvgPlot(out / "ssim_vs_bytes.svg", {"SSIM against pack bytes (" + where + ")", "pack bytes", "mean SSIM", true},
+                 series(bytesOf, ssimOf));
+    writeSvgPlot(out / "psnr_vs_time.svg",
+                 {"PSNR against reconstruction time (" + where + ")", "ms per frame (reference CPU, 1 thread)",
+                  "mean PSNR (dB)", true},
+                 series(msOf, psnrOf));
+    writeSvgPlot(out / "ssim_vs_time.svg",
+                 {"SSIM against reconstruction time (" + where + ")", "ms per frame (reference CPU, 1 thread)",
+                  "mean SSIM", true},
+                 series(msOf, ssimOf));
+    std::printf("\n%s\nwrote    %s/{report.csv, report.md, psnr_vs_bytes.svg, ssim_vs_bytes.svg, psnr_vs_time.svg, "
+                "ssim_vs_time.svg}\n",
+                md.c_str(), out.string().c_str());
+}
+
+} // namespace
+
+void addReportCommand(CLI::App& app) {
+    auto o = std::make_shared<ReportOptions>();
+    CLI::App* cmd = app.add_subcommand("report", "Sweep cell sizes x budgets: table and plots of quality vs bytes/time");
+    cmd->add_option("input", o->input, "Project file or image-set folder")->required()->check(CLI::ExistingPath);
+    cmd->add_option("-o,--out", o->out, "Output folder")->required();
+    cmd->add_option("--cells", o->cells, "Cell sizes in pixels")->capture_default_str();
+    cmd->add_option("--k", o->fixedK, "Fixed-k budgets")->capture_default_str();
+    cmd->add_option("--variance", o->variances, "Explained-variance budgets")->capture_default_str();
+    cmd->add_option("--max-k", o->maxK, "Components computed per cell (budgets above are truncations)")
+        ->capture_default_str();
+    cmd->add_option("--metric-views", o->metricViews, "Evaluate on this many evenly spread views (0: all)")
+        ->capture_default_str();
+    cmd->add_option("--storage", o->storage, "fp16 or fp32")->check(CLI::IsMember({"fp16", "fp32"}))->capture_default_str();
+    cmd->callback([o] { runReport(*o); });
+}
+
+} // namespace eigenpack::cli
