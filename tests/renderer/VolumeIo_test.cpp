@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <zlib.h>
 
 #include <bit>
 #include <cmath>
@@ -84,6 +85,73 @@ std::vector<float> ramp(size_t n, float scale, float offset) {
     std::vector<float> v(n);
     for (size_t i = 0; i < n; ++i) v[i] = std::round(float((i * 37) % 101) * scale + offset);
     return v;
+}
+
+
+// zlib (windowBits 15) or gzip (windowBits 31) stream of `raw`.
+Bytes deflateBytes(const Bytes& raw, int windowBits) {
+    z_stream zs{};
+    EXPECT_EQ(deflateInit2(&zs, 6, Z_DEFLATED, windowBits, 8, Z_DEFAULT_STRATEGY), Z_OK);
+    Bytes out(deflateBound(&zs, uLong(raw.size())) + 64);
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(raw.data()));
+    zs.avail_in = uInt(raw.size());
+    zs.next_out = reinterpret_cast<Bytef*>(out.data());
+    zs.avail_out = uInt(out.size());
+    EXPECT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
+    out.resize(zs.total_out);
+    deflateEnd(&zs);
+    return out;
+}
+
+Bytes concat(const std::string& header, const Bytes& data) {
+    Bytes out;
+    for (char c : header) out.push_back(std::byte(c));
+    out.insert(out.end(), data.begin(), data.end());
+    return out;
+}
+
+const char* nrrdType(VoxelType t) {
+    switch (t) {
+    case VoxelType::UInt8: return "uchar";
+    case VoxelType::UInt16: return "ushort";
+    case VoxelType::Int16: return "short";
+    case VoxelType::Float32: return "float";
+    }
+    return "?";
+}
+
+const char* metType(VoxelType t) {
+    switch (t) {
+    case VoxelType::UInt8: return "MET_UCHAR";
+    case VoxelType::UInt16: return "MET_USHORT";
+    case VoxelType::Int16: return "MET_SHORT";
+    case VoxelType::Float32: return "MET_FLOAT";
+    }
+    return "?";
+}
+
+std::string dimsWords(std::array<int, 3> d) {
+    return std::to_string(d[0]) + " " + std::to_string(d[1]) + " " + std::to_string(d[2]);
+}
+
+std::string spacingWords(std::array<float, 3> s) {
+    std::string r;
+    for (float v : s) r += std::to_string(v) + " ";
+    return r;
+}
+
+std::string nrrdHeader(VoxelType type, std::array<int, 3> dims, bool big, const char* encoding,
+                       const std::string& extra) {
+    return "NRRD0004\n# a comment\ntype: " + std::string(nrrdType(type)) + "\ndimension: 3\nsizes: " + dimsWords(dims) +
+           "\nendian: " + (big ? "big" : "little") + "\nencoding: " + encoding + "\nkey:=value pair\n" + extra;
+}
+
+std::string metaHeader(VoxelType type, std::array<int, 3> dims, std::array<float, 3> spacing, bool big,
+                       bool compressed, const std::string& dataFile) {
+    return "ObjectType = Image\nNDims = 3\nDimSize = " + dimsWords(dims) + "\nElementSpacing = " + spacingWords(spacing) +
+           "\nBinaryData = True\nBinaryDataByteOrderMSB = " + (big ? "True" : "False") +
+           "\nCompressedData = " + (compressed ? "True" : "False") + "\nElementType = " + metType(type) +
+           "\nElementDataFile = " + dataFile + "\n";
 }
 
 uint64_t histogramSum(const Volume& v) { return std::accumulate(v.histogram.begin(), v.histogram.end(), uint64_t(0)); }
@@ -342,4 +410,274 @@ TEST(SharedVolumes, EngineAndHeadsqLoad) {
     EXPECT_DOUBLE_EQ(h.sourceRange[0], doc["value_range"][0].get<double>());
     EXPECT_DOUBLE_EQ(h.sourceRange[1], doc["value_range"][1].get<double>());
     EXPECT_EQ(histogramSum(h), h.voxelCount());
+}
+
+// ---- round trips: one volume, every format --------------------------------------------------
+
+TEST(VolumeFormats, EveryFormatLoadsToIdenticalData) {
+    fs::path dir = test::tempDir();
+    const std::array<int, 3> dims{7, 5, 3};
+    const std::array<float, 3> spacing{0.5f, 0.75f, 2.0f};
+    struct Case {
+        VoxelType type;
+        std::vector<float> values;
+    };
+    std::vector<Case> cases{{VoxelType::UInt8, ramp(105, 2.5f, 0.0f)},
+                            {VoxelType::UInt16, ramp(105, 640.0f, 7.0f)},
+                            {VoxelType::Int16, ramp(105, 320.0f, -16000.0f)},
+                            {VoxelType::Float32, ramp(105, 0.125f, -6.0f)}};
+    for (const auto& c : cases) {
+        for (bool big : {false, true}) {
+            SCOPED_TRACE(std::string(toString(c.type)) + (big ? " big" : " little"));
+            Bytes raw = encode(c.values, c.type, big);
+            Bytes gz = deflateBytes(raw, 16 + MAX_WBITS), zl = deflateBytes(raw, MAX_WBITS);
+            std::string spacings = "spacings: " + spacingWords(spacing) + "\n";
+            std::string directions = "space: right-anterior-superior\nspace directions: (" +
+                                     std::to_string(spacing[0]) + ",0,0) (0,-" + std::to_string(spacing[1]) +
+                                     ",0) (0,0," + std::to_string(spacing[2]) + ")\n";
+
+            std::vector<fs::path> files;
+            files.push_back(writeRawJson(dir, "v_json", sidecar("v_json", dims, toString(c.type), big ? "big" : "little",
+                                                                spacing),
+                                         raw));
+            files.push_back(dir / "v_raw.nrrd");
+            writeBytes(files.back(), concat(nrrdHeader(c.type, dims, big, "raw", spacings) + "\n", raw));
+            files.push_back(dir / "v_gzip.nrrd");
+            writeBytes(files.back(), concat(nrrdHeader(c.type, dims, big, "gzip", directions) + "\n", gz));
+            files.push_back(dir / "v_detached.nhdr");
+            writeText(files.back(), nrrdHeader(c.type, dims, big, "raw", spacings + "data file: v_detached.raw\n"));
+            writeBytes(dir / "v_detached.raw", raw);
+            files.push_back(dir / "v_detached_gz.nhdr");
+            writeText(files.back(),
+                      nrrdHeader(c.type, dims, big, "gz", directions + "data file: ./v_detached_gz.raw.gz\n"));
+            writeBytes(dir / "v_detached_gz.raw.gz", gz);
+            files.push_back(dir / "v_mhd.mhd");
+            writeText(files.back(), metaHeader(c.type, dims, spacing, big, false, "v_mhd.raw"));
+            writeBytes(dir / "v_mhd.raw", raw);
+            files.push_back(dir / "v_mha.mha");
+            writeBytes(files.back(), concat(metaHeader(c.type, dims, spacing, big, false, "LOCAL"), raw));
+            files.push_back(dir / "v_mha_z.mha");
+            writeBytes(files.back(), concat(metaHeader(c.type, dims, spacing, big, true, "LOCAL"), zl));
+            files.push_back(dir / "v_mhd_z.mhd");
+            writeText(files.back(), metaHeader(c.type, dims, spacing, big, true, "v_mhd_z.zraw"));
+            writeBytes(dir / "v_mhd_z.zraw", zl);
+
+            Volume expect = volumeFromValues(c.values, dims, spacing, c.type, {}, "x");
+            for (const auto& f : files) {
+                SCOPED_TRACE(f.filename().string());
+                Volume v = loadVolume(f);
+                EXPECT_EQ(v.name, f.stem().string());
+                EXPECT_EQ(v.dims, dims);
+                EXPECT_EQ(v.sourceType, c.type);
+                for (int i = 0; i < 3; ++i) EXPECT_NEAR(v.spacing[size_t(i)], spacing[size_t(i)], 1e-6f);
+                EXPECT_EQ(v.sourceRange, expect.sourceRange);
+                EXPECT_EQ(v.data, expect.data);
+                EXPECT_EQ(v.histogram, expect.histogram);
+            }
+        }
+    }
+}
+
+TEST(Nrrd, TypeAliasesSkipsAndDefaults) {
+    fs::path dir = test::tempDir();
+    const std::array<int, 3> dims{3, 2, 2};
+    std::vector<float> values = ramp(12, 500.0f, 1.0f);
+    Bytes raw = encode(values, VoxelType::UInt16, false);
+    Volume expect = volumeFromValues(values, dims, {1, 1, 1}, VoxelType::UInt16, {}, "x");
+    for (const char* alias : {"unsigned short", "unsigned short int", "uint16", "uint16_t"}) {
+        // No endian (little assumed), no spacing (1 assumed), CRLF line ends.
+        std::string h = std::string("NRRD0005\r\ntype: ") + alias + "\r\ndimension: 3\r\nsizes: 3 2 2\r\nencoding: raw\r\n\r\n";
+        writeBytes(dir / "a.nrrd", concat(h, raw));
+        Volume v = loadNrrd(dir / "a.nrrd");
+        EXPECT_EQ(v.data, expect.data) << alias;
+        EXPECT_EQ(v.spacing, (std::array<float, 3>{1, 1, 1}));
+    }
+    // byte skip / line skip in a detached file, and byte skip -1 (data at the end).
+    Bytes padded = concat("junk line\nmore\nXYZW", raw);
+    writeBytes(dir / "p.raw", padded);
+    writeText(dir / "p.nhdr", nrrdHeader(VoxelType::UInt16, dims, false, "raw",
+                                         "line skip: 2\nbyte skip: 4\nspacings: nan 2 3\ndata file: p.raw\n"));
+    Volume p = loadNrrd(dir / "p.nhdr");
+    EXPECT_EQ(p.data, expect.data);
+    EXPECT_EQ(p.spacing, (std::array<float, 3>{1, 2, 3}));
+    writeText(dir / "q.nhdr", nrrdHeader(VoxelType::UInt16, dims, false, "raw", "byte skip: -1\ndata file: p.raw\n"));
+    EXPECT_EQ(loadNrrd(dir / "q.nhdr").data, expect.data);
+}
+
+TEST(MetaImage, HeaderSizeAndElementSizeFallback) {
+    fs::path dir = test::tempDir();
+    const std::array<int, 3> dims{3, 2, 2};
+    std::vector<float> values = ramp(12, 2.0f, 1.0f);
+    Bytes raw = encode(values, VoxelType::UInt8, false);
+    writeBytes(dir / "h.raw", concat("HEADER", raw));
+    writeText(dir / "h.mhd", "NDims = 3\nDimSize = 3 2 2\nElementSize = 1 2 4\nHeaderSize = 6\n"
+                             "ElementType = MET_UCHAR\nElementDataFile = h.raw\n");
+    Volume v = loadMetaImage(dir / "h.mhd");
+    EXPECT_EQ(v.data, volumeFromValues(values, dims, {1, 1, 1}, VoxelType::UInt8, {}, "x").data);
+    EXPECT_EQ(v.spacing, (std::array<float, 3>{1, 2, 4}));
+    writeText(dir / "e.mhd", "NDims = 3\nDimSize = 3 2 2\nHeaderSize = -1\n"
+                             "ElementType = MET_UCHAR\nElementDataFile = h.raw\n");
+    EXPECT_EQ(loadMetaImage(dir / "e.mhd").data, v.data);
+}
+
+// ---- NRRD errors -----------------------------------------------------------------------------
+
+TEST(NrrdErrors, MalformedHeaders) {
+    fs::path dir = test::tempDir();
+    fs::path f = dir / "bad.nrrd";
+    const std::array<int, 3> dims{2, 2, 2};
+    Bytes raw(8);
+    struct Case {
+        std::string header;
+        std::string message;
+    };
+    std::string good = nrrdHeader(VoxelType::UInt8, dims, false, "raw", "");
+    auto replace = [&](const std::string& from, const std::string& to) {
+        std::string h = good;
+        h.replace(h.find(from), from.size(), to);
+        return h;
+    };
+    std::vector<Case> cases{
+        {"NRRX0004\ntype: uchar\n", "not a NRRD file"},
+        {"", "not a NRRD file"},
+        {replace("type: uchar\n", ""), "missing required field 'type'"},
+        {replace("sizes: 2 2 2\n", ""), "missing required field 'sizes'"},
+        {replace("dimension: 3\n", ""), "missing required field 'dimension'"},
+        {replace("encoding: raw\n", ""), "missing required field 'encoding'"},
+        {replace("type: uchar", "type: int"), "unsupported NRRD type 'int'"},
+        {replace("type: uchar", "type: double"), "unsupported NRRD type 'double'"},
+        {replace("dimension: 3", "dimension: 2"), "dimension 2 is not supported"},
+        {replace("dimension: 3", "dimension: three"), "'dimension' must be an integer"},
+        {replace("sizes: 2 2 2", "sizes: 2 2"), "'sizes' must give 3 integers"},
+        {replace("sizes: 2 2 2", "sizes: 2 x 2"), "'sizes' must give 3 integers"},
+        {replace("sizes: 2 2 2", "sizes: 2 0 2"), "dims must be positive, got 2x0x2"},
+        {replace("sizes: 2 2 2", "sizes: 2 -3 2"), "dims must be positive"},
+        {replace("sizes: 2 2 2", "sizes: 100000 2 2"), "each dim must be <= 65536"},
+        {replace("sizes: 2 2 2", "sizes: 65536 65536 2"), "voxels exceed the limit"},
+        {replace("sizes: 2 2 2", "sizes: 99999999999999999999 2 2"), "each dim must be <= 65536"},
+        {replace("endian: little", "endian: middle"), "'endian' must be little or big"},
+        {replace("encoding: raw", "encoding: ascii"), "unsupported NRRD encoding 'ascii'"},
+        {replace("encoding: raw", "encoding: bzip2"), "unsupported NRRD encoding 'bzip2'"},
+        {good + "spacings: 1 1\n", "'spacings' must give 3 numbers"},
+        {good + "spacings: 1 0 1\n", "'spacings' must be non-zero numbers"},
+        {good + "space directions: (1,0,0) (0,1,0)\n", "'space directions' must give 3 vectors"},
+        {good + "space directions: (1,0,0) (0,a,0) (0,0,1)\n", "bad component"},
+        {good + "space directions: 1,0,0 (0,1,0) (0,0,1)\n", "must be vectors like (1,0,0)"},
+        {good + "space directions: (1,0,0) (0,0,0) (0,0,1)\n", "zero-length vector"},
+        {good + "this line has no colon\n", "line 9 'this line has no colon' is not 'field: value'"},
+        {good + "type: uchar\n", "field 'type' appears twice"},
+        {good + "byte skip: -2\n", "'byte skip' must be an integer >= -1"},
+        {good + "data file: LIST\n", "unsupported 'data file: LIST'"},
+        {good + "data file: slice%03d.raw 1 2 1\n", "unsupported 'data file"},
+    };
+    for (const auto& c : cases) {
+        writeBytes(f, concat(c.header + "\n", raw));
+        expectError([&] { loadNrrd(f); }, {f.string(), c.message});
+    }
+    // A header with no blank line and no data file.
+    writeText(f, good);
+    expectError([&] { loadNrrd(f); }, {f.string(), "no blank line ends the header"});
+}
+
+TEST(NrrdErrors, DataProblems) {
+    fs::path dir = test::tempDir();
+    const std::array<int, 3> dims{4, 4, 2};
+    fs::path f = dir / "d.nrrd";
+    // Size mismatch, attached raw: both numbers.
+    writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "raw", "") + "\n", Bytes(40)));
+    expectError([&] { loadNrrd(f); }, {f.string(), "40 bytes", "4x4x2 uint16 = 64 bytes"});
+    // Detached data file missing.
+    fs::path h = dir / "d.nhdr";
+    writeText(h, nrrdHeader(VoxelType::UInt16, dims, false, "raw", "data file: missing.raw\n"));
+    expectError([&] { loadNrrd(h); }, {(dir / "missing.raw").string(), "does not exist", "d.nhdr"});
+    // Gzip: garbage, truncated, too long, too short.
+    Bytes raw = encode(ramp(32, 100.0f, 0.0f), VoxelType::UInt16, false);
+    Bytes gz = deflateBytes(raw, 16 + MAX_WBITS);
+    Bytes garbage(50, std::byte(0x5a));
+    writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n", garbage));
+    expectError([&] { loadNrrd(f); }, {f.string(), "bad gzip stream"});
+    Bytes truncated(gz.begin(), gz.begin() + long(gz.size() / 2));
+    writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n", truncated));
+    expectError([&] { loadNrrd(f); }, {f.string(), "truncated gzip stream"});
+    Bytes longer = raw;
+    longer.insert(longer.end(), raw.begin(), raw.end());
+    writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n",
+                         deflateBytes(longer, 16 + MAX_WBITS)));
+    expectError([&] { loadNrrd(f); }, {f.string(), "inflates to more than the expected 64 bytes"});
+    Bytes shorter(raw.begin(), raw.begin() + 20);
+    writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n",
+                         deflateBytes(shorter, 16 + MAX_WBITS)));
+    expectError([&] { loadNrrd(f); }, {f.string(), "inflates to 20 bytes", "64 bytes"});
+    // NaN in float data.
+    std::vector<float> values(32, 0.5f);
+    values[31] = std::nanf("");
+    writeBytes(f, concat(nrrdHeader(VoxelType::Float32, dims, true, "raw", "") + "\n",
+                         encode(values, VoxelType::Float32, true)));
+    expectError([&] { loadNrrd(f); }, {f.string(), "1 NaN/Inf value", "voxel 31 = (3,3,1)"});
+    // Missing file, bad window.
+    expectError([&] { loadNrrd(dir / "none.nrrd"); }, {(dir / "none.nrrd").string(), "does not exist"});
+    VolumeLoadOptions opt;
+    opt.window = ValueWindow{1, 0};
+    expectError([&] { loadNrrd(f, opt); }, {f.string(), "high > low"});
+}
+
+// ---- MetaImage errors ------------------------------------------------------------------------
+
+TEST(MetaImageErrors, MalformedHeaders) {
+    fs::path dir = test::tempDir();
+    fs::path f = dir / "bad.mha";
+    const std::array<int, 3> dims{2, 2, 2};
+    std::string good = metaHeader(VoxelType::UInt8, dims, {1, 1, 1}, false, false, "LOCAL");
+    auto replace = [&](const std::string& from, const std::string& to) {
+        std::string h = good;
+        h.replace(h.find(from), from.size(), to);
+        return h;
+    };
+    struct Case {
+        std::string header;
+        std::string message;
+    };
+    std::vector<Case> cases{
+        {replace("ElementDataFile = LOCAL\n", ""), "missing ElementDataFile"},
+        {replace("NDims = 3\n", ""), "missing required tag NDims"},
+        {replace("DimSize = 2 2 2\n", ""), "missing required tag DimSize"},
+        {replace("ElementType = MET_UCHAR\n", ""), "missing required tag ElementType"},
+        {replace("NDims = 3", "NDims = 2"), "NDims 2 is not supported"},
+        {replace("NDims = 3", "NDims = x"), "NDims must be an integer"},
+        {replace("DimSize = 2 2 2", "DimSize = 2 2"), "DimSize must give 3 integers"},
+        {replace("DimSize = 2 2 2", "DimSize = 2 0 2"), "dims must be positive"},
+        {replace("DimSize = 2 2 2", "DimSize = 2 2 70000"), "each dim must be <= 65536"},
+        {replace("MET_UCHAR", "MET_INT"), "unsupported MetaImage ElementType 'MET_INT'"},
+        {replace("ObjectType = Image", "ObjectType = Mesh"), "ObjectType 'Mesh' is not supported"},
+        {replace("BinaryDataByteOrderMSB = False", "BinaryDataByteOrderMSB = maybe"), "must be True or False"},
+        {replace("BinaryData = True", "BinaryData = False"), "ASCII MetaImage data"},
+        {replace("ElementSpacing = ", "ElementSpacing = 1 "), "ElementSpacing must give 3 positive numbers"},
+        {replace("NDims = 3\n", "NDims = 3\nthis has no equals\n"), "line 3 'this has no equals' is not 'Tag = Value'"},
+        {replace("NDims = 3\n", "NDims = 3\nElementNumberOfChannels = 3\n"), "ElementNumberOfChannels 3"},
+        {replace("LOCAL", "LIST"), "unsupported ElementDataFile 'LIST'"},
+        {"just some words\n", "is not 'Tag = Value'"},
+    };
+    for (const auto& c : cases) {
+        writeBytes(f, concat(c.header, Bytes(8)));
+        expectError([&] { loadMetaImage(f); }, {f.string(), c.message});
+    }
+}
+
+TEST(MetaImageErrors, DataProblems) {
+    fs::path dir = test::tempDir();
+    const std::array<int, 3> dims{4, 2, 2};
+    fs::path f = dir / "d.mha";
+    writeBytes(f, concat(metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, false, "LOCAL"), Bytes(33)));
+    expectError([&] { loadMetaImage(f); }, {f.string(), "33 bytes", "4x2x2 int16 = 32 bytes"});
+    fs::path m = dir / "d.mhd";
+    writeText(m, metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, false, "gone.raw"));
+    expectError([&] { loadMetaImage(m); }, {(dir / "gone.raw").string(), "does not exist", "d.mhd"});
+    writeBytes(f, concat(metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, true, "LOCAL"), Bytes(40, std::byte(7))));
+    expectError([&] { loadMetaImage(f); }, {f.string(), "bad zlib stream"});
+    std::vector<float> values(16, 1.0f);
+    values[4] = INFINITY;
+    writeBytes(f, concat(metaHeader(VoxelType::Float32, dims, {1, 1, 1}, false, false, "LOCAL"),
+                         encode(values, VoxelType::Float32, false)));
+    expectError([&] { loadMetaImage(f); }, {f.string(), "1 NaN/Inf value", "voxel 4 = (0,1,0)"});
+    expectError([&] { loadMetaImage(dir / "none.mhd"); }, {(dir / "none.mhd").string(), "does not exist"});
 }
