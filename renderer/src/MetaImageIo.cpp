@@ -1,15 +1,13 @@
 // MetaImage reader (ITK MetaIO: itk.org/Wiki/ITK/MetaIO/Documentation) for 3D scalar images:
 // "Tag = Value" lines ended by ElementDataFile, which is LOCAL (.mha: the data follow that line)
 // or the name of a detached data file (.mhd).
-#include "eigenpack/VolumeIo.h"
-
 #include "VolumeIoDetail.h"
 #include "eigenpack/Error.h"
-
-#include <zlib.h>
+#include "eigenpack/VolumeIo.h"
 
 #include <cmath>
 #include <map>
+#include <zlib.h>
 
 namespace eigenpack {
 namespace fs = std::filesystem;
@@ -42,7 +40,8 @@ MetaHeader parseHeader(std::span<const std::byte> bytes, const fs::path& file) {
         for (char c : line)
             if ((static_cast<unsigned char>(c) < 0x20 && c != '\t') || c == 0x7f) binary = true;
         if (binary)
-            malformed(file, "line " + std::to_string(lineNo) + " holds binary data: missing ElementDataFile before the data?");
+            malformed(file, "line " + std::to_string(lineNo) +
+                                " holds binary data: missing ElementDataFile before the data?");
         size_t eq = line.find('=');
         if (eq == std::string_view::npos)
             malformed(file, "line " + std::to_string(lineNo) + " '" + std::string(line.substr(0, 80)) +
@@ -100,13 +99,15 @@ Volume loadMetaImage(const fs::path& path, const VolumeLoadOptions& options) {
         throw Error(path, "MetaImage ObjectType '" + *o + "' is not supported (need Image)");
     long long ndims;
     if (!parseInt(requireTag(h, "ndims", "NDims", path), ndims)) malformed(path, "NDims must be an integer");
-    if (ndims != 3) throw Error(path, "MetaImage NDims " + std::to_string(ndims) + " is not supported (need 3)");
+    if (ndims != 3)
+        throw Error(path, "MetaImage NDims " + std::to_string(ndims) + " is not supported (need 3)");
 
     auto sizeWords = splitWords(requireTag(h, "dimsize", "DimSize", path));
     if (sizeWords.size() != 3) malformed(path, "DimSize must give 3 integers");
     std::array<long long, 3> rawDims{};
     for (int i = 0; i < 3; ++i)
-        if (!parseInt(sizeWords[size_t(i)], rawDims[size_t(i)])) malformed(path, "DimSize must give 3 integers");
+        if (!parseInt(sizeWords[size_t(i)], rawDims[size_t(i)]))
+            malformed(path, "DimSize must give 3 integers");
     std::array<int, 3> dims = checkDims(rawDims, path);
 
     VoxelType type = parseType(requireTag(h, "elementtype", "ElementType", path), path);
@@ -114,7 +115,8 @@ Volume loadMetaImage(const fs::path& path, const VolumeLoadOptions& options) {
     std::array<float, 3> spacing{1, 1, 1};
     if (const std::string* s = tag(h, {"elementspacing", "elementsize"})) {
         auto words = splitWords(*s);
-        if (words.size() != 3) malformed(path, "ElementSpacing must give 3 positive numbers, got '" + *s + "'");
+        if (words.size() != 3)
+            malformed(path, "ElementSpacing must give 3 positive numbers, got '" + *s + "'");
         for (int i = 0; i < 3; ++i) {
             double d;
             if (!parseDouble(words[size_t(i)], d) || !std::isfinite(d) || !(d > 0))
@@ -137,8 +139,10 @@ Volume loadMetaImage(const fs::path& path, const VolumeLoadOptions& options) {
         if (!parseInt(*c, compressedSize) || compressedSize < 0)
             malformed(path, "CompressedDataSize must be a non-negative integer");
     if (const std::string* c = tag(h, {"headersize"}))
-        if (!parseInt(*c, headerSize) || headerSize < -1) malformed(path, "HeaderSize must be an integer >= -1");
-    if (headerSize == -1 && compressed) malformed(path, "HeaderSize = -1 is not allowed with compressed data");
+        if (!parseInt(*c, headerSize) || headerSize < -1)
+            malformed(path, "HeaderSize must be an integer >= -1");
+    if (headerSize == -1 && compressed)
+        malformed(path, "HeaderSize = -1 is not allowed with compressed data");
 
     const std::string& dataFile = h.tags.at("elementdatafile");
     fs::path dataPath = path;
@@ -161,15 +165,16 @@ Volume loadMetaImage(const fs::path& path, const VolumeLoadOptions& options) {
                                       expectedBytesText(dims, type) + " needed");
         data = data.subspan(data.size() - need);
     } else {
-        if (size_t(headerSize) > data.size()) throw Error(dataPath, "HeaderSize skips past the end of the data");
+        if (size_t(headerSize) > data.size())
+            throw Error(dataPath, "HeaderSize skips past the end of the data");
         data = data.subspan(size_t(headerSize));
     }
     std::vector<std::byte> inflated;
     if (compressed) {
         if (compressedSize >= 0) {
             if (size_t(compressedSize) > data.size())
-                throw Error(dataPath, "CompressedDataSize " + std::to_string(compressedSize) + " exceeds the " +
-                                          std::to_string(data.size()) + " bytes present");
+                throw Error(dataPath, "CompressedDataSize " + std::to_string(compressedSize) +
+                                          " exceeds the " + std::to_string(data.size()) + " bytes present");
             data = data.first(size_t(compressedSize));
         }
         // 32 + MAX_WBITS: MetaIO writes zlib streams; accept gzip ones too.
@@ -177,8 +182,8 @@ Volume loadMetaImage(const fs::path& path, const VolumeLoadOptions& options) {
         data = std::span<const std::byte>(inflated);
     }
     if (data.size() != need)
-        throw Error(dataPath, "data size " + std::to_string(data.size()) + " bytes does not match the header: " +
-                                  expectedBytesText(dims, type));
+        throw Error(dataPath, "data size " + std::to_string(data.size()) +
+                                  " bytes does not match the header: " + expectedBytesText(dims, type));
     std::vector<float> values = decodeValues(data, type, bigEndian, dims, dataPath);
     fileBytes = {};
     detached = {};

@@ -2,16 +2,14 @@
 // (teem.sourceforge.net/nrrd/format.html): a "NRRD000x" magic line, "field: value" lines,
 // "key:=value" pairs (ignored) and "#" comments, ended by a blank line; the data follow
 // (attached) or sit in the file named by "data file" (detached, e.g. .nhdr).
-#include "eigenpack/VolumeIo.h"
-
 #include "VolumeIoDetail.h"
 #include "eigenpack/Error.h"
-
-#include <zlib.h>
+#include "eigenpack/VolumeIo.h"
 
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <zlib.h>
 
 namespace eigenpack {
 namespace fs = std::filesystem;
@@ -57,7 +55,8 @@ NrrdHeader parseHeader(std::span<const std::byte> bytes, const fs::path& file) {
         size_t pair = line.find(":=");
         if (pair != std::string_view::npos && (colon == std::string_view::npos || pair < colon)) continue;
         if (colon == std::string_view::npos)
-            malformed(file, "line " + std::to_string(lineNo) + " '" + std::string(line) + "' is not 'field: value'");
+            malformed(file, "line " + std::to_string(lineNo) + " '" + std::string(line) +
+                                "' is not 'field: value'");
         std::string key = lower(trim(line.substr(0, colon)));
         if (h.fields.count(key)) malformed(file, "field '" + key + "' appears twice");
         h.fields[key] = std::string(trim(line.substr(colon + 2)));
@@ -90,7 +89,8 @@ VoxelType parseType(const std::string& value, const fs::path& file) {
     for (const char* s : {"short", "short int", "signed short", "signed short int", "int16", "int16_t"})
         if (t == s) return VoxelType::Int16;
     if (t == "float") return VoxelType::Float32;
-    throw Error(file, "unsupported NRRD type '" + value + "' (supported: uchar, ushort, short, float and aliases)");
+    throw Error(file,
+                "unsupported NRRD type '" + value + "' (supported: uchar, ushort, short, float and aliases)");
 }
 
 // "(1,0,0) (0,1.5,0) (0,0,2)" -> the vector lengths; "none" entries are skipped (non-spatial axes).
@@ -99,13 +99,15 @@ std::array<float, 3> parseSpaceDirections(const std::string& value, const fs::pa
     std::string_view s(value);
     size_t i = 0;
     while (i < s.size()) {
-        while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+        while (i < s.size() && (s[i] == ' ' || s[i] == '\t'))
+            ++i;
         if (i >= s.size()) break;
         if (s.substr(i, 4) == "none") {
             i += 4;
             continue;
         }
-        if (s[i] != '(') malformed(file, "'space directions' must be vectors like (1,0,0), got '" + value + "'");
+        if (s[i] != '(')
+            malformed(file, "'space directions' must be vectors like (1,0,0), got '" + value + "'");
         size_t close = s.find(')', i);
         if (close == std::string_view::npos) malformed(file, "'space directions' has an unclosed '('");
         std::string_view inner = s.substr(i + 1, close - i - 1);
@@ -157,13 +159,15 @@ Volume loadNrrd(const fs::path& path, const VolumeLoadOptions& options) {
     long long dimension;
     if (!parseInt(requireField(h, "dimension", path), dimension))
         malformed(path, "'dimension' must be an integer");
-    if (dimension != 3) throw Error(path, "NRRD dimension " + std::to_string(dimension) + " is not supported (need 3)");
+    if (dimension != 3)
+        throw Error(path, "NRRD dimension " + std::to_string(dimension) + " is not supported (need 3)");
 
     auto sizeWords = splitWords(requireField(h, "sizes", path));
     if (sizeWords.size() != 3) malformed(path, "'sizes' must give 3 integers");
     std::array<long long, 3> rawDims{};
     for (int i = 0; i < 3; ++i)
-        if (!parseInt(sizeWords[size_t(i)], rawDims[size_t(i)])) malformed(path, "'sizes' must give 3 integers");
+        if (!parseInt(sizeWords[size_t(i)], rawDims[size_t(i)]))
+            malformed(path, "'sizes' must give 3 integers");
     std::array<int, 3> dims = checkDims(rawDims, path);
 
     std::array<float, 3> spacing{1, 1, 1};
@@ -188,7 +192,8 @@ Volume loadNrrd(const fs::path& path, const VolumeLoadOptions& options) {
 
     long long lineSkip = 0, byteSkip = 0;
     if (const std::string* v = field(h, {"line skip", "lineskip"}))
-        if (!parseInt(*v, lineSkip) || lineSkip < 0) malformed(path, "'line skip' must be a non-negative integer");
+        if (!parseInt(*v, lineSkip) || lineSkip < 0)
+            malformed(path, "'line skip' must be a non-negative integer");
     if (const std::string* v = field(h, {"byte skip", "byteskip"}))
         if (!parseInt(*v, byteSkip) || byteSkip < -1) malformed(path, "'byte skip' must be an integer >= -1");
     if (byteSkip == -1 && gzip) malformed(path, "'byte skip: -1' is only allowed with raw encoding");
@@ -200,7 +205,8 @@ Volume loadNrrd(const fs::path& path, const VolumeLoadOptions& options) {
     data = data.subspan(h.dataOffset);
     if (const std::string* df = field(h, {"data file", "datafile"})) {
         if (df->empty() || lower(*df).starts_with("list") || splitWords(*df).size() != 1)
-            throw Error(path, "unsupported 'data file: " + *df + "' (only a single detached file is supported)");
+            throw Error(path,
+                        "unsupported 'data file: " + *df + "' (only a single detached file is supported)");
         fs::path p(*df);
         dataPath = p.is_absolute() ? p : path.parent_path() / p;
         detached = readFileBytes(dataPath, "data file named by " + path.filename().string());
@@ -209,14 +215,17 @@ Volume loadNrrd(const fs::path& path, const VolumeLoadOptions& options) {
     for (long long l = 0; l < lineSkip; ++l) {
         const char* b = reinterpret_cast<const char*>(data.data());
         const void* nl = std::memchr(b, '\n', data.size());
-        if (!nl) throw Error(dataPath, "'line skip: " + std::to_string(lineSkip) + "' skips past the end of the data");
+        if (!nl)
+            throw Error(dataPath,
+                        "'line skip: " + std::to_string(lineSkip) + "' skips past the end of the data");
         data = data.subspan(size_t(static_cast<const char*>(nl) - b) + 1);
     }
 
     const size_t need = size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]) * voxelSize(type);
     std::vector<std::byte> inflated;
     if (gzip) {
-        if (size_t(byteSkip) > data.size()) throw Error(dataPath, "'byte skip' skips past the end of the data");
+        if (size_t(byteSkip) > data.size())
+            throw Error(dataPath, "'byte skip' skips past the end of the data");
         data = data.subspan(size_t(byteSkip));
         inflated = inflateExactly(data, need, 16 + MAX_WBITS, dataPath, "gzip");
         data = std::span<const std::byte>(inflated);
@@ -227,12 +236,13 @@ Volume loadNrrd(const fs::path& path, const VolumeLoadOptions& options) {
                                       expectedBytesText(dims, type) + " needed");
         data = data.subspan(data.size() - need);
     } else {
-        if (size_t(byteSkip) > data.size()) throw Error(dataPath, "'byte skip' skips past the end of the data");
+        if (size_t(byteSkip) > data.size())
+            throw Error(dataPath, "'byte skip' skips past the end of the data");
         data = data.subspan(size_t(byteSkip));
     }
     if (data.size() != need)
-        throw Error(dataPath, "data size " + std::to_string(data.size()) + " bytes does not match the header: " +
-                                  expectedBytesText(dims, type));
+        throw Error(dataPath, "data size " + std::to_string(data.size()) +
+                                  " bytes does not match the header: " + expectedBytesText(dims, type));
     std::vector<float> values = decodeValues(data, type, bigEndian, dims, dataPath);
     fileBytes = {};
     detached = {};

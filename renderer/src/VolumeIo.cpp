@@ -3,9 +3,6 @@
 #include "VolumeIoDetail.h"
 #include "eigenpack/Error.h"
 
-#include <nlohmann/json.hpp>
-#include <zlib.h>
-
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -14,6 +11,8 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
+#include <zlib.h>
 
 namespace eigenpack {
 namespace fs = std::filesystem;
@@ -22,10 +21,13 @@ namespace volumeio {
 
 size_t voxelSize(VoxelType type) {
     switch (type) {
-    case VoxelType::UInt8: return 1;
+    case VoxelType::UInt8:
+        return 1;
     case VoxelType::UInt16:
-    case VoxelType::Int16: return 2;
-    case VoxelType::Float32: return 4;
+    case VoxelType::Int16:
+        return 2;
+    case VoxelType::Float32:
+        return 4;
     }
     return 0;
 }
@@ -54,12 +56,13 @@ std::array<int, 3> checkDims(const std::array<long long, 3>& dims, const fs::pat
         if (d <= 0) throw Error(file, "dims must be positive, got " + text);
     for (long long d : dims)
         if (d > kMaxVolumeDim)
-            throw Error(file, "dims " + text + " are absurd: each dim must be <= " + std::to_string(kMaxVolumeDim));
+            throw Error(file,
+                        "dims " + text + " are absurd: each dim must be <= " + std::to_string(kMaxVolumeDim));
     // Each factor <= 2^16, so the product fits in 64 bits.
     long long voxels = dims[0] * dims[1] * dims[2];
     if (voxels > kMaxVolumeVoxels)
-        throw Error(file, "dims " + text + " are absurd: " + std::to_string(voxels) + " voxels exceed the limit of " +
-                              std::to_string(kMaxVolumeVoxels));
+        throw Error(file, "dims " + text + " are absurd: " + std::to_string(voxels) +
+                              " voxels exceed the limit of " + std::to_string(kMaxVolumeVoxels));
     return {int(dims[0]), int(dims[1]), int(dims[2])};
 }
 
@@ -67,8 +70,8 @@ void checkWindow(const VolumeLoadOptions& options, const fs::path& file) {
     if (!options.window) return;
     const ValueWindow& w = *options.window;
     if (!std::isfinite(w.low) || !std::isfinite(w.high) || !(w.high > w.low))
-        throw Error(file, "value window must have finite high > low, got low " + std::to_string(w.low) + ", high " +
-                              std::to_string(w.high));
+        throw Error(file, "value window must have finite high > low, got low " + std::to_string(w.low) +
+                              ", high " + std::to_string(w.high));
 }
 
 std::vector<std::byte> inflateExactly(std::span<const std::byte> compressed, size_t expected, int windowBits,
@@ -132,8 +135,7 @@ std::vector<std::byte> inflateExactly(std::span<const std::byte> compressed, siz
 
 namespace {
 
-template <class T, class Bits>
-void decodeTyped(const std::byte* src, size_t n, bool swap, float* dst) {
+template <class T, class Bits> void decodeTyped(const std::byte* src, size_t n, bool swap, float* dst) {
     static_assert(sizeof(T) == sizeof(Bits));
     for (size_t i = 0; i < n; ++i) {
         Bits bits;
@@ -168,8 +170,8 @@ void checkFinite(std::span<const float> values, const std::array<int, 3>& dims, 
         }
     }
     if (bad > 0)
-        makeError(std::to_string(bad) + " NaN/Inf value" + (bad == 1 ? "" : "s") + " in float data (first at voxel " +
-                  voxelText(first, dims) + ")");
+        makeError(std::to_string(bad) + " NaN/Inf value" + (bad == 1 ? "" : "s") +
+                  " in float data (first at voxel " + voxelText(first, dims) + ")");
 }
 
 } // namespace
@@ -183,9 +185,15 @@ std::vector<float> decodeValues(std::span<const std::byte> bytes, VoxelType type
     bool swap = bigEndian != (std::endian::native == std::endian::big);
     std::vector<float> values(n);
     switch (type) {
-    case VoxelType::UInt8: decodeTyped<uint8_t, uint8_t>(bytes.data(), n, false, values.data()); break;
-    case VoxelType::UInt16: decodeTyped<uint16_t, uint16_t>(bytes.data(), n, swap, values.data()); break;
-    case VoxelType::Int16: decodeTyped<int16_t, uint16_t>(bytes.data(), n, swap, values.data()); break;
+    case VoxelType::UInt8:
+        decodeTyped<uint8_t, uint8_t>(bytes.data(), n, false, values.data());
+        break;
+    case VoxelType::UInt16:
+        decodeTyped<uint16_t, uint16_t>(bytes.data(), n, swap, values.data());
+        break;
+    case VoxelType::Int16:
+        decodeTyped<int16_t, uint16_t>(bytes.data(), n, swap, values.data());
+        break;
     case VoxelType::Float32:
         decodeTyped<float, uint32_t>(bytes.data(), n, swap, values.data());
         checkFinite(values, dims, [&](const std::string& msg) { throw Error(file, msg); });
@@ -207,8 +215,9 @@ std::string expectedBytesText(const std::array<int, 3>& dims, VoxelType type) {
     return s;
 }
 
-Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dims, std::array<float, 3> spacing,
-                             VoxelType sourceType, const VolumeLoadOptions& options, std::string name) {
+Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dims,
+                             std::array<float, 3> spacing, VoxelType sourceType,
+                             const VolumeLoadOptions& options, std::string name) {
     auto fail = [&](const std::string& msg) { throw Error("volume '" + name + "': " + msg); };
     for (int d : dims)
         if (d <= 0) fail("dims must be positive, got " + dimsText(dims));
@@ -227,8 +236,8 @@ Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dim
     if (options.window) {
         window = *options.window;
         if (!std::isfinite(window.low) || !std::isfinite(window.high) || !(window.high > window.low))
-            fail("value window must have finite high > low, got low " + std::to_string(window.low) + ", high " +
-                 std::to_string(window.high));
+            fail("value window must have finite high > low, got low " + std::to_string(window.low) +
+                 ", high " + std::to_string(window.high));
     } else {
         window = {double(lo), hi > lo ? double(hi) : double(lo) + 1.0};
     }
@@ -254,8 +263,10 @@ Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dim
 
 std::string_view trim(std::string_view s) {
     size_t b = 0, e = s.size();
-    while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r' || s[b] == '\n')) ++b;
-    while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r' || s[e - 1] == '\n')) --e;
+    while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r' || s[b] == '\n'))
+        ++b;
+    while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r' || s[e - 1] == '\n'))
+        --e;
     return s.substr(b, e - b);
 }
 
@@ -270,9 +281,11 @@ std::vector<std::string_view> splitWords(std::string_view s) {
     std::vector<std::string_view> words;
     size_t i = 0;
     while (i < s.size()) {
-        while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r')) ++i;
+        while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r'))
+            ++i;
         size_t b = i;
-        while (i < s.size() && s[i] != ' ' && s[i] != '\t' && s[i] != '\r') ++i;
+        while (i < s.size() && s[i] != ' ' && s[i] != '\t' && s[i] != '\r')
+            ++i;
         if (i > b) words.push_back(s.substr(b, i - b));
     }
     return words;
@@ -302,8 +315,8 @@ using namespace volumeio;
 
 Volume volumeFromValues(std::span<const float> values, std::array<int, 3> dims, std::array<float, 3> spacing,
                         VoxelType sourceType, const VolumeLoadOptions& options, std::string name) {
-    return volumeFromOwnedValues(std::vector<float>(values.begin(), values.end()), dims, spacing, sourceType, options,
-                                 std::move(name));
+    return volumeFromOwnedValues(std::vector<float>(values.begin(), values.end()), dims, spacing, sourceType,
+                                 options, std::move(name));
 }
 
 Volume loadVolume(const fs::path& path, const VolumeLoadOptions& options) {
@@ -329,7 +342,8 @@ VoxelType parseJsonType(const std::string& t, const fs::path& file) {
 
 const json& requireKey(const json& doc, const char* key, const fs::path& file) {
     auto it = doc.find(key);
-    if (it == doc.end()) throw Error(file, std::string("malformed JSON sidecar: missing key \"") + key + "\"");
+    if (it == doc.end())
+        throw Error(file, std::string("malformed JSON sidecar: missing key \"") + key + "\"");
     return *it;
 }
 
@@ -379,7 +393,8 @@ Volume loadRawJson(const fs::path& jsonPath, const VolumeLoadOptions& options) {
 
     std::array<float, 3> spacing{1, 1, 1};
     if (auto it = doc.find("spacing"); it != doc.end()) {
-        if (!it->is_array() || it->size() != 3) wrongType("spacing", "an array of 3 positive numbers", jsonPath);
+        if (!it->is_array() || it->size() != 3)
+            wrongType("spacing", "an array of 3 positive numbers", jsonPath);
         for (int i = 0; i < 3; ++i) {
             const json& s = (*it)[size_t(i)];
             if (!s.is_number() || !(s.get<double>() > 0) || !std::isfinite(s.get<double>()))
@@ -389,10 +404,12 @@ Volume loadRawJson(const fs::path& jsonPath, const VolumeLoadOptions& options) {
     }
 
     const json& jr = requireKey(doc, "raw_file", jsonPath);
-    if (!jr.is_string() || jr.get<std::string>().empty()) wrongType("raw_file", "a non-empty string", jsonPath);
+    if (!jr.is_string() || jr.get<std::string>().empty())
+        wrongType("raw_file", "a non-empty string", jsonPath);
     fs::path rawPath = jsonPath.parent_path() / fs::path(jr.get<std::string>());
 
-    std::vector<std::byte> bytes = readFileBytes(rawPath, "raw file named by " + jsonPath.filename().string());
+    std::vector<std::byte> bytes =
+        readFileBytes(rawPath, "raw file named by " + jsonPath.filename().string());
     size_t need = size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]) * voxelSize(type);
     if (bytes.size() != need)
         throw Error(rawPath, "file size " + std::to_string(bytes.size()) + " bytes does not match " +

@@ -43,8 +43,9 @@ std::string dimsText(const std::array<int, 3>& dims);
 std::string expectedBytesText(const std::array<int, 3>& dims, VoxelType type);
 
 // volumeFromValues without the copy: normalises `values` in place and moves it into the Volume.
-Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dims, std::array<float, 3> spacing,
-                             VoxelType sourceType, const VolumeLoadOptions& options, std::string name);
+Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dims,
+                             std::array<float, 3> spacing, VoxelType sourceType,
+                             const VolumeLoadOptions& options, std::string name);
 
 // Text helpers for the header parsers.
 std::string_view trim(std::string_view s);

@@ -1,21 +1,19 @@
-#include "eigenpack/VolumeIo.h"
-
 #include "TestSupport.h"
 #include "eigenpack/AtomicFile.h"
 #include "eigenpack/Error.h"
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-#include <zlib.h>
+#include "eigenpack/VolumeIo.h"
 
 #include <bit>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <string>
 #include <vector>
+#include <zlib.h>
 
 using namespace eigenpack;
 namespace fs = std::filesystem;
@@ -30,7 +28,8 @@ Bytes encode(const std::vector<float>& values, VoxelType type, bool bigEndian) {
     auto put = [&](const void* p, size_t n) {
         const auto* b = static_cast<const std::byte*>(p);
         bool swap = bigEndian != (std::endian::native == std::endian::big);
-        for (size_t i = 0; i < n; ++i) out.push_back(b[swap ? n - 1 - i : i]);
+        for (size_t i = 0; i < n; ++i)
+            out.push_back(b[swap ? n - 1 - i : i]);
     };
     for (float v : values) {
         switch (type) {
@@ -49,25 +48,36 @@ Bytes encode(const std::vector<float>& values, VoxelType type, bool bigEndian) {
             put(&x, 2);
             break;
         }
-        case VoxelType::Float32: put(&v, 4); break;
+        case VoxelType::Float32:
+            put(&v, 4);
+            break;
         }
     }
     return out;
 }
 
-void writeBytes(const fs::path& p, const Bytes& b) { writeFileAtomic(p, std::span<const std::byte>(b)); }
-void writeText(const fs::path& p, const std::string& s) { writeFileAtomic(p, std::string_view(s)); }
+void writeBytes(const fs::path& p, const Bytes& b) {
+    writeFileAtomic(p, std::span<const std::byte>(b));
+}
+void writeText(const fs::path& p, const std::string& s) {
+    writeFileAtomic(p, std::string_view(s));
+}
 
-fs::path writeRawJson(const fs::path& dir, const std::string& name, const nlohmann::json& header, const Bytes& raw) {
+fs::path writeRawJson(const fs::path& dir, const std::string& name, const nlohmann::json& header,
+                      const Bytes& raw) {
     fs::path json = dir / (name + ".json");
     writeText(json, header.dump(1));
     writeBytes(dir / (name + ".raw"), raw);
     return json;
 }
 
-nlohmann::json sidecar(const std::string& name, std::array<int, 3> dims, const char* type, const char* endian = "little",
-                       std::array<float, 3> spacing = {1, 1, 1}) {
-    return {{"dims", dims}, {"type", type}, {"endian", endian}, {"spacing", spacing}, {"raw_file", name + ".raw"}};
+nlohmann::json sidecar(const std::string& name, std::array<int, 3> dims, const char* type,
+                       const char* endian = "little", std::array<float, 3> spacing = {1, 1, 1}) {
+    return {{"dims", dims},
+            {"type", type},
+            {"endian", endian},
+            {"spacing", spacing},
+            {"raw_file", name + ".raw"}};
 }
 
 // Runs f, expects an eigenpack::Error whose message contains every one of `parts`.
@@ -77,16 +87,17 @@ void expectError(const std::function<void()>& f, const std::vector<std::string>&
         ADD_FAILURE() << "no eigenpack::Error thrown; expected one mentioning '" << parts.front() << "'";
     } catch (const Error& e) {
         std::string what = e.what();
-        for (const auto& p : parts) EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' not in: " << what;
+        for (const auto& p : parts)
+            EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' not in: " << what;
     }
 }
 
 std::vector<float> ramp(size_t n, float scale, float offset) {
     std::vector<float> v(n);
-    for (size_t i = 0; i < n; ++i) v[i] = std::round(float((i * 37) % 101) * scale + offset);
+    for (size_t i = 0; i < n; ++i)
+        v[i] = std::round(float((i * 37) % 101) * scale + offset);
     return v;
 }
-
 
 // zlib (windowBits 15) or gzip (windowBits 31) stream of `raw`.
 Bytes deflateBytes(const Bytes& raw, int windowBits) {
@@ -105,27 +116,36 @@ Bytes deflateBytes(const Bytes& raw, int windowBits) {
 
 Bytes concat(const std::string& header, const Bytes& data) {
     Bytes out;
-    for (char c : header) out.push_back(std::byte(c));
+    for (char c : header)
+        out.push_back(std::byte(c));
     out.insert(out.end(), data.begin(), data.end());
     return out;
 }
 
 const char* nrrdType(VoxelType t) {
     switch (t) {
-    case VoxelType::UInt8: return "uchar";
-    case VoxelType::UInt16: return "ushort";
-    case VoxelType::Int16: return "short";
-    case VoxelType::Float32: return "float";
+    case VoxelType::UInt8:
+        return "uchar";
+    case VoxelType::UInt16:
+        return "ushort";
+    case VoxelType::Int16:
+        return "short";
+    case VoxelType::Float32:
+        return "float";
     }
     return "?";
 }
 
 const char* metType(VoxelType t) {
     switch (t) {
-    case VoxelType::UInt8: return "MET_UCHAR";
-    case VoxelType::UInt16: return "MET_USHORT";
-    case VoxelType::Int16: return "MET_SHORT";
-    case VoxelType::Float32: return "MET_FLOAT";
+    case VoxelType::UInt8:
+        return "MET_UCHAR";
+    case VoxelType::UInt16:
+        return "MET_USHORT";
+    case VoxelType::Int16:
+        return "MET_SHORT";
+    case VoxelType::Float32:
+        return "MET_FLOAT";
     }
     return "?";
 }
@@ -136,25 +156,30 @@ std::string dimsWords(std::array<int, 3> d) {
 
 std::string spacingWords(std::array<float, 3> s) {
     std::string r;
-    for (float v : s) r += std::to_string(v) + " ";
+    for (float v : s)
+        r += std::to_string(v) + " ";
     return r;
 }
 
 std::string nrrdHeader(VoxelType type, std::array<int, 3> dims, bool big, const char* encoding,
                        const std::string& extra) {
-    return "NRRD0004\n# a comment\ntype: " + std::string(nrrdType(type)) + "\ndimension: 3\nsizes: " + dimsWords(dims) +
-           "\nendian: " + (big ? "big" : "little") + "\nencoding: " + encoding + "\nkey:=value pair\n" + extra;
+    return "NRRD0004\n# a comment\ntype: " + std::string(nrrdType(type)) +
+           "\ndimension: 3\nsizes: " + dimsWords(dims) + "\nendian: " + (big ? "big" : "little") +
+           "\nencoding: " + encoding + "\nkey:=value pair\n" + extra;
 }
 
 std::string metaHeader(VoxelType type, std::array<int, 3> dims, std::array<float, 3> spacing, bool big,
                        bool compressed, const std::string& dataFile) {
-    return "ObjectType = Image\nNDims = 3\nDimSize = " + dimsWords(dims) + "\nElementSpacing = " + spacingWords(spacing) +
+    return "ObjectType = Image\nNDims = 3\nDimSize = " + dimsWords(dims) +
+           "\nElementSpacing = " + spacingWords(spacing) +
            "\nBinaryData = True\nBinaryDataByteOrderMSB = " + (big ? "True" : "False") +
            "\nCompressedData = " + (compressed ? "True" : "False") + "\nElementType = " + metType(type) +
            "\nElementDataFile = " + dataFile + "\n";
 }
 
-uint64_t histogramSum(const Volume& v) { return std::accumulate(v.histogram.begin(), v.histogram.end(), uint64_t(0)); }
+uint64_t histogramSum(const Volume& v) {
+    return std::accumulate(v.histogram.begin(), v.histogram.end(), uint64_t(0));
+}
 
 } // namespace
 
@@ -173,11 +198,13 @@ TEST(VolumeFromValues, NormalisesThroughFullRangeByDefault) {
     EXPECT_DOUBLE_EQ(v.window.low, 0);
     EXPECT_DOUBLE_EQ(v.window.high, 255);
     ASSERT_EQ(v.data.size(), 256u);
-    for (size_t i = 0; i < 256; ++i) EXPECT_FLOAT_EQ(v.data[i], float(i) / 255.0f);
+    for (size_t i = 0; i < 256; ++i)
+        EXPECT_FLOAT_EQ(v.data[i], float(i) / 255.0f);
     // 256 distinct values over 256 bins of [0, 255]: all but the top bin get one, 255 joins 254's bin.
     ASSERT_EQ(v.histogram.size(), 256u);
     EXPECT_EQ(histogramSum(v), 256u);
-    for (size_t b = 0; b < 254; ++b) EXPECT_EQ(v.histogram[b], 1u) << b;
+    for (size_t b = 0; b < 254; ++b)
+        EXPECT_EQ(v.histogram[b], 1u) << b;
     EXPECT_EQ(v.histogram[254] + v.histogram[255], 2u);
 }
 
@@ -187,7 +214,8 @@ TEST(VolumeFromValues, ExplicitWindowClampsAndHistogramCountsEveryVoxel) {
     opt.window = ValueWindow{0, 100};
     Volume v = volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::Int16, opt, "w");
     std::vector<float> expect{0, 0, 0.5f, 1, 1, 1, 0.75f, 0.25f};
-    for (size_t i = 0; i < values.size(); ++i) EXPECT_FLOAT_EQ(v.data[i], expect[i]) << i;
+    for (size_t i = 0; i < values.size(); ++i)
+        EXPECT_FLOAT_EQ(v.data[i], expect[i]) << i;
     EXPECT_DOUBLE_EQ(v.sourceRange[0], -100);
     EXPECT_DOUBLE_EQ(v.sourceRange[1], 1000);
     EXPECT_EQ(histogramSum(v), 8u);
@@ -203,24 +231,37 @@ TEST(VolumeFromValues, ConstantVolumeMapsToZero) {
     Volume v = volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::Float32, {}, "c");
     EXPECT_DOUBLE_EQ(v.window.low, 7);
     EXPECT_GT(v.window.high, v.window.low);
-    for (float x : v.data) EXPECT_EQ(x, 0.0f);
+    for (float x : v.data)
+        EXPECT_EQ(x, 0.0f);
     EXPECT_EQ(v.histogram[0], 8u);
 }
 
 TEST(VolumeFromValues, RejectsBadInput) {
     std::vector<float> values(8, 1.0f);
-    expectError([&] { volumeFromValues(values, {2, 2, 3}, {1, 1, 1}, VoxelType::UInt8, {}, "n"); },
-                {"'n'", "8 values", "2x2x3"});
-    expectError([&] { volumeFromValues(values, {2, 0, 4}, {1, 1, 1}, VoxelType::UInt8, {}, "n"); },
-                {"dims must be positive"});
+    expectError(
+        [&] {
+            volumeFromValues(values, {2, 2, 3}, {1, 1, 1}, VoxelType::UInt8, {}, "n");
+        },
+        {"'n'", "8 values", "2x2x3"});
+    expectError(
+        [&] {
+            volumeFromValues(values, {2, 0, 4}, {1, 1, 1}, VoxelType::UInt8, {}, "n");
+        },
+        {"dims must be positive"});
     VolumeLoadOptions opt;
     opt.window = ValueWindow{5, 5};
-    expectError([&] { volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::UInt8, opt, "n"); },
-                {"high > low"});
+    expectError(
+        [&] {
+            volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::UInt8, opt, "n");
+        },
+        {"high > low"});
     values[3] = std::nanf("");
     values[5] = INFINITY;
-    expectError([&] { volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::Float32, {}, "n"); },
-                {"2 NaN/Inf values", "voxel 3 = (1,1,0)"});
+    expectError(
+        [&] {
+            volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::Float32, {}, "n");
+        },
+        {"2 NaN/Inf values", "voxel 3 = (1,1,0)"});
 }
 
 // ---- raw + JSON ------------------------------------------------------------------------------
@@ -240,8 +281,9 @@ TEST(RawJson, LoadsEveryTypeInBothByteOrders) {
     for (const auto& c : cases) {
         for (bool big : {false, true}) {
             std::string name = std::string(c.name) + (big ? "_be" : "_le");
-            fs::path json = writeRawJson(dir, name, sidecar(name, dims, c.name, big ? "big" : "little", {0.5f, 1, 2}),
-                                         encode(c.values, c.type, big));
+            fs::path json =
+                writeRawJson(dir, name, sidecar(name, dims, c.name, big ? "big" : "little", {0.5f, 1, 2}),
+                             encode(c.values, c.type, big));
             Volume v = loadRawJson(json);
             Volume expect = volumeFromValues(c.values, dims, {0.5f, 1, 2}, c.type, {}, name);
             EXPECT_EQ(v.dims, dims);
@@ -272,7 +314,8 @@ TEST(RawJson, EndianAndSpacingDefaultAndLoadVolumeDispatches) {
 TEST(RawJson, AppliesAnExplicitWindow) {
     fs::path dir = test::tempDir();
     std::vector<float> values = ramp(8, 2.5f, 0.0f); // 0..250
-    fs::path json = writeRawJson(dir, "w", sidecar("w", {2, 2, 2}, "uint8"), encode(values, VoxelType::UInt8, false));
+    fs::path json =
+        writeRawJson(dir, "w", sidecar("w", {2, 2, 2}, "uint8"), encode(values, VoxelType::UInt8, false));
     VolumeLoadOptions opt;
     opt.window = ValueWindow{100, 200};
     Volume v = loadRawJson(json, opt);
@@ -287,13 +330,15 @@ TEST(RawJsonErrors, MissingJsonAndMissingRawFile) {
     fs::path dir = test::tempDir();
     expectError([&] { loadRawJson(dir / "nope.json"); }, {(dir / "nope.json").string(), "does not exist"});
     writeText(dir / "a.json", sidecar("gone", {2, 2, 2}, "uint8").dump());
-    expectError([&] { loadRawJson(dir / "a.json"); }, {(dir / "gone.raw").string(), "does not exist", "a.json"});
+    expectError([&] { loadRawJson(dir / "a.json"); },
+                {(dir / "gone.raw").string(), "does not exist", "a.json"});
 }
 
 TEST(RawJsonErrors, SizeMismatchSaysBothNumbers) {
     fs::path dir = test::tempDir();
     fs::path json = writeRawJson(dir, "s", sidecar("s", {4, 4, 4}, "uint16"), Bytes(100));
-    expectError([&] { loadRawJson(json); }, {(dir / "s.raw").string(), "100 bytes", "128 bytes", "4x4x4 uint16"});
+    expectError([&] { loadRawJson(json); },
+                {(dir / "s.raw").string(), "100 bytes", "128 bytes", "4x4x4 uint16"});
 }
 
 TEST(RawJsonErrors, UnknownType) {
@@ -307,8 +352,10 @@ TEST(RawJsonErrors, NanAndInfInFloatData) {
     std::vector<float> values(27, 1.0f);
     values[13] = std::nanf("");
     values[20] = -INFINITY;
-    fs::path json = writeRawJson(dir, "f", sidecar("f", {3, 3, 3}, "float32"), encode(values, VoxelType::Float32, false));
-    expectError([&] { loadRawJson(json); }, {(dir / "f.raw").string(), "2 NaN/Inf values", "voxel 13 = (1,1,1)"});
+    fs::path json =
+        writeRawJson(dir, "f", sidecar("f", {3, 3, 3}, "float32"), encode(values, VoxelType::Float32, false));
+    expectError([&] { loadRawJson(json); },
+                {(dir / "f.raw").string(), "2 NaN/Inf values", "voxel 13 = (1,1,1)"});
 }
 
 TEST(RawJsonErrors, ZeroNegativeAndAbsurdDims) {
@@ -437,19 +484,20 @@ TEST(VolumeFormats, EveryFormatLoadsToIdenticalData) {
                                      ",0) (0,0," + std::to_string(spacing[2]) + ")\n";
 
             std::vector<fs::path> files;
-            files.push_back(writeRawJson(dir, "v_json", sidecar("v_json", dims, toString(c.type), big ? "big" : "little",
-                                                                spacing),
-                                         raw));
+            files.push_back(writeRawJson(
+                dir, "v_json", sidecar("v_json", dims, toString(c.type), big ? "big" : "little", spacing),
+                raw));
             files.push_back(dir / "v_raw.nrrd");
             writeBytes(files.back(), concat(nrrdHeader(c.type, dims, big, "raw", spacings) + "\n", raw));
             files.push_back(dir / "v_gzip.nrrd");
             writeBytes(files.back(), concat(nrrdHeader(c.type, dims, big, "gzip", directions) + "\n", gz));
             files.push_back(dir / "v_detached.nhdr");
-            writeText(files.back(), nrrdHeader(c.type, dims, big, "raw", spacings + "data file: v_detached.raw\n"));
+            writeText(files.back(),
+                      nrrdHeader(c.type, dims, big, "raw", spacings + "data file: v_detached.raw\n"));
             writeBytes(dir / "v_detached.raw", raw);
             files.push_back(dir / "v_detached_gz.nhdr");
-            writeText(files.back(),
-                      nrrdHeader(c.type, dims, big, "gz", directions + "data file: ./v_detached_gz.raw.gz\n"));
+            writeText(files.back(), nrrdHeader(c.type, dims, big, "gz",
+                                               directions + "data file: ./v_detached_gz.raw.gz\n"));
             writeBytes(dir / "v_detached_gz.raw.gz", gz);
             files.push_back(dir / "v_mhd.mhd");
             writeText(files.back(), metaHeader(c.type, dims, spacing, big, false, "v_mhd.raw"));
@@ -469,7 +517,8 @@ TEST(VolumeFormats, EveryFormatLoadsToIdenticalData) {
                 EXPECT_EQ(v.name, f.stem().string());
                 EXPECT_EQ(v.dims, dims);
                 EXPECT_EQ(v.sourceType, c.type);
-                for (int i = 0; i < 3; ++i) EXPECT_NEAR(v.spacing[size_t(i)], spacing[size_t(i)], 1e-6f);
+                for (int i = 0; i < 3; ++i)
+                    EXPECT_NEAR(v.spacing[size_t(i)], spacing[size_t(i)], 1e-6f);
                 EXPECT_EQ(v.sourceRange, expect.sourceRange);
                 EXPECT_EQ(v.data, expect.data);
                 EXPECT_EQ(v.histogram, expect.histogram);
@@ -486,7 +535,8 @@ TEST(Nrrd, TypeAliasesSkipsAndDefaults) {
     Volume expect = volumeFromValues(values, dims, {1, 1, 1}, VoxelType::UInt16, {}, "x");
     for (const char* alias : {"unsigned short", "unsigned short int", "uint16", "uint16_t"}) {
         // No endian (little assumed), no spacing (1 assumed), CRLF line ends.
-        std::string h = std::string("NRRD0005\r\ntype: ") + alias + "\r\ndimension: 3\r\nsizes: 3 2 2\r\nencoding: raw\r\n\r\n";
+        std::string h = std::string("NRRD0005\r\ntype: ") + alias +
+                        "\r\ndimension: 3\r\nsizes: 3 2 2\r\nencoding: raw\r\n\r\n";
         writeBytes(dir / "a.nrrd", concat(h, raw));
         Volume v = loadNrrd(dir / "a.nrrd");
         EXPECT_EQ(v.data, expect.data) << alias;
@@ -495,12 +545,14 @@ TEST(Nrrd, TypeAliasesSkipsAndDefaults) {
     // byte skip / line skip in a detached file, and byte skip -1 (data at the end).
     Bytes padded = concat("junk line\nmore\nXYZW", raw);
     writeBytes(dir / "p.raw", padded);
-    writeText(dir / "p.nhdr", nrrdHeader(VoxelType::UInt16, dims, false, "raw",
-                                         "line skip: 2\nbyte skip: 4\nspacings: nan 2 3\ndata file: p.raw\n"));
+    writeText(dir / "p.nhdr",
+              nrrdHeader(VoxelType::UInt16, dims, false, "raw",
+                         "line skip: 2\nbyte skip: 4\nspacings: nan 2 3\ndata file: p.raw\n"));
     Volume p = loadNrrd(dir / "p.nhdr");
     EXPECT_EQ(p.data, expect.data);
     EXPECT_EQ(p.spacing, (std::array<float, 3>{1, 2, 3}));
-    writeText(dir / "q.nhdr", nrrdHeader(VoxelType::UInt16, dims, false, "raw", "byte skip: -1\ndata file: p.raw\n"));
+    writeText(dir / "q.nhdr",
+              nrrdHeader(VoxelType::UInt16, dims, false, "raw", "byte skip: -1\ndata file: p.raw\n"));
     EXPECT_EQ(loadNrrd(dir / "q.nhdr").data, expect.data);
 }
 
@@ -649,10 +701,12 @@ TEST(MetaImageErrors, MalformedHeaders) {
         {replace("DimSize = 2 2 2", "DimSize = 2 2 70000"), "each dim must be <= 65536"},
         {replace("MET_UCHAR", "MET_INT"), "unsupported MetaImage ElementType 'MET_INT'"},
         {replace("ObjectType = Image", "ObjectType = Mesh"), "ObjectType 'Mesh' is not supported"},
-        {replace("BinaryDataByteOrderMSB = False", "BinaryDataByteOrderMSB = maybe"), "must be True or False"},
+        {replace("BinaryDataByteOrderMSB = False", "BinaryDataByteOrderMSB = maybe"),
+         "must be True or False"},
         {replace("BinaryData = True", "BinaryData = False"), "ASCII MetaImage data"},
         {replace("ElementSpacing = ", "ElementSpacing = 1 "), "ElementSpacing must give 3 positive numbers"},
-        {replace("NDims = 3\n", "NDims = 3\nthis has no equals\n"), "line 3 'this has no equals' is not 'Tag = Value'"},
+        {replace("NDims = 3\n", "NDims = 3\nthis has no equals\n"),
+         "line 3 'this has no equals' is not 'Tag = Value'"},
         {replace("NDims = 3\n", "NDims = 3\nElementNumberOfChannels = 3\n"), "ElementNumberOfChannels 3"},
         {replace("LOCAL", "LIST"), "unsupported ElementDataFile 'LIST'"},
         {"just some words\n", "is not 'Tag = Value'"},
@@ -672,7 +726,8 @@ TEST(MetaImageErrors, DataProblems) {
     fs::path m = dir / "d.mhd";
     writeText(m, metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, false, "gone.raw"));
     expectError([&] { loadMetaImage(m); }, {(dir / "gone.raw").string(), "does not exist", "d.mhd"});
-    writeBytes(f, concat(metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, true, "LOCAL"), Bytes(40, std::byte(7))));
+    writeBytes(f, concat(metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, true, "LOCAL"),
+                         Bytes(40, std::byte(7))));
     expectError([&] { loadMetaImage(f); }, {f.string(), "bad zlib stream"});
     std::vector<float> values(16, 1.0f);
     values[4] = INFINITY;
