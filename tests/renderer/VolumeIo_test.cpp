@@ -248,6 +248,11 @@ TEST(VolumeFromValues, RejectsBadInput) {
             volumeFromValues(values, {2, 0, 4}, {1, 1, 1}, VoxelType::UInt8, {}, "n");
         },
         {"dims must be positive"});
+    expectError(
+        [&] {
+            volumeFromValues(values, {2, 2, 2}, {1, 0, 1}, VoxelType::UInt8, {}, "n");
+        },
+        {"spacing must be positive"});
     VolumeLoadOptions opt;
     opt.window = ValueWindow{5, 5};
     expectError(
