@@ -1,0 +1,27 @@
+// The pack writer: PackModel -> pack format v1 bytes (docs/pack-format.md). Used by the bake and
+// tools only; the runtime side is PackReader.
+#pragma once
+
+#include "eigenpack/PackModel.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace eigenpack {
+
+// Serialises a model. Deterministic: the same model gives the same bytes (all padding and reserved
+// fields are zero). MEAN and BASE are stored as model.storage (float16 rounds to nearest even);
+// scores are always float32, eigenvalues/energies float64. Validates the model first
+// (validatePackModel) and throws Error("pack model: ...") naming the inconsistency.
+std::vector<std::byte> serializePack(const PackModel& model);
+
+// serializePack, written atomically (writeFileAtomic). Errors name the path.
+void writePack(const std::filesystem::path& path, const PackModel& model);
+
+// The exact size in bytes serializePack(model) will produce, without building it (for budgets and
+// estimates). Does not validate the model.
+uint64_t packFileSize(const PackModel& model);
+
+} // namespace eigenpack

@@ -1,0 +1,145 @@
+// Pack writer (format v1, docs/pack-format.md). The layout is fixed: header, section table, then
+// VIEW BLCK MEAN BASE SCOR EIGV, each at the next 64-byte boundary, zero padding in between and at
+// the end. Blocks are stored contiguously in block order, so every record's offsets are running
+// sums (the reader checks this).
+#include "eigenpack/PackWriter.h"
+
+#include "eigenpack/AtomicFile.h"
+#include "eigenpack/Error.h"
+#include "eigenpack/Half.h"
+#include "eigenpack/PackFormat.h"
+#include "eigenpack/PackReader.h"
+
+namespace eigenpack {
+
+namespace {
+
+// Section sizes in bytes, in kPackSections order, and where each starts.
+struct Layout {
+    std::array<uint64_t, kPackSections.size()> size{};
+    std::array<uint64_t, kPackSections.size()> offset{};
+    uint64_t fileSize = 0;
+};
+
+Layout computeLayout(const PackModel& model) {
+    const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
+    uint64_t means = 0, bases = 0, eigenvalues = 0;
+    for (const BlockModel& b : model.blocks) {
+        means += b.mean.size();
+        bases += b.basis.size();
+        eigenvalues += b.eigenvalues.size();
+    }
+    Layout l;
+    l.size = {uint64_t(model.viewAzEl.size()) * 8,
+              uint64_t(model.blocks.size()) * kPackBlockRecordSize,
+              means * elementSize,
+              bases * elementSize,
+              uint64_t(model.scores.size()) * 4,
+              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * 8};
+    uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
+    for (size_t i = 0; i < kPackSections.size(); ++i) {
+        l.offset[i] = packAlignUp(end);
+        end = l.offset[i] + l.size[i];
+    }
+    l.fileSize = packAlignUp(end);
+    return l;
+}
+
+void storeValues(std::byte* p, const std::vector<float>& values, StorageType storage) {
+    if (storage == StorageType::Float16) {
+        for (size_t i = 0; i < values.size(); ++i) storeLe16(p + 2 * i, floatToHalf(values[i]));
+    } else {
+        for (size_t i = 0; i < values.size(); ++i) storeLeF32(p + 4 * i, values[i]);
+    }
+}
+
+} // namespace
+
+uint64_t packFileSize(const PackModel& model) { return computeLayout(model).fileSize; }
+
+std::vector<std::byte> serializePack(const PackModel& model) {
+    validatePackModel(model, "pack model");
+    const Layout l = computeLayout(model);
+    const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
+    std::vector<std::byte> out(size_t(l.fileSize), std::byte{0});
+    std::byte* const base = out.data();
+
+    std::byte* view = base + l.offset[0];
+    for (size_t v = 0; v < model.viewAzEl.size(); ++v) {
+        storeLeF32(view + 8 * v, model.viewAzEl[v][0]);
+        storeLeF32(view + 8 * v + 4, model.viewAzEl[v][1]);
+    }
+
+    std::byte* records = base + l.offset[1];
+    std::byte* means = base + l.offset[2];
+    std::byte* bases = base + l.offset[3];
+    std::byte* eigen = base + l.offset[5];
+    const uint64_t eigenPairs = uint64_t(model.blocks.size()) * kPackEigenPairSize;
+    uint64_t meanCursor = 0, basisCursor = 0, eigenCursor = 0;
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        const BlockModel& m = model.blocks[b];
+        PackBlockRecord r;
+        r.cell = uint32_t(m.cell);
+        r.x = uint32_t(m.x);
+        r.y = uint32_t(m.y);
+        r.width = uint32_t(m.width);
+        r.height = uint32_t(m.height);
+        r.firstChannel = uint8_t(m.firstChannel);
+        r.channelCount = uint8_t(m.channelCount);
+        r.kind = uint8_t(m.kind);
+        r.k = uint32_t(m.k);
+        r.valueCount = uint32_t(m.valueCount());
+        r.meanOffset = meanCursor;
+        r.basisOffset = basisCursor;
+        r.scoreOffset = model.scoreOffset[b];
+        r.eigenOffset = eigenCursor;
+        encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
+
+        storeValues(means + meanCursor * elementSize, m.mean, model.storage);
+        storeValues(bases + basisCursor * elementSize, m.basis, model.storage);
+        storeLeF64(eigen + b * kPackEigenPairSize, m.discardedEnergy);
+        storeLeF64(eigen + b * kPackEigenPairSize + 8, m.totalEnergy);
+        for (size_t i = 0; i < m.eigenvalues.size(); ++i)
+            storeLeF64(eigen + eigenPairs + (eigenCursor + i) * 8, m.eigenvalues[i]);
+        meanCursor += m.mean.size();
+        basisCursor += m.basis.size();
+        eigenCursor += m.eigenvalues.size();
+    }
+
+    std::byte* scores = base + l.offset[4];
+    for (size_t i = 0; i < model.scores.size(); ++i) storeLeF32(scores + 4 * i, model.scores[i]);
+
+    std::byte* table = base + kPackHeaderSize;
+    for (size_t i = 0; i < kPackSections.size(); ++i) {
+        PackSectionEntry e;
+        e.id = kPackSections[i];
+        e.offset = l.offset[i];
+        e.size = l.size[i];
+        e.crc = crc32(std::span<const std::byte>(base + l.offset[i], size_t(l.size[i])));
+        encodePackSectionEntry(table + i * kPackSectionEntrySize, e);
+    }
+
+    PackHeader h;
+    h.fileSize = l.fileSize;
+    h.sectionCount = uint32_t(kPackSections.size());
+    h.imageWidth = uint32_t(model.imageWidth);
+    h.imageHeight = uint32_t(model.imageHeight);
+    h.cellSize = uint32_t(model.cellSize);
+    h.gridColumns = uint32_t(model.gridColumns());
+    h.gridRows = uint32_t(model.gridRows());
+    h.viewCount = uint32_t(model.viewAzEl.size());
+    h.blockCount = uint32_t(model.blocks.size());
+    h.scoresPerView = model.scoresPerView;
+    h.channelMode = uint8_t(model.channelMode);
+    h.storage = uint8_t(model.storage);
+    h.scoreStorage = uint8_t(StorageType::Float32);
+    h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
+    encodePackHeader(base, h);
+    return out;
+}
+
+void writePack(const std::filesystem::path& path, const PackModel& model) {
+    writeFileAtomic(path, serializePack(model));
+}
+
+} // namespace eigenpack
