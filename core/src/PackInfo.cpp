@@ -13,7 +13,9 @@ namespace {
 const char* channelModeName(ChannelMode mode) {
     return mode == ChannelMode::PerChannel ? "per_channel" : "joint_rgba";
 }
-const char* storageName(StorageType storage) { return storage == StorageType::Float16 ? "fp16" : "fp32"; }
+const char* storageName(StorageType storage) {
+    return storage == StorageType::Float16 ? "fp16" : "fp32";
+}
 
 std::string formatDouble(double v) {
     char buffer[64];
@@ -68,7 +70,10 @@ std::string packInfoText(const PackModel& model, std::span<const std::byte> pack
     std::string s;
     s.append("pack format v").append(std::to_string(layout.header.version)).append(", ");
     s.append(std::to_string(packBytes.size())).append(" bytes\n");
-    s.append("image ").append(std::to_string(model.imageWidth)).append("x").append(std::to_string(model.imageHeight));
+    s.append("image ")
+        .append(std::to_string(model.imageWidth))
+        .append("x")
+        .append(std::to_string(model.imageHeight));
     s.append(", cell ").append(std::to_string(model.cellSize)).append(", grid ");
     s.append(std::to_string(model.gridColumns())).append("x").append(std::to_string(model.gridRows()));
     s.append(", channels ").append(channelModeName(model.channelMode));
@@ -113,10 +118,12 @@ std::string packInfoJson(const PackModel& model, std::span<const std::byte> pack
     j["block_count"] = model.blocks.size();
     j["scores_per_view"] = model.scoresPerView;
     nlohmann::ordered_json bytes = nlohmann::ordered_json::object();
-    for (const SectionBytes& b : bytesBySection(packBytes)) bytes[b.id] = b.bytes;
+    for (const SectionBytes& b : bytesBySection(packBytes))
+        bytes[b.id] = b.bytes;
     j["bytes_by_section"] = bytes;
     j["pack_bytes"] = packBytes.size();
-    j["k"] = {{"min", k.minK}, {"mean", k.meanK}, {"median", k.medianK}, {"max", k.maxK}, {"total", k.totalK}};
+    j["k"] = {
+        {"min", k.minK}, {"mean", k.meanK}, {"median", k.medianK}, {"max", k.maxK}, {"total", k.totalK}};
     j["blocks"] = {{"empty", k.emptyBlocks}, {"constant", k.constantBlocks}, {"pca", k.pcaBlocks}};
     j["retained_energy"] = k.retainedEnergy;
     return j.dump();

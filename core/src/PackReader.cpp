@@ -53,14 +53,19 @@ bool rangeInside(uint64_t offset, uint64_t count, uint64_t total) {
 
 const char* kindName(BlockKind kind) {
     switch (kind) {
-    case BlockKind::Empty: return "Empty";
-    case BlockKind::Constant: return "Constant";
-    case BlockKind::Pca: return "Pca";
+    case BlockKind::Empty:
+        return "Empty";
+    case BlockKind::Constant:
+        return "Constant";
+    case BlockKind::Pca:
+        return "Pca";
     }
     return "?";
 }
 
-std::string sectionLabel(uint32_t id) { return cat("section ", packFourCcName(id)); }
+std::string sectionLabel(uint32_t id) {
+    return cat("section ", packFourCcName(id));
+}
 
 bool allZero(std::span<const std::byte> bytes) {
     return std::all_of(bytes.begin(), bytes.end(), [](std::byte b) { return b == std::byte{0}; });
@@ -70,10 +75,12 @@ std::vector<float> decodeFloats(const std::byte* base, uint64_t first, uint64_t 
     std::vector<float> out(static_cast<size_t>(count));
     if (storage == StorageType::Float16) {
         const std::byte* p = base + first * 2;
-        for (size_t i = 0; i < out.size(); ++i) out[i] = halfToFloat(loadLe16(p + 2 * i));
+        for (size_t i = 0; i < out.size(); ++i)
+            out[i] = halfToFloat(loadLe16(p + 2 * i));
     } else {
         const std::byte* p = base + first * 4;
-        for (size_t i = 0; i < out.size(); ++i) out[i] = loadLeF32(p + 4 * i);
+        for (size_t i = 0; i < out.size(); ++i)
+            out[i] = loadLeF32(p + 4 * i);
     }
     return out;
 }
@@ -89,7 +96,8 @@ const PackSectionEntry* PackLayout::find(uint32_t id) const {
 PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& sourceName) {
     const uint64_t n = bytes.size();
     if (n < kPackHeaderSize)
-        fail(sourceName, cat("truncated: ", n, " bytes, but a pack header alone is ", kPackHeaderSize, " bytes"));
+        fail(sourceName,
+             cat("truncated: ", n, " bytes, but a pack header alone is ", kPackHeaderSize, " bytes"));
     for (size_t i = 0; i < kPackMagic.size(); ++i)
         if (bytes[i] != std::byte(kPackMagic[i]))
             fail(sourceName, "header: wrong magic (not an Eigenpack pack; expected \"EPCK\")");
@@ -100,22 +108,25 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
     if (std::find(kPackSupportedVersions.begin(), kPackSupportedVersions.end(), h.version) ==
         kPackSupportedVersions.end()) {
         std::string supported;
-        for (uint32_t v : kPackSupportedVersions) supported.append(supported.empty() ? "" : ", ").append(std::to_string(v));
-        fail(sourceName, cat("header: unsupported format version ", h.version, " (this reader supports version ",
-                             supported, ")"));
+        for (uint32_t v : kPackSupportedVersions)
+            supported.append(supported.empty() ? "" : ", ").append(std::to_string(v));
+        fail(sourceName, cat("header: unsupported format version ", h.version,
+                             " (this reader supports version ", supported, ")"));
     }
-    if (crc32(bytes.first(kPackHeaderCrcOffset)) != h.headerCrc) fail(sourceName, "header: checksum mismatch");
+    if (crc32(bytes.first(kPackHeaderCrcOffset)) != h.headerCrc)
+        fail(sourceName, "header: checksum mismatch");
     if (h.fileSize > n)
         fail(sourceName, cat("truncated: the header says the pack is ", h.fileSize, " bytes, but only ", n,
                              " bytes are there"));
     if (h.fileSize < n)
-        fail(sourceName, cat("size mismatch: the header says the pack is ", h.fileSize, " bytes, but there are ",
-                             n, " (trailing data)"));
+        fail(sourceName, cat("size mismatch: the header says the pack is ", h.fileSize,
+                             " bytes, but there are ", n, " (trailing data)"));
 
     // The table: sectionCount is at most 2^32 - 1, so tableEnd cannot overflow.
     const uint64_t tableEnd = kPackHeaderSize + uint64_t(h.sectionCount) * kPackSectionEntrySize;
     if (tableEnd > n)
-        fail(sourceName, cat("section table: ", h.sectionCount, " entries do not fit in the ", n, "-byte pack"));
+        fail(sourceName,
+             cat("section table: ", h.sectionCount, " entries do not fit in the ", n, "-byte pack"));
     const auto table = bytes.subspan(kPackHeaderSize, size_t(tableEnd - kPackHeaderSize));
     if (crc32(table) != h.tableCrc) fail(sourceName, "section table: checksum mismatch");
 
@@ -133,8 +144,8 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
             fail(sourceName, cat(label, ": offset ", e.offset, " overlaps ", previous, " (which ends at ",
                                  previousEnd, "); sections must not overlap and come in ascending order"));
         if (!rangeInside(e.offset, e.size, n))
-            fail(sourceName, cat(label, ": ", e.size, " bytes at offset ", e.offset, " run past the end of the ", n,
-                                 "-byte pack"));
+            fail(sourceName, cat(label, ": ", e.size, " bytes at offset ", e.offset,
+                                 " run past the end of the ", n, "-byte pack"));
         if (!allZero(bytes.subspan(size_t(previousEnd), size_t(e.offset - previousEnd))))
             fail(sourceName, cat(previous, ": padding is not zero"));
         if (crc32(bytes.subspan(size_t(e.offset), size_t(e.size))) != e.crc)
@@ -151,7 +162,8 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
 
     std::vector<uint32_t> ids;
     ids.reserve(layout.sections.size());
-    for (const PackSectionEntry& e : layout.sections) ids.push_back(e.id);
+    for (const PackSectionEntry& e : layout.sections)
+        ids.push_back(e.id);
     std::sort(ids.begin(), ids.end());
     const auto dup = std::adjacent_find(ids.begin(), ids.end());
     if (dup != ids.end()) fail(sourceName, cat(sectionLabel(*dup), ": appears more than once"));
@@ -170,7 +182,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     if (h.storage > uint8_t(StorageType::Float16))
         fail(sourceName, cat("header: unknown storage type ", h.storage));
     if (h.scoreStorage != uint8_t(StorageType::Float32))
-        fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported (v1 scores are float32)"));
+        fail(sourceName,
+             cat("header: score storage ", h.scoreStorage, " is not supported (v1 scores are float32)"));
     if (h.reserved != 0) fail(sourceName, "header: reserved byte is not zero");
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
@@ -181,10 +194,11 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     const uint32_t columns = (h.imageWidth + h.cellSize - 1) / h.cellSize;
     const uint32_t rows = (h.imageHeight + h.cellSize - 1) / h.cellSize;
     if (h.gridColumns != columns || h.gridRows != rows)
-        fail(sourceName, cat("header: grid ", h.gridColumns, "x", h.gridRows, " does not match image ", h.imageWidth,
-                             "x", h.imageHeight, " with cell size ", h.cellSize, " (expected ", columns, "x", rows,
-                             ")"));
-    if (h.viewCount > uint32_t(INT_MAX)) fail(sourceName, cat("header: view count ", h.viewCount, " too large"));
+        fail(sourceName,
+             cat("header: grid ", h.gridColumns, "x", h.gridRows, " does not match image ", h.imageWidth, "x",
+                 h.imageHeight, " with cell size ", h.cellSize, " (expected ", columns, "x", rows, ")"));
+    if (h.viewCount > uint32_t(INT_MAX))
+        fail(sourceName, cat("header: view count ", h.viewCount, " too large"));
 
     const StorageType storage = StorageType(h.storage);
     const uint64_t elementSize = storage == StorageType::Float16 ? 2 : 4;
@@ -196,11 +210,12 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     const PackSectionEntry& eigen = *layout.find(kSectionEigen);
 
     if (view.size != uint64_t(h.viewCount) * 8)
-        fail(sourceName, cat("section VIEW: ", view.size, " bytes, expected ", uint64_t(h.viewCount) * 8, " for ",
-                             h.viewCount, " views"));
+        fail(sourceName, cat("section VIEW: ", view.size, " bytes, expected ", uint64_t(h.viewCount) * 8,
+                             " for ", h.viewCount, " views"));
     if (block.size != uint64_t(h.blockCount) * kPackBlockRecordSize)
-        fail(sourceName, cat("section BLCK: ", block.size, " bytes, expected ",
-                             uint64_t(h.blockCount) * kPackBlockRecordSize, " for ", h.blockCount, " blocks"));
+        fail(sourceName,
+             cat("section BLCK: ", block.size, " bytes, expected ",
+                 uint64_t(h.blockCount) * kPackBlockRecordSize, " for ", h.blockCount, " blocks"));
     uint64_t scoreCount = 0;
     if (!mulChecked(h.viewCount, h.scoresPerView, scoreCount) || score.size / 4 != scoreCount ||
         score.size % 4 != 0)
@@ -228,7 +243,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     const std::byte* viewBytes = bytes.data() + view.offset;
     model.viewAzEl.resize(h.viewCount);
     for (uint32_t v = 0; v < h.viewCount; ++v)
-        model.viewAzEl[v] = {loadLeF32(viewBytes + 8 * uint64_t(v)), loadLeF32(viewBytes + 8 * uint64_t(v) + 4)};
+        model.viewAzEl[v] = {loadLeF32(viewBytes + 8 * uint64_t(v)),
+                             loadLeF32(viewBytes + 8 * uint64_t(v) + 4)};
 
     const std::byte* meanBytes = bytes.data() + mean.offset;
     const std::byte* basisBytes = bytes.data() + basis.offset;
@@ -246,7 +262,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
             fail(sourceName, cat(at, "channels [", r.firstChannel, ", ", r.firstChannel + r.channelCount,
                                  ") are not 4 joint channels or 1 of RGBA"));
         if (r.width < 1 || r.width > h.cellSize || r.height < 1 || r.height > h.cellSize)
-            fail(sourceName, cat(at, "size ", r.width, "x", r.height, " outside [1, cell size ", h.cellSize, "]"));
+            fail(sourceName,
+                 cat(at, "size ", r.width, "x", r.height, " outside [1, cell size ", h.cellSize, "]"));
         if (r.x >= h.imageWidth || r.y >= h.imageHeight)
             fail(sourceName, cat(at, "cell rect at (", r.x, ", ", r.y, ") outside the ", h.imageWidth, "x",
                                  h.imageHeight, " image"));
@@ -254,8 +271,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         // width, height <= 4096, channelCount <= 4: no overflow.
         const uint64_t values = uint64_t(r.width) * r.height * r.channelCount;
         if (r.valueCount != values)
-            fail(sourceName, cat(at, "value count ", r.valueCount, " does not match ", r.width, "x", r.height, "x",
-                                 r.channelCount, " = ", values));
+            fail(sourceName, cat(at, "value count ", r.valueCount, " does not match ", r.width, "x", r.height,
+                                 "x", r.channelCount, " = ", values));
         const BlockKind kind = BlockKind(r.kind);
         if (r.k > values) fail(sourceName, cat(at, "k = ", r.k, " exceeds the value count ", values));
         if (kind != BlockKind::Pca && r.k != 0)
@@ -268,15 +285,16 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         // Contiguous storage in block order: each offset is the running sum, which also bounds the
         // decoded size by the section sizes (no two blocks can alias one huge range).
         if (r.meanOffset != meanCursor || r.basisOffset != basisCursor || r.eigenOffset != eigenCursor)
-            fail(sourceName, cat(at, "offsets (mean ", r.meanOffset, ", basis ", r.basisOffset, ", eigenvalue ",
-                                 r.eigenOffset, ") are not the running sums (", meanCursor, ", ", basisCursor, ", ",
-                                 eigenCursor, "): v1 stores blocks contiguously in block order"));
+            fail(sourceName,
+                 cat(at, "offsets (mean ", r.meanOffset, ", basis ", r.basisOffset, ", eigenvalue ",
+                     r.eigenOffset, ") are not the running sums (", meanCursor, ", ", basisCursor, ", ",
+                     eigenCursor, "): v1 stores blocks contiguously in block order"));
         if (!rangeInside(meanCursor, meanCount, meanTotal))
-            fail(sourceName, cat(at, "mean values [", meanCursor, ", +", meanCount, ") outside section MEAN (",
-                                 meanTotal, " values)"));
+            fail(sourceName, cat(at, "mean values [", meanCursor, ", +", meanCount,
+                                 ") outside section MEAN (", meanTotal, " values)"));
         if (!rangeInside(basisCursor, basisCount, basisTotal))
-            fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount, ") outside section BASE (",
-                                 basisTotal, " values)"));
+            fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount,
+                                 ") outside section BASE (", basisTotal, " values)"));
         if (!rangeInside(eigenCursor, r.k, eigenTotal))
             fail(sourceName, cat(at, "eigenvalues [", eigenCursor, ", +", r.k, ") outside section EIGV (",
                                  eigenTotal, " eigenvalues)"));
@@ -312,7 +330,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
 
     model.scores.resize(size_t(scoreCount));
     const std::byte* scoreBytes = bytes.data() + score.offset;
-    for (size_t i = 0; i < model.scores.size(); ++i) model.scores[i] = loadLeF32(scoreBytes + 4 * i);
+    for (size_t i = 0; i < model.scores.size(); ++i)
+        model.scores[i] = loadLeF32(scoreBytes + 4 * i);
 
     validatePackModel(model, sourceName);
     return model;
@@ -341,14 +360,15 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
     if (uint8_t(model.storage) > uint8_t(StorageType::Float16))
         fail(sourceName, cat("header: unknown storage type ", uint8_t(model.storage)));
     const int64_t columns = model.gridColumns(), rows = model.gridRows();
-    if (columns * rows > INT_MAX) fail(sourceName, cat("header: grid ", columns, "x", rows, " has too many cells"));
+    if (columns * rows > INT_MAX)
+        fail(sourceName, cat("header: grid ", columns, "x", rows, " has too many cells"));
     if (model.viewAzEl.size() > uint64_t(INT_MAX))
         fail(sourceName, cat("section VIEW: too many views (", model.viewAzEl.size(), ")"));
     if (model.blocks.size() > std::numeric_limits<uint32_t>::max())
         fail(sourceName, cat("section BLCK: too many blocks (", model.blocks.size(), ")"));
     if (model.scoreOffset.size() != model.blocks.size())
-        fail(sourceName, cat("section BLCK: ", model.scoreOffset.size(), " score offsets for ", model.blocks.size(),
-                             " blocks"));
+        fail(sourceName, cat("section BLCK: ", model.scoreOffset.size(), " score offsets for ",
+                             model.blocks.size(), " blocks"));
     const uint64_t scoreCount = uint64_t(model.viewAzEl.size()) * model.scoresPerView; // < 2^63
     if (model.scores.size() != scoreCount)
         fail(sourceName, cat("section SCOR: ", model.scores.size(), " scores, but ", model.viewAzEl.size(),
@@ -365,7 +385,8 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         const BlockModel& m = model.blocks[b];
         const std::string at = cat("section BLCK: block ", b, ": ");
-        if (uint8_t(m.kind) > uint8_t(BlockKind::Pca)) fail(sourceName, cat(at, "unknown block kind ", uint8_t(m.kind)));
+        if (uint8_t(m.kind) > uint8_t(BlockKind::Pca))
+            fail(sourceName, cat(at, "unknown block kind ", uint8_t(m.kind)));
         const bool channelsOk = joint ? (m.firstChannel == 0 && m.channelCount == 4)
                                       : (m.channelCount == 1 && m.firstChannel >= 0 && m.firstChannel < 4);
         if (!channelsOk)
@@ -375,15 +396,16 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
             fail(sourceName, cat(at, "cell ", m.cell, " outside the ", columns, "x", rows, " grid"));
         if (m.x < 0 || m.y < 0 || m.width < 1 || m.height < 1 || int64_t(m.x) + m.width > w ||
             int64_t(m.y) + m.height > h)
-            fail(sourceName, cat(at, "cell rect (", m.x, ", ", m.y, ", ", m.width, "x", m.height, ") outside the ", w,
-                                 "x", h, " image"));
+            fail(sourceName, cat(at, "cell rect (", m.x, ", ", m.y, ", ", m.width, "x", m.height,
+                                 ") outside the ", w, "x", h, " image"));
         const int64_t ex = (m.cell % columns) * cs, ey = (m.cell / columns) * cs;
         const int64_t ew = std::min(cs, w - ex), eh = std::min(cs, h - ey);
         if (m.x != ex || m.y != ey || m.width != ew || m.height != eh)
-            fail(sourceName, cat(at, "rect (", m.x, ", ", m.y, ", ", m.width, "x", m.height, ") is not cell ", m.cell,
-                                 "'s rect (", ex, ", ", ey, ", ", ew, "x", eh, ")"));
+            fail(sourceName, cat(at, "rect (", m.x, ", ", m.y, ", ", m.width, "x", m.height, ") is not cell ",
+                                 m.cell, "'s rect (", ex, ", ", ey, ", ", ew, "x", eh, ")"));
         const int64_t values = int64_t(m.width) * m.height * m.channelCount;
-        if (m.k < 0 || m.k > values) fail(sourceName, cat(at, "k = ", m.k, " outside [0, value count ", values, "]"));
+        if (m.k < 0 || m.k > values)
+            fail(sourceName, cat(at, "k = ", m.k, " outside [0, value count ", values, "]"));
         if (m.kind != BlockKind::Pca && m.k != 0)
             fail(sourceName, cat(at, "k = ", m.k, " on a ", kindName(m.kind), " block (must be 0)"));
         const uint64_t meanCount = m.kind == BlockKind::Empty ? 0 : uint64_t(values);
@@ -391,13 +413,14 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
             fail(sourceName, cat(at, "mean has ", m.mean.size(), " values, expected ", meanCount, " for a ",
                                  kindName(m.kind), " block"));
         if (m.basis.size() != uint64_t(m.k) * uint64_t(values))
-            fail(sourceName, cat(at, "basis has ", m.basis.size(), " values, expected k x values = ", m.k, " x ",
-                                 values));
+            fail(sourceName, cat(at, "basis has ", m.basis.size(), " values, expected k x values = ", m.k,
+                                 " x ", values));
         if (m.eigenvalues.size() != uint64_t(m.k))
             fail(sourceName, cat(at, m.eigenvalues.size(), " eigenvalues, expected k = ", m.k));
         if (uint64_t(model.scoreOffset[b]) + uint64_t(m.k) > model.scoresPerView)
-            fail(sourceName, cat(at, "scores [", model.scoreOffset[b], ", ", uint64_t(model.scoreOffset[b]) + m.k,
-                                 ") outside the ", model.scoresPerView, " scores per view (section SCOR)"));
+            fail(sourceName,
+                 cat(at, "scores [", model.scoreOffset[b], ", ", uint64_t(model.scoreOffset[b]) + m.k,
+                     ") outside the ", model.scoresPerView, " scores per view (section SCOR)"));
         coverage.push_back({m.cell, m.firstChannel, m.channelCount, b});
     }
     std::sort(coverage.begin(), coverage.end(), [](const Coverage& a, const Coverage& b) {
@@ -407,8 +430,9 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
         const Coverage& a = coverage[i - 1];
         const Coverage& b = coverage[i];
         if (a.cell == b.cell && a.first + a.count > b.first)
-            fail(sourceName, cat("section BLCK: blocks ", std::min(a.block, b.block), " and ",
-                                 std::max(a.block, b.block), " both cover cell ", a.cell, " channel ", b.first));
+            fail(sourceName,
+                 cat("section BLCK: blocks ", std::min(a.block, b.block), " and ", std::max(a.block, b.block),
+                     " both cover cell ", a.cell, " channel ", b.first));
     }
 }
 

@@ -47,15 +47,19 @@ Layout computeLayout(const PackModel& model) {
 
 void storeValues(std::byte* p, const std::vector<float>& values, StorageType storage) {
     if (storage == StorageType::Float16) {
-        for (size_t i = 0; i < values.size(); ++i) storeLe16(p + 2 * i, floatToHalf(values[i]));
+        for (size_t i = 0; i < values.size(); ++i)
+            storeLe16(p + 2 * i, floatToHalf(values[i]));
     } else {
-        for (size_t i = 0; i < values.size(); ++i) storeLeF32(p + 4 * i, values[i]);
+        for (size_t i = 0; i < values.size(); ++i)
+            storeLeF32(p + 4 * i, values[i]);
     }
 }
 
 } // namespace
 
-uint64_t packFileSize(const PackModel& model) { return computeLayout(model).fileSize; }
+uint64_t packFileSize(const PackModel& model) {
+    return computeLayout(model).fileSize;
+}
 
 std::vector<std::byte> serializePack(const PackModel& model) {
     validatePackModel(model, "pack model");
@@ -107,7 +111,8 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     }
 
     std::byte* scores = base + l.offset[4];
-    for (size_t i = 0; i < model.scores.size(); ++i) storeLeF32(scores + 4 * i, model.scores[i]);
+    for (size_t i = 0; i < model.scores.size(); ++i)
+        storeLeF32(scores + 4 * i, model.scores[i]);
 
     std::byte* table = base + kPackHeaderSize;
     for (size_t i = 0; i < kPackSections.size(); ++i) {

@@ -20,7 +20,8 @@ void reconstructView(const PackModel& model, int view, ImageRGBA& out) {
         std::fill(out.rgba.begin(), out.rgba.end(), 0.0f);
     }
     if (model.scores.size() < (size_t(view) + 1) * model.scoresPerView)
-        throw Error(std::string("reconstructView: the model has too few scores for view ").append(std::to_string(view)));
+        throw Error(std::string("reconstructView: the model has too few scores for view ")
+                        .append(std::to_string(view)));
     const float* viewScores = model.scores.data() + size_t(view) * model.scoresPerView;
     std::vector<float> values; // one block's values, reused
     for (size_t b = 0; b < model.blocks.size(); ++b) {
@@ -30,9 +31,10 @@ void reconstructView(const PackModel& model, int view, ImageRGBA& out) {
         const size_t k = block.kind == BlockKind::Pca ? size_t(block.k) : 0;
         if (block.mean.size() != n || block.basis.size() < k * n || b >= model.scoreOffset.size() ||
             size_t(model.scoreOffset[b]) + k > model.scoresPerView || block.x < 0 || block.y < 0 ||
-            block.x + block.width > out.width || block.y + block.height > out.height || block.firstChannel < 0 ||
-            block.firstChannel + block.channelCount > 4)
-            throw Error(std::string("reconstructView: block ").append(std::to_string(b)).append(" is inconsistent"));
+            block.x + block.width > out.width || block.y + block.height > out.height ||
+            block.firstChannel < 0 || block.firstChannel + block.channelCount > 4)
+            throw Error(
+                std::string("reconstructView: block ").append(std::to_string(b)).append(" is inconsistent"));
 
         // Accumulate component by component: each pass is a contiguous axpy over the block
         // (component-major basis), which the compiler vectorises.
@@ -41,7 +43,8 @@ void reconstructView(const PackModel& model, int view, ImageRGBA& out) {
         for (size_t j = 0; j < k; ++j) {
             const float s = scores[j];
             const float* row = block.basis.data() + j * n;
-            for (size_t i = 0; i < n; ++i) values[i] += s * row[i];
+            for (size_t i = 0; i < n; ++i)
+                values[i] += s * row[i];
         }
 
         // Scatter: value index = (y * width + x) * channelCount + c.
@@ -50,7 +53,8 @@ void reconstructView(const PackModel& model, int view, ImageRGBA& out) {
             for (int x = 0; x < block.width; ++x) {
                 float* pixel = out.pixel(block.x + x, block.y + y) + block.firstChannel;
                 const float* v = values.data() + (size_t(y) * size_t(block.width) + size_t(x)) * channels;
-                for (size_t c = 0; c < channels; ++c) pixel[c] = v[c];
+                for (size_t c = 0; c < channels; ++c)
+                    pixel[c] = v[c];
             }
         }
     }

@@ -1,7 +1,6 @@
-#include "eigenpack/PackInfo.h"
-
 #include "PackTestModels.h"
 #include "eigenpack/Error.h"
+#include "eigenpack/PackInfo.h"
 #include "eigenpack/PackReader.h"
 #include "eigenpack/PackWriter.h"
 
@@ -17,7 +16,8 @@ TEST(PackInfo, BytesBySectionAddUpToThePack) {
     const std::vector<SectionBytes> parts = bytesBySection(bytes);
     ASSERT_EQ(parts.size(), 2 + kPackSections.size() + 1);
     uint64_t sum = 0;
-    for (const SectionBytes& p : parts) sum += p.bytes;
+    for (const SectionBytes& p : parts)
+        sum += p.bytes;
     EXPECT_EQ(sum, bytes.size());
     EXPECT_EQ(parts[0].id, "header");
     EXPECT_EQ(parts[0].bytes, 64u);
@@ -93,7 +93,8 @@ TEST(PackInfo, TextNamesEverySectionAndTheStats) {
     const std::string text = packInfoText(model, bytes);
     for (const char* id : {"VIEW", "BLCK", "MEAN", "BASE", "SCOR", "EIGV", "header", "padding"})
         EXPECT_NE(text.find(id), std::string::npos) << id << "\n" << text;
-    EXPECT_NE(text.find("pack format v1, " + std::to_string(bytes.size()) + " bytes"), std::string::npos) << text;
+    EXPECT_NE(text.find("pack format v1, " + std::to_string(bytes.size()) + " bytes"), std::string::npos)
+        << text;
     EXPECT_NE(text.find("per_channel"), std::string::npos);
     EXPECT_NE(text.find("1 empty, 1 constant, 22 pca"), std::string::npos) << text;
 }

@@ -1,11 +1,10 @@
-#include "eigenpack/PackReader.h"
-
 #include "PackTestModels.h"
 #include "TestSupport.h"
 #include "eigenpack/AtomicFile.h"
 #include "eigenpack/Error.h"
 #include "eigenpack/Half.h"
 #include "eigenpack/PackFormat.h"
+#include "eigenpack/PackReader.h"
 #include "eigenpack/PackWriter.h"
 
 #include <cmath>
@@ -46,7 +45,8 @@ void reseal(std::vector<std::byte>& bytes) {
                 encodePackSectionEntry(entryBytes, e);
             }
         }
-        h.tableCrc = crc32(std::span<const std::byte>(bytes.data() + kPackHeaderSize, size_t(tableEnd - kPackHeaderSize)));
+        h.tableCrc = crc32(
+            std::span<const std::byte>(bytes.data() + kPackHeaderSize, size_t(tableEnd - kPackHeaderSize)));
     }
     encodePackHeader(bytes.data(), h);
 }
@@ -176,8 +176,8 @@ TEST(Half, RoundsToNearestTiesToEvenBetweenEveryPairOfNeighbours) {
     for (uint32_t h = 0; h < 0x7c00; ++h) { // every non-negative finite half and its upper neighbour
         const float lo = halfToFloat(uint16_t(h));
         const float hi = h == 0x7bff ? 65536.0f : halfToFloat(uint16_t(h + 1));
-        const float mid = 0.5f * (lo + hi); // exact: halves have 11 significant bits, floats 24
-        const uint16_t up = uint16_t(h + 1);  // 0x7c00 (inf) above the largest half
+        const float mid = 0.5f * (lo + hi);  // exact: halves have 11 significant bits, floats 24
+        const uint16_t up = uint16_t(h + 1); // 0x7c00 (inf) above the largest half
         ASSERT_EQ(floatToHalf(lo), h);
         ASSERT_EQ(floatToHalf(std::nextafter(mid, lo)), h) << std::hex << h;
         ASSERT_EQ(floatToHalf(std::nextafter(mid, hi)), up) << std::hex << h;
@@ -239,8 +239,10 @@ TEST(PackReader, RoundTripIsBitExact) {
             // Float16 storage: exactly the rounded values, everything else exact.
             PackModel rounded = model;
             for (BlockModel& b : rounded.blocks) {
-                for (float& x : b.mean) x = halfToFloat(floatToHalf(x));
-                for (float& x : b.basis) x = halfToFloat(floatToHalf(x));
+                for (float& x : b.mean)
+                    x = halfToFloat(floatToHalf(x));
+                for (float& x : b.basis)
+                    x = halfToFloat(floatToHalf(x));
             }
             expectModelsEqual(parsed, rounded);
         }
@@ -290,9 +292,11 @@ TEST(PackReader, EveryByteFlipIsReportedAndNamesItsPart) {
         const std::vector<std::byte> bytes = serializePack(makeTestModel(v.mode, v.storage));
         const PackLayout layout = readPackLayout(bytes);
         std::vector<std::string> part(bytes.size(), "section table");
-        for (size_t i = 0; i < kPackHeaderSize; ++i) part[i] = "header";
+        for (size_t i = 0; i < kPackHeaderSize; ++i)
+            part[i] = "header";
         for (size_t s = 0; s < layout.sections.size(); ++s) {
-            const uint64_t end = s + 1 < layout.sections.size() ? layout.sections[s + 1].offset : bytes.size();
+            const uint64_t end =
+                s + 1 < layout.sections.size() ? layout.sections[s + 1].offset : bytes.size();
             for (uint64_t i = layout.sections[s].offset; i < end; ++i)
                 part[i] = "section " + packFourCcName(layout.sections[s].id);
         }
@@ -301,7 +305,8 @@ TEST(PackReader, EveryByteFlipIsReportedAndNamesItsPart) {
                 std::vector<std::byte> corrupt = bytes;
                 corrupt[i] ^= std::byte(1 << bit);
                 const std::string message = parseError(corrupt);
-                ASSERT_NE(message.find("test.epk: "), std::string::npos) << "byte " << i << ": '" << message << "'";
+                ASSERT_NE(message.find("test.epk: "), std::string::npos)
+                    << "byte " << i << ": '" << message << "'";
                 ASSERT_NE(message.find(part[i]), std::string::npos)
                     << "byte " << i << " (" << part[i] << "): '" << message << "'";
             }
@@ -310,14 +315,16 @@ TEST(PackReader, EveryByteFlipIsReportedAndNamesItsPart) {
 }
 
 TEST(PackReader, SectionChecksumMismatchNamesTheSection) {
-    const std::vector<std::byte> bytes = serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+    const std::vector<std::byte> bytes =
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
     std::vector<std::byte> corrupt = bytes;
     corrupt[entryOf(bytes, kSectionBasis).offset + 5] ^= std::byte{0x10};
     EXPECT_EQ(parseError(corrupt), "test.epk: section BASE: checksum mismatch");
 }
 
 TEST(PackReader, TruncationAtEveryLengthIsReported) {
-    const std::vector<std::byte> bytes = serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float16));
+    const std::vector<std::byte> bytes =
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float16));
     for (size_t length = 0; length < bytes.size(); ++length) {
         const std::string message = parseError(std::span<const std::byte>(bytes).first(length));
         ASSERT_NE(message.find("test.epk: truncated"), std::string::npos) << length << ": " << message;
@@ -335,10 +342,12 @@ TEST(PackReader, TrailingDataIsReported) {
 }
 
 TEST(PackReader, WrongMagicAndUnknownVersionAreReported) {
-    const std::vector<std::byte> bytes = serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+    const std::vector<std::byte> bytes =
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
     std::vector<std::byte> notAPack = bytes;
     std::memcpy(notAPack.data(), "PK\x03\x04", 4);
-    EXPECT_EQ(parseError(notAPack), "test.epk: header: wrong magic (not an Eigenpack pack; expected \"EPCK\")");
+    EXPECT_EQ(parseError(notAPack),
+              "test.epk: header: wrong magic (not an Eigenpack pack; expected \"EPCK\")");
 
     const auto future = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
     EXPECT_EQ(parseError(future),
@@ -347,19 +356,26 @@ TEST(PackReader, WrongMagicAndUnknownVersionAreReported) {
 
 // Inconsistencies behind valid CRCs: only a buggy or hostile writer produces these.
 TEST(PackReader, InconsistentHeaderFieldsAreReported) {
-    const std::vector<std::byte> bytes = serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+    const std::vector<std::byte> bytes =
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
     const auto expectError = [](const std::vector<std::byte>& b, const std::string& part) {
         const std::string message = parseError(b);
         EXPECT_NE(message.find("test.epk: " + part), std::string::npos) << message;
     };
-    expectError(withHeader(bytes, [](PackHeader& h) { h.channelMode = 9; }), "header: unknown channel mode 9");
+    expectError(withHeader(bytes, [](PackHeader& h) { h.channelMode = 9; }),
+                "header: unknown channel mode 9");
     expectError(withHeader(bytes, [](PackHeader& h) { h.storage = 5; }), "header: unknown storage type 5");
     expectError(withHeader(bytes, [](PackHeader& h) { h.scoreStorage = 1; }), "header: score storage 1");
-    expectError(withHeader(bytes, [](PackHeader& h) { h.gridColumns = 4; }), "header: grid 4x2 does not match");
+    expectError(withHeader(bytes, [](PackHeader& h) { h.gridColumns = 4; }),
+                "header: grid 4x2 does not match");
     expectError(withHeader(bytes, [](PackHeader& h) { h.cellSize = 0; }), "header: cell size 0");
     expectError(withHeader(bytes, [](PackHeader& h) { h.imageWidth = 0; }), "header: image size 0x6");
     expectError(withHeader(bytes, [](PackHeader& h) { h.scoresPerView += 1; }), "section SCOR:");
-    expectError(withHeader(bytes, [](PackHeader& h) { h.scoresPerView = 0xffffffffu; h.viewCount = 0xffffffu; }),
+    expectError(withHeader(bytes,
+                           [](PackHeader& h) {
+                               h.scoresPerView = 0xffffffffu;
+                               h.viewCount = 0xffffffu;
+                           }),
                 "section VIEW:");
     expectError(withHeader(bytes, [](PackHeader& h) { h.blockCount += 1; }), "section BLCK:");
     expectError(withHeader(bytes, [](PackHeader& h) { h.sectionCount = 0x7fffffffu; }),
@@ -367,7 +383,8 @@ TEST(PackReader, InconsistentHeaderFieldsAreReported) {
 }
 
 TEST(PackReader, SectionPlacementErrorsAreReported) {
-    const std::vector<std::byte> bytes = serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+    const std::vector<std::byte> bytes =
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
     const auto expectError = [](const std::vector<std::byte>& b, const std::string& part) {
         const std::string message = parseError(b);
         EXPECT_NE(message.find("test.epk: " + part), std::string::npos) << message;
@@ -411,8 +428,10 @@ TEST(PackReader, UnknownSectionsAreSkipped) {
     extra.id = packFourCc("XTRA");
     extra.offset = bytes.size() + shift;
     extra.size = 64;
-    for (size_t i = 0; i < 64; ++i) extended[size_t(extra.offset) + i] = std::byte(i + 1);
-    encodePackSectionEntry(extended.data() + kPackHeaderSize + layout.sections.size() * kPackSectionEntrySize, extra);
+    for (size_t i = 0; i < 64; ++i)
+        extended[size_t(extra.offset) + i] = std::byte(i + 1);
+    encodePackSectionEntry(extended.data() + kPackHeaderSize + layout.sections.size() * kPackSectionEntrySize,
+                           extra);
     withHeader(extended, [](PackHeader&) {}); // no-op edit, just to exercise the helper
     PackHeader h = decodePackHeader(extended.data());
     h.sectionCount += 1;
@@ -437,20 +456,29 @@ TEST(PackReader, InconsistentBlockRecordsAreReported) {
     expectError(withRecord(bytes, 2, [&](PackBlockRecord& r) { r.k = values + 1; }),
                 "k = " + std::to_string(values + 1) + " exceeds the value count " + std::to_string(values));
     expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.kind = 7; }), "unknown block kind 7");
-    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.x = 10; }), "cell rect at (10, 0) outside the 10x6 image");
-    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.x = 0; }), "rect (0, 0, 2x4) is not cell 2's rect");
-    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.width = 5; }), "size 5x4 outside [1, cell size 4]");
+    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.x = 10; }),
+                "cell rect at (10, 0) outside the 10x6 image");
+    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.x = 0; }),
+                "rect (0, 0, 2x4) is not cell 2's rect");
+    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.width = 5; }),
+                "size 5x4 outside [1, cell size 4]");
     expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.valueCount += 1; }), "value count");
     expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.channelCount = 2; }), "channels [0, 2)");
     expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.channelCount = 1; }),
                 "value count"); // a 1-channel block in a joint pack also has the wrong value count
     expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.meanOffset += 1; }), "offsets (mean");
-    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.eigenOffset = ~uint64_t(0); }), "offsets (mean");
-    expectError(withRecord(bytes, 2, [&](PackBlockRecord& r) { r.scoreOffset = model.scoresPerView; }), "scores [");
-    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.cell = 3; }), "rect (8, 0, 2x4) is not cell 3's rect");
+    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.eigenOffset = ~uint64_t(0); }),
+                "offsets (mean");
+    expectError(withRecord(bytes, 2, [&](PackBlockRecord& r) { r.scoreOffset = model.scoresPerView; }),
+                "scores [");
+    expectError(withRecord(bytes, 2, [](PackBlockRecord& r) { r.cell = 3; }),
+                "rect (8, 0, 2x4) is not cell 3's rect");
     expectError(withRecord(bytes, 1, [](PackBlockRecord& r) { r.k = 1; }), "k = 1 on a Constant block", 1);
     // Block 1 (Constant) claiming block 2's cell: two blocks cover one pixel channel.
-    const std::string overlap = parseError(withRecord(bytes, 1, [](PackBlockRecord& r) { r.cell = 0; r.x = 0; }));
+    const std::string overlap = parseError(withRecord(bytes, 1, [](PackBlockRecord& r) {
+        r.cell = 0;
+        r.x = 0;
+    }));
     EXPECT_NE(overlap.find("section BLCK: blocks 0 and 1 both cover cell 0"), std::string::npos) << overlap;
     // The last block's basis running past BASE.
     const uint32_t last = uint32_t(model.blocks.size() - 1);
@@ -468,7 +496,8 @@ TEST(PackReader, ReadPackNamesTheFile) {
         readPack(missing);
         FAIL() << "no error";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find(missing.string() + ": cannot open"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find(missing.string() + ": cannot open"), std::string::npos)
+            << e.what();
     }
     std::vector<std::byte> bytes = serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
     bytes[bytes.size() / 2] ^= std::byte{1};

@@ -18,12 +18,16 @@ inline void orthonormalise(std::vector<float>& basis, int k, int n) {
         for (int p = 0; p < j; ++p) {
             const float* prev = basis.data() + size_t(p) * size_t(n);
             double dot = 0;
-            for (int i = 0; i < n; ++i) dot += double(row[i]) * prev[i];
-            for (int i = 0; i < n; ++i) row[i] -= float(dot) * prev[i];
+            for (int i = 0; i < n; ++i)
+                dot += double(row[i]) * prev[i];
+            for (int i = 0; i < n; ++i)
+                row[i] -= float(dot) * prev[i];
         }
         double norm = 0;
-        for (int i = 0; i < n; ++i) norm += double(row[i]) * row[i];
-        for (int i = 0; i < n; ++i) row[i] = float(row[i] / std::sqrt(norm));
+        for (int i = 0; i < n; ++i)
+            norm += double(row[i]) * row[i];
+        for (int i = 0; i < n; ++i)
+            row[i] = float(row[i] / std::sqrt(norm));
     }
 }
 
@@ -39,7 +43,8 @@ inline PackModel makeTestModel(ChannelMode mode, StorageType storage, unsigned s
     m.cellSize = 4;
     m.channelMode = mode;
     m.storage = storage;
-    for (int v = 0; v < views; ++v) m.viewAzEl.push_back({3.6f * float(v), -80.0f + 20.0f * float(v % 9)});
+    for (int v = 0; v < views; ++v)
+        m.viewAzEl.push_back({3.6f * float(v), -80.0f + 20.0f * float(v % 9)});
     const int channelBlocks = mode == ChannelMode::JointRgba ? 1 : 4;
     uint32_t scoreCursor = 0;
     for (int cell = 0; cell < m.gridColumns() * m.gridRows(); ++cell) {
@@ -57,8 +62,10 @@ inline PackModel makeTestModel(ChannelMode mode, StorageType storage, unsigned s
             b.k = b.kind == BlockKind::Pca ? 1 + int(index % 3) : 0;
             const int n = b.valueCount();
             if (b.kind != BlockKind::Empty)
-                for (int i = 0; i < n; ++i) b.mean.push_back(unit(rng));
-            for (int i = 0; i < b.k * n; ++i) b.basis.push_back(signedUnit(rng));
+                for (int i = 0; i < n; ++i)
+                    b.mean.push_back(unit(rng));
+            for (int i = 0; i < b.k * n; ++i)
+                b.basis.push_back(signedUnit(rng));
             orthonormalise(b.basis, b.k, n);
             b.eigenvalues.assign(size_t(b.k), 0.0);
             b.totalEnergy = b.kind == BlockKind::Empty ? 0.0 : 0.5 + double(unit(rng));
@@ -69,7 +76,8 @@ inline PackModel makeTestModel(ChannelMode mode, StorageType storage, unsigned s
         }
     }
     m.scoresPerView = scoreCursor;
-    for (size_t i = 0; i < size_t(views) * scoreCursor; ++i) m.scores.push_back(2.0f * signedUnit(rng));
+    for (size_t i = 0; i < size_t(views) * scoreCursor; ++i)
+        m.scores.push_back(2.0f * signedUnit(rng));
     // Eigenvalues as sums over views of squared scores (PackModel's definition), descending order
     // is not required by the format.
     for (size_t b = 0; b < m.blocks.size(); ++b)

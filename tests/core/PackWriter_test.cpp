@@ -1,10 +1,9 @@
-#include "eigenpack/PackWriter.h"
-
 #include "PackTestModels.h"
 #include "TestSupport.h"
 #include "eigenpack/Error.h"
 #include "eigenpack/PackFormat.h"
 #include "eigenpack/PackReader.h"
+#include "eigenpack/PackWriter.h"
 
 #include <cstring>
 #include <functional>
@@ -52,8 +51,11 @@ TEST(PackWriter, LayoutIsAlignedContiguousAndSizedByTheModel) {
             eigenvalues += size_t(b.k);
         }
         const uint64_t element = storage == StorageType::Float16 ? 2 : 4;
-        const uint64_t expected[] = {8 * uint64_t(model.viewCount()), 64 * model.blocks.size(), element * means,
-                                     element * bases, 4 * model.scores.size(),
+        const uint64_t expected[] = {8 * uint64_t(model.viewCount()),
+                                     64 * model.blocks.size(),
+                                     element * means,
+                                     element * bases,
+                                     4 * model.scores.size(),
                                      16 * model.blocks.size() + 8 * eigenvalues};
         uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
         for (size_t i = 0; i < layout.sections.size(); ++i) {
@@ -90,7 +92,8 @@ TEST(PackWriter, BlockRecordsHoldRunningOffsets) {
     uint64_t mean = 0, basis = 0, eigen = 0;
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         const BlockModel& m = model.blocks[b];
-        const PackBlockRecord r = decodePackBlockRecord(bytes.data() + blck.offset + b * kPackBlockRecordSize);
+        const PackBlockRecord r =
+            decodePackBlockRecord(bytes.data() + blck.offset + b * kPackBlockRecordSize);
         EXPECT_EQ(r.cell, uint32_t(m.cell));
         EXPECT_EQ(r.x, uint32_t(m.x));
         EXPECT_EQ(r.width, uint32_t(m.width));
@@ -130,17 +133,24 @@ TEST(PackWriter, RejectsInconsistentModels) {
         EXPECT_NE(message.find("pack model: " + part), std::string::npos) << message;
     };
     expectError([](PackModel& m) { m.blocks[2].mean.pop_back(); }, "section BLCK: block 2: mean has");
-    expectError([](PackModel& m) { m.blocks[0].mean.push_back(1); }, "section BLCK: block 0: mean has 1 values");
+    expectError([](PackModel& m) { m.blocks[0].mean.push_back(1); },
+                "section BLCK: block 0: mean has 1 values");
     expectError([](PackModel& m) { m.blocks[2].basis.pop_back(); }, "section BLCK: block 2: basis has");
-    expectError([](PackModel& m) { m.blocks[2].eigenvalues.clear(); }, "section BLCK: block 2: 0 eigenvalues");
+    expectError([](PackModel& m) { m.blocks[2].eigenvalues.clear(); },
+                "section BLCK: block 2: 0 eigenvalues");
     expectError([](PackModel& m) { m.blocks[2].k = 9999; }, "section BLCK: block 2: k = 9999 outside");
     expectError([](PackModel& m) { m.blocks[1].k = 1; }, "section BLCK: block 1: k = 1 on a Constant block");
-    expectError([](PackModel& m) { m.blocks[2].y += 1; }, "section BLCK: block 2: rect (8, 1, 2x4) is not cell 2");
-    expectError([](PackModel& m) { m.blocks[2].width = 4; }, "section BLCK: block 2: cell rect (8, 0, 4x4) outside");
-    expectError([](PackModel& m) { m.blocks[2].cell = 6; }, "section BLCK: block 2: cell 6 outside the 3x2 grid");
+    expectError([](PackModel& m) { m.blocks[2].y += 1; },
+                "section BLCK: block 2: rect (8, 1, 2x4) is not cell 2");
+    expectError([](PackModel& m) { m.blocks[2].width = 4; },
+                "section BLCK: block 2: cell rect (8, 0, 4x4) outside");
+    expectError([](PackModel& m) { m.blocks[2].cell = 6; },
+                "section BLCK: block 2: cell 6 outside the 3x2 grid");
     expectError([](PackModel& m) { m.blocks[2].channelCount = 1; }, "section BLCK: block 2: channels");
-    expectError([](PackModel& m) { m.blocks[2].kind = BlockKind(3); }, "section BLCK: block 2: unknown block kind 3");
-    expectError([](PackModel& m) { m.channelMode = ChannelMode::PerChannel; }, "section BLCK: block 0: channels");
+    expectError([](PackModel& m) { m.blocks[2].kind = BlockKind(3); },
+                "section BLCK: block 2: unknown block kind 3");
+    expectError([](PackModel& m) { m.channelMode = ChannelMode::PerChannel; },
+                "section BLCK: block 0: channels");
     expectError([](PackModel& m) { m.channelMode = ChannelMode(2); }, "header: unknown channel mode 2");
     expectError([](PackModel& m) { m.storage = StorageType(2); }, "header: unknown storage type 2");
     expectError([](PackModel& m) { m.scores.pop_back(); }, "section SCOR:");
@@ -148,8 +158,12 @@ TEST(PackWriter, RejectsInconsistentModels) {
     expectError([](PackModel& m) { m.scoreOffset[5] = m.scoresPerView; }, "section BLCK: block 5: scores [");
     expectError([](PackModel& m) { m.cellSize = 0; }, "header: cell size 0");
     expectError([](PackModel& m) { m.imageWidth = 70000; }, "header: image size 70000x6");
-    expectError([](PackModel& m) { m.blocks.push_back(m.blocks[3]); m.scoreOffset.push_back(0); },
-                "section BLCK: blocks 3 and 6 both cover cell 3");
+    expectError(
+        [](PackModel& m) {
+            m.blocks.push_back(m.blocks[3]);
+            m.scoreOffset.push_back(0);
+        },
+        "section BLCK: blocks 3 and 6 both cover cell 3");
 }
 
 TEST(PackWriter, WritePackIsAtomicAndNamesThePath) {
@@ -160,7 +174,8 @@ TEST(PackWriter, WritePackIsAtomicAndNamesThePath) {
     EXPECT_EQ(std::filesystem::file_size(path), packFileSize(model));
     EXPECT_EQ(serializePack(readPack(path)), serializePack(model));
     // Nothing but the pack is left beside it (no temporary files).
-    EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()), 1);
+    EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()),
+              1);
 
     const auto bad = dir / "no-such-dir" / "b.epk";
     try {

@@ -1,9 +1,8 @@
-#include "eigenpack/Reconstructor.h"
-
 #include "PackTestModels.h"
 #include "eigenpack/Error.h"
 #include "eigenpack/PackReader.h"
 #include "eigenpack/PackWriter.h"
+#include "eigenpack/Reconstructor.h"
 
 #include <cmath>
 #include <gtest/gtest.h>
@@ -34,14 +33,16 @@ Expected expectedView(const PackModel& m, int view) {
                     const size_t i = size_t((py * block.width + px) * block.channelCount + c);
                     double v = block.mean[i], mag = std::abs(block.mean[i]), ss = 0;
                     for (int j = 0; j < block.k; ++j) {
-                        const double s = m.scores[size_t(view) * m.scoresPerView + m.scoreOffset[b] + size_t(j)];
+                        const double s =
+                            m.scores[size_t(view) * m.scoresPerView + m.scoreOffset[b] + size_t(j)];
                         const double basis = block.basis[size_t(j) * size_t(block.valueCount()) + i];
                         v += s * basis;
                         mag += std::abs(s * basis);
                         ss += std::abs(s);
                     }
-                    const size_t at = (size_t(block.y + py) * size_t(m.imageWidth) + size_t(block.x + px)) * 4 +
-                                      size_t(block.firstChannel + c);
+                    const size_t at =
+                        (size_t(block.y + py) * size_t(m.imageWidth) + size_t(block.x + px)) * 4 +
+                        size_t(block.firstChannel + c);
                     e.value[at] = v;
                     e.magnitude[at] = mag;
                     e.scoreSum[at] = ss;
@@ -61,7 +62,8 @@ TEST(Reconstructor, MatchesTheDirectFormulaInEveryMode) {
             ASSERT_EQ(image.height, 6);
             const Expected e = expectedView(model, view);
             for (size_t i = 0; i < image.rgba.size(); ++i)
-                ASSERT_NEAR(image.rgba[i], e.value[i], 1e-6 * (1 + e.magnitude[i])) << "view " << view << " at " << i;
+                ASSERT_NEAR(image.rgba[i], e.value[i], 1e-6 * (1 + e.magnitude[i]))
+                    << "view " << view << " at " << i;
         }
     }
 }
@@ -84,7 +86,8 @@ TEST(Reconstructor, EdgeCellsAndPerChannelBlocksLandInTheirPixelsAndChannels) {
                 for (int py = 0; py < block.height; ++py)
                     for (int px = 0; px < block.width; ++px)
                         for (int c = 0; c < block.channelCount; ++c)
-                            code.push_back(float(block.x + px + 100 * (block.y + py) + 1000 * (block.firstChannel + c)));
+                            code.push_back(
+                                float(block.x + px + 100 * (block.y + py) + 1000 * (block.firstChannel + c)));
                 model.scoreOffset[b] = uint32_t(b);
                 if (kind == BlockKind::Constant) {
                     block.mean = code;
@@ -100,7 +103,8 @@ TEST(Reconstructor, EdgeCellsAndPerChannelBlocksLandInTheirPixelsAndChannels) {
             for (int y = 0; y < 6; ++y)
                 for (int x = 0; x < 10; ++x)
                     for (int c = 0; c < 4; ++c)
-                        ASSERT_EQ(image.pixel(x, y)[c], float(x + 100 * y + 1000 * c)) << x << "," << y << "," << c;
+                        ASSERT_EQ(image.pixel(x, y)[c], float(x + 100 * y + 1000 * c))
+                            << x << "," << y << "," << c;
         }
     }
 }

@@ -29,8 +29,8 @@ inline constexpr std::array<char, 4> kPackMagic = {'E', 'P', 'C', 'K'};
 inline constexpr uint32_t kPackFormatVersion = 1;
 inline constexpr std::array<uint32_t, 1> kPackSupportedVersions = {1};
 
-inline constexpr uint64_t kPackAlignment = 64;     // every section offset is a multiple of this
-inline constexpr uint64_t kPackHeaderSize = 64;    // bytes [0, 64)
+inline constexpr uint64_t kPackAlignment = 64;  // every section offset is a multiple of this
+inline constexpr uint64_t kPackHeaderSize = 64; // bytes [0, 64)
 inline constexpr uint64_t kPackSectionEntrySize = 32;
 inline constexpr uint64_t kPackBlockRecordSize = 64;
 // Limits that keep every size computation far from overflow (a cell's value count fits in 32
@@ -51,9 +51,9 @@ inline std::string packFourCcName(uint32_t id) {
     }
     return s;
 }
-inline constexpr uint32_t kSectionView = packFourCc("VIEW"); // (azimuth, elevation) float32 per view
+inline constexpr uint32_t kSectionView = packFourCc("VIEW");  // (azimuth, elevation) float32 per view
 inline constexpr uint32_t kSectionBlock = packFourCc("BLCK"); // one PackBlockRecord per block
-inline constexpr uint32_t kSectionMean = packFourCc("MEAN"); // means, storage type
+inline constexpr uint32_t kSectionMean = packFourCc("MEAN");  // means, storage type
 inline constexpr uint32_t kSectionBasis = packFourCc("BASE"); // bases, storage type
 inline constexpr uint32_t kSectionScore = packFourCc("SCOR"); // scores, always float32, view-major
 inline constexpr uint32_t kSectionEigen = packFourCc("EIGV"); // energies + eigenvalues, float64
@@ -68,29 +68,45 @@ inline void storeLe16(std::byte* p, uint16_t v) {
     p[1] = std::byte(v >> 8);
 }
 inline void storeLe32(std::byte* p, uint32_t v) {
-    for (int i = 0; i < 4; ++i) p[i] = std::byte((v >> (8 * i)) & 0xffu);
+    for (int i = 0; i < 4; ++i)
+        p[i] = std::byte((v >> (8 * i)) & 0xffu);
 }
 inline void storeLe64(std::byte* p, uint64_t v) {
-    for (int i = 0; i < 8; ++i) p[i] = std::byte((v >> (8 * i)) & 0xffu);
+    for (int i = 0; i < 8; ++i)
+        p[i] = std::byte((v >> (8 * i)) & 0xffu);
 }
-inline uint16_t loadLe16(const std::byte* p) { return uint16_t(uint16_t(p[0]) | uint16_t(p[1]) << 8); }
+inline uint16_t loadLe16(const std::byte* p) {
+    return uint16_t(uint16_t(p[0]) | uint16_t(p[1]) << 8);
+}
 inline uint32_t loadLe32(const std::byte* p) {
     uint32_t v = 0;
-    for (int i = 0; i < 4; ++i) v |= uint32_t(p[i]) << (8 * i);
+    for (int i = 0; i < 4; ++i)
+        v |= uint32_t(p[i]) << (8 * i);
     return v;
 }
 inline uint64_t loadLe64(const std::byte* p) {
     uint64_t v = 0;
-    for (int i = 0; i < 8; ++i) v |= uint64_t(p[i]) << (8 * i);
+    for (int i = 0; i < 8; ++i)
+        v |= uint64_t(p[i]) << (8 * i);
     return v;
 }
-inline void storeLeF32(std::byte* p, float v) { storeLe32(p, std::bit_cast<uint32_t>(v)); }
-inline void storeLeF64(std::byte* p, double v) { storeLe64(p, std::bit_cast<uint64_t>(v)); }
-inline float loadLeF32(const std::byte* p) { return std::bit_cast<float>(loadLe32(p)); }
-inline double loadLeF64(const std::byte* p) { return std::bit_cast<double>(loadLe64(p)); }
+inline void storeLeF32(std::byte* p, float v) {
+    storeLe32(p, std::bit_cast<uint32_t>(v));
+}
+inline void storeLeF64(std::byte* p, double v) {
+    storeLe64(p, std::bit_cast<uint64_t>(v));
+}
+inline float loadLeF32(const std::byte* p) {
+    return std::bit_cast<float>(loadLe32(p));
+}
+inline double loadLeF64(const std::byte* p) {
+    return std::bit_cast<double>(loadLe64(p));
+}
 
 // Rounds v up to a multiple of kPackAlignment. Callers keep v below 2^63.
-constexpr uint64_t packAlignUp(uint64_t v) { return (v + kPackAlignment - 1) / kPackAlignment * kPackAlignment; }
+constexpr uint64_t packAlignUp(uint64_t v) {
+    return (v + kPackAlignment - 1) / kPackAlignment * kPackAlignment;
+}
 
 // ---- CRC-32 -----------------------------------------------------------------------------------
 
@@ -100,7 +116,8 @@ constexpr std::array<uint32_t, 256> makeCrc32Table() {
     std::array<uint32_t, 256> table{};
     for (uint32_t n = 0; n < 256; ++n) {
         uint32_t c = n;
-        for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        for (int k = 0; k < 8; ++k)
+            c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
         table[n] = c;
     }
     return table;
@@ -109,7 +126,8 @@ inline constexpr std::array<uint32_t, 256> kCrc32Table = makeCrc32Table();
 
 inline uint32_t crc32(std::span<const std::byte> bytes) {
     uint32_t c = 0xFFFFFFFFu;
-    for (std::byte b : bytes) c = kCrc32Table[(c ^ uint32_t(b)) & 0xffu] ^ (c >> 8);
+    for (std::byte b : bytes)
+        c = kCrc32Table[(c ^ uint32_t(b)) & 0xffu] ^ (c >> 8);
     return c ^ 0xFFFFFFFFu;
 }
 
@@ -140,7 +158,8 @@ inline constexpr uint64_t kPackHeaderCrcOffset = 60;
 
 // Writes the header to p[0, 64); headerCrc is computed here (h.headerCrc is ignored).
 inline void encodePackHeader(std::byte* p, const PackHeader& h) {
-    for (int i = 0; i < 4; ++i) p[i] = std::byte(kPackMagic[size_t(i)]);
+    for (int i = 0; i < 4; ++i)
+        p[i] = std::byte(kPackMagic[size_t(i)]);
     storeLe32(p + 4, h.version);
     storeLe64(p + 8, h.fileSize);
     storeLe32(p + 16, h.sectionCount);
