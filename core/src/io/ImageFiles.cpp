@@ -1,1 +1,0 @@
-// Image files (OpenEXR / PNG) for image sets: filled in by ImageSet.
