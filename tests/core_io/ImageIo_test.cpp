@@ -1,7 +1,6 @@
-#include "eigenpack/ImageIo.h"
-
 #include "TestSupport.h"
 #include "eigenpack/Error.h"
+#include "eigenpack/ImageIo.h"
 
 #include <algorithm>
 #include <cmath>
@@ -18,8 +17,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-float srgbDecode(float s) { return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f); }
-float srgbEncode(float l) { return l <= 0.0031308f ? l * 12.92f : 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f; }
+float srgbDecode(float s) {
+    return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
+}
+float srgbEncode(float l) {
+    return l <= 0.0031308f ? l * 12.92f : 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
+}
 
 // Random premultiplied image: straight colour in [0, maxColour], alpha in [0, 1] (some exact 0 and 1).
 ImageRGBA randomImage(int w, int h, unsigned seed, float maxColour) {
@@ -31,7 +34,8 @@ ImageRGBA randomImage(int w, int h, unsigned seed, float maxColour) {
         if (p % 7 == 0) a = 1.0f;
         if (p % 11 == 0) a = 0.0f;
         float* px = im.rgba.data() + p * 4;
-        for (int c = 0; c < 3; ++c) px[c] = u(rng) * maxColour * a;
+        for (int c = 0; c < 3; ++c)
+            px[c] = u(rng) * maxColour * a;
         px[3] = a;
     }
     return im;
@@ -47,8 +51,12 @@ void writeBytes(const fs::path& p, const std::string& bytes) {
     out << bytes;
 }
 
-void put32(std::string& s, uint32_t v) { s.append(reinterpret_cast<const char*>(&v), 4); } // little endian host
-void put64(std::string& s, uint64_t v) { s.append(reinterpret_cast<const char*>(&v), 8); }
+void put32(std::string& s, uint32_t v) {
+    s.append(reinterpret_cast<const char*>(&v), 4);
+} // little endian host
+void put64(std::string& s, uint64_t v) {
+    s.append(reinterpret_cast<const char*>(&v), 8);
+}
 void putAttr(std::string& s, const std::string& name, const std::string& type, const std::string& value) {
     s.append(name).push_back('\0');
     s.append(type).push_back('\0');
@@ -67,16 +75,17 @@ void writeRawExr(const fs::path& path, int w, int h, const std::vector<std::stri
     std::string chlist;
     for (const auto& c : channels) {
         chlist.append(c).push_back('\0');
-        put32(chlist, 1);              // HALF
-        chlist.append(4, '\0');        // pLinear + reserved
-        put32(chlist, 1);              // x sampling
-        put32(chlist, 1);              // y sampling
+        put32(chlist, 1);       // HALF
+        chlist.append(4, '\0'); // pLinear + reserved
+        put32(chlist, 1);       // x sampling
+        put32(chlist, 1);       // y sampling
     }
     chlist.push_back('\0');
     putAttr(s, "channels", "chlist", chlist);
     putAttr(s, "compression", "compression", std::string(1, '\0'));
     std::string box;
-    for (int v : {0, 0, w - 1, h - 1}) put32(box, uint32_t(v));
+    for (int v : {0, 0, w - 1, h - 1})
+        put32(box, uint32_t(v));
     putAttr(s, "dataWindow", "box2i", box);
     putAttr(s, "displayWindow", "box2i", box);
     putAttr(s, "lineOrder", "lineOrder", std::string(1, '\0'));
@@ -90,7 +99,8 @@ void writeRawExr(const fs::path& path, int w, int h, const std::vector<std::stri
     const size_t nc = channels.size();
     const uint32_t lineBytes = uint32_t(size_t(w) * nc * 2);
     uint64_t offset = s.size() + size_t(h) * 8;
-    for (int y = 0; y < h; ++y) put64(s, offset + uint64_t(y) * (8 + lineBytes));
+    for (int y = 0; y < h; ++y)
+        put64(s, offset + uint64_t(y) * (8 + lineBytes));
     for (int y = 0; y < h; ++y) {
         put32(s, uint32_t(y));
         put32(s, lineBytes);
@@ -104,7 +114,8 @@ void writeRawExr(const fs::path& path, int w, int h, const std::vector<std::stri
 }
 
 void putBe32(std::string& s, uint32_t v) {
-    for (int shift : {24, 16, 8, 0}) s.push_back(char((v >> shift) & 0xff));
+    for (int shift : {24, 16, 8, 0})
+        s.push_back(char((v >> shift) & 0xff));
 }
 void putChunk(std::string& s, const char* type, const std::string& data) {
     putBe32(s, uint32_t(data.size()));
@@ -116,7 +127,8 @@ void putChunk(std::string& s, const char* type, const std::string& data) {
 
 // A PNG written from the specification with zlib (not through OpenCV): samples row-major,
 // channel-interleaved, big-endian for 16 bits. colourType: 0 gray, 2 RGB, 4 gray+alpha, 6 RGBA.
-void writeRawPng(const fs::path& path, int w, int h, int bitDepth, int colourType, const std::vector<uint16_t>& samples) {
+void writeRawPng(const fs::path& path, int w, int h, int bitDepth, int colourType,
+                 const std::vector<uint16_t>& samples) {
     const int channels = colourType == 0 ? 1 : colourType == 2 ? 3 : colourType == 4 ? 2 : 4;
     std::string raw;
     size_t k = 0;
@@ -171,7 +183,8 @@ TEST(ImageIo, ExrRoundTripIsWithinHalfPrecision) {
         // Half has an 11-bit significand: relative error <= 2^-11 ~ 4.9e-4 for normal values;
         // below 6.1e-5 (subnormals) the absolute step is 6e-8.
         EXPECT_NEAR(out.rgba[i], in.rgba[i], 1e-3f * std::fabs(in.rgba[i]) + 1e-7f) << i;
-        if (in.rgba[i] > 1e-4f) maxRel = std::max(maxRel, double(std::fabs(out.rgba[i] - in.rgba[i]) / in.rgba[i]));
+        if (in.rgba[i] > 1e-4f)
+            maxRel = std::max(maxRel, double(std::fabs(out.rgba[i] - in.rgba[i]) / in.rgba[i]));
     }
     EXPECT_GT(maxRel, 0.0); // the file really is half precision, not a float copy
     EXPECT_LT(maxRel, 4.9e-4);
@@ -180,7 +193,8 @@ TEST(ImageIo, ExrRoundTripIsWithinHalfPrecision) {
 TEST(ImageIo, ExrIsPremultipliedOnDiskAndReadsForeignFiles) {
     fs::path dir = test::tempDir();
     // Half bit patterns: 0x3800 = 0.5, 0x3400 = 0.25, 0x3c00 = 1, 0 = 0. Channels A B G R.
-    writeRawExr(dir / "rgba.exr", 2, 1, {"A", "B", "G", "R"}, {0x3800, 0x0000, 0x3400, 0x3800, 0x3c00, 0x3c00, 0, 0});
+    writeRawExr(dir / "rgba.exr", 2, 1, {"A", "B", "G", "R"},
+                {0x3800, 0x0000, 0x3400, 0x3800, 0x3c00, 0x3c00, 0, 0});
     ImageRGBA im = readImage(dir / "rgba.exr");
     ASSERT_EQ(im.width, 2);
     ASSERT_EQ(im.height, 1);
@@ -234,7 +248,8 @@ TEST(ImageIo, PngRoundTripIsWithinSrgbQuantisation) {
             continue;
         }
         // Straight colour, compared in sRGB space where the 8-bit step is uniform.
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(srgbEncode(b[c] / b[3]), srgbEncode(a[c] / a[3]), half) << p;
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(srgbEncode(b[c] / b[3]), srgbEncode(a[c] / a[3]), half) << p;
     }
 }
 
@@ -261,7 +276,8 @@ TEST(ImageIo, PngIsStraightAlphaSrgbOnDisk) {
     // Writing the same straight colour gives back the same codes: (188, 64, 0, 128) -> read -> write -> read.
     writePng(dir / "again.png", im);
     ImageRGBA again = readImage(dir / "again.png");
-    for (int c = 0; c < 4; ++c) EXPECT_FLOAT_EQ(again.rgba[size_t(c)], im.rgba[size_t(c)]);
+    for (int c = 0; c < 4; ++c)
+        EXPECT_FLOAT_EQ(again.rgba[size_t(c)], im.rgba[size_t(c)]);
 
     writeRawPng(dir / "gray8.png", 2, 1, 8, 0, {0, 255});
     im = readImage(dir / "gray8.png");
@@ -277,7 +293,8 @@ TEST(ImageIo, Reads16BitPngs) {
     EXPECT_NEAR(im.rgba[1], srgbDecode(32768.0f / 65535.0f), 1e-6f);
     EXPECT_NEAR(im.rgba[2], 0.0f, 1e-7f);
     EXPECT_NEAR(im.rgba[3], 1.0f, 1e-7f);
-    for (int c = 4; c < 8; ++c) EXPECT_EQ(im.rgba[size_t(c)], 0.0f); // alpha 0: nothing
+    for (int c = 4; c < 8; ++c)
+        EXPECT_EQ(im.rgba[size_t(c)], 0.0f); // alpha 0: nothing
     writeRawPng(dir / "gray16.png", 1, 1, 16, 0, {30000});
     im = readImage(dir / "gray16.png");
     float g = srgbDecode(30000.0f / 65535.0f);
@@ -310,8 +327,10 @@ TEST(ImageIo, WriteImageAndReadImagePickTheFormatByExtension) {
     EXPECT_EQ(readText(dir / "a.EXR").substr(0, 4), std::string("\x76\x2f\x31\x01", 4));
     EXPECT_EQ(readText(dir / "a.png").substr(1, 3), "PNG");
     ImageRGBA exr = readImage(dir / "a.EXR");
-    for (size_t i = 0; i < in.rgba.size(); ++i) EXPECT_NEAR(exr.rgba[i], in.rgba[i], 1e-3f * in.rgba[i] + 1e-7f);
-    expectErrorContaining([&] { writeImage(dir / "a.tif", in); }, "a.tif", "unsupported image file extension");
+    for (size_t i = 0; i < in.rgba.size(); ++i)
+        EXPECT_NEAR(exr.rgba[i], in.rgba[i], 1e-3f * in.rgba[i] + 1e-7f);
+    expectErrorContaining([&] { writeImage(dir / "a.tif", in); }, "a.tif",
+                          "unsupported image file extension");
     writeBytes(dir / "a.jpg", "x");
     expectErrorContaining([&] { readImage(dir / "a.jpg"); }, "a.jpg", "unsupported image file extension");
     // Every write went through a temporary file that is gone now.
@@ -342,7 +361,8 @@ TEST(ImageIo, MissingAndCorruptFilesThrowNamingTheFile) {
     expectErrorContaining([&] { readImage(dir / "cut.png"); }, "cut.png", "corrupt");
     expectErrorContaining([&] { readImage(dir / "cut.exr"); }, "cut.exr", "corrupt");
     // Damaged compressed data with intact headers.
-    for (size_t i = exr.size() / 2; i < exr.size(); i += 3) exr[i] = char(exr[i] ^ 0x5a);
+    for (size_t i = exr.size() / 2; i < exr.size(); i += 3)
+        exr[i] = char(exr[i] ^ 0x5a);
     writeBytes(dir / "garbled.exr", exr);
     expectErrorContaining([&] { readImage(dir / "garbled.exr"); }, "garbled.exr", "corrupt");
 }

@@ -1,8 +1,7 @@
-#include "eigenpack/ImageSetIo.h"
-
 #include "TestSupport.h"
 #include "eigenpack/Error.h"
 #include "eigenpack/ImageIo.h"
+#include "eigenpack/ImageSetIo.h"
 
 #include <cmath>
 #include <fstream>
@@ -35,7 +34,8 @@ ImageSet randomSet(const ViewSet& vs, int w, int h, unsigned seed) {
         ImageRGBA im(w, h);
         for (size_t p = 0; p < im.pixelCount(); ++p) {
             float a = u(rng);
-            for (int c = 0; c < 3; ++c) im.rgba[p * 4 + size_t(c)] = u(rng) * a;
+            for (int c = 0; c < 3; ++c)
+                im.rgba[p * 4 + size_t(c)] = u(rng) * a;
             im.rgba[p * 4 + 3] = a;
         }
         set.images.push_back(std::move(im));
@@ -116,7 +116,8 @@ TEST(ImageSetIo, SaveLoadRoundTripKeepsViewsAndHalfPrecision) {
     saveImageSet(dir, in, {}, [&](int done, int total) { calls.emplace_back(done, total); });
     ASSERT_FALSE(calls.empty());
     EXPECT_EQ(calls.back(), std::make_pair(18, 18));
-    for (size_t i = 1; i < calls.size(); ++i) EXPECT_GE(calls[i].first, calls[i - 1].first);
+    for (size_t i = 1; i < calls.size(); ++i)
+        EXPECT_GE(calls[i].first, calls[i - 1].first);
 
     calls.clear();
     ImageSet out = loadImageSet(dir, [&](int done, int total) { calls.emplace_back(done, total); });
@@ -129,7 +130,8 @@ TEST(ImageSetIo, SaveLoadRoundTripKeepsViewsAndHalfPrecision) {
     for (int v = 0; v < 18; ++v)
         for (size_t i = 0; i < in.images[size_t(v)].rgba.size(); ++i) {
             float a = in.images[size_t(v)].rgba[i], b = out.images[size_t(v)].rgba[i];
-            ASSERT_NEAR(b, a, 1e-3f * a + 1e-7f) << "view " << v << " value " << i; // from the EXR, not the PNG
+            ASSERT_NEAR(b, a, 1e-3f * a + 1e-7f)
+                << "view " << v << " value " << i; // from the EXR, not the PNG
         }
 }
 
@@ -139,7 +141,8 @@ TEST(ImageSetIo, ManifestIsCompleteAndNoTemporaryFilesRemain) {
     saveImageSet(dir, in);
     saveImageSet(dir, in); // over an existing set, too
     std::set<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(dir))
+        names.insert(e.path().filename().string());
     EXPECT_EQ(names.size(), size_t(2 * 18 + 1));
     for (int v = 0; v < 18; ++v) {
         char base[32];
@@ -215,7 +218,8 @@ TEST(ImageSetIo, ScatteredViewSetsRoundTrip) {
 TEST(ImageSetIo, SavingABadSetThrows) {
     fs::path dir = test::tempDir();
     ImageSet in = randomSet(ViewSet(smallGrid()), 16, 12, 6);
-    expectErrorContaining([&] { saveImageSet(dir / "a", in, {.exr = false, .png = false}); }, "a", "switched off");
+    expectErrorContaining([&] { saveImageSet(dir / "a", in, {.exr = false, .png = false}); }, "a",
+                          "switched off");
     ImageSet sizes = in;
     sizes.images[4] = ImageRGBA(16, 13);
     expectErrorContaining([&] { saveImageSet(dir / "b", sizes); }, "image 4 is 16x13", "image 0 is 16x12");
@@ -228,7 +232,8 @@ TEST(ImageSetIo, SavingABadSetThrows) {
 TEST(ImageSetIo, ManifestErrorsNameTheManifestAndTheProblem) {
     fs::path root = test::tempDir();
     fs::create_directories(root / "empty");
-    expectErrorContaining([&] { loadImageSet(root / "empty"); }, "manifest.json", "missing image-set manifest");
+    expectErrorContaining([&] { loadImageSet(root / "empty"); }, "manifest.json",
+                          "missing image-set manifest");
 
     fs::path dir = savedSet(root / "set");
     writeText(dir / "manifest.json", "{\"format\": \"eigenpack-imageset\", ");
@@ -264,11 +269,13 @@ TEST(ImageSetIo, ImageErrorsNameTheImage) {
 
     savedSet(dir);
     writeExr(dir / "view_0009.exr", ImageRGBA(16, 11));
-    expectErrorContaining([&] { loadImageSet(dir); }, "view_0009.exr", "16x11 but the manifest's size is 16x12");
+    expectErrorContaining([&] { loadImageSet(dir); }, "view_0009.exr",
+                          "16x11 but the manifest's size is 16x12");
 
     savedSet(dir);
     editManifest(dir, [](json& m) { m["width"] = 15; });
-    expectErrorContaining([&] { loadImageSet(dir); }, "view_0000.exr", "16x12 but the manifest's size is 15x12");
+    expectErrorContaining([&] { loadImageSet(dir); }, "view_0000.exr",
+                          "16x12 but the manifest's size is 15x12");
 
     savedSet(dir);
     writeText(dir / "view_0013.exr", "not an exr at all");
@@ -294,9 +301,11 @@ TEST(ImageSetIo, ImportsAGridFolderByPattern) {
         writePng(dir / name, solid(8, 6, c[0], c[1], c[2]));
     }
     writeText(dir / "other.png", ""); // not matching the pattern: ignored
-    json layout = {{"grid", {{"azimuth_count", 3}, {"elevation_count", 2}, {"hemisphere", true}, {"max_elevation_deg", 60}}},
-                   {"pattern", "img_%04d.png"},
-                   {"first_index", 1}};
+    json layout = {
+        {"grid",
+         {{"azimuth_count", 3}, {"elevation_count", 2}, {"hemisphere", true}, {"max_elevation_deg", 60}}},
+        {"pattern", "img_%04d.png"},
+        {"first_index", 1}};
     writeText(dir / "layout.json", layout.dump());
     ImageSet set = importImageFolder(dir, dir / "layout.json");
     expectSameViews(ViewSet(s), set.viewSet);
@@ -306,7 +315,8 @@ TEST(ImageSetIo, ImportsAGridFolderByPattern) {
     for (int v = 0; v < 6; ++v) {
         auto c = viewColour(v);
         const float* p = set.images[size_t(v)].pixel(3, 2);
-        for (int k = 0; k < 3; ++k) EXPECT_NEAR(p[k], c[size_t(k)], 1e-6f) << v;
+        for (int k = 0; k < 3; ++k)
+            EXPECT_NEAR(p[k], c[size_t(k)], 1e-6f) << v;
         EXPECT_EQ(p[3], 1.0f);
     }
 }
@@ -333,7 +343,9 @@ TEST(ImageSetIo, ImportsScatteredViewsFromAList) {
 
 TEST(ImageSetIo, LayoutErrorsNameTheFileAndTheProblem) {
     fs::path dir = test::tempDir();
-    for (int v = 0; v < 4; ++v) writePng(dir / std::string("r").append(std::to_string(v)).append(".png"), solid(4, 3, 0.2f, 0.2f, 0.2f));
+    for (int v = 0; v < 4; ++v)
+        writePng(dir / std::string("r").append(std::to_string(v)).append(".png"),
+                 solid(4, 3, 0.2f, 0.2f, 0.2f));
     auto layoutWith = [&](const std::string& text) {
         writeText(dir / "layout.json", text);
         return dir / "layout.json";
@@ -342,8 +354,10 @@ TEST(ImageSetIo, LayoutErrorsNameTheFileAndTheProblem) {
         return json{{"grid", {{"azimuth_count", az}, {"elevation_count", el}}}, {"pattern", pattern}}.dump();
     };
 
-    expectErrorContaining([&] { importImageFolder(dir, dir / "none.json"); }, "none.json", "missing layout file");
-    expectErrorContaining([&] { importImageFolder(dir, layoutWith("{\"grid\": ")); }, "layout.json", "malformed JSON");
+    expectErrorContaining([&] { importImageFolder(dir, dir / "none.json"); }, "none.json",
+                          "missing layout file");
+    expectErrorContaining([&] { importImageFolder(dir, layoutWith("{\"grid\": ")); }, "layout.json",
+                          "malformed JSON");
     expectErrorContaining([&] { importImageFolder(dir, layoutWith("{}")); }, "layout.json", "either");
     expectErrorContaining([&] { importImageFolder(dir / "nope", layoutWith(grid(2, 2, "r%d.png"))); }, "nope",
                           "folder not found");
@@ -360,14 +374,17 @@ TEST(ImageSetIo, LayoutErrorsNameTheFileAndTheProblem) {
     expectErrorContaining([&] { importImageFolder(dir, layoutWith(grid(0, 2, "r%d.png"))); }, "layout.json",
                           "azimuth count");
     expectErrorContaining(
-        [&] { importImageFolder(dir, layoutWith(R"({"grid": {"azimuth_count": 2, "elevation_count": 2}})")); },
+        [&] {
+            importImageFolder(dir, layoutWith(R"({"grid": {"azimuth_count": 2, "elevation_count": 2}})"));
+        },
         "layout.json", "missing 'pattern'");
     expectErrorContaining(
         [&] { importImageFolder(dir, layoutWith(R"({"views": [{"file": "r0.png", "azimuth_deg": 1}]})")); },
         "layout.json", "views[0]: missing 'elevation_deg'");
     expectErrorContaining(
         [&] {
-            importImageFolder(dir, layoutWith(R"({"views": [{"file": "r9.png", "azimuth_deg": 1, "elevation_deg": 0}]})"));
+            importImageFolder(
+                dir, layoutWith(R"({"views": [{"file": "r9.png", "azimuth_deg": 1, "elevation_deg": 0}]})"));
         },
         "r9.png", "not found");
 
@@ -378,7 +395,8 @@ TEST(ImageSetIo, LayoutErrorsNameTheFileAndTheProblem) {
     // A corrupt one.
     writeText(dir / "r3.png", "\x89PNG\r\n\x1a\n garbage");
     writePng(dir / "r2.png", solid(4, 3, 0.2f, 0.2f, 0.2f));
-    expectErrorContaining([&] { importImageFolder(dir, layoutWith(grid(2, 2, "r%d.png"))); }, "r3.png", "corrupt");
+    expectErrorContaining([&] { importImageFolder(dir, layoutWith(grid(2, 2, "r%d.png"))); }, "r3.png",
+                          "corrupt");
 }
 
 TEST(ImageSetIo, ContactSheetPutsEachViewInItsTile) {
@@ -418,7 +436,8 @@ TEST(ImageSetIo, ContactSheetPutsEachViewInItsTile) {
     // Everything else (gaps, border, the unused sixth tile) is background.
     for (size_t i = 0; i < owner.size(); ++i)
         if (owner[i] < 0) {
-            for (int ch = 0; ch < 3; ++ch) ASSERT_EQ(sheet.rgba[i * 4 + size_t(ch)], kContactSheetBackground) << i;
+            for (int ch = 0; ch < 3; ++ch)
+                ASSERT_EQ(sheet.rgba[i * 4 + size_t(ch)], kContactSheetBackground) << i;
             ASSERT_EQ(sheet.rgba[i * 4 + 3], 1.0f);
         }
 

@@ -40,13 +40,15 @@ struct ImageSetWriteOptions {
 // save is never mistaken for a complete one), writes the images over 2 threads, then the
 // manifest. Throws Error on an empty or inconsistent set (image count != view count, images of
 // different sizes), when both formats are switched off, or on a failed write.
-void saveImageSet(const std::filesystem::path& dir, const ImageSet& set, const ImageSetWriteOptions& options = {},
+void saveImageSet(const std::filesystem::path& dir, const ImageSet& set,
+                  const ImageSetWriteOptions& options = {},
                   const std::function<void(int done, int total)>& progress = {});
 
 // Reads dir/manifest.json and every view's image (EXR when listed and present, else PNG).
 // Throws Error naming the file on a missing or malformed manifest, a wrong format or version,
 // a missing or corrupt image, or an image whose size is not the manifest's.
-ImageSet loadImageSet(const std::filesystem::path& dir, const std::function<void(int done, int total)>& progress = {});
+ImageSet loadImageSet(const std::filesystem::path& dir,
+                      const std::function<void(int done, int total)>& progress = {});
 
 // Imports renders made elsewhere (.png or .exr files in `dir`) described by a JSON layout file:
 //   grid:      {"grid": {"azimuth_count": 6, "elevation_count": 3, "hemisphere": false,

@@ -11,10 +11,12 @@
 
 namespace eigenpack {
 
-ImageRGBA contactSheet(const ImageSet& set, const std::vector<int>& viewIndices, int columns, int thumbWidth) {
+ImageRGBA contactSheet(const ImageSet& set, const std::vector<int>& viewIndices, int columns,
+                       int thumbWidth) {
     if (set.images.empty()) throw Error("contact sheet: the image set is empty");
     if (columns < 1) throw Error("contact sheet: columns must be at least 1, got " + std::to_string(columns));
-    if (thumbWidth < 1) throw Error("contact sheet: thumbnail width must be at least 1, got " + std::to_string(thumbWidth));
+    if (thumbWidth < 1)
+        throw Error("contact sheet: thumbnail width must be at least 1, got " + std::to_string(thumbWidth));
     std::vector<int> indices = viewIndices;
     if (indices.empty()) {
         indices.resize(set.images.size());
@@ -56,7 +58,8 @@ ImageRGBA contactSheet(const ImageSet& set, const std::vector<int>& viewIndices,
                 // Porter-Duff "over" with premultiplied colour: c + (1 - a) * background.
                 float a = std::clamp(in[3], 0.0f, 1.0f);
                 float* out = sheet.pixel(x0 + x, y0 + y);
-                for (int c = 0; c < 3; ++c) out[c] = in[c] + (1.0f - a) * kContactSheetTile;
+                for (int c = 0; c < 3; ++c)
+                    out[c] = in[c] + (1.0f - a) * kContactSheetTile;
                 out[3] = 1.0f;
             }
         }

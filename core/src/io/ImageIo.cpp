@@ -34,7 +34,9 @@ constexpr float kHalfMax = 65504.0f;
 constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
 
 // sRGB decoding (IEC 61966-2-1); encoding goes through SrgbEncoder below.
-float srgbToLinear(float s) { return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f); }
+float srgbToLinear(float s) {
+    return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
+}
 
 // Linear -> 8-bit sRGB code, rounded to nearest in sRGB space. Because the transfer function is
 // monotonic, code k covers linear values in [decode((k-0.5)/255), decode((k+0.5)/255)): a binary
@@ -42,7 +44,8 @@ float srgbToLinear(float s) { return s <= 0.04045f ? s / 12.92f : std::pow((s + 
 class SrgbEncoder {
 public:
     SrgbEncoder() {
-        for (int k = 0; k < 255; ++k) mThreshold[size_t(k)] = srgbToLinear((float(k) + 0.5f) / 255.0f);
+        for (int k = 0; k < 255; ++k)
+            mThreshold[size_t(k)] = srgbToLinear((float(k) + 0.5f) / 255.0f);
     }
     uint8_t operator()(float linear) const {
         return uint8_t(std::upper_bound(mThreshold.begin(), mThreshold.end(), linear) - mThreshold.begin());
@@ -54,7 +57,8 @@ private:
 
 std::string lowerExtension(const fs::path& path) {
     std::string ext = path.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     return ext;
 }
 
@@ -66,7 +70,9 @@ void requireNonEmpty(const fs::path& path, const ImageRGBA& image) {
 
 std::string pixelName(size_t pixel, int width) {
     std::string s("(");
-    s.append(std::to_string(pixel % size_t(width))).append(", ").append(std::to_string(pixel / size_t(width)));
+    s.append(std::to_string(pixel % size_t(width)))
+        .append(", ")
+        .append(std::to_string(pixel / size_t(width)));
     return s.append(")");
 }
 
@@ -164,15 +170,16 @@ ImageRGBA readPng(const fs::path& path) {
     if (mat.empty()) throw Error(path, "cannot decode PNG (corrupt or truncated)");
     requireSize(path, mat.cols, mat.rows);
     const int channels = mat.channels();
-    if (mat.depth() != CV_8U && mat.depth() != CV_16U)
-        throw Error(path, "unsupported PNG sample depth");
-    if (channels < 1 || channels > 4) throw Error(path, "unsupported PNG channel count " + std::to_string(channels));
+    if (mat.depth() != CV_8U && mat.depth() != CV_16U) throw Error(path, "unsupported PNG sample depth");
+    if (channels < 1 || channels > 4)
+        throw Error(path, "unsupported PNG channel count " + std::to_string(channels));
 
     const bool deep = mat.depth() == CV_16U;
     const float maxCode = deep ? 65535.0f : 255.0f;
     // 8-bit: a 256-entry table; 16-bit: decoded per sample (rare: foreign renders).
     std::array<float, 256> lut{};
-    for (int k = 0; k < 256; ++k) lut[size_t(k)] = srgbToLinear(float(k) / 255.0f);
+    for (int k = 0; k < 256; ++k)
+        lut[size_t(k)] = srgbToLinear(float(k) / 255.0f);
     auto sample = [&](int y, int x, int c) -> unsigned {
         return deep ? mat.ptr<uint16_t>(y)[x * channels + c] : mat.ptr<uint8_t>(y)[x * channels + c];
     };
@@ -239,7 +246,8 @@ void writeExr(const fs::path& path, const ImageRGBA& image) {
 
 void writePng(const fs::path& path, const ImageRGBA& image) {
     requireNonEmpty(path, image);
-    requireFinite(path, image, std::numeric_limits<float>::max(), "cannot store a NaN or infinite value in PNG");
+    requireFinite(path, image, std::numeric_limits<float>::max(),
+                  "cannot store a NaN or infinite value in PNG");
     SrgbEncoder encode;
     cv::Mat mat(image.height, image.width, CV_8UC4);
     for (int y = 0; y < image.height; ++y) {
@@ -250,7 +258,9 @@ void writePng(const fs::path& path, const ImageRGBA& image) {
             uint8_t code = uint8_t(std::lround(a * 255.0f));
             // Straight colour from premultiplied. Where alpha rounds to code 0 the colour is invisible
             // and lost on reading anyway: store black, so PNG -> image -> PNG reproduces the file.
-            auto straight = [&](float c) { return code > 0 ? encode(std::clamp(c / a, 0.0f, 1.0f)) : uint8_t(0); };
+            auto straight = [&](float c) {
+                return code > 0 ? encode(std::clamp(c / a, 0.0f, 1.0f)) : uint8_t(0);
+            };
             row[0] = straight(p[2]); // B, G, R, A: OpenCV's order
             row[1] = straight(p[1]);
             row[2] = straight(p[0]);
@@ -262,7 +272,8 @@ void writePng(const fs::path& path, const ImageRGBA& image) {
 
 void writePngRgb8(const fs::path& path, int width, int height, std::span<const uint8_t> rgb) {
     if (width <= 0 || height <= 0)
-        throw Error(path, "cannot write an empty image (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+        throw Error(path, "cannot write an empty image (" + std::to_string(width) + "x" +
+                              std::to_string(height) + ")");
     if (rgb.size() != size_t(width) * size_t(height) * 3)
         throw Error(path, "RGB buffer holds " + std::to_string(rgb.size()) + " bytes, expected " +
                               std::to_string(size_t(width) * size_t(height) * 3));
@@ -283,14 +294,16 @@ ImageRGBA readImage(const fs::path& path) {
     std::string ext = lowerExtension(path);
     if (ext == ".exr") return readExr(path);
     if (ext == ".png") return readPng(path);
-    throw Error(path, "unsupported image file extension '" + path.extension().string() + "' (expected .exr or .png)");
+    throw Error(path, "unsupported image file extension '" + path.extension().string() +
+                          "' (expected .exr or .png)");
 }
 
 void writeImage(const fs::path& path, const ImageRGBA& image) {
     std::string ext = lowerExtension(path);
     if (ext == ".exr") return writeExr(path, image);
     if (ext == ".png") return writePng(path, image);
-    throw Error(path, "unsupported image file extension '" + path.extension().string() + "' (expected .exr or .png)");
+    throw Error(path, "unsupported image file extension '" + path.extension().string() +
+                          "' (expected .exr or .png)");
 }
 
 } // namespace eigenpack

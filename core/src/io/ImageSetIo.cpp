@@ -68,7 +68,8 @@ void forEachParallel(int count, const std::function<void(int)>& task,
         }
     }
     work(true);
-    for (auto& t : helpers) t.join();
+    for (auto& t : helpers)
+        t.join();
     if (error) std::rethrow_exception(error);
     if (progress && reported != count) progress(count, count);
 }
@@ -79,7 +80,9 @@ std::string viewFileName(int index, const char* ext) {
     return name;
 }
 
-std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+std::string sizeText(int w, int h) {
+    return std::to_string(w) + "x" + std::to_string(h);
+}
 
 json readJsonFile(const fs::path& path, const char* what) {
     std::error_code ec;
@@ -101,7 +104,8 @@ fs::path fileInside(const fs::path& dir, const std::string& name, const fs::path
     return dir / p;
 }
 
-void requireImageSize(const fs::path& file, const ImageRGBA& image, int width, int height, const std::string& ref) {
+void requireImageSize(const fs::path& file, const ImageRGBA& image, int width, int height,
+                      const std::string& ref) {
     if (image.width != width || image.height != height)
         throw Error(file, "image is " + sizeText(image.width, image.height) + " but " + ref + " is " +
                               sizeText(width, height));
@@ -111,7 +115,8 @@ void requireImageSize(const fs::path& file, const ImageRGBA& image, int width, i
 std::vector<ImageRGBA> readAllSameSize(const std::vector<fs::path>& files,
                                        const std::function<void(int, int)>& progress) {
     std::vector<ImageRGBA> images(files.size());
-    forEachParallel(int(files.size()), [&](int i) { images[size_t(i)] = readImage(files[size_t(i)]); }, progress);
+    forEachParallel(
+        int(files.size()), [&](int i) { images[size_t(i)] = readImage(files[size_t(i)]); }, progress);
     for (size_t i = 1; i < images.size(); ++i)
         requireImageSize(files[i], images[i], images[0].width, images[0].height,
                          "the first image (" + files[0].filename().string() + ")");
@@ -170,7 +175,8 @@ FilePattern parsePattern(const std::string& pattern, const fs::path& layoutFile)
             ++j;
         }
         size_t digitsStart = j;
-        while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j]))) ++j;
+        while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j])))
+            ++j;
         if (j - digitsStart > 2) throw bad("field width too large");
         if (j > digitsStart) p.width = std::stoi(pattern.substr(digitsStart, j - digitsStart));
         if (j >= pattern.size() || pattern[j] != 'd') throw bad("only %d, %Nd and %0Nd are supported");
@@ -184,7 +190,8 @@ FilePattern parsePattern(const std::string& pattern, const fs::path& layoutFile)
     return p;
 }
 
-template <typename T> T layoutValue(const json& j, const char* key, const fs::path& layoutFile, const std::string& where) {
+template <typename T>
+T layoutValue(const json& j, const char* key, const fs::path& layoutFile, const std::string& where) {
     if (!j.contains(key)) throw Error(layoutFile, where + ": missing '" + key + "'");
     try {
         return j.at(key).get<T>();
@@ -207,8 +214,9 @@ void saveImageSet(const fs::path& dir, const ImageSet& set, const ImageSetWriteO
     for (int i = 0; i < set.size(); ++i) {
         const ImageRGBA& im = set.images[size_t(i)];
         if (im.width != width || im.height != height)
-            throw Error(dir, "image set: image " + std::to_string(i) + " is " + sizeText(im.width, im.height) +
-                                 " but image 0 is " + sizeText(width, height));
+            throw Error(dir, "image set: image " + std::to_string(i) + " is " +
+                                 sizeText(im.width, im.height) + " but image 0 is " +
+                                 sizeText(width, height));
     }
 
     std::error_code ec;
@@ -248,22 +256,25 @@ ImageSet loadImageSet(const fs::path& dir, const std::function<void(int, int)>& 
     const fs::path manifestPath = dir / kManifestName;
     std::error_code ec;
     if (!fs::exists(manifestPath, ec))
-        throw Error(manifestPath, "missing image-set manifest (not an image-set folder, or its save did not finish)");
+        throw Error(manifestPath,
+                    "missing image-set manifest (not an image-set folder, or its save did not finish)");
     json m = readJsonFile(manifestPath, "image-set manifest");
     if (!m.is_object()) throw Error(manifestPath, "image-set manifest must be a JSON object");
     if (!m.contains("format") || !m["format"].is_string() || m["format"].get<std::string>() != kFormat)
-        throw Error(manifestPath, std::string("not an image-set manifest (\"format\" must be \"") + kFormat + "\", got " +
-                                      (m.contains("format") ? m["format"].dump() : std::string("nothing")) + ")");
+        throw Error(manifestPath,
+                    std::string("not an image-set manifest (\"format\" must be \"") + kFormat + "\", got " +
+                        (m.contains("format") ? m["format"].dump() : std::string("nothing")) + ")");
     if (!m.contains("version") || !m["version"].is_number_integer())
         throw Error(manifestPath, "image-set manifest has no integer \"version\"");
     if (m["version"].get<long>() != kVersion)
-        throw Error(manifestPath, "unsupported image-set version " + m["version"].dump() + " (this build reads version " +
-                                      std::to_string(kVersion) + ")");
+        throw Error(manifestPath, "unsupported image-set version " + m["version"].dump() +
+                                      " (this build reads version " + std::to_string(kVersion) + ")");
 
     const std::string where = "image-set manifest";
     int width = layoutValue<int>(m, "width", manifestPath, where);
     int height = layoutValue<int>(m, "height", manifestPath, where);
-    if (width <= 0 || height <= 0) throw Error(manifestPath, "image size " + sizeText(width, height) + " is not positive");
+    if (width <= 0 || height <= 0)
+        throw Error(manifestPath, "image size " + sizeText(width, height) + " is not positive");
     if (!m.contains("view_set")) throw Error(manifestPath, "image-set manifest has no \"view_set\"");
     ImageSet set;
     try {
@@ -275,8 +286,9 @@ ImageSet loadImageSet(const fs::path& dir, const std::function<void(int, int)>& 
         throw Error(manifestPath, "image-set manifest has no \"views\" list");
     const json& views = m["views"];
     if (int(views.size()) != set.viewSet.size())
-        throw Error(manifestPath, "\"views\" lists " + std::to_string(views.size()) + " images but the view set has " +
-                                      std::to_string(set.viewSet.size()) + " views");
+        throw Error(manifestPath, "\"views\" lists " + std::to_string(views.size()) +
+                                      " images but the view set has " + std::to_string(set.viewSet.size()) +
+                                      " views");
 
     std::vector<fs::path> files;
     for (size_t i = 0; i < views.size(); ++i) {
@@ -284,15 +296,22 @@ ImageSet loadImageSet(const fs::path& dir, const std::function<void(int, int)>& 
         std::string at = "views[" + std::to_string(i) + "]";
         if (!v.is_object()) throw Error(manifestPath, at + " must be an object");
         if (v.contains("index") && v["index"] != json(i))
-            throw Error(manifestPath, at + " has index " + v["index"].dump() + ", expected " + std::to_string(i));
+            throw Error(manifestPath,
+                        at + " has index " + v["index"].dump() + ", expected " + std::to_string(i));
         std::optional<fs::path> exr, png;
-        if (v.contains("exr")) exr = fileInside(dir, layoutValue<std::string>(v, "exr", manifestPath, at), manifestPath);
-        if (v.contains("png")) png = fileInside(dir, layoutValue<std::string>(v, "png", manifestPath, at), manifestPath);
+        if (v.contains("exr"))
+            exr = fileInside(dir, layoutValue<std::string>(v, "exr", manifestPath, at), manifestPath);
+        if (v.contains("png"))
+            png = fileInside(dir, layoutValue<std::string>(v, "png", manifestPath, at), manifestPath);
         if (!exr && !png) throw Error(manifestPath, at + " names no \"exr\" or \"png\" file");
         // EXR keeps the precision; the PNG is a fallback for sets saved (or left) without one.
-        if (exr && fs::exists(*exr, ec)) files.push_back(*exr);
-        else if (png && fs::exists(*png, ec)) files.push_back(*png);
-        else throw Error(exr ? *exr : *png, "image listed in the manifest (view " + std::to_string(i) + ") is missing");
+        if (exr && fs::exists(*exr, ec))
+            files.push_back(*exr);
+        else if (png && fs::exists(*png, ec))
+            files.push_back(*png);
+        else
+            throw Error(exr ? *exr : *png,
+                        "image listed in the manifest (view " + std::to_string(i) + ") is missing");
     }
 
     std::vector<ImageRGBA> images(files.size());
@@ -314,7 +333,8 @@ ImageSet importImageFolder(const fs::path& dir, const fs::path& layoutFile) {
     if (!layout.is_object()) throw Error(layoutFile, "layout file must be a JSON object");
     const bool grid = layout.contains("grid"), scattered = layout.contains("views");
     if (grid == scattered)
-        throw Error(layoutFile, "layout file needs either \"grid\" with \"pattern\" or a \"views\" list (not both)");
+        throw Error(layoutFile,
+                    "layout file needs either \"grid\" with \"pattern\" or a \"views\" list (not both)");
 
     ImageSet set;
     std::vector<fs::path> files;
@@ -324,15 +344,19 @@ ImageSet importImageFolder(const fs::path& dir, const fs::path& layoutFile) {
         } catch (const Error& e) {
             throw Error(layoutFile, std::string("bad \"grid\": ") + e.what());
         }
-        FilePattern pattern = parsePattern(layoutValue<std::string>(layout, "pattern", layoutFile, "layout"), layoutFile);
-        long first = layout.contains("first_index") ? layoutValue<long>(layout, "first_index", layoutFile, "layout") : 0;
+        FilePattern pattern =
+            parsePattern(layoutValue<std::string>(layout, "pattern", layoutFile, "layout"), layoutFile);
+        long first = layout.contains("first_index")
+                         ? layoutValue<long>(layout, "first_index", layoutFile, "layout")
+                         : 0;
         if (first < 0) throw Error(layoutFile, "\"first_index\" must not be negative");
         const int n = set.viewSet.size();
         for (int i = 0; i < n; ++i) {
             fs::path f = dir / pattern.format(first + i);
             if (!fs::exists(f, ec))
                 throw Error(f, "image for view " + std::to_string(i) + " not found (pattern '" +
-                                   layout["pattern"].get<std::string>() + "' in " + layoutFile.string() + ")");
+                                   layout["pattern"].get<std::string>() + "' in " + layoutFile.string() +
+                                   ")");
             files.push_back(f);
         }
         // More matching files than views: the grid in the layout is most likely wrong.
@@ -342,8 +366,8 @@ ImageSet importImageFolder(const fs::path& dir, const fs::path& layoutFile) {
         if (matching != n)
             throw Error(layoutFile, "folder " + dir.string() + " has " + std::to_string(matching) +
                                         " images matching the pattern but the grid has " + std::to_string(n) +
-                                        " views (" + std::to_string(set.viewSet.settings().azimuthCount) + " x " +
-                                        std::to_string(set.viewSet.settings().elevationCount) + ")");
+                                        " views (" + std::to_string(set.viewSet.settings().azimuthCount) +
+                                        " x " + std::to_string(set.viewSet.settings().elevationCount) + ")");
     } else {
         const json& list = layout["views"];
         if (!list.is_array() || list.empty()) throw Error(layoutFile, "\"views\" must be a non-empty list");
@@ -359,7 +383,8 @@ ImageSet importImageFolder(const fs::path& dir, const fs::path& layoutFile) {
         for (size_t i = 0; i < list.size(); ++i) {
             std::string at = "views[" + std::to_string(i) + "]";
             if (!list[i].is_object()) throw Error(layoutFile, at + " must be an object");
-            files.push_back(fileInside(dir, layoutValue<std::string>(list[i], "file", layoutFile, at), layoutFile));
+            files.push_back(
+                fileInside(dir, layoutValue<std::string>(list[i], "file", layoutFile, at), layoutFile));
             azEl.push_back({layoutValue<float>(list[i], "azimuth_deg", layoutFile, at),
                             layoutValue<float>(list[i], "elevation_deg", layoutFile, at)});
             if (!fs::exists(files.back(), ec))
