@@ -177,6 +177,18 @@ TEST(ImageSetIo, AFailedSaveLeavesNoManifest) {
     expectErrorContaining([&] { loadImageSet(dir); }, "manifest.json", "missing image-set manifest");
     for (const auto& e : fs::directory_iterator(dir))
         EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+
+    // Cancelling from the progress callback: same outcome, and the work stops early.
+    in.images[11].rgba[5] = 0.5f;
+    fs::path cancelled = test::tempDir() / "cancelled";
+    struct Cancel {};
+    EXPECT_THROW(saveImageSet(cancelled, in, {},
+                              [](int done, int) {
+                                  if (done >= 3) throw Cancel{};
+                              }),
+                 Cancel);
+    EXPECT_FALSE(fs::exists(cancelled / "manifest.json"));
+    EXPECT_FALSE(fs::exists(cancelled / "view_0017.exr"));
 }
 
 TEST(ImageSetIo, PngOnlySetsLoadFromPngAndMissingExrFallsBackToPng) {

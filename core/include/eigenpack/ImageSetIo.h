@@ -34,7 +34,8 @@ struct ImageSetWriteOptions {
 };
 
 // Progress callbacks get (images done, total images). They are called on the calling thread
-// only, never concurrently, and a last time with (total, total) on success.
+// only, never concurrently, and a last time with (total, total) on success. A callback may
+// throw to cancel: the workers stop after their current image and the exception propagates.
 
 // Creates `dir` (and parents) if needed, removes an old manifest.json first (so an interrupted
 // save is never mistaken for a complete one), writes the images over 2 threads, then the
