@@ -32,20 +32,21 @@ void fsyncPath(const fs::path& path, int flags) {
     }
 }
 
-void commit(const fs::path& tmp, const fs::path& path) {
-    fsyncPath(tmp, O_RDONLY);
+void commit(const fs::path& tmp, const fs::path& path, Durability durability) {
+    if (durability == Durability::Sync) fsyncPath(tmp, O_RDONLY);
     std::error_code ec;
     fs::rename(tmp, path, ec);
     if (ec) {
         fs::remove(tmp, ec);
         throw Error(path, "cannot replace file: " + ec.message());
     }
-    fsyncPath(path.parent_path().empty() ? fs::path(".") : path.parent_path(), O_RDONLY | O_DIRECTORY);
+    if (durability == Durability::Sync)
+        fsyncPath(path.parent_path().empty() ? fs::path(".") : path.parent_path(), O_RDONLY | O_DIRECTORY);
 }
 
 } // namespace
 
-void writeFileAtomic(const fs::path& path, std::span<const std::byte> bytes) {
+void writeFileAtomic(const fs::path& path, std::span<const std::byte> bytes, Durability durability) {
     writeFileAtomicVia(path, [&](const fs::path& tmp) {
         int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         if (fd < 0) throw Error(path, std::string("cannot create file: ") + std::strerror(errno));
@@ -61,14 +62,15 @@ void writeFileAtomic(const fs::path& path, std::span<const std::byte> bytes) {
             done += size_t(n);
         }
         if (::close(fd) != 0) throw Error(path, std::string("close failed: ") + std::strerror(errno));
-    });
+    }, durability);
 }
 
-void writeFileAtomic(const fs::path& path, std::string_view text) {
-    writeFileAtomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
+void writeFileAtomic(const fs::path& path, std::string_view text, Durability durability) {
+    writeFileAtomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())), durability);
 }
 
-void writeFileAtomicVia(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
+void writeFileAtomicVia(const fs::path& path, const std::function<void(const fs::path& tmp)>& write,
+                        Durability durability) {
     if (!path.parent_path().empty() && !fs::is_directory(path.parent_path()))
         throw Error(path, "directory does not exist");
     fs::path tmp = temporaryBeside(path);
@@ -79,7 +81,7 @@ void writeFileAtomicVia(const fs::path& path, const std::function<void(const fs:
         fs::remove(tmp, ec);
         throw;
     }
-    commit(tmp, path);
+    commit(tmp, path, durability);
 }
 
 } // namespace eigenpack

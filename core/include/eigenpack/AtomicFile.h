@@ -10,13 +10,21 @@
 
 namespace eigenpack {
 
+// Sync: fsync the file and its folder before returning (survives power loss). NoSync: rename only
+// (still never torn for readers or after a crash of this process) — for the many files of an
+// image set, whose manifest, written last with Sync, is what makes the set valid.
+enum class Durability { Sync, NoSync };
+
 // Writes bytes to path atomically. Throws Error naming the path on failure.
-void writeFileAtomic(const std::filesystem::path& path, std::span<const std::byte> bytes);
-void writeFileAtomic(const std::filesystem::path& path, std::string_view text);
+void writeFileAtomic(const std::filesystem::path& path, std::span<const std::byte> bytes,
+                     Durability durability = Durability::Sync);
+void writeFileAtomic(const std::filesystem::path& path, std::string_view text,
+                     Durability durability = Durability::Sync);
 
 // For writers that need a file name (OpenEXR, PNG encoders): `write` fills the temporary
 // path it is given; on success it is renamed over `path`, on an exception it is removed.
 void writeFileAtomicVia(const std::filesystem::path& path,
-                        const std::function<void(const std::filesystem::path& tmp)>& write);
+                        const std::function<void(const std::filesystem::path& tmp)>& write,
+                        Durability durability = Durability::Sync);
 
 } // namespace eigenpack

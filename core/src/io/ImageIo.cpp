@@ -208,7 +208,7 @@ ImageRGBA readPng(const fs::path& path) {
     return image;
 }
 
-void writeEncodedPng(const fs::path& path, const cv::Mat& mat) {
+void writeEncodedPng(const fs::path& path, const cv::Mat& mat, Durability durability = Durability::Sync) {
     std::vector<uint8_t> encoded;
     bool ok = false;
     try {
@@ -217,12 +217,12 @@ void writeEncodedPng(const fs::path& path, const cv::Mat& mat) {
         throw Error(path, std::string("PNG encoding failed: ") + e.what());
     }
     if (!ok) throw Error(path, "PNG encoding failed");
-    writeFileAtomic(path, std::as_bytes(std::span<const uint8_t>(encoded)));
+    writeFileAtomic(path, std::as_bytes(std::span<const uint8_t>(encoded)), durability);
 }
 
 } // namespace
 
-void writeExr(const fs::path& path, const ImageRGBA& image) {
+void writeExr(const fs::path& path, const ImageRGBA& image, Durability durability) {
     requireNonEmpty(path, image);
     requireFinite(path, image, kHalfMax, "cannot store a NaN, infinite or beyond-half-range value in EXR");
     std::vector<Imf::Rgba> pixels(image.pixelCount());
@@ -241,10 +241,10 @@ void writeExr(const fs::path& path, const ImageRGBA& image) {
         throw Error(path, std::string("OpenEXR encoding failed: ") + e.what());
     }
     // The RgbaOutputFile is closed (its offset table written) when it goes out of scope above.
-    writeFileAtomic(path, stream.bytes());
+    writeFileAtomic(path, stream.bytes(), durability);
 }
 
-void writePng(const fs::path& path, const ImageRGBA& image) {
+void writePng(const fs::path& path, const ImageRGBA& image, Durability durability) {
     requireNonEmpty(path, image);
     requireFinite(path, image, std::numeric_limits<float>::max(),
                   "cannot store a NaN or infinite value in PNG");
@@ -267,7 +267,7 @@ void writePng(const fs::path& path, const ImageRGBA& image) {
             row[3] = code;
         }
     }
-    writeEncodedPng(path, mat);
+    writeEncodedPng(path, mat, durability);
 }
 
 void writePngRgb8(const fs::path& path, int width, int height, std::span<const uint8_t> rgb) {

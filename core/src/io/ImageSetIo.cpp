@@ -230,8 +230,8 @@ void saveImageSet(const fs::path& dir, const ImageSet& set, const ImageSetWriteO
     forEachParallel(
         set.size(),
         [&](int i) {
-            if (options.exr) writeExr(dir / viewFileName(i, "exr"), set.images[size_t(i)]);
-            if (options.png) writePng(dir / viewFileName(i, "png"), set.images[size_t(i)]);
+            if (options.exr) writeExr(dir / viewFileName(i, "exr"), set.images[size_t(i)], Durability::NoSync);
+            if (options.png) writePng(dir / viewFileName(i, "png"), set.images[size_t(i)], Durability::NoSync);
         },
         progress);
 
