@@ -20,3 +20,8 @@ if(NOT EIGENPACK_CORE_ONLY)
   eigenpack_test_suite(studio_tests studio eigenpack_renderer eigenpack_core_io)
   add_subdirectory(cli)
 endif()
+
+# Metrics cross-check against scikit-image (skips itself when python3 lacks skimage).
+if(NOT EIGENPACK_CORE_ONLY)
+  add_subdirectory(skimage)
+endif()

@@ -52,39 +52,9 @@ std::vector<double> windowWeights(SsimWindow window) {
     return weights;
 }
 
-// Weighted sums of `field` over every window that lies wholly inside the image ("valid"
-// filtering). Output is (width - n + 1) x (height - n + 1), row-major; output (i, j) is the window
-// centred on pixel (i + r, j + r). The SSIM mean only visits these centres, so no border rule is
-// needed, and skimage's reflect padding never enters its cropped mean either.
-std::vector<double> filterValid(const std::vector<double>& field, int width, int height,
-                                const std::vector<double>& weights) {
-    const int n = int(weights.size());
-    const int outW = width - n + 1;
-    const int outH = height - n + 1;
-    std::vector<double> rows(size_t(outW) * size_t(height));
-    for (int y = 0; y < height; ++y) {
-        const double* in = field.data() + size_t(y) * size_t(width);
-        double* out = rows.data() + size_t(y) * size_t(outW);
-        for (int x = 0; x < outW; ++x) {
-            double s = 0;
-            for (int k = 0; k < n; ++k) {
-                s += weights[size_t(k)] * in[x + k];
-            }
-            out[x] = s;
-        }
-    }
-    std::vector<double> result(size_t(outW) * size_t(outH), 0.0);
-    for (int y = 0; y < outH; ++y) {
-        double* out = result.data() + size_t(y) * size_t(outW);
-        for (int k = 0; k < n; ++k) {
-            const double w = weights[size_t(k)];
-            const double* in = rows.data() + size_t(y + k) * size_t(outW);
-            for (int x = 0; x < outW; ++x) {
-                out[x] += w * in[x];
-            }
-        }
-    }
-    return result;
+// Rec. 709 luma weights on one premultiplied pixel (float, as luminance() returns it).
+float lumaOf(const float* px) {
+    return 0.2126f * px[0] + 0.7152f * px[1] + 0.0722f * px[2];
 }
 
 // viridis (matplotlib, van der Walt & Smith) sampled at 0, 1/4, 1/2, 3/4, 1.
@@ -126,8 +96,7 @@ double psnr(const ImageRGBA& ref, const ImageRGBA& test, double peak, bool inclu
 std::vector<float> luminance(const ImageRGBA& image) {
     std::vector<float> y(image.pixelCount());
     for (size_t p = 0; p < y.size(); ++p) {
-        const float* px = image.rgba.data() + p * 4;
-        y[p] = 0.2126f * px[0] + 0.7152f * px[1] + 0.0722f * px[2];
+        y[p] = lumaOf(image.rgba.data() + p * 4);
     }
     return y;
 }
@@ -145,38 +114,84 @@ double ssim(const ImageRGBA& ref, const ImageRGBA& test, SsimWindow window, doub
     }
     const int w = ref.width;
     const int h = ref.height;
-    const std::vector<float> yRef = luminance(ref);
-    const std::vector<float> yTest = luminance(test);
-    const size_t count = yRef.size();
-    std::vector<double> a(count), b(count), aa(count), bb(count), ab(count);
-    for (size_t p = 0; p < count; ++p) {
-        a[p] = yRef[p];
-        b[p] = yTest[p];
-        aa[p] = a[p] * a[p];
-        bb[p] = b[p] * b[p];
-        ab[p] = a[p] * b[p];
-    }
-    const std::vector<double> muA = filterValid(a, w, h, weights);
-    const std::vector<double> muB = filterValid(b, w, h, weights);
-    const std::vector<double> mAA = filterValid(aa, w, h, weights);
-    const std::vector<double> mBB = filterValid(bb, w, h, weights);
-    const std::vector<double> mAB = filterValid(ab, w, h, weights);
-
     // Uniform7 follows skimage's default sample covariance (N / (N - 1)); the Gaussian variant is
     // Wang's weighted population (co)variance, eq. (15)-(16).
     const double covNorm = window == SsimWindow::Uniform7 ? double(n * n) / double(n * n - 1) : 1.0;
     const double c1 = (0.01 * dataRange) * (0.01 * dataRange);
     const double c2 = (0.03 * dataRange) * (0.03 * dataRange);
+
+    // Separable "valid" filtering of the five fields x, y, x^2, y^2, xy (double): each image row
+    // is filtered horizontally into a ring of the last n rows, and every time n rows are there,
+    // the vertical pass gives one row of window sums centred on pixels (r..w-1-r, y - r). Only
+    // windows wholly inside the image are visited, so no border rule is needed (skimage's reflect
+    // padding never reaches its cropped mean either). Streaming keeps the working set to
+    // 5 * n rows, which matters more than the arithmetic for view-sized images.
+    constexpr int kFields = 5;
+    const int outW = w - n + 1;
+    const size_t ringRow = size_t(outW);
+    std::vector<double> ring(size_t(kFields) * size_t(n) * ringRow);
+    std::vector<double> field(size_t(kFields) * size_t(w));
+    std::vector<double> col(size_t(kFields) * ringRow);
+    auto ringAt = [&](int f, int row) {
+        return ring.data() + (size_t(f) * size_t(n) + size_t(row % n)) * ringRow;
+    };
     double sum = 0;
-    for (size_t i = 0; i < muA.size(); ++i) {
-        const double ux = muA[i], uy = muB[i];
-        const double vx = covNorm * (mAA[i] - ux * ux);
-        const double vy = covNorm * (mBB[i] - uy * uy);
-        const double vxy = covNorm * (mAB[i] - ux * uy);
-        // Eq. (13): ((2 ux uy + C1)(2 sxy + C2)) / ((ux^2 + uy^2 + C1)(sx^2 + sy^2 + C2)).
-        sum += ((2 * ux * uy + c1) * (2 * vxy + c2)) / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+    for (int y = 0; y < h; ++y) {
+        double* fx = field.data();
+        double* fy = fx + w;
+        double* fxx = fy + w;
+        double* fyy = fxx + w;
+        double* fxy = fyy + w;
+        for (int x = 0; x < w; ++x) {
+            const double a = lumaOf(ref.pixel(x, y));
+            const double b = lumaOf(test.pixel(x, y));
+            fx[x] = a;
+            fy[x] = b;
+            fxx[x] = a * a;
+            fyy[x] = b * b;
+            fxy[x] = a * b;
+        }
+        for (int f = 0; f < kFields; ++f) {
+            const double* in = field.data() + size_t(f) * size_t(w);
+            double* out = ringAt(f, y);
+            std::fill(out, out + outW, 0.0);
+            for (int k = 0; k < n; ++k) { // tap-outer: contiguous inner loop vectorises
+                const double wk = weights[size_t(k)];
+                for (int x = 0; x < outW; ++x) {
+                    out[x] += wk * in[x + k];
+                }
+            }
+        }
+        if (y < n - 1) {
+            continue;
+        }
+        const int top = y - n + 1;
+        std::fill(col.begin(), col.end(), 0.0);
+        for (int f = 0; f < kFields; ++f) {
+            double* out = col.data() + size_t(f) * ringRow;
+            for (int k = 0; k < n; ++k) {
+                const double wk = weights[size_t(k)];
+                const double* in = ringAt(f, top + k);
+                for (int x = 0; x < outW; ++x) {
+                    out[x] += wk * in[x];
+                }
+            }
+        }
+        const double* mx = col.data();
+        const double* my = mx + ringRow;
+        const double* mxx = my + ringRow;
+        const double* myy = mxx + ringRow;
+        const double* mxy = myy + ringRow;
+        for (int x = 0; x < outW; ++x) {
+            const double ux = mx[x], uy = my[x];
+            const double vx = covNorm * (mxx[x] - ux * ux);
+            const double vy = covNorm * (myy[x] - uy * uy);
+            const double vxy = covNorm * (mxy[x] - ux * uy);
+            // Eq. (13): ((2 ux uy + C1)(2 sxy + C2)) / ((ux^2 + uy^2 + C1)(sx^2 + sy^2 + C2)).
+            sum += ((2 * ux * uy + c1) * (2 * vxy + c2)) / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+        }
     }
-    return sum / double(muA.size());
+    return sum / (double(outW) * double(h - n + 1));
 }
 
 ViewMetrics measureView(const ImageRGBA& ref, const ImageRGBA& test) {

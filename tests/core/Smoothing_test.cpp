@@ -125,6 +125,24 @@ TEST(Smoothing, WholeModeIsTheReplicatedBorderMedianPerChannel) {
     }
 }
 
+TEST(Smoothing, MedianIsExactWithTies) {
+    // Few distinct values: many ties inside every window (the 3x3 and 5x5 selection networks
+    // must still return the exact order statistic).
+    std::mt19937 rng(5);
+    ImageRGBA src(23, 19);
+    for (float& v : src.rgba)
+        v = float(rng() % 4) / 3.0f;
+    for (int kernel : {3, 5}) {
+        ImageRGBA img = src;
+        smoothSeams(img, 4, {SeamMode::Whole, kernel, 1});
+        for (int y = 0; y < src.height; ++y)
+            for (int x = 0; x < src.width; ++x)
+                for (int c = 0; c < 4; ++c)
+                    ASSERT_EQ(img.pixel(x, y)[c], referenceMedian(src, x, y, c, kernel))
+                        << x << "," << y << " c" << c << " k" << kernel;
+    }
+}
+
 TEST(Smoothing, BandModeTouchesOnlyPixelsNearInteriorCellBorders) {
     const int cell = 8, band = 2, w = 37, h = 29; // partial cells at the right and bottom
     const ImageRGBA src = randomImage(w, h, 3);
