@@ -1,0 +1,263 @@
+// The per-ray work of the ray caster over plain-old-data views, shared by the CPU loop in
+// RayCaster.cpp and a future CUDA kernel (everything here is EP_HOST_DEVICE, allocation-free and
+// owns nothing: the views point into buffers the RayCaster keeps alive).
+//
+// Coordinates: "voxel space" has voxel (i, j, k)'s centre at (i + 0.5, j + 0.5, k + 0.5) and the
+// volume box at [0, dims]; "sample space" is voxel space minus 0.5, where trilinear weights are the
+// fractional parts. The ray parameter t is always in world units (longest volume side = 1).
+#pragma once
+
+#include "eigenpack/Camera.h"
+#include "eigenpack/HostDevice.h"
+#include "eigenpack/Math.h"
+
+#include <cstdint>
+
+namespace eigenpack {
+
+// A volume's samples and its placement in the world.
+struct VolumeView {
+    const float* data = nullptr; // x fastest, values in [0, 1]
+    int dims[3] = {0, 0, 0};
+    int strideY = 0, strideZ = 0;   // dims[0], dims[0] * dims[1]
+    int maxBase[3] = {0, 0, 0};     // largest lower trilinear corner per axis: max(dims - 2, 0)
+    int nextOffset[3] = {0, 0, 0};  // offset to the +1 neighbour per axis (0 for a 1-voxel axis)
+    float boxMin[3] = {0, 0, 0};    // world-space corner of the box
+    float toVoxel[3] = {1, 1, 1};   // voxel-space units per world unit, per axis
+};
+
+// Min-max brick occupancy: a brick covers the sample-space cells whose lower corner lies in
+// [b * size, (b + 1) * size) per axis; empty[b] = 1 when every value in its voxels' [min, max] maps
+// to zero opacity in the LUT, so every sample in it contributes exactly nothing.
+struct BrickView {
+    const uint8_t* empty = nullptr; // counts[0] * counts[1] * counts[2], x fastest
+    int counts[3] = {0, 0, 0};
+    int size = 8;
+    float invSize = 0.125f;
+};
+
+// The transfer function tabulated for one sample spacing: entry i holds the premultiplied colour
+// and the opacity of one full step for value i / (size - 1) (nearest entry lookup).
+struct TfLut {
+    const float* rgba = nullptr; // size * 4
+    int size = 0;
+    float scale = 0; // size - 1
+};
+
+// The per-render constants of the marcher.
+struct MarchParams {
+    float step = 0;            // world units between samples
+    bool emptySpaceSkipping = true;
+    bool earlyTermination = true;
+    float terminationAlpha = 0.995f;
+    bool shading = false;
+    float ambient = 0.3f, diffuse = 0.7f, specular = 0.2f, shininess = 32.0f;
+};
+
+struct RaySample {
+    float r = 0, g = 0, b = 0, a = 0; // premultiplied
+    uint32_t samples = 0;             // trilinear samples taken (skipped ones not counted)
+    bool hit = false;                 // the ray crosses the volume box
+};
+
+EP_HOST_DEVICE EP_INLINE float epMin(float a, float b) { return a < b ? a : b; }
+EP_HOST_DEVICE EP_INLINE float epMax(float a, float b) { return a > b ? a : b; }
+EP_HOST_DEVICE EP_INLINE float epClamp(float v, float lo, float hi) { return epMin(epMax(v, lo), hi); }
+
+// A per-pixel hash in [0, 1) (lowbias32 by C. Wellons): the same (x, y, seed) always gives the same offset.
+EP_HOST_DEVICE EP_INLINE float pixelJitter(uint32_t x, uint32_t y, uint32_t seed) {
+    uint32_t h = x * 0x9E3779B9u ^ (y + 0x7F4A7C15u) * 0x85EBCA6Bu ^ seed * 0xC2B2AE35u;
+    h ^= h >> 16;
+    h *= 0x7FEB352Du;
+    h ^= h >> 15;
+    h *= 0x846CA68Bu;
+    h ^= h >> 16;
+    return float(h >> 8) * (1.0f / 16777216.0f);
+}
+
+// Slab test of a voxel-space ray against [0, dims]; returns false when it misses.
+EP_HOST_DEVICE EP_INLINE bool clipToBox(const VolumeView& v, const float o[3], const float d[3], float& tNear,
+                                        float& tFar) {
+    tNear = 0.0f;
+    tFar = 3.0e38f;
+    for (int k = 0; k < 3; ++k) {
+        float hi = float(v.dims[k]);
+        if (d[k] == 0.0f) {
+            if (o[k] < 0.0f || o[k] > hi) return false;
+            continue;
+        }
+        float inv = 1.0f / d[k];
+        float t0 = (0.0f - o[k]) * inv, t1 = (hi - o[k]) * inv;
+        if (t0 > t1) {
+            float s = t0;
+            t0 = t1;
+            t1 = s;
+        }
+        tNear = epMax(tNear, t0);
+        tFar = epMin(tFar, t1);
+    }
+    return tFar > tNear;
+}
+
+// Lower trilinear corner and weight along one axis for a sample-space coordinate, clamped to the
+// edge voxels (values beyond the outer voxel centres repeat the edge).
+EP_HOST_DEVICE EP_INLINE int cellBase(float s, int dim, int maxBase, float& frac) {
+    s = epClamp(s, 0.0f, float(dim - 1));
+    int i = int(s);
+    if (i > maxBase) i = maxBase;
+    frac = s - float(i);
+    return i;
+}
+
+// Trilinear value at a voxel-space position.
+EP_HOST_DEVICE EP_INLINE float sampleVolume(const VolumeView& v, float px, float py, float pz) {
+    float fx, fy, fz;
+    int ix = cellBase(px - 0.5f, v.dims[0], v.maxBase[0], fx);
+    int iy = cellBase(py - 0.5f, v.dims[1], v.maxBase[1], fy);
+    int iz = cellBase(pz - 0.5f, v.dims[2], v.maxBase[2], fz);
+    const float* c = v.data + (iz * v.strideZ + iy * v.strideY + ix);
+    int ox = v.nextOffset[0], oy = v.nextOffset[1], oz = v.nextOffset[2];
+    float c00 = c[0] + (c[ox] - c[0]) * fx;
+    float c10 = c[oy] + (c[oy + ox] - c[oy]) * fx;
+    float c01 = c[oz] + (c[oz + ox] - c[oz]) * fx;
+    float c11 = c[oz + oy] + (c[oz + oy + ox] - c[oz + oy]) * fx;
+    float c0 = c00 + (c10 - c00) * fy;
+    float c1 = c01 + (c11 - c01) * fy;
+    return c0 + (c1 - c0) * fz;
+}
+
+// World-space gradient by central differences of trilinear samples one voxel apart.
+EP_HOST_DEVICE EP_INLINE Vec3 volumeGradient(const VolumeView& v, float px, float py, float pz) {
+    float gx = sampleVolume(v, px + 1.0f, py, pz) - sampleVolume(v, px - 1.0f, py, pz);
+    float gy = sampleVolume(v, px, py + 1.0f, pz) - sampleVolume(v, px, py - 1.0f, pz);
+    float gz = sampleVolume(v, px, py, pz + 1.0f) - sampleVolume(v, px, py, pz - 1.0f);
+    return {0.5f * gx * v.toVoxel[0], 0.5f * gy * v.toVoxel[1], 0.5f * gz * v.toVoxel[2]};
+}
+
+// The brick holding sample-space cell corner (ix, iy, iz).
+EP_HOST_DEVICE EP_INLINE int brickIndex(const BrickView& b, int ix, int iy, int iz, int& bx, int& by, int& bz) {
+    // +0.5 keeps int() exact for any brick size (k * size + j, 0 <= j < size, never rounds across k).
+    bx = int((float(ix) + 0.5f) * b.invSize);
+    by = int((float(iy) + 0.5f) * b.invSize);
+    bz = int((float(iz) + 0.5f) * b.invSize);
+    return (bz * b.counts[1] + by) * b.counts[0] + bx;
+}
+
+// World t at which the ray leaves brick (bx, by, bz); the outer bricks extend to the box faces.
+EP_HOST_DEVICE EP_INLINE float brickExit(const BrickView& b, const float o[3], const float d[3], int bx, int by,
+                                         int bz) {
+    int bc[3] = {bx, by, bz};
+    float t = 3.0e38f;
+    for (int k = 0; k < 3; ++k) {
+        if (d[k] > 0.0f && bc[k] + 1 < b.counts[k]) {
+            // sample space s = p - 0.5 crosses (bc + 1) * size
+            t = epMin(t, (float(bc[k] + 1) * float(b.size) + 0.5f - o[k]) / d[k]);
+        } else if (d[k] < 0.0f && bc[k] > 0) {
+            t = epMin(t, (float(bc[k]) * float(b.size) + 0.5f - o[k]) / d[k]);
+        }
+    }
+    return t;
+}
+
+// March one world-space ray through the volume, front to back (emission-absorption):
+//   C += (1 - A) * c_i * alpha_i,  A += (1 - A) * alpha_i,
+// with alpha_i the LUT's opacity for one step. Sample i stands for the segment
+// [tNear + i * step, tNear + (i + 1) * step) and sits at `jitter` (0.5 = midpoint) inside it;
+// the last, partial segment of fraction f gets alpha = 1 - (1 - alpha)^f, so the total optical
+// depth matches the chord length exactly. Skipped empty bricks only drop samples whose LUT opacity
+// is exactly zero, so skipping leaves the result bit-identical.
+EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView& bricks, const TfLut& lut,
+                                            const MarchParams& mp, Ray ray, float jitter) {
+    RaySample out;
+    float o[3] = {(ray.origin.x - v.boxMin[0]) * v.toVoxel[0], (ray.origin.y - v.boxMin[1]) * v.toVoxel[1],
+                  (ray.origin.z - v.boxMin[2]) * v.toVoxel[2]};
+    float d[3] = {ray.dir.x * v.toVoxel[0], ray.dir.y * v.toVoxel[1], ray.dir.z * v.toVoxel[2]};
+    float tNear, tFar;
+    if (!clipToBox(v, o, d, tNear, tFar)) return out;
+    out.hit = true;
+
+    const float segments = (tFar - tNear) / mp.step;
+    const int count = int(segments) + (segments > float(int(segments)) ? 1 : 0);
+    const float lastFraction = segments - float(count - 1);
+    const float lightX = -ray.dir.x, lightY = -ray.dir.y, lightZ = -ray.dir.z; // headlight, also the view vector
+    float cr = 0, cg = 0, cb = 0, ca = 0;
+    uint32_t taken = 0;
+
+    for (int i = 0; i < count; ++i) {
+        const bool last = i == count - 1;
+        const float t = tNear + (float(i) + jitter * (last ? lastFraction : 1.0f)) * mp.step;
+        const float px = o[0] + d[0] * t, py = o[1] + d[1] * t, pz = o[2] + d[2] * t;
+
+        float fx, fy, fz;
+        int ix = cellBase(px - 0.5f, v.dims[0], v.maxBase[0], fx);
+        int iy = cellBase(py - 0.5f, v.dims[1], v.maxBase[1], fy);
+        int iz = cellBase(pz - 0.5f, v.dims[2], v.maxBase[2], fz);
+        if (mp.emptySpaceSkipping) {
+            int bx, by, bz;
+            int bi = brickIndex(bricks, ix, iy, iz, bx, by, bz);
+            if (bricks.empty[bi]) {
+                float tExit = brickExit(bricks, o, d, bx, by, bz);
+                // First sample index at or past the brick exit; always move forward.
+                float next = (tExit - tNear) / mp.step - jitter;
+                int ni = int(next);
+                if (float(ni) < next) ++ni;
+                if (ni <= i) ni = i + 1;
+                i = ni - 1;
+                continue;
+            }
+        }
+        const float* c = v.data + (iz * v.strideZ + iy * v.strideY + ix);
+        const int ox = v.nextOffset[0], oy = v.nextOffset[1], oz = v.nextOffset[2];
+        float c00 = c[0] + (c[ox] - c[0]) * fx;
+        float c10 = c[oy] + (c[oy + ox] - c[oy]) * fx;
+        float c01 = c[oz] + (c[oz + ox] - c[oz]) * fx;
+        float c11 = c[oz + oy] + (c[oz + oy + ox] - c[oz + oy]) * fx;
+        float c0 = c00 + (c10 - c00) * fy;
+        float c1 = c01 + (c11 - c01) * fy;
+        float value = c0 + (c1 - c0) * fz;
+        ++taken;
+
+        int li = int(epClamp(value, 0.0f, 1.0f) * lut.scale + 0.5f);
+        const float* e = lut.rgba + 4 * li;
+        float sa = e[3];
+        if (sa <= 0.0f) continue;
+        float sr = e[0], sg = e[1], sb = e[2];
+        if (last && lastFraction < 1.0f) {
+            // Partial segment: same extinction over a shorter length; colour stays c * alpha.
+            float pa = 1.0f - std::pow(1.0f - epMin(sa, 0.9999999f), lastFraction);
+            float k = pa / sa;
+            sr *= k;
+            sg *= k;
+            sb *= k;
+            sa = pa;
+        }
+        if (mp.shading) {
+            // Blinn-Phong with a headlight: the half vector equals the light / view vector.
+            Vec3 g = volumeGradient(v, px, py, pz);
+            float gl = length(g);
+            float lit = mp.ambient + mp.diffuse, spec = mp.specular;
+            if (gl > 1e-6f) {
+                float ndl = std::fabs(g.x * lightX + g.y * lightY + g.z * lightZ) / gl;
+                lit = mp.ambient + mp.diffuse * ndl;
+                spec = mp.specular * std::pow(ndl, mp.shininess);
+            }
+            sr = sr * lit + sa * spec;
+            sg = sg * lit + sa * spec;
+            sb = sb * lit + sa * spec;
+        }
+        const float w = 1.0f - ca;
+        cr += w * sr;
+        cg += w * sg;
+        cb += w * sb;
+        ca += w * sa;
+        if (mp.earlyTermination && ca >= mp.terminationAlpha) break;
+    }
+    out.r = cr;
+    out.g = cg;
+    out.b = cb;
+    out.a = ca;
+    out.samples = taken;
+    return out;
+}
+
+} // namespace eigenpack

@@ -1,0 +1,241 @@
+#include "eigenpack/RayCaster.h"
+
+#include "eigenpack/Error.h"
+#include "eigenpack/RayCasterShared.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <thread>
+
+namespace eigenpack {
+
+namespace {
+
+void validateSettings(const RenderSettings& s) {
+    if (!std::isfinite(s.stepVoxels) || s.stepVoxels <= 0.0f)
+        throw Error("ray caster: stepVoxels must be a positive number, got " + std::to_string(s.stepVoxels));
+    if (!(s.terminationAlpha > 0.0f && s.terminationAlpha <= 1.0f))
+        throw Error("ray caster: terminationAlpha must lie in (0, 1], got " + std::to_string(s.terminationAlpha));
+    if (s.brickSize < 1) throw Error("ray caster: brickSize must be at least 1, got " + std::to_string(s.brickSize));
+    if (s.threads < 0) throw Error("ray caster: threads must be >= 0 (0 = all cores), got " + std::to_string(s.threads));
+    if (s.shading && !(s.shininess >= 0.0f)) throw Error("ray caster: shininess must be >= 0");
+}
+
+void validateVolume(const Volume& v) {
+    std::string name = v.name.empty() ? std::string("volume") : "volume '" + v.name + "'";
+    for (int k = 0; k < 3; ++k)
+        if (v.dims[k] < 1) throw Error("ray caster: " + name + " has a zero dimension (no voxels)");
+    if (v.data.size() != v.voxelCount()) {
+        std::string msg = "ray caster: ";
+        msg.append(name).append(" holds ").append(std::to_string(v.data.size())).append(" values but its dims need ");
+        msg.append(std::to_string(v.voxelCount()));
+        throw Error(msg);
+    }
+    if (v.voxelCount() > size_t(0x7fffffff)) throw Error("ray caster: " + name + " has more than 2^31 voxels");
+    for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(v.spacing[k]) || v.spacing[k] <= 0.0f)
+            throw Error("ray caster: " + name + " has a non-positive spacing");
+}
+
+} // namespace
+
+RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const RenderSettings& settings)
+    : mVolume(volume), mTf(tf), mSettings(settings) {
+    validateSettings(mSettings);
+    validateVolume(mVolume);
+    Vec3 ext = mVolume.worldExtent();
+    float voxel = std::min({ext.x / float(mVolume.dims[0]), ext.y / float(mVolume.dims[1]), ext.z / float(mVolume.dims[2])});
+    mStep = mSettings.stepVoxels * voxel;
+
+    // Brick min / max over the voxels a trilinear cell of the brick reads: cells [b*B, (b+1)*B)
+    // touch voxels [b*B, (b+1)*B] (one voxel of overlap with the next brick).
+    const int B = mSettings.brickSize;
+    int cells[3];
+    for (int k = 0; k < 3; ++k) {
+        cells[k] = std::max(mVolume.dims[k] - 1, 1); // lower corners 0 .. max(dims - 2, 0)
+        mBrickCounts[k] = (cells[k] + B - 1) / B;
+    }
+    size_t brickCount = size_t(mBrickCounts[0]) * size_t(mBrickCounts[1]) * size_t(mBrickCounts[2]);
+    mBrickMin.assign(brickCount, 1.0f);
+    mBrickMax.assign(brickCount, 0.0f);
+    const int nx = mVolume.dims[0], ny = mVolume.dims[1], nz = mVolume.dims[2];
+    // Per voxel, the bricks along one axis that read it: b = i / B, and b - 1 when i is a brick start.
+    auto bricksOf = [B](int i, int count, int& lo, int& hi) {
+        hi = std::min(i / B, count - 1);
+        lo = (i % B == 0 && i > 0) ? i / B - 1 : hi;
+        lo = std::min(lo, count - 1);
+    };
+    for (int z = 0; z < nz; ++z) {
+        int bz0, bz1;
+        bricksOf(z, mBrickCounts[2], bz0, bz1);
+        for (int y = 0; y < ny; ++y) {
+            int by0, by1;
+            bricksOf(y, mBrickCounts[1], by0, by1);
+            const float* row = mVolume.data.data() + (size_t(z) * ny + y) * nx;
+            for (int x = 0; x < nx; ++x) {
+                int bx0, bx1;
+                bricksOf(x, mBrickCounts[0], bx0, bx1);
+                float val = row[x];
+                for (int bz = bz0; bz <= bz1; ++bz)
+                    for (int by = by0; by <= by1; ++by)
+                        for (int bx = bx0; bx <= bx1; ++bx) {
+                            size_t bi = (size_t(bz) * mBrickCounts[1] + by) * mBrickCounts[0] + bx;
+                            mBrickMin[bi] = std::min(mBrickMin[bi], val);
+                            mBrickMax[bi] = std::max(mBrickMax[bi], val);
+                        }
+            }
+        }
+    }
+    buildLut();
+    buildOccupancy();
+}
+
+void RayCaster::setTransferFunction(const TransferFunction& tf) {
+    mTf = tf;
+    buildLut();
+    buildOccupancy();
+}
+
+void RayCaster::buildLut() {
+    if (!std::isfinite(mTf.referenceStep) || mTf.referenceStep <= 0.0f)
+        throw Error("ray caster: transfer function referenceStep must be positive");
+    // Opacity correction (see TransferFunction.h): alpha = 1 - (1 - a)^(step / referenceStep).
+    const double exponent = double(mStep) / double(mTf.referenceStep);
+    mLut.assign(size_t(kLutSize) * 4, 0.0f);
+    for (int i = 0; i < kLutSize; ++i) {
+        TfPoint p = mTf.evaluate(float(i) / float(kLutSize - 1));
+        double a = std::clamp(double(p.a), 0.0, 1.0);
+        float alpha = a <= 0.0 ? 0.0f : float(1.0 - std::pow(1.0 - a, exponent));
+        mLut[size_t(i) * 4 + 0] = p.r * alpha;
+        mLut[size_t(i) * 4 + 1] = p.g * alpha;
+        mLut[size_t(i) * 4 + 2] = p.b * alpha;
+        mLut[size_t(i) * 4 + 3] = alpha;
+    }
+}
+
+void RayCaster::buildOccupancy() {
+    // Prefix count of non-zero LUT opacities so a brick's [min, max] test is O(1). The index range
+    // is widened by one entry on each side: a trilinear value can exceed its corners by rounding.
+    std::vector<int> nonZero(size_t(kLutSize) + 1, 0);
+    for (int i = 0; i < kLutSize; ++i) nonZero[size_t(i) + 1] = nonZero[size_t(i)] + (mLut[size_t(i) * 4 + 3] > 0.0f ? 1 : 0);
+    const float scale = float(kLutSize - 1);
+    mBrickEmpty.assign(mBrickMin.size(), 0);
+    for (size_t b = 0; b < mBrickMin.size(); ++b) {
+        int lo = std::max(int(mBrickMin[b] * scale + 0.5f) - 1, 0);
+        int hi = std::min(int(mBrickMax[b] * scale + 0.5f) + 1, kLutSize - 1);
+        if (lo > hi) lo = hi; // brick with no voxels (cannot happen, kept safe)
+        mBrickEmpty[b] = nonZero[size_t(hi) + 1] - nonZero[size_t(lo)] == 0 ? 1 : 0;
+    }
+}
+
+double RayCaster::emptyBrickFraction() const {
+    if (mBrickEmpty.empty()) return 0.0;
+    size_t n = size_t(std::count(mBrickEmpty.begin(), mBrickEmpty.end(), uint8_t(1)));
+    return double(n) / double(mBrickEmpty.size());
+}
+
+ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderStats* stats) const {
+    if (width <= 0 || height <= 0)
+        throw Error("ray caster: image size must be positive, got " + std::to_string(width) + "x" + std::to_string(height));
+    auto start = std::chrono::steady_clock::now();
+    ImageRGBA image(width, height);
+
+    VolumeView vv;
+    vv.data = mVolume.data.data();
+    Vec3 ext = mVolume.worldExtent();
+    const float extent[3] = {ext.x, ext.y, ext.z};
+    for (int k = 0; k < 3; ++k) {
+        vv.dims[k] = mVolume.dims[k];
+        vv.maxBase[k] = std::max(mVolume.dims[k] - 2, 0);
+        vv.boxMin[k] = -0.5f * extent[k];
+        vv.toVoxel[k] = float(mVolume.dims[k]) / extent[k];
+    }
+    vv.strideY = mVolume.dims[0];
+    vv.strideZ = mVolume.dims[0] * mVolume.dims[1];
+    vv.nextOffset[0] = mVolume.dims[0] > 1 ? 1 : 0;
+    vv.nextOffset[1] = mVolume.dims[1] > 1 ? vv.strideY : 0;
+    vv.nextOffset[2] = mVolume.dims[2] > 1 ? vv.strideZ : 0;
+
+    BrickView bv;
+    bv.empty = mBrickEmpty.data();
+    for (int k = 0; k < 3; ++k) bv.counts[k] = mBrickCounts[k];
+    bv.size = mSettings.brickSize;
+    bv.invSize = 1.0f / float(mSettings.brickSize);
+
+    TfLut lut;
+    lut.rgba = mLut.data();
+    lut.size = kLutSize;
+    lut.scale = float(kLutSize - 1);
+
+    MarchParams mp;
+    mp.step = mStep;
+    mp.emptySpaceSkipping = mSettings.emptySpaceSkipping;
+    mp.earlyTermination = mSettings.earlyTermination;
+    mp.terminationAlpha = mSettings.terminationAlpha;
+    mp.shading = mSettings.shading;
+    mp.ambient = mSettings.ambient;
+    mp.diffuse = mSettings.diffuse;
+    mp.specular = mSettings.specular;
+    mp.shininess = mSettings.shininess;
+
+    const CameraFrame frame = cameraFrame(camera);
+    const bool jitter = mSettings.jitter;
+    const uint32_t seed = mSettings.jitterSeed;
+
+    int threadCount = mSettings.threads > 0 ? mSettings.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    threadCount = std::min(threadCount, height);
+    // Rows are handed out in small chunks through an atomic counter (load balance: rows through the
+    // volume's middle cost far more than the rest); every pixel is a pure function of its ray, so the
+    // image does not depend on which thread rendered which row.
+    constexpr int kRowsPerChunk = 2;
+    std::atomic<int> nextRow{0};
+    std::vector<uint64_t> raysPer(size_t(threadCount), 0), samplesPer(size_t(threadCount), 0);
+    auto worker = [&](int tIndex) {
+        uint64_t rays = 0, samples = 0;
+        for (;;) {
+            int row0 = nextRow.fetch_add(kRowsPerChunk, std::memory_order_relaxed);
+            if (row0 >= height) break;
+            int row1 = std::min(row0 + kRowsPerChunk, height);
+            for (int y = row0; y < row1; ++y) {
+                float* out = image.pixel(0, y);
+                for (int x = 0; x < width; ++x, out += 4) {
+                    Ray ray = cameraRay(camera, frame, x, y, width, height);
+                    float j = jitter ? pixelJitter(uint32_t(x), uint32_t(y), seed) : 0.5f;
+                    RaySample s = marchRay(vv, bv, lut, mp, ray, j);
+                    out[0] = s.r;
+                    out[1] = s.g;
+                    out[2] = s.b;
+                    out[3] = s.a;
+                    samples += s.samples;
+                    rays += s.hit ? 1 : 0;
+                }
+            }
+        }
+        raysPer[size_t(tIndex)] = rays;
+        samplesPer[size_t(tIndex)] = samples;
+    };
+    if (threadCount == 1) {
+        worker(0);
+    } else {
+        std::vector<std::thread> pool;
+        pool.reserve(size_t(threadCount) - 1);
+        for (int t = 1; t < threadCount; ++t) pool.emplace_back(worker, t);
+        worker(0);
+        for (auto& th : pool) th.join();
+    }
+    if (stats) {
+        stats->rays = 0;
+        stats->samples = 0;
+        for (int t = 0; t < threadCount; ++t) {
+            stats->rays += raysPer[size_t(t)];
+            stats->samples += samplesPer[size_t(t)];
+        }
+        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    return image;
+}
+
+} // namespace eigenpack

@@ -1,0 +1,432 @@
+#include "eigenpack/RayCaster.h"
+
+#include "eigenpack/Error.h"
+#include "eigenpack/RayCasterShared.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+
+using namespace eigenpack;
+
+namespace {
+
+Volume makeVolume(int n, float fill = 0.0f) {
+    Volume v;
+    v.dims = {n, n, n};
+    v.spacing = {1, 1, 1};
+    v.data.assign(v.voxelCount(), fill);
+    v.name = "test";
+    return v;
+}
+
+// World position of voxel (i, j, k)'s centre (cube of side 1 centred at the origin).
+Vec3 voxelCentre(const Volume& v, int i, int j, int k) {
+    Vec3 e = v.worldExtent();
+    return {(float(i) + 0.5f) / float(v.dims[0]) * e.x - 0.5f * e.x, (float(j) + 0.5f) / float(v.dims[1]) * e.y - 0.5f * e.y,
+            (float(k) + 0.5f) / float(v.dims[2]) * e.z - 0.5f * e.z};
+}
+
+// A few Gaussian blobs in empty space, values in [0, 1]; widthScale 1 gives sigma of 1.6-2.6 voxels at n = 32.
+Volume blobVolume(int n, float widthScale = 1.0f) {
+    Volume v = makeVolume(n);
+    const Vec3 centres[3] = {{-0.2f, -0.15f, 0.1f}, {0.18f, 0.2f, -0.1f}, {0.1f, -0.2f, -0.2f}};
+    const float widths[3] = {0.08f, 0.06f, 0.05f};
+    for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                Vec3 p = voxelCentre(v, i, j, k);
+                float val = 0;
+                for (int b = 0; b < 3; ++b) {
+                    Vec3 d = p - centres[b];
+                    float w = widths[b] * widthScale;
+                    val += std::exp(-dot(d, d) / (2 * w * w));
+                }
+                v.data[(size_t(k) * n + j) * n + i] = std::min(val, 1.0f);
+            }
+    return v;
+}
+
+TransferFunction constantTf(float r, float g, float b, float a, float refStep) {
+    return TransferFunction({{0.0f, r, g, b, a}, {1.0f, r, g, b, a}}, refStep);
+}
+
+// Opacity 0 up to `threshold`, then a coloured ramp.
+TransferFunction thresholdTf(float threshold, float maxAlpha, float refStep = 1.0f / 32.0f) {
+    return TransferFunction({{0.0f, 0, 0, 0, 0},
+                             {threshold, 0.2f, 0.4f, 0.9f, 0},
+                             {0.6f, 0.9f, 0.6f, 0.3f, 0.5f * maxAlpha},
+                             {1.0f, 1.0f, 1.0f, 1.0f, maxAlpha}},
+                            refStep);
+}
+
+Camera axisOrtho(float halfHeight) {
+    Camera c;
+    c.eye = {0, 0, 2};
+    c.target = {0, 0, 0};
+    c.up = {0, 1, 0};
+    c.projection = Projection::Orthographic;
+    c.orthoHalfHeight = halfHeight;
+    return c;
+}
+
+float maxAbsDiff(const ImageRGBA& a, const ImageRGBA& b) {
+    float m = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::fabs(a.rgba[i] - b.rgba[i]));
+    return m;
+}
+
+double meanChannel(const ImageRGBA& im, int c) {
+    double s = 0;
+    for (size_t p = 0; p < im.pixelCount(); ++p) s += im.rgba[p * 4 + size_t(c)];
+    return s / double(im.pixelCount());
+}
+
+bool sameBytes(const ImageRGBA& a, const ImageRGBA& b) {
+    return a.width == b.width && a.height == b.height &&
+           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+}
+
+// Independent chord length of a world ray through the box [-e/2, e/2].
+float chordLength(const Ray& r, Vec3 e) {
+    float t0 = 0, t1 = 1e30f;
+    const float o[3] = {r.origin.x, r.origin.y, r.origin.z}, d[3] = {r.dir.x, r.dir.y, r.dir.z}, h[3] = {0.5f * e.x, 0.5f * e.y, 0.5f * e.z};
+    for (int k = 0; k < 3; ++k) {
+        if (std::fabs(d[k]) < 1e-12f) {
+            if (std::fabs(o[k]) > h[k]) return 0;
+            continue;
+        }
+        float a = (-h[k] - o[k]) / d[k], b = (h[k] - o[k]) / d[k];
+        t0 = std::max(t0, std::min(a, b));
+        t1 = std::min(t1, std::max(a, b));
+    }
+    return std::max(t1 - t0, 0.0f);
+}
+
+template <class F>
+void expectError(F&& f, const char* fragment) {
+    try {
+        f();
+        ADD_FAILURE() << "no Error thrown";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+}
+
+} // namespace
+
+// C = c * (1 - exp(-sigma * L)), alpha = 1 - exp(-sigma * L) per pixel, L the exact chord, for a
+// homogeneous volume seen in perspective from an oblique orbit; tolerance 2e-4 absolute (float accumulation).
+TEST(RayCaster, ConstantDensitySlabMatchesAnalyticIntegral_Tol2e4) {
+    Volume vol = makeVolume(32, 0.5f);
+    vol.dims = {32, 32, 16}; // a slab: half as thick in z (spacing 1 -> world 1 x 1 x 0.5)
+    vol.data.assign(vol.voxelCount(), 0.5f);
+    const float a = 0.05f, ref = 1.0f / 32.0f;
+    const float c[3] = {0.8f, 0.5f, 0.2f};
+    RenderSettings s;
+    s.earlyTermination = false;
+    for (float stepVoxels : {0.5f, 0.37f}) {
+        s.stepVoxels = stepVoxels;
+        RayCaster rc(vol, constantTf(c[0], c[1], c[2], a, ref), s);
+        Camera cam = orbitCamera(30, 20, vol.boundingRadius(), Projection::Perspective);
+        ImageRGBA im = rc.render(cam, 48, 48);
+        CameraFrame fr = cameraFrame(cam);
+        const float sigma = -std::log(1.0f - a) / ref;
+        int hits = 0;
+        for (int y = 0; y < im.height; ++y)
+            for (int x = 0; x < im.width; ++x) {
+                float L = chordLength(cameraRay(cam, fr, x, y, im.width, im.height), vol.worldExtent());
+                float alpha = 1.0f - std::exp(-sigma * L);
+                const float* p = im.pixel(x, y);
+                hits += L > 0;
+                for (int k = 0; k < 3; ++k) EXPECT_NEAR(p[k], c[k] * alpha, 2e-4f) << x << "," << y;
+                EXPECT_NEAR(p[3], alpha, 2e-4f) << x << "," << y;
+            }
+        EXPECT_GT(hits, 500);
+    }
+}
+
+// A sphere of radius R (iso-surface 0.5 of a linear edge ramp) with a step TF: alpha per pixel
+// = 1 - exp(-sigma * 2 sqrt(R^2 - d^2)); tolerance 0.01 absolute inside 0.9 R (edge position +-0.1 voxel).
+TEST(RayCaster, ConstantDensitySphereMatchesAnalyticChord_Tol1e2) {
+    const int n = 48;
+    Volume vol = makeVolume(n);
+    const float R = 0.35f, h = 1.0f / float(n);
+    for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                float r = length(voxelCentre(vol, i, j, k));
+                vol.data[(size_t(k) * n + j) * n + i] = std::clamp(0.5f + (R - r) / (2.0f * h), 0.0f, 1.0f);
+            }
+    const float a = 0.06f, ref = h;
+    TransferFunction tf({{0.0f, 1, 1, 1, 0}, {0.499f, 1, 1, 1, 0}, {0.5f, 1, 1, 1, a}, {1.0f, 1, 1, 1, a}}, ref);
+    RenderSettings s;
+    s.stepVoxels = 0.1f;
+    s.earlyTermination = false;
+    RayCaster rc(vol, tf, s);
+    Camera cam = axisOrtho(0.5f);
+    ImageRGBA im = rc.render(cam, 40, 40);
+    CameraFrame fr = cameraFrame(cam);
+    const float sigma = -std::log(1.0f - a) / ref;
+    int checked = 0;
+    for (int y = 0; y < im.height; ++y)
+        for (int x = 0; x < im.width; ++x) {
+            Ray ray = cameraRay(cam, fr, x, y, im.width, im.height);
+            float d2 = ray.origin.x * ray.origin.x + ray.origin.y * ray.origin.y;
+            if (d2 > 0.81f * R * R) {
+                if (d2 > 1.21f * R * R) {
+                    EXPECT_EQ(im.pixel(x, y)[3], 0.0f); // clearly outside: nothing
+                }
+                continue;
+            }
+            float alpha = 1.0f - std::exp(-sigma * 2.0f * std::sqrt(R * R - d2));
+            EXPECT_NEAR(im.pixel(x, y)[3], alpha, 0.01f) << x << "," << y;
+            ++checked;
+        }
+    EXPECT_GT(checked, 300);
+}
+
+// Opacity correction: step 0.25 vs 1.0 voxel on smooth blobs (sigma 3-5 voxels) agree within 0.01
+// per channel and their mean opacity within 0.5 %.
+TEST(RayCaster, OpacityCorrectionMakesStepSizeIrrelevant_Tol1e2) {
+    Volume vol = blobVolume(32, 2.0f);
+    TransferFunction tf = thresholdTf(0.05f, 0.3f);
+    RenderSettings fine, coarse;
+    fine.stepVoxels = 0.25f;
+    coarse.stepVoxels = 1.0f;
+    fine.earlyTermination = coarse.earlyTermination = false;
+    Camera cam = orbitCamera(40, 25, vol.boundingRadius(), Projection::Perspective);
+    ImageRGBA a = RayCaster(vol, tf, fine).render(cam, 64, 64);
+    ImageRGBA b = RayCaster(vol, tf, coarse).render(cam, 64, 64);
+    EXPECT_LT(maxAbsDiff(a, b), 0.01f);
+    double ma = meanChannel(a, 3), mb = meanChannel(b, 3);
+    EXPECT_GT(ma, 0.02); // something is visible
+    EXPECT_NEAR(mb / ma, 1.0, 0.005);
+    // Without the correction (same per-sample opacity at 4x the samples) the images would differ a lot:
+    TransferFunction uncorrected = tf;
+    uncorrected.referenceStep = tf.referenceStep * 4.0f; // what ignoring the step would amount to
+    ImageRGBA c = RayCaster(vol, uncorrected, coarse).render(cam, 64, 64);
+    EXPECT_GT(maxAbsDiff(a, c), 0.05f);
+}
+
+// Skipping only drops samples of exactly zero opacity, so the image is bit-identical (tolerance 0),
+// for several brick sizes, with jitter and in both projections; it must also take fewer samples.
+TEST(RayCaster, EmptySpaceSkippingIsBitIdentical_Tol0) {
+    Volume vol = blobVolume(32);
+    TransferFunction tf = thresholdTf(0.3f, 0.6f);
+    for (int brick : {1, 3, 8, 16}) {
+        for (Projection proj : {Projection::Perspective, Projection::Orthographic}) {
+            RenderSettings on, off;
+            on.brickSize = off.brickSize = brick;
+            on.jitter = off.jitter = brick == 3;
+            off.emptySpaceSkipping = false;
+            Camera cam = orbitCamera(30, 20, vol.boundingRadius(), proj);
+            RenderStats sOn, sOff;
+            ImageRGBA a = RayCaster(vol, tf, on).render(cam, 64, 64, &sOn);
+            ImageRGBA b = RayCaster(vol, tf, off).render(cam, 64, 64, &sOff);
+            EXPECT_TRUE(sameBytes(a, b)) << "brick " << brick << " max diff " << maxAbsDiff(a, b);
+            EXPECT_LT(sOn.samples, sOff.samples) << "brick " << brick;
+            if (brick <= 8) {
+                EXPECT_LT(sOn.samples * 2, sOff.samples) << "brick " << brick;
+            }
+            EXPECT_EQ(sOn.rays, sOff.rays);
+            EXPECT_GT(meanChannel(a, 3), 0.01);
+        }
+    }
+}
+
+// Early termination drops at most (1 - terminationAlpha) of any channel (premultiplied colours <= 1).
+TEST(RayCaster, EarlyTerminationChangesPixelsByAtMostOneMinusThreshold) {
+    Volume vol = blobVolume(32);
+    TransferFunction tf = thresholdTf(0.1f, 1.0f);
+    RenderSettings on, off;
+    on.terminationAlpha = 0.98f;
+    off.earlyTermination = false;
+    Camera cam = orbitCamera(30, 20, vol.boundingRadius(), Projection::Perspective);
+    RenderStats sOn, sOff;
+    ImageRGBA a = RayCaster(vol, tf, on).render(cam, 64, 64, &sOn);
+    ImageRGBA b = RayCaster(vol, tf, off).render(cam, 64, 64, &sOff);
+    EXPECT_LE(maxAbsDiff(a, b), 1.0f - on.terminationAlpha + 1e-6f);
+    EXPECT_LT(sOn.samples, sOff.samples); // it did terminate somewhere
+    int opaque = 0;
+    for (size_t p = 0; p < a.pixelCount(); ++p) opaque += a.rgba[p * 4 + 3] >= on.terminationAlpha;
+    EXPECT_GT(opaque, 10);
+}
+
+// Axis-aligned orthographic view, pixels on voxel columns, step = 1 voxel, tiny opacity:
+// pixel = sum over the column of a_tf(v); tolerance 1e-3 relative (neglected alpha^2 terms) plus
+// n * k / 8190 absolute (nearest-entry LUT: value error <= 1 / (2 * 4095) per sample).
+TEST(RayCaster, OrthographicEmissionOnlyEqualsAxisSum_RelTol1e3) {
+    const int n = 32;
+    Volume vol = blobVolume(n);
+    const float k = 1e-4f;
+    TransferFunction tf({{0.0f, 1, 1, 1, 0.0f}, {1.0f, 1, 1, 1, k}}, 1.0f / float(n));
+    RenderSettings s;
+    s.stepVoxels = 1.0f;
+    RayCaster rc(vol, tf, s);
+    ImageRGBA im = rc.render(axisOrtho(0.5f), n, n);
+    double maxSum = 0;
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            double sum = 0;
+            int j = n - 1 - y; // top row is +y
+            for (int z = 0; z < n; ++z) sum += k * vol.at(x, j, z);
+            const float* p = im.pixel(x, y);
+            const double tol = 1e-3 * sum + n * k / 8190.0;
+            EXPECT_NEAR(p[3], sum, tol) << x << "," << y;
+            EXPECT_NEAR(p[0], sum, tol);
+            maxSum = std::max(maxSum, sum);
+        }
+    EXPECT_GT(maxSum, 100 * n * k / 8190.0); // the sums dwarf the LUT allowance
+}
+
+TEST(RayCaster, DeterministicAcrossRunsAndThreadCounts_Bitwise) {
+    Volume vol = blobVolume(32);
+    TransferFunction tf = thresholdTf(0.1f, 0.5f);
+    RenderSettings s;
+    s.jitter = true;
+    s.shading = true;
+    Camera cam = orbitCamera(70, -30, vol.boundingRadius(), Projection::Perspective);
+    s.threads = 1;
+    ImageRGBA ref = RayCaster(vol, tf, s).render(cam, 64, 48);
+    for (int t : {1, 2, 3, 0}) {
+        s.threads = t;
+        RayCaster rc(vol, tf, s);
+        EXPECT_TRUE(sameBytes(ref, rc.render(cam, 64, 48))) << "threads " << t;
+        EXPECT_TRUE(sameBytes(ref, rc.render(cam, 64, 48))) << "threads " << t << ", second run";
+    }
+}
+
+// Jitter moves samples inside their segments: pixels change, the image mean stays within 1 %.
+TEST(RayCaster, JitterChangesPixelsButKeepsTheMean_Tol1pc) {
+    Volume vol = blobVolume(32);
+    TransferFunction tf = thresholdTf(0.05f, 0.4f);
+    RenderSettings plain, jit, jit2;
+    plain.stepVoxels = jit.stepVoxels = jit2.stepVoxels = 1.0f;
+    jit.jitter = jit2.jitter = true;
+    jit2.jitterSeed = 7;
+    Camera cam = orbitCamera(20, 10, vol.boundingRadius(), Projection::Perspective);
+    ImageRGBA a = RayCaster(vol, tf, plain).render(cam, 64, 64);
+    ImageRGBA b = RayCaster(vol, tf, jit).render(cam, 64, 64);
+    ImageRGBA c = RayCaster(vol, tf, jit2).render(cam, 64, 64);
+    int changed = 0, covered = 0;
+    for (size_t p = 0; p < a.pixelCount(); ++p) {
+        covered += a.rgba[p * 4 + 3] > 1e-3f;
+        changed += std::fabs(a.rgba[p * 4 + 3] - b.rgba[p * 4 + 3]) > 1e-5f;
+    }
+    EXPECT_GT(changed, covered / 2);
+    EXPECT_FALSE(sameBytes(b, c)); // the seed matters
+    for (int ch = 0; ch < 4; ++ch) {
+        EXPECT_NEAR(meanChannel(b, ch) / meanChannel(a, ch), 1.0, 0.01) << ch;
+        EXPECT_NEAR(meanChannel(c, ch) / meanChannel(a, ch), 1.0, 0.01) << ch;
+    }
+}
+
+// With ambient 1 and no diffuse / specular term, shading is the identity (bitwise); with a real
+// light, a sphere is brightest where its normal faces the headlight (image centre).
+TEST(RayCaster, ShadingIsIdentityWithPureAmbientAndLightsFacingSurfaces) {
+    const int n = 32;
+    Volume vol = makeVolume(n);
+    for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i)
+                vol.data[(size_t(k) * n + j) * n + i] =
+                    std::clamp(0.5f + (0.3f - length(voxelCentre(vol, i, j, k))) * float(n), 0.0f, 1.0f);
+    TransferFunction tf({{0.0f, 1, 1, 1, 0}, {0.45f, 1, 1, 1, 0}, {0.5f, 1, 1, 1, 1}, {1.0f, 1, 1, 1, 1}}, 1.0f / n);
+    RenderSettings plain, ambientOnly, lit;
+    ambientOnly.shading = lit.shading = true;
+    ambientOnly.ambient = 1.0f;
+    ambientOnly.diffuse = ambientOnly.specular = 0.0f;
+    lit.ambient = 0.1f;
+    lit.diffuse = 0.9f;
+    lit.specular = 0.0f;
+    Camera cam = axisOrtho(0.5f);
+    ImageRGBA a = RayCaster(vol, tf, plain).render(cam, 32, 32);
+    ImageRGBA b = RayCaster(vol, tf, ambientOnly).render(cam, 32, 32);
+    ImageRGBA c = RayCaster(vol, tf, lit).render(cam, 32, 32);
+    EXPECT_TRUE(sameBytes(a, b));
+    float centre = c.pixel(16, 16)[0], rim = c.pixel(16, 16 - 8)[0], rim2 = c.pixel(16 + 9, 16)[0];
+    EXPECT_GT(centre, 0.9f); // normal along the view: ambient + diffuse = 1
+    EXPECT_LT(rim, centre - 0.05f);
+    EXPECT_LT(rim2, rim);
+    EXPECT_NEAR(c.pixel(16, 16)[3], a.pixel(16, 16)[3], 1e-6f); // shading never changes opacity
+}
+
+TEST(RayCaster, SetTransferFunctionMatchesAFreshRayCaster_Bitwise) {
+    Volume vol = blobVolume(32);
+    RenderSettings s;
+    RayCaster rc(vol, thresholdTf(0.6f, 0.9f), s);
+    const double emptyBefore = rc.emptyBrickFraction();
+    TransferFunction tf2 = thresholdTf(0.05f, 0.3f);
+    rc.setTransferFunction(tf2);
+    EXPECT_LT(rc.emptyBrickFraction(), emptyBefore);
+    Camera cam = orbitCamera(10, 45, vol.boundingRadius(), Projection::Orthographic);
+    EXPECT_TRUE(sameBytes(rc.render(cam, 48, 48), RayCaster(vol, tf2, s).render(cam, 48, 48)));
+}
+
+TEST(RayCaster, RaysMissingTheBoxLeaveTransparentPixels) {
+    Volume vol = makeVolume(16, 1.0f);
+    RayCaster rc(vol, constantTf(1, 1, 1, 0.5f, 1.0f / 16), RenderSettings{});
+    Camera cam = axisOrtho(0.5f);
+    cam.eye = {5, 0, 2}; // looking down -z beside the box
+    cam.target = {5, 0, 0};
+    RenderStats st;
+    ImageRGBA im = rc.render(cam, 16, 16, &st);
+    EXPECT_EQ(st.rays, 0u);
+    EXPECT_EQ(st.samples, 0u);
+    for (float v : im.rgba) EXPECT_EQ(v, 0.0f);
+    // Camera inside the volume: rays start at the eye.
+    Camera inside = orbitCamera(0, 0, 0.01f, Projection::Perspective);
+    ImageRGBA in = rc.render(inside, 16, 16, &st);
+    EXPECT_EQ(st.rays, 256u);
+    EXPECT_GT(in.pixel(8, 8)[3], 0.9f);
+}
+
+TEST(RayCaster, InvalidInputThrowsNamingTheProblem) {
+    Volume vol = makeVolume(8, 0.5f);
+    TransferFunction tf;
+    RenderSettings bad;
+    bad.stepVoxels = 0;
+    expectError([&] { RayCaster rc(vol, tf, bad); }, "stepVoxels");
+    bad = RenderSettings{};
+    bad.brickSize = 0;
+    expectError([&] { RayCaster rc(vol, tf, bad); }, "brickSize");
+    bad = RenderSettings{};
+    bad.terminationAlpha = 1.5f;
+    expectError([&] { RayCaster rc(vol, tf, bad); }, "terminationAlpha");
+    bad = RenderSettings{};
+    bad.threads = -2;
+    expectError([&] { RayCaster rc(vol, tf, bad); }, "threads");
+
+    Volume wrong = vol;
+    wrong.data.resize(10);
+    expectError([&] { RayCaster rc(wrong, tf, RenderSettings{}); }, "holds 10 values");
+    Volume empty;
+    expectError([&] { RayCaster rc(empty, tf, RenderSettings{}); }, "no voxels");
+    Volume flat = vol;
+    flat.spacing[1] = 0;
+    expectError([&] { RayCaster rc(flat, tf, RenderSettings{}); }, "spacing");
+
+    RayCaster rc(vol, tf, RenderSettings{});
+    expectError([&] { rc.render(Camera{}, 0, 10); }, "image size");
+    TransferFunction badRef = tf;
+    badRef.referenceStep = -1;
+    expectError([&] { rc.setTransferFunction(badRef); }, "referenceStep");
+}
+
+TEST(RayCasterShared, PixelJitterIsInUnitIntervalAndSpread) {
+    double sum = 0;
+    for (uint32_t y = 0; y < 64; ++y)
+        for (uint32_t x = 0; x < 64; ++x) {
+            float j = pixelJitter(x, y, 3);
+            ASSERT_GE(j, 0.0f);
+            ASSERT_LT(j, 1.0f);
+            sum += j;
+        }
+    EXPECT_NEAR(sum / 4096.0, 0.5, 0.02);
+    EXPECT_NE(pixelJitter(1, 2, 3), pixelJitter(2, 1, 3));
+    EXPECT_EQ(pixelJitter(5, 9, 1), pixelJitter(5, 9, 1));
+}
