@@ -10,6 +10,10 @@
 #include <string>
 #include <thread>
 
+#ifndef EP_RAYCASTER_TILE
+#define EP_RAYCASTER_TILE 16
+#endif
+
 namespace eigenpack {
 
 namespace {
@@ -122,19 +126,45 @@ void RayCaster::buildOccupancy() {
     std::vector<int> nonZero(size_t(kLutSize) + 1, 0);
     for (int i = 0; i < kLutSize; ++i) nonZero[size_t(i) + 1] = nonZero[size_t(i)] + (mLut[size_t(i) * 4 + 3] > 0.0f ? 1 : 0);
     const float scale = float(kLutSize - 1);
-    mBrickEmpty.assign(mBrickMin.size(), 0);
-    for (size_t b = 0; b < mBrickMin.size(); ++b) {
+    const size_t count = mBrickMin.size();
+    // Chessboard distance transform over the brick grid, one axis at a time:
+    // d(b) = min over occupied o of max_k |b_k - o_k| = nested 1D passes of min_j max(|i - j|, f(j)).
+    constexpr int kFar = 255;
+    std::vector<int> dist(count, kFar);
+    for (size_t b = 0; b < count; ++b) {
         int lo = std::max(int(mBrickMin[b] * scale + 0.5f) - 1, 0);
         int hi = std::min(int(mBrickMax[b] * scale + 0.5f) + 1, kLutSize - 1);
-        if (lo > hi) lo = hi; // brick with no voxels (cannot happen, kept safe)
-        mBrickEmpty[b] = nonZero[size_t(hi) + 1] - nonZero[size_t(lo)] == 0 ? 1 : 0;
+        bool empty = nonZero[size_t(hi) + 1] - nonZero[size_t(lo)] == 0;
+        if (!empty) dist[b] = 0;
     }
+    const int n[3] = {mBrickCounts[0], mBrickCounts[1], mBrickCounts[2]};
+    const size_t stride[3] = {1, size_t(n[0]), size_t(n[0]) * size_t(n[1])};
+    std::vector<int> line, out;
+    for (int axis = 0; axis < 3; ++axis) {
+        const int len = n[axis];
+        line.resize(size_t(len));
+        out.resize(size_t(len));
+        const int o1 = (axis + 1) % 3, o2 = (axis + 2) % 3;
+        for (int a = 0; a < n[o1]; ++a)
+            for (int c = 0; c < n[o2]; ++c) {
+                size_t base = size_t(a) * stride[o1] + size_t(c) * stride[o2];
+                for (int i = 0; i < len; ++i) line[size_t(i)] = dist[base + size_t(i) * stride[axis]];
+                for (int i = 0; i < len; ++i) {
+                    int best = kFar;
+                    for (int j = 0; j < len; ++j) best = std::min(best, std::max(std::abs(i - j), line[size_t(j)]));
+                    out[size_t(i)] = best;
+                }
+                for (int i = 0; i < len; ++i) dist[base + size_t(i) * stride[axis]] = out[size_t(i)];
+            }
+    }
+    mBrickSkip.resize(count);
+    for (size_t b = 0; b < count; ++b) mBrickSkip[b] = uint8_t(std::min(dist[b], kFar));
 }
 
 double RayCaster::emptyBrickFraction() const {
-    if (mBrickEmpty.empty()) return 0.0;
-    size_t n = size_t(std::count(mBrickEmpty.begin(), mBrickEmpty.end(), uint8_t(1)));
-    return double(n) / double(mBrickEmpty.size());
+    if (mBrickSkip.empty()) return 0.0;
+    size_t n = size_t(std::count_if(mBrickSkip.begin(), mBrickSkip.end(), [](uint8_t d) { return d > 0; }));
+    return double(n) / double(mBrickSkip.size());
 }
 
 ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderStats* stats) const {
@@ -160,7 +190,7 @@ ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderS
     vv.nextOffset[2] = mVolume.dims[2] > 1 ? vv.strideZ : 0;
 
     BrickView bv;
-    bv.empty = mBrickEmpty.data();
+    bv.skip = mBrickSkip.data();
     for (int k = 0; k < 3; ++k) bv.counts[k] = mBrickCounts[k];
     bv.size = mSettings.brickSize;
     bv.invSize = 1.0f / float(mSettings.brickSize);
@@ -186,22 +216,26 @@ ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderS
     const uint32_t seed = mSettings.jitterSeed;
 
     int threadCount = mSettings.threads > 0 ? mSettings.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-    threadCount = std::min(threadCount, height);
-    // Rows are handed out in small chunks through an atomic counter (load balance: rows through the
-    // volume's middle cost far more than the rest); every pixel is a pure function of its ray, so the
-    // image does not depend on which thread rendered which row.
-    constexpr int kRowsPerChunk = 2;
-    std::atomic<int> nextRow{0};
+    // Square tiles are handed out through an atomic counter: neighbouring rays walk neighbouring
+    // voxels, so a tile's rays share cache lines (a row of rays spans the whole volume and does not),
+    // and small work units balance the load (rays through the middle cost far more). Every pixel
+    // is a pure function of its ray, so the image does not depend on which thread rendered it.
+    constexpr int kTile = EP_RAYCASTER_TILE;
+    const int tilesX = (width + kTile - 1) / kTile, tilesY = (height + kTile - 1) / kTile;
+    const int tileCount = tilesX * tilesY;
+    threadCount = std::min(threadCount, tileCount);
+    std::atomic<int> nextTile{0};
     std::vector<uint64_t> raysPer(size_t(threadCount), 0), samplesPer(size_t(threadCount), 0);
     auto worker = [&](int tIndex) {
         uint64_t rays = 0, samples = 0;
         for (;;) {
-            int row0 = nextRow.fetch_add(kRowsPerChunk, std::memory_order_relaxed);
-            if (row0 >= height) break;
-            int row1 = std::min(row0 + kRowsPerChunk, height);
-            for (int y = row0; y < row1; ++y) {
-                float* out = image.pixel(0, y);
-                for (int x = 0; x < width; ++x, out += 4) {
+            int tile = nextTile.fetch_add(1, std::memory_order_relaxed);
+            if (tile >= tileCount) break;
+            int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
+            int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, height);
+            for (int y = y0; y < y1; ++y) {
+                float* out = image.pixel(x0, y);
+                for (int x = x0; x < x1; ++x, out += 4) {
                     Ray ray = cameraRay(camera, frame, x, y, width, height);
                     float j = jitter ? pixelJitter(uint32_t(x), uint32_t(y), seed) : 0.5f;
                     RaySample s = marchRay(vv, bv, lut, mp, ray, j);

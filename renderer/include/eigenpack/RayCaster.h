@@ -69,7 +69,7 @@ private:
     int mBrickCounts[3] = {0, 0, 0};
     std::vector<float> mLut;          // kLutSize * 4, premultiplied per-step colour + opacity
     std::vector<float> mBrickMin, mBrickMax;
-    std::vector<uint8_t> mBrickEmpty;
+    std::vector<uint8_t> mBrickSkip; // chessboard distance to the nearest non-empty brick (BrickView)
 };
 
 } // namespace eigenpack

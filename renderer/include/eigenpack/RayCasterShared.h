@@ -27,10 +27,13 @@ struct VolumeView {
 };
 
 // Min-max brick occupancy: a brick covers the sample-space cells whose lower corner lies in
-// [b * size, (b + 1) * size) per axis; empty[b] = 1 when every value in its voxels' [min, max] maps
-// to zero opacity in the LUT, so every sample in it contributes exactly nothing.
+// [b * size, (b + 1) * size) per axis. A brick is empty when every value in its voxels' [min, max]
+// maps to zero opacity in the LUT, so every sample in it contributes exactly nothing.
+// skip[b] is the chessboard distance (in bricks, capped at 255) from brick b to the nearest
+// non-empty brick: 0 for a non-empty brick; for skip = D > 0 the (2D - 1)^3 bricks centred on b
+// are all empty and a ray can jump to the exit of that block at once.
 struct BrickView {
-    const uint8_t* empty = nullptr; // counts[0] * counts[1] * counts[2], x fastest
+    const uint8_t* skip = nullptr; // counts[0] * counts[1] * counts[2], x fastest
     int counts[3] = {0, 0, 0};
     int size = 8;
     float invSize = 0.125f;
@@ -143,17 +146,19 @@ EP_HOST_DEVICE EP_INLINE int brickIndex(const BrickView& b, int ix, int iy, int 
     return (bz * b.counts[1] + by) * b.counts[0] + bx;
 }
 
-// World t at which the ray leaves brick (bx, by, bz); the outer bricks extend to the box faces.
-EP_HOST_DEVICE EP_INLINE float brickExit(const BrickView& b, const float o[3], const float d[3], int bx, int by,
-                                         int bz) {
-    int bc[3] = {bx, by, bz};
+// World t at which the ray leaves the block of bricks within `radius` of brick (bx, by, bz) (the
+// outer bricks extend to the box faces). invD is 1 / d per axis (0 where d is 0).
+EP_HOST_DEVICE EP_INLINE float brickBlockExit(const BrickView& b, const float o[3], const float d[3],
+                                              const float invD[3], int bx, int by, int bz, int radius) {
+    const int bc[3] = {bx, by, bz};
     float t = 3.0e38f;
     for (int k = 0; k < 3; ++k) {
-        if (d[k] > 0.0f && bc[k] + 1 < b.counts[k]) {
-            // sample space s = p - 0.5 crosses (bc + 1) * size
-            t = epMin(t, (float(bc[k] + 1) * float(b.size) + 0.5f - o[k]) / d[k]);
-        } else if (d[k] < 0.0f && bc[k] > 0) {
-            t = epMin(t, (float(bc[k]) * float(b.size) + 0.5f - o[k]) / d[k]);
+        if (d[k] > 0.0f) {
+            int edge = bc[k] + radius + 1; // sample space s = p - 0.5 crosses edge * size
+            if (edge < b.counts[k]) t = epMin(t, (float(edge) * float(b.size) + 0.5f - o[k]) * invD[k]);
+        } else if (d[k] < 0.0f) {
+            int edge = bc[k] - radius;
+            if (edge > 0) t = epMin(t, (float(edge) * float(b.size) + 0.5f - o[k]) * invD[k]);
         }
     }
     return t;
@@ -179,6 +184,9 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
     const float segments = (tFar - tNear) / mp.step;
     const int count = int(segments) + (segments > float(int(segments)) ? 1 : 0);
     const float lastFraction = segments - float(count - 1);
+    const float invD[3] = {d[0] != 0.0f ? 1.0f / d[0] : 0.0f, d[1] != 0.0f ? 1.0f / d[1] : 0.0f,
+                           d[2] != 0.0f ? 1.0f / d[2] : 0.0f};
+    const float invStep = 1.0f / mp.step;
     const float lightX = -ray.dir.x, lightY = -ray.dir.y, lightZ = -ray.dir.z; // headlight, also the view vector
     float cr = 0, cg = 0, cb = 0, ca = 0;
     uint32_t taken = 0;
@@ -195,10 +203,11 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
         if (mp.emptySpaceSkipping) {
             int bx, by, bz;
             int bi = brickIndex(bricks, ix, iy, iz, bx, by, bz);
-            if (bricks.empty[bi]) {
-                float tExit = brickExit(bricks, o, d, bx, by, bz);
-                // First sample index at or past the brick exit; always move forward.
-                float next = (tExit - tNear) / mp.step - jitter;
+            const int distance = bricks.skip[bi];
+            if (distance > 0) {
+                float tExit = brickBlockExit(bricks, o, d, invD, bx, by, bz, distance - 1);
+                // First sample index at or past the block exit; always move forward.
+                float next = (tExit - tNear) * invStep - jitter;
                 int ni = int(next);
                 if (float(ni) < next) ++ni;
                 if (ni <= i) ni = i + 1;
