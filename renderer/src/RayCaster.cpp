@@ -54,44 +54,61 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     float voxel = std::min({ext.x / float(mVolume.dims[0]), ext.y / float(mVolume.dims[1]), ext.z / float(mVolume.dims[2])});
     mStep = mSettings.stepVoxels * voxel;
 
-    // Brick min / max over the voxels a trilinear cell of the brick reads: cells [b*B, (b+1)*B)
-    // touch voxels [b*B, (b+1)*B] (one voxel of overlap with the next brick).
+    // Bricks of B^3 trilinear cells (lower corners 0 .. max(dims - 2, 0) per axis).
     const int B = mSettings.brickSize;
     int cells[3];
     for (int k = 0; k < 3; ++k) {
-        cells[k] = std::max(mVolume.dims[k] - 1, 1); // lower corners 0 .. max(dims - 2, 0)
+        cells[k] = std::max(mVolume.dims[k] - 1, 1);
         mBrickCounts[k] = (cells[k] + B - 1) / B;
     }
     size_t brickCount = size_t(mBrickCounts[0]) * size_t(mBrickCounts[1]) * size_t(mBrickCounts[2]);
+    const int nx = mVolume.dims[0], ny = mVolume.dims[1], nz = mVolume.dims[2];
+    // Padded copy (see VolumeView): one replicated edge voxel on each side of every axis. Values
+    // are clamped to [0, 1] (NaN -> 0) here so the inner loop can index the LUT without clamping.
+    const size_t px = size_t(nx) + 2, py = size_t(ny) + 2, pz = size_t(nz) + 2;
+    mPadded.resize(px * py * pz);
+    for (size_t z = 0; z < pz; ++z) {
+        size_t sz = size_t(std::clamp(int(z) - 1, 0, nz - 1));
+        for (size_t y = 0; y < py; ++y) {
+            size_t sy = size_t(std::clamp(int(y) - 1, 0, ny - 1));
+            const float* src = mVolume.data.data() + (sz * size_t(ny) + sy) * size_t(nx);
+            float* dst = mPadded.data() + (z * py + y) * px;
+            for (int x = 0; x < nx; ++x) {
+                float v = src[x];
+                dst[x + 1] = v >= 0.0f ? (v <= 1.0f ? v : 1.0f) : 0.0f; // NaN fails v >= 0
+            }
+            dst[0] = dst[1];
+            dst[px - 1] = dst[px - 2];
+        }
+    }
+    // Brick min / max over the voxels its trilinear cells read: cells [b*B, (b+1)*B) touch voxels
+    // [b*B, min((b+1)*B, dims-1)] (one voxel of overlap with the next brick).
     mBrickMin.assign(brickCount, 1.0f);
     mBrickMax.assign(brickCount, 0.0f);
-    const int nx = mVolume.dims[0], ny = mVolume.dims[1], nz = mVolume.dims[2];
-    // Per voxel, the bricks along one axis that read it: b = i / B, and b - 1 when i is a brick start.
-    auto bricksOf = [B](int i, int count, int& lo, int& hi) {
-        hi = std::min(i / B, count - 1);
-        lo = (i % B == 0 && i > 0) ? i / B - 1 : hi;
-        lo = std::min(lo, count - 1);
-    };
-    for (int z = 0; z < nz; ++z) {
-        int bz0, bz1;
-        bricksOf(z, mBrickCounts[2], bz0, bz1);
-        for (int y = 0; y < ny; ++y) {
-            int by0, by1;
-            bricksOf(y, mBrickCounts[1], by0, by1);
-            const float* row = mVolume.data.data() + (size_t(z) * ny + y) * nx;
-            for (int x = 0; x < nx; ++x) {
-                int bx0, bx1;
-                bricksOf(x, mBrickCounts[0], bx0, bx1);
-                float val = row[x];
-                for (int bz = bz0; bz <= bz1; ++bz)
-                    for (int by = by0; by <= by1; ++by)
-                        for (int bx = bx0; bx <= bx1; ++bx) {
-                            size_t bi = (size_t(bz) * mBrickCounts[1] + by) * mBrickCounts[0] + bx;
-                            mBrickMin[bi] = std::min(mBrickMin[bi], val);
-                            mBrickMax[bi] = std::max(mBrickMax[bi], val);
+    for (int bz = 0; bz < mBrickCounts[2]; ++bz)
+        for (int by = 0; by < mBrickCounts[1]; ++by)
+            for (int bx = 0; bx < mBrickCounts[0]; ++bx) {
+                float lo = 1.0f, hi = 0.0f;
+                const int z1 = std::min((bz + 1) * B, nz - 1), y1 = std::min((by + 1) * B, ny - 1),
+                          x0 = bx * B, x1 = std::min((bx + 1) * B, nx - 1);
+                for (int z = bz * B; z <= z1; ++z)
+                    for (int y = by * B; y <= y1; ++y) {
+                        const float* row = mPadded.data() + (size_t(z + 1) * py + size_t(y + 1)) * px + 1;
+                        for (int x = x0; x <= x1; ++x) {
+                            lo = std::min(lo, row[x]);
+                            hi = std::max(hi, row[x]);
                         }
+                    }
+                size_t bi = (size_t(bz) * size_t(mBrickCounts[1]) + size_t(by)) * size_t(mBrickCounts[0]) + size_t(bx);
+                mBrickMin[bi] = lo;
+                mBrickMax[bi] = hi;
             }
-        }
+    // Padded lower trilinear corner I reads unpadded voxels I - 1 and I (edges replicated), i.e.
+    // the cell clamp(I - 1, 0, dims - 2) of brick cell / B.
+    for (int k = 0; k < 3; ++k) {
+        const int dim = mVolume.dims[k];
+        mBrickOf[k].resize(size_t(dim) + 1);
+        for (int i = 0; i <= dim; ++i) mBrickOf[k][size_t(i)] = std::clamp(i - 1, 0, std::max(dim - 2, 0)) / B;
     }
     buildLut();
     buildOccupancy();
@@ -174,26 +191,24 @@ ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderS
     ImageRGBA image(width, height);
 
     VolumeView vv;
-    vv.data = mVolume.data.data();
+    vv.data = mPadded.data();
     Vec3 ext = mVolume.worldExtent();
     const float extent[3] = {ext.x, ext.y, ext.z};
     for (int k = 0; k < 3; ++k) {
         vv.dims[k] = mVolume.dims[k];
-        vv.maxBase[k] = std::max(mVolume.dims[k] - 2, 0);
         vv.boxMin[k] = -0.5f * extent[k];
         vv.toVoxel[k] = float(mVolume.dims[k]) / extent[k];
     }
-    vv.strideY = mVolume.dims[0];
-    vv.strideZ = mVolume.dims[0] * mVolume.dims[1];
-    vv.nextOffset[0] = mVolume.dims[0] > 1 ? 1 : 0;
-    vv.nextOffset[1] = mVolume.dims[1] > 1 ? vv.strideY : 0;
-    vv.nextOffset[2] = mVolume.dims[2] > 1 ? vv.strideZ : 0;
+    vv.strideY = mVolume.dims[0] + 2;
+    vv.strideZ = (mVolume.dims[0] + 2) * (mVolume.dims[1] + 2);
 
     BrickView bv;
     bv.skip = mBrickSkip.data();
-    for (int k = 0; k < 3; ++k) bv.counts[k] = mBrickCounts[k];
+    for (int k = 0; k < 3; ++k) {
+        bv.counts[k] = mBrickCounts[k];
+        bv.brickOf[k] = mBrickOf[k].data();
+    }
     bv.size = mSettings.brickSize;
-    bv.invSize = 1.0f / float(mSettings.brickSize);
 
     TfLut lut;
     lut.rgba = mLut.data();

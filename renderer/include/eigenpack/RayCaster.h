@@ -41,8 +41,9 @@ public:
     // Number of entries of the transfer-function lookup table (nearest-entry lookup).
     static constexpr int kLutSize = 4096;
 
-    // Keeps a reference to `volume` (it must outlive the ray caster and not change); copies the
-    // transfer function. Throws Error on an empty / inconsistent volume or invalid settings.
+    // Keeps a reference to `volume` (it must outlive the ray caster and not change) and a padded
+    // copy of its samples (one replicated voxel per side, so the inner loop needs no clamping);
+    // copies the transfer function. Throws Error on an empty / inconsistent volume or invalid settings.
     RayCaster(const Volume& volume, const TransferFunction& tf, const RenderSettings& settings);
 
     // Premultiplied RGBA, top row first. Throws Error for a non-positive image size.
@@ -67,6 +68,8 @@ private:
     RenderSettings mSettings;
     float mStep = 0;
     int mBrickCounts[3] = {0, 0, 0};
+    std::vector<float> mPadded;       // volume with one replicated edge voxel per side (VolumeView)
+    std::vector<int> mBrickOf[3];     // per axis: padded trilinear corner -> brick coordinate
     std::vector<float> mLut;          // kLutSize * 4, premultiplied per-step colour + opacity
     std::vector<float> mBrickMin, mBrickMax;
     std::vector<uint8_t> mBrickSkip; // chessboard distance to the nearest non-empty brick (BrickView)

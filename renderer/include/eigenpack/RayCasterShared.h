@@ -15,15 +15,15 @@
 
 namespace eigenpack {
 
-// A volume's samples and its placement in the world.
+// A volume's samples and its placement in the world. `data` is a padded copy: one replicated
+// edge voxel on every side, so padded index I = i + 1 and (dims + 2) values per axis. With it the
+// trilinear lookup needs no clamping inside the box and still repeats the edge voxels (clamp to edge).
 struct VolumeView {
-    const float* data = nullptr; // x fastest, values in [0, 1]
-    int dims[3] = {0, 0, 0};
-    int strideY = 0, strideZ = 0;   // dims[0], dims[0] * dims[1]
-    int maxBase[3] = {0, 0, 0};     // largest lower trilinear corner per axis: max(dims - 2, 0)
-    int nextOffset[3] = {0, 0, 0};  // offset to the +1 neighbour per axis (0 for a 1-voxel axis)
-    float boxMin[3] = {0, 0, 0};    // world-space corner of the box
-    float toVoxel[3] = {1, 1, 1};   // voxel-space units per world unit, per axis
+    const float* data = nullptr; // padded voxel (0, 0, 0); x fastest, values clamped to [0, 1]
+    int dims[3] = {0, 0, 0};     // unpadded voxel counts
+    int strideY = 0, strideZ = 0; // padded: dims[0] + 2, (dims[0] + 2) * (dims[1] + 2)
+    float boxMin[3] = {0, 0, 0};  // world-space corner of the box
+    float toVoxel[3] = {1, 1, 1}; // voxel-space units per world unit, per axis
 };
 
 // Min-max brick occupancy: a brick covers the sample-space cells whose lower corner lies in
@@ -34,9 +34,9 @@ struct VolumeView {
 // are all empty and a ray can jump to the exit of that block at once.
 struct BrickView {
     const uint8_t* skip = nullptr; // counts[0] * counts[1] * counts[2], x fastest
+    const int* brickOf[3] = {nullptr, nullptr, nullptr}; // per axis: padded lower corner I -> brick coordinate (dims + 1 entries)
     int counts[3] = {0, 0, 0};
     int size = 8;
-    float invSize = 0.125f;
 };
 
 // The transfer function tabulated for one sample spacing: entry i holds the premultiplied colour
@@ -102,31 +102,33 @@ EP_HOST_DEVICE EP_INLINE bool clipToBox(const VolumeView& v, const float o[3], c
     return tFar > tNear;
 }
 
-// Lower trilinear corner and weight along one axis for a sample-space coordinate, clamped to the
-// edge voxels (values beyond the outer voxel centres repeat the edge).
-EP_HOST_DEVICE EP_INLINE int cellBase(float s, int dim, int maxBase, float& frac) {
-    s = epClamp(s, 0.0f, float(dim - 1));
-    int i = int(s);
-    if (i > maxBase) i = maxBase;
-    frac = s - float(i);
-    return i;
-}
-
-// Trilinear value at a voxel-space position.
-EP_HOST_DEVICE EP_INLINE float sampleVolume(const VolumeView& v, float px, float py, float pz) {
-    float fx, fy, fz;
-    int ix = cellBase(px - 0.5f, v.dims[0], v.maxBase[0], fx);
-    int iy = cellBase(py - 0.5f, v.dims[1], v.maxBase[1], fy);
-    int iz = cellBase(pz - 0.5f, v.dims[2], v.maxBase[2], fz);
+// Trilinear value at padded sample-space corner (ix, iy, iz) with weights (fx, fy, fz).
+EP_HOST_DEVICE EP_INLINE float trilinear(const VolumeView& v, int ix, int iy, int iz, float fx, float fy, float fz) {
     const float* c = v.data + (iz * v.strideZ + iy * v.strideY + ix);
-    int ox = v.nextOffset[0], oy = v.nextOffset[1], oz = v.nextOffset[2];
-    float c00 = c[0] + (c[ox] - c[0]) * fx;
-    float c10 = c[oy] + (c[oy + ox] - c[oy]) * fx;
-    float c01 = c[oz] + (c[oz + ox] - c[oz]) * fx;
-    float c11 = c[oz + oy] + (c[oz + oy + ox] - c[oz + oy]) * fx;
+    const int sy = v.strideY, sz = v.strideZ;
+    float c00 = c[0] + (c[1] - c[0]) * fx;
+    float c10 = c[sy] + (c[sy + 1] - c[sy]) * fx;
+    float c01 = c[sz] + (c[sz + 1] - c[sz]) * fx;
+    float c11 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * fx;
     float c0 = c00 + (c10 - c00) * fy;
     float c1 = c01 + (c11 - c01) * fy;
     return c0 + (c1 - c0) * fz;
+}
+
+// Trilinear value at any voxel-space position (clamped to the edge voxels); used off the ray,
+// e.g. for gradients, where the position may leave the box.
+EP_HOST_DEVICE EP_INLINE float sampleVolume(const VolumeView& v, float px, float py, float pz) {
+    const float p[3] = {px, py, pz};
+    int i[3];
+    float f[3];
+    for (int k = 0; k < 3; ++k) {
+        float q = epClamp(p[k] + 0.5f, 1.0f, float(v.dims[k])); // padded sample space, edge centres 1 .. dims
+        int b = int(q);
+        if (b > v.dims[k]) b = v.dims[k];
+        i[k] = b;
+        f[k] = q - float(b);
+    }
+    return trilinear(v, i[0], i[1], i[2], f[0], f[1], f[2]);
 }
 
 // World-space gradient by central differences of trilinear samples one voxel apart.
@@ -137,20 +139,10 @@ EP_HOST_DEVICE EP_INLINE Vec3 volumeGradient(const VolumeView& v, float px, floa
     return {0.5f * gx * v.toVoxel[0], 0.5f * gy * v.toVoxel[1], 0.5f * gz * v.toVoxel[2]};
 }
 
-// The brick holding sample-space cell corner (ix, iy, iz).
-EP_HOST_DEVICE EP_INLINE int brickIndex(const BrickView& b, int ix, int iy, int iz, int& bx, int& by, int& bz) {
-    // +0.5 keeps int() exact for any brick size (k * size + j, 0 <= j < size, never rounds across k).
-    bx = int((float(ix) + 0.5f) * b.invSize);
-    by = int((float(iy) + 0.5f) * b.invSize);
-    bz = int((float(iz) + 0.5f) * b.invSize);
-    return (bz * b.counts[1] + by) * b.counts[0] + bx;
-}
-
 // World t at which the ray leaves the block of bricks within `radius` of brick (bx, by, bz) (the
 // outer bricks extend to the box faces). invD is 1 / d per axis (0 where d is 0).
 EP_HOST_DEVICE EP_INLINE float brickBlockExit(const BrickView& b, const float o[3], const float d[3],
-                                              const float invD[3], int bx, int by, int bz, int radius) {
-    const int bc[3] = {bx, by, bz};
+                                              const float invD[3], const int bc[3], int radius) {
     float t = 3.0e38f;
     for (int k = 0; k < 3; ++k) {
         if (d[k] > 0.0f) {
@@ -191,21 +183,31 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
     float cr = 0, cg = 0, cb = 0, ca = 0;
     uint32_t taken = 0;
 
+    // Sample i < count - 1 sits at base + dStep * i (voxel space); the last one is placed apart.
+    const float t0 = tNear + jitter * mp.step;
+    const float base[3] = {o[0] + d[0] * t0 + 0.5f, o[1] + d[1] * t0 + 0.5f, o[2] + d[2] * t0 + 0.5f}; // padded sample space
+    const float dStep[3] = {d[0] * mp.step, d[1] * mp.step, d[2] * mp.step};
+
     for (int i = 0; i < count; ++i) {
         const bool last = i == count - 1;
-        const float t = tNear + (float(i) + jitter * (last ? lastFraction : 1.0f)) * mp.step;
-        const float px = o[0] + d[0] * t, py = o[1] + d[1] * t, pz = o[2] + d[2] * t;
-
-        float fx, fy, fz;
-        int ix = cellBase(px - 0.5f, v.dims[0], v.maxBase[0], fx);
-        int iy = cellBase(py - 0.5f, v.dims[1], v.maxBase[1], fy);
-        int iz = cellBase(pz - 0.5f, v.dims[2], v.maxBase[2], fz);
+        float qx, qy, qz; // padded sample space: q = p + 0.5, inside the box in [0.5, dims + 0.5]
+        if (!last) {
+            const float fi = float(i);
+            qx = base[0] + dStep[0] * fi;
+            qy = base[1] + dStep[1] * fi;
+            qz = base[2] + dStep[2] * fi;
+        } else {
+            const float t = tNear + (float(i) + jitter * lastFraction) * mp.step;
+            qx = o[0] + d[0] * t + 0.5f;
+            qy = o[1] + d[1] * t + 0.5f;
+            qz = o[2] + d[2] * t + 0.5f;
+        }
+        const int ix = int(qx), iy = int(qy), iz = int(qz);
         if (mp.emptySpaceSkipping) {
-            int bx, by, bz;
-            int bi = brickIndex(bricks, ix, iy, iz, bx, by, bz);
-            const int distance = bricks.skip[bi];
+            const int bc[3] = {bricks.brickOf[0][ix], bricks.brickOf[1][iy], bricks.brickOf[2][iz]};
+            const int distance = bricks.skip[(bc[2] * bricks.counts[1] + bc[1]) * bricks.counts[0] + bc[0]];
             if (distance > 0) {
-                float tExit = brickBlockExit(bricks, o, d, invD, bx, by, bz, distance - 1);
+                float tExit = brickBlockExit(bricks, o, d, invD, bc, distance - 1);
                 // First sample index at or past the block exit; always move forward.
                 float next = (tExit - tNear) * invStep - jitter;
                 int ni = int(next);
@@ -215,18 +217,10 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
                 continue;
             }
         }
-        const float* c = v.data + (iz * v.strideZ + iy * v.strideY + ix);
-        const int ox = v.nextOffset[0], oy = v.nextOffset[1], oz = v.nextOffset[2];
-        float c00 = c[0] + (c[ox] - c[0]) * fx;
-        float c10 = c[oy] + (c[oy + ox] - c[oy]) * fx;
-        float c01 = c[oz] + (c[oz + ox] - c[oz]) * fx;
-        float c11 = c[oz + oy] + (c[oz + oy + ox] - c[oz + oy]) * fx;
-        float c0 = c00 + (c10 - c00) * fy;
-        float c1 = c01 + (c11 - c01) * fy;
-        float value = c0 + (c1 - c0) * fz;
+        const float value = trilinear(v, ix, iy, iz, qx - float(ix), qy - float(iy), qz - float(iz));
         ++taken;
 
-        int li = int(epClamp(value, 0.0f, 1.0f) * lut.scale + 0.5f);
+        const int li = int(value * lut.scale + 0.5f); // data clamped to [0, 1] when padded
         const float* e = lut.rgba + 4 * li;
         float sa = e[3];
         if (sa <= 0.0f) continue;
@@ -242,7 +236,7 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
         }
         if (mp.shading) {
             // Blinn-Phong with a headlight: the half vector equals the light / view vector.
-            Vec3 g = volumeGradient(v, px, py, pz);
+            Vec3 g = volumeGradient(v, qx - 0.5f, qy - 0.5f, qz - 0.5f);
             float gl = length(g);
             float lit = mp.ambient + mp.diffuse, spec = mp.specular;
             if (gl > 1e-6f) {
