@@ -188,6 +188,7 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
     const float base[3] = {o[0] + d[0] * t0 + 0.5f, o[1] + d[1] * t0 + 0.5f, o[2] + d[2] * t0 + 0.5f}; // padded sample space
     const float dStep[3] = {d[0] * mp.step, d[1] * mp.step, d[2] * mp.step};
 
+    int checkAt = 0; // next sample index whose brick must be looked up
     for (int i = 0; i < count; ++i) {
         const bool last = i == count - 1;
         float qx, qy, qz; // padded sample space: q = p + 0.5, inside the box in [0.5, dims + 0.5]
@@ -203,19 +204,22 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
             qz = o[2] + d[2] * t + 0.5f;
         }
         const int ix = int(qx), iy = int(qy), iz = int(qz);
-        if (mp.emptySpaceSkipping) {
+        if (mp.emptySpaceSkipping && i >= checkAt) {
             const int bc[3] = {bricks.brickOf[0][ix], bricks.brickOf[1][iy], bricks.brickOf[2][iz]};
             const int distance = bricks.skip[(bc[2] * bricks.counts[1] + bc[1]) * bricks.counts[0] + bc[0]];
+            // Empty: jump past the empty block around this brick. Occupied: no check is needed
+            // again until the ray leaves this brick. Either way, the first sample index at or past
+            // the exit, always moving forward.
+            const float tExit = brickBlockExit(bricks, o, d, invD, bc, distance > 0 ? distance - 1 : 0);
+            const float next = (tExit - tNear) * invStep - jitter;
+            int ni = int(next);
+            if (float(ni) < next) ++ni;
+            if (ni <= i) ni = i + 1;
             if (distance > 0) {
-                float tExit = brickBlockExit(bricks, o, d, invD, bc, distance - 1);
-                // First sample index at or past the block exit; always move forward.
-                float next = (tExit - tNear) * invStep - jitter;
-                int ni = int(next);
-                if (float(ni) < next) ++ni;
-                if (ni <= i) ni = i + 1;
                 i = ni - 1;
                 continue;
             }
+            checkAt = ni;
         }
         const float value = trilinear(v, ix, iy, iz, qx - float(ix), qy - float(iy), qz - float(iz));
         ++taken;
