@@ -2,6 +2,9 @@
 
 #include "eigenpack/Error.h"
 #include "eigenpack/RayCasterShared.h"
+#include "eigenpack/VolumeIo.h"
+
+#include "TestSupport.h"
 
 #include <gtest/gtest.h>
 
@@ -121,14 +124,19 @@ void expectError(F&& f, const char* fragment) {
 // C = c * (1 - exp(-sigma * L)), alpha = 1 - exp(-sigma * L) per pixel, L the exact chord, for a
 // homogeneous volume seen in perspective from an oblique orbit; tolerance 2e-4 absolute (float accumulation).
 TEST(RayCaster, ConstantDensitySlabMatchesAnalyticIntegral_Tol2e4) {
-    Volume vol = makeVolume(32, 0.5f);
-    vol.dims = {32, 32, 16}; // a slab: half as thick in z (spacing 1 -> world 1 x 1 x 0.5)
-    vol.data.assign(vol.voxelCount(), 0.5f);
+    Volume slab = makeVolume(32, 0.5f);
+    slab.dims = {32, 32, 16}; // a slab: half as thick in z (spacing 1 -> world 1 x 1 x 0.5)
+    slab.data.assign(slab.voxelCount(), 0.5f);
+    Volume aniso = makeVolume(32, 0.5f);
+    aniso.dims = {24, 32, 10};
+    aniso.spacing = {1.0f, 0.5f, 1.3f}; // anisotropic voxels: world 1 x 0.667 x 0.542
+    aniso.data.assign(aniso.voxelCount(), 0.5f);
     const float a = 0.05f, ref = 1.0f / 32.0f;
     const float c[3] = {0.8f, 0.5f, 0.2f};
     RenderSettings s;
     s.earlyTermination = false;
-    for (float stepVoxels : {0.5f, 0.37f}) {
+    for (auto [vp, stepVoxels] : {std::pair{&slab, 0.5f}, std::pair{&slab, 0.37f}, std::pair{&aniso, 0.5f}}) {
+        const Volume& vol = *vp;
         s.stepVoxels = stepVoxels;
         RayCaster rc(vol, constantTf(c[0], c[1], c[2], a, ref), s);
         Camera cam = orbitCamera(30, 20, vol.boundingRadius(), Projection::Perspective);
@@ -222,6 +230,7 @@ TEST(RayCaster, EmptySpaceSkippingIsBitIdentical_Tol0) {
             RenderSettings on, off;
             on.brickSize = off.brickSize = brick;
             on.jitter = off.jitter = brick == 3;
+            on.shading = off.shading = brick == 8; // gradients read outside bricks, only where alpha > 0
             off.emptySpaceSkipping = false;
             Camera cam = orbitCamera(30, 20, vol.boundingRadius(), proj);
             RenderStats sOn, sOff;
@@ -429,4 +438,26 @@ TEST(RayCasterShared, PixelJitterIsInUnitIntervalAndSpread) {
     EXPECT_NEAR(sum / 4096.0, 0.5, 0.02);
     EXPECT_NE(pixelJitter(1, 2, 3), pixelJitter(2, 1, 3));
     EXPECT_EQ(pixelJitter(5, 9, 1), pixelJitter(5, 9, 1));
+}
+
+// Real data: headsq_ct with the CT presets renders something, and skipping stays bit-identical.
+TEST(RayCaster, HeadsqCtPresetsRenderAndSkipExactly) {
+    auto path = test::sharedVolume("headsq_ct");
+    if (path.empty()) GTEST_SKIP() << "shared volumes absent";
+    Volume vol = loadVolume(path);
+    for (TfPreset p : {TfPreset::CtSkin, TfPreset::CtBone}) {
+        RenderSettings on, off;
+        off.emptySpaceSkipping = false;
+        on.shading = off.shading = true;
+        Camera cam = orbitCamera(200, 10, vol.boundingRadius(), Projection::Perspective);
+        RayCaster rc(vol, TransferFunction::preset(p), on);
+        RenderStats sOn, sOff;
+        ImageRGBA a = rc.render(cam, 64, 64, &sOn);
+        ImageRGBA b = RayCaster(vol, TransferFunction::preset(p), off).render(cam, 64, 64, &sOff);
+        EXPECT_TRUE(sameBytes(a, b)) << toString(p);
+        EXPECT_LT(sOn.samples, sOff.samples) << toString(p);
+        EXPECT_GT(rc.emptyBrickFraction(), 0.1) << toString(p);
+        EXPECT_GT(meanChannel(a, 3), 0.05) << toString(p);
+        for (float v : a.rgba) ASSERT_TRUE(std::isfinite(v));
+    }
 }
