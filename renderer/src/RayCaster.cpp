@@ -38,10 +38,19 @@ void validateVolume(const Volume& v) {
         msg.append(std::to_string(v.voxelCount()));
         throw Error(msg);
     }
-    if (v.voxelCount() > size_t(0x7fffffff)) throw Error("ray caster: " + name + " has more than 2^31 voxels");
+    // The inner loop indexes the padded copy with int.
+    size_t padded = (size_t(v.dims[0]) + 2) * (size_t(v.dims[1]) + 2) * (size_t(v.dims[2]) + 2);
+    if (padded > size_t(0x7fffffff)) throw Error("ray caster: " + name + " is too large (2^31 padded voxels at most)");
     for (int k = 0; k < 3; ++k)
         if (!std::isfinite(v.spacing[k]) || v.spacing[k] <= 0.0f)
             throw Error("ray caster: " + name + " has a non-positive spacing");
+}
+
+void validateReferenceStep(const TransferFunction& tf) {
+    // referenceStep is a public member, so it may have been changed after validation.
+    if (!std::isfinite(tf.referenceStep) || tf.referenceStep <= 0.0f)
+        throw Error("ray caster: transfer function referenceStep must be positive, got " +
+                    std::to_string(tf.referenceStep));
 }
 
 } // namespace
@@ -50,6 +59,7 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     : mVolume(volume), mTf(tf), mSettings(settings) {
     validateSettings(mSettings);
     validateVolume(mVolume);
+    validateReferenceStep(mTf);
     Vec3 ext = mVolume.worldExtent();
     float voxel = std::min({ext.x / float(mVolume.dims[0]), ext.y / float(mVolume.dims[1]), ext.z / float(mVolume.dims[2])});
     mStep = mSettings.stepVoxels * voxel;
@@ -115,14 +125,13 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
 }
 
 void RayCaster::setTransferFunction(const TransferFunction& tf) {
+    validateReferenceStep(tf); // before anything changes: a throw leaves the ray caster as it was
     mTf = tf;
     buildLut();
     buildOccupancy();
 }
 
 void RayCaster::buildLut() {
-    if (!std::isfinite(mTf.referenceStep) || mTf.referenceStep <= 0.0f)
-        throw Error("ray caster: transfer function referenceStep must be positive");
     // Opacity correction (see TransferFunction.h): alpha = 1 - (1 - a)^(step / referenceStep).
     const double exponent = double(mStep) / double(mTf.referenceStep);
     mLut.assign(size_t(kLutSize) * 4, 0.0f);

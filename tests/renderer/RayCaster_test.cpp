@@ -424,6 +424,8 @@ TEST(RayCaster, InvalidInputThrowsNamingTheProblem) {
     TransferFunction badRef = tf;
     badRef.referenceStep = -1;
     expectError([&] { rc.setTransferFunction(badRef); }, "referenceStep");
+    EXPECT_EQ(rc.transferFunction().referenceStep, tf.referenceStep); // unchanged after the throw
+    expectError([&] { RayCaster bad(vol, badRef, RenderSettings{}); }, "referenceStep");
 }
 
 TEST(RayCasterShared, PixelJitterIsInUnitIntervalAndSpread) {
