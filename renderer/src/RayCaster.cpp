@@ -10,20 +10,22 @@
 #include <string>
 #include <thread>
 
-#ifndef EP_RAYCASTER_TILE
-#define EP_RAYCASTER_TILE 16
-#endif
-
 namespace eigenpack {
 
 namespace {
+
+constexpr int kTileSize = 16;    // pixels per side of a work unit
+constexpr int kMaxBrickSize = 1024;
+constexpr int kMaxSkipDistance = 32; // bricks; larger distances are clamped (shorter, still safe jumps)
 
 void validateSettings(const RenderSettings& s) {
     if (!std::isfinite(s.stepVoxels) || s.stepVoxels <= 0.0f)
         throw Error("ray caster: stepVoxels must be a positive number, got " + std::to_string(s.stepVoxels));
     if (!(s.terminationAlpha > 0.0f && s.terminationAlpha <= 1.0f))
         throw Error("ray caster: terminationAlpha must lie in (0, 1], got " + std::to_string(s.terminationAlpha));
-    if (s.brickSize < 1) throw Error("ray caster: brickSize must be at least 1, got " + std::to_string(s.brickSize));
+    if (s.brickSize < 1 || s.brickSize > kMaxBrickSize)
+        throw Error("ray caster: brickSize must lie in [1, " + std::to_string(kMaxBrickSize) + "], got " +
+                    std::to_string(s.brickSize));
     if (s.threads < 0) throw Error("ray caster: threads must be >= 0 (0 = all cores), got " + std::to_string(s.threads));
     if (s.shading && !(s.shininess >= 0.0f)) throw Error("ray caster: shininess must be >= 0");
 }
@@ -155,7 +157,9 @@ void RayCaster::buildOccupancy() {
     const size_t count = mBrickMin.size();
     // Chessboard distance transform over the brick grid, one axis at a time:
     // d(b) = min over occupied o of max_k |b_k - o_k| = nested 1D passes of min_j max(|i - j|, f(j)).
-    constexpr int kFar = 255;
+    // Clamped at kFar: min(kFar, d) only needs the j within kFar of i, and a smaller distance only
+    // shortens jumps.
+    constexpr int kFar = kMaxSkipDistance;
     std::vector<int> dist(count, kFar);
     for (size_t b = 0; b < count; ++b) {
         int lo = std::max(int(mBrickMin[b] * scale + 0.5f) - 1, 0);
@@ -177,7 +181,8 @@ void RayCaster::buildOccupancy() {
                 for (int i = 0; i < len; ++i) line[size_t(i)] = dist[base + size_t(i) * stride[axis]];
                 for (int i = 0; i < len; ++i) {
                     int best = kFar;
-                    for (int j = 0; j < len; ++j) best = std::min(best, std::max(std::abs(i - j), line[size_t(j)]));
+                    const int j0 = std::max(i - kFar + 1, 0), j1 = std::min(i + kFar, len);
+                    for (int j = j0; j < j1; ++j) best = std::min(best, std::max(std::abs(i - j), line[size_t(j)]));
                     out[size_t(i)] = best;
                 }
                 for (int i = 0; i < len; ++i) dist[base + size_t(i) * stride[axis]] = out[size_t(i)];
@@ -244,7 +249,7 @@ ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderS
     // voxels, so a tile's rays share cache lines (a row of rays spans the whole volume and does not),
     // and small work units balance the load (rays through the middle cost far more). Every pixel
     // is a pure function of its ray, so the image does not depend on which thread rendered it.
-    constexpr int kTile = EP_RAYCASTER_TILE;
+    constexpr int kTile = kTileSize;
     const int tilesX = (width + kTile - 1) / kTile, tilesY = (height + kTile - 1) / kTile;
     const int tileCount = tilesX * tilesY;
     threadCount = std::min(threadCount, tileCount);

@@ -247,6 +247,30 @@ TEST(RayCaster, EmptySpaceSkippingIsBitIdentical_Tol0) {
     }
 }
 
+// One small bright cube far from everything: brick distances reach the clamp (32 bricks of one
+// voxel), the jumps are long, and the image is still bit-identical.
+TEST(RayCaster, LongSkipsPastALoneFeatureAreBitIdentical_Tol0) {
+    const int n = 72;
+    Volume vol = makeVolume(n);
+    for (int k = 60; k < 64; ++k)
+        for (int j = 8; j < 12; ++j)
+            for (int i = 30; i < 34; ++i) vol.data[(size_t(k) * n + j) * n + i] = 1.0f;
+    TransferFunction tf = thresholdTf(0.2f, 0.8f);
+    for (int brick : {1, 2}) {
+        RenderSettings on, off;
+        on.brickSize = off.brickSize = brick;
+        off.emptySpaceSkipping = false;
+        for (Camera cam : {orbitCamera(15, 35, vol.boundingRadius(), Projection::Perspective), axisOrtho(0.5f)}) {
+            RenderStats sOn, sOff;
+            ImageRGBA a = RayCaster(vol, tf, on).render(cam, 48, 48, &sOn);
+            ImageRGBA b = RayCaster(vol, tf, off).render(cam, 48, 48, &sOff);
+            EXPECT_TRUE(sameBytes(a, b)) << "brick " << brick << " max diff " << maxAbsDiff(a, b);
+            EXPECT_GT(meanChannel(a, 3), 1e-4);
+            EXPECT_LT(sOn.samples * 20, sOff.samples);
+        }
+    }
+}
+
 // Early termination drops at most (1 - terminationAlpha) of any channel (premultiplied colours <= 1).
 TEST(RayCaster, EarlyTerminationChangesPixelsByAtMostOneMinusThreshold) {
     Volume vol = blobVolume(32);
@@ -402,6 +426,8 @@ TEST(RayCaster, InvalidInputThrowsNamingTheProblem) {
     expectError([&] { RayCaster rc(vol, tf, bad); }, "stepVoxels");
     bad = RenderSettings{};
     bad.brickSize = 0;
+    expectError([&] { RayCaster rc(vol, tf, bad); }, "brickSize");
+    bad.brickSize = 5000;
     expectError([&] { RayCaster rc(vol, tf, bad); }, "brickSize");
     bad = RenderSettings{};
     bad.terminationAlpha = 1.5f;

@@ -26,7 +26,7 @@ struct RenderSettings {
     float diffuse = 0.7f;
     float specular = 0.2f;
     float shininess = 32.0f;
-    int brickSize = 8;              // min-max brick side in voxels; >= 1
+    int brickSize = 8;              // min-max brick side in voxels; 1 .. 1024
     int threads = 0;                // 0 = all cores
 };
 

@@ -29,7 +29,7 @@ struct VolumeView {
 // Min-max brick occupancy: a brick covers the sample-space cells whose lower corner lies in
 // [b * size, (b + 1) * size) per axis. A brick is empty when every value in its voxels' [min, max]
 // maps to zero opacity in the LUT, so every sample in it contributes exactly nothing.
-// skip[b] is the chessboard distance (in bricks, capped at 255) from brick b to the nearest
+// skip[b] is the chessboard distance (in bricks, clamped at 32) from brick b to the nearest
 // non-empty brick: 0 for a non-empty brick; for skip = D > 0 the (2D - 1)^3 bricks centred on b
 // are all empty and a ray can jump to the exit of that block at once.
 struct BrickView {
