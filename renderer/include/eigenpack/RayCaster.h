@@ -1,7 +1,10 @@
 // CPU ray caster: emission-absorption, front-to-back, trilinear, with min-max brick empty-space
 // skipping, early ray termination, optional jitter and optional headlight Blinn-Phong shading.
-// The per-ray code lives in RayCasterShared.h (host/device); this class owns the lookup table and
-// the brick tables and spreads image rows over threads. Output is identical for any thread count.
+// The per-ray code lives in RayCasterShared.h (host/device); this class owns the lookup table, the
+// padded volume copy and the brick tables, and spreads 16x16 pixel tiles over std::threads.
+// Output is bit-identical for any thread count and with skipping on or off.
+// Units: world units (longest volume side = 1, box centred at the origin, see Volume.h).
+// Opacity: see TransferFunction.h (power-law correction to the sample spacing).
 #pragma once
 
 #include "eigenpack/Camera.h"
@@ -17,9 +20,9 @@ namespace eigenpack {
 struct RenderSettings {
     float stepVoxels = 0.5f;        // sample spacing in units of the smallest voxel side; > 0
     bool emptySpaceSkipping = true; // bit-identical output either way
-    bool earlyTermination = true;   // stop once alpha >= terminationAlpha (changes a pixel by < 1 - terminationAlpha)
+    bool earlyTermination = true;   // stop once alpha >= terminationAlpha (unshaded: changes a channel by <= 1 - terminationAlpha)
     float terminationAlpha = 0.995f;
-    bool jitter = false;            // per-pixel random offset of the sample grid along the ray
+    bool jitter = false;            // per-pixel offset of the samples inside their segments (0.5 = midpoint without)
     uint32_t jitterSeed = 1;        // jitter is a pure function of (pixel, seed)
     bool shading = false;           // Blinn-Phong, headlight, gradient by central differences
     float ambient = 0.3f;
