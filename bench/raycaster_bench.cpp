@@ -1,6 +1,7 @@
 // CPU ray caster on `engine` at 512x512, one perspective orbit view (azimuth 30, elevation 20),
 // TF opacity 0 up to raw 80 rising to 0.6 at raw 255 per voxel (VTK's anchor, see
 // ../shared/guides/anchors.md), step 0.5 voxel, with and without empty-space skipping.
+// rays/s counts every primary ray (512 x 512 per frame); samples/s the trilinear samples taken.
 //   ./build/bench/raycaster_bench [--benchmark_repetitions=5]
 #include "eigenpack/RayCaster.h"
 #include "eigenpack/VolumeIo.h"
@@ -25,13 +26,14 @@ TransferFunction vtkAnchorTf(const Volume& v) {
                             1.0f / float(v.dims[0]));
 }
 
-void renderEngine(benchmark::State& state, const Volume& volume, bool skipping, int threads, int brickSize) {
+void renderView(benchmark::State& state, const Volume& volume, const TransferFunction& tf, bool skipping,
+                int threads, int brickSize) {
     RenderSettings s;
     s.stepVoxels = 0.5f;
     s.emptySpaceSkipping = skipping;
     s.threads = threads;
     s.brickSize = brickSize;
-    RayCaster rc(volume, vtkAnchorTf(volume), s);
+    RayCaster rc(volume, tf, s);
     Camera cam = orbitCamera(30, 20, volume.boundingRadius(), Projection::Perspective);
     const int size = 512;
     uint64_t rays = 0, samples = 0;
@@ -51,11 +53,12 @@ void renderEngine(benchmark::State& state, const Volume& volume, bool skipping, 
 } // namespace
 
 int main(int argc, char** argv) {
-    Volume engine;
+    Volume engine, headsq;
     try {
         VolumeLoadOptions opt;
         opt.window = ValueWindow{0.0, 255.0};
         engine = loadVolume(EIGENPACK_SOURCE_DIR "/../shared/volumes/engine/engine.json", opt);
+        headsq = loadVolume(EIGENPACK_SOURCE_DIR "/../shared/volumes/headsq_ct/headsq_ct.json");
     } catch (const std::exception& e) {
         std::fprintf(stderr, "raycaster_bench: cannot load engine: %s\n", e.what());
         return 1;
@@ -65,7 +68,7 @@ int main(int argc, char** argv) {
             std::string name = std::string("RayCaster/engine512/") + (skipping ? "skip" : "noskip") +
                                (threads == 0 ? "/allCores" : "/1thread");
             benchmark::RegisterBenchmark(name.c_str(), [&engine, skipping, threads](benchmark::State& st) {
-                renderEngine(st, engine, skipping, threads, 8);
+                renderView(st, engine, vtkAnchorTf(engine), skipping, threads, 8);
             })->Unit(benchmark::kMillisecond)->UseRealTime();
         }
     }
@@ -73,9 +76,13 @@ int main(int argc, char** argv) {
     for (int brick : {4, 16}) {
         std::string name = "RayCaster/engine512/skip/1thread/brick" + std::to_string(brick);
         benchmark::RegisterBenchmark(name.c_str(), [&engine, brick](benchmark::State& st) {
-            renderEngine(st, engine, true, 1, brick);
+            renderView(st, engine, vtkAnchorTf(engine), true, 1, brick);
         })->Unit(benchmark::kMillisecond)->UseRealTime();
     }
+    // headsq_ct with the skin preset (not VTK's TF: for orientation only, same view and step).
+    benchmark::RegisterBenchmark("RayCaster/headsq512/ctSkin/skip/allCores", [&headsq](benchmark::State& st) {
+        renderView(st, headsq, TransferFunction::preset(TfPreset::CtSkin), true, 0, 8);
+    })->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::Initialize(&argc, argv);
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     benchmark::RunSpecifiedBenchmarks();
