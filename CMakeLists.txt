@@ -9,6 +9,7 @@ option(EIGENPACK_CORE_ONLY "Build only core + renderer without OpenCV/ImGui (GPU
 option(EIGENPACK_WERROR "Treat warnings as errors (CI)" OFF)
 option(EIGENPACK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EIGENPACK_BUILD_BENCH "Build the benchmarks" ON)
+option(EIGENPACK_NATIVE "Optimise for this machine's CPU (-march=native: AVX2/FMA where present)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -16,6 +17,10 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+if(EIGENPACK_NATIVE)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-march=native>)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
