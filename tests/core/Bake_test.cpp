@@ -1,0 +1,413 @@
+#include "eigenpack/Bake.h"
+
+#include "eigenpack/CellGrid.h"
+#include "eigenpack/Error.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <string>
+
+using namespace eigenpack;
+
+namespace {
+
+constexpr float kDegToRad = 3.14159265f / 180.0f;
+
+// 36 views (12 azimuths x 3 elevations) of 23 x 17 images; with 5 px cells the grid is 5 x 4
+// and the last column / row are clipped. Column of cells 0 (x < 5) is nearly transparent (alpha
+// below 1/1024 but not zero, so Empty blocks drop real energy),
+// the bottom row of cells (y >= 15) is the same in every view (Constant), the rest varies
+// smoothly with the view plus a little noise (Pca).
+ImageSet syntheticSet() {
+    ImageSet set;
+    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = 12, .elevationCount = 3});
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<float> noise(-1e-3f, 1e-3f);
+    for (const View& v : set.viewSet.views()) {
+        const float az = v.azimuthDeg * kDegToRad, el = v.elevationDeg * kDegToRad;
+        ImageRGBA img(23, 17);
+        for (int y = 0; y < 17; ++y)
+            for (int x = 0; x < 23; ++x) {
+                float* p = img.pixel(x, y);
+                if (x < 5) {
+                    p[3] = 5e-4f * (1 + 0.5f * std::sin(az + float(x + y)));
+                    p[0] = p[1] = p[2] = 0.5f * p[3];
+                    continue;
+                }
+                if (y >= 15) {
+                    p[0] = 0.3f, p[1] = 0.2f, p[2] = 0.1f, p[3] = 0.6f;
+                    continue;
+                }
+                const float fx = float(x), fy = float(y);
+                float a = 0.6f + 0.3f * std::sin(0.21f * fx + az) * std::cos(0.17f * fy - el);
+                p[0] = a * (0.5f + 0.4f * std::sin(0.3f * fx + 2 * az + el) * std::cos(0.25f * fy)) + noise(rng);
+                p[1] = a * (0.5f + 0.3f * std::cos(0.02f * fx * fy + az - el)) + noise(rng);
+                p[2] = a * (0.4f + 0.2f * std::sin(0.13f * (fx + fy) + 3 * az)) + noise(rng);
+                p[3] = a;
+            }
+        set.images.push_back(std::move(img));
+    }
+    return set;
+}
+
+BakeSettings settings(ChannelMode mode, BudgetMode budget, int fixedK = 3, int threads = 1) {
+    BakeSettings s;
+    s.cellSize = 5;
+    s.channelMode = mode;
+    s.budget.mode = budget;
+    s.budget.fixedK = fixedK;
+    s.threads = threads;
+    return s;
+}
+
+// Test-local reconstruction of view v: mean + sum score * basis per block, Empty -> 0.
+ImageRGBA reconstruct(const PackModel& pack, int v) {
+    ImageRGBA img(pack.imageWidth, pack.imageHeight);
+    for (size_t b = 0; b < pack.blocks.size(); ++b) {
+        const BlockModel& blk = pack.blocks[b];
+        const int n = blk.valueCount();
+        for (int i = 0; i < n; ++i) {
+            double r = 0;
+            if (blk.kind != BlockKind::Empty) r = blk.mean[size_t(i)];
+            for (int c = 0; c < blk.k; ++c)
+                r += double(pack.scores[size_t(v) * pack.scoresPerView + pack.scoreOffset[b] + size_t(c)]) *
+                     double(blk.basis[size_t(c) * size_t(n) + size_t(i)]);
+            const int pixel = i / blk.channelCount, channel = blk.firstChannel + i % blk.channelCount;
+            img.pixel(blk.x + pixel % blk.width, blk.y + pixel / blk.width)[channel] = float(r);
+        }
+    }
+    return img;
+}
+
+struct ErrorSums {
+    double squared = 0, worst = 0, raw = 0;
+};
+
+// worst is over pixels with x >= worstFromX.
+ErrorSums reconstructionError(const ImageSet& set, const PackModel& pack, int worstFromX = 0) {
+    ErrorSums e;
+    for (int v = 0; v < set.size(); ++v) {
+        ImageRGBA r = reconstruct(pack, v);
+        for (size_t i = 0; i < r.rgba.size(); ++i) {
+            double d = double(set.images[size_t(v)].rgba[i]) - double(r.rgba[i]);
+            e.squared += d * d;
+            if (int(i / 4) % r.width >= worstFromX) e.worst = std::max(e.worst, std::abs(d));
+            e.raw += double(set.images[size_t(v)].rgba[i]) * double(set.images[size_t(v)].rgba[i]);
+        }
+    }
+    return e;
+}
+
+double discarded(const PackModel& pack) {
+    double d = 0;
+    for (const BlockModel& b : pack.blocks) d += b.discardedEnergy;
+    return d;
+}
+
+void expectConsistentModel(const ImageSet& set, const PackModel& pack, const BakeSettings& s) {
+    CellGrid grid = makeCellGrid(set.width(), set.height(), s.cellSize);
+    EXPECT_EQ(pack.imageWidth, set.width());
+    EXPECT_EQ(pack.imageHeight, set.height());
+    EXPECT_EQ(pack.cellSize, s.cellSize);
+    EXPECT_EQ(pack.channelMode, s.channelMode);
+    EXPECT_EQ(pack.storage, s.storage);
+    ASSERT_EQ(pack.viewCount(), set.size());
+    for (int v = 0; v < set.size(); ++v) {
+        EXPECT_EQ(pack.viewAzEl[size_t(v)][0], set.viewSet[v].azimuthDeg);
+        EXPECT_EQ(pack.viewAzEl[size_t(v)][1], set.viewSet[v].elevationDeg);
+    }
+    ASSERT_EQ(pack.blocks.size(), blockLayout(grid, s.channelMode).size());
+    ASSERT_EQ(pack.scoreOffset.size(), pack.blocks.size());
+    uint32_t offset = 0;
+    for (size_t b = 0; b < pack.blocks.size(); ++b) {
+        const BlockModel& blk = pack.blocks[b];
+        EXPECT_EQ(pack.scoreOffset[b], offset);
+        offset += uint32_t(blk.k);
+        const size_t n = size_t(blk.valueCount());
+        switch (blk.kind) {
+        case BlockKind::Empty:
+            EXPECT_EQ(blk.k, 0);
+            EXPECT_TRUE(blk.mean.empty());
+            EXPECT_EQ(blk.discardedEnergy, blk.totalEnergy);
+            break;
+        case BlockKind::Constant:
+            EXPECT_EQ(blk.k, 0);
+            EXPECT_EQ(blk.mean.size(), n);
+            EXPECT_EQ(blk.discardedEnergy, blk.totalEnergy);
+            EXPECT_LT(blk.totalEnergy / double(n * size_t(set.size())), s.budget.constantThreshold);
+            break;
+        case BlockKind::Pca: {
+            EXPECT_GE(blk.k, 1);
+            EXPECT_EQ(blk.mean.size(), n);
+            ASSERT_EQ(blk.basis.size(), size_t(blk.k) * n);
+            ASSERT_EQ(blk.eigenvalues.size(), size_t(blk.k));
+            double kept = std::accumulate(blk.eigenvalues.begin(), blk.eigenvalues.end(), 0.0);
+            EXPECT_NEAR(kept + blk.discardedEnergy, blk.totalEnergy, 1e-9 * blk.totalEnergy);
+            for (int i = 0; i < blk.k; ++i) {
+                if (i > 0) {
+                    EXPECT_LE(blk.eigenvalues[size_t(i)], blk.eigenvalues[size_t(i - 1)]);
+                }
+                for (int j = 0; j <= i; ++j) {
+                    double dot = 0;
+                    for (size_t t = 0; t < n; ++t)
+                        dot += double(blk.basis[size_t(i) * n + t]) * double(blk.basis[size_t(j) * n + t]);
+                    EXPECT_NEAR(dot, i == j ? 1.0 : 0.0, 1e-5);
+                }
+            }
+            break;
+        }
+        }
+    }
+    EXPECT_EQ(pack.scoresPerView, offset);
+    EXPECT_EQ(pack.scores.size(), size_t(offset) * size_t(set.size()));
+
+    KStats st = kStatistics(pack);
+    EXPECT_EQ(st.blocks, int(pack.blocks.size()));
+    EXPECT_EQ(st.empty + st.constant + st.pca, st.blocks);
+    EXPECT_EQ(std::accumulate(st.histogram.begin(), st.histogram.end(), 0), st.pca);
+    EXPECT_NEAR(st.meanK * st.pca, double(offset), 1e-9);
+    int w = 0, h = 0;
+    std::vector<uint8_t> map = kMapRgb(pack, w, h);
+    const int scale = s.channelMode == ChannelMode::PerChannel ? 2 : 1;
+    EXPECT_EQ(w, grid.columns() * scale);
+    EXPECT_EQ(h, grid.rows() * scale);
+    EXPECT_EQ(map.size(), size_t(w) * size_t(h) * 3);
+}
+
+template <class T> bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+void expectIdentical(const PackModel& a, const PackModel& b) {
+    ASSERT_EQ(a.blocks.size(), b.blocks.size());
+    for (size_t i = 0; i < a.blocks.size(); ++i) {
+        const BlockModel &x = a.blocks[i], &y = b.blocks[i];
+        EXPECT_EQ(x.kind, y.kind) << "block " << i;
+        EXPECT_EQ(x.k, y.k) << "block " << i;
+        EXPECT_TRUE(sameBits(x.mean, y.mean)) << "block " << i;
+        EXPECT_TRUE(sameBits(x.basis, y.basis)) << "block " << i;
+        EXPECT_TRUE(sameBits(x.eigenvalues, y.eigenvalues)) << "block " << i;
+        EXPECT_EQ(std::memcmp(&x.totalEnergy, &y.totalEnergy, sizeof(double)), 0) << "block " << i;
+        EXPECT_EQ(std::memcmp(&x.discardedEnergy, &y.discardedEnergy, sizeof(double)), 0) << "block " << i;
+    }
+    EXPECT_EQ(a.scoreOffset, b.scoreOffset);
+    EXPECT_EQ(a.scoresPerView, b.scoresPerView);
+    EXPECT_TRUE(sameBits(a.scores, b.scores));
+}
+
+std::string bakeError(const ImageSet& set, const BakeSettings& s, const BakeProgress& p = {}) {
+    try {
+        bakePack(set, s, p);
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "no error";
+}
+
+} // namespace
+
+TEST(Bake, ReconstructionErrorIsTheDiscardedEnergyInBothChannelModes) {
+    const ImageSet set = syntheticSet();
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
+        for (BudgetMode budget : {BudgetMode::ExplainedVariance, BudgetMode::FixedK}) {
+            SCOPED_TRACE(testing::Message() << "per channel " << (mode == ChannelMode::PerChannel) << ", fixed k "
+                                            << (budget == BudgetMode::FixedK));
+            BakeSettings s = settings(mode, budget);
+            PackModel pack = bakePack(set, s);
+            expectConsistentModel(set, pack, s);
+            ErrorSums e = reconstructionError(set, pack);
+            const double d = discarded(pack);
+            EXPECT_GT(d, 0.0);
+            // 1e-4 relative, plus the float floor of storing mean / basis / scores as floats.
+            EXPECT_NEAR(e.squared, d, 1e-4 * d + 1e-11 * e.raw);
+        }
+}
+
+TEST(Bake, ClassifiesTheSyntheticRegions) {
+    const ImageSet set = syntheticSet();
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        PackModel pack = bakePack(set, settings(mode, BudgetMode::ExplainedVariance));
+        for (const BlockModel& b : pack.blocks) {
+            const int col = b.cell % 5, row = b.cell / 5;
+            BlockKind expected = col == 0 ? BlockKind::Empty : row == 3 ? BlockKind::Constant : BlockKind::Pca;
+            EXPECT_EQ(b.kind, expected) << "cell " << b.cell << " channel " << b.firstChannel;
+        }
+        KStats st = kStatistics(pack);
+        const int perCell = mode == ChannelMode::PerChannel ? 4 : 1;
+        EXPECT_EQ(st.empty, 4 * perCell);
+        EXPECT_EQ(st.constant, 4 * perCell);
+        EXPECT_EQ(st.pca, 12 * perCell);
+    }
+}
+
+TEST(Bake, AllComponentsReconstructExactly) {
+    const ImageSet set = syntheticSet();
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        BakeSettings s = settings(mode, BudgetMode::FixedK, 100);
+        PackModel pack = bakePack(set, s);
+        expectConsistentModel(set, pack, s);
+        ErrorSums e = reconstructionError(set, pack, 5);
+        double lost = 0, emptyEnergy = 0;
+        for (const BlockModel& b : pack.blocks) (b.kind == BlockKind::Empty ? emptyEnergy : lost) += b.discardedEnergy;
+        EXPECT_LT(lost, 1e-12 * e.raw);
+        EXPECT_GT(emptyEnergy, 1e-5);
+        EXPECT_NEAR(e.squared, emptyEnergy, 1e-4 * emptyEnergy + 1e-11 * e.raw); // Empty blocks drop their values
+        EXPECT_LT(e.worst, 1e-5);
+        for (const BlockModel& b : pack.blocks)
+            if (b.kind == BlockKind::Pca) {
+                EXPECT_LE(b.k, std::min(set.size() - 1, b.valueCount())); // clamped to the rank
+            }
+    }
+}
+
+TEST(Bake, ThreadCountDoesNotChangeABit) {
+    const ImageSet set = syntheticSet();
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        PackModel one = bakePack(set, settings(mode, BudgetMode::ExplainedVariance, 3, 1));
+        PackModel two = bakePack(set, settings(mode, BudgetMode::ExplainedVariance, 3, 2));
+        PackModel three = bakePack(set, settings(mode, BudgetMode::ExplainedVariance, 3, 3));
+        expectIdentical(one, two);
+        expectIdentical(one, three);
+    }
+}
+
+TEST(Bake, EmptyAndConstantThresholdsAreSharp) {
+    // 2 views of 4 x 4 images, 2 px cells: cell 0 alpha below 1/1024 (Empty), cell 1 alpha at
+    // 1/1024 in one view (not Empty; tiny variance, so Constant), cell 2 per-value variance
+    // 0.49e-6 (Constant), cell 3 1.44e-6 (Pca, rank 1).
+    ImageSet set;
+    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = 2, .elevationCount = 1});
+    for (int v = 0; v < 2; ++v) {
+        ImageRGBA img(4, 4);
+        const float sign = v == 0 ? -1.0f : 1.0f;
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 4; ++x) {
+                float* p = img.pixel(x, y);
+                float value = 0, alpha = 0;
+                if (y < 2 && x < 2) alpha = (v == 0 ? 0.4f : 0.9f) / 1024, value = alpha * 0.5f;
+                if (y < 2 && x >= 2) alpha = v == 0 ? 0.0f : 1.0f / 1024;
+                if (y >= 2 && x < 2) alpha = value = 0.5f + sign * 0.7e-3f;
+                if (y >= 2 && x >= 2) alpha = value = 0.5f + sign * 1.2e-3f;
+                p[0] = p[1] = p[2] = value;
+                p[3] = alpha;
+            }
+        set.images.push_back(std::move(img));
+    }
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        BakeSettings s = settings(mode, BudgetMode::ExplainedVariance);
+        s.cellSize = 2;
+        PackModel pack = bakePack(set, s);
+        const BlockKind expected[4] = {BlockKind::Empty, BlockKind::Constant, BlockKind::Constant, BlockKind::Pca};
+        for (const BlockModel& b : pack.blocks) {
+            EXPECT_EQ(b.kind, expected[b.cell]) << "cell " << b.cell << " channel " << b.firstChannel;
+            if (b.kind == BlockKind::Pca) {
+                EXPECT_EQ(b.k, 1);
+            }
+        }
+        ErrorSums e = reconstructionError(set, pack);
+        EXPECT_NEAR(e.squared, discarded(pack), 1e-4 * discarded(pack));
+
+        s.budget.transparentAlpha = 0; // nothing is below 0: no Empty blocks
+        s.budget.constantThreshold = 0; // and nothing Constant unless exactly flat
+        pack = bakePack(set, s);
+        for (const BlockModel& b : pack.blocks) {
+            // Cell 1's colour channels are exactly 0 in both views: flat, so Constant even now.
+            const bool flat = b.cell == 1 && b.channelCount == 1 && b.firstChannel < 3;
+            EXPECT_EQ(b.kind, flat ? BlockKind::Constant : BlockKind::Pca) << "cell " << b.cell << " channel " << b.firstChannel;
+        }
+    }
+}
+
+TEST(Bake, ReportsProgressPerBlock) {
+    const ImageSet set = syntheticSet();
+    std::vector<int> done;
+    BakeProgress progress;
+    progress.report = [&](const char* stage, int d, int total) {
+        EXPECT_STREQ(stage, "pca");
+        EXPECT_EQ(total, 20);
+        done.push_back(d);
+    };
+    bakePack(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK, 3, 2), progress);
+    ASSERT_EQ(done.size(), 20u);
+    for (size_t i = 0; i < done.size(); ++i) EXPECT_EQ(done[i], int(i) + 1);
+}
+
+TEST(Bake, CancelStopsTheBake) {
+    const ImageSet set = syntheticSet();
+    std::atomic<bool> cancel{true};
+    BakeProgress progress;
+    progress.cancel = &cancel;
+    EXPECT_EQ(bakeError(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK), progress), "bake cancelled");
+    cancel = false;
+    int calls = 0;
+    progress.report = [&](const char*, int d, int) {
+        ++calls;
+        if (d == 3) cancel = true;
+    };
+    EXPECT_EQ(bakeError(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK, 3, 2), progress), "bake cancelled");
+    EXPECT_LT(calls, 20);
+}
+
+TEST(Bake, RejectsBadInputsNamingTheProblem) {
+    const ImageSet good = syntheticSet();
+    const BakeSettings s = settings(ChannelMode::JointRgba, BudgetMode::FixedK);
+    auto contains = [](const std::string& text, const std::string& part) {
+        return text.find(part) != std::string::npos;
+    };
+
+    ImageSet resized = good;
+    resized.images[5] = ImageRGBA(22, 17);
+    std::string e = bakeError(resized, s);
+    EXPECT_TRUE(contains(e, "view 5 (azimuth 150, elevation -80) is 22x17 but view 0 is 23x17")) << e;
+
+    ImageSet nan = good;
+    nan.images[7].pixel(3, 4)[1] = std::numeric_limits<float>::quiet_NaN();
+    e = bakeError(nan, s);
+    EXPECT_TRUE(contains(e, "view 7 (azimuth 210")) << e;
+    EXPECT_TRUE(contains(e, "non-finite value (NaN) at pixel (3, 4) channel 1")) << e;
+
+    ImageSet inf = good;
+    inf.images[30].pixel(22, 16)[3] = std::numeric_limits<float>::infinity();
+    e = bakeError(inf, s);
+    EXPECT_TRUE(contains(e, "view 30 ")) << e;
+    EXPECT_TRUE(contains(e, "(infinity) at pixel (22, 16) channel 3")) << e;
+
+    BakeSettings big = s;
+    big.cellSize = 18;
+    e = bakeError(good, big);
+    EXPECT_TRUE(contains(e, "cell size 18 is larger than the 23x17 image")) << e;
+
+    ImageSet missing = good;
+    missing.images.pop_back();
+    e = bakeError(missing, s);
+    EXPECT_TRUE(contains(e, "36 views but there are 35 images")) << e;
+
+    e = bakeError(ImageSet{}, s);
+    EXPECT_TRUE(contains(e, "no images")) << e;
+
+    BakeSettings threads = s;
+    threads.threads = -1;
+    EXPECT_TRUE(contains(bakeError(good, threads), "thread count must not be negative"));
+
+    BakeSettings budget = s;
+    budget.budget.fixedK = 0;
+    EXPECT_TRUE(contains(bakeError(good, budget), "fixed k must be at least 1"));
+}
+
+TEST(Bake, KeepsTheRequestedStorageWithoutQuantising) {
+    const ImageSet set = syntheticSet();
+    BakeSettings half = settings(ChannelMode::JointRgba, BudgetMode::FixedK);
+    half.storage = StorageType::Float16;
+    BakeSettings full = half;
+    full.storage = StorageType::Float32;
+    PackModel a = bakePack(set, half), b = bakePack(set, full);
+    EXPECT_EQ(a.storage, StorageType::Float16);
+    EXPECT_EQ(b.storage, StorageType::Float32);
+    a.storage = b.storage;
+    expectIdentical(a, b);
+}
