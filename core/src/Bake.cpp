@@ -78,6 +78,26 @@ bool isTransparent(const ImageSet& set, const BlockModel& b, float transparentAl
     return true;
 }
 
+// The components chooseK needs. The full eigensolver spends most of its time on eigenvectors
+// nobody keeps, so where the kept block is small beside the Gram matrix only the leading
+// pairs are computed: FixedK directly; ExplainedVariance by doubling the count until the
+// leading eigenvalues reach the target (their partial sums are exact to the Ritz tolerance,
+// so chooseK picks the k the full spectrum would) or maxK is reached.
+BlockPca leadingComponents(const BlockPcaSolver& solver, const BudgetSettings& budget) {
+    if (budget.mode == BudgetMode::FixedK)
+        return solver.leadingPays(budget.fixedK) ? solver.leading(budget.fixedK) : solver.full(budget.fixedK);
+    for (int tryK = std::min(8, budget.maxK);; tryK = std::min(2 * tryK, budget.maxK)) {
+        if (!solver.leadingPays(tryK)) return solver.full(budget.maxK);
+        BlockPca pca = solver.leading(tryK);
+        if (pca.eigenvalues.size() > size_t(pca.basis.rows())) // leading() fell back to the full solver
+            return chooseK(pca.eigenvalues, pca.totalEnergy, budget) <= pca.basis.rows() ? pca : solver.full(budget.maxK);
+        double sum = 0;
+        for (double e : pca.eigenvalues) sum += e;
+        const bool wholeRank = int(pca.eigenvalues.size()) < tryK;
+        if (wholeRank || tryK == budget.maxK || sum >= budget.explainedVariance * pca.totalEnergy) return pca;
+    }
+}
+
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // One block's share of the bake: fills the block in place and returns its scores, views x k
@@ -114,13 +134,14 @@ std::vector<float> bakeBlock(const ImageSet& set, const BakeSettings& s, BlockMo
         return {};
     }
 
-    const int kMax = budget.mode == BudgetMode::FixedK ? budget.fixedK : budget.maxK;
-    BlockPca pca = computeBlockPca(buffer.data(), views, values, kMax);
+    const BlockPcaSolver solver(buffer.data(), views, values);
+    BlockPca pca = leadingComponents(solver, budget);
     const int k = chooseK(pca.eigenvalues, pca.totalEnergy, budget);
     if (k == 0) {
         makeConstant(pca.totalEnergy);
         return {};
     }
+    if (k > pca.basis.rows()) throw Error("bake: internal error, chose more components than were computed");
     block.kind = BlockKind::Pca;
     block.k = k;
     block.mean.assign(pca.mean.data(), pca.mean.data() + values);

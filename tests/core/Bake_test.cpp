@@ -1,6 +1,7 @@
 #include "eigenpack/Bake.h"
 
 #include "eigenpack/CellGrid.h"
+#include "eigenpack/CellPca.h"
 #include "eigenpack/Error.h"
 
 #include <gtest/gtest.h>
@@ -23,23 +24,23 @@ constexpr float kDegToRad = 3.14159265f / 180.0f;
 // below 1/1024 but not zero, so Empty blocks drop real energy),
 // the bottom row of cells (y >= 15) is the same in every view (Constant), the rest varies
 // smoothly with the view plus a little noise (Pca).
-ImageSet syntheticSet() {
+ImageSet syntheticSet(int azimuths = 12, int elevations = 3, int width = 23, int height = 17) {
     ImageSet set;
-    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = 12, .elevationCount = 3});
+    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = azimuths, .elevationCount = elevations});
     std::mt19937 rng(42);
     std::uniform_real_distribution<float> noise(-1e-3f, 1e-3f);
     for (const View& v : set.viewSet.views()) {
         const float az = v.azimuthDeg * kDegToRad, el = v.elevationDeg * kDegToRad;
-        ImageRGBA img(23, 17);
-        for (int y = 0; y < 17; ++y)
-            for (int x = 0; x < 23; ++x) {
+        ImageRGBA img(width, height);
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x) {
                 float* p = img.pixel(x, y);
                 if (x < 5) {
                     p[3] = 5e-4f * (1 + 0.5f * std::sin(az + float(x + y)));
                     p[0] = p[1] = p[2] = 0.5f * p[3];
                     continue;
                 }
-                if (y >= 15) {
+                if (y >= 15 && height == 17) {
                     p[0] = 0.3f, p[1] = 0.2f, p[2] = 0.1f, p[3] = 0.6f;
                     continue;
                 }
@@ -410,4 +411,41 @@ TEST(Bake, KeepsTheRequestedStorageWithoutQuantising) {
     EXPECT_EQ(b.storage, StorageType::Float32);
     a.storage = b.storage;
     expectIdentical(a, b);
+}
+
+TEST(Bake, LeadingEigenpairsPathAgreesWithTheFullSolver) {
+    // 144 views, 10 px joint cells: 400 values, Gram 144 x 144, where the bake computes only
+    // the leading pairs. k and the discarded energy must be what the full spectrum gives.
+    const ImageSet set = syntheticSet(16, 9, 20, 20);
+    for (BudgetMode mode : {BudgetMode::ExplainedVariance, BudgetMode::FixedK}) {
+        SCOPED_TRACE(testing::Message() << "fixed k " << (mode == BudgetMode::FixedK));
+        BakeSettings s = settings(ChannelMode::JointRgba, mode, 5, 2);
+        s.cellSize = 10;
+        PackModel pack = bakePack(set, s);
+        expectConsistentModel(set, pack, s);
+        ErrorSums e = reconstructionError(set, pack);
+        EXPECT_NEAR(e.squared, discarded(pack), 1e-4 * discarded(pack) + 1e-11 * e.raw);
+        int pcaBlocks = 0;
+        for (const BlockModel& b : pack.blocks) {
+            if (b.kind != BlockKind::Pca) continue;
+            ++pcaBlocks;
+            std::vector<float> data(size_t(b.valueCount()) * size_t(set.size()));
+            gatherBlock(set, b, data);
+            BlockPcaSolver solver(data.data(), set.size(), b.valueCount());
+            ASSERT_TRUE(solver.leadingPays(b.k));
+            BlockPca full = solver.full(s.budget.maxK);
+            EXPECT_EQ(b.k, chooseK(full.eigenvalues, full.totalEnergy, s.budget)) << "cell " << b.cell;
+            double fullDiscarded = full.totalEnergy;
+            for (int i = 0; i < b.k; ++i) fullDiscarded -= full.eigenvalues[size_t(i)];
+            EXPECT_NEAR(b.discardedEnergy, fullDiscarded, 1e-8 * full.totalEnergy) << "cell " << b.cell;
+            for (int i = 0; i < std::min(b.k, 3); ++i) {
+                double diff = 0;
+                for (int j = 0; j < b.valueCount(); ++j)
+                    diff = std::max(diff, double(std::abs(b.basis[size_t(i) * size_t(b.valueCount()) + size_t(j)] -
+                                                          full.basis(i, j))));
+                EXPECT_LT(diff, 1e-4) << "cell " << b.cell << " component " << i;
+            }
+        }
+        EXPECT_GE(pcaBlocks, 2);
+    }
 }

@@ -316,3 +316,58 @@ TEST(CellPca, RejectsImpossibleShapes) {
     EXPECT_NE(message(4, 4, -1).find("kMax must not be negative"), std::string::npos);
     EXPECT_THROW(computeBlockPca(nullptr, 4, 4, 2), Error);
 }
+
+TEST(CellPca, LeadingSolverMatchesTheFullSolver) {
+    // 300 views x 120 values (values side) and 60 x 400 (views side), fast-decaying spectra.
+    for (auto [views, values] : {std::pair{300, 120}, std::pair{60, 400}}) {
+        SCOPED_TRACE(testing::Message() << views << " views x " << values << " values");
+        Data d = lowRank(views, values, 50, 1.0, 0.4, unsigned(views), 0.7);
+        BlockPcaSolver solver(d.x.data(), views, values);
+        for (int k : {1, 4, 6}) {
+            ASSERT_TRUE(solver.leadingPays(k));
+            BlockPca full = solver.full(k), lead = solver.leading(k);
+            EXPECT_GT(lead.leadingIterations, 0); // the subspace iteration converged, no fallback
+            EXPECT_EQ(full.leadingIterations, 0);
+            ASSERT_EQ(lead.eigenvalues.size(), size_t(k));
+            ASSERT_EQ(lead.basis.rows(), k);
+            EXPECT_EQ(lead.totalEnergy, full.totalEnergy);
+            EXPECT_EQ(lead.mean, full.mean);
+            for (int i = 0; i < k; ++i)
+                EXPECT_NEAR(lead.eigenvalues[size_t(i)], full.eigenvalues[size_t(i)], 1e-9 * full.eigenvalues[0]);
+            for (int i = 0; i < k; ++i) {
+                EXPECT_LT((lead.basis.row(i) - full.basis.row(i)).cwiseAbs().maxCoeff(), 1e-5) << "component " << i;
+                EXPECT_LT((lead.scores.col(i) - full.scores.col(i)).cwiseAbs().maxCoeff(),
+                          1e-5 * std::sqrt(full.eigenvalues[0]));
+            }
+            // Orthonormal, and the error with k components is the total minus the kept ones.
+            Eigen::MatrixXd b = lead.basis.cast<double>();
+            EXPECT_LT((b * b.transpose() - Eigen::MatrixXd::Identity(k, k)).cwiseAbs().maxCoeff(), 1e-5);
+            double kept = 0;
+            for (double e : lead.eigenvalues) kept += e;
+            auto [sq, worst] = reconstructionError(d, lead, k);
+            EXPECT_NEAR(sq, lead.totalEnergy - kept, 1e-4 * (lead.totalEnergy - kept) + 1e-11 * rawEnergy(d));
+            BlockPca again = solver.leading(k);
+            EXPECT_EQ(again.basis, lead.basis); // deterministic start block
+        }
+    }
+}
+
+TEST(CellPca, LeadingSolverHandlesRankDeficiencyAndFlatSpectra) {
+    // Rank 2 asked for 8: only 2 come back.
+    Data r2 = lowRank(200, 64, 2, 1.0, 0.5, 21, 0.5);
+    BlockPcaSolver s2(r2.x.data(), r2.views, r2.values);
+    BlockPca p = s2.leading(8);
+    EXPECT_EQ(p.eigenvalues.size(), 2u);
+    EXPECT_EQ(p.basis.rows(), 2);
+    auto [sq, worst] = reconstructionError(r2, p, 2);
+    EXPECT_LE(worst, 1e-5 * maxAbs(r2));
+    // White noise: no gap, slow convergence; whatever path it takes, the invariants hold.
+    Data noise = lowRank(400, 100, 100, 1.0, 0.0, 22, 1.0);
+    BlockPcaSolver sn(noise.x.data(), noise.views, noise.values);
+    BlockPca q = sn.leading(4);
+    ASSERT_EQ(q.basis.rows(), 4);
+    BlockPca f = sn.full(4);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(q.eigenvalues[size_t(i)], f.eigenvalues[size_t(i)], 1e-8 * f.eigenvalues[0]);
+    Eigen::MatrixXd b = q.basis.cast<double>();
+    EXPECT_LT((b * b.transpose() - Eigen::MatrixXd::Identity(4, 4)).cwiseAbs().maxCoeff(), 1e-5);
+}
