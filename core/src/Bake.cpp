@@ -117,15 +117,21 @@ std::vector<float> bakeBlock(const ImageSet& set, const BakeSettings& s, BlockMo
         return {};
     }
 
-    // The cheap scatter first: most constant blocks (background, flat interiors) then skip the solver.
-    Eigen::MatrixXd centred = data.cast<double>();
-    Eigen::RowVectorXd mean = centred.colwise().mean();
-    centred.rowwise() -= mean;
-    const double scatter = centred.squaredNorm();
+    // The cheap scatter first: most constant blocks (background, flat interiors) then skip the
+    // Gram matrix and the solver. Two passes in double, no copy of the block.
+    std::vector<double> mean(size_t(values), 0.0);
+    for (int v = 0; v < views; ++v)
+        for (int i = 0; i < values; ++i) mean[size_t(i)] += double(buffer[size_t(v) * size_t(values) + size_t(i)]);
+    for (double& m : mean) m /= double(views);
+    double scatter = 0;
+    for (int v = 0; v < views; ++v)
+        for (int i = 0; i < values; ++i) {
+            const double d = double(buffer[size_t(v) * size_t(values) + size_t(i)]) - mean[size_t(i)];
+            scatter += d * d;
+        }
     auto makeConstant = [&](double total) {
         block.kind = BlockKind::Constant;
-        block.mean.resize(size_t(values));
-        for (int i = 0; i < values; ++i) block.mean[size_t(i)] = float(mean(i));
+        block.mean.assign(mean.begin(), mean.end());
         block.totalEnergy = total;
         block.discardedEnergy = total;
     };
