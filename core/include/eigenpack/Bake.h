@@ -34,7 +34,11 @@ struct BakeProgress {
 //  - Pca: mean, k = chooseK(...) orthonormal basis rows, their eigenvalues, discardedEnergy =
 //    totalEnergy - sum of kept eigenvalues (clamped at 0).
 // In every case the squared reconstruction error over all views is discardedEnergy.
-// Memory: one views x values buffer per thread, never a whole-image matrix. The result is
+// Pca blocks whose kept count is small beside the Gram matrix get only their leading
+// eigenpairs (BlockPcaSolver::leading); others the full solver. Either way k is what the full
+// spectrum gives (the leading path is checked against it in Bake_test).
+// Memory per thread: the block (views x values floats), its centred double copy and the
+// Gram matrix of the smaller side (n x n doubles); never a whole-image matrix. The result is
 // bit-identical whatever the thread count. Throws Error on bad settings, mismatched image
 // sizes or view counts, non-finite values (naming the view) and cancellation.
 PackModel bakePack(const ImageSet& images, const BakeSettings& settings, const BakeProgress& progress = {});
