@@ -371,3 +371,26 @@ TEST(CellPca, LeadingSolverHandlesRankDeficiencyAndFlatSpectra) {
     Eigen::MatrixXd b = q.basis.cast<double>();
     EXPECT_LT((b * b.transpose() - Eigen::MatrixXd::Identity(4, 4)).cwiseAbs().maxCoeff(), 1e-5);
 }
+
+TEST(CellPca, ExactlyDegenerateEigenvaluesStillGiveAValidBasis) {
+    // Views on a circle in the plane of two orthogonal patterns: both components have scatter
+    // V / 2 exactly, so any rotation of the pair is an eigenbasis. The invariants must hold.
+    const int views = 48, values = 64;
+    Data d{views, values, std::vector<float>(size_t(views) * size_t(values))};
+    for (int v = 0; v < views; ++v) {
+        const double t = 2 * 3.14159265358979 * v / views;
+        for (int j = 0; j < values; ++j) {
+            const double u1 = (j % 2 == 0 ? 1.0 : -1.0) / 8.0, u2 = (j < 32 ? 1.0 : -1.0) / 8.0; // orthonormal
+            d.x[size_t(v) * size_t(values) + size_t(j)] = float(0.5 + std::cos(t) * u1 + std::sin(t) * u2 + 0.01 * (j % 3) * std::cos(3 * t));
+        }
+    }
+    for (GramSide side : {GramSide::Views, GramSide::Values}) {
+        BlockPca p = computeBlockPca(d.x.data(), views, values, 64, side);
+        expectInvariants(d, p, 64);
+        ASSERT_GE(p.eigenvalues.size(), 3u);
+        EXPECT_NEAR(p.eigenvalues[0], views / 2.0, 1e-4 * views);
+        EXPECT_NEAR(p.eigenvalues[1], views / 2.0, 1e-4 * views);
+        BlockPca again = computeBlockPca(d.x.data(), views, values, 64, side);
+        EXPECT_EQ(again.basis, p.basis);
+    }
+}
