@@ -1,6 +1,8 @@
 # eigenpack_warnings(target): the project's warning set, errors in CI.
 function(eigenpack_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra)
+  # -Wno-maybe-uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics
+  # when Eigen is inlined with -march=native (avx512fintrin.h '__Y' may be used uninitialized).
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-maybe-uninitialized)
   if(EIGENPACK_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

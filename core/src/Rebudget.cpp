@@ -1,6 +1,7 @@
 #include "eigenpack/Rebudget.h"
 
 #include <algorithm>
+#include <cstddef>
 
 namespace eigenpack {
 
@@ -33,7 +34,7 @@ PackModel rebudget(const PackModel& full, const BudgetSettings& budget) {
         if (src.kind == BlockKind::Pca) {
             int k = std::min(src.k, chooseK(src.eigenvalues, src.totalEnergy, budget));
             dst.k = k;
-            dst.basis.assign(src.basis.begin(), src.basis.begin() + ptrdiff_t(k) * src.valueCount());
+            dst.basis.assign(src.basis.begin(), src.basis.begin() + std::ptrdiff_t(k) * src.valueCount());
             dst.eigenvalues.assign(src.eigenvalues.begin(), src.eigenvalues.begin() + k);
             for (int i = k; i < src.k; ++i) dst.discardedEnergy += src.eigenvalues[size_t(i)];
             if (k == 0) dst.kind = BlockKind::Constant; // mean only

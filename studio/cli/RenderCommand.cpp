@@ -2,12 +2,14 @@
 #include "Commands.h"
 #include "Progress.h"
 
+#include "eigenpack/ImageIo.h"
 #include "eigenpack/ImageSetIo.h"
 #include "eigenpack/Project.h"
 #include "eigenpack/RayCaster.h"
 
 #include <CLI/CLI.hpp>
-#include <atomic>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
