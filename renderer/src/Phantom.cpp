@@ -62,8 +62,10 @@ float sheppLoganDensity(Vec3 p) {
     return sum;
 }
 
-Volume sheppLoganPhantom(int size) {
+Volume sheppLoganPhantom(int size, int supersample) {
     if (size < 8) throw Error("sheppLoganPhantom: size must be >= 8, got " + std::to_string(size));
+    if (supersample < 1 || supersample > 8)
+        throw Error("sheppLoganPhantom: supersample must be 1..8, got " + std::to_string(supersample));
     volumeio::checkDims({size, size, size}, "sheppLoganPhantom");
     const size_t n = size_t(size);
     std::vector<float> coord(n);
@@ -78,6 +80,12 @@ Volume sheppLoganPhantom(int size) {
                                      size_t(std::clamp(b, 0L, long(n) - 1))};
     };
 
+    // Sub-sample offsets inside a voxel (width 2/n), symmetric so mirror symmetry is kept.
+    std::vector<float> offsets;
+    for (int j = 0; j < supersample; ++j)
+        offsets.push_back((-1.0f + float(2 * j + 1) / float(supersample)) / float(n));
+    const float weight = 1.0f / float(supersample * supersample * supersample);
+
     std::vector<float> values(n * n * n, 0.0f);
     for (const auto& e : kSheppLogan3D) {
         Placed p = place(e);
@@ -91,8 +99,18 @@ Volume sheppLoganPhantom(int size) {
         for (size_t z = z0; z <= z1; ++z)
             for (size_t y = y0; y <= y1; ++y) {
                 float* row = values.data() + (z * n + y) * n;
-                for (size_t x = x0; x <= x1; ++x)
-                    if (inside(p, {coord[x], coord[y], coord[z]})) row[x] += e.density;
+                for (size_t x = x0; x <= x1; ++x) {
+                    if (supersample == 1) {
+                        if (inside(p, {coord[x], coord[y], coord[z]})) row[x] += e.density;
+                        continue;
+                    }
+                    int hits = 0;
+                    for (float oz : offsets)
+                        for (float oy : offsets)
+                            for (float ox : offsets)
+                                hits += inside(p, {coord[x] + ox, coord[y] + oy, coord[z] + oz});
+                    row[x] += e.density * weight * float(hits);
+                }
             }
     }
     VolumeLoadOptions options;

@@ -108,7 +108,9 @@ fs::path Project::resolve(const fs::path& p) const {
 
 json projectToJson(const Project& p) {
     json volume;
-    if (p.volume.isPhantom()) volume["phantom"] = {{"kind", "shepp-logan"}, {"size", p.volume.phantomSize}};
+    if (p.volume.isPhantom())
+        volume["phantom"] = {
+            {"kind", "shepp-logan"}, {"size", p.volume.phantomSize}, {"supersample", p.volume.phantomSupersample}};
     else volume["path"] = p.volume.path.generic_string();
     if (p.volume.window) volume["window"] = {p.volume.window->low, p.volume.window->high};
     return {{"format", "eigenpack-project"},
@@ -117,7 +119,7 @@ json projectToJson(const Project& p) {
             {"volume", volume},
             {"transfer_function", p.transferFunction.toJson()},
             {"view_set", toJson(p.viewSet)},
-            {"image", {{"width", p.imageWidth}, {"height", p.imageHeight}}},
+            {"image", {{"width", p.imageWidth}, {"height", p.imageHeight}, {"zoom", p.zoom}}},
             {"render", renderToJson(p.render)},
             {"bake", bakeToJson(p.bake)},
             {"seams", seamsToJson(p.seams)}};
@@ -139,6 +141,9 @@ Project projectFromJson(const json& j, const fs::path& file) {
         const json& v = j.at("volume");
         if (v.contains("phantom")) {
             p.volume.phantomSize = v.at("phantom").value("size", 64);
+            p.volume.phantomSupersample = v.at("phantom").value("supersample", 1);
+            if (p.volume.phantomSupersample < 1 || p.volume.phantomSupersample > 8)
+                throw Error("'volume.phantom.supersample' must be 1..8");
             if (p.volume.phantomSize < 8 || p.volume.phantomSize > 1024)
                 throw Error("'volume.phantom.size' must be 8..1024");
         } else if (v.contains("path")) {
@@ -169,7 +174,9 @@ Project projectFromJson(const json& j, const fs::path& file) {
         if (j.contains("image")) {
             p.imageWidth = j.at("image").value("width", p.imageWidth);
             p.imageHeight = j.at("image").value("height", p.imageHeight);
+            p.zoom = j.at("image").value("zoom", p.zoom);
         }
+        if (!(p.zoom >= 0.1f && p.zoom <= 10.0f)) throw Error("'image.zoom' must be in [0.1, 10]");
         if (p.imageWidth < 1 || p.imageHeight < 1 || p.imageWidth > 16384 || p.imageHeight > 16384)
             throw Error("'image' width and height must be 1..16384");
         if (j.contains("render")) p.render = renderFromJson(j.at("render"));
@@ -203,13 +210,14 @@ void saveProject(const fs::path& file, const Project& project) {
 Volume loadProjectVolume(const Project& project) {
     VolumeLoadOptions options;
     options.window = project.volume.window;
-    if (project.volume.isPhantom()) return sheppLoganPhantom(project.volume.phantomSize);
+    if (project.volume.isPhantom())
+        return sheppLoganPhantom(project.volume.phantomSize, project.volume.phantomSupersample);
     return loadVolume(project.resolve(project.volume.path), options);
 }
 
 ViewSet projectViewSet(const Project& project, const Volume& volume) {
     ViewSetSettings s = project.viewSet;
-    s.boundingRadius = volume.boundingRadius();
+    s.boundingRadius = volume.boundingRadius() / project.zoom;
     return ViewSet(s);
 }
 

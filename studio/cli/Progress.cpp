@@ -24,7 +24,7 @@ void Progress::update(int done) {
         draw(done, false);
     } else {
         int decile = mTotal > 0 ? done * 10 / mTotal : 10;
-        if (decile == mLastDecile) return;
+        if (decile == mLastDecile || decile >= 10) return; // finish() prints the last line
         mLastDecile = decile;
         draw(done, false);
     }

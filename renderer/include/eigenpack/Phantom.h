@@ -29,6 +29,8 @@ float sheppLoganDensity(Vec3 p);
 // size^3 voxels (size >= 8) sampling sheppLoganDensity at voxel centres; voxel i sits at
 // (2i + 1 - size) / size on each axis, so the box [-1, 1]^3 is the volume's box. Window [0, 1],
 // spacing 1, source type Float32, name "shepp_logan". Deterministic.
-Volume sheppLoganPhantom(int size);
+// supersample > 1 averages supersample^3 points per voxel (partial-volume edges instead of
+// binary steps: far fewer sampling artefacts when ray cast); 1 samples the voxel centre.
+Volume sheppLoganPhantom(int size, int supersample = 1);
 
 } // namespace eigenpack

@@ -22,6 +22,7 @@ constexpr int kProjectVersion = 1;
 struct VolumeSource {
     std::filesystem::path path; // a volume file (.json sidecar, .nrrd, .mhd/.mha); empty when phantom
     int phantomSize = 0;        // > 0: the built-in Shepp-Logan phantom at this size
+    int phantomSupersample = 1; // samples per voxel side (anti-aliased edges)
     std::optional<ValueWindow> window;
 
     bool isPhantom() const { return phantomSize > 0; }
@@ -34,6 +35,7 @@ struct Project {
     ViewSetSettings viewSet;
     int imageWidth = 256;
     int imageHeight = 256;
+    float zoom = 1; // 1 frames the volume box's bounding sphere; > 1 moves the cameras closer
     RenderSettings render;
     BakeSettings bake;
     SeamSmoothing seams;
