@@ -113,6 +113,7 @@ json projectToJson(const Project& p) {
             {"kind", "shepp-logan"}, {"size", p.volume.phantomSize}, {"supersample", p.volume.phantomSupersample}};
     else volume["path"] = p.volume.path.generic_string();
     if (p.volume.window) volume["window"] = {p.volume.window->low, p.volume.window->high};
+    volume["up"] = toString(p.volume.up);
     return {{"format", "eigenpack-project"},
             {"version", kProjectVersion},
             {"name", p.name},
@@ -150,6 +151,12 @@ Project projectFromJson(const json& j, const fs::path& file) {
             p.volume.path = v.at("path").get<std::string>();
         } else {
             throw Error("'volume' needs a 'path' or a 'phantom'");
+        }
+        if (v.contains("up")) {
+            std::string up = v.at("up").get<std::string>();
+            auto axis = upAxisFromName(up);
+            if (!axis) throw Error("'volume.up' is '" + up + "'; expected +x, -x, +y, -y, +z or -z");
+            p.volume.up = *axis;
         }
         if (v.contains("window")) {
             const json& w = v.at("window");
@@ -210,9 +217,10 @@ void saveProject(const fs::path& file, const Project& project) {
 Volume loadProjectVolume(const Project& project) {
     VolumeLoadOptions options;
     options.window = project.volume.window;
-    if (project.volume.isPhantom())
-        return sheppLoganPhantom(project.volume.phantomSize, project.volume.phantomSupersample);
-    return loadVolume(project.resolve(project.volume.path), options);
+    Volume volume = project.volume.isPhantom()
+                        ? sheppLoganPhantom(project.volume.phantomSize, project.volume.phantomSupersample)
+                        : loadVolume(project.resolve(project.volume.path), options);
+    return reorientUp(volume, project.volume.up);
 }
 
 ViewSet projectViewSet(const Project& project, const Volume& volume) {

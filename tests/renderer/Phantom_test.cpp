@@ -165,3 +165,27 @@ TEST(Phantom, IsDeterministic) {
     EXPECT_EQ(a.histogram, b.histogram);
     EXPECT_EQ(a.sourceRange, b.sourceRange);
 }
+
+// Supersampling averages sub-voxel points: it keeps each voxel inside the range of the table
+// densities, keeps the total "mass" (mean density) of the centre-sampled phantom within the
+// partial-volume error of the edges, and turns binary steps into intermediate values.
+TEST(Phantom, SupersamplingKeepsTheMassAndSoftensTheEdges) {
+    const int n = 32;
+    Volume centre = sheppLoganPhantom(n, 1);
+    Volume soft = sheppLoganPhantom(n, 4);
+    ASSERT_EQ(soft.voxelCount(), centre.voxelCount());
+    double sumCentre = std::accumulate(centre.data.begin(), centre.data.end(), 0.0);
+    double sumSoft = std::accumulate(soft.data.begin(), soft.data.end(), 0.0);
+    EXPECT_NEAR(sumSoft / sumCentre, 1.0, 0.03);
+    std::set<float> levelsCentre(centre.data.begin(), centre.data.end());
+    std::set<float> levelsSoft(soft.data.begin(), soft.data.end());
+    EXPECT_GT(levelsSoft.size(), 4 * levelsCentre.size());
+    for (float v : soft.data) {
+        EXPECT_GE(v, 0.0f);
+        EXPECT_LE(v, 1.0f);
+    }
+    // Deep inside a structure nothing changes: the phantom's centre voxel.
+    EXPECT_FLOAT_EQ(soft.at(n / 2, n / 2, n / 2), centre.at(n / 2, n / 2, n / 2));
+    EXPECT_THROW(sheppLoganPhantom(n, 0), Error);
+    EXPECT_THROW(sheppLoganPhantom(n, 9), Error);
+}

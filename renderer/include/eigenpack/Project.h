@@ -3,6 +3,7 @@
 #pragma once
 
 #include "eigenpack/Bake.h"
+#include "eigenpack/Orientation.h"
 #include "eigenpack/RayCaster.h"
 #include "eigenpack/Smoothing.h"
 #include "eigenpack/TransferFunction.h"
@@ -24,6 +25,7 @@ struct VolumeSource {
     int phantomSize = 0;        // > 0: the built-in Shepp-Logan phantom at this size
     int phantomSupersample = 1; // samples per voxel side (anti-aliased edges)
     std::optional<ValueWindow> window;
+    UpAxis up = UpAxis::PlusY; // the volume axis that points up in the views
 
     bool isPhantom() const { return phantomSize > 0; }
 };
