@@ -78,7 +78,10 @@ SeamSmoothing seamSmoothingFrom(const std::string& mode, int kernel) {
 ImageSet imageSetFromInput(const fs::path& input, BakeSettings* projectBake, SeamSmoothing* projectSeams,
                            std::string* name) {
     if (fs::is_directory(input)) {
-        if (name) *name = input.filename().string();
+        // A project's renders live in <name>/views: name the set after the folder above.
+        fs::path dir = input.filename().empty() ? input.parent_path() : input;
+        if (name) *name = dir.filename() == "views" && dir.has_parent_path() ? dir.parent_path().filename().string()
+                                                                           : dir.filename().string();
         std::unique_ptr<Progress> progress;
         ImageSet set = loadImageSet(input, [&](int done, int total) {
             if (!progress) progress = std::make_unique<Progress>("load", total);

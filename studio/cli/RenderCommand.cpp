@@ -72,11 +72,12 @@ void runRender(const RenderOptions& o) {
         writeImage(out / "contact_sheet.png", contactSheet(set, picks, columns, std::min(160, project.imageWidth)));
     }
 
-    std::printf("\nrendered %d views of %d x %d in %.2f s  (%s rays/s, %s samples/s, %.1f samples/ray)\n",
+    double primary = rays * set.size();
+    std::printf("\nrendered %d views of %d x %d in %.2f s: %s rays/s, %s samples/s\n"
+                "         %.0f%% of the rays hit the volume, %.1f samples per hitting ray (after skipping)\n",
                 set.size(), project.imageWidth, project.imageHeight, renderSeconds,
-                formatCount(double(total.rays) / renderSeconds).c_str(),
-                formatCount(double(total.samples) / renderSeconds).c_str(),
-                total.rays ? double(total.samples) / double(total.rays) : 0.0);
+                formatCount(primary / renderSeconds).c_str(), formatCount(double(total.samples) / renderSeconds).c_str(),
+                100.0 * double(total.rays) / primary, total.rays ? double(total.samples) / double(total.rays) : 0.0);
     std::printf("wrote    %s/manifest.json%s%s%s\n", out.string().c_str(), write.exr ? " + EXR" : "",
                 write.png ? " + PNG" : "", o.sheetViews > 0 ? " + contact_sheet.png" : "");
 }

@@ -35,7 +35,7 @@ struct ReportOptions {
     std::vector<int> cells{5, 10, 20, 30};
     std::vector<int> fixedK{1, 2, 4, 8, 16, 32};
     std::vector<double> variances{0.9, 0.95, 0.98, 0.99, 0.995, 0.999};
-    int maxK = 64;
+    int maxK = 0; // 0: per cell size, max(64, cell^2 / 3)
     int metricViews = 0; // 0: all
     std::string storage = "fp16";
 };
@@ -63,15 +63,21 @@ Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<in
     }
     r.meanK = pcaBlocks ? sumK / pcaBlocks : 0;
 
+    // Time first, alone on one thread (the metrics below keep every core busy).
+    {
+        ImageRGBA image;
+        size_t n = std::min<size_t>(views.size(), 24);
+        reconstructView(model, views[0], image); // warm the caches and the allocation
+        auto t0 = std::chrono::steady_clock::now();
+        for (size_t i = 0; i < n; ++i) reconstructView(model, views[i], image);
+        r.msPerFrame = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / double(n);
+    }
     std::vector<ViewMetrics> metrics(views.size());
     std::atomic<size_t> next{0};
-    std::atomic<int64_t> reconNs{0};
     auto worker = [&] {
         ImageRGBA image;
         for (size_t i; (i = next++) < views.size();) {
-            auto t0 = std::chrono::steady_clock::now();
             reconstructView(model, views[i], image);
-            reconNs += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count();
             const ImageRGBA& ref = truth.images[size_t(views[i])];
             ViewMetrics& m = metrics[i];
             m.mse = mse(ref, image);
@@ -89,7 +95,6 @@ Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<in
     r.ssimMean = s.ssimMean;
     r.ssimWorst = s.ssimWorst;
     r.ssim7Mean = s.ssimUniform7Mean;
-    r.msPerFrame = double(reconNs) / 1e6 / double(views.size()); // per frame on one thread (both busy)
     return r;
 }
 
@@ -110,9 +115,10 @@ void runReport(const ReportOptions& o) {
         bake.cellSize = cell;
         bake.storage = o.storage == "fp32" ? StorageType::Float32 : StorageType::Float16;
         bake.budget.mode = BudgetMode::FixedK;
-        bake.budget.fixedK = o.maxK;
-        bake.budget.maxK = o.maxK;
-        std::printf("cell %2d px: PCA with up to %d components\n", cell, o.maxK);
+        int maxK = o.maxK > 0 ? o.maxK : std::max(64, cell * cell / 3);
+        bake.budget.fixedK = maxK;
+        bake.budget.maxK = maxK;
+        std::printf("cell %2d px: PCA with up to %d components\n", cell, maxK);
         std::fflush(stdout);
         auto t0 = std::chrono::steady_clock::now();
         PackModel full = bakePack(set, bake);
@@ -166,7 +172,8 @@ void runReport(const ReportOptions& o) {
                                            o.storage + ".\n\n" + md);
 
     // Plots: one series per (cell size, budget family).
-    auto series = [&](auto xOf, auto yOf) {
+    // sortByX: a curve along x (bytes); otherwise in budget order (time is noisy, not monotone).
+    auto series = [&](auto xOf, auto yOf, bool sortByX) {
         std::vector<PlotSeries> all;
         for (int cell : o.cells)
             for (const char* family : {"k=", "ev="}) {
@@ -179,7 +186,8 @@ void runReport(const ReportOptions& o) {
                     }
                 std::vector<size_t> order(s.x.size());
                 for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-                std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return s.x[a] < s.x[b]; });
+                if (sortByX)
+                    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return s.x[a] < s.x[b]; });
                 PlotSeries sorted{s.label, {}, {}, {}};
                 for (size_t i : order) {
                     sorted.x.push_back(s.x[i]);
@@ -195,17 +203,17 @@ void runReport(const ReportOptions& o) {
     auto ssimOf = [](const Row& r) { return r.ssimMean; };
     std::string where = name + ", " + std::to_string(set.size()) + " views";
     writeSvgPlot(out / "psnr_vs_bytes.svg", {"PSNR against pack bytes (" + where + ")", "pack bytes", "mean PSNR (dB)", true},
-                 series(bytesOf, psnrOf));
+                 series(bytesOf, psnrOf, true));
     writeSvgPlot(out / "ssim_vs_bytes.svg", {"SSIM against pack bytes (" + where + ")", "pack bytes", "mean SSIM", true},
-                 series(bytesOf, ssimOf));
+                 series(bytesOf, ssimOf, true));
     writeSvgPlot(out / "psnr_vs_time.svg",
                  {"PSNR against reconstruction time (" + where + ")", "ms per frame (reference CPU, 1 thread)",
                   "mean PSNR (dB)", true},
-                 series(msOf, psnrOf));
+                 series(msOf, psnrOf, false));
     writeSvgPlot(out / "ssim_vs_time.svg",
                  {"SSIM against reconstruction time (" + where + ")", "ms per frame (reference CPU, 1 thread)",
                   "mean SSIM", true},
-                 series(msOf, ssimOf));
+                 series(msOf, ssimOf, false));
     std::printf("\n%s\nwrote    %s/{report.csv, report.md, psnr_vs_bytes.svg, ssim_vs_bytes.svg, psnr_vs_time.svg, "
                 "ssim_vs_time.svg}\n",
                 md.c_str(), out.string().c_str());
@@ -221,7 +229,7 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("--cells", o->cells, "Cell sizes in pixels")->capture_default_str();
     cmd->add_option("--k", o->fixedK, "Fixed-k budgets")->capture_default_str();
     cmd->add_option("--variance", o->variances, "Explained-variance budgets")->capture_default_str();
-    cmd->add_option("--max-k", o->maxK, "Components computed per cell (budgets above are truncations)")
+    cmd->add_option("--max-k", o->maxK, "Components computed per cell; budgets are truncations (0: max(64, cell^2/3))")
         ->capture_default_str();
     cmd->add_option("--metric-views", o->metricViews, "Evaluate on this many evenly spread views (0: all)")
         ->capture_default_str();

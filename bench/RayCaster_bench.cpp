@@ -2,7 +2,7 @@
 // TF opacity 0 up to raw 80 rising to 0.6 at raw 255 per voxel (VTK's anchor, see
 // ../shared/guides/anchors.md), step 0.5 voxel, with and without empty-space skipping.
 // rays/s counts every primary ray (512 x 512 per frame); samples/s the trilinear samples taken.
-//   ./build/bench/raycaster_bench [--benchmark_repetitions=5]
+//   ./build/bench/RayCaster_bench [--benchmark_repetitions=5]
 #include "eigenpack/RayCaster.h"
 #include "eigenpack/VolumeIo.h"
 
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
         engine = loadVolume(EIGENPACK_SOURCE_DIR "/../shared/volumes/engine/engine.json", opt);
         headsq = loadVolume(EIGENPACK_SOURCE_DIR "/../shared/volumes/headsq_ct/headsq_ct.json");
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "raycaster_bench: cannot load engine: %s\n", e.what());
+        std::fprintf(stderr, "RayCaster_bench: cannot load engine: %s\n", e.what());
         return 1;
     }
     for (int threads : {0, 1}) {
