@@ -11,6 +11,7 @@
 #include "eigenpack/Project.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -68,7 +69,15 @@ void runBake(const BakeOptions& o) {
     if (!o.kMap.empty()) {
         int w = 0, h = 0;
         std::vector<uint8_t> rgb = kMapRgb(model, w, h);
-        writePngRgb8(o.kMap, w, h, rgb);
+        // One pixel per cell is too small to look at: scale up (nearest) to about the view size.
+        int scale = std::max(1, std::min(model.imageWidth / std::max(1, w), model.imageHeight / std::max(1, h)));
+        std::vector<uint8_t> big(size_t(w * scale) * size_t(h * scale) * 3);
+        for (int y = 0; y < h * scale; ++y)
+            for (int x = 0; x < w * scale; ++x)
+                for (int c = 0; c < 3; ++c)
+                    big[(size_t(y) * size_t(w * scale) + size_t(x)) * 3 + size_t(c)] =
+                        rgb[(size_t(y / scale) * size_t(w) + size_t(x / scale)) * 3 + size_t(c)];
+        writePngRgb8(o.kMap, w * scale, h * scale, big);
     }
     double raw = double(set.size()) * set.width() * set.height() * 4 * 4;
     std::printf("\n%s", packInfoText(model, bytes).c_str());
