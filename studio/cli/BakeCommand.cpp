@@ -43,7 +43,7 @@ void runBake(const BakeOptions& o) {
                 settings.channelMode == ChannelMode::JointRgba ? "joint RGBA" : "per channel",
                 settings.budget.mode == BudgetMode::FixedK
                     ? ("fixed k = " + std::to_string(settings.budget.fixedK)).c_str()
-                    : ("explained variance " + formatCount(settings.budget.explainedVariance)).c_str(),
+                    : ("explained variance " + std::to_string(settings.budget.explainedVariance).substr(0, 6)).c_str(),
                 settings.storage == StorageType::Float16 ? "fp16" : "fp32");
     std::fflush(stdout);
 
