@@ -1,7 +1,7 @@
 # eigenpack_core: view sets, image sets, cell PCA, packs, reconstruction, metrics.
 # No window, no GL, no ImGui. Image files (EXR/PNG) live in eigenpack_core_io so the
 # CORE_ONLY build (GPU machine, no OpenCV/OpenEXR) still has the numerics.
-file(GLOB EIGENPACK_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+file(GLOB EIGENPACK_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp src/cpu/*.cpp)
 add_library(eigenpack_core ${EIGENPACK_CORE_SOURCES})
 target_include_directories(eigenpack_core PUBLIC include)
 target_link_libraries(eigenpack_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,0 +1,111 @@
+#include "PackTestModels.h"
+#include "eigenpack/Error.h"
+#include "eigenpack/Half.h"
+#include "eigenpack/RuntimePack.h"
+
+#include <cmath>
+#include <gtest/gtest.h>
+#include <string>
+
+using namespace eigenpack;
+using eigenpack::test::makeTestModel;
+
+namespace {
+
+void expectErrorContaining(const std::function<void()>& f, const std::string& part) {
+    try {
+        f();
+        FAIL() << "expected an Error containing '" << part << "'";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+}
+
+} // namespace
+
+TEST(RuntimePack, EveryBasisValueLandsInItsTile) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
+        for (StorageType storage : {StorageType::Float32, StorageType::Float16}) {
+            const PackModel model = makeTestModel(mode, storage, 3, 4);
+            const RuntimePack rt = buildRuntimePack(model, storage);
+            ASSERT_EQ(rt.blocks.size(), model.blocks.size());
+            size_t expectedBasis = 0;
+            for (size_t b = 0; b < model.blocks.size(); ++b) {
+                const BlockModel& block = model.blocks[b];
+                const RuntimeBlock& rb = rt.blocks[b];
+                const size_t n = size_t(block.valueCount());
+                EXPECT_EQ(rb.valueCount(), int(n));
+                EXPECT_EQ(rb.basisOffset, expectedBasis);
+                EXPECT_EQ(rb.empty != 0, block.kind == BlockKind::Empty);
+                EXPECT_EQ(rb.k, block.kind == BlockKind::Pca ? block.k : 0);
+                EXPECT_EQ(rb.scoreOffset, model.scoreOffset[b]);
+                const size_t tiles = (n + kTileWidth - 1) / kTileWidth;
+                expectedBasis += tiles * kTileWidth * rb.k;
+                for (size_t i = 0; i < tiles * kTileWidth && !rb.empty; ++i) {
+                    EXPECT_EQ(rt.mean[rb.meanOffset + i], i < n ? block.mean[i] : 0.0f);
+                    for (size_t j = 0; j < rb.k; ++j) {
+                        const size_t at = rb.basisOffset + ((i / kTileWidth) * rb.k + j) * kTileWidth + i % kTileWidth;
+                        const float want = i < n ? block.basis[j * n + i] : 0.0f;
+                        if (storage == StorageType::Float32)
+                            EXPECT_EQ(rt.basis32[at], want);
+                        else
+                            EXPECT_EQ(rt.basis16[at], floatToHalf(want));
+                    }
+                }
+            }
+            EXPECT_EQ(rt.basisElements(), expectedBasis);
+            EXPECT_TRUE(rt.coversImage);
+            EXPECT_EQ(rt.scores, model.scores);
+            EXPECT_EQ(rt.bytesPerFrame(), rt.basisBytes() + rt.mean.size() * 4 + rt.scoresPerView * 4 +
+                                              rt.blocks.size() * sizeof(RuntimeBlock));
+        }
+}
+
+TEST(RuntimePack, NoticesPixelsNoBlockCovers) {
+    PackModel model = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 3, 2);
+    model.blocks.pop_back();
+    model.scoreOffset.pop_back();
+    EXPECT_FALSE(buildRuntimePack(model, StorageType::Float16).coversImage);
+    PackModel twice = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 3, 2);
+    twice.blocks.back() = twice.blocks[2]; // a pixel written twice, another never
+    EXPECT_FALSE(buildRuntimePack(twice, StorageType::Float16).coversImage);
+}
+
+TEST(RuntimePack, RejectsInconsistentModels) {
+    const PackModel good = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 3, 2);
+    PackModel m = good;
+    m.blocks[3].mean.pop_back();
+    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float16); }, "block 3 has a mean");
+    m = good;
+    m.blocks[4].basis.resize(2);
+    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float16); }, "block 4 has fewer basis values");
+    m = good;
+    m.blocks[2].x = 9;
+    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float32); }, "block 2 leaves the image");
+    m = good;
+    m.scores.pop_back();
+    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float32); }, "fewer scores");
+    m = good;
+    m.scoreOffset.back() = m.scoresPerView;
+    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float32); }, "scores beyond scoresPerView");
+    m = good;
+    m.viewAzEl.clear();
+    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float32); }, "no views");
+}
+
+TEST(RuntimePack, SyntheticModelsHaveOrthonormalBases) {
+    const PackModel m = syntheticPackModel(37, 23, 10, 5, ChannelMode::JointRgba, 3);
+    EXPECT_EQ(m.blocks.size(), 12u); // 4 x 3 cells, edge cells clipped
+    EXPECT_EQ(m.scoresPerView, 60u);
+    for (const BlockModel& b : m.blocks) {
+        const int n = b.valueCount();
+        ASSERT_EQ(b.k, 5);
+        for (int i = 0; i < b.k; ++i)
+            for (int j = 0; j < b.k; ++j) {
+                double dot = 0;
+                for (int v = 0; v < n; ++v) dot += double(b.basis[size_t(i * n + v)]) * b.basis[size_t(j * n + v)];
+                EXPECT_NEAR(dot, i == j ? 1.0 : 0.0, 1e-5);
+            }
+    }
+    EXPECT_NO_THROW(buildRuntimePack(m, StorageType::Float16));
+}
