@@ -13,5 +13,6 @@ void addEvalCommand(CLI::App& app);
 void addExtractCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
+void addBenchCommand(CLI::App& app);
 
 } // namespace eigenpack::cli

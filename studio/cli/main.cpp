@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
     eigenpack::cli::addExtractCommand(app);
     eigenpack::cli::addInfoCommand(app);
     eigenpack::cli::addReportCommand(app);
+    eigenpack::cli::addBenchCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
