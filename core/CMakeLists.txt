@@ -14,3 +14,12 @@ if(NOT EIGENPACK_CORE_ONLY)
     PRIVATE OpenEXR::OpenEXR OpenCV::core OpenCV::imgproc OpenCV::imgcodecs)
   eigenpack_warnings(eigenpack_core_io)
 endif()
+
+# OpenCL reconstruction (OpenCL C 1.2 kernels embedded in the source).
+if(EIGENPACK_WITH_OPENCL AND TARGET OpenCL::OpenCL)
+  file(GLOB EIGENPACK_OPENCL_SOURCES CONFIGURE_DEPENDS src/opencl/*.cpp)
+  add_library(eigenpack_opencl ${EIGENPACK_OPENCL_SOURCES})
+  target_link_libraries(eigenpack_opencl PUBLIC eigenpack_core PRIVATE OpenCL::OpenCL)
+  target_compile_definitions(eigenpack_opencl PRIVATE CL_TARGET_OPENCL_VERSION=120)
+  eigenpack_warnings(eigenpack_opencl)
+endif()

@@ -13,10 +13,12 @@ using eigenpack::test::makeTestModel;
 
 namespace {
 
-// The model with its basis rounded to fp16, i.e. exactly what an fp16 runtime pack holds.
+// The model with its basis and means rounded to fp16, i.e. exactly what an fp16 runtime pack holds.
 PackModel roundedToHalf(PackModel m) {
-    for (BlockModel& b : m.blocks)
+    for (BlockModel& b : m.blocks) {
         for (float& v : b.basis) v = halfToFloat(floatToHalf(v));
+        for (float& v : b.mean) v = halfToFloat(floatToHalf(v));
+    }
     return m;
 }
 

@@ -40,12 +40,13 @@ TEST(RuntimePack, EveryBasisValueLandsInItsTile) {
                 EXPECT_EQ(rb.k, block.kind == BlockKind::Pca ? block.k : 0);
                 EXPECT_EQ(rb.scoreOffset, model.scoreOffset[b]);
                 const size_t tiles = (n + kTileWidth - 1) / kTileWidth;
-                expectedBasis += tiles * kTileWidth * rb.k;
+                const size_t rows = rb.empty ? 0 : rb.k + 1u;
+                EXPECT_EQ(rb.rows(), int(rows));
+                expectedBasis += tiles * kTileWidth * rows;
                 for (size_t i = 0; i < tiles * kTileWidth && !rb.empty; ++i) {
-                    EXPECT_EQ(rt.mean[rb.meanOffset + i], i < n ? block.mean[i] : 0.0f);
-                    for (size_t j = 0; j < rb.k; ++j) {
-                        const size_t at = rb.basisOffset + ((i / kTileWidth) * rb.k + j) * kTileWidth + i % kTileWidth;
-                        const float want = i < n ? block.basis[j * n + i] : 0.0f;
+                    for (size_t r = 0; r < rows; ++r) {
+                        const size_t at = rb.basisOffset + ((i / kTileWidth) * rows + r) * kTileWidth + i % kTileWidth;
+                        const float want = i >= n ? 0.0f : r == 0 ? block.mean[i] : block.basis[(r - 1) * n + i];
                         if (storage == StorageType::Float32)
                             EXPECT_EQ(rt.basis32[at], want);
                         else
@@ -56,8 +57,7 @@ TEST(RuntimePack, EveryBasisValueLandsInItsTile) {
             EXPECT_EQ(rt.basisElements(), expectedBasis);
             EXPECT_TRUE(rt.coversImage);
             EXPECT_EQ(rt.scores, model.scores);
-            EXPECT_EQ(rt.bytesPerFrame(), rt.basisBytes() + rt.mean.size() * 4 + rt.scoresPerView * 4 +
-                                              rt.blocks.size() * sizeof(RuntimeBlock));
+            EXPECT_EQ(rt.bytesPerFrame(), rt.basisBytes() + rt.scoresPerView * 4 + rt.blocks.size() * sizeof(RuntimeBlock));
         }
 }
 

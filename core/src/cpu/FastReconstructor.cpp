@@ -34,14 +34,15 @@ float loadScalar(const Basis* p) {
         return *p;
 }
 
+// basis: a block's tiles, each (k + 1) rows of kTileWidth (row 0 the mean); s: k scores.
 template <typename Basis>
-void tilesScalar(const Basis* basis, const float* mean, const float* s, int k, int tiles, float* values) {
+void tilesScalar(const Basis* basis, const float* s, int k, int tiles, float* values) {
     for (int t = 0; t < tiles; ++t) {
         float acc[kTileWidth];
-        for (int l = 0; l < kTileWidth; ++l) acc[l] = mean[t * kTileWidth + l];
-        const Basis* b = basis + size_t(t) * size_t(k) * kTileWidth;
+        const Basis* b = basis + size_t(t) * size_t(k + 1) * kTileWidth;
+        for (int l = 0; l < kTileWidth; ++l) acc[l] = loadScalar(b + l);
         for (int j = 0; j < k; ++j)
-            for (int l = 0; l < kTileWidth; ++l) acc[l] += s[j] * loadScalar(b + j * kTileWidth + l);
+            for (int l = 0; l < kTileWidth; ++l) acc[l] += s[j] * loadScalar(b + (j + 1) * kTileWidth + l);
         std::memcpy(values + t * kTileWidth, acc, sizeof acc);
     }
 }
@@ -70,16 +71,14 @@ EP_AVX2 inline void load16(const float* p, __m256& lo, __m256& hi) {
 }
 
 template <typename Basis>
-EP_AVX2 void tilesAvx2(const Basis* basis, const float* mean, const float* s, int k, int tiles, float* values) {
-    const size_t stride = size_t(k) * kTileWidth;
+EP_AVX2 void tilesAvx2(const Basis* basis, const float* s, int k, int tiles, float* values) {
+    const size_t stride = size_t(k + 1) * kTileWidth;
     int t = 0;
     for (; t + kGroup <= tiles; t += kGroup) {
         __m256 lo[kGroup], hi[kGroup];
-        for (int q = 0; q < kGroup; ++q) {
-            lo[q] = _mm256_loadu_ps(mean + (t + q) * kTileWidth);
-            hi[q] = _mm256_loadu_ps(mean + (t + q) * kTileWidth + 8);
-        }
         const Basis* b = basis + size_t(t) * stride;
+        for (int q = 0; q < kGroup; ++q) load16(b + q * stride, lo[q], hi[q]);
+        b += kTileWidth;
         for (int j = 0; j < k; ++j) {
             const __m256 sj = _mm256_set1_ps(s[j]);
             for (int q = 0; q < kGroup; ++q) {
@@ -95,8 +94,10 @@ EP_AVX2 void tilesAvx2(const Basis* basis, const float* mean, const float* s, in
         }
     }
     for (; t < tiles; ++t) {
-        __m256 lo = _mm256_loadu_ps(mean + t * kTileWidth), hi = _mm256_loadu_ps(mean + t * kTileWidth + 8);
+        __m256 lo, hi;
         const Basis* b = basis + size_t(t) * stride;
+        load16(b, lo, hi);
+        b += kTileWidth;
         for (int j = 0; j < k; ++j) {
             const __m256 sj = _mm256_set1_ps(s[j]);
             __m256 bl, bh;
@@ -109,6 +110,20 @@ EP_AVX2 void tilesAvx2(const Basis* basis, const float* mean, const float* s, in
     }
 }
 
+EP_AVX2 void toRgba8Avx2(const float* v, uint8_t* out, int n) {
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f), scale = _mm256_set1_ps(255.0f),
+                 half = _mm256_set1_ps(0.5f);
+    int i = 0;
+    // max(v, 0) returns 0 for NaN (the second operand), as toUnorm8 does.
+    for (; i + 8 <= n; i += 8) {
+        __m256 x = _mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(v + i), zero), one);
+        __m256i q = _mm256_cvttps_epi32(_mm256_fmadd_ps(x, scale, half));
+        __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(out + i), _mm_packus_epi16(w, w));
+    }
+    for (; i < n; ++i) out[i] = toUnorm8(v[i]);
+}
+
 // ---- AVX-512F + F16C ------------------------------------------------------------------------
 
 #define EP_AVX512 __attribute__((target("avx512f,avx2,f16c,fma")))
@@ -119,13 +134,14 @@ EP_AVX512 inline __m512 load16x(const uint16_t* p) {
 EP_AVX512 inline __m512 load16x(const float* p) { return _mm512_loadu_ps(p); }
 
 template <typename Basis>
-EP_AVX512 void tilesAvx512(const Basis* basis, const float* mean, const float* s, int k, int tiles, float* values) {
-    const size_t stride = size_t(k) * kTileWidth;
+EP_AVX512 void tilesAvx512(const Basis* basis, const float* s, int k, int tiles, float* values) {
+    const size_t stride = size_t(k + 1) * kTileWidth;
     int t = 0;
     for (; t + kGroup <= tiles; t += kGroup) {
         __m512 acc[kGroup];
-        for (int q = 0; q < kGroup; ++q) acc[q] = _mm512_loadu_ps(mean + (t + q) * kTileWidth);
         const Basis* b = basis + size_t(t) * stride;
+        for (int q = 0; q < kGroup; ++q) acc[q] = load16x(b + q * stride);
+        b += kTileWidth;
         for (int j = 0; j < k; ++j) {
             const __m512 sj = _mm512_set1_ps(s[j]);
             for (int q = 0; q < kGroup; ++q)
@@ -134,8 +150,9 @@ EP_AVX512 void tilesAvx512(const Basis* basis, const float* mean, const float* s
         for (int q = 0; q < kGroup; ++q) _mm512_storeu_ps(values + (t + q) * kTileWidth, acc[q]);
     }
     for (; t < tiles; ++t) {
-        __m512 acc = _mm512_loadu_ps(mean + t * kTileWidth);
         const Basis* b = basis + size_t(t) * stride;
+        __m512 acc = load16x(b);
+        b += kTileWidth;
         for (int j = 0; j < k; ++j) acc = _mm512_fmadd_ps(load16x(b + size_t(j) * kTileWidth), _mm512_set1_ps(s[j]), acc);
         _mm512_storeu_ps(values + t * kTileWidth, acc);
     }
@@ -161,8 +178,8 @@ EP_AVX512 void toRgba8Avx512(const float* v, uint8_t* out, int n) {
 
 // ---- dispatch -------------------------------------------------------------------------------
 
-using TilesFn16 = void (*)(const uint16_t*, const float*, const float*, int, int, float*);
-using TilesFn32 = void (*)(const float*, const float*, const float*, int, int, float*);
+using TilesFn16 = void (*)(const uint16_t*, const float*, int, int, float*);
+using TilesFn32 = void (*)(const float*, const float*, int, int, float*);
 using ConvertFn = void (*)(const float*, uint8_t*, int);
 
 struct Kernels {
@@ -174,7 +191,7 @@ struct Kernels {
 Kernels kernelsFor(CpuIsa isa) {
     switch (isa) {
     case CpuIsa::Avx512: return {tilesAvx512<uint16_t>, tilesAvx512<float>, toRgba8Avx512};
-    case CpuIsa::Avx2: return {tilesAvx2<uint16_t>, tilesAvx2<float>, toRgba8Scalar};
+    case CpuIsa::Avx2: return {tilesAvx2<uint16_t>, tilesAvx2<float>, toRgba8Avx2};
     default: return {tilesScalar<uint16_t>, tilesScalar<float>, toRgba8Scalar};
     }
 }
@@ -293,7 +310,7 @@ FastReconstructor::FastReconstructor(const RuntimePack& pack, int threads, CpuIs
     size_t maxValues = 0;
     for (size_t b = 0; b < pack.blocks.size(); ++b) {
         const RuntimeBlock& rb = pack.blocks[b];
-        prefix[b + 1] = prefix[b] + double(rb.tiles) * (rb.k + 1) + 0.25 * rb.valueCount();
+        prefix[b + 1] = prefix[b] + double(rb.tiles) * rb.rows() + 0.25 * rb.valueCount();
         maxValues = std::max(maxValues, size_t(rb.tiles) * kTileWidth);
     }
     mSplit.assign(size_t(n) + 1, pack.blocks.size());
@@ -338,11 +355,9 @@ void FastReconstructor::run(const float* scores, void* out, OutputFormat format)
             if (rb.empty) {
                 std::fill_n(values, n, 0.0f);
             } else if (p.storage == StorageType::Float16) {
-                kernels.half(p.basis16.data() + rb.basisOffset, p.mean.data() + rb.meanOffset, scores + rb.scoreOffset,
-                             rb.k, rb.tiles, values);
+                kernels.half(p.basis16.data() + rb.basisOffset, scores + rb.scoreOffset, rb.k, rb.tiles, values);
             } else {
-                kernels.single(p.basis32.data() + rb.basisOffset, p.mean.data() + rb.meanOffset,
-                               scores + rb.scoreOffset, rb.k, rb.tiles, values);
+                kernels.single(p.basis32.data() + rb.basisOffset, scores + rb.scoreOffset, rb.k, rb.tiles, values);
             }
             if (format == OutputFormat::Float32)
                 writeFloat(rb, values, static_cast<float*>(out), p.imageWidth);

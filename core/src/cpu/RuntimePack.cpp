@@ -45,7 +45,7 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
     // Coverage: how often each pixel channel is written (must be exactly once to skip the clear).
     std::vector<uint8_t> covered(size_t(model.imageWidth) * size_t(model.imageHeight) * 4, 0);
     bool overlap = false;
-    uint64_t basisSize = 0, meanSize = 0;
+    uint64_t basisSize = 0;
     rt.blocks.reserve(model.blocks.size());
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         const BlockModel& block = model.blocks[b];
@@ -67,7 +67,6 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
 
         RuntimeBlock rb;
         rb.basisOffset = uint32_t(basisSize);
-        rb.meanOffset = uint32_t(meanSize);
         rb.scoreOffset = model.scoreOffset[b];
         rb.k = uint16_t(k);
         rb.empty = block.kind == BlockKind::Empty ? 1 : 0;
@@ -78,9 +77,8 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
         rb.height = uint16_t(block.height);
         rb.firstChannel = uint8_t(block.firstChannel);
         rb.channelCount = uint8_t(block.channelCount);
-        basisSize += uint64_t(tiles) * kTileWidth * uint64_t(k);
-        if (!rb.empty) meanSize += uint64_t(tiles) * kTileWidth;
-        if (basisSize > std::numeric_limits<uint32_t>::max() || meanSize > std::numeric_limits<uint32_t>::max())
+        basisSize += uint64_t(rb.tiles) * kTileWidth * uint64_t(rb.rows());
+        if (basisSize > std::numeric_limits<uint32_t>::max())
             throw Error("runtime pack: the basis is too large for 32-bit offsets");
         rt.maxK = std::max(rt.maxK, k);
         rt.blocks.push_back(rb);
@@ -95,7 +93,6 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
     }
     rt.coversImage = !overlap && std::all_of(covered.begin(), covered.end(), [](uint8_t h) { return h != 0; });
 
-    rt.mean.assign(size_t(meanSize), 0.0f);
     if (storage == StorageType::Float16)
         rt.basis16.assign(size_t(basisSize), 0);
     else
@@ -105,11 +102,11 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
         const RuntimeBlock& rb = rt.blocks[b];
         if (rb.empty) continue;
         const size_t n = size_t(block.valueCount());
-        std::copy(block.mean.begin(), block.mean.end(), rt.mean.begin() + ptrdiff_t(rb.meanOffset));
-        for (size_t j = 0; j < rb.k; ++j)
+        const size_t rows = size_t(rb.rows());
+        for (size_t r = 0; r < rows; ++r)
             for (size_t i = 0; i < n; ++i) {
-                const size_t at = rb.basisOffset + ((i / kTileWidth) * rb.k + j) * kTileWidth + i % kTileWidth;
-                const float v = block.basis[j * n + i];
+                const size_t at = rb.basisOffset + ((i / kTileWidth) * rows + r) * kTileWidth + i % kTileWidth;
+                const float v = r == 0 ? block.mean[i] : block.basis[(r - 1) * n + i];
                 if (storage == StorageType::Float16)
                     rt.basis16[at] = floatToHalf(v);
                 else
