@@ -57,6 +57,44 @@ __kernel void NAME(__global const basis_t* basis, __global const uint* blocks,  
 RECONSTRUCT_KERNEL(reconstructFloat, float, out[at] = v)
 RECONSTRUCT_KERNEL(reconstructRgba8, uchar, out[at] = toUnorm8(v))
 
+/* CPU devices: one work-item per tile, 16 lanes as one float16 vector (PoCL maps it to SIMD
+   registers), the same fma order per lane as the kernels above. */
+#if BASIS_HALF
+#define LOAD_TILE(p, i) vload_half16(0, (p) + (i))
+#else
+#define LOAD_TILE(p, i) vload16(0, (p) + (i))
+#endif
+
+#define RECONSTRUCT_TILES_KERNEL(NAME, OUT_T, STORE)                                                  \
+__kernel void NAME(__global const basis_t* basis, __global const uint* blocks,                       \
+                   __global const float* scores, uint scoreBase, __global OUT_T* out, uint width) {   \
+    __global const uint* d = blocks + get_group_id(0) * 6;                                           \
+    const uint k = d[2] & 0xffffu, tiles = d[2] >> 16;                                               \
+    const uint bx = d[3] & 0xffffu, by = d[3] >> 16, w = d[4] & 0xffffu, h = d[4] >> 16;             \
+    const uint fc = d[5] & 0xffu, cc = (d[5] >> 8) & 0xffu, empty = (d[5] >> 16) & 0xffu;            \
+    __global const float* s = scores + scoreBase + d[1];                                             \
+    const uint n = w * h * cc;                                                                       \
+    for (uint t = get_local_id(0); t * 16 < n; t += get_local_size(0)) {                             \
+        float16 acc = (float16)(0.0f);                                                               \
+        if (!empty && t < tiles) {                                                                   \
+            const uint base = d[0] + t * (k + 1) * 16;                                               \
+            acc = LOAD_TILE(basis, base);                                                            \
+            for (uint j = 0; j < k; ++j) acc = fma(LOAD_TILE(basis, base + (j + 1) * 16), (float16)(s[j]), acc); \
+        }                                                                                            \
+        float lanes[16];                                                                             \
+        vstore16(acc, 0, lanes);                                                                     \
+        for (uint l = 0; l < 16 && t * 16 + l < n; ++l) {                                            \
+            const uint i = t * 16 + l, c = i % cc, p = i / cc;                                       \
+            const size_t at = ((size_t)(by + p / w) * width + bx + p % w) * 4 + fc + c;              \
+            const float v = lanes[l];                                                                \
+            STORE;                                                                                   \
+        }                                                                                            \
+    }                                                                                                \
+}
+
+RECONSTRUCT_TILES_KERNEL(reconstructTilesFloat, float, out[at] = v)
+RECONSTRUCT_TILES_KERNEL(reconstructTilesRgba8, uchar, out[at] = toUnorm8(v))
+
 __kernel void clearFloat(__global float* out) { out[get_global_id(0)] = 0.0f; }
 __kernel void clearRgba8(__global uchar* out) { out[get_global_id(0)] = 0; }
 )CLC";
@@ -105,6 +143,7 @@ struct OpenClReconstructor::State {
     cl_kernel kFloat = nullptr, kRgba8 = nullptr, kClearFloat = nullptr, kClearRgba8 = nullptr;
     cl_mem basis = nullptr, blocks = nullptr, scores = nullptr, outFloat = nullptr, outRgba8 = nullptr;
     size_t localSize = 64;
+    bool tileKernels = false; // CPU devices: one work-item per tile
 
     ~State() {
         for (cl_mem m : {basis, blocks, scores, outFloat, outRgba8})
@@ -174,9 +213,12 @@ OpenClReconstructor::OpenClReconstructor(const RuntimePack& pack)
         clGetProgramBuildInfo(s.program, s.device, CL_PROGRAM_BUILD_LOG, size, log.data(), nullptr);
         throw Error("opencl: the reconstruction kernels did not build: " + log);
     }
-    s.kFloat = clCreateKernel(s.program, "reconstructFloat", &status);
+    cl_device_type type = 0;
+    check(clGetDeviceInfo(s.device, CL_DEVICE_TYPE, sizeof type, &type, nullptr), "clGetDeviceInfo");
+    s.tileKernels = (type & CL_DEVICE_TYPE_CPU) != 0;
+    s.kFloat = clCreateKernel(s.program, s.tileKernels ? "reconstructTilesFloat" : "reconstructFloat", &status);
     check(status, "clCreateKernel");
-    s.kRgba8 = clCreateKernel(s.program, "reconstructRgba8", &status);
+    s.kRgba8 = clCreateKernel(s.program, s.tileKernels ? "reconstructTilesRgba8" : "reconstructRgba8", &status);
     check(status, "clCreateKernel");
     s.kClearFloat = clCreateKernel(s.program, "clearFloat", &status);
     check(status, "clCreateKernel");
@@ -185,7 +227,7 @@ OpenClReconstructor::OpenClReconstructor(const RuntimePack& pack)
     size_t maxLocal = 0;
     check(clGetKernelWorkGroupInfo(s.kFloat, s.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof maxLocal, &maxLocal, nullptr),
           "clGetKernelWorkGroupInfo");
-    s.localSize = std::max<size_t>(1, std::min<size_t>(64, maxLocal));
+    s.localSize = std::max<size_t>(1, std::min<size_t>(s.tileKernels ? 8 : 64, maxLocal));
 
     if (pack.storage == StorageType::Float16)
         s.basis = s.upload(pack.basis16.data(), pack.basis16.size() * 2);
@@ -202,7 +244,7 @@ OpenClReconstructor::OpenClReconstructor(const RuntimePack& pack)
 
 OpenClReconstructor::~OpenClReconstructor() = default;
 
-std::string OpenClReconstructor::name() const { return "opencl"; }
+std::string OpenClReconstructor::name() const { return mState->tileKernels ? "opencl-tiles" : "opencl"; }
 
 std::string OpenClReconstructor::deviceName() const {
     char name[256] = {};
