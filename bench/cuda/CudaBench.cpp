@@ -1,0 +1,73 @@
+// CUDA benchmark (plain executable; the GPU machine builds core only): one JSON object per
+// line, the `eigenpack bench --json` schema. The device read bandwidth is measured in the same
+// run; the bake's PCA stage on synthetic device-made data for the headline case.
+// usage: cuda_bench [--quick]
+#include "eigenpack/CudaPca.h"
+#include "eigenpack/CudaReconstructor.h"
+#include "eigenpack/RuntimePack.h"
+#include "eigenpack/SpeedBench.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstring>
+
+using namespace eigenpack;
+
+int main(int argc, char** argv) {
+    const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+    if (!cudaAvailable()) {
+        std::printf("{\"backend\":\"cuda\",\"skipped\":\"no CUDA device\"}\n");
+        return 77;
+    }
+    try {
+        const double bandwidth = cudaReadBandwidth(size_t(4) << 30);
+        {
+            nlohmann::ordered_json j;
+            j["backend"] = "cuda-read";
+            j["bytes"] = size_t(4) << 30;
+            j["read_bandwidth_gbs"] = bandwidth / 1e9;
+            std::printf("%s\n", j.dump().c_str());
+        }
+        struct Case { int cell, k; };
+        for (Case c : {Case{10, 13}, Case{20, 25}, Case{5, 4}}) {
+            const PackModel model = syntheticPackModel(720, 720, c.cell, c.k, ChannelMode::JointRgba, 16);
+            for (StorageType storage : {StorageType::Float16, StorageType::Float32}) {
+                const RuntimePack pack = buildRuntimePack(model, storage);
+                CudaReconstructor gpu(pack);
+                for (OutputFormat format : {OutputFormat::Rgba8, OutputFormat::Float32}) {
+                    SpeedResult r = benchBackend(gpu, pack, format, bandwidth, quick ? 0.2 : 1.0);
+                    std::printf("%s\n", speedJson(r).c_str());
+                    std::fflush(stdout);
+                }
+            }
+        }
+        GpuPcaSettings settings;
+        settings.k = 13;
+        settings.guard = 8;
+        for (int iterations : {20, 40}) {
+            settings.iterations = iterations;
+            const GpuPcaResult r = gpuSyntheticBlockPca(quick ? 512 : 5184, 900, 400, 60, settings);
+            nlohmann::ordered_json j;
+            j["backend"] = "bake-cuda";
+            j["blocks"] = r.blocks;
+            j["views"] = r.views;
+            j["values"] = r.values;
+            j["k"] = r.k;
+            j["iterations"] = iterations;
+            j["make_data_seconds"] = r.uploadSeconds;
+            j["gram_seconds"] = r.gramSeconds;
+            j["eigen_seconds"] = r.eigenSeconds;
+            j["download_seconds"] = r.downloadSeconds;
+            j["pca_seconds"] = r.gramSeconds + r.eigenSeconds;
+            j["gram_tflops"] = 2.0 * r.blocks * double(r.views) * r.values * r.values / r.gramSeconds / 1e12;
+            j["max_relative_residual"] = r.maxRelativeResidual;
+            std::printf("%s\n", j.dump().c_str());
+            std::fflush(stdout);
+        }
+    } catch (const std::exception& e) {
+        std::printf("{\"error\":\"%s\"}\n", e.what());
+        return 1;
+    }
+    return 0;
+}
