@@ -39,7 +39,7 @@ struct BenchOptions {
     bool json = false;
     bool bake = false;
     int bakeViews = 900, bakeCells = 48, bakeRank = 60;
-    double bakeVariance = 0.995;
+    double bakeVariance = 0; // 0: fixed k (--k), else explained-variance budget with max k 64
 };
 
 void emit(const BenchOptions& o, const SpeedResult& r) {
@@ -127,9 +127,14 @@ void benchBake(const BenchOptions& o) {
     BakeSettings settings;
     settings.cellSize = o.cell;
     settings.threads = o.threads;
-    settings.budget.mode = BudgetMode::ExplainedVariance;
-    settings.budget.explainedVariance = o.bakeVariance;
-    settings.budget.maxK = 64;
+    if (o.bakeVariance > 0) {
+        settings.budget.mode = BudgetMode::ExplainedVariance;
+        settings.budget.explainedVariance = o.bakeVariance;
+        settings.budget.maxK = 64;
+    } else {
+        settings.budget.mode = BudgetMode::FixedK;
+        settings.budget.fixedK = o.k;
+    }
     const auto start = std::chrono::steady_clock::now();
     const PackModel model = bakePack(set, settings);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -213,6 +218,8 @@ void addBenchCommand(CLI::App& app) {
     cmd->add_flag("--bake", o->bake, "Also time the bake's PCA stage on synthetic views");
     cmd->add_option("--bake-views", o->bakeViews, "Views for the bake benchmark")->capture_default_str()->check(CLI::Range(2, 100000));
     cmd->add_option("--bake-cells", o->bakeCells, "Cells baked (the time is projected to the full image)")->capture_default_str()->check(CLI::Range(1, 1000000));
+    cmd->add_option("--bake-variance", o->bakeVariance, "Bake budget: explained variance (0: fixed k = --k)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    cmd->add_option("--bake-rank", o->bakeRank, "Rank of the synthetic bake signal")->capture_default_str()->check(CLI::Range(1, 100000));
     cmd->callback([o] { runBench(*o); });
 }
 

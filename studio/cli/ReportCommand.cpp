@@ -13,6 +13,11 @@
 #include "eigenpack/PackWriter.h"
 #include "eigenpack/Rebudget.h"
 #include "eigenpack/Reconstructor.h"
+#include "eigenpack/FastReconstructor.h"
+#include "eigenpack/SpeedBench.h"
+#ifdef EIGENPACK_HAVE_OPENCL
+#include "eigenpack/OpenClReconstructor.h"
+#endif
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -38,6 +43,7 @@ struct ReportOptions {
     int maxK = 64;
     int metricViews = 0; // 0: all
     std::string storage = "fp16";
+    bool speed = false; // also time the fast backends (CPU SIMD, OpenCL) per row
 };
 
 struct Row {
@@ -47,7 +53,21 @@ struct Row {
     uint64_t bytes;
     double psnrMean, psnrWorst, ssimMean, ssimWorst, ssim7Mean;
     double msPerFrame;
+    double fpsCpu = 0, fpsOpenCl = 0; // --speed: fast backends, RGBA8 output, fp16 basis
 };
+
+// Frames/s of the fast backends on this row's pack (fp16 basis, RGBA8 output).
+void timeFastBackends(const PackModel& model, Row& r) {
+    const RuntimePack pack = buildRuntimePack(model, StorageType::Float16);
+    FastReconstructor cpu(pack);
+    r.fpsCpu = benchBackend(cpu, pack, OutputFormat::Rgba8, 0, 0.3).fps;
+#ifdef EIGENPACK_HAVE_OPENCL
+    if (openClAvailable()) {
+        OpenClReconstructor cl(pack);
+        r.fpsOpenCl = benchBackend(cl, pack, OutputFormat::Rgba8, 0, 0.3).fps;
+    }
+#endif
+}
 
 Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<int>& views, int cell,
              std::string budget) {
@@ -136,7 +156,9 @@ void runReport(const ReportOptions& o) {
         Progress progress("settings", int(budgets.size()));
         int done = 0;
         for (const auto& [label, b] : budgets) {
-            rows.push_back(evaluate(rebudget(full, b), set, views, cell, label));
+            const PackModel model = rebudget(full, b);
+            rows.push_back(evaluate(model, set, views, cell, label));
+            if (o.speed) timeFastBackends(model, rows.back());
             progress.update(++done);
         }
         progress.finish();
@@ -145,19 +167,25 @@ void runReport(const ReportOptions& o) {
 
     // Table: CSV for scripts, Markdown for docs.
     std::string csv = "cell_px,budget,mean_k,pack_bytes,psnr_mean_db,psnr_worst_db,ssim_mean,ssim_worst,"
-                      "ssim7_mean,ms_per_frame\n";
+                      "ssim7_mean,ms_per_frame,fps_cpu_fast,fps_opencl\n";
     std::string md = "| cell px | budget | mean k | pack bytes | PSNR mean / worst (dB) | SSIM mean / worst | "
-                     "SSIM 7x7 mean | ms / frame |\n|---|---|---|---|---|---|---|---|\n";
+                     "SSIM 7x7 mean | ms / frame |";
+    md += o.speed ? " FPS CPU fast | FPS OpenCL |\n|---|---|---|---|---|---|---|---|---|---|\n" : "\n|---|---|---|---|---|---|---|---|\n";
     for (const Row& r : rows) {
         char line[512];
-        std::snprintf(line, sizeof line, "%d,%s,%.2f,%llu,%.3f,%.3f,%.5f,%.5f,%.5f,%.3f\n", r.cell, r.budget.c_str(),
-                      r.meanK, static_cast<unsigned long long>(r.bytes), r.psnrMean, r.psnrWorst, r.ssimMean,
-                      r.ssimWorst, r.ssim7Mean, r.msPerFrame);
+        std::snprintf(line, sizeof line, "%d,%s,%.2f,%llu,%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.1f,%.1f\n", r.cell,
+                      r.budget.c_str(), r.meanK, static_cast<unsigned long long>(r.bytes), r.psnrMean, r.psnrWorst,
+                      r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame, r.fpsCpu, r.fpsOpenCl);
         csv += line;
-        std::snprintf(line, sizeof line, "| %d | %s | %.1f | %s | %.2f / %.2f | %.4f / %.4f | %.4f | %.2f |\n", r.cell,
+        std::snprintf(line, sizeof line, "| %d | %s | %.1f | %s | %.2f / %.2f | %.4f / %.4f | %.4f | %.2f |", r.cell,
                       r.budget.c_str(), r.meanK, formatBytes(double(r.bytes)).c_str(), r.psnrMean, r.psnrWorst,
                       r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame);
         md += line;
+        if (o.speed) {
+            std::snprintf(line, sizeof line, " %.0f | %.0f |", r.fpsCpu, r.fpsOpenCl);
+            md += line;
+        }
+        md += "\n";
     }
     writeFileAtomic(out / "report.csv", csv);
     writeFileAtomic(out / "report.md", "# Report: " + name + "\n\n" + std::to_string(set.size()) + " views of " +
@@ -206,6 +234,26 @@ void runReport(const ReportOptions& o) {
                  {"SSIM against reconstruction time (" + where + ")", "ms per frame (reference CPU, 1 thread)",
                   "mean SSIM", true},
                  series(msOf, ssimOf));
+    if (o.speed) {
+        auto fpsCpuOf = [](const Row& r) { return r.fpsCpu; };
+        auto fpsClOf = [](const Row& r) { return r.fpsOpenCl; };
+        writeSvgPlot(out / "psnr_vs_fps_cpu.svg",
+                     {"PSNR against frames/s, CPU SIMD, all cores (" + where + ")", "frames/s (RGBA8, fp16 basis)",
+                      "mean PSNR (dB)", true},
+                     series(fpsCpuOf, psnrOf));
+        writeSvgPlot(out / "ssim_vs_fps_cpu.svg",
+                     {"SSIM against frames/s, CPU SIMD, all cores (" + where + ")", "frames/s (RGBA8, fp16 basis)",
+                      "mean SSIM", true},
+                     series(fpsCpuOf, ssimOf));
+        if (std::any_of(rows.begin(), rows.end(), [](const Row& r) { return r.fpsOpenCl > 0; })) {
+            writeSvgPlot(out / "psnr_vs_fps_opencl.svg",
+                         {"PSNR against frames/s, OpenCL (" + where + ")", "frames/s (RGBA8, fp16 basis)", "mean PSNR (dB)", true},
+                         series(fpsClOf, psnrOf));
+            writeSvgPlot(out / "ssim_vs_fps_opencl.svg",
+                         {"SSIM against frames/s, OpenCL (" + where + ")", "frames/s (RGBA8, fp16 basis)", "mean SSIM", true},
+                         series(fpsClOf, ssimOf));
+        }
+    }
     std::printf("\n%s\nwrote    %s/{report.csv, report.md, psnr_vs_bytes.svg, ssim_vs_bytes.svg, psnr_vs_time.svg, "
                 "ssim_vs_time.svg}\n",
                 md.c_str(), out.string().c_str());
@@ -226,6 +274,7 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("--metric-views", o->metricViews, "Evaluate on this many evenly spread views (0: all)")
         ->capture_default_str();
     cmd->add_option("--storage", o->storage, "fp16 or fp32")->check(CLI::IsMember({"fp16", "fp32"}))->capture_default_str();
+    cmd->add_flag("--speed", o->speed, "Also time the fast backends (CPU SIMD, OpenCL) per setting: FPS columns and plots");
     cmd->callback([o] { runReport(*o); });
 }
 
