@@ -189,9 +189,17 @@ void runBench(const BenchOptions& o) {
         const RuntimePack pack = buildRuntimePack(model, storage == "fp32" ? StorageType::Float32 : StorageType::Float16);
         auto backends = makeBackends(o, pack);
         for (auto& backend : backends)
-            for (const std::string& output : o.outputs)
-                emit(o, benchBackend(*backend, pack, output == "float" ? OutputFormat::Float32 : OutputFormat::Rgba8,
-                                     bandwidth, o.seconds));
+            for (const std::string& output : o.outputs) {
+                // The machine is shared: re-measure the bandwidth next to each case and keep the
+                // best of the two (a conservative fraction), plus a re-read of a buffer the size
+                // of one frame's bytes (the same last-level-cache effects as the reconstruction).
+                const double near = std::max(bandwidth, measureReadBandwidth(o.threads, size_t(o.bandwidthMb) << 20, 3));
+                const double sameSize = measureReadBandwidth(o.threads, pack.bytesPerFrame(), 10);
+                SpeedResult r = benchBackend(*backend, pack, output == "float" ? OutputFormat::Float32 : OutputFormat::Rgba8,
+                                             near, o.seconds);
+                r.sameSizeBandwidth = sameSize;
+                emit(o, r);
+            }
     }
     if (o.bake) benchBake(o);
 }

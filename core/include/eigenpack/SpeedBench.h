@@ -24,6 +24,7 @@ struct SpeedResult {
     double fps = 0, msPerFrame = 0;
     size_t bytesPerFrame = 0;     // basis + means + scores + block table
     double readBandwidth = 0;     // bytes/s measured in the same run (the bound's denominator)
+    double sameSizeBandwidth = 0; // bytes/s re-reading a buffer of bytesPerFrame (same cache effects); 0: not measured
     double bandwidthFraction = 0; // (bytesPerFrame * fps) / readBandwidth
 };
 

@@ -109,15 +109,25 @@ std::string speedJson(const SpeedResult& r) {
     j["bytes_per_frame"] = r.bytesPerFrame;
     j["read_bandwidth_gbs"] = r.readBandwidth / 1e9;
     j["bandwidth_fraction"] = r.bandwidthFraction;
+    if (r.sameSizeBandwidth > 0) {
+        j["same_size_read_gbs"] = r.sameSizeBandwidth / 1e9;
+        j["same_size_fraction"] = double(r.bytesPerFrame) * r.fps / r.sameSizeBandwidth;
+    }
     return j.dump();
 }
 
 std::string speedLine(const SpeedResult& r) {
-    char line[256];
+    char line[320];
     std::snprintf(line, sizeof line, "%-14s %4dx%-4d cell %2d k %2d %s -> %-5s %9.1f fps %8.3f ms  %6.1f MB/frame  %5.1f %% of %.1f GB/s",
                   r.backend.c_str(), r.width, r.height, r.cell, r.k, r.storage.c_str(), r.output.c_str(), r.fps,
                   r.msPerFrame, double(r.bytesPerFrame) / 1e6, 100.0 * r.bandwidthFraction, r.readBandwidth / 1e9);
-    return line;
+    std::string out = line;
+    if (r.sameSizeBandwidth > 0) {
+        std::snprintf(line, sizeof line, " (%.0f %% of a same-size re-read, %.1f GB/s)",
+                      100.0 * double(r.bytesPerFrame) * r.fps / r.sameSizeBandwidth, r.sameSizeBandwidth / 1e9);
+        out += line;
+    }
+    return out;
 }
 
 } // namespace eigenpack
