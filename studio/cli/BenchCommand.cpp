@@ -12,6 +12,9 @@
 #ifdef EIGENPACK_HAVE_OPENCL
 #include "eigenpack/OpenClReconstructor.h"
 #endif
+#ifdef EIGENPACK_HAVE_CUDA
+#include "eigenpack/CudaReconstructor.h"
+#endif
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
@@ -64,8 +67,17 @@ std::vector<std::unique_ptr<ReconstructionBackend>> makeBackends(const BenchOpti
 #else
             std::fprintf(stderr, "bench: built without OpenCL, skipping opencl\n");
 #endif
+        } else if (b == "cuda") {
+#ifdef EIGENPACK_HAVE_CUDA
+            if (cudaAvailable())
+                all.push_back(std::make_unique<CudaReconstructor>(pack));
+            else
+                std::fprintf(stderr, "bench: no CUDA device, skipping cuda\n");
+#else
+            std::fprintf(stderr, "bench: built without CUDA, skipping cuda (see cuda_bench)\n");
+#endif
         } else {
-            throw Error("bench: unknown backend '" + b + "' (cpu, cpu-avx2, cpu-scalar, opencl)");
+            throw Error("bench: unknown backend '" + b + "' (cpu, cpu-avx2, cpu-scalar, opencl, cuda)");
         }
     }
     return all;
@@ -218,7 +230,7 @@ void addBenchCommand(CLI::App& app) {
         ->check(CLI::IsMember({"joint-rgba", "per-channel"}))->capture_default_str();
     cmd->add_option("--storage", o->storages, "Basis storage: fp16, fp32")->check(CLI::IsMember({"fp16", "fp32"}))->capture_default_str();
     cmd->add_option("--output", o->outputs, "Output: rgba8 (linear unorm), float")->check(CLI::IsMember({"rgba8", "float"}))->capture_default_str();
-    cmd->add_option("--backends", o->backends, "cpu, cpu-avx2, cpu-scalar, opencl")->capture_default_str();
+    cmd->add_option("--backends", o->backends, "cpu, cpu-avx2, cpu-scalar, opencl, cuda")->capture_default_str();
     cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str()->check(CLI::Range(0, 1024));
     cmd->add_option("--seconds", o->seconds, "Minimum timing per case (s)")->capture_default_str();
     cmd->add_option("--bandwidth-mib", o->bandwidthMb, "Buffer for the read-bandwidth measurement (MiB)")->capture_default_str()->check(CLI::Range(16, 1 << 16));
