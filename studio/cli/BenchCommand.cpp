@@ -205,8 +205,14 @@ void runBench(const BenchOptions& o) {
                 // The machine is shared: re-measure the bandwidth next to each case and keep the
                 // best of the two (a conservative fraction), plus a re-read of a buffer the size
                 // of one frame's bytes (the same last-level-cache effects as the reconstruction).
-                const double near = std::max(bandwidth, measureReadBandwidth(o.threads, size_t(o.bandwidthMb) << 20, 3));
-                const double sameSize = measureReadBandwidth(o.threads, pack.bytesPerFrame(), 10);
+                double near = 0, sameSize = 0;
+#ifdef EIGENPACK_HAVE_CUDA
+                if (backend->name() == "cuda") near = cudaReadBandwidth(size_t(4) << 30); // device memory
+#endif
+                if (near == 0) {
+                    near = std::max(bandwidth, measureReadBandwidth(o.threads, size_t(o.bandwidthMb) << 20, 3));
+                    sameSize = measureReadBandwidth(o.threads, pack.bytesPerFrame(), 10);
+                }
                 SpeedResult r = benchBackend(*backend, pack, output == "float" ? OutputFormat::Float32 : OutputFormat::Rgba8,
                                              near, o.seconds);
                 r.sameSizeBandwidth = sameSize;
