@@ -1,0 +1,102 @@
+// The live estimates pipeline, run on a background Worker and never blocking the UI.
+//
+// What is estimated on what: the analysis renders the project's view set (every
+// `azimuthStride`-th azimuth; 1 = all views, the default) at the project's image size, bakes it
+// ONCE with the project's bake settings but a fixed generous k (kAnalysisK or more), and then for
+// every budget change calls rebudget() (instant). The pack bytes shown are
+// packFileSize(rebudget(full, budget)): with stride 1 exactly the size the bake will write for
+// the current settings. Quality is predicted from the discarded eigenvalues (Estimate.h,
+// RGBA MSE) and measured on a sample of views (RGB PSNR / SSIM, seam smoothing applied as set).
+// Each stage is cached by a key of the settings it depends on, so a budget change skips render
+// and PCA, a cell-size change skips the render.
+#pragma once
+
+#include "BackgroundJobs.h"
+#include "Document.h"
+
+#include "eigenpack/Estimate.h"
+#include "eigenpack/ImageSet.h"
+#include "eigenpack/PackModel.h"
+
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace eigenpack::studio {
+
+inline constexpr int kAnalysisK = 64;
+
+struct AnalysisInput {
+    Project project;
+    std::shared_ptr<const Volume> volume;
+    std::shared_ptr<const ImageSet> imageFolder; // used instead of rendering when set
+    int azimuthStride = 1;
+    int sampleViews = 12;
+};
+
+struct AnalysisKeys {
+    std::string images; // what the renders depend on
+    std::string bake;   // + cell grid, channel mode, storage, thresholds, k
+    std::string result; // + budget, seams, sampling
+};
+AnalysisKeys analysisKeys(const AnalysisInput& in);
+// The k the analysis bakes with for these settings (enough for every budget in the sweep).
+int analysisK(const BudgetSettings& budget);
+
+struct AnalysisResult {
+    std::string key;
+    std::shared_ptr<const ImageSet> images;  // ground truth of the analysed views
+    std::shared_ptr<const PackModel> full;   // baked with analysisK components
+    std::shared_ptr<const PackModel> model;  // rebudget(full, project budget)
+    PackEstimate estimate;                   // of `model`
+    std::vector<QualityPoint> curve;         // qualityCurve(full, budget)
+    int kBaked = 0;
+    int analysedViews = 0, projectViews = 0;
+    std::vector<int> sampleViews;            // indices into images
+    double measuredPsnr = 0;      // RGB, mean over the sample, seams as set
+    double measuredSsim = 0;      // Gaussian11, mean over the sample
+    double measuredRgbaPsnr = 0;  // from the mean RGBA MSE over the sample, no smoothing (vs predicted)
+    double reconstructMs = 0;     // reconstructView (reference CPU) per frame, mean over the sample
+    double smoothMs = 0;          // smoothSeams per frame (0 when off)
+    BakeTiming measured;          // render / PCA time of the analysis itself
+    BakeTiming bakeEstimate;      // extrapolated to the full project (Estimate.h)
+};
+
+struct AnalysisStatus {
+    std::string stage; // "render", "pca", "estimate", "" when idle
+    int done = 0, total = 0;
+    std::string error; // of the last job for the current settings
+};
+
+class Analysis {
+public:
+    // Every frame: starts a job once the settings' keys have been stable for `debounceSeconds`
+    // and differ from what was last submitted.
+    void update(const AnalysisInput& input, double now, double debounceSeconds = 0.25);
+    // A job runs or waits, or the settings changed and one is about to start.
+    bool busy();
+    bool upToDate(); // the latest result is for the current settings
+    AnalysisStatus status();
+    std::shared_ptr<const AnalysisResult> result();
+
+private:
+    void run(const AnalysisInput& in, const AnalysisKeys& keys, const std::atomic<bool>& cancel);
+    void setStage(const char* stage, int done, int total);
+
+    std::mutex mMutex; // guards everything below that the job touches
+    std::string mImagesKey, mBakeKey;
+    std::shared_ptr<const ImageSet> mImages;
+    std::shared_ptr<const PackModel> mFull;
+    BakeTiming mMeasured;
+    std::shared_ptr<const AnalysisResult> mResult;
+    AnalysisStatus mStatus;
+
+    // UI thread only.
+    std::string mCurrentKey, mSubmittedKey, mSeenKey;
+    double mSeenSince = 0;
+
+    Worker mWorker; // last: joined first, before the state its jobs use goes away
+};
+
+} // namespace eigenpack::studio

@@ -1,0 +1,52 @@
+#include "Autosave.h"
+
+#include "eigenpack/AtomicFile.h"
+#include "eigenpack/Error.h"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace eigenpack::studio {
+namespace fs = std::filesystem;
+
+fs::path autosavePath(const fs::path& projectFile) {
+    fs::path p = projectFile;
+    p += ".autosave";
+    return p;
+}
+
+void writeAutosave(const Project& project) {
+    writeFileAtomic(autosavePath(project.file), projectToJson(project).dump(2));
+}
+
+bool autosaveIsNewer(const fs::path& projectFile) {
+    std::error_code ec;
+    const fs::path a = autosavePath(projectFile);
+    if (!fs::exists(a, ec)) return false;
+    if (!fs::exists(projectFile, ec)) return true;
+    return fs::last_write_time(a, ec) > fs::last_write_time(projectFile, ec);
+}
+
+Project loadAutosave(const fs::path& projectFile) {
+    const fs::path a = autosavePath(projectFile);
+    std::ifstream in(a);
+    if (!in) throw Error(a, "cannot read the autosave");
+    std::stringstream text;
+    text << in.rdbuf();
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(text.str());
+    } catch (const nlohmann::json::exception& e) {
+        throw Error(a, std::string("autosave is not valid JSON: ") + e.what());
+    }
+    // Parsed as if it were the project file, so relative volume paths mean the same.
+    return projectFromJson(j, projectFile);
+}
+
+void removeAutosave(const fs::path& projectFile) {
+    std::error_code ec;
+    fs::remove(autosavePath(projectFile), ec);
+}
+
+} // namespace eigenpack::studio

@@ -1,0 +1,158 @@
+#include "EstimatePanel.h"
+
+#include "App.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <imgui.h>
+
+namespace eigenpack::studio {
+
+const char* formatBytes(double bytes, char* buffer, int size) {
+    if (bytes >= 1e6) std::snprintf(buffer, size_t(size), "%.2f MB", bytes / 1e6);
+    else if (bytes >= 1e3) std::snprintf(buffer, size_t(size), "%.1f KB", bytes / 1e3);
+    else std::snprintf(buffer, size_t(size), "%.0f B", bytes);
+    return buffer;
+}
+
+void EstimatePanel::drawStatus(App& app) {
+    const AnalysisStatus s = app.analysis.status();
+    if (!s.error.empty()) {
+        ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "estimate failed: %s", s.error.c_str());
+    } else if (!s.stage.empty()) {
+        char overlay[64];
+        std::snprintf(overlay, sizeof overlay, "%s %d / %d", s.stage.c_str(), s.done, s.total);
+        ImGui::ProgressBar(s.total > 0 ? float(s.done) / float(s.total) : 0.0f, ImVec2(-1, 0), overlay);
+    } else if (app.analysis.busy()) {
+        ImGui::TextDisabled("settings changed: estimating...");
+    } else {
+        ImGui::TextDisabled("estimates up to date");
+    }
+}
+
+void EstimatePanel::drawCurve(App& app, float width, float height) {
+    const auto r = app.analysis.result();
+    ImDrawList* draw = ImGui::GetWindowDrawList();
+    const ImVec2 o = ImGui::GetCursorScreenPos();
+    const float left = 50, bottom = 30;
+    const ImVec2 p0(o.x + left, o.y), p1(o.x + width, o.y + height - bottom);
+    draw->AddRectFilled(p0, p1, IM_COL32(24, 24, 28, 255));
+    draw->AddRect(p0, p1, IM_COL32(110, 110, 120, 255));
+    ImGui::Dummy(ImVec2(width, height));
+    if (!r || r->curve.empty()) return;
+
+    // x: log10 bytes, y: predicted RGBA PSNR (dB). Lossless points (inf) are drawn at the top.
+    double xmin = 1e300, xmax = 0, ymin = 1e300, ymax = -1e300;
+    for (const QualityPoint& q : r->curve) {
+        xmin = std::min(xmin, double(q.packBytes));
+        xmax = std::max(xmax, double(q.packBytes));
+        if (std::isfinite(q.predictedPsnr)) {
+            ymin = std::min(ymin, q.predictedPsnr);
+            ymax = std::max(ymax, q.predictedPsnr);
+        }
+    }
+    const double cur = double(r->estimate.packBytes), curY = r->estimate.predictedPsnr;
+    xmin = std::min(xmin, cur);
+    xmax = std::max(xmax, cur);
+    if (std::isfinite(curY)) {
+        ymin = std::min(ymin, curY);
+        ymax = std::max(ymax, curY);
+    }
+    if (ymin > ymax) ymin = 0, ymax = 60;
+    ymin = std::floor(ymin / 5) * 5;
+    ymax = std::ceil((ymax + 1) / 5) * 5;
+    const double lx0 = std::log10(std::max(1.0, xmin)) - 0.05, lx1 = std::log10(std::max(1.0, xmax)) + 0.05;
+    auto toScreen = [&](double bytes, double psnr) {
+        const double fx = (std::log10(std::max(1.0, bytes)) - lx0) / std::max(1e-9, lx1 - lx0);
+        const double y = std::isfinite(psnr) ? psnr : ymax;
+        const double fy = (y - ymin) / std::max(1e-9, ymax - ymin);
+        return ImVec2(p0.x + float(fx) * (p1.x - p0.x), p1.y - float(fy) * (p1.y - p0.y));
+    };
+    char label[48];
+    for (double y = ymin; y <= ymax + 1e-9; y += 5) {
+        const ImVec2 a = toScreen(std::pow(10.0, lx0), y);
+        draw->AddLine(ImVec2(p0.x, a.y), ImVec2(p1.x, a.y), IM_COL32(60, 60, 70, 255));
+        std::snprintf(label, sizeof label, "%.0f dB", y);
+        draw->AddText(ImVec2(o.x, a.y - 7), IM_COL32(180, 180, 190, 255), label);
+    }
+    for (int e = int(std::ceil(lx0 * 2)); e <= int(std::floor(lx1 * 2)); ++e) {
+        const double bytes = std::pow(10.0, e / 2.0);
+        const ImVec2 a = toScreen(bytes, ymin);
+        draw->AddLine(ImVec2(a.x, p0.y), ImVec2(a.x, p1.y), IM_COL32(60, 60, 70, 255));
+        draw->AddText(ImVec2(a.x - 20, p1.y + 4), IM_COL32(180, 180, 190, 255), formatBytes(bytes, label, sizeof label));
+    }
+    for (size_t i = 0; i + 1 < r->curve.size(); ++i)
+        draw->AddLine(toScreen(double(r->curve[i].packBytes), r->curve[i].predictedPsnr),
+                      toScreen(double(r->curve[i + 1].packBytes), r->curve[i + 1].predictedPsnr),
+                      IM_COL32(90, 200, 255, 255), 2.0f);
+    for (const QualityPoint& q : r->curve)
+        draw->AddCircleFilled(toScreen(double(q.packBytes), q.predictedPsnr), 3.0f, IM_COL32(90, 200, 255, 255));
+    const ImVec2 c = toScreen(cur, curY);
+    draw->AddCircleFilled(c, 7.0f, IM_COL32(255, 80, 60, 255));
+    const bool nearRight = c.x > p1.x - 70;
+    draw->AddText(ImVec2(nearRight ? c.x - 62 : c.x + 9, c.y + 6), IM_COL32(255, 120, 100, 255), "current");
+    draw->AddText(ImVec2(p0.x + 6, p0.y + 4), IM_COL32(200, 200, 210, 255),
+                  "predicted PSNR (RGBA) against pack bytes, budget sweep");
+}
+
+void EstimatePanel::draw(App& app) {
+    drawStatus(app);
+    const auto r = app.analysis.result();
+    if (!r) {
+        ImGui::TextDisabled("no estimate yet");
+        return;
+    }
+    if (!app.analysis.upToDate()) ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "showing the previous settings' estimate");
+    char buf[48];
+    const float leftWidth = 420;
+    ImGui::BeginChild("estimate-numbers", ImVec2(leftWidth, 0));
+    ImGui::Text("Pack: %s  (%llu bytes)", formatBytes(double(r->estimate.packBytes), buf, sizeof buf),
+                static_cast<unsigned long long>(r->estimate.packBytes));
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+    ImGui::TextWrapped("%s: packFileSize(rebudget(bake with k=%d, budget)) over %d of %d views at %d x %d",
+                       r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
+                       r->analysedViews, r->projectViews, r->images->width(), r->images->height());
+    ImGui::PopStyleColor();
+    if (ImGui::BeginTable("sections", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV)) {
+        ImGui::TableSetupColumn("section");
+        ImGui::TableSetupColumn("bytes");
+        ImGui::TableSetupColumn("share");
+        ImGui::TableHeadersRow();
+        for (const SectionBytes& s : r->estimate.sections) {
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            ImGui::TextUnformatted(s.id.c_str());
+            ImGui::TableNextColumn();
+            ImGui::Text("%llu", static_cast<unsigned long long>(s.bytes));
+            ImGui::TableNextColumn();
+            ImGui::Text("%5.1f %%", 100.0 * double(s.bytes) / double(std::max<uint64_t>(1, r->estimate.packBytes)));
+        }
+        ImGui::EndTable();
+    }
+    const PackKStats& k = r->estimate.k;
+    ImGui::Text("k: mean %.2f  median %.1f  max %d  total %llu", k.meanK, k.medianK, k.maxK,
+                static_cast<unsigned long long>(k.totalK));
+    ImGui::Text("blocks: %d pca, %d constant, %d empty", k.pcaBlocks, k.constantBlocks, k.emptyBlocks);
+    ImGui::Separator();
+    ImGui::Text("Predicted PSNR (RGBA, all views): %.2f dB", r->estimate.predictedPsnr);
+    ImGui::Text("Measured  PSNR (RGBA, %zu views): %.2f dB", r->sampleViews.size(), r->measuredRgbaPsnr);
+    ImGui::Text("Measured  PSNR (RGB%s): %.2f dB", app.doc.project.seams.mode != SeamMode::Off ? ", smoothed" : "",
+                r->measuredPsnr);
+    ImGui::Text("Measured  SSIM (luminance): %.4f", r->measuredSsim);
+    ImGui::Separator();
+    const double frameMs = r->reconstructMs + r->smoothMs;
+    ImGui::Text("Reconstruction (CPU reference): %.2f ms/frame = %.0f FPS", frameMs, frameMs > 0 ? 1000.0 / frameMs : 0.0);
+    ImGui::Text("Analysis took: render %.1f s, PCA (k=%d) %.1f s", r->measured.renderSeconds, r->kBaked,
+                r->measured.pcaSeconds);
+    ImGui::Text("Bake estimate (%d views): render %.1f s + PCA %.1f s", r->projectViews, r->bakeEstimate.renderSeconds,
+                r->bakeEstimate.pcaSeconds);
+    ImGui::EndChild();
+    ImGui::SameLine();
+    ImGui::BeginGroup();
+    const ImVec2 avail = ImGui::GetContentRegionAvail();
+    drawCurve(app, avail.x - 10, std::min(avail.y - 10, 420.0f));
+    ImGui::EndGroup();
+}
+
+} // namespace eigenpack::studio

@@ -1,0 +1,81 @@
+#include "ViewSetPanel.h"
+
+#include "App.h"
+
+#include <algorithm>
+#include <imgui.h>
+
+namespace eigenpack::studio {
+
+void ViewSetPanel::draw(App& app) {
+    Project& p = app.doc.project;
+    bool changed = false;
+    if (ImGui::CollapsingHeader("View set and cell grid", ImGuiTreeNodeFlags_DefaultOpen)) {
+        ImGui::PushItemWidth(150);
+        changed |= ImGui::InputInt("azimuths", &p.viewSet.azimuthCount);
+        changed |= ImGui::InputInt("elevations", &p.viewSet.elevationCount);
+        changed |= ImGui::Checkbox("hemisphere", &p.viewSet.hemisphere);
+        ImGui::SameLine();
+        changed |= ImGui::SliderFloat("max elev", &p.viewSet.maxElevationDeg, 0, 90, "%.0f deg");
+        p.viewSet.azimuthCount = std::clamp(p.viewSet.azimuthCount, 1, 3600);
+        p.viewSet.elevationCount = std::clamp(p.viewSet.elevationCount, 1, 181);
+        int size[2] = {p.imageWidth, p.imageHeight};
+        if (ImGui::InputInt2("image w x h", size)) {
+            p.imageWidth = std::clamp(size[0], 8, 4096);
+            p.imageHeight = std::clamp(size[1], 8, 4096);
+            changed = true;
+        }
+        if (ImGui::InputInt("cell size", &p.bake.cellSize)) {
+            p.bake.cellSize = std::clamp(p.bake.cellSize, 1, std::min(p.imageWidth, p.imageHeight));
+            changed = true;
+        }
+        ImGui::Text("grid %d x %d cells, %d views", (p.imageWidth + p.bake.cellSize - 1) / p.bake.cellSize,
+                    (p.imageHeight + p.bake.cellSize - 1) / p.bake.cellSize,
+                    p.viewSet.azimuthCount * p.viewSet.elevationCount);
+
+        int channel = int(p.bake.channelMode);
+        if (ImGui::Combo("channels", &channel, "joint RGBA\0per channel\0")) {
+            p.bake.channelMode = ChannelMode(channel);
+            changed = true;
+        }
+        int storage = int(p.bake.storage);
+        if (ImGui::Combo("storage", &storage, "fp32\0fp16\0")) {
+            p.bake.storage = StorageType(storage);
+            changed = true;
+        }
+        BudgetSettings& b = p.bake.budget;
+        int mode = int(b.mode);
+        if (ImGui::Combo("budget", &mode, "fixed k\0explained variance\0")) {
+            b.mode = BudgetMode(mode);
+            changed = true;
+        }
+        if (b.mode == BudgetMode::FixedK) {
+            if (ImGui::SliderInt("k", &b.fixedK, 1, 64)) changed = true;
+        } else {
+            float ev = float(b.explainedVariance);
+            if (ImGui::SliderFloat("explained var", &ev, 0.5f, 1.0f, "%.4f", ImGuiSliderFlags_Logarithmic)) {
+                b.explainedVariance = std::clamp(double(ev), 1e-4, 1.0);
+                changed = true;
+            }
+            if (ImGui::SliderInt("max k", &b.maxK, 1, 128)) changed = true;
+        }
+        int seams = int(p.seams.mode);
+        if (ImGui::Combo("seam smoothing", &seams, "off\0band\0whole\0")) {
+            p.seams.mode = SeamMode(seams);
+            changed = true;
+        }
+        if (p.seams.mode != SeamMode::Off) {
+            int kernel = p.seams.kernel == 5 ? 1 : 0;
+            if (ImGui::Combo("median", &kernel, "3 x 3\0005 x 5\0")) {
+                p.seams.kernel = kernel == 1 ? 5 : 3;
+                changed = true;
+            }
+            if (p.seams.mode == SeamMode::Band && ImGui::SliderInt("band px", &p.seams.band, 1, 8)) changed = true;
+        }
+        if (ImGui::SliderInt("analyse every Nth azimuth", &app.azimuthStride, 1, 10)) app.azimuthStride = std::max(1, app.azimuthStride);
+        ImGui::PopItemWidth();
+    }
+    if (changed) app.doc.markDirty();
+}
+
+} // namespace eigenpack::studio
