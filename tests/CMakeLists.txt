@@ -25,3 +25,14 @@ endif()
 if(NOT EIGENPACK_CORE_ONLY)
   add_subdirectory(skimage)
 endif()
+
+# The studio's headless end-to-end tests (tests/studio) drive eigenpack-studio under xvfb-run;
+# without either they skip themselves.
+if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY AND TARGET studio_tests AND TARGET eigenpack-studio)
+  find_program(EIGENPACK_XVFB_RUN xvfb-run)
+  if(EIGENPACK_XVFB_RUN)
+    add_dependencies(studio_tests eigenpack-studio)
+    target_compile_definitions(studio_tests PRIVATE EIGENPACK_STUDIO_EXE="$<TARGET_FILE:eigenpack-studio>"
+                                                    EIGENPACK_XVFB_RUN="${EIGENPACK_XVFB_RUN}")
+  endif()
+endif()

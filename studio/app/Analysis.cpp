@@ -79,7 +79,8 @@ void Analysis::update(const AnalysisInput& input, double now, double debounceSec
 }
 
 bool Analysis::busy() {
-    return mWorker.busy() || mCurrentKey != mSubmittedKey;
+    // Before the first update() nothing has been asked for yet, but it will be: count as busy.
+    return mCurrentKey.empty() || mWorker.busy() || mCurrentKey != mSubmittedKey;
 }
 
 bool Analysis::upToDate() {

@@ -39,7 +39,7 @@ struct PreviewPanel {
     void draw(App& app);
     // Every frame, panel visible or not: submit / refine renders, upload finished frames.
     void update(App& app);
-    bool busy() { return mWorker.busy() || !mRefined; }
+    bool busy() { return mKey.empty() || mWorker.busy() || !mRefined; }
 
 private:
     struct Frame {

@@ -209,6 +209,8 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
     } else if (cmd == "kill-self") {
         std::fflush(nullptr);
         std::raise(SIGKILL); // no destructors, no clean-up: what a crash or `kill -9` leaves
+    } else if (cmd == "reset-frame-stats") {
+        app.frames = FrameStats{};
     } else if (cmd == "quit") {
         app.quit = true;
     } else {

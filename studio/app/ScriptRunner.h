@@ -14,7 +14,7 @@
 //   panel preview|tf|estimates|compare|bake
 //   bake | cancel-bake | wait-bake [TIMEOUT_S]
 //   wait-idle [TIMEOUT_S] | wait-frames N | wait-seconds S | wait-autosave [TIMEOUT_S]
-//   screenshot PATH | dump-state PATH | kill-self (SIGKILL, as a crash) | quit
+//   screenshot PATH | dump-state PATH | reset-frame-stats | kill-self (SIGKILL, as a crash) | quit
 // '#' starts a comment. An unknown command or a failed one stops the script with exit code 2.
 #pragma once
 

@@ -1,0 +1,198 @@
+// End-to-end tests of eigenpack-studio, driven headlessly by --script under xvfb-run. They check
+// what the studio reports against what core computes independently here, the picture it draws,
+// the unsaved-changes prompt and crash recovery from the autosave. Skipped when the build has no
+// studio or no xvfb-run (see tests/CMakeLists.txt).
+#include "TestSupport.h"
+
+#include "eigenpack/Bake.h"
+#include "eigenpack/ImageIo.h"
+#include "eigenpack/PackWriter.h"
+#include "eigenpack/Project.h"
+#include "eigenpack/RayCaster.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+using namespace eigenpack;
+using nlohmann::json;
+
+namespace {
+
+#if defined(EIGENPACK_STUDIO_EXE) && defined(EIGENPACK_XVFB_RUN)
+constexpr bool kHaveStudio = true;
+const char* const kStudio = EIGENPACK_STUDIO_EXE;
+const char* const kXvfbRun = EIGENPACK_XVFB_RUN;
+#else
+constexpr bool kHaveStudio = false;
+const char* const kStudio = "";
+const char* const kXvfbRun = "";
+#endif
+
+// Runs the studio on `project` with `script` (lines), config in dir/config; returns the exit status.
+int runStudio(const fs::path& dir, const fs::path& project, const std::string& script) {
+    const fs::path scriptFile = dir / "script.txt";
+    std::ofstream(scriptFile) << script;
+    std::string cmd = "XDG_CONFIG_HOME='" + (dir / "config").string() + "' '" + kXvfbRun +
+                      "' -a -s '-screen 0 1280x800x24' '" + kStudio + "' --project '" + project.string() +
+                      "' --script '" + scriptFile.string() + "' > '" + (dir / "studio.log").string() + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+json readJson(const fs::path& file) {
+    std::ifstream in(file);
+    EXPECT_TRUE(in) << "missing " << file;
+    if (!in) return json::object();
+    return json::parse(in);
+}
+
+fs::path copyDefaultProject(const fs::path& dir) {
+    const fs::path p = dir / "project.json";
+    fs::copy_file(test::sourceDir() / "projects/default/project.json", p, fs::copy_options::overwrite_existing);
+    return p;
+}
+
+std::string logOf(const fs::path& dir) {
+    std::ifstream in(dir / "studio.log");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// The pack size core gives for a project: render every view, bake with the project's settings.
+uint64_t corePackBytes(const Project& project) {
+    const Volume volume = loadProjectVolume(project);
+    ImageSet set;
+    set.viewSet = projectViewSet(project, volume);
+    const RayCaster caster(volume, project.transferFunction, project.render);
+    for (const View& v : set.viewSet.views())
+        set.images.push_back(caster.render(v.camera, project.imageWidth, project.imageHeight));
+    return packFileSize(bakePack(set, project.bake));
+}
+
+} // namespace
+
+TEST(StudioHeadless, CellSizeChangeGivesTheEstimateCoreComputesAndAPicture) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = copyDefaultProject(dir);
+    const std::string script = "wait-idle\n"
+                               "dump-state " + (dir / "before.json").string() + "\n"
+                               "set cell_size 20\n"
+                               "wait-idle\n"
+                               "panel estimates\n"
+                               "wait-frames 3\n"
+                               "dump-state " + (dir / "after.json").string() + "\n"
+                               "screenshot " + (dir / "shot.png").string() + "\n"
+                               "quit\n";
+    ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
+
+    const json before = readJson(dir / "before.json");
+    const json after = readJson(dir / "after.json");
+    ASSERT_TRUE(after["estimate"]["up_to_date"].get<bool>()) << after.dump(2);
+    EXPECT_EQ(before["project"]["bake"]["cell_size"], 10);
+    EXPECT_EQ(after["project"]["bake"]["cell_size"], 20);
+    EXPECT_TRUE(after["dirty"].get<bool>());
+    EXPECT_EQ(after["estimate"]["analysed_views"], 900);
+
+    // The settings the studio used, recomputed by core from scratch.
+    const Project used = projectFromJson(after["project"], project);
+    const uint64_t expected = corePackBytes(used);
+    EXPECT_EQ(after["estimate"]["pack_bytes"].get<uint64_t>(), expected);
+    EXPECT_NE(before["estimate"]["pack_bytes"].get<uint64_t>(), expected);
+    uint64_t sections = 0;
+    for (const auto& [id, bytes] : after["estimate"]["sections"].items()) sections += bytes.get<uint64_t>();
+    EXPECT_EQ(sections, expected);
+
+    // Predicted (RGBA, all views) and measured (RGBA, sample) PSNR agree to within a dB or so.
+    EXPECT_NEAR(after["estimate"]["predicted_psnr_rgba"].get<double>(),
+                after["estimate"]["measured_psnr_rgba"].get<double>(), 2.0);
+
+    // The screenshot: the window's size, and not blank.
+    const ImageRGBA shot = readImage(dir / "shot.png");
+    EXPECT_EQ(shot.width, 1280);
+    EXPECT_EQ(shot.height, 800);
+    double sum = 0, sum2 = 0;
+    for (size_t i = 0; i < shot.pixelCount(); ++i) {
+        const float* p = shot.rgba.data() + 4 * i;
+        const double y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        sum += y;
+        sum2 += y * y;
+    }
+    const double mean = sum / double(shot.pixelCount());
+    EXPECT_GT(sum2 / double(shot.pixelCount()) - mean * mean, 1e-3) << "screenshot looks blank";
+}
+
+TEST(StudioHeadless, ClosingWithUnsavedChangesAsks) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = copyDefaultProject(dir);
+    const std::string script = "dump-state " + (dir / "clean.json").string() + "\n"
+                               "set cell_size 12\n"
+                               "close\n"
+                               "wait-frames 2\n"
+                               "dump-state " + (dir / "asked.json").string() + "\n"
+                               "answer cancel\n"
+                               "wait-frames 2\n"
+                               "dump-state " + (dir / "cancelled.json").string() + "\n"
+                               "close\n"
+                               "answer save\n"; // saves, then closes: the script ends with the app
+    ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
+    const json clean = readJson(dir / "clean.json");
+    EXPECT_FALSE(clean["dirty"].get<bool>());
+    EXPECT_EQ(clean["modal"], "");
+    const json asked = readJson(dir / "asked.json");
+    EXPECT_EQ(asked["modal"], "unsaved-changes");
+    EXPECT_TRUE(asked["dirty"].get<bool>());
+    const json cancelled = readJson(dir / "cancelled.json");
+    EXPECT_EQ(cancelled["modal"], "");
+    EXPECT_TRUE(cancelled["dirty"].get<bool>());
+    // "Save" wrote the change to the project and the clean close left no autosave behind.
+    EXPECT_EQ(loadProject(project).bake.cellSize, 12);
+    EXPECT_FALSE(fs::exists(dir / "project.json.autosave"));
+}
+
+TEST(StudioHeadless, KilledStudioOffersItsAutosaveOnTheNextOpen) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = copyDefaultProject(dir);
+    const std::string first = "set autosave_seconds 0.5\n"
+                              "set cell_size 14\n"
+                              "set budget.explained_variance 0.99\n"
+                              "wait-autosave 30\n"
+                              "kill-self\n"; // SIGKILL: nothing is saved or cleaned up
+    EXPECT_NE(runStudio(dir, project, first), 0) << "the studio should have died of SIGKILL";
+    ASSERT_TRUE(fs::exists(dir / "project.json.autosave")) << logOf(dir);
+    EXPECT_EQ(loadProject(project).bake.cellSize, 10) << "the project file itself must be untouched";
+
+    const std::string second = "wait-frames 2\n"
+                               "dump-state " + (dir / "offered.json").string() + "\n"
+                               "recover-autosave\n"
+                               "wait-frames 2\n"
+                               "dump-state " + (dir / "recovered.json").string() + "\n"
+                               "quit\n";
+    ASSERT_EQ(runStudio(dir, project, second), 0) << logOf(dir);
+    const json offered = readJson(dir / "offered.json");
+    EXPECT_EQ(offered["modal"], "recover-autosave");
+    EXPECT_EQ(offered["project"]["bake"]["cell_size"], 10);
+    const json recovered = readJson(dir / "recovered.json");
+    EXPECT_EQ(recovered["modal"], "");
+    EXPECT_EQ(recovered["project"]["bake"]["cell_size"], 14);
+    EXPECT_DOUBLE_EQ(recovered["project"]["bake"]["budget"]["explained_variance"].get<double>(), 0.99);
+    EXPECT_TRUE(recovered["dirty"].get<bool>());
+    EXPECT_EQ(recovered["project_file"], project.string());
+}
+
+TEST(StudioHeadless, BadScriptCommandFailsNamingIt) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = copyDefaultProject(dir);
+    EXPECT_EQ(runStudio(dir, project, "set no_such_setting 3\nquit\n"), 2);
+    EXPECT_NE(logOf(dir).find("unknown setting 'no_such_setting'"), std::string::npos) << logOf(dir);
+}
