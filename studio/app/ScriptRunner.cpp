@@ -71,6 +71,8 @@ void setValue(App& app, const std::string& key, const std::string& value) {
         else if (key == "preview.zoom") app.preview.zoom = std::stof(value);
         else if (key == "preview.stored") app.preview.showStoredView = parseBool(value);
         else if (key == "view") app.selectedView = std::stoi(value);
+        else if (key == "tf.selected") app.tfPanel.selected = std::stoi(value);
+        else if (key == "tf.opacity_axis") app.tfPanel.opacityAxisMax = std::stof(value);
         else if (key == "compare.zoom") app.compare.zoom = std::stof(value);
         else if (key == "compare.centre_x") app.compare.centreX = std::stof(value);
         else if (key == "compare.centre_y") app.compare.centreY = std::stof(value);

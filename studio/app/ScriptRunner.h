@@ -7,7 +7,8 @@
 //                        budget.explained_variance, budget.max_k, view_set.azimuth_count,
 //                        view_set.elevation_count, view_set.hemisphere (0|1), image.width,
 //                        image.height, seams.mode (off|band|whole), tf.preset NAME,
-//                        preview.azimuth, preview.elevation, preview.zoom, view N,
+//                        preview.azimuth, preview.elevation, preview.zoom, view N, tf.selected,
+//                        tf.opacity_axis,
 //                        compare.zoom, compare.smoothing (0|1), analysis.stride, autosave_seconds
 //   tf-point INDEX VALUE OPACITY   move a control point as a drag does
 //   tf-add VALUE OPACITY | tf-remove INDEX
