@@ -51,7 +51,16 @@ void FrameStats::add(double ms, bool busy) {
         ++busyCount;
         busySumMs += ms;
         busyMaxMs = std::max(busyMaxMs, ms);
+        busyMs.push_back(float(ms));
     }
+}
+
+double FrameStats::busyPercentile(double p) const {
+    if (busyMs.empty()) return 0;
+    std::vector<float> sorted = busyMs;
+    std::sort(sorted.begin(), sorted.end());
+    const size_t i = std::min(sorted.size() - 1, size_t(p / 100.0 * double(sorted.size())));
+    return sorted[i];
 }
 
 App::App(AppOptions opts)
@@ -382,15 +391,17 @@ int App::run() {
         ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
         ++frameIndex;
         const bool lastFrame = options.frames > 0 && frameIndex >= options.frames;
+        const double shotStart = clock();
         if (!pendingScreenshot.empty()) {
             writeScreenshot(pendingScreenshot);
             pendingScreenshot.clear();
         }
         if (lastFrame && !options.screenshot.empty()) writeScreenshot(options.screenshot);
+        const double shotSeconds = clock() - shotStart;
         glfwSwapBuffers(window);
         autosaveTick();
         const bool busy = !idle();
-        frames.add(1000.0 * (clock() - frameStart), busy);
+        frames.add(1000.0 * (clock() - frameStart - shotSeconds), busy);
         if (lastFrame) quit = true;
         // Pace to ~60 Hz; events wake the loop early.
         const double left = kFrameSeconds - (clock() - frameStart);
@@ -485,7 +496,10 @@ nlohmann::json App::stateJson() {
                    {"max_ms", frames.maxMs},
                    {"busy_count", frames.busyCount},
                    {"busy_mean_ms", frames.busyCount ? frames.busySumMs / frames.busyCount : 0.0},
-                   {"busy_max_ms", frames.busyMaxMs}};
+                   {"busy_max_ms", frames.busyMaxMs},
+                   {"busy_p50_ms", frames.busyPercentile(50)},
+                   {"busy_p95_ms", frames.busyPercentile(95)},
+                   {"busy_p99_ms", frames.busyPercentile(99)}};
     return j;
 }
 

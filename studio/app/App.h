@@ -23,6 +23,7 @@
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 struct GLFWwindow;
 
@@ -43,10 +44,13 @@ struct AppOptions {
 };
 
 // UI frame time (build + draw + swap, not the idle wait), overall and while background work ran.
+// Screenshot encoding (a test artefact) is not counted.
 struct FrameStats {
     int count = 0, busyCount = 0;
     double sumMs = 0, maxMs = 0, busySumMs = 0, busyMaxMs = 0;
+    std::vector<float> busyMs; // every busy frame, for percentiles
     void add(double ms, bool busy);
+    double busyPercentile(double p) const; // 0 when there were no busy frames
 };
 
 enum class Modal { None, UnsavedChanges, RecoverAutosave };

@@ -1,6 +1,8 @@
 #include "BackgroundJobs.h"
 
 #include <cstdio>
+#include <sys/resource.h>
+#include <unistd.h>
 #include <exception>
 
 namespace eigenpack::studio {
@@ -39,6 +41,9 @@ bool Worker::busy() {
 }
 
 void Worker::run() {
+    // Background work yields to the UI thread: nice is per thread on Linux and inherited by the
+    // threads the ray caster and the bake start from here. Best effort; failure changes nothing.
+    (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), kNice);
     for (;;) {
         Job job;
         {

@@ -15,6 +15,8 @@ namespace eigenpack::studio {
 
 class Worker {
 public:
+    static constexpr int kNice = 10; // scheduling priority of the worker thread (and its children)
+
     using Job = std::function<void(const std::atomic<bool>& cancel)>;
 
     Worker();
