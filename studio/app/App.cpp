@@ -159,27 +159,31 @@ bool App::doSave(const fs::path& file) {
     }
 }
 
-void App::openVolume(const fs::path& file) {
+bool App::openVolume(const fs::path& file) {
     VolumeSource s;
     std::error_code ec;
-    // Stored relative to the project folder when it lies below it.
-    s.path = doc.project.file.empty() ? file : fs::proximate(fs::absolute(file, ec), fs::absolute(doc.project.file, ec).parent_path(), ec);
+    // Stored absolute: a path typed relative to the working folder means nothing next to the project.
+    s.path = fs::absolute(file, ec).lexically_normal();
     if (ec) s.path = file;
     try {
         setVolumeSource(doc, s);
         message = "volume " + file.string();
+        return true;
     } catch (const std::exception& e) {
         message = e.what();
+        return false;
     }
 }
 
-void App::openImageFolder(const fs::path& dir) {
+bool App::openImageFolder(const fs::path& dir) {
     try {
         doc.imageFolder = std::make_shared<const ImageSet>(loadImageSet(dir));
         doc.imageFolderPath = dir;
         message = "image folder " + dir.string();
+        return true;
     } catch (const std::exception& e) {
         message = e.what();
+        return false;
     }
 }
 

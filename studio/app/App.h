@@ -70,8 +70,8 @@ struct App {
     void doNew();
     bool doOpen(const std::filesystem::path& file);
     bool doSave(const std::filesystem::path& file); // empty: the document's own file
-    void openVolume(const std::filesystem::path& file);
-    void openImageFolder(const std::filesystem::path& dir);
+    bool openVolume(const std::filesystem::path& file);      // false: message says why
+    bool openImageFolder(const std::filesystem::path& dir);
     enum class Answer { Save, Discard, Cancel };
     void answerUnsaved(Answer a);
     void answerRecover(bool recover);

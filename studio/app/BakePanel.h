@@ -39,6 +39,11 @@ struct BakePanel {
     std::string imagesPath; // empty: <project folder>/<name>_views
     bool exr = true, png = false;
 
+    BakePanel() = default;
+    ~BakePanel() { mCancel = true; } // the worker (destroyed next) then joins a stopping bake
+    BakePanel(const BakePanel&) = delete;
+    BakePanel& operator=(const BakePanel&) = delete;
+
     void draw(App& app);
     void start(App& app);
     void cancel();

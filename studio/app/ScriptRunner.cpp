@@ -141,6 +141,10 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
 
     if (cmd == "open") {
         app.requestOpen(rest);
+    } else if (cmd == "open-volume") {
+        if (!app.openVolume(rest)) throw Error(app.message);
+    } else if (cmd == "open-images") {
+        if (!app.openImageFolder(rest)) throw Error(app.message);
     } else if (cmd == "new") {
         app.requestNew();
     } else if (cmd == "save") {

@@ -1,6 +1,7 @@
 // Scripted UI actions for headless runs and tests (--script FILE). One command per line, run in
 // order, at most one per frame (waits hold the script until their condition holds):
-//   open PATH | new | save [PATH] | close | answer save|discard|cancel
+//   open PATH | open-volume FILE | open-images DIR | new | save [PATH] | close
+//   answer save|discard|cancel
 //   recover-autosave | decline-autosave
 //   set KEY VALUE        keys: cell_size, channel_mode (joint-rgba|per-channel), storage (fp16|fp32),
 //                        budget.mode (fixed-k|explained-variance), budget.fixed_k,
