@@ -196,3 +196,23 @@ TEST(StudioHeadless, BadScriptCommandFailsNamingIt) {
     EXPECT_EQ(runStudio(dir, project, "set no_such_setting 3\nquit\n"), 2);
     EXPECT_NE(logOf(dir).find("unknown setting 'no_such_setting'"), std::string::npos) << logOf(dir);
 }
+
+TEST(StudioHeadless, BakeCanBeCancelled) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = copyDefaultProject(dir);
+    const std::string script = "panel bake\n"
+                               "bake\n"
+                               "wait-frames 5\n"
+                               "dump-state " + (dir / "running.json").string() + "\n"
+                               "cancel-bake\n"
+                               "wait-bake 120\n"
+                               "dump-state " + (dir / "cancelled.json").string() + "\n"
+                               "quit\n";
+    ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
+    EXPECT_EQ(readJson(dir / "running.json")["bake"]["state"], "running");
+    const json cancelled = readJson(dir / "cancelled.json");
+    EXPECT_EQ(cancelled["bake"]["state"], "cancelled");
+    EXPECT_NE(cancelled["bake"]["error"].get<std::string>().find("cancelled"), std::string::npos);
+    EXPECT_FALSE(fs::exists(dir / "default.pack")) << "a cancelled bake writes no pack";
+}
