@@ -68,7 +68,7 @@ void ComparePanel::draw(App& app) {
         if (i > 0) ImGui::SameLine(0, gap);
         ImGui::BeginGroup();
         ImGui::TextUnformatted(titles[i]);
-        ImGui::Image(textures[i]->imguiId(), ImVec2(side, side), uv0, uv1);
+        ImGui::Image(textures[i]->imguiId(), ImVec2(side, side), uv0, uv1, ImVec4(1, 1, 1, 1), ImVec4(0.45f, 0.45f, 0.5f, 1));
         if (ImGui::IsItemHovered()) {
             const ImGuiIO& io = ImGui::GetIO();
             if (io.MouseWheel != 0) zoom = std::clamp(zoom * std::pow(1.25f, io.MouseWheel), 1.0f, 16.0f);
