@@ -51,7 +51,7 @@ void FrameStats::add(double ms, bool busy) {
         ++busyCount;
         busySumMs += ms;
         busyMaxMs = std::max(busyMaxMs, ms);
-        busyMs.push_back(float(ms));
+        if (busyMs.size() < kMaxSamples) busyMs.push_back(float(ms)); // percentiles over the first ~4.6 h
     }
 }
 

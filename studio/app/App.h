@@ -48,7 +48,8 @@ struct AppOptions {
 struct FrameStats {
     int count = 0, busyCount = 0;
     double sumMs = 0, maxMs = 0, busySumMs = 0, busyMaxMs = 0;
-    std::vector<float> busyMs; // every busy frame, for percentiles
+    static constexpr size_t kMaxSamples = 1000000;
+    std::vector<float> busyMs; // busy frames, for percentiles
     void add(double ms, bool busy);
     double busyPercentile(double p) const; // 0 when there were no busy frames
 };

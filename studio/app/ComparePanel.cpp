@@ -57,7 +57,8 @@ void ComparePanel::draw(App& app) {
                 v.elevationDeg, metrics.psnr, metrics.ssim, metrics.mse, r->estimate.k.meanK);
 
     const float gap = 8;
-    const float side = std::min((ImGui::GetContentRegionAvail().x - 3 * gap) / 4, ImGui::GetContentRegionAvail().y - 40);
+    // Each bordered image is 2 px wider than its side; keep all four inside the window.
+    const float side = std::min((ImGui::GetContentRegionAvail().x - 3 * gap - 12) / 4, ImGui::GetContentRegionAvail().y - 40);
     const float half = 0.5f / zoom;
     centreX = std::clamp(centreX, half, 1 - half);
     centreY = std::clamp(centreY, half, 1 - half);

@@ -113,8 +113,9 @@ void TransferFunctionPanel::drawCanvas(App& app, float width, float height) {
         dragging = true;
     }
     if (dragging) {
-        if (ImGui::IsMouseDown(ImGuiMouseButton_Left)) movePoint(app, selected, mouseValue, mouseOpacity);
-        else dragging = false;
+        const ImVec2 delta = ImGui::GetIO().MouseDelta;
+        if (!ImGui::IsMouseDown(ImGuiMouseButton_Left)) dragging = false;
+        else if (delta.x != 0 || delta.y != 0) movePoint(app, selected, mouseValue, mouseOpacity); // a click alone is no edit
     }
     if (hovered && ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left) && hoveredPoint < 0) {
         addPoint(app, mouseValue, mouseOpacity);
