@@ -78,8 +78,8 @@ std::vector<BudgetSettings> qualitySweep(const PackModel& full, const BudgetSett
         }
     } else {
         // Denser towards 1, where the bytes grow fastest per dB.
-        constexpr double kTargets[] = {0.5,  0.7,   0.8,   0.9,    0.95,  0.97,   0.98,
-                                       0.99, 0.995, 0.998, 0.999,  0.9995, 0.9999, 1.0};
+        constexpr double kTargets[] = {0.5,  0.7,   0.8,   0.9,   0.95,   0.97,   0.98,
+                                       0.99, 0.995, 0.998, 0.999, 0.9995, 0.9999, 1.0};
         for (double t : kTargets) {
             BudgetSettings b = base;
             b.explainedVariance = t;

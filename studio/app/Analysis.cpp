@@ -38,15 +38,14 @@ int analysisK(const BudgetSettings& budget) {
 
 AnalysisKeys analysisKeys(const AnalysisInput& in) {
     const nlohmann::json j = projectToJson(in.project);
-    nlohmann::json images = {{"volume", j["volume"]},
-                             {"transfer_function", j["transfer_function"]},
-                             {"view_set", j["view_set"]},
-                             {"image", j["image"]},
-                             {"render", j["render"]},
-                             {"stride", in.azimuthStride}};
-    if (!in.project.volume.isPhantom()) images["resolved"] = in.project.resolve(in.project.volume.path).string();
-    if (in.imageFolder) images = {{"image_folder", reinterpret_cast<uintptr_t>(in.imageFolder.get())},
-                                  {"stride", in.azimuthStride}};
+    nlohmann::json images = {{"volume", j["volume"]},     {"transfer_function", j["transfer_function"]},
+                             {"view_set", j["view_set"]}, {"image", j["image"]},
+                             {"render", j["render"]},     {"stride", in.azimuthStride}};
+    if (!in.project.volume.isPhantom())
+        images["resolved"] = in.project.resolve(in.project.volume.path).string();
+    if (in.imageFolder)
+        images = {{"image_folder", reinterpret_cast<uintptr_t>(in.imageFolder.get())},
+                  {"stride", in.azimuthStride}};
     // The PCA depends on the data pointer too: a reloaded volume (new value window) re-renders.
     images["volume_ptr"] = reinterpret_cast<uintptr_t>(in.volume.get());
     nlohmann::json bake = j["bake"];
@@ -54,7 +53,8 @@ AnalysisKeys analysisKeys(const AnalysisInput& in) {
     bake["constant_threshold"] = in.project.bake.budget.constantThreshold;
     bake["transparent_alpha"] = in.project.bake.budget.transparentAlpha;
     bake["k"] = analysisK(in.project.bake.budget);
-    nlohmann::json result = {{"budget", j["bake"]["budget"]}, {"seams", j["seams"]}, {"sample", in.sampleViews}};
+    nlohmann::json result = {
+        {"budget", j["bake"]["budget"]}, {"seams", j["seams"]}, {"sample", in.sampleViews}};
     AnalysisKeys k;
     k.images = images.dump();
     k.bake = k.images + bake.dump();
@@ -138,7 +138,8 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
                     // Same order as the source when stride 1; else pick the matching source view.
                     int src = v.index;
                     if (in.azimuthStride > 1) {
-                        const SurroundingViews s = in.imageFolder->viewSet.surrounding(v.azimuthDeg, v.elevationDeg);
+                        const SurroundingViews s =
+                            in.imageFolder->viewSet.surrounding(v.azimuthDeg, v.elevationDeg);
                         src = s.count > 0 ? s.index[0] : 0;
                     }
                     set->images.push_back(in.imageFolder->images[size_t(src)]);
@@ -174,7 +175,9 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
             s.budget.fixedK = kBaked;
             BakeProgress progress;
             progress.cancel = &cancel;
-            progress.report = [this](const char* stage, int done, int total) { setStage(stage, done, total); };
+            progress.report = [this](const char* stage, int done, int total) {
+                setStage(stage, done, total);
+            };
             const auto t0 = std::chrono::steady_clock::now();
             setStage("pca", 0, 1);
             full = std::make_shared<const PackModel>(bakePack(*images, s, progress));

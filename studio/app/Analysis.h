@@ -13,7 +13,6 @@
 
 #include "BackgroundJobs.h"
 #include "Document.h"
-
 #include "eigenpack/Estimate.h"
 #include "eigenpack/ImageSet.h"
 #include "eigenpack/PackModel.h"
@@ -46,14 +45,14 @@ int analysisK(const BudgetSettings& budget);
 
 struct AnalysisResult {
     std::string key;
-    std::shared_ptr<const ImageSet> images;  // ground truth of the analysed views
-    std::shared_ptr<const PackModel> full;   // baked with analysisK components
-    std::shared_ptr<const PackModel> model;  // rebudget(full, project budget)
-    PackEstimate estimate;                   // of `model`
-    std::vector<QualityPoint> curve;         // qualityCurve(full, budget)
+    std::shared_ptr<const ImageSet> images; // ground truth of the analysed views
+    std::shared_ptr<const PackModel> full;  // baked with analysisK components
+    std::shared_ptr<const PackModel> model; // rebudget(full, project budget)
+    PackEstimate estimate;                  // of `model`
+    std::vector<QualityPoint> curve;        // qualityCurve(full, budget)
     int kBaked = 0;
     int analysedViews = 0, projectViews = 0;
-    std::vector<int> sampleViews;            // indices into images
+    std::vector<int> sampleViews; // indices into images
     double measuredPsnr = 0;      // RGB, mean over the sample, seams as set
     double measuredSsim = 0;      // Gaussian11, mean over the sample
     double measuredRgbaPsnr = 0;  // from the mean RGBA MSE over the sample, no smoothing (vs predicted)
@@ -70,7 +69,7 @@ struct AnalysisStatus {
 };
 
 class Analysis {
-public:
+  public:
     // Every frame: starts a job once the settings' keys have been stable for `debounceSeconds`
     // and differ from what was last submitted.
     void update(const AnalysisInput& input, double now, double debounceSeconds = 0.25);
@@ -80,7 +79,7 @@ public:
     AnalysisStatus status();
     std::shared_ptr<const AnalysisResult> result();
 
-private:
+  private:
     void run(const AnalysisInput& in, const AnalysisKeys& keys, const std::atomic<bool>& cancel);
     void setStage(const char* stage, int done, int total);
 

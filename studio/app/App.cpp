@@ -2,20 +2,18 @@
 
 #include "Autosave.h"
 #include "EstimatePanel.h"
-
 #include "eigenpack/Error.h"
 #include "eigenpack/ImageIo.h"
 #include "eigenpack/ImageSetIo.h"
 
-#include <GLFW/glfw3.h>
 #include <GL/gl.h>
-#include <imgui.h>
+#include <GLFW/glfw3.h>
+#include <algorithm>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
-
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <imgui.h>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -28,17 +26,23 @@ namespace fs = std::filesystem;
 
 const char* panelName(PanelId p) {
     switch (p) {
-    case PanelId::Preview: return "preview";
-    case PanelId::TransferFunction: return "tf";
-    case PanelId::Estimates: return "estimates";
-    case PanelId::Compare: return "compare";
-    case PanelId::Bake: return "bake";
+    case PanelId::Preview:
+        return "preview";
+    case PanelId::TransferFunction:
+        return "tf";
+    case PanelId::Estimates:
+        return "estimates";
+    case PanelId::Compare:
+        return "compare";
+    case PanelId::Bake:
+        return "bake";
     }
     return "?";
 }
 
 std::optional<PanelId> panelFromName(const std::string& name) {
-    for (PanelId p : {PanelId::Preview, PanelId::TransferFunction, PanelId::Estimates, PanelId::Compare, PanelId::Bake})
+    for (PanelId p :
+         {PanelId::Preview, PanelId::TransferFunction, PanelId::Estimates, PanelId::Compare, PanelId::Bake})
         if (name == panelName(p)) return p;
     return std::nullopt;
 }
@@ -74,7 +78,8 @@ App::App(AppOptions opts)
     }
 
     fs::path project = options.project;
-    if (project.empty() && fs::exists("projects/default/project.json")) project = "projects/default/project.json";
+    if (project.empty() && fs::exists("projects/default/project.json"))
+        project = "projects/default/project.json";
 #ifdef EIGENPACK_SOURCE_DIR
     if (project.empty() && fs::exists(fs::path(EIGENPACK_SOURCE_DIR) / "projects/default/project.json"))
         project = fs::path(EIGENPACK_SOURCE_DIR) / "projects/default/project.json";
@@ -190,9 +195,12 @@ bool App::openImageFolder(const fs::path& dir) {
 void App::performPending() {
     const PendingAction a = pending;
     pending = PendingAction::None;
-    if (a == PendingAction::New) doNew();
-    else if (a == PendingAction::Open) doOpen(pendingPath);
-    else if (a == PendingAction::Quit) quit = true;
+    if (a == PendingAction::New)
+        doNew();
+    else if (a == PendingAction::Open)
+        doOpen(pendingPath);
+    else if (a == PendingAction::Quit)
+        quit = true;
 }
 
 void App::answerUnsaved(Answer a) {
@@ -241,8 +249,10 @@ bool App::idle() {
 //-----------------------------------------------------------------------------
 
 void App::drawModals() {
-    if (modal == Modal::UnsavedChanges && !ImGui::IsPopupOpen("Unsaved changes")) ImGui::OpenPopup("Unsaved changes");
-    if (modal == Modal::RecoverAutosave && !ImGui::IsPopupOpen("Recover autosave")) ImGui::OpenPopup("Recover autosave");
+    if (modal == Modal::UnsavedChanges && !ImGui::IsPopupOpen("Unsaved changes"))
+        ImGui::OpenPopup("Unsaved changes");
+    if (modal == Modal::RecoverAutosave && !ImGui::IsPopupOpen("Recover autosave"))
+        ImGui::OpenPopup("Recover autosave");
     const ImVec2 centre = ImGui::GetMainViewport()->GetCenter();
     ImGui::SetNextWindowPos(centre, ImGuiCond_Always, ImVec2(0.5f, 0.5f));
     if (ImGui::BeginPopupModal("Unsaved changes", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
@@ -308,8 +318,9 @@ void App::drawStatusBar() {
     if (r) formatBytes(double(r->estimate.packBytes), bytes, sizeof bytes);
     ImGui::Text("pack %s%s | PSNR %.1f dB | frame %.1f ms (max %.0f) | %s%s%s| %s", bytes,
                 analysis.upToDate() ? "" : " (stale)", r ? r->estimate.predictedPsnr : 0.0,
-                frames.count ? frames.sumMs / frames.count : 0.0, frames.maxMs, analysis.busy() ? "estimating " : "",
-                preview.busy() ? "preview " : "", bake.busy() ? "baking " : "", message.c_str());
+                frames.count ? frames.sumMs / frames.count : 0.0, frames.maxMs,
+                analysis.busy() ? "estimating " : "", preview.busy() ? "preview " : "",
+                bake.busy() ? "baking " : "", message.c_str());
     ImGui::End();
 }
 
@@ -323,8 +334,8 @@ void App::frame() {
     const float top = ImGui::GetFrameHeight();
     const float bottom = ImGui::GetFrameHeight() + 6;
     const float leftWidth = 360;
-    const ImGuiWindowFlags fixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-                                   ImGuiWindowFlags_NoSavedSettings;
+    const ImGuiWindowFlags fixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
+                                   ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings;
     ImGui::SetNextWindowPos(ImVec2(vp->Pos.x, vp->Pos.y + top));
     ImGui::SetNextWindowSize(ImVec2(leftWidth, vp->Size.y - top - bottom));
     ImGui::Begin("Settings", nullptr, fixed);
@@ -348,15 +359,26 @@ void App::frame() {
                     {PanelId::Compare, "Compare"},
                     {PanelId::Bake, "Bake and export"}};
         for (const auto& t : tabs) {
-            const ImGuiTabItemFlags flags = panelRequested && panel == t.id ? ImGuiTabItemFlags_SetSelected : 0;
+            const ImGuiTabItemFlags flags =
+                panelRequested && panel == t.id ? ImGuiTabItemFlags_SetSelected : 0;
             if (ImGui::BeginTabItem(t.label, nullptr, flags)) {
                 if (!panelRequested) panel = t.id;
                 switch (t.id) {
-                case PanelId::Preview: preview.draw(*this); break;
-                case PanelId::TransferFunction: tfPanel.draw(*this); break;
-                case PanelId::Estimates: estimates.draw(*this); break;
-                case PanelId::Compare: compare.draw(*this); break;
-                case PanelId::Bake: bake.draw(*this); break;
+                case PanelId::Preview:
+                    preview.draw(*this);
+                    break;
+                case PanelId::TransferFunction:
+                    tfPanel.draw(*this);
+                    break;
+                case PanelId::Estimates:
+                    estimates.draw(*this);
+                    break;
+                case PanelId::Compare:
+                    compare.draw(*this);
+                    break;
+                case PanelId::Bake:
+                    bake.draw(*this);
+                    break;
                 }
                 ImGui::EndTabItem();
             }
@@ -373,7 +395,9 @@ void App::frame() {
 
 int App::run() {
     const auto start = std::chrono::steady_clock::now();
-    auto clock = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    auto clock = [&] {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
     int frameIndex = 0;
     constexpr double kFrameSeconds = 1.0 / 60.0;
     while (!quit) {
@@ -441,7 +465,9 @@ nlohmann::json App::stateJson() {
     j["project"] = projectToJson(doc.project);
     j["project_file"] = doc.project.file.string();
     j["dirty"] = doc.dirty;
-    j["modal"] = modal == Modal::UnsavedChanges ? "unsaved-changes" : modal == Modal::RecoverAutosave ? "recover-autosave" : "";
+    j["modal"] = modal == Modal::UnsavedChanges    ? "unsaved-changes"
+                 : modal == Modal::RecoverAutosave ? "recover-autosave"
+                                                   : "";
     j["panel"] = panelName(panel);
     j["selected_view"] = selectedView;
     j["message"] = message;
@@ -449,12 +475,9 @@ nlohmann::json App::stateJson() {
                      {"exists", !doc.project.file.empty() && fs::exists(autosavePath(doc.project.file))},
                      {"writes", autosaveWrites}};
     const Volume& v = *doc.volume;
-    j["volume"] = {{"name", v.name},
-                   {"dims", v.dims},
-                   {"spacing", v.spacing},
-                   {"type", toString(v.sourceType)},
-                   {"range", v.sourceRange},
-                   {"window", {v.window.low, v.window.high}}};
+    j["volume"] = {{"name", v.name},         {"dims", v.dims},
+                   {"spacing", v.spacing},   {"type", toString(v.sourceType)},
+                   {"range", v.sourceRange}, {"window", {v.window.low, v.window.high}}};
     j["busy"] = {{"analysis", analysis.busy()}, {"preview", preview.busy()}, {"bake", bake.busy()}};
     json e;
     const AnalysisStatus st = analysis.status();
@@ -463,7 +486,8 @@ nlohmann::json App::stateJson() {
     if (const auto r = analysis.result()) {
         e["pack_bytes"] = r->estimate.packBytes;
         json sections = json::object();
-        for (const SectionBytes& s : r->estimate.sections) sections[s.id] = s.bytes;
+        for (const SectionBytes& s : r->estimate.sections)
+            sections[s.id] = s.bytes;
         e["sections"] = sections;
         e["predicted_mse_rgba"] = r->estimate.predictedMse;
         e["predicted_psnr_rgba"] = r->estimate.predictedPsnr;
@@ -492,9 +516,11 @@ nlohmann::json App::stateJson() {
     j["estimate"] = e;
     const BakePanel::Snapshot b = bake.snapshot();
     json stages = json::object();
-    for (const auto& [name, s] : b.stages) stages[name] = {{"done", s.done}, {"total", s.total}, {"seconds", s.seconds}};
-    j["bake"] = {{"state", toString(b.state)}, {"error", b.error}, {"stages", stages},
-                 {"pack_bytes", b.summary.packBytes}, {"pack", b.summary.packPath}, {"seconds", b.summary.seconds}};
+    for (const auto& [name, s] : b.stages)
+        stages[name] = {{"done", s.done}, {"total", s.total}, {"seconds", s.seconds}};
+    j["bake"] = {{"state", toString(b.state)}, {"error", b.error},
+                 {"stages", stages},           {"pack_bytes", b.summary.packBytes},
+                 {"pack", b.summary.packPath}, {"seconds", b.summary.seconds}};
     j["frames"] = {{"count", frames.count},
                    {"mean_ms", frames.count ? frames.sumMs / frames.count : 0.0},
                    {"max_ms", frames.maxMs},

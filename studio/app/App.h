@@ -70,8 +70,8 @@ struct App {
     void requestQuit();
     void doNew();
     bool doOpen(const std::filesystem::path& file);
-    bool doSave(const std::filesystem::path& file); // empty: the document's own file
-    bool openVolume(const std::filesystem::path& file);      // false: message says why
+    bool doSave(const std::filesystem::path& file);     // empty: the document's own file
+    bool openVolume(const std::filesystem::path& file); // false: message says why
     bool openImageFolder(const std::filesystem::path& dir);
     enum class Answer { Save, Discard, Cancel };
     void answerUnsaved(Answer a);
@@ -115,7 +115,7 @@ struct App {
     BakePanel bake;
     ScriptRunner script;
 
-private:
+  private:
     void frame();
     void drawMenu();
     void drawModals();

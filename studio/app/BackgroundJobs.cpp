@@ -1,9 +1,9 @@
 #include "BackgroundJobs.h"
 
 #include <cstdio>
+#include <exception>
 #include <sys/resource.h>
 #include <unistd.h>
-#include <exception>
 
 namespace eigenpack::studio {
 

@@ -14,7 +14,7 @@
 namespace eigenpack::studio {
 
 class Worker {
-public:
+  public:
     static constexpr int kNice = 10; // scheduling priority of the worker thread (and its children)
 
     using Job = std::function<void(const std::atomic<bool>& cancel)>;
@@ -31,7 +31,7 @@ public:
     // True while a job runs or waits.
     bool busy();
 
-private:
+  private:
     void run();
 
     std::mutex mMutex;

@@ -2,7 +2,6 @@
 
 #include "App.h"
 #include "EstimatePanel.h"
-
 #include "eigenpack/Bake.h"
 #include "eigenpack/Error.h"
 #include "eigenpack/ImageSetIo.h"
@@ -18,11 +17,16 @@ namespace fs = std::filesystem;
 
 const char* toString(BakeState s) {
     switch (s) {
-    case BakeState::Idle: return "idle";
-    case BakeState::Running: return "running";
-    case BakeState::Done: return "done";
-    case BakeState::Cancelled: return "cancelled";
-    case BakeState::Failed: return "failed";
+    case BakeState::Idle:
+        return "idle";
+    case BakeState::Running:
+        return "running";
+    case BakeState::Done:
+        return "done";
+    case BakeState::Cancelled:
+        return "cancelled";
+    case BakeState::Failed:
+        return "failed";
     }
     return "?";
 }
@@ -56,8 +60,10 @@ void BakePanel::cancel() {
 
 void BakePanel::start(App& app) {
     const Project project = app.doc.project;
-    const fs::path pack = packPath.empty() ? projectFolder(project) / (project.name + ".pack") : fs::path(packPath);
-    const fs::path images = imagesPath.empty() ? projectFolder(project) / (project.name + "_views") : fs::path(imagesPath);
+    const fs::path pack =
+        packPath.empty() ? projectFolder(project) / (project.name + ".pack") : fs::path(packPath);
+    const fs::path images =
+        imagesPath.empty() ? projectFolder(project) / (project.name + "_views") : fs::path(imagesPath);
     {
         std::lock_guard lock(mMutex);
         mState = {};
@@ -65,7 +71,8 @@ void BakePanel::start(App& app) {
     }
     mCancel = false;
     mWorker.submit([this, project, volume = app.doc.volume, folder = app.doc.imageFolder, pack, images,
-                    exportImages = exportImages, options = ImageSetWriteOptions{exr, png}](const std::atomic<bool>&) {
+                    exportImages = exportImages,
+                    options = ImageSetWriteOptions{exr, png}](const std::atomic<bool>&) {
         const auto t0 = std::chrono::steady_clock::now();
         try {
             // [render] every view of the project (or the open image folder as it is)
@@ -81,7 +88,8 @@ void BakePanel::start(App& app) {
                 set.images.resize(size_t(n));
                 for (int i = 0; i < n; ++i) {
                     if (mCancel) throw Error("bake cancelled");
-                    set.images[size_t(i)] = caster.render(set.viewSet[i].camera, project.imageWidth, project.imageHeight);
+                    set.images[size_t(i)] =
+                        caster.render(set.viewSet[i].camera, project.imageWidth, project.imageHeight);
                     setStage("render", i + 1, n, since(tr));
                 }
             }
@@ -89,7 +97,9 @@ void BakePanel::start(App& app) {
             const auto tp = std::chrono::steady_clock::now();
             BakeProgress progress;
             progress.cancel = &mCancel;
-            progress.report = [&](const char*, int done, int total) { setStage("pca", done, total, since(tp)); };
+            progress.report = [&](const char*, int done, int total) {
+                setStage("pca", done, total, since(tp));
+            };
             const PackModel model = bakePack(set, project.bake, progress);
             // [write]
             const auto tw = std::chrono::steady_clock::now();
@@ -105,7 +115,12 @@ void BakePanel::start(App& app) {
             }
             const PackEstimate e = estimatePack(model);
             std::lock_guard lock(mMutex);
-            mState.summary = {e.packBytes, e.k, e.predictedPsnr, since(t0), set.size(), pack.string(),
+            mState.summary = {e.packBytes,
+                              e.k,
+                              e.predictedPsnr,
+                              since(t0),
+                              set.size(),
+                              pack.string(),
                               exportImages ? images.string() : std::string()};
             mState.state = BakeState::Done;
             mState.stage.clear();
@@ -161,14 +176,18 @@ void BakePanel::draw(App& app) {
     if (s.state == BakeState::Done) {
         char buf[48];
         ImGui::Separator();
-        ImGui::Text("Done in %.1f s: %d views -> %s", s.summary.seconds, s.summary.views, s.summary.packPath.c_str());
-        ImGui::Text("pack %s (%llu bytes), predicted PSNR (RGBA) %.2f dB", formatBytes(double(s.summary.packBytes), buf, sizeof buf),
+        ImGui::Text("Done in %.1f s: %d views -> %s", s.summary.seconds, s.summary.views,
+                    s.summary.packPath.c_str());
+        ImGui::Text("pack %s (%llu bytes), predicted PSNR (RGBA) %.2f dB",
+                    formatBytes(double(s.summary.packBytes), buf, sizeof buf),
                     static_cast<unsigned long long>(s.summary.packBytes), s.summary.predictedPsnr);
-        ImGui::Text("k mean %.2f, max %d; blocks %d pca / %d constant / %d empty", s.summary.k.meanK, s.summary.k.maxK,
-                    s.summary.k.pcaBlocks, s.summary.k.constantBlocks, s.summary.k.emptyBlocks);
+        ImGui::Text("k mean %.2f, max %d; blocks %d pca / %d constant / %d empty", s.summary.k.meanK,
+                    s.summary.k.maxK, s.summary.k.pcaBlocks, s.summary.k.constantBlocks,
+                    s.summary.k.emptyBlocks);
         if (!s.summary.imagesPath.empty()) ImGui::Text("images: %s", s.summary.imagesPath.c_str());
         if (const auto r = app.analysis.result(); r && app.analysis.upToDate())
-            ImGui::Text("live estimate was %llu bytes (%s)", static_cast<unsigned long long>(r->estimate.packBytes),
+            ImGui::Text("live estimate was %llu bytes (%s)",
+                        static_cast<unsigned long long>(r->estimate.packBytes),
                         r->estimate.packBytes == s.summary.packBytes ? "exact" : "differs");
     }
 }

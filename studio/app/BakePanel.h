@@ -4,7 +4,6 @@
 #pragma once
 
 #include "BackgroundJobs.h"
-
 #include "eigenpack/Estimate.h"
 
 #include <atomic>
@@ -34,7 +33,7 @@ struct BakeSummary {
 };
 
 struct BakePanel {
-    std::string packPath;   // empty: <project folder>/<name>.pack
+    std::string packPath; // empty: <project folder>/<name>.pack
     bool exportImages = false;
     std::string imagesPath; // empty: <project folder>/<name>_views
     bool exr = true, png = false;
@@ -58,7 +57,7 @@ struct BakePanel {
     };
     Snapshot snapshot();
 
-private:
+  private:
     void setStage(const std::string& stage, int done, int total, double seconds);
 
     std::mutex mMutex;

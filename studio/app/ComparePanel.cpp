@@ -1,7 +1,6 @@
 #include "ComparePanel.h"
 
 #include "App.h"
-
 #include "eigenpack/Budget.h"
 #include "eigenpack/Reconstructor.h"
 #include "eigenpack/Smoothing.h"
@@ -31,7 +30,8 @@ void ComparePanel::update(App& app) {
     int w = 0, h = 0;
     const std::vector<uint8_t> k = kMapRgb(*r->model, w, h);
     kMap.uploadRgb8(k, w, h);
-    for (GlTexture* t : {&truth, &reconstruction, &error, &kMap}) t->setNearest(true);
+    for (GlTexture* t : {&truth, &reconstruction, &error, &kMap})
+        t->setNearest(true);
     shownResult = r;
     shownView = view;
     shownSmoothing = smoothing;
@@ -53,23 +53,26 @@ void ComparePanel::draw(App& app) {
     ImGui::Checkbox("seam smoothing", &smoothing);
     ImGui::PopItemWidth();
     const View& v = r->images->viewSet[shownView];
-    ImGui::Text("view %d (az %.1f, el %.1f): PSNR %.2f dB  SSIM %.4f  MSE %.3g   k mean %.2f", shownView, v.azimuthDeg,
-                v.elevationDeg, metrics.psnr, metrics.ssim, metrics.mse, r->estimate.k.meanK);
+    ImGui::Text("view %d (az %.1f, el %.1f): PSNR %.2f dB  SSIM %.4f  MSE %.3g   k mean %.2f", shownView,
+                v.azimuthDeg, v.elevationDeg, metrics.psnr, metrics.ssim, metrics.mse, r->estimate.k.meanK);
 
     const float gap = 8;
     // Each bordered image is 2 px wider than its side; keep all four inside the window.
-    const float side = std::min((ImGui::GetContentRegionAvail().x - 3 * gap - 12) / 4, ImGui::GetContentRegionAvail().y - 40);
+    const float side = std::min((ImGui::GetContentRegionAvail().x - 3 * gap - 12) / 4,
+                                ImGui::GetContentRegionAvail().y - 40);
     const float half = 0.5f / zoom;
     centreX = std::clamp(centreX, half, 1 - half);
     centreY = std::clamp(centreY, half, 1 - half);
     const ImVec2 uv0(centreX - half, centreY - half), uv1(centreX + half, centreY + half);
-    const char* titles[] = {"ground truth", "reconstruction", "error |rgb| (99th pct = yellow)", "k per cell"};
+    const char* titles[] = {"ground truth", "reconstruction", "error |rgb| (99th pct = yellow)",
+                            "k per cell"};
     GlTexture* textures[] = {&truth, &reconstruction, &error, &kMap};
     for (int i = 0; i < 4; ++i) {
         if (i > 0) ImGui::SameLine(0, gap);
         ImGui::BeginGroup();
         ImGui::TextUnformatted(titles[i]);
-        ImGui::Image(textures[i]->imguiId(), ImVec2(side, side), uv0, uv1, ImVec4(1, 1, 1, 1), ImVec4(0.45f, 0.45f, 0.5f, 1));
+        ImGui::Image(textures[i]->imguiId(), ImVec2(side, side), uv0, uv1, ImVec4(1, 1, 1, 1),
+                     ImVec4(0.45f, 0.45f, 0.5f, 1));
         if (ImGui::IsItemHovered()) {
             const ImGuiIO& io = ImGui::GetIO();
             if (io.MouseWheel != 0) zoom = std::clamp(zoom * std::pow(1.25f, io.MouseWheel), 1.0f, 16.0f);
@@ -80,9 +83,10 @@ void ComparePanel::draw(App& app) {
         }
         ImGui::EndGroup();
     }
-    ImGui::TextDisabled("wheel: zoom   drag: pan (all four together, nearest filtering)   k map: violet k=1 .. yellow k=%d, "
-                        "near-black empty, grey constant",
-                        r->estimate.k.maxK);
+    ImGui::TextDisabled(
+        "wheel: zoom   drag: pan (all four together, nearest filtering)   k map: violet k=1 .. yellow k=%d, "
+        "near-black empty, grey constant",
+        r->estimate.k.maxK);
 }
 
 } // namespace eigenpack::studio

@@ -7,7 +7,6 @@
 
 #include "Analysis.h"
 #include "GlTexture.h"
-
 #include "eigenpack/Metrics.h"
 
 namespace eigenpack::studio {
@@ -27,7 +26,7 @@ struct ComparePanel {
     void draw(App& app);
     void update(App& app); // rebuilds the four pictures when their inputs changed
 
-private:
+  private:
     bool mHaveTextures = false;
 };
 

@@ -13,8 +13,8 @@ namespace eigenpack::studio {
 
 struct Document {
     Project project;
-    std::shared_ptr<const Volume> volume;          // never null after newDocument / openDocument
-    std::shared_ptr<const ImageSet> imageFolder;   // set: analysis and bake use these images
+    std::shared_ptr<const Volume> volume;        // never null after newDocument / openDocument
+    std::shared_ptr<const ImageSet> imageFolder; // set: analysis and bake use these images
     std::filesystem::path imageFolderPath;
     bool dirty = false;
     uint64_t revision = 0; // bumped by every edit (autosave compares it)

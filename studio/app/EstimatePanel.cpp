@@ -10,9 +10,12 @@
 namespace eigenpack::studio {
 
 const char* formatBytes(double bytes, char* buffer, int size) {
-    if (bytes >= 1e6) std::snprintf(buffer, size_t(size), "%.2f MB", bytes / 1e6);
-    else if (bytes >= 1e3) std::snprintf(buffer, size_t(size), "%.1f KB", bytes / 1e3);
-    else std::snprintf(buffer, size_t(size), "%.0f B", bytes);
+    if (bytes >= 1e6)
+        std::snprintf(buffer, size_t(size), "%.2f MB", bytes / 1e6);
+    else if (bytes >= 1e3)
+        std::snprintf(buffer, size_t(size), "%.1f KB", bytes / 1e3);
+    else
+        std::snprintf(buffer, size_t(size), "%.0f B", bytes);
     return buffer;
 }
 
@@ -80,14 +83,16 @@ void EstimatePanel::drawCurve(App& app, float width, float height) {
         const double bytes = std::pow(10.0, e / 2.0);
         const ImVec2 a = toScreen(bytes, ymin);
         draw->AddLine(ImVec2(a.x, p0.y), ImVec2(a.x, p1.y), IM_COL32(60, 60, 70, 255));
-        draw->AddText(ImVec2(a.x - 20, p1.y + 4), IM_COL32(180, 180, 190, 255), formatBytes(bytes, label, sizeof label));
+        draw->AddText(ImVec2(a.x - 20, p1.y + 4), IM_COL32(180, 180, 190, 255),
+                      formatBytes(bytes, label, sizeof label));
     }
     for (size_t i = 0; i + 1 < r->curve.size(); ++i)
         draw->AddLine(toScreen(double(r->curve[i].packBytes), r->curve[i].predictedPsnr),
                       toScreen(double(r->curve[i + 1].packBytes), r->curve[i + 1].predictedPsnr),
                       IM_COL32(90, 200, 255, 255), 2.0f);
     for (const QualityPoint& q : r->curve)
-        draw->AddCircleFilled(toScreen(double(q.packBytes), q.predictedPsnr), 3.0f, IM_COL32(90, 200, 255, 255));
+        draw->AddCircleFilled(toScreen(double(q.packBytes), q.predictedPsnr), 3.0f,
+                              IM_COL32(90, 200, 255, 255));
     const ImVec2 c = toScreen(cur, curY);
     draw->AddCircleFilled(c, 7.0f, IM_COL32(255, 80, 60, 255));
     const bool nearRight = c.x > p1.x - 70;
@@ -103,7 +108,8 @@ void EstimatePanel::draw(App& app) {
         ImGui::TextDisabled("no estimate yet");
         return;
     }
-    if (!app.analysis.upToDate()) ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "showing the previous settings' estimate");
+    if (!app.analysis.upToDate())
+        ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "showing the previous settings' estimate");
     char buf[48];
     const float leftWidth = 420;
     ImGui::BeginChild("estimate-numbers", ImVec2(leftWidth, 0));
@@ -126,7 +132,8 @@ void EstimatePanel::draw(App& app) {
             ImGui::TableNextColumn();
             ImGui::Text("%llu", static_cast<unsigned long long>(s.bytes));
             ImGui::TableNextColumn();
-            ImGui::Text("%5.1f %%", 100.0 * double(s.bytes) / double(std::max<uint64_t>(1, r->estimate.packBytes)));
+            ImGui::Text("%5.1f %%",
+                        100.0 * double(s.bytes) / double(std::max<uint64_t>(1, r->estimate.packBytes)));
         }
         ImGui::EndTable();
     }
@@ -137,16 +144,17 @@ void EstimatePanel::draw(App& app) {
     ImGui::Separator();
     ImGui::Text("Predicted PSNR (RGBA, all views): %.2f dB", r->estimate.predictedPsnr);
     ImGui::Text("Measured  PSNR (RGBA, %zu views): %.2f dB", r->sampleViews.size(), r->measuredRgbaPsnr);
-    ImGui::Text("Measured  PSNR (RGB%s): %.2f dB", app.doc.project.seams.mode != SeamMode::Off ? ", smoothed" : "",
-                r->measuredPsnr);
+    ImGui::Text("Measured  PSNR (RGB%s): %.2f dB",
+                app.doc.project.seams.mode != SeamMode::Off ? ", smoothed" : "", r->measuredPsnr);
     ImGui::Text("Measured  SSIM (luminance): %.4f", r->measuredSsim);
     ImGui::Separator();
     const double frameMs = r->reconstructMs + r->smoothMs;
-    ImGui::Text("Reconstruction (CPU reference): %.2f ms/frame = %.0f FPS", frameMs, frameMs > 0 ? 1000.0 / frameMs : 0.0);
+    ImGui::Text("Reconstruction (CPU reference): %.2f ms/frame = %.0f FPS", frameMs,
+                frameMs > 0 ? 1000.0 / frameMs : 0.0);
     ImGui::Text("Analysis took: render %.1f s, PCA (k=%d) %.1f s", r->measured.renderSeconds, r->kBaked,
                 r->measured.pcaSeconds);
-    ImGui::Text("Bake estimate (%d views): render %.1f s + PCA %.1f s", r->projectViews, r->bakeEstimate.renderSeconds,
-                r->bakeEstimate.pcaSeconds);
+    ImGui::Text("Bake estimate (%d views): render %.1f s + PCA %.1f s", r->projectViews,
+                r->bakeEstimate.renderSeconds, r->bakeEstimate.pcaSeconds);
     ImGui::EndChild();
     ImGui::SameLine();
     ImGui::BeginGroup();

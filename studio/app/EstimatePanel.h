@@ -12,7 +12,7 @@ struct EstimatePanel {
     // The analysis stage and progress bar (also used in the status bar and the compare panel).
     static void drawStatus(App& app);
 
-private:
+  private:
     void drawCurve(App& app, float width, float height);
 };
 

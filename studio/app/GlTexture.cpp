@@ -1,7 +1,6 @@
 #include "GlTexture.h"
 
 #include <GL/gl.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -45,7 +44,8 @@ void GlTexture::upload(const ImageRGBA& image, float background, bool srgb) {
         const float rest = background * (1.0f - std::clamp(p[3], 0.0f, 1.0f));
         for (int c = 0; c < 3; ++c) {
             const float v = p[c] + rest;
-            rgba[4 * i + size_t(c)] = srgb ? linearToSrgb8(v) : uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+            rgba[4 * i + size_t(c)] =
+                srgb ? linearToSrgb8(v) : uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
         }
         rgba[4 * i + 3] = 255;
     }

@@ -10,7 +10,7 @@
 namespace eigenpack::studio {
 
 class GlTexture {
-public:
+  public:
     GlTexture() = default;
     ~GlTexture();
     GlTexture(const GlTexture&) = delete;
@@ -30,7 +30,7 @@ public:
     int width() const { return mWidth; }
     int height() const { return mHeight; }
 
-private:
+  private:
     void uploadRgba8(const std::vector<uint8_t>& rgba, int width, int height);
 
     unsigned mId = 0;

@@ -1,7 +1,6 @@
 #include "PreviewPanel.h"
 
 #include "App.h"
-
 #include "eigenpack/Camera.h"
 
 #include <algorithm>
@@ -57,7 +56,8 @@ void PreviewPanel::update(App& app) {
             if (cancel) return;
             const auto t0 = std::chrono::steady_clock::now();
             ImageRGBA image = c.caster->render(camera, resolution, resolution);
-            const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            const double ms =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
             std::lock_guard lock(mMutex);
             mFrame.image = std::move(image);
             mFrame.resolution = resolution;
@@ -122,7 +122,8 @@ void PreviewPanel::drawImage(App& app, float side, bool interactive) {
     // Camera directions on the sphere: each stored view's eye direction at the bounding radius,
     // projected with the preview camera. Dots on the far side are dimmed.
     const View* shown = nullptr;
-    const Camera cam = stored ? mViewSet[app.selectedView].camera : previewCamera(app, azimuthDeg, elevationDeg, zoom);
+    const Camera cam =
+        stored ? mViewSet[app.selectedView].camera : previewCamera(app, azimuthDeg, elevationDeg, zoom);
     const CameraFrame fr = cameraFrame(cam);
     const float radius = app.doc.volume->boundingRadius() * 1.02f;
     const float t = std::tan(degToRad(cam.fovYDeg) * 0.5f);
@@ -143,14 +144,16 @@ void PreviewPanel::drawImage(App& app, float side, bool interactive) {
         const ImVec2 pt(origin.x + (u * 0.5f + 0.5f) * side, origin.y + (0.5f - w * 0.5f) * side);
         const bool front = dot(dir, toEye) > 0;
         if (v.index == app.selectedView) shown = &v;
-        draw->AddCircleFilled(pt, front ? 2.0f : 1.2f, front ? IM_COL32(90, 200, 255, 200) : IM_COL32(90, 140, 200, 70));
+        draw->AddCircleFilled(pt, front ? 2.0f : 1.2f,
+                              front ? IM_COL32(90, 200, 255, 200) : IM_COL32(90, 140, 200, 70));
         if (v.index == app.selectedView) draw->AddCircle(pt, 6.0f, IM_COL32(255, 80, 60, 255), 12, 2.0f);
     }
     (void)shown;
 }
 
 void PreviewPanel::draw(App& app) {
-    const float side = std::min(ImGui::GetContentRegionAvail().x - 290, ImGui::GetContentRegionAvail().y - 10);
+    const float side =
+        std::min(ImGui::GetContentRegionAvail().x - 290, ImGui::GetContentRegionAvail().y - 10);
     ImGui::BeginGroup();
     drawImage(app, std::max(64.0f, side), true);
     ImGui::EndGroup();

@@ -6,7 +6,6 @@
 
 #include "BackgroundJobs.h"
 #include "GlTexture.h"
-
 #include "eigenpack/Image.h"
 #include "eigenpack/RayCaster.h"
 #include "eigenpack/ViewSet.h"
@@ -41,7 +40,7 @@ struct PreviewPanel {
     void update(App& app);
     bool busy() { return mKey.empty() || mWorker.busy() || !mRefined; }
 
-private:
+  private:
     struct Frame {
         ImageRGBA image;
         int resolution = 0;

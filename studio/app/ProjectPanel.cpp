@@ -1,7 +1,6 @@
 #include "ProjectPanel.h"
 
 #include "App.h"
-
 #include "eigenpack/Error.h"
 
 #include <imgui.h>
@@ -15,11 +14,13 @@ void ProjectPanel::draw(App& app) {
 
     if (ImGui::CollapsingHeader("Project", ImGuiTreeNodeFlags_DefaultOpen)) {
         std::string name = doc.project.name;
-        if (ImGui::InputText("name", &name, ImGuiInputTextFlags_EnterReturnsTrue) && name != doc.project.name) {
+        if (ImGui::InputText("name", &name, ImGuiInputTextFlags_EnterReturnsTrue) &&
+            name != doc.project.name) {
             doc.project.name = name;
             doc.markDirty();
         }
-        ImGui::TextDisabled("%s%s", doc.project.file.empty() ? "(not saved yet)" : doc.project.file.string().c_str(),
+        ImGui::TextDisabled("%s%s",
+                            doc.project.file.empty() ? "(not saved yet)" : doc.project.file.string().c_str(),
                             doc.dirty ? "  *modified" : "");
         ImGui::InputText("file", &pathInput);
         if (ImGui::Button("New")) app.requestNew();
@@ -54,11 +55,14 @@ void ProjectPanel::draw(App& app) {
             }
         }
         const Volume& v = *doc.volume;
-        ImGui::Text("%s", doc.project.volume.isPhantom() ? "Shepp-Logan phantom" : doc.project.volume.path.string().c_str());
-        ImGui::Text("dims %d x %d x %d   spacing %.3g %.3g %.3g", v.dims[0], v.dims[1], v.dims[2], v.spacing[0],
-                    v.spacing[1], v.spacing[2]);
-        ImGui::Text("type %s   raw range [%.6g, %.6g]", toString(v.sourceType), v.sourceRange[0], v.sourceRange[1]);
-        ImGui::Text("window [%.6g, %.6g]   %.1f M voxels", v.window.low, v.window.high, double(v.voxelCount()) / 1e6);
+        ImGui::Text("%s", doc.project.volume.isPhantom() ? "Shepp-Logan phantom"
+                                                         : doc.project.volume.path.string().c_str());
+        ImGui::Text("dims %d x %d x %d   spacing %.3g %.3g %.3g", v.dims[0], v.dims[1], v.dims[2],
+                    v.spacing[0], v.spacing[1], v.spacing[2]);
+        ImGui::Text("type %s   raw range [%.6g, %.6g]", toString(v.sourceType), v.sourceRange[0],
+                    v.sourceRange[1]);
+        ImGui::Text("window [%.6g, %.6g]   %.1f M voxels", v.window.low, v.window.high,
+                    double(v.voxelCount()) / 1e6);
         if (!windowSynced) {
             windowLow = v.window.low;
             windowHigh = v.window.high;

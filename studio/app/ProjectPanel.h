@@ -13,7 +13,7 @@ struct ProjectPanel {
     std::string volumeInput;      // volume file (.json sidecar, .nrrd, .mhd/.mha)
     std::string imageFolderInput; // image-set folder (manifest.json)
     double windowLow = 0, windowHigh = 1;
-    bool windowSynced = false;    // windowLow/High show the loaded volume's window
+    bool windowSynced = false; // windowLow/High show the loaded volume's window
 
     void draw(App& app);
 };

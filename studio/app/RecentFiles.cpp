@@ -11,8 +11,10 @@ namespace eigenpack::studio {
 namespace fs = std::filesystem;
 
 fs::path studioConfigDir() {
-    if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) return fs::path(xdg) / "eigenpack-studio";
-    if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".config" / "eigenpack-studio";
+    if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg)
+        return fs::path(xdg) / "eigenpack-studio";
+    if (const char* home = std::getenv("HOME"); home && *home)
+        return fs::path(home) / ".config" / "eigenpack-studio";
     return fs::current_path() / ".eigenpack-studio";
 }
 
@@ -42,7 +44,8 @@ bool RecentFiles::save() const {
     try {
         nlohmann::json j;
         j["files"] = nlohmann::json::array();
-        for (const auto& f : files) j["files"].push_back(f.string());
+        for (const auto& f : files)
+            j["files"].push_back(f.string());
         fs::create_directories(store.parent_path());
         writeFileAtomic(store, j.dump(2));
         return true;

@@ -1,7 +1,6 @@
 #include "ScriptRunner.h"
 
 #include "App.h"
-
 #include "eigenpack/AtomicFile.h"
 #include "eigenpack/Error.h"
 
@@ -35,27 +34,45 @@ bool parseBool(const std::string& v) {
 void setValue(App& app, const std::string& key, const std::string& value) {
     Project& p = app.doc.project;
     bool edit = true;
-    if (key == "cell_size") p.bake.cellSize = std::stoi(value);
+    if (key == "cell_size")
+        p.bake.cellSize = std::stoi(value);
     else if (key == "channel_mode") {
-        if (value == "joint-rgba") p.bake.channelMode = ChannelMode::JointRgba;
-        else if (value == "per-channel") p.bake.channelMode = ChannelMode::PerChannel;
-        else throw Error("channel_mode: joint-rgba or per-channel, got '" + value + "'");
+        if (value == "joint-rgba")
+            p.bake.channelMode = ChannelMode::JointRgba;
+        else if (value == "per-channel")
+            p.bake.channelMode = ChannelMode::PerChannel;
+        else
+            throw Error("channel_mode: joint-rgba or per-channel, got '" + value + "'");
     } else if (key == "storage") {
-        if (value == "fp16") p.bake.storage = StorageType::Float16;
-        else if (value == "fp32") p.bake.storage = StorageType::Float32;
-        else throw Error("storage: fp16 or fp32, got '" + value + "'");
+        if (value == "fp16")
+            p.bake.storage = StorageType::Float16;
+        else if (value == "fp32")
+            p.bake.storage = StorageType::Float32;
+        else
+            throw Error("storage: fp16 or fp32, got '" + value + "'");
     } else if (key == "budget.mode") {
-        if (value == "fixed-k") p.bake.budget.mode = BudgetMode::FixedK;
-        else if (value == "explained-variance") p.bake.budget.mode = BudgetMode::ExplainedVariance;
-        else throw Error("budget.mode: fixed-k or explained-variance, got '" + value + "'");
-    } else if (key == "budget.fixed_k") p.bake.budget.fixedK = std::stoi(value);
-    else if (key == "budget.explained_variance") p.bake.budget.explainedVariance = std::stod(value);
-    else if (key == "budget.max_k") p.bake.budget.maxK = std::stoi(value);
-    else if (key == "view_set.azimuth_count") p.viewSet.azimuthCount = std::stoi(value);
-    else if (key == "view_set.elevation_count") p.viewSet.elevationCount = std::stoi(value);
-    else if (key == "view_set.hemisphere") p.viewSet.hemisphere = parseBool(value);
-    else if (key == "image.width") p.imageWidth = std::stoi(value);
-    else if (key == "image.height") p.imageHeight = std::stoi(value);
+        if (value == "fixed-k")
+            p.bake.budget.mode = BudgetMode::FixedK;
+        else if (value == "explained-variance")
+            p.bake.budget.mode = BudgetMode::ExplainedVariance;
+        else
+            throw Error("budget.mode: fixed-k or explained-variance, got '" + value + "'");
+    } else if (key == "budget.fixed_k")
+        p.bake.budget.fixedK = std::stoi(value);
+    else if (key == "budget.explained_variance")
+        p.bake.budget.explainedVariance = std::stod(value);
+    else if (key == "budget.max_k")
+        p.bake.budget.maxK = std::stoi(value);
+    else if (key == "view_set.azimuth_count")
+        p.viewSet.azimuthCount = std::stoi(value);
+    else if (key == "view_set.elevation_count")
+        p.viewSet.elevationCount = std::stoi(value);
+    else if (key == "view_set.hemisphere")
+        p.viewSet.hemisphere = parseBool(value);
+    else if (key == "image.width")
+        p.imageWidth = std::stoi(value);
+    else if (key == "image.height")
+        p.imageHeight = std::stoi(value);
     else if (key == "seams.mode") {
         const auto m = seamModeFromName(value);
         if (!m) throw Error("seams.mode: off, band or whole, got '" + value + "'");
@@ -66,20 +83,34 @@ void setValue(App& app, const std::string& key, const std::string& value) {
         p.transferFunction = TransferFunction::preset(*t);
     } else {
         edit = false;
-        if (key == "preview.azimuth") app.preview.azimuthDeg = std::stof(value);
-        else if (key == "preview.elevation") app.preview.elevationDeg = std::stof(value);
-        else if (key == "preview.zoom") app.preview.zoom = std::stof(value);
-        else if (key == "preview.stored") app.preview.showStoredView = parseBool(value);
-        else if (key == "view") app.selectedView = std::stoi(value);
-        else if (key == "tf.selected") app.tfPanel.selected = std::stoi(value);
-        else if (key == "tf.opacity_axis") app.tfPanel.opacityAxisMax = std::stof(value);
-        else if (key == "compare.zoom") app.compare.zoom = std::stof(value);
-        else if (key == "compare.centre_x") app.compare.centreX = std::stof(value);
-        else if (key == "compare.centre_y") app.compare.centreY = std::stof(value);
-        else if (key == "compare.smoothing") app.compare.smoothing = parseBool(value);
-        else if (key == "analysis.stride") app.azimuthStride = std::max(1, std::stoi(value));
-        else if (key == "autosave_seconds") app.options.autosaveSeconds = std::stod(value);
-        else throw Error("unknown setting '" + key + "'");
+        if (key == "preview.azimuth")
+            app.preview.azimuthDeg = std::stof(value);
+        else if (key == "preview.elevation")
+            app.preview.elevationDeg = std::stof(value);
+        else if (key == "preview.zoom")
+            app.preview.zoom = std::stof(value);
+        else if (key == "preview.stored")
+            app.preview.showStoredView = parseBool(value);
+        else if (key == "view")
+            app.selectedView = std::stoi(value);
+        else if (key == "tf.selected")
+            app.tfPanel.selected = std::stoi(value);
+        else if (key == "tf.opacity_axis")
+            app.tfPanel.opacityAxisMax = std::stof(value);
+        else if (key == "compare.zoom")
+            app.compare.zoom = std::stof(value);
+        else if (key == "compare.centre_x")
+            app.compare.centreX = std::stof(value);
+        else if (key == "compare.centre_y")
+            app.compare.centreY = std::stof(value);
+        else if (key == "compare.smoothing")
+            app.compare.smoothing = parseBool(value);
+        else if (key == "analysis.stride")
+            app.azimuthStride = std::max(1, std::stoi(value));
+        else if (key == "autosave_seconds")
+            app.options.autosaveSeconds = std::stod(value);
+        else
+            throw Error("unknown setting '" + key + "'");
     }
     if (edit) app.doc.markDirty();
 }
@@ -90,7 +121,8 @@ void ScriptRunner::load(const std::filesystem::path& file) {
     std::ifstream in(file);
     if (!in) throw Error(file, "cannot read the script");
     lines.clear();
-    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    for (std::string line; std::getline(in, line);)
+        lines.push_back(line);
     next = 0;
 }
 
@@ -105,11 +137,16 @@ void ScriptRunner::fail(App& app, const std::string& message) {
 void ScriptRunner::step(App& app) {
     if (!waiting.empty()) {
         bool done = false;
-        if (waiting == "idle") done = app.idle();
-        else if (waiting == "frames") done = --waitFrames <= 0;
-        else if (waiting == "seconds") done = app.now >= waitUntil;
-        else if (waiting == "bake") done = !app.bake.busy();
-        else if (waiting == "autosave") done = app.autosaveWrites > waitFrames;
+        if (waiting == "idle")
+            done = app.idle();
+        else if (waiting == "frames")
+            done = --waitFrames <= 0;
+        else if (waiting == "seconds")
+            done = app.now >= waitUntil;
+        else if (waiting == "bake")
+            done = !app.bake.busy();
+        else if (waiting == "autosave")
+            done = app.autosaveWrites > waitFrames;
         if (!done && waiting != "seconds" && waiting != "frames" && app.now > waitUntil) {
             fail(app, "timed out in wait-" + waiting);
             exitCode = 3;
@@ -152,10 +189,14 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
     } else if (cmd == "close" || cmd == "quit-request") {
         app.requestQuit();
     } else if (cmd == "answer") {
-        if (rest == "save") app.answerUnsaved(App::Answer::Save);
-        else if (rest == "discard") app.answerUnsaved(App::Answer::Discard);
-        else if (rest == "cancel") app.answerUnsaved(App::Answer::Cancel);
-        else throw Error("answer save|discard|cancel");
+        if (rest == "save")
+            app.answerUnsaved(App::Answer::Save);
+        else if (rest == "discard")
+            app.answerUnsaved(App::Answer::Discard);
+        else if (rest == "cancel")
+            app.answerUnsaved(App::Answer::Cancel);
+        else
+            throw Error("answer save|discard|cancel");
     } else if (cmd == "recover-autosave") {
         if (app.modal != Modal::RecoverAutosave) throw Error("no autosave recovery is offered");
         app.answerRecover(true);
@@ -182,7 +223,8 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
         if (!(a >> value >> opacity)) throw Error("tf-add VALUE OPACITY");
         TransferFunctionPanel::addPoint(app, value, opacity);
     } else if (cmd == "tf-remove") {
-        if (!TransferFunctionPanel::removePoint(app, std::stoi(rest))) throw Error("cannot remove that point");
+        if (!TransferFunctionPanel::removePoint(app, std::stoi(rest)))
+            throw Error("cannot remove that point");
     } else if (cmd == "panel") {
         const auto p = panelFromName(rest);
         if (!p) throw Error("unknown panel '" + rest + "'");

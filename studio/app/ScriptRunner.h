@@ -31,9 +31,9 @@ struct App;
 struct ScriptRunner {
     std::vector<std::string> lines;
     size_t next = 0;
-    double waitUntil = -1;      // wait-seconds / timeouts (App::now)
+    double waitUntil = -1; // wait-seconds / timeouts (App::now)
     int waitFrames = 0;
-    std::string waiting;         // the wait command in progress, "" when none
+    std::string waiting; // the wait command in progress, "" when none
     int exitCode = 0;
 
     void load(const std::filesystem::path& file); // throws Error naming the file
@@ -41,7 +41,7 @@ struct ScriptRunner {
     // Runs the next command(s) of this frame.
     void step(App& app);
 
-private:
+  private:
     bool runLine(App& app, const std::string& line); // false: wait (keep the line)
     void fail(App& app, const std::string& message);
 };

@@ -11,7 +11,8 @@ namespace eigenpack::studio {
 namespace {
 
 void setPoints(App& app, std::vector<TfPoint> points) {
-    app.doc.project.transferFunction = TransferFunction(std::move(points), app.doc.project.transferFunction.referenceStep);
+    app.doc.project.transferFunction =
+        TransferFunction(std::move(points), app.doc.project.transferFunction.referenceStep);
     app.doc.markDirty();
 }
 
@@ -72,8 +73,8 @@ void TransferFunctionPanel::drawCanvas(App& app, float width, float height) {
         const float bw = width / float(hist.size());
         for (size_t i = 0; i < hist.size(); ++i) {
             const float h = top > 0 ? float(std::log1p(double(hist[i])) / top) * height : 0;
-            draw->AddRectFilled(ImVec2(o.x + float(i) * bw, o.y + height - h), ImVec2(o.x + float(i + 1) * bw, o.y + height),
-                                IM_COL32(90, 90, 100, 255));
+            draw->AddRectFilled(ImVec2(o.x + float(i) * bw, o.y + height - h),
+                                ImVec2(o.x + float(i + 1) * bw, o.y + height), IM_COL32(90, 90, 100, 255));
         }
     }
     // Opacity curve, filled with the transfer function's colour.
@@ -88,7 +89,8 @@ void TransferFunctionPanel::drawCanvas(App& app, float width, float height) {
     // Colour strip below.
     for (int s = 0; s < steps; ++s) {
         const float v0 = float(s) / float(steps);
-        draw->AddRectFilled(ImVec2(o.x + v0 * width, o.y + height + 4), ImVec2(o.x + v0 * width + width / float(steps) + 1, o.y + height + 18),
+        draw->AddRectFilled(ImVec2(o.x + v0 * width, o.y + height + 4),
+                            ImVec2(o.x + v0 * width + width / float(steps) + 1, o.y + height + 18),
                             pointColour(tf.evaluate(v0)));
     }
 
@@ -114,8 +116,10 @@ void TransferFunctionPanel::drawCanvas(App& app, float width, float height) {
     }
     if (dragging) {
         const ImVec2 delta = ImGui::GetIO().MouseDelta;
-        if (!ImGui::IsMouseDown(ImGuiMouseButton_Left)) dragging = false;
-        else if (delta.x != 0 || delta.y != 0) movePoint(app, selected, mouseValue, mouseOpacity); // a click alone is no edit
+        if (!ImGui::IsMouseDown(ImGuiMouseButton_Left))
+            dragging = false;
+        else if (delta.x != 0 || delta.y != 0)
+            movePoint(app, selected, mouseValue, mouseOpacity); // a click alone is no edit
     }
     if (hovered && ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left) && hoveredPoint < 0) {
         addPoint(app, mouseValue, mouseOpacity);
@@ -129,12 +133,13 @@ void TransferFunctionPanel::drawCanvas(App& app, float width, float height) {
     for (size_t i = 0; i < now.size(); ++i) {
         const ImVec2 s = toScreen(now[i].value, now[i].a);
         draw->AddCircleFilled(s, 6.0f, pointColour(now[i]));
-        draw->AddCircle(s, 6.0f, int(i) == selected ? IM_COL32(255, 80, 60, 255) : IM_COL32(255, 255, 255, 220), 12,
+        draw->AddCircle(s, 6.0f,
+                        int(i) == selected ? IM_COL32(255, 80, 60, 255) : IM_COL32(255, 255, 255, 220), 12,
                         int(i) == selected ? 2.5f : 1.5f);
     }
     if (hovered)
-        ImGui::SetTooltip("value %.3f  opacity %.3f\ndouble click: add   drag: move   right click: delete", mouseValue,
-                          mouseOpacity);
+        ImGui::SetTooltip("value %.3f  opacity %.3f\ndouble click: add   drag: move   right click: delete",
+                          mouseValue, mouseOpacity);
 }
 
 void TransferFunctionPanel::draw(App& app) {
@@ -142,8 +147,8 @@ void TransferFunctionPanel::draw(App& app) {
     const float previewSide = std::min(340.0f, ImGui::GetContentRegionAvail().y - 20);
     const float width = std::max(200.0f, avail - previewSide - 20);
     ImGui::BeginGroup();
-    ImGui::Text("Opacity over the log histogram of %s (raw window [%.4g, %.4g])", app.doc.volume->name.c_str(),
-                app.doc.volume->window.low, app.doc.volume->window.high);
+    ImGui::Text("Opacity over the log histogram of %s (raw window [%.4g, %.4g])",
+                app.doc.volume->name.c_str(), app.doc.volume->window.low, app.doc.volume->window.high);
     drawCanvas(app, width, 260);
     ImGui::PushItemWidth(200);
     static_assert(int(TfPreset::Ramp) == 3);

@@ -26,7 +26,7 @@ struct TransferFunctionPanel {
     static bool removePoint(App& app, int index); // keeps at least two points
     static void applyPreset(App& app, TfPreset p);
 
-private:
+  private:
     void drawCanvas(App& app, float width, float height);
 };
 

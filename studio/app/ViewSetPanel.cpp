@@ -70,9 +70,11 @@ void ViewSetPanel::draw(App& app) {
                 p.seams.kernel = kernel == 1 ? 5 : 3;
                 changed = true;
             }
-            if (p.seams.mode == SeamMode::Band && ImGui::SliderInt("band px", &p.seams.band, 1, 8)) changed = true;
+            if (p.seams.mode == SeamMode::Band && ImGui::SliderInt("band px", &p.seams.band, 1, 8))
+                changed = true;
         }
-        if (ImGui::SliderInt("analyse every Nth azimuth", &app.azimuthStride, 1, 10)) app.azimuthStride = std::max(1, app.azimuthStride);
+        if (ImGui::SliderInt("analyse every Nth azimuth", &app.azimuthStride, 1, 10))
+            app.azimuthStride = std::max(1, app.azimuthStride);
         ImGui::PopItemWidth();
     }
     if (changed) app.doc.markDirty();

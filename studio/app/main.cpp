@@ -8,13 +8,15 @@
 
 int main(int argc, char** argv) {
     eigenpack::studio::AppOptions o;
-    CLI::App cli("Eigenpack Studio: tune a volume's pack (transfer function, cell grid, budget) with live estimates");
+    CLI::App cli(
+        "Eigenpack Studio: tune a volume's pack (transfer function, cell grid, budget) with live estimates");
     std::string project, screenshot, script;
     cli.add_option("--project", project, "Project file to open (default: projects/default/project.json)");
     cli.add_option("--screenshot", screenshot, "Write the window as PNG after --frames frames, then quit");
     cli.add_option("--frames", o.frames, "Frames to run before the screenshot / quitting (0: until closed)");
     cli.add_option("--script", script, "Run scripted UI actions (docs/studio.md)");
-    cli.add_option("--autosave-seconds", o.autosaveSeconds, "Autosave interval while there are unsaved changes");
+    cli.add_option("--autosave-seconds", o.autosaveSeconds,
+                   "Autosave interval while there are unsaved changes");
     cli.add_option("--width", o.width, "Window width");
     cli.add_option("--height", o.height, "Window height");
     cli.add_option("--panel", o.panel, "Panel to show first: preview|tf|estimates|compare|bake");

@@ -1,17 +1,14 @@
-#include "eigenpack/Estimate.h"
-
 #include "PackTestModels.h"
-
 #include "eigenpack/Bake.h"
+#include "eigenpack/Estimate.h"
 #include "eigenpack/Metrics.h"
 #include "eigenpack/PackInfo.h"
 #include "eigenpack/PackWriter.h"
 #include "eigenpack/Rebudget.h"
 #include "eigenpack/Reconstructor.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+#include <gtest/gtest.h>
 #include <random>
 
 using namespace eigenpack;
@@ -38,7 +35,8 @@ ImageSet estimateSet() {
                 } else if (y >= 8) {
                     p[0] = 0.2f, p[1] = 0.3f, p[2] = 0.4f, p[3] = 0.5f;
                 } else {
-                    const float a = 0.5f + 0.3f * std::sin(0.4f * float(x) + az) * std::cos(0.3f * float(y) - el);
+                    const float a =
+                        0.5f + 0.3f * std::sin(0.4f * float(x) + az) * std::cos(0.3f * float(y) - el);
                     p[0] = a * (0.5f + 0.3f * std::sin(0.5f * float(x) + 2 * az)) + noise(rng);
                     p[1] = a * (0.4f + 0.3f * std::cos(0.2f * float(x * y) + el)) + noise(rng);
                     p[2] = a * 0.5f + noise(rng);

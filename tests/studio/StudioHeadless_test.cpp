@@ -3,17 +3,15 @@
 // the unsaved-changes prompt and crash recovery from the autosave. Skipped when the build has no
 // studio or no xvfb-run (see tests/CMakeLists.txt).
 #include "TestSupport.h"
-
 #include "eigenpack/Bake.h"
 #include "eigenpack/ImageIo.h"
 #include "eigenpack/PackWriter.h"
 #include "eigenpack/Project.h"
 #include "eigenpack/RayCaster.h"
 
-#include <gtest/gtest.h>
-
 #include <cstdlib>
 #include <fstream>
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -40,7 +38,8 @@ int runStudio(const fs::path& dir, const fs::path& project, const std::string& s
     std::ofstream(scriptFile) << script;
     std::string cmd = "XDG_CONFIG_HOME='" + (dir / "config").string() + "' '" + kXvfbRun +
                       "' -a -s '-screen 0 1280x800x24' '" + kStudio + "' --project '" + project.string() +
-                      "' --script '" + scriptFile.string() + "' > '" + (dir / "studio.log").string() + "' 2>&1";
+                      "' --script '" + scriptFile.string() + "' > '" + (dir / "studio.log").string() +
+                      "' 2>&1";
     const int status = std::system(cmd.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -54,7 +53,8 @@ json readJson(const fs::path& file) {
 
 fs::path copyDefaultProject(const fs::path& dir) {
     const fs::path p = dir / "project.json";
-    fs::copy_file(test::sourceDir() / "projects/default/project.json", p, fs::copy_options::overwrite_existing);
+    fs::copy_file(test::sourceDir() / "projects/default/project.json", p,
+                  fs::copy_options::overwrite_existing);
     return p;
 }
 
@@ -83,13 +83,19 @@ TEST(StudioHeadless, CellSizeChangeGivesTheEstimateCoreComputesAndAPicture) {
     const fs::path dir = test::tempDir();
     const fs::path project = copyDefaultProject(dir);
     const std::string script = "wait-idle\n"
-                               "dump-state " + (dir / "before.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "before.json").string() +
+                               "\n"
                                "set cell_size 20\n"
                                "wait-idle\n"
                                "panel estimates\n"
                                "wait-frames 3\n"
-                               "dump-state " + (dir / "after.json").string() + "\n"
-                               "screenshot " + (dir / "shot.png").string() + "\n"
+                               "dump-state " +
+                               (dir / "after.json").string() +
+                               "\n"
+                               "screenshot " +
+                               (dir / "shot.png").string() +
+                               "\n"
                                "quit\n";
     ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
 
@@ -107,7 +113,8 @@ TEST(StudioHeadless, CellSizeChangeGivesTheEstimateCoreComputesAndAPicture) {
     EXPECT_EQ(after["estimate"]["pack_bytes"].get<uint64_t>(), expected);
     EXPECT_NE(before["estimate"]["pack_bytes"].get<uint64_t>(), expected);
     uint64_t sections = 0;
-    for (const auto& [id, bytes] : after["estimate"]["sections"].items()) sections += bytes.get<uint64_t>();
+    for (const auto& [id, bytes] : after["estimate"]["sections"].items())
+        sections += bytes.get<uint64_t>();
     EXPECT_EQ(sections, expected);
 
     // Predicted (RGBA, all views) and measured (RGBA, sample) PSNR agree to within a dB or so.
@@ -133,14 +140,19 @@ TEST(StudioHeadless, ClosingWithUnsavedChangesAsks) {
     if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
     const fs::path dir = test::tempDir();
     const fs::path project = copyDefaultProject(dir);
-    const std::string script = "dump-state " + (dir / "clean.json").string() + "\n"
+    const std::string script = "dump-state " + (dir / "clean.json").string() +
+                               "\n"
                                "set cell_size 12\n"
                                "close\n"
                                "wait-frames 2\n"
-                               "dump-state " + (dir / "asked.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "asked.json").string() +
+                               "\n"
                                "answer cancel\n"
                                "wait-frames 2\n"
-                               "dump-state " + (dir / "cancelled.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "cancelled.json").string() +
+                               "\n"
                                "close\n"
                                "answer save\n"; // saves, then closes: the script ends with the app
     ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
@@ -172,10 +184,14 @@ TEST(StudioHeadless, KilledStudioOffersItsAutosaveOnTheNextOpen) {
     EXPECT_EQ(loadProject(project).bake.cellSize, 10) << "the project file itself must be untouched";
 
     const std::string second = "wait-frames 2\n"
-                               "dump-state " + (dir / "offered.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "offered.json").string() +
+                               "\n"
                                "recover-autosave\n"
                                "wait-frames 2\n"
-                               "dump-state " + (dir / "recovered.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "recovered.json").string() +
+                               "\n"
                                "quit\n";
     ASSERT_EQ(runStudio(dir, project, second), 0) << logOf(dir);
     const json offered = readJson(dir / "offered.json");
@@ -204,10 +220,14 @@ TEST(StudioHeadless, BakeCanBeCancelled) {
     const std::string script = "panel bake\n"
                                "bake\n"
                                "wait-frames 5\n"
-                               "dump-state " + (dir / "running.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "running.json").string() +
+                               "\n"
                                "cancel-bake\n"
                                "wait-bake 120\n"
-                               "dump-state " + (dir / "cancelled.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "cancelled.json").string() +
+                               "\n"
                                "quit\n";
     ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
     EXPECT_EQ(readJson(dir / "running.json")["bake"]["state"], "running");

@@ -6,14 +6,12 @@
 #include "Autosave.h"
 #include "BackgroundJobs.h"
 #include "RecentFiles.h"
-
 #include "eigenpack/Error.h"
-
-#include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <gtest/gtest.h>
 #include <thread>
 
 namespace fs = std::filesystem;
@@ -23,7 +21,8 @@ using namespace eigenpack::studio;
 namespace {
 
 void waitIdle(Worker& w) {
-    for (int i = 0; i < 2000 && w.busy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    for (int i = 0; i < 2000 && w.busy(); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 } // namespace
@@ -35,10 +34,12 @@ TEST(StudioWorker, LatestJobWinsAndTheRunningOneIsCancelled) {
     w.submit([&](const std::atomic<bool>& cancel) {
         firstStarted = true;
         // Held until all three submissions are in, so the test does not race the worker.
-        while (!cancel || !released) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        while (!cancel || !released)
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
         firstSawCancel = true;
     });
-    while (!firstStarted) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (!firstStarted)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
     EXPECT_TRUE(w.busy());
     // Three submissions while the first one runs: it is cancelled, only the last one runs.
     for (int i = 1; i <= 3; ++i)
@@ -65,9 +66,11 @@ TEST(StudioWorker, CancelDropsTheWaitingJobAndAFailingJobDoesNotStopTheWorker) {
     std::atomic<bool> blockerStarted{false}, dropped{true};
     w.submit([&](const std::atomic<bool>& cancel) {
         blockerStarted = true;
-        while (!cancel) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        while (!cancel)
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
     });
-    while (!blockerStarted) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (!blockerStarted)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
     w.submit([&](const std::atomic<bool>&) { dropped = false; });
     w.cancel();
     waitIdle(w);
@@ -141,7 +144,9 @@ TEST(StudioRecentFiles, ConfigDirFollowsXdg) {
     const std::string saved = old ? old : "";
     setenv("XDG_CONFIG_HOME", "/tmp/xdg-test", 1);
     EXPECT_EQ(studioConfigDir(), fs::path("/tmp/xdg-test/eigenpack-studio"));
-    if (old) setenv("XDG_CONFIG_HOME", saved.c_str(), 1);
-    else unsetenv("XDG_CONFIG_HOME");
+    if (old)
+        setenv("XDG_CONFIG_HOME", saved.c_str(), 1);
+    else
+        unsetenv("XDG_CONFIG_HOME");
 }
 #endif

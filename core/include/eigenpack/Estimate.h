@@ -34,11 +34,11 @@ double predictedMse(const PackModel& model);
 double psnrFromMse(double mse, double peak = 1.0);
 
 struct PackEstimate {
-    uint64_t packBytes = 0;            // packFileSize(model)
+    uint64_t packBytes = 0;             // packFileSize(model)
     std::vector<SectionBytes> sections; // estimateSectionBytes(model)
-    double predictedMse = 0;           // RGBA, see predictedMse()
-    double predictedPsnr = 0;          // dB, peak 1, from predictedMse
-    PackKStats k;                      // PackInfo.h
+    double predictedMse = 0;            // RGBA, see predictedMse()
+    double predictedPsnr = 0;           // dB, peak 1, from predictedMse
+    PackKStats k;                       // PackInfo.h
 };
 
 PackEstimate estimatePack(const PackModel& model);
