@@ -1,3 +1,6 @@
+// The live estimates pipeline (see Analysis.h).
+// [SECTION] index: view subset + keys | update / status (UI thread) | run: [stage 1] render,
+//                  [stage 2] bake with a generous k, [stage 3] budget, curve, sample measurements
 #include "Analysis.h"
 
 #include "eigenpack/Bake.h"

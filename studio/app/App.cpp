@@ -1,3 +1,6 @@
+// The studio application (see App.h).
+// [SECTION] index: options + lifetime | project actions | modals | frame loop | autosave |
+//                  state dump + screenshot
 #include "App.h"
 
 #include "Autosave.h"

@@ -1,3 +1,5 @@
+// Scripted UI actions (see ScriptRunner.h for the command list).
+// [SECTION] index: helpers + `set KEY VALUE` | load / fail | step (waits) | runLine (commands)
 #include "ScriptRunner.h"
 
 #include "App.h"
