@@ -31,8 +31,7 @@ void PreviewPanel::update(App& app) {
     app.selectedView = std::clamp(app.selectedView, 0, std::max(0, mViewSet.size() - 1));
 
     const std::string tfKey = p.transferFunction.toJson().dump();
-    nlohmann::json settingsJson = {{"step", p.render.stepVoxels}, {"shading", p.render.shading}};
-    const std::string settingsKey = settingsJson.dump();
+    const std::string settingsKey = projectToJson(p)["render"].dump(); // every render setting
     char camKey[96];
     std::snprintf(camKey, sizeof camKey, "%.3f %.3f %.4f %p", azimuthDeg, elevationDeg, zoom,
                   static_cast<const void*>(app.doc.volume.get()));
