@@ -183,16 +183,9 @@ bool App::openVolume(const fs::path& file) {
     }
 }
 
-bool App::openImageFolder(const fs::path& dir) {
-    try {
-        doc.imageFolder = std::make_shared<const ImageSet>(loadImageSet(dir));
-        doc.imageFolderPath = dir;
-        message = "image folder " + dir.string();
-        return true;
-    } catch (const std::exception& e) {
-        message = e.what();
-        return false;
-    }
+void App::openImageFolder(const fs::path& dir) {
+    imageLoader.start(dir);
+    message = "loading " + dir.string();
 }
 
 void App::performPending() {
@@ -244,7 +237,7 @@ AnalysisInput App::analysisInput() const {
 }
 
 bool App::idle() {
-    return !analysis.busy() && !preview.busy() && !bake.busy();
+    return !analysis.busy() && !preview.busy() && !bake.busy() && !imageLoader.busy();
 }
 
 //-----------------------------------------------------------------------------
@@ -349,6 +342,15 @@ void App::frame() {
     ImGui::SetNextWindowPos(ImVec2(vp->Pos.x + leftWidth, vp->Pos.y + top));
     ImGui::SetNextWindowSize(ImVec2(vp->Size.x - leftWidth, vp->Size.y - top - bottom));
     ImGui::Begin("Workspace", nullptr, fixed | ImGuiWindowFlags_NoTitleBar);
+    if (auto loaded = imageLoader.take()) {
+        if (loaded->set) {
+            doc.imageFolder = loaded->set;
+            doc.imageFolderPath = loaded->dir;
+            message = "image folder " + loaded->dir.string();
+        } else {
+            message = loaded->error;
+        }
+    }
     preview.update(*this);
     analysis.update(analysisInput(), now);
     compare.update(*this);

@@ -12,6 +12,7 @@
 #include "Document.h"
 #include "EstimatePanel.h"
 #include "GlWindow.h"
+#include "ImageFolderLoader.h"
 #include "PreviewPanel.h"
 #include "ProjectPanel.h"
 #include "RecentFiles.h"
@@ -70,9 +71,9 @@ struct App {
     void requestQuit();
     void doNew();
     bool doOpen(const std::filesystem::path& file);
-    bool doSave(const std::filesystem::path& file);     // empty: the document's own file
-    bool openVolume(const std::filesystem::path& file); // false: message says why
-    bool openImageFolder(const std::filesystem::path& dir);
+    bool doSave(const std::filesystem::path& file);         // empty: the document's own file
+    bool openVolume(const std::filesystem::path& file);     // false: message says why
+    void openImageFolder(const std::filesystem::path& dir); // loads in the background
     enum class Answer { Save, Discard, Cancel };
     void answerUnsaved(Answer a);
     void answerRecover(bool recover);
@@ -113,6 +114,7 @@ struct App {
     EstimatePanel estimates;
     ComparePanel compare;
     BakePanel bake;
+    ImageFolderLoader imageLoader;
     ScriptRunner script;
 
   private:

@@ -108,7 +108,13 @@ void ProjectPanel::draw(App& app) {
             windowSynced = false;
         }
         ImGui::InputText("image folder", &imageFolderInput);
-        if (ImGui::Button("Open image folder")) app.openImageFolder(imageFolderInput);
+        if (app.imageLoader.busy()) {
+            const auto [done, total] = app.imageLoader.progress();
+            ImGui::ProgressBar(total > 0 ? float(done) / float(total) : 0.0f, ImVec2(-1, 0),
+                               "loading images");
+        } else if (ImGui::Button("Open image folder")) {
+            app.openImageFolder(imageFolderInput);
+        }
     }
 }
 

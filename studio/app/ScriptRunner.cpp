@@ -149,6 +149,13 @@ void ScriptRunner::step(App& app) {
             done = !app.bake.busy();
         else if (waiting == "autosave")
             done = app.autosaveWrites > waitFrames;
+        else if (waiting == "images") {
+            done = !app.imageLoader.busy();
+            if (done && app.doc.imageFolderPath != waitPath) {
+                fail(app, "open-images " + waitPath.string() + ": " + app.message);
+                return;
+            }
+        }
         if (!done && waiting != "seconds" && waiting != "frames" && app.now > waitUntil) {
             fail(app, "timed out in wait-" + waiting);
             exitCode = 3;
@@ -183,7 +190,10 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
     } else if (cmd == "open-volume") {
         if (!app.openVolume(rest)) throw Error(app.message);
     } else if (cmd == "open-images") {
-        if (!app.openImageFolder(rest)) throw Error(app.message);
+        app.openImageFolder(rest);
+        waiting = "images";
+        waitPath = rest;
+        waitUntil = app.now + kDefaultTimeout;
     } else if (cmd == "new") {
         app.requestNew();
     } else if (cmd == "save") {

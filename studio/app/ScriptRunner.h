@@ -33,7 +33,8 @@ struct ScriptRunner {
     size_t next = 0;
     double waitUntil = -1; // wait-seconds / timeouts (App::now)
     int waitFrames = 0;
-    std::string waiting; // the wait command in progress, "" when none
+    std::string waiting;            // the wait command in progress, "" when none
+    std::filesystem::path waitPath; // open-images: the folder being loaded
     int exitCode = 0;
 
     void load(const std::filesystem::path& file); // throws Error naming the file

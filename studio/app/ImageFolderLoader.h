@@ -1,0 +1,35 @@
+// Loads an image-set folder (loadImageSet) on a background worker, so opening 900 EXR views
+// does not freeze the UI. The UI thread starts a load, polls progress, and takes the result once.
+#pragma once
+
+#include "BackgroundJobs.h"
+#include "eigenpack/ImageSet.h"
+
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+namespace eigenpack::studio {
+
+struct ImageFolderLoader {
+    struct Result {
+        std::filesystem::path dir;
+        std::shared_ptr<const ImageSet> set; // null on failure
+        std::string error;                   // names the file (Error from loadImageSet)
+    };
+
+    void start(const std::filesystem::path& dir); // replaces (cancels) a load in progress
+    std::optional<Result> take();                 // the finished load, once
+    bool busy();                                  // loading, or a result not taken yet
+    std::pair<int, int> progress();               // images done, total
+
+  private:
+    std::mutex mMutex;
+    std::optional<Result> mResult; // guarded
+    int mDone = 0, mTotal = 0;     // guarded
+    Worker mWorker;                // last
+};
+
+} // namespace eigenpack::studio
