@@ -9,6 +9,15 @@ if(NOT EIGENPACK_CORE_ONLY)
   find_package(CLI11 2 REQUIRED CONFIG)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+  # Codec baselines for `eigenpack report --compare` (core_io only; the pack reader needs none).
+  find_package(astcenc REQUIRED CONFIG) # target astcenc::astcenc (libastcenc-dev)
+  # BC1 (libsquish-dev). Its libsquish.pc says -I/include (a path that does not exist): find it by hand.
+  find_path(SQUISH_INCLUDE_DIR squish.h REQUIRED)
+  find_library(SQUISH_LIBRARY squish REQUIRED)
+  add_library(Squish::squish UNKNOWN IMPORTED)
+  set_target_properties(Squish::squish PROPERTIES IMPORTED_LOCATION ${SQUISH_LIBRARY})
+  target_include_directories(Squish::squish SYSTEM INTERFACE ${SQUISH_INCLUDE_DIR})
+  pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)     # zstd, measured against our rANS
 
   # Debian's split OpenCV packages ship no OpenCVConfig.cmake: find the modules by hand.
   find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)

@@ -11,6 +11,7 @@ if(NOT EIGENPACK_CORE_ONLY)
   file(GLOB EIGENPACK_CORE_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
   add_library(eigenpack_core_io ${EIGENPACK_CORE_IO_SOURCES})
   target_link_libraries(eigenpack_core_io PUBLIC eigenpack_core
-    PRIVATE OpenEXR::OpenEXR OpenCV::core OpenCV::imgproc OpenCV::imgcodecs)
+    PRIVATE OpenEXR::OpenEXR OpenCV::core OpenCV::imgproc OpenCV::imgcodecs
+    astcenc::astcenc Squish::squish PkgConfig::ZSTD)
   eigenpack_warnings(eigenpack_core_io)
 endif()

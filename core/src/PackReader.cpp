@@ -1,4 +1,4 @@
-// Pack reader (format v1, docs/pack-format.md). Standard library only: this file is vendorable.
+// Pack reader (formats v1 and v2, docs/pack-format.md). Standard library only: this file is vendorable.
 //
 // Order of checks: the cheapest and most telling first (size, magic, version), then integrity
 // (header CRC, file size, table CRC, section placement, padding, section CRCs), then structure
@@ -10,9 +10,11 @@
 
 #include "eigenpack/Error.h"
 #include "eigenpack/Half.h"
+#include "eigenpack/ScoreCoding.h"
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <type_traits>
@@ -167,7 +169,10 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
     std::sort(ids.begin(), ids.end());
     const auto dup = std::adjacent_find(ids.begin(), ids.end());
     if (dup != ids.end()) fail(sourceName, cat(sectionLabel(*dup), ": appears more than once"));
-    for (uint32_t id : kPackSections)
+    // Which six sections are required depends on how the scores are stored (checked in full by
+    // parsePack; an unknown score storage asks for the float sections here).
+    const bool quantized = h.scoreStorage == kScoreStorageQuantizedRans;
+    for (uint32_t id : quantized ? kPackSectionsQuantized : kPackSections)
         if (!layout.find(id)) fail(sourceName, cat("missing ", sectionLabel(id)));
     return layout;
 }
@@ -181,9 +186,10 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         fail(sourceName, cat("header: unknown channel mode ", h.channelMode));
     if (h.storage > uint8_t(StorageType::Float16))
         fail(sourceName, cat("header: unknown storage type ", h.storage));
-    if (h.scoreStorage != uint8_t(StorageType::Float32))
-        fail(sourceName,
-             cat("header: score storage ", h.scoreStorage, " is not supported (v1 scores are float32)"));
+    const bool quantized = h.scoreStorage == kScoreStorageQuantizedRans;
+    if (h.scoreStorage != kScoreStorageFloat32 && !(quantized && h.version >= 2))
+        fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ", h.version,
+                             " (0 float32; 2 quantised, from version 2)"));
     if (h.reserved != 0) fail(sourceName, "header: reserved byte is not zero");
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
@@ -206,7 +212,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     const PackSectionEntry& block = *layout.find(kSectionBlock);
     const PackSectionEntry& mean = *layout.find(kSectionMean);
     const PackSectionEntry& basis = *layout.find(kSectionBasis);
-    const PackSectionEntry& score = *layout.find(kSectionScore);
+    const PackSectionEntry& score = *layout.find(quantized ? kSectionQuantizedScore : kSectionScore);
     const PackSectionEntry& eigen = *layout.find(kSectionEigen);
 
     if (view.size != uint64_t(h.viewCount) * 8)
@@ -217,8 +223,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
              cat("section BLCK: ", block.size, " bytes, expected ",
                  uint64_t(h.blockCount) * kPackBlockRecordSize, " for ", h.blockCount, " blocks"));
     uint64_t scoreCount = 0;
-    if (!mulChecked(h.viewCount, h.scoresPerView, scoreCount) || score.size / 4 != scoreCount ||
-        score.size % 4 != 0)
+    if (!mulChecked(h.viewCount, h.scoresPerView, scoreCount) ||
+        (!quantized && (score.size / 4 != scoreCount || score.size % 4 != 0)))
         fail(sourceName, cat("section SCOR: ", score.size, " bytes, expected ", h.viewCount, " views x ",
                              h.scoresPerView, " scores per view x 4 bytes"));
     if (mean.size % elementSize != 0 || basis.size % elementSize != 0)
@@ -328,10 +334,22 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     if (eigenCursor != eigenTotal)
         fail(sourceName, cat("section EIGV: ", eigenTotal, " eigenvalues, but the blocks use ", eigenCursor));
 
-    model.scores.resize(size_t(scoreCount));
-    const std::byte* scoreBytes = bytes.data() + score.offset;
-    for (size_t i = 0; i < model.scores.size(); ++i)
-        model.scores[i] = loadLeF32(scoreBytes + 4 * i);
+    if (quantized) {
+        // parseCodedScores bounds the decoded count by kScoreMaxScoresPerByte x the section size.
+        const CodedScores coded = parseCodedScores(bytes.subspan(size_t(score.offset), size_t(score.size)),
+                                                   h.viewCount, h.scoresPerView, sourceName);
+        const ScoreDecoder decoder(coded, sourceName);
+        model.scores.resize(size_t(scoreCount));
+        model.scoreStep = coded.step;
+        for (uint32_t v = 0; v < h.viewCount; ++v)
+            decoder.decodeView(v, std::span<float>(model.scores.data() + size_t(v) * h.scoresPerView,
+                                                   h.scoresPerView));
+    } else {
+        model.scores.resize(size_t(scoreCount));
+        const std::byte* scoreBytes = bytes.data() + score.offset;
+        for (size_t i = 0; i < model.scores.size(); ++i)
+            model.scores[i] = loadLeF32(scoreBytes + 4 * i);
+    }
 
     validatePackModel(model, sourceName);
     return model;
@@ -370,6 +388,8 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
         fail(sourceName, cat("section BLCK: ", model.scoreOffset.size(), " score offsets for ",
                              model.blocks.size(), " blocks"));
     const uint64_t scoreCount = uint64_t(model.viewAzEl.size()) * model.scoresPerView; // < 2^63
+    if (!(model.scoreStep >= 0) || !std::isfinite(model.scoreStep))
+        fail(sourceName, cat("header: score step ", model.scoreStep, " is not >= 0 and finite"));
     if (model.scores.size() != scoreCount)
         fail(sourceName, cat("section SCOR: ", model.scores.size(), " scores, but ", model.viewAzEl.size(),
                              " views x ", model.scoresPerView, " scores per view = ", scoreCount));

@@ -1,6 +1,6 @@
-// Pack writer (format v1, docs/pack-format.md). The layout is fixed: header, section table, then
-// VIEW BLCK MEAN BASE SCOR EIGV, each at the next 64-byte boundary, zero padding in between and at
-// the end. Blocks are stored contiguously in block order, so every record's offsets are running
+// Pack writer (format v2, docs/pack-format.md). The layout is fixed: header, section table, then
+// VIEW BLCK MEAN BASE SCOR|QSCR EIGV, each at the next 64-byte boundary, zero padding in between and
+// at the end (QSCR, the quantised entropy-coded scores, when model.scoreStep > 0). Blocks are stored contiguously in block order, so every record's offsets are running
 // sums (the reader checks this).
 #include "eigenpack/PackWriter.h"
 
@@ -9,6 +9,7 @@
 #include "eigenpack/Half.h"
 #include "eigenpack/PackFormat.h"
 #include "eigenpack/PackReader.h"
+#include "eigenpack/ScoreCoding.h"
 
 namespace eigenpack {
 
@@ -21,7 +22,13 @@ struct Layout {
     uint64_t fileSize = 0;
 };
 
-Layout computeLayout(const PackModel& model) {
+std::vector<std::byte> codedScoreSection(const PackModel& model) {
+    return serializeCodedScores(encodeScores(model.scores, uint32_t(model.viewAzEl.size()), model.scoresPerView,
+                                             model.scoreStep));
+}
+
+// qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise).
+Layout computeLayout(const PackModel& model, uint64_t qscrSize) {
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     uint64_t means = 0, bases = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
@@ -34,7 +41,7 @@ Layout computeLayout(const PackModel& model) {
               uint64_t(model.blocks.size()) * kPackBlockRecordSize,
               means * elementSize,
               bases * elementSize,
-              uint64_t(model.scores.size()) * 4,
+              model.scoreStep > 0 ? qscrSize : uint64_t(model.scores.size()) * 4,
               uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * 8};
     uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
     for (size_t i = 0; i < kPackSections.size(); ++i) {
@@ -58,12 +65,15 @@ void storeValues(std::byte* p, const std::vector<float>& values, StorageType sto
 } // namespace
 
 uint64_t packFileSize(const PackModel& model) {
-    return computeLayout(model).fileSize;
+    return computeLayout(model, model.scoreStep > 0 ? codedScoreSection(model).size() : 0).fileSize;
 }
 
 std::vector<std::byte> serializePack(const PackModel& model) {
     validatePackModel(model, "pack model");
-    const Layout l = computeLayout(model);
+    const bool quantized = model.scoreStep > 0;
+    const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
+    const Layout l = computeLayout(model, qscr.size());
+    const auto& sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     std::vector<std::byte> out(size_t(l.fileSize), std::byte{0});
     std::byte* const base = out.data();
@@ -111,13 +121,17 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     }
 
     std::byte* scores = base + l.offset[4];
-    for (size_t i = 0; i < model.scores.size(); ++i)
-        storeLeF32(scores + 4 * i, model.scores[i]);
+    if (quantized) {
+        std::copy(qscr.begin(), qscr.end(), scores);
+    } else {
+        for (size_t i = 0; i < model.scores.size(); ++i)
+            storeLeF32(scores + 4 * i, model.scores[i]);
+    }
 
     std::byte* table = base + kPackHeaderSize;
     for (size_t i = 0; i < kPackSections.size(); ++i) {
         PackSectionEntry e;
-        e.id = kPackSections[i];
+        e.id = sectionIds[i];
         e.offset = l.offset[i];
         e.size = l.size[i];
         e.crc = crc32(std::span<const std::byte>(base + l.offset[i], size_t(l.size[i])));
@@ -137,7 +151,7 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     h.scoresPerView = model.scoresPerView;
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
-    h.scoreStorage = uint8_t(StorageType::Float32);
+    h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
     encodePackHeader(base, h);
     return out;

@@ -61,7 +61,7 @@ TEST(PackInfo, JsonHoldsHeaderSectionsAndStats) {
     const PackModel model = makeTestModel(ChannelMode::JointRgba, StorageType::Float16);
     const std::vector<std::byte> bytes = serializePack(model);
     const nlohmann::json j = nlohmann::json::parse(packInfoJson(model, bytes));
-    EXPECT_EQ(j.at("format_version"), 1);
+    EXPECT_EQ(j.at("format_version"), kPackFormatVersion);
     EXPECT_EQ(j.at("image_width"), 10);
     EXPECT_EQ(j.at("image_height"), 6);
     EXPECT_EQ(j.at("cell_size"), 4);
@@ -93,7 +93,7 @@ TEST(PackInfo, TextNamesEverySectionAndTheStats) {
     const std::string text = packInfoText(model, bytes);
     for (const char* id : {"VIEW", "BLCK", "MEAN", "BASE", "SCOR", "EIGV", "header", "padding"})
         EXPECT_NE(text.find(id), std::string::npos) << id << "\n" << text;
-    EXPECT_NE(text.find("pack format v1, " + std::to_string(bytes.size()) + " bytes"), std::string::npos)
+    EXPECT_NE(text.find("pack format v" + std::to_string(kPackFormatVersion) + ", " + std::to_string(bytes.size()) + " bytes"), std::string::npos)
         << text;
     EXPECT_NE(text.find("per_channel"), std::string::npos);
     EXPECT_NE(text.find("1 empty, 1 constant, 22 pca"), std::string::npos) << text;

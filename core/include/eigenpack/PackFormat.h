@@ -1,8 +1,9 @@
-// Pack format v1: the definitions shared by the writer (PackWriter) and the reader (PackReader).
+// Pack format v1/v2: the definitions shared by the writer (PackWriter) and the reader (PackReader).
 // The byte layout is described in docs/pack-format.md; this header is its single source in code.
 //
-// Vendoring: PackFormat.h, Half.h, PackModel.h, Error.h, PackReader.h and PackReader.cpp depend
-// on the C++20 standard library only, so a game engine can copy those six files.
+// Vendoring: PackFormat.h, Half.h, PackModel.h, Error.h, ScoreCoding.h, PackReader.h and the .cpp
+// files PackReader.cpp and ScoreCoding.cpp depend on the C++20 standard library only, so a game
+// engine can copy those eight files.
 //
 // Everything is little-endian and every section starts on a 64-byte boundary. Values are
 // encoded/decoded byte by byte (storeLe*/loadLe*), never by casting file bytes to structs, so
@@ -26,8 +27,13 @@ inline constexpr std::array<char, 4> kPackMagic = {'E', 'P', 'C', 'K'};
 // section does NOT need a bump (readers skip unknown sections after checking their CRC). Record
 // every version in docs/pack-format.md "Version history" and keep the reader accepting the old
 // ones it can still read (list them in kPackSupportedVersions).
-inline constexpr uint32_t kPackFormatVersion = 1;
-inline constexpr std::array<uint32_t, 1> kPackSupportedVersions = {1};
+// v2 (quantised, entropy-coded scores: scoreStorage 2, section QSCR instead of SCOR) is written
+// only for packs with quantised scores; float-score packs stay v1 files, byte for byte.
+inline constexpr uint32_t kPackFormatVersion = 2;
+inline constexpr std::array<uint32_t, 2> kPackSupportedVersions = {1, 2};
+// Header scoreStorage values: 0 float32 (SCOR), 2 quantised + rANS (QSCR, v2 only).
+inline constexpr uint8_t kScoreStorageFloat32 = 0;
+inline constexpr uint8_t kScoreStorageQuantizedRans = 2;
 
 inline constexpr uint64_t kPackAlignment = 64;  // every section offset is a multiple of this
 inline constexpr uint64_t kPackHeaderSize = 64; // bytes [0, 64)
@@ -57,9 +63,13 @@ inline constexpr uint32_t kSectionMean = packFourCc("MEAN");  // means, storage 
 inline constexpr uint32_t kSectionBasis = packFourCc("BASE"); // bases, storage type
 inline constexpr uint32_t kSectionScore = packFourCc("SCOR"); // scores, always float32, view-major
 inline constexpr uint32_t kSectionEigen = packFourCc("EIGV"); // energies + eigenvalues, float64
-// The order the writer emits them in (v1 readers require all six, in any order).
+inline constexpr uint32_t kSectionQuantizedScore = packFourCc("QSCR"); // v2: quantised, rANS-coded scores
+// The order the writer emits them in (readers require all six, in any order): v1 / float scores,
+// and v2 with quantised scores.
 inline constexpr std::array<uint32_t, 6> kPackSections = {kSectionView,  kSectionBlock, kSectionMean,
                                                           kSectionBasis, kSectionScore, kSectionEigen};
+inline constexpr std::array<uint32_t, 6> kPackSectionsQuantized = {
+    kSectionView, kSectionBlock, kSectionMean, kSectionBasis, kSectionQuantizedScore, kSectionEigen};
 
 // ---- little-endian byte access ----------------------------------------------------------------
 
@@ -149,7 +159,7 @@ struct PackHeader {
     uint32_t scoresPerView = 0;
     uint8_t channelMode = 0;  // ChannelMode
     uint8_t storage = 0;      // StorageType of MEAN and BASE
-    uint8_t scoreStorage = 0; // StorageType of SCOR: always Float32 (0) in v1
+    uint8_t scoreStorage = 0; // kScoreStorageFloat32 (SCOR) or, v2 only, kScoreStorageQuantizedRans (QSCR)
     uint8_t reserved = 0;
     uint32_t tableCrc = 0;
     uint32_t headerCrc = 0;

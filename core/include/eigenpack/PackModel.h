@@ -56,6 +56,10 @@ struct PackModel {
     std::vector<uint32_t> scoreOffset;
     uint32_t scoresPerView = 0;
     std::vector<float> scores;
+    // 0: scores are float32 (format v1, section SCOR). > 0: every score is a multiple q * scoreStep
+    // and the pack stores the integers q entropy-coded (format v2, section QSCR; ScoreCoding.h).
+    // Set it with quantizeScores (RateDistortion.h) so the model equals what a reader gives back.
+    float scoreStep = 0;
 
     int viewCount() const { return int(viewAzEl.size()); }
     int gridColumns() const { return cellSize > 0 ? (imageWidth + cellSize - 1) / cellSize : 0; }

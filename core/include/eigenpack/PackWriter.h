@@ -1,4 +1,4 @@
-// The pack writer: PackModel -> pack format v1 bytes (docs/pack-format.md). Used by the bake and
+// The pack writer: PackModel -> pack format v2 bytes (docs/pack-format.md). Used by the bake and
 // tools only; the runtime side is PackReader.
 #pragma once
 
@@ -13,7 +13,8 @@ namespace eigenpack {
 
 // Serialises a model. Deterministic: the same model gives the same bytes (all padding and reserved
 // fields are zero). MEAN and BASE are stored as model.storage (float16 rounds to nearest even);
-// scores are always float32, eigenvalues/energies float64. Validates the model first
+// scores are float32 (section SCOR) or, when model.scoreStep > 0, quantised to multiples of it and
+// rANS-coded (section QSCR, ScoreCoding.h); eigenvalues/energies float64. Validates the model first
 // (validatePackModel) and throws Error("pack model: ...") naming the inconsistency.
 std::vector<std::byte> serializePack(const PackModel& model);
 
@@ -21,7 +22,7 @@ std::vector<std::byte> serializePack(const PackModel& model);
 void writePack(const std::filesystem::path& path, const PackModel& model);
 
 // The exact size in bytes serializePack(model) will produce, without building it (for budgets and
-// estimates). Does not validate the model.
+// estimates). Does not validate the model. With quantised scores this runs the entropy coder.
 uint64_t packFileSize(const PackModel& model);
 
 } // namespace eigenpack

@@ -1,0 +1,328 @@
+// Rate-distortion budget (RateDistortion.h).
+//
+// Why the hull: with a Lagrange multiplier mu, minimising error + mu * bytes separates over
+// blocks, and each block's best k for a given mu lies on the upper concave hull of its (bytes,
+// gain) points; sweeping mu from +inf down visits the hull segments of all blocks in descending
+// slope (Everett, "Generalized Lagrange multiplier method", 1963; Shoham & Gersho 1988 for bit
+// allocation). Each prefix of that sequence is optimal for its own byte count.
+//
+// Why squared score error is pixel error: a block's basis rows are orthonormal, so an error e_j
+// in score j changes the block's values by e_j w_j, and over views the errors of different
+// components add in energy (scores of different components are uncorrelated over the views,
+// and quantisation errors are small and nearly independent). The measured share of a row on RGB
+// (sum of w_ji^2 over RGB values i) turns it into RGB error.
+#include "eigenpack/RateDistortion.h"
+
+#include "eigenpack/Error.h"
+#include "eigenpack/PackFormat.h"
+#include "eigenpack/PackWriter.h"
+#include "eigenpack/ScoreCoding.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace eigenpack {
+
+namespace {
+
+// Is slope(a) <= slope(b) for segments (dc, dg) with dc >= 0? Cross-multiplied, so zero-byte
+// segments have infinite slope of their gain's sign.
+bool slopeAtMost(double dcA, double dgA, double dcB, double dgB) {
+    return dgA * dcB <= dgB * dcA;
+}
+
+} // namespace
+
+std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps) {
+    std::vector<RdSegment> all;
+    for (size_t b = 0; b < steps.size(); ++b) {
+        const auto& s = steps[b];
+        std::vector<double> c(s.size() + 1, 0.0), g(s.size() + 1, 0.0);
+        for (size_t j = 0; j < s.size(); ++j) {
+            if (!(s[j].bytes >= 0) || !std::isfinite(s[j].gain))
+                throw Error("rate-distortion: block " + std::to_string(b) + " component " + std::to_string(j) +
+                            " has negative bytes or a non-finite gain");
+            c[j + 1] = c[j] + s[j].bytes;
+            g[j + 1] = g[j] + s[j].gain;
+        }
+        std::vector<size_t> hull{0};
+        for (size_t j = 1; j <= s.size(); ++j) {
+            while (hull.size() >= 2) {
+                const size_t a = hull[hull.size() - 2], m = hull.back();
+                if (!slopeAtMost(c[m] - c[a], g[m] - g[a], c[j] - c[m], g[j] - g[m])) break;
+                hull.pop_back();
+            }
+            hull.push_back(j);
+        }
+        for (size_t i = 1; i < hull.size(); ++i) {
+            const size_t a = hull[i - 1], m = hull[i];
+            const double dg = g[m] - g[a];
+            if (!(dg > 0)) break; // slopes only fall from here
+            all.push_back({int(b), int(a), int(m), c[m] - c[a], dg});
+        }
+    }
+    auto slope = [](const RdSegment& s) {
+        return s.bytes > 0 ? s.gain / s.bytes : std::numeric_limits<double>::infinity();
+    };
+    std::stable_sort(all.begin(), all.end(), [&](const RdSegment& a, const RdSegment& b) {
+        const double sa = slope(a), sb = slope(b);
+        if (sa != sb) return sa > sb;
+        return a.block != b.block ? a.block < b.block : a.kFrom < b.kFrom;
+    });
+    return all;
+}
+
+std::vector<int> allocateForBytes(const std::vector<std::vector<RdStep>>& steps, double budgetBytes) {
+    std::vector<int> k(steps.size(), 0);
+    double used = 0;
+    for (const RdSegment& s : rdSegments(steps)) {
+        if (k[size_t(s.block)] != s.kFrom) continue; // an earlier segment of this block did not fit
+        if (used + s.bytes <= budgetBytes) {
+            used += s.bytes;
+            k[size_t(s.block)] = s.kTo;
+        }
+    }
+    return k;
+}
+
+std::vector<int> allocateForGain(const std::vector<std::vector<RdStep>>& steps, double gainNeeded) {
+    std::vector<int> k(steps.size(), 0);
+    double gained = 0;
+    for (const RdSegment& s : rdSegments(steps)) {
+        if (gained >= gainNeeded) break;
+        gained += s.gain;
+        k[size_t(s.block)] = s.kTo;
+    }
+    return k;
+}
+
+RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
+    if (!(settings.scoreStep >= 0) || !std::isfinite(settings.scoreStep))
+        throw Error("rate-distortion: score step must be >= 0 and finite");
+    if (!(settings.alphaWeight >= 0)) throw Error("rate-distortion: alpha weight must be >= 0");
+    const uint32_t views = uint32_t(full.viewCount());
+    const uint32_t perView = full.scoresPerView;
+    if (full.scores.size() != size_t(views) * perView || full.scoreOffset.size() != full.blocks.size())
+        throw Error("rate-distortion: the pack's scores do not match its views and blocks");
+    const double elem = full.storage == StorageType::Float16 ? 2.0 : 4.0;
+    const bool quantized = settings.scoreStep > 0;
+
+    // Per score slot: sum of squares, quantisation error and coded bits over all views.
+    std::vector<double> energy(perView, 0.0), qError(perView, 0.0), bits(perView, 0.0);
+    CodedScores models;
+    if (quantized) {
+        models = scoreModels(full.scores, views, perView, settings.scoreStep);
+        std::vector<std::vector<double>> table(models.classFreq.size());
+        for (size_t c = 0; c < table.size(); ++c)
+            for (int s = 0; s < kScoreSymbolCount; ++s)
+                table[c].push_back(scoreSymbolBits(models.classFreq[c], s));
+        const double step = settings.scoreStep;
+        for (uint32_t v = 0; v < views; ++v) {
+            const float* row = full.scores.data() + size_t(v) * perView;
+            for (uint32_t j = 0; j < perView; ++j) {
+                const double s = row[j];
+                const int64_t q = std::llround(s / step);
+                const double e = s - double(q) * step;
+                energy[j] += s * s;
+                qError[j] += e * e;
+                bits[j] += table[models.slotClass[j]][size_t(scoreSymbol(q).symbol)];
+            }
+        }
+    } else {
+        for (uint32_t v = 0; v < views; ++v) {
+            const float* row = full.scores.data() + size_t(v) * perView;
+            for (uint32_t j = 0; j < perView; ++j)
+                energy[j] += double(row[j]) * row[j];
+        }
+    }
+
+    RdProblem p;
+    p.steps.resize(full.blocks.size());
+    p.rgbGain.resize(full.blocks.size());
+    p.rgbValues = double(views) * full.imageWidth * full.imageHeight * 3.0;
+    // Fixed bytes: header + table, VIEW, and the six sections' alignment (half a line each).
+    p.baseBytes = double(kPackHeaderSize + 6 * kPackSectionEntrySize) + 8.0 * views + 6 * 32.0;
+    if (quantized) {
+        p.baseBytes += 8 + 8.0 * (views + 1);
+        for (const auto& f : models.classFreq)
+            p.baseBytes += 2 + 2.0 * double(f.size());
+    }
+    for (size_t b = 0; b < full.blocks.size(); ++b) {
+        const BlockModel& m = full.blocks[b];
+        const int n = m.valueCount();
+        p.baseBytes += double(kPackBlockRecordSize + kPackEigenPairSize);
+        if (m.kind != BlockKind::Empty) p.baseBytes += elem * n;
+        const bool joint = m.channelCount == 4;
+        const double tailRgb = joint ? 0.75 : (m.firstChannel < 3 ? 1.0 : 0.0);
+        const double tailObj = tailRgb + settings.alphaWeight * (joint ? 0.25 : 1.0 - tailRgb);
+        p.baseError += tailObj * m.discardedEnergy;
+        p.baseRgbError += tailRgb * m.discardedEnergy;
+        if (m.kind != BlockKind::Pca) continue;
+        if (m.basis.size() != size_t(m.k) * size_t(n) || full.scoreOffset[b] + uint64_t(m.k) > perView)
+            throw Error("rate-distortion: block " + std::to_string(b) + " does not match its k");
+        for (int j = 0; j < m.k; ++j) {
+            double rgb = 0, alpha = 0;
+            const float* w = m.basis.data() + size_t(j) * size_t(n);
+            for (int i = 0; i < n; ++i) {
+                const double w2 = double(w[i]) * w[i];
+                const int channel = joint ? i % 4 : m.firstChannel;
+                (channel < 3 ? rgb : alpha) += w2;
+            }
+            const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
+            const double kept = energy[slot] - qError[slot]; // error removed by keeping it
+            const double obj = rgb + settings.alphaWeight * alpha;
+            RdStep s;
+            s.bytes = elem * n + 8.0 + (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
+            s.gain = obj * kept;
+            p.steps[b].push_back(s);
+            p.rgbGain[b].push_back(rgb * kept);
+            p.baseError += obj * energy[slot];
+            p.baseRgbError += rgb * energy[slot];
+        }
+    }
+    return p;
+}
+
+RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
+    if (k.size() != problem.steps.size()) throw Error("rate-distortion: k has the wrong number of blocks");
+    RdPrediction r;
+    r.bytes = problem.baseBytes;
+    r.rgbSquaredError = problem.baseRgbError;
+    for (size_t b = 0; b < k.size(); ++b) {
+        if (k[b] < 0 || size_t(k[b]) > problem.steps[b].size())
+            throw Error("rate-distortion: k of block " + std::to_string(b) + " out of range");
+        for (int j = 0; j < k[b]; ++j) {
+            r.bytes += problem.steps[b][size_t(j)].bytes;
+            r.rgbSquaredError -= problem.rgbGain[b][size_t(j)];
+        }
+    }
+    r.rgbSquaredError = std::max(0.0, r.rgbSquaredError);
+    r.mse = problem.rgbValues > 0 ? r.rgbSquaredError / problem.rgbValues : 0;
+    r.psnr = r.mse > 0 ? 10.0 * std::log10(1.0 / r.mse) : std::numeric_limits<double>::infinity();
+    return r;
+}
+
+PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
+    if (k.size() != full.blocks.size())
+        throw Error("truncatePack: " + std::to_string(k.size()) + " k values for " +
+                    std::to_string(full.blocks.size()) + " blocks");
+    PackModel out;
+    out.imageWidth = full.imageWidth;
+    out.imageHeight = full.imageHeight;
+    out.cellSize = full.cellSize;
+    out.channelMode = full.channelMode;
+    out.storage = full.storage;
+    out.scoreStep = full.scoreStep;
+    out.viewAzEl = full.viewAzEl;
+    out.blocks.reserve(full.blocks.size());
+    out.scoreOffset.resize(full.blocks.size());
+    uint32_t offset = 0;
+    for (size_t b = 0; b < full.blocks.size(); ++b) {
+        const BlockModel& src = full.blocks[b];
+        if (k[b] < 0 || k[b] > src.k)
+            throw Error("truncatePack: block " + std::to_string(b) + ": k = " + std::to_string(k[b]) +
+                        " outside [0, " + std::to_string(src.k) + "]");
+        BlockModel dst = src;
+        dst.k = k[b];
+        dst.basis.resize(size_t(dst.k) * size_t(src.valueCount()));
+        dst.eigenvalues.resize(size_t(dst.k));
+        for (int i = dst.k; i < src.k; ++i)
+            dst.discardedEnergy += src.eigenvalues[size_t(i)];
+        if (src.kind == BlockKind::Pca && dst.k == 0) dst.kind = BlockKind::Constant;
+        out.scoreOffset[b] = offset;
+        offset += uint32_t(dst.k);
+        out.blocks.push_back(std::move(dst));
+    }
+    out.scoresPerView = offset;
+    out.scores.resize(size_t(offset) * size_t(full.viewCount()));
+    for (int v = 0; v < full.viewCount(); ++v) {
+        const float* src = full.scores.data() + size_t(v) * full.scoresPerView;
+        float* dst = out.scores.data() + size_t(v) * out.scoresPerView;
+        for (size_t b = 0; b < out.blocks.size(); ++b)
+            std::copy_n(src + full.scoreOffset[b], out.blocks[b].k, dst + out.scoreOffset[b]);
+    }
+    return out;
+}
+
+void quantizeScores(PackModel& model, float step) {
+    if (step == 0) {
+        model.scoreStep = 0;
+        return;
+    }
+    quantizeScoresInPlace(model.scores, step); // validates the step
+    model.scoreStep = step;
+}
+
+RdResult rateDistortionPack(const PackModel& full, const RdOptions& o) {
+    if (o.target == RdTargetKind::Bytes && !(o.bytes > 0))
+        throw Error("rate-distortion: byte budget must be > 0");
+    if (o.target == RdTargetKind::Psnr && !std::isfinite(o.psnrDb))
+        throw Error("rate-distortion: target PSNR must be finite");
+    std::vector<float> candidates;
+    if (o.scoreStep < 0) {
+        for (int i = 0; i <= 14; ++i)
+            candidates.push_back(float(0.002 * std::pow(2.0, i / 2.0)));
+    } else {
+        candidates.push_back(o.scoreStep);
+    }
+
+    struct Choice {
+        float step = 0;
+        std::vector<int> k;
+        RdPrediction predicted;
+        RdProblem problem;
+    };
+    auto allocate = [&](const RdProblem& p, double budget) {
+        if (o.target == RdTargetKind::Bytes) return allocateForBytes(p.steps, budget - p.baseBytes);
+        const double targetMse = std::pow(10.0, -o.psnrDb / 10.0);
+        return allocateForGain(p.steps, p.baseError - targetMse * p.rgbValues);
+    };
+    bool have = false;
+    Choice best;
+    for (float step : candidates) {
+        RdCostSettings cs;
+        cs.scoreStep = step;
+        cs.alphaWeight = o.alphaWeight;
+        RdProblem p = rdProblem(full, cs);
+        if (o.target == RdTargetKind::Bytes && p.baseBytes > o.bytes) continue;
+        std::vector<int> k = allocate(p, o.bytes);
+        const RdPrediction pred = rdPredict(p, k);
+        bool better = !have;
+        if (have) {
+            if (o.target == RdTargetKind::Bytes) {
+                better = pred.psnr > best.predicted.psnr;
+            } else {
+                const bool reaches = pred.psnr >= o.psnrDb - 1e-9, bestReaches = best.predicted.psnr >= o.psnrDb - 1e-9;
+                better = reaches != bestReaches ? reaches
+                                                : (reaches ? pred.bytes < best.predicted.bytes : pred.psnr > best.predicted.psnr);
+            }
+        }
+        if (better) {
+            best = {step, std::move(k), pred, std::move(p)};
+            have = true;
+        }
+    }
+    if (!have)
+        throw Error("rate-distortion: a budget of " + std::to_string(uint64_t(o.bytes)) +
+                    " bytes is below the pack with no components (means, records, tables)");
+
+    RdResult r;
+    double budget = o.bytes;
+    for (int attempt = 0;; ++attempt) {
+        r.pack = truncatePack(full, best.k);
+        quantizeScores(r.pack, best.step);
+        r.bytes = serializePack(r.pack).size();
+        if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;
+        if (attempt == 8) throw Error("rate-distortion: could not meet the byte budget of " + std::to_string(uint64_t(o.bytes)));
+        budget -= (double(r.bytes) - o.bytes) * 1.1 + 64;
+        best.k = allocate(best.problem, budget);
+    }
+    r.k = best.k;
+    r.scoreStep = best.step;
+    r.predicted = rdPredict(best.problem, best.k);
+    return r;
+}
+
+} // namespace eigenpack

@@ -1,0 +1,77 @@
+// Format v2 (quantised, rANS-coded scores) and reading v1 files.
+#include "PackTestModels.h"
+#include "eigenpack/Error.h"
+#include "eigenpack/PackReader.h"
+#include "eigenpack/PackWriter.h"
+#include "eigenpack/RateDistortion.h"
+
+#include <gtest/gtest.h>
+
+using namespace eigenpack;
+using eigenpack::test::makeTestModel;
+
+namespace {
+
+std::vector<std::byte> withHeader(std::vector<std::byte> bytes, void (*edit)(PackHeader&)) {
+    PackHeader h = decodePackHeader(bytes.data());
+    edit(h);
+    encodePackHeader(bytes.data(), h);
+    return bytes;
+}
+
+std::string parseError(const std::vector<std::byte>& bytes) {
+    try {
+        parsePack(bytes, "v2.epk");
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "no error";
+}
+
+} // namespace
+
+TEST(PackFormatV2, QuantisedScoresRoundTripAndShrinkTheScoreSection) {
+    PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 4, 40);
+    const std::vector<std::byte> floatBytes = serializePack(m);
+    quantizeScores(m, 0.05f);
+    const std::vector<std::byte> bytes = serializePack(m);
+    const PackLayout layout = readPackLayout(bytes, "v2.epk");
+    EXPECT_EQ(layout.header.version, 2u);
+    EXPECT_EQ(layout.header.scoreStorage, kScoreStorageQuantizedRans);
+    ASSERT_NE(layout.find(kSectionQuantizedScore), nullptr);
+    EXPECT_EQ(layout.find(kSectionScore), nullptr);
+    // Scores in [-2, 2] at step 0.05: ~6.3 bits each instead of 32, plus the models and offsets.
+    EXPECT_LT(layout.find(kSectionQuantizedScore)->size, uint64_t(m.scores.size()) * 4);
+    EXPECT_LT(bytes.size(), floatBytes.size());
+    const PackModel back = parsePack(bytes, "v2.epk");
+    EXPECT_EQ(back.scores, m.scores);
+    EXPECT_EQ(back.scoreStep, 0.05f);
+    EXPECT_EQ(serializePack(back), bytes);
+    EXPECT_EQ(packFileSize(m), bytes.size());
+}
+
+TEST(PackFormatV2, Version1FilesStillRead) {
+    const PackModel m = makeTestModel(ChannelMode::PerChannel, StorageType::Float32, 5);
+    const auto v1 = withHeader(serializePack(m), [](PackHeader& h) { h.version = 1; });
+    const PackModel back = parsePack(v1, "v1.epk");
+    EXPECT_EQ(back.scores, m.scores);
+    EXPECT_EQ(back.scoreStep, 0.0f);
+    // A v1 header cannot announce quantised scores.
+    PackModel q = m;
+    quantizeScores(q, 0.1f);
+    const auto bad = withHeader(serializePack(q), [](PackHeader& h) { h.version = 1; });
+    EXPECT_NE(parseError(bad).find("v2.epk: header: score storage 2 is not supported in version 1"), std::string::npos)
+        << parseError(bad);
+}
+
+TEST(PackFormatV2, EveryByteFlipInTheCodedScoresIsReported) {
+    PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 6, 8);
+    quantizeScores(m, 0.1f);
+    const std::vector<std::byte> bytes = serializePack(m);
+    const PackSectionEntry e = *readPackLayout(bytes).find(kSectionQuantizedScore);
+    for (uint64_t i = e.offset; i < e.offset + e.size; ++i) {
+        std::vector<std::byte> bad = bytes;
+        bad[size_t(i)] ^= std::byte{0x10};
+        EXPECT_NE(parseError(bad).find("v2.epk: section QSCR"), std::string::npos) << i;
+    }
+}

@@ -1,0 +1,259 @@
+#include "eigenpack/Bake.h"
+#include "eigenpack/Error.h"
+#include "eigenpack/Metrics.h"
+#include "eigenpack/PackReader.h"
+#include "eigenpack/PackWriter.h"
+#include "eigenpack/RateDistortion.h"
+#include "eigenpack/Reconstructor.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+using namespace eigenpack;
+
+namespace {
+
+// Best total gain over every allocation (k per block) of at most `budget` bytes.
+double bruteForceBest(const std::vector<std::vector<RdStep>>& steps, double budget) {
+    double best = 0;
+    std::vector<int> k(steps.size(), 0);
+    std::function<void(size_t, double, double)> walk = [&](size_t b, double bytes, double gain) {
+        if (b == steps.size()) {
+            if (bytes <= budget + 1e-9) best = std::max(best, gain);
+            return;
+        }
+        double c = 0, g = 0;
+        walk(b + 1, bytes, gain);
+        for (const RdStep& s : steps[b]) {
+            c += s.bytes;
+            g += s.gain;
+            walk(b + 1, bytes + c, gain + g);
+        }
+    };
+    walk(0, 0, 0);
+    return best;
+}
+
+double totals(const std::vector<std::vector<RdStep>>& steps, const std::vector<int>& k, double& bytes) {
+    double gain = 0;
+    bytes = 0;
+    for (size_t b = 0; b < k.size(); ++b)
+        for (int j = 0; j < k[b]; ++j) {
+            bytes += steps[b][size_t(j)].bytes;
+            gain += steps[b][size_t(j)].gain;
+        }
+    return gain;
+}
+
+std::vector<std::vector<RdStep>> randomSteps(std::mt19937& rng, int blocks, int components, bool equalCosts) {
+    std::uniform_real_distribution<double> unit(0.05, 1.0);
+    std::vector<std::vector<RdStep>> steps(static_cast<size_t>(blocks));
+    for (auto& s : steps) {
+        double lambda = 10 * unit(rng);
+        for (int j = 0; j < components; ++j) {
+            s.push_back({equalCosts ? 3.0 : 1.0 + 9.0 * unit(rng), lambda});
+            lambda *= unit(rng); // decreasing eigenvalues
+        }
+    }
+    return steps;
+}
+
+// Low-rank synthetic views: 30 views of 12 x 8, RGBA varying smoothly with the view.
+ImageSet syntheticSet() {
+    ImageSet set;
+    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = 10, .elevationCount = 3});
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> noise(-2e-3f, 2e-3f);
+    for (const View& v : set.viewSet.views()) {
+        const float az = v.azimuthDeg * 0.0174533f, el = v.elevationDeg * 0.0174533f;
+        ImageRGBA img(12, 8);
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 12; ++x) {
+                float* p = img.pixel(x, y);
+                const float a = 0.5f + 0.4f * std::sin(0.4f * float(x) + az) * std::cos(0.3f * float(y) - el);
+                p[0] = a * (0.5f + 0.4f * std::sin(0.5f * float(x * y) * 0.1f + 2 * az)) + noise(rng);
+                p[1] = a * (0.4f + 0.3f * std::cos(0.2f * float(x + y) + az - el)) + noise(rng);
+                p[2] = a * 0.3f + noise(rng);
+                p[3] = a;
+            }
+        set.images.push_back(std::move(img));
+    }
+    return set;
+}
+
+PackModel bakeFull(const ImageSet& set, StorageType storage) {
+    BakeSettings s;
+    s.cellSize = 4;
+    s.storage = storage;
+    s.budget.mode = BudgetMode::FixedK;
+    s.budget.fixedK = 64; // full rank (29 for 30 views)
+    s.budget.maxK = 64;
+    s.threads = 1;
+    PackModel m = bakePack(set, s);
+    m.storage = storage;
+    return m;
+}
+
+double measuredRgbSquaredError(const ImageSet& set, const PackModel& pack) {
+    double sum = 0;
+    ImageRGBA img;
+    for (int v = 0; v < set.size(); ++v) {
+        reconstructView(pack, v, img);
+        sum += mse(set.images[size_t(v)], img) * double(img.pixelCount()) * 3.0;
+    }
+    return sum;
+}
+
+} // namespace
+
+TEST(RateDistortion, EqualCostsTakeTheLargestEigenvaluesAndAreOptimalForEveryBudget) {
+    std::mt19937 rng(1);
+    for (int trial = 0; trial < 20; ++trial) {
+        const auto steps = randomSteps(rng, 3, 4, true);
+        for (int n = 0; n <= 12; ++n) {
+            const double budget = 3.0 * n;
+            const std::vector<int> k = allocateForBytes(steps, budget);
+            double bytes = 0;
+            const double gain = totals(steps, k, bytes);
+            ASSERT_LE(bytes, budget);
+            ASSERT_NEAR(gain, bruteForceBest(steps, budget), 1e-9) << "trial " << trial << " budget " << budget;
+        }
+    }
+}
+
+TEST(RateDistortion, UnequalCostsEverySegmentPrefixIsOptimalForItsBytes) {
+    std::mt19937 rng(2);
+    for (int trial = 0; trial < 20; ++trial) {
+        const auto steps = randomSteps(rng, 3, 4, false);
+        const std::vector<RdSegment> segments = rdSegments(steps);
+        std::vector<int> k(steps.size(), 0);
+        for (const RdSegment& s : segments) {
+            ASSERT_EQ(k[size_t(s.block)], s.kFrom) << "segments of a block come in k order";
+            k[size_t(s.block)] = s.kTo;
+            double bytes = 0;
+            const double gain = totals(steps, k, bytes);
+            ASSERT_NEAR(gain, bruteForceBest(steps, bytes), 1e-9) << "trial " << trial;
+        }
+        // Budgets in between: never over, never worse than the longest prefix that fits.
+        for (double budget : {0.0, 2.5, 7.0, 13.0, 21.0, 40.0, 200.0}) {
+            double bytes = 0;
+            const double gain = totals(steps, allocateForBytes(steps, budget), bytes);
+            EXPECT_LE(bytes, budget);
+            EXPECT_LE(gain, bruteForceBest(steps, budget) + 1e-9);
+            double prefixBytes = 0, prefixGain = 0;
+            for (const RdSegment& s : segments) {
+                if (prefixBytes + s.bytes > budget) break;
+                prefixBytes += s.bytes;
+                prefixGain += s.gain;
+            }
+            EXPECT_GE(gain, prefixGain - 1e-9) << "budget " << budget;
+        }
+    }
+}
+
+TEST(RateDistortion, GainTargetTakesTheFewestSegments) {
+    std::mt19937 rng(3);
+    const auto steps = randomSteps(rng, 4, 5, false);
+    const auto segments = rdSegments(steps);
+    double total = 0;
+    for (const auto& s : segments)
+        total += s.gain;
+    for (double fraction : {0.1, 0.5, 0.9, 0.999}) {
+        double bytes = 0;
+        const std::vector<int> k = allocateForGain(steps, fraction * total);
+        const double gain = totals(steps, k, bytes);
+        EXPECT_GE(gain, fraction * total);
+        // Optimal for its bytes, and the prefix one segment shorter does not reach the target, so
+        // no allocation reaching it saves more than that last segment's bytes.
+        EXPECT_NEAR(gain, bruteForceBest(steps, bytes), 1e-9);
+        double prefixGain = 0, lastBytes = 0;
+        for (const RdSegment& s : segments) {
+            if (prefixGain >= fraction * total) break;
+            prefixGain += s.gain;
+            lastBytes = s.bytes;
+        }
+        EXPECT_LT(bruteForceBest(steps, bytes - lastBytes - 1e-6), fraction * total) << fraction;
+    }
+}
+
+TEST(RateDistortion, FloatPredictionIsTheMeasuredErrorAndTheBudgetIsMet) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float32);
+    const RdProblem p = rdProblem(full, {});
+    const uint64_t fullBytes = serializePack(full).size();
+    for (double fraction : {0.3, 0.5, 0.8}) {
+        RdOptions o;
+        o.target = RdTargetKind::Bytes;
+        o.bytes = fraction * double(fullBytes);
+        o.scoreStep = 0;
+        const RdResult r = rateDistortionPack(full, o);
+        EXPECT_LE(r.bytes, uint64_t(o.bytes));
+        EXPECT_EQ(r.bytes, serializePack(r.pack).size());
+        EXPECT_NEAR(r.predicted.bytes, double(r.bytes), 0.02 * double(r.bytes));
+        // Full rank, float32: the predicted squared RGB error is the measured one.
+        const double measured = measuredRgbSquaredError(set, r.pack);
+        EXPECT_NEAR(r.predicted.rgbSquaredError, measured, 1e-3 * measured + 1e-9) << fraction;
+        EXPECT_EQ(r.predicted.rgbSquaredError, rdPredict(p, r.k).rgbSquaredError);
+    }
+}
+
+TEST(RateDistortion, QuantisedPackReachesTheTargetPsnrAndRoundTripsAsV2) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float16);
+    for (double target : {30.0, 36.0, 42.0}) {
+        RdOptions o;
+        o.target = RdTargetKind::Psnr;
+        o.psnrDb = target;
+        o.scoreStep = -1;
+        const RdResult r = rateDistortionPack(full, o);
+        EXPECT_GT(r.scoreStep, 0);
+        EXPECT_GE(r.predicted.psnr, target);
+        const double measuredMse = measuredRgbSquaredError(set, r.pack) / (30.0 * 12 * 8 * 3);
+        const double measuredPsnr = 10 * std::log10(1 / measuredMse);
+        EXPECT_NEAR(measuredPsnr, r.predicted.psnr, 0.5) << target;
+        // The v2 file gives back exactly the model.
+        const std::vector<std::byte> bytes = serializePack(r.pack);
+        EXPECT_EQ(loadLe32(bytes.data() + 4), 2u);
+        const PackModel back = parsePack(bytes, "rd.epk");
+        EXPECT_EQ(back.scores, r.pack.scores);
+        EXPECT_EQ(back.scoreStep, r.scoreStep);
+        EXPECT_EQ(serializePack(back), bytes);
+    }
+}
+
+TEST(RateDistortion, TruncateCutsEachBlockAndRejectsBadK) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float32);
+    std::vector<int> k(full.blocks.size());
+    for (size_t b = 0; b < k.size(); ++b)
+        k[b] = int(b % 3);
+    const PackModel t = truncatePack(full, k);
+    for (size_t b = 0; b < k.size(); ++b) {
+        EXPECT_EQ(t.blocks[b].k, k[b]);
+        if (k[b] == 0) {
+            EXPECT_EQ(t.blocks[b].kind, BlockKind::Constant);
+        }
+        for (int v = 0; v < full.viewCount(); ++v)
+            for (int j = 0; j < k[b]; ++j)
+                ASSERT_EQ(t.scores[size_t(v) * t.scoresPerView + t.scoreOffset[b] + size_t(j)],
+                          full.scores[size_t(v) * full.scoresPerView + full.scoreOffset[b] + size_t(j)]);
+    }
+    k[0] = full.blocks[0].k + 1;
+    try {
+        truncatePack(full, k);
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("block 0: k = "), std::string::npos) << e.what();
+    }
+    RdOptions o;
+    o.bytes = 100; // below the k = 0 pack
+    try {
+        rateDistortionPack(full, o);
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("below the pack with no components"), std::string::npos) << e.what();
+    }
+}
