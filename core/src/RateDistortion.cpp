@@ -255,74 +255,86 @@ void quantizeScores(PackModel& model, float step) {
     model.scoreStep = step;
 }
 
-RdResult rateDistortionPack(const PackModel& full, const RdOptions& o) {
+std::vector<float> rdStepCandidates() {
+    std::vector<float> steps;
+    for (int i = 0; i <= 14; ++i)
+        steps.push_back(float(0.002 * std::pow(2.0, i / 2.0)));
+    return steps;
+}
+
+RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight)
+    : mFull(full), mSteps(steps.empty() ? rdStepCandidates() : std::move(steps)) {
+    for (float step : mSteps) {
+        RdCostSettings cs;
+        cs.scoreStep = step;
+        cs.alphaWeight = alphaWeight;
+        mProblems.push_back(rdProblem(full, cs));
+    }
+}
+
+RdResult RdPlanner::pack(const RdOptions& o) const {
     if (o.target == RdTargetKind::Bytes && !(o.bytes > 0))
         throw Error("rate-distortion: byte budget must be > 0");
     if (o.target == RdTargetKind::Psnr && !std::isfinite(o.psnrDb))
         throw Error("rate-distortion: target PSNR must be finite");
-    std::vector<float> candidates;
-    if (o.scoreStep < 0) {
-        for (int i = 0; i <= 14; ++i)
-            candidates.push_back(float(0.002 * std::pow(2.0, i / 2.0)));
-    } else {
-        candidates.push_back(o.scoreStep);
-    }
-
-    struct Choice {
-        float step = 0;
-        std::vector<int> k;
-        RdPrediction predicted;
-        RdProblem problem;
-    };
     auto allocate = [&](const RdProblem& p, double budget) {
         if (o.target == RdTargetKind::Bytes) return allocateForBytes(p.steps, budget - p.baseBytes);
         const double targetMse = std::pow(10.0, -o.psnrDb / 10.0);
         return allocateForGain(p.steps, p.baseError - targetMse * p.rgbValues);
     };
-    bool have = false;
-    Choice best;
-    for (float step : candidates) {
-        RdCostSettings cs;
-        cs.scoreStep = step;
-        cs.alphaWeight = o.alphaWeight;
-        RdProblem p = rdProblem(full, cs);
+    int bestIndex = -1;
+    std::vector<int> bestK;
+    RdPrediction bestPred;
+    for (size_t i = 0; i < mSteps.size(); ++i) {
+        const RdProblem& p = mProblems[i];
         if (o.target == RdTargetKind::Bytes && p.baseBytes > o.bytes) continue;
         std::vector<int> k = allocate(p, o.bytes);
         const RdPrediction pred = rdPredict(p, k);
-        bool better = !have;
-        if (have) {
+        bool better = bestIndex < 0;
+        if (!better) {
             if (o.target == RdTargetKind::Bytes) {
-                better = pred.psnr > best.predicted.psnr;
+                better = pred.psnr > bestPred.psnr;
             } else {
-                const bool reaches = pred.psnr >= o.psnrDb - 1e-9, bestReaches = best.predicted.psnr >= o.psnrDb - 1e-9;
+                const bool reaches = pred.psnr >= o.psnrDb - 1e-9, bestReaches = bestPred.psnr >= o.psnrDb - 1e-9;
                 better = reaches != bestReaches ? reaches
-                                                : (reaches ? pred.bytes < best.predicted.bytes : pred.psnr > best.predicted.psnr);
+                                                : (reaches ? pred.bytes < bestPred.bytes : pred.psnr > bestPred.psnr);
             }
         }
         if (better) {
-            best = {step, std::move(k), pred, std::move(p)};
-            have = true;
+            bestIndex = int(i);
+            bestK = std::move(k);
+            bestPred = pred;
         }
     }
-    if (!have)
+    if (bestIndex < 0)
         throw Error("rate-distortion: a budget of " + std::to_string(uint64_t(o.bytes)) +
                     " bytes is below the pack with no components (means, records, tables)");
+    const RdProblem& problem = mProblems[size_t(bestIndex)];
+    const float step = mSteps[size_t(bestIndex)];
 
     RdResult r;
     double budget = o.bytes;
     for (int attempt = 0;; ++attempt) {
-        r.pack = truncatePack(full, best.k);
-        quantizeScores(r.pack, best.step);
+        r.pack = truncatePack(mFull, bestK);
+        quantizeScores(r.pack, step);
         r.bytes = serializePack(r.pack).size();
         if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;
-        if (attempt == 8) throw Error("rate-distortion: could not meet the byte budget of " + std::to_string(uint64_t(o.bytes)));
+        if (attempt == 8)
+            throw Error("rate-distortion: could not meet the byte budget of " + std::to_string(uint64_t(o.bytes)));
+        // The coder spent more than predicted (its models differ from the full pack's): retry
+        // with the excess taken off the budget.
         budget -= (double(r.bytes) - o.bytes) * 1.1 + 64;
-        best.k = allocate(best.problem, budget);
+        bestK = allocate(problem, budget);
     }
-    r.k = best.k;
-    r.scoreStep = best.step;
-    r.predicted = rdPredict(best.problem, best.k);
+    r.k = bestK;
+    r.scoreStep = step;
+    r.predicted = rdPredict(problem, bestK);
     return r;
+}
+
+RdResult rateDistortionPack(const PackModel& full, const RdOptions& o) {
+    std::vector<float> steps = o.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{o.scoreStep};
+    return RdPlanner(full, std::move(steps), o.alphaWeight).pack(o);
 }
 
 } // namespace eigenpack

@@ -5,10 +5,12 @@
 
 #include "eigenpack/Bake.h"
 #include "eigenpack/Budget.h"
+#include "eigenpack/Error.h"
 #include "eigenpack/ImageIo.h"
 #include "eigenpack/PackInfo.h"
 #include "eigenpack/PackWriter.h"
 #include "eigenpack/Project.h"
+#include "eigenpack/RateDistortion.h"
 
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -27,9 +29,15 @@ struct BakeOptions {
     std::string kMap;
     std::string settingsFrom;
     BakeOverrides overrides;
+    double bytes = 0;        // > 0: global rate-distortion budget in pack bytes
+    double targetPsnr = 0;   // > 0: fewest bytes reaching this predicted PSNR (RGB)
+    double scoreStep = -1;   // < 0: auto (searched when budgeting, float otherwise); 0 float; > 0 quantise
+    int rdMaxK = 48;         // components baked per block before the budget picks k
 };
 
 void runBake(const BakeOptions& o) {
+    if (o.bytes > 0 && o.targetPsnr > 0) throw Error("--bytes and --target-psnr exclude each other");
+    if (o.rdMaxK < 1) throw Error("--rd-max-k must be at least 1");
     BakeSettings settings;
     std::string name;
     auto t0 = std::chrono::steady_clock::now();
@@ -55,9 +63,30 @@ void runBake(const BakeOptions& o) {
         if (done >= total) bar->finish();
     };
     auto tBake = std::chrono::steady_clock::now();
+    const bool budgeted = o.bytes > 0 || o.targetPsnr > 0;
+    if (budgeted) { // a generous k_max; the global budget truncates it
+        settings.budget.mode = BudgetMode::FixedK;
+        settings.budget.fixedK = o.rdMaxK;
+        settings.budget.maxK = o.rdMaxK;
+    }
     PackModel model = bakePack(set, settings, progress);
     for (auto& [stage, bar] : bars) bar->finish();
     double bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
+    if (budgeted) {
+        RdOptions rd;
+        rd.target = o.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
+        rd.bytes = o.bytes;
+        rd.psnrDb = o.targetPsnr;
+        rd.scoreStep = float(o.scoreStep);
+        RdResult r = rateDistortionPack(model, rd);
+        std::printf("budget   %s: score step %s, predicted %.2f dB PSNR (RGB) in %s, measured size %s\n",
+                    o.bytes > 0 ? ("<= " + formatBytes(o.bytes)).c_str() : (">= " + std::to_string(o.targetPsnr) + " dB").c_str(),
+                    r.scoreStep > 0 ? std::to_string(r.scoreStep).c_str() : "float32", r.predicted.psnr,
+                    formatBytes(r.predicted.bytes).c_str(), formatBytes(double(r.bytes)).c_str());
+        model = std::move(r.pack);
+    } else if (o.scoreStep > 0) {
+        quantizeScores(model, float(o.scoreStep));
+    }
 
     fs::path out = o.out;
     if (out.has_parent_path()) fs::create_directories(out.parent_path());
@@ -92,6 +121,15 @@ void addBakeCommand(CLI::App& app) {
                     "Take the bake settings from this project (e.g. when baking its rendered image folder)")
         ->check(CLI::ExistingFile);
     addBakeOverrideOptions(*cmd, options->overrides);
+    cmd->add_option("--bytes", options->bytes,
+                    "Global rate-distortion budget: the best pack of at most this many bytes (k per cell chosen "
+                    "across all cells; quantised, entropy-coded scores unless --score-step 0)");
+    cmd->add_option("--target-psnr", options->targetPsnr,
+                    "Global rate-distortion budget: the smallest pack whose predicted PSNR (RGB, dB) reaches this");
+    cmd->add_option("--score-step", options->scoreStep,
+                    "Score quantisation step (format v2; 0: float32 scores; default: searched when budgeting)");
+    cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
+        ->capture_default_str();
     cmd->callback([options] { runBake(*options); });
 }
 

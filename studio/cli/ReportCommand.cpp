@@ -2,6 +2,7 @@
 // and plots of quality against pack bytes and against reconstruction time (the thesis'
 // figures 4.17-4.19, for our data). One PCA per cell size: every budget is a truncation of it.
 #include "CommandSupport.h"
+#include "CompareCommand.h"
 #include "Commands.h"
 #include "Progress.h"
 #include "SvgPlot.h"
@@ -38,6 +39,8 @@ struct ReportOptions {
     int maxK = 64;
     int metricViews = 0; // 0: all
     std::string storage = "fp16";
+    bool compare = false;
+    CompareOptions compareOptions;
 };
 
 struct Row {
@@ -226,7 +229,20 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("--metric-views", o->metricViews, "Evaluate on this many evenly spread views (0: all)")
         ->capture_default_str();
     cmd->add_option("--storage", o->storage, "fp16 or fp32")->check(CLI::IsMember({"fp16", "fp32"}))->capture_default_str();
-    cmd->callback([o] { runReport(*o); });
+    cmd->add_flag("--compare", o->compare,
+                  "Instead of the sweep: compare the pack's compression steps with ASTC, BC1, JPEG and WebP "
+                  "(compare.csv, compare.md, compare_psnr.svg; docs/compression.md)");
+    addCompareOptions(*cmd, o->compareOptions);
+    cmd->callback([o] {
+        if (o->compare) {
+            CompareOptions c = o->compareOptions;
+            c.input = o->input;
+            c.out = o->out;
+            runCompare(c);
+        } else {
+            runReport(*o);
+        }
+    });
 }
 
 } // namespace eigenpack::cli

@@ -18,6 +18,7 @@
 
 #include "eigenpack/PackModel.h"
 
+#include <cstddef>
 #include <vector>
 
 namespace eigenpack {
@@ -101,6 +102,27 @@ struct RdResult {
     float scoreStep = 0;
     RdPrediction predicted;
     uint64_t bytes = 0; // measured: serializePack(pack).size()
+};
+
+// The candidate score steps rateDistortionPack searches when RdOptions::scoreStep < 0:
+// 0.002 x 2^(i/2), i = 0..14 (0.002 ... 0.256, in units of a premultiplied value).
+std::vector<float> rdStepCandidates();
+
+// Costs for several steps computed once, for many targets (sweeps, the studio's live chart).
+// Holds a reference to `full`, which must outlive it.
+class RdPlanner {
+public:
+    // steps: 0 (float scores) and/or positive steps; empty = rdStepCandidates().
+    RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0);
+    // As rateDistortionPack, searching this planner's steps (options.scoreStep is ignored).
+    RdResult pack(const RdOptions& options) const;
+    const std::vector<float>& steps() const { return mSteps; }
+    const RdProblem& problem(size_t i) const { return mProblems[i]; }
+
+private:
+    const PackModel& mFull;
+    std::vector<float> mSteps;
+    std::vector<RdProblem> mProblems;
 };
 
 // The whole budget: costs, allocation, truncation, quantisation. Bytes targets are met by the
