@@ -190,7 +190,10 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     if (h.scoreStorage != kScoreStorageFloat32 && !(quantized && h.version >= 2))
         fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ", h.version,
                              " (0 float32; 2 quantised, from version 2)"));
-    if (h.reserved != 0) fail(sourceName, "header: reserved byte is not zero");
+    const bool int8Basis = h.basisStorage == kBasisStorageInt8Rows;
+    if (h.basisStorage != kBasisStorageAsStorage && !(int8Basis && h.version >= 2))
+        fail(sourceName, cat("header: basis storage ", h.basisStorage, " is not supported in version ", h.version,
+                             " (0 as the storage type; 3 int8 rows, from version 2)"));
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
         fail(sourceName, cat("header: image size ", h.imageWidth, "x", h.imageHeight, " outside [1, ",
@@ -227,11 +230,14 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         (!quantized && (score.size / 4 != scoreCount || score.size % 4 != 0)))
         fail(sourceName, cat("section SCOR: ", score.size, " bytes, expected ", h.viewCount, " views x ",
                              h.scoresPerView, " scores per view x 4 bytes"));
-    if (mean.size % elementSize != 0 || basis.size % elementSize != 0)
+    if (mean.size % elementSize != 0 || (!int8Basis && basis.size % elementSize != 0))
         fail(sourceName, cat("section ", mean.size % elementSize != 0 ? "MEAN" : "BASE",
                              ": size is not a multiple of the ", elementSize, "-byte storage type"));
     const uint64_t meanTotal = mean.size / elementSize;
-    const uint64_t basisTotal = basis.size / elementSize;
+    // In int8-row packs BASE holds (4 + N) bytes per row, so its value count is only known after the
+    // records; basisTotal then bounds the values by the bytes (each value takes at least one).
+    const uint64_t basisTotal = int8Basis ? basis.size : basis.size / elementSize;
+    uint64_t basisByteCursor = 0;
     const uint64_t eigenPairsBytes = uint64_t(h.blockCount) * kPackEigenPairSize;
     if (eigen.size < eigenPairsBytes || (eigen.size - eigenPairsBytes) % 8 != 0)
         fail(sourceName, cat("section EIGV: ", eigen.size, " bytes, expected ", eigenPairsBytes,
@@ -245,6 +251,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     model.channelMode = ChannelMode(h.channelMode);
     model.storage = storage;
     model.scoresPerView = h.scoresPerView;
+    model.basisInt8 = int8Basis;
 
     const std::byte* viewBytes = bytes.data() + view.offset;
     model.viewAzEl.resize(h.viewCount);
@@ -298,9 +305,10 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         if (!rangeInside(meanCursor, meanCount, meanTotal))
             fail(sourceName, cat(at, "mean values [", meanCursor, ", +", meanCount,
                                  ") outside section MEAN (", meanTotal, " values)"));
-        if (!rangeInside(basisCursor, basisCount, basisTotal))
+        const uint64_t basisByteCount = int8Basis ? uint64_t(r.k) * (4 + values) : basisCount * elementSize;
+        if (!rangeInside(basisCursor, basisCount, basisTotal) || !rangeInside(basisByteCursor, basisByteCount, basis.size))
             fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount,
-                                 ") outside section BASE (", basisTotal, " values)"));
+                                 ") outside section BASE (", basis.size, " bytes)"));
         if (!rangeInside(eigenCursor, r.k, eigenTotal))
             fail(sourceName, cat(at, "eigenvalues [", eigenCursor, ", +", r.k, ") outside section EIGV (",
                                  eigenTotal, " eigenvalues)"));
@@ -316,7 +324,21 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         m.kind = kind;
         m.k = int(r.k);
         m.mean = decodeFloats(meanBytes, meanCursor, meanCount, storage);
-        m.basis = decodeFloats(basisBytes, basisCursor, basisCount, storage);
+        if (int8Basis) {
+            m.basis.resize(size_t(basisCount));
+            m.basisScale.resize(r.k);
+            const std::byte* row = basisBytes + basisByteCursor;
+            for (uint32_t j = 0; j < r.k; ++j, row += 4 + values) {
+                const float scale = loadLeF32(row);
+                m.basisScale[j] = scale;
+                if (!(scale >= 0) || !std::isfinite(scale))
+                    fail(sourceName, cat("section BASE: block ", b, " row ", j, ": scale ", scale, " is not >= 0 and finite"));
+                for (uint64_t i = 0; i < values; ++i)
+                    m.basis[size_t(j * values + i)] = float(int8_t(uint8_t(row[4 + i]))) * scale;
+            }
+        } else {
+            m.basis = decodeFloats(basisBytes, basisCursor, basisCount, storage);
+        }
         m.discardedEnergy = loadLeF64(eigenBytes + uint64_t(b) * kPackEigenPairSize);
         m.totalEnergy = loadLeF64(eigenBytes + uint64_t(b) * kPackEigenPairSize + 8);
         m.eigenvalues.resize(r.k);
@@ -325,12 +347,13 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         model.scoreOffset[b] = r.scoreOffset;
         meanCursor += meanCount;
         basisCursor += basisCount;
+        basisByteCursor += basisByteCount;
         eigenCursor += r.k;
     }
     if (meanCursor != meanTotal)
         fail(sourceName, cat("section MEAN: ", meanTotal, " values, but the blocks use ", meanCursor));
-    if (basisCursor != basisTotal)
-        fail(sourceName, cat("section BASE: ", basisTotal, " values, but the blocks use ", basisCursor));
+    if (basisByteCursor != basis.size)
+        fail(sourceName, cat("section BASE: ", basis.size, " bytes, but the blocks use ", basisByteCursor));
     if (eigenCursor != eigenTotal)
         fail(sourceName, cat("section EIGV: ", eigenTotal, " eigenvalues, but the blocks use ", eigenCursor));
 
@@ -435,6 +458,8 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
         if (m.basis.size() != uint64_t(m.k) * uint64_t(values))
             fail(sourceName, cat(at, "basis has ", m.basis.size(), " values, expected k x values = ", m.k,
                                  " x ", values));
+        if (!m.basisScale.empty() && m.basisScale.size() != uint64_t(m.k))
+            fail(sourceName, cat(at, m.basisScale.size(), " basis scales, expected k = ", m.k));
         if (m.eigenvalues.size() != uint64_t(m.k))
             fail(sourceName, cat(at, m.eigenvalues.size(), " eigenvalues, expected k = ", m.k));
         if (uint64_t(model.scoreOffset[b]) + uint64_t(m.k) > model.scoresPerView)

@@ -11,6 +11,9 @@
 #include "eigenpack/PackReader.h"
 #include "eigenpack/ScoreCoding.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace eigenpack {
 
 namespace {
@@ -30,17 +33,17 @@ std::vector<std::byte> codedScoreSection(const PackModel& model) {
 // qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise).
 Layout computeLayout(const PackModel& model, uint64_t qscrSize) {
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
-    uint64_t means = 0, bases = 0, eigenvalues = 0;
+    uint64_t means = 0, basisBytes = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
         means += b.mean.size();
-        bases += b.basis.size();
+        basisBytes += model.basisInt8 ? uint64_t(b.k) * (4 + uint64_t(b.valueCount())) : b.basis.size() * elementSize;
         eigenvalues += b.eigenvalues.size();
     }
     Layout l;
     l.size = {uint64_t(model.viewAzEl.size()) * 8,
               uint64_t(model.blocks.size()) * kPackBlockRecordSize,
               means * elementSize,
-              bases * elementSize,
+              basisBytes,
               model.scoreStep > 0 ? qscrSize : uint64_t(model.scores.size()) * 4,
               uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * 8};
     uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
@@ -89,7 +92,7 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     std::byte* bases = base + l.offset[3];
     std::byte* eigen = base + l.offset[5];
     const uint64_t eigenPairs = uint64_t(model.blocks.size()) * kPackEigenPairSize;
-    uint64_t meanCursor = 0, basisCursor = 0, eigenCursor = 0;
+    uint64_t meanCursor = 0, basisCursor = 0, basisByteCursor = 0, eigenCursor = 0;
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         const BlockModel& m = model.blocks[b];
         PackBlockRecord r;
@@ -110,7 +113,28 @@ std::vector<std::byte> serializePack(const PackModel& model) {
         encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
 
         storeValues(means + meanCursor * elementSize, m.mean, model.storage);
-        storeValues(bases + basisCursor * elementSize, m.basis, model.storage);
+        if (model.basisInt8) {
+            const size_t n = size_t(m.valueCount());
+            std::byte* row = bases + basisByteCursor;
+            for (int j = 0; j < m.k; ++j, row += 4 + n) {
+                const float* w = m.basis.data() + size_t(j) * n;
+                float scale = 0;
+                if (m.basisScale.size() == size_t(m.k)) {
+                    scale = m.basisScale[size_t(j)];
+                } else {
+                    for (size_t i = 0; i < n; ++i)
+                        scale = std::max(scale, std::fabs(w[i]));
+                    scale /= 127.0f;
+                }
+                storeLeF32(row, scale);
+                for (size_t i = 0; i < n; ++i)
+                    row[4 + i] = std::byte(uint8_t(int8_t(
+                        scale > 0 ? std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L) : 0L)));
+            }
+            basisByteCursor += size_t(m.k) * (4 + n);
+        } else {
+            storeValues(bases + basisCursor * elementSize, m.basis, model.storage);
+        }
         storeLeF64(eigen + b * kPackEigenPairSize, m.discardedEnergy);
         storeLeF64(eigen + b * kPackEigenPairSize + 8, m.totalEnergy);
         for (size_t i = 0; i < m.eigenvalues.size(); ++i)
@@ -152,6 +176,7 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
+    h.basisStorage = model.basisInt8 ? kBasisStorageInt8Rows : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
     encodePackHeader(base, h);
     return out;

@@ -173,11 +173,24 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
             const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
             const double kept = energy[slot] - qError[slot]; // error removed by keeping it
             const double obj = rgb + settings.alphaWeight * alpha;
+            // int8 rows: the rounding error e_i of each basis value adds s e_i to every view.
+            double basisRgb = 0, basisAlpha = 0;
+            if (settings.basisInt8) {
+                float peak = 0;
+                for (int i = 0; i < n; ++i)
+                    peak = std::max(peak, std::fabs(w[i]));
+                const double scale = double(peak) / 127.0;
+                for (int i = 0; i < n && scale > 0; ++i) {
+                    const double e = double(w[i]) - std::clamp(double(std::lround(w[i] / scale)), -127.0, 127.0) * scale;
+                    const int channel = joint ? i % 4 : m.firstChannel;
+                    (channel < 3 ? basisRgb : basisAlpha) += e * e;
+                }
+            }
             RdStep s;
-            s.bytes = elem * n + 8.0 + (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
-            s.gain = obj * kept;
+            s.bytes = (settings.basisInt8 ? n + 4.0 : elem * n) + 8.0 + (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
+            s.gain = obj * kept - energy[slot] * (basisRgb + settings.alphaWeight * basisAlpha);
             p.steps[b].push_back(s);
-            p.rgbGain[b].push_back(rgb * kept);
+            p.rgbGain[b].push_back(rgb * kept - energy[slot] * basisRgb);
             p.baseError += obj * energy[slot];
             p.baseRgbError += rgb * energy[slot];
         }
@@ -215,6 +228,7 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
     out.channelMode = full.channelMode;
     out.storage = full.storage;
     out.scoreStep = full.scoreStep;
+    out.basisInt8 = full.basisInt8;
     out.viewAzEl = full.viewAzEl;
     out.blocks.reserve(full.blocks.size());
     out.scoreOffset.resize(full.blocks.size());
@@ -228,6 +242,7 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
         dst.k = k[b];
         dst.basis.resize(size_t(dst.k) * size_t(src.valueCount()));
         dst.eigenvalues.resize(size_t(dst.k));
+        if (!dst.basisScale.empty()) dst.basisScale.resize(size_t(dst.k));
         for (int i = dst.k; i < src.k; ++i)
             dst.discardedEnergy += src.eigenvalues[size_t(i)];
         if (src.kind == BlockKind::Pca && dst.k == 0) dst.kind = BlockKind::Constant;
@@ -255,21 +270,44 @@ void quantizeScores(PackModel& model, float step) {
     model.scoreStep = step;
 }
 
+void quantizeBasis(PackModel& model) {
+    for (BlockModel& b : model.blocks) {
+        const size_t n = size_t(b.valueCount());
+        b.basisScale.assign(size_t(b.k), 0.0f);
+        for (int j = 0; j < b.k; ++j) {
+            float* w = b.basis.data() + size_t(j) * n;
+            float peak = 0;
+            for (size_t i = 0; i < n; ++i)
+                peak = std::max(peak, std::fabs(w[i]));
+            const float scale = peak / 127.0f;
+            b.basisScale[size_t(j)] = scale;
+            for (size_t i = 0; i < n; ++i)
+                w[i] = scale > 0 ? float(std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L)) * scale : 0.0f;
+        }
+    }
+    model.basisInt8 = true;
+}
+
 std::vector<float> rdStepCandidates() {
     std::vector<float> steps;
-    for (int i = 0; i <= 14; ++i)
+    for (int i = 0; i <= 20; ++i)
         steps.push_back(float(0.002 * std::pow(2.0, i / 2.0)));
     return steps;
 }
 
-RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight)
-    : mFull(full), mSteps(steps.empty() ? rdStepCandidates() : std::move(steps)) {
-    for (float step : mSteps) {
-        RdCostSettings cs;
-        cs.scoreStep = step;
-        cs.alphaWeight = alphaWeight;
-        mProblems.push_back(rdProblem(full, cs));
-    }
+RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight, bool int8Basis)
+    : mFull(full) {
+    if (steps.empty()) steps = rdStepCandidates();
+    for (float step : steps)
+        for (bool int8 : {false, true}) {
+            if (int8 && (!int8Basis || step <= 0)) continue;
+            RdCostSettings cs;
+            cs.scoreStep = step;
+            cs.alphaWeight = alphaWeight;
+            cs.basisInt8 = int8;
+            mCandidates.push_back(cs);
+            mProblems.push_back(rdProblem(full, cs));
+        }
 }
 
 RdResult RdPlanner::pack(const RdOptions& o) const {
@@ -285,7 +323,7 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
     int bestIndex = -1;
     std::vector<int> bestK;
     RdPrediction bestPred;
-    for (size_t i = 0; i < mSteps.size(); ++i) {
+    for (size_t i = 0; i < mProblems.size(); ++i) {
         const RdProblem& p = mProblems[i];
         if (o.target == RdTargetKind::Bytes && p.baseBytes > o.bytes) continue;
         std::vector<int> k = allocate(p, o.bytes);
@@ -310,13 +348,15 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
         throw Error("rate-distortion: a budget of " + std::to_string(uint64_t(o.bytes)) +
                     " bytes is below the pack with no components (means, records, tables)");
     const RdProblem& problem = mProblems[size_t(bestIndex)];
-    const float step = mSteps[size_t(bestIndex)];
+    const float step = mCandidates[size_t(bestIndex)].scoreStep;
+    const bool int8 = mCandidates[size_t(bestIndex)].basisInt8;
 
     RdResult r;
     double budget = o.bytes;
     for (int attempt = 0;; ++attempt) {
         r.pack = truncatePack(mFull, bestK);
         quantizeScores(r.pack, step);
+        if (int8) quantizeBasis(r.pack);
         r.bytes = serializePack(r.pack).size();
         if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;
         if (attempt == 8)
@@ -328,13 +368,14 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
     }
     r.k = bestK;
     r.scoreStep = step;
+    r.basisInt8 = int8;
     r.predicted = rdPredict(problem, bestK);
     return r;
 }
 
 RdResult rateDistortionPack(const PackModel& full, const RdOptions& o) {
     std::vector<float> steps = o.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{o.scoreStep};
-    return RdPlanner(full, std::move(steps), o.alphaWeight).pack(o);
+    return RdPlanner(full, std::move(steps), o.alphaWeight, o.int8Basis).pack(o);
 }
 
 } // namespace eigenpack

@@ -28,6 +28,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -151,7 +152,8 @@ void runCompare(const CompareOptions& o) {
             std::printf("  %-10s %-34s %10s  %7.2f dB  SSIM %.4f\n", p.method.c_str(), p.params.c_str(),
                         formatBytes(double(p.bytes)).c_str(), p.psnrDb, p.ssim);
         points.insert(points.end(), c.begin(), c.end());
-        notes += "Codecs took " + fmt("%.0f", seconds(t0)) + " s.\n";
+        notes += "Codec input: 8-bit linear RGB, code 255 = " + fmt("%.3f", c.empty() ? 1.0 : c.front().peak) +
+                 " (the set's largest RGB value, at least 1); codecs took " + fmt("%.0f", seconds(t0)) + " s.\n";
     }
 
     // (a) the thesis' settings: one PCA per colour channel, the same k in every cell, fp32.
@@ -226,10 +228,11 @@ void runCompare(const CompareOptions& o) {
             for (int k : r.k)
                 sumK += k;
             const std::string params = std::string(label) + " <= " + formatBytes(double(budget)) +
-                                       (r.scoreStep > 0 ? " step " + fmt("%.4g", r.scoreStep) : "");
+                                       (r.scoreStep > 0 ? " step " + fmt("%.4g", r.scoreStep) : "") +
+                                       (r.basisInt8 ? " int8 basis" : "");
             ComparePoint p = measurePack(set, r.pack, method, params);
             rdTable += "| " + std::string(label) + " | " + formatBytes(double(budget)) + " | " +
-                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") + " | " + fmt("%.2f", r.predicted.psnr) +
+                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") + (r.basisInt8 ? ", int8 basis" : "") + " | " + fmt("%.2f", r.predicted.psnr) +
                        " | " + fmt("%.2f", p.psnrDb) + " | " + formatBytes(double(p.bytes)) + " | " +
                        fmt("%.2f", sumK / double(r.k.size())) + " |\n";
             points.push_back(p);
@@ -254,10 +257,15 @@ void runCompare(const CompareOptions& o) {
     RdResult focus = qPlanner.pack(fo);
     const std::string focusName = "v2 <= " + formatBytes(double(focusBudget));
 
-    // Seams.
-    std::string seamTable = "| seams | PSNR (dB) | SSIM |\n|---|---|---|\n";
-    {
-        std::printf("seams    on %s\n", focusName.c_str());
+    // Seams: on the focus pack and on a low-rate one (2 MB), where cell borders show.
+    std::string seamTable = "| pack | seams | PSNR (dB) | SSIM |\n|---|---|---|---|\n";
+    RdOptions lo;
+    lo.bytes = 2e6;
+    const RdResult low = qPlanner.pack(lo);
+    for (const RdResult* which : std::array<const RdResult*, 2>{&low, &focus}) {
+        const std::string packName = which == &low ? "v2 <= 2.00 MB" : focusName;
+        const PackModel& seamPack = which->pack;
+        std::printf("seams    on %s\n", packName.c_str());
         SeamSmoothing band;
         band.mode = SeamMode::Band;
         band.kernel = 3;
@@ -265,12 +273,12 @@ void runCompare(const CompareOptions& o) {
         SeamSmoothing whole = band;
         whole.mode = SeamMode::Whole;
         DeblockSettings deblock;
-        const ComparePoint off = measurePack(set, focus.pack, "seams", "off");
-        const ComparePoint b = measurePack(set, focus.pack, "seams", "median band 3x3 +-2px", &band);
-        const ComparePoint wh = measurePack(set, focus.pack, "seams", "median whole 3x3", &whole);
-        const ComparePoint db = measurePack(set, focus.pack, "seams", "deblock", nullptr, &deblock);
+        const ComparePoint off = measurePack(set, seamPack, "seams", "off");
+        const ComparePoint b = measurePack(set, seamPack, "seams", "median band 3x3 +-2px", &band);
+        const ComparePoint wh = measurePack(set, seamPack, "seams", "median whole 3x3", &whole);
+        const ComparePoint db = measurePack(set, seamPack, "seams", "deblock", nullptr, &deblock);
         for (const auto* p : {&off, &b, &wh, &db})
-            seamTable += "| " + p->params + " | " + fmt("%.3f", p->psnrDb) + " | " + fmt("%.5f", p->ssim) + " |\n";
+            seamTable += "| " + packName + " | " + p->params + " | " + fmt("%.3f", p->psnrDb) + " | " + fmt("%.5f", p->ssim) + " |\n";
         // Zoomed picture: the centre 48 x 48 of view 0 at 6x, four variants side by side + truth.
         const int crop = std::min({48, set.width(), set.height()}), zoom = 6;
         const int x0 = (set.width() - crop) / 2, y0 = (set.height() - crop) / 2;
@@ -279,22 +287,23 @@ void runCompare(const CompareOptions& o) {
         std::vector<ImageRGBA> variants(5);
         const int view = set.size() / 2;
         variants[0] = set.images[size_t(view)];
-        reconstructView(focus.pack, view, variants[1]);
+        reconstructView(seamPack, view, variants[1]);
         variants[2] = variants[1];
-        smoothSeams(variants[2], focus.pack.cellSize, band);
+        smoothSeams(variants[2], seamPack.cellSize, band);
         variants[3] = variants[1];
-        deblockCells(variants[3], focus.pack.cellSize, deblock);
+        deblockCells(variants[3], seamPack.cellSize, deblock);
         variants[4] = variants[1];
-        smoothSeams(variants[4], focus.pack.cellSize, whole);
+        smoothSeams(variants[4], seamPack.cellSize, whole);
         for (int i = 0; i < 5; ++i) {
             const std::vector<uint8_t> z = zoomCrop(variants[size_t(i)], x0, y0, crop, zoom);
             for (int y = 0; y < tile; ++y)
                 std::copy_n(z.data() + size_t(y) * size_t(tile) * 3, size_t(tile) * 3,
                             strip.data() + (size_t(y) * size_t(tile) * 5 + size_t(i) * size_t(tile)) * 3);
         }
-        writePngRgb8(out / "seams_zoom.png", tile * 5, tile, strip);
-        seamTable += "\n`seams_zoom.png`: view " + std::to_string(view) + ", centre " + std::to_string(crop) + " px at " +
-                     std::to_string(zoom) + "x; left to right: truth, off, median band, deblock, median whole.\n";
+         const std::string png = which == &low ? "seams_zoom_low.png" : "seams_zoom.png";
+        writePngRgb8(out / png, tile * 5, tile, strip);
+        seamTable += "\n`" + png + "` (" + packName + "): view " + std::to_string(view) + ", centre " + std::to_string(crop) + " px at " +
+                     std::to_string(zoom) + "x; left to right: truth, off, median band, deblock, median whole.\n\n";
     }
 
     // zstd against our rANS on the same quantised scores.

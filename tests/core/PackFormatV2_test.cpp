@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 using namespace eigenpack;
 using eigenpack::test::makeTestModel;
 
@@ -74,4 +76,39 @@ TEST(PackFormatV2, EveryByteFlipInTheCodedScoresIsReported) {
         bad[size_t(i)] ^= std::byte{0x10};
         EXPECT_NE(parseError(bad).find("v2.epk: section QSCR"), std::string::npos) << i;
     }
+}
+
+TEST(PackFormatV2, Int8BasisRowsRoundTripWithinHalfAStep) {
+    PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 7, 10);
+    const PackModel original = m;
+    quantizeBasis(m);
+    quantizeScores(m, 0.02f);
+    for (size_t b = 0; b < m.blocks.size(); ++b) {
+        const BlockModel& q = m.blocks[b];
+        const size_t n = size_t(q.valueCount());
+        ASSERT_EQ(q.basisScale.size(), size_t(q.k));
+        for (int j = 0; j < q.k; ++j)
+            for (size_t i = 0; i < n; ++i)
+                ASSERT_LE(std::fabs(q.basis[size_t(j) * n + i] - original.blocks[b].basis[size_t(j) * n + i]),
+                          0.5f * q.basisScale[size_t(j)] * 1.0001f);
+    }
+    const std::vector<std::byte> bytes = serializePack(m);
+    const PackLayout layout = readPackLayout(bytes, "v2.epk");
+    EXPECT_EQ(layout.header.basisStorage, kBasisStorageInt8Rows);
+    uint64_t rows = 0, values = 0;
+    for (const BlockModel& b : m.blocks) {
+        rows += uint64_t(b.k);
+        values += b.basis.size();
+    }
+    EXPECT_EQ(layout.find(kSectionBasis)->size, values + 4 * rows);
+    const PackModel back = parsePack(bytes, "v2.epk");
+    EXPECT_TRUE(back.basisInt8);
+    for (size_t b = 0; b < m.blocks.size(); ++b)
+        ASSERT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
+    EXPECT_EQ(serializePack(back), bytes);
+    // Not in a v1 file (float scores here, so the basis storage is what is refused).
+    PackModel floatScores = original;
+    quantizeBasis(floatScores);
+    const auto v1 = withHeader(serializePack(floatScores), [](PackHeader& h) { h.version = 1; });
+    EXPECT_NE(parseError(v1).find("basis storage 3 is not supported in version 1"), std::string::npos) << parseError(v1);
 }

@@ -3,8 +3,9 @@
 // `eigenpack report --compare` (docs/compression.md). Library eigenpack_core_io.
 //
 // Every codec gets each view's premultiplied RGB (composited over black) as 8-bit linear values
-// round(255 v) with alpha 255 (opaque), so it spends nothing on alpha; the decoded RGB / 255 is
-// compared with the float render. Bytes are the codec's payload summed over all views (ASTC / BC1:
+// round(255 v / peak) with alpha 255 (opaque), so it spends nothing on alpha; peak = max(1, the
+// set's largest RGB value), so shaded highlights above 1 are scaled rather than clipped. The
+// decoded RGB x peak / 255 is compared with the float render. Bytes are the codec's payload summed over all views (ASTC / BC1:
 // blocks x 16 / 8 bytes; JPEG / WebP: the encoded file), no container.
 #pragma once
 
@@ -26,6 +27,7 @@ struct ComparePoint {
     uint64_t bytes = 0;
     double psnrDb = 0; // RGB over all views: 10 log10(1 / mean of the views' MSE), peak 1
     double ssim = 0;   // mean over views, Gaussian11 on luminance (Metrics.h)
+    float peak = 0;    // codecs: the value 8-bit code 255 stood for (0 for packs)
 };
 
 struct CodecBaselineSettings {
@@ -33,6 +35,7 @@ struct CodecBaselineSettings {
     bool bc1 = true;                          // libsquish kDxt1 | kColourClusterFit
     std::vector<int> jpegQualities{50, 75, 92, 97};
     std::vector<int> webpQualities{50, 75, 92, 97};
+    bool raw8 = true; // also the uncompressed 8-bit input (method "rgb8"): the codecs' ceiling
     int threads = 0; // 0: hardware concurrency
 };
 

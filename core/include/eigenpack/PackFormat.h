@@ -34,6 +34,10 @@ inline constexpr std::array<uint32_t, 2> kPackSupportedVersions = {1, 2};
 // Header scoreStorage values: 0 float32 (SCOR), 2 quantised + rANS (QSCR, v2 only).
 inline constexpr uint8_t kScoreStorageFloat32 = 0;
 inline constexpr uint8_t kScoreStorageQuantizedRans = 2;
+// Header basisStorage values (v2): 0 BASE in the header's storage type; 3 BASE rows as a float32
+// scale followed by the row's values as int8 (value = int8 * scale), MEAN keeping `storage`.
+inline constexpr uint8_t kBasisStorageAsStorage = 0;
+inline constexpr uint8_t kBasisStorageInt8Rows = 3;
 
 inline constexpr uint64_t kPackAlignment = 64;  // every section offset is a multiple of this
 inline constexpr uint64_t kPackHeaderSize = 64; // bytes [0, 64)
@@ -145,8 +149,8 @@ inline uint32_t crc32(std::span<const std::byte> bytes) {
 
 // Decoded header. Byte offsets: magic 0, version 4, fileSize 8, sectionCount 16, imageWidth 20,
 // imageHeight 24, cellSize 28, gridColumns 32, gridRows 36, viewCount 40, blockCount 44,
-// scoresPerView 48, channelMode 52 (u8), storage 53 (u8), scoreStorage 54 (u8), reserved 55 (u8,
-// 0), tableCrc 56 (CRC-32 of the section table), headerCrc 60 (CRC-32 of bytes [0, 60)).
+// scoresPerView 48, channelMode 52 (u8), storage 53 (u8), scoreStorage 54 (u8), basisStorage 55
+// (u8; v1: reserved, 0), tableCrc 56 (CRC-32 of the section table), headerCrc 60 (CRC-32 of bytes [0, 60)).
 struct PackHeader {
     uint32_t version = kPackFormatVersion;
     uint64_t fileSize = 0;
@@ -160,7 +164,7 @@ struct PackHeader {
     uint8_t channelMode = 0;  // ChannelMode
     uint8_t storage = 0;      // StorageType of MEAN and BASE
     uint8_t scoreStorage = 0; // kScoreStorageFloat32 (SCOR) or, v2 only, kScoreStorageQuantizedRans (QSCR)
-    uint8_t reserved = 0;
+    uint8_t basisStorage = 0; // v2: kBasisStorageAsStorage or kBasisStorageInt8Rows (v1: reserved, 0)
     uint32_t tableCrc = 0;
     uint32_t headerCrc = 0;
 };
@@ -184,7 +188,7 @@ inline void encodePackHeader(std::byte* p, const PackHeader& h) {
     p[52] = std::byte(h.channelMode);
     p[53] = std::byte(h.storage);
     p[54] = std::byte(h.scoreStorage);
-    p[55] = std::byte(h.reserved);
+    p[55] = std::byte(h.basisStorage);
     storeLe32(p + 56, h.tableCrc);
     storeLe32(p + 60, crc32(std::span<const std::byte>(p, kPackHeaderCrcOffset)));
 }
@@ -205,7 +209,7 @@ inline PackHeader decodePackHeader(const std::byte* p) {
     h.channelMode = uint8_t(p[52]);
     h.storage = uint8_t(p[53]);
     h.scoreStorage = uint8_t(p[54]);
-    h.reserved = uint8_t(p[55]);
+    h.basisStorage = uint8_t(p[55]);
     h.tableCrc = loadLe32(p + 56);
     h.headerCrc = loadLe32(p + 60);
     return h;

@@ -39,6 +39,9 @@ struct BlockModel {
     std::vector<double> eigenvalues;
     double discardedEnergy = 0; // sum of the discarded eigenvalues
     double totalEnergy = 0;     // sum of all eigenvalues (total scatter about the mean)
+    // int8 basis packs (PackModel::basisInt8): k per-row scales, basis = int8 * scale. Empty
+    // otherwise (and before quantizeBasis, when the writer derives them as max |row| / 127).
+    std::vector<float> basisScale;
 
     int valueCount() const { return width * height * channelCount; }
 };
@@ -60,6 +63,10 @@ struct PackModel {
     // and the pack stores the integers q entropy-coded (format v2, section QSCR; ScoreCoding.h).
     // Set it with quantizeScores (RateDistortion.h) so the model equals what a reader gives back.
     float scoreStep = 0;
+    // false: BASE in `storage`. true: every basis row is int8 values times one float32 scale per
+    // row (format v2, header basisStorage 3); set it with quantizeBasis (RateDistortion.h) so the
+    // model's floats are exactly what a reader gives back.
+    bool basisInt8 = false;
 
     int viewCount() const { return int(viewAzEl.size()); }
     int gridColumns() const { return cellSize > 0 ? (imageWidth + cellSize - 1) / cellSize : 0; }

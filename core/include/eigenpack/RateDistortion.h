@@ -53,6 +53,9 @@ struct RdCostSettings {
     float scoreStep = 0;
     // Weight of alpha's squared error beside RGB's (the comparison's PSNR is on RGB: 0).
     double alphaWeight = 0;
+    // Basis rows as int8 x scale (quantizeBasis) instead of the pack's storage type: n + 4 bytes a
+    // row, and the rounding error of the row (times the component's energy) taken off its gain.
+    bool basisInt8 = false;
 };
 
 // The costs and gains of every component of `full`'s Pca blocks, plus what does not depend on k.
@@ -84,6 +87,11 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k);
 // Rounds the scores to multiples of step and sets model.scoreStep (step 0: leaves them float).
 void quantizeScores(PackModel& model, float step);
 
+// Rounds every basis row to int8 x a per-row scale max |row| / 127 and sets model.basisInt8
+// (format v2, header basisStorage 3): one byte per basis value plus 4 per row instead of 2 (fp16).
+// The reconstruction then differs by at most scale / 2 per basis value.
+void quantizeBasis(PackModel& model);
+
 enum class RdTargetKind { Bytes, Psnr };
 
 struct RdOptions {
@@ -94,34 +102,38 @@ struct RdOptions {
     // best prediction (smallest error for Bytes, fewest bytes for Psnr).
     float scoreStep = -1;
     double alphaWeight = 0;
+    bool int8Basis = true; // also consider int8 basis rows (with quantised scores)
 };
 
 struct RdResult {
     PackModel pack;
     std::vector<int> k; // per block
     float scoreStep = 0;
+    bool basisInt8 = false;
     RdPrediction predicted;
     uint64_t bytes = 0; // measured: serializePack(pack).size()
 };
 
 // The candidate score steps rateDistortionPack searches when RdOptions::scoreStep < 0:
-// 0.002 x 2^(i/2), i = 0..14 (0.002 ... 0.256, in units of a premultiplied value).
+// 0.002 x 2^(i/2), i = 0..20 (0.002 ... 2.05, in units of a premultiplied value).
 std::vector<float> rdStepCandidates();
 
 // Costs for several steps computed once, for many targets (sweeps, the studio's live chart).
 // Holds a reference to `full`, which must outlive it.
 class RdPlanner {
 public:
-    // steps: 0 (float scores) and/or positive steps; empty = rdStepCandidates().
-    RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0);
+    // steps: 0 (float scores) and/or positive steps; empty = rdStepCandidates(). int8Basis: also
+    // try int8 basis rows with every positive step (the better prediction wins).
+    RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0, bool int8Basis = true);
     // As rateDistortionPack, searching this planner's steps (options.scoreStep is ignored).
     RdResult pack(const RdOptions& options) const;
-    const std::vector<float>& steps() const { return mSteps; }
+    size_t candidateCount() const { return mProblems.size(); }
     const RdProblem& problem(size_t i) const { return mProblems[i]; }
+    const RdCostSettings& candidate(size_t i) const { return mCandidates[i]; }
 
 private:
     const PackModel& mFull;
-    std::vector<float> mSteps;
+    std::vector<RdCostSettings> mCandidates;
     std::vector<RdProblem> mProblems;
 };
 

@@ -62,26 +62,31 @@ template <class Body> void parallelViews(int views, int threads, Body&& body) {
     if (failure) std::rethrow_exception(failure);
 }
 
-uint8_t toByte(float v) {
-    return uint8_t(std::clamp(std::lround(double(v) * 255.0), 0L, 255L));
+// 8-bit code of a value in [0, peak] (peak >= 1: the set's largest RGB value, so shaded
+// highlights above 1 are not clipped away from the codecs).
+uint8_t toByte(float v, float peak) {
+    return uint8_t(std::clamp(std::lround(double(v) / peak * 255.0), 0L, 255L));
+}
+float fromByte(uint8_t b, float peak) {
+    return float(b) * peak / 255.0f;
 }
 
 // RGBA8 (alpha 255) of a view's premultiplied RGB.
-std::vector<uint8_t> rgba8(const ImageRGBA& img) {
+std::vector<uint8_t> rgba8(const ImageRGBA& img, float peak) {
     std::vector<uint8_t> out(img.pixelCount() * 4);
     for (size_t i = 0; i < img.pixelCount(); ++i) {
         for (int c = 0; c < 3; ++c)
-            out[4 * i + size_t(c)] = toByte(img.rgba[4 * i + size_t(c)]);
+            out[4 * i + size_t(c)] = toByte(img.rgba[4 * i + size_t(c)], peak);
         out[4 * i + 3] = 255;
     }
     return out;
 }
 
-void fromRgba8(const std::vector<uint8_t>& rgba, ImageRGBA& out, int w, int h) {
+void fromRgba8(const std::vector<uint8_t>& rgba, ImageRGBA& out, int w, int h, float peak) {
     out = ImageRGBA(w, h);
     for (size_t i = 0; i < out.pixelCount(); ++i) {
         for (int c = 0; c < 3; ++c)
-            out.rgba[4 * i + size_t(c)] = float(rgba[4 * i + size_t(c)]) / 255.0f;
+            out.rgba[4 * i + size_t(c)] = fromByte(rgba[4 * i + size_t(c)], peak);
         out.rgba[4 * i + 3] = 1.0f;
     }
 }
@@ -112,7 +117,7 @@ void addView(Sums& s, const ImageRGBA& ref, const ImageRGBA& test, uint64_t byte
     s.bytes += bytes;
 }
 
-ComparePoint astcPoint(const ImageSet& set, int block, int threads) {
+ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) {
     astcenc_config config;
     if (astcenc_config_init(ASTCENC_PRF_LDR, unsigned(block), unsigned(block), 1, ASTCENC_PRE_MEDIUM, 0, &config) !=
         ASTCENC_SUCCESS)
@@ -127,7 +132,7 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads) {
     try {
         parallelViews(set.size(), threads, [&](int worker, int v) {
             astcenc_context* ctx = contexts[size_t(worker)];
-            std::vector<uint8_t> in = rgba8(set.images[size_t(v)]);
+            std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
             void* slice = in.data();
             astcenc_image image{unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &slice};
             std::vector<uint8_t> coded(blocks * 16);
@@ -143,7 +148,7 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads) {
             if (e != ASTCENC_SUCCESS)
                 throw Error(cat("astcenc: view ", v, ": ", astcenc_get_error_string(e)));
             ImageRGBA test;
-            fromRgba8(decoded, test, w, h);
+            fromRgba8(decoded, test, w, h, peak);
             addView(sums, set.images[size_t(v)], test, coded.size());
         });
     } catch (...) {
@@ -156,24 +161,37 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads) {
     return finish("astc", cat(block, "x", block, " medium"), sums, set.size());
 }
 
-ComparePoint bc1Point(const ImageSet& set, int threads) {
+ComparePoint bc1Point(const ImageSet& set, int threads, float peak) {
     const int w = set.width(), h = set.height();
     const int flags = squish::kDxt1 | squish::kColourClusterFit;
     const size_t size = size_t(squish::GetStorageRequirements(w, h, flags));
     Sums sums;
     parallelViews(set.size(), threads, [&](int, int v) {
-        std::vector<uint8_t> in = rgba8(set.images[size_t(v)]);
+        std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
         std::vector<uint8_t> coded(size), decoded(in.size());
         squish::CompressImage(in.data(), w, h, coded.data(), flags);
         squish::DecompressImage(decoded.data(), w, h, coded.data(), flags);
         ImageRGBA test;
-        fromRgba8(decoded, test, w, h);
+        fromRgba8(decoded, test, w, h, peak);
         addView(sums, set.images[size_t(v)], test, coded.size());
     });
     return finish("bc1", "cluster fit", sums, set.size());
 }
 
-ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityFlag, int quality, int threads) {
+// The 8-bit input itself, uncompressed: the ceiling every codec here works under.
+ComparePoint rawPoint(const ImageSet& set, int threads, float peak) {
+    const int w = set.width(), h = set.height();
+    Sums sums;
+    parallelViews(set.size(), threads, [&](int, int v) {
+        ImageRGBA test;
+        fromRgba8(rgba8(set.images[size_t(v)], peak), test, w, h, peak);
+        addView(sums, set.images[size_t(v)], test, uint64_t(w) * uint64_t(h) * 3);
+    });
+    return finish("rgb8", "uncompressed", sums, set.size());
+}
+
+ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityFlag, int quality, int threads,
+                        float peak) {
     const int w = set.width(), h = set.height();
     Sums sums;
     parallelViews(set.size(), threads, [&](int, int v) {
@@ -182,7 +200,7 @@ ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityF
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
                 const float* p = ref.pixel(x, y);
-                bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(toByte(p[2]), toByte(p[1]), toByte(p[0]));
+                bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(toByte(p[2], peak), toByte(p[1], peak), toByte(p[0], peak));
             }
         std::vector<uchar> coded;
         if (!cv::imencode(extension, bgr, coded, {qualityFlag, quality}))
@@ -195,9 +213,9 @@ ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityF
             for (int x = 0; x < w; ++x) {
                 const cv::Vec3b c = back.at<cv::Vec3b>(y, x);
                 float* p = test.pixel(x, y);
-                p[0] = float(c[2]) / 255.0f;
-                p[1] = float(c[1]) / 255.0f;
-                p[2] = float(c[0]) / 255.0f;
+                p[0] = fromByte(c[2], peak);
+                p[1] = fromByte(c[1], peak);
+                p[2] = fromByte(c[0], peak);
                 p[3] = 1.0f;
             }
         addView(sums, ref, test, coded.size());
@@ -211,26 +229,33 @@ std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselin
                                          const std::function<void(const std::string&)>& progress) {
     if (set.size() == 0) throw Error("codec baselines: empty image set");
     const int threads = threadCount(s.threads);
+    float peak = 1.0f;
+    for (const ImageRGBA& img : set.images)
+        for (size_t i = 0; i < img.rgba.size(); ++i)
+            if (i % 4 != 3 && std::isfinite(img.rgba[i])) peak = std::max(peak, img.rgba[i]);
     std::vector<ComparePoint> out;
     auto say = [&](const std::string& label) {
         if (progress) progress(label);
     };
     for (int b : s.astcBlocks) {
         say(cat("ASTC ", b, "x", b));
-        out.push_back(astcPoint(set, b, threads));
+        out.push_back(astcPoint(set, b, threads, peak));
     }
     if (s.bc1) {
         say("BC1");
-        out.push_back(bc1Point(set, threads));
+        out.push_back(bc1Point(set, threads, peak));
     }
     for (int q : s.jpegQualities) {
         say(cat("JPEG q", q));
-        out.push_back(imagePoint(set, ".jpg", cv::IMWRITE_JPEG_QUALITY, q, threads));
+        out.push_back(imagePoint(set, ".jpg", cv::IMWRITE_JPEG_QUALITY, q, threads, peak));
     }
     for (int q : s.webpQualities) {
         say(cat("WebP q", q));
-        out.push_back(imagePoint(set, ".webp", cv::IMWRITE_WEBP_QUALITY, q, threads));
+        out.push_back(imagePoint(set, ".webp", cv::IMWRITE_WEBP_QUALITY, q, threads, peak));
     }
+    if (s.raw8) out.push_back(rawPoint(set, threads, peak));
+    for (ComparePoint& p : out)
+        p.peak = peak;
     return out;
 }
 

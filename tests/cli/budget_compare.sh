@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Rate-distortion budgets and the comparison, end to end on a tiny phantom:
+# bake --bytes N gives a v2 pack of at most N bytes; bake --target-psnr reaches the PSNR eval
+# measures (within half a dB of the prediction); report --compare writes compare.csv with the
+# agreed columns and a row per codec and pack point.
+set -euo pipefail
+eigenpack=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+cat > "$tmp/tiny.json" <<'JSON'
+{ "format": "eigenpack-project", "version": 1, "name": "tiny",
+  "volume": { "phantom": { "kind": "shepp-logan", "size": 32 } },
+  "transfer_function": { "preset": "ct-skin" },
+  "view_set": { "azimuth_count": 12, "elevation_count": 3 },
+  "image": { "width": 40, "height": 32 },
+  "bake": { "cell_size": 5, "storage": "fp16" } }
+JSON
+"$eigenpack" render "$tmp/tiny.json" -o "$tmp/views" > /dev/null 2>&1
+
+"$eigenpack" bake "$tmp/views" -o "$tmp/b.epk" --bytes 60000 --rd-max-k 16 > "$tmp/b.txt" 2>&1
+size=$(stat -c %s "$tmp/b.epk")
+[ "$size" -le 60000 ] || { echo "FAIL: --bytes 60000 gave $size bytes"; exit 1; }
+"$eigenpack" info "$tmp/b.epk" --json | python3 -c 'import json,sys; assert json.load(sys.stdin)["format_version"] == 2' || { echo "FAIL: not a v2 pack"; exit 1; }
+
+"$eigenpack" bake "$tmp/views" -o "$tmp/p.epk" --target-psnr 38 --rd-max-k 16 > "$tmp/p.txt" 2>&1
+"$eigenpack" eval "$tmp/p.epk" --views "$tmp/views" --json > "$tmp/p.json" 2>/dev/null
+python3 - "$tmp/p.json" <<'PY'
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+overall = j["psnr_overall"]
+assert overall > 37.5, f"target 38 dB, measured {overall}"
+PY
+
+# Mutually exclusive budgets are refused, naming both flags.
+if "$eigenpack" bake "$tmp/views" -o "$tmp/x.epk" --bytes 1000 --target-psnr 30 > "$tmp/x.txt" 2>&1; then
+  echo "FAIL: --bytes with --target-psnr accepted"; exit 1
+fi
+grep -q -- "--bytes and --target-psnr" "$tmp/x.txt" || { echo "FAIL: message"; cat "$tmp/x.txt"; exit 1; }
+
+"$eigenpack" report "$tmp/views" -o "$tmp/cmp" --compare --project "$tmp/tiny.json" --compare-max-k 16 \
+  --thesis-cell 10 --thesis-k 2 4 --budgets-mb 0.05 0.1 --novel-views 4 > "$tmp/cmp.txt" 2>&1 \
+  || { cat "$tmp/cmp.txt"; exit 1; }
+head -1 "$tmp/cmp/compare.csv" | grep -qx "method,params,bytes,psnr_db,ssim"
+for m in astc bc1 jpg webp thesis joint-fp16 rd-v2; do
+  grep -q "^$m," "$tmp/cmp/compare.csv" || { echo "FAIL: no $m row"; cat "$tmp/cmp/compare.csv"; exit 1; }
+done
+test -s "$tmp/cmp/compare_psnr.svg"
+test -s "$tmp/cmp/seams_zoom.png"
+grep -q "Novel views" "$tmp/cmp/compare.md"
+echo ok
