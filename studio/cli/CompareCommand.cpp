@@ -419,7 +419,7 @@ void runCompare(const CompareOptions& o) {
     // Targets.
     std::string targets = "| codec point | its bytes | its PSNR | best v2 pack of no more bytes | difference |\n|---|---|---|---|---|\n";
     for (const auto& p : points) {
-        if (p.method != "astc" && p.method != "bc1" && p.method != "webp" && p.method != "jpeg") continue;
+        if (p.method != "astc" && p.method != "bc1" && p.method != "webp" && p.method != "jpg") continue;
         const ComparePoint* best = bestWithin(points, "rd-v2", p.bytes);
         targets += "| " + p.method + " " + p.params + " | " + formatBytes(double(p.bytes)) + " | " + fmt("%.2f", p.psnrDb) +
                    " | " + (best ? fmt("%.2f", best->psnrDb) + " dB in " + formatBytes(double(best->bytes)) : "none") +
