@@ -11,7 +11,8 @@ namespace eigenpack::cli {
 
 namespace {
 
-const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
+                          "#e377c2", "#17becf", "#bcbd22", "#7f7f7f", "#000000"};
 
 std::string escape(const std::string& s) {
     std::string out;
