@@ -73,7 +73,8 @@ std::vector<std::byte> serializeCodedScores(const CodedScores& coded);
 CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCount, uint32_t scoresPerView,
                              const std::string& sourceName);
 
-// Decodes views; owns its lookup tables (built once, ~4 KB per class). decodeView checks the
+// Decodes views; owns its lookup tables (built once, ~4 KB per class) and refers to `coded`,
+// which must outlive it. decodeView checks the
 // stream (no read past its end, every byte used, final state as the encoder's initial one) and
 // throws Error(sourceName, "section QSCR: view V: ...").
 class ScoreDecoder {
