@@ -1,4 +1,4 @@
-// Pack reader (format v1, docs/pack-format.md). Standard library only: this file is vendorable.
+// Pack reader (formats v1 and v2, docs/pack-format.md). Standard library only: this file is vendorable.
 //
 // Order of checks: the cheapest and most telling first (size, magic, version), then integrity
 // (header CRC, file size, table CRC, section placement, padding, section CRCs), then structure
@@ -10,9 +10,11 @@
 
 #include "eigenpack/Error.h"
 #include "eigenpack/Half.h"
+#include "eigenpack/ScoreCoding.h"
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <type_traits>
@@ -167,7 +169,10 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
     std::sort(ids.begin(), ids.end());
     const auto dup = std::adjacent_find(ids.begin(), ids.end());
     if (dup != ids.end()) fail(sourceName, cat(sectionLabel(*dup), ": appears more than once"));
-    for (uint32_t id : kPackSections)
+    // Which six sections are required depends on how the scores are stored (checked in full by
+    // parsePack; an unknown score storage asks for the float sections here).
+    const bool quantized = h.scoreStorage == kScoreStorageQuantizedRans;
+    for (uint32_t id : quantized ? kPackSectionsQuantized : kPackSections)
         if (!layout.find(id)) fail(sourceName, cat("missing ", sectionLabel(id)));
     return layout;
 }
@@ -181,10 +186,14 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         fail(sourceName, cat("header: unknown channel mode ", h.channelMode));
     if (h.storage > uint8_t(StorageType::Float16))
         fail(sourceName, cat("header: unknown storage type ", h.storage));
-    if (h.scoreStorage != uint8_t(StorageType::Float32))
-        fail(sourceName,
-             cat("header: score storage ", h.scoreStorage, " is not supported (v1 scores are float32)"));
-    if (h.reserved != 0) fail(sourceName, "header: reserved byte is not zero");
+    const bool quantized = h.scoreStorage == kScoreStorageQuantizedRans;
+    if (h.scoreStorage != kScoreStorageFloat32 && !(quantized && h.version >= 2))
+        fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ", h.version,
+                             " (0 float32; 2 quantised, from version 2)"));
+    const bool int8Basis = h.basisStorage == kBasisStorageInt8Rows;
+    if (h.basisStorage != kBasisStorageAsStorage && !(int8Basis && h.version >= 2))
+        fail(sourceName, cat("header: basis storage ", h.basisStorage, " is not supported in version ", h.version,
+                             " (0 as the storage type; 3 int8 rows, from version 2)"));
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
         fail(sourceName, cat("header: image size ", h.imageWidth, "x", h.imageHeight, " outside [1, ",
@@ -206,7 +215,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     const PackSectionEntry& block = *layout.find(kSectionBlock);
     const PackSectionEntry& mean = *layout.find(kSectionMean);
     const PackSectionEntry& basis = *layout.find(kSectionBasis);
-    const PackSectionEntry& score = *layout.find(kSectionScore);
+    const PackSectionEntry& score = *layout.find(quantized ? kSectionQuantizedScore : kSectionScore);
     const PackSectionEntry& eigen = *layout.find(kSectionEigen);
 
     if (view.size != uint64_t(h.viewCount) * 8)
@@ -217,15 +226,18 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
              cat("section BLCK: ", block.size, " bytes, expected ",
                  uint64_t(h.blockCount) * kPackBlockRecordSize, " for ", h.blockCount, " blocks"));
     uint64_t scoreCount = 0;
-    if (!mulChecked(h.viewCount, h.scoresPerView, scoreCount) || score.size / 4 != scoreCount ||
-        score.size % 4 != 0)
+    if (!mulChecked(h.viewCount, h.scoresPerView, scoreCount) ||
+        (!quantized && (score.size / 4 != scoreCount || score.size % 4 != 0)))
         fail(sourceName, cat("section SCOR: ", score.size, " bytes, expected ", h.viewCount, " views x ",
                              h.scoresPerView, " scores per view x 4 bytes"));
-    if (mean.size % elementSize != 0 || basis.size % elementSize != 0)
+    if (mean.size % elementSize != 0 || (!int8Basis && basis.size % elementSize != 0))
         fail(sourceName, cat("section ", mean.size % elementSize != 0 ? "MEAN" : "BASE",
                              ": size is not a multiple of the ", elementSize, "-byte storage type"));
     const uint64_t meanTotal = mean.size / elementSize;
-    const uint64_t basisTotal = basis.size / elementSize;
+    // In int8-row packs BASE holds (4 + N) bytes per row, so its value count is only known after the
+    // records; basisTotal then bounds the values by the bytes (each value takes at least one).
+    const uint64_t basisTotal = int8Basis ? basis.size : basis.size / elementSize;
+    uint64_t basisByteCursor = 0;
     const uint64_t eigenPairsBytes = uint64_t(h.blockCount) * kPackEigenPairSize;
     if (eigen.size < eigenPairsBytes || (eigen.size - eigenPairsBytes) % 8 != 0)
         fail(sourceName, cat("section EIGV: ", eigen.size, " bytes, expected ", eigenPairsBytes,
@@ -239,6 +251,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     model.channelMode = ChannelMode(h.channelMode);
     model.storage = storage;
     model.scoresPerView = h.scoresPerView;
+    model.basisInt8 = int8Basis;
 
     const std::byte* viewBytes = bytes.data() + view.offset;
     model.viewAzEl.resize(h.viewCount);
@@ -292,9 +305,10 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         if (!rangeInside(meanCursor, meanCount, meanTotal))
             fail(sourceName, cat(at, "mean values [", meanCursor, ", +", meanCount,
                                  ") outside section MEAN (", meanTotal, " values)"));
-        if (!rangeInside(basisCursor, basisCount, basisTotal))
+        const uint64_t basisByteCount = int8Basis ? uint64_t(r.k) * (4 + values) : basisCount * elementSize;
+        if (!rangeInside(basisCursor, basisCount, basisTotal) || !rangeInside(basisByteCursor, basisByteCount, basis.size))
             fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount,
-                                 ") outside section BASE (", basisTotal, " values)"));
+                                 ") outside section BASE (", basis.size, " bytes)"));
         if (!rangeInside(eigenCursor, r.k, eigenTotal))
             fail(sourceName, cat(at, "eigenvalues [", eigenCursor, ", +", r.k, ") outside section EIGV (",
                                  eigenTotal, " eigenvalues)"));
@@ -310,7 +324,21 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         m.kind = kind;
         m.k = int(r.k);
         m.mean = decodeFloats(meanBytes, meanCursor, meanCount, storage);
-        m.basis = decodeFloats(basisBytes, basisCursor, basisCount, storage);
+        if (int8Basis) {
+            m.basis.resize(size_t(basisCount));
+            m.basisScale.resize(r.k);
+            const std::byte* row = basisBytes + basisByteCursor;
+            for (uint32_t j = 0; j < r.k; ++j, row += 4 + values) {
+                const float scale = loadLeF32(row);
+                m.basisScale[j] = scale;
+                if (!(scale >= 0) || !std::isfinite(scale))
+                    fail(sourceName, cat("section BASE: block ", b, " row ", j, ": scale ", scale, " is not >= 0 and finite"));
+                for (uint64_t i = 0; i < values; ++i)
+                    m.basis[size_t(j * values + i)] = float(int8_t(uint8_t(row[4 + i]))) * scale;
+            }
+        } else {
+            m.basis = decodeFloats(basisBytes, basisCursor, basisCount, storage);
+        }
         m.discardedEnergy = loadLeF64(eigenBytes + uint64_t(b) * kPackEigenPairSize);
         m.totalEnergy = loadLeF64(eigenBytes + uint64_t(b) * kPackEigenPairSize + 8);
         m.eigenvalues.resize(r.k);
@@ -319,19 +347,32 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         model.scoreOffset[b] = r.scoreOffset;
         meanCursor += meanCount;
         basisCursor += basisCount;
+        basisByteCursor += basisByteCount;
         eigenCursor += r.k;
     }
     if (meanCursor != meanTotal)
         fail(sourceName, cat("section MEAN: ", meanTotal, " values, but the blocks use ", meanCursor));
-    if (basisCursor != basisTotal)
-        fail(sourceName, cat("section BASE: ", basisTotal, " values, but the blocks use ", basisCursor));
+    if (basisByteCursor != basis.size)
+        fail(sourceName, cat("section BASE: ", basis.size, " bytes, but the blocks use ", basisByteCursor));
     if (eigenCursor != eigenTotal)
         fail(sourceName, cat("section EIGV: ", eigenTotal, " eigenvalues, but the blocks use ", eigenCursor));
 
-    model.scores.resize(size_t(scoreCount));
-    const std::byte* scoreBytes = bytes.data() + score.offset;
-    for (size_t i = 0; i < model.scores.size(); ++i)
-        model.scores[i] = loadLeF32(scoreBytes + 4 * i);
+    if (quantized) {
+        // parseCodedScores bounds the decoded count by kScoreMaxScoresPerByte x the section size.
+        const CodedScores coded = parseCodedScores(bytes.subspan(size_t(score.offset), size_t(score.size)),
+                                                   h.viewCount, h.scoresPerView, sourceName);
+        const ScoreDecoder decoder(coded, sourceName);
+        model.scores.resize(size_t(scoreCount));
+        model.scoreStep = coded.step;
+        for (uint32_t v = 0; v < h.viewCount; ++v)
+            decoder.decodeView(v, std::span<float>(model.scores.data() + size_t(v) * h.scoresPerView,
+                                                   h.scoresPerView));
+    } else {
+        model.scores.resize(size_t(scoreCount));
+        const std::byte* scoreBytes = bytes.data() + score.offset;
+        for (size_t i = 0; i < model.scores.size(); ++i)
+            model.scores[i] = loadLeF32(scoreBytes + 4 * i);
+    }
 
     validatePackModel(model, sourceName);
     return model;
@@ -370,6 +411,8 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
         fail(sourceName, cat("section BLCK: ", model.scoreOffset.size(), " score offsets for ",
                              model.blocks.size(), " blocks"));
     const uint64_t scoreCount = uint64_t(model.viewAzEl.size()) * model.scoresPerView; // < 2^63
+    if (!(model.scoreStep >= 0) || !std::isfinite(model.scoreStep))
+        fail(sourceName, cat("header: score step ", model.scoreStep, " is not >= 0 and finite"));
     if (model.scores.size() != scoreCount)
         fail(sourceName, cat("section SCOR: ", model.scores.size(), " scores, but ", model.viewAzEl.size(),
                              " views x ", model.scoresPerView, " scores per view = ", scoreCount));
@@ -415,6 +458,8 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
         if (m.basis.size() != uint64_t(m.k) * uint64_t(values))
             fail(sourceName, cat(at, "basis has ", m.basis.size(), " values, expected k x values = ", m.k,
                                  " x ", values));
+        if (!m.basisScale.empty() && m.basisScale.size() != uint64_t(m.k))
+            fail(sourceName, cat(at, m.basisScale.size(), " basis scales, expected k = ", m.k));
         if (m.eigenvalues.size() != uint64_t(m.k))
             fail(sourceName, cat(at, m.eigenvalues.size(), " eigenvalues, expected k = ", m.k));
         if (uint64_t(model.scoreOffset[b]) + uint64_t(m.k) > model.scoresPerView)

@@ -1,6 +1,6 @@
-// Pack writer (format v1, docs/pack-format.md). The layout is fixed: header, section table, then
-// VIEW BLCK MEAN BASE SCOR EIGV, each at the next 64-byte boundary, zero padding in between and at
-// the end. Blocks are stored contiguously in block order, so every record's offsets are running
+// Pack writer (format v2, docs/pack-format.md). The layout is fixed: header, section table, then
+// VIEW BLCK MEAN BASE SCOR|QSCR EIGV, each at the next 64-byte boundary, zero padding in between and
+// at the end (QSCR, the quantised entropy-coded scores, when model.scoreStep > 0). Blocks are stored contiguously in block order, so every record's offsets are running
 // sums (the reader checks this).
 #include "eigenpack/PackWriter.h"
 
@@ -9,6 +9,10 @@
 #include "eigenpack/Half.h"
 #include "eigenpack/PackFormat.h"
 #include "eigenpack/PackReader.h"
+#include "eigenpack/ScoreCoding.h"
+
+#include <algorithm>
+#include <cmath>
 
 namespace eigenpack {
 
@@ -21,20 +25,26 @@ struct Layout {
     uint64_t fileSize = 0;
 };
 
-Layout computeLayout(const PackModel& model) {
+std::vector<std::byte> codedScoreSection(const PackModel& model) {
+    return serializeCodedScores(encodeScores(model.scores, uint32_t(model.viewAzEl.size()), model.scoresPerView,
+                                             model.scoreStep));
+}
+
+// qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise).
+Layout computeLayout(const PackModel& model, uint64_t qscrSize) {
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
-    uint64_t means = 0, bases = 0, eigenvalues = 0;
+    uint64_t means = 0, basisBytes = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
         means += b.mean.size();
-        bases += b.basis.size();
+        basisBytes += model.basisInt8 ? uint64_t(b.k) * (4 + uint64_t(b.valueCount())) : b.basis.size() * elementSize;
         eigenvalues += b.eigenvalues.size();
     }
     Layout l;
     l.size = {uint64_t(model.viewAzEl.size()) * 8,
               uint64_t(model.blocks.size()) * kPackBlockRecordSize,
               means * elementSize,
-              bases * elementSize,
-              uint64_t(model.scores.size()) * 4,
+              basisBytes,
+              model.scoreStep > 0 ? qscrSize : uint64_t(model.scores.size()) * 4,
               uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * 8};
     uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
     for (size_t i = 0; i < kPackSections.size(); ++i) {
@@ -58,12 +68,15 @@ void storeValues(std::byte* p, const std::vector<float>& values, StorageType sto
 } // namespace
 
 uint64_t packFileSize(const PackModel& model) {
-    return computeLayout(model).fileSize;
+    return computeLayout(model, model.scoreStep > 0 ? codedScoreSection(model).size() : 0).fileSize;
 }
 
 std::vector<std::byte> serializePack(const PackModel& model) {
     validatePackModel(model, "pack model");
-    const Layout l = computeLayout(model);
+    const bool quantized = model.scoreStep > 0;
+    const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
+    const Layout l = computeLayout(model, qscr.size());
+    const auto& sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     std::vector<std::byte> out(size_t(l.fileSize), std::byte{0});
     std::byte* const base = out.data();
@@ -79,7 +92,7 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     std::byte* bases = base + l.offset[3];
     std::byte* eigen = base + l.offset[5];
     const uint64_t eigenPairs = uint64_t(model.blocks.size()) * kPackEigenPairSize;
-    uint64_t meanCursor = 0, basisCursor = 0, eigenCursor = 0;
+    uint64_t meanCursor = 0, basisCursor = 0, basisByteCursor = 0, eigenCursor = 0;
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         const BlockModel& m = model.blocks[b];
         PackBlockRecord r;
@@ -100,7 +113,28 @@ std::vector<std::byte> serializePack(const PackModel& model) {
         encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
 
         storeValues(means + meanCursor * elementSize, m.mean, model.storage);
-        storeValues(bases + basisCursor * elementSize, m.basis, model.storage);
+        if (model.basisInt8) {
+            const size_t n = size_t(m.valueCount());
+            std::byte* row = bases + basisByteCursor;
+            for (int j = 0; j < m.k; ++j, row += 4 + n) {
+                const float* w = m.basis.data() + size_t(j) * n;
+                float scale = 0;
+                if (m.basisScale.size() == size_t(m.k)) {
+                    scale = m.basisScale[size_t(j)];
+                } else {
+                    for (size_t i = 0; i < n; ++i)
+                        scale = std::max(scale, std::fabs(w[i]));
+                    scale /= 127.0f;
+                }
+                storeLeF32(row, scale);
+                for (size_t i = 0; i < n; ++i)
+                    row[4 + i] = std::byte(uint8_t(int8_t(
+                        scale > 0 ? std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L) : 0L)));
+            }
+            basisByteCursor += size_t(m.k) * (4 + n);
+        } else {
+            storeValues(bases + basisCursor * elementSize, m.basis, model.storage);
+        }
         storeLeF64(eigen + b * kPackEigenPairSize, m.discardedEnergy);
         storeLeF64(eigen + b * kPackEigenPairSize + 8, m.totalEnergy);
         for (size_t i = 0; i < m.eigenvalues.size(); ++i)
@@ -111,13 +145,17 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     }
 
     std::byte* scores = base + l.offset[4];
-    for (size_t i = 0; i < model.scores.size(); ++i)
-        storeLeF32(scores + 4 * i, model.scores[i]);
+    if (quantized) {
+        std::copy(qscr.begin(), qscr.end(), scores);
+    } else {
+        for (size_t i = 0; i < model.scores.size(); ++i)
+            storeLeF32(scores + 4 * i, model.scores[i]);
+    }
 
     std::byte* table = base + kPackHeaderSize;
     for (size_t i = 0; i < kPackSections.size(); ++i) {
         PackSectionEntry e;
-        e.id = kPackSections[i];
+        e.id = sectionIds[i];
         e.offset = l.offset[i];
         e.size = l.size[i];
         e.crc = crc32(std::span<const std::byte>(base + l.offset[i], size_t(l.size[i])));
@@ -137,7 +175,8 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     h.scoresPerView = model.scoresPerView;
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
-    h.scoreStorage = uint8_t(StorageType::Float32);
+    h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
+    h.basisStorage = model.basisInt8 ? kBasisStorageInt8Rows : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
     encodePackHeader(base, h);
     return out;

@@ -2,6 +2,7 @@
 // and plots of quality against pack bytes and against reconstruction time (the thesis'
 // figures 4.17-4.19, for our data). One PCA per cell size: every budget is a truncation of it.
 #include "CommandSupport.h"
+#include "CompareCommand.h"
 #include "Commands.h"
 #include "Progress.h"
 #include "SvgPlot.h"
@@ -44,6 +45,8 @@ struct ReportOptions {
     int metricViews = 0; // 0: all
     std::string storage = "fp16";
     bool speed = false; // also time the fast backends (CPU SIMD, OpenCL) per row
+    bool compare = false;
+    CompareOptions compareOptions;
 };
 
 struct Row {
@@ -283,7 +286,20 @@ void addReportCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--storage", o->storage, "fp16 or fp32")->check(CLI::IsMember({"fp16", "fp32"}))->capture_default_str();
     cmd->add_flag("--speed", o->speed, "Also time the fast backends (CPU SIMD, OpenCL) per setting: FPS columns and plots");
-    cmd->callback([o] { runReport(*o); });
+    cmd->add_flag("--compare", o->compare,
+                  "Instead of the sweep: compare the pack's compression steps with ASTC, BC1, JPEG and WebP "
+                  "(compare.csv, compare.md, compare_psnr.svg; docs/compression.md)");
+    addCompareOptions(*cmd, o->compareOptions);
+    cmd->callback([o] {
+        if (o->compare) {
+            CompareOptions c = o->compareOptions;
+            c.input = o->input;
+            c.out = o->out;
+            runCompare(c);
+        } else {
+            runReport(*o);
+        }
+    });
 }
 
 } // namespace eigenpack::cli
