@@ -16,6 +16,7 @@
 #include "eigenpack/Error.h"
 #include "eigenpack/PackFormat.h"
 #include "eigenpack/PackWriter.h"
+#include "eigenpack/Rebudget.h"
 #include "eigenpack/ScoreCoding.h"
 
 #include <algorithm>
@@ -215,50 +216,6 @@ RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
     r.mse = problem.rgbValues > 0 ? r.rgbSquaredError / problem.rgbValues : 0;
     r.psnr = r.mse > 0 ? 10.0 * std::log10(1.0 / r.mse) : std::numeric_limits<double>::infinity();
     return r;
-}
-
-PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
-    if (k.size() != full.blocks.size())
-        throw Error("truncatePack: " + std::to_string(k.size()) + " k values for " +
-                    std::to_string(full.blocks.size()) + " blocks");
-    PackModel out;
-    out.imageWidth = full.imageWidth;
-    out.imageHeight = full.imageHeight;
-    out.cellSize = full.cellSize;
-    out.channelMode = full.channelMode;
-    out.storage = full.storage;
-    out.scoreStep = full.scoreStep;
-    out.basisInt8 = full.basisInt8;
-    out.viewAzEl = full.viewAzEl;
-    out.blocks.reserve(full.blocks.size());
-    out.scoreOffset.resize(full.blocks.size());
-    uint32_t offset = 0;
-    for (size_t b = 0; b < full.blocks.size(); ++b) {
-        const BlockModel& src = full.blocks[b];
-        if (k[b] < 0 || k[b] > src.k)
-            throw Error("truncatePack: block " + std::to_string(b) + ": k = " + std::to_string(k[b]) +
-                        " outside [0, " + std::to_string(src.k) + "]");
-        BlockModel dst = src;
-        dst.k = k[b];
-        dst.basis.resize(size_t(dst.k) * size_t(src.valueCount()));
-        dst.eigenvalues.resize(size_t(dst.k));
-        if (!dst.basisScale.empty()) dst.basisScale.resize(size_t(dst.k));
-        for (int i = dst.k; i < src.k; ++i)
-            dst.discardedEnergy += src.eigenvalues[size_t(i)];
-        if (src.kind == BlockKind::Pca && dst.k == 0) dst.kind = BlockKind::Constant;
-        out.scoreOffset[b] = offset;
-        offset += uint32_t(dst.k);
-        out.blocks.push_back(std::move(dst));
-    }
-    out.scoresPerView = offset;
-    out.scores.resize(size_t(offset) * size_t(full.viewCount()));
-    for (int v = 0; v < full.viewCount(); ++v) {
-        const float* src = full.scores.data() + size_t(v) * full.scoresPerView;
-        float* dst = out.scores.data() + size_t(v) * out.scoresPerView;
-        for (size_t b = 0; b < out.blocks.size(); ++b)
-            std::copy_n(src + full.scoreOffset[b], out.blocks[b].k, dst + out.scoreOffset[b]);
-    }
-    return out;
 }
 
 void quantizeScores(PackModel& model, float step) {

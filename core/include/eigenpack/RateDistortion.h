@@ -17,6 +17,7 @@
 #pragma once
 
 #include "eigenpack/PackModel.h"
+#include "eigenpack/Rebudget.h" // truncatePack
 
 #include <cstddef>
 #include <vector>
@@ -78,11 +79,6 @@ struct RdPrediction {
     double psnr = 0; // dB, peak 1 (+inf when mse is 0)
 };
 RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k);
-
-// The pack with block b cut to k[b] components (k[b] <= its k; 0 makes a Pca block Constant).
-// Discarded eigenvalues move into discardedEnergy; scores are re-packed view-major; scoreStep is
-// kept (call quantizeScores after a step change).
-PackModel truncatePack(const PackModel& full, const std::vector<int>& k);
 
 // Rounds the scores to multiples of step and sets model.scoreStep (step 0: leaves them float).
 void quantizeScores(PackModel& model, float step);
