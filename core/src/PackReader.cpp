@@ -7,6 +7,7 @@
 // by a buggy or hostile writer; those checks use 64-bit arithmetic on values whose ranges were
 // checked first, or explicit overflow tests where the operands are unbounded.
 #include "eigenpack/PackReader.h"
+#include "eigenpack/StringCat.h"
 
 #include "eigenpack/Error.h"
 #include "eigenpack/Half.h"
@@ -22,20 +23,6 @@
 namespace eigenpack {
 
 namespace {
-
-template <class T> void appendPart(std::string& s, const T& v) {
-    if constexpr (std::is_arithmetic_v<T>) {
-        s.append(std::to_string(v));
-    } else {
-        s.append(v);
-    }
-}
-// Strings are built by appending: GCC 12 -O3 warns falsely (-Wrestrict) on chains of operator+.
-template <class... T> std::string cat(const T&... parts) {
-    std::string s;
-    (appendPart(s, parts), ...);
-    return s;
-}
 
 [[noreturn]] void fail(const std::string& source, const std::string& what) {
     throw Error(std::filesystem::path(source), what);

@@ -6,6 +6,7 @@
 // decoding inverts it. The encoder runs over a view's symbols backwards and the byte buffer is
 // reversed at the end, so the decoder reads forwards.
 #include "eigenpack/ScoreCoding.h"
+#include "eigenpack/StringCat.h"
 
 #include "eigenpack/Error.h"
 #include "eigenpack/PackFormat.h"
@@ -20,19 +21,6 @@ namespace eigenpack {
 namespace {
 
 constexpr uint32_t kRansLow = 1u << 23;
-
-template <class T> void appendPart(std::string& s, const T& v) {
-    if constexpr (std::is_arithmetic_v<T>) {
-        s.append(std::to_string(v));
-    } else {
-        s.append(v);
-    }
-}
-template <class... T> std::string cat(const T&... parts) {
-    std::string s;
-    (appendPart(s, parts), ...);
-    return s;
-}
 
 [[noreturn]] void fail(const std::string& source, const std::string& what) {
     throw Error(std::filesystem::path(source), cat("section QSCR: ", what));

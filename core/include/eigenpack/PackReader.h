@@ -1,5 +1,6 @@
 // The pack reader: bytes -> PackModel, with full validation. Standard library only (with
-// PackFormat.h, Half.h, PackModel.h and Error.h) so a game engine can vendor it.
+// PackFormat.h, Half.h, PackModel.h, ScoreCoding.h/.cpp (v2 scores), StringCat.h and Error.h) so a
+// game engine can vendor it.
 //
 // Every check that can fail on hostile input throws eigenpack::Error "<sourceName>: <what>", and
 // <what> names the part of the file at fault ("header: ...", "section table: ...",

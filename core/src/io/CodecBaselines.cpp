@@ -1,5 +1,6 @@
 // Codec baselines (CodecBaselines.h): astcenc, libsquish, OpenCV imencode/imdecode, zstd.
 #include "eigenpack/CodecBaselines.h"
+#include "eigenpack/StringCat.h"
 
 #include "eigenpack/Error.h"
 #include "eigenpack/Metrics.h"
@@ -20,20 +21,6 @@
 namespace eigenpack {
 
 namespace {
-
-// Strings by appending: GCC 12 -O3 warns falsely (-Wrestrict) on chains of operator+.
-template <class T> void appendPart(std::string& s, const T& v) {
-    if constexpr (std::is_arithmetic_v<T>) {
-        s.append(std::to_string(v));
-    } else {
-        s.append(v);
-    }
-}
-template <class... T> std::string cat(const T&... parts) {
-    std::string s;
-    (appendPart(s, parts), ...);
-    return s;
-}
 
 int threadCount(int requested) {
     return requested > 0 ? requested : int(std::max(1u, std::thread::hardware_concurrency()));
