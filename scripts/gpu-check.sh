@@ -9,7 +9,7 @@ out=${OUT:-gpu-check-out}
 mkdir -p "$out"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
 # A machine without Eigen / nlohmann_json / zlib headers can use a carried copy in .gpu-deps/
-# (include/, share/ as under /usr); nothing else is taken from it.
+# (include/, share/ as under /usr; scripts/make-gpu-deps fills it); nothing else is taken from it.
 extra=()
 if [ -d .gpu-deps ]; then
   extra+=(-DCMAKE_PREFIX_PATH="$PWD/.gpu-deps")
