@@ -61,13 +61,7 @@ void runEval(const EvalOptions& o) {
     Progress progress("metrics", m.viewCount());
     auto worker = [&] {
         for (int v; (v = next++) < m.viewCount();) {
-            const ImageRGBA& ref = truth.images[size_t(v)];
-            const ImageRGBA& test = recon[size_t(v)];
-            ViewMetrics& vm = metrics[size_t(v)];
-            vm.mse = mse(ref, test);
-            vm.psnr = psnr(ref, test);
-            vm.ssim = ssim(ref, test, SsimWindow::Gaussian11);
-            vm.ssimUniform7 = ssim(ref, test, SsimWindow::Uniform7);
+            metrics[size_t(v)] = measureView(truth.images[size_t(v)], recon[size_t(v)]);
             progress.update(++done);
         }
     };

@@ -101,12 +101,7 @@ Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<in
         ImageRGBA image;
         for (size_t i; (i = next++) < views.size();) {
             reconstructView(model, views[i], image);
-            const ImageRGBA& ref = truth.images[size_t(views[i])];
-            ViewMetrics& m = metrics[i];
-            m.mse = mse(ref, image);
-            m.psnr = psnr(ref, image);
-            m.ssim = ssim(ref, image, SsimWindow::Gaussian11);
-            m.ssimUniform7 = ssim(ref, image, SsimWindow::Uniform7);
+            metrics[i] = measureView(truth.images[size_t(views[i])], image);
         }
     };
     std::vector<std::thread> pool;
