@@ -21,7 +21,12 @@
 #endif
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <algorithm>
+#include <array>
+#include <fstream>
+#include <map>
+#include <optional>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -45,6 +50,7 @@ struct ReportOptions {
     int metricViews = 0; // 0: all
     std::string storage = "fp16";
     bool speed = false; // also time the fast backends (CPU SIMD, OpenCL) per row
+    std::string cudaFps; // --cuda-fps: cuda_bench --sweep JSON lines (measured on a GPU machine)
     bool compare = false;
     CompareOptions compareOptions;
 };
@@ -57,7 +63,41 @@ struct Row {
     double psnrMean, psnrWorst, ssimMean, ssimWorst, ssim7Mean;
     double msPerFrame;
     double fpsCpu = 0, fpsOpenCl = 0; // --speed: fast backends, RGBA8 output, fp16 basis
+    double fpsCuda = 0;               // --cuda-fps: measured elsewhere for this layout (fixed k only)
 };
+
+// Frames/s that `cuda_bench --sweep W H` measured per (width, height, cell, k), fp16 -> RGBA8,
+// and the device named in its cuda-read line.
+struct CudaSweep {
+    std::string device = "CUDA";
+    std::map<std::array<int, 4>, double> fps;
+};
+
+CudaSweep readCudaSweep(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw Error(path, "cannot open the CUDA sweep file");
+    CudaSweep sweep;
+    std::string line;
+    for (int number = 1; std::getline(in, line); ++number) {
+        if (line.empty()) continue;
+        nlohmann::json j;
+        try {
+            j = nlohmann::json::parse(line);
+            const std::string backend = j.at("backend").get<std::string>();
+            if (backend == "cuda-read") {
+                sweep.device = j.value("device", sweep.device);
+            } else if (backend == "cuda" && j.value("storage", "") == "fp16" && j.value("output", "") == "rgba8") {
+                const double fps = j.at("fps").get<double>();
+                if (!(fps > 0) || !std::isfinite(fps)) throw Error(path, "line " + std::to_string(number) + ": fps is not positive");
+                sweep.fps[{j.at("width").get<int>(), j.at("height").get<int>(), j.at("cell").get<int>(), j.at("k").get<int>()}] = fps;
+            }
+        } catch (const nlohmann::json::exception& e) {
+            throw Error(path, "line " + std::to_string(number) + " is not a cuda_bench JSON line: " + e.what());
+        }
+    }
+    if (sweep.fps.empty()) throw Error(path, "no cuda fp16 -> rgba8 lines (expected the output of cuda_bench --sweep)");
+    return sweep;
+}
 
 // Frames/s of the fast backends on this row's pack (fp16 basis, RGBA8 output).
 void timeFastBackends(const PackModel& model, Row& r) {
@@ -119,6 +159,8 @@ Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<in
 void runReport(const ReportOptions& o) {
     std::string name;
     BakeSettings base;
+    std::optional<CudaSweep> cuda; // read first: a bad file fails before the long sweep
+    if (!o.cudaFps.empty()) cuda = readCudaSweep(o.cudaFps);
     ImageSet set = imageSetFromInput(o.input, &base, nullptr, &name);
     fs::path out = o.out;
     fs::create_directories(out);
@@ -169,17 +211,31 @@ void runReport(const ReportOptions& o) {
         std::printf("  PCA %.1f s\n", bakeSeconds);
     }
 
+    if (cuda) {
+        for (Row& r : rows)
+            if (r.budget.rfind("k=", 0) == 0) {
+                const auto it = cuda->fps.find({set.width(), set.height(), r.cell, std::stoi(r.budget.substr(2))});
+                if (it != cuda->fps.end()) r.fpsCuda = it->second;
+            }
+    }
+    const bool withCuda = cuda.has_value();
+
     // Table: CSV for scripts, Markdown for docs.
     std::string csv = "cell_px,budget,mean_k,pack_bytes,psnr_mean_db,psnr_worst_db,ssim_mean,ssim_worst,"
-                      "ssim7_mean,ms_per_frame,fps_cpu_fast,fps_opencl\n";
+                      "ssim7_mean,ms_per_frame,fps_cpu_fast,fps_opencl,fps_cuda\n";
     std::string md = "| cell px | budget | mean k | pack bytes | PSNR mean / worst (dB) | SSIM mean / worst | "
                      "SSIM 7x7 mean | ms / frame |";
-    md += o.speed ? " FPS CPU fast | FPS OpenCL |\n|---|---|---|---|---|---|---|---|---|---|\n" : "\n|---|---|---|---|---|---|---|---|\n";
+    if (o.speed) md += " FPS CPU fast | FPS OpenCL |";
+    if (withCuda) md += " FPS CUDA (" + cuda->device + ") |";
+    md += "\n|---|---|---|---|---|---|---|---|";
+    if (o.speed) md += "---|---|";
+    if (withCuda) md += "---|";
+    md += "\n";
     for (const Row& r : rows) {
         char line[512];
-        std::snprintf(line, sizeof line, "%d,%s,%.2f,%llu,%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.1f,%.1f\n", r.cell,
+        std::snprintf(line, sizeof line, "%d,%s,%.2f,%llu,%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.1f,%.1f,%.1f\n", r.cell,
                       r.budget.c_str(), r.meanK, static_cast<unsigned long long>(r.bytes), r.psnrMean, r.psnrWorst,
-                      r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame, r.fpsCpu, r.fpsOpenCl);
+                      r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame, r.fpsCpu, r.fpsOpenCl, r.fpsCuda);
         csv += line;
         std::snprintf(line, sizeof line, "| %d | %s | %.1f | %s | %.2f / %.2f | %.4f / %.4f | %.4f | %.2f |", r.cell,
                       r.budget.c_str(), r.meanK, formatBytes(double(r.bytes)).c_str(), r.psnrMean, r.psnrWorst,
@@ -189,13 +245,25 @@ void runReport(const ReportOptions& o) {
             std::snprintf(line, sizeof line, " %.0f | %.0f |", r.fpsCpu, r.fpsOpenCl);
             md += line;
         }
+        if (withCuda) {
+            if (r.fpsCuda > 0)
+                std::snprintf(line, sizeof line, " %.0f |", r.fpsCuda);
+            else
+                std::snprintf(line, sizeof line, " – |");
+            md += line;
+        }
         md += "\n";
     }
     writeFileAtomic(out / "report.csv", csv);
     writeFileAtomic(out / "report.md", "# Report: " + name + "\n\n" + std::to_string(set.size()) + " views of " +
                                            std::to_string(set.width()) + " x " + std::to_string(set.height()) +
                                            ", metrics over " + std::to_string(views.size()) + " views, storage " +
-                                           o.storage + ".\n\n" + md);
+                                           o.storage + ".\n\n" +
+                                           (withCuda ? "FPS CUDA: measured by `cuda_bench --sweep` on " + cuda->device +
+                                                           " for the same layout (cell size and k, fp16 basis, RGBA8); "
+                                                           "only fixed-k rows have a matching layout.\n\n"
+                                                     : std::string()) +
+                                           md);
 
     // Plots: one series per (cell size, budget family).
     // sortByX: a curve along x (bytes); otherwise in budget order (time is noisy, not monotone).
@@ -260,6 +328,31 @@ void runReport(const ReportOptions& o) {
                          series(fpsClOf, ssimOf, false));
         }
     }
+    if (withCuda) {
+        // Fixed-k rows only (the sweep's layouts); series() skips nothing, so filter here.
+        auto fpsCudaOf = [](const Row& r) { return r.fpsCuda; };
+        auto cudaSeries = [&](auto yOf) {
+            std::vector<PlotSeries> all;
+            for (const PlotSeries& s : series(fpsCudaOf, yOf, false)) {
+                PlotSeries kept{s.label, {}, {}, {}};
+                for (size_t i = 0; i < s.x.size(); ++i)
+                    if (s.x[i] > 0) {
+                        kept.x.push_back(s.x[i]);
+                        kept.y.push_back(s.y[i]);
+                    }
+                if (!kept.x.empty()) all.push_back(kept);
+            }
+            return all;
+        };
+        writeSvgPlot(out / "psnr_vs_fps_cuda.svg",
+                     {"PSNR against frames/s, CUDA on " + cuda->device + " (" + where + ")", "frames/s (RGBA8, fp16 basis)",
+                      "mean PSNR (dB)", true},
+                     cudaSeries(psnrOf));
+        writeSvgPlot(out / "ssim_vs_fps_cuda.svg",
+                     {"SSIM against frames/s, CUDA on " + cuda->device + " (" + where + ")", "frames/s (RGBA8, fp16 basis)",
+                      "mean SSIM", true},
+                     cudaSeries(ssimOf));
+    }
     std::printf("\n%s\nwrote    %s/{report.csv, report.md, psnr_vs_bytes.svg, ssim_vs_bytes.svg, psnr_vs_time.svg, "
                 "ssim_vs_time.svg}\n",
                 md.c_str(), out.string().c_str());
@@ -281,6 +374,10 @@ void addReportCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--storage", o->storage, "fp16 or fp32")->check(CLI::IsMember({"fp16", "fp32"}))->capture_default_str();
     cmd->add_flag("--speed", o->speed, "Also time the fast backends (CPU SIMD, OpenCL) per setting: FPS columns and plots");
+    cmd->add_option("--cuda-fps", o->cudaFps,
+                    "JSON lines of `cuda_bench --sweep W H` (run on a GPU machine): adds a CUDA FPS column and plots "
+                    "for the fixed-k rows")
+        ->check(CLI::ExistingFile);
     cmd->add_flag("--compare", o->compare,
                   "Instead of the sweep: compare the pack's compression steps with ASTC, BC1, JPEG and WebP "
                   "(compare.csv, compare.md, compare_psnr.svg; docs/compression.md)");
