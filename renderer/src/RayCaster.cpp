@@ -199,10 +199,21 @@ double RayCaster::emptyBrickFraction() const {
 }
 
 ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderStats* stats) const {
+    return renderRows(camera, width, height, 0, height, stats);
+}
+
+ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int firstRow, int rowCount,
+                                RenderStats* stats) const {
     if (width <= 0 || height <= 0)
         throw Error("ray caster: image size must be positive, got " + std::to_string(width) + "x" + std::to_string(height));
+    if (firstRow < 0 || rowCount < 1 || rowCount > height - firstRow) {
+        std::string m = "ray caster: rows ";
+        m.append(std::to_string(firstRow)).append(" + ").append(std::to_string(rowCount));
+        m.append(" do not lie inside the ").append(std::to_string(height)).append(" rows of the image");
+        throw Error(m);
+    }
     auto start = std::chrono::steady_clock::now();
-    ImageRGBA image(width, height);
+    ImageRGBA image(width, rowCount);
 
     VolumeView vv;
     vv.data = mPadded.data();
@@ -250,7 +261,9 @@ ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderS
     // and small work units balance the load (rays through the middle cost far more). Every pixel
     // is a pure function of its ray, so the image does not depend on which thread rendered it.
     constexpr int kTile = kTileSize;
-    const int tilesX = (width + kTile - 1) / kTile, tilesY = (height + kTile - 1) / kTile;
+    // Tiles cover the band; rays and jitter take the pixel's row in the whole image (firstRow + y),
+    // so a band is bit-identical to those rows of the full render.
+    const int tilesX = (width + kTile - 1) / kTile, tilesY = (rowCount + kTile - 1) / kTile;
     const int tileCount = tilesX * tilesY;
     threadCount = std::min(threadCount, tileCount);
     std::atomic<int> nextTile{0};
@@ -261,12 +274,13 @@ ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderS
             int tile = nextTile.fetch_add(1, std::memory_order_relaxed);
             if (tile >= tileCount) break;
             int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
-            int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, height);
+            int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, rowCount);
             for (int y = y0; y < y1; ++y) {
                 float* out = image.pixel(x0, y);
+                const int row = firstRow + y;
                 for (int x = x0; x < x1; ++x, out += 4) {
-                    Ray ray = cameraRay(camera, frame, x, y, width, height);
-                    float j = jitter ? pixelJitter(uint32_t(x), uint32_t(y), seed) : 0.5f;
+                    Ray ray = cameraRay(camera, frame, x, row, width, height);
+                    float j = jitter ? pixelJitter(uint32_t(x), uint32_t(row), seed) : 0.5f;
                     RaySample s = marchRay(vv, bv, lut, mp, ray, j);
                     out[0] = s.r;
                     out[1] = s.g;

@@ -1,4 +1,6 @@
 // eigenpack bake PROJECT|IMAGEDIR -o PACK: cell PCA over a view set, written as a pack.
+// With --render-stream (PROJECT only) the views are rendered band by band straight into the
+// streaming bake (StreamingBake.h): render and PCA overlap, two bands of rows are held at most.
 #include "CommandSupport.h"
 #include "Commands.h"
 #include "Progress.h"
@@ -11,6 +13,8 @@
 #include "eigenpack/PackWriter.h"
 #include "eigenpack/Project.h"
 #include "eigenpack/RateDistortion.h"
+#include "eigenpack/RayCaster.h"
+#include "eigenpack/StreamingBake.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -18,6 +22,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
 
 namespace eigenpack::cli {
 namespace fs = std::filesystem;
@@ -34,20 +39,68 @@ struct BakeOptions {
     double targetPsnr = 0;   // > 0: fewest bytes reaching this predicted PSNR (RGB)
     double scoreStep = -1;   // < 0: auto (searched when budgeting, float otherwise); 0 float; > 0 quantise
     int rdMaxK = 48;         // components baked per block before the budget picks k
+    bool renderStream = false; // render the project band by band into the streaming bake
+    int bandCells = 1;         // rows of cells per band with --render-stream
 };
+
+// Renders the project band by band into bakePackStreamed; prints the stage times and memory.
+PackModel streamedBake(const Project& project, const BakeSettings& settings, int bandCells,
+                       const BakeProgress& progress, double& pcaSeconds) {
+    Volume volume = loadProjectVolume(project);
+    ViewSet viewSet = projectViewSet(project, volume);
+    RayCaster caster(volume, project.transferFunction, project.render);
+    const int w = project.imageWidth, h = project.imageHeight;
+    RenderStats total;
+    BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& views) {
+        for (int v = 0; v < viewSet.size(); ++v) {
+            RenderStats stats;
+            views[size_t(v)] = caster.renderRows(viewSet[v].camera, w, h, firstRow, rowCount, &stats);
+            total.rays += stats.rays;
+            total.samples += stats.samples;
+        }
+    };
+    StreamingBakeSettings stream;
+    stream.bandCellRows = bandCells;
+    StreamingBakeStats st;
+    PackModel model = bakePackStreamed(viewSet, w, h, source, settings, stream, progress, &st);
+    pcaSeconds = st.bakeSeconds;
+    const double whole = double(viewSet.size()) * w * h * 4 * sizeof(float);
+    std::printf("stream   %d bands of %d rows: render %.2f s (%s rays/s), PCA %.2f s, wall %.2f s, overlap %.2f s, "
+                "PCA waited %.2f s for bands\n",
+                st.bands, st.bandRows, st.produceSeconds,
+                formatCount(double(viewSet.size()) * w * h / std::max(st.produceSeconds, 1e-9)).c_str(),
+                st.bakeSeconds, st.wallSeconds, st.overlapSeconds, st.waitSeconds);
+    std::printf("memory   peak band memory %s (at most two bands held; the whole float view set is %s)\n",
+                formatBytes(double(st.peakBandBytes)).c_str(), formatBytes(whole).c_str());
+    return model;
+}
 
 void runBake(const BakeOptions& o) {
     if (o.bytes > 0 && o.targetPsnr > 0) throw Error("--bytes and --target-psnr exclude each other");
     if (o.rdMaxK < 1) throw Error("--rd-max-k must be at least 1");
+    if (o.bandCells < 1) throw Error("--band-cells must be at least 1");
+    if (o.renderStream && fs::is_directory(o.input))
+        throw Error(fs::path(o.input), "--render-stream renders a project: give its project file, not an image folder");
     BakeSettings settings;
     std::string name;
     auto t0 = std::chrono::steady_clock::now();
-    ImageSet set = imageSetFromInput(o.input, &settings, nullptr, &name);
+    ImageSet set;
+    std::optional<Project> project;
+    if (o.renderStream) {
+        project = loadProject(o.input);
+        settings = project->bake;
+        name = project->name;
+    } else {
+        set = imageSetFromInput(o.input, &settings, nullptr, &name);
+    }
     if (!o.settingsFrom.empty()) settings = loadProject(o.settingsFrom).bake;
     settings = applyOverrides(settings, o.overrides);
+    const int viewCount = project ? ViewSet(project->viewSet).size() : set.size();
+    const int width = project ? project->imageWidth : set.width();
+    const int height = project ? project->imageHeight : set.height();
 
-    std::printf("bake     %s: %d views of %d x %d, %d px cells, %s, %s, %s\n", name.c_str(), set.size(), set.width(),
-                set.height(), settings.cellSize,
+    std::printf("bake     %s: %d views of %d x %d%s, %d px cells, %s, %s, %s\n", name.c_str(), viewCount, width, height,
+                project ? " (rendered in bands)" : "", settings.cellSize,
                 settings.channelMode == ChannelMode::JointRgba ? "joint RGBA" : "per channel",
                 settings.budget.mode == BudgetMode::FixedK
                     ? ("fixed k = " + std::to_string(settings.budget.fixedK)).c_str()
@@ -70,9 +123,16 @@ void runBake(const BakeOptions& o) {
         settings.budget.fixedK = o.rdMaxK;
         settings.budget.maxK = o.rdMaxK;
     }
-    PackModel model = bakePack(set, settings, progress);
-    for (auto& [stage, bar] : bars) bar->finish();
-    double bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
+    double bakeSeconds = 0;
+    PackModel model;
+    if (project) {
+        model = streamedBake(*project, settings, o.bandCells, progress, bakeSeconds);
+        for (auto& [stage, bar] : bars) bar->finish();
+    } else {
+        model = bakePack(set, settings, progress);
+        for (auto& [stage, bar] : bars) bar->finish();
+        bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
+    }
     if (budgeted) {
         RdOptions rd;
         rd.target = o.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
@@ -108,7 +168,7 @@ void runBake(const BakeOptions& o) {
                         rgb[(size_t(y / scale) * size_t(w) + size_t(x / scale)) * 3 + size_t(c)];
         writePngRgb8(o.kMap, w * scale, h * scale, big);
     }
-    double raw = double(set.size()) * set.width() * set.height() * 4 * 4;
+    double raw = double(viewCount) * width * height * 4 * 4;
     std::printf("\n%s", packInfoText(model, bytes).c_str());
     std::printf("\nbaked in %.2f s (PCA stage), %.2f s in all; pack %s = %.1f%% of the float views (%s)\n",
                 bakeSeconds, total, formatBytes(double(bytes.size())).c_str(), 100.0 * double(bytes.size()) / raw,
@@ -138,6 +198,11 @@ void addBakeCommand(CLI::App& app) {
     cmd->add_option("--score-step", options->scoreStep,
                     "Score quantisation step (format v2; 0: float32 scores; default: searched when budgeting)");
     cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
+        ->capture_default_str();
+    cmd->add_flag("--render-stream", options->renderStream,
+                  "Render the project band by band straight into the bake (no image set on disk or in memory; "
+                  "render and PCA overlap, at most two bands of rows held; the same pack as baking the project)");
+    cmd->add_option("--band-cells", options->bandCells, "Rows of cells per band with --render-stream")
         ->capture_default_str();
     cmd->callback([options] { runBake(*options); });
 }

@@ -333,6 +333,50 @@ TEST(RayCaster, DeterministicAcrossRunsAndThreadCounts_Bitwise) {
     }
 }
 
+// A band of rows is those rows of the full render, bit for bit, with jitter and shading on (both
+// depend on the pixel's position in the whole image), for bands that cross tile borders (16 px),
+// the last partial band, single rows and thread counts 1 and 3.
+TEST(RayCaster, RenderRowsEqualsTheRowsOfTheFullRender_Bitwise) {
+    Volume vol = blobVolume(32);
+    TransferFunction tf = thresholdTf(0.1f, 0.5f);
+    RenderSettings s;
+    s.jitter = true;
+    s.shading = true;
+    s.jitterSeed = 5;
+    const int w = 53, h = 47;
+    for (Projection p : {Projection::Perspective, Projection::Orthographic}) {
+        Camera cam = orbitCamera(40, 25, vol.boundingRadius(), p);
+        for (int threads : {1, 3}) {
+            s.threads = threads;
+            RayCaster rc(vol, tf, s);
+            ImageRGBA full = rc.render(cam, w, h);
+            double coverage = 0;
+            for (size_t i = 0; i < full.pixelCount(); ++i) coverage += full.rgba[i * 4 + 3];
+            ASSERT_GT(coverage, 10.0); // the volume is in view: the comparison is not of empty images
+            const int bands[][2] = {{0, 10}, {10, 10}, {13, 7}, {40, 7}, {46, 1}, {0, h}, {15, 2}};
+            for (const auto& band : bands) {
+                RenderStats stats;
+                ImageRGBA rows = rc.renderRows(cam, w, h, band[0], band[1], &stats);
+                ASSERT_EQ(rows.width, w);
+                ASSERT_EQ(rows.height, band[1]);
+                EXPECT_EQ(std::memcmp(rows.rgba.data(), full.pixel(0, band[0]), rows.rgba.size() * sizeof(float)), 0)
+                    << "rows " << band[0] << " + " << band[1] << ", threads " << threads;
+                EXPECT_GT(stats.seconds, 0.0);
+            }
+        }
+    }
+}
+
+TEST(RayCaster, RenderRowsRejectsRowsOutsideTheImage) {
+    Volume vol = makeVolume(8, 0.5f);
+    RayCaster rc(vol, TransferFunction{}, RenderSettings{});
+    Camera cam = orbitCamera(0, 0, vol.boundingRadius(), Projection::Perspective);
+    expectError([&] { rc.renderRows(cam, 16, 16, 10, 7); }, "rows 10 + 7 do not lie inside the 16 rows");
+    expectError([&] { rc.renderRows(cam, 16, 16, -1, 2); }, "rows -1 + 2");
+    expectError([&] { rc.renderRows(cam, 16, 16, 0, 0); }, "rows 0 + 0");
+    expectError([&] { rc.renderRows(cam, 0, 16, 0, 1); }, "image size");
+}
+
 // Jitter moves samples inside their segments: pixels change, the image mean stays within 1 %.
 TEST(RayCaster, JitterChangesPixelsButKeepsTheMean_Tol1pc) {
     Volume vol = blobVolume(32);

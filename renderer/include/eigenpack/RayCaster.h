@@ -36,7 +36,7 @@ struct RenderSettings {
 struct RenderStats {
     uint64_t rays = 0;    // rays that hit the volume box
     uint64_t samples = 0; // trilinear samples taken (those in skipped bricks are not counted)
-    double seconds = 0;   // wall time of render()
+    double seconds = 0;   // wall time of render() / renderRows()
 };
 
 class RayCaster {
@@ -51,6 +51,12 @@ public:
 
     // Premultiplied RGBA, top row first. Throws Error for a non-positive image size.
     ImageRGBA render(const Camera& camera, int width, int height, RenderStats* stats = nullptr) const;
+    // Rows [firstRow, firstRow + rowCount) of the width x height render, as a width x rowCount image:
+    // bit-identical to those rows of render() (every pixel is a pure function of its ray and, with
+    // jitter, of its position in the whole image). For streaming bakes that never hold a whole view
+    // set. Throws Error for a non-positive image size or rows outside the image.
+    ImageRGBA renderRows(const Camera& camera, int width, int height, int firstRow, int rowCount,
+                         RenderStats* stats = nullptr) const;
 
     // Rebuilds the lookup table and the brick occupancy (the brick min / max stay).
     void setTransferFunction(const TransferFunction& tf);

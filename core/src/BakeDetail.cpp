@@ -1,0 +1,248 @@
+#include "BakeDetail.h"
+
+#include "eigenpack/CellPca.h"
+#include "eigenpack/Error.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace eigenpack::detail {
+
+namespace {
+
+bool isTransparent(const ImageSet& set, const BlockModel& b, float transparentAlpha) { // b in source rows
+    for (const ImageRGBA& img : set.images)
+        for (int y = 0; y < b.height; ++y) {
+            const float* row = img.pixel(b.x, b.y + y);
+            for (int x = 0; x < b.width; ++x)
+                if (!(row[x * 4 + 3] < transparentAlpha)) return false;
+        }
+    return true;
+}
+
+// The components chooseK needs. The full eigensolver spends most of its time on eigenvectors
+// nobody keeps, so where the kept block is small beside the Gram matrix only the leading
+// pairs are computed: FixedK directly; ExplainedVariance by doubling the count until the
+// leading eigenvalues reach the target (their partial sums are exact to the Ritz tolerance,
+// so chooseK picks the k the full spectrum would) or maxK is reached.
+BlockPca leadingComponents(const BlockPcaSolver& solver, const BudgetSettings& budget) {
+    if (budget.mode == BudgetMode::FixedK)
+        return solver.leadingPays(budget.fixedK) ? solver.leading(budget.fixedK) : solver.full(budget.fixedK);
+    for (int tryK = std::min(8, budget.maxK);; tryK = std::min(2 * tryK, budget.maxK)) {
+        if (!solver.leadingPays(tryK)) return solver.full(budget.maxK);
+        BlockPca pca = solver.leading(tryK);
+        if (pca.eigenvalues.size() > size_t(pca.basis.rows())) // leading() fell back to the full solver
+            return chooseK(pca.eigenvalues, pca.totalEnergy, budget) <= pca.basis.rows() ? pca : solver.full(budget.maxK);
+        double sum = 0;
+        for (double e : pca.eigenvalues) sum += e;
+        const bool wholeRank = int(pca.eigenvalues.size()) < tryK;
+        if (wholeRank || tryK == budget.maxK || sum >= budget.explainedVariance * pca.totalEnergy) return pca;
+    }
+}
+
+using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// One block's share of the bake: fills the block in place and returns its scores, views x k
+// row-major. Pure in the block's pixels, so the result does not depend on which thread runs it
+// nor on whether `set` holds whole views or a band of their rows (starting at sourceFirstRow).
+std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const BakeSettings& s, BlockModel& block,
+                             std::vector<float>& buffer) {
+    const int views = set.size();
+    const int values = block.valueCount();
+    // The block's rectangle in the source's rows; only the geometry is copied.
+    BlockModel at;
+    at.x = block.x;
+    at.y = block.y - sourceFirstRow;
+    at.width = block.width;
+    at.height = block.height;
+    at.firstChannel = block.firstChannel;
+    at.channelCount = block.channelCount;
+    buffer.resize(size_t(views) * size_t(values));
+    gatherBlock(set, at, buffer);
+    Eigen::Map<const RowMatrixXf> data(buffer.data(), views, values);
+    const BudgetSettings& budget = s.budget;
+
+    if (isTransparent(set, at, budget.transparentAlpha)) {
+        block.kind = BlockKind::Empty;
+        block.totalEnergy = data.cast<double>().squaredNorm();
+        block.discardedEnergy = block.totalEnergy;
+        return {};
+    }
+
+    // The cheap scatter first: most constant blocks (background, flat interiors) then skip the
+    // Gram matrix and the solver. Two passes in double, no copy of the block.
+    std::vector<double> mean(size_t(values), 0.0);
+    for (int v = 0; v < views; ++v)
+        for (int i = 0; i < values; ++i) mean[size_t(i)] += double(buffer[size_t(v) * size_t(values) + size_t(i)]);
+    for (double& m : mean) m /= double(views);
+    double scatter = 0;
+    for (int v = 0; v < views; ++v)
+        for (int i = 0; i < values; ++i) {
+            const double d = double(buffer[size_t(v) * size_t(values) + size_t(i)]) - mean[size_t(i)];
+            scatter += d * d;
+        }
+    auto makeConstant = [&](double total) {
+        block.kind = BlockKind::Constant;
+        block.mean.assign(mean.begin(), mean.end());
+        block.totalEnergy = total;
+        block.discardedEnergy = total;
+    };
+    if (scatter / (double(views) * double(values)) < budget.constantThreshold) {
+        makeConstant(scatter);
+        return {};
+    }
+
+    const BlockPcaSolver solver(buffer.data(), views, values);
+    BlockPca pca = leadingComponents(solver, budget);
+    const int k = chooseK(pca.eigenvalues, pca.totalEnergy, budget);
+    if (k == 0) {
+        makeConstant(pca.totalEnergy);
+        return {};
+    }
+    if (k > pca.basis.rows()) throw Error("bake: internal error, chose more components than were computed");
+    block.kind = BlockKind::Pca;
+    block.k = k;
+    block.mean.assign(pca.mean.data(), pca.mean.data() + values);
+    block.basis.resize(size_t(k) * size_t(values));
+    Eigen::Map<RowMatrixXf>(block.basis.data(), k, values) = pca.basis.topRows(k);
+    block.eigenvalues.assign(pca.eigenvalues.begin(), pca.eigenvalues.begin() + k);
+    block.totalEnergy = pca.totalEnergy;
+    double kept = 0;
+    for (double e : block.eigenvalues) kept += e;
+    block.discardedEnergy = std::max(0.0, pca.totalEnergy - kept);
+    std::vector<float> scores(size_t(views) * size_t(k));
+    Eigen::Map<RowMatrixXf>(scores.data(), views, k) = pca.scores.leftCols(k);
+    return scores;
+}
+
+} // namespace
+
+std::string describeView(const ViewSet& viewSet, int v) {
+    std::string s = "view ";
+    s.append(std::to_string(v));
+    if (v >= 0 && v < viewSet.size()) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, " (azimuth %g, elevation %g)", double(viewSet[v].azimuthDeg),
+                      double(viewSet[v].elevationDeg));
+        s.append(buf);
+    }
+    return s;
+}
+
+void validateViewImage(const std::string& context, const ViewSet& viewSet, int v, const ImageRGBA& img, int w,
+                       int rows, int firstRow, bool band) {
+    if (img.width != w || img.height != rows) {
+        std::string m = context;
+        m.append(describeView(viewSet, v)).append(" is ").append(std::to_string(img.width)).append("x");
+        m.append(std::to_string(img.height));
+        if (!band)
+            m.append(" but view 0 is ").append(std::to_string(w)).append("x").append(std::to_string(rows));
+        else
+            m.append(" but the band needs ").append(std::to_string(w)).append("x").append(std::to_string(rows));
+        throw Error(m);
+    }
+    if (img.rgba.size() != img.pixelCount() * 4) {
+        std::string m = context;
+        m.append(describeView(viewSet, v)).append(" holds ").append(std::to_string(img.rgba.size()));
+        m.append(" floats, not width * height * 4");
+        throw Error(m);
+    }
+    for (size_t i = 0; i < img.rgba.size(); ++i) {
+        if (!std::isfinite(img.rgba[i])) {
+            size_t p = i / 4;
+            std::string m = context;
+            m.append(describeView(viewSet, v)).append(" has a non-finite value (");
+            m.append(std::isnan(img.rgba[i]) ? "NaN" : "infinity").append(") at pixel (");
+            m.append(std::to_string(p % size_t(w))).append(", ").append(std::to_string(p / size_t(w) + size_t(firstRow)));
+            m.append(") channel ").append(std::to_string(i % 4));
+            throw Error(m);
+        }
+    }
+}
+
+PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeSettings& s) {
+    PackModel pack;
+    pack.imageWidth = grid.imageWidth;
+    pack.imageHeight = grid.imageHeight;
+    pack.cellSize = grid.cellSize;
+    pack.channelMode = s.channelMode;
+    pack.storage = s.storage;
+    for (const View& v : viewSet.views()) pack.viewAzEl.push_back({v.azimuthDeg, v.elevationDeg});
+    pack.blocks = blockLayout(grid, s.channelMode);
+    return pack;
+}
+
+int bakeThreads(const BakeSettings& s) {
+    return s.threads > 0 ? s.threads : std::max(1, int(std::thread::hardware_concurrency()));
+}
+
+void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettings& s, PackModel& pack, int begin,
+                    int end, std::vector<std::vector<float>>& blockScores, int threads, const BakeProgress& progress,
+                    BlockCounter& counter) {
+    if (end <= begin) return;
+    threads = std::clamp(threads, 1, end - begin);
+    std::atomic<int> next{begin};
+    std::atomic<bool> stop{false};
+    std::mutex lock;
+    int failedBlock = INT_MAX;
+    std::exception_ptr failure;
+    auto cancelled = [&] { return progress.cancel && progress.cancel->load(); };
+
+    auto worker = [&] {
+        std::vector<float> buffer;
+        while (!stop.load() && !cancelled()) {
+            const int b = next.fetch_add(1);
+            if (b >= end) break;
+            try {
+                blockScores[size_t(b)] = bakeBlock(source, sourceFirstRow, s, pack.blocks[size_t(b)], buffer);
+            } catch (...) {
+                std::lock_guard guard(lock);
+                if (b < failedBlock) { // the lowest failing block, so the error does not depend on scheduling
+                    failedBlock = b;
+                    failure = std::current_exception();
+                }
+                stop.store(true);
+                continue;
+            }
+            std::lock_guard guard(lock);
+            ++counter.done;
+            if (progress.report) progress.report("pca", counter.done, counter.total);
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+
+    if (cancelled()) throw Error("bake cancelled");
+    if (failure) std::rethrow_exception(failure);
+}
+
+void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& blockScores) {
+    const int blockCount = int(pack.blocks.size());
+    pack.scoreOffset.resize(size_t(blockCount));
+    uint64_t offset = 0;
+    for (int b = 0; b < blockCount; ++b) {
+        pack.scoreOffset[size_t(b)] = uint32_t(offset);
+        offset += uint64_t(pack.blocks[size_t(b)].k);
+    }
+    if (offset > UINT32_MAX) throw Error("bake: more than 2^32 scores per view");
+    pack.scoresPerView = uint32_t(offset);
+    const size_t views = pack.viewAzEl.size();
+    pack.scores.assign(views * offset, 0.0f);
+    for (int b = 0; b < blockCount; ++b) {
+        const size_t k = size_t(pack.blocks[size_t(b)].k);
+        const std::vector<float>& src = blockScores[size_t(b)];
+        for (size_t v = 0; v < views; ++v)
+            std::copy_n(src.begin() + ptrdiff_t(v * k), k,
+                        pack.scores.begin() + ptrdiff_t(v * offset + pack.scoreOffset[size_t(b)]));
+    }
+}
+
+} // namespace eigenpack::detail

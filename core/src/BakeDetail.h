@@ -1,0 +1,50 @@
+// Internals shared by bakePack (Bake.cpp) and bakePackStreamed (StreamingBake.cpp), so both
+// run the same per-block code and produce the same bits. Not a public header.
+#pragma once
+
+#include "eigenpack/Bake.h"
+#include "eigenpack/CellGrid.h"
+#include "eigenpack/ImageSet.h"
+#include "eigenpack/PackModel.h"
+
+#include <string>
+#include <vector>
+
+namespace eigenpack::detail {
+
+// "view 7 (azimuth 210, elevation -80)"; the angles only when v is inside the view set.
+std::string describeView(const ViewSet& viewSet, int v);
+
+// Throws Error unless `image` is width x rows, holds width * rows * 4 floats and only finite
+// values. `context` starts the message ("bake: "), `firstRow` is the image's first row in the
+// whole view, so a bad pixel is named in whole-image coordinates; `band`: the image is a band of
+// rows (the size is compared with the band's, not with view 0's).
+void validateViewImage(const std::string& context, const ViewSet& viewSet, int v, const ImageRGBA& image, int width,
+                       int rows, int firstRow, bool band);
+
+// Everything of the pack but the per-block results: sizes, settings, views, block layout.
+PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeSettings& settings);
+
+// The shared progress of one bake: blocks done of total, reported as stage "pca".
+struct BlockCounter {
+    int done = 0;
+    int total = 0;
+};
+
+// Bakes pack.blocks[begin, end) on `threads` threads (clamped to the range) from `source`,
+// whose images hold the view rows from `sourceFirstRow` on (0 for whole images); the blocks
+// must lie inside those rows. blockScores[b] receives block b's scores (views x k). Each block
+// is a pure function of its pixels, so the result is the same bits whichever source holds
+// them and whichever thread runs it. Rethrows the lowest failing block's error; throws
+// Error("bake cancelled") when progress.cancel is set.
+void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettings& settings, PackModel& pack,
+                    int begin, int end, std::vector<std::vector<float>>& blockScores, int threads,
+                    const BakeProgress& progress, BlockCounter& counter);
+
+// Fills pack.scoreOffset, scoresPerView and scores (view-major) from the per-block scores.
+void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& blockScores);
+
+// settings.threads resolved: 0 -> hardware concurrency, at least 1.
+int bakeThreads(const BakeSettings& settings);
+
+} // namespace eigenpack::detail
