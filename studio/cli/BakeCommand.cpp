@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <optional>
@@ -117,6 +118,7 @@ void runBake(const BakeOptions& o) {
         if (done >= total) bar->finish();
     };
     auto tBake = std::chrono::steady_clock::now();
+    const std::clock_t cpuBake = std::clock(); // process CPU time, all threads: fairer on a shared machine
     const bool budgeted = o.bytes > 0 || o.targetPsnr > 0;
     if (budgeted) { // a generous k_max; the global budget truncates it
         settings.budget.mode = BudgetMode::FixedK;
@@ -133,6 +135,7 @@ void runBake(const BakeOptions& o) {
         for (auto& [stage, bar] : bars) bar->finish();
         bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
     }
+    const double bakeCpuSeconds = double(std::clock() - cpuBake) / CLOCKS_PER_SEC;
     if (budgeted) {
         RdOptions rd;
         rd.target = o.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
@@ -170,9 +173,9 @@ void runBake(const BakeOptions& o) {
     }
     double raw = double(viewCount) * width * height * 4 * 4;
     std::printf("\n%s", packInfoText(model, bytes).c_str());
-    std::printf("\nbaked in %.2f s (PCA stage), %.2f s in all; pack %s = %.1f%% of the float views (%s)\n",
-                bakeSeconds, total, formatBytes(double(bytes.size())).c_str(), 100.0 * double(bytes.size()) / raw,
-                formatBytes(raw).c_str());
+    std::printf("\nbaked in %.2f s (PCA stage), %.2f s in all; %.2f s CPU (%s); pack %s = %.1f%% of the float views (%s)\n",
+                bakeSeconds, total, bakeCpuSeconds, project ? "render + PCA, all threads" : "PCA stage, all threads",
+                formatBytes(double(bytes.size())).c_str(), 100.0 * double(bytes.size()) / raw, formatBytes(raw).c_str());
     std::printf("wrote    %s%s%s\n", out.string().c_str(), o.kMap.empty() ? "" : " + k map ", o.kMap.c_str());
 }
 
