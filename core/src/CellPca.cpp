@@ -60,25 +60,6 @@ Eigen::Index leadingBlockSize(int kMax, Eigen::Index n) {
     return std::min<Eigen::Index>(n, Eigen::Index(kMax) + std::max(kMax, 8));
 }
 
-// Lower triangle of a^T a (a: rows x n, column-major), as column panels of kGramPanel:
-// G[j:, j:j+p] = a[:, j:]^T a[:, j:j+p], one Eigen GEMM each. Three times fewer flops wasted
-// than the full product, and, measured on the 2-core development machine, 7-15x faster than
-// selfadjointView().rankUpdate() or one big GEMM on the 900 x 400 blocks of a 10 px bake: a
-// narrow right-hand side keeps Eigen's blocking inside the real caches whatever cache sizes
-// it detects (this VM reports a 512 MB L3, which makes the big products' blocks far too large).
-// Every panel is a pure function of `a`, so the result is deterministic.
-constexpr Eigen::Index kGramPanel = 32;
-
-Eigen::MatrixXd lowerGram(const Eigen::MatrixXd& a) {
-    const Eigen::Index n = a.cols();
-    Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(n, n);
-    for (Eigen::Index j = 0; j < n; j += kGramPanel) {
-        const Eigen::Index w = std::min(kGramPanel, n - j);
-        gram.block(j, j, n - j, w).noalias() = a.rightCols(n - j).transpose() * a.middleCols(j, w);
-    }
-    return gram;
-}
-
 } // namespace
 
 BlockPcaSolver::BlockPcaSolver(const float* data, int views, int values, GramSide side) {
@@ -94,12 +75,13 @@ BlockPcaSolver::BlockPcaSolver(const float* data, int views, int values, GramSid
     mCentred.rowwise() -= mMean;
     mTotalEnergy = mCentred.squaredNorm();
     mViewsSide = side == GramSide::Views || (side == GramSide::Auto && views <= values);
-    // Only the lower triangle is formed (the panels' upper parts are exact too, the rest is 0);
-    // the solvers read only the lower one.
+    const Eigen::Index n = mViewsSide ? views : values;
+    mGram = Eigen::MatrixXd::Zero(n, n);
+    // Only the lower triangle is formed; the solvers read only that.
     if (mViewsSide)
-        mGram = lowerGram(mCentred.transpose());
+        mGram.selfadjointView<Eigen::Lower>().rankUpdate(mCentred);
     else
-        mGram = lowerGram(mCentred);
+        mGram.selfadjointView<Eigen::Lower>().rankUpdate(mCentred.transpose());
 }
 
 BlockPca BlockPcaSolver::fromEigenpairs(const Eigen::VectorXd& lambda, const Eigen::MatrixXd& vectors,
