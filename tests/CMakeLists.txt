@@ -40,7 +40,9 @@ if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY AND TARGET studio_tests AND TA
   endif()
   # The studio's non-GUI parts, unit-tested directly (StudioParts_test.cpp).
   target_sources(studio_tests PRIVATE ${PROJECT_SOURCE_DIR}/studio/app/Autosave.cpp
-                 ${PROJECT_SOURCE_DIR}/studio/app/RecentFiles.cpp ${PROJECT_SOURCE_DIR}/studio/app/BackgroundJobs.cpp)
+                 ${PROJECT_SOURCE_DIR}/studio/app/RecentFiles.cpp ${PROJECT_SOURCE_DIR}/studio/app/BackgroundJobs.cpp
+                 ${PROJECT_SOURCE_DIR}/studio/app/RdBudget.cpp ${PROJECT_SOURCE_DIR}/studio/app/QualityChart.cpp
+                 ${PROJECT_SOURCE_DIR}/studio/app/CodecBaselineJob.cpp)
   target_include_directories(studio_tests PRIVATE ${PROJECT_SOURCE_DIR}/studio/app)
   target_compile_definitions(studio_tests PRIVATE EIGENPACK_STUDIO_PARTS)
 endif()

@@ -5,6 +5,7 @@
 #include "eigenpack/Phantom.h"
 #include "eigenpack/VolumeIo.h"
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -82,6 +83,34 @@ BakeSettings bakeFromJson(const json& j) {
     return b;
 }
 
+json rdBudgetToJson(const RdBudgetSettings& r) {
+    return {{"mode", toString(r.mode)},
+            {"bytes", r.bytes},
+            {"target_psnr_db", r.targetPsnr},
+            {"score_step", r.scoreStep},
+            {"max_k", r.maxK}};
+}
+
+RdBudgetSettings rdBudgetFromJson(const json& j) {
+    RdBudgetSettings r;
+    if (!j.is_object()) throw Error("'bake.rate_distortion' must be an object");
+    if (j.contains("mode")) {
+        const std::string m = j.at("mode").get<std::string>();
+        const auto mode = rdBudgetModeFromName(m);
+        if (!mode) throw Error("'bake.rate_distortion.mode' is '" + m + "'; expected off, bytes or target-psnr");
+        r.mode = *mode;
+    }
+    r.bytes = j.value("bytes", r.bytes);
+    r.targetPsnr = j.value("target_psnr_db", r.targetPsnr);
+    r.scoreStep = j.value("score_step", r.scoreStep);
+    r.maxK = j.value("max_k", r.maxK);
+    if (!(r.bytes > 0 && std::isfinite(r.bytes))) throw Error("'bake.rate_distortion.bytes' must be > 0");
+    if (!std::isfinite(r.targetPsnr)) throw Error("'bake.rate_distortion.target_psnr_db' must be finite");
+    if (!std::isfinite(r.scoreStep)) throw Error("'bake.rate_distortion.score_step' must be finite");
+    if (r.maxK < 1 || r.maxK > 4096) throw Error("'bake.rate_distortion.max_k' must be 1..4096");
+    return r;
+}
+
 json seamsToJson(const SeamSmoothing& s) { return {{"mode", toString(s.mode)}, {"kernel", s.kernel}, {"band", s.band}}; }
 
 SeamSmoothing seamsFromJson(const json& j) {
@@ -101,6 +130,24 @@ SeamSmoothing seamsFromJson(const json& j) {
 
 } // namespace
 
+const char* toString(RdBudgetMode mode) {
+    switch (mode) {
+    case RdBudgetMode::Off:
+        return "off";
+    case RdBudgetMode::Bytes:
+        return "bytes";
+    case RdBudgetMode::TargetPsnr:
+        return "target-psnr";
+    }
+    return "off";
+}
+
+std::optional<RdBudgetMode> rdBudgetModeFromName(const std::string& name) {
+    for (RdBudgetMode m : {RdBudgetMode::Off, RdBudgetMode::Bytes, RdBudgetMode::TargetPsnr})
+        if (name == toString(m)) return m;
+    return std::nullopt;
+}
+
 fs::path Project::resolve(const fs::path& p) const {
     if (p.empty() || p.is_absolute()) return p;
     return file.empty() ? p : file.parent_path() / p;
@@ -114,6 +161,13 @@ json projectToJson(const Project& p) {
     else volume["path"] = p.volume.path.generic_string();
     if (p.volume.window) volume["window"] = {p.volume.window->low, p.volume.window->high};
     volume["up"] = toString(p.volume.up);
+    json bake = bakeToJson(p.bake);
+    // Written when on or edited, so a project that never used it stays byte-identical to before.
+    const RdBudgetSettings d;
+    const RdBudgetSettings& r = p.rdBudget;
+    if (r.active() || r.bytes != d.bytes || r.targetPsnr != d.targetPsnr || r.scoreStep != d.scoreStep ||
+        r.maxK != d.maxK)
+        bake["rate_distortion"] = rdBudgetToJson(r);
     return {{"format", "eigenpack-project"},
             {"version", kProjectVersion},
             {"name", p.name},
@@ -122,7 +176,7 @@ json projectToJson(const Project& p) {
             {"view_set", toJson(p.viewSet)},
             {"image", {{"width", p.imageWidth}, {"height", p.imageHeight}, {"zoom", p.zoom}}},
             {"render", renderToJson(p.render)},
-            {"bake", bakeToJson(p.bake)},
+            {"bake", bake},
             {"seams", seamsToJson(p.seams)}};
 }
 
@@ -187,7 +241,11 @@ Project projectFromJson(const json& j, const fs::path& file) {
         if (p.imageWidth < 1 || p.imageHeight < 1 || p.imageWidth > 16384 || p.imageHeight > 16384)
             throw Error("'image' width and height must be 1..16384");
         if (j.contains("render")) p.render = renderFromJson(j.at("render"));
-        if (j.contains("bake")) p.bake = bakeFromJson(j.at("bake"));
+        if (j.contains("bake")) {
+            p.bake = bakeFromJson(j.at("bake"));
+            if (j.at("bake").contains("rate_distortion"))
+                p.rdBudget = rdBudgetFromJson(j.at("bake").at("rate_distortion"));
+        }
         if (j.contains("seams")) p.seams = seamsFromJson(j.at("seams"));
     } catch (const json::exception& e) {
         throw Error(file, std::string("malformed project: ") + e.what());

@@ -3,9 +3,12 @@
 //                  [stage 2] bake with a generous k, [stage 3] budget, curve, sample measurements
 #include "Analysis.h"
 
+#include "RdBudget.h"
 #include "eigenpack/Bake.h"
 #include "eigenpack/Error.h"
 #include "eigenpack/Metrics.h"
+#include "eigenpack/PackInfo.h"
+#include "eigenpack/PackWriter.h"
 #include "eigenpack/RayCaster.h"
 #include "eigenpack/Rebudget.h"
 #include "eigenpack/Reconstructor.h"
@@ -13,6 +16,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 namespace eigenpack::studio {
@@ -33,10 +37,39 @@ ViewSet analysisViewSet(const ViewSet& full, int stride) {
     return ViewSet(full.settings(), azEl);
 }
 
+// RGB PSNR of the model on the sample views, as the codec baselines measure it: 10 log10(1 / the
+// mean of the views' MSE). NaN when cancelled.
+double samplePsnr(const PackModel& model, const ImageSet& images, const std::vector<int>& sample,
+                  const std::atomic<bool>& cancel) {
+    double sum = 0;
+    ImageRGBA rec;
+    for (int v : sample) {
+        if (cancel) return std::nan("");
+        reconstructView(model, v, rec);
+        sum += mse(images.images[size_t(v)], rec);
+    }
+    return psnrFromMse(sum / double(std::max<size_t>(1, sample.size())));
+}
+
+// Every block's k (the allocation rdPredict takes).
+std::vector<int> blockKs(const PackModel& model) {
+    std::vector<int> k;
+    for (const BlockModel& b : model.blocks)
+        k.push_back(b.k);
+    return k;
+}
+
+constexpr int kSweepPoints = 14;       // rate-distortion sweep: byte budgets
+constexpr int kMeasuredSweepPoints = 16; // fixed k / explained variance: at most this many measured
+
 } // namespace
 
 int analysisK(const BudgetSettings& budget) {
     return std::max({kAnalysisK, budget.maxK, budget.mode == BudgetMode::FixedK ? budget.fixedK : 0});
+}
+
+int analysisK(const Project& project) {
+    return project.rdBudget.active() ? project.rdBudget.maxK : analysisK(project.bake.budget);
 }
 
 AnalysisKeys analysisKeys(const AnalysisInput& in) {
@@ -53,11 +86,14 @@ AnalysisKeys analysisKeys(const AnalysisInput& in) {
     images["volume_ptr"] = reinterpret_cast<uintptr_t>(in.volume.get());
     nlohmann::json bake = j["bake"];
     bake.erase("budget");
+    bake.erase("rate_distortion");
     bake["constant_threshold"] = in.project.bake.budget.constantThreshold;
     bake["transparent_alpha"] = in.project.bake.budget.transparentAlpha;
-    bake["k"] = analysisK(in.project.bake.budget);
-    nlohmann::json result = {
-        {"budget", j["bake"]["budget"]}, {"seams", j["seams"]}, {"sample", in.sampleViews}};
+    bake["k"] = analysisK(in.project);
+    nlohmann::json result = {{"budget", j["bake"]["budget"]},
+                             {"rate_distortion", j["bake"].value("rate_distortion", nlohmann::json())},
+                             {"seams", j["seams"]},
+                             {"sample", in.sampleViews}};
     AnalysisKeys k;
     k.images = images.dump();
     k.bake = k.images + bake.dump();
@@ -171,11 +207,13 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         if (cancel) return;
 
         // [stage 2] bake once with a generous k; budgets are truncations of this
-        const int kBaked = analysisK(in.project.bake.budget);
+        const int kBaked = analysisK(in.project);
+        const RdBudgetSettings& rd = in.project.rdBudget;
         if (!full) {
             BakeSettings s = in.project.bake;
             s.budget.mode = BudgetMode::FixedK;
             s.budget.fixedK = kBaked;
+            if (rd.active()) s = rdBakeSettings(in.project.bake, rd); // what `eigenpack bake` bakes
             BakeProgress progress;
             progress.cancel = &cancel;
             progress.report = [this](const char* stage, int done, int total) {
@@ -198,9 +236,107 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         r->key = keys.result;
         r->images = images;
         r->full = full;
-        r->model = std::make_shared<const PackModel>(rebudget(*full, in.project.bake.budget));
-        r->estimate = estimatePack(*r->model);
-        r->curve = qualityCurve(*full, in.project.bake.budget);
+        const int n = images->size();
+        const int samples = std::min(n, std::max(1, in.sampleViews));
+        for (int s = 0; s < samples; ++s)
+            r->sampleViews.push_back(int((long long)s * n / samples));
+        if (rd.active()) {
+            // [stage 3, rd] planner (cached with the bake), the target, the byte-budget sweep
+            const std::vector<float> steps = rdPlannerSteps(rd);
+            nlohmann::json stepsJson = steps;
+            const std::string plannerKey = keys.bake + stepsJson.dump() + std::to_string(samples);
+            std::shared_ptr<const RdPlanner> planner;
+            std::vector<QualityPoint> rdCurve;
+            std::vector<QualityChartInput::Sweep> rdSweep;
+            {
+                std::lock_guard lock(mMutex);
+                if (mPlannerKey == plannerKey && mPlannerFull == full) {
+                    planner = mPlanner;
+                    rdCurve = mRdCurve;
+                    rdSweep = mRdSweep;
+                }
+            }
+            const RdOptions options = rdOptions(rd);
+            if (!planner) {
+                setStage("rd plan", 0, 1);
+                planner = std::make_shared<const RdPlanner>(*full, steps, options.alphaWeight, options.int8Basis);
+                const std::vector<double> budgets = rdSweepBudgets(*planner, kSweepPoints);
+                for (size_t i = 0; i < budgets.size(); ++i) {
+                    if (cancel) return;
+                    setStage("rd sweep", int(i), int(budgets.size()));
+                    RdOptions o = options;
+                    o.target = RdTargetKind::Bytes;
+                    o.bytes = budgets[i];
+                    RdResult p;
+                    try {
+                        p = planner->pack(o);
+                    } catch (const Error&) {
+                        continue; // a budget the coder cannot meet (the smallest ones): not a point
+                    }
+                    QualityPoint q;
+                    q.budget = in.project.bake.budget;
+                    q.packBytes = p.bytes;
+                    q.predictedPsnr = p.predicted.psnr;
+                    rdCurve.push_back(q);
+                    char label[48];
+                    std::snprintf(label, sizeof label, "<= %.2f MB", budgets[i] / 1e6);
+                    rdSweep.push_back({double(p.bytes), p.predicted.psnr,
+                                       samplePsnr(p.pack, *images, r->sampleViews, cancel), label});
+                }
+                if (cancel) return;
+                std::lock_guard lock(mMutex);
+                mPlannerKey = plannerKey;
+                mPlannerFull = full;
+                mPlanner = planner;
+                mRdCurve = rdCurve;
+                mRdSweep = rdSweep;
+            }
+            setStage("estimate", 0, 1);
+            RdResult chosen = planner->pack(options);
+            r->rd = true;
+            r->rdScoreStep = chosen.scoreStep;
+            r->rdBasisInt8 = chosen.basisInt8;
+            r->rdPredicted = chosen.predicted;
+            r->model = std::make_shared<const PackModel>(std::move(chosen.pack));
+            r->estimate = estimatePack(*r->model);
+            const std::vector<std::byte> bytes = serializePack(*r->model);
+            r->estimate.packBytes = bytes.size();
+            r->estimate.sections = bytesBySection(bytes); // the v2 sections (QSCR, int8 basis) as written
+            r->curve = rdCurve;
+            r->chartSweep = rdSweep;
+            r->chartCurrent = {double(bytes.size()), chosen.predicted.psnr,
+                               samplePsnr(*r->model, *images, r->sampleViews, cancel), rdTargetText(rd)};
+        } else {
+            r->model = std::make_shared<const PackModel>(rebudget(*full, in.project.bake.budget));
+            r->estimate = estimatePack(*r->model);
+            r->curve = qualityCurve(*full, in.project.bake.budget);
+            // The chart's sweep on RGB: predicted from the same eigenvalues as the rate-distortion
+            // planner (RGB share of each component), measured on the sample for at most
+            // kMeasuredSweepPoints budgets of the curve.
+            const RdProblem rgb = rdProblem(*full, RdCostSettings{});
+            const size_t m = r->curve.size();
+            const size_t shown = std::min<size_t>(m, kMeasuredSweepPoints);
+            for (size_t i = 0; i < shown; ++i) {
+                if (cancel) return;
+                const QualityPoint& q = r->curve[shown == 1 ? 0 : i * (m - 1) / (shown - 1)];
+                const PackModel p = rebudget(*full, q.budget);
+                char label[48];
+                if (q.budget.mode == BudgetMode::FixedK)
+                    std::snprintf(label, sizeof label, "k = %d", q.budget.fixedK);
+                else
+                    std::snprintf(label, sizeof label, "ev %.4f", q.budget.explainedVariance);
+                r->chartSweep.push_back({double(q.packBytes), rdPredict(rgb, blockKs(p)).psnr,
+                                         samplePsnr(p, *images, r->sampleViews, cancel), label});
+            }
+            char label[48];
+            if (in.project.bake.budget.mode == BudgetMode::FixedK)
+                std::snprintf(label, sizeof label, "k = %d", in.project.bake.budget.fixedK);
+            else
+                std::snprintf(label, sizeof label, "ev %.4f", in.project.bake.budget.explainedVariance);
+            r->chartCurrent = {double(r->estimate.packBytes), rdPredict(rgb, blockKs(*r->model)).psnr,
+                               samplePsnr(*r->model, *images, r->sampleViews, cancel), label};
+        }
+        if (cancel) return;
         r->kBaked = kBaked;
         r->analysedViews = images->size();
         r->projectViews = projectViews;
@@ -211,14 +347,11 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         to.views = projectViews;
         r->bakeEstimate = extrapolateBakeTime(measured, from, to);
 
-        const int n = images->size();
-        const int samples = std::min(n, std::max(1, in.sampleViews));
         double psnrSum = 0, ssimSum = 0, rgbaMse = 0, reconSeconds = 0, smoothSeconds = 0;
         ImageRGBA rec;
         for (int s = 0; s < samples; ++s) {
             if (cancel) return;
-            const int v = int((long long)s * n / samples);
-            r->sampleViews.push_back(v);
+            const int v = r->sampleViews[size_t(s)];
             auto t0 = std::chrono::steady_clock::now();
             reconstructView(*r->model, v, rec);
             reconSeconds += secondsSince(t0);

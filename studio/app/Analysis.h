@@ -9,11 +9,18 @@
 // RGBA MSE) and measured on a sample of views (RGB PSNR / SSIM, seam smoothing applied as set).
 // Each stage is cached by a key of the settings it depends on, so a budget change skips render
 // and PCA, a cell-size change skips the render.
+//
+// With the project's rate-distortion budget on (Project.h RdBudgetSettings), the bake uses
+// exactly rd.maxK components (as `eigenpack bake` does), an RdPlanner over it is built once and
+// cached, and each target is planner.pack(): the model shown is then the v2 pack the bake writes
+// (byte-exact with stride 1), and the curve is a sweep of byte budgets.
 #pragma once
 
 #include "BackgroundJobs.h"
 #include "Document.h"
+#include "QualityChart.h"
 #include "eigenpack/Estimate.h"
+#include "eigenpack/RateDistortion.h"
 #include "eigenpack/ImageSet.h"
 #include "eigenpack/PackModel.h"
 
@@ -40,16 +47,28 @@ struct AnalysisKeys {
     std::string result; // + budget, seams, sampling
 };
 AnalysisKeys analysisKeys(const AnalysisInput& in);
-// The k the analysis bakes with for these settings (enough for every budget in the sweep).
+// The k the analysis bakes with for these settings (enough for every budget in the sweep; with
+// the rate-distortion budget on, exactly its maxK).
 int analysisK(const BudgetSettings& budget);
+int analysisK(const Project& project);
 
 struct AnalysisResult {
     std::string key;
     std::shared_ptr<const ImageSet> images; // ground truth of the analysed views
     std::shared_ptr<const PackModel> full;  // baked with analysisK components
-    std::shared_ptr<const PackModel> model; // rebudget(full, project budget)
-    PackEstimate estimate;                  // of `model`
-    std::vector<QualityPoint> curve;        // qualityCurve(full, budget)
+    std::shared_ptr<const PackModel> model; // rebudget(full, project budget), or the rate-distortion pack
+    PackEstimate estimate;                  // of `model` (sections from the serialised pack when rd)
+    std::vector<QualityPoint> curve;        // qualityCurve(full, budget); rd: the byte-budget sweep (RGB PSNR)
+    // Rate-distortion budget (rd = true): what the planner chose and predicted (RGB, all views).
+    bool rd = false;
+    float rdScoreStep = 0;
+    bool rdBasisInt8 = false;
+    RdPrediction rdPredicted;
+    // For the quality chart: the budget sweep and the current setting, bytes for the analysed
+    // views, PSNR on RGB predicted for all views and measured (10 log10(1 / mean MSE)) on the
+    // sample views without seam smoothing, as the codec baselines are measured.
+    std::vector<QualityChartInput::Sweep> chartSweep;
+    QualityChartInput::Sweep chartCurrent;
     int kBaked = 0;
     int analysedViews = 0, projectViews = 0;
     std::vector<int> sampleViews; // indices into images
@@ -88,6 +107,12 @@ class Analysis {
     std::shared_ptr<const ImageSet> mImages;
     std::shared_ptr<const PackModel> mFull;
     BakeTiming mMeasured;
+    // Rate-distortion planner over mPlannerFull (which it references) and its budget sweep.
+    std::string mPlannerKey;
+    std::shared_ptr<const PackModel> mPlannerFull;
+    std::shared_ptr<const RdPlanner> mPlanner;
+    std::vector<QualityPoint> mRdCurve;
+    std::vector<QualityChartInput::Sweep> mRdSweep;
     std::shared_ptr<const AnalysisResult> mResult;
     AnalysisStatus mStatus;
 

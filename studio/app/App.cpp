@@ -15,6 +15,7 @@
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <imgui.h>
 #include <nlohmann/json.hpp>
@@ -237,7 +238,8 @@ AnalysisInput App::analysisInput() const {
 }
 
 bool App::idle() {
-    return !analysis.busy() && !preview.busy() && !bake.busy() && !imageLoader.busy();
+    return !analysis.busy() && !preview.busy() && !bake.busy() && !imageLoader.busy() &&
+           !qualityChart.pending(*this);
 }
 
 //-----------------------------------------------------------------------------
@@ -312,8 +314,10 @@ void App::drawStatusBar() {
     const auto r = analysis.result();
     char bytes[48] = "-";
     if (r) formatBytes(double(r->estimate.packBytes), bytes, sizeof bytes);
-    ImGui::Text("pack %s%s | PSNR %.1f dB | frame %.1f ms (max %.0f) | %s%s%s| %s", bytes,
-                analysis.upToDate() ? "" : " (stale)", r ? r->estimate.predictedPsnr : 0.0,
+    ImGui::Text("pack %s%s | PSNR %.1f dB%s | frame %.1f ms (max %.0f) | %s%s%s| %s", bytes,
+                analysis.upToDate() ? "" : " (stale)",
+                r ? (r->rd ? r->rdPredicted.psnr : r->estimate.predictedPsnr) : 0.0,
+                r && r->rd ? " RGB, rd budget" : "",
                 frames.count ? frames.sumMs / frames.count : 0.0, frames.maxMs,
                 analysis.busy() ? "estimating " : "", preview.busy() ? "preview " : "",
                 bake.busy() ? "baking " : "", message.c_str());
@@ -517,15 +521,50 @@ nlohmann::json App::stateJson() {
                              {"k", q.budget.fixedK},
                              {"explained_variance", q.budget.explainedVariance}});
         e["curve"] = curve;
+        e["rd"] = r->rd;
+        if (r->rd) {
+            e["rd_score_step"] = r->rdScoreStep;
+            e["rd_basis_int8"] = r->rdBasisInt8;
+            e["rd_predicted_psnr_rgb"] = r->rdPredicted.psnr;
+            e["rd_predicted_bytes"] = r->rdPredicted.bytes;
+        }
     }
     j["estimate"] = e;
+    {
+        const QualityChart c = qualityChart.chart(*this);
+        auto finite = [](double v) { return std::isfinite(v) ? v : 999.0; };
+        json points = json::array();
+        for (const ChartPoint& p : c.points) {
+            const char* series = p.series == ChartSeries::Codec            ? "codec"
+                                 : p.series == ChartSeries::SweepPredicted ? "sweep-predicted"
+                                 : p.series == ChartSeries::SweepMeasured  ? "sweep-measured"
+                                 : p.series == ChartSeries::Csv            ? "csv"
+                                                                           : "current";
+            points.push_back({{"series", series}, {"label", p.label}, {"bytes", p.bytes}, {"psnr", finite(p.psnr)}});
+        }
+        const CodecBaselineJob::Snapshot cs = qualityChart.codecs.snapshot();
+        j["chart"] = {{"points", points},
+                      {"have_current", c.haveCurrent},
+                      {"current", {{"bytes", c.current.bytes}, {"psnr", finite(c.current.psnr)}, {"label", c.current.label}}},
+                      {"codec_scale", c.codecScale},
+                      {"pack_scale", c.packScale},
+                      {"note", c.note},
+                      {"codec_views", cs.views},
+                      {"codec_error", cs.error},
+                      {"csv_file", qualityChart.csvFile},
+                      {"csv_error", qualityChart.csvError},
+                      {"axes", {c.logBytesMin, c.logBytesMax, c.psnrMin, c.psnrMax}}};
+    }
     const BakePanel::Snapshot b = bake.snapshot();
     json stages = json::object();
     for (const auto& [name, s] : b.stages)
         stages[name] = {{"done", s.done}, {"total", s.total}, {"seconds", s.seconds}};
     j["bake"] = {{"state", toString(b.state)}, {"error", b.error},
                  {"stages", stages},           {"pack_bytes", b.summary.packBytes},
-                 {"pack", b.summary.packPath}, {"seconds", b.summary.seconds}};
+                 {"pack", b.summary.packPath}, {"seconds", b.summary.seconds},
+                 {"measured_psnr_rgb", b.summary.measuredPsnr}, {"measured_ssim", b.summary.measuredSsim},
+                 {"rd", b.summary.rd}, {"rd_target", b.summary.rdTarget}, {"rd_score_step", b.summary.scoreStep},
+                 {"rd_basis_int8", b.summary.basisInt8}, {"rd_predicted_psnr_rgb", b.summary.rdPredictedPsnr}};
     j["frames"] = {{"count", frames.count},
                    {"mean_ms", frames.count ? frames.sumMs / frames.count : 0.0},
                    {"max_ms", frames.maxMs},

@@ -14,6 +14,7 @@
 #include "GlWindow.h"
 #include "ImageFolderLoader.h"
 #include "PreviewPanel.h"
+#include "QualityChartPanel.h"
 #include "ProjectPanel.h"
 #include "RecentFiles.h"
 #include "ScriptRunner.h"
@@ -78,7 +79,8 @@ struct App {
     void answerUnsaved(Answer a);
     void answerRecover(bool recover);
 
-    // No background job running or about to start (analysis, preview, bake).
+    // No background job running or about to start (analysis, preview, bake, image folder, and the
+    // codec baselines while the compare view shows the chart).
     bool idle();
     nlohmann::json stateJson();
     void requestScreenshot(const std::filesystem::path& file) { pendingScreenshot = file; }
@@ -113,6 +115,7 @@ struct App {
     PreviewPanel preview;
     EstimatePanel estimates;
     ComparePanel compare;
+    QualityChartPanel qualityChart; // under the compare view
     BakePanel bake;
     ImageFolderLoader imageLoader;
     ScriptRunner script;

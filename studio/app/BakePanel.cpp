@@ -2,11 +2,14 @@
 
 #include "App.h"
 #include "EstimatePanel.h"
+#include "RdBudget.h"
 #include "eigenpack/Bake.h"
+#include "eigenpack/CodecBaselines.h"
 #include "eigenpack/Error.h"
 #include "eigenpack/ImageSetIo.h"
 #include "eigenpack/PackWriter.h"
 #include "eigenpack/RayCaster.h"
+#include "eigenpack/Reconstructor.h"
 
 #include <chrono>
 #include <imgui.h>
@@ -100,7 +103,19 @@ void BakePanel::start(App& app) {
             progress.report = [&](const char*, int done, int total) {
                 setStage("pca", done, total, since(tp));
             };
-            const PackModel model = bakePack(set, project.bake, progress);
+            BakeSummary rdInfo;
+            PackModel model;
+            if (project.rdBudget.active()) {
+                RdResult r = bakeWithRdBudget(set, project.bake, project.rdBudget, progress);
+                rdInfo.rd = true;
+                rdInfo.rdTarget = rdTargetText(project.rdBudget);
+                rdInfo.scoreStep = r.scoreStep;
+                rdInfo.basisInt8 = r.basisInt8;
+                rdInfo.rdPredictedPsnr = r.predicted.psnr;
+                model = std::move(r.pack);
+            } else {
+                model = bakePack(set, project.bake, progress);
+            }
             // [write]
             const auto tw = std::chrono::steady_clock::now();
             if (pack.has_parent_path()) fs::create_directories(pack.parent_path());
@@ -113,15 +128,26 @@ void BakePanel::start(App& app) {
                     setStage("images", done, total, since(ti));
                 });
             }
+            // [measure] the written model over every view (a few ms per view, all cores)
+            const auto tm = std::chrono::steady_clock::now();
+            setStage("measure", 0, 1, 0);
+            double psnrDb = 0, ssimMean = 0;
+            measureViews(
+                set, [&](int view, ImageRGBA& out) { reconstructView(model, view, out); }, 0, psnrDb, ssimMean);
+            setStage("measure", 1, 1, since(tm));
             const PackEstimate e = estimatePack(model);
             std::lock_guard lock(mMutex);
-            mState.summary = {e.packBytes,
-                              e.k,
-                              e.predictedPsnr,
-                              since(t0),
-                              set.size(),
-                              pack.string(),
-                              exportImages ? images.string() : std::string()};
+            BakeSummary summary = rdInfo;
+            summary.packBytes = e.packBytes;
+            summary.k = e.k;
+            summary.predictedPsnr = e.predictedPsnr;
+            summary.measuredPsnr = psnrDb;
+            summary.measuredSsim = ssimMean;
+            summary.seconds = since(t0);
+            summary.views = set.size();
+            summary.packPath = pack.string();
+            summary.imagesPath = exportImages ? images.string() : std::string();
+            mState.summary = summary;
             mState.state = BakeState::Done;
             mState.stage.clear();
         } catch (const std::exception& e) {
@@ -161,10 +187,11 @@ void BakePanel::draw(App& app) {
     ImGui::SameLine();
     ImGui::Text("state: %s", toString(s.state));
 
-    const char* stages[] = {"render", "pca", "write", "images"};
+    const char* stages[] = {"render", "pca", "write", "images", "measure"};
     for (const char* name : stages) {
         auto it = s.stages.find(name);
-        if (it == s.stages.end() && !(running && std::string(name) != "images")) continue;
+        if (it == s.stages.end() && !(running && std::string(name) != "images" && std::string(name) != "measure"))
+            continue;
         const BakeStageProgress st = it == s.stages.end() ? BakeStageProgress{} : it->second;
         char overlay[96];
         std::snprintf(overlay, sizeof overlay, "%d / %d   %.1f s", st.done, st.total, st.seconds);
@@ -178,9 +205,20 @@ void BakePanel::draw(App& app) {
         ImGui::Separator();
         ImGui::Text("Done in %.1f s: %d views -> %s", s.summary.seconds, s.summary.views,
                     s.summary.packPath.c_str());
-        ImGui::Text("pack %s (%llu bytes), predicted PSNR (RGBA) %.2f dB",
-                    formatBytes(double(s.summary.packBytes), buf, sizeof buf),
-                    static_cast<unsigned long long>(s.summary.packBytes), s.summary.predictedPsnr);
+        if (s.summary.rd) {
+            ImGui::Text("rate-distortion budget %s: pack %s (%llu bytes), v2, score step %.4g, %s basis",
+                        s.summary.rdTarget.c_str(), formatBytes(double(s.summary.packBytes), buf, sizeof buf),
+                        static_cast<unsigned long long>(s.summary.packBytes), s.summary.scoreStep,
+                        s.summary.basisInt8 ? "int8" : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));
+            ImGui::Text("PSNR (RGB, all views): predicted %.2f dB, measured %.2f dB; SSIM %.4f",
+                        s.summary.rdPredictedPsnr, s.summary.measuredPsnr, s.summary.measuredSsim);
+        } else {
+            ImGui::Text("pack %s (%llu bytes), predicted PSNR (RGBA) %.2f dB",
+                        formatBytes(double(s.summary.packBytes), buf, sizeof buf),
+                        static_cast<unsigned long long>(s.summary.packBytes), s.summary.predictedPsnr);
+            ImGui::Text("measured over all views: PSNR (RGB) %.2f dB, SSIM %.4f", s.summary.measuredPsnr,
+                        s.summary.measuredSsim);
+        }
         ImGui::Text("k mean %.2f, max %d; blocks %d pca / %d constant / %d empty", s.summary.k.meanK,
                     s.summary.k.maxK, s.summary.k.pcaBlocks, s.summary.k.constantBlocks,
                     s.summary.k.emptyBlocks);

@@ -1,6 +1,7 @@
 #include "ComparePanel.h"
 
 #include "App.h"
+#include "RdBudget.h"
 #include "eigenpack/Budget.h"
 #include "eigenpack/Reconstructor.h"
 #include "eigenpack/Smoothing.h"
@@ -58,8 +59,9 @@ void ComparePanel::draw(App& app) {
 
     const float gap = 8;
     // Each bordered image is 2 px wider than its side; keep all four inside the window.
+    // The quality chart goes under the pictures: they get at most 45 % of the height.
     const float side = std::min((ImGui::GetContentRegionAvail().x - 3 * gap - 12) / 4,
-                                ImGui::GetContentRegionAvail().y - 40);
+                                ImGui::GetContentRegionAvail().y * 0.45f - 40);
     const float half = 0.5f / zoom;
     centreX = std::clamp(centreX, half, 1 - half);
     centreY = std::clamp(centreY, half, 1 - half);
@@ -87,6 +89,20 @@ void ComparePanel::draw(App& app) {
         "wheel: zoom   drag: pan (all four together, nearest filtering)   k map: violet k=1 .. yellow k=%d, "
         "near-black empty, grey constant",
         r->estimate.k.maxK);
+    if (r->rd) {
+        char buf[32];
+        ImGui::Text("rate-distortion budget %s: %s, k mean %.2f (max %d), step %.4g, %s basis, predicted %.2f dB "
+                    "(RGB)",
+                    rdTargetText(app.doc.project.rdBudget).c_str(),
+                    formatBytes(double(r->estimate.packBytes), buf, sizeof buf), r->estimate.k.meanK,
+                    r->estimate.k.maxK, r->rdScoreStep,
+                    r->rdBasisInt8 ? "int8" : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
+                    r->rdPredicted.psnr);
+    }
+    ImGui::Separator();
+    app.qualityChart.update(app);
+    const ImVec2 avail = ImGui::GetContentRegionAvail();
+    app.qualityChart.draw(app, avail.x - 4, std::max(200.0f, avail.y - 28));
 }
 
 } // namespace eigenpack::studio

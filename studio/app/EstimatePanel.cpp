@@ -1,6 +1,7 @@
 #include "EstimatePanel.h"
 
 #include "App.h"
+#include "RdBudget.h"
 
 #include <algorithm>
 #include <cmath>
@@ -55,7 +56,7 @@ void EstimatePanel::drawCurve(App& app, float width, float height) {
             ymax = std::max(ymax, q.predictedPsnr);
         }
     }
-    const double cur = double(r->estimate.packBytes), curY = r->estimate.predictedPsnr;
+    const double cur = double(r->estimate.packBytes), curY = r->rd ? r->rdPredicted.psnr : r->estimate.predictedPsnr;
     xmin = std::min(xmin, cur);
     xmax = std::max(xmax, cur);
     if (std::isfinite(curY)) {
@@ -98,7 +99,8 @@ void EstimatePanel::drawCurve(App& app, float width, float height) {
     const bool nearRight = c.x > p1.x - 70;
     draw->AddText(ImVec2(nearRight ? c.x - 62 : c.x + 9, c.y + 6), IM_COL32(255, 120, 100, 255), "current");
     draw->AddText(ImVec2(p0.x + 6, p0.y + 4), IM_COL32(200, 200, 210, 255),
-                  "predicted PSNR (RGBA) against pack bytes, budget sweep");
+                  r->rd ? "predicted PSNR (RGB) against pack bytes, byte budgets"
+                        : "predicted PSNR (RGBA) against pack bytes, budget sweep");
 }
 
 void EstimatePanel::draw(App& app) {
@@ -116,9 +118,15 @@ void EstimatePanel::draw(App& app) {
     ImGui::Text("Pack: %s  (%llu bytes)", formatBytes(double(r->estimate.packBytes), buf, sizeof buf),
                 static_cast<unsigned long long>(r->estimate.packBytes));
     ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
-    ImGui::TextWrapped("%s: packFileSize(rebudget(bake with k=%d, budget)) over %d of %d views at %d x %d",
-                       r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
-                       r->analysedViews, r->projectViews, r->images->width(), r->images->height());
+    if (r->rd)
+        ImGui::TextWrapped("%s: serializePack(rate-distortion pack of the bake with k=%d) over %d of %d views at "
+                           "%d x %d",
+                           r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
+                           r->analysedViews, r->projectViews, r->images->width(), r->images->height());
+    else
+        ImGui::TextWrapped("%s: packFileSize(rebudget(bake with k=%d, budget)) over %d of %d views at %d x %d",
+                           r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
+                           r->analysedViews, r->projectViews, r->images->width(), r->images->height());
     ImGui::PopStyleColor();
     if (ImGui::BeginTable("sections", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV)) {
         ImGui::TableSetupColumn("section");
@@ -142,7 +150,17 @@ void EstimatePanel::draw(App& app) {
                 static_cast<unsigned long long>(k.totalK));
     ImGui::Text("blocks: %d pca, %d constant, %d empty", k.pcaBlocks, k.constantBlocks, k.emptyBlocks);
     ImGui::Separator();
-    ImGui::Text("Predicted PSNR (RGBA, all views): %.2f dB", r->estimate.predictedPsnr);
+    if (r->rd) {
+        ImGui::TextColored(ImVec4(0.6f, 0.85f, 1, 1), "Rate-distortion budget %s",
+                           rdTargetText(app.doc.project.rdBudget).c_str());
+        ImGui::Text("  %s, score step %.4g, %s basis", r->rdScoreStep > 0 ? "v2 (rANS scores)" : "v1 (float scores)",
+                    r->rdScoreStep, r->rdBasisInt8 ? "int8" : "storage-type");
+        ImGui::Text("Predicted PSNR (RGB, all views, with quantisation): %.2f dB", r->rdPredicted.psnr);
+        ImGui::Text("Measured  PSNR (RGB, %zu views, 1/mean MSE): %.2f dB", r->sampleViews.size(),
+                    r->chartCurrent.measuredPsnr);
+    } else {
+        ImGui::Text("Predicted PSNR (RGBA, all views): %.2f dB", r->estimate.predictedPsnr);
+    }
     ImGui::Text("Measured  PSNR (RGBA, %zu views): %.2f dB", r->sampleViews.size(), r->measuredRgbaPsnr);
     ImGui::Text("Measured  PSNR (RGB%s): %.2f dB",
                 app.doc.project.seams.mode != SeamMode::Off ? ", smoothed" : "", r->measuredPsnr);

@@ -53,12 +53,29 @@ void setValue(App& app, const std::string& key, const std::string& value) {
         else
             throw Error("storage: fp16 or fp32, got '" + value + "'");
     } else if (key == "budget.mode") {
+        // fixed-k / explained-variance: bake.budget (the rate-distortion budget off); bytes /
+        // target-psnr: the rate-distortion budget (bake.rate_distortion).
+        p.rdBudget.mode = RdBudgetMode::Off;
         if (value == "fixed-k")
             p.bake.budget.mode = BudgetMode::FixedK;
         else if (value == "explained-variance")
             p.bake.budget.mode = BudgetMode::ExplainedVariance;
+        else if (value == "bytes")
+            p.rdBudget.mode = RdBudgetMode::Bytes;
+        else if (value == "target-psnr")
+            p.rdBudget.mode = RdBudgetMode::TargetPsnr;
         else
-            throw Error("budget.mode: fixed-k or explained-variance, got '" + value + "'");
+            throw Error("budget.mode: fixed-k, explained-variance, bytes or target-psnr, got '" + value + "'");
+    } else if (key == "budget.bytes") {
+        p.rdBudget.bytes = std::stod(value);
+        if (!(p.rdBudget.bytes > 0)) throw Error("budget.bytes must be > 0");
+    } else if (key == "budget.target_psnr")
+        p.rdBudget.targetPsnr = std::stod(value);
+    else if (key == "budget.score_step")
+        p.rdBudget.scoreStep = value == "auto" ? -1.0 : std::stod(value);
+    else if (key == "budget.rd_max_k") {
+        p.rdBudget.maxK = std::stoi(value);
+        if (p.rdBudget.maxK < 1) throw Error("budget.rd_max_k must be at least 1");
     } else if (key == "budget.fixed_k")
         p.bake.budget.fixedK = std::stoi(value);
     else if (key == "budget.explained_variance")
@@ -107,6 +124,8 @@ void setValue(App& app, const std::string& key, const std::string& value) {
             app.compare.centreY = std::stof(value);
         else if (key == "compare.smoothing")
             app.compare.smoothing = parseBool(value);
+        else if (key == "chart.codec_views")
+            app.qualityChart.codecViews = std::max(1, std::stoi(value));
         else if (key == "analysis.stride")
             app.azimuthStride = std::max(1, std::stoi(value));
         else if (key == "autosave_seconds")
@@ -242,6 +261,8 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
         if (!p) throw Error("unknown panel '" + rest + "'");
         app.panel = *p;
         app.panelRequested = true;
+    } else if (cmd == "load-compare-csv") {
+        if (!app.qualityChart.loadCsv(rest)) throw Error(app.qualityChart.csvError);
     } else if (cmd == "bake") {
         app.bake.start(app);
     } else if (cmd == "cancel-bake") {

@@ -4,13 +4,16 @@
 //   answer save|discard|cancel
 //   recover-autosave | decline-autosave
 //   set KEY VALUE        keys: cell_size, channel_mode (joint-rgba|per-channel), storage (fp16|fp32),
-//                        budget.mode (fixed-k|explained-variance), budget.fixed_k,
-//                        budget.explained_variance, budget.max_k, view_set.azimuth_count,
+//                        budget.mode (fixed-k|explained-variance|bytes|target-psnr), budget.fixed_k,
+//                        budget.explained_variance, budget.max_k, budget.bytes, budget.target_psnr,
+//                        budget.score_step (auto|S), budget.rd_max_k, view_set.azimuth_count,
 //                        view_set.elevation_count, view_set.hemisphere (0|1), image.width,
 //                        image.height, seams.mode (off|band|whole), tf.preset NAME,
 //                        preview.azimuth, preview.elevation, preview.zoom, view N, tf.selected,
 //                        tf.opacity_axis,
-//                        compare.zoom, compare.smoothing (0|1), analysis.stride, autosave_seconds
+//                        compare.zoom, compare.smoothing (0|1), chart.codec_views, analysis.stride,
+//                        autosave_seconds
+//   load-compare-csv PATH  overlay a compare.csv (eigenpack report --compare) on the chart
 //   tf-point INDEX VALUE OPACITY   move a control point as a drag does
 //   tf-add VALUE OPACITY | tf-remove INDEX
 //   panel preview|tf|estimates|compare|bake

@@ -44,12 +44,51 @@ void ViewSetPanel::draw(App& app) {
             changed = true;
         }
         BudgetSettings& b = p.bake.budget;
-        int mode = int(b.mode);
-        if (ImGui::Combo("budget", &mode, "fixed k\0explained variance\0")) {
-            b.mode = BudgetMode(mode);
+        RdBudgetSettings& rd = p.rdBudget;
+        // fixed k / explained variance (bake.budget), or the global rate-distortion budget.
+        int mode = rd.mode == RdBudgetMode::Bytes        ? 2
+                   : rd.mode == RdBudgetMode::TargetPsnr ? 3
+                                                         : int(b.mode);
+        if (ImGui::Combo("budget", &mode, "fixed k\0explained variance\0byte budget\0target PSNR\0")) {
+            if (mode < 2) {
+                b.mode = BudgetMode(mode);
+                rd.mode = RdBudgetMode::Off;
+            } else {
+                rd.mode = mode == 2 ? RdBudgetMode::Bytes : RdBudgetMode::TargetPsnr;
+            }
             changed = true;
         }
-        if (b.mode == BudgetMode::FixedK) {
+        if (rd.mode == RdBudgetMode::Bytes) {
+            float mb = float(rd.bytes / 1e6);
+            if (ImGui::SliderFloat("pack MB", &mb, 0.05f, 200.0f, "%.3f MB", ImGuiSliderFlags_Logarithmic)) {
+                rd.bytes = std::clamp(double(mb), 0.001, 1e5) * 1e6;
+                changed = true;
+            }
+        } else if (rd.mode == RdBudgetMode::TargetPsnr) {
+            float db = float(rd.targetPsnr);
+            if (ImGui::SliderFloat("target PSNR", &db, 15.0f, 80.0f, "%.1f dB (RGB)")) {
+                rd.targetPsnr = double(db);
+                changed = true;
+            }
+        }
+        if (rd.active()) {
+            int stepMode = rd.scoreStep < 0 ? 0 : rd.scoreStep == 0 ? 1 : 2;
+            if (ImGui::Combo("score step", &stepMode, "searched (v2)\0float32 (v1)\0fixed step (v2)\0")) {
+                rd.scoreStep = stepMode == 0 ? -1.0 : stepMode == 1 ? 0.0 : 0.05;
+                changed = true;
+            }
+            if (stepMode == 2) {
+                float step = float(rd.scoreStep);
+                if (ImGui::SliderFloat("step", &step, 0.002f, 2.0f, "%.4f", ImGuiSliderFlags_Logarithmic)) {
+                    rd.scoreStep = std::clamp(double(step), 1e-4, 10.0);
+                    changed = true;
+                }
+            }
+            if (ImGui::SliderInt("baked k", &rd.maxK, 1, 128)) {
+                rd.maxK = std::clamp(rd.maxK, 1, 128);
+                changed = true;
+            }
+        } else if (b.mode == BudgetMode::FixedK) {
             if (ImGui::SliderInt("k", &b.fixedK, 1, 64)) changed = true;
         } else {
             float ev = float(b.explainedVariance);

@@ -34,6 +34,7 @@ struct BakeOptions {
     double targetPsnr = 0;   // > 0: fewest bytes reaching this predicted PSNR (RGB)
     double scoreStep = -1;   // < 0: auto (searched when budgeting, float otherwise); 0 float; > 0 quantise
     int rdMaxK = 48;         // components baked per block before the budget picks k
+    bool scoreStepGiven = false, rdMaxKGiven = false;
 };
 
 void runBake(const BakeOptions& o) {
@@ -45,6 +46,17 @@ void runBake(const BakeOptions& o) {
     ImageSet set = imageSetFromInput(o.input, &settings, nullptr, &name);
     if (!o.settingsFrom.empty()) settings = loadProject(o.settingsFrom).bake;
     settings = applyOverrides(settings, o.overrides);
+    // The project's own rate-distortion budget (bake.rate_distortion, as the studio writes it)
+    // applies unless the command line gives one.
+    BakeOptions opt = o;
+    if (o.bytes <= 0 && o.targetPsnr <= 0 && (!o.settingsFrom.empty() || !fs::is_directory(o.input))) {
+        const RdBudgetSettings rd = loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom).rdBudget;
+        if (rd.mode == RdBudgetMode::Bytes) opt.bytes = rd.bytes;
+        if (rd.mode == RdBudgetMode::TargetPsnr) opt.targetPsnr = rd.targetPsnr;
+        if (rd.active() && !o.scoreStepGiven) opt.scoreStep = rd.scoreStep;
+        if (rd.active() && !o.rdMaxKGiven) opt.rdMaxK = rd.maxK;
+        if (opt.rdMaxK < 1) throw Error("--rd-max-k must be at least 1");
+    }
 
     std::printf("bake     %s: %d views of %d x %d, %d px cells, %s, %s, %s\n", name.c_str(), set.size(), set.width(),
                 set.height(), settings.cellSize,
@@ -64,29 +76,29 @@ void runBake(const BakeOptions& o) {
         if (done >= total) bar->finish();
     };
     auto tBake = std::chrono::steady_clock::now();
-    const bool budgeted = o.bytes > 0 || o.targetPsnr > 0;
+    const bool budgeted = opt.bytes > 0 || opt.targetPsnr > 0;
     if (budgeted) { // a generous k_max; the global budget truncates it
         settings.budget.mode = BudgetMode::FixedK;
-        settings.budget.fixedK = o.rdMaxK;
-        settings.budget.maxK = o.rdMaxK;
+        settings.budget.fixedK = opt.rdMaxK;
+        settings.budget.maxK = opt.rdMaxK;
     }
     PackModel model = bakePack(set, settings, progress);
     for (auto& [stage, bar] : bars) bar->finish();
     double bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
     if (budgeted) {
         RdOptions rd;
-        rd.target = o.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
-        rd.bytes = o.bytes;
-        rd.psnrDb = o.targetPsnr;
-        rd.scoreStep = float(o.scoreStep);
+        rd.target = opt.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
+        rd.bytes = opt.bytes;
+        rd.psnrDb = opt.targetPsnr;
+        rd.scoreStep = float(opt.scoreStep);
         RdResult r = rateDistortionPack(model, rd);
         std::printf("budget   %s: score step %s, predicted %.2f dB PSNR (RGB) in %s, measured size %s\n",
-                    o.bytes > 0 ? ("<= " + formatBytes(o.bytes)).c_str() : (">= " + std::to_string(o.targetPsnr) + " dB").c_str(),
+                    opt.bytes > 0 ? ("<= " + formatBytes(opt.bytes)).c_str() : (">= " + std::to_string(opt.targetPsnr) + " dB").c_str(),
                     r.scoreStep > 0 ? std::to_string(r.scoreStep).c_str() : "float32", r.predicted.psnr,
                     formatBytes(r.predicted.bytes).c_str(), formatBytes(double(r.bytes)).c_str());
         model = std::move(r.pack);
-    } else if (o.scoreStep > 0) {
-        quantizeScores(model, float(o.scoreStep));
+    } else if (opt.scoreStep > 0) {
+        quantizeScores(model, float(opt.scoreStep));
     }
 
     fs::path out = o.out;
@@ -135,11 +147,16 @@ void addBakeCommand(CLI::App& app) {
                     "across all cells; quantised, entropy-coded scores unless --score-step 0)");
     cmd->add_option("--target-psnr", options->targetPsnr,
                     "Global rate-distortion budget: the smallest pack whose predicted PSNR (RGB, dB) reaches this");
-    cmd->add_option("--score-step", options->scoreStep,
+    CLI::Option* step = cmd->add_option("--score-step", options->scoreStep,
                     "Score quantisation step (format v2; 0: float32 scores; default: searched when budgeting)");
-    cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
-        ->capture_default_str();
-    cmd->callback([options] { runBake(*options); });
+    CLI::Option* maxK =
+        cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
+            ->capture_default_str();
+    cmd->callback([options, step, maxK] {
+        options->scoreStepGiven = step->count() > 0;
+        options->rdMaxKGiven = maxK->count() > 0;
+        runBake(*options);
+    });
 }
 
 } // namespace eigenpack::cli

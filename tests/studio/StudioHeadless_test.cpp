@@ -236,3 +236,104 @@ TEST(StudioHeadless, BakeCanBeCancelled) {
     EXPECT_NE(cancelled["bake"]["error"].get<std::string>().find("cancelled"), std::string::npos);
     EXPECT_FALSE(fs::exists(dir / "default.pack")) << "a cancelled bake writes no pack";
 }
+
+// The global rate-distortion budget in the studio: a byte budget gives a v2 pack within it, the
+// live estimate is the written file to the byte, the chart shows the codecs (bytes scaled to the
+// whole set) and the current setting at the pack's bytes, a target PSNR is reached, and the
+// choice is saved in the project for `eigenpack bake` to read.
+TEST(StudioHeadless, RateDistortionBudgetBakesWithinItChartsItAndSavesIt) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = dir / "project.json";
+    {
+        json j = readJson(test::sourceDir() / "projects/default/project.json");
+        j["view_set"]["azimuth_count"] = 20;
+        j["view_set"]["elevation_count"] = 3;
+        j["image"]["width"] = 64;
+        j["image"]["height"] = 64;
+        j["bake"]["cell_size"] = 8;
+        j["volume"]["phantom"]["size"] = 48;
+        j["volume"]["phantom"]["supersample"] = 1;
+        std::ofstream(project) << j.dump(2);
+    }
+    const double budget = 150000;
+    const fs::path csv = dir / "compare.csv";
+    std::ofstream(csv) << "method,params,bytes,psnr_db,ssim\nrd-v2,x,123456,41.5,0.99\n";
+    const std::string script = "set budget.mode bytes\n"
+                               "set budget.bytes " + std::to_string(budget) + "\n"
+                               "set chart.codec_views 12\n"
+                               "panel compare\n"
+                               "load-compare-csv " + csv.string() + "\n"
+                               "wait-idle\n"
+                               "wait-frames 3\n"
+                               "dump-state " + (dir / "bytes.json").string() + "\n"
+                               "screenshot " + (dir / "compare.png").string() + "\n"
+                               "bake\n"
+                               "wait-bake\n"
+                               "dump-state " + (dir / "baked.json").string() + "\n"
+                               "save\n"
+                               "set budget.mode target-psnr\n"
+                               "set budget.target_psnr 33\n"
+                               "wait-idle\n"
+                               "dump-state " + (dir / "psnr.json").string() + "\n"
+                               "quit\n";
+    ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
+
+    const json b = readJson(dir / "bytes.json");
+    ASSERT_TRUE(b["estimate"]["up_to_date"].get<bool>()) << b.dump(2);
+    ASSERT_TRUE(b["estimate"]["rd"].get<bool>());
+    const uint64_t estimated = b["estimate"]["pack_bytes"].get<uint64_t>();
+    EXPECT_LE(double(estimated), budget);
+    EXPECT_GT(double(estimated), 0.7 * budget);
+    EXPECT_GT(b["estimate"]["rd_score_step"].get<double>(), 0.0);
+    uint64_t sections = 0;
+    for (const auto& [id, bytes] : b["estimate"]["sections"].items())
+        sections += bytes.get<uint64_t>();
+    EXPECT_EQ(sections, estimated);
+    EXPECT_TRUE(b["estimate"]["sections"].contains("QSCR")) << b["estimate"]["sections"].dump();
+
+    // The chart: 14 codec points (ASTC x4, BC1, JPEG x4, WebP x4, 8-bit) scaled 60 / 12 views,
+    // the sweep, the csv point as it is, and the current setting at the pack's bytes.
+    const json& chart = b["chart"];
+    EXPECT_EQ(chart["codec_views"], 12);
+    EXPECT_DOUBLE_EQ(chart["codec_scale"].get<double>(), 5.0);
+    EXPECT_NE(chart["note"].get<std::string>().find("12 of 60"), std::string::npos) << chart["note"];
+    int codecs = 0, sweep = 0, csvPoints = 0;
+    for (const json& p : chart["points"]) {
+        codecs += p["series"] == "codec";
+        sweep += p["series"] == "sweep-measured";
+        if (p["series"] == "csv") {
+            ++csvPoints;
+            EXPECT_DOUBLE_EQ(p["bytes"].get<double>(), 123456);
+        }
+        if (p["label"] == "astc 8x8 medium") {
+            EXPECT_DOUBLE_EQ(p["bytes"].get<double>(), 60.0 * 64 * 16);
+        }
+    }
+    EXPECT_EQ(codecs, 14);
+    EXPECT_GE(sweep, 10);
+    EXPECT_EQ(csvPoints, 1);
+    ASSERT_TRUE(chart["have_current"].get<bool>());
+    EXPECT_DOUBLE_EQ(chart["current"]["bytes"].get<double>(), double(estimated));
+
+    // The bake wrote exactly what the estimate said, within the budget, as a v2 pack.
+    const json baked = readJson(dir / "baked.json");
+    EXPECT_EQ(baked["bake"]["state"], "done") << baked["bake"].dump(2);
+    EXPECT_TRUE(baked["bake"]["rd"].get<bool>());
+    const fs::path pack = baked["bake"]["pack"].get<std::string>();
+    EXPECT_EQ(fs::file_size(pack), estimated);
+    EXPECT_EQ(baked["bake"]["pack_bytes"].get<uint64_t>(), estimated);
+    EXPECT_NEAR(baked["bake"]["measured_psnr_rgb"].get<double>(), baked["bake"]["rd_predicted_psnr_rgb"].get<double>(),
+                0.5);
+
+    // Saved: the project file holds the budget, and reads back.
+    const Project saved = loadProject(project);
+    EXPECT_EQ(saved.rdBudget.mode, RdBudgetMode::Bytes);
+    EXPECT_DOUBLE_EQ(saved.rdBudget.bytes, budget);
+
+    const json t = readJson(dir / "psnr.json");
+    ASSERT_TRUE(t["estimate"]["up_to_date"].get<bool>());
+    EXPECT_GE(t["estimate"]["rd_predicted_psnr_rgb"].get<double>(), 33.0);
+    EXPECT_GE(t["chart"]["current"]["psnr"].get<double>(), 32.5) << "measured on the sample";
+    EXPECT_EQ(t["project"]["bake"]["rate_distortion"]["mode"], "target-psnr");
+}

@@ -30,6 +30,26 @@ struct VolumeSource {
     bool isPhantom() const { return phantomSize > 0; }
 };
 
+// A global rate-distortion budget (RateDistortion.h) in place of bake.budget: the pack is baked
+// with maxK components per block, then rateDistortionPack chooses k per block for the whole pack
+// and writes format v2 (quantised, entropy-coded scores) unless scoreStep is 0. `eigenpack bake
+// PROJECT` and the studio read the same fields (JSON "bake.rate_distortion"; absent = Off, so
+// older projects read as before and older readers ignore it and use bake.budget).
+enum class RdBudgetMode { Off, Bytes, TargetPsnr };
+
+struct RdBudgetSettings {
+    RdBudgetMode mode = RdBudgetMode::Off;
+    double bytes = 4e6;       // Bytes: total pack file bytes, never exceeded by the written file
+    double targetPsnr = 40;   // TargetPsnr: predicted PSNR (RGB, dB, peak 1) to reach with fewest bytes
+    double scoreStep = -1;    // < 0: searched (rdStepCandidates); 0: float32 scores (v1); > 0: this step
+    int maxK = 48;            // components baked per block before the budget picks k
+
+    bool active() const { return mode != RdBudgetMode::Off; }
+};
+
+const char* toString(RdBudgetMode mode); // "off", "bytes", "target-psnr"
+std::optional<RdBudgetMode> rdBudgetModeFromName(const std::string& name);
+
 struct Project {
     std::string name = "untitled";
     VolumeSource volume;
@@ -40,6 +60,7 @@ struct Project {
     float zoom = 1; // 1 frames the volume box's bounding sphere; > 1 moves the cameras closer
     RenderSettings render;
     BakeSettings bake;
+    RdBudgetSettings rdBudget; // JSON bake.rate_distortion
     SeamSmoothing seams;
     std::filesystem::path file; // where it was loaded from / saved to (not serialised)
 

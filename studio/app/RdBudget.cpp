@@ -1,0 +1,74 @@
+// The studio's global rate-distortion budget (see RdBudget.h).
+#include "RdBudget.h"
+
+#include "eigenpack/Error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace eigenpack::studio {
+
+BakeSettings rdBakeSettings(const BakeSettings& bake, const RdBudgetSettings& rd) {
+    BakeSettings s = bake;
+    s.budget.mode = BudgetMode::FixedK;
+    s.budget.fixedK = rd.maxK;
+    s.budget.maxK = rd.maxK;
+    return s;
+}
+
+RdOptions rdOptions(const RdBudgetSettings& rd) {
+    if (!rd.active()) throw Error("rate-distortion budget is off");
+    RdOptions o;
+    o.target = rd.mode == RdBudgetMode::Bytes ? RdTargetKind::Bytes : RdTargetKind::Psnr;
+    o.bytes = rd.bytes;
+    o.psnrDb = rd.targetPsnr;
+    o.scoreStep = float(rd.scoreStep);
+    return o;
+}
+
+std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd) {
+    return rd.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{float(rd.scoreStep)};
+}
+
+std::vector<double> rdSweepBudgets(const RdPlanner& planner, int count) {
+    if (count < 1 || planner.candidateCount() == 0) return {};
+    double lo = 1e300, hi = 0;
+    for (size_t i = 0; i < planner.candidateCount(); ++i) {
+        const RdProblem& p = planner.problem(i);
+        double total = p.baseBytes;
+        for (const auto& block : p.steps)
+            for (const RdStep& s : block)
+                total += s.bytes;
+        lo = std::min(lo, p.baseBytes);
+        hi = std::max(hi, total);
+    }
+    // A quarter above the k = 0 pack (room for the first components and for the coder's tables,
+    // which the prediction underestimates for tiny budgets), up to everything.
+    lo *= 1.25;
+    hi = std::max(hi, lo * 1.01);
+    std::vector<double> out;
+    for (int i = 0; i < count; ++i)
+        out.push_back(count == 1 ? hi : lo * std::pow(hi / lo, double(i) / double(count - 1)));
+    return out;
+}
+
+std::string rdTargetText(const RdBudgetSettings& rd) {
+    char buf[64];
+    if (rd.mode == RdBudgetMode::Bytes)
+        std::snprintf(buf, sizeof buf, "<= %.2f MB", rd.bytes / 1e6);
+    else if (rd.mode == RdBudgetMode::TargetPsnr)
+        std::snprintf(buf, sizeof buf, ">= %.1f dB", rd.targetPsnr);
+    else
+        std::snprintf(buf, sizeof buf, "off");
+    return buf;
+}
+
+RdResult bakeWithRdBudget(const ImageSet& set, const BakeSettings& bake, const RdBudgetSettings& rd,
+                          const BakeProgress& progress) {
+    const RdOptions options = rdOptions(rd);
+    const PackModel full = bakePack(set, rdBakeSettings(bake, rd), progress);
+    return RdPlanner(full, rdPlannerSteps(rd), options.alphaWeight, options.int8Basis).pack(options);
+}
+
+} // namespace eigenpack::studio
