@@ -106,7 +106,12 @@ void BakePanel::start(App& app) {
             BakeSummary rdInfo;
             PackModel model;
             if (project.rdBudget.active()) {
-                RdResult r = bakeWithRdBudget(set, project.bake, project.rdBudget, progress);
+                std::chrono::steady_clock::time_point tb;
+                RdResult r = bakeWithRdBudget(set, project.bake, project.rdBudget, progress, [&] {
+                    tb = std::chrono::steady_clock::now();
+                    setStage("budget", 0, 1, 0);
+                });
+                setStage("budget", 1, 1, since(tb));
                 rdInfo.rd = true;
                 rdInfo.rdTarget = rdTargetText(project.rdBudget);
                 rdInfo.scoreStep = r.scoreStep;
@@ -187,11 +192,12 @@ void BakePanel::draw(App& app) {
     ImGui::SameLine();
     ImGui::Text("state: %s", toString(s.state));
 
-    const char* stages[] = {"render", "pca", "write", "images", "measure"};
+    const char* stages[] = {"render", "pca", "budget", "write", "images", "measure"};
     for (const char* name : stages) {
         auto it = s.stages.find(name);
-        if (it == s.stages.end() && !(running && std::string(name) != "images" && std::string(name) != "measure"))
-            continue;
+        const std::string n = name;
+        const bool always = n == "render" || n == "pca" || n == "write" || (n == "budget" && p.rdBudget.active());
+        if (it == s.stages.end() && !(running && always)) continue;
         const BakeStageProgress st = it == s.stages.end() ? BakeStageProgress{} : it->second;
         char overlay[96];
         std::snprintf(overlay, sizeof overlay, "%d / %d   %.1f s", st.done, st.total, st.seconds);

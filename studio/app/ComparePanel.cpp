@@ -98,6 +98,11 @@ void ComparePanel::draw(App& app) {
                     r->estimate.k.maxK, r->rdScoreStep,
                     r->rdBasisInt8 ? "int8" : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
                     r->rdPredicted.psnr);
+        const RdBudgetSettings& rd = app.doc.project.rdBudget;
+        if (rd.mode == RdBudgetMode::TargetPsnr && r->rdPredicted.psnr < rd.targetPsnr - 1e-9) {
+            ImGui::SameLine();
+            ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1), " target not reached: raise baked k (%d)", r->kBaked);
+        }
     }
     ImGui::Separator();
     app.qualityChart.update(app);

@@ -156,6 +156,10 @@ void EstimatePanel::draw(App& app) {
         ImGui::Text("  %s, score step %.4g, %s basis", r->rdScoreStep > 0 ? "v2 (rANS scores)" : "v1 (float scores)",
                     r->rdScoreStep, r->rdBasisInt8 ? "int8" : "storage-type");
         ImGui::Text("Predicted PSNR (RGB, all views, with quantisation): %.2f dB", r->rdPredicted.psnr);
+        const RdBudgetSettings& rd = app.doc.project.rdBudget;
+        if (rd.mode == RdBudgetMode::TargetPsnr && r->rdPredicted.psnr < rd.targetPsnr - 1e-9)
+            ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1), "  target not reached with baked k = %d: all kept; raise it",
+                               r->kBaked);
         ImGui::Text("Measured  PSNR (RGB, %zu views, 1/mean MSE): %.2f dB", r->sampleViews.size(),
                     r->chartCurrent.measuredPsnr);
     } else {

@@ -188,6 +188,25 @@ void QualityChartPanel::draw(App& app, float width, float height) {
             if (r.x < t.z && t.x < r.z && r.y < t.w && t.y < r.w) return true;
         return false;
     };
+    // The current setting's label first (it matters most): below right, below left, above.
+    if (c.haveCurrent) {
+        const ImVec2 m = at(c.current.bytes, c.current.psnr);
+        char bytes[32];
+        std::snprintf(label, sizeof label, "current: %s, %.1f dB", formatBytes(c.current.bytes, bytes, sizeof bytes),
+                      c.current.psnr);
+        const ImVec2 size = ImGui::CalcTextSize(label);
+        const ImVec2 tries[] = {ImVec2(m.x + 10, m.y + 8), ImVec2(m.x - 10 - size.x, m.y + 8),
+                                ImVec2(m.x + 10, m.y - 8 - size.y), ImVec2(m.x - 10 - size.x, m.y - 8 - size.y),
+                                ImVec2(m.x - size.x / 2, m.y + 12)};
+        ImVec2 where = tries[0];
+        for (const ImVec2& t : tries)
+            if (!overlaps(ImVec4(t.x, t.y, t.x + size.x, t.y + size.y))) {
+                where = t;
+                break;
+            }
+        draw->AddText(where, IM_COL32(255, 130, 110, 255), label);
+        taken.push_back(ImVec4(where.x, where.y, where.x + size.x, where.y + size.y));
+    }
     for (const CodecMark& m : codecMarks) {
         const ImVec2 size = ImGui::CalcTextSize(m.text.c_str());
         const ImVec2 tries[] = {ImVec2(m.at.x + 7, m.at.y - size.y / 2),  ImVec2(m.at.x - 7 - size.x, m.at.y - size.y / 2),
@@ -206,14 +225,28 @@ void QualityChartPanel::draw(App& app, float width, float height) {
         const ImVec2 s = at(c.current.bytes, c.current.psnr);
         draw->AddCircleFilled(s, 7.0f, IM_COL32(255, 80, 60, 255));
         draw->AddCircle(s, 10.0f, IM_COL32(255, 255, 255, 200), 20, 1.5f);
-        char bytes[32];
-        std::snprintf(label, sizeof label, "current: %s, %.1f dB", formatBytes(c.current.bytes, bytes, sizeof bytes),
-                      c.current.psnr);
-        const float tw = ImGui::CalcTextSize(label).x;
-        const bool nearRight = s.x + 12 + tw > p1.x;
-        draw->AddText(ImVec2(nearRight ? s.x - 12 - tw : s.x + 12, s.y + 8), IM_COL32(255, 130, 110, 255), label);
     }
     draw->PopClipRect();
+    // Hover: the nearest point within 8 px names itself (labels that found no room included).
+    if (ImGui::IsMouseHoveringRect(p0, p1)) {
+        const ImVec2 mouse = ImGui::GetIO().MousePos;
+        const ChartPoint* best = nullptr;
+        float bestD = 64;
+        for (const ChartPoint& p : c.points) {
+            const ImVec2 s = at(p.bytes, p.psnr);
+            const float d = (s.x - mouse.x) * (s.x - mouse.x) + (s.y - mouse.y) * (s.y - mouse.y);
+            if (d < bestD) bestD = d, best = &p;
+        }
+        if (best) {
+            char bytes[32];
+            const char* kind = best->series == ChartSeries::SweepPredicted  ? " (predicted)"
+                               : best->series == ChartSeries::SweepMeasured ? " (measured)"
+                               : best->series == ChartSeries::Csv           ? " (compare.csv)"
+                                                                            : "";
+            ImGui::SetTooltip("%s%s\n%s, %.2f dB", best->label.c_str(), kind,
+                              formatBytes(best->bytes, bytes, sizeof bytes), best->psnr);
+        }
+    }
     draw->AddText(ImVec2(p0.x + 6, p0.y + 4), IM_COL32(200, 200, 210, 255), kChartTitle);
     if (!c.note.empty()) draw->AddText(ImVec2(p0.x + 6, p0.y + 20), IM_COL32(255, 200, 110, 255), c.note.c_str());
 

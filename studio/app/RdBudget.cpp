@@ -65,9 +65,10 @@ std::string rdTargetText(const RdBudgetSettings& rd) {
 }
 
 RdResult bakeWithRdBudget(const ImageSet& set, const BakeSettings& bake, const RdBudgetSettings& rd,
-                          const BakeProgress& progress) {
+                          const BakeProgress& progress, const std::function<void()>& planning) {
     const RdOptions options = rdOptions(rd);
     const PackModel full = bakePack(set, rdBakeSettings(bake, rd), progress);
+    if (planning) planning();
     return RdPlanner(full, rdPlannerSteps(rd), options.alphaWeight, options.int8Basis).pack(options);
 }
 

@@ -8,6 +8,7 @@
 #include "eigenpack/Project.h"
 #include "eigenpack/RateDistortion.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,7 +34,9 @@ std::string rdTargetText(const RdBudgetSettings& rd);
 
 // The whole budgeted bake of `set` (bake with maxK, then the planner), as the studio's Bake
 // button runs it. progress / cancel as bakePack.
+// planning (optional) is called between the bake and the planner (the costing of every score step
+// can take as long as the PCA).
 RdResult bakeWithRdBudget(const ImageSet& set, const BakeSettings& bake, const RdBudgetSettings& rd,
-                          const BakeProgress& progress = {});
+                          const BakeProgress& progress = {}, const std::function<void()>& planning = {});
 
 } // namespace eigenpack::studio

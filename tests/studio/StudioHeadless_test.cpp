@@ -11,6 +11,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -330,6 +331,21 @@ TEST(StudioHeadless, RateDistortionBudgetBakesWithinItChartsItAndSavesIt) {
     const Project saved = loadProject(project);
     EXPECT_EQ(saved.rdBudget.mode, RdBudgetMode::Bytes);
     EXPECT_DOUBLE_EQ(saved.rdBudget.bytes, budget);
+
+    // `eigenpack bake PROJECT` reads the same fields and writes the same pack, byte for byte
+    // (the CLI sits beside the studio in the build tree; skipped when it was not built).
+    const fs::path cli = fs::path(kStudio).parent_path().parent_path() / "cli" / "eigenpack";
+    if (fs::exists(cli)) {
+        const fs::path cliPack = dir / "cli.pack";
+        const std::string cmd = "'" + cli.string() + "' bake '" + project.string() + "' -o '" + cliPack.string() +
+                                "' > '" + (dir / "cli.log").string() + "' 2>&1";
+        ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+        auto bytesOf = [](const fs::path& f) {
+            std::ifstream in(f, std::ios::binary);
+            return std::string(std::istreambuf_iterator<char>(in), {});
+        };
+        EXPECT_EQ(bytesOf(cliPack), bytesOf(pack)) << "the CLI's pack differs from the studio's";
+    }
 
     const json t = readJson(dir / "psnr.json");
     ASSERT_TRUE(t["estimate"]["up_to_date"].get<bool>());
