@@ -42,6 +42,7 @@ struct BakeOptions {
     int rdMaxK = 48;         // components baked per block before the budget picks k
     bool renderStream = false; // render the project band by band into the streaming bake
     int bandCells = 1;         // rows of cells per band with --render-stream
+    bool scoreStepGiven = false, rdMaxKGiven = false;
 };
 
 // Renders the project band by band into bakePackStreamed; prints the stage times and memory.
@@ -99,6 +100,17 @@ void runBake(const BakeOptions& o) {
     const int viewCount = project ? ViewSet(project->viewSet).size() : set.size();
     const int width = project ? project->imageWidth : set.width();
     const int height = project ? project->imageHeight : set.height();
+    // The project's own rate-distortion budget (bake.rate_distortion, as the studio writes it)
+    // applies unless the command line gives one.
+    BakeOptions opt = o;
+    if (o.bytes <= 0 && o.targetPsnr <= 0 && (!o.settingsFrom.empty() || !fs::is_directory(o.input))) {
+        const RdBudgetSettings rd = loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom).rdBudget;
+        if (rd.mode == RdBudgetMode::Bytes) opt.bytes = rd.bytes;
+        if (rd.mode == RdBudgetMode::TargetPsnr) opt.targetPsnr = rd.targetPsnr;
+        if (rd.active() && !o.scoreStepGiven) opt.scoreStep = rd.scoreStep;
+        if (rd.active() && !o.rdMaxKGiven) opt.rdMaxK = rd.maxK;
+        if (opt.rdMaxK < 1) throw Error("--rd-max-k must be at least 1");
+    }
 
     std::printf("bake     %s: %d views of %d x %d%s, %d px cells, %s, %s, %s\n", name.c_str(), viewCount, width, height,
                 project ? " (rendered in bands)" : "", settings.cellSize,
@@ -119,11 +131,11 @@ void runBake(const BakeOptions& o) {
     };
     auto tBake = std::chrono::steady_clock::now();
     const std::clock_t cpuBake = std::clock(); // process CPU time, all threads: fairer on a shared machine
-    const bool budgeted = o.bytes > 0 || o.targetPsnr > 0;
+    const bool budgeted = opt.bytes > 0 || opt.targetPsnr > 0;
     if (budgeted) { // a generous k_max; the global budget truncates it
         settings.budget.mode = BudgetMode::FixedK;
-        settings.budget.fixedK = o.rdMaxK;
-        settings.budget.maxK = o.rdMaxK;
+        settings.budget.fixedK = opt.rdMaxK;
+        settings.budget.maxK = opt.rdMaxK;
     }
     double bakeSeconds = 0;
     PackModel model;
@@ -138,18 +150,18 @@ void runBake(const BakeOptions& o) {
     const double bakeCpuSeconds = double(std::clock() - cpuBake) / CLOCKS_PER_SEC;
     if (budgeted) {
         RdOptions rd;
-        rd.target = o.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
-        rd.bytes = o.bytes;
-        rd.psnrDb = o.targetPsnr;
-        rd.scoreStep = float(o.scoreStep);
+        rd.target = opt.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
+        rd.bytes = opt.bytes;
+        rd.psnrDb = opt.targetPsnr;
+        rd.scoreStep = float(opt.scoreStep);
         RdResult r = rateDistortionPack(model, rd);
         std::printf("budget   %s: score step %s, predicted %.2f dB PSNR (RGB) in %s, measured size %s\n",
-                    o.bytes > 0 ? ("<= " + formatBytes(o.bytes)).c_str() : (">= " + std::to_string(o.targetPsnr) + " dB").c_str(),
+                    opt.bytes > 0 ? ("<= " + formatBytes(opt.bytes)).c_str() : (">= " + std::to_string(opt.targetPsnr) + " dB").c_str(),
                     r.scoreStep > 0 ? std::to_string(r.scoreStep).c_str() : "float32", r.predicted.psnr,
                     formatBytes(r.predicted.bytes).c_str(), formatBytes(double(r.bytes)).c_str());
         model = std::move(r.pack);
-    } else if (o.scoreStep > 0) {
-        quantizeScores(model, float(o.scoreStep));
+    } else if (opt.scoreStep > 0) {
+        quantizeScores(model, float(opt.scoreStep));
     }
 
     fs::path out = o.out;
@@ -198,16 +210,21 @@ void addBakeCommand(CLI::App& app) {
                     "across all cells; quantised, entropy-coded scores unless --score-step 0)");
     cmd->add_option("--target-psnr", options->targetPsnr,
                     "Global rate-distortion budget: the smallest pack whose predicted PSNR (RGB, dB) reaches this");
-    cmd->add_option("--score-step", options->scoreStep,
+    CLI::Option* step = cmd->add_option("--score-step", options->scoreStep,
                     "Score quantisation step (format v2; 0: float32 scores; default: searched when budgeting)");
-    cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
-        ->capture_default_str();
+    CLI::Option* maxK =
+        cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
+            ->capture_default_str();
     cmd->add_flag("--render-stream", options->renderStream,
                   "Render the project band by band straight into the bake (no image set on disk or in memory; "
                   "render and PCA overlap, at most two bands of rows held; the same pack as baking the project)");
     cmd->add_option("--band-cells", options->bandCells, "Rows of cells per band with --render-stream")
         ->capture_default_str();
-    cmd->callback([options] { runBake(*options); });
+    cmd->callback([options, step, maxK] {
+        options->scoreStepGiven = step->count() > 0;
+        options->rdMaxKGiven = maxK->count() > 0;
+        runBake(*options);
+    });
 }
 
 } // namespace eigenpack::cli
