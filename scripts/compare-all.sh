@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Regenerates the compression comparison (issue 6, docs/compression.md) for every volume project:
+# renders projects/NAME/project.json (900 views of 256^2) into out/compare/NAME/views, runs
+# `eigenpack report --compare` on it and copies the results to docs/compression/:
+#   NAME_compare.md, NAME_compare.csv, NAME_psnr.svg, NAME_ssim.svg
+# and the rendered contact sheet to docs/contact-sheet-NAME.png.
+#   scripts/compare-all.sh                  all six volumes, one after the other
+#   scripts/compare-all.sh tooth stent      only these
+# Each volume takes 10-25 min on the 2-core development machine (the codecs are most of it).
+# Environment: EIGENPACK (the CLI, default build/studio/cli/eigenpack), WORK (default out/compare),
+# NICE (default 5; the machine is shared).
+set -euo pipefail
+bin=${EIGENPACK:-build/studio/cli/eigenpack}
+work=${WORK:-out/compare}
+nice=${NICE:-5}
+all=(engine headsq tooth stent hydrogen ironprot)
+names=("$@")
+[ ${#names[@]} -eq 0 ] && names=("${all[@]}")
+
+# Components baked per 5 px cell before the budget chooses. engine and headsq were published with
+# the default 48 (headsq's ASTC 4x4 point then needs a second run with 96, below); the volumes
+# measured later use 96 from the start, so the pack is not capped below ASTC 4x4's quality.
+max_k() {
+  case "$1" in
+    engine|headsq) echo 48 ;;
+    *) echo 96 ;;
+  esac
+}
+
+for name in "${names[@]}"; do
+  project=projects/$name/project.json
+  [ -f "$project" ] || { echo "compare-all: no project $project" >&2; exit 1; }
+  views=$work/$name/views
+  out=$work/$name/compare
+  echo "== $name: render"
+  nice -n "$nice" "$bin" render "$project" -o "$views" --no-png
+  echo "== $name: compare"
+  nice -n "$nice" "$bin" report "$views" -o "$out" --compare --project "$project" --compare-max-k "$(max_k "$name")"
+  cp "$out/compare.md" "docs/compression/${name}_compare.md"
+  cp "$out/compare.csv" "docs/compression/${name}_compare.csv"
+  cp "$out/compare_psnr.svg" "docs/compression/${name}_psnr.svg"
+  cp "$out/compare_ssim.svg" "docs/compression/${name}_ssim.svg"
+  cp "$views/contact_sheet.png" "docs/contact-sheet-${name}.png"
+  if [ "$name" = headsq ]; then
+    echo "== $name: compare with k_max 96 (pack points only)"
+    nice -n "$nice" "$bin" report "$views" -o "$work/$name/compare-maxk96" --compare --no-codecs \
+      --compare-max-k 96 --budgets-mb 6.97 14.75 26.63 29.49 58.98 --novel-views 0 --thesis-k 4
+    cp "$work/$name/compare-maxk96/compare.csv" "docs/compression/${name}_maxk96_compare.csv"
+  fi
+done
