@@ -54,9 +54,14 @@ def blocks(md_path):
     return f"{m.group(1)} / {m.group(2)} / {m.group(3)}" if m else "?"
 
 
+def signed(v, digits):
+    """+1.23 / −1.23 (a real minus sign, as in the docs)."""
+    return f"{v:+.{digits}f}".replace("-", "\u2212")
+
+
 def label(p):
     return {"astc": "ASTC ", "bc1": "BC1"}.get(p["method"], p["method"]) + (
-        p["params"].split()[0] if p["method"] == "astc" else "")
+        p["params"].split()[0].replace("x", "\u00d7") if p["method"] == "astc" else "")
 
 
 def main(argv):
@@ -91,10 +96,10 @@ def main(argv):
                 gaps.append((b["psnr_db"] - p["psnr_db"]) if b else -math.inf)
         m, who = min(margins)
         r, k = min(ratios)
-        t1 = f"{'**' if m >= 3 else ''}{m:+.2f} dB ({who}){'**' if m >= 3 else ''}"
+        t1 = f"{'**' if m >= 3 else ''}{signed(m, 2)} dB ({who}){'**' if m >= 3 else ''}"
         t2 = f"{'**' if r >= 10 else ''}1/{r:.1f} (k = {k}){'**' if r >= 10 else ''}" if r > 0 else "not reached"
         gmin, gmax = min(gaps), max(gaps)
-        t3 = f"{gmin:+.1f} … {gmax:+.1f} dB" + (" (reached)" if gmin >= -1 else "")
+        t3 = f"{signed(gmin, 1)} … {signed(gmax, 1)} dB" + (" (reached)" if gmin >= -1 else "")
         print(f"| {name} | {blocks(os.path.join(folder, f'{name}_compare.md'))} | {t1} | {t2} | {t3} |")
 
 
