@@ -4,13 +4,14 @@
 Prints one markdown table: per volume the worst margin of target 1 (best rd-v2 pack of no more
 bytes against each ASTC block size and BC1), the worst ratio of target 2 (thesis bytes / v2 bytes
 at the thesis point's PSNR, interpolated in log bytes as `eigenpack report --compare` does) and the
-gap to per-view WebP (stretch target: best v2 pack of no more bytes minus WebP's PSNR). A file
-NAME_maxk96_compare.csv beside NAME_compare.csv (pack points baked with a larger k_max) adds its
-rd-v2 points to the volume's curve.
+gap to per-view WebP (stretch target: best v2 pack of no more bytes minus WebP's PSNR). Files
+NAME_*_compare.csv beside NAME_compare.csv (pack points of further runs: a larger k_max, another
+cell size) add their rd-v2 points to the volume's curve: the best pack of any of those settings.
 
     scripts/compare-summary.py [DIR] [NAME ...]     (DIR default docs/compression)
 """
 import csv
+import glob
 import math
 import os
 import re
@@ -76,8 +77,7 @@ def main(argv):
             print(f"| {name} | not measured | | | |")
             continue
         points = load(path)
-        extra = os.path.join(folder, f"{name}_maxk96_compare.csv")
-        if os.path.exists(extra):
+        for extra in sorted(glob.glob(os.path.join(folder, f"{name}_*_compare.csv"))):
             points += [p for p in load(extra) if p["method"] == "rd-v2"]
         margins = []
         for p in points:
