@@ -77,8 +77,11 @@ def main(argv):
             print(f"| {name} | not measured | | | |")
             continue
         points = load(path)
+        # Each further run is its own rd-v2 curve: interpolate within a curve, take the best.
+        curves = [points]
         for extra in sorted(glob.glob(os.path.join(folder, f"{name}_*_compare.csv"))):
-            points += [p for p in load(extra) if p["method"] == "rd-v2"]
+            curves.append([p for p in load(extra) if p["method"] == "rd-v2"])
+            points = points + curves[-1]
         margins = []
         for p in points:
             if p["method"] in ("astc", "bc1"):
@@ -87,7 +90,8 @@ def main(argv):
         ratios = []
         for p in points:
             if p["method"] == "thesis":
-                b = bytes_for_psnr(points, p["psnr_db"])
+                found = [b for b in (bytes_for_psnr(c, p["psnr_db"]) for c in curves) if b]
+                b = min(found) if found else None
                 ratios.append((p["bytes"] / b if b else 0.0, p["params"].split("k=")[1].split()[0]))
         gaps = []
         for p in points:
