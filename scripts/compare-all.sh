@@ -3,7 +3,9 @@
 # renders projects/NAME/project.json (900 views of 256^2) into out/compare/NAME/views, runs
 # `eigenpack report --compare` on it and copies the results to docs/compression/:
 #   NAME_compare.md, NAME_compare.csv, NAME_psnr.svg, NAME_ssim.svg
-# and the rendered contact sheet to docs/contact-sheet-NAME.png.
+# and the rendered contact sheet to docs/contact-sheet-NAME.png; headsq also gets pack points with
+# k_max 96 (NAME_maxk96_compare.csv), hydrogen and ironprot pack points with 10 px cells
+# (NAME_cell10_compare.csv). Ends by printing scripts/compare-summary.py's table.
 #   scripts/compare-all.sh                  all six volumes, one after the other
 #   scripts/compare-all.sh tooth stent      only these
 # Each volume takes 10-25 min on the 2-core development machine (the codecs are most of it).
@@ -47,4 +49,11 @@ for name in "${names[@]}"; do
       --compare-max-k 96 --budgets-mb 6.97 14.75 26.63 29.49 58.98 --novel-views 0 --thesis-k 4
     cp "$work/$name/compare-maxk96/compare.csv" "docs/compression/${name}_maxk96_compare.csv"
   fi
+  if [ "$name" = hydrogen ] || [ "$name" = ironprot ]; then
+    echo "== $name: compare with 10 px cells (pack points only)"
+    nice -n "$nice" "$bin" report "$views" -o "$work/$name/compare-cell10" --compare --no-codecs \
+      --compare-cell 10 --compare-max-k 96 --budgets-mb 2 3 4 5 7 10 13 18 26.63 --novel-views 0 --thesis-k 4
+    cp "$work/$name/compare-cell10/compare.csv" "docs/compression/${name}_cell10_compare.csv"
+  fi
 done
+scripts/compare-summary.py
