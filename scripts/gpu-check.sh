@@ -4,6 +4,8 @@
 # ${OUT:-gpu-check-out}/ (cuda_test.txt, cuda_bench.jsonl, torch_bench.jsonl).
 #   scripts/gpu-check.sh            full benchmark
 #   scripts/gpu-check.sh --quick    shorter timings, 512-block PCA
+# Both end with cuda_sweep_256.jsonl / cuda_sweep_720.jsonl (cuda_bench --sweep, the report's
+# CUDA column).
 set -uo pipefail
 out=${OUT:-gpu-check-out}
 mkdir -p "$out"
@@ -32,4 +34,9 @@ if python3 -c "import torch; assert torch.cuda.is_available()" 2>/dev/null; then
 else
   echo "torch with CUDA not available: no baddbmm comparison" | tee "$out/torch_bench.jsonl"
 fi
+# The speed-against-error report's CUDA column (eigenpack report --speed --cuda-fps): the
+# report's view size (256², projects/engine) and the headline 720².
+./build-gpu/core/cuda_bench --sweep 256 256 > "$out/cuda_sweep_256.jsonl"
+./build-gpu/core/cuda_bench --sweep 720 720 > "$out/cuda_sweep_720.jsonl"
+echo "sweeps: $(wc -l < "$out/cuda_sweep_256.jsonl") + $(wc -l < "$out/cuda_sweep_720.jsonl") lines"
 exit "$test_rc"

@@ -1,21 +1,26 @@
 // CUDA benchmark (plain executable; the GPU machine builds core only): one JSON object per
 // line, the `eigenpack bench --json` schema. The device read bandwidth is measured in the same
 // run; the bake's PCA stage on synthetic device-made data for the headline case.
-// usage: cuda_bench [--quick]
+// usage: cuda_bench [--quick]     headline cases, tuning variants, GPU PCA
+//        cuda_bench --sweep W H   fp16 -> RGBA8 frames/s for cells 5/10/20/30 x k 1..32 at W x H,
+//                                 for `eigenpack report --speed --cuda-fps FILE`
 #include "eigenpack/CudaPca.h"
 #include "eigenpack/CudaReconstructor.h"
+#include "eigenpack/Error.h"
 #include "eigenpack/RuntimePack.h"
 #include "eigenpack/SpeedBench.h"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 using namespace eigenpack;
 
 int main(int argc, char** argv) {
     const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+    const bool sweep = argc > 3 && std::strcmp(argv[1], "--sweep") == 0;
     if (!cudaAvailable()) {
         std::printf("{\"backend\":\"cuda\",\"skipped\":\"no CUDA device\"}\n");
         return 77;
@@ -27,18 +32,54 @@ int main(int argc, char** argv) {
             j["backend"] = "cuda-read";
             j["bytes"] = size_t(4) << 30;
             j["read_bandwidth_gbs"] = bandwidth / 1e9;
+            j["device"] = cudaDeviceName();
             std::printf("%s\n", j.dump().c_str());
+        }
+        if (sweep) {
+            const int width = std::atoi(argv[2]), height = std::atoi(argv[3]);
+            if (width < 1 || height < 1 || width > 65535 || height > 65535)
+                throw Error("cuda_bench: --sweep needs a width and height in [1, 65535]");
+            for (int cell : {5, 10, 20, 30})
+                for (int k : {1, 2, 4, 8, 13, 16, 32}) {
+                    const PackModel model = syntheticPackModel(width, height, cell, k, ChannelMode::JointRgba, 16);
+                    const RuntimePack pack = buildRuntimePack(model, StorageType::Float16);
+                    CudaReconstructor gpu(pack);
+                    const SpeedResult r = benchBackend(gpu, pack, OutputFormat::Rgba8, bandwidth, 0.3);
+                    std::printf("%s\n", speedJson(r).c_str());
+                    std::fflush(stdout);
+                }
+            return 0;
         }
         struct Case { int cell, k; };
         for (Case c : {Case{10, 13}, Case{20, 25}, Case{5, 4}}) {
             const PackModel model = syntheticPackModel(720, 720, c.cell, c.k, ChannelMode::JointRgba, 16);
             for (StorageType storage : {StorageType::Float16, StorageType::Float32}) {
                 const RuntimePack pack = buildRuntimePack(model, storage);
+                // The same-size re-read: what the memory system gives a buffer of one frame's bytes
+                // (part of it may stay in L2 between repeats), for comparison with the DRAM rate.
+                const double sameSize = cudaReadBandwidth(pack.bytesPerFrame());
                 CudaReconstructor gpu(pack);
                 for (OutputFormat format : {OutputFormat::Rgba8, OutputFormat::Float32}) {
                     SpeedResult r = benchBackend(gpu, pack, format, bandwidth, quick ? 0.2 : 1.0);
+                    r.sameSizeBandwidth = sameSize;
                     std::printf("%s\n", speedJson(r).c_str());
                     std::fflush(stdout);
+                }
+                // The tuning knobs on the headline case (the defaults are the measured best).
+                if (c.cell == 10 && storage == StorageType::Float16) {
+                    struct Variant { const char* name; CudaReconstructorOptions options; };
+                    using M = CudaWorkMapping;
+                    for (Variant variant : {Variant{"cuda-tiletable-ldg", {false, M::TileTable, false}},
+                                            Variant{"cuda-tiletable-ldcs", {true, M::TileTable, false}},
+                                            Variant{"cuda-search-ldg", {false, M::CtaSearch, false}},
+                                            Variant{"cuda-search-ldcs-alternate", {true, M::CtaSearch, true}}}) {
+                        CudaReconstructor tuned(pack, variant.options);
+                        SpeedResult r = benchBackend(tuned, pack, OutputFormat::Rgba8, bandwidth, quick ? 0.2 : 1.0);
+                        r.backend = variant.name;
+                        r.sameSizeBandwidth = sameSize;
+                        std::printf("%s\n", speedJson(r).c_str());
+                        std::fflush(stdout);
+                    }
                 }
             }
         }

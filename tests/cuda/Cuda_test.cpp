@@ -28,10 +28,11 @@ void expect(bool ok, const std::string& what) {
 
 // CUDA against the CPU reconstructor: float within (k + 2) * 2^-23 of the value scale, RGBA8
 // within one code value.
-void reconstructionMatchesCpu(const PackModel& model, StorageType storage, const std::string& label) {
+void reconstructionMatchesCpu(const PackModel& model, StorageType storage, const std::string& label,
+                              const CudaReconstructorOptions& options = {}) {
     const RuntimePack rt = buildRuntimePack(model, storage);
     FastReconstructor cpu(rt, 1, CpuIsa::Scalar);
-    CudaReconstructor gpu(rt);
+    CudaReconstructor gpu(rt, options);
     const size_t n = size_t(rt.imageWidth) * size_t(rt.imageHeight) * 4;
     std::vector<float> want(n), got(n, 7.0f);
     std::vector<uint8_t> want8(n), got8(n, 99);
@@ -63,6 +64,23 @@ void testReconstruction() {
             reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, mode, 2, 4), storage, label + " k=13");
             reconstructionMatchesCpu(syntheticPackModel(41, 29, 20, 25, mode, 2, 6), storage, label + " k=25");
         }
+    // Every tuning option gives the same pixels (each frame twice, so alternateOrder runs both
+    // traversal directions; the comparison loop reconstructs float then RGBA8 per view).
+    for (bool streaming : {false, true})
+        for (CudaWorkMapping mapping : {CudaWorkMapping::TileTable, CudaWorkMapping::CtaSearch})
+            for (bool alternate : {false, true}) {
+                const CudaReconstructorOptions options{streaming, mapping, alternate};
+                const std::string label = std::string("options ") + (streaming ? "ldcs" : "ldg") +
+                                          (mapping == CudaWorkMapping::TileTable ? " tile-table" : " cta-search") +
+                                          (alternate ? " alternate" : "");
+                // 1 px cells per channel: one value per block, so a CTA spans 128 blocks (the search's bound).
+                reconstructionMatchesCpu(syntheticPackModel(19, 13, 1, 1, ChannelMode::PerChannel, 3, 8),
+                                         StorageType::Float16, label + " 1 px per channel", options);
+                reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, ChannelMode::JointRgba, 3, 4),
+                                         StorageType::Float16, label + " k=13", options);
+                reconstructionMatchesCpu(makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 21, 3),
+                                         StorageType::Float32, label + " test model", options);
+            }
     PackModel uncovered = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 4, 2);
     uncovered.blocks.pop_back();
     uncovered.scoreOffset.pop_back();

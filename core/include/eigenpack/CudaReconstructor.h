@@ -1,8 +1,8 @@
 // CUDA reconstruction (eigenpack_cuda, option EIGENPACK_WITH_CUDA, off by default). The
 // RuntimePack's basis (fp16 or fp32), block table and every view's scores are resident on the
-// GPU; a frame is one kernel launch: one thread block per pack block, each thread 4 values of a
-// tile (one 8- or 16-byte load per basis row, fp32 fused multiply-adds in the CPU kernels'
-// order), written straight into a device RGBA8 or float image; reconstruct* then copies it back.
+// GPU; a frame is one kernel launch over a flat list of half tiles (one thread per 8 values of a
+// tile, one 16-byte load per fp16 basis row, fp32 fused multiply-adds in the CPU kernels' order),
+// written straight into a device RGBA8 or float image; reconstruct* then copies it back.
 #pragma once
 
 #include "eigenpack/ReconstructionBackend.h"
@@ -15,11 +15,30 @@ namespace eigenpack {
 
 // Whether a CUDA driver and at least one device are present.
 bool cudaAvailable();
+// The current device's name ("?" when it cannot be queried).
+std::string cudaDeviceName();
+
+// How a thread finds its block and tile: a per-tile table (8 bytes a tile, read each frame) or a
+// binary search of the blocks' tile offsets in shared memory (no per-tile bytes).
+enum class CudaWorkMapping { TileTable, CtaSearch };
+
+// Tuning knobs, measured by cuda_bench (docs/benchmarks-speed.md); every combination gives the
+// same pixels.
+struct CudaReconstructorOptions {
+    // Basis loads with the evict-first hint (__ldcs) instead of the read-only path (__ldg): the
+    // basis is used once per frame, so it should not push the output and tables out of L2.
+    bool streamingLoads = true;
+    CudaWorkMapping mapping = CudaWorkMapping::CtaSearch;
+    // Odd frames traverse the basis back to front, so the part of the basis the previous frame
+    // left in L2 is read first. Pays only when nothing else uses L2 between frames (a benchmark
+    // loop, not a game), so it is off by default.
+    bool alternateOrder = false;
+};
 
 class CudaReconstructor final : public ReconstructionBackend {
 public:
     // Uses the current CUDA device. Throws Error naming the failed CUDA call.
-    explicit CudaReconstructor(const RuntimePack& pack);
+    explicit CudaReconstructor(const RuntimePack& pack, const CudaReconstructorOptions& options = {});
     ~CudaReconstructor() override;
     CudaReconstructor(const CudaReconstructor&) = delete;
     CudaReconstructor& operator=(const CudaReconstructor&) = delete;

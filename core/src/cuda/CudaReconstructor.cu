@@ -1,6 +1,13 @@
 // CUDA reconstruction of a RuntimePack view: x = row0 + sum_j s_j * row_{j+1} per tile value.
-// Memory bound: each thread reads one 8-byte (fp16) or 16-byte (fp32) chunk per basis row; a
-// warp covers 8 tiles, i.e. 8 full 32-byte sectors per row, so every byte fetched is used.
+// Memory bound, so the kernel is laid out for the memory system:
+//  - The work is flat: one thread per half tile (8 values), over all tiles of all blocks (a
+//    device table maps each tile to its block), so no thread idles whatever the cell size.
+//  - Each thread reads one 16-byte chunk (8 fp16) or two (8 fp32) per basis row; a thread pair
+//    covers a tile's 32-byte (fp16) row sector, so every byte fetched is used.
+//  - Eight rows' loads are issued before their FMAs (memory-level parallelism); the FMAs run in
+//    the CPU kernels' order (row 0, then component 0, 1, ...), so results match the CPU.
+// Options (CudaReconstructorOptions) select the load cache policy and whether successive frames
+// alternate the traversal direction (the tail of one frame, still in L2, starts the next).
 #include "eigenpack/CudaReconstructor.h"
 
 #include "CudaCheck.h"
@@ -8,6 +15,7 @@
 #include <cuda_fp16.h>
 
 #include <string>
+#include <vector>
 
 namespace eigenpack {
 
@@ -16,23 +24,59 @@ using cuda::DeviceBuffer;
 
 namespace {
 
-constexpr int kThreads = 128;
+constexpr int kThreads = 256;
+constexpr int kValuesPerThread = 8;
+constexpr int kRowBatch = 8;
 
-__device__ inline void load4(const __half* p, float v[4]) {
-    const uint2 raw = __ldg(reinterpret_cast<const uint2*>(p));
-    const float2 a = __half22float2(*reinterpret_cast<const __half2*>(&raw.x));
-    const float2 b = __half22float2(*reinterpret_cast<const __half2*>(&raw.y));
-    v[0] = a.x;
-    v[1] = a.y;
-    v[2] = b.x;
-    v[3] = b.y;
+// One basis row's 8 values of this thread, raw, so eight rows in flight cost 32 registers (fp16).
+template <typename Basis>
+struct RawRow;
+template <>
+struct RawRow<__half> {
+    uint4 a;
+};
+template <>
+struct RawRow<float> {
+    float4 a, b;
+};
+
+template <bool Streaming>
+__device__ inline uint4 loadChunk(const uint4* p) {
+    if constexpr (Streaming)
+        return __ldcs(p);
+    else
+        return __ldg(p);
 }
-__device__ inline void load4(const float* p, float v[4]) {
-    const float4 a = __ldg(reinterpret_cast<const float4*>(p));
-    v[0] = a.x;
-    v[1] = a.y;
-    v[2] = a.z;
-    v[3] = a.w;
+template <bool Streaming>
+__device__ inline float4 loadChunk(const float4* p) {
+    if constexpr (Streaming)
+        return __ldcs(p);
+    else
+        return __ldg(p);
+}
+
+template <bool Streaming>
+__device__ inline RawRow<__half> loadRow(const __half* p) {
+    return {loadChunk<Streaming>(reinterpret_cast<const uint4*>(p))};
+}
+template <bool Streaming>
+__device__ inline RawRow<float> loadRow(const float* p) {
+    const float4* q = reinterpret_cast<const float4*>(p);
+    return {loadChunk<Streaming>(q), loadChunk<Streaming>(q + 1)};
+}
+
+__device__ inline void unpack(const RawRow<__half>& r, float x[8]) {
+    const uint32_t w[4] = {r.a.x, r.a.y, r.a.z, r.a.w};
+#pragma unroll
+    for (int i = 0; i < 4; ++i) {
+        const float2 f = __half22float2(*reinterpret_cast<const __half2*>(&w[i]));
+        x[2 * i] = f.x;
+        x[2 * i + 1] = f.y;
+    }
+}
+__device__ inline void unpack(const RawRow<float>& r, float x[8]) {
+    x[0] = r.a.x, x[1] = r.a.y, x[2] = r.a.z, x[3] = r.a.w;
+    x[4] = r.b.x, x[5] = r.b.y, x[6] = r.b.z, x[7] = r.b.w;
 }
 
 __device__ inline unsigned char toUnorm8(float v) {
@@ -42,20 +86,61 @@ __device__ inline unsigned char toUnorm8(float v) {
 }
 __device__ inline void storeOne(float* out, size_t at, float v) { out[at] = v; }
 __device__ inline void storeOne(unsigned char* out, size_t at, float v) { out[at] = toUnorm8(v); }
-__device__ inline void storePixel(float* out, size_t at, const float v[4]) {
+__device__ inline void storePixel(float* out, size_t at, const float* v) {
     *reinterpret_cast<float4*>(out + at) = make_float4(v[0], v[1], v[2], v[3]);
 }
-__device__ inline void storePixel(unsigned char* out, size_t at, const float v[4]) {
+__device__ inline void storePixel(unsigned char* out, size_t at, const float* v) {
     *reinterpret_cast<uchar4*>(out + at) = make_uchar4(toUnorm8(v[0]), toUnorm8(v[1]), toUnorm8(v[2]), toUnorm8(v[3]));
 }
 
-// One thread block per pack block; block words as documented in RuntimePack.h.
-template <typename Basis, typename Out>
+// Which block and which of its tiles a work item belongs to. Two mappings (CudaWorkMapping):
+//  - TileTable: tiles[t] = {block index, tile index within the block}, read per thread pair
+//    (8 bytes a tile: ~1.8 % on top of the basis for 10 px cells);
+//  - CtaSearch: the CTA's first block comes from a per-CTA table, the CTA loads the blocks'
+//    first-tile offsets it can touch into shared memory and each thread binary-searches them
+//    (no per-tile bytes; firstTile is a few KB, hot in L2).
+// Empty blocks have work items too (their tiles write zeros), so a covering pack needs no clear.
+struct WorkTables {
+    const uint2* tiles;            // TileTable
+    const uint32_t* firstTile;     // CtaSearch: blockCount + 1 prefix sums of tiles per block
+    const uint32_t* ctaFirstBlock; // CtaSearch: block holding the CTA's first tile
+    uint32_t blockCount;
+};
+
+constexpr int kTilesPerCta = kThreads * kValuesPerThread / kTileWidth;
+
+template <typename Basis, typename Out, bool Streaming, bool Search>
 __global__ void __launch_bounds__(kThreads) reconstructKernel(const Basis* __restrict__ basis,
-                                                              const uint32_t* __restrict__ blocks,
+                                                              const uint32_t* __restrict__ blocks, WorkTables work,
+                                                              uint32_t items, bool reverse,
                                                               const float* __restrict__ scores, Out* __restrict__ out,
                                                               int width) {
-    const uint32_t* d = blocks + size_t(blockIdx.x) * 6;
+    const uint32_t cta = reverse ? gridDim.x - 1 - blockIdx.x : blockIdx.x;
+    const uint32_t item = cta * uint32_t(kThreads) + threadIdx.x;
+    uint2 tile; // {block, tile within the block}
+    if constexpr (Search) {
+        __shared__ uint32_t first[kTilesPerCta + 1];
+        const uint32_t lo = __ldg(work.ctaFirstBlock + cta);
+        const uint32_t count = min(uint32_t(kTilesPerCta) + 1, work.blockCount + 1 - lo);
+        for (uint32_t i = threadIdx.x; i < count; i += kThreads) first[i] = __ldg(work.firstTile + lo + i);
+        __syncthreads();
+        if (item >= items) return;
+        // Every block has at least one tile, so the item's block is among the next kTilesPerCta.
+        const uint32_t t = item >> 1;
+        uint32_t a = 0, b = count - 1; // first[a] <= t < first[b]
+        while (b - a > 1) {
+            const uint32_t m = (a + b) >> 1;
+            if (first[m] <= t)
+                a = m;
+            else
+                b = m;
+        }
+        tile = make_uint2(lo + a, t - first[a]);
+    } else {
+        if (item >= items) return;
+        tile = __ldg(work.tiles + (item >> 1));
+    }
+    const uint32_t* d = blocks + size_t(tile.x) * 6;
     const uint32_t basisOffset = __ldg(d), scoreOffset = __ldg(d + 1), w2 = __ldg(d + 2), w3 = __ldg(d + 3),
                    w4 = __ldg(d + 4), w5 = __ldg(d + 5);
     const int k = int(w2 & 0xffffu);
@@ -63,42 +148,40 @@ __global__ void __launch_bounds__(kThreads) reconstructKernel(const Basis* __res
     const int fc = int(w5 & 0xffu), cc = int((w5 >> 8) & 0xffu);
     const bool empty = ((w5 >> 16) & 0xffu) != 0;
     const int n = w * h * cc;
-    const float* s = scores + scoreOffset;
-    const int rowStride = 16;
-    for (int i = threadIdx.x * 4; i < n; i += kThreads * 4) {
-        float v[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-        if (!empty) {
-            const Basis* b = basis + basisOffset + size_t(i >> 4) * size_t(k + 1) * 16 + (i & 15);
-            load4(b, v);
-            int j = 0;
-            // Eight rows' loads in flight before their FMAs (memory-level parallelism).
-            for (; j + 8 <= k; j += 8) {
-                float x[8][4];
+    const int first = int(tile.y) * kTileWidth + int(item & 1u) * kValuesPerThread; // value index in the block
+    float v[kValuesPerThread] = {0, 0, 0, 0, 0, 0, 0, 0};
+    if (!empty) {
+        const Basis* b = basis + basisOffset + size_t(tile.y) * size_t(k + 1) * kTileWidth + (item & 1u) * kValuesPerThread;
+        const float* s = scores + scoreOffset;
+        unpack(loadRow<Streaming>(b), v);
+        // Batches of 8 rows, all loads issued before the FMAs. The last batch is full too: rows
+        // past k repeat row k (an L1 hit, no extra DRAM bytes) with score 0, which adds exactly
+        // 0, so every k streams like a multiple of 8 (measured: a conditional tail cost ~10 %).
+        for (int j = 0; j < k; j += kRowBatch) {
+            RawRow<Basis> raw[kRowBatch];
 #pragma unroll
-                for (int u = 0; u < 8; ++u) load4(b + (j + u + 1) * rowStride, x[u]);
+            for (int u = 0; u < kRowBatch; ++u) raw[u] = loadRow<Streaming>(b + min(j + u + 1, k) * kTileWidth);
 #pragma unroll
-                for (int u = 0; u < 8; ++u) {
-                    const float sj = __ldg(s + j + u);
+            for (int u = 0; u < kRowBatch; ++u) {
+                const float sj = j + u < k ? __ldg(s + j + u) : 0.0f;
+                float x[8];
+                unpack(raw[u], x);
 #pragma unroll
-                    for (int m = 0; m < 4; ++m) v[m] = fmaf(x[u][m], sj, v[m]);
-                }
-            }
-            for (; j < k; ++j) {
-                float x[4];
-                load4(b + (j + 1) * rowStride, x);
-                const float sj = __ldg(s + j);
-#pragma unroll
-                for (int m = 0; m < 4; ++m) v[m] = fmaf(x[m], sj, v[m]);
+                for (int m = 0; m < kValuesPerThread; ++m) v[m] = fmaf(x[m], sj, v[m]);
             }
         }
-        if (cc == 4 && i + 3 < n) { // values i..i+3 are one pixel's RGBA
-            const int p = i >> 2;
-            storePixel(out, (size_t(by + p / w) * size_t(width) + size_t(bx + p % w)) * 4, v);
-        } else {
-            for (int m = 0; m < 4 && i + m < n; ++m) {
-                const int c = (i + m) % cc, p = (i + m) / cc;
-                storeOne(out, (size_t(by + p / w) * size_t(width) + size_t(bx + p % w)) * 4 + size_t(fc + c), v[m]);
-            }
+    }
+    if (cc == 4) { // 8 values = 2 whole pixels (first is a multiple of 8)
+#pragma unroll
+        for (int q = 0; q < 2; ++q) {
+            if (first + 4 * q + 3 >= n) break;
+            const int p = (first >> 2) + q;
+            storePixel(out, (size_t(by + p / w) * size_t(width) + size_t(bx + p % w)) * 4, v + 4 * q);
+        }
+    } else {
+        for (int m = 0; m < kValuesPerThread && first + m < n; ++m) {
+            const int c = (first + m) % cc, p = (first + m) / cc;
+            storeOne(out, (size_t(by + p / w) * size_t(width) + size_t(bx + p % w)) * 4 + size_t(fc + c), v[m]);
         }
     }
 }
@@ -121,12 +204,19 @@ bool cudaAvailable() {
 
 struct CudaReconstructor::State {
     const RuntimePack* pack = nullptr;
+    CudaReconstructorOptions options;
     DeviceBuffer<uint16_t> basis16;
     DeviceBuffer<float> basis32;
     DeviceBuffer<uint32_t> blocks;
+    DeviceBuffer<uint2> tiles;            // TileTable
+    DeviceBuffer<uint32_t> firstTile;     // CtaSearch
+    DeviceBuffer<uint32_t> ctaFirstBlock; // CtaSearch
+    WorkTables work{};
+    uint32_t items = 0; // two per tile
     DeviceBuffer<float> scores;
     DeviceBuffer<float> outFloat;
     DeviceBuffer<unsigned char> outRgba8;
+    uint64_t frame = 0;
     cudaStream_t stream = nullptr;
     cudaEvent_t start = nullptr, stop = nullptr;
 
@@ -134,6 +224,21 @@ struct CudaReconstructor::State {
         if (start) cudaEventDestroy(start);
         if (stop) cudaEventDestroy(stop);
         if (stream) cudaStreamDestroy(stream);
+    }
+
+    template <typename Basis, typename Out, bool Streaming, bool Search>
+    void runWith(const Basis* basis, const float* s, Out* out, bool reverse) {
+        const dim3 grid((items + kThreads - 1) / kThreads);
+        reconstructKernel<Basis, Out, Streaming, Search>
+            <<<grid, kThreads, 0, stream>>>(basis, blocks.ptr, work, items, reverse, s, out, pack->imageWidth);
+    }
+    template <typename Basis, typename Out>
+    void run(const Basis* basis, const float* s, Out* out, bool reverse) {
+        const bool search = options.mapping == CudaWorkMapping::CtaSearch;
+        if (options.streamingLoads)
+            search ? runWith<Basis, Out, true, true>(basis, s, out, reverse) : runWith<Basis, Out, true, false>(basis, s, out, reverse);
+        else
+            search ? runWith<Basis, Out, false, true>(basis, s, out, reverse) : runWith<Basis, Out, false, false>(basis, s, out, reverse);
     }
 
     void launch(int view, OutputFormat format) {
@@ -145,30 +250,31 @@ struct CudaReconstructor::State {
             else
                 check(cudaMemsetAsync(outRgba8.ptr, 0, values, stream), "cudaMemsetAsync");
         }
-        if (p.blocks.empty()) return;
+        if (items == 0) return;
         const float* s = scores.ptr + size_t(view) * p.scoresPerView;
-        const dim3 grid(unsigned(p.blocks.size()));
-        const bool half = p.storage == StorageType::Float16;
+        const bool reverse = options.alternateOrder && (frame++ & 1u) != 0;
         const __half* b16 = reinterpret_cast<const __half*>(basis16.ptr);
+        const bool half = p.storage == StorageType::Float16;
         if (format == OutputFormat::Float32) {
             if (half)
-                reconstructKernel<<<grid, kThreads, 0, stream>>>(b16, blocks.ptr, s, outFloat.ptr, p.imageWidth);
+                run(b16, s, outFloat.ptr, reverse);
             else
-                reconstructKernel<<<grid, kThreads, 0, stream>>>(basis32.ptr, blocks.ptr, s, outFloat.ptr, p.imageWidth);
+                run(basis32.ptr, s, outFloat.ptr, reverse);
         } else {
             if (half)
-                reconstructKernel<<<grid, kThreads, 0, stream>>>(b16, blocks.ptr, s, outRgba8.ptr, p.imageWidth);
+                run(b16, s, outRgba8.ptr, reverse);
             else
-                reconstructKernel<<<grid, kThreads, 0, stream>>>(basis32.ptr, blocks.ptr, s, outRgba8.ptr, p.imageWidth);
+                run(basis32.ptr, s, outRgba8.ptr, reverse);
         }
         check(cudaGetLastError(), "reconstruct kernel launch");
     }
 };
 
-CudaReconstructor::CudaReconstructor(const RuntimePack& pack)
+CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstructorOptions& options)
     : ReconstructionBackend(pack.imageWidth, pack.imageHeight), mState(std::make_unique<State>()) {
     State& s = *mState;
     s.pack = &pack;
+    s.options = options;
     if (!cudaAvailable()) throw Error("cuda: no CUDA device");
     check(cudaStreamCreate(&s.stream), "cudaStreamCreate");
     check(cudaEventCreate(&s.start), "cudaEventCreate");
@@ -183,6 +289,39 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack)
     static_assert(sizeof(RuntimeBlock) == 24);
     s.blocks = DeviceBuffer<uint32_t>(pack.blocks.size() * 6);
     s.blocks.upload(reinterpret_cast<const uint32_t*>(pack.blocks.data()), pack.blocks.size() * 6);
+    // The flat work list: every tile of every block, in basis order (Empty blocks included: they
+    // write zeros; they store no tiles but need ceil(values / 16) items).
+    std::vector<uint32_t> firstTile(pack.blocks.size() + 1, 0);
+    for (size_t b = 0; b < pack.blocks.size(); ++b)
+        firstTile[b + 1] = firstTile[b] + uint32_t((pack.blocks[b].valueCount() + kTileWidth - 1) / kTileWidth);
+    const size_t tileCount = firstTile.back();
+    if (tileCount * 2 > size_t(UINT32_MAX) - kThreads) throw Error("cuda: pack has too many tiles for one launch");
+    s.items = uint32_t(tileCount * 2);
+    s.work.blockCount = uint32_t(pack.blocks.size());
+    if (options.mapping == CudaWorkMapping::TileTable) {
+        std::vector<uint2> tiles;
+        tiles.reserve(tileCount);
+        for (size_t b = 0; b < pack.blocks.size(); ++b)
+            for (uint32_t t = 0; t < firstTile[b + 1] - firstTile[b]; ++t) tiles.push_back(make_uint2(uint32_t(b), t));
+        s.tiles = DeviceBuffer<uint2>(tiles.size());
+        s.tiles.upload(tiles.data(), tiles.size());
+        s.work.tiles = s.tiles.ptr;
+    } else {
+        const uint32_t ctas = (s.items + kThreads - 1) / kThreads;
+        std::vector<uint32_t> ctaFirst(ctas);
+        uint32_t b = 0;
+        for (uint32_t c = 0; c < ctas; ++c) {
+            const uint32_t t = c * uint32_t(kTilesPerCta);
+            while (firstTile[b + 1] <= t) ++b;
+            ctaFirst[c] = b;
+        }
+        s.firstTile = DeviceBuffer<uint32_t>(firstTile.size());
+        s.firstTile.upload(firstTile.data(), firstTile.size());
+        s.ctaFirstBlock = DeviceBuffer<uint32_t>(ctaFirst.size());
+        s.ctaFirstBlock.upload(ctaFirst.data(), ctaFirst.size());
+        s.work.firstTile = s.firstTile.ptr;
+        s.work.ctaFirstBlock = s.ctaFirstBlock.ptr;
+    }
     s.scores = DeviceBuffer<float>(pack.scores.size());
     s.scores.upload(pack.scores.data(), pack.scores.size());
     const size_t values = size_t(pack.imageWidth) * size_t(pack.imageHeight) * 4;
@@ -192,7 +331,9 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack)
 
 CudaReconstructor::~CudaReconstructor() = default;
 
-std::string CudaReconstructor::deviceName() const {
+std::string CudaReconstructor::deviceName() const { return cudaDeviceName(); }
+
+std::string cudaDeviceName() {
     int device = 0;
     cudaDeviceProp prop{};
     if (cudaGetDevice(&device) != cudaSuccess || cudaGetDeviceProperties(&prop, device) != cudaSuccess) return "?";
