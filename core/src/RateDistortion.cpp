@@ -20,6 +20,11 @@
 #include "eigenpack/ScoreCoding.h"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -263,8 +268,29 @@ RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alp
             cs.alphaWeight = alphaWeight;
             cs.basisInt8 = int8;
             mCandidates.push_back(cs);
-            mProblems.push_back(rdProblem(full, cs));
         }
+    // Every candidate's costs are independent and a pure function of (full, settings), so they
+    // are computed on all cores into fixed slots: the planner does not depend on the thread count.
+    mProblems.resize(mCandidates.size());
+    std::atomic<size_t> next{0};
+    std::exception_ptr failure;
+    std::mutex failureLock;
+    auto worker = [&] {
+        for (size_t i; (i = next.fetch_add(1)) < mCandidates.size();) {
+            try {
+                mProblems[i] = rdProblem(full, mCandidates[i]);
+            } catch (...) {
+                std::lock_guard guard(failureLock);
+                if (!failure) failure = std::current_exception();
+            }
+        }
+    };
+    const size_t threads = std::clamp<size_t>(std::thread::hardware_concurrency(), 1, mCandidates.size() > 0 ? mCandidates.size() : 1);
+    std::vector<std::thread> pool;
+    for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
 }
 
 RdResult RdPlanner::pack(const RdOptions& o) const {
