@@ -19,12 +19,12 @@ all=(engine headsq tooth stent hydrogen ironprot)
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=("${all[@]}")
 
-# Components baked per 5 px cell before the budget chooses. engine and headsq were published with
-# the default 48 (headsq's ASTC 4x4 point then needs a second run with 96, below); the volumes
-# measured later use 96 from the start, so the pack is not capped below ASTC 4x4's quality.
+# Components baked per 5 px cell before the budget chooses: 96, so the pack is not capped below
+# ASTC 4x4's quality. headsq was published with the default 48 (its ASTC 4x4 point then needs the
+# second run with 96, below).
 max_k() {
   case "$1" in
-    engine|headsq) echo 48 ;;
+    headsq) echo 48 ;;
     *) echo 96 ;;
   esac
 }
