@@ -3,8 +3,8 @@
 # renders projects/NAME/project.json (900 views of 256^2) into out/compare/NAME/views, runs
 # `eigenpack report --compare` on it and copies the results to docs/compression/:
 #   NAME_compare.md, NAME_compare.csv, NAME_psnr.svg, NAME_ssim.svg
-# and the rendered contact sheet to docs/contact-sheet-NAME.png; headsq also gets pack points with
-# k_max 96 (NAME_maxk96_compare.csv), hydrogen and ironprot pack points with 10 px cells
+# and the rendered contact sheet to docs/contact-sheet-NAME.png; hydrogen and ironprot also get
+# pack points with 10 px cells
 # (NAME_cell10_compare.csv). Ends by printing scripts/compare-summary.py's table.
 #   scripts/compare-all.sh                  all six volumes, one after the other
 #   scripts/compare-all.sh tooth stent      only these
@@ -19,15 +19,9 @@ all=(engine headsq tooth stent hydrogen ironprot)
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=("${all[@]}")
 
-# Components baked per 5 px cell before the budget chooses: 96, so the pack is not capped below
-# ASTC 4x4's quality. headsq was published with the default 48 (its ASTC 4x4 point then needs the
-# second run with 96, below).
-max_k() {
-  case "$1" in
-    headsq) echo 48 ;;
-    *) echo 96 ;;
-  esac
-}
+# Components baked per 5 px cell before the budget chooses: 96 for every volume, so the pack is
+# not capped below ASTC 4x4's quality.
+max_k() { echo 96; }
 
 for name in "${names[@]}"; do
   project=projects/$name/project.json
@@ -43,12 +37,6 @@ for name in "${names[@]}"; do
   cp "$out/compare_psnr.svg" "docs/compression/${name}_psnr.svg"
   cp "$out/compare_ssim.svg" "docs/compression/${name}_ssim.svg"
   cp "$views/contact_sheet.png" "docs/contact-sheet-${name}.png"
-  if [ "$name" = headsq ]; then
-    echo "== $name: compare with k_max 96 (pack points only)"
-    nice -n "$nice" "$bin" report "$views" -o "$work/$name/compare-maxk96" --compare --no-codecs \
-      --compare-max-k 96 --budgets-mb 6.97 14.75 26.63 29.49 58.98 --novel-views 0 --thesis-k 4
-    cp "$work/$name/compare-maxk96/compare.csv" "docs/compression/${name}_maxk96_compare.csv"
-  fi
   if [ "$name" = hydrogen ] || [ "$name" = ironprot ]; then
     echo "== $name: compare with 10 px cells (pack points only)"
     nice -n "$nice" "$bin" report "$views" -o "$work/$name/compare-cell10" --compare --no-codecs \
