@@ -4,6 +4,8 @@
 #include "eigenpack/CellPca.h"
 #include "eigenpack/Error.h"
 
+#include "BakeTestImages.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,47 +16,9 @@
 #include <string>
 
 using namespace eigenpack;
+using eigenpack::test::syntheticBakeSet;
 
 namespace {
-
-constexpr float kDegToRad = 3.14159265f / 180.0f;
-
-// 36 views (12 azimuths x 3 elevations) of 23 x 17 images; with 5 px cells the grid is 5 x 4
-// and the last column / row are clipped. Column of cells 0 (x < 5) is nearly transparent (alpha
-// below 1/1024 but not zero, so Empty blocks drop real energy),
-// the bottom row of cells (y >= 15) is the same in every view (Constant), the rest varies
-// smoothly with the view plus a little noise (Pca).
-ImageSet syntheticSet(int azimuths = 12, int elevations = 3, int width = 23, int height = 17) {
-    ImageSet set;
-    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = azimuths, .elevationCount = elevations});
-    std::mt19937 rng(42);
-    std::uniform_real_distribution<float> noise(-1e-3f, 1e-3f);
-    for (const View& v : set.viewSet.views()) {
-        const float az = v.azimuthDeg * kDegToRad, el = v.elevationDeg * kDegToRad;
-        ImageRGBA img(width, height);
-        for (int y = 0; y < height; ++y)
-            for (int x = 0; x < width; ++x) {
-                float* p = img.pixel(x, y);
-                if (x < 5) {
-                    p[3] = 5e-4f * (1 + 0.5f * std::sin(az + float(x + y)));
-                    p[0] = p[1] = p[2] = 0.5f * p[3];
-                    continue;
-                }
-                if (y >= 15 && height == 17) {
-                    p[0] = 0.3f, p[1] = 0.2f, p[2] = 0.1f, p[3] = 0.6f;
-                    continue;
-                }
-                const float fx = float(x), fy = float(y);
-                float a = 0.6f + 0.3f * std::sin(0.21f * fx + az) * std::cos(0.17f * fy - el);
-                p[0] = a * (0.5f + 0.4f * std::sin(0.3f * fx + 2 * az + el) * std::cos(0.25f * fy)) + noise(rng);
-                p[1] = a * (0.5f + 0.3f * std::cos(0.02f * fx * fy + az - el)) + noise(rng);
-                p[2] = a * (0.4f + 0.2f * std::sin(0.13f * (fx + fy) + 3 * az)) + noise(rng);
-                p[3] = a;
-            }
-        set.images.push_back(std::move(img));
-    }
-    return set;
-}
 
 BakeSettings settings(ChannelMode mode, BudgetMode budget, int fixedK = 3, int threads = 1) {
     BakeSettings s;
@@ -213,7 +177,7 @@ std::string bakeError(const ImageSet& set, const BakeSettings& s, const BakeProg
 } // namespace
 
 TEST(Bake, ReconstructionErrorIsTheDiscardedEnergyInBothChannelModes) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
         for (BudgetMode budget : {BudgetMode::ExplainedVariance, BudgetMode::FixedK}) {
             SCOPED_TRACE(testing::Message() << "per channel " << (mode == ChannelMode::PerChannel) << ", fixed k "
@@ -230,7 +194,7 @@ TEST(Bake, ReconstructionErrorIsTheDiscardedEnergyInBothChannelModes) {
 }
 
 TEST(Bake, ClassifiesTheSyntheticRegions) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
         PackModel pack = bakePack(set, settings(mode, BudgetMode::ExplainedVariance));
         for (const BlockModel& b : pack.blocks) {
@@ -247,7 +211,7 @@ TEST(Bake, ClassifiesTheSyntheticRegions) {
 }
 
 TEST(Bake, AllComponentsReconstructExactly) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
         BakeSettings s = settings(mode, BudgetMode::FixedK, 100);
         PackModel pack = bakePack(set, s);
@@ -267,7 +231,7 @@ TEST(Bake, AllComponentsReconstructExactly) {
 }
 
 TEST(Bake, ThreadCountDoesNotChangeABit) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
         PackModel one = bakePack(set, settings(mode, BudgetMode::ExplainedVariance, 3, 1));
         PackModel two = bakePack(set, settings(mode, BudgetMode::ExplainedVariance, 3, 2));
@@ -325,7 +289,7 @@ TEST(Bake, EmptyAndConstantThresholdsAreSharp) {
 }
 
 TEST(Bake, ReportsProgressPerBlock) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     std::vector<int> done;
     BakeProgress progress;
     progress.report = [&](const char* stage, int d, int total) {
@@ -339,7 +303,7 @@ TEST(Bake, ReportsProgressPerBlock) {
 }
 
 TEST(Bake, CancelStopsTheBake) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     std::atomic<bool> cancel{true};
     BakeProgress progress;
     progress.cancel = &cancel;
@@ -355,7 +319,7 @@ TEST(Bake, CancelStopsTheBake) {
 }
 
 TEST(Bake, RejectsBadInputsNamingTheProblem) {
-    const ImageSet good = syntheticSet();
+    const ImageSet good = syntheticBakeSet();
     const BakeSettings s = settings(ChannelMode::JointRgba, BudgetMode::FixedK);
     auto contains = [](const std::string& text, const std::string& part) {
         return text.find(part) != std::string::npos;
@@ -401,7 +365,7 @@ TEST(Bake, RejectsBadInputsNamingTheProblem) {
 }
 
 TEST(Bake, KeepsTheRequestedStorageWithoutQuantising) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     BakeSettings half = settings(ChannelMode::JointRgba, BudgetMode::FixedK);
     half.storage = StorageType::Float16;
     BakeSettings full = half;
@@ -416,7 +380,7 @@ TEST(Bake, KeepsTheRequestedStorageWithoutQuantising) {
 TEST(Bake, LeadingEigenpairsPathAgreesWithTheFullSolver) {
     // 144 views, 10 px joint cells: 400 values, Gram 144 x 144, where the bake computes only
     // the leading pairs. k and the discarded energy must be what the full spectrum gives.
-    const ImageSet set = syntheticSet(16, 9, 20, 20);
+    const ImageSet set = syntheticBakeSet(16, 9, 20, 20);
     for (BudgetMode mode : {BudgetMode::ExplainedVariance, BudgetMode::FixedK}) {
         SCOPED_TRACE(testing::Message() << "fixed k " << (mode == BudgetMode::FixedK));
         BakeSettings s = settings(ChannelMode::JointRgba, mode, 5, 2);

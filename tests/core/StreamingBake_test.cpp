@@ -3,6 +3,8 @@
 #include "eigenpack/Bake.h"
 #include "eigenpack/Error.h"
 
+#include "BakeTestImages.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -16,43 +18,9 @@
 #include <string>
 
 using namespace eigenpack;
+using eigenpack::test::syntheticBakeSet;
 
 namespace {
-
-constexpr float kDegToRad = 3.14159265f / 180.0f;
-
-// 36 views of 23 x 17; with 5 px cells the grid is 5 x 4 (last column and row clipped, so the
-// last band is 2 rows). Cells with x < 5 are nearly transparent (Empty), rows y >= 15 the same in
-// every view (Constant), the rest varies with the view plus noise (Pca).
-ImageSet syntheticSet(int width = 23, int height = 17) {
-    ImageSet set;
-    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = 12, .elevationCount = 3});
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<float> noise(-1e-3f, 1e-3f);
-    for (const View& v : set.viewSet.views()) {
-        const float az = v.azimuthDeg * kDegToRad, el = v.elevationDeg * kDegToRad;
-        ImageRGBA img(width, height);
-        for (int y = 0; y < height; ++y)
-            for (int x = 0; x < width; ++x) {
-                float* p = img.pixel(x, y);
-                if (x < 5) {
-                    p[3] = 5e-4f * (1 + 0.5f * std::sin(az + float(x + y)));
-                    p[0] = p[1] = p[2] = 0.5f * p[3];
-                } else if (y >= 15) {
-                    p[0] = 0.3f, p[1] = 0.2f, p[2] = 0.1f, p[3] = 0.6f;
-                } else {
-                    const float fx = float(x), fy = float(y);
-                    float a = 0.6f + 0.3f * std::sin(0.21f * fx + az) * std::cos(0.17f * fy - el);
-                    p[0] = a * (0.5f + 0.4f * std::sin(0.3f * fx + 2 * az + el) * std::cos(0.25f * fy)) + noise(rng);
-                    p[1] = a * (0.5f + 0.3f * std::cos(0.02f * fx * fy + az - el)) + noise(rng);
-                    p[2] = a * (0.4f + 0.2f * std::sin(0.13f * (fx + fy) + 3 * az)) + noise(rng);
-                    p[3] = a;
-                }
-            }
-        set.images.push_back(std::move(img));
-    }
-    return set;
-}
 
 // Cuts rows [firstRow, firstRow + rowCount) out of the whole images.
 BandSource bandsOf(const ImageSet& set) {
@@ -125,7 +93,7 @@ bool contains(const std::string& text, const std::string& part) { return text.fi
 // The invariant: the streamed pack is bakePack's, bit for bit, for every band height (one cell
 // row, two, a band taller than the image), both channel modes, both budgets and thread counts.
 TEST(StreamingBake, BitIdenticalToBakePackOnTheWholeSet) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
         for (BudgetMode budget : {BudgetMode::FixedK, BudgetMode::ExplainedVariance}) {
             const PackModel whole = bakePack(set, settings(mode, budget, 1));
@@ -157,7 +125,7 @@ TEST(StreamingBake, BitIdenticalToBakePackOnTheWholeSet) {
 // the bake of band 0 blocks until the producer has started band 1, which a serial pipeline
 // never does (the wait then times out and the test fails).
 TEST(StreamingBake, ProducesTheNextBandWhileBakingAndHoldsAtMostTwo) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     const BandSource cut = bandsOf(set);
     const int blocksPerBand = 5; // 5 columns of cells, joint RGBA
     std::mutex lock;
@@ -196,7 +164,7 @@ TEST(StreamingBake, ProducesTheNextBandWhileBakingAndHoldsAtMostTwo) {
 }
 
 TEST(StreamingBake, RejectsBadBandsNamingTheViewAndRows) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     const BakeSettings s = settings(ChannelMode::JointRgba, BudgetMode::FixedK, 2);
     const BandSource cut = bandsOf(set);
 
@@ -263,7 +231,7 @@ TEST(StreamingBake, RejectsBadBandsNamingTheViewAndRows) {
 }
 
 TEST(StreamingBake, CancelStopsTheBake) {
-    const ImageSet set = syntheticSet();
+    const ImageSet set = syntheticBakeSet();
     const BakeSettings s = settings(ChannelMode::JointRgba, BudgetMode::FixedK, 2);
     std::atomic<int> calls{0};
     BandSource counted = [&, cut = bandsOf(set)](int first, int rows, std::vector<ImageRGBA>& views) {
