@@ -4,7 +4,7 @@
 #include "eigenpack/CellPca.h"
 #include "eigenpack/Error.h"
 
-#include "BakeTestImages.h"
+#include "BakeTestSupport.h"
 
 #include <gtest/gtest.h>
 
@@ -16,6 +16,7 @@
 #include <string>
 
 using namespace eigenpack;
+using eigenpack::test::expectIdentical;
 using eigenpack::test::syntheticBakeSet;
 
 namespace {
@@ -142,27 +143,6 @@ void expectConsistentModel(const ImageSet& set, const PackModel& pack, const Bak
     EXPECT_EQ(w, grid.columns() * scale);
     EXPECT_EQ(h, grid.rows() * scale);
     EXPECT_EQ(map.size(), size_t(w) * size_t(h) * 3);
-}
-
-template <class T> bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
-    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
-
-void expectIdentical(const PackModel& a, const PackModel& b) {
-    ASSERT_EQ(a.blocks.size(), b.blocks.size());
-    for (size_t i = 0; i < a.blocks.size(); ++i) {
-        const BlockModel &x = a.blocks[i], &y = b.blocks[i];
-        EXPECT_EQ(x.kind, y.kind) << "block " << i;
-        EXPECT_EQ(x.k, y.k) << "block " << i;
-        EXPECT_TRUE(sameBits(x.mean, y.mean)) << "block " << i;
-        EXPECT_TRUE(sameBits(x.basis, y.basis)) << "block " << i;
-        EXPECT_TRUE(sameBits(x.eigenvalues, y.eigenvalues)) << "block " << i;
-        EXPECT_EQ(std::memcmp(&x.totalEnergy, &y.totalEnergy, sizeof(double)), 0) << "block " << i;
-        EXPECT_EQ(std::memcmp(&x.discardedEnergy, &y.discardedEnergy, sizeof(double)), 0) << "block " << i;
-    }
-    EXPECT_EQ(a.scoreOffset, b.scoreOffset);
-    EXPECT_EQ(a.scoresPerView, b.scoresPerView);
-    EXPECT_TRUE(sameBits(a.scores, b.scores));
 }
 
 std::string bakeError(const ImageSet& set, const BakeSettings& s, const BakeProgress& p = {}) {

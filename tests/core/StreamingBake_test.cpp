@@ -3,7 +3,7 @@
 #include "eigenpack/Bake.h"
 #include "eigenpack/Error.h"
 
-#include "BakeTestImages.h"
+#include "BakeTestSupport.h"
 
 #include <gtest/gtest.h>
 
@@ -18,6 +18,7 @@
 #include <string>
 
 using namespace eigenpack;
+using eigenpack::test::expectIdentical;
 using eigenpack::test::syntheticBakeSet;
 
 namespace {
@@ -42,38 +43,6 @@ BakeSettings settings(ChannelMode mode, BudgetMode budget, int threads) {
     s.budget.explainedVariance = 0.999;
     s.threads = threads;
     return s;
-}
-
-template <class T>
-bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
-    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
-
-void expectIdentical(const PackModel& a, const PackModel& b) {
-    EXPECT_EQ(a.imageWidth, b.imageWidth);
-    EXPECT_EQ(a.imageHeight, b.imageHeight);
-    EXPECT_EQ(a.cellSize, b.cellSize);
-    EXPECT_EQ(a.channelMode, b.channelMode);
-    EXPECT_EQ(a.storage, b.storage);
-    EXPECT_EQ(a.viewAzEl, b.viewAzEl);
-    ASSERT_EQ(a.blocks.size(), b.blocks.size());
-    for (size_t i = 0; i < a.blocks.size(); ++i) {
-        const BlockModel &x = a.blocks[i], &y = b.blocks[i];
-        EXPECT_EQ(x.cell, y.cell) << "block " << i;
-        EXPECT_EQ(x.x, y.x) << "block " << i;
-        EXPECT_EQ(x.y, y.y) << "block " << i;
-        EXPECT_EQ(x.firstChannel, y.firstChannel) << "block " << i;
-        EXPECT_EQ(x.kind, y.kind) << "block " << i;
-        EXPECT_EQ(x.k, y.k) << "block " << i;
-        EXPECT_TRUE(sameBits(x.mean, y.mean)) << "block " << i;
-        EXPECT_TRUE(sameBits(x.basis, y.basis)) << "block " << i;
-        EXPECT_TRUE(sameBits(x.eigenvalues, y.eigenvalues)) << "block " << i;
-        EXPECT_EQ(std::memcmp(&x.totalEnergy, &y.totalEnergy, sizeof(double)), 0) << "block " << i;
-        EXPECT_EQ(std::memcmp(&x.discardedEnergy, &y.discardedEnergy, sizeof(double)), 0) << "block " << i;
-    }
-    EXPECT_EQ(a.scoreOffset, b.scoreOffset);
-    EXPECT_EQ(a.scoresPerView, b.scoresPerView);
-    EXPECT_TRUE(sameBits(a.scores, b.scores));
 }
 
 std::string streamError(const ViewSet& viewSet, int w, int h, const BandSource& source, const BakeSettings& s,

@@ -1,11 +1,16 @@
-// The synthetic view set the bake tests share (Bake_test, StreamingBake_test): every block kind
-// appears, and the grid of 5 px cells has clipped edge cells.
+// What the bake tests share (Bake_test, StreamingBake_test): a synthetic view set in which every
+// block kind appears and the grid of 5 px cells has clipped edge cells, and a bit-exact
+// comparison of two PackModels.
 #pragma once
 
 #include "eigenpack/ImageSet.h"
+#include "eigenpack/PackModel.h"
 #include "eigenpack/ViewSet.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <cstring>
 #include <random>
 
 namespace eigenpack::test {
@@ -47,6 +52,38 @@ inline ImageSet syntheticBakeSet(int azimuths = 12, int elevations = 3, int widt
         set.images.push_back(std::move(img));
     }
     return set;
+}
+
+template <class T>
+inline bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+inline void expectIdentical(const PackModel& a, const PackModel& b) {
+    EXPECT_EQ(a.imageWidth, b.imageWidth);
+    EXPECT_EQ(a.imageHeight, b.imageHeight);
+    EXPECT_EQ(a.cellSize, b.cellSize);
+    EXPECT_EQ(a.channelMode, b.channelMode);
+    EXPECT_EQ(a.storage, b.storage);
+    EXPECT_EQ(a.viewAzEl, b.viewAzEl);
+    ASSERT_EQ(a.blocks.size(), b.blocks.size());
+    for (size_t i = 0; i < a.blocks.size(); ++i) {
+        const BlockModel &x = a.blocks[i], &y = b.blocks[i];
+        EXPECT_EQ(x.cell, y.cell) << "block " << i;
+        EXPECT_EQ(x.x, y.x) << "block " << i;
+        EXPECT_EQ(x.y, y.y) << "block " << i;
+        EXPECT_EQ(x.firstChannel, y.firstChannel) << "block " << i;
+        EXPECT_EQ(x.kind, y.kind) << "block " << i;
+        EXPECT_EQ(x.k, y.k) << "block " << i;
+        EXPECT_TRUE(sameBits(x.mean, y.mean)) << "block " << i;
+        EXPECT_TRUE(sameBits(x.basis, y.basis)) << "block " << i;
+        EXPECT_TRUE(sameBits(x.eigenvalues, y.eigenvalues)) << "block " << i;
+        EXPECT_EQ(std::memcmp(&x.totalEnergy, &y.totalEnergy, sizeof(double)), 0) << "block " << i;
+        EXPECT_EQ(std::memcmp(&x.discardedEnergy, &y.discardedEnergy, sizeof(double)), 0) << "block " << i;
+    }
+    EXPECT_EQ(a.scoreOffset, b.scoreOffset);
+    EXPECT_EQ(a.scoresPerView, b.scoresPerView);
+    EXPECT_TRUE(sameBits(a.scores, b.scores));
 }
 
 } // namespace eigenpack::test
