@@ -94,17 +94,10 @@ ImageSet imageSetFromInput(const fs::path& input, BakeSettings* projectBake, Sea
     if (projectBake) *projectBake = project.bake;
     if (projectSeams) *projectSeams = project.seams;
     if (name) *name = project.name;
-    Volume volume = loadProjectVolume(project);
-    ViewSet viewSet = projectViewSet(project, volume);
-    RayCaster caster(volume, project.transferFunction, project.render);
-    ImageSet set;
-    set.viewSet = viewSet;
-    set.images.resize(size_t(viewSet.size()));
-    Progress progress("render", viewSet.size(), "rays/s", double(project.imageWidth) * project.imageHeight);
-    for (int i = 0; i < viewSet.size(); ++i) {
-        set.images[size_t(i)] = caster.render(viewSet[i].camera, project.imageWidth, project.imageHeight);
-        progress.update(i + 1);
-    }
+    const Volume volume = loadProjectVolume(project);
+    Progress progress("render", projectViewSet(project, volume).size(), "rays/s",
+                      double(project.imageWidth) * project.imageHeight);
+    ImageSet set = renderProjectViews(project, volume, [&](int done, int) { progress.update(done); });
     progress.finish();
     return set;
 }

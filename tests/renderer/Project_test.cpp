@@ -61,6 +61,31 @@ TEST(Project, DefaultProjectLoadsAndUsesThePhantom) {
     EXPECT_EQ(vs.size(), p.viewSet.azimuthCount * p.viewSet.elevationCount);
 }
 
+TEST(Project, RenderProjectViewsIsEveryViewOfTheViewSetInOrder) {
+    Project p = loadProject(test::sourceDir() / "projects/default/project.json");
+    p.volume.phantomSize = 24;
+    p.volume.phantomSupersample = 1;
+    p.viewSet.azimuthCount = 4;
+    p.viewSet.elevationCount = 2;
+    p.imageWidth = 12;
+    p.imageHeight = 9;
+    const Volume volume = loadProjectVolume(p);
+    std::vector<std::pair<int, int>> calls;
+    const ImageSet set = renderProjectViews(p, volume, [&](int done, int total) { calls.push_back({done, total}); });
+    const ViewSet vs = projectViewSet(p, volume);
+    ASSERT_EQ(set.size(), vs.size());
+    ASSERT_EQ(set.viewSet.size(), vs.size());
+    const RayCaster caster(volume, p.transferFunction, p.render);
+    for (int i = 0; i < vs.size(); ++i) {
+        EXPECT_EQ(set.viewSet[i].azimuthDeg, vs[i].azimuthDeg);
+        EXPECT_EQ(set.viewSet[i].elevationDeg, vs[i].elevationDeg);
+        EXPECT_EQ(set.images[size_t(i)].rgba, caster.render(vs[i].camera, 12, 9).rgba) << "view " << i;
+        ASSERT_LT(size_t(i), calls.size());
+        EXPECT_EQ(calls[size_t(i)], std::make_pair(i + 1, vs.size()));
+    }
+    EXPECT_EQ(calls.size(), size_t(vs.size()));
+}
+
 TEST(Project, BadFilesNameTheFileAndTheProblem) {
     fs::path dir = test::tempDir();
     writeText(dir / "broken.json", "{ \"format\": ");

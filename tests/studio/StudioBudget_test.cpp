@@ -40,13 +40,7 @@ Project smallProject() {
 }
 
 ImageSet render(const Project& p) {
-    const Volume volume = loadProjectVolume(p);
-    ImageSet set;
-    set.viewSet = projectViewSet(p, volume);
-    const RayCaster caster(volume, p.transferFunction, p.render);
-    for (const View& v : set.viewSet.views())
-        set.images.push_back(caster.render(v.camera, p.imageWidth, p.imageHeight));
-    return set;
+    return renderProjectViews(p, loadProjectVolume(p));
 }
 
 // RGB PSNR over every view, 10 log10(1 / mean MSE) (the comparison's measure).

@@ -68,13 +68,7 @@ std::string logOf(const fs::path& dir) {
 
 // The pack size core gives for a project: render every view, bake with the project's settings.
 uint64_t corePackBytes(const Project& project) {
-    const Volume volume = loadProjectVolume(project);
-    ImageSet set;
-    set.viewSet = projectViewSet(project, volume);
-    const RayCaster caster(volume, project.transferFunction, project.render);
-    for (const View& v : set.viewSet.views())
-        set.images.push_back(caster.render(v.camera, project.imageWidth, project.imageHeight));
-    return packFileSize(bakePack(set, project.bake));
+    return packFileSize(bakePack(renderProjectViews(project, loadProjectVolume(project)), project.bake));
 }
 
 } // namespace

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "eigenpack/Bake.h"
+#include "eigenpack/ImageSet.h"
 #include "eigenpack/Orientation.h"
 #include "eigenpack/RayCaster.h"
 #include "eigenpack/Smoothing.h"
@@ -11,6 +12,7 @@
 #include "eigenpack/Volume.h"
 
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
@@ -77,5 +79,9 @@ Project projectFromJson(const nlohmann::json& j, const std::filesystem::path& fi
 Volume loadProjectVolume(const Project& project);
 // The project's view set, framed on the volume's bounding sphere.
 ViewSet projectViewSet(const Project& project, const Volume& volume);
+// Ray-casts every view of projectViewSet(project, volume) at the project's image size, in view
+// order. `afterView` (optional) is called with (views done, view count) after each view.
+ImageSet renderProjectViews(const Project& project, const Volume& volume,
+                            const std::function<void(int done, int total)>& afterView = {});
 
 } // namespace eigenpack
