@@ -164,6 +164,38 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
     return layout;
 }
 
+namespace {
+
+// BASE with basisStorage 4: Σk f32 scales, then coded rows of int8 values (ScoreCoding.h), into
+// the blocks' basis and basisScale (already sized by the records; valueCount values in all).
+void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint64_t valueCount,
+                      const std::string& sourceName) {
+    std::vector<uint32_t> lengths;
+    for (const BlockModel& m : model.blocks)
+        lengths.insert(lengths.end(), size_t(m.k), uint32_t(m.valueCount()));
+    if (4 * uint64_t(lengths.size()) > section.size())
+        fail(sourceName, cat("section BASE: ", section.size(), " bytes cannot hold the scales of ", lengths.size(),
+                             " basis rows"));
+    const CodedRows rows = parseCodedRows(section.subspan(4 * lengths.size()), lengths.size(), sourceName, "BASE");
+    std::vector<int32_t> values(static_cast<size_t>(valueCount));
+    decodeRows(rows, lengths, values, 127, sourceName, "BASE");
+    size_t row = 0, at = 0;
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        BlockModel& m = model.blocks[b];
+        const size_t n = size_t(m.valueCount());
+        for (int j = 0; j < m.k; ++j, ++row) {
+            const float scale = loadLeF32(section.data() + 4 * row);
+            if (!(scale >= 0) || !std::isfinite(scale))
+                fail(sourceName, cat("section BASE: block ", b, " row ", j, ": scale ", scale, " is not >= 0 and finite"));
+            m.basisScale[size_t(j)] = scale;
+            for (size_t i = 0; i < n; ++i)
+                m.basis[size_t(j) * n + i] = float(values[at++]) * scale;
+        }
+    }
+}
+
+} // namespace
+
 PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceName) {
     const PackLayout layout = readPackLayout(bytes, sourceName);
     const PackHeader& h = layout.header;
@@ -177,10 +209,11 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     if (h.scoreStorage != kScoreStorageFloat32 && !(quantized && h.version >= 2))
         fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ", h.version,
                              " (0 float32; 2 quantised, from version 2)"));
-    const bool int8Basis = h.basisStorage == kBasisStorageInt8Rows;
-    if (h.basisStorage != kBasisStorageAsStorage && !(int8Basis && h.version >= 2))
+    const bool codedBasis = h.basisStorage == kBasisStorageInt8Coded;
+    const bool int8Basis = h.basisStorage == kBasisStorageInt8Rows || codedBasis;
+    if (h.basisStorage != kBasisStorageAsStorage && !(int8Basis && h.version >= (codedBasis ? 3u : 2u)))
         fail(sourceName, cat("header: basis storage ", h.basisStorage, " is not supported in version ", h.version,
-                             " (0 as the storage type; 3 int8 rows, from version 2)"));
+                             " (0 as the storage type; 3 int8 rows, from version 2; 4 coded int8 rows, from version 3)"));
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
         fail(sourceName, cat("header: image size ", h.imageWidth, "x", h.imageHeight, " outside [1, ",
@@ -292,8 +325,11 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         if (!rangeInside(meanCursor, meanCount, meanTotal))
             fail(sourceName, cat(at, "mean values [", meanCursor, ", +", meanCount,
                                  ") outside section MEAN (", meanTotal, " values)"));
-        const uint64_t basisByteCount = int8Basis ? uint64_t(r.k) * (4 + values) : basisCount * elementSize;
-        if (!rangeInside(basisCursor, basisCount, basisTotal) || !rangeInside(basisByteCursor, basisByteCount, basis.size))
+        // Coded rows: the values are bounded by what a stream of the section's size can hold.
+        const uint64_t basisByteCount = codedBasis ? 0 : int8Basis ? uint64_t(r.k) * (4 + values) : basisCount * elementSize;
+        if (codedBasis ? !rangeInside(basisCursor, basisCount, kScoreMaxScoresPerByte * basis.size)
+                       : !rangeInside(basisCursor, basisCount, basisTotal) ||
+                             !rangeInside(basisByteCursor, basisByteCount, basis.size))
             fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount,
                                  ") outside section BASE (", basis.size, " bytes)"));
         if (!rangeInside(eigenCursor, r.k, eigenTotal))
@@ -311,7 +347,10 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         m.kind = kind;
         m.k = int(r.k);
         m.mean = decodeFloats(meanBytes, meanCursor, meanCount, storage);
-        if (int8Basis) {
+        if (codedBasis) {
+            m.basis.resize(size_t(basisCount)); // filled from the stream below
+            m.basisScale.resize(r.k);
+        } else if (int8Basis) {
             m.basis.resize(size_t(basisCount));
             m.basisScale.resize(r.k);
             const std::byte* row = basisBytes + basisByteCursor;
@@ -339,8 +378,11 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     }
     if (meanCursor != meanTotal)
         fail(sourceName, cat("section MEAN: ", meanTotal, " values, but the blocks use ", meanCursor));
-    if (basisByteCursor != basis.size)
+    if (codedBasis) {
+        decodeCodedBasis(bytes.subspan(size_t(basis.offset), size_t(basis.size)), model, basisCursor, sourceName);
+    } else if (basisByteCursor != basis.size) {
         fail(sourceName, cat("section BASE: ", basis.size, " bytes, but the blocks use ", basisByteCursor));
+    }
     if (eigenCursor != eigenTotal)
         fail(sourceName, cat("section EIGV: ", eigenTotal, " eigenvalues, but the blocks use ", eigenCursor));
 
@@ -348,6 +390,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         // parseCodedScores bounds the decoded count by kScoreMaxScoresPerByte x the section size.
         const CodedScores coded = parseCodedScores(bytes.subspan(size_t(score.offset), size_t(score.size)),
                                                    h.viewCount, h.scoresPerView, sourceName);
+        if (coded.contextCount > 1 && h.version < 3)
+            fail(sourceName, cat("section QSCR: score contexts are not supported in version ", h.version, " (from version 3)"));
         const ScoreDecoder decoder(coded, sourceName);
         model.scores.resize(size_t(scoreCount));
         model.scoreStep = coded.step;

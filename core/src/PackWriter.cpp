@@ -25,13 +25,76 @@ struct Layout {
     uint64_t fileSize = 0;
 };
 
+// With contexts or without, whichever is smaller (contexts multiply the models, which small
+// packs do not pay back).
 std::vector<std::byte> codedScoreSection(const PackModel& model) {
-    return serializeCodedScores(encodeScores(model.scores, uint32_t(model.viewAzEl.size()), model.scoresPerView,
-                                             model.scoreStep));
+    const uint32_t views = uint32_t(model.viewAzEl.size());
+    std::vector<std::byte> plain =
+        serializeCodedScores(encodeScores(model.scores, views, model.scoresPerView, model.scoreStep));
+    std::vector<std::byte> withContexts = serializeCodedScores(
+        encodeScores(model.scores, views, model.scoresPerView, model.scoreStep, scoreBlockStarts(model)));
+    return withContexts.size() < plain.size() ? withContexts : plain;
 }
 
-// qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise).
-Layout computeLayout(const PackModel& model, uint64_t qscrSize) {
+// Row j of block m as int8 values with its scale (basisScale, or max |row| / 127 when the model
+// has none).
+float int8Row(const BlockModel& m, int j, int32_t* out) {
+    const size_t n = size_t(m.valueCount());
+    const float* w = m.basis.data() + size_t(j) * n;
+    float scale = 0;
+    if (m.basisScale.size() == size_t(m.k)) {
+        scale = m.basisScale[size_t(j)];
+    } else {
+        for (size_t i = 0; i < n; ++i)
+            scale = std::max(scale, std::fabs(w[i]));
+        scale /= 127.0f;
+    }
+    for (size_t i = 0; i < n; ++i)
+        out[i] = int32_t(scale > 0 ? std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L) : 0L);
+    return scale;
+}
+
+// BASE of an int8 pack as coded rows (basisStorage 4): every row's f32 scale in block order, then
+// serializeCodedRows of the int8 values.
+std::vector<std::byte> codedBasisSection(const PackModel& model) {
+    std::vector<float> scales;
+    std::vector<uint32_t> lengths;
+    std::vector<int32_t> values;
+    for (const BlockModel& m : model.blocks)
+        for (int j = 0; j < m.k; ++j) {
+            const size_t at = values.size();
+            values.resize(at + size_t(m.valueCount()));
+            scales.push_back(int8Row(m, j, values.data() + at));
+            lengths.push_back(uint32_t(m.valueCount()));
+        }
+    if (values.empty()) return {};
+    const std::vector<std::byte> rows = serializeCodedRows(encodeRows(values, lengths));
+    std::vector<std::byte> out(4 * scales.size());
+    for (size_t i = 0; i < scales.size(); ++i)
+        storeLeF32(out.data() + 4 * i, scales[i]);
+    out.insert(out.end(), rows.begin(), rows.end());
+    return out;
+}
+
+uint64_t int8RowBytes(const PackModel& model) {
+    uint64_t bytes = 0;
+    for (const BlockModel& b : model.blocks)
+        bytes += uint64_t(b.k) * (4 + uint64_t(b.valueCount()));
+    return bytes;
+}
+
+// The coded BASE when the model's basis is int8 and coding it is smaller than plain int8 rows;
+// empty otherwise.
+std::vector<std::byte> chosenCodedBasis(const PackModel& model) {
+    if (!model.basisInt8) return {};
+    std::vector<std::byte> coded = codedBasisSection(model);
+    if (coded.empty() || coded.size() >= int8RowBytes(model)) return {};
+    return coded;
+}
+
+// qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise); codedBase:
+// the coded BASE section's size (0: BASE is stored plainly).
+Layout computeLayout(const PackModel& model, uint64_t qscrSize, uint64_t codedBase) {
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     uint64_t means = 0, basisBytes = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
@@ -39,6 +102,7 @@ Layout computeLayout(const PackModel& model, uint64_t qscrSize) {
         basisBytes += model.basisInt8 ? uint64_t(b.k) * (4 + uint64_t(b.valueCount())) : b.basis.size() * elementSize;
         eigenvalues += b.eigenvalues.size();
     }
+    if (codedBase > 0) basisBytes = codedBase;
     Layout l;
     l.size = {uint64_t(model.viewAzEl.size()) * 8,
               uint64_t(model.blocks.size()) * kPackBlockRecordSize,
@@ -68,14 +132,17 @@ void storeValues(std::byte* p, const std::vector<float>& values, StorageType sto
 } // namespace
 
 uint64_t packFileSize(const PackModel& model) {
-    return computeLayout(model, model.scoreStep > 0 ? codedScoreSection(model).size() : 0).fileSize;
+    return computeLayout(model, model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
+                         chosenCodedBasis(model).size())
+        .fileSize;
 }
 
 std::vector<std::byte> serializePack(const PackModel& model) {
     validatePackModel(model, "pack model");
     const bool quantized = model.scoreStep > 0;
     const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
-    const Layout l = computeLayout(model, qscr.size());
+    const std::vector<std::byte> codedBase = chosenCodedBasis(model);
+    const Layout l = computeLayout(model, qscr.size(), codedBase.size());
     const auto& sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     std::vector<std::byte> out(size_t(l.fileSize), std::byte{0});
@@ -113,23 +180,16 @@ std::vector<std::byte> serializePack(const PackModel& model) {
         encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
 
         storeValues(means + meanCursor * elementSize, m.mean, model.storage);
-        if (model.basisInt8) {
+        if (!codedBase.empty()) {
+            // written whole after the loop
+        } else if (model.basisInt8) {
             const size_t n = size_t(m.valueCount());
+            std::vector<int32_t> values(n);
             std::byte* row = bases + basisByteCursor;
             for (int j = 0; j < m.k; ++j, row += 4 + n) {
-                const float* w = m.basis.data() + size_t(j) * n;
-                float scale = 0;
-                if (m.basisScale.size() == size_t(m.k)) {
-                    scale = m.basisScale[size_t(j)];
-                } else {
-                    for (size_t i = 0; i < n; ++i)
-                        scale = std::max(scale, std::fabs(w[i]));
-                    scale /= 127.0f;
-                }
-                storeLeF32(row, scale);
+                storeLeF32(row, int8Row(m, j, values.data()));
                 for (size_t i = 0; i < n; ++i)
-                    row[4 + i] = std::byte(uint8_t(int8_t(
-                        scale > 0 ? std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L) : 0L)));
+                    row[4 + i] = std::byte(uint8_t(int8_t(values[i])));
             }
             basisByteCursor += size_t(m.k) * (4 + n);
         } else {
@@ -143,6 +203,8 @@ std::vector<std::byte> serializePack(const PackModel& model) {
         basisCursor += m.basis.size();
         eigenCursor += m.eigenvalues.size();
     }
+
+    std::copy(codedBase.begin(), codedBase.end(), bases);
 
     std::byte* scores = base + l.offset[4];
     if (quantized) {
@@ -176,7 +238,9 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
-    h.basisStorage = model.basisInt8 ? kBasisStorageInt8Rows : kBasisStorageAsStorage;
+    h.basisStorage = !codedBase.empty() ? kBasisStorageInt8Coded
+                     : model.basisInt8  ? kBasisStorageInt8Rows
+                                        : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
     encodePackHeader(base, h);
     return out;

@@ -104,6 +104,80 @@ std::vector<int> allocateForGain(const std::vector<std::vector<RdStep>>& steps, 
     return k;
 }
 
+namespace {
+
+// Per Pca block and component: its int8 row's scale (basisRowScale) and what encodeRows spends on
+// its values in bits, with class models over all of full's rows (as the writer builds them over
+// the rows it keeps); plus the models' bytes.
+struct Int8RowCosts {
+    std::vector<std::vector<float>> scale;
+    std::vector<std::vector<double>> bits;
+    double modelBytes = 0;
+};
+
+template <class Visit> // visit(block, component, row values as int8 integers, scale)
+void forEachInt8Row(const PackModel& full, float scoreStep, Visit visit) {
+    std::vector<int32_t> q;
+    for (size_t b = 0; b < full.blocks.size(); ++b) {
+        const BlockModel& m = full.blocks[b];
+        if (m.kind != BlockKind::Pca) continue;
+        const size_t n = size_t(m.valueCount());
+        q.resize(n);
+        for (int j = 0; j < m.k; ++j) {
+            const float* w = m.basis.data() + size_t(j) * n;
+            const float scale = basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
+            for (size_t i = 0; i < n; ++i)
+                q[i] = scale > 0 ? int32_t(std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L)) : 0;
+            visit(b, j, std::span<const int32_t>(q), scale);
+        }
+    }
+}
+
+Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep) {
+    Int8RowCosts c;
+    c.scale.resize(full.blocks.size());
+    c.bits.resize(full.blocks.size());
+    std::vector<std::vector<uint64_t>> counts(kScoreMaxClasses, std::vector<uint64_t>(kScoreSymbolCount, 0));
+    std::vector<std::vector<int>> rowClass(full.blocks.size());
+    forEachInt8Row(full, scoreStep, [&](size_t b, int, std::span<const int32_t> q, float scale) {
+        double sumSq = 0;
+        for (int32_t v : q)
+            sumSq += double(v) * v;
+        const int k = scoreClassOf(std::sqrt(sumSq / double(std::max<size_t>(1, q.size()))));
+        rowClass[b].push_back(k);
+        c.scale[b].push_back(scale);
+        for (int32_t v : q)
+            ++counts[size_t(k)][size_t(scoreSymbol(v).symbol)];
+    });
+    std::vector<std::vector<double>> table(kScoreMaxClasses);
+    c.modelBytes = 4;
+    for (size_t k = 0; k < counts.size(); ++k) {
+        const std::vector<uint16_t> freq = scoreFrequencies(counts[k]);
+        c.modelBytes += 2 + 2.0 * double(freq.size());
+        for (int sym = 0; sym < kScoreSymbolCount; ++sym)
+            table[k].push_back(scoreSymbolBits(freq, sym));
+    }
+    forEachInt8Row(full, scoreStep, [&](size_t b, int j, std::span<const int32_t> q, float) {
+        const auto& t = table[size_t(rowClass[b][size_t(j)])];
+        double bits = 0;
+        for (int32_t v : q)
+            bits += t[size_t(scoreSymbol(v).symbol)];
+        c.bits[b].push_back(bits);
+    });
+    return c;
+}
+
+} // namespace
+
+float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep) {
+    float peak = 0;
+    for (float w : row)
+        peak = std::max(peak, std::fabs(w));
+    float scale = peak / 127.0f;
+    if (scoreStep > 0 && eigenvalue > 0) scale = std::max(scale, float(double(scoreStep) / std::sqrt(eigenvalue)));
+    return scale;
+}
+
 RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
     if (!(settings.scoreStep >= 0) || !std::isfinite(settings.scoreStep))
         throw Error("rate-distortion: score step must be >= 0 and finite");
@@ -119,11 +193,24 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
     std::vector<double> energy(perView, 0.0), qError(perView, 0.0), bits(perView, 0.0);
     CodedScores models;
     if (quantized) {
+        // The writer codes with contexts when that is smaller; so does the estimate (over all of
+        // full's components).
+        auto total = [](const CodedScores& c, const std::vector<double>& slotBits) {
+            double bytes = 0;
+            for (double b : slotBits)
+                bytes += b / 8.0;
+            for (const auto& f : c.classFreq)
+                bytes += 2 + 2.0 * double(f.size());
+            return bytes;
+        };
         models = scoreModels(full.scores, views, perView, settings.scoreStep);
-        std::vector<std::vector<double>> table(models.classFreq.size());
-        for (size_t c = 0; c < table.size(); ++c)
-            for (int s = 0; s < kScoreSymbolCount; ++s)
-                table[c].push_back(scoreSymbolBits(models.classFreq[c], s));
+        bits = scoreSlotBits(models, full.scores);
+        CodedScores contextModels = scoreModels(full.scores, views, perView, settings.scoreStep, scoreBlockStarts(full));
+        std::vector<double> contextBits = scoreSlotBits(contextModels, full.scores);
+        if (total(contextModels, contextBits) < total(models, bits)) {
+            models = std::move(contextModels);
+            bits = std::move(contextBits);
+        }
         const double step = settings.scoreStep;
         for (uint32_t v = 0; v < views; ++v) {
             const float* row = full.scores.data() + size_t(v) * perView;
@@ -133,7 +220,6 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
                 const double e = s - double(q) * step;
                 energy[j] += s * s;
                 qError[j] += e * e;
-                bits[j] += table[models.slotClass[j]][size_t(scoreSymbol(q).symbol)];
             }
         }
     } else {
@@ -154,6 +240,11 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
         p.baseBytes += 8 + 8.0 * (views + 1);
         for (const auto& f : models.classFreq)
             p.baseBytes += 2 + 2.0 * double(f.size());
+    }
+    Int8RowCosts rows;
+    if (settings.basisInt8) {
+        rows = int8RowCosts(full, settings.scoreStep);
+        p.baseBytes += rows.modelBytes;
     }
     for (size_t b = 0; b < full.blocks.size(); ++b) {
         const BlockModel& m = full.blocks[b];
@@ -182,10 +273,7 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
             // int8 rows: the rounding error e_i of each basis value adds s e_i to every view.
             double basisRgb = 0, basisAlpha = 0;
             if (settings.basisInt8) {
-                float peak = 0;
-                for (int i = 0; i < n; ++i)
-                    peak = std::max(peak, std::fabs(w[i]));
-                const double scale = double(peak) / 127.0;
+                const double scale = rows.scale[b][size_t(j)];
                 for (int i = 0; i < n && scale > 0; ++i) {
                     const double e = double(w[i]) - std::clamp(double(std::lround(w[i] / scale)), -127.0, 127.0) * scale;
                     const int channel = joint ? i % 4 : m.firstChannel;
@@ -193,7 +281,9 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
                 }
             }
             RdStep s;
-            s.bytes = (settings.basisInt8 ? n + 4.0 : elem * n) + 8.0 + (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
+            // int8: the row's scale, class byte and coded values (kBasisStorageInt8Coded).
+            s.bytes = (settings.basisInt8 ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) + 8.0 +
+                      (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
             s.gain = obj * kept - energy[slot] * (basisRgb + settings.alphaWeight * basisAlpha);
             p.steps[b].push_back(s);
             p.rgbGain[b].push_back(rgb * kept - energy[slot] * basisRgb);
@@ -232,16 +322,14 @@ void quantizeScores(PackModel& model, float step) {
     model.scoreStep = step;
 }
 
-void quantizeBasis(PackModel& model) {
+void quantizeBasis(PackModel& model, float scoreStep) {
     for (BlockModel& b : model.blocks) {
         const size_t n = size_t(b.valueCount());
         b.basisScale.assign(size_t(b.k), 0.0f);
         for (int j = 0; j < b.k; ++j) {
             float* w = b.basis.data() + size_t(j) * n;
-            float peak = 0;
-            for (size_t i = 0; i < n; ++i)
-                peak = std::max(peak, std::fabs(w[i]));
-            const float scale = peak / 127.0f;
+            const double eigenvalue = size_t(j) < b.eigenvalues.size() ? b.eigenvalues[size_t(j)] : 0.0;
+            const float scale = basisRowScale(std::span<const float>(w, n), eigenvalue, scoreStep);
             b.basisScale[size_t(j)] = scale;
             for (size_t i = 0; i < n; ++i)
                 w[i] = scale > 0 ? float(std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L)) * scale : 0.0f;
@@ -339,7 +427,7 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
     for (int attempt = 0;; ++attempt) {
         r.pack = truncatePack(mFull, bestK);
         quantizeScores(r.pack, step);
-        if (int8) quantizeBasis(r.pack);
+        if (int8) quantizeBasis(r.pack, step);
         r.bytes = serializePack(r.pack).size();
         if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;
         if (attempt == 8)

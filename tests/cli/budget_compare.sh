@@ -21,7 +21,7 @@ JSON
 "$eigenpack" bake "$tmp/views" -o "$tmp/b.epk" --bytes 60000 --rd-max-k 16 > "$tmp/b.txt" 2>&1
 size=$(stat -c %s "$tmp/b.epk")
 [ "$size" -le 60000 ] || { echo "FAIL: --bytes 60000 gave $size bytes"; exit 1; }
-"$eigenpack" info "$tmp/b.epk" --json | python3 -c 'import json,sys; assert json.load(sys.stdin)["format_version"] == 2' || { echo "FAIL: not a v2 pack"; exit 1; }
+"$eigenpack" info "$tmp/b.epk" --json | python3 -c 'import json,sys; assert json.load(sys.stdin)["format_version"] >= 2' || { echo "FAIL: not a quantised (v2 or later) pack"; exit 1; }
 
 "$eigenpack" bake "$tmp/views" -o "$tmp/p.epk" --target-psnr 38 --rd-max-k 16 > "$tmp/p.txt" 2>&1
 "$eigenpack" eval "$tmp/p.epk" --views "$tmp/views" --json > "$tmp/p.json" 2>/dev/null

@@ -38,7 +38,7 @@ TEST(PackFormatV2, QuantisedScoresRoundTripAndShrinkTheScoreSection) {
     quantizeScores(m, 0.05f);
     const std::vector<std::byte> bytes = serializePack(m);
     const PackLayout layout = readPackLayout(bytes, "v2.epk");
-    EXPECT_EQ(layout.header.version, 2u);
+    EXPECT_EQ(layout.header.version, kPackFormatVersion);
     EXPECT_EQ(layout.header.scoreStorage, kScoreStorageQuantizedRans);
     ASSERT_NE(layout.find(kSectionQuantizedScore), nullptr);
     EXPECT_EQ(layout.find(kSectionScore), nullptr);

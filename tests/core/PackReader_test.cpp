@@ -349,9 +349,9 @@ TEST(PackReader, WrongMagicAndUnknownVersionAreReported) {
     EXPECT_EQ(parseError(notAPack),
               "test.epk: header: wrong magic (not an Eigenpack pack; expected \"EPCK\")");
 
-    const auto future = withHeader(bytes, [](PackHeader& h) { h.version = 3; });
+    const auto future = withHeader(bytes, [](PackHeader& h) { h.version = 4; });
     EXPECT_EQ(parseError(future),
-              "test.epk: header: unsupported format version 3 (this reader supports version 1, 2)");
+              "test.epk: header: unsupported format version 4 (this reader supports version 1, 2, 3)");
 }
 
 // Inconsistencies behind valid CRCs: only a buggy or hostile writer produces these.

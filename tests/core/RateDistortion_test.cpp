@@ -216,7 +216,7 @@ TEST(RateDistortion, QuantisedPackReachesTheTargetPsnrAndRoundTripsAsV2) {
         EXPECT_NEAR(measuredPsnr, r.predicted.psnr, 0.5) << target;
         // The v2 file gives back exactly the model.
         const std::vector<std::byte> bytes = serializePack(r.pack);
-        EXPECT_EQ(loadLe32(bytes.data() + 4), 2u);
+        EXPECT_EQ(loadLe32(bytes.data() + 4), kPackFormatVersion);
         const PackModel back = parsePack(bytes, "rd.epk");
         EXPECT_EQ(back.scores, r.pack.scores);
         EXPECT_EQ(back.scoreStep, r.scoreStep);
@@ -255,5 +255,78 @@ TEST(RateDistortion, TruncateCutsEachBlockAndRejectsBadK) {
         FAIL();
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("below the pack with no components"), std::string::npos) << e.what();
+    }
+}
+
+TEST(RateDistortion, Int8RowScaleFollowsTheScoreStepAndTheEigenvalue) {
+    const std::vector<float> row = {0.5f, -0.25f, 0.125f, 0.0f};
+    EXPECT_EQ(basisRowScale(row, 100.0, 0.0f), 0.5f / 127.0f);          // no step: max |row| / 127
+    EXPECT_EQ(basisRowScale(row, 1e8, 0.1f), 0.5f / 127.0f);             // strong component: int8 limit
+    EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f), 0.05f);               // weak: step / sqrt(eigenvalue)
+    EXPECT_EQ(basisRowScale(row, 0.0, 0.1f), 0.5f / 127.0f);             // no energy: the int8 limit
+}
+
+TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float16);
+    RdOptions o;
+    o.target = RdTargetKind::Psnr;
+    o.psnrDb = 40;
+    o.scoreStep = 0.02f;
+    const RdResult r = rateDistortionPack(full, o);
+    ASSERT_TRUE(r.basisInt8);
+    const std::vector<std::byte> bytes = serializePack(r.pack);
+    const PackLayout layout = readPackLayout(bytes, "rd.epk");
+    EXPECT_EQ(layout.header.basisStorage, kBasisStorageInt8Coded);
+    uint64_t plainInt8 = 0;
+    for (const BlockModel& b : r.pack.blocks)
+        plainInt8 += uint64_t(b.k) * (4 + uint64_t(b.valueCount()));
+    EXPECT_LT(layout.find(kSectionBasis)->size, plainInt8);
+    EXPECT_NEAR(r.predicted.bytes, double(r.bytes), 0.05 * double(r.bytes));
+    // Weak components' rows are coarser than the int8 limit, so the reader must take the scales
+    // from the file, not recompute them.
+    int coarser = 0;
+    for (const BlockModel& b : r.pack.blocks)
+        for (int j = 0; j < b.k; ++j) {
+            const size_t n = size_t(b.valueCount());
+            float peak = 0;
+            for (size_t i = 0; i < n; ++i)
+                peak = std::max(peak, std::fabs(b.basis[size_t(j) * n + i]));
+            coarser += b.basisScale[size_t(j)] > peak / 127.0f * 1.01f;
+        }
+    EXPECT_GT(coarser, 0);
+    const PackModel back = parsePack(bytes, "rd.epk");
+    ASSERT_EQ(back.blocks.size(), r.pack.blocks.size());
+    for (size_t b = 0; b < back.blocks.size(); ++b) {
+        EXPECT_EQ(back.blocks[b].basis, r.pack.blocks[b].basis) << b;
+        EXPECT_EQ(back.blocks[b].basisScale, r.pack.blocks[b].basisScale) << b;
+    }
+    EXPECT_EQ(serializePack(back), bytes);
+    EXPECT_EQ(packFileSize(r.pack), bytes.size());
+    // A v1 header cannot announce v2 sections, and the reader names the section of damaged bytes.
+    std::vector<std::byte> v1 = bytes;
+    PackHeader h = decodePackHeader(v1.data());
+    h.version = 1;
+    encodePackHeader(v1.data(), h);
+    auto errorOf = [](const std::vector<std::byte>& b) {
+        try {
+            parsePack(b, "rd.epk");
+        } catch (const Error& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_NE(errorOf(v1).find("rd.epk: header: score storage 2 is not supported in version 1"), std::string::npos) << errorOf(v1);
+    std::vector<std::byte> v2 = bytes;
+    h = decodePackHeader(v2.data());
+    h.version = 2;
+    encodePackHeader(v2.data(), h);
+    EXPECT_NE(errorOf(v2).find("rd.epk: header: basis storage 4 is not supported in version 2"), std::string::npos)
+        << errorOf(v2);
+    const PackSectionEntry base = *layout.find(kSectionBasis);
+    for (uint64_t i = base.offset; i < base.offset + base.size; i += 7) {
+        std::vector<std::byte> bad = bytes;
+        bad[size_t(i)] ^= std::byte{0x21};
+        EXPECT_NE(errorOf(bad).find("rd.epk: section BASE"), std::string::npos) << i << ": " << errorOf(bad);
     }
 }

@@ -27,17 +27,22 @@ inline constexpr std::array<char, 4> kPackMagic = {'E', 'P', 'C', 'K'};
 // section does NOT need a bump (readers skip unknown sections after checking their CRC). Record
 // every version in docs/pack-format.md "Version history" and keep the reader accepting the old
 // ones it can still read (list them in kPackSupportedVersions).
-// v2 (quantised, entropy-coded scores: scoreStorage 2, section QSCR instead of SCOR) is written
-// only for packs with quantised scores; float-score packs stay v1 files, byte for byte.
-inline constexpr uint32_t kPackFormatVersion = 2;
-inline constexpr std::array<uint32_t, 2> kPackSupportedVersions = {1, 2};
+// v2: quantised, entropy-coded scores (scoreStorage 2, section QSCR instead of SCOR) and int8
+// basis rows (basisStorage 3). v3: coded int8 basis rows (basisStorage 4) and QSCR score
+// contexts; a v2 reader refuses such files by their version. A float-score pack has v1's layout
+// whatever its version number.
+inline constexpr uint32_t kPackFormatVersion = 3;
+inline constexpr std::array<uint32_t, 3> kPackSupportedVersions = {1, 2, 3};
 // Header scoreStorage values: 0 float32 (SCOR), 2 quantised + rANS (QSCR, v2 only).
 inline constexpr uint8_t kScoreStorageFloat32 = 0;
 inline constexpr uint8_t kScoreStorageQuantizedRans = 2;
-// Header basisStorage values (v2): 0 BASE in the header's storage type; 3 BASE rows as a float32
+// Header basisStorage values (v2, 4 from v3): 0 BASE in the header's storage type; 3 BASE rows as a float32
 // scale followed by the row's values as int8 (value = int8 * scale), MEAN keeping `storage`.
+// 4: the same int8 rows, entropy coded (all scales, then one rANS stream of the values; the
+// writer picks it over 3 when it is smaller).
 inline constexpr uint8_t kBasisStorageAsStorage = 0;
 inline constexpr uint8_t kBasisStorageInt8Rows = 3;
+inline constexpr uint8_t kBasisStorageInt8Coded = 4;
 
 inline constexpr uint64_t kPackAlignment = 64;  // every section offset is a multiple of this
 inline constexpr uint64_t kPackHeaderSize = 64; // bytes [0, 64)

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -72,5 +73,14 @@ struct PackModel {
     int gridColumns() const { return cellSize > 0 ? (imageWidth + cellSize - 1) / cellSize : 0; }
     int gridRows() const { return cellSize > 0 ? (imageHeight + cellSize - 1) / cellSize : 0; }
 };
+
+// scoresPerView flags, 1 at the first score slot of every block with k > 0 (what the v2 score
+// coder's contexts restart on, ScoreCoding.h).
+inline std::vector<uint8_t> scoreBlockStarts(const PackModel& m) {
+    std::vector<uint8_t> first(m.scoresPerView, 0);
+    for (std::size_t b = 0; b < m.blocks.size() && b < m.scoreOffset.size(); ++b)
+        if (m.blocks[b].k > 0 && m.scoreOffset[b] < m.scoresPerView) first[m.scoreOffset[b]] = 1;
+    return first;
+}
 
 } // namespace eigenpack

@@ -20,6 +20,7 @@
 #include "eigenpack/Rebudget.h" // truncatePack
 
 #include <cstddef>
+#include <span>
 #include <vector>
 
 namespace eigenpack {
@@ -83,10 +84,18 @@ RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k);
 // Rounds the scores to multiples of step and sets model.scoreStep (step 0: leaves them float).
 void quantizeScores(PackModel& model, float step);
 
-// Rounds every basis row to int8 x a per-row scale max |row| / 127 and sets model.basisInt8
-// (format v2, header basisStorage 3): one byte per basis value plus 4 per row instead of 2 (fp16).
+// The scale of an int8 basis row: max |row| / 127 (values in [-127, 127]), coarsened to
+// scoreStep / sqrt(eigenvalue) when that is larger (scoreStep > 0). The coarser step matches the
+// score step in squared error per byte: a basis rounding error e_i adds e_i^2 x eigenvalue (the
+// sum over views of the squared score) to the error, a score rounding error d_v adds d_v^2, so
+// equal steps in those units give every quantised value the same distortion-rate slope; the
+// coded rows (basisStorage 4) then spend few bits on weak components' rows.
+float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep);
+
+// Rounds every basis row to int8 x basisRowScale(row, its eigenvalue, scoreStep) and sets
+// model.basisInt8 (format v2, header basisStorage 3, or 4 when coding the rows is smaller).
 // The reconstruction then differs by at most scale / 2 per basis value.
-void quantizeBasis(PackModel& model);
+void quantizeBasis(PackModel& model, float scoreStep = 0);
 
 enum class RdTargetKind { Bytes, Psnr };
 

@@ -10,6 +10,12 @@
 // (range asymmetric numeral system, Duda 2013; 32-bit state, byte renormalisation, 12-bit
 // probabilities), so a player decodes exactly one view's scores per frame.
 //
+// Contexts (written by this version; files without them still read): a slot's model also depends
+// on the magnitudes already decoded in the same view for the previous (up to three) components of
+// the same block, ctx = min(|q1| + |q2| + |q3|, 6), or 7 for a block's first component; the
+// table used is class * 8 + ctx. Strong components come with strong neighbours, so this cuts the
+// bits of engine-like packs by about a tenth at no decode cost beyond a few adds.
+//
 // Symbols: the zigzag value z = 2|q| - (q < 0) is coded as z itself below 16, above as an
 // exponent/2-bit-mantissa bucket (like Deflate's length codes) followed by its remaining low bits
 // coded uniformly (8 bits at a time). |q| < 2^30.
@@ -28,6 +34,7 @@ namespace eigenpack {
 inline constexpr int kScoreProbBits = 12;                 // model frequencies sum to 2^12
 inline constexpr uint32_t kScoreProbScale = 1u << kScoreProbBits;
 inline constexpr int kScoreMaxClasses = 64;
+inline constexpr int kScoreContextCount = 8; // contexts per class when a section has them
 inline constexpr int kScoreSymbolCount = 16 + 27 * 4;    // direct 0..15, then buckets of exponents 4..30
 inline constexpr int64_t kScoreMaxMagnitude = (int64_t(1) << 30) - 1;
 // Entropy coding can make all-zero scores nearly free; to keep a reader's decoded size bounded by
@@ -49,20 +56,33 @@ uint64_t scoreSymbolBase(int symbol, int& extraBits);
 struct CodedScores {
     float step = 0; // > 0
     uint32_t viewCount = 0, scoresPerView = 0;
-    std::vector<uint8_t> slotClass;              // scoresPerView entries, each < classFreq.size()
-    std::vector<std::vector<uint16_t>> classFreq; // per class: frequencies of symbols 0..n-1, sum 2^12 (n = 0: unused)
+    // 1: one model per class (no contexts); kScoreContextCount: model class * 8 + ctx.
+    uint32_t contextCount = 1;
+    std::vector<uint8_t> slotClass;              // scoresPerView entries, each < kScoreMaxClasses
+    std::vector<uint8_t> slotFirst;              // contexts only: 1 where a block's first component is
+    // per model (class, or class * contextCount + ctx): frequencies of symbols 0..n-1, sum 2^12
+    // (n = 0: unused)
+    std::vector<std::vector<uint16_t>> classFreq;
     std::vector<uint64_t> viewOffset;            // viewCount + 1 byte offsets into `streams`, ascending
     std::vector<std::byte> streams;
 };
 
 // The probability models encodeScores would use, without coding: slotClass and classFreq of a
 // CodedScores (streams and offsets left empty). For cost estimates (RateDistortion.h).
-CodedScores scoreModels(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView, float step);
+// firstOfBlock (scoresPerView flags, 1 at every block's first score slot) turns the contexts on;
+// empty gives a section without them.
+CodedScores scoreModels(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView, float step,
+                        std::span<const uint8_t> firstOfBlock = {});
 
 // Quantises view-major scores (views x scoresPerView) with `step`, chooses classes and models,
 // and codes every view. Throws Error for step <= 0 or not finite, a size mismatch, a non-finite
 // score or |score / step| beyond kScoreMaxMagnitude (the step is too small for these scores).
-CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView, float step);
+CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView, float step,
+                         std::span<const uint8_t> firstOfBlock = {});
+
+// Per score slot, the bits the models spend on it over all views (symbols and extra bits):
+// what the rate-distortion budget charges a component's scores.
+std::vector<double> scoreSlotBits(const CodedScores& models, std::span<const float> scores);
 
 // Rounds every score to its quantised value q * step (what a v2 reader gives back).
 void quantizeScoresInPlace(std::span<float> scores, float step);
@@ -97,5 +117,35 @@ private:
 // Bits an entropy coder with these per-class frequencies spends on symbol `symbol` (including
 // its extra bits): the cost model the rate-distortion budget uses.
 double scoreSymbolBits(const std::vector<uint16_t>& freq, int symbol);
+
+// The model rules shared by score slots and coded rows (for cost estimates): the class of a slot
+// or row from the RMS of its quantised values in steps (4 classes per octave of 1 + rms, at most
+// kScoreMaxClasses), and a class's frequencies from its symbol counts (sum 2^12, every seen
+// symbol >= 1; empty when nothing was seen).
+int scoreClassOf(double rms);
+std::vector<uint16_t> scoreFrequencies(const std::vector<uint64_t>& counts);
+
+// Integer rows coded as ONE rANS stream, for data a reader decodes once at load rather than per
+// frame (pack v2's entropy-coded int8 basis rows, basisStorage 4). Row r holds rowLength[r]
+// values, is given a class by its RMS as a score slot is, and is coded with its class's model
+// (symbols and extra bits as for scores). |value| < 2^30.
+struct CodedRows {
+    std::vector<uint8_t> rowClass;                // one per row
+    std::vector<std::vector<uint16_t>> classFreq; // as CodedScores::classFreq
+    std::vector<std::byte> stream;                // empty from rowModels
+};
+// The models encodeRows would use, without coding (for cost estimates and tests).
+CodedRows rowModels(std::span<const int32_t> values, std::span<const uint32_t> rowLength);
+// Throws Error when the lengths do not add up to values.size() or a value is out of range.
+CodedRows encodeRows(std::span<const int32_t> values, std::span<const uint32_t> rowLength);
+// Layout: u32 classCount, per class (u16 n, n x u16 frequency), rowCount x u8 row class, the
+// stream (to the end). parse checks the structure and throws Error(sourceName, "section S: ...").
+std::vector<std::byte> serializeCodedRows(const CodedRows& rows);
+CodedRows parseCodedRows(std::span<const std::byte> bytes, size_t rowCount, const std::string& sourceName,
+                         const std::string& section);
+// Decodes every row into out (the sum of rowLength values), checking that the stream holds exactly
+// them and that every |value| <= maxMagnitude; throws Error(sourceName, "section S: ...").
+void decodeRows(const CodedRows& rows, std::span<const uint32_t> rowLength, std::span<int32_t> out,
+                int64_t maxMagnitude, const std::string& sourceName, const std::string& section);
 
 } // namespace eigenpack
