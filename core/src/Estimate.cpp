@@ -26,7 +26,7 @@ std::vector<SectionBytes> estimateSectionBytes(const PackModel& model) {
                               means * elementSize,
                               bases * elementSize,
                               uint64_t(model.scores.size()) * 4,
-                              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * 8};
+                              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize};
     std::vector<SectionBytes> out;
     out.push_back({"header", kPackHeaderSize});
     out.push_back({"section table", uint64_t(kPackSections.size()) * kPackSectionEntrySize});

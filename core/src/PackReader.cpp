@@ -258,11 +258,13 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     // records; basisTotal then bounds the values by the bytes (each value takes at least one).
     const uint64_t basisTotal = int8Basis ? basis.size : basis.size / elementSize;
     uint64_t basisByteCursor = 0;
-    const uint64_t eigenPairsBytes = uint64_t(h.blockCount) * kPackEigenPairSize;
-    if (eigen.size < eigenPairsBytes || (eigen.size - eigenPairsBytes) % 8 != 0)
+    const uint64_t eigenSize = packEigenValueSize(h.version); // f64 before v3, f32 from v3
+    const uint64_t eigenPairsBytes = uint64_t(h.blockCount) * 2 * eigenSize;
+    if (eigen.size < eigenPairsBytes || (eigen.size - eigenPairsBytes) % eigenSize != 0)
         fail(sourceName, cat("section EIGV: ", eigen.size, " bytes, expected ", eigenPairsBytes,
-                             " bytes of energies plus 8 bytes per kept eigenvalue"));
-    const uint64_t eigenTotal = (eigen.size - eigenPairsBytes) / 8;
+                             " bytes of energies plus ", eigenSize, " bytes per kept eigenvalue"));
+    const uint64_t eigenTotal = (eigen.size - eigenPairsBytes) / eigenSize;
+    auto loadEigen = [eigenSize](const std::byte* p) { return eigenSize == 4 ? double(loadLeF32(p)) : loadLeF64(p); };
 
     PackModel model;
     model.imageWidth = int(h.imageWidth);
@@ -365,11 +367,11 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         } else {
             m.basis = decodeFloats(basisBytes, basisCursor, basisCount, storage);
         }
-        m.discardedEnergy = loadLeF64(eigenBytes + uint64_t(b) * kPackEigenPairSize);
-        m.totalEnergy = loadLeF64(eigenBytes + uint64_t(b) * kPackEigenPairSize + 8);
+        m.discardedEnergy = loadEigen(eigenBytes + uint64_t(b) * 2 * eigenSize);
+        m.totalEnergy = loadEigen(eigenBytes + uint64_t(b) * 2 * eigenSize + eigenSize);
         m.eigenvalues.resize(r.k);
         for (uint32_t i = 0; i < r.k; ++i)
-            m.eigenvalues[i] = loadLeF64(eigenBytes + eigenPairsBytes + (eigenCursor + i) * 8);
+            m.eigenvalues[i] = loadEigen(eigenBytes + eigenPairsBytes + (eigenCursor + i) * eigenSize);
         model.scoreOffset[b] = r.scoreOffset;
         meanCursor += meanCount;
         basisCursor += basisCount;

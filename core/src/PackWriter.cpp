@@ -109,7 +109,7 @@ Layout computeLayout(const PackModel& model, uint64_t qscrSize, uint64_t codedBa
               means * elementSize,
               basisBytes,
               model.scoreStep > 0 ? qscrSize : uint64_t(model.scores.size()) * 4,
-              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * 8};
+              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize};
     uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
     for (size_t i = 0; i < kPackSections.size(); ++i) {
         l.offset[i] = packAlignUp(end);
@@ -195,10 +195,10 @@ std::vector<std::byte> serializePack(const PackModel& model) {
         } else {
             storeValues(bases + basisCursor * elementSize, m.basis, model.storage);
         }
-        storeLeF64(eigen + b * kPackEigenPairSize, m.discardedEnergy);
-        storeLeF64(eigen + b * kPackEigenPairSize + 8, m.totalEnergy);
+        storeLeF32(eigen + b * kPackEigenPairSize, float(m.discardedEnergy));
+        storeLeF32(eigen + b * kPackEigenPairSize + kPackEigenValueSize, float(m.totalEnergy));
         for (size_t i = 0; i < m.eigenvalues.size(); ++i)
-            storeLeF64(eigen + eigenPairs + (eigenCursor + i) * 8, m.eigenvalues[i]);
+            storeLeF32(eigen + eigenPairs + (eigenCursor + i) * kPackEigenValueSize, float(m.eigenvalues[i]));
         meanCursor += m.mean.size();
         basisCursor += m.basis.size();
         eigenCursor += m.eigenvalues.size();

@@ -178,57 +178,82 @@ float basisRowScale(std::span<const float> row, double eigenvalue, float scoreSt
     return scale;
 }
 
-RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
+namespace {
+
+void checkProblemInput(const PackModel& full, const RdCostSettings& settings) {
     if (!(settings.scoreStep >= 0) || !std::isfinite(settings.scoreStep))
         throw Error("rate-distortion: score step must be >= 0 and finite");
     if (!(settings.alphaWeight >= 0)) throw Error("rate-distortion: alpha weight must be >= 0");
+    if (full.scores.size() != size_t(full.viewCount()) * full.scoresPerView || full.scoreOffset.size() != full.blocks.size())
+        throw Error("rate-distortion: the pack's scores do not match its views and blocks");
+}
+
+// Per score slot over all views: sum of squares, quantisation error and coded bits (step > 0),
+// plus the bytes of the score models. Depends on the step only, so the planner shares it
+// between the float and int8 basis candidates of a step.
+struct ScoreCosts {
+    std::vector<double> energy, qError, bits;
+    double modelBytes = 0;
+};
+
+// Above this many scores the context models' tables are always paid back; below, the plain
+// models are costed too and the smaller kept (as the writer does).
+constexpr uint64_t kAlwaysContextsScores = uint64_t(1) << 22;
+
+ScoreCosts scoreCosts(const PackModel& full, float step) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
-    if (full.scores.size() != size_t(views) * perView || full.scoreOffset.size() != full.blocks.size())
-        throw Error("rate-distortion: the pack's scores do not match its views and blocks");
-    const double elem = full.storage == StorageType::Float16 ? 2.0 : 4.0;
-    const bool quantized = settings.scoreStep > 0;
-
-    // Per score slot: sum of squares, quantisation error and coded bits over all views.
-    std::vector<double> energy(perView, 0.0), qError(perView, 0.0), bits(perView, 0.0);
-    CodedScores models;
-    if (quantized) {
-        // The writer codes with contexts when that is smaller; so does the estimate (over all of
-        // full's components).
-        auto total = [](const CodedScores& c, const std::vector<double>& slotBits) {
+    ScoreCosts c;
+    c.energy.assign(perView, 0.0);
+    c.qError.assign(perView, 0.0);
+    c.bits.assign(perView, 0.0);
+    if (step > 0) {
+        auto total = [](const CodedScores& m, const std::vector<double>& slotBits) {
             double bytes = 0;
             for (double b : slotBits)
                 bytes += b / 8.0;
-            for (const auto& f : c.classFreq)
+            for (const auto& f : m.classFreq)
                 bytes += 2 + 2.0 * double(f.size());
             return bytes;
         };
-        models = scoreModels(full.scores, views, perView, settings.scoreStep);
-        bits = scoreSlotBits(models, full.scores);
-        CodedScores contextModels = scoreModels(full.scores, views, perView, settings.scoreStep, scoreBlockStarts(full));
-        std::vector<double> contextBits = scoreSlotBits(contextModels, full.scores);
-        if (total(contextModels, contextBits) < total(models, bits)) {
-            models = std::move(contextModels);
-            bits = std::move(contextBits);
-        }
-        const double step = settings.scoreStep;
-        for (uint32_t v = 0; v < views; ++v) {
-            const float* row = full.scores.data() + size_t(v) * perView;
-            for (uint32_t j = 0; j < perView; ++j) {
-                const double s = row[j];
-                const int64_t q = std::llround(s / step);
-                const double e = s - double(q) * step;
-                energy[j] += s * s;
-                qError[j] += e * e;
+        const CodedScores contextModels = scoreModels(full.scores, views, perView, step, scoreBlockStarts(full));
+        c.bits = scoreSlotBits(contextModels, full.scores);
+        double bytes = total(contextModels, c.bits);
+        if (uint64_t(views) * perView < kAlwaysContextsScores) {
+            const CodedScores plain = scoreModels(full.scores, views, perView, step);
+            std::vector<double> plainBits = scoreSlotBits(plain, full.scores);
+            if (const double plainBytes = total(plain, plainBits); plainBytes < bytes) {
+                c.bits = std::move(plainBits);
+                bytes = plainBytes;
             }
         }
-    } else {
-        for (uint32_t v = 0; v < views; ++v) {
-            const float* row = full.scores.data() + size_t(v) * perView;
-            for (uint32_t j = 0; j < perView; ++j)
-                energy[j] += double(row[j]) * row[j];
+        double streamBytes = 0;
+        for (double b : c.bits)
+            streamBytes += b / 8.0;
+        c.modelBytes = bytes - streamBytes;
+    }
+    for (uint32_t v = 0; v < views; ++v) {
+        const float* row = full.scores.data() + size_t(v) * perView;
+        for (uint32_t j = 0; j < perView; ++j) {
+            const double s = row[j];
+            c.energy[j] += s * s;
+            if (step > 0) {
+                const double e = s - double(quantizeScore(s, step)) * step;
+                c.qError[j] += e * e;
+            }
         }
     }
+    return c;
+}
+
+RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, const ScoreCosts& sc) {
+    const uint32_t views = uint32_t(full.viewCount());
+    const uint32_t perView = full.scoresPerView;
+    const double elem = full.storage == StorageType::Float16 ? 2.0 : 4.0;
+    const bool quantized = settings.scoreStep > 0;
+    const std::vector<double>& energy = sc.energy;
+    const std::vector<double>& qError = sc.qError;
+    const std::vector<double>& bits = sc.bits;
 
     RdProblem p;
     p.steps.resize(full.blocks.size());
@@ -237,9 +262,7 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
     // Fixed bytes: header + table, VIEW, and the six sections' alignment (half a line each).
     p.baseBytes = double(kPackHeaderSize + 6 * kPackSectionEntrySize) + 8.0 * views + 6 * 32.0;
     if (quantized) {
-        p.baseBytes += 8 + 8.0 * (views + 1);
-        for (const auto& f : models.classFreq)
-            p.baseBytes += 2 + 2.0 * double(f.size());
+        p.baseBytes += 8 + 8.0 * (views + 1) + sc.modelBytes;
     }
     Int8RowCosts rows;
     if (settings.basisInt8) {
@@ -282,7 +305,7 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
             }
             RdStep s;
             // int8: the row's scale, class byte and coded values (kBasisStorageInt8Coded).
-            s.bytes = (settings.basisInt8 ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) + 8.0 +
+            s.bytes = (settings.basisInt8 ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) + double(kPackEigenValueSize) +
                       (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
             s.gain = obj * kept - energy[slot] * (basisRgb + settings.alphaWeight * basisAlpha);
             p.steps[b].push_back(s);
@@ -292,6 +315,13 @@ RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
         }
     }
     return p;
+}
+
+} // namespace
+
+RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
+    checkProblemInput(full, settings);
+    return problemWith(full, settings, scoreCosts(full, settings.scoreStep));
 }
 
 RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
@@ -345,6 +375,34 @@ std::vector<float> rdStepCandidates() {
     return steps;
 }
 
+namespace {
+
+// f(0) .. f(n - 1) on all cores; the first exception is rethrown.
+template <class F>
+void parallelFor(size_t n, F f) {
+    std::atomic<size_t> next{0};
+    std::exception_ptr failure;
+    std::mutex failureLock;
+    auto worker = [&] {
+        for (size_t i; (i = next.fetch_add(1)) < n;) {
+            try {
+                f(i);
+            } catch (...) {
+                std::lock_guard guard(failureLock);
+                if (!failure) failure = std::current_exception();
+            }
+        }
+    };
+    const size_t threads = std::clamp<size_t>(std::thread::hardware_concurrency(), 1, std::max<size_t>(n, 1));
+    std::vector<std::thread> pool;
+    for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
+}
+
+} // namespace
+
 RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight, bool int8Basis)
     : mFull(full) {
     if (steps.empty()) steps = rdStepCandidates();
@@ -357,28 +415,18 @@ RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alp
             cs.basisInt8 = int8;
             mCandidates.push_back(cs);
         }
-    // Every candidate's costs are independent and a pure function of (full, settings), so they
-    // are computed on all cores into fixed slots: the planner does not depend on the thread count.
+    for (const RdCostSettings& c : mCandidates)
+        checkProblemInput(full, c);
+    // Every step's score costs, then every candidate's problem, are independent pure functions of
+    // (full, settings), computed on all cores into fixed slots: the planner does not depend on the
+    // thread count. A step's score costs serve both its basis candidates.
+    std::vector<ScoreCosts> costs(steps.size());
+    std::vector<size_t> costOf(mCandidates.size());
+    for (size_t i = 0; i < mCandidates.size(); ++i)
+        costOf[i] = size_t(std::find(steps.begin(), steps.end(), mCandidates[i].scoreStep) - steps.begin());
+    parallelFor(steps.size(), [&](size_t i) { costs[i] = scoreCosts(full, steps[i]); });
     mProblems.resize(mCandidates.size());
-    std::atomic<size_t> next{0};
-    std::exception_ptr failure;
-    std::mutex failureLock;
-    auto worker = [&] {
-        for (size_t i; (i = next.fetch_add(1)) < mCandidates.size();) {
-            try {
-                mProblems[i] = rdProblem(full, mCandidates[i]);
-            } catch (...) {
-                std::lock_guard guard(failureLock);
-                if (!failure) failure = std::current_exception();
-            }
-        }
-    };
-    const size_t threads = std::clamp<size_t>(std::thread::hardware_concurrency(), 1, mCandidates.size() > 0 ? mCandidates.size() : 1);
-    std::vector<std::thread> pool;
-    for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-    worker();
-    for (std::thread& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
+    parallelFor(mCandidates.size(), [&](size_t i) { mProblems[i] = problemWith(full, mCandidates[i], costs[costOf[i]]); });
 }
 
 RdResult RdPlanner::pack(const RdOptions& o) const {

@@ -35,10 +35,16 @@ size_t serializedCodedScoresSize(const CodedScores& c) {
 }
 
 int64_t quantize(float s, float step) {
-    return int64_t(std::llround(double(s) / double(step)));
+    return quantizeScore(s, step);
 }
 
 } // namespace
+
+int64_t quantizeScore(double s, double step) {
+    const double v = s / step;
+    const double m = std::floor(std::fabs(v) + kScoreRoundingOffset);
+    return int64_t(v < 0 ? -m : m);
+}
 
 int scoreClassOf(double rms) {
     const double c = std::floor(4.0 * std::log2(1.0 + rms));

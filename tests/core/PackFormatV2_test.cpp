@@ -14,6 +14,45 @@ using eigenpack::test::makeTestModel;
 
 namespace {
 
+// A file as a v1 or v2 writer laid it out: this writer's sections, with EIGV widened to f64
+// and the sections re-placed (offsets, CRCs, header).
+std::vector<std::byte> asLegacyFile(const std::vector<std::byte>& bytes, uint32_t version) {
+    const PackLayout layout = readPackLayout(bytes, "legacy");
+    std::vector<std::vector<std::byte>> payloads;
+    for (const PackSectionEntry& e : layout.sections) {
+        std::vector<std::byte> p(bytes.begin() + std::ptrdiff_t(e.offset), bytes.begin() + std::ptrdiff_t(e.offset + e.size));
+        if (e.id == kSectionEigen) {
+            std::vector<std::byte> wide(p.size() * 2);
+            for (size_t i = 0; i < p.size() / 4; ++i)
+                storeLeF64(wide.data() + 8 * i, double(loadLeF32(p.data() + 4 * i)));
+            p = std::move(wide);
+        }
+        payloads.push_back(std::move(p));
+    }
+    const size_t tableBytes = layout.sections.size() * kPackSectionEntrySize;
+    std::vector<uint64_t> offsets;
+    uint64_t end = kPackHeaderSize + tableBytes;
+    for (const auto& p : payloads) {
+        offsets.push_back(packAlignUp(end));
+        end = offsets.back() + p.size();
+    }
+    std::vector<std::byte> out(size_t(packAlignUp(end)), std::byte{0});
+    for (size_t i = 0; i < payloads.size(); ++i) {
+        std::copy(payloads[i].begin(), payloads[i].end(), out.begin() + std::ptrdiff_t(offsets[i]));
+        PackSectionEntry e = layout.sections[i];
+        e.offset = offsets[i];
+        e.size = payloads[i].size();
+        e.crc = crc32(payloads[i]);
+        encodePackSectionEntry(out.data() + kPackHeaderSize + i * kPackSectionEntrySize, e);
+    }
+    PackHeader h = layout.header;
+    h.version = version;
+    h.fileSize = out.size();
+    h.tableCrc = crc32(std::span<const std::byte>(out.data() + kPackHeaderSize, tableBytes));
+    encodePackHeader(out.data(), h);
+    return out;
+}
+
 std::vector<std::byte> withHeader(std::vector<std::byte> bytes, void (*edit)(PackHeader&)) {
     PackHeader h = decodePackHeader(bytes.data());
     edit(h);
@@ -52,12 +91,28 @@ TEST(PackFormatV2, QuantisedScoresRoundTripAndShrinkTheScoreSection) {
     EXPECT_EQ(packFileSize(m), bytes.size());
 }
 
-TEST(PackFormatV2, Version1FilesStillRead) {
+TEST(PackFormatV2, Version1And2FilesStillRead) {
     const PackModel m = makeTestModel(ChannelMode::PerChannel, StorageType::Float32, 5);
-    const auto v1 = withHeader(serializePack(m), [](PackHeader& h) { h.version = 1; });
+    const std::vector<std::byte> v3 = serializePack(m);
+    const auto v1 = asLegacyFile(v3, 1);
     const PackModel back = parsePack(v1, "v1.epk");
     EXPECT_EQ(back.scores, m.scores);
     EXPECT_EQ(back.scoreStep, 0.0f);
+    // The f64 values come back as written (here: the f32 ones widened), so the model is the v3 one.
+    const PackModel fromV3 = parsePack(v3, "v3.epk");
+    for (size_t b = 0; b < m.blocks.size(); ++b) {
+        EXPECT_EQ(back.blocks[b].eigenvalues, fromV3.blocks[b].eigenvalues) << b;
+        EXPECT_EQ(back.blocks[b].totalEnergy, fromV3.blocks[b].totalEnergy) << b;
+    }
+    // A v2 file with quantised scores and int8 rows reads too.
+    PackModel q2 = m;
+    quantizeScores(q2, 0.1f);
+    quantizeBasis(q2);
+    const auto v2 = asLegacyFile(serializePack(q2), 2);
+    EXPECT_EQ(parsePack(v2, "v2.epk").scores, q2.scores);
+    // The f32 EIGV of a v3 file under a v2 header is refused by its size.
+    const auto mislabelled = withHeader(v3, [](PackHeader& h) { h.version = 2; });
+    EXPECT_NE(parseError(mislabelled).find("section EIGV"), std::string::npos) << parseError(mislabelled);
     // A v1 header cannot announce quantised scores.
     PackModel q = m;
     quantizeScores(q, 0.1f);

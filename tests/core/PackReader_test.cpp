@@ -115,9 +115,12 @@ void expectModelsEqual(const PackModel& a, const PackModel& b) {
         EXPECT_EQ(x.k, y.k);
         EXPECT_EQ(x.mean, y.mean);
         EXPECT_EQ(x.basis, y.basis);
-        EXPECT_EQ(x.eigenvalues, y.eigenvalues);
-        EXPECT_EQ(x.discardedEnergy, y.discardedEnergy);
-        EXPECT_EQ(x.totalEnergy, y.totalEnergy);
+        // EIGV holds float32 values (v3): a (as read) has b's rounded to float.
+        ASSERT_EQ(x.eigenvalues.size(), y.eigenvalues.size());
+        for (size_t j = 0; j < x.eigenvalues.size(); ++j)
+            EXPECT_EQ(x.eigenvalues[j], double(float(y.eigenvalues[j])));
+        EXPECT_EQ(x.discardedEnergy, double(float(y.discardedEnergy)));
+        EXPECT_EQ(x.totalEnergy, double(float(y.totalEnergy)));
     }
 }
 

@@ -56,7 +56,7 @@ TEST(PackWriter, LayoutIsAlignedContiguousAndSizedByTheModel) {
                                      element * means,
                                      element * bases,
                                      4 * model.scores.size(),
-                                     16 * model.blocks.size() + 8 * eigenvalues};
+                                     8 * model.blocks.size() + 4 * eigenvalues}; // float32 from v3
         uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
         for (size_t i = 0; i < layout.sections.size(); ++i) {
             const PackSectionEntry& e = layout.sections[i];

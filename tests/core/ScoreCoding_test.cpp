@@ -72,9 +72,15 @@ TEST(ScoreCoding, RoundTripGivesTheQuantisedScoresViewByView) {
         for (uint32_t j = 0; j < slots; ++j)
             ASSERT_EQ(view[j], expected[size_t(v) * slots + j]) << "view " << v << " slot " << j;
     }
-    // Quantisation error at most half a step.
-    for (size_t i = 0; i < scores.size(); ++i)
-        ASSERT_LE(std::fabs(scores[i] - expected[i]), 0.5f * step * 1.0001f);
+    // Quantisation error at most (1 - offset) steps, and every value pulled towards zero by at most
+    // (1/2 - offset) steps more than rounding would: q is rounding's or one step nearer zero.
+    for (size_t i = 0; i < scores.size(); ++i) {
+        ASSERT_LE(std::fabs(scores[i] - expected[i]), float(1 - kScoreRoundingOffset) * step * 1.0001f);
+        ASSERT_LE(std::fabs(expected[i]), std::fabs(scores[i]) + 0.5f * step * 1.0001f);
+        const double rounded = std::round(double(scores[i]) / step);
+        const double q = double(expected[i]) / step;
+        ASSERT_TRUE(std::fabs(q - rounded) < 1e-3 || std::fabs(q - (rounded - (rounded > 0 ? 1 : -1))) < 1e-3) << i;
+    }
 }
 
 TEST(ScoreCoding, CostIsNearTheEntropyOfTheQuantisedScores) {

@@ -28,9 +28,8 @@ inline constexpr std::array<char, 4> kPackMagic = {'E', 'P', 'C', 'K'};
 // every version in docs/pack-format.md "Version history" and keep the reader accepting the old
 // ones it can still read (list them in kPackSupportedVersions).
 // v2: quantised, entropy-coded scores (scoreStorage 2, section QSCR instead of SCOR) and int8
-// basis rows (basisStorage 3). v3: coded int8 basis rows (basisStorage 4) and QSCR score
-// contexts; a v2 reader refuses such files by their version. A float-score pack has v1's layout
-// whatever its version number.
+// basis rows (basisStorage 3). v3: coded int8 basis rows (basisStorage 4), QSCR score contexts
+// and float32 EIGV values; a v2 reader refuses v3 files by their version.
 inline constexpr uint32_t kPackFormatVersion = 3;
 inline constexpr std::array<uint32_t, 3> kPackSupportedVersions = {1, 2, 3};
 // Header scoreStorage values: 0 float32 (SCOR), 2 quantised + rANS (QSCR, v2 only).
@@ -312,7 +311,10 @@ inline PackBlockRecord decodePackBlockRecord(const std::byte* p) {
 }
 
 // EIGV layout: blockCount pairs (discardedEnergy, totalEnergy), then the kept eigenvalues of all
-// blocks concatenated (block b's at eigenOffset); all float64.
-inline constexpr uint64_t kPackEigenPairSize = 16;
+// blocks concatenated (block b's at eigenOffset); float64 in v1/v2 files, float32 from v3.
+// EIGV values: f64 in v1 and v2 files, f32 from v3 (estimates and re-budgets need no more).
+inline constexpr uint64_t packEigenValueSize(uint32_t version) { return version >= 3 ? 4 : 8; }
+inline constexpr uint64_t kPackEigenValueSize = 4; // what the writer writes (kPackFormatVersion)
+inline constexpr uint64_t kPackEigenPairSize = 2 * kPackEigenValueSize;
 
 } // namespace eigenpack

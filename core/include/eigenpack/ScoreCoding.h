@@ -42,6 +42,13 @@ inline constexpr int64_t kScoreMaxMagnitude = (int64_t(1) << 30) - 1;
 // average; real packs stay far below). Both the encoder and the parser enforce it.
 inline constexpr uint64_t kScoreMaxScoresPerByte = 4096;
 
+// The quantiser: q = sign(s) floor(|s| / step + offset). An offset below 1/2 widens the zero bin
+// and pulls every value towards zero (a dead zone): fewer bits for slightly more error, which
+// the rate-distortion budget prices like any other error. Exact multiples of the step map to
+// themselves, so re-quantising decoded scores gives the same integers.
+inline constexpr double kScoreRoundingOffset = 0.40;
+int64_t quantizeScore(double s, double step);
+
 // Zigzag symbol mapping (exposed for tests and cost estimates).
 struct ScoreSymbol {
     int symbol = 0;     // [0, kScoreSymbolCount)
