@@ -159,8 +159,11 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
     // Which six sections are required depends on how the scores are stored (checked in full by
     // parsePack; an unknown score storage asks for the float sections here).
     const bool quantized = h.scoreStorage == kScoreStorageQuantizedRans;
+    const bool codedMeans = layout.find(kSectionQuantizedMean) != nullptr;
+    if (codedMeans && layout.find(kSectionMean))
+        fail(sourceName, "section table: both MEAN and QMEA (one of them holds the means)");
     for (uint32_t id : quantized ? kPackSectionsQuantized : kPackSections)
-        if (!layout.find(id)) fail(sourceName, cat("missing ", sectionLabel(id)));
+        if (!layout.find(id) && !(id == kSectionMean && codedMeans)) fail(sourceName, cat("missing ", sectionLabel(id)));
     return layout;
 }
 
@@ -192,6 +195,26 @@ void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint
                 m.basis[size_t(j) * n + i] = float(values[at++]) * scale;
         }
     }
+}
+
+// QMEA: f32 step, then coded rows (ScoreCoding.h) of the integers q, one row per non-Empty block;
+// mean = q * step. The blocks' means are already sized by the records (valueCount in all).
+void decodeCodedMeans(std::span<const std::byte> section, PackModel& model, uint64_t valueCount,
+                      const std::string& sourceName) {
+    if (section.size() < 4) fail(sourceName, "section QMEA: truncated before its step");
+    const float step = loadLeF32(section.data());
+    if (!(step > 0) || !std::isfinite(step)) fail(sourceName, cat("section QMEA: step ", step, " is not > 0 and finite"));
+    std::vector<uint32_t> lengths;
+    for (const BlockModel& m : model.blocks)
+        if (m.kind != BlockKind::Empty) lengths.push_back(uint32_t(m.valueCount()));
+    const CodedRows rows = parseCodedRows(section.subspan(4), lengths.size(), sourceName, "QMEA");
+    std::vector<int32_t> values(static_cast<size_t>(valueCount));
+    decodeRows(rows, lengths, values, kScoreMaxMagnitude, sourceName, "QMEA");
+    size_t at = 0;
+    for (BlockModel& m : model.blocks)
+        for (float& v : m.mean)
+            v = float(double(values[at++]) * double(step));
+    model.meanStep = step;
 }
 
 } // namespace
@@ -233,7 +256,10 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     const uint64_t elementSize = storage == StorageType::Float16 ? 2 : 4;
     const PackSectionEntry& view = *layout.find(kSectionView);
     const PackSectionEntry& block = *layout.find(kSectionBlock);
-    const PackSectionEntry& mean = *layout.find(kSectionMean);
+    const bool codedMeans = layout.find(kSectionQuantizedMean) != nullptr;
+    if (codedMeans && h.version < 3)
+        fail(sourceName, cat("section QMEA: coded means are not supported in version ", h.version, " (from version 3)"));
+    const PackSectionEntry& mean = *layout.find(codedMeans ? kSectionQuantizedMean : kSectionMean);
     const PackSectionEntry& basis = *layout.find(kSectionBasis);
     const PackSectionEntry& score = *layout.find(quantized ? kSectionQuantizedScore : kSectionScore);
     const PackSectionEntry& eigen = *layout.find(kSectionEigen);
@@ -250,10 +276,11 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         (!quantized && (score.size / 4 != scoreCount || score.size % 4 != 0)))
         fail(sourceName, cat("section SCOR: ", score.size, " bytes, expected ", h.viewCount, " views x ",
                              h.scoresPerView, " scores per view x 4 bytes"));
-    if (mean.size % elementSize != 0 || (!int8Basis && basis.size % elementSize != 0))
+    if ((!codedMeans && mean.size % elementSize != 0) || (!int8Basis && basis.size % elementSize != 0))
         fail(sourceName, cat("section ", mean.size % elementSize != 0 ? "MEAN" : "BASE",
                              ": size is not a multiple of the ", elementSize, "-byte storage type"));
-    const uint64_t meanTotal = mean.size / elementSize;
+    // Coded means: bounded by what a stream of the section's size can hold (checked exactly below).
+    const uint64_t meanTotal = codedMeans ? kScoreMaxScoresPerByte * mean.size : mean.size / elementSize;
     // In int8-row packs BASE holds (4 + N) bytes per row, so its value count is only known after the
     // records; basisTotal then bounds the values by the bytes (each value takes at least one).
     const uint64_t basisTotal = int8Basis ? basis.size : basis.size / elementSize;
@@ -348,7 +375,10 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         m.channelCount = r.channelCount;
         m.kind = kind;
         m.k = int(r.k);
-        m.mean = decodeFloats(meanBytes, meanCursor, meanCount, storage);
+        if (codedMeans)
+            m.mean.resize(size_t(meanCount)); // filled from the stream below
+        else
+            m.mean = decodeFloats(meanBytes, meanCursor, meanCount, storage);
         if (codedBasis) {
             m.basis.resize(size_t(basisCount)); // filled from the stream below
             m.basisScale.resize(r.k);
@@ -378,7 +408,9 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         basisByteCursor += basisByteCount;
         eigenCursor += r.k;
     }
-    if (meanCursor != meanTotal)
+    if (codedMeans)
+        decodeCodedMeans(bytes.subspan(size_t(mean.offset), size_t(mean.size)), model, meanCursor, sourceName);
+    else if (meanCursor != meanTotal)
         fail(sourceName, cat("section MEAN: ", meanTotal, " values, but the blocks use ", meanCursor));
     if (codedBasis) {
         decodeCodedBasis(bytes.subspan(size_t(basis.offset), size_t(basis.size)), model, basisCursor, sourceName);

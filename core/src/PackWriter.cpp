@@ -10,6 +10,7 @@
 #include "eigenpack/PackFormat.h"
 #include "eigenpack/PackReader.h"
 #include "eigenpack/ScoreCoding.h"
+#include "eigenpack/StringCat.h"
 
 #include <algorithm>
 #include <cmath>
@@ -92,9 +93,31 @@ std::vector<std::byte> chosenCodedBasis(const PackModel& model) {
     return coded;
 }
 
+// QMEA (model.meanStep > 0): f32 step, then coded rows of q = mean / step, one per non-Empty block.
+std::vector<std::byte> codedMeanSection(const PackModel& model) {
+    std::vector<uint32_t> lengths;
+    std::vector<int32_t> values;
+    const double step = model.meanStep;
+    for (const BlockModel& m : model.blocks) {
+        if (m.kind == BlockKind::Empty) continue;
+        lengths.push_back(uint32_t(m.mean.size()));
+        for (float v : m.mean) {
+            const double q = std::round(double(v) / step);
+            if (!(std::fabs(q) <= double(kScoreMaxMagnitude)))
+                throw Error(cat("pack writer: mean ", v, " is not a multiple of the mean step ", step, " within 2^30"));
+            values.push_back(int32_t(q));
+        }
+    }
+    const std::vector<std::byte> rows = serializeCodedRows(encodeRows(values, lengths));
+    std::vector<std::byte> out(4 + rows.size());
+    storeLeF32(out.data(), model.meanStep);
+    std::copy(rows.begin(), rows.end(), out.begin() + 4);
+    return out;
+}
+
 // qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise); codedBase:
 // the coded BASE section's size (0: BASE is stored plainly).
-Layout computeLayout(const PackModel& model, uint64_t qscrSize, uint64_t codedBase) {
+Layout computeLayout(const PackModel& model, uint64_t qscrSize, uint64_t codedBase, uint64_t qmeaSize) {
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     uint64_t means = 0, basisBytes = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
@@ -106,7 +129,7 @@ Layout computeLayout(const PackModel& model, uint64_t qscrSize, uint64_t codedBa
     Layout l;
     l.size = {uint64_t(model.viewAzEl.size()) * 8,
               uint64_t(model.blocks.size()) * kPackBlockRecordSize,
-              means * elementSize,
+              model.meanStep > 0 ? qmeaSize : means * elementSize,
               basisBytes,
               model.scoreStep > 0 ? qscrSize : uint64_t(model.scores.size()) * 4,
               uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize};
@@ -133,7 +156,7 @@ void storeValues(std::byte* p, const std::vector<float>& values, StorageType sto
 
 uint64_t packFileSize(const PackModel& model) {
     return computeLayout(model, model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
-                         chosenCodedBasis(model).size())
+                         chosenCodedBasis(model).size(), model.meanStep > 0 ? codedMeanSection(model).size() : 0)
         .fileSize;
 }
 
@@ -142,8 +165,10 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     const bool quantized = model.scoreStep > 0;
     const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
     const std::vector<std::byte> codedBase = chosenCodedBasis(model);
-    const Layout l = computeLayout(model, qscr.size(), codedBase.size());
-    const auto& sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
+    const std::vector<std::byte> qmea = model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
+    const Layout l = computeLayout(model, qscr.size(), codedBase.size(), qmea.size());
+    auto sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
+    if (model.meanStep > 0) sectionIds[2] = kSectionQuantizedMean;
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     std::vector<std::byte> out(size_t(l.fileSize), std::byte{0});
     std::byte* const base = out.data();
@@ -179,7 +204,7 @@ std::vector<std::byte> serializePack(const PackModel& model) {
         r.eigenOffset = eigenCursor;
         encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
 
-        storeValues(means + meanCursor * elementSize, m.mean, model.storage);
+        if (model.meanStep <= 0) storeValues(means + meanCursor * elementSize, m.mean, model.storage);
         if (!codedBase.empty()) {
             // written whole after the loop
         } else if (model.basisInt8) {
@@ -205,6 +230,7 @@ std::vector<std::byte> serializePack(const PackModel& model) {
     }
 
     std::copy(codedBase.begin(), codedBase.end(), bases);
+    std::copy(qmea.begin(), qmea.end(), means);
 
     std::byte* scores = base + l.offset[4];
     if (quantized) {

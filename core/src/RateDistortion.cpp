@@ -133,6 +133,40 @@ void forEachInt8Row(const PackModel& full, float scoreStep, Visit visit) {
     }
 }
 
+// QMEA's bytes for full's means at `step` (rows as the writer codes them) and the squared rounding
+// error of one view, on RGB and on alpha.
+struct MeanCosts {
+    double bytes = 0, rgbError = 0, alphaError = 0;
+};
+
+MeanCosts meanCosts(const PackModel& full, float step) {
+    MeanCosts c;
+    std::vector<int32_t> values;
+    std::vector<uint32_t> lengths;
+    for (const BlockModel& m : full.blocks) {
+        if (m.kind == BlockKind::Empty) continue;
+        lengths.push_back(uint32_t(m.mean.size()));
+        for (size_t i = 0; i < m.mean.size(); ++i) {
+            const double q = std::round(double(m.mean[i]) / step);
+            const double e = double(m.mean[i]) - q * step;
+            const int channel = m.channelCount == 4 ? int(i % 4) : m.firstChannel;
+            (channel < 3 ? c.rgbError : c.alphaError) += e * e;
+            values.push_back(int32_t(std::clamp(q, -double(kScoreMaxMagnitude), double(kScoreMaxMagnitude))));
+        }
+    }
+    const CodedRows models = rowModels(values, lengths);
+    c.bytes = 4 + 4 + double(lengths.size());
+    for (const auto& f : models.classFreq)
+        c.bytes += 2 + 2.0 * double(f.size());
+    size_t at = 0;
+    double bits = 0;
+    for (size_t r = 0; r < lengths.size(); ++r)
+        for (uint32_t i = 0; i < lengths[r]; ++i)
+            bits += scoreSymbolBits(models.classFreq[models.rowClass[r]], scoreSymbol(values[at++]).symbol);
+    c.bytes += bits / 8.0;
+    return c;
+}
+
 Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep) {
     Int8RowCosts c;
     c.scale.resize(full.blocks.size());
@@ -264,6 +298,13 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
     if (quantized) {
         p.baseBytes += 8 + 8.0 * (views + 1) + sc.modelBytes;
     }
+    if (quantized) {
+        // Coded means (QMEA): their bytes, and their rounding error, which is in every view.
+        const MeanCosts mc = meanCosts(full, meanStepFor(settings.scoreStep, int(views)));
+        p.baseBytes += mc.bytes;
+        p.baseError += double(views) * (mc.rgbError + settings.alphaWeight * mc.alphaError);
+        p.baseRgbError += double(views) * mc.rgbError;
+    }
     Int8RowCosts rows;
     if (settings.basisInt8) {
         rows = int8RowCosts(full, settings.scoreStep);
@@ -273,7 +314,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         const BlockModel& m = full.blocks[b];
         const int n = m.valueCount();
         p.baseBytes += double(kPackBlockRecordSize + kPackEigenPairSize);
-        if (m.kind != BlockKind::Empty) p.baseBytes += elem * n;
+        if (m.kind != BlockKind::Empty && !quantized) p.baseBytes += elem * n;
         const bool joint = m.channelCount == 4;
         const double tailRgb = joint ? 0.75 : (m.firstChannel < 3 ? 1.0 : 0.0);
         const double tailObj = tailRgb + settings.alphaWeight * (joint ? 0.25 : 1.0 - tailRgb);
@@ -350,6 +391,19 @@ void quantizeScores(PackModel& model, float step) {
     }
     quantizeScoresInPlace(model.scores, step); // validates the step
     model.scoreStep = step;
+}
+
+float meanStepFor(float scoreStep, int views) {
+    return scoreStep > 0 && views > 0 ? float(double(scoreStep) / std::sqrt(double(views))) : 0.0f;
+}
+
+void quantizeMeans(PackModel& model, float step) {
+    if (step == 0) return;
+    if (!(step > 0) || !std::isfinite(step)) throw Error("mean quantisation: step must be > 0 and finite");
+    for (BlockModel& b : model.blocks)
+        for (float& v : b.mean)
+            v = float(std::round(double(v) / double(step)) * double(step));
+    model.meanStep = step;
 }
 
 void quantizeBasis(PackModel& model, float scoreStep) {
@@ -475,6 +529,7 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
     for (int attempt = 0;; ++attempt) {
         r.pack = truncatePack(mFull, bestK);
         quantizeScores(r.pack, step);
+        quantizeMeans(r.pack, meanStepFor(step, r.pack.viewCount()));
         if (int8) quantizeBasis(r.pack, step);
         r.bytes = serializePack(r.pack).size();
         if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;

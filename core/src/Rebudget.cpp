@@ -19,6 +19,7 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
     out.storage = full.storage;
     out.scoreStep = full.scoreStep;
     out.basisInt8 = full.basisInt8;
+    out.meanStep = full.meanStep;
     out.viewAzEl = full.viewAzEl;
     out.blocks.reserve(full.blocks.size());
     out.scoreOffset.resize(full.blocks.size());

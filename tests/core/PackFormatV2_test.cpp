@@ -167,3 +167,36 @@ TEST(PackFormatV2, Int8BasisRowsRoundTripWithinHalfAStep) {
     const auto v1 = withHeader(serializePack(floatScores), [](PackHeader& h) { h.version = 1; });
     EXPECT_NE(parseError(v1).find("basis storage 3 is not supported in version 1"), std::string::npos) << parseError(v1);
 }
+
+TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
+    PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 9, 12);
+    quantizeScores(m, 0.02f);
+    const float meanStep = meanStepFor(0.02f, m.viewCount());
+    EXPECT_FLOAT_EQ(meanStep, 0.02f / std::sqrt(12.0f));
+    const PackModel unrounded = m;
+    quantizeMeans(m, meanStep);
+    EXPECT_EQ(m.meanStep, meanStep);
+    for (size_t b = 0; b < m.blocks.size(); ++b)
+        for (size_t i = 0; i < m.blocks[b].mean.size(); ++i)
+            ASSERT_LE(std::fabs(m.blocks[b].mean[i] - unrounded.blocks[b].mean[i]), 0.5f * meanStep * 1.0001f);
+    const std::vector<std::byte> bytes = serializePack(m);
+    const PackLayout layout = readPackLayout(bytes, "v3.epk");
+    ASSERT_NE(layout.find(kSectionQuantizedMean), nullptr);
+    EXPECT_EQ(layout.find(kSectionMean), nullptr);
+    const PackModel back = parsePack(bytes, "v3.epk");
+    EXPECT_EQ(back.meanStep, meanStep);
+    for (size_t b = 0; b < m.blocks.size(); ++b)
+        ASSERT_EQ(back.blocks[b].mean, m.blocks[b].mean) << b;
+    EXPECT_EQ(serializePack(back), bytes);
+    EXPECT_EQ(packFileSize(m), bytes.size());
+    // Not under a v2 header; a damaged QMEA names its section.
+    const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
+    EXPECT_NE(parseError(v2).find("v2.epk: section QMEA: coded means are not supported in version 2"), std::string::npos)
+        << parseError(v2);
+    const PackSectionEntry e = *layout.find(kSectionQuantizedMean);
+    for (uint64_t i = e.offset; i < e.offset + e.size; ++i) {
+        std::vector<std::byte> bad = bytes;
+        bad[size_t(i)] ^= std::byte{0x08};
+        EXPECT_NE(parseError(bad).find("v2.epk: section QMEA"), std::string::npos) << i << ": " << parseError(bad);
+    }
+}

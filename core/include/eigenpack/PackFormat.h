@@ -72,8 +72,9 @@ inline constexpr uint32_t kSectionBasis = packFourCc("BASE"); // bases, storage 
 inline constexpr uint32_t kSectionScore = packFourCc("SCOR"); // scores, always float32, view-major
 inline constexpr uint32_t kSectionEigen = packFourCc("EIGV"); // energies + eigenvalues, float64
 inline constexpr uint32_t kSectionQuantizedScore = packFourCc("QSCR"); // v2: quantised, rANS-coded scores
+inline constexpr uint32_t kSectionQuantizedMean = packFourCc("QMEA");  // v3: quantised, coded means (instead of MEAN)
 // The order the writer emits them in (readers require all six, in any order): v1 / float scores,
-// and v2 with quantised scores.
+// and v2 with quantised scores; from v3 QMEA may stand in MEAN's place.
 inline constexpr std::array<uint32_t, 6> kPackSections = {kSectionView,  kSectionBlock, kSectionMean,
                                                           kSectionBasis, kSectionScore, kSectionEigen};
 inline constexpr std::array<uint32_t, 6> kPackSectionsQuantized = {

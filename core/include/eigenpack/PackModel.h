@@ -68,6 +68,9 @@ struct PackModel {
     // row (format v2, header basisStorage 3); set it with quantizeBasis (RateDistortion.h) so the
     // model's floats are exactly what a reader gives back.
     bool basisInt8 = false;
+    // 0: MEAN in `storage`. > 0: every mean value is a multiple q * meanStep, stored as coded
+    // integers (format v3, section QMEA instead of MEAN); set it with quantizeMeans.
+    float meanStep = 0;
 
     int viewCount() const { return int(viewAzEl.size()); }
     int gridColumns() const { return cellSize > 0 ? (imageWidth + cellSize - 1) / cellSize : 0; }

@@ -97,6 +97,15 @@ float basisRowScale(std::span<const float> row, double eigenvalue, float scoreSt
 // The reconstruction then differs by at most scale / 2 per basis value.
 void quantizeBasis(PackModel& model, float scoreStep = 0);
 
+// The mean step that goes with a score step over `views` views: a mean value's rounding error e
+// is in every view (e^2 x views of squared error), a score's d in one (d^2), so equal steps in
+// those units are step / sqrt(views). 0 for step 0.
+float meanStepFor(float scoreStep, int views);
+
+// Rounds every mean value of the non-Empty blocks to a multiple of step and sets model.meanStep
+// (format v3, section QMEA); step 0 leaves them as they are.
+void quantizeMeans(PackModel& model, float step);
+
 enum class RdTargetKind { Bytes, Psnr };
 
 struct RdOptions {
