@@ -27,11 +27,55 @@ constexpr uint32_t kRansLow = 1u << 23;
 }
 [[noreturn]] void fail(const std::string& source, const std::string& what) { failIn(source, "QSCR", what); }
 
-size_t serializedCodedScoresSize(const CodedScores& c) {
-    size_t size = 8;
-    for (const auto& f : c.classFreq)
+// The class models as stored in QSCR and coded rows: per model u16 n, then n x u16 frequency.
+using Models = std::vector<std::vector<uint16_t>>;
+
+size_t modelsSize(const Models& models) {
+    size_t size = 0;
+    for (const auto& f : models)
         size += 2 + 2 * f.size();
-    return size + c.slotClass.size() + 8 * c.viewOffset.size() + c.streams.size();
+    return size;
+}
+
+std::byte* storeModels(std::byte* p, const Models& models) {
+    for (const auto& f : models) {
+        storeLe16(p, uint16_t(f.size()));
+        p += 2;
+        for (uint16_t v : f) {
+            storeLe16(p, v);
+            p += 2;
+        }
+    }
+    return p;
+}
+
+// Reads `count` models from bytes[at...] (advancing at), checking their sizes and sums;
+// bad(what) reports a problem and does not return.
+template <class Bad>
+Models loadModels(std::span<const std::byte> bytes, size_t& at, uint32_t count, Bad bad) {
+    Models models(count);
+    auto need = [&](uint64_t n) {
+        if (n > bytes.size() - at) bad(cat("truncated in a class model (", bytes.size(), " bytes)"));
+    };
+    for (uint32_t k = 0; k < count; ++k) {
+        need(2);
+        const uint32_t n = loadLe16(bytes.data() + at);
+        at += 2;
+        if (n > uint32_t(kScoreSymbolCount)) bad(cat("class ", k, ": ", n, " symbols (at most ", kScoreSymbolCount, ")"));
+        need(2 * uint64_t(n));
+        uint32_t sum = 0;
+        for (uint32_t s = 0; s < n; ++s) {
+            models[k].push_back(loadLe16(bytes.data() + at + 2 * s));
+            sum += models[k].back();
+        }
+        at += 2 * size_t(n);
+        if (n > 0 && sum != kScoreProbScale) bad(cat("class ", k, ": frequencies sum to ", sum, ", not ", kScoreProbScale));
+    }
+    return models;
+}
+
+size_t serializedCodedScoresSize(const CodedScores& c) {
+    return 8 + modelsSize(c.classFreq) + c.slotClass.size() + 8 * c.viewOffset.size() + c.streams.size();
 }
 
 int64_t quantize(float s, float step) {
@@ -387,15 +431,7 @@ std::vector<std::byte> serializeCodedScores(const CodedScores& c) {
     std::byte* p = out.data();
     storeLeF32(p, c.step);
     storeLe32(p + 4, uint32_t(c.classFreq.size()) | (c.contextCount > 1 ? c.contextCount << 16 : 0u));
-    p += 8;
-    for (const auto& f : c.classFreq) {
-        storeLe16(p, uint16_t(f.size()));
-        p += 2;
-        for (uint16_t v : f) {
-            storeLe16(p, v);
-            p += 2;
-        }
-    }
+    p = storeModels(p + 8, c.classFreq);
     for (size_t j = 0; j < c.slotClass.size(); ++j)
         *p++ = std::byte(uint8_t(c.slotClass[j] | (c.contextCount > 1 && c.slotFirst[j] ? 0x80u : 0u)));
     for (uint64_t o : c.viewOffset) {
@@ -431,23 +467,7 @@ CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCoun
     c.contextCount = contexts == 0 ? 1 : contexts;
     if (classCount > uint32_t(kScoreMaxClasses) * c.contextCount)
         fail(sourceName, cat(classCount, " classes (at most ", kScoreMaxClasses * c.contextCount, ")"));
-    c.classFreq.resize(classCount);
-    for (uint32_t k = 0; k < classCount; ++k) {
-        need(2, "a class model");
-        const uint32_t n = loadLe16(bytes.data() + at);
-        at += 2;
-        if (n > uint32_t(kScoreSymbolCount))
-            fail(sourceName, cat("class ", k, ": ", n, " symbols (at most ", kScoreSymbolCount, ")"));
-        need(2 * uint64_t(n), "a class model");
-        uint32_t sum = 0;
-        for (uint32_t s = 0; s < n; ++s) {
-            c.classFreq[k].push_back(loadLe16(bytes.data() + at + 2 * s));
-            sum += c.classFreq[k].back();
-        }
-        at += 2 * size_t(n);
-        if (n > 0 && sum != kScoreProbScale)
-            fail(sourceName, cat("class ", k, ": frequencies sum to ", sum, ", not ", kScoreProbScale));
-    }
+    c.classFreq = loadModels(bytes, at, classCount, [&](const std::string& what) { fail(sourceName, what); });
     need(scoresPerView, "the slot classes");
     c.slotClass.resize(scoresPerView);
     if (c.contextCount > 1) c.slotFirst.resize(scoresPerView);
@@ -577,21 +597,10 @@ CodedRows encodeRows(std::span<const int32_t> values, std::span<const uint32_t> 
 }
 
 std::vector<std::byte> serializeCodedRows(const CodedRows& r) {
-    size_t size = 4 + r.rowClass.size() + r.stream.size();
-    for (const auto& f : r.classFreq)
-        size += 2 + 2 * f.size();
-    std::vector<std::byte> out(size);
+    std::vector<std::byte> out(4 + modelsSize(r.classFreq) + r.rowClass.size() + r.stream.size());
     std::byte* p = out.data();
     storeLe32(p, uint32_t(r.classFreq.size()));
-    p += 4;
-    for (const auto& f : r.classFreq) {
-        storeLe16(p, uint16_t(f.size()));
-        p += 2;
-        for (uint16_t v : f) {
-            storeLe16(p, v);
-            p += 2;
-        }
-    }
+    p = storeModels(p + 4, r.classFreq);
     for (uint8_t k : r.rowClass)
         *p++ = std::byte(k);
     std::copy(r.stream.begin(), r.stream.end(), p);
@@ -611,18 +620,7 @@ CodedRows parseCodedRows(std::span<const std::byte> bytes, size_t rowCount, cons
     at = 4;
     if (classCount > uint32_t(kScoreMaxClasses))
         failIn(sourceName, section, cat(classCount, " classes (at most ", kScoreMaxClasses, ")"));
-    r.classFreq.resize(classCount);
-    for (uint32_t k = 0; k < classCount; ++k) {
-        need(2, "a class model");
-        const uint32_t n = loadLe16(bytes.data() + at);
-        at += 2;
-        if (n > uint32_t(kScoreSymbolCount))
-            failIn(sourceName, section, cat("class ", k, ": ", n, " symbols (at most ", kScoreSymbolCount, ")"));
-        need(2 * uint64_t(n), "a class model");
-        for (uint32_t s = 0; s < n; ++s)
-            r.classFreq[k].push_back(loadLe16(bytes.data() + at + 2 * s));
-        at += 2 * size_t(n);
-    }
+    r.classFreq = loadModels(bytes, at, classCount, [&](const std::string& what) { failIn(sourceName, section, "coded rows: " + what); });
     need(rowCount, "the row classes");
     r.rowClass.resize(rowCount);
     for (size_t i = 0; i < rowCount; ++i) {
