@@ -424,8 +424,8 @@ void quantizeBasis(PackModel& model, float scoreStep) {
 
 std::vector<float> rdStepCandidates() {
     std::vector<float> steps;
-    for (int i = 0; i <= 20; ++i)
-        steps.push_back(float(0.002 * std::pow(2.0, i / 2.0)));
+    for (int i = 0; i <= 24; ++i)
+        steps.push_back(float(0.0005 * std::pow(2.0, i / 2.0)));
     return steps;
 }
 

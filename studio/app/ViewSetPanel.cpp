@@ -79,7 +79,7 @@ void ViewSetPanel::draw(App& app) {
             }
             if (stepMode == 2) {
                 float step = float(rd.scoreStep);
-                if (ImGui::SliderFloat("step", &step, 0.002f, 2.0f, "%.4f", ImGuiSliderFlags_Logarithmic)) {
+                if (ImGui::SliderFloat("step", &step, 0.0005f, 2.0f, "%.4f", ImGuiSliderFlags_Logarithmic)) {
                     rd.scoreStep = std::clamp(double(step), 1e-4, 10.0);
                     changed = true;
                 }

@@ -129,7 +129,7 @@ struct RdResult {
 };
 
 // The candidate score steps rateDistortionPack searches when RdOptions::scoreStep < 0:
-// 0.002 x 2^(i/2), i = 0..20 (0.002 ... 2.05, in units of a premultiplied value).
+// 0.0005 x 2^(i/2), i = 0..24 (0.0005 ... 2.05, in units of a premultiplied value).
 std::vector<float> rdStepCandidates();
 
 // Costs for several steps computed once, for many targets (sweeps, the studio's live chart).
