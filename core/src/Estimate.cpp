@@ -22,7 +22,8 @@ std::vector<SectionBytes> estimateSectionBytes(const PackModel& model) {
         eigenvalues += b.eigenvalues.size();
     }
     const uint64_t sizes[] = {uint64_t(model.viewAzEl.size()) * 8,
-                              uint64_t(model.blocks.size()) * kPackBlockRecordSize,
+                              uint64_t(model.blocks.size()) *
+                                  (packUsesCompactBlocks(model) ? kPackCompactRecordSize : kPackBlockRecordSize),
                               means * elementSize,
                               bases * elementSize,
                               uint64_t(model.scores.size()) * 4,
@@ -33,7 +34,8 @@ std::vector<SectionBytes> estimateSectionBytes(const PackModel& model) {
     uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
     uint64_t used = end;
     for (size_t i = 0; i < kPackSections.size(); ++i) {
-        out.push_back({packFourCcName(kPackSections[i]), sizes[i]});
+        const uint32_t id = i == 1 && packUsesCompactBlocks(model) ? kSectionCompactBlock : kPackSections[i];
+        out.push_back({packFourCcName(id), sizes[i]});
         end = packAlignUp(end) + sizes[i];
         used += sizes[i];
     }

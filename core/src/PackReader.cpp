@@ -162,8 +162,12 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
     const bool codedMeans = layout.find(kSectionQuantizedMean) != nullptr;
     if (codedMeans && layout.find(kSectionMean))
         fail(sourceName, "section table: both MEAN and QMEA (one of them holds the means)");
+    const bool compactBlocks = layout.find(kSectionCompactBlock) != nullptr;
+    if (compactBlocks && layout.find(kSectionBlock))
+        fail(sourceName, "section table: both BLCK and CBLK (one of them holds the block records)");
     for (uint32_t id : quantized ? kPackSectionsQuantized : kPackSections)
-        if (!layout.find(id) && !(id == kSectionMean && codedMeans)) fail(sourceName, cat("missing ", sectionLabel(id)));
+        if (!layout.find(id) && !(id == kSectionMean && codedMeans) && !(id == kSectionBlock && compactBlocks))
+            fail(sourceName, cat("missing ", sectionLabel(id)));
     return layout;
 }
 
@@ -255,7 +259,11 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     const StorageType storage = StorageType(h.storage);
     const uint64_t elementSize = storage == StorageType::Float16 ? 2 : 4;
     const PackSectionEntry& view = *layout.find(kSectionView);
-    const PackSectionEntry& block = *layout.find(kSectionBlock);
+    const bool compactBlocks = layout.find(kSectionCompactBlock) != nullptr;
+    if (compactBlocks && h.version < 3)
+        fail(sourceName, cat("section CBLK: compact block records are not supported in version ", h.version, " (from version 3)"));
+    const PackSectionEntry& block = *layout.find(compactBlocks ? kSectionCompactBlock : kSectionBlock);
+    const uint64_t recordSize = compactBlocks ? kPackCompactRecordSize : kPackBlockRecordSize;
     const bool codedMeans = layout.find(kSectionQuantizedMean) != nullptr;
     if (codedMeans && h.version < 3)
         fail(sourceName, cat("section QMEA: coded means are not supported in version ", h.version, " (from version 3)"));
@@ -267,10 +275,13 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     if (view.size != uint64_t(h.viewCount) * 8)
         fail(sourceName, cat("section VIEW: ", view.size, " bytes, expected ", uint64_t(h.viewCount) * 8,
                              " for ", h.viewCount, " views"));
-    if (block.size != uint64_t(h.blockCount) * kPackBlockRecordSize)
-        fail(sourceName,
-             cat("section BLCK: ", block.size, " bytes, expected ",
-                 uint64_t(h.blockCount) * kPackBlockRecordSize, " for ", h.blockCount, " blocks"));
+    if (block.size != uint64_t(h.blockCount) * recordSize)
+        fail(sourceName, cat("section ", compactBlocks ? "CBLK" : "BLCK", ": ", block.size, " bytes, expected ",
+                             uint64_t(h.blockCount) * recordSize, " for ", h.blockCount, " blocks"));
+    const bool perChannel = h.channelMode == uint8_t(ChannelMode::PerChannel);
+    if (compactBlocks && uint64_t(h.blockCount) != uint64_t(h.gridColumns) * h.gridRows * (perChannel ? 4 : 1))
+        fail(sourceName, cat("section CBLK: ", h.blockCount, " blocks, but compact records need one per cell",
+                             perChannel ? " and channel" : "", " (", uint64_t(h.gridColumns) * h.gridRows * (perChannel ? 4 : 1), ")"));
     uint64_t scoreCount = 0;
     if (!mulChecked(h.viewCount, h.scoresPerView, scoreCount) ||
         (!quantized && (score.size / 4 != scoreCount || score.size % 4 != 0)))
@@ -314,10 +325,15 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     uint64_t meanCursor = 0, basisCursor = 0, eigenCursor = 0;
     model.blocks.resize(h.blockCount);
     model.scoreOffset.resize(h.blockCount);
+    uint32_t scoreCursor = 0; // compact records: running score offsets (checked below like the rest)
     for (uint32_t b = 0; b < h.blockCount; ++b) {
+        const std::byte* rb = bytes.data() + block.offset + uint64_t(b) * recordSize;
         const PackBlockRecord r =
-            decodePackBlockRecord(bytes.data() + block.offset + uint64_t(b) * kPackBlockRecordSize);
-        const std::string at = cat("section BLCK: block ", b, ": ");
+            compactBlocks ? compactBlockRecord(h.imageWidth, h.imageHeight, h.cellSize, perChannel, b, uint8_t(rb[0]),
+                                               loadLe16(rb + 1), meanCursor, basisCursor, scoreCursor, eigenCursor)
+                          : decodePackBlockRecord(rb);
+        scoreCursor += r.k; // < 2^16 per block in CBLK; the range check below bounds the sum
+        const std::string at = cat("section ", compactBlocks ? "CBLK" : "BLCK", ": block ", b, ": ");
         if (r.kind > uint8_t(BlockKind::Pca)) fail(sourceName, cat(at, "unknown block kind ", r.kind));
         if (r.reserved0 != 0 || r.reserved1 != 0) fail(sourceName, cat(at, "reserved field is not zero"));
         if ((r.channelCount != 1 && r.channelCount != 4) || r.firstChannel + r.channelCount > 4)

@@ -117,7 +117,7 @@ std::vector<std::byte> codedMeanSection(const PackModel& model) {
 
 // qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise); codedBase:
 // the coded BASE section's size (0: BASE is stored plainly).
-Layout computeLayout(const PackModel& model, uint64_t qscrSize, uint64_t codedBase, uint64_t qmeaSize) {
+Layout computeLayout(const PackModel& model, bool compact, uint64_t qscrSize, uint64_t codedBase, uint64_t qmeaSize) {
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     uint64_t means = 0, basisBytes = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
@@ -128,7 +128,7 @@ Layout computeLayout(const PackModel& model, uint64_t qscrSize, uint64_t codedBa
     if (codedBase > 0) basisBytes = codedBase;
     Layout l;
     l.size = {uint64_t(model.viewAzEl.size()) * 8,
-              uint64_t(model.blocks.size()) * kPackBlockRecordSize,
+              uint64_t(model.blocks.size()) * (compact ? kPackCompactRecordSize : kPackBlockRecordSize),
               model.meanStep > 0 ? qmeaSize : means * elementSize,
               basisBytes,
               model.scoreStep > 0 ? qscrSize : uint64_t(model.scores.size()) * 4,
@@ -154,21 +154,44 @@ void storeValues(std::byte* p, const std::vector<float>& values, StorageType sto
 
 } // namespace
 
-uint64_t packFileSize(const PackModel& model) {
-    return computeLayout(model, model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
+bool packUsesCompactBlocks(const PackModel& model) {
+    if (model.cellSize < 1 || model.imageWidth < 1 || model.imageHeight < 1) return false;
+    const bool perChannel = model.channelMode == ChannelMode::PerChannel;
+    const uint64_t expected = uint64_t(model.gridColumns()) * uint64_t(model.gridRows()) * (perChannel ? 4 : 1);
+    if (model.blocks.size() != expected || model.scoreOffset.size() != expected) return false;
+    uint32_t scoreCursor = 0;
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        const BlockModel& m = model.blocks[b];
+        const PackBlockRecord r = compactBlockRecord(uint32_t(model.imageWidth), uint32_t(model.imageHeight),
+                                                     uint32_t(model.cellSize), perChannel, uint32_t(b), 0, 0, 0, 0, 0, 0);
+        if (m.k < 0 || m.k > 0xffff || uint32_t(m.cell) != r.cell || uint32_t(m.x) != r.x || uint32_t(m.y) != r.y ||
+            uint32_t(m.width) != r.width || uint32_t(m.height) != r.height || m.firstChannel != r.firstChannel ||
+            m.channelCount != r.channelCount || model.scoreOffset[b] != scoreCursor)
+            return false;
+        scoreCursor += uint32_t(m.k);
+    }
+    return true;
+}
+
+uint64_t packFileSize(const PackModel& model, const PackWriteOptions& options) {
+    return computeLayout(model, options.compactBlocks && packUsesCompactBlocks(model), model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
                          chosenCodedBasis(model).size(), model.meanStep > 0 ? codedMeanSection(model).size() : 0)
         .fileSize;
 }
 
-std::vector<std::byte> serializePack(const PackModel& model) {
+std::vector<std::byte> serializePack(const PackModel& model) { return serializePack(model, PackWriteOptions{}); }
+
+std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOptions& options) {
     validatePackModel(model, "pack model");
     const bool quantized = model.scoreStep > 0;
     const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
     const std::vector<std::byte> codedBase = chosenCodedBasis(model);
     const std::vector<std::byte> qmea = model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
-    const Layout l = computeLayout(model, qscr.size(), codedBase.size(), qmea.size());
+    const bool compact = options.compactBlocks && packUsesCompactBlocks(model);
+    const Layout l = computeLayout(model, compact, qscr.size(), codedBase.size(), qmea.size());
     auto sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
     if (model.meanStep > 0) sectionIds[2] = kSectionQuantizedMean;
+    if (compact) sectionIds[1] = kSectionCompactBlock;
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     std::vector<std::byte> out(size_t(l.fileSize), std::byte{0});
     std::byte* const base = out.data();
@@ -202,7 +225,12 @@ std::vector<std::byte> serializePack(const PackModel& model) {
         r.basisOffset = basisCursor;
         r.scoreOffset = model.scoreOffset[b];
         r.eigenOffset = eigenCursor;
-        encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
+        if (compact) {
+            records[b * kPackCompactRecordSize] = std::byte(r.kind);
+            storeLe16(records + b * kPackCompactRecordSize + 1, uint16_t(r.k));
+        } else {
+            encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
+        }
 
         if (model.meanStep <= 0) storeValues(means + meanCursor * elementSize, m.mean, model.storage);
         if (!codedBase.empty()) {

@@ -305,6 +305,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         p.baseError += double(views) * (mc.rgbError + settings.alphaWeight * mc.alphaError);
         p.baseRgbError += double(views) * mc.rgbError;
     }
+    const bool compactBlocks = packUsesCompactBlocks(full);
     Int8RowCosts rows;
     if (settings.basisInt8) {
         rows = int8RowCosts(full, settings.scoreStep);
@@ -313,7 +314,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
     for (size_t b = 0; b < full.blocks.size(); ++b) {
         const BlockModel& m = full.blocks[b];
         const int n = m.valueCount();
-        p.baseBytes += double(kPackBlockRecordSize + kPackEigenPairSize);
+        p.baseBytes += double((compactBlocks ? kPackCompactRecordSize : kPackBlockRecordSize) + kPackEigenPairSize);
         if (m.kind != BlockKind::Empty && !quantized) p.baseBytes += elem * n;
         const bool joint = m.channelCount == 4;
         const double tailRgb = joint ? 0.75 : (m.firstChannel < 3 ? 1.0 : 0.0);

@@ -212,7 +212,7 @@ void BakePanel::draw(App& app) {
         ImGui::Text("Done in %.1f s: %d views -> %s", s.summary.seconds, s.summary.views,
                     s.summary.packPath.c_str());
         if (s.summary.rd) {
-            ImGui::Text("rate-distortion budget %s: pack %s (%llu bytes), v2, score step %.4g, %s basis",
+            ImGui::Text("rate-distortion budget %s: pack %s (%llu bytes), quantised, score step %.4g, %s basis",
                         s.summary.rdTarget.c_str(), formatBytes(double(s.summary.packBytes), buf, sizeof buf),
                         static_cast<unsigned long long>(s.summary.packBytes), s.summary.scoreStep,
                         s.summary.basisInt8 ? "int8" : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));

@@ -153,7 +153,7 @@ void EstimatePanel::draw(App& app) {
     if (r->rd) {
         ImGui::TextColored(ImVec4(0.6f, 0.85f, 1, 1), "Rate-distortion budget %s",
                            rdTargetText(app.doc.project.rdBudget).c_str());
-        ImGui::Text("  %s, score step %.4g, %s basis", r->rdScoreStep > 0 ? "v2 (rANS scores)" : "v1 (float scores)",
+        ImGui::Text("  %s, score step %.4g, %s basis", r->rdScoreStep > 0 ? "quantised (rANS scores)" : "float scores",
                     r->rdScoreStep, r->rdBasisInt8 ? "int8" : "storage-type");
         ImGui::Text("Predicted PSNR (RGB, all views, with quantisation): %.2f dB", r->rdPredicted.psnr);
         const RdBudgetSettings& rd = app.doc.project.rdBudget;

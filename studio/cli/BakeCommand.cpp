@@ -211,7 +211,7 @@ void addBakeCommand(CLI::App& app) {
     cmd->add_option("--target-psnr", options->targetPsnr,
                     "Global rate-distortion budget: the smallest pack whose predicted PSNR (RGB, dB) reaches this");
     CLI::Option* step = cmd->add_option("--score-step", options->scoreStep,
-                    "Score quantisation step (format v2; 0: float32 scores; default: searched when budgeting)");
+                    "Score quantisation step (quantised, entropy-coded pack; 0: float32 scores; default: searched when budgeting)");
     CLI::Option* maxK =
         cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
             ->capture_default_str();

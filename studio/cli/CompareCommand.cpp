@@ -243,7 +243,7 @@ void runCompare(const CompareOptions& o) {
         const RdPlanner planner(full, {0.0f});
         runBudgets(planner, "rd-float", "float");
     }
-    std::printf("rd       quantised, rANS-coded scores (v2)\n");
+    std::printf("rd       quantised, rANS-coded scores, coded basis and means (pack v3)\n");
     const RdPlanner qPlanner(full);
     runBudgets(qPlanner, "rd-v2", "v2");
 

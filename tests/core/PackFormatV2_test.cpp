@@ -8,8 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 using namespace eigenpack;
+using eigenpack::test::kFullRecords;
 using eigenpack::test::makeTestModel;
 
 namespace {
@@ -93,7 +95,7 @@ TEST(PackFormatV2, QuantisedScoresRoundTripAndShrinkTheScoreSection) {
 
 TEST(PackFormatV2, Version1And2FilesStillRead) {
     const PackModel m = makeTestModel(ChannelMode::PerChannel, StorageType::Float32, 5);
-    const std::vector<std::byte> v3 = serializePack(m);
+    const std::vector<std::byte> v3 = serializePack(m, kFullRecords);
     const auto v1 = asLegacyFile(v3, 1);
     const PackModel back = parsePack(v1, "v1.epk");
     EXPECT_EQ(back.scores, m.scores);
@@ -108,7 +110,7 @@ TEST(PackFormatV2, Version1And2FilesStillRead) {
     PackModel q2 = m;
     quantizeScores(q2, 0.1f);
     quantizeBasis(q2);
-    const auto v2 = asLegacyFile(serializePack(q2), 2);
+    const auto v2 = asLegacyFile(serializePack(q2, kFullRecords), 2);
     EXPECT_EQ(parsePack(v2, "v2.epk").scores, q2.scores);
     // The f32 EIGV of a v3 file under a v2 header is refused by its size.
     const auto mislabelled = withHeader(v3, [](PackHeader& h) { h.version = 2; });
@@ -116,7 +118,7 @@ TEST(PackFormatV2, Version1And2FilesStillRead) {
     // A v1 header cannot announce quantised scores.
     PackModel q = m;
     quantizeScores(q, 0.1f);
-    const auto bad = withHeader(serializePack(q), [](PackHeader& h) { h.version = 1; });
+    const auto bad = withHeader(serializePack(q, kFullRecords), [](PackHeader& h) { h.version = 1; });
     EXPECT_NE(parseError(bad).find("v2.epk: header: score storage 2 is not supported in version 1"), std::string::npos)
         << parseError(bad);
 }
@@ -179,7 +181,7 @@ TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
     for (size_t b = 0; b < m.blocks.size(); ++b)
         for (size_t i = 0; i < m.blocks[b].mean.size(); ++i)
             ASSERT_LE(std::fabs(m.blocks[b].mean[i] - unrounded.blocks[b].mean[i]), 0.5f * meanStep * 1.0001f);
-    const std::vector<std::byte> bytes = serializePack(m);
+    const std::vector<std::byte> bytes = serializePack(m, kFullRecords);
     const PackLayout layout = readPackLayout(bytes, "v3.epk");
     ASSERT_NE(layout.find(kSectionQuantizedMean), nullptr);
     EXPECT_EQ(layout.find(kSectionMean), nullptr);
@@ -187,8 +189,8 @@ TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
     EXPECT_EQ(back.meanStep, meanStep);
     for (size_t b = 0; b < m.blocks.size(); ++b)
         ASSERT_EQ(back.blocks[b].mean, m.blocks[b].mean) << b;
-    EXPECT_EQ(serializePack(back), bytes);
-    EXPECT_EQ(packFileSize(m), bytes.size());
+    EXPECT_EQ(serializePack(back, kFullRecords), bytes);
+    EXPECT_EQ(packFileSize(m, kFullRecords), bytes.size());
     // Not under a v2 header; a damaged QMEA names its section.
     const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
     EXPECT_NE(parseError(v2).find("v2.epk: section QMEA: coded means are not supported in version 2"), std::string::npos)
@@ -199,4 +201,60 @@ TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
         bad[size_t(i)] ^= std::byte{0x08};
         EXPECT_NE(parseError(bad).find("v2.epk: section QMEA"), std::string::npos) << i << ": " << parseError(bad);
     }
+}
+
+TEST(PackFormatV2, CompactBlockRecordsRoundTripAndNeedTheCanonicalLayout) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        const PackModel m = makeTestModel(mode, StorageType::Float16, 10);
+        ASSERT_TRUE(packUsesCompactBlocks(m));
+        const std::vector<std::byte> bytes = serializePack(m);
+        const PackLayout layout = readPackLayout(bytes, "c.epk");
+        ASSERT_NE(layout.find(kSectionCompactBlock), nullptr);
+        EXPECT_EQ(layout.find(kSectionBlock), nullptr);
+        EXPECT_EQ(layout.find(kSectionCompactBlock)->size, 3 * m.blocks.size());
+        EXPECT_EQ(packFileSize(m), bytes.size());
+        // The reader rebuilds the same model as from full records, and writes the same file back.
+        const PackModel back = parsePack(bytes, "c.epk");
+        const PackModel full = parsePack(serializePack(m, kFullRecords), "full.epk");
+        ASSERT_EQ(back.blocks.size(), full.blocks.size());
+        for (size_t b = 0; b < back.blocks.size(); ++b) {
+            const BlockModel &x = back.blocks[b], &y = full.blocks[b];
+            EXPECT_EQ(std::tie(x.cell, x.x, x.y, x.width, x.height, x.firstChannel, x.channelCount, x.k),
+                      std::tie(y.cell, y.x, y.y, y.width, y.height, y.firstChannel, y.channelCount, y.k)) << b;
+            EXPECT_EQ(x.kind, y.kind);
+            EXPECT_EQ(x.mean, y.mean);
+            EXPECT_EQ(x.basis, y.basis);
+        }
+        EXPECT_EQ(back.scoreOffset, full.scoreOffset);
+        EXPECT_EQ(serializePack(back), bytes);
+        // A kind byte out of range, a k that breaks the running offsets, a v2 header.
+        const uint64_t at = layout.find(kSectionCompactBlock)->offset;
+        auto patched = [&](size_t byte, uint8_t value) {
+            std::vector<std::byte> bad = bytes;
+            bad[size_t(at) + byte] = std::byte(value);
+            // Re-seal the section and the table so only the content is wrong.
+            PackLayout l = readPackLayout(bytes, "c.epk");
+            for (size_t i = 0; i < l.sections.size(); ++i)
+                if (l.sections[i].id == kSectionCompactBlock) {
+                    l.sections[i].crc = crc32(std::span<const std::byte>(bad.data() + at, size_t(l.sections[i].size)));
+                    encodePackSectionEntry(bad.data() + kPackHeaderSize + i * kPackSectionEntrySize, l.sections[i]);
+                }
+            l.header.tableCrc = crc32(std::span<const std::byte>(bad.data() + kPackHeaderSize, l.sections.size() * kPackSectionEntrySize));
+            encodePackHeader(bad.data(), l.header);
+            return parseError(bad);
+        };
+        EXPECT_NE(patched(0, 7).find("v2.epk: section CBLK: block 0: unknown block kind 7"), std::string::npos) << patched(0, 7);
+        EXPECT_NE(patched(3 * 2 + 1, 200).find("v2.epk: section CBLK: block 2: "), std::string::npos) << patched(7, 200);
+        const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
+        EXPECT_NE(parseError(v2).find("section CBLK: compact block records are not supported in version 2"),
+                  std::string::npos) << parseError(v2);
+    }
+    // Blocks out of the grid's order (or one missing) keep full records.
+    PackModel shuffled = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 11);
+    std::swap(shuffled.blocks[1], shuffled.blocks[2]);
+    EXPECT_FALSE(packUsesCompactBlocks(shuffled));
+    PackModel fewer = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 12);
+    fewer.blocks.pop_back();
+    fewer.scoreOffset.pop_back();
+    EXPECT_FALSE(packUsesCompactBlocks(fewer));
 }

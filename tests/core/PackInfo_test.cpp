@@ -8,11 +8,12 @@
 #include <nlohmann/json.hpp>
 
 using namespace eigenpack;
+using eigenpack::test::kFullRecords;
 using eigenpack::test::makeTestModel;
 
 TEST(PackInfo, BytesBySectionAddUpToThePack) {
     const PackModel model = makeTestModel(ChannelMode::PerChannel, StorageType::Float16);
-    const std::vector<std::byte> bytes = serializePack(model);
+    const std::vector<std::byte> bytes = serializePack(model, kFullRecords);
     const std::vector<SectionBytes> parts = bytesBySection(bytes);
     ASSERT_EQ(parts.size(), 2 + kPackSections.size() + 1);
     uint64_t sum = 0;
@@ -89,7 +90,7 @@ TEST(PackInfo, JsonHoldsHeaderSectionsAndStats) {
 
 TEST(PackInfo, TextNamesEverySectionAndTheStats) {
     const PackModel model = makeTestModel(ChannelMode::PerChannel, StorageType::Float32);
-    const std::vector<std::byte> bytes = serializePack(model);
+    const std::vector<std::byte> bytes = serializePack(model, kFullRecords);
     const std::string text = packInfoText(model, bytes);
     for (const char* id : {"VIEW", "BLCK", "MEAN", "BASE", "SCOR", "EIGV", "header", "padding"})
         EXPECT_NE(text.find(id), std::string::npos) << id << "\n" << text;

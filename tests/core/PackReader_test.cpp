@@ -13,6 +13,7 @@
 #include <string_view>
 
 using namespace eigenpack;
+using eigenpack::test::kFullRecords;
 using eigenpack::test::makeTestModel;
 
 namespace {
@@ -360,7 +361,7 @@ TEST(PackReader, WrongMagicAndUnknownVersionAreReported) {
 // Inconsistencies behind valid CRCs: only a buggy or hostile writer produces these.
 TEST(PackReader, InconsistentHeaderFieldsAreReported) {
     const std::vector<std::byte> bytes =
-        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32), kFullRecords);
     const auto expectError = [](const std::vector<std::byte>& b, const std::string& part) {
         const std::string message = parseError(b);
         EXPECT_NE(message.find("test.epk: " + part), std::string::npos) << message;
@@ -387,7 +388,7 @@ TEST(PackReader, InconsistentHeaderFieldsAreReported) {
 
 TEST(PackReader, SectionPlacementErrorsAreReported) {
     const std::vector<std::byte> bytes =
-        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32), kFullRecords);
     const auto expectError = [](const std::vector<std::byte>& b, const std::string& part) {
         const std::string message = parseError(b);
         EXPECT_NE(message.find("test.epk: " + part), std::string::npos) << message;
@@ -447,7 +448,7 @@ TEST(PackReader, UnknownSectionsAreSkipped) {
 
 TEST(PackReader, InconsistentBlockRecordsAreReported) {
     const PackModel model = makeTestModel(ChannelMode::JointRgba, StorageType::Float32);
-    const std::vector<std::byte> bytes = serializePack(model);
+    const std::vector<std::byte> bytes = serializePack(model, kFullRecords);
     ASSERT_EQ(model.blocks[2].kind, BlockKind::Pca);
     const auto expectError = [](const std::vector<std::byte>& b, const std::string& part, int block = 2) {
         const std::string message = parseError(b);

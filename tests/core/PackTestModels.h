@@ -4,12 +4,17 @@
 #pragma once
 
 #include "eigenpack/PackModel.h"
+#include "eigenpack/PackWriter.h"
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 
 namespace eigenpack::test {
+
+// Full 64-byte block records (BLCK) even where the writer would write compact ones: for the
+// tests of the record checks and of files as v1 / v2 writers laid them out.
+inline const PackWriteOptions kFullRecords{.compactBlocks = false};
 
 // Rows of `basis` (k rows of n values) made orthonormal by Gram-Schmidt.
 inline void orthonormalise(std::vector<float>& basis, int k, int n) {

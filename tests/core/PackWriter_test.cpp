@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 using namespace eigenpack;
+using eigenpack::test::kFullRecords;
 using eigenpack::test::makeTestModel;
 
 namespace {
@@ -39,8 +40,8 @@ TEST(PackWriter, SameModelGivesSameBytes) {
 TEST(PackWriter, LayoutIsAlignedContiguousAndSizedByTheModel) {
     for (StorageType storage : {StorageType::Float32, StorageType::Float16}) {
         const PackModel model = makeTestModel(ChannelMode::JointRgba, storage);
-        const std::vector<std::byte> bytes = serializePack(model);
-        EXPECT_EQ(bytes.size(), packFileSize(model));
+        const std::vector<std::byte> bytes = serializePack(model, kFullRecords);
+        EXPECT_EQ(bytes.size(), packFileSize(model, kFullRecords));
         EXPECT_EQ(bytes.size() % kPackAlignment, 0u);
         const PackLayout layout = readPackLayout(bytes);
         ASSERT_EQ(layout.sections.size(), kPackSections.size());
@@ -87,7 +88,7 @@ TEST(PackWriter, LayoutIsAlignedContiguousAndSizedByTheModel) {
 
 TEST(PackWriter, BlockRecordsHoldRunningOffsets) {
     const PackModel model = makeTestModel(ChannelMode::PerChannel, StorageType::Float16);
-    const std::vector<std::byte> bytes = serializePack(model);
+    const std::vector<std::byte> bytes = serializePack(model, kFullRecords);
     const PackSectionEntry& blck = *readPackLayout(bytes).find(kSectionBlock);
     uint64_t mean = 0, basis = 0, eigen = 0;
     for (size_t b = 0; b < model.blocks.size(); ++b) {

@@ -10,6 +10,7 @@
 // the layout does not depend on the host's endianness, alignment or struct padding.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstddef>
@@ -73,8 +74,9 @@ inline constexpr uint32_t kSectionScore = packFourCc("SCOR"); // scores, always 
 inline constexpr uint32_t kSectionEigen = packFourCc("EIGV"); // energies + eigenvalues, float64
 inline constexpr uint32_t kSectionQuantizedScore = packFourCc("QSCR"); // v2: quantised, rANS-coded scores
 inline constexpr uint32_t kSectionQuantizedMean = packFourCc("QMEA");  // v3: quantised, coded means (instead of MEAN)
+inline constexpr uint32_t kSectionCompactBlock = packFourCc("CBLK");   // v3: compact block records (instead of BLCK)
 // The order the writer emits them in (readers require all six, in any order): v1 / float scores,
-// and v2 with quantised scores; from v3 QMEA may stand in MEAN's place.
+// and v2 with quantised scores; from v3 CBLK may stand in BLCK's place and QMEA in MEAN's.
 inline constexpr std::array<uint32_t, 6> kPackSections = {kSectionView,  kSectionBlock, kSectionMean,
                                                           kSectionBasis, kSectionScore, kSectionEigen};
 inline constexpr std::array<uint32_t, 6> kPackSectionsQuantized = {
@@ -290,6 +292,33 @@ inline void encodePackBlockRecord(std::byte* p, const PackBlockRecord& r) {
     storeLe32(p + 52, r.reserved1);
     storeLe64(p + 56, r.eigenOffset);
 }
+// v3 compact records (section CBLK): when block b is cell b (joint RGBA) or cell b / 4, channel
+// b % 4 (per channel), with the grid's (clipped) rectangle, and every offset is the running sum
+// of the blocks before, a record stores only kind (u8) and k (u16); this is the full record
+// those imply. The caller checks b < cells (x 4 per channel) first.
+inline constexpr uint64_t kPackCompactRecordSize = 3;
+inline PackBlockRecord compactBlockRecord(uint32_t imageWidth, uint32_t imageHeight, uint32_t cellSize, bool perChannel,
+                                          uint32_t b, uint8_t kind, uint32_t k, uint64_t meanOffset,
+                                          uint64_t basisOffset, uint32_t scoreOffset, uint64_t eigenOffset) {
+    const uint32_t columns = (imageWidth + cellSize - 1) / cellSize;
+    PackBlockRecord r;
+    r.cell = perChannel ? b / 4 : b;
+    r.x = (r.cell % columns) * cellSize;
+    r.y = (r.cell / columns) * cellSize;
+    r.width = std::min(cellSize, imageWidth - r.x);
+    r.height = std::min(cellSize, imageHeight - r.y);
+    r.firstChannel = uint8_t(perChannel ? b % 4 : 0);
+    r.channelCount = uint8_t(perChannel ? 1 : 4);
+    r.kind = kind;
+    r.k = k;
+    r.valueCount = r.width * r.height * r.channelCount;
+    r.meanOffset = meanOffset;
+    r.basisOffset = basisOffset;
+    r.scoreOffset = scoreOffset;
+    r.eigenOffset = eigenOffset;
+    return r;
+}
+
 inline PackBlockRecord decodePackBlockRecord(const std::byte* p) {
     PackBlockRecord r;
     r.cell = loadLe32(p);

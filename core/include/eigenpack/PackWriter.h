@@ -18,11 +18,23 @@ namespace eigenpack {
 // (validatePackModel) and throws Error("pack model: ...") naming the inconsistency.
 std::vector<std::byte> serializePack(const PackModel& model);
 
+struct PackWriteOptions {
+    // Compact block records (CBLK) where the model allows them (packUsesCompactBlocks); false
+    // writes full 64-byte BLCK records always (tools and tests of the record checks).
+    bool compactBlocks = true;
+};
+std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOptions& options);
+
 // serializePack, written atomically (writeFileAtomic). Errors name the path.
 void writePack(const std::filesystem::path& path, const PackModel& model);
 
 // The exact size in bytes serializePack(model) will produce, without building it (for budgets and
 // estimates). Does not validate the model. With quantised scores this runs the entropy coder.
-uint64_t packFileSize(const PackModel& model);
+uint64_t packFileSize(const PackModel& model, const PackWriteOptions& options = {});
+
+// Whether serializePack stores the block records compactly (section CBLK, 3 bytes a block):
+// every block in the grid's canonical order and rectangle (as the bake makes them), k < 2^16
+// and running score offsets. Otherwise BLCK, 64 bytes a block.
+bool packUsesCompactBlocks(const PackModel& model);
 
 } // namespace eigenpack
