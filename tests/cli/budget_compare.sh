@@ -1,21 +1,12 @@
 #!/usr/bin/env bash
 # Rate-distortion budgets and the comparison, end to end on a tiny phantom:
-# bake --bytes N gives a v2 pack of at most N bytes; bake --target-psnr reaches the PSNR eval
+# bake --bytes N gives a quantised (v2 or later) pack of at most N bytes; bake --target-psnr reaches the PSNR eval
 # measures (within half a dB of the prediction); report --compare writes compare.csv with the
 # agreed columns and a row per codec and pack point.
 set -euo pipefail
-eigenpack=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/lib/common.bash" "$@"
 
-cat > "$tmp/tiny.json" <<'JSON'
-{ "format": "eigenpack-project", "version": 1, "name": "tiny",
-  "volume": { "phantom": { "kind": "shepp-logan", "size": 32 } },
-  "transfer_function": { "preset": "ct-skin" },
-  "view_set": { "azimuth_count": 12, "elevation_count": 3 },
-  "image": { "width": 40, "height": 32 },
-  "bake": { "cell_size": 5, "storage": "fp16" } }
-JSON
+tiny_project "$tmp/tiny.json" 32 12 40 32 '{ "cell_size": 5, "storage": "fp16" }'
 "$eigenpack" render "$tmp/tiny.json" -o "$tmp/views" > /dev/null 2>&1
 
 "$eigenpack" bake "$tmp/views" -o "$tmp/b.epk" --bytes 60000 --rd-max-k 16 > "$tmp/b.txt" 2>&1

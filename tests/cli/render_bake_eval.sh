@@ -3,18 +3,10 @@
 # Invariants: a pack with every component in fp32 reconstructs the renders (near) exactly; info's
 # pack_bytes is the file size; a smaller budget gives a smaller pack and a lower PSNR.
 set -euo pipefail
-eigenpack=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/lib/common.bash" "$@"
 
-cat > "$tmp/tiny.json" <<'JSON'
-{ "format": "eigenpack-project", "version": 1, "name": "tiny",
-  "volume": { "phantom": { "kind": "shepp-logan", "size": 32 } },
-  "transfer_function": { "preset": "ct-skin" },
-  "view_set": { "azimuth_count": 12, "elevation_count": 3 },
-  "image": { "width": 36, "height": 28 },
-  "bake": { "cell_size": 10, "storage": "fp16", "budget": { "mode": "explained-variance", "explained_variance": 0.99 } } }
-JSON
+tiny_project "$tmp/tiny.json" 32 12 36 28 \
+  '{ "cell_size": 10, "storage": "fp16", "budget": { "mode": "explained-variance", "explained_variance": 0.99 } }'
 
 "$eigenpack" render "$tmp/tiny.json" -o "$tmp/views" --sheet 9 > "$tmp/render.txt" 2>&1
 test -f "$tmp/views/manifest.json"

@@ -4,19 +4,11 @@
 # budget, bands of one and of two cell rows), prints the stage times and the peak band memory,
 # and rejects an image folder and a bad band height naming the problem.
 set -euo pipefail
-eigenpack=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/lib/common.bash" "$@"
 
-cat > "$tmp/tiny.json" <<'JSON'
-{ "format": "eigenpack-project", "version": 1, "name": "tiny",
-  "volume": { "phantom": { "kind": "shepp-logan", "size": 32 } },
-  "transfer_function": { "preset": "ct-skin" },
-  "view_set": { "azimuth_count": 8, "elevation_count": 3 },
-  "image": { "width": 36, "height": 28 },
-  "render": { "jitter": true },
-  "bake": { "cell_size": 5, "storage": "fp16", "budget": { "mode": "explained-variance", "explained_variance": 0.99 } } }
-JSON
+tiny_project "$tmp/tiny.json" 32 8 36 28 \
+  '{ "cell_size": 5, "storage": "fp16", "budget": { "mode": "explained-variance", "explained_variance": 0.99 } }' \
+  '"render": { "jitter": true }'
 
 "$eigenpack" bake "$tmp/tiny.json" -o "$tmp/memory.epk" > /dev/null 2>&1
 "$eigenpack" bake "$tmp/tiny.json" --render-stream -o "$tmp/stream.epk" > "$tmp/stream.txt" 2>&1

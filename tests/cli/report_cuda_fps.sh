@@ -3,18 +3,9 @@
 # their (width, height, cell, k) layout, explained-variance rows none; a bad file fails before
 # the sweep, naming the file and the line.
 set -euo pipefail
-eigenpack=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/lib/common.bash" "$@"
 
-cat > "$tmp/tiny.json" <<'JSON'
-{ "format": "eigenpack-project", "version": 1, "name": "tiny",
-  "volume": { "phantom": { "kind": "shepp-logan", "size": 24 } },
-  "transfer_function": { "preset": "ct-skin" },
-  "view_set": { "azimuth_count": 8, "elevation_count": 3 },
-  "image": { "width": 40, "height": 30 },
-  "bake": { "cell_size": 10, "storage": "fp16" } }
-JSON
+tiny_project "$tmp/tiny.json" 24 8 40 30 '{ "cell_size": 10, "storage": "fp16" }'
 "$eigenpack" render "$tmp/tiny.json" -o "$tmp/views" > /dev/null 2>&1
 
 cat > "$tmp/sweep.jsonl" <<'JSON'
