@@ -73,7 +73,7 @@ void ViewSetPanel::draw(App& app) {
         }
         if (rd.active()) {
             int stepMode = rd.scoreStep < 0 ? 0 : rd.scoreStep == 0 ? 1 : 2;
-            if (ImGui::Combo("score step", &stepMode, "searched (quantised)\0float32\0fixed step (quantised)\0")) {
+            if (ImGui::Combo("score step", &stepMode, "searched\0float32\0fixed step\0")) {
                 rd.scoreStep = stepMode == 0 ? -1.0 : stepMode == 1 ? 0.0 : 0.05;
                 changed = true;
             }
