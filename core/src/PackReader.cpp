@@ -288,7 +288,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
         fail(sourceName, cat("section SCOR: ", score.size, " bytes, expected ", h.viewCount, " views x ",
                              h.scoresPerView, " scores per view x 4 bytes"));
     if ((!codedMeans && mean.size % elementSize != 0) || (!int8Basis && basis.size % elementSize != 0))
-        fail(sourceName, cat("section ", mean.size % elementSize != 0 ? "MEAN" : "BASE",
+        fail(sourceName, cat("section ", !codedMeans && mean.size % elementSize != 0 ? "MEAN" : "BASE",
                              ": size is not a multiple of the ", elementSize, "-byte storage type"));
     // Coded means: bounded by what a stream of the section's size can hold (checked exactly below).
     const uint64_t meanTotal = codedMeans ? kScoreMaxScoresPerByte * mean.size : mean.size / elementSize;

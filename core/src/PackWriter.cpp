@@ -104,7 +104,7 @@ std::vector<std::byte> codedMeanSection(const PackModel& model) {
         for (float v : m.mean) {
             const double q = std::round(double(v) / step);
             if (!(std::fabs(q) <= double(kScoreMaxMagnitude)))
-                throw Error(cat("pack writer: mean ", v, " is not a multiple of the mean step ", step, " within 2^30"));
+                throw Error(cat("pack writer: mean ", v, " is more than 2^30 mean steps of ", step));
             values.push_back(int32_t(q));
         }
     }
