@@ -40,15 +40,8 @@ struct RawRow<float> {
     float4 a, b;
 };
 
-template <bool Streaming>
-__device__ inline uint4 loadChunk(const uint4* p) {
-    if constexpr (Streaming)
-        return __ldcs(p);
-    else
-        return __ldg(p);
-}
-template <bool Streaming>
-__device__ inline float4 loadChunk(const float4* p) {
+template <bool Streaming, class Chunk> // uint4 (8 halves) or float4
+__device__ inline Chunk loadChunk(const Chunk* p) {
     if constexpr (Streaming)
         return __ldcs(p);
     else
