@@ -228,6 +228,7 @@ void checkProblemInput(const PackModel& full, const RdCostSettings& settings) {
 struct ScoreCosts {
     std::vector<double> energy, qError, bits;
     double modelBytes = 0;
+    MeanCosts means; // QMEA at meanStepFor(step) (step > 0)
 };
 
 // Above this many scores the context models' tables are always paid back; below, the plain
@@ -265,6 +266,7 @@ ScoreCosts scoreCosts(const PackModel& full, float step) {
         for (double b : c.bits)
             streamBytes += b / 8.0;
         c.modelBytes = bytes - streamBytes;
+        c.means = meanCosts(full, meanStepFor(step, int(views)));
     }
     for (uint32_t v = 0; v < views; ++v) {
         const float* row = full.scores.data() + size_t(v) * perView;
@@ -300,7 +302,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
     }
     if (quantized) {
         // Coded means (QMEA): their bytes, and their rounding error, which is in every view.
-        const MeanCosts mc = meanCosts(full, meanStepFor(settings.scoreStep, int(views)));
+        const MeanCosts& mc = sc.means;
         p.baseBytes += mc.bytes;
         p.baseError += double(views) * (mc.rgbError + settings.alphaWeight * mc.alphaError);
         p.baseRgbError += double(views) * mc.rgbError;
