@@ -66,21 +66,46 @@ void testReconstruction() {
         }
     // Every tuning option gives the same pixels (each frame twice, so alternateOrder runs both
     // traversal directions; the comparison loop reconstructs float then RGBA8 per view).
+    using L = CudaRowLoads;
     for (bool streaming : {false, true})
         for (CudaWorkMapping mapping : {CudaWorkMapping::TileTable, CudaWorkMapping::CtaSearch})
-            for (bool alternate : {false, true}) {
-                const CudaReconstructorOptions options{streaming, mapping, alternate};
-                const std::string label = std::string("options ") + (streaming ? "ldcs" : "ldg") +
-                                          (mapping == CudaWorkMapping::TileTable ? " tile-table" : " cta-search") +
-                                          (alternate ? " alternate" : "");
-                // 1 px cells per channel: one value per block, so a CTA spans 128 blocks (the search's bound).
-                reconstructionMatchesCpu(syntheticPackModel(19, 13, 1, 1, ChannelMode::PerChannel, 3, 8),
-                                         StorageType::Float16, label + " 1 px per channel", options);
-                reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, ChannelMode::JointRgba, 3, 4),
-                                         StorageType::Float16, label + " k=13", options);
-                reconstructionMatchesCpu(makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 21, 3),
-                                         StorageType::Float32, label + " test model", options);
-            }
+            for (bool alternate : {false, true})
+                for (L loads : {L::Full8, L::Predicated8, L::Full16, L::Predicated16})
+                    for (int threads : {128, 256}) {
+                        const CudaReconstructorOptions options{streaming, mapping, alternate, loads, threads};
+                        const char* loadNames[] = {" full8", " pred8", " full16", " pred16"};
+                        const std::string label = std::string("options ") + (streaming ? "ldcs" : "ldg") +
+                                                  (mapping == CudaWorkMapping::TileTable ? " tile-table" : " cta-search") +
+                                                  (alternate ? " alternate" : "") + loadNames[int(loads)] + " t" +
+                                                  std::to_string(threads);
+                        // 1 px cells per channel: one value per block, so a CTA spans as many blocks
+                        // as it has tiles (the search's bound).
+                        reconstructionMatchesCpu(syntheticPackModel(19, 13, 1, 1, ChannelMode::PerChannel, 3, 8),
+                                                 StorageType::Float16, label + " 1 px per channel", options);
+                        // k = 13 and 25: neither a multiple of 8 nor of 16, so the last batch is partial.
+                        reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, ChannelMode::JointRgba, 3, 4),
+                                                 StorageType::Float16, label + " k=13", options);
+                        reconstructionMatchesCpu(syntheticPackModel(41, 29, 20, 25, ChannelMode::JointRgba, 2, 6),
+                                                 StorageType::Float16, label + " k=25", options);
+                        reconstructionMatchesCpu(makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 21, 3),
+                                                 StorageType::Float32, label + " test model", options);
+                    }
+    {
+        CudaReconstructorOptions persist;
+        persist.l2PersistingBytes = size_t(1) << 20;
+        reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, ChannelMode::JointRgba, 3, 4), StorageType::Float16,
+                                 "L2 persisting window", persist);
+        persist.threadsPerCta = 200;
+        try {
+            CudaReconstructor bad(buildRuntimePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 4, 2),
+                                                   StorageType::Float16),
+                                  persist);
+            expect(false, "threadsPerCta 200 did not throw");
+        } catch (const Error& e) {
+            expect(std::string(e.what()).find("threadsPerCta must be 128 or 256") != std::string::npos,
+                   std::string("message: ") + e.what());
+        }
+    }
     PackModel uncovered = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 4, 2);
     uncovered.blocks.pop_back();
     uncovered.scoreOffset.pop_back();

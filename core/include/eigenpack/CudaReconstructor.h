@@ -22,6 +22,11 @@ std::string cudaDeviceName();
 // binary search of the blocks' tile offsets in shared memory (no per-tile bytes).
 enum class CudaWorkMapping { TileTable, CtaSearch };
 
+// How a thread loads the basis rows after row 0: in batches of 8 or 16 rows whose loads are all
+// issued before their FMAs; the last batch either full (rows past k repeat row k with score 0)
+// or predicated (rows past k are neither loaded nor added).
+enum class CudaRowLoads { Full8, Predicated8, Full16, Predicated16 };
+
 // Tuning knobs, measured by cuda_bench (docs/benchmarks-speed.md); every combination gives the
 // same pixels.
 struct CudaReconstructorOptions {
@@ -33,6 +38,12 @@ struct CudaReconstructorOptions {
     // left in L2 is read first. Pays only when nothing else uses L2 between frames (a benchmark
     // loop, not a game), so it is off by default.
     bool alternateOrder = false;
+    CudaRowLoads rowLoads = CudaRowLoads::Full8;
+    int threadsPerCta = 256; // 128 or 256
+    // Bytes of the basis kept in L2 across frames through a CUDA access policy window (capped
+    // at the device's persisting set-aside; 0 = off). The set-aside is taken from everything
+    // else that runs on the device, so it is off by default.
+    size_t l2PersistingBytes = 0;
 };
 
 class CudaReconstructor final : public ReconstructionBackend {

@@ -14,7 +14,9 @@
 
 #include <cuda_fp16.h>
 
+#include <algorithm>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace eigenpack {
@@ -24,9 +26,7 @@ using cuda::DeviceBuffer;
 
 namespace {
 
-constexpr int kThreads = 256;
 constexpr int kValuesPerThread = 8;
-constexpr int kRowBatch = 8;
 
 // One basis row's 8 values of this thread, raw, so eight rows in flight cost 32 registers (fp16).
 template <typename Basis>
@@ -100,22 +100,24 @@ struct WorkTables {
     uint32_t blockCount;
 };
 
-constexpr int kTilesPerCta = kThreads * kValuesPerThread / kTileWidth;
-
-template <typename Basis, typename Out, bool Streaming, bool Search>
-__global__ void __launch_bounds__(kThreads) reconstructKernel(const Basis* __restrict__ basis,
-                                                              const uint32_t* __restrict__ blocks, WorkTables work,
-                                                              uint32_t items, bool reverse,
-                                                              const float* __restrict__ scores, Out* __restrict__ out,
-                                                              int width) {
+// Row loads (CudaRowLoads): Batch rows' loads are issued before their FMAs. Predicated: rows past
+// k are not loaded and add nothing; otherwise the last batch is full, rows past k repeating row
+// k (an L1/L2 hit) with score 0.
+template <typename Basis, typename Out, bool Streaming, bool Search, int Threads, int Batch, bool Predicated>
+__global__ void __launch_bounds__(Threads) reconstructKernel(const Basis* __restrict__ basis,
+                                                             const uint32_t* __restrict__ blocks, WorkTables work,
+                                                             uint32_t items, bool reverse,
+                                                             const float* __restrict__ scores, Out* __restrict__ out,
+                                                             int width) {
+    constexpr int kTilesPerCta = Threads * kValuesPerThread / kTileWidth;
     const uint32_t cta = reverse ? gridDim.x - 1 - blockIdx.x : blockIdx.x;
-    const uint32_t item = cta * uint32_t(kThreads) + threadIdx.x;
+    const uint32_t item = cta * uint32_t(Threads) + threadIdx.x;
     uint2 tile; // {block, tile within the block}
     if constexpr (Search) {
         __shared__ uint32_t first[kTilesPerCta + 1];
         const uint32_t lo = __ldg(work.ctaFirstBlock + cta);
         const uint32_t count = min(uint32_t(kTilesPerCta) + 1, work.blockCount + 1 - lo);
-        for (uint32_t i = threadIdx.x; i < count; i += kThreads) first[i] = __ldg(work.firstTile + lo + i);
+        for (uint32_t i = threadIdx.x; i < count; i += Threads) first[i] = __ldg(work.firstTile + lo + i);
         __syncthreads();
         if (item >= items) return;
         // Every block has at least one tile, so the item's block is among the next kTilesPerCta.
@@ -147,15 +149,19 @@ __global__ void __launch_bounds__(kThreads) reconstructKernel(const Basis* __res
         const Basis* b = basis + basisOffset + size_t(tile.y) * size_t(k + 1) * kTileWidth + (item & 1u) * kValuesPerThread;
         const float* s = scores + scoreOffset;
         unpack(loadRow<Streaming>(b), v);
-        // Batches of 8 rows, all loads issued before the FMAs. The last batch is full too: rows
-        // past k repeat row k (an L1 hit, no extra DRAM bytes) with score 0, which adds exactly
-        // 0, so every k streams like a multiple of 8 (measured: a conditional tail cost ~10 %).
-        for (int j = 0; j < k; j += kRowBatch) {
-            RawRow<Basis> raw[kRowBatch];
+        for (int j = 0; j < k; j += Batch) {
+            RawRow<Basis> raw[Batch];
 #pragma unroll
-            for (int u = 0; u < kRowBatch; ++u) raw[u] = loadRow<Streaming>(b + min(j + u + 1, k) * kTileWidth);
+            for (int u = 0; u < Batch; ++u) {
+                if constexpr (Predicated) {
+                    if (j + u < k) raw[u] = loadRow<Streaming>(b + (j + u + 1) * kTileWidth);
+                } else {
+                    raw[u] = loadRow<Streaming>(b + min(j + u + 1, k) * kTileWidth);
+                }
+            }
 #pragma unroll
-            for (int u = 0; u < kRowBatch; ++u) {
+            for (int u = 0; u < Batch; ++u) {
+                if (Predicated && j + u >= k) break;
                 const float sj = j + u < k ? __ldg(s + j + u) : 0.0f;
                 float x[8];
                 unpack(raw[u], x);
@@ -188,6 +194,24 @@ __global__ void readKernel(const uint4* __restrict__ p, size_t n, unsigned int* 
     if (acc == 0x9e3779b9u) *sink = acc; // keeps the loads; practically never taken
 }
 
+// Run-time options to template arguments.
+template <class F>
+void withBool(bool b, F&& f) {
+    if (b)
+        f(std::true_type{});
+    else
+        f(std::false_type{});
+}
+template <class F>
+void withRowLoads(CudaRowLoads loads, F&& f) {
+    switch (loads) {
+    case CudaRowLoads::Full8: return f(std::integral_constant<int, 8>{}, std::false_type{});
+    case CudaRowLoads::Predicated8: return f(std::integral_constant<int, 8>{}, std::true_type{});
+    case CudaRowLoads::Full16: return f(std::integral_constant<int, 16>{}, std::false_type{});
+    case CudaRowLoads::Predicated16: return f(std::integral_constant<int, 16>{}, std::true_type{});
+    }
+}
+
 } // namespace
 
 bool cudaAvailable() {
@@ -213,25 +237,59 @@ struct CudaReconstructor::State {
     cudaStream_t stream = nullptr;
     cudaEvent_t start = nullptr, stop = nullptr;
 
+    bool persisting = false;
+
+    // An L2 access policy window over the basis: up to `bytes` of it (at most the device's
+    // persisting set-aside) stay in L2 between frames. Undone in the destructor.
+    void persistBasis(size_t bytes) {
+        int device = 0, maxPersist = 0, maxWindow = 0;
+        check(cudaGetDevice(&device), "cudaGetDevice");
+        check(cudaDeviceGetAttribute(&maxPersist, cudaDevAttrMaxPersistingL2CacheSize, device), "cudaDeviceGetAttribute");
+        check(cudaDeviceGetAttribute(&maxWindow, cudaDevAttrMaxAccessPolicyWindowSize, device), "cudaDeviceGetAttribute");
+        const void* base = pack->storage == StorageType::Float16 ? static_cast<const void*>(basis16.ptr) : basis32.ptr;
+        const size_t basisBytes = pack->storage == StorageType::Float16 ? basis16.count * 2 : basis32.count * 4;
+        const size_t setAside = std::min(bytes, size_t(maxPersist));
+        const size_t window = std::min(basisBytes, size_t(maxWindow));
+        if (setAside == 0 || window == 0) return;
+        check(cudaDeviceSetLimit(cudaLimitPersistingL2CacheSize, setAside), "cudaDeviceSetLimit(persisting L2)");
+        cudaStreamAttrValue attr{};
+        attr.accessPolicyWindow.base_ptr = const_cast<void*>(base);
+        attr.accessPolicyWindow.num_bytes = window;
+        attr.accessPolicyWindow.hitRatio = float(std::min(1.0, double(setAside) / double(window)));
+        attr.accessPolicyWindow.hitProp = cudaAccessPropertyPersisting;
+        attr.accessPolicyWindow.missProp = cudaAccessPropertyStreaming;
+        check(cudaStreamSetAttribute(stream, cudaStreamAttributeAccessPolicyWindow, &attr), "cudaStreamSetAttribute");
+        persisting = true;
+    }
+
     ~State() {
+        if (persisting) {
+            cudaStreamAttrValue attr{};
+            attr.accessPolicyWindow.num_bytes = 0;
+            cudaStreamSetAttribute(stream, cudaStreamAttributeAccessPolicyWindow, &attr);
+            cudaCtxResetPersistingL2Cache();
+            cudaDeviceSetLimit(cudaLimitPersistingL2CacheSize, 0);
+        }
         if (start) cudaEventDestroy(start);
         if (stop) cudaEventDestroy(stop);
         if (stream) cudaStreamDestroy(stream);
     }
 
-    template <typename Basis, typename Out, bool Streaming, bool Search>
-    void runWith(const Basis* basis, const float* s, Out* out, bool reverse) {
-        const dim3 grid((items + kThreads - 1) / kThreads);
-        reconstructKernel<Basis, Out, Streaming, Search>
-            <<<grid, kThreads, 0, stream>>>(basis, blocks.ptr, work, items, reverse, s, out, pack->imageWidth);
-    }
     template <typename Basis, typename Out>
     void run(const Basis* basis, const float* s, Out* out, bool reverse) {
-        const bool search = options.mapping == CudaWorkMapping::CtaSearch;
-        if (options.streamingLoads)
-            search ? runWith<Basis, Out, true, true>(basis, s, out, reverse) : runWith<Basis, Out, true, false>(basis, s, out, reverse);
-        else
-            search ? runWith<Basis, Out, false, true>(basis, s, out, reverse) : runWith<Basis, Out, false, false>(basis, s, out, reverse);
+        withBool(options.streamingLoads, [&](auto streaming) {
+            withBool(options.mapping == CudaWorkMapping::CtaSearch, [&](auto search) {
+                withBool(options.threadsPerCta == 128, [&](auto small) {
+                    withRowLoads(options.rowLoads, [&](auto batch, auto predicated) {
+                        constexpr int threads = decltype(small)::value ? 128 : 256;
+                        const dim3 grid((items + threads - 1) / threads);
+                        reconstructKernel<Basis, Out, decltype(streaming)::value, decltype(search)::value, threads,
+                                          decltype(batch)::value, decltype(predicated)::value>
+                            <<<grid, threads, 0, stream>>>(basis, blocks.ptr, work, items, reverse, s, out, pack->imageWidth);
+                    });
+                });
+            });
+        });
     }
 
     void launch(int view, OutputFormat format) {
@@ -268,6 +326,8 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
     State& s = *mState;
     s.pack = &pack;
     s.options = options;
+    if (options.threadsPerCta != 128 && options.threadsPerCta != 256)
+        throw Error("cuda: threadsPerCta must be 128 or 256, not " + std::to_string(options.threadsPerCta));
     if (!cudaAvailable()) throw Error("cuda: no CUDA device");
     check(cudaStreamCreate(&s.stream), "cudaStreamCreate");
     check(cudaEventCreate(&s.start), "cudaEventCreate");
@@ -288,7 +348,7 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
     for (size_t b = 0; b < pack.blocks.size(); ++b)
         firstTile[b + 1] = firstTile[b] + uint32_t((pack.blocks[b].valueCount() + kTileWidth - 1) / kTileWidth);
     const size_t tileCount = firstTile.back();
-    if (tileCount * 2 > size_t(UINT32_MAX) - kThreads) throw Error("cuda: pack has too many tiles for one launch");
+    if (tileCount * 2 > size_t(UINT32_MAX) - 256) throw Error("cuda: pack has too many tiles for one launch");
     s.items = uint32_t(tileCount * 2);
     s.work.blockCount = uint32_t(pack.blocks.size());
     if (options.mapping == CudaWorkMapping::TileTable) {
@@ -300,11 +360,12 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
         s.tiles.upload(tiles.data(), tiles.size());
         s.work.tiles = s.tiles.ptr;
     } else {
-        const uint32_t ctas = (s.items + kThreads - 1) / kThreads;
+        const uint32_t threads = uint32_t(options.threadsPerCta);
+        const uint32_t ctas = (s.items + threads - 1) / threads;
         std::vector<uint32_t> ctaFirst(ctas);
         uint32_t b = 0;
         for (uint32_t c = 0; c < ctas; ++c) {
-            const uint32_t t = c * uint32_t(kTilesPerCta);
+            const uint32_t t = c * threads * kValuesPerThread / kTileWidth;
             while (firstTile[b + 1] <= t) ++b;
             ctaFirst[c] = b;
         }
@@ -317,6 +378,7 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
     }
     s.scores = DeviceBuffer<float>(pack.scores.size());
     s.scores.upload(pack.scores.data(), pack.scores.size());
+    if (options.l2PersistingBytes > 0) s.persistBasis(options.l2PersistingBytes);
     const size_t values = size_t(pack.imageWidth) * size_t(pack.imageHeight) * 4;
     s.outFloat = DeviceBuffer<float>(values);
     s.outRgba8 = DeviceBuffer<unsigned char>(values);
