@@ -67,6 +67,14 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
     gatherBlock(set, at, buffer);
     Eigen::Map<const RowMatrixXf> data(buffer.data(), views, values);
     const BudgetSettings& budget = s.budget;
+    if (s.dropAlpha && at.firstChannel + at.channelCount == 4) {
+        if (at.channelCount == 1) { // a per-channel alpha block: nothing to store
+            block.kind = BlockKind::Empty;
+            block.totalEnergy = block.discardedEnergy = 0;
+            return {};
+        }
+        for (size_t i = size_t(at.channelCount - 1); i < buffer.size(); i += size_t(at.channelCount)) buffer[i] = 0.0f;
+    }
 
     if (isTransparent(set, at, budget.transparentAlpha)) {
         block.kind = BlockKind::Empty;

@@ -53,6 +53,7 @@ json bakeToJson(const BakeSettings& b) {
     return {{"cell_size", b.cellSize},
             {"channel_mode", channelModeName(b.channelMode)},
             {"storage", storageName(b.storage)},
+            {"alpha", b.dropAlpha ? "drop" : "keep"},
             {"budget",
              {{"mode", budgetModeName(b.budget.mode)},
               {"fixed_k", b.budget.fixedK},
@@ -67,6 +68,7 @@ BakeSettings bakeFromJson(const json& j) {
                               {{"joint-rgba", ChannelMode::JointRgba}, {"per-channel", ChannelMode::PerChannel}},
                               b.channelMode);
     b.storage = parseName(j, "storage", {{"fp16", StorageType::Float16}, {"fp32", StorageType::Float32}}, b.storage);
+    b.dropAlpha = parseName(j, "alpha", {{"keep", false}, {"drop", true}}, b.dropAlpha);
     if (j.contains("budget")) {
         const json& bj = j.at("budget");
         b.budget.mode = parseName(bj, "mode",

@@ -45,6 +45,9 @@ void setValue(App& app, const std::string& key, const std::string& value) {
             p.bake.channelMode = ChannelMode::PerChannel;
         else
             throw Error("channel_mode: joint-rgba or per-channel, got '" + value + "'");
+    } else if (key == "alpha") {
+        if (value != "keep" && value != "drop") throw Error("alpha: keep or drop, got '" + value + "'");
+        p.bake.dropAlpha = value == "drop";
     } else if (key == "storage") {
         if (value == "fp16")
             p.bake.storage = StorageType::Float16;

@@ -38,6 +38,10 @@ void ViewSetPanel::draw(App& app) {
             p.bake.channelMode = ChannelMode(channel);
             changed = true;
         }
+        if (ImGui::Checkbox("drop alpha (RGB only)", &p.bake.dropAlpha)) changed = true;
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("The pack stores no alpha (it reconstructs as 0): for opaque presentation over black.\n"
+                              "Transparent cells still cost nothing.");
         int storage = int(p.bake.storage);
         if (ImGui::Combo("storage", &storage, "fp32\0fp16\0")) {
             p.bake.storage = StorageType(storage);

@@ -114,7 +114,8 @@ void runBake(const BakeOptions& o) {
 
     std::printf("bake     %s: %d views of %d x %d%s, %d px cells, %s, %s, %s\n", name.c_str(), viewCount, width, height,
                 project ? " (rendered in bands)" : "", settings.cellSize,
-                settings.channelMode == ChannelMode::JointRgba ? "joint RGBA" : "per channel",
+                settings.channelMode == ChannelMode::JointRgba ? (settings.dropAlpha ? "joint RGB (alpha dropped)" : "joint RGBA")
+                                                                : (settings.dropAlpha ? "per channel, RGB (alpha dropped)" : "per channel"),
                 settings.budget.mode == BudgetMode::FixedK
                     ? ("fixed k = " + std::to_string(settings.budget.fixedK)).c_str()
                     : ("explained variance " + std::to_string(settings.budget.explainedVariance).substr(0, 6)).c_str(),

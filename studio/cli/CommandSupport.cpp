@@ -36,6 +36,8 @@ void addBakeOverrideOptions(CLI::App& cmd, BakeOverrides& o) {
     cmd.add_option("--max-k", o.maxK, "Upper bound on k per cell");
     cmd.add_option("--channels", o.channelMode, "joint-rgba (default) or per-channel")
         ->check(CLI::IsMember({"joint-rgba", "per-channel"}));
+    cmd.add_option("--alpha", o.alpha, "keep (default) or drop: bake RGB only, alpha reconstructs as 0")
+        ->check(CLI::IsMember({"keep", "drop"}));
     cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")->check(CLI::IsMember({"fp16", "fp32"}));
 }
 
@@ -53,6 +55,7 @@ BakeSettings applyOverrides(BakeSettings s, const BakeOverrides& o) {
     if (o.maxK) s.budget.maxK = *o.maxK;
     if (!o.channelMode.empty())
         s.channelMode = o.channelMode == "per-channel" ? ChannelMode::PerChannel : ChannelMode::JointRgba;
+    if (!o.alpha.empty()) s.dropAlpha = o.alpha == "drop";
     if (!o.storage.empty()) s.storage = o.storage == "fp32" ? StorageType::Float32 : StorageType::Float16;
     if (s.cellSize < 1) throw Error("--cell must be at least 1");
     if (s.budget.fixedK < 0) throw Error("--k must not be negative");

@@ -128,6 +128,10 @@ void addCompareOptions(CLI::App& cmd, CompareOptions& o) {
         ->capture_default_str();
     cmd.add_option("--project", o.project, "Project that rendered an image-folder input (for novel views)");
     cmd.add_flag("!--no-codecs", o.codecs, "Skip the ASTC / BC1 / JPEG / WebP baselines");
+    cmd.add_option("--compare-alpha", o.alpha,
+                   "drop: every pack stores RGB only, as the codecs do; keep: RGBA packs (alpha costs bytes the codecs do not spend)")
+        ->check(CLI::IsMember({"keep", "drop"}))
+        ->capture_default_str();
 }
 
 void runCompare(const CompareOptions& o) {
@@ -135,6 +139,8 @@ void runCompare(const CompareOptions& o) {
     std::string name;
     BakeSettings base;
     ImageSet set = imageSetFromInput(o.input, &base, nullptr, &name);
+    base.dropAlpha = o.alpha == "drop";
+    const char* joint = base.dropAlpha ? "joint RGB" : "joint RGBA";
     const fs::path out = o.out;
     fs::create_directories(out);
     std::vector<ComparePoint> points;
@@ -156,6 +162,10 @@ void runCompare(const CompareOptions& o) {
                  " (the set's largest RGB value, at least 1); codecs took " + fmt("%.0f", seconds(t0)) + " s.\n";
     }
 
+    notes += base.dropAlpha ? "Packs: RGB only (alpha dropped, `--compare-alpha drop`), the information the codecs store; "
+                              "thesis packs: one PCA per colour channel R, G, B.\n"
+                            : "Packs: RGBA (`--compare-alpha keep`): they also store alpha, which the codecs do not.\n";
+
     // (a) the thesis' settings: one PCA per colour channel, the same k in every cell, fp32.
     const int thesisMax = *std::max_element(o.thesisK.begin(), o.thesisK.end());
     const std::string tc = std::to_string(o.thesisCell) + "px ";
@@ -167,7 +177,8 @@ void runCompare(const CompareOptions& o) {
         b.budget.mode = BudgetMode::FixedK;
         b.budget.fixedK = thesisMax;
         b.budget.maxK = thesisMax;
-        std::printf("bake     thesis settings (%d px, per channel, k up to %d, fp32)\n", o.thesisCell, thesisMax);
+        std::printf("bake     thesis settings (%d px, per channel%s, k up to %d, fp32)\n", o.thesisCell,
+                    base.dropAlpha ? " RGB" : "", thesisMax);
         std::fflush(stdout);
         PackModel full = bakePack(set, b);
         for (int k : o.thesisK) {
@@ -178,7 +189,7 @@ void runCompare(const CompareOptions& o) {
         // (b1) joint RGBA + fp16 at the same fixed k.
         b.channelMode = ChannelMode::JointRgba;
         b.storage = StorageType::Float16;
-        std::printf("bake     joint RGBA, fp16 (%d px, k up to %d)\n", o.thesisCell, thesisMax);
+        std::printf("bake     %s, fp16 (%d px, k up to %d)\n", joint, o.thesisCell, thesisMax);
         std::fflush(stdout);
         full = bakePack(set, b);
         for (int k : o.thesisK) {
@@ -196,13 +207,13 @@ void runCompare(const CompareOptions& o) {
     rb.budget.mode = BudgetMode::FixedK;
     rb.budget.fixedK = o.maxK;
     rb.budget.maxK = o.maxK;
-    std::printf("bake     rate-distortion source (%d px, joint RGBA, k up to %d, fp16)\n", o.cell, o.maxK);
+    std::printf("bake     rate-distortion source (%d px, %s, k up to %d, fp16)\n", o.cell, joint, o.maxK);
     std::fflush(stdout);
     auto tBake = std::chrono::steady_clock::now();
     const PackModel full = bakePack(set, rb);
     const KStats ks = kStatistics(full);
     notes += "Rate-distortion source: " + std::to_string(ks.blocks) + " blocks of " + std::to_string(o.cell) +
-             " px: " + std::to_string(ks.empty) + " Empty (cost: their 64-byte record), " + std::to_string(ks.constant) +
+             " px: " + std::to_string(ks.empty) + " Empty (cost: their block record), " + std::to_string(ks.constant) +
              " Constant (record + mean), " + std::to_string(ks.pca) + " Pca; baked in " + fmt("%.0f", seconds(tBake)) +
              " s.\n";
 

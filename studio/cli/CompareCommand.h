@@ -22,6 +22,9 @@ struct CompareOptions {
     std::vector<double> extraBudgetsMb{0.5, 1, 2, 3, 4};
     int novelViews = 24; // 0: skip
     bool codecs = true;
+    // The packs store RGB only (BakeSettings::dropAlpha), as the codecs do (they get alpha 255);
+    // "keep" bakes RGBA packs, which then carry alpha the codecs do not.
+    std::string alpha = "drop";
 };
 
 void addCompareOptions(CLI::App& cmd, CompareOptions& o);

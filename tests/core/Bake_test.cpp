@@ -210,6 +210,53 @@ TEST(Bake, AllComponentsReconstructExactly) {
     }
 }
 
+// dropAlpha: the pack holds no alpha (every alpha entry of means and bases is 0, per-channel
+// alpha blocks are Empty at no energy), still reproduces RGB exactly with all components, and
+// classifies Empty cells by the views' alpha as before.
+TEST(Bake, DroppedAlphaStoresRgbOnly) {
+    const ImageSet set = syntheticBakeSet();
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        SCOPED_TRACE(testing::Message() << "per channel " << (mode == ChannelMode::PerChannel));
+        BakeSettings s = settings(mode, BudgetMode::FixedK, 100);
+        const PackModel kept = bakePack(set, s);
+        s.dropAlpha = true;
+        const PackModel pack = bakePack(set, s);
+        expectConsistentModel(set, pack, s);
+        ASSERT_EQ(pack.blocks.size(), kept.blocks.size());
+        int alphaValues = 0;
+        for (size_t b = 0; b < pack.blocks.size(); ++b) {
+            const BlockModel& blk = pack.blocks[b];
+            if (blk.firstChannel == 3) {
+                EXPECT_EQ(blk.kind, BlockKind::Empty) << "alpha block of cell " << blk.cell;
+                EXPECT_EQ(blk.totalEnergy, 0.0);
+                continue;
+            }
+            EXPECT_EQ(blk.kind == BlockKind::Empty, kept.blocks[b].kind == BlockKind::Empty) << "cell " << blk.cell;
+            if (blk.channelCount != 4) continue;
+            const size_t n = size_t(blk.valueCount());
+            for (size_t i = 3; i < blk.mean.size(); i += 4, ++alphaValues) EXPECT_EQ(blk.mean[i], 0.0f);
+            for (int j = 0; j < blk.k; ++j)
+                for (size_t i = 3; i < n; i += 4, ++alphaValues) EXPECT_EQ(blk.basis[size_t(j) * n + i], 0.0f);
+        }
+        if (mode == ChannelMode::JointRgba) {
+            EXPECT_GT(alphaValues, 0);
+        }
+        double worstRgb = 0, worstAlpha = 0;
+        for (int v = 0; v < set.size(); ++v) {
+            const ImageRGBA r = reconstruct(pack, v);
+            for (size_t i = 0; i < r.rgba.size(); ++i) {
+                if (int(i / 4) % r.width < 5) continue; // column 0: Empty cells
+                if (i % 4 == 3)
+                    worstAlpha = std::max(worstAlpha, std::abs(double(r.rgba[i])));
+                else
+                    worstRgb = std::max(worstRgb, std::abs(double(set.images[size_t(v)].rgba[i]) - double(r.rgba[i])));
+            }
+        }
+        EXPECT_LT(worstRgb, 1e-5);
+        EXPECT_EQ(worstAlpha, 0.0);
+    }
+}
+
 TEST(Bake, ThreadCountDoesNotChangeABit) {
     const ImageSet set = syntheticBakeSet();
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {

@@ -42,6 +42,7 @@ TEST(Project, SaveLoadRoundTripKeepsEverySetting) {
     p.bake.cellSize = 7;
     p.bake.channelMode = ChannelMode::PerChannel;
     p.bake.storage = StorageType::Float32;
+    p.bake.dropAlpha = true;
     p.bake.budget.mode = BudgetMode::FixedK;
     p.bake.budget.fixedK = 13;
     p.seams.mode = SeamMode::Band;
@@ -51,6 +52,7 @@ TEST(Project, SaveLoadRoundTripKeepsEverySetting) {
     EXPECT_EQ(projectToJson(q), projectToJson(p));
     EXPECT_EQ(q.resolve(q.volume.path), dir / "vol/engine.json");
     EXPECT_EQ(q.bake.budget.fixedK, 13);
+    EXPECT_TRUE(q.bake.dropAlpha);
     EXPECT_EQ(q.seams.mode, SeamMode::Band);
 }
 
@@ -112,6 +114,11 @@ TEST(Project, BadFilesNameTheFileAndTheProblem) {
     writeText(dir / "mode.json", R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}},
               "bake": {"channel_mode": "cmyk"}})");
     EXPECT_NE(errorOf(dir / "mode.json").find("cmyk"), std::string::npos);
+
+    writeText(dir / "alpha.json", R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}},
+              "bake": {"alpha": "premultiplied"}})");
+    EXPECT_NE(errorOf(dir / "alpha.json").find("'alpha' is 'premultiplied'; expected one of: keep, drop"),
+              std::string::npos);
 
     writeText(dir / "type.json",
               R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}}, "image": {"width": "wide"}})");

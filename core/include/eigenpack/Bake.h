@@ -15,6 +15,11 @@ struct BakeSettings {
     ChannelMode channelMode = ChannelMode::JointRgba;
     StorageType storage = StorageType::Float16; // recorded for the writer; the model keeps floats
     BudgetSettings budget;
+    // RGB only: the views' alpha is baked as 0 (it still decides which cells are Empty), so the
+    // pack stores no alpha and reconstructs alpha 0. For opaque presentation (premultiplied RGB
+    // over black) and for comparisons with codecs that store RGB only; per-channel alpha blocks
+    // become Empty.
+    bool dropAlpha = false;
     int threads = 0; // 0: std::thread::hardware_concurrency()
 };
 
