@@ -10,7 +10,7 @@
 #   scripts/compare-all.sh tooth stent      only these
 # Each volume takes 10-25 min on the 2-core development machine (the codecs are most of it).
 # Environment: EIGENPACK (the CLI, default build/studio/cli/eigenpack), WORK (default out/compare),
-# NICE (default 5; the machine is shared).
+# NICE (default 5; the machine is shared), REUSE_VIEWS=1 (keep an existing render of the views).
 set -euo pipefail
 bin=${EIGENPACK:-build/studio/cli/eigenpack}
 work=${WORK:-out/compare}
@@ -28,8 +28,12 @@ for name in "${names[@]}"; do
   [ -f "$project" ] || { echo "compare-all: no project $project" >&2; exit 1; }
   views=$work/$name/views
   out=$work/$name/compare
-  echo "== $name: render"
-  nice -n "$nice" "$bin" render "$project" -o "$views" --no-png
+  if [ "${REUSE_VIEWS:-0}" = 1 ] && [ -f "$views/manifest.json" ]; then
+    echo "== $name: reusing the views in $views"
+  else
+    echo "== $name: render"
+    nice -n "$nice" "$bin" render "$project" -o "$views" --no-png
+  fi
   echo "== $name: compare"
   nice -n "$nice" "$bin" report "$views" -o "$out" --compare --project "$project" --compare-max-k "$(max_k "$name")"
   cp "$out/compare.md" "docs/compression/${name}_compare.md"
