@@ -219,9 +219,10 @@ void BakePanel::draw(App& app) {
             ImGui::Text("PSNR (RGB, all views): predicted %.2f dB, measured %.2f dB; SSIM %.4f",
                         s.summary.rdPredictedPsnr, s.summary.measuredPsnr, s.summary.measuredSsim);
         } else {
-            ImGui::Text("pack %s (%llu bytes), predicted PSNR (RGBA) %.2f dB",
+            ImGui::Text("pack %s (%llu bytes), predicted PSNR (%s) %.2f dB",
                         formatBytes(double(s.summary.packBytes), buf, sizeof buf),
-                        static_cast<unsigned long long>(s.summary.packBytes), s.summary.predictedPsnr);
+                        static_cast<unsigned long long>(s.summary.packBytes),
+                        p.bake.dropAlpha ? "RGB + alpha 0" : "RGBA", s.summary.predictedPsnr);
             ImGui::Text("measured over all views: PSNR (RGB) %.2f dB, SSIM %.4f", s.summary.measuredPsnr,
                         s.summary.measuredSsim);
         }

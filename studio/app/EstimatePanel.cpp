@@ -99,8 +99,9 @@ void EstimatePanel::drawCurve(App& app, float width, float height) {
     const bool nearRight = c.x > p1.x - 70;
     draw->AddText(ImVec2(nearRight ? c.x - 62 : c.x + 9, c.y + 6), IM_COL32(255, 120, 100, 255), "current");
     draw->AddText(ImVec2(p0.x + 6, p0.y + 4), IM_COL32(200, 200, 210, 255),
-                  r->rd ? "predicted PSNR (RGB) against pack bytes, byte budgets"
-                        : "predicted PSNR (RGBA) against pack bytes, budget sweep");
+                  r->rd                             ? "predicted PSNR (RGB) against pack bytes, byte budgets"
+                  : app.doc.project.bake.dropAlpha ? "predicted PSNR (RGB + alpha 0) against pack bytes, budget sweep"
+                                                    : "predicted PSNR (RGBA) against pack bytes, budget sweep");
 }
 
 void EstimatePanel::draw(App& app) {
@@ -113,6 +114,7 @@ void EstimatePanel::draw(App& app) {
     if (!app.analysis.upToDate())
         ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "showing the previous settings' estimate");
     char buf[48];
+    const bool dropAlpha = app.doc.project.bake.dropAlpha;
     const float leftWidth = 420;
     ImGui::BeginChild("estimate-numbers", ImVec2(leftWidth, 0));
     ImGui::Text("Pack: %s  (%llu bytes)", formatBytes(double(r->estimate.packBytes), buf, sizeof buf),
@@ -163,9 +165,12 @@ void EstimatePanel::draw(App& app) {
         ImGui::Text("Measured  PSNR (RGB, %zu views, 1/mean MSE): %.2f dB", r->sampleViews.size(),
                     r->chartCurrent.measuredPsnr);
     } else {
-        ImGui::Text("Predicted PSNR (RGBA, all views): %.2f dB", r->estimate.predictedPsnr);
+        // With alpha dropped the bake models RGB and an alpha of 0, and so does this prediction.
+        ImGui::Text("Predicted PSNR (%s, all views): %.2f dB", dropAlpha ? "RGB + alpha 0" : "RGBA",
+                    r->estimate.predictedPsnr);
     }
-    ImGui::Text("Measured  PSNR (RGBA, %zu views): %.2f dB", r->sampleViews.size(), r->measuredRgbaPsnr);
+    ImGui::Text("Measured  PSNR (RGBA, %zu views%s): %.2f dB", r->sampleViews.size(),
+                dropAlpha ? ", alpha dropped: it reconstructs as 0" : "", r->measuredRgbaPsnr);
     ImGui::Text("Measured  PSNR (RGB%s): %.2f dB",
                 app.doc.project.seams.mode != SeamMode::Off ? ", smoothed" : "", r->measuredPsnr);
     ImGui::Text("Measured  SSIM (luminance): %.4f", r->measuredSsim);
