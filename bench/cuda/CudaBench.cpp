@@ -89,11 +89,18 @@ int main(int argc, char** argv) {
                         {"cuda-search-ldcs-pred16-l2persist", {true, M::CtaSearch, false, L::Predicated16, 256, l2}},
                     };
                     for (const Variant& variant : variants) {
-                        CudaReconstructor tuned(pack, variant.options);
-                        SpeedResult r = benchBackend(tuned, pack, OutputFormat::Rgba8, bandwidth, quick ? 0.2 : 1.0);
-                        r.backend = variant.name;
-                        r.sameSizeBandwidth = sameSize;
-                        std::printf("%s\n", speedJson(r).c_str());
+                        try { // a device may refuse a knob (the L2 set-aside): report it, go on
+                            CudaReconstructor tuned(pack, variant.options);
+                            SpeedResult r = benchBackend(tuned, pack, OutputFormat::Rgba8, bandwidth, quick ? 0.2 : 1.0);
+                            r.backend = variant.name;
+                            r.sameSizeBandwidth = sameSize;
+                            std::printf("%s\n", speedJson(r).c_str());
+                        } catch (const Error& e) {
+                            nlohmann::ordered_json j;
+                            j["backend"] = variant.name;
+                            j["error"] = e.what();
+                            std::printf("%s\n", j.dump().c_str());
+                        }
                         std::fflush(stdout);
                     }
                 }

@@ -93,8 +93,13 @@ void testReconstruction() {
     {
         CudaReconstructorOptions persist;
         persist.l2PersistingBytes = size_t(1) << 20;
-        reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, ChannelMode::JointRgba, 3, 4), StorageType::Float16,
-                                 "L2 persisting window", persist);
+        try {
+            reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, ChannelMode::JointRgba, 3, 4),
+                                     StorageType::Float16, "L2 persisting window", persist);
+        } catch (const Error& e) { // a device without a persisting L2 set-aside says so; nothing else may throw
+            if (std::string(e.what()).find("persisting L2") == std::string::npos) throw;
+            std::printf("note: L2 persisting window not supported here: %s\n", e.what());
+        }
         persist.threadsPerCta = 200;
         try {
             CudaReconstructor bad(buildRuntimePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 4, 2),
