@@ -70,26 +70,19 @@ int main(int argc, char** argv) {
                     struct Variant { const char* name; CudaReconstructorOptions options; };
                     using M = CudaWorkMapping;
                     using L = CudaRowLoads;
-                    const size_t l2 = size_t(64) << 20; // capped at the device's set-aside
+                    // {streamingLoads, mapping, alternateOrder, rowLoads, threadsPerCta}; "cuda"
+                    // above is the default, tiletable-ldcs-pred8-t128.
                     const Variant variants[] = {
-                        {"cuda-tiletable-ldg", {false, M::TileTable, false}},
-                        {"cuda-tiletable-ldcs", {true, M::TileTable, false}},
-                        {"cuda-search-ldg", {false, M::CtaSearch, false}},
-                        {"cuda-search-ldcs-alternate", {true, M::CtaSearch, true}},
-                        {"cuda-search-ldcs-pred8", {true, M::CtaSearch, false, L::Predicated8}},
-                        {"cuda-search-ldcs-full16", {true, M::CtaSearch, false, L::Full16}},
-                        {"cuda-search-ldcs-pred16", {true, M::CtaSearch, false, L::Predicated16}},
-                        {"cuda-search-ldcs-full8-t128", {true, M::CtaSearch, false, L::Full8, 128}},
+                        {"cuda-v2-search-ldcs-full8-t256", {true, M::CtaSearch, false, L::Full8, 256}},
+                        {"cuda-tiletable-ldcs-full8-t256", {true, M::TileTable, false, L::Full8, 256}},
+                        {"cuda-tiletable-ldg-pred8-t128", {false, M::TileTable, false, L::Predicated8, 128}},
+                        {"cuda-tiletable-ldcs-pred8-t256", {true, M::TileTable, false, L::Predicated8, 256}},
+                        {"cuda-tiletable-ldcs-pred16-t128", {true, M::TileTable, false, L::Predicated16, 128}},
                         {"cuda-search-ldcs-pred8-t128", {true, M::CtaSearch, false, L::Predicated8, 128}},
-                        {"cuda-search-ldcs-pred16-t128", {true, M::CtaSearch, false, L::Predicated16, 128}},
-                        {"cuda-tiletable-ldcs-pred8", {true, M::TileTable, false, L::Predicated8}},
-                        {"cuda-tiletable-ldcs-pred16", {true, M::TileTable, false, L::Predicated16}},
-                        {"cuda-tiletable-ldcs-pred8-t128", {true, M::TileTable, false, L::Predicated8, 128}},
-                        {"cuda-search-ldg-pred16-l2persist", {false, M::CtaSearch, false, L::Predicated16, 256, l2}},
-                        {"cuda-search-ldcs-pred16-l2persist", {true, M::CtaSearch, false, L::Predicated16, 256, l2}},
+                        {"cuda-tiletable-ldcs-pred8-t128-alternate", {true, M::TileTable, true, L::Predicated8, 128}},
                     };
                     for (const Variant& variant : variants) {
-                        try { // a device may refuse a knob (the L2 set-aside): report it, go on
+                        try { // a knob the device refuses is reported, and the run goes on
                             CudaReconstructor tuned(pack, variant.options);
                             SpeedResult r = benchBackend(tuned, pack, OutputFormat::Rgba8, bandwidth, quick ? 0.2 : 1.0);
                             r.backend = variant.name;

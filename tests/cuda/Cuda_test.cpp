@@ -91,20 +91,12 @@ void testReconstruction() {
                                                  StorageType::Float32, label + " test model", options);
                     }
     {
-        CudaReconstructorOptions persist;
-        persist.l2PersistingBytes = size_t(1) << 20;
-        try {
-            reconstructionMatchesCpu(syntheticPackModel(37, 23, 10, 13, ChannelMode::JointRgba, 3, 4),
-                                     StorageType::Float16, "L2 persisting window", persist);
-        } catch (const Error& e) { // a device without a persisting L2 set-aside says so; nothing else may throw
-            if (std::string(e.what()).find("persisting L2") == std::string::npos) throw;
-            std::printf("note: L2 persisting window not supported here: %s\n", e.what());
-        }
-        persist.threadsPerCta = 200;
+        CudaReconstructorOptions badThreads;
+        badThreads.threadsPerCta = 200;
         try {
             CudaReconstructor bad(buildRuntimePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 4, 2),
                                                    StorageType::Float16),
-                                  persist);
+                                  badThreads);
             expect(false, "threadsPerCta 200 did not throw");
         } catch (const Error& e) {
             expect(std::string(e.what()).find("threadsPerCta must be 128 or 256") != std::string::npos,

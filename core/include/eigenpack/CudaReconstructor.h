@@ -28,22 +28,19 @@ enum class CudaWorkMapping { TileTable, CtaSearch };
 enum class CudaRowLoads { Full8, Predicated8, Full16, Predicated16 };
 
 // Tuning knobs, measured by cuda_bench (docs/benchmarks-speed.md); every combination gives the
-// same pixels.
+// same pixels. The defaults are the fastest measured (H200, 2026-12-13: tile table, evict-first
+// loads, predicated batches of 8 rows, 128 threads).
 struct CudaReconstructorOptions {
     // Basis loads with the evict-first hint (__ldcs) instead of the read-only path (__ldg): the
     // basis is used once per frame, so it should not push the output and tables out of L2.
     bool streamingLoads = true;
-    CudaWorkMapping mapping = CudaWorkMapping::CtaSearch;
+    CudaWorkMapping mapping = CudaWorkMapping::TileTable;
     // Odd frames traverse the basis back to front, so the part of the basis the previous frame
     // left in L2 is read first. Pays only when nothing else uses L2 between frames (a benchmark
     // loop, not a game), so it is off by default.
     bool alternateOrder = false;
-    CudaRowLoads rowLoads = CudaRowLoads::Full8;
-    int threadsPerCta = 256; // 128 or 256
-    // Bytes of the basis kept in L2 across frames through a CUDA access policy window (capped
-    // at the device's persisting set-aside; 0 = off). The set-aside is taken from everything
-    // else that runs on the device, so it is off by default.
-    size_t l2PersistingBytes = 0;
+    CudaRowLoads rowLoads = CudaRowLoads::Predicated8;
+    int threadsPerCta = 128; // 128 or 256
 };
 
 class CudaReconstructor final : public ReconstructionBackend {

@@ -4,17 +4,19 @@
 //    device table maps each tile to its block), so no thread idles whatever the cell size.
 //  - Each thread reads one 16-byte chunk (8 fp16) or two (8 fp32) per basis row; a thread pair
 //    covers a tile's 32-byte (fp16) row sector, so every byte fetched is used.
-//  - Eight rows' loads are issued before their FMAs (memory-level parallelism); the FMAs run in
+//  - A batch of rows' loads (8 by default) is issued before their FMAs (memory-level
+//    parallelism); the last batch is predicated, so rows past k are neither loaded nor added
+//    (measured on an H200: 23 % faster than a full last batch repeating row k). The FMAs run in
 //    the CPU kernels' order (row 0, then component 0, 1, ...), so results match the CPU.
-// Options (CudaReconstructorOptions) select the load cache policy and whether successive frames
-// alternate the traversal direction (the tail of one frame, still in L2, starts the next).
+// Options (CudaReconstructorOptions) select the work mapping, the load cache policy, the row
+// batches, the CTA size and whether successive frames alternate the traversal direction (the
+// tail of one frame, still in L2, starts the next).
 #include "eigenpack/CudaReconstructor.h"
 
 #include "CudaCheck.h"
 
 #include <cuda_fp16.h>
 
-#include <algorithm>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -237,39 +239,7 @@ struct CudaReconstructor::State {
     cudaStream_t stream = nullptr;
     cudaEvent_t start = nullptr, stop = nullptr;
 
-    bool persisting = false;
-
-    // An L2 access policy window over the basis: up to `bytes` of it (at most the device's
-    // persisting set-aside) stay in L2 between frames. Undone in the destructor.
-    void persistBasis(size_t bytes) {
-        int device = 0, maxPersist = 0, maxWindow = 0;
-        check(cudaGetDevice(&device), "cudaGetDevice");
-        check(cudaDeviceGetAttribute(&maxPersist, cudaDevAttrMaxPersistingL2CacheSize, device), "cudaDeviceGetAttribute");
-        check(cudaDeviceGetAttribute(&maxWindow, cudaDevAttrMaxAccessPolicyWindowSize, device), "cudaDeviceGetAttribute");
-        const void* base = pack->storage == StorageType::Float16 ? static_cast<const void*>(basis16.ptr) : basis32.ptr;
-        const size_t basisBytes = pack->storage == StorageType::Float16 ? basis16.count * 2 : basis32.count * 4;
-        const size_t setAside = std::min(bytes, size_t(maxPersist));
-        const size_t window = std::min(basisBytes, size_t(maxWindow));
-        if (setAside == 0 || window == 0) return;
-        check(cudaDeviceSetLimit(cudaLimitPersistingL2CacheSize, setAside), "cudaDeviceSetLimit(persisting L2)");
-        cudaStreamAttrValue attr{};
-        attr.accessPolicyWindow.base_ptr = const_cast<void*>(base);
-        attr.accessPolicyWindow.num_bytes = window;
-        attr.accessPolicyWindow.hitRatio = float(std::min(1.0, double(setAside) / double(window)));
-        attr.accessPolicyWindow.hitProp = cudaAccessPropertyPersisting;
-        attr.accessPolicyWindow.missProp = cudaAccessPropertyStreaming;
-        check(cudaStreamSetAttribute(stream, cudaStreamAttributeAccessPolicyWindow, &attr), "cudaStreamSetAttribute");
-        persisting = true;
-    }
-
     ~State() {
-        if (persisting) {
-            cudaStreamAttrValue attr{};
-            attr.accessPolicyWindow.num_bytes = 0;
-            cudaStreamSetAttribute(stream, cudaStreamAttributeAccessPolicyWindow, &attr);
-            cudaCtxResetPersistingL2Cache();
-            cudaDeviceSetLimit(cudaLimitPersistingL2CacheSize, 0);
-        }
         if (start) cudaEventDestroy(start);
         if (stop) cudaEventDestroy(stop);
         if (stream) cudaStreamDestroy(stream);
@@ -378,7 +348,6 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
     }
     s.scores = DeviceBuffer<float>(pack.scores.size());
     s.scores.upload(pack.scores.data(), pack.scores.size());
-    if (options.l2PersistingBytes > 0) s.persistBasis(options.l2PersistingBytes);
     const size_t values = size_t(pack.imageWidth) * size_t(pack.imageHeight) * 4;
     s.outFloat = DeviceBuffer<float>(values);
     s.outRgba8 = DeviceBuffer<unsigned char>(values);
