@@ -298,6 +298,8 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
     s.options = options;
     if (options.threadsPerCta != 128 && options.threadsPerCta != 256)
         throw Error("cuda: threadsPerCta must be 128 or 256, not " + std::to_string(options.threadsPerCta));
+    if (int(options.rowLoads) < 0 || int(options.rowLoads) > int(CudaRowLoads::Predicated16))
+        throw Error("cuda: unknown rowLoads " + std::to_string(int(options.rowLoads)));
     if (!cudaAvailable()) throw Error("cuda: no CUDA device");
     check(cudaStreamCreate(&s.stream), "cudaStreamCreate");
     check(cudaEventCreate(&s.start), "cudaEventCreate");
