@@ -173,9 +173,10 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
 
 namespace {
 
-// BASE with basisStorage 4: Σk f32 scales, then coded rows of int8 values (ScoreCoding.h), into
-// the blocks' basis and basisScale (already sized by the records; valueCount values in all).
-void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint64_t valueCount,
+// BASE with basisStorage 4 (5): Σk f32 scales, then coded rows of levels up to maxLevel, 127
+// (2047) (ScoreCoding.h), into the blocks' basis and basisScale (already sized by the records;
+// valueCount values in all).
+void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint64_t valueCount, int32_t maxLevel,
                       const std::string& sourceName) {
     std::vector<uint32_t> lengths;
     for (const BlockModel& m : model.blocks)
@@ -185,7 +186,7 @@ void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint
                              " basis rows"));
     const CodedRows rows = parseCodedRows(section.subspan(4 * lengths.size()), lengths.size(), sourceName, "BASE");
     std::vector<int32_t> values(static_cast<size_t>(valueCount));
-    decodeRows(rows, lengths, values, 127, sourceName, "BASE");
+    decodeRows(rows, lengths, values, maxLevel, sourceName, "BASE");
     size_t row = 0, at = 0;
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         BlockModel& m = model.blocks[b];
@@ -236,11 +237,13 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     if (h.scoreStorage != kScoreStorageFloat32 && !(quantized && h.version >= 2))
         fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ", h.version,
                              " (0 float32; 2 quantised, from version 2)"));
-    const bool codedBasis = h.basisStorage == kBasisStorageInt8Coded;
+    const bool wideBasis = h.basisStorage == kBasisStorageWideCoded;
+    const bool codedBasis = h.basisStorage == kBasisStorageInt8Coded || wideBasis;
     const bool int8Basis = h.basisStorage == kBasisStorageInt8Rows || codedBasis;
     if (h.basisStorage != kBasisStorageAsStorage && !(int8Basis && h.version >= (codedBasis ? 3u : 2u)))
         fail(sourceName, cat("header: basis storage ", h.basisStorage, " is not supported in version ", h.version,
-                             " (0 as the storage type; 3 int8 rows, from version 2; 4 coded int8 rows, from version 3)"));
+                             " (0 as the storage type; 3 int8 rows, from version 2; 4 coded int8 rows and 5 coded "
+                             "rows of levels up to 2047, from version 3)"));
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
         fail(sourceName, cat("header: image size ", h.imageWidth, "x", h.imageHeight, " outside [1, ",
@@ -429,7 +432,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     else if (meanCursor != meanTotal)
         fail(sourceName, cat("section MEAN: ", meanTotal, " values, but the blocks use ", meanCursor));
     if (codedBasis) {
-        decodeCodedBasis(bytes.subspan(size_t(basis.offset), size_t(basis.size)), model, basisCursor, sourceName);
+        decodeCodedBasis(bytes.subspan(size_t(basis.offset), size_t(basis.size)), model, basisCursor,
+                         wideBasis ? kBasisWideMaxMagnitude : kBasisInt8MaxMagnitude, sourceName);
     } else if (basisByteCursor != basis.size) {
         fail(sourceName, cat("section BASE: ", basis.size, " bytes, but the blocks use ", basisByteCursor));
     }

@@ -37,8 +37,8 @@ std::vector<std::byte> codedScoreSection(const PackModel& model) {
     return withContexts.size() < plain.size() ? withContexts : plain;
 }
 
-// Row j of block m as int8 values with its scale (basisScale, or max |row| / 127 when the model
-// has none).
+// Row j of block m as integer levels with its scale (basisScale, from quantizeBasis: levels up
+// to kBasisWideMaxMagnitude; or max |row| / 127 when the model has none).
 float int8Row(const BlockModel& m, int j, int32_t* out) {
     const size_t n = size_t(m.valueCount());
     const float* w = m.basis.data() + size_t(j) * n;
@@ -51,13 +51,13 @@ float int8Row(const BlockModel& m, int j, int32_t* out) {
         scale /= 127.0f;
     }
     for (size_t i = 0; i < n; ++i)
-        out[i] = int32_t(scale > 0 ? std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L) : 0L);
+        out[i] = basisLevel(w[i], scale);
     return scale;
 }
 
-// BASE of an int8 pack as coded rows (basisStorage 4): every row's f32 scale in block order, then
-// serializeCodedRows of the int8 values.
-std::vector<std::byte> codedBasisSection(const PackModel& model) {
+// BASE of an int8 pack as coded rows (basisStorage 4, or 5 when a level exceeds 127: *wide):
+// every row's f32 scale in block order, then serializeCodedRows of the levels.
+std::vector<std::byte> codedBasisSection(const PackModel& model, bool* wide = nullptr) {
     std::vector<float> scales;
     std::vector<uint32_t> lengths;
     std::vector<int32_t> values;
@@ -68,6 +68,12 @@ std::vector<std::byte> codedBasisSection(const PackModel& model) {
             scales.push_back(int8Row(m, j, values.data() + at));
             lengths.push_back(uint32_t(m.valueCount()));
         }
+    if (wide) {
+        int32_t peak = 0;
+        for (int32_t v : values)
+            peak = std::max(peak, v < 0 ? -v : v);
+        *wide = peak > kBasisInt8MaxMagnitude;
+    }
     if (values.empty()) return {};
     const std::vector<std::byte> rows = serializeCodedRows(encodeRows(values, lengths));
     std::vector<std::byte> out(4 * scales.size());
@@ -84,13 +90,19 @@ uint64_t int8RowBytes(const PackModel& model) {
     return bytes;
 }
 
-// The coded BASE when the model's basis is int8 and coding it is smaller than plain int8 rows;
-// empty otherwise.
-std::vector<std::byte> chosenCodedBasis(const PackModel& model) {
+// The coded BASE when the model's basis is quantised and coding it is smaller than plain int8
+// rows, or the levels do not fit int8 (*wide: basisStorage 5); empty otherwise.
+std::vector<std::byte> chosenCodedBasis(const PackModel& model, bool& wide) {
+    wide = false;
     if (!model.basisInt8) return {};
-    std::vector<std::byte> coded = codedBasisSection(model);
-    if (coded.empty() || coded.size() >= int8RowBytes(model)) return {};
+    std::vector<std::byte> coded = codedBasisSection(model, &wide);
+    if (coded.empty() || (!wide && coded.size() >= int8RowBytes(model))) return {};
     return coded;
+}
+
+uint64_t codedBasisBytes(const PackModel& model) {
+    bool wide = false;
+    return chosenCodedBasis(model, wide).size();
 }
 
 // QMEA (model.meanStep > 0): f32 step, then coded rows of q = mean / step, one per non-Empty block.
@@ -175,7 +187,7 @@ bool packUsesCompactBlocks(const PackModel& model) {
 
 uint64_t packFileSize(const PackModel& model, const PackWriteOptions& options) {
     return computeLayout(model, options.compactBlocks && packUsesCompactBlocks(model), model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
-                         chosenCodedBasis(model).size(), model.meanStep > 0 ? codedMeanSection(model).size() : 0)
+                         codedBasisBytes(model), model.meanStep > 0 ? codedMeanSection(model).size() : 0)
         .fileSize;
 }
 
@@ -185,7 +197,8 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     validatePackModel(model, "pack model");
     const bool quantized = model.scoreStep > 0;
     const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
-    const std::vector<std::byte> codedBase = chosenCodedBasis(model);
+    bool wideBasis = false;
+    const std::vector<std::byte> codedBase = chosenCodedBasis(model, wideBasis);
     const std::vector<std::byte> qmea = model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
     const bool compact = options.compactBlocks && packUsesCompactBlocks(model);
     const Layout l = computeLayout(model, compact, qscr.size(), codedBase.size(), qmea.size());
@@ -292,7 +305,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
-    h.basisStorage = !codedBase.empty() ? kBasisStorageInt8Coded
+    h.basisStorage = !codedBase.empty() ? (wideBasis ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
                      : model.basisInt8  ? kBasisStorageInt8Rows
                                         : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));

@@ -127,7 +127,7 @@ void forEachInt8Row(const PackModel& full, float scoreStep, Visit visit) {
             const float* w = m.basis.data() + size_t(j) * n;
             const float scale = basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
             for (size_t i = 0; i < n; ++i)
-                q[i] = scale > 0 ? int32_t(std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L)) : 0;
+                q[i] = basisLevel(w[i], scale);
             visit(b, j, std::span<const int32_t>(q), scale);
         }
     }
@@ -203,11 +203,11 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep) {
 
 } // namespace
 
-float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep) {
+float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep, int32_t maxLevel) {
     float peak = 0;
     for (float w : row)
         peak = std::max(peak, std::fabs(w));
-    float scale = peak / 127.0f;
+    float scale = peak / float(std::clamp(maxLevel, 1, kBasisWideMaxMagnitude));
     if (scoreStep > 0 && eigenvalue > 0) scale = std::max(scale, float(double(scoreStep) / std::sqrt(eigenvalue)));
     return scale;
 }
@@ -342,7 +342,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
             if (settings.basisInt8) {
                 const double scale = rows.scale[b][size_t(j)];
                 for (int i = 0; i < n && scale > 0; ++i) {
-                    const double e = double(w[i]) - std::clamp(double(std::lround(w[i] / scale)), -127.0, 127.0) * scale;
+                    const double e = double(w[i]) - basisLevel(w[i], scale) * scale;
                     const int channel = joint ? i % 4 : m.firstChannel;
                     (channel < 3 ? basisRgb : basisAlpha) += e * e;
                 }
@@ -409,17 +409,17 @@ void quantizeMeans(PackModel& model, float step) {
     model.meanStep = step;
 }
 
-void quantizeBasis(PackModel& model, float scoreStep) {
+void quantizeBasis(PackModel& model, float scoreStep, int32_t maxLevel) {
     for (BlockModel& b : model.blocks) {
         const size_t n = size_t(b.valueCount());
         b.basisScale.assign(size_t(b.k), 0.0f);
         for (int j = 0; j < b.k; ++j) {
             float* w = b.basis.data() + size_t(j) * n;
             const double eigenvalue = size_t(j) < b.eigenvalues.size() ? b.eigenvalues[size_t(j)] : 0.0;
-            const float scale = basisRowScale(std::span<const float>(w, n), eigenvalue, scoreStep);
+            const float scale = basisRowScale(std::span<const float>(w, n), eigenvalue, scoreStep, maxLevel);
             b.basisScale[size_t(j)] = scale;
             for (size_t i = 0; i < n; ++i)
-                w[i] = scale > 0 ? float(std::clamp(std::lround(double(w[i]) / double(scale)), -127L, 127L)) * scale : 0.0f;
+                w[i] = float(basisLevel(w[i], scale)) * scale;
         }
     }
     model.basisInt8 = true;

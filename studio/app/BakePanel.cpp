@@ -215,7 +215,7 @@ void BakePanel::draw(App& app) {
             ImGui::Text("rate-distortion budget %s: pack %s (%llu bytes), quantised, score step %.4g, %s basis",
                         s.summary.rdTarget.c_str(), formatBytes(double(s.summary.packBytes), buf, sizeof buf),
                         static_cast<unsigned long long>(s.summary.packBytes), s.summary.scoreStep,
-                        s.summary.basisInt8 ? "int8" : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));
+                        s.summary.basisInt8 ? "coded" : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));
             ImGui::Text("PSNR (RGB, all views): predicted %.2f dB, measured %.2f dB; SSIM %.4f",
                         s.summary.rdPredictedPsnr, s.summary.measuredPsnr, s.summary.measuredSsim);
         } else {

@@ -96,7 +96,7 @@ void ComparePanel::draw(App& app) {
                     rdTargetText(app.doc.project.rdBudget).c_str(),
                     formatBytes(double(r->estimate.packBytes), buf, sizeof buf), r->estimate.k.meanK,
                     r->estimate.k.maxK, r->rdScoreStep,
-                    r->rdBasisInt8 ? "int8" : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
+                    r->rdBasisInt8 ? "coded" : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
                     r->rdPredicted.psnr);
         const RdBudgetSettings& rd = app.doc.project.rdBudget;
         if (rd.mode == RdBudgetMode::TargetPsnr && r->rdPredicted.psnr < rd.targetPsnr - 1e-9) {

@@ -240,10 +240,10 @@ void runCompare(const CompareOptions& o) {
                 sumK += k;
             const std::string params = std::string(label) + " <= " + formatBytes(double(budget)) +
                                        (r.scoreStep > 0 ? " step " + fmt("%.4g", r.scoreStep) : "") +
-                                       (r.basisInt8 ? " int8 basis" : "");
+                                       (r.basisInt8 ? " coded basis" : "");
             ComparePoint p = measurePack(set, r.pack, method, params);
             rdTable += "| " + std::string(label) + " | " + formatBytes(double(budget)) + " | " +
-                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") + (r.basisInt8 ? ", int8 basis" : "") + " | " + fmt("%.2f", r.predicted.psnr) +
+                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") + (r.basisInt8 ? ", coded basis" : "") + " | " + fmt("%.2f", r.predicted.psnr) +
                        " | " + fmt("%.2f", p.psnrDb) + " | " + formatBytes(double(p.bytes)) + " | " +
                        fmt("%.2f", sumK / double(r.k.size())) + " |\n";
             points.push_back(p);

@@ -109,7 +109,7 @@ TEST(PackFormatV2, Version1And2FilesStillRead) {
     // A v2 file with quantised scores and int8 rows reads too.
     PackModel q2 = m;
     quantizeScores(q2, 0.1f);
-    quantizeBasis(q2);
+    quantizeBasis(q2, 0, kBasisInt8MaxMagnitude);
     const auto v2 = asLegacyFile(serializePack(q2, kFullRecords), 2);
     EXPECT_EQ(parsePack(v2, "v2.epk").scores, q2.scores);
     // The f32 EIGV of a v3 file under a v2 header is refused by its size.
@@ -138,7 +138,7 @@ TEST(PackFormatV2, EveryByteFlipInTheCodedScoresIsReported) {
 TEST(PackFormatV2, Int8BasisRowsRoundTripWithinHalfAStep) {
     PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 7, 10);
     const PackModel original = m;
-    quantizeBasis(m);
+    quantizeBasis(m, 0, kBasisInt8MaxMagnitude);
     quantizeScores(m, 0.02f);
     for (size_t b = 0; b < m.blocks.size(); ++b) {
         const BlockModel& q = m.blocks[b];
@@ -165,9 +165,48 @@ TEST(PackFormatV2, Int8BasisRowsRoundTripWithinHalfAStep) {
     EXPECT_EQ(serializePack(back), bytes);
     // Not in a v1 file (float scores here, so the basis storage is what is refused).
     PackModel floatScores = original;
-    quantizeBasis(floatScores);
+    quantizeBasis(floatScores, 0, kBasisInt8MaxMagnitude);
     const auto v1 = withHeader(serializePack(floatScores), [](PackHeader& h) { h.version = 1; });
     EXPECT_NE(parseError(v1).find("basis storage 3 is not supported in version 1"), std::string::npos) << parseError(v1);
+}
+
+// Levels up to 2047 (the default quantiser without a score step: max |row| / 2047) need the wide
+// coded rows of basisStorage 5: bit-exact round trip, not under a v2 header, damage reported.
+TEST(PackFormatV2, WideCodedBasisRowsRoundTripBitExactlyAndNeedVersion3) {
+    PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 7, 10);
+    quantizeScores(m, 0.02f);
+    quantizeBasis(m);
+    int32_t peak = 0;
+    for (const BlockModel& b : m.blocks)
+        for (int j = 0; j < b.k; ++j)
+            for (size_t i = 0; i < size_t(b.valueCount()); ++i) {
+                const float v = b.basis[size_t(j) * size_t(b.valueCount()) + i];
+                ASSERT_EQ(float(basisLevel(v, b.basisScale[size_t(j)])) * b.basisScale[size_t(j)], v);
+                peak = std::max(peak, std::abs(basisLevel(v, b.basisScale[size_t(j)])));
+            }
+    EXPECT_EQ(peak, kBasisWideMaxMagnitude); // every row's largest value is the top level
+    const std::vector<std::byte> bytes = serializePack(m, kFullRecords);
+    const PackLayout layout = readPackLayout(bytes, "wide.epk");
+    EXPECT_EQ(layout.header.basisStorage, kBasisStorageWideCoded);
+    const PackModel back = parsePack(bytes, "wide.epk");
+    for (size_t b = 0; b < m.blocks.size(); ++b) {
+        ASSERT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
+        ASSERT_EQ(back.blocks[b].basisScale, m.blocks[b].basisScale) << b;
+    }
+    EXPECT_EQ(serializePack(back, kFullRecords), bytes);
+    EXPECT_EQ(packFileSize(m, kFullRecords), bytes.size());
+    const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
+    EXPECT_NE(parseError(v2).find("basis storage 5 is not supported in version 2"), std::string::npos) << parseError(v2);
+    // Relabelled as coded int8 rows, the levels above 127 are refused.
+    const auto asInt8 = withHeader(bytes, [](PackHeader& h) { h.basisStorage = kBasisStorageInt8Coded; });
+    EXPECT_NE(parseError(asInt8).find("section BASE: row 0: value"), std::string::npos) << parseError(asInt8);
+    EXPECT_NE(parseError(asInt8).find("outside [-127, 127]"), std::string::npos) << parseError(asInt8);
+    const PackSectionEntry e = *layout.find(kSectionBasis);
+    for (uint64_t i = e.offset; i < e.offset + e.size; i += 7) {
+        std::vector<std::byte> bad = bytes;
+        bad[size_t(i)] ^= std::byte{0x10};
+        EXPECT_NE(parseError(bad).find("section BASE"), std::string::npos) << i << ": " << parseError(bad);
+    }
 }
 
 TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {

@@ -260,10 +260,12 @@ TEST(RateDistortion, TruncateCutsEachBlockAndRejectsBadK) {
 
 TEST(RateDistortion, Int8RowScaleFollowsTheScoreStepAndTheEigenvalue) {
     const std::vector<float> row = {0.5f, -0.25f, 0.125f, 0.0f};
-    EXPECT_EQ(basisRowScale(row, 100.0, 0.0f), 0.5f / 127.0f);          // no step: max |row| / 127
-    EXPECT_EQ(basisRowScale(row, 1e8, 0.1f), 0.5f / 127.0f);             // strong component: int8 limit
-    EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f), 0.05f);               // weak: step / sqrt(eigenvalue)
-    EXPECT_EQ(basisRowScale(row, 0.0, 0.1f), 0.5f / 127.0f);             // no energy: the int8 limit
+    EXPECT_EQ(basisRowScale(row, 100.0, 0.0f), 0.5f / 2047.0f);         // no step: max |row| / 2047
+    EXPECT_EQ(basisRowScale(row, 1e12, 0.1f), 0.5f / 2047.0f);          // strong component: the level limit
+    EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f), 0.05f);              // weak: step / sqrt(eigenvalue)
+    EXPECT_EQ(basisRowScale(row, 0.0, 0.1f), 0.5f / 2047.0f);           // no energy: the level limit
+    EXPECT_EQ(basisRowScale(row, 1e8, 0.1f, 127), 0.5f / 127.0f);       // int8 rows
+    EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f, 127), 0.05f);
 }
 
 TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
@@ -277,13 +279,21 @@ TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
     ASSERT_TRUE(r.basisInt8);
     const std::vector<std::byte> bytes = serializePack(r.pack);
     const PackLayout layout = readPackLayout(bytes, "rd.epk");
-    EXPECT_EQ(layout.header.basisStorage, kBasisStorageInt8Coded);
+    // Coded int8 rows (4) when every level fits 127, else the wide coded rows (5); either way
+    // smaller than plain int8 rows would be.
+    int32_t top = 0;
     uint64_t plainInt8 = 0;
-    for (const BlockModel& b : r.pack.blocks)
+    for (const BlockModel& b : r.pack.blocks) {
         plainInt8 += uint64_t(b.k) * (4 + uint64_t(b.valueCount()));
+        for (int j = 0; j < b.k; ++j)
+            for (size_t i = 0; i < size_t(b.valueCount()); ++i)
+                top = std::max(top, std::abs(basisLevel(b.basis[size_t(j) * size_t(b.valueCount()) + i],
+                                                        b.basisScale[size_t(j)])));
+    }
+    EXPECT_EQ(layout.header.basisStorage, top > kBasisInt8MaxMagnitude ? kBasisStorageWideCoded : kBasisStorageInt8Coded);
     EXPECT_LT(layout.find(kSectionBasis)->size, plainInt8);
     EXPECT_NEAR(r.predicted.bytes, double(r.bytes), 0.05 * double(r.bytes));
-    // Weak components' rows are coarser than the int8 limit, so the reader must take the scales
+    // Weak components' rows are coarser than the level limit, so the reader must take the scales
     // from the file, not recompute them.
     int coarser = 0;
     for (const BlockModel& b : r.pack.blocks)
@@ -292,7 +302,7 @@ TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
             float peak = 0;
             for (size_t i = 0; i < n; ++i)
                 peak = std::max(peak, std::fabs(b.basis[size_t(j) * n + i]));
-            coarser += b.basisScale[size_t(j)] > peak / 127.0f * 1.01f;
+            coarser += b.basisScale[size_t(j)] > peak / float(kBasisWideMaxMagnitude) * 1.01f;
         }
     EXPECT_GT(coarser, 0);
     const PackModel back = parsePack(bytes, "rd.epk");

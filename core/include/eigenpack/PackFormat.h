@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -39,10 +40,22 @@ inline constexpr uint8_t kScoreStorageQuantizedRans = 2;
 // Header basisStorage values (v2, 4 from v3): 0 BASE in the header's storage type; 3 BASE rows as a float32
 // scale followed by the row's values as int8 (value = int8 * scale), MEAN keeping `storage`.
 // 4: the same int8 rows, entropy coded (all scales, then one rANS stream of the values; the
-// writer picks it over 3 when it is smaller).
+// writer picks it over 3 when it is smaller). 5 (v3): the same layout as 4 with |value| up to
+// kBasisWideMaxMagnitude, for rows finer than max |row| / 127 (a fp16 runtime basis holds
+// 11 significant bits, so 2047 levels are all a player can use).
 inline constexpr uint8_t kBasisStorageAsStorage = 0;
 inline constexpr uint8_t kBasisStorageInt8Rows = 3;
 inline constexpr uint8_t kBasisStorageInt8Coded = 4;
+inline constexpr uint8_t kBasisStorageWideCoded = 5;
+inline constexpr int32_t kBasisInt8MaxMagnitude = 127;
+inline constexpr int32_t kBasisWideMaxMagnitude = 2047;
+// A basis value's integer level at a row scale (0 for scale 0), rounded and clamped to
+// ±kBasisWideMaxMagnitude; the stored value is level * scale.
+inline int32_t basisLevel(double value, double scale) {
+    if (!(scale > 0)) return 0;
+    const double q = std::nearbyint(value / scale);
+    return int32_t(std::clamp(q, -double(kBasisWideMaxMagnitude), double(kBasisWideMaxMagnitude)));
+}
 
 inline constexpr uint64_t kPackAlignment = 64;  // every section offset is a multiple of this
 inline constexpr uint64_t kPackHeaderSize = 64; // bytes [0, 64)
