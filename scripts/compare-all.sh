@@ -44,7 +44,7 @@ for name in "${names[@]}"; do
   if [ "$name" = hydrogen ] || [ "$name" = ironprot ]; then
     echo "== $name: compare with 10 px cells (pack points only)"
     nice -n "$nice" "$bin" report "$views" -o "$work/$name/compare-cell10" --compare --no-codecs \
-      --compare-cell 10 --compare-max-k 96 --budgets-mb 2 3 4 5 7 10 13 18 26.63 --novel-views 0 --thesis-k 4
+      --compare-cell 10 --compare-max-k 96 --budgets-mb 0.8 1 1.25 1.5 2 3 4 5 7 8 9 10 13 18 26.63 --novel-views 0 --thesis-k 4
     cp "$work/$name/compare-cell10/compare.csv" "docs/compression/${name}_cell10_compare.csv"
   fi
 done
