@@ -39,7 +39,7 @@ std::vector<std::byte> codedScoreSection(const PackModel& model) {
 
 // Row j of block m as integer levels with its scale (basisScale, from quantizeBasis: levels up
 // to kBasisWideMaxMagnitude; or max |row| / 127 when the model has none).
-float int8Row(const BlockModel& m, int j, int32_t* out) {
+float rowLevels(const BlockModel& m, int j, int32_t* out) {
     const size_t n = size_t(m.valueCount());
     const float* w = m.basis.data() + size_t(j) * n;
     float scale = 0;
@@ -65,7 +65,7 @@ std::vector<std::byte> codedBasisSection(const PackModel& model, bool* wide = nu
         for (int j = 0; j < m.k; ++j) {
             const size_t at = values.size();
             values.resize(at + size_t(m.valueCount()));
-            scales.push_back(int8Row(m, j, values.data() + at));
+            scales.push_back(rowLevels(m, j, values.data() + at));
             lengths.push_back(uint32_t(m.valueCount()));
         }
     if (wide) {
@@ -253,7 +253,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
             std::vector<int32_t> values(n);
             std::byte* row = bases + basisByteCursor;
             for (int j = 0; j < m.k; ++j, row += 4 + n) {
-                storeLeF32(row, int8Row(m, j, values.data()));
+                storeLeF32(row, rowLevels(m, j, values.data()));
                 for (size_t i = 0; i < n; ++i)
                     row[4 + i] = std::byte(uint8_t(int8_t(values[i])));
             }

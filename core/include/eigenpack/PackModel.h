@@ -40,8 +40,9 @@ struct BlockModel {
     std::vector<double> eigenvalues;
     double discardedEnergy = 0; // sum of the discarded eigenvalues
     double totalEnergy = 0;     // sum of all eigenvalues (total scatter about the mean)
-    // int8 basis packs (PackModel::basisInt8): k per-row scales, basis = int8 * scale. Empty
-    // otherwise (and before quantizeBasis, when the writer derives them as max |row| / 127).
+    // Quantised basis packs (PackModel::basisInt8): k per-row scales, basis = integer level *
+    // scale. Empty otherwise (and before quantizeBasis, when the writer derives them as
+    // max |row| / 127).
     std::vector<float> basisScale;
 
     int valueCount() const { return width * height * channelCount; }
@@ -64,9 +65,10 @@ struct PackModel {
     // and the pack stores the integers q entropy-coded (format v2, section QSCR; ScoreCoding.h).
     // Set it with quantizeScores (RateDistortion.h) so the model equals what a reader gives back.
     float scoreStep = 0;
-    // false: BASE in `storage`. true: every basis row is int8 values times one float32 scale per
-    // row (format v2, header basisStorage 3); set it with quantizeBasis (RateDistortion.h) so the
-    // model's floats are exactly what a reader gives back.
+    // false: BASE in `storage`. true (the name is from v2): every basis row is integer levels
+    // times one float32 scale per row, levels up to 127 (header basisStorage 3 or 4) or 2047
+    // (basisStorage 5, v3); set it with quantizeBasis (RateDistortion.h) so the model's floats
+    // are exactly what a reader gives back.
     bool basisInt8 = false;
     // 0: MEAN in `storage`. > 0: every mean value is a multiple q * meanStep, stored as coded
     // integers (format v3, section QMEA instead of MEAN); set it with quantizeMeans.
