@@ -39,4 +39,14 @@ done
 test -s "$tmp/cmp/compare_psnr.svg"
 test -s "$tmp/cmp/seams_zoom.png"
 grep -q "Novel views" "$tmp/cmp/compare.md"
+# The packs are RGB only by default, as the codecs are; with alpha kept the same thesis pack
+# (per channel, fixed k) has more bytes: its alpha blocks are stored.
+grep -q "Packs: RGB only" "$tmp/cmp/compare.md" || { echo "FAIL: no RGB-only note"; exit 1; }
+"$eigenpack" report "$tmp/views" -o "$tmp/cmp-rgba" --compare --no-codecs --project "$tmp/tiny.json" --compare-max-k 16 \
+  --thesis-cell 10 --thesis-k 2 --budgets-mb 0.05 --novel-views 0 --compare-alpha keep > "$tmp/cmp-rgba.txt" 2>&1 \
+  || { cat "$tmp/cmp-rgba.txt"; exit 1; }
+grep -q "Packs: RGBA" "$tmp/cmp-rgba/compare.md" || { echo "FAIL: no RGBA note"; exit 1; }
+rgb=$(grep "^thesis,10px per-channel k=2 " "$tmp/cmp/compare.csv" | cut -d, -f3)
+rgba=$(grep "^thesis,10px per-channel k=2 " "$tmp/cmp-rgba/compare.csv" | cut -d, -f3)
+[ -n "$rgb" ] && [ -n "$rgba" ] && [ "$rgba" -gt "$rgb" ] || { echo "FAIL: thesis bytes RGB $rgb, RGBA $rgba"; exit 1; }
 echo ok
