@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
                         {"cuda-tiletable-ldcs-pred8-t128-alternate", {true, M::TileTable, true, L::Predicated8, 128}},
                     };
                     for (const Variant& variant : variants) {
-                        try { // a knob the device refuses is reported, and the run goes on
+                        try { // a variant that fails (a CUDA error) is reported and the run goes on: device time is scarce
                             CudaReconstructor tuned(pack, variant.options);
                             SpeedResult r = benchBackend(tuned, pack, OutputFormat::Rgba8, bandwidth, quick ? 0.2 : 1.0);
                             r.backend = variant.name;

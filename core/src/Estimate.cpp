@@ -21,9 +21,9 @@ std::vector<SectionBytes> estimateSectionBytes(const PackModel& model) {
         bases += b.basis.size();
         eigenvalues += b.eigenvalues.size();
     }
+    const bool compact = packUsesCompactBlocks(model);
     const uint64_t sizes[] = {uint64_t(model.viewAzEl.size()) * 8,
-                              uint64_t(model.blocks.size()) *
-                                  (packUsesCompactBlocks(model) ? kPackCompactRecordSize : kPackBlockRecordSize),
+                              uint64_t(model.blocks.size()) * (compact ? kPackCompactRecordSize : kPackBlockRecordSize),
                               means * elementSize,
                               bases * elementSize,
                               uint64_t(model.scores.size()) * 4,
@@ -34,7 +34,7 @@ std::vector<SectionBytes> estimateSectionBytes(const PackModel& model) {
     uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
     uint64_t used = end;
     for (size_t i = 0; i < kPackSections.size(); ++i) {
-        const uint32_t id = i == 1 && packUsesCompactBlocks(model) ? kSectionCompactBlock : kPackSections[i];
+        const uint32_t id = i == 1 && compact ? kSectionCompactBlock : kPackSections[i];
         out.push_back({packFourCcName(id), sizes[i]});
         end = packAlignUp(end) + sizes[i];
         used += sizes[i];

@@ -332,8 +332,8 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     for (uint32_t b = 0; b < h.blockCount; ++b) {
         const std::byte* rb = bytes.data() + block.offset + uint64_t(b) * recordSize;
         const PackBlockRecord r =
-            compactBlocks ? compactBlockRecord(h.imageWidth, h.imageHeight, h.cellSize, perChannel, b, uint8_t(rb[0]),
-                                               loadLe16(rb + 1), meanCursor, basisCursor, scoreCursor, eigenCursor)
+            compactBlocks ? decodePackCompactRecord(rb, h.imageWidth, h.imageHeight, h.cellSize, perChannel, b, meanCursor,
+                                                    basisCursor, scoreCursor, eigenCursor)
                           : decodePackBlockRecord(rb);
         scoreCursor += r.k; // < 2^16 per block in CBLK; the range check below bounds the sum
         const std::string at = cat("section ", compactBlocks ? "CBLK" : "BLCK", ": block ", b, ": ");

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 namespace eigenpack {
 
@@ -55,31 +56,34 @@ float rowLevels(const BlockModel& m, int j, int32_t* out) {
     return scale;
 }
 
-// BASE of an int8 pack as coded rows (basisStorage 4, or 5 when a level exceeds 127: *wide):
-// every row's f32 scale in block order, then serializeCodedRows of the levels.
-std::vector<std::byte> codedBasisSection(const PackModel& model, bool* wide = nullptr) {
+// A coded BASE section and whether a level exceeds 127 (basisStorage 5, else 4).
+struct CodedBasis {
+    std::vector<std::byte> bytes;
+    bool wide = false;
+};
+
+// BASE of a quantised pack as coded rows: every row's f32 scale in block order, then
+// serializeCodedRows of the levels.
+CodedBasis codedBasisSection(const PackModel& model) {
     std::vector<float> scales;
     std::vector<uint32_t> lengths;
     std::vector<int32_t> values;
+    CodedBasis out;
     for (const BlockModel& m : model.blocks)
         for (int j = 0; j < m.k; ++j) {
             const size_t at = values.size();
             values.resize(at + size_t(m.valueCount()));
             scales.push_back(rowLevels(m, j, values.data() + at));
             lengths.push_back(uint32_t(m.valueCount()));
+            for (size_t i = at; i < values.size(); ++i)
+                out.wide = out.wide || std::abs(values[i]) > kBasisInt8MaxMagnitude;
         }
-    if (wide) {
-        int32_t peak = 0;
-        for (int32_t v : values)
-            peak = std::max(peak, v < 0 ? -v : v);
-        *wide = peak > kBasisInt8MaxMagnitude;
-    }
     if (values.empty()) return {};
     const std::vector<std::byte> rows = serializeCodedRows(encodeRows(values, lengths));
-    std::vector<std::byte> out(4 * scales.size());
+    out.bytes.resize(4 * scales.size());
     for (size_t i = 0; i < scales.size(); ++i)
-        storeLeF32(out.data() + 4 * i, scales[i]);
-    out.insert(out.end(), rows.begin(), rows.end());
+        storeLeF32(out.bytes.data() + 4 * i, scales[i]);
+    out.bytes.insert(out.bytes.end(), rows.begin(), rows.end());
     return out;
 }
 
@@ -91,18 +95,12 @@ uint64_t int8RowBytes(const PackModel& model) {
 }
 
 // The coded BASE when the model's basis is quantised and coding it is smaller than plain int8
-// rows, or the levels do not fit int8 (*wide: basisStorage 5); empty otherwise.
-std::vector<std::byte> chosenCodedBasis(const PackModel& model, bool& wide) {
-    wide = false;
+// rows, or the levels do not fit int8 (wide); empty bytes otherwise.
+CodedBasis chosenCodedBasis(const PackModel& model) {
     if (!model.basisInt8) return {};
-    std::vector<std::byte> coded = codedBasisSection(model, &wide);
-    if (coded.empty() || (!wide && coded.size() >= int8RowBytes(model))) return {};
+    CodedBasis coded = codedBasisSection(model);
+    if (coded.bytes.empty() || (!coded.wide && coded.bytes.size() >= int8RowBytes(model))) return {};
     return coded;
-}
-
-uint64_t codedBasisBytes(const PackModel& model) {
-    bool wide = false;
-    return chosenCodedBasis(model, wide).size();
 }
 
 // QMEA (model.meanStep > 0): f32 step, then coded rows of q = mean / step, one per non-Empty block.
@@ -187,7 +185,7 @@ bool packUsesCompactBlocks(const PackModel& model) {
 
 uint64_t packFileSize(const PackModel& model, const PackWriteOptions& options) {
     return computeLayout(model, options.compactBlocks && packUsesCompactBlocks(model), model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
-                         codedBasisBytes(model), model.meanStep > 0 ? codedMeanSection(model).size() : 0)
+                         chosenCodedBasis(model).bytes.size(), model.meanStep > 0 ? codedMeanSection(model).size() : 0)
         .fileSize;
 }
 
@@ -197,8 +195,8 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     validatePackModel(model, "pack model");
     const bool quantized = model.scoreStep > 0;
     const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
-    bool wideBasis = false;
-    const std::vector<std::byte> codedBase = chosenCodedBasis(model, wideBasis);
+    const CodedBasis coded = chosenCodedBasis(model);
+    const std::vector<std::byte>& codedBase = coded.bytes;
     const std::vector<std::byte> qmea = model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
     const bool compact = options.compactBlocks && packUsesCompactBlocks(model);
     const Layout l = computeLayout(model, compact, qscr.size(), codedBase.size(), qmea.size());
@@ -239,8 +237,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
         r.scoreOffset = model.scoreOffset[b];
         r.eigenOffset = eigenCursor;
         if (compact) {
-            records[b * kPackCompactRecordSize] = std::byte(r.kind);
-            storeLe16(records + b * kPackCompactRecordSize + 1, uint16_t(r.k));
+            encodePackCompactRecord(records + b * kPackCompactRecordSize, r);
         } else {
             encodePackBlockRecord(records + b * kPackBlockRecordSize, r);
         }
@@ -305,7 +302,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
-    h.basisStorage = !codedBase.empty() ? (wideBasis ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
+    h.basisStorage = !codedBase.empty() ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
                      : model.basisInt8  ? kBasisStorageInt8Rows
                                         : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));

@@ -332,6 +332,20 @@ inline PackBlockRecord compactBlockRecord(uint32_t imageWidth, uint32_t imageHei
     return r;
 }
 
+// The bytes of a compact record: kind (u8), k (u16, < 2^16 where packUsesCompactBlocks holds).
+inline void encodePackCompactRecord(std::byte* p, const PackBlockRecord& r) {
+    p[0] = std::byte(r.kind);
+    storeLe16(p + 1, uint16_t(r.k));
+}
+// A compact record's full record at block b, its offsets the running sums so far (see
+// compactBlockRecord).
+inline PackBlockRecord decodePackCompactRecord(const std::byte* p, uint32_t imageWidth, uint32_t imageHeight,
+                                               uint32_t cellSize, bool perChannel, uint32_t b, uint64_t meanOffset,
+                                               uint64_t basisOffset, uint32_t scoreOffset, uint64_t eigenOffset) {
+    return compactBlockRecord(imageWidth, imageHeight, cellSize, perChannel, b, uint8_t(p[0]), loadLe16(p + 1),
+                              meanOffset, basisOffset, scoreOffset, eigenOffset);
+}
+
 inline PackBlockRecord decodePackBlockRecord(const std::byte* p) {
     PackBlockRecord r;
     r.cell = loadLe32(p);
