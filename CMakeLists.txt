@@ -27,6 +27,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(EigenpackDependencies)
 include(EigenpackWarnings)
 
+add_subdirectory(player)
 add_subdirectory(core)
 add_subdirectory(renderer)
 if(NOT EIGENPACK_CORE_ONLY)

@@ -1,8 +1,8 @@
 // Bake throughput on the thesis-sized view set: 900 views (100 az x 9 el) of 64 x 64
 // smooth synthetic images, 10 px cells (49 blocks of up to 900 x 400 values).
 //   ./build/bench/Bake_bench --benchmark_filter=Bake
-#include "eigenpack/Bake.h"
-#include "eigenpack/CellPca.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/CellPca.h"
 
 #include <benchmark/benchmark.h>
 

@@ -3,8 +3,8 @@
 // ../shared/guides/anchors.md), step 0.5 voxel, with and without empty-space skipping.
 // rays/s counts every primary ray (512 x 512 per frame); samples/s the trilinear samples taken.
 //   ./build/bench/RayCaster_bench [--benchmark_repetitions=5]
-#include "eigenpack/RayCaster.h"
-#include "eigenpack/VolumeIo.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/renderer/VolumeIo.h"
 
 #include <benchmark/benchmark.h>
 

@@ -2,7 +2,7 @@
 // scores, as a player decodes them every frame. Scores are Laplacian with an eigen-like spectrum:
 // slot j (component j % 20 of its block) has scale 0.5 * 0.8^(j % 20), step 0.02.
 //   ./build/bench/ScoreDecode_bench
-#include "eigenpack/ScoreCoding.h"
+#include "eigenpack/core/ScoreCoding.h"
 
 #include <benchmark/benchmark.h>
 

@@ -26,9 +26,9 @@ cmake -S . -B build-gpu "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DEIGENPACK
   -DEIGENPACK_BUILD_TESTS=OFF -DEIGENPACK_BUILD_BENCH=OFF -DEIGENPACK_WITH_OPENCL=OFF -DEIGENPACK_WITH_GUI=OFF \
   -DCMAKE_CUDA_ARCHITECTURES=90 "${extra[@]}" > "$out/configure.txt" 2>&1 || { tail -30 "$out/configure.txt"; exit 1; }
 cmake --build build-gpu -j"$(nproc)" --target cuda_tests cuda_bench > "$out/build.txt" 2>&1 || { tail -40 "$out/build.txt"; exit 1; }
-./build-gpu/core/cuda_tests | tee "$out/cuda_test.txt"
+./build-gpu/core/cuda/cuda_tests | tee "$out/cuda_test.txt"
 test_rc=${PIPESTATUS[0]}
-./build-gpu/core/cuda_bench "$@" | tee "$out/cuda_bench.jsonl"
+./build-gpu/core/cuda/cuda_bench "$@" | tee "$out/cuda_bench.jsonl"
 if python3 -c "import torch; assert torch.cuda.is_available()" 2>/dev/null; then
   python3 scripts/torch_baddbmm_bench.py | tee "$out/torch_bench.jsonl"
 else
@@ -36,7 +36,7 @@ else
 fi
 # The speed-against-error report's CUDA column (eigenpack report --speed --cuda-fps): the
 # report's view size (256², projects/engine) and the headline 720².
-./build-gpu/core/cuda_bench --sweep 256 256 > "$out/cuda_sweep_256.jsonl"
-./build-gpu/core/cuda_bench --sweep 720 720 > "$out/cuda_sweep_720.jsonl"
+./build-gpu/core/cuda/cuda_bench --sweep 256 256 > "$out/cuda_sweep_256.jsonl"
+./build-gpu/core/cuda/cuda_bench --sweep 720 720 > "$out/cuda_sweep_720.jsonl"
 echo "sweeps: $(wc -l < "$out/cuda_sweep_256.jsonl") + $(wc -l < "$out/cuda_sweep_720.jsonl") lines"
 exit "$test_rc"

@@ -1,3 +1,4 @@
+add_subdirectory(pipeline)
 add_subdirectory(cli)
 if(EIGENPACK_WITH_GUI)
   add_subdirectory(app)

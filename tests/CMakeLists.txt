@@ -20,7 +20,7 @@ if(TARGET eigenpack_opencl)
 endif()
 if(NOT EIGENPACK_CORE_ONLY)
   eigenpack_test_suite(core_io_tests core_io eigenpack_core_io eigenpack_renderer)
-  eigenpack_test_suite(studio_tests studio eigenpack_renderer eigenpack_core_io)
+  eigenpack_test_suite(studio_tests studio eigenpack_pipeline eigenpack_core_io)
   add_subdirectory(cli)
 endif()
 

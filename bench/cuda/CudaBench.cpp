@@ -4,11 +4,12 @@
 // usage: cuda_bench [--quick]     headline cases, tuning variants, GPU PCA
 //        cuda_bench --sweep W H   fp16 -> RGBA8 frames/s for cells 5/10/20/30 x k 1..32 at W x H,
 //                                 for `eigenpack report --speed --cuda-fps FILE`
-#include "eigenpack/CudaPca.h"
-#include "eigenpack/CudaReconstructor.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/RuntimePack.h"
-#include "eigenpack/SpeedBench.h"
+#include "eigenpack/cuda/CudaPca.h"
+#include "eigenpack/cuda/CudaReconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/RuntimePack.h"
+#include "eigenpack/core/SyntheticPack.h"
+#include "eigenpack/core/SpeedBench.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,6 +1,6 @@
-#include "eigenpack/AtomicFile.h"
+#include "eigenpack/core/AtomicFile.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <atomic>
 #include <cerrno>

@@ -1,9 +1,9 @@
-#include "eigenpack/Bake.h"
+#include "eigenpack/core/Bake.h"
 
 #include "BakeDetail.h"
 
-#include "eigenpack/CellGrid.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/CellGrid.h"
+#include "eigenpack/player/Error.h"
 
 #include <string>
 

@@ -1,7 +1,7 @@
 #include "BakeDetail.h"
 
-#include "eigenpack/CellPca.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/CellPca.h"
+#include "eigenpack/player/Error.h"
 
 #include <Eigen/Core>
 #include <algorithm>

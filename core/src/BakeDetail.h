@@ -2,10 +2,10 @@
 // run the same per-block code and produce the same bits. Not a public header.
 #pragma once
 
-#include "eigenpack/Bake.h"
-#include "eigenpack/CellGrid.h"
-#include "eigenpack/ImageSet.h"
-#include "eigenpack/PackModel.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/CellGrid.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/player/PackModel.h"
 
 #include <string>
 #include <vector>

@@ -1,6 +1,6 @@
-#include "eigenpack/Budget.h"
+#include "eigenpack/core/Budget.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "eigenpack/Camera.h"
+#include "eigenpack/core/Camera.h"
 
 #include <cmath>
 

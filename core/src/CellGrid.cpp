@@ -1,6 +1,6 @@
-#include "eigenpack/CellGrid.h"
+#include "eigenpack/core/CellGrid.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <string>

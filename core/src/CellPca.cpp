@@ -5,9 +5,9 @@
 // Both share the nonzero spectrum, which is the scatter (sum over views of squared scores).
 // Everything after the float input is double: the Gram matrix squares the condition number,
 // so float accumulation would lose the small eigenvalues the explained-variance budget needs.
-#include "eigenpack/CellPca.h"
+#include "eigenpack/core/CellPca.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>

@@ -1,6 +1,6 @@
-#include "eigenpack/Deblock.h"
+#include "eigenpack/core/Deblock.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,9 +1,9 @@
-#include "eigenpack/Estimate.h"
+#include "eigenpack/core/Estimate.h"
 
-#include "eigenpack/CellGrid.h"
-#include "eigenpack/PackFormat.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Rebudget.h"
+#include "eigenpack/core/CellGrid.h"
+#include "eigenpack/player/PackFormat.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/Rebudget.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
-#include "eigenpack/Metrics.h"
+#include "eigenpack/core/Metrics.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
-#include "eigenpack/PackInfo.h"
+#include "eigenpack/core/PackInfo.h"
 
-#include "eigenpack/PackReader.h"
+#include "eigenpack/player/PackReader.h"
 
 #include <algorithm>
 #include <cstdio>

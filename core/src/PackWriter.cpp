@@ -2,15 +2,15 @@
 // VIEW BLCK MEAN BASE SCOR|QSCR EIGV, each at the next 64-byte boundary, zero padding in between and
 // at the end (QSCR, the quantised entropy-coded scores, when model.scoreStep > 0). Blocks are stored contiguously in block order, so every record's offsets are running
 // sums (the reader checks this).
-#include "eigenpack/PackWriter.h"
+#include "eigenpack/core/PackWriter.h"
 
-#include "eigenpack/AtomicFile.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/Half.h"
-#include "eigenpack/PackFormat.h"
-#include "eigenpack/PackReader.h"
-#include "eigenpack/ScoreCoding.h"
-#include "eigenpack/StringCat.h"
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/Half.h"
+#include "eigenpack/player/PackFormat.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/core/ScoreCoding.h"
+#include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
 #include <cmath>
@@ -97,7 +97,7 @@ uint64_t int8RowBytes(const PackModel& model) {
 // The coded BASE when the model's basis is quantised and coding it is smaller than plain int8
 // rows, or the levels do not fit int8 (wide); empty bytes otherwise.
 CodedBasis chosenCodedBasis(const PackModel& model) {
-    if (!model.basisInt8) return {};
+    if (!model.quantizedBasis) return {};
     CodedBasis coded = codedBasisSection(model);
     if (coded.bytes.empty() || (!coded.wide && coded.bytes.size() >= int8RowBytes(model))) return {};
     return coded;
@@ -132,7 +132,7 @@ Layout computeLayout(const PackModel& model, bool compact, uint64_t qscrSize, ui
     uint64_t means = 0, basisBytes = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
         means += b.mean.size();
-        basisBytes += model.basisInt8 ? uint64_t(b.k) * (4 + uint64_t(b.valueCount())) : b.basis.size() * elementSize;
+        basisBytes += model.quantizedBasis ? uint64_t(b.k) * (4 + uint64_t(b.valueCount())) : b.basis.size() * elementSize;
         eigenvalues += b.eigenvalues.size();
     }
     if (codedBase > 0) basisBytes = codedBase;
@@ -245,7 +245,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
         if (model.meanStep <= 0) storeValues(means + meanCursor * elementSize, m.mean, model.storage);
         if (!codedBase.empty()) {
             // written whole after the loop
-        } else if (model.basisInt8) {
+        } else if (model.quantizedBasis) {
             const size_t n = size_t(m.valueCount());
             std::vector<int32_t> values(n);
             std::byte* row = bases + basisByteCursor;
@@ -303,7 +303,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
     h.basisStorage = !codedBase.empty() ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
-                     : model.basisInt8  ? kBasisStorageInt8Rows
+                     : model.quantizedBasis  ? kBasisStorageInt8Rows
                                         : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
     encodePackHeader(base, h);

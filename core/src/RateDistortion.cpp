@@ -11,13 +11,13 @@
 // components add in energy (scores of different components are uncorrelated over the views,
 // and quantisation errors are small and nearly independent). The measured share of a row on RGB
 // (sum of w_ji^2 over RGB values i) turns it into RGB error.
-#include "eigenpack/RateDistortion.h"
+#include "eigenpack/core/RateDistortion.h"
 
-#include "eigenpack/Error.h"
-#include "eigenpack/PackFormat.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Rebudget.h"
-#include "eigenpack/ScoreCoding.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackFormat.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/Rebudget.h"
+#include "eigenpack/core/ScoreCoding.h"
 
 #include <algorithm>
 #include <atomic>
@@ -309,7 +309,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
     }
     const bool compactBlocks = packUsesCompactBlocks(full);
     Int8RowCosts rows;
-    if (settings.basisInt8) {
+    if (settings.quantizedBasis) {
         rows = int8RowCosts(full, settings.scoreStep);
         p.baseBytes += rows.modelBytes;
     }
@@ -339,7 +339,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
             const double obj = rgb + settings.alphaWeight * alpha;
             // int8 rows: the rounding error e_i of each basis value adds s e_i to every view.
             double basisRgb = 0, basisAlpha = 0;
-            if (settings.basisInt8) {
+            if (settings.quantizedBasis) {
                 const double scale = rows.scale[b][size_t(j)];
                 for (int i = 0; i < n && scale > 0; ++i) {
                     const double e = double(w[i]) - basisLevel(w[i], scale) * scale;
@@ -349,7 +349,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
             }
             RdStep s;
             // int8: the row's scale, class byte and coded values (kBasisStorageInt8Coded).
-            s.bytes = (settings.basisInt8 ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) + double(kPackEigenValueSize) +
+            s.bytes = (settings.quantizedBasis ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) + double(kPackEigenValueSize) +
                       (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
             s.gain = obj * kept - energy[slot] * (basisRgb + settings.alphaWeight * basisAlpha);
             p.steps[b].push_back(s);
@@ -422,7 +422,7 @@ void quantizeBasis(PackModel& model, float scoreStep, int32_t maxLevel) {
                 w[i] = float(basisLevel(w[i], scale)) * scale;
         }
     }
-    model.basisInt8 = true;
+    model.quantizedBasis = true;
 }
 
 std::vector<float> rdStepCandidates() {
@@ -469,7 +469,7 @@ RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alp
             RdCostSettings cs;
             cs.scoreStep = step;
             cs.alphaWeight = alphaWeight;
-            cs.basisInt8 = int8;
+            cs.quantizedBasis = int8;
             mCandidates.push_back(cs);
         }
     for (const RdCostSettings& c : mCandidates)
@@ -525,7 +525,7 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
                     " bytes is below the pack with no components (means, records, tables)");
     const RdProblem& problem = mProblems[size_t(bestIndex)];
     const float step = mCandidates[size_t(bestIndex)].scoreStep;
-    const bool int8 = mCandidates[size_t(bestIndex)].basisInt8;
+    const bool int8 = mCandidates[size_t(bestIndex)].quantizedBasis;
 
     RdResult r;
     double budget = o.bytes;
@@ -545,7 +545,7 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
     }
     r.k = bestK;
     r.scoreStep = step;
-    r.basisInt8 = int8;
+    r.quantizedBasis = int8;
     r.predicted = rdPredict(problem, bestK);
     return r;
 }

@@ -1,6 +1,6 @@
-#include "eigenpack/Rebudget.h"
+#include "eigenpack/core/Rebudget.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <string>
@@ -18,7 +18,7 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
     out.channelMode = full.channelMode;
     out.storage = full.storage;
     out.scoreStep = full.scoreStep;
-    out.basisInt8 = full.basisInt8;
+    out.quantizedBasis = full.quantizedBasis;
     out.meanStep = full.meanStep;
     out.viewAzEl = full.viewAzEl;
     out.blocks.reserve(full.blocks.size());

@@ -1,6 +1,6 @@
-#include "eigenpack/Smoothing.h"
+#include "eigenpack/core/Smoothing.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <array>

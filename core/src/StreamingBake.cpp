@@ -3,12 +3,12 @@
 // released, so at most two are alive. The per-block work is detail::bakeBlockRange, the code
 // bakePack runs, on an ImageSet whose images are the band's rows: the same pixels give the same
 // bits.
-#include "eigenpack/StreamingBake.h"
+#include "eigenpack/core/StreamingBake.h"
 
 #include "BakeDetail.h"
 
-#include "eigenpack/CellGrid.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/CellGrid.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <chrono>

@@ -2,8 +2,8 @@
 // "Tag = Value" lines ended by ElementDataFile, which is LOCAL (.mha: the data follow that line)
 // or the name of a detached data file (.mhd).
 #include "VolumeIoDetail.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/VolumeIo.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/VolumeIo.h"
 
 #include <cmath>
 #include <map>

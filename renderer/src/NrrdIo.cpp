@@ -3,8 +3,8 @@
 // "key:=value" pairs (ignored) and "#" comments, ended by a blank line; the data follow
 // (attached) or sit in the file named by "data file" (detached, e.g. .nhdr).
 #include "VolumeIoDetail.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/VolumeIo.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/VolumeIo.h"
 
 #include <cmath>
 #include <cstring>

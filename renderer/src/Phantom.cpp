@@ -1,7 +1,7 @@
-#include "eigenpack/Phantom.h"
+#include "eigenpack/renderer/Phantom.h"
 
 #include "VolumeIoDetail.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <array>

@@ -1,7 +1,7 @@
-#include "eigenpack/RayCaster.h"
+#include "eigenpack/renderer/RayCaster.h"
 
-#include "eigenpack/Error.h"
-#include "eigenpack/RayCasterShared.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/RayCasterShared.h"
 
 #include <algorithm>
 #include <atomic>

@@ -1,4 +1,4 @@
-#include "eigenpack/Volume.h"
+#include "eigenpack/renderer/Volume.h"
 
 #include <algorithm>
 

@@ -1,7 +1,7 @@
-#include "eigenpack/VolumeIo.h"
+#include "eigenpack/renderer/VolumeIo.h"
 
 #include "VolumeIoDetail.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <bit>

@@ -2,7 +2,7 @@
 // Private to eigenpack_renderer.
 #pragma once
 
-#include "eigenpack/VolumeIo.h"
+#include "eigenpack/renderer/VolumeIo.h"
 
 #include <cstddef>
 #include <cstdint>

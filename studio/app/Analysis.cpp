@@ -4,15 +4,15 @@
 #include "Analysis.h"
 
 #include "RdBudget.h"
-#include "eigenpack/Bake.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/Metrics.h"
-#include "eigenpack/PackInfo.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/RayCaster.h"
-#include "eigenpack/Rebudget.h"
-#include "eigenpack/Reconstructor.h"
-#include "eigenpack/Smoothing.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/core/Metrics.h"
+#include "eigenpack/core/PackInfo.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/core/Rebudget.h"
+#include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/core/Smoothing.h"
 
 #include <chrono>
 #include <cmath>
@@ -295,7 +295,7 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
             RdResult chosen = planner->pack(options);
             r->rd = true;
             r->rdScoreStep = chosen.scoreStep;
-            r->rdBasisInt8 = chosen.basisInt8;
+            r->rdQuantizedBasis = chosen.quantizedBasis;
             r->rdPredicted = chosen.predicted;
             r->model = std::make_shared<const PackModel>(std::move(chosen.pack));
             r->estimate = estimatePack(*r->model);

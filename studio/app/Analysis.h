@@ -19,10 +19,10 @@
 #include "BackgroundJobs.h"
 #include "Document.h"
 #include "QualityChart.h"
-#include "eigenpack/Estimate.h"
-#include "eigenpack/RateDistortion.h"
-#include "eigenpack/ImageSet.h"
-#include "eigenpack/PackModel.h"
+#include "eigenpack/core/Estimate.h"
+#include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/player/PackModel.h"
 
 #include <memory>
 #include <mutex>
@@ -62,7 +62,7 @@ struct AnalysisResult {
     // Rate-distortion budget (rd = true): what the planner chose and predicted (RGB, all views).
     bool rd = false;
     float rdScoreStep = 0;
-    bool rdBasisInt8 = false;
+    bool rdQuantizedBasis = false;
     RdPrediction rdPredicted;
     // For the quality chart: the budget sweep and the current setting, bytes for the analysed
     // views, PSNR on RGB predicted for all views and measured (10 log10(1 / mean MSE)) on the

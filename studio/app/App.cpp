@@ -5,9 +5,9 @@
 
 #include "Autosave.h"
 #include "EstimatePanel.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/ImageSetIo.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/io/ImageSetIo.h"
 
 #include <GL/gl.h>
 #include <GLFW/glfw3.h>
@@ -524,7 +524,7 @@ nlohmann::json App::stateJson() {
         e["rd"] = r->rd;
         if (r->rd) {
             e["rd_score_step"] = r->rdScoreStep;
-            e["rd_basis_int8"] = r->rdBasisInt8;
+            e["rd_quantized_basis"] = r->rdQuantizedBasis;
             e["rd_predicted_psnr_rgb"] = r->rdPredicted.psnr;
             e["rd_predicted_bytes"] = r->rdPredicted.bytes;
         }
@@ -564,7 +564,7 @@ nlohmann::json App::stateJson() {
                  {"pack", b.summary.packPath}, {"seconds", b.summary.seconds},
                  {"measured_psnr_rgb", b.summary.measuredPsnr}, {"measured_ssim", b.summary.measuredSsim},
                  {"rd", b.summary.rd}, {"rd_target", b.summary.rdTarget}, {"rd_score_step", b.summary.scoreStep},
-                 {"rd_basis_int8", b.summary.basisInt8}, {"rd_predicted_psnr_rgb", b.summary.rdPredictedPsnr}};
+                 {"rd_quantized_basis", b.summary.quantizedBasis}, {"rd_predicted_psnr_rgb", b.summary.rdPredictedPsnr}};
     j["frames"] = {{"count", frames.count},
                    {"mean_ms", frames.count ? frames.sumMs / frames.count : 0.0},
                    {"max_ms", frames.maxMs},

@@ -1,7 +1,7 @@
 #include "Autosave.h"
 
-#include "eigenpack/AtomicFile.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/player/Error.h"
 
 #include <fstream>
 #include <nlohmann/json.hpp>

@@ -3,7 +3,7 @@
 // stopped without saving (a crash or kill); opening the project then offers to recover it.
 #pragma once
 
-#include "eigenpack/Project.h"
+#include "eigenpack/pipeline/Project.h"
 
 #include <filesystem>
 

@@ -3,13 +3,13 @@
 #include "App.h"
 #include "EstimatePanel.h"
 #include "RdBudget.h"
-#include "eigenpack/Bake.h"
-#include "eigenpack/CodecBaselines.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageSetIo.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/RayCaster.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/io/CodecBaselines.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <chrono>
 #include <imgui.h>
@@ -115,7 +115,7 @@ void BakePanel::start(App& app) {
                 rdInfo.rd = true;
                 rdInfo.rdTarget = rdTargetText(project.rdBudget);
                 rdInfo.scoreStep = r.scoreStep;
-                rdInfo.basisInt8 = r.basisInt8;
+                rdInfo.quantizedBasis = r.quantizedBasis;
                 rdInfo.rdPredictedPsnr = r.predicted.psnr;
                 model = std::move(r.pack);
             } else {
@@ -215,7 +215,7 @@ void BakePanel::draw(App& app) {
             ImGui::Text("rate-distortion budget %s: pack %s (%llu bytes), quantised, score step %.4g, %s basis",
                         s.summary.rdTarget.c_str(), formatBytes(double(s.summary.packBytes), buf, sizeof buf),
                         static_cast<unsigned long long>(s.summary.packBytes), s.summary.scoreStep,
-                        s.summary.basisInt8 ? "coded" : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));
+                        s.summary.quantizedBasis ? "coded" : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));
             ImGui::Text("PSNR (RGB, all views): predicted %.2f dB, measured %.2f dB; SSIM %.4f",
                         s.summary.rdPredictedPsnr, s.summary.measuredPsnr, s.summary.measuredSsim);
         } else {

@@ -5,7 +5,7 @@
 #pragma once
 
 #include "BackgroundJobs.h"
-#include "eigenpack/Estimate.h"
+#include "eigenpack/core/Estimate.h"
 
 #include <atomic>
 #include <map>
@@ -34,7 +34,7 @@ struct BakeSummary {
     bool rd = false;
     std::string rdTarget;
     float scoreStep = 0;
-    bool basisInt8 = false;
+    bool quantizedBasis = false;
     double rdPredictedPsnr = 0;
     double seconds = 0;
     int views = 0;

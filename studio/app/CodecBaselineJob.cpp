@@ -2,7 +2,7 @@
 #include "CodecBaselineJob.h"
 
 #include "QualityChart.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 namespace eigenpack::studio {
 

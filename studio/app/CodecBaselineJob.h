@@ -6,8 +6,8 @@
 #pragma once
 
 #include "BackgroundJobs.h"
-#include "eigenpack/CodecBaselines.h"
-#include "eigenpack/ImageSet.h"
+#include "eigenpack/io/CodecBaselines.h"
+#include "eigenpack/core/ImageSet.h"
 
 #include <memory>
 #include <mutex>

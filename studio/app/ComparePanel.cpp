@@ -2,9 +2,9 @@
 
 #include "App.h"
 #include "RdBudget.h"
-#include "eigenpack/Budget.h"
-#include "eigenpack/Reconstructor.h"
-#include "eigenpack/Smoothing.h"
+#include "eigenpack/core/Budget.h"
+#include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/core/Smoothing.h"
 
 #include <algorithm>
 #include <cmath>
@@ -96,7 +96,7 @@ void ComparePanel::draw(App& app) {
                     rdTargetText(app.doc.project.rdBudget).c_str(),
                     formatBytes(double(r->estimate.packBytes), buf, sizeof buf), r->estimate.k.meanK,
                     r->estimate.k.maxK, r->rdScoreStep,
-                    r->rdBasisInt8 ? "coded" : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
+                    r->rdQuantizedBasis ? "coded" : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
                     r->rdPredicted.psnr);
         const RdBudgetSettings& rd = app.doc.project.rdBudget;
         if (rd.mode == RdBudgetMode::TargetPsnr && r->rdPredicted.psnr < rd.targetPsnr - 1e-9) {

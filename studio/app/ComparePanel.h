@@ -7,7 +7,7 @@
 
 #include "Analysis.h"
 #include "GlTexture.h"
-#include "eigenpack/Metrics.h"
+#include "eigenpack/core/Metrics.h"
 
 namespace eigenpack::studio {
 

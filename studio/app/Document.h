@@ -2,9 +2,9 @@
 // and whether it has unsaved changes. Owned by App; panels edit `project` and call markDirty().
 #pragma once
 
-#include "eigenpack/ImageSet.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/Volume.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/renderer/Volume.h"
 
 #include <filesystem>
 #include <memory>

@@ -156,7 +156,7 @@ void EstimatePanel::draw(App& app) {
         ImGui::TextColored(ImVec4(0.6f, 0.85f, 1, 1), "Rate-distortion budget %s",
                            rdTargetText(app.doc.project.rdBudget).c_str());
         ImGui::Text("  %s, score step %.4g, %s basis", r->rdScoreStep > 0 ? "quantised (rANS scores)" : "float scores",
-                    r->rdScoreStep, r->rdBasisInt8 ? "quantised, coded" : "storage-type");
+                    r->rdScoreStep, r->rdQuantizedBasis ? "quantised, coded" : "storage-type");
         ImGui::Text("Predicted PSNR (RGB, all views, with quantisation): %.2f dB", r->rdPredicted.psnr);
         const RdBudgetSettings& rd = app.doc.project.rdBudget;
         if (rd.mode == RdBudgetMode::TargetPsnr && r->rdPredicted.psnr < rd.targetPsnr - 1e-9)

@@ -2,7 +2,7 @@
 // current GL context for every call, destructor included.
 #pragma once
 
-#include "eigenpack/Image.h"
+#include "eigenpack/player/Image.h"
 
 #include <cstdint>
 #include <vector>

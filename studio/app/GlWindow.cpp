@@ -1,6 +1,6 @@
 #include "GlWindow.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <GLFW/glfw3.h>
 #include <backends/imgui_impl_glfw.h>

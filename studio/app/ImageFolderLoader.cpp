@@ -1,7 +1,7 @@
 #include "ImageFolderLoader.h"
 
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageSetIo.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageSetIo.h"
 
 namespace eigenpack::studio {
 

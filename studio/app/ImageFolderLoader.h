@@ -3,7 +3,7 @@
 #pragma once
 
 #include "BackgroundJobs.h"
-#include "eigenpack/ImageSet.h"
+#include "eigenpack/core/ImageSet.h"
 
 #include <filesystem>
 #include <memory>

@@ -1,7 +1,7 @@
 #include "PreviewPanel.h"
 
 #include "App.h"
-#include "eigenpack/Camera.h"
+#include "eigenpack/core/Camera.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,7 +1,7 @@
 #include "ProjectPanel.h"
 
 #include "App.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <imgui.h>
 #include <imgui_stdlib.h>

@@ -1,7 +1,7 @@
 // The quality-against-bytes chart's data (see QualityChart.h).
 #include "QualityChart.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <cmath>

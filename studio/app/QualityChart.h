@@ -5,7 +5,7 @@
 // tested without a window; QualityChartPanel draws it. PSNR is on RGB (peak 1) throughout.
 #pragma once
 
-#include "eigenpack/CodecBaselines.h"
+#include "eigenpack/io/CodecBaselines.h"
 
 #include <cstdint>
 #include <filesystem>

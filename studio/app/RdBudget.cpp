@@ -1,7 +1,7 @@
 // The studio's global rate-distortion budget (see RdBudget.h).
 #include "RdBudget.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -3,10 +3,10 @@
 // the studio's bake so that both give exactly what `eigenpack bake PROJECT` writes. No GUI.
 #pragma once
 
-#include "eigenpack/Bake.h"
-#include "eigenpack/ImageSet.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/RateDistortion.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/core/RateDistortion.h"
 
 #include <functional>
 #include <string>

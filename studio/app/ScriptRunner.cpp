@@ -3,8 +3,8 @@
 #include "ScriptRunner.h"
 
 #include "App.h"
-#include "eigenpack/AtomicFile.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/player/Error.h"
 
 #include <csignal>
 #include <cstdio>

@@ -4,7 +4,7 @@
 // it and follows every drag (low resolution while dragging, refined when still).
 #pragma once
 
-#include "eigenpack/TransferFunction.h"
+#include "eigenpack/renderer/TransferFunction.h"
 
 #include <vector>
 

@@ -5,16 +5,16 @@
 #include "Commands.h"
 #include "Progress.h"
 
-#include "eigenpack/Bake.h"
-#include "eigenpack/Budget.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/PackInfo.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/RateDistortion.h"
-#include "eigenpack/RayCaster.h"
-#include "eigenpack/StreamingBake.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/Budget.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/core/PackInfo.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/core/StreamingBake.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>

@@ -4,16 +4,17 @@
 // one JSON object per line.
 #include "Commands.h"
 
-#include "eigenpack/Bake.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/FastReconstructor.h"
-#include "eigenpack/RuntimePack.h"
-#include "eigenpack/SpeedBench.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
+#include "eigenpack/player/RuntimePack.h"
+#include "eigenpack/core/SyntheticPack.h"
+#include "eigenpack/core/SpeedBench.h"
 #ifdef EIGENPACK_HAVE_OPENCL
-#include "eigenpack/OpenClReconstructor.h"
+#include "eigenpack/opencl/OpenClReconstructor.h"
 #endif
 #ifdef EIGENPACK_HAVE_CUDA
-#include "eigenpack/CudaReconstructor.h"
+#include "eigenpack/cuda/CudaReconstructor.h"
 #endif
 
 #include <CLI/CLI.hpp>
@@ -54,10 +55,10 @@ std::vector<std::unique_ptr<ReconstructionBackend>> makeBackends(const BenchOpti
     std::vector<std::unique_ptr<ReconstructionBackend>> all;
     for (const std::string& b : o.backends) {
         if (b == "cpu") {
-            all.push_back(std::make_unique<FastReconstructor>(pack, o.threads));
+            all.push_back(std::make_unique<CpuSimdReconstructor>(pack, o.threads));
         } else if (b == "cpu-avx2" || b == "cpu-scalar") {
             const CpuIsa isa = b == "cpu-avx2" ? CpuIsa::Avx2 : CpuIsa::Scalar;
-            if (cpuIsaSupported(isa)) all.push_back(std::make_unique<FastReconstructor>(pack, o.threads, isa));
+            if (cpuIsaSupported(isa)) all.push_back(std::make_unique<CpuSimdReconstructor>(pack, o.threads, isa));
         } else if (b == "opencl") {
 #ifdef EIGENPACK_HAVE_OPENCL
             if (openClAvailable())

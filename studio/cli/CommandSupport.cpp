@@ -2,11 +2,11 @@
 
 #include "Progress.h"
 
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageSetIo.h"
-#include "eigenpack/PackReader.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/RayCaster.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/renderer/RayCaster.h"
 
 #include <cstdio>
 #include <fstream>

@@ -1,10 +1,10 @@
 // Pieces several commands share: reading a pack with its bytes, baking settings from flags.
 #pragma once
 
-#include "eigenpack/Bake.h"
-#include "eigenpack/ImageSet.h"
-#include "eigenpack/PackModel.h"
-#include "eigenpack/Smoothing.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/player/PackModel.h"
+#include "eigenpack/core/Smoothing.h"
 
 #include <CLI/CLI.hpp>
 #include <cstddef>

@@ -7,24 +7,24 @@
 #include "Progress.h"
 #include "SvgPlot.h"
 
-#include "eigenpack/AtomicFile.h"
-#include "eigenpack/Bake.h"
-#include "eigenpack/Budget.h"
-#include "eigenpack/CodecBaselines.h"
-#include "eigenpack/Deblock.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/Metrics.h"
-#include "eigenpack/NovelView.h"
-#include "eigenpack/PackReader.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/RateDistortion.h"
-#include "eigenpack/RayCaster.h"
-#include "eigenpack/Rebudget.h"
-#include "eigenpack/Reconstructor.h"
-#include "eigenpack/ScoreCoding.h"
-#include "eigenpack/Smoothing.h"
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/Budget.h"
+#include "eigenpack/io/CodecBaselines.h"
+#include "eigenpack/core/Deblock.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/core/Metrics.h"
+#include "eigenpack/player/NovelView.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/core/Rebudget.h"
+#include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/core/ScoreCoding.h"
+#include "eigenpack/core/Smoothing.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -240,10 +240,10 @@ void runCompare(const CompareOptions& o) {
                 sumK += k;
             const std::string params = std::string(label) + " <= " + formatBytes(double(budget)) +
                                        (r.scoreStep > 0 ? " step " + fmt("%.4g", r.scoreStep) : "") +
-                                       (r.basisInt8 ? " coded basis" : "");
+                                       (r.quantizedBasis ? " coded basis" : "");
             ComparePoint p = measurePack(set, r.pack, method, params);
             rdTable += "| " + std::string(label) + " | " + formatBytes(double(budget)) + " | " +
-                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") + (r.basisInt8 ? ", coded basis" : "") + " | " + fmt("%.2f", r.predicted.psnr) +
+                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") + (r.quantizedBasis ? ", coded basis" : "") + " | " + fmt("%.2f", r.predicted.psnr) +
                        " | " + fmt("%.2f", p.psnrDb) + " | " + formatBytes(double(p.bytes)) + " | " +
                        fmt("%.2f", sumK / double(r.k.size())) + " |\n";
             points.push_back(p);

@@ -3,12 +3,12 @@
 #include "Commands.h"
 #include "Progress.h"
 
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/ImageSetIo.h"
-#include "eigenpack/Metrics.h"
-#include "eigenpack/PackInfo.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/core/Metrics.h"
+#include "eigenpack/core/PackInfo.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>

@@ -2,9 +2,9 @@
 #include "CommandSupport.h"
 #include "Commands.h"
 
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>

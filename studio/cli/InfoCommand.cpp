@@ -2,7 +2,7 @@
 #include "CommandSupport.h"
 #include "Commands.h"
 
-#include "eigenpack/PackInfo.h"
+#include "eigenpack/core/PackInfo.h"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>

@@ -2,10 +2,10 @@
 #include "Commands.h"
 #include "Progress.h"
 
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/ImageSetIo.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/RayCaster.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/renderer/RayCaster.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>

@@ -7,17 +7,17 @@
 #include "Progress.h"
 #include "SvgPlot.h"
 
-#include "eigenpack/AtomicFile.h"
-#include "eigenpack/Bake.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/Metrics.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Rebudget.h"
-#include "eigenpack/Reconstructor.h"
-#include "eigenpack/FastReconstructor.h"
-#include "eigenpack/SpeedBench.h"
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/core/Metrics.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/Rebudget.h"
+#include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
+#include "eigenpack/core/SpeedBench.h"
 #ifdef EIGENPACK_HAVE_OPENCL
-#include "eigenpack/OpenClReconstructor.h"
+#include "eigenpack/opencl/OpenClReconstructor.h"
 #endif
 
 #include <CLI/CLI.hpp>
@@ -102,7 +102,7 @@ CudaSweep readCudaSweep(const std::string& path) {
 // Frames/s of the fast backends on this row's pack (fp16 basis, RGBA8 output).
 void timeFastBackends(const PackModel& model, Row& r) {
     const RuntimePack pack = buildRuntimePack(model, StorageType::Float16);
-    FastReconstructor cpu(pack);
+    CpuSimdReconstructor cpu(pack);
     r.fpsCpu = benchBackend(cpu, pack, OutputFormat::Rgba8, 0, 0.3).fps;
 #ifdef EIGENPACK_HAVE_OPENCL
     if (openClAvailable()) {

@@ -1,6 +1,6 @@
 #include "SvgPlot.h"
 
-#include "eigenpack/AtomicFile.h"
+#include "eigenpack/core/AtomicFile.h"
 
 #include <algorithm>
 #include <cmath>

@@ -2,7 +2,7 @@
 // core + renderer; errors print one line naming the problem and the file, exit status 1.
 #include "Commands.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>

@@ -3,9 +3,9 @@
 // comparison of two PackModels.
 #pragma once
 
-#include "eigenpack/ImageSet.h"
-#include "eigenpack/PackModel.h"
-#include "eigenpack/ViewSet.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/player/PackModel.h"
+#include "eigenpack/core/ViewSet.h"
 
 #include <gtest/gtest.h>
 

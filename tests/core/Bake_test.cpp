@@ -1,8 +1,8 @@
-#include "eigenpack/Bake.h"
+#include "eigenpack/core/Bake.h"
 
-#include "eigenpack/CellGrid.h"
-#include "eigenpack/CellPca.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/CellGrid.h"
+#include "eigenpack/core/CellPca.h"
+#include "eigenpack/player/Error.h"
 
 #include "BakeTestSupport.h"
 

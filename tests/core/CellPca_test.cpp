@@ -1,6 +1,6 @@
-#include "eigenpack/CellPca.h"
+#include "eigenpack/core/CellPca.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
 

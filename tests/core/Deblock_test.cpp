@@ -1,5 +1,5 @@
-#include "eigenpack/Deblock.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/Deblock.h"
+#include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
 

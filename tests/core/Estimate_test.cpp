@@ -1,11 +1,11 @@
 #include "PackTestModels.h"
-#include "eigenpack/Bake.h"
-#include "eigenpack/Estimate.h"
-#include "eigenpack/Metrics.h"
-#include "eigenpack/PackInfo.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Rebudget.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/Estimate.h"
+#include "eigenpack/core/Metrics.h"
+#include "eigenpack/core/PackInfo.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/Rebudget.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <cmath>
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 #include "PackTestModels.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/NovelView.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/NovelView.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
 #include "PackTestModels.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/PackInfo.h"
-#include "eigenpack/PackReader.h"
-#include "eigenpack/PackWriter.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/core/PackInfo.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/core/PackWriter.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

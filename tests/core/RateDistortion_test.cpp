@@ -1,10 +1,10 @@
-#include "eigenpack/Bake.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/Metrics.h"
-#include "eigenpack/PackReader.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/RateDistortion.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/core/Metrics.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <gtest/gtest.h>
 
@@ -276,7 +276,7 @@ TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
     o.psnrDb = 40;
     o.scoreStep = 0.02f;
     const RdResult r = rateDistortionPack(full, o);
-    ASSERT_TRUE(r.basisInt8);
+    ASSERT_TRUE(r.quantizedBasis);
     const std::vector<std::byte> bytes = serializePack(r.pack);
     const PackLayout layout = readPackLayout(bytes, "rd.epk");
     // Coded int8 rows (4) when every level fits 127, else the wide coded rows (5); either way

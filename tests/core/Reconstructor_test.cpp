@@ -1,8 +1,8 @@
 #include "PackTestModels.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/PackReader.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <cmath>
 #include <gtest/gtest.h>

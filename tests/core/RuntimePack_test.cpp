@@ -1,7 +1,8 @@
 #include "PackTestModels.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/Half.h"
-#include "eigenpack/RuntimePack.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/Half.h"
+#include "eigenpack/player/RuntimePack.h"
+#include "eigenpack/core/SyntheticPack.h"
 
 #include <cmath>
 #include <gtest/gtest.h>

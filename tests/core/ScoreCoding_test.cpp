@@ -1,6 +1,6 @@
-#include "eigenpack/Error.h"
-#include "eigenpack/PackFormat.h"
-#include "eigenpack/ScoreCoding.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackFormat.h"
+#include "eigenpack/core/ScoreCoding.h"
 
 #include <gtest/gtest.h>
 

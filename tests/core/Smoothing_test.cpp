@@ -1,5 +1,5 @@
-#include "eigenpack/Error.h"
-#include "eigenpack/Smoothing.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/core/Smoothing.h"
 
 #include <algorithm>
 #include <cstring>

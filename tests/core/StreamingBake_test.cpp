@@ -1,7 +1,7 @@
-#include "eigenpack/StreamingBake.h"
+#include "eigenpack/core/StreamingBake.h"
 
-#include "eigenpack/Bake.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/player/Error.h"
 
 #include "BakeTestSupport.h"
 

@@ -1,6 +1,6 @@
-#include "eigenpack/ViewSet.h"
+#include "eigenpack/core/ViewSet.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,5 +1,5 @@
-#include "eigenpack/CodecBaselines.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/io/CodecBaselines.h"
+#include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
 

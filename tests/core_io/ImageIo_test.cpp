@@ -1,6 +1,6 @@
 #include "TestSupport.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageIo.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageIo.h"
 
 #include <algorithm>
 #include <cmath>

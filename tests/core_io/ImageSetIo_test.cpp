@@ -1,7 +1,7 @@
 #include "TestSupport.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/ImageSetIo.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/io/ImageSetIo.h"
 
 #include <cmath>
 #include <fstream>

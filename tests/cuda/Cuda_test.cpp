@@ -1,11 +1,12 @@
 // CUDA backend tests as a plain executable (the GPU machine may lack GoogleTest): exit 0 on
 // success, 1 on any failure, 77 (CTest's SKIP_RETURN_CODE) when there is no CUDA device.
 #include "../core/PackTestModels.h"
-#include "eigenpack/CellPca.h"
-#include "eigenpack/CudaPca.h"
-#include "eigenpack/CudaReconstructor.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/FastReconstructor.h"
+#include "eigenpack/core/CellPca.h"
+#include "eigenpack/core/SyntheticPack.h"
+#include "eigenpack/cuda/CudaPca.h"
+#include "eigenpack/cuda/CudaReconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
 
 #include <cmath>
 #include <cstdio>
@@ -31,7 +32,7 @@ void expect(bool ok, const std::string& what) {
 void reconstructionMatchesCpu(const PackModel& model, StorageType storage, const std::string& label,
                               const CudaReconstructorOptions& options = {}) {
     const RuntimePack rt = buildRuntimePack(model, storage);
-    FastReconstructor cpu(rt, 1, CpuIsa::Scalar);
+    CpuSimdReconstructor cpu(rt, 1, CpuIsa::Scalar);
     CudaReconstructor gpu(rt, options);
     const size_t n = size_t(rt.imageWidth) * size_t(rt.imageHeight) * 4;
     std::vector<float> want(n), got(n, 7.0f);

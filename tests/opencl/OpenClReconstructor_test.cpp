@@ -1,7 +1,8 @@
 #include "../core/PackTestModels.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/FastReconstructor.h"
-#include "eigenpack/OpenClReconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
+#include "eigenpack/core/SyntheticPack.h"
+#include "eigenpack/opencl/OpenClReconstructor.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -18,7 +19,7 @@ namespace {
 // values' magnitude (|mean| + sum |s_j b_j| <= 1 + 2 * sum |s_j| here).
 void expectMatchesCpu(const PackModel& model, StorageType storage) {
     const RuntimePack rt = buildRuntimePack(model, storage);
-    FastReconstructor cpu(rt, 1, CpuIsa::Scalar);
+    CpuSimdReconstructor cpu(rt, 1, CpuIsa::Scalar);
     OpenClReconstructor cl(rt);
     const size_t n = size_t(rt.imageWidth) * size_t(rt.imageHeight) * 4;
     std::vector<float> want(n), got(n, 7.0f);

@@ -1,4 +1,4 @@
-#include "eigenpack/Orientation.h"
+#include "eigenpack/renderer/Orientation.h"
 
 #include <algorithm>
 #include <gtest/gtest.h>

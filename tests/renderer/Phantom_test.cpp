@@ -1,5 +1,5 @@
-#include "eigenpack/Error.h"
-#include "eigenpack/Phantom.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/Phantom.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,8 +1,8 @@
-#include "eigenpack/RayCaster.h"
+#include "eigenpack/renderer/RayCaster.h"
 
-#include "eigenpack/Error.h"
-#include "eigenpack/RayCasterShared.h"
-#include "eigenpack/VolumeIo.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/RayCasterShared.h"
+#include "eigenpack/renderer/VolumeIo.h"
 
 #include "TestSupport.h"
 

@@ -1,6 +1,6 @@
-#include "eigenpack/TransferFunction.h"
+#include "eigenpack/renderer/TransferFunction.h"
 
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,7 +1,7 @@
 #include "TestSupport.h"
-#include "eigenpack/AtomicFile.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/VolumeIo.h"
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/VolumeIo.h"
 
 #include <bit>
 #include <cmath>

@@ -6,13 +6,13 @@
 #include "CodecBaselineJob.h"
 #include "QualityChart.h"
 #include "RdBudget.h"
-#include "eigenpack/Error.h"
-#include "eigenpack/Estimate.h"
-#include "eigenpack/Metrics.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/RayCaster.h"
-#include "eigenpack/Reconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/core/Estimate.h"
+#include "eigenpack/core/Metrics.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <chrono>
 #include <cmath>

@@ -3,11 +3,11 @@
 // the unsaved-changes prompt and crash recovery from the autosave. Skipped when the build has no
 // studio or no xvfb-run (see tests/CMakeLists.txt).
 #include "TestSupport.h"
-#include "eigenpack/Bake.h"
-#include "eigenpack/ImageIo.h"
-#include "eigenpack/PackWriter.h"
-#include "eigenpack/Project.h"
-#include "eigenpack/RayCaster.h"
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/renderer/RayCaster.h"
 
 #include <cstdlib>
 #include <fstream>

@@ -6,7 +6,7 @@
 #include "Autosave.h"
 #include "BackgroundJobs.h"
 #include "RecentFiles.h"
-#include "eigenpack/Error.h"
+#include "eigenpack/player/Error.h"
 
 #include <chrono>
 #include <cstdlib>

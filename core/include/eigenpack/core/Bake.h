@@ -1,0 +1,51 @@
+// The bake: image set -> in-memory pack (PackModel), cell by cell, in parallel.
+#pragma once
+
+#include "eigenpack/core/Budget.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/player/PackModel.h"
+
+#include <atomic>
+#include <functional>
+
+namespace eigenpack {
+
+struct BakeSettings {
+    int cellSize = 10; // pixels
+    ChannelMode channelMode = ChannelMode::JointRgba;
+    StorageType storage = StorageType::Float16; // recorded for the writer; the model keeps floats
+    BudgetSettings budget;
+    // RGB only: the views' alpha is baked as 0 (it still decides which cells are Empty), so the
+    // pack stores no alpha and reconstructs alpha 0. For opaque presentation (premultiplied RGB
+    // over black) and for comparisons with codecs that store RGB only; per-channel alpha blocks
+    // become Empty.
+    bool dropAlpha = false;
+    int threads = 0; // 0: std::thread::hardware_concurrency()
+};
+
+// report is called from worker threads, one call at a time (under a lock), with stage "pca"
+// and blocks done / total. Setting *cancel makes bakePack throw Error("bake cancelled").
+struct BakeProgress {
+    std::function<void(const char* stage, int done, int total)> report;
+    const std::atomic<bool>* cancel = nullptr;
+};
+
+// Fills every PackModel field. Per block:
+//  - Empty: alpha < budget.transparentAlpha at every pixel of the cell in every view; stores
+//    nothing and reconstructs to 0, so discardedEnergy = totalEnergy = sum of squared values
+//    (energy about the implicit zero mean).
+//  - Constant: scatter / (views * values) < budget.constantThreshold; mean only,
+//    discardedEnergy = totalEnergy.
+//  - Pca: mean, k = chooseK(...) orthonormal basis rows, their eigenvalues, discardedEnergy =
+//    totalEnergy - sum of kept eigenvalues (clamped at 0).
+// In every case the squared reconstruction error over all views is discardedEnergy.
+// Pca blocks whose kept count is small beside the Gram matrix get only their leading
+// eigenpairs (BlockPcaSolver::leading); others the full solver. Either way k is what the full
+// spectrum gives (the leading path is checked against it in Bake_test).
+// Memory per thread: the block (views x values floats), its centred double copy and the
+// Gram matrix of the smaller side (n x n doubles); never a whole-image matrix. The result is
+// bit-identical whatever the thread count. Throws Error on bad settings, mismatched image
+// sizes or view counts, non-finite values (naming the view) and cancellation.
+PackModel bakePack(const ImageSet& images, const BakeSettings& settings, const BakeProgress& progress = {});
+
+} // namespace eigenpack

@@ -1,0 +1,165 @@
+// Global rate-distortion budget: choose k per block so that the whole pack is optimal for a byte
+// budget or a target error, as a re-budget of a pack baked with a generous k_max (see Rebudget.h).
+//
+// Every extra component of a block costs bytes (its basis vector, its eigenvalue, one score per
+// view: 4 bytes as float32, or what the entropy coder spends on its quantised values) and removes
+// squared error (its eigenvalue, less the quantisation error of its scores, weighted by the share of
+// the basis vector on the channels that are measured). Taking components in order of gain per byte
+// is the Lagrangian (convex-hull) solution: within a block the points (bytes, gain) of k = 0, 1, ...
+// are reduced to their upper concave hull, and hull segments of all blocks are taken by descending
+// slope. With equal costs per component and decreasing eigenvalues this is the plain "largest
+// eigenvalues across all blocks first" rule, optimal for every budget; in general every allocation
+// on the segment sequence is optimal among allocations of no more bytes (Everett 1963).
+//
+// Units: bytes are pack file bytes; squared error is summed over views and over the measured
+// values (premultiplied RGB, plus alpha times alphaWeight); MSE / PSNR are per RGB value with
+// peak 1 (Metrics.h psnr). Pure numerics: no files.
+#pragma once
+
+#include "eigenpack/player/PackFormat.h" // kBasisWideMaxMagnitude
+#include "eigenpack/player/PackModel.h"
+#include "eigenpack/core/Rebudget.h" // truncatePack
+
+#include <cstddef>
+#include <span>
+#include <vector>
+
+namespace eigenpack {
+
+// One component's price and worth, as the allocator sees it.
+struct RdStep {
+    double bytes = 0; // >= 0
+    double gain = 0;  // squared error removed (may be <= 0: never worth it)
+};
+
+// A hull segment: block `block` goes from k = kFrom to k = kTo for `bytes`, removing `gain`.
+struct RdSegment {
+    int block = 0;
+    int kFrom = 0, kTo = 0;
+    double bytes = 0, gain = 0;
+};
+
+// All blocks' hull segments with positive gain, by descending gain per byte (ties: lower block,
+// then lower kFrom first; zero-byte segments first). Within a block the segments are in k order.
+std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps);
+
+// k per block for at most `budgetBytes` extra bytes: segments in order while they fit, then every
+// later segment that still fits and continues its block (the "fill"). Optimal among allocations
+// of no more bytes whenever no segment was skipped. budgetBytes < 0 keeps nothing.
+std::vector<int> allocateForBytes(const std::vector<std::vector<RdStep>>& steps, double budgetBytes);
+
+// The fewest segments (in order) whose gain reaches `gainNeeded`; all of them when it cannot.
+std::vector<int> allocateForGain(const std::vector<std::vector<RdStep>>& steps, double gainNeeded);
+
+struct RdCostSettings {
+    // 0: float32 scores; > 0: scores quantised with this step and entropy-coded (pack v2).
+    float scoreStep = 0;
+    // Weight of alpha's squared error beside RGB's (the comparison's PSNR is on RGB: 0).
+    double alphaWeight = 0;
+    // Basis rows as int8 x scale (quantizeBasis) instead of the pack's storage type: n + 4 bytes a
+    // row, and the rounding error of the row (times the component's energy) taken off its gain.
+    bool quantizedBasis = false;
+};
+
+// The costs and gains of every component of `full`'s Pca blocks, plus what does not depend on k.
+struct RdProblem {
+    std::vector<std::vector<RdStep>> steps; // per block, components 0..k_max-1
+    std::vector<std::vector<double>> rgbGain; // per block: the RGB-only gain of each component
+    double baseBytes = 0;      // the pack with k = 0 everywhere (header, records, means, tables)
+    double baseError = 0;      // its squared error (objective weights: RGB + alphaWeight alpha)
+    double baseRgbError = 0;   // its squared RGB error
+    double rgbValues = 0;      // views x pixels x 3 (divides squared RGB error into MSE)
+};
+
+// Throws Error for a model without Pca eigenvalues of the right size or bad settings.
+RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings);
+
+struct RdPrediction {
+    double bytes = 0;
+    double rgbSquaredError = 0;
+    double mse = 0;  // per RGB value
+    double psnr = 0; // dB, peak 1 (+inf when mse is 0)
+};
+RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k);
+
+// Rounds the scores to multiples of step and sets model.scoreStep (step 0: leaves them float).
+void quantizeScores(PackModel& model, float step);
+
+// The scale of a quantised basis row: max |row| / maxLevel (levels in [-maxLevel, maxLevel];
+// 2047 by default, 127 for int8 rows), coarsened to scoreStep / sqrt(eigenvalue) when that is
+// larger (scoreStep > 0). The coarser step matches the
+// score step in squared error per byte: a basis rounding error e_i adds e_i^2 x eigenvalue (the
+// sum over views of the squared score) to the error, a score rounding error d_v adds d_v^2, so
+// equal steps in those units give every quantised value the same distortion-rate slope; the
+// coded rows (basisStorage 4 and 5) then spend few bits on weak components' rows, and strong
+// components' rows keep the 11 significant bits a fp16 runtime basis holds.
+float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep,
+                    int32_t maxLevel = kBasisWideMaxMagnitude);
+
+// Rounds every basis row to level x basisRowScale(row, its eigenvalue, scoreStep, maxLevel) and
+// sets model.quantizedBasis (a quantised basis: header basisStorage 3 (int8) or 4 (coded int8) when
+// every level fits 127, else 5 (coded levels up to 2047)). The reconstruction then differs by
+// at most scale / 2 per basis value.
+void quantizeBasis(PackModel& model, float scoreStep = 0, int32_t maxLevel = kBasisWideMaxMagnitude);
+
+// The mean step that goes with a score step over `views` views: a mean value's rounding error e
+// is in every view (e^2 x views of squared error), a score's d in one (d^2), so equal steps in
+// those units are step / sqrt(views). 0 for step 0.
+float meanStepFor(float scoreStep, int views);
+
+// Rounds every mean value of the non-Empty blocks to a multiple of step and sets model.meanStep
+// (format v3, section QMEA); step 0 leaves them as they are.
+void quantizeMeans(PackModel& model, float step);
+
+enum class RdTargetKind { Bytes, Psnr };
+
+struct RdOptions {
+    RdTargetKind target = RdTargetKind::Bytes;
+    double bytes = 0;    // Bytes: total pack bytes, measured (serializePack) never above this
+    double psnrDb = 40;  // Psnr: predicted PSNR (RGB) to reach with the fewest bytes
+    // Score step: 0 float32 scores; > 0 this step; < 0 search a geometric grid of steps for the
+    // best prediction (smallest error for Bytes, fewest bytes for Psnr).
+    float scoreStep = -1;
+    double alphaWeight = 0;
+    bool int8Basis = true; // also consider int8 basis rows (with quantised scores)
+};
+
+struct RdResult {
+    PackModel pack;
+    std::vector<int> k; // per block
+    float scoreStep = 0;
+    bool quantizedBasis = false;
+    RdPrediction predicted;
+    uint64_t bytes = 0; // measured: serializePack(pack).size()
+};
+
+// The candidate score steps rateDistortionPack searches when RdOptions::scoreStep < 0:
+// 0.0005 x 2^(i/2), i = 0..24 (0.0005 ... 2.05, in units of a premultiplied value).
+std::vector<float> rdStepCandidates();
+
+// Costs for several steps computed once, for many targets (sweeps, the studio's live chart).
+// Holds a reference to `full`, which must outlive it.
+class RdPlanner {
+public:
+    // steps: 0 (float scores) and/or positive steps; empty = rdStepCandidates(). int8Basis: also
+    // try int8 basis rows with every positive step (the better prediction wins).
+    RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0, bool int8Basis = true);
+    // As rateDistortionPack, searching this planner's steps (options.scoreStep is ignored).
+    RdResult pack(const RdOptions& options) const;
+    size_t candidateCount() const { return mProblems.size(); }
+    const RdProblem& problem(size_t i) const { return mProblems[i]; }
+    const RdCostSettings& candidate(size_t i) const { return mCandidates[i]; }
+
+private:
+    const PackModel& mFull;
+    std::vector<RdCostSettings> mCandidates;
+    std::vector<RdProblem> mProblems;
+};
+
+// The whole budget: costs, allocation, truncation, quantisation. Bytes targets are met by the
+// measured size (the allocation is retried with a smaller budget when the entropy coder spends
+// more than predicted). Throws Error for an impossible target (a budget below the k = 0 pack, a
+// PSNR that all of full's components cannot reach is NOT an error: everything is kept).
+RdResult rateDistortionPack(const PackModel& full, const RdOptions& options);
+
+} // namespace eigenpack

@@ -1,0 +1,59 @@
+// What other codecs do with the same view set: GPU texture compression (ASTC via astcenc, BC1 via
+// libsquish) and per-view image coding (JPEG, WebP via OpenCV), for the comparison in
+// `eigenpack report --compare` (docs/compression.md). Library eigenpack_core_io.
+//
+// Every codec gets each view's premultiplied RGB (composited over black) as 8-bit linear values
+// round(255 v / peak) with alpha 255 (opaque), so it spends nothing on alpha; peak = max(1, the
+// set's largest RGB value), so shaded highlights above 1 are scaled rather than clipped. The
+// decoded RGB x peak / 255 is compared with the float render. Bytes are the codec's payload summed over all views (ASTC / BC1:
+// blocks x 16 / 8 bytes; JPEG / WebP: the encoded file), no container.
+#pragma once
+
+#include "eigenpack/core/ImageSet.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace eigenpack {
+
+// One point of the quality-against-bytes comparison (a row of compare.csv).
+struct ComparePoint {
+    std::string method; // e.g. "astc", "bc1", "jpeg", "webp", "pack"
+    std::string params; // e.g. "8x8 medium", "q92"
+    uint64_t bytes = 0;
+    double psnrDb = 0; // RGB over all views: 10 log10(1 / mean of the views' MSE), peak 1
+    double ssim = 0;   // mean over views, Gaussian11 on luminance (Metrics.h)
+    float peak = 0;    // codecs: the value 8-bit code 255 stood for (0 for packs)
+};
+
+struct CodecBaselineSettings {
+    std::vector<int> astcBlocks{4, 6, 8, 12}; // square ASTC block sides (LDR, medium preset)
+    bool bc1 = true;                          // libsquish kDxt1 | kColourClusterFit
+    std::vector<int> jpegQualities{50, 75, 92, 97};
+    std::vector<int> webpQualities{50, 75, 92, 97};
+    bool raw8 = true; // also the uncompressed 8-bit input (method "rgb8"): the codecs' ceiling
+    int threads = 0; // 0: hardware concurrency
+};
+
+// Runs every configured codec over every view. progress(label) is called before each codec.
+// Throws Error when a codec fails (naming it and the view).
+std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselineSettings& settings,
+                                         const std::function<void(const std::string&)>& progress = {});
+
+// Quality of views produced one at a time (produce(view, out) fills out; called from `threads`
+// worker threads at once, each with its own out) against the reference views, in the
+// ComparePoint sense (psnrDb, ssim). Throws Error on size mismatches.
+void measureViews(const ImageSet& reference, const std::function<void(int view, ImageRGBA& out)>& produce,
+                  int threads, double& psnrDb, double& ssim);
+
+// zstd-compressed size of `bytes` at `level` (for comparing our rANS score coding with zstd).
+uint64_t zstdCompressedSize(std::span<const std::byte> bytes, int level);
+
+// Comparison points as CSV: header "method,params,bytes,psnr_db,ssim", one line per point.
+std::string compareCsv(const std::vector<ComparePoint>& points);
+
+} // namespace eigenpack

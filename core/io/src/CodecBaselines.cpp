@@ -1,0 +1,280 @@
+// Codec baselines (CodecBaselines.h): astcenc, libsquish, OpenCV imencode/imdecode, zstd.
+#include "eigenpack/io/CodecBaselines.h"
+#include "eigenpack/player/StringCat.h"
+
+#include "eigenpack/player/Error.h"
+#include "eigenpack/core/Metrics.h"
+
+#include <astcenc.h>
+#include <opencv2/imgcodecs.hpp>
+#include <squish.h>
+#include <zstd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+#include <type_traits>
+
+namespace eigenpack {
+
+namespace {
+
+int threadCount(int requested) {
+    return requested > 0 ? requested : int(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// Runs body(worker, view) over all views on `threads` threads; the first exception is rethrown.
+template <class Body> void parallelViews(int views, int threads, Body&& body) {
+    std::atomic<int> next{0};
+    std::exception_ptr failure;
+    std::mutex lock;
+    auto worker = [&](int w) {
+        try {
+            for (int v; (v = next++) < views;)
+                body(w, v);
+        } catch (...) {
+            std::lock_guard<std::mutex> g(lock);
+            if (!failure) failure = std::current_exception();
+            next = views;
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t)
+        pool.emplace_back(worker, t);
+    for (auto& t : pool)
+        t.join();
+    if (failure) std::rethrow_exception(failure);
+}
+
+// 8-bit code of a value in [0, peak] (peak >= 1: the set's largest RGB value, so shaded
+// highlights above 1 are not clipped away from the codecs).
+uint8_t toByte(float v, float peak) {
+    return uint8_t(std::clamp(std::lround(double(v) / peak * 255.0), 0L, 255L));
+}
+float fromByte(uint8_t b, float peak) {
+    return float(b) * peak / 255.0f;
+}
+
+// RGBA8 (alpha 255) of a view's premultiplied RGB.
+std::vector<uint8_t> rgba8(const ImageRGBA& img, float peak) {
+    std::vector<uint8_t> out(img.pixelCount() * 4);
+    for (size_t i = 0; i < img.pixelCount(); ++i) {
+        for (int c = 0; c < 3; ++c)
+            out[4 * i + size_t(c)] = toByte(img.rgba[4 * i + size_t(c)], peak);
+        out[4 * i + 3] = 255;
+    }
+    return out;
+}
+
+void fromRgba8(const std::vector<uint8_t>& rgba, ImageRGBA& out, int w, int h, float peak) {
+    out = ImageRGBA(w, h);
+    for (size_t i = 0; i < out.pixelCount(); ++i) {
+        for (int c = 0; c < 3; ++c)
+            out.rgba[4 * i + size_t(c)] = fromByte(rgba[4 * i + size_t(c)], peak);
+        out.rgba[4 * i + 3] = 1.0f;
+    }
+}
+
+struct Sums {
+    std::mutex lock;
+    double mse = 0, ssim = 0;
+    uint64_t bytes = 0;
+};
+
+ComparePoint finish(const std::string& method, const std::string& params, const Sums& s, int views) {
+    ComparePoint p;
+    p.method = method;
+    p.params = params;
+    p.bytes = s.bytes;
+    const double meanMse = s.mse / views;
+    p.psnrDb = meanMse > 0 ? 10.0 * std::log10(1.0 / meanMse) : INFINITY;
+    p.ssim = s.ssim / views;
+    return p;
+}
+
+void addView(Sums& s, const ImageRGBA& ref, const ImageRGBA& test, uint64_t bytes) {
+    const double m = mse(ref, test);
+    const double q = ssim(ref, test, SsimWindow::Gaussian11);
+    std::lock_guard<std::mutex> g(s.lock);
+    s.mse += m;
+    s.ssim += q;
+    s.bytes += bytes;
+}
+
+ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) {
+    astcenc_config config;
+    if (astcenc_config_init(ASTCENC_PRF_LDR, unsigned(block), unsigned(block), 1, ASTCENC_PRE_MEDIUM, 0, &config) !=
+        ASTCENC_SUCCESS)
+        throw Error(cat("astcenc: block size ", block, " is not supported"));
+    std::vector<astcenc_context*> contexts(size_t(threads), nullptr);
+    for (auto& c : contexts)
+        if (astcenc_context_alloc(&config, 1, &c) != ASTCENC_SUCCESS) throw Error("astcenc: context allocation failed");
+    const int w = set.width(), h = set.height();
+    const size_t blocks = size_t((w + block - 1) / block) * size_t((h + block - 1) / block);
+    const astcenc_swizzle swizzle{ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A};
+    Sums sums;
+    try {
+        parallelViews(set.size(), threads, [&](int worker, int v) {
+            astcenc_context* ctx = contexts[size_t(worker)];
+            std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
+            void* slice = in.data();
+            astcenc_image image{unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &slice};
+            std::vector<uint8_t> coded(blocks * 16);
+            astcenc_error e = astcenc_compress_image(ctx, &image, &swizzle, coded.data(), coded.size(), 0);
+            astcenc_compress_reset(ctx);
+            if (e != ASTCENC_SUCCESS)
+                throw Error(cat("astcenc: view ", v, ": ", astcenc_get_error_string(e)));
+            std::vector<uint8_t> decoded(in.size());
+            void* outSlice = decoded.data();
+            astcenc_image outImage{unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &outSlice};
+            e = astcenc_decompress_image(ctx, coded.data(), coded.size(), &outImage, &swizzle, 0);
+            astcenc_decompress_reset(ctx);
+            if (e != ASTCENC_SUCCESS)
+                throw Error(cat("astcenc: view ", v, ": ", astcenc_get_error_string(e)));
+            ImageRGBA test;
+            fromRgba8(decoded, test, w, h, peak);
+            addView(sums, set.images[size_t(v)], test, coded.size());
+        });
+    } catch (...) {
+        for (auto* c : contexts)
+            astcenc_context_free(c);
+        throw;
+    }
+    for (auto* c : contexts)
+        astcenc_context_free(c);
+    return finish("astc", cat(block, "x", block, " medium"), sums, set.size());
+}
+
+ComparePoint bc1Point(const ImageSet& set, int threads, float peak) {
+    const int w = set.width(), h = set.height();
+    const int flags = squish::kDxt1 | squish::kColourClusterFit;
+    const size_t size = size_t(squish::GetStorageRequirements(w, h, flags));
+    Sums sums;
+    parallelViews(set.size(), threads, [&](int, int v) {
+        std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
+        std::vector<uint8_t> coded(size), decoded(in.size());
+        squish::CompressImage(in.data(), w, h, coded.data(), flags);
+        squish::DecompressImage(decoded.data(), w, h, coded.data(), flags);
+        ImageRGBA test;
+        fromRgba8(decoded, test, w, h, peak);
+        addView(sums, set.images[size_t(v)], test, coded.size());
+    });
+    return finish("bc1", "cluster fit", sums, set.size());
+}
+
+// The 8-bit input itself, uncompressed: the ceiling every codec here works under.
+ComparePoint rawPoint(const ImageSet& set, int threads, float peak) {
+    const int w = set.width(), h = set.height();
+    Sums sums;
+    parallelViews(set.size(), threads, [&](int, int v) {
+        ImageRGBA test;
+        fromRgba8(rgba8(set.images[size_t(v)], peak), test, w, h, peak);
+        addView(sums, set.images[size_t(v)], test, uint64_t(w) * uint64_t(h) * 3);
+    });
+    return finish("rgb8", "uncompressed", sums, set.size());
+}
+
+ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityFlag, int quality, int threads,
+                        float peak) {
+    const int w = set.width(), h = set.height();
+    Sums sums;
+    parallelViews(set.size(), threads, [&](int, int v) {
+        const ImageRGBA& ref = set.images[size_t(v)];
+        cv::Mat bgr(h, w, CV_8UC3);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const float* p = ref.pixel(x, y);
+                bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(toByte(p[2], peak), toByte(p[1], peak), toByte(p[0], peak));
+            }
+        std::vector<uchar> coded;
+        if (!cv::imencode(extension, bgr, coded, {qualityFlag, quality}))
+            throw Error(cat("OpenCV: cannot encode ", extension, " (view ", v, ")"));
+        const cv::Mat back = cv::imdecode(coded, cv::IMREAD_COLOR);
+        if (back.rows != h || back.cols != w)
+            throw Error(cat("OpenCV: cannot decode ", extension, " (view ", v, ")"));
+        ImageRGBA test(w, h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const cv::Vec3b c = back.at<cv::Vec3b>(y, x);
+                float* p = test.pixel(x, y);
+                p[0] = fromByte(c[2], peak);
+                p[1] = fromByte(c[1], peak);
+                p[2] = fromByte(c[0], peak);
+                p[3] = 1.0f;
+            }
+        addView(sums, ref, test, coded.size());
+    });
+    return finish(extension + 1, cat("q", quality), sums, set.size());
+}
+
+} // namespace
+
+std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselineSettings& s,
+                                         const std::function<void(const std::string&)>& progress) {
+    if (set.size() == 0) throw Error("codec baselines: empty image set");
+    const int threads = threadCount(s.threads);
+    float peak = 1.0f;
+    for (const ImageRGBA& img : set.images)
+        for (size_t i = 0; i < img.rgba.size(); ++i)
+            if (i % 4 != 3 && std::isfinite(img.rgba[i])) peak = std::max(peak, img.rgba[i]);
+    std::vector<ComparePoint> out;
+    auto say = [&](const std::string& label) {
+        if (progress) progress(label);
+    };
+    for (int b : s.astcBlocks) {
+        say(cat("ASTC ", b, "x", b));
+        out.push_back(astcPoint(set, b, threads, peak));
+    }
+    if (s.bc1) {
+        say("BC1");
+        out.push_back(bc1Point(set, threads, peak));
+    }
+    for (int q : s.jpegQualities) {
+        say(cat("JPEG q", q));
+        out.push_back(imagePoint(set, ".jpg", cv::IMWRITE_JPEG_QUALITY, q, threads, peak));
+    }
+    for (int q : s.webpQualities) {
+        say(cat("WebP q", q));
+        out.push_back(imagePoint(set, ".webp", cv::IMWRITE_WEBP_QUALITY, q, threads, peak));
+    }
+    if (s.raw8) out.push_back(rawPoint(set, threads, peak));
+    for (ComparePoint& p : out)
+        p.peak = peak;
+    return out;
+}
+
+void measureViews(const ImageSet& reference, const std::function<void(int, ImageRGBA&)>& produce, int threads,
+                  double& psnrDb, double& ssimMean) {
+    if (reference.size() == 0) throw Error("measureViews: empty image set");
+    Sums sums;
+    std::vector<ImageRGBA> buffers(size_t(threadCount(threads)));
+    parallelViews(reference.size(), int(buffers.size()), [&](int w, int v) {
+        produce(v, buffers[size_t(w)]);
+        addView(sums, reference.images[size_t(v)], buffers[size_t(w)], 0);
+    });
+    const ComparePoint p = finish("", "", sums, reference.size());
+    psnrDb = p.psnrDb;
+    ssimMean = p.ssim;
+}
+
+uint64_t zstdCompressedSize(std::span<const std::byte> bytes, int level) {
+    std::vector<std::byte> out(ZSTD_compressBound(bytes.size()));
+    const size_t n = ZSTD_compress(out.data(), out.size(), bytes.data(), bytes.size(), level);
+    if (ZSTD_isError(n)) throw Error(cat("zstd: ", ZSTD_getErrorName(n)));
+    return n;
+}
+
+std::string compareCsv(const std::vector<ComparePoint>& points) {
+    std::string csv = "method,params,bytes,psnr_db,ssim\n";
+    for (const ComparePoint& p : points) {
+        char line[256];
+        std::snprintf(line, sizeof line, ",%llu,%.4f,%.6f\n", static_cast<unsigned long long>(p.bytes), p.psnrDb, p.ssim);
+        csv.append(p.method).append(",").append(p.params).append(line);
+    }
+    return csv;
+}
+
+} // namespace eigenpack

@@ -1,0 +1,47 @@
+// The pack reader: bytes -> PackModel, with full validation. Part of the player library (standard
+// library only), so a game engine can vendor it.
+//
+// Every check that can fail on hostile input throws eigenpack::Error "<sourceName>: <what>", and
+// <what> names the part of the file at fault ("header: ...", "section table: ...",
+// "section BASE: checksum mismatch", "section BLCK: block 3: ..."). Every offset and size read
+// from the file is checked with overflow-safe arithmetic before it is used; the decoded model's
+// size is bounded by a small multiple of the file size.
+#pragma once
+
+#include "eigenpack/player/PackFormat.h"
+#include "eigenpack/player/PackModel.h"
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace eigenpack {
+
+// The header and section table of a pack, after the checks that need nothing else: magic,
+// version, header CRC, file size, table CRC, section bounds/alignment/overlap, zero padding,
+// section CRCs, required sections present once each.
+struct PackLayout {
+    PackHeader header;
+    std::vector<PackSectionEntry> sections; // in file order (ascending offsets)
+
+    // The entry with this id, or nullptr.
+    const PackSectionEntry* find(uint32_t id) const;
+};
+
+PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& sourceName = "pack");
+
+// Parses and validates a whole pack. Floats are decoded to float32; the model's storage keeps the
+// file's storage type (so serializePack(parsePack(b)) == b).
+PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceName = "pack");
+
+// Reads and parses a pack file; errors carry the file name.
+PackModel readPack(const std::filesystem::path& path);
+
+// Checks a model's internal consistency (sizes, enums, cell rectangles on the grid, channel mode,
+// score offsets, no two blocks covering the same pixel channel). The writer calls it before
+// serialising, the reader after decoding. Throws Error(sourceName, ...).
+void validatePackModel(const PackModel& model, const std::string& sourceName);
+
+} // namespace eigenpack

@@ -1,0 +1,7 @@
+# eigenpack_pipeline: the app-level layer the CLI and the studio share -- the project document and
+# its settings schema, and the orchestration (render every view, bake with a budget, evaluate).
+file(GLOB EIGENPACK_PIPELINE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+add_library(eigenpack_pipeline ${EIGENPACK_PIPELINE_SOURCES})
+target_include_directories(eigenpack_pipeline PUBLIC include)
+target_link_libraries(eigenpack_pipeline PUBLIC eigenpack_renderer eigenpack_core)
+eigenpack_warnings(eigenpack_pipeline)

@@ -1,0 +1,87 @@
+// A project: everything needed to turn a volume into a pack, in one versioned JSON file.
+// Paths inside a project are relative to the project file's folder.
+#pragma once
+
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/renderer/Orientation.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/core/Smoothing.h"
+#include "eigenpack/renderer/TransferFunction.h"
+#include "eigenpack/core/ViewSet.h"
+#include "eigenpack/renderer/Volume.h"
+
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json_fwd.hpp>
+#include <optional>
+#include <string>
+
+namespace eigenpack {
+
+// Bump when a project file written by this version cannot be read by the previous one.
+constexpr int kProjectVersion = 1;
+
+struct VolumeSource {
+    std::filesystem::path path; // a volume file (.json sidecar, .nrrd, .mhd/.mha); empty when phantom
+    int phantomSize = 0;        // > 0: the built-in Shepp-Logan phantom at this size
+    int phantomSupersample = 1; // samples per voxel side (anti-aliased edges)
+    std::optional<ValueWindow> window;
+    UpAxis up = UpAxis::PlusY; // the volume axis that points up in the views
+
+    bool isPhantom() const { return phantomSize > 0; }
+};
+
+// A global rate-distortion budget (RateDistortion.h) in place of bake.budget: the pack is baked
+// with maxK components per block, then rateDistortionPack chooses k per block for the whole pack
+// and writes format v2 (quantised, entropy-coded scores) unless scoreStep is 0. `eigenpack bake
+// PROJECT` and the studio read the same fields (JSON "bake.rate_distortion"; absent = Off, so
+// older projects read as before and older readers ignore it and use bake.budget).
+enum class RdBudgetMode { Off, Bytes, TargetPsnr };
+
+struct RdBudgetSettings {
+    RdBudgetMode mode = RdBudgetMode::Off;
+    double bytes = 4e6;       // Bytes: total pack file bytes, never exceeded by the written file
+    double targetPsnr = 40;   // TargetPsnr: predicted PSNR (RGB, dB, peak 1) to reach with fewest bytes
+    double scoreStep = -1;    // < 0: searched (rdStepCandidates); 0: float32 scores (v1); > 0: this step
+    int maxK = 48;            // components baked per block before the budget picks k
+
+    bool active() const { return mode != RdBudgetMode::Off; }
+};
+
+const char* toString(RdBudgetMode mode); // "off", "bytes", "target-psnr"
+std::optional<RdBudgetMode> rdBudgetModeFromName(const std::string& name);
+
+struct Project {
+    std::string name = "untitled";
+    VolumeSource volume;
+    TransferFunction transferFunction;
+    ViewSetSettings viewSet;
+    int imageWidth = 256;
+    int imageHeight = 256;
+    float zoom = 1; // 1 frames the volume box's bounding sphere; > 1 moves the cameras closer
+    RenderSettings render;
+    BakeSettings bake;
+    RdBudgetSettings rdBudget; // JSON bake.rate_distortion
+    SeamSmoothing seams;
+    std::filesystem::path file; // where it was loaded from / saved to (not serialised)
+
+    // Resolves a path written in the project relative to the project file's folder.
+    std::filesystem::path resolve(const std::filesystem::path& p) const;
+};
+
+Project loadProject(const std::filesystem::path& file); // throws Error naming the file and the key
+void saveProject(const std::filesystem::path& file, const Project& project); // atomic
+nlohmann::json projectToJson(const Project& project);
+Project projectFromJson(const nlohmann::json& j, const std::filesystem::path& file);
+
+// Loads the project's volume (or generates its phantom).
+Volume loadProjectVolume(const Project& project);
+// The project's view set, framed on the volume's bounding sphere.
+ViewSet projectViewSet(const Project& project, const Volume& volume);
+// Ray-casts every view of projectViewSet(project, volume) at the project's image size, in view
+// order. `afterView` (optional) is called with (views done, view count) after each view.
+ImageSet renderProjectViews(const Project& project, const Volume& volume,
+                            const std::function<void(int done, int total)>& afterView = {});
+
+} // namespace eigenpack

@@ -1,0 +1,306 @@
+#include "eigenpack/pipeline/Project.h"
+
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/Phantom.h"
+#include "eigenpack/renderer/VolumeIo.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace eigenpack {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const char* channelModeName(ChannelMode m) { return m == ChannelMode::JointRgba ? "joint-rgba" : "per-channel"; }
+const char* storageName(StorageType s) { return s == StorageType::Float16 ? "fp16" : "fp32"; }
+const char* budgetModeName(BudgetMode m) { return m == BudgetMode::FixedK ? "fixed-k" : "explained-variance"; }
+
+template <class Enum>
+Enum parseName(const json& j, const char* key, std::initializer_list<std::pair<const char*, Enum>> names, Enum fallback) {
+    if (!j.contains(key)) return fallback;
+    std::string v = j.at(key).get<std::string>();
+    std::string choices;
+    for (auto& [n, e] : names) {
+        if (v == n) return e;
+        choices.append(choices.empty() ? "" : ", ").append(n);
+    }
+    throw Error(std::string("'") + key + "' is '" + v + "'; expected one of: " + choices);
+}
+
+json renderToJson(const RenderSettings& r) {
+    return {{"step_voxels", r.stepVoxels},       {"empty_space_skipping", r.emptySpaceSkipping},
+            {"early_termination", r.earlyTermination}, {"jitter", r.jitter},
+            {"shading", r.shading}};
+}
+
+RenderSettings renderFromJson(const json& j) {
+    RenderSettings r;
+    r.stepVoxels = j.value("step_voxels", r.stepVoxels);
+    r.emptySpaceSkipping = j.value("empty_space_skipping", r.emptySpaceSkipping);
+    r.earlyTermination = j.value("early_termination", r.earlyTermination);
+    r.jitter = j.value("jitter", r.jitter);
+    r.shading = j.value("shading", r.shading);
+    if (!(r.stepVoxels > 0.01f && r.stepVoxels <= 16)) throw Error("'render.step_voxels' must be in (0.01, 16]");
+    return r;
+}
+
+json bakeToJson(const BakeSettings& b) {
+    return {{"cell_size", b.cellSize},
+            {"channel_mode", channelModeName(b.channelMode)},
+            {"storage", storageName(b.storage)},
+            {"alpha", b.dropAlpha ? "drop" : "keep"},
+            {"budget",
+             {{"mode", budgetModeName(b.budget.mode)},
+              {"fixed_k", b.budget.fixedK},
+              {"explained_variance", b.budget.explainedVariance},
+              {"max_k", b.budget.maxK}}}};
+}
+
+BakeSettings bakeFromJson(const json& j) {
+    BakeSettings b;
+    b.cellSize = j.value("cell_size", b.cellSize);
+    b.channelMode = parseName(j, "channel_mode",
+                              {{"joint-rgba", ChannelMode::JointRgba}, {"per-channel", ChannelMode::PerChannel}},
+                              b.channelMode);
+    b.storage = parseName(j, "storage", {{"fp16", StorageType::Float16}, {"fp32", StorageType::Float32}}, b.storage);
+    b.dropAlpha = parseName(j, "alpha", {{"keep", false}, {"drop", true}}, b.dropAlpha);
+    if (j.contains("budget")) {
+        const json& bj = j.at("budget");
+        b.budget.mode = parseName(bj, "mode",
+                                  {{"fixed-k", BudgetMode::FixedK}, {"explained-variance", BudgetMode::ExplainedVariance}},
+                                  b.budget.mode);
+        b.budget.fixedK = bj.value("fixed_k", b.budget.fixedK);
+        b.budget.explainedVariance = bj.value("explained_variance", b.budget.explainedVariance);
+        b.budget.maxK = bj.value("max_k", b.budget.maxK);
+    }
+    if (b.cellSize < 1 || b.cellSize > 4096) throw Error("'bake.cell_size' must be 1..4096");
+    if (b.budget.fixedK < 0 || b.budget.maxK < 1) throw Error("'bake.budget' k values must be positive");
+    if (!(b.budget.explainedVariance > 0 && b.budget.explainedVariance <= 1))
+        throw Error("'bake.budget.explained_variance' must be in (0, 1]");
+    return b;
+}
+
+json rdBudgetToJson(const RdBudgetSettings& r) {
+    return {{"mode", toString(r.mode)},
+            {"bytes", r.bytes},
+            {"target_psnr_db", r.targetPsnr},
+            {"score_step", r.scoreStep},
+            {"max_k", r.maxK}};
+}
+
+RdBudgetSettings rdBudgetFromJson(const json& j) {
+    RdBudgetSettings r;
+    if (!j.is_object()) throw Error("'bake.rate_distortion' must be an object");
+    if (j.contains("mode")) {
+        const std::string m = j.at("mode").get<std::string>();
+        const auto mode = rdBudgetModeFromName(m);
+        if (!mode) throw Error("'bake.rate_distortion.mode' is '" + m + "'; expected off, bytes or target-psnr");
+        r.mode = *mode;
+    }
+    r.bytes = j.value("bytes", r.bytes);
+    r.targetPsnr = j.value("target_psnr_db", r.targetPsnr);
+    r.scoreStep = j.value("score_step", r.scoreStep);
+    r.maxK = j.value("max_k", r.maxK);
+    if (!(r.bytes > 0 && std::isfinite(r.bytes))) throw Error("'bake.rate_distortion.bytes' must be > 0");
+    if (!std::isfinite(r.targetPsnr)) throw Error("'bake.rate_distortion.target_psnr_db' must be finite");
+    if (!std::isfinite(r.scoreStep)) throw Error("'bake.rate_distortion.score_step' must be finite");
+    if (r.maxK < 1 || r.maxK > 4096) throw Error("'bake.rate_distortion.max_k' must be 1..4096");
+    return r;
+}
+
+json seamsToJson(const SeamSmoothing& s) { return {{"mode", toString(s.mode)}, {"kernel", s.kernel}, {"band", s.band}}; }
+
+SeamSmoothing seamsFromJson(const json& j) {
+    SeamSmoothing s;
+    if (j.contains("mode")) {
+        std::string m = j.at("mode").get<std::string>();
+        auto mode = seamModeFromName(m);
+        if (!mode) throw Error("'seams.mode' is '" + m + "'; expected off, band or whole");
+        s.mode = *mode;
+    }
+    s.kernel = j.value("kernel", s.kernel);
+    s.band = j.value("band", s.band);
+    if (s.kernel != 3 && s.kernel != 5) throw Error("'seams.kernel' must be 3 or 5");
+    if (s.band < 1) throw Error("'seams.band' must be at least 1");
+    return s;
+}
+
+} // namespace
+
+const char* toString(RdBudgetMode mode) {
+    switch (mode) {
+    case RdBudgetMode::Off:
+        return "off";
+    case RdBudgetMode::Bytes:
+        return "bytes";
+    case RdBudgetMode::TargetPsnr:
+        return "target-psnr";
+    }
+    return "off";
+}
+
+std::optional<RdBudgetMode> rdBudgetModeFromName(const std::string& name) {
+    for (RdBudgetMode m : {RdBudgetMode::Off, RdBudgetMode::Bytes, RdBudgetMode::TargetPsnr})
+        if (name == toString(m)) return m;
+    return std::nullopt;
+}
+
+fs::path Project::resolve(const fs::path& p) const {
+    if (p.empty() || p.is_absolute()) return p;
+    return file.empty() ? p : file.parent_path() / p;
+}
+
+json projectToJson(const Project& p) {
+    json volume;
+    if (p.volume.isPhantom())
+        volume["phantom"] = {
+            {"kind", "shepp-logan"}, {"size", p.volume.phantomSize}, {"supersample", p.volume.phantomSupersample}};
+    else volume["path"] = p.volume.path.generic_string();
+    if (p.volume.window) volume["window"] = {p.volume.window->low, p.volume.window->high};
+    volume["up"] = toString(p.volume.up);
+    json bake = bakeToJson(p.bake);
+    // Written when on or edited, so a project that never used it stays byte-identical to before.
+    const RdBudgetSettings d;
+    const RdBudgetSettings& r = p.rdBudget;
+    if (r.active() || r.bytes != d.bytes || r.targetPsnr != d.targetPsnr || r.scoreStep != d.scoreStep ||
+        r.maxK != d.maxK)
+        bake["rate_distortion"] = rdBudgetToJson(r);
+    return {{"format", "eigenpack-project"},
+            {"version", kProjectVersion},
+            {"name", p.name},
+            {"volume", volume},
+            {"transfer_function", p.transferFunction.toJson()},
+            {"view_set", toJson(p.viewSet)},
+            {"image", {{"width", p.imageWidth}, {"height", p.imageHeight}, {"zoom", p.zoom}}},
+            {"render", renderToJson(p.render)},
+            {"bake", bake},
+            {"seams", seamsToJson(p.seams)}};
+}
+
+Project projectFromJson(const json& j, const fs::path& file) {
+    Project p;
+    p.file = file;
+    try {
+        if (!j.is_object()) throw Error("not a JSON object");
+        if (j.value("format", std::string()) != "eigenpack-project")
+            throw Error("not an Eigenpack project ('format' must be \"eigenpack-project\")");
+        int version = j.at("version").get<int>();
+        if (version < 1 || version > kProjectVersion)
+            throw Error("unsupported project version " + std::to_string(version) + " (this build reads 1.." +
+                        std::to_string(kProjectVersion) + ")");
+        p.name = j.value("name", p.name);
+
+        const json& v = j.at("volume");
+        if (v.contains("phantom")) {
+            p.volume.phantomSize = v.at("phantom").value("size", 64);
+            p.volume.phantomSupersample = v.at("phantom").value("supersample", 1);
+            if (p.volume.phantomSupersample < 1 || p.volume.phantomSupersample > 8)
+                throw Error("'volume.phantom.supersample' must be 1..8");
+            if (p.volume.phantomSize < 8 || p.volume.phantomSize > 1024)
+                throw Error("'volume.phantom.size' must be 8..1024");
+        } else if (v.contains("path")) {
+            p.volume.path = v.at("path").get<std::string>();
+        } else {
+            throw Error("'volume' needs a 'path' or a 'phantom'");
+        }
+        if (v.contains("up")) {
+            std::string up = v.at("up").get<std::string>();
+            auto axis = upAxisFromName(up);
+            if (!axis) throw Error("'volume.up' is '" + up + "'; expected +x, -x, +y, -y, +z or -z");
+            p.volume.up = *axis;
+        }
+        if (v.contains("window")) {
+            const json& w = v.at("window");
+            if (!w.is_array() || w.size() != 2) throw Error("'volume.window' must be [low, high]");
+            p.volume.window = ValueWindow{w.at(0).get<double>(), w.at(1).get<double>()};
+            if (!(p.volume.window->high > p.volume.window->low))
+                throw Error("'volume.window' high must be greater than low");
+        }
+
+        if (j.contains("transfer_function")) {
+            const json& tf = j.at("transfer_function");
+            if (tf.is_object() && tf.contains("preset")) {
+                std::string name = tf.at("preset").get<std::string>();
+                auto preset = tfPresetFromName(name);
+                if (!preset) throw Error("unknown transfer-function preset '" + name + "'");
+                p.transferFunction = TransferFunction::preset(*preset);
+            } else {
+                p.transferFunction = TransferFunction::fromJson(tf);
+            }
+        }
+        if (j.contains("view_set")) p.viewSet = viewSetSettingsFromJson(j.at("view_set"));
+        if (j.contains("image")) {
+            p.imageWidth = j.at("image").value("width", p.imageWidth);
+            p.imageHeight = j.at("image").value("height", p.imageHeight);
+            p.zoom = j.at("image").value("zoom", p.zoom);
+        }
+        if (!(p.zoom >= 0.1f && p.zoom <= 10.0f)) throw Error("'image.zoom' must be in [0.1, 10]");
+        if (p.imageWidth < 1 || p.imageHeight < 1 || p.imageWidth > 16384 || p.imageHeight > 16384)
+            throw Error("'image' width and height must be 1..16384");
+        if (j.contains("render")) p.render = renderFromJson(j.at("render"));
+        if (j.contains("bake")) {
+            p.bake = bakeFromJson(j.at("bake"));
+            if (j.at("bake").contains("rate_distortion"))
+                p.rdBudget = rdBudgetFromJson(j.at("bake").at("rate_distortion"));
+        }
+        if (j.contains("seams")) p.seams = seamsFromJson(j.at("seams"));
+    } catch (const json::exception& e) {
+        throw Error(file, std::string("malformed project: ") + e.what());
+    } catch (const Error& e) {
+        if (!e.file().empty()) throw;
+        throw Error(file, e.what());
+    }
+    return p;
+}
+
+Project loadProject(const fs::path& file) {
+    std::ifstream in(file);
+    if (!in) throw Error(file, "cannot open project file");
+    json j;
+    try {
+        j = json::parse(in);
+    } catch (const json::exception& e) {
+        throw Error(file, std::string("malformed JSON: ") + e.what());
+    }
+    return projectFromJson(j, file);
+}
+
+void saveProject(const fs::path& file, const Project& project) {
+    writeFileAtomic(file, projectToJson(project).dump(2) + "\n");
+}
+
+Volume loadProjectVolume(const Project& project) {
+    VolumeLoadOptions options;
+    options.window = project.volume.window;
+    Volume volume = project.volume.isPhantom()
+                        ? sheppLoganPhantom(project.volume.phantomSize, project.volume.phantomSupersample)
+                        : loadVolume(project.resolve(project.volume.path), options);
+    return reorientUp(volume, project.volume.up);
+}
+
+ViewSet projectViewSet(const Project& project, const Volume& volume) {
+    ViewSetSettings s = project.viewSet;
+    s.boundingRadius = volume.boundingRadius() / project.zoom;
+    return ViewSet(s);
+}
+
+ImageSet renderProjectViews(const Project& project, const Volume& volume,
+                            const std::function<void(int done, int total)>& afterView) {
+    ImageSet set;
+    set.viewSet = projectViewSet(project, volume);
+    const RayCaster caster(volume, project.transferFunction, project.render);
+    const int n = set.viewSet.size();
+    set.images.resize(size_t(n));
+    for (int i = 0; i < n; ++i) {
+        set.images[size_t(i)] = caster.render(set.viewSet[i].camera, project.imageWidth, project.imageHeight);
+        if (afterView) afterView(i + 1, n);
+    }
+    return set;
+}
+
+} // namespace eigenpack

@@ -1,0 +1,128 @@
+#include "eigenpack/pipeline/Project.h"
+
+#include "TestSupport.h"
+#include "eigenpack/player/Error.h"
+
+#include <fstream>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+using namespace eigenpack;
+namespace fs = std::filesystem;
+
+namespace {
+
+void writeText(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+std::string errorOf(const fs::path& p) {
+    try {
+        loadProject(p);
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+} // namespace
+
+TEST(Project, SaveLoadRoundTripKeepsEverySetting) {
+    fs::path dir = test::tempDir();
+    Project p;
+    p.name = "roundtrip";
+    p.volume.path = "vol/engine.json";
+    p.volume.window = ValueWindow{10, 200};
+    p.transferFunction = TransferFunction::preset(TfPreset::CtBone);
+    p.viewSet.azimuthCount = 36;
+    p.viewSet.elevationCount = 5;
+    p.viewSet.hemisphere = true;
+    p.imageWidth = 320;
+    p.imageHeight = 200;
+    p.render.stepVoxels = 0.25f;
+    p.render.shading = true;
+    p.bake.cellSize = 7;
+    p.bake.channelMode = ChannelMode::PerChannel;
+    p.bake.storage = StorageType::Float32;
+    p.bake.dropAlpha = true;
+    p.bake.budget.mode = BudgetMode::FixedK;
+    p.bake.budget.fixedK = 13;
+    p.seams.mode = SeamMode::Band;
+    p.seams.kernel = 5;
+    saveProject(dir / "p.json", p);
+    Project q = loadProject(dir / "p.json");
+    EXPECT_EQ(projectToJson(q), projectToJson(p));
+    EXPECT_EQ(q.resolve(q.volume.path), dir / "vol/engine.json");
+    EXPECT_EQ(q.bake.budget.fixedK, 13);
+    EXPECT_TRUE(q.bake.dropAlpha);
+    EXPECT_EQ(q.seams.mode, SeamMode::Band);
+}
+
+TEST(Project, DefaultProjectLoadsAndUsesThePhantom) {
+    Project p = loadProject(test::sourceDir() / "projects/default/project.json");
+    EXPECT_TRUE(p.volume.isPhantom());
+    ViewSet vs = projectViewSet(p, loadProjectVolume(p));
+    EXPECT_EQ(vs.size(), p.viewSet.azimuthCount * p.viewSet.elevationCount);
+}
+
+TEST(Project, RenderProjectViewsIsEveryViewOfTheViewSetInOrder) {
+    Project p = loadProject(test::sourceDir() / "projects/default/project.json");
+    p.volume.phantomSize = 24;
+    p.volume.phantomSupersample = 1;
+    p.viewSet.azimuthCount = 4;
+    p.viewSet.elevationCount = 2;
+    p.imageWidth = 12;
+    p.imageHeight = 9;
+    const Volume volume = loadProjectVolume(p);
+    std::vector<std::pair<int, int>> calls;
+    const ImageSet set = renderProjectViews(p, volume, [&](int done, int total) { calls.push_back({done, total}); });
+    const ViewSet vs = projectViewSet(p, volume);
+    ASSERT_EQ(set.size(), vs.size());
+    ASSERT_EQ(set.viewSet.size(), vs.size());
+    const RayCaster caster(volume, p.transferFunction, p.render);
+    for (int i = 0; i < vs.size(); ++i) {
+        EXPECT_EQ(set.viewSet[i].azimuthDeg, vs[i].azimuthDeg);
+        EXPECT_EQ(set.viewSet[i].elevationDeg, vs[i].elevationDeg);
+        EXPECT_EQ(set.images[size_t(i)].rgba, caster.render(vs[i].camera, 12, 9).rgba) << "view " << i;
+        ASSERT_LT(size_t(i), calls.size());
+        EXPECT_EQ(calls[size_t(i)], std::make_pair(i + 1, vs.size()));
+    }
+    EXPECT_EQ(calls.size(), size_t(vs.size()));
+}
+
+TEST(Project, BadFilesNameTheFileAndTheProblem) {
+    fs::path dir = test::tempDir();
+    writeText(dir / "broken.json", "{ \"format\": ");
+    EXPECT_NE(errorOf(dir / "broken.json").find("broken.json"), std::string::npos);
+    EXPECT_NE(errorOf(dir / "broken.json").find("malformed JSON"), std::string::npos);
+
+    writeText(dir / "other.json", R"({"format": "something-else", "version": 1})");
+    EXPECT_NE(errorOf(dir / "other.json").find("not an Eigenpack project"), std::string::npos);
+
+    writeText(dir / "future.json", R"({"format": "eigenpack-project", "version": 7, "volume": {"phantom": {}}})");
+    EXPECT_NE(errorOf(dir / "future.json").find("unsupported project version 7"), std::string::npos);
+
+    writeText(dir / "novolume.json", R"({"format": "eigenpack-project", "version": 1})");
+    EXPECT_NE(errorOf(dir / "novolume.json").find("volume"), std::string::npos);
+
+    writeText(dir / "window.json",
+              R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}, "window": [5, 1]}})");
+    EXPECT_NE(errorOf(dir / "window.json").find("window"), std::string::npos);
+
+    writeText(dir / "cell.json",
+              R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}}, "bake": {"cell_size": -3}})");
+    EXPECT_NE(errorOf(dir / "cell.json").find("cell_size"), std::string::npos);
+
+    writeText(dir / "mode.json", R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}},
+              "bake": {"channel_mode": "cmyk"}})");
+    EXPECT_NE(errorOf(dir / "mode.json").find("cmyk"), std::string::npos);
+
+    writeText(dir / "alpha.json", R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}},
+              "bake": {"alpha": "premultiplied"}})");
+    EXPECT_NE(errorOf(dir / "alpha.json").find("'alpha' is 'premultiplied'; expected one of: keep, drop"),
+              std::string::npos);
+
+    writeText(dir / "type.json",
+              R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}}, "image": {"width": "wide"}})");
+    EXPECT_NE(errorOf(dir / "type.json").find("type.json"), std::string::npos);
+
+    EXPECT_NE(errorOf(dir / "absent.json").find("absent.json"), std::string::npos);
+}
