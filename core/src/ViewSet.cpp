@@ -1,6 +1,7 @@
 #include "eigenpack/core/ViewSet.h"
 
 #include "eigenpack/player/Error.h"
+#include "eigenpack/player/ViewBlend.h"
 
 #include <algorithm>
 #include <cmath>
@@ -20,21 +21,6 @@ void validate(const ViewSetSettings& s) {
     if (!(s.fovYDeg > 0 && s.fovYDeg < 179)) throw Error("view set: field of view must be in (0, 179) degrees");
     if (!(s.boundingRadius > 0 && std::isfinite(s.boundingRadius)))
         throw Error("view set: bounding radius must be positive");
-}
-
-float wrap360(float a) {
-    float w = std::fmod(a, 360.0f);
-    return w < 0 ? w + 360.0f : w;
-}
-
-// Great-circle angle between two directions given in degrees.
-float angleBetween(float az0, float el0, float az1, float el1) {
-    auto dir = [](float az, float el) {
-        float a = degToRad(az), e = degToRad(el);
-        return Vec3{std::cos(e) * std::sin(a), std::sin(e), std::cos(e) * std::cos(a)};
-    };
-    float c = std::clamp(dot(dir(az0, el0), dir(az1, el1)), -1.0f, 1.0f);
-    return std::acos(c);
 }
 
 View makeView(const ViewSetSettings& s, int index, float az, float el) {
@@ -61,7 +47,7 @@ ViewSet::ViewSet(const ViewSetSettings& settings, const std::vector<std::array<f
         if (!std::isfinite(az) || !std::isfinite(el) || el < -90 || el > 90)
             throw Error("view set: invalid view direction (azimuth " + std::to_string(az) + ", elevation " +
                         std::to_string(el) + ")");
-        mViews.push_back(makeView(settings, int(mViews.size()), wrap360(az), el));
+        mViews.push_back(makeView(settings, int(mViews.size()), wrapAzimuthDeg(az), el));
     }
     mSettings.azimuthCount = int(mViews.size());
     mSettings.elevationCount = 1;
@@ -82,69 +68,14 @@ std::vector<float> ViewSet::elevationsDeg() const {
 }
 
 SurroundingViews ViewSet::surrounding(float azimuthDeg, float elevationDeg) const {
-    SurroundingViews r;
-    if (mViews.empty()) return r;
+    if (mViews.empty()) return {};
     if (!mGrid) {
-        // Scattered views: the (up to) 4 nearest by angle, inverse-distance weights.
-        std::vector<std::pair<float, int>> d;
-        for (const auto& v : mViews)
-            d.push_back({angleBetween(azimuthDeg, elevationDeg, v.azimuthDeg, v.elevationDeg), v.index});
-        size_t n = std::min<size_t>(4, d.size());
-        std::partial_sort(d.begin(), d.begin() + long(n), d.end());
-        if (d[0].first < 1e-6f) {
-            r.index[0] = d[0].second;
-            r.weight[0] = 1;
-            r.count = 1;
-            return r;
-        }
-        float sum = 0;
-        for (size_t i = 0; i < n; ++i) sum += 1.0f / d[i].first;
-        for (size_t i = 0; i < n; ++i) {
-            r.index[i] = d[i].second;
-            r.weight[i] = (1.0f / d[i].first) / sum;
-        }
-        r.count = int(n);
-        return r;
+        std::vector<std::array<float, 2>> azEl;
+        azEl.reserve(mViews.size());
+        for (const View& v : mViews) azEl.push_back({v.azimuthDeg, v.elevationDeg});
+        return surroundingScattered(azEl, azimuthDeg, elevationDeg);
     }
-
-    const int nAz = mSettings.azimuthCount;
-    float aStep = 360.0f / float(nAz);
-    float af = wrap360(azimuthDeg) / aStep;
-    int a0 = int(std::floor(af)) % nAz;
-    int a1 = (a0 + 1) % nAz;
-    float ta = af - std::floor(af);
-    if (nAz == 1) ta = 0;
-
-    std::vector<float> el = elevationsDeg();
-    int e0 = 0, e1 = 0;
-    float te = 0;
-    if (el.size() > 1) {
-        float clamped = std::clamp(elevationDeg, el.front(), el.back());
-        float step = (el.back() - el.front()) / float(el.size() - 1);
-        float ef = (clamped - el.front()) / step;
-        e0 = std::min(int(std::floor(ef)), int(el.size()) - 2);
-        e1 = e0 + 1;
-        te = std::clamp(ef - float(e0), 0.0f, 1.0f);
-    }
-
-    auto add = [&](int e, int a, float w) {
-        if (w <= 0) return;
-        int idx = e * nAz + a;
-        for (int i = 0; i < r.count; ++i)
-            if (r.index[size_t(i)] == idx) {
-                r.weight[size_t(i)] += w;
-                return;
-            }
-        r.index[size_t(r.count)] = idx;
-        r.weight[size_t(r.count)] = w;
-        ++r.count;
-    };
-    add(e0, a0, (1 - ta) * (1 - te));
-    add(e0, a1, ta * (1 - te));
-    add(e1, a0, (1 - ta) * te);
-    add(e1, a1, ta * te);
-    if (r.count == 0) add(e0, a0, 1.0f);
-    return r;
+    return surroundingOnGrid(ViewGrid{mSettings.azimuthCount, elevationsDeg()}, azimuthDeg, elevationDeg);
 }
 
 nlohmann::json toJson(const ViewSetSettings& s) {

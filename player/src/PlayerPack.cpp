@@ -1,0 +1,106 @@
+#include "eigenpack/player/PlayerPack.h"
+
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackFormat.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/player/StringCat.h"
+
+#include <algorithm>
+#include <fstream>
+#include <iterator>
+
+namespace eigenpack {
+
+PlayerPack::PlayerPack(PlayerPack&&) noexcept = default;
+PlayerPack& PlayerPack::operator=(PlayerPack&&) noexcept = default;
+PlayerPack::~PlayerPack() = default;
+
+PlayerPack PlayerPack::fromBytes(std::span<const std::byte> bytes, const std::string& sourceName,
+                                 StorageType basisStorage) {
+    PackModel model = parsePack(bytes, sourceName);
+    PlayerPack p;
+    p.mSource = sourceName;
+    p.mFileBytes = bytes.size();
+    p.mRuntime = buildRuntimePack(model, basisStorage);
+    p.mRuntime.scores = {};
+    p.mViewAzEl = model.viewAzEl;
+    p.mGrid = detectViewGrid(p.mViewAzEl);
+    const PackLayout layout = readPackLayout(bytes, sourceName);
+    if (const PackSectionEntry* q = layout.find(kSectionQuantizedScore)) {
+        // parsePack has checked the section; keep it coded.
+        p.mCoded = std::make_unique<CodedScores>(parseCodedScores(
+            bytes.subspan(size_t(q->offset), size_t(q->size)), layout.header.viewCount, layout.header.scoresPerView,
+            sourceName));
+        p.mDecoder = std::make_unique<ScoreDecoder>(*p.mCoded, sourceName);
+    } else {
+        p.mFloatScores = std::move(model.scores);
+        p.mFloatScores.shrink_to_fit();
+    }
+    p.mScratch.resize(p.mRuntime.scoresPerView);
+    return p;
+}
+
+PlayerPack PlayerPack::fromFile(const std::filesystem::path& path, StorageType basisStorage) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(path, "cannot open the pack");
+    std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad()) throw Error(path, "read failed");
+    return fromBytes(std::as_bytes(std::span<const char>(raw)), path.string(), basisStorage);
+}
+
+float PlayerPack::scoreStep() const { return mCoded ? mCoded->step : 0.0f; }
+
+void PlayerPack::decodeScores(int view, std::span<float> out) const {
+    if (view < 0 || view >= viewCount())
+        throw Error(std::filesystem::path(mSource), cat("view ", view, " out of range (", viewCount(), " views)"));
+    if (out.size() != mRuntime.scoresPerView)
+        throw Error(std::filesystem::path(mSource),
+                    cat("score buffer holds ", out.size(), " scores, not ", mRuntime.scoresPerView));
+    if (mDecoder) {
+        mDecoder->decodeView(uint32_t(view), out);
+        return;
+    }
+    const float* s = mFloatScores.data() + size_t(view) * mRuntime.scoresPerView;
+    std::copy(s, s + mRuntime.scoresPerView, out.begin());
+}
+
+SurroundingViews PlayerPack::surrounding(float azimuthDeg, float elevationDeg, BlendMode mode) const {
+    if (mode == BlendMode::Nearest) return nearestView(mViewAzEl, azimuthDeg, elevationDeg);
+    if (mGrid) return surroundingOnGrid(*mGrid, azimuthDeg, elevationDeg);
+    return surroundingScattered(mViewAzEl, azimuthDeg, elevationDeg);
+}
+
+void PlayerPack::blendScores(const SurroundingViews& around, std::span<float> out) const {
+    if (around.count < 1 || around.count > 4)
+        throw Error(std::filesystem::path(mSource), "blend: no surrounding views");
+    if (out.size() != mRuntime.scoresPerView)
+        throw Error(std::filesystem::path(mSource),
+                    cat("score buffer holds ", out.size(), " scores, not ", mRuntime.scoresPerView));
+    if (around.count == 1) {
+        decodeScores(around.index[0], out);
+        return;
+    }
+    std::fill(out.begin(), out.end(), 0.0f);
+    for (int i = 0; i < around.count; ++i) {
+        decodeScores(around.index[size_t(i)], mScratch);
+        const float w = around.weight[size_t(i)];
+        for (size_t j = 0; j < out.size(); ++j) out[j] += w * mScratch[j];
+    }
+}
+
+size_t PlayerPack::cpuBytes() const {
+    size_t n = mRuntime.basisBytes() + mRuntime.blocks.size() * sizeof(RuntimeBlock) +
+               mViewAzEl.size() * sizeof(mViewAzEl[0]) + mFloatScores.size() * sizeof(float) +
+               mScratch.size() * sizeof(float);
+    if (mCoded) {
+        n += mCoded->streams.size() + mCoded->viewOffset.size() * sizeof(uint64_t) + mCoded->slotClass.size() +
+             mCoded->slotFirst.size();
+        for (const auto& f : mCoded->classFreq) n += f.size() * sizeof(uint16_t);
+        // ScoreDecoder: per model a 4096-entry slot table and one (start, freq) pair per symbol.
+        for (const auto& f : mCoded->classFreq)
+            if (!f.empty()) n += kScoreProbScale + f.size() * 4;
+    }
+    return n;
+}
+
+} // namespace eigenpack
