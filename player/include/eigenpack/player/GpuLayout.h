@@ -1,0 +1,131 @@
+// The GPU texture plan of a pack: which textures a GPU player (OpenGL 3.3, OpenGL ES 3.0,
+// WebGL2) allocates, their formats and sizes, the texel data to upload, and the bytes they hold.
+// Standard library only -- no GL here: the desktop player, the web player and the CLI's memory
+// estimates all call this one function, so the estimate is the allocation.
+//
+// Textures (all sampled with texelFetch, no filtering, no mipmaps):
+//  - basis: a TEXTURE_2D_ARRAY holding RuntimePack's basis stream (means included) as is, one
+//    texel per `texelChannels` consecutive values:
+//      joint RGBA (texelChannels 4, RGBA16F / RGBA8_SNORM): a texel is one pixel's 4 channels of
+//        one row (a tile of 16 values is 4 pixels);
+//      per channel (texelChannels 1, R16F / R8_SNORM): a texel is one value.
+//    Linear texel index L lives at (L % basisWidth, (L / basisWidth) % basisHeight,
+//    L / (basisWidth * basisHeight)); basisWidth is a power of two (the shader shifts and masks).
+//    A block's row r of pixel (joint) or value (per channel) p:
+//      L = block.basisTexel + ((p / T) * rows + r) * T + p % T,  T = 16 / texelChannels
+//    Rows are packed densely: the layer height is trimmed so the padding is under one texture
+//    row per layer.
+//  - coefficients: R32F 2D, one float per basis row of every block (`rowCount`), the factor the
+//    shader multiplies that row by: rowScale * (1 for the mean row, else the row's score). It
+//    is the only per-view upload (fillCoefficients). Float16: rowScale is 1. Snorm8: each row
+//    is stored as round(127 * v / max|row|) and rowScale = max|row|, so the texel (v / 127
+//    after SNORM normalisation) times rowScale gives v back.
+//  - block table: RGBA32UI 2D, one texel per block:
+//      (basisTexel, coefficientOffset, rows, scoreOffset)   rows = k + 1 (0: Empty block)
+//    the shader reads .xyz; .w is for fillCoefficients (and tools).
+//  - cell map: R32UI 2D, (gridColumns * blocksPerCell) x gridRows: texel (cx * blocksPerCell +
+//    c, cy) is the block of cell (cx, cy), channel c (blocksPerCell 4 in per-channel mode, else
+//    1 and c = 0), or kGpuNoBlock (reconstructs to 0).
+//  - output: the RGBA8 image the reconstruction pass writes (imageWidth x imageHeight),
+//    premultiplied, then drawn as a camera-facing quad.
+// The reconstruction, per pixel and channel: value = sum_r coefficient[row r] * basis[row r].
+#pragma once
+
+#include "eigenpack/player/PackModel.h"
+#include "eigenpack/player/RuntimePack.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+namespace eigenpack {
+
+enum class GpuBasisFormat : uint8_t {
+    Float16 = 0, // R16F / RGBA16F: 2 bytes a value, the runtime basis as is
+    Snorm8 = 1,  // R8_SNORM / RGBA8_SNORM with one float scale per row: 1 byte a value; exact
+                 // (up to fp16 rounding of the runtime basis) for packs whose coded rows are
+                 // integer levels <= 127 (PackModel::quantizedBasis), lossy otherwise -- means too
+};
+
+inline constexpr uint32_t kGpuNoBlock = 0xffffffffu;
+
+// Texture extent in texels.
+struct GpuTextureExtent {
+    int width = 0;
+    int height = 0;
+    int layers = 1;
+    size_t texels() const { return size_t(width) * size_t(height) * size_t(layers); }
+};
+
+struct GpuLayout {
+    GpuBasisFormat format = GpuBasisFormat::Float16;
+    ChannelMode channelMode = ChannelMode::JointRgba;
+    int texelChannels = 4; // 4 joint RGBA, 1 per channel
+    int imageWidth = 0, imageHeight = 0;
+    int cellSize = 0;
+    int gridColumns = 0, gridRows = 0;
+    int blocksPerCell = 1; // 4 in per-channel mode
+    int maxRows = 0;       // largest k + 1 over the blocks
+
+    // Basis array texture. basisWidth = 1 << basisWidthLog2.
+    GpuTextureExtent basis;
+    int basisWidthLog2 = 0;
+    size_t basisTexelsUsed = 0;      // texels holding values (the rest is padding)
+    std::vector<uint16_t> basisHalf; // Float16: basis.texels() * texelChannels fp16 bits
+    std::vector<int8_t> basisSnorm;  // Snorm8: basis.texels() * texelChannels levels, -127..127
+
+    // Coefficients (the per-view upload): rowCount floats in a coefficients.width x .height
+    // R32F texture (the tail of the last texture row is padding, never read).
+    uint32_t rowCount = 0;
+    GpuTextureExtent coefficients;
+    std::vector<float> rowScale; // Snorm8: rowCount scales; Float16: empty (all 1)
+
+    // Block table (RGBA32UI, 4 words per block) and cell map (R32UI).
+    GpuTextureExtent blockTable;
+    std::vector<uint32_t> blockTexels; // blockTable.texels() * 4 words (padding texels zero)
+    GpuTextureExtent cellMap;
+    std::vector<uint32_t> cellBlocks; // cellMap.texels() words
+
+    uint32_t scoresPerView = 0; // the scores fillCoefficients expects
+
+    // Bytes of each texture as allocated (texel storage, no mipmaps), and their sum: what a GPU
+    // player holds for this pack.
+    size_t bytesPerBasisTexel() const;
+    size_t basisBytes() const { return basis.texels() * bytesPerBasisTexel(); }
+    size_t coefficientBytes() const { return coefficients.texels() * 4; }
+    size_t blockTableBytes() const { return blockTable.texels() * 16; }
+    size_t cellMapBytes() const { return cellMap.texels() * 4; }
+    size_t outputBytes() const { return size_t(imageWidth) * size_t(imageHeight) * 4; }
+    size_t gpuBytes() const;
+    // Bytes a reconstruction pass reads (the basis texels in use, one view's coefficients, the
+    // block table and cell map): what bandwidth-bound frame-time models use.
+    size_t bytesPerFrame() const;
+    // CPU bytes this object holds (the texel data until releaseTexels).
+    size_t cpuBytes() const;
+    // Frees the basis texel data once uploaded; block table, cell map and row scales stay (small,
+    // and fillCoefficients needs them).
+    void releaseBasisTexels();
+
+    // Writes rowCount coefficients (the coefficients texture's contents) from one view's scores
+    // (scoresPerView values: PlayerPack::decodeScores or blendScores). `out` may be larger (the
+    // texture's padding is left alone). Throws Error for wrong sizes.
+    void fillCoefficients(std::span<const float> scores, std::span<float> out) const;
+    std::vector<float> coefficientsFor(std::span<const float> scores) const;
+};
+
+// Builds the texture plan and its texel data. maxTextureSide: the largest 2D side and layer side
+// to use (rounded down to a power of two, at least 64; 4096 is the common mobile limit). Throws
+// Error when a block is not its grid cell (clipped at the image edge) or the basis does not fit
+// in 2048 layers.
+GpuLayout buildGpuLayout(const RuntimePack& runtime, GpuBasisFormat format, int maxTextureSide = 4096);
+// The same plan without the basis texels (sizes, bytes, block table, cell map, row scales): for
+// memory estimates. gpuBytes() equals buildGpuLayout's.
+GpuLayout planGpuLayout(const RuntimePack& runtime, GpuBasisFormat format, int maxTextureSide = 4096);
+
+std::string_view gpuBasisFormatName(GpuBasisFormat format); // "fp16", "snorm8"
+// Parses "fp16" / "snorm8"; returns false for anything else.
+bool parseGpuBasisFormat(std::string_view name, GpuBasisFormat& out);
+
+} // namespace eigenpack
