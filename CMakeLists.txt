@@ -33,6 +33,10 @@ add_subdirectory(renderer)
 if(NOT EIGENPACK_CORE_ONLY)
   add_subdirectory(studio)
 endif()
+# The GPU player: GL reconstruction library, desktop player, minimal example (GLFW + OpenGL).
+if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY)
+  add_subdirectory(player/gl)
+endif()
 
 if(EIGENPACK_BUILD_TESTS)
   enable_testing()

@@ -15,6 +15,7 @@ endfunction()
 
 eigenpack_test_suite(core_tests core eigenpack_core)
 eigenpack_test_suite(renderer_tests renderer eigenpack_renderer)
+add_subdirectory(player_gl) # GPU player: texture plan (no GL) and, with the GUI, GL conformance
 if(TARGET eigenpack_opencl)
   eigenpack_test_suite(opencl_tests opencl eigenpack_opencl)
 endif()

@@ -44,9 +44,10 @@ namespace eigenpack {
 
 enum class GpuBasisFormat : uint8_t {
     Float16 = 0, // R16F / RGBA16F: 2 bytes a value, the runtime basis as is
-    Snorm8 = 1,  // R8_SNORM / RGBA8_SNORM with one float scale per row: 1 byte a value; exact
-                 // (up to fp16 rounding of the runtime basis) for packs whose coded rows are
-                 // integer levels <= 127 (PackModel::quantizedBasis), lossy otherwise -- means too
+    Snorm8 = 1,  // R8_SNORM / RGBA8_SNORM, one float scale per row (max |row|): 1 byte a value.
+                 // Each value moves by at most max|row| / 254, means included; lossless (up to
+                 // the runtime basis' fp16 rounding) for rows of integer levels whose largest is
+                 // +-127 (PackModel::quantizedBasis, int8 rows). Measure before choosing it.
 };
 
 inline constexpr uint32_t kGpuNoBlock = 0xffffffffu;

@@ -1,0 +1,24 @@
+# GPU player tests. GpuLayout_test needs no GL (a CPU emulation of the shader's addressing); the
+# GL tests (Gl*_test.cpp, when eigenpack_player_gl is built) run under xvfb-run and skip (77)
+# without it.
+add_executable(player_layout_tests GpuLayout_test.cpp)
+target_link_libraries(player_layout_tests PRIVATE eigenpack_core GTest::gtest_main)
+eigenpack_warnings(player_layout_tests)
+gtest_discover_tests(player_layout_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+
+if(TARGET eigenpack_player_gl)
+  add_executable(player_gl_tests GlReconstructor_test.cpp)
+  target_link_libraries(player_gl_tests PRIVATE eigenpack_player_gl eigenpack_core glfw GTest::gtest_main)
+  eigenpack_warnings(player_gl_tests)
+  # One ctest entry running the whole suite under Xvfb; 77 (skip) when xvfb-run is missing.
+  find_program(EIGENPACK_XVFB_RUN xvfb-run)
+  if(EIGENPACK_XVFB_RUN)
+    add_test(NAME player_gl_conformance
+             COMMAND ${EIGENPACK_XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:player_gl_tests>
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  else()
+    add_test(NAME player_gl_conformance COMMAND ${CMAKE_COMMAND} -E echo "xvfb-run not found: skipped")
+    set_tests_properties(player_gl_conformance PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
+  endif()
+  set_tests_properties(player_gl_conformance PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
