@@ -88,6 +88,12 @@ void PlayerPack::blendScores(const SurroundingViews& around, std::span<float> ou
     }
 }
 
+void PlayerPack::releaseBasis() {
+    mRuntime.basis16 = {};
+    mRuntime.basis32 = {};
+    mBasisReleased = true;
+}
+
 size_t PlayerPack::cpuBytes() const {
     size_t n = mRuntime.basisBytes() + mRuntime.blocks.size() * sizeof(RuntimeBlock) +
                mViewAzEl.size() * sizeof(mViewAzEl[0]) + mFloatScores.size() * sizeof(float) +

@@ -51,6 +51,12 @@ public:
     // sum_i weight_i * scores(view_i): one view's worth, reconstruction being affine in the scores.
     void blendScores(const SurroundingViews& around, std::span<float> out) const;
 
+    // Frees the runtime basis (means included) once a GPU player has uploaded it: the CPU then
+    // keeps only the block table, the coded scores and the view list. runtime() keeps its block
+    // table and sizes; CPU reconstruction is no longer possible.
+    void releaseBasis();
+    bool basisReleased() const { return mBasisReleased; }
+
     size_t fileBytes() const { return mFileBytes; }
     // CPU memory this object keeps (runtime basis, block table, coded or float scores, decoder
     // tables, view list), bytes.
@@ -69,6 +75,7 @@ private:
     std::unique_ptr<CodedScores> mCoded;    // coded packs only
     std::unique_ptr<ScoreDecoder> mDecoder; // refers to *mCoded
     mutable std::vector<float> mScratch;    // blendScores: one view's scores
+    bool mBasisReleased = false;
 };
 
 } // namespace eigenpack
