@@ -167,8 +167,9 @@ size_t GpuLayout::cpuBytes() const {
 }
 
 void GpuLayout::releaseBasisTexels() {
-    basisHalf = {};
-    basisSnorm = {};
+    // swap, not `= {}`: assigning an empty list keeps the capacity.
+    std::vector<uint16_t>().swap(basisHalf);
+    std::vector<int8_t>().swap(basisSnorm);
 }
 
 void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float> out) const {

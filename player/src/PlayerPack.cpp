@@ -22,7 +22,7 @@ PlayerPack PlayerPack::fromBytes(std::span<const std::byte> bytes, const std::st
     p.mSource = sourceName;
     p.mFileBytes = bytes.size();
     p.mRuntime = buildRuntimePack(model, basisStorage);
-    p.mRuntime.scores = {};
+    std::vector<float>().swap(p.mRuntime.scores);
     p.mViewAzEl = model.viewAzEl;
     p.mGrid = detectViewGrid(p.mViewAzEl);
     const PackLayout layout = readPackLayout(bytes, sourceName);
@@ -89,8 +89,9 @@ void PlayerPack::blendScores(const SurroundingViews& around, std::span<float> ou
 }
 
 void PlayerPack::releaseBasis() {
-    mRuntime.basis16 = {};
-    mRuntime.basis32 = {};
+    // swap, not `= {}`: assigning an empty list keeps the capacity.
+    std::vector<uint16_t>().swap(mRuntime.basis16);
+    std::vector<float>().swap(mRuntime.basis32);
     mBasisReleased = true;
 }
 
