@@ -14,5 +14,6 @@ void addExtractCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
+void addExportWebCommand(CLI::App& app);
 
 } // namespace eigenpack::cli
