@@ -37,6 +37,9 @@ endif()
 if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY)
   add_subdirectory(player/gl)
 endif()
+# The web player (WebAssembly + WebGL2; on when emcc is found). After studio/, so the CLI's
+# export-web learns where the built page is.
+add_subdirectory(player/web)
 
 if(EIGENPACK_BUILD_TESTS)
   enable_testing()

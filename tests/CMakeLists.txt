@@ -47,3 +47,6 @@ if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY AND TARGET studio_tests AND TA
   target_include_directories(studio_tests PRIVATE ${PROJECT_SOURCE_DIR}/studio/app)
   target_compile_definitions(studio_tests PRIVATE EIGENPACK_STUDIO_PARTS)
 endif()
+
+# The web player in headless Chromium (skips without chromium or emcc).
+add_subdirectory(web)
