@@ -120,7 +120,7 @@ void main() {
 #endif
 
 #ifdef EP_QUAD_FS
-uniform sampler2D uImageTexture; // the reconstruction, premultiplied RGBA
+uniform sampler2D uImageTexture; // the reconstruction, linear premultiplied RGBA
 uniform float uErrorOverlay;     // > 0: show |reconstruction - reference| * gain instead
 uniform sampler2D uReference;    // stored render (premultiplied), when uErrorOverlay > 0
 in vec2 vUv;
@@ -132,6 +132,12 @@ void main() {
         vec4 e = abs(c - texture(uReference, vUv)) * uErrorOverlay;
         float m = clamp(max(max(e.r, e.g), max(e.b, e.a)), 0.0, 1.0);
         c = vec4(m, m * 0.35, 1.0 - m, 1.0) * 0.85;
+    } else if (c.a > 0.0) {
+        // The pack is linear; the framebuffer is display (sRGB) values: un-premultiply, encode,
+        // premultiply again.
+        vec3 s = clamp(c.rgb / c.a, 0.0, 1.0);
+        s = mix(s * 12.92, 1.055 * pow(s, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), s));
+        c.rgb = s * c.a;
     }
     fragColor = c;
 }

@@ -14,13 +14,21 @@ GlTimer::~GlTimer() {
 
 void GlTimer::begin() {
     // A query still in flight in this slot is dropped (its result is older than kRing frames).
-    glBeginQuery(GL_TIME_ELAPSED, mQueries[std::size_t(mNext)]);
+    glQueryCounter(mQueries[std::size_t(2 * mNext)], GL_TIMESTAMP);
 }
 
 void GlTimer::end() {
-    glEndQuery(GL_TIME_ELAPSED);
+    glQueryCounter(mQueries[std::size_t(2 * mNext + 1)], GL_TIMESTAMP);
     mPending[std::size_t(mNext)] = true;
     mNext = (mNext + 1) % kRing;
+}
+
+double GlTimer::resultMs(std::size_t slot) {
+    GLuint64 begin = 0, end = 0;
+    glGetQueryObjectui64v(mQueries[2 * slot], GL_QUERY_RESULT, &begin);
+    glGetQueryObjectui64v(mQueries[2 * slot + 1], GL_QUERY_RESULT, &end);
+    mPending[slot] = false;
+    return end > begin ? double(end - begin) * 1e-6 : 0.0;
 }
 
 double GlTimer::latestMs() {
@@ -28,22 +36,16 @@ double GlTimer::latestMs() {
         const std::size_t q = std::size_t((mNext + i - 1) % kRing);
         if (!mPending[q]) continue;
         GLint ready = 0;
-        glGetQueryObjectiv(mQueries[q], GL_QUERY_RESULT_AVAILABLE, &ready);
+        glGetQueryObjectiv(mQueries[2 * q + 1], GL_QUERY_RESULT_AVAILABLE, &ready);
         if (!ready) continue;
-        GLuint64 ns = 0;
-        glGetQueryObjectui64v(mQueries[q], GL_QUERY_RESULT, &ns);
-        mPending[q] = false;
-        mLatest = double(ns) * 1e-6;
+        mLatest = resultMs(q);
     }
     return mLatest;
 }
 
 double GlTimer::waitMs() {
     const std::size_t q = std::size_t((mNext + kRing - 1) % kRing);
-    GLuint64 ns = 0;
-    glGetQueryObjectui64v(mQueries[q], GL_QUERY_RESULT, &ns); // blocks until available
-    mPending[q] = false;
-    mLatest = double(ns) * 1e-6;
+    mLatest = resultMs(q); // blocks until available
     return mLatest;
 }
 
