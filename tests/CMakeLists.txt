@@ -50,3 +50,4 @@ endif()
 
 # The web player in headless Chromium (skips without chromium or emcc).
 add_subdirectory(web)
+add_subdirectory(player)
