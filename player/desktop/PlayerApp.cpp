@@ -36,7 +36,7 @@ float framingDistance(float fovYDeg) {
 PlayerApp::PlayerApp(const PlayerOptions& options)
     : mOptions(options), mPack(PlayerPack::fromFile(options.pack)),
       mWindow(options.width, options.height, "eigenpack-player",
-              options.screenshot.empty() && options.benchFrames == 0) {
+              options.screenshot.empty() && options.benchFrames == 0 && options.quality.empty()) {
     mLayout = buildGpuLayout(mPack.runtime(), options.format);
     mGpu = std::make_unique<gl::GlReconstructor>(mLayout);
     mLayout.releaseBasisTexels(); // on the GPU now
@@ -241,6 +241,7 @@ int PlayerApp::runBench() {
 
 int PlayerApp::run() {
     if (mOptions.benchFrames > 0) return runBench();
+    if (!mOptions.quality.empty()) return runQuality();
     if (!mOptions.screenshot.empty()) {
         // A few frames first: ImGui lays its window out over the first frames.
         for (int i = 0; i < 3; ++i) {

@@ -35,6 +35,7 @@ class PlayerApp {
     void writeScreenshot() const;
     int runInteractive();
     int runBench();
+    int runQuality(); // PlayerQuality.cpp
     size_t cpuBytes() const;
 
     PlayerOptions mOptions;

@@ -16,6 +16,7 @@ constexpr const char* kHelp =
     "  --views DIR            stored renders (image set) for the error overlay\n"
     "  --screenshot OUT.png   render one frame and write it (headless: run under xvfb-run)\n"
     "  --bench N [--json]     time an orbit of N frames: frame, reconstruction and decode ms\n"
+    "  --quality DIR [--every N]  PSNR of the GPU path on every Nth stored view (JSON)\n"
     "  --azimuth A --elevation E --distance D   camera (degrees, world units)\n"
     "  --size WxH             framebuffer size (default 1280x720)\n"
     "  --blend bilinear|nearest   blending of the stored views (default bilinear)\n"
@@ -50,6 +51,11 @@ std::optional<PlayerOptions> parsePlayerOptions(int argc, char** argv) {
         } else if (a == "--bench") {
             o.benchFrames = int(parseFloat(a, value()));
             if (o.benchFrames < 1) throw Error("--bench: the frame count must be at least 1");
+        } else if (a == "--quality") {
+            o.quality = value();
+        } else if (a == "--every") {
+            o.qualityEvery = int(parseFloat(a, value()));
+            if (o.qualityEvery < 1) throw Error("--every: must be at least 1");
         } else if (a == "--json") {
             o.json = true;
         } else if (a == "--no-hud") {

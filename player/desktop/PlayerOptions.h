@@ -15,6 +15,8 @@ struct PlayerOptions {
     std::filesystem::path pack;
     std::filesystem::path views;           // --views DIR: stored renders for the error overlay
     std::filesystem::path screenshot;      // --screenshot OUT.png: render one frame and exit
+    std::filesystem::path quality;         // --quality DIR: PSNR of the GPU path on stored views, exit
+    int qualityEvery = 10;                 // --every N: every Nth view for --quality
     int benchFrames = 0;                   // --bench N: time an orbit of N frames and exit
     bool json = false;                     // --json: the bench report as JSON on stdout
     bool hud = true;                       // --no-hud: no ImGui overlay (screenshots of the asset alone)
