@@ -37,6 +37,7 @@ endif()
 if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY)
   add_subdirectory(player/gl)
   add_subdirectory(player/desktop)
+  add_subdirectory(player/examples)
 endif()
 # The web player (WebAssembly + WebGL2; on when emcc is found). After studio/, so the CLI's
 # export-web learns where the built page is.

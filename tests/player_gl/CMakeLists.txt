@@ -21,4 +21,12 @@ if(TARGET eigenpack_player_gl)
     set_tests_properties(player_gl_conformance PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
   endif()
   set_tests_properties(player_gl_conformance PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  # The minimal example, headless on a golden pack (77: no display).
+  if(TARGET eigenpack_gl_example AND EIGENPACK_XVFB_RUN)
+    add_test(NAME player_gl_example
+             COMMAND ${EIGENPACK_XVFB_RUN} -a -s "-screen 0 1280x800x24" $<TARGET_FILE:eigenpack_gl_example>
+                     ${PROJECT_SOURCE_DIR}/tests/data/golden-v3.epk --check --frames 5
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(player_gl_example PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
+  endif()
 endif()
