@@ -1,0 +1,96 @@
+// Internal to the pack reader (PackReader.cpp and the PackSection*.cpp decoders): what
+// parsePack learns section by section, so each decoder is a function of its own. Not installed
+// as API: the public entry points are in PackReader.h.
+//
+// parsePack runs, in this order (the order of the checks, hence which message a file with
+// several faults gets, is part of the reader's behaviour):
+//   checkPackHeader     header fields, and CBLK / QMEA against the version   PackSectionHeader.cpp
+//   checkSectionSizes   each section's size against the header's counts       PackSectionSizes.cpp
+//   decodeViewSection   VIEW                                                  PackSectionView.cpp
+//   decodeBlockSection  BLCK / CBLK records, with MEAN / BASE / EIGV values   PackSectionBlocks.cpp
+//   finishValueSections QMEA or MEAN's total, coded BASE or its total, EIGV   PackSectionValues.cpp
+//   decodeScoreSection  SCOR or QSCR                                          PackSectionScores.cpp
+//   validatePackModel   the model's own consistency                           PackReader.cpp
+#pragma once
+
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackReader.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <span>
+#include <string>
+
+namespace eigenpack::pack_sections {
+
+[[noreturn]] inline void fail(const std::string& source, const std::string& what) {
+    throw Error(std::filesystem::path(source), what);
+}
+
+// a * b, or false when it does not fit in 64 bits.
+inline bool mulChecked(uint64_t a, uint64_t b, uint64_t& out) {
+    if (a != 0 && b > std::numeric_limits<uint64_t>::max() / a) return false;
+    out = a * b;
+    return true;
+}
+
+// Is [offset, offset + count) inside [0, total)? No overflow for any inputs.
+inline bool rangeInside(uint64_t offset, uint64_t count, uint64_t total) {
+    return offset <= total && count <= total - offset;
+}
+
+const char* kindName(BlockKind kind);
+
+// How the header says the sections are stored (checkPackHeader).
+struct PackEncoding {
+    bool quantized = false;     // QSCR instead of SCOR
+    bool wideBasis = false;     // basisStorage 5: coded rows of levels up to 2047
+    bool codedBasis = false;    // basisStorage 4 or 5
+    bool int8Basis = false;     // basisStorage 3, 4 or 5: rows of levels times a scale
+    bool compactBlocks = false; // CBLK instead of BLCK
+    bool codedMeans = false;    // QMEA instead of MEAN
+    bool perChannel = false;
+    StorageType storage = StorageType::Float32;
+    uint64_t elementSize = 4; // bytes of one MEAN / BASE value in `storage`
+};
+
+// The sections parsePack reads and the value counts their sizes allow (checkSectionSizes).
+struct PackSections {
+    const PackSectionEntry* view = nullptr;
+    const PackSectionEntry* block = nullptr; // BLCK or CBLK
+    const PackSectionEntry* mean = nullptr;  // MEAN or QMEA
+    const PackSectionEntry* basis = nullptr;
+    const PackSectionEntry* score = nullptr; // SCOR or QSCR
+    const PackSectionEntry* eigen = nullptr;
+    uint64_t recordSize = 0;      // bytes of one block record
+    uint64_t scoreCount = 0;      // views x scores per view
+    uint64_t meanTotal = 0;       // mean values MEAN holds (QMEA: an upper bound)
+    uint64_t basisTotal = 0;      // basis values BASE holds (int8 rows: bounded by its bytes)
+    uint64_t eigenSize = 0;       // bytes of one EIGV value (f64 before v3, f32 from v3)
+    uint64_t eigenPairsBytes = 0; // the energies' bytes at the start of EIGV
+    uint64_t eigenTotal = 0;      // kept eigenvalues EIGV holds
+};
+
+// Running sums over the block records: values each section gives the blocks.
+struct BlockCursors {
+    uint64_t mean = 0, basis = 0, basisBytes = 0, eigen = 0;
+};
+
+PackEncoding checkPackHeader(const PackLayout& layout, const std::string& sourceName);
+PackSections checkSectionSizes(const PackLayout& layout, const PackEncoding& encoding,
+                               const std::string& sourceName);
+void decodeViewSection(std::span<const std::byte> bytes, const PackLayout& layout,
+                       const PackSections& sections, PackModel& model);
+BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayout& layout,
+                                const PackEncoding& encoding, const PackSections& sections, PackModel& model,
+                                const std::string& sourceName);
+void finishValueSections(std::span<const std::byte> bytes, const PackEncoding& encoding,
+                         const PackSections& sections, const BlockCursors& cursors, PackModel& model,
+                         const std::string& sourceName);
+void decodeScoreSection(std::span<const std::byte> bytes, const PackLayout& layout,
+                        const PackEncoding& encoding, const PackSections& sections, PackModel& model,
+                        const std::string& sourceName);
+
+} // namespace eigenpack::pack_sections
