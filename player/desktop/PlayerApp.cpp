@@ -37,9 +37,12 @@ PlayerApp::PlayerApp(const PlayerOptions& options)
     : mOptions(options), mPack(PlayerPack::fromFile(options.pack)),
       mWindow(options.width, options.height, "eigenpack-player",
               options.screenshot.empty() && options.benchFrames == 0 && options.quality.empty()) {
-    mLayout = buildGpuLayout(mPack.runtime(), options.format);
+    mFormat = options.format.value_or(mPack.recommendedGpuFormat());
+    mLayout = buildGpuLayout(mPack.runtime(), mFormat);
     mGpu = std::make_unique<gl::GlReconstructor>(mLayout);
-    mLayout.releaseBasisTexels(); // on the GPU now
+    // On the GPU now: the CPU keeps the coded scores and the small tables only.
+    mLayout.releaseBasisTexels();
+    mPack.releaseBasis();
     mBillboard = std::make_unique<gl::GlBillboard>();
     mGround = std::make_unique<gl::GlGround>();
     mFrameTimer = std::make_unique<gl::GlTimer>();
@@ -61,7 +64,7 @@ PlayerApp::PlayerApp(const PlayerOptions& options)
     mFigures.imageHeight = mLayout.imageHeight;
     mFigures.viewCount = mPack.viewCount();
     mFigures.grid = mPack.grid().has_value();
-    mFigures.format = gpuBasisFormatName(options.format).data();
+    mFigures.format = gpuBasisFormatName(mFormat).data();
     mFigures.gpuBytes = mGpu->gpuBytes();
     mFigures.fileBytes = mPack.fileBytes();
     mFigures.computeAvailable = mGpu->computeAvailable();
@@ -202,7 +205,6 @@ int PlayerApp::runBench() {
     mWindow.framebufferSize(fbw, fbh);
     const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
     const size_t cpu = cpuBytes();
-    const size_t cpuNoBasis = cpu - mPack.runtime().basisBytes();
     if (mOptions.json) {
         std::printf("{\n  \"pack\": \"%s\",\n  \"renderer\": \"%s\",\n  \"image\": [%d, %d],\n  "
                     "\"framebuffer\": [%d, %d],\n"
@@ -222,12 +224,9 @@ int PlayerApp::runBench() {
         stats("reconstructMs", r, true);
         stats("decodeMs", d, true);
         std::printf("  \"fps\": %.2f,\n  \"fileBytes\": %zu,\n  \"gpuBytes\": %zu,\n  \"cpuBytes\": %zu,\n"
-                    "  \"cpuBytesWithoutRuntimeBasis\": %zu,\n  \"memoryToFile\": %.3f,\n"
-                    "  \"memoryToFileWithoutRuntimeBasis\": %.3f,\n  \"bytesPerFrame\": %zu\n}\n",
-                    f.mean > 0 ? 1000.0 / f.mean : 0.0, mPack.fileBytes(), mGpu->gpuBytes(), cpu, cpuNoBasis,
-                    double(mGpu->gpuBytes() + cpu) / double(mPack.fileBytes()),
-                    double(mGpu->gpuBytes() + cpuNoBasis) / double(mPack.fileBytes()),
-                    mLayout.bytesPerFrame());
+                    "  \"memoryToFile\": %.3f,\n  \"bytesPerFrame\": %zu\n}\n",
+                    f.mean > 0 ? 1000.0 / f.mean : 0.0, mPack.fileBytes(), mGpu->gpuBytes(), cpu,
+                    double(mGpu->gpuBytes() + cpu) / double(mPack.fileBytes()), mLayout.bytesPerFrame());
     } else {
         std::printf(
             "%s: %d frames at %dx%d (image %dx%d, %s): frame %.2f ms mean (%.1f fps), median %.2f, p95 %.2f; "

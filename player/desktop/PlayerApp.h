@@ -40,8 +40,9 @@ class PlayerApp {
 
     PlayerOptions mOptions;
     PlayerPack mPack;
-    PlayerWindow mWindow; // before every GL object: it owns the context
-    GpuLayout mLayout;    // texel data released after upload
+    PlayerWindow mWindow;                             // before every GL object: it owns the context
+    GpuBasisFormat mFormat = GpuBasisFormat::Float16; // --format, or the pack's recommendation
+    GpuLayout mLayout;                                // texel data released after upload
     std::unique_ptr<gl::GlReconstructor> mGpu;
     std::unique_ptr<gl::GlBillboard> mBillboard;
     std::unique_ptr<gl::GlGround> mGround;

@@ -20,7 +20,8 @@ constexpr const char* kHelp =
     "  --azimuth A --elevation E --distance D   camera (degrees, world units)\n"
     "  --size WxH             framebuffer size (default 1280x720)\n"
     "  --blend bilinear|nearest   blending of the stored views (default bilinear)\n"
-    "  --format fp16|snorm8   basis texture format (default fp16)\n"
+    "  --format auto|fp16|snorm8  basis texture format (default auto: the smallest that keeps the\n"
+    "                         pack's quality, chooseGpuBasisFormat)\n"
     "  --path fragment|compute    reconstruction pass (compute needs GL 4.3)\n"
     "  --no-hud               no overlay\n";
 
@@ -84,8 +85,13 @@ std::optional<PlayerOptions> parsePlayerOptions(int argc, char** argv) {
                 throw Error(cat("--blend: expected bilinear or nearest, got ", std::string(v)));
         } else if (a == "--format") {
             const std::string_view v = value();
-            if (!parseGpuBasisFormat(v, o.format))
-                throw Error(cat("--format: expected fp16 or snorm8, got ", std::string(v)));
+            GpuBasisFormat f{};
+            if (v == "auto")
+                o.format.reset();
+            else if (parseGpuBasisFormat(v, f))
+                o.format = f;
+            else
+                throw Error(cat("--format: expected auto, fp16 or snorm8, got ", std::string(v)));
         } else if (a == "--path") {
             const std::string_view v = value();
             if (v == "fragment")

@@ -25,7 +25,7 @@ struct PlayerOptions {
     float distance = 0.0f;                 // --distance (world units; 0: frame the quad)
     int width = 1280, height = 720;        // --size WxH (window / framebuffer)
     BlendMode blend = BlendMode::Bilinear; // --blend bilinear|nearest
-    GpuBasisFormat format = GpuBasisFormat::Float16;              // --format fp16|snorm8
+    std::optional<GpuBasisFormat> format;  // --format fp16|snorm8; unset (auto): the pack's recommendation
     gl::GlReconstructPath path = gl::GlReconstructPath::Fragment; // --path fragment|compute
 };
 

@@ -206,6 +206,42 @@ GpuLayout planGpuLayout(const RuntimePack& runtime, GpuBasisFormat format, int m
     return makeLayout(runtime, format, maxTextureSide, false);
 }
 
+Snorm8Cost predictSnorm8Cost(const PackModel& model) {
+    Snorm8Cost c;
+    const double views = std::max(1, model.viewCount());
+    for (const BlockModel& b : model.blocks) {
+        if (b.kind == BlockKind::Empty) continue;
+        const size_t n = size_t(b.valueCount());
+        // A row scaled to +-127 moves each value by a uniform error of at most half a level.
+        auto rowError = [&](const float* row, float levelScale) {
+            float peak = 0;
+            for (size_t i = 0; i < n; ++i)
+                peak = std::max(peak, std::fabs(row[i]));
+            if (levelScale > 0 && double(peak) / double(levelScale) <= 127.5)
+                return 0.0; // int8 levels: exact
+            const double step = double(peak) / 127.0;
+            return double(n) * step * step / 12.0;
+        };
+        c.addedError += rowError(b.mean.data(), 0.0f);
+        for (int j = 0; j < b.k; ++j) {
+            const double meanSquareScore =
+                j < int(b.eigenvalues.size()) ? b.eigenvalues[size_t(j)] / views : 0.0;
+            const float levelScale =
+                model.quantizedBasis && j < int(b.basisScale.size()) ? b.basisScale[size_t(j)] : 0.0f;
+            c.addedError += rowError(b.basis.data() + size_t(j) * n, levelScale) * meanSquareScore;
+        }
+        c.packError += b.discardedEnergy / views;
+    }
+    if (model.scoreStep > 0)
+        c.packError += double(model.scoresPerView) * double(model.scoreStep) * double(model.scoreStep) / 12.0;
+    return c;
+}
+
+GpuBasisFormat chooseGpuBasisFormat(const PackModel& model, double maxAddedShare) {
+    const Snorm8Cost c = predictSnorm8Cost(model);
+    return c.addedError <= maxAddedShare * c.packError ? GpuBasisFormat::Snorm8 : GpuBasisFormat::Float16;
+}
+
 std::string_view gpuBasisFormatName(GpuBasisFormat format) {
     return format == GpuBasisFormat::Float16 ? "fp16" : "snorm8";
 }

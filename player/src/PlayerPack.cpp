@@ -25,12 +25,13 @@ PlayerPack PlayerPack::fromBytes(std::span<const std::byte> bytes, const std::st
     std::vector<float>().swap(p.mRuntime.scores);
     p.mViewAzEl = model.viewAzEl;
     p.mGrid = detectViewGrid(p.mViewAzEl);
+    p.mRecommendedFormat = chooseGpuBasisFormat(model);
     const PackLayout layout = readPackLayout(bytes, sourceName);
     if (const PackSectionEntry* q = layout.find(kSectionQuantizedScore)) {
         // parsePack has checked the section; keep it coded.
-        p.mCoded = std::make_unique<CodedScores>(parseCodedScores(
-            bytes.subspan(size_t(q->offset), size_t(q->size)), layout.header.viewCount, layout.header.scoresPerView,
-            sourceName));
+        p.mCoded = std::make_unique<CodedScores>(
+            parseCodedScores(bytes.subspan(size_t(q->offset), size_t(q->size)), layout.header.viewCount,
+                             layout.header.scoresPerView, sourceName));
         p.mDecoder = std::make_unique<ScoreDecoder>(*p.mCoded, sourceName);
     } else {
         p.mFloatScores = std::move(model.scores);
@@ -48,11 +49,14 @@ PlayerPack PlayerPack::fromFile(const std::filesystem::path& path, StorageType b
     return fromBytes(std::as_bytes(std::span<const char>(raw)), path.string(), basisStorage);
 }
 
-float PlayerPack::scoreStep() const { return mCoded ? mCoded->step : 0.0f; }
+float PlayerPack::scoreStep() const {
+    return mCoded ? mCoded->step : 0.0f;
+}
 
 void PlayerPack::decodeScores(int view, std::span<float> out) const {
     if (view < 0 || view >= viewCount())
-        throw Error(std::filesystem::path(mSource), cat("view ", view, " out of range (", viewCount(), " views)"));
+        throw Error(std::filesystem::path(mSource),
+                    cat("view ", view, " out of range (", viewCount(), " views)"));
     if (out.size() != mRuntime.scoresPerView)
         throw Error(std::filesystem::path(mSource),
                     cat("score buffer holds ", out.size(), " scores, not ", mRuntime.scoresPerView));
@@ -84,7 +88,8 @@ void PlayerPack::blendScores(const SurroundingViews& around, std::span<float> ou
     for (int i = 0; i < around.count; ++i) {
         decodeScores(around.index[size_t(i)], mScratch);
         const float w = around.weight[size_t(i)];
-        for (size_t j = 0; j < out.size(); ++j) out[j] += w * mScratch[j];
+        for (size_t j = 0; j < out.size(); ++j)
+            out[j] += w * mScratch[j];
     }
 }
 
@@ -100,9 +105,10 @@ size_t PlayerPack::cpuBytes() const {
                mViewAzEl.size() * sizeof(mViewAzEl[0]) + mFloatScores.size() * sizeof(float) +
                mScratch.size() * sizeof(float);
     if (mCoded) {
-        n += mCoded->streams.size() + mCoded->viewOffset.size() * sizeof(uint64_t) + mCoded->slotClass.size() +
-             mCoded->slotFirst.size();
-        for (const auto& f : mCoded->classFreq) n += f.size() * sizeof(uint16_t);
+        n += mCoded->streams.size() + mCoded->viewOffset.size() * sizeof(uint64_t) +
+             mCoded->slotClass.size() + mCoded->slotFirst.size();
+        for (const auto& f : mCoded->classFreq)
+            n += f.size() * sizeof(uint16_t);
         // ScoreDecoder: per model a 4096-entry slot table and one (start, freq) pair per symbol.
         for (const auto& f : mCoded->classFreq)
             if (!f.empty()) n += kScoreProbScale + f.size() * 4;

@@ -125,6 +125,21 @@ GpuLayout buildGpuLayout(const RuntimePack& runtime, GpuBasisFormat format, int 
 // memory estimates. gpuBytes() equals buildGpuLayout's.
 GpuLayout planGpuLayout(const RuntimePack& runtime, GpuBasisFormat format, int maxTextureSide = 4096);
 
+// The smallest basis format that keeps the pack's quality: Snorm8 when its predicted extra
+// squared error -- per row a uniform error of (max|row| / 127)^2 / 12 per value (none for rows of
+// integer levels within +-127), weighted by the row's mean squared score (eigenvalue / views; 1
+// for the mean row) -- stays below `maxAddedShare` of the pack's own error (discarded energy plus
+// score quantisation, step^2 / 12 per score); Float16 otherwise. The default 0.05 bounds the
+// predicted PSNR loss at about 0.2 dB.
+GpuBasisFormat chooseGpuBasisFormat(const PackModel& model, double maxAddedShare = 0.05);
+// The prediction behind it: SNORM8's extra squared error and the pack's own, summed over one
+// view's pixel channels (averaged over views).
+struct Snorm8Cost {
+    double addedError = 0;
+    double packError = 0;
+};
+Snorm8Cost predictSnorm8Cost(const PackModel& model);
+
 std::string_view gpuBasisFormatName(GpuBasisFormat format); // "fp16", "snorm8"
 // Parses "fp16" / "snorm8"; returns false for anything else.
 bool parseGpuBasisFormat(std::string_view name, GpuBasisFormat& out);

@@ -4,6 +4,7 @@
 // Built from the file's bytes alone; the bytes are not kept.
 #pragma once
 
+#include "eigenpack/player/GpuLayout.h"
 #include "eigenpack/player/NovelView.h"
 #include "eigenpack/player/PackModel.h"
 #include "eigenpack/player/RuntimePack.h"
@@ -22,12 +23,13 @@
 namespace eigenpack {
 
 class PlayerPack {
-public:
+  public:
     // Parses and validates the whole pack (PackReader's checks). basisStorage: the runtime basis
     // type (fp16 halves the memory; fp32 is exact). Throws Error(sourceName, ...).
     static PlayerPack fromBytes(std::span<const std::byte> bytes, const std::string& sourceName = "pack",
                                 StorageType basisStorage = StorageType::Float16);
-    static PlayerPack fromFile(const std::filesystem::path& path, StorageType basisStorage = StorageType::Float16);
+    static PlayerPack fromFile(const std::filesystem::path& path,
+                               StorageType basisStorage = StorageType::Float16);
 
     PlayerPack(PlayerPack&&) noexcept;
     PlayerPack& operator=(PlayerPack&&) noexcept;
@@ -57,13 +59,16 @@ public:
     void releaseBasis();
     bool basisReleased() const { return mBasisReleased; }
 
+    // The GPU basis format that keeps this pack's quality (chooseGpuBasisFormat, GpuLayout.h).
+    GpuBasisFormat recommendedGpuFormat() const { return mRecommendedFormat; }
+
     size_t fileBytes() const { return mFileBytes; }
     // CPU memory this object keeps (runtime basis, block table, coded or float scores, decoder
     // tables, view list), bytes.
     size_t cpuBytes() const;
     const std::string& sourceName() const { return mSource; }
 
-private:
+  private:
     PlayerPack() = default;
 
     std::string mSource;
@@ -76,6 +81,7 @@ private:
     std::unique_ptr<ScoreDecoder> mDecoder; // refers to *mCoded
     mutable std::vector<float> mScratch;    // blendScores: one view's scores
     bool mBasisReleased = false;
+    GpuBasisFormat mRecommendedFormat = GpuBasisFormat::Float16;
 };
 
 } // namespace eigenpack
