@@ -3,6 +3,7 @@
 //   ./build/bench/Bake_bench --benchmark_filter=Bake
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/CellPca.h"
+#include "eigenpack/core/PackInfo.h"
 
 #include <benchmark/benchmark.h>
 
@@ -55,7 +56,7 @@ void bakeWith(benchmark::State& state, BudgetMode mode) {
     double meanK = 0;
     for (auto _ : state) {
         PackModel pack = bakePack(set, s);
-        meanK = kStatistics(pack).meanK;
+        meanK = eigenpack::meanK(pack);
         benchmark::DoNotOptimize(pack.scores.data());
     }
     state.counters["meanK"] = meanK;

@@ -51,9 +51,6 @@ KStats kStatistics(const PackModel& pack) {
     st.pca = int(ks.size());
     if (ks.empty()) return st;
     std::sort(ks.begin(), ks.end());
-    double sum = 0;
-    for (int k : ks) sum += k;
-    st.meanK = sum / double(ks.size());
     st.minK = ks.front();
     st.maxK = ks.back();
     st.medianK = ks[(ks.size() - 1) / 2];

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace eigenpack {
 namespace {
@@ -194,13 +195,22 @@ double ssim(const ImageRGBA& ref, const ImageRGBA& test, SsimWindow window, doub
     return sum / (double(outW) * double(h - n + 1));
 }
 
-ViewMetrics measureView(const ImageRGBA& ref, const ImageRGBA& test) {
+ViewMetrics measureView(const ImageRGBA& ref, const ImageRGBA& test, SsimSet ssims) {
     ViewMetrics m;
     m.mse = mse(ref, test);
-    m.psnr = m.mse == 0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(1.0 / m.mse);
-    m.ssim = ssim(ref, test, SsimWindow::Gaussian11);
-    m.ssimUniform7 = ssim(ref, test, SsimWindow::Uniform7);
+    m.psnr = setPsnr(std::span<const double>(&m.mse, 1));
+    m.ssim = ssims != SsimSet::None ? ssim(ref, test, SsimWindow::Gaussian11) : 0.0;
+    m.ssimUniform7 = ssims == SsimSet::Both ? ssim(ref, test, SsimWindow::Uniform7) : 0.0;
     return m;
+}
+
+double setPsnr(std::span<const double> viewMse) {
+    if (viewMse.empty()) throw Error("set PSNR: no views");
+    double sum = 0;
+    for (double m : viewMse)
+        sum += m;
+    const double meanMse = sum / double(viewMse.size());
+    return meanMse == 0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(1.0 / meanMse);
 }
 
 SetMetrics summarize(std::vector<ViewMetrics> views) {
@@ -210,14 +220,15 @@ SetMetrics summarize(std::vector<ViewMetrics> views) {
     SetMetrics s;
     s.views = std::move(views);
     const double n = double(s.views.size());
-    double psnrSum = 0, ssimSum = 0, ssim7Sum = 0, mseSum = 0;
+    double psnrSum = 0, ssimSum = 0, ssim7Sum = 0;
+    std::vector<double> mses;
     s.psnrWorst = s.ssimWorst = s.ssimUniform7Worst = std::numeric_limits<double>::infinity();
     for (size_t i = 0; i < s.views.size(); ++i) {
         const ViewMetrics& v = s.views[i];
         psnrSum += v.psnr;
         ssimSum += v.ssim;
         ssim7Sum += v.ssimUniform7;
-        mseSum += v.mse;
+        mses.push_back(v.mse);
         if (s.worstPsnrView < 0 || v.psnr < s.psnrWorst) {
             s.psnrWorst = v.psnr;
             s.worstPsnrView = int(i);
@@ -231,8 +242,7 @@ SetMetrics summarize(std::vector<ViewMetrics> views) {
     s.psnrMean = psnrSum / n;
     s.ssimMean = ssimSum / n;
     s.ssimUniform7Mean = ssim7Sum / n;
-    const double meanMse = mseSum / n;
-    s.psnrOverall = meanMse == 0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(1.0 / meanMse);
+    s.psnrOverall = setPsnr(mses);
     return s;
 }
 

@@ -39,6 +39,14 @@ std::vector<SectionBytes> bytesBySection(std::span<const std::byte> packBytes) {
     return out;
 }
 
+double meanK(const PackModel& model) {
+    if (model.blocks.empty()) return 0;
+    uint64_t total = 0;
+    for (const BlockModel& b : model.blocks)
+        total += uint64_t(b.k);
+    return double(total) / double(model.blocks.size());
+}
+
 PackKStats packKStats(const PackModel& model) {
     PackKStats s;
     if (model.blocks.empty()) return s;
@@ -58,7 +66,7 @@ PackKStats packKStats(const PackModel& model) {
     const size_t n = ks.size();
     s.minK = ks.front();
     s.maxK = ks.back();
-    s.meanK = double(s.totalK) / double(n);
+    s.meanK = meanK(model);
     s.medianK = n % 2 ? ks[n / 2] : 0.5 * (ks[n / 2 - 1] + ks[n / 2]);
     s.retainedEnergy = total > 0 ? 1.0 - discarded / total : 1.0;
     return s;

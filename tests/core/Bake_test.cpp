@@ -2,6 +2,7 @@
 
 #include "eigenpack/core/CellGrid.h"
 #include "eigenpack/core/CellPca.h"
+#include "eigenpack/core/PackInfo.h"
 #include "eigenpack/player/Error.h"
 
 #include "BakeTestSupport.h"
@@ -136,7 +137,7 @@ void expectConsistentModel(const ImageSet& set, const PackModel& pack, const Bak
     EXPECT_EQ(st.blocks, int(pack.blocks.size()));
     EXPECT_EQ(st.empty + st.constant + st.pca, st.blocks);
     EXPECT_EQ(std::accumulate(st.histogram.begin(), st.histogram.end(), 0), st.pca);
-    EXPECT_NEAR(st.meanK * st.pca, double(offset), 1e-9);
+    EXPECT_NEAR(meanK(pack) * st.blocks, double(offset), 1e-9) << "mean k over all blocks = scores per view / blocks";
     int w = 0, h = 0;
     std::vector<uint8_t> map = kMapRgb(pack, w, h);
     const int scale = s.channelMode == ChannelMode::PerChannel ? 2 : 1;

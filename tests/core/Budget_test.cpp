@@ -1,4 +1,5 @@
 #include "eigenpack/core/Budget.h"
+#include "eigenpack/core/PackInfo.h"
 
 #include "eigenpack/player/Error.h"
 
@@ -118,7 +119,7 @@ TEST(Budget, KStatisticsCountKindsAndSummariseK) {
     EXPECT_EQ(st.empty, 1);
     EXPECT_EQ(st.constant, 2);
     EXPECT_EQ(st.pca, 5);
-    EXPECT_DOUBLE_EQ(st.meanK, 20.0 / 5);
+    EXPECT_DOUBLE_EQ(meanK(p), 20.0 / 8) << "the one mean k: over all blocks, Empty and Constant as 0";
     EXPECT_EQ(st.minK, 1);
     EXPECT_EQ(st.maxK, 9);
     EXPECT_EQ(st.medianK, 4);
@@ -132,7 +133,8 @@ TEST(Budget, KStatisticsCountKindsAndSummariseK) {
     none.blocks = {block(0, BlockKind::Empty, 0)};
     KStats e = kStatistics(none);
     EXPECT_EQ(e.pca, 0);
-    EXPECT_EQ(e.meanK, 0);
+    EXPECT_EQ(meanK(none), 0);
+    EXPECT_EQ(meanK(PackModel{}), 0) << "no blocks";
     EXPECT_TRUE(e.histogram.empty());
 }
 

@@ -27,12 +27,11 @@ void validateBudget(const BudgetSettings& settings);
 // least explainedVariance * totalEnergy, capped by maxK and the rank. 0 only when the rank is 0.
 int chooseK(const std::vector<double>& eigenvalues, double totalEnergy, const BudgetSettings& settings);
 
-// Over a pack's blocks. meanK / minK / maxK / medianK are over Pca blocks (0 when there are
-// none; medianK is the lower median); histogram[k] counts Pca blocks with k components
-// (size = largest k + 1, empty when there are no Pca blocks).
+// Over a pack's blocks. minK / maxK / medianK are over Pca blocks (0 when there are none;
+// medianK is the lower median); histogram[k] counts Pca blocks with k components (size = largest
+// k + 1, empty when there are no Pca blocks). The mean k is PackInfo.h meanK (all blocks).
 struct KStats {
     int blocks = 0, empty = 0, constant = 0, pca = 0;
-    double meanK = 0;
     int minK = 0, maxK = 0, medianK = 0;
     std::vector<int> histogram;
 };

@@ -10,6 +10,7 @@
 #include "eigenpack/player/Image.h"
 
 #include <array>
+#include <span>
 #include <vector>
 
 namespace eigenpack {
@@ -56,8 +57,17 @@ struct ViewMetrics {
     double mse = 0;          // RGB
 };
 
+// Which SSIMs measureView computes (the others read 0): the comparison tables report only Wang's,
+// the studio's live sweeps only PSNR, and SSIM costs far more than MSE.
+enum class SsimSet { None, Gaussian11, Both };
+
 // All metrics of one view with the defaults above (psnr peak 1, ssim data range 1).
-ViewMetrics measureView(const ImageRGBA& ref, const ImageRGBA& test);
+ViewMetrics measureView(const ImageRGBA& ref, const ImageRGBA& test, SsimSet ssims = SsimSet::Both);
+
+// THE set PSNR of every figure over a view set (docs/metrics.md): 10 log10(1 / the mean of the
+// views' RGB MSE), peak 1 -- the PSNR of the whole set taken as one image (views of equal size).
+// +infinity when every view is exact. Throws Error when viewMse is empty.
+double setPsnr(std::span<const double> viewMse);
 
 // Summary over a view set. Means are arithmetic means of the per-view values (psnrMean is +inf as
 // soon as one view is identical; use psnrOverall for a robust figure). Worst = minimum; the worst
@@ -68,8 +78,7 @@ struct SetMetrics {
     double ssimMean = 0, ssimWorst = 0;
     double ssimUniform7Mean = 0, ssimUniform7Worst = 0;
     int worstPsnrView = -1, worstSsimView = -1;
-    // 10 log10(1 / mean of the views' MSE), peak 1: the PSNR of the whole set taken as one image
-    // (views are assumed to be of equal size).
+    // setPsnr over the views: the set PSNR that info, eval, report, compare and the studio show.
     double psnrOverall = 0;
 };
 

@@ -22,11 +22,16 @@ struct SectionBytes {
 // Checks the layout (readPackLayout) and throws Error("pack: ...") if it is broken.
 std::vector<SectionBytes> bytesBySection(std::span<const std::byte> packBytes);
 
+// THE mean k of every figure (docs/metrics.md): components stored / blocks, over ALL blocks
+// (Empty and Constant blocks count with k = 0), so it is the pack's score count per view divided
+// by its block count. 0 for a pack without blocks.
+double meanK(const PackModel& model);
+
 // Statistics of the kept component counts k over ALL blocks (Empty and Constant blocks count
 // with k = 0), and block counts by kind.
 struct PackKStats {
     int minK = 0, maxK = 0;
-    double meanK = 0, medianK = 0; // median of an even count: mean of the two middle values
+    double meanK = 0, medianK = 0; // meanK(model); median of an even count: mean of the two middle values
     uint64_t totalK = 0;           // sum of k (= components stored)
     int emptyBlocks = 0, constantBlocks = 0, pcaBlocks = 0;
     // 1 - sum(discardedEnergy) / sum(totalEnergy) over all blocks; 1 when the total is 0.
