@@ -1,16 +1,14 @@
 #include "BakeDetail.h"
 
 #include "eigenpack/core/CellPca.h"
+#include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <climits>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <mutex>
-#include <thread>
 
 namespace eigenpack::detail {
 
@@ -187,49 +185,34 @@ PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeS
 }
 
 int bakeThreads(const BakeSettings& s) {
-    return s.threads > 0 ? s.threads : std::max(1, int(std::thread::hardware_concurrency()));
+    return parallelThreads(s.threads);
 }
 
 void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettings& s, PackModel& pack, int begin,
                     int end, std::vector<std::vector<float>>& blockScores, int threads, const BakeProgress& progress,
                     BlockCounter& counter) {
     if (end <= begin) return;
-    threads = std::clamp(threads, 1, end - begin);
-    std::atomic<int> next{begin};
-    std::atomic<bool> stop{false};
-    std::mutex lock;
-    int failedBlock = INT_MAX;
-    std::exception_ptr failure;
     auto cancelled = [&] { return progress.cancel && progress.cancel->load(); };
-
-    auto worker = [&] {
-        std::vector<float> buffer;
-        while (!stop.load() && !cancelled()) {
-            const int b = next.fetch_add(1);
-            if (b >= end) break;
-            try {
-                blockScores[size_t(b)] = bakeBlock(source, sourceFirstRow, s, pack.blocks[size_t(b)], buffer);
-            } catch (...) {
+    std::vector<std::vector<float>> buffers(size_t(parallelThreads(threads))); // per worker, reused
+    std::mutex lock;
+    try {
+        // parallelFor rethrows the lowest failing block's error, so it does not depend on scheduling.
+        parallelFor(
+            size_t(end - begin),
+            [&](size_t i, int worker) {
+                if (cancelled()) throw Error("bake cancelled");
+                const int b = begin + int(i);
+                blockScores[size_t(b)] = bakeBlock(source, sourceFirstRow, s, pack.blocks[size_t(b)], buffers[size_t(worker)]);
                 std::lock_guard guard(lock);
-                if (b < failedBlock) { // the lowest failing block, so the error does not depend on scheduling
-                    failedBlock = b;
-                    failure = std::current_exception();
-                }
-                stop.store(true);
-                continue;
-            }
-            std::lock_guard guard(lock);
-            ++counter.done;
-            if (progress.report) progress.report("pca", counter.done, counter.total);
-        }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-    worker();
-    for (std::thread& t : pool) t.join();
-
+                ++counter.done;
+                if (progress.report) progress.report("pca", counter.done, counter.total);
+            },
+            threads);
+    } catch (...) {
+        if (cancelled()) throw Error("bake cancelled"); // a cancel wins over what it interrupted
+        throw;
+    }
     if (cancelled()) throw Error("bake cancelled");
-    if (failure) std::rethrow_exception(failure);
 }
 
 void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& blockScores) {

@@ -13,6 +13,8 @@
 // (sum of w_ji^2 over RGB values i) turns it into RGB error.
 #include "eigenpack/core/RateDistortion.h"
 
+#include "eigenpack/core/ParallelFor.h"
+
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackFormat.h"
 #include "eigenpack/core/PackWriter.h"
@@ -20,10 +22,7 @@
 #include "eigenpack/core/ScoreCoding.h"
 
 #include <algorithm>
-#include <atomic>
-#include <exception>
 #include <mutex>
-#include <thread>
 #include <vector>
 #include <cmath>
 #include <limits>
@@ -203,15 +202,6 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep) {
 
 } // namespace
 
-float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep, int32_t maxLevel) {
-    float peak = 0;
-    for (float w : row)
-        peak = std::max(peak, std::fabs(w));
-    float scale = peak / float(std::clamp(maxLevel, 1, kBasisWideMaxMagnitude));
-    if (scoreStep > 0 && eigenvalue > 0) scale = std::max(scale, float(double(scoreStep) / std::sqrt(eigenvalue)));
-    return scale;
-}
-
 namespace {
 
 void checkProblemInput(const PackModel& full, const RdCostSettings& settings) {
@@ -387,78 +377,12 @@ RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
     return r;
 }
 
-void quantizeScores(PackModel& model, float step) {
-    if (step == 0) {
-        model.scoreStep = 0;
-        return;
-    }
-    quantizeScoresInPlace(model.scores, step); // validates the step
-    model.scoreStep = step;
-}
-
-float meanStepFor(float scoreStep, int views) {
-    return scoreStep > 0 && views > 0 ? float(double(scoreStep) / std::sqrt(double(views))) : 0.0f;
-}
-
-void quantizeMeans(PackModel& model, float step) {
-    if (step == 0) return;
-    if (!(step > 0) || !std::isfinite(step)) throw Error("mean quantisation: step must be > 0 and finite");
-    for (BlockModel& b : model.blocks)
-        for (float& v : b.mean)
-            v = float(std::round(double(v) / double(step)) * double(step));
-    model.meanStep = step;
-}
-
-void quantizeBasis(PackModel& model, float scoreStep, int32_t maxLevel) {
-    for (BlockModel& b : model.blocks) {
-        const size_t n = size_t(b.valueCount());
-        b.basisScale.assign(size_t(b.k), 0.0f);
-        for (int j = 0; j < b.k; ++j) {
-            float* w = b.basis.data() + size_t(j) * n;
-            const double eigenvalue = size_t(j) < b.eigenvalues.size() ? b.eigenvalues[size_t(j)] : 0.0;
-            const float scale = basisRowScale(std::span<const float>(w, n), eigenvalue, scoreStep, maxLevel);
-            b.basisScale[size_t(j)] = scale;
-            for (size_t i = 0; i < n; ++i)
-                w[i] = float(basisLevel(w[i], scale)) * scale;
-        }
-    }
-    model.quantizedBasis = true;
-}
-
 std::vector<float> rdStepCandidates() {
     std::vector<float> steps;
     for (int i = 0; i <= 24; ++i)
         steps.push_back(float(0.0005 * std::pow(2.0, i / 2.0)));
     return steps;
 }
-
-namespace {
-
-// f(0) .. f(n - 1) on all cores; the first exception is rethrown.
-template <class F>
-void parallelFor(size_t n, F f) {
-    std::atomic<size_t> next{0};
-    std::exception_ptr failure;
-    std::mutex failureLock;
-    auto worker = [&] {
-        for (size_t i; (i = next.fetch_add(1)) < n;) {
-            try {
-                f(i);
-            } catch (...) {
-                std::lock_guard guard(failureLock);
-                if (!failure) failure = std::current_exception();
-            }
-        }
-    };
-    const size_t threads = std::clamp<size_t>(std::thread::hardware_concurrency(), 1, std::max<size_t>(n, 1));
-    std::vector<std::thread> pool;
-    for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-    worker();
-    for (std::thread& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
-}
-
-} // namespace
 
 RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight, bool int8Basis)
     : mFull(full) {
@@ -481,9 +405,9 @@ RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alp
     std::vector<size_t> costOf(mCandidates.size());
     for (size_t i = 0; i < mCandidates.size(); ++i)
         costOf[i] = size_t(std::find(steps.begin(), steps.end(), mCandidates[i].scoreStep) - steps.begin());
-    parallelFor(steps.size(), [&](size_t i) { costs[i] = scoreCosts(full, steps[i]); });
+    parallelFor(steps.size(), [&](size_t i, int) { costs[i] = scoreCosts(full, steps[i]); });
     mProblems.resize(mCandidates.size());
-    parallelFor(mCandidates.size(), [&](size_t i) { mProblems[i] = problemWith(full, mCandidates[i], costs[costOf[i]]); });
+    parallelFor(mCandidates.size(), [&](size_t i, int) { mProblems[i] = problemWith(full, mCandidates[i], costs[costOf[i]]); });
 }
 
 RdResult RdPlanner::pack(const RdOptions& o) const {

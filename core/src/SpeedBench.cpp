@@ -1,5 +1,7 @@
 #include "eigenpack/core/SpeedBench.h"
 
+#include "eigenpack/core/ParallelFor.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -7,7 +9,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
-#include <thread>
 #include <vector>
 
 namespace eigenpack {
@@ -30,29 +31,22 @@ uint64_t sumWords(const uint64_t* p, size_t n) {
 } // namespace
 
 double measureReadBandwidth(int threads, size_t bytes, int repeats) {
-    const int n = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    const int n = parallelThreads(threads);
     const size_t words = bytes / 8;
     std::unique_ptr<uint64_t[]> buffer(new uint64_t[words]);
-    // First touch from the threads that read, so pages sit near them.
-    auto parallel = [&](auto&& body) {
-        std::vector<std::thread> pool;
-        for (int t = 0; t < n; ++t) pool.emplace_back([&, t] { body(size_t(t) * words / size_t(n), size_t(t + 1) * words / size_t(n)); });
-        for (std::thread& t : pool) t.join();
+    // One slice of the buffer per thread. First touch from the threads that read, so pages sit near them.
+    auto slices = [&](auto&& body) {
+        parallelFor(
+            size_t(n), [&](size_t t, int) { body(t, t * words / size_t(n), (t + 1) * words / size_t(n)); }, n);
     };
-    parallel([&](size_t a, size_t b) {
+    slices([&](size_t, size_t a, size_t b) {
         for (size_t i = a; i < b; ++i) buffer[i] = i;
     });
     double best = 0;
     std::vector<uint64_t> sink(static_cast<size_t>(n), 0);
     for (int r = 0; r < repeats; ++r) {
         const auto start = std::chrono::steady_clock::now();
-        std::vector<std::thread> pool;
-        for (int t = 0; t < n; ++t)
-            pool.emplace_back([&, t] {
-                const size_t a = size_t(t) * words / size_t(n), b = size_t(t + 1) * words / size_t(n);
-                sink[size_t(t)] += sumWords(buffer.get() + a, b - a);
-            });
-        for (std::thread& t : pool) t.join();
+        slices([&](size_t t, size_t a, size_t b) { sink[t] += sumWords(buffer.get() + a, b - a); });
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         best = std::max(best, double(words * 8) / s);
     }

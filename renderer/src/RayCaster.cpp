@@ -1,14 +1,13 @@
 #include "eigenpack/renderer/RayCaster.h"
 
 #include "eigenpack/player/Error.h"
+#include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/renderer/RayCasterShared.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <string>
-#include <thread>
 
 namespace eigenpack {
 
@@ -255,8 +254,8 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     const bool jitter = mSettings.jitter;
     const uint32_t seed = mSettings.jitterSeed;
 
-    int threadCount = mSettings.threads > 0 ? mSettings.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-    // Square tiles are handed out through an atomic counter: neighbouring rays walk neighbouring
+    const int threadCount = parallelThreads(mSettings.threads);
+    // Square tiles are handed out in order by parallelFor: neighbouring rays walk neighbouring
     // voxels, so a tile's rays share cache lines (a row of rays spans the whole volume and does not),
     // and small work units balance the load (rays through the middle cost far more). Every pixel
     // is a pure function of its ray, so the image does not depend on which thread rendered it.
@@ -265,14 +264,12 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     // so a band is bit-identical to those rows of the full render.
     const int tilesX = (width + kTile - 1) / kTile, tilesY = (rowCount + kTile - 1) / kTile;
     const int tileCount = tilesX * tilesY;
-    threadCount = std::min(threadCount, tileCount);
-    std::atomic<int> nextTile{0};
     std::vector<uint64_t> raysPer(size_t(threadCount), 0), samplesPer(size_t(threadCount), 0);
-    auto worker = [&](int tIndex) {
-        uint64_t rays = 0, samples = 0;
-        for (;;) {
-            int tile = nextTile.fetch_add(1, std::memory_order_relaxed);
-            if (tile >= tileCount) break;
+    parallelFor(
+        size_t(tileCount),
+        [&](size_t tileIndex, int worker) {
+            const int tile = int(tileIndex);
+            uint64_t rays = 0, samples = 0;
             int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
             int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, rowCount);
             for (int y = y0; y < y1; ++y) {
@@ -290,19 +287,10 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
                     rays += s.hit ? 1 : 0;
                 }
             }
-        }
-        raysPer[size_t(tIndex)] = rays;
-        samplesPer[size_t(tIndex)] = samples;
-    };
-    if (threadCount == 1) {
-        worker(0);
-    } else {
-        std::vector<std::thread> pool;
-        pool.reserve(size_t(threadCount) - 1);
-        for (int t = 1; t < threadCount; ++t) pool.emplace_back(worker, t);
-        worker(0);
-        for (auto& th : pool) th.join();
-    }
+            raysPer[size_t(worker)] += rays;
+            samplesPer[size_t(worker)] += samples;
+        },
+        threadCount);
     if (stats) {
         stats->rays = 0;
         stats->samples = 0;

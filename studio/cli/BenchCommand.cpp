@@ -5,6 +5,8 @@
 #include "Commands.h"
 
 #include "eigenpack/core/Bake.h"
+#include "eigenpack/core/PackInfo.h"
+#include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/CpuSimdReconstructor.h"
 #include "eigenpack/player/RuntimePack.h"
@@ -26,7 +28,6 @@
 #include <cstdio>
 #include <memory>
 #include <random>
-#include <thread>
 
 namespace eigenpack::cli {
 
@@ -112,19 +113,19 @@ ImageSet syntheticViews(const BenchOptions& o, int width, int height) {
 // Dense double GEMM rate with every thread multiplying its own values x views by views x values
 // product (the Gram's shape), as the bake's cells do.
 double measureGemmRate(int threads, int views, int values) {
-    const int n = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    const int n = parallelThreads(threads);
     double best = 0;
     for (int rep = 0; rep < 3; ++rep) {
         const int perThread = 6;
         const auto start = std::chrono::steady_clock::now();
-        std::vector<std::thread> pool;
-        for (int t = 0; t < n; ++t)
-            pool.emplace_back([&] {
+        parallelFor(
+            size_t(n),
+            [&](size_t, int) {
                 Eigen::MatrixXd x = Eigen::MatrixXd::Random(views, values), g(values, values);
                 for (int i = 0; i < perThread; ++i) g.noalias() = x.transpose() * x;
                 if (g(0, 0) == 12345.0) std::fputs("", stderr);
-            });
-        for (std::thread& t : pool) t.join();
+            },
+            n);
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         best = std::max(best, 2.0 * views * double(values) * values * perThread * n / s);
     }
@@ -155,9 +156,7 @@ void benchBake(const BenchOptions& o) {
     const int values = o.cell * o.cell * 4;
     const double gramFlops = double(cells) * o.bakeViews * double(values) * double(values); // symmetric: n^2 v
     const double gemm = measureGemmRate(o.threads, o.bakeViews, values);
-    double meanK = 0;
-    for (const BlockModel& b : model.blocks) meanK += b.k;
-    meanK /= double(model.blocks.size());
+    const double meanK = eigenpack::meanK(model);
     const int fullCells = ((o.width + o.cell - 1) / o.cell) * ((o.height + o.cell - 1) / o.cell);
     nlohmann::ordered_json j;
     j["backend"] = "bake-cpu";
@@ -188,13 +187,13 @@ void runBench(const BenchOptions& o) {
     if (o.json) {
         nlohmann::ordered_json j;
         j["backend"] = "memory-read";
-        j["threads"] = o.threads > 0 ? o.threads : int(std::thread::hardware_concurrency());
+        j["threads"] = parallelThreads(o.threads);
         j["bytes"] = size_t(o.bandwidthMb) << 20;
         j["read_bandwidth_gbs"] = bandwidth / 1e9;
         std::printf("%s\n", j.dump().c_str());
     } else {
         std::printf("memory read    %.1f GB/s (%d MiB buffer, %u threads, best of 5)\n", bandwidth / 1e9, o.bandwidthMb,
-                    o.threads > 0 ? unsigned(o.threads) : std::thread::hardware_concurrency());
+                    unsigned(parallelThreads(o.threads)));
     }
     const ChannelMode mode = o.channelMode == "per-channel" ? ChannelMode::PerChannel : ChannelMode::JointRgba;
     const PackModel model = syntheticPackModel(o.width, o.height, o.cell, o.k, mode, o.views);

@@ -1,3 +1,4 @@
+#include "eigenpack/core/MeasureViews.h"
 #include "eigenpack/io/CodecBaselines.h"
 #include "eigenpack/player/Error.h"
 
@@ -87,19 +88,20 @@ TEST(CodecBaselines, ValuesAboveOneAreScaledNotClipped) {
 
 TEST(CodecBaselines, MeasureViewsCsvAndZstd) {
     const ImageSet set = smallSet();
-    double psnr = 0, ssim = 0;
-    measureViews(set, [&](int v, ImageRGBA& out) { out = set.images[size_t(v)]; }, 2, psnr, ssim);
-    EXPECT_TRUE(std::isinf(psnr));
-    EXPECT_NEAR(ssim, 1.0, 1e-9);
-    measureViews(
+    MeasureOptions two;
+    two.threads = 2;
+    SetMetrics m = measureViews(set, [&](int v, ImageRGBA& out) { out = set.images[size_t(v)]; }, two);
+    EXPECT_TRUE(std::isinf(m.psnrOverall));
+    EXPECT_NEAR(m.ssimMean, 1.0, 1e-9);
+    m = measureViews(
         set,
         [&](int v, ImageRGBA& out) {
             out = set.images[size_t(v)];
             for (float& x : out.rgba)
                 x += 0.01f; // MSE 1e-4 -> 40 dB
         },
-        2, psnr, ssim);
-    EXPECT_NEAR(psnr, 40.0, 1e-3);
+        two);
+    EXPECT_NEAR(m.psnrOverall, 40.0, 1e-3);
 
     const std::string csv = compareCsv({{"astc", "8x8 medium", 1234, 40.5, 0.97}, {"pack", "v2", 99, 41.25, 0.98}});
     EXPECT_EQ(csv, "method,params,bytes,psnr_db,ssim\nastc,8x8 medium,1234,40.5000,0.970000\npack,v2,99,41.2500,0.980000\n");

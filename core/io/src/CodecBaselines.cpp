@@ -4,6 +4,7 @@
 
 #include "eigenpack/player/Error.h"
 #include "eigenpack/core/Metrics.h"
+#include "eigenpack/core/ParallelFor.h"
 
 #include <astcenc.h>
 #include <opencv2/imgcodecs.hpp>
@@ -11,11 +12,8 @@
 #include <zstd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <mutex>
-#include <thread>
 #include <type_traits>
 
 namespace eigenpack {
@@ -23,30 +21,7 @@ namespace eigenpack {
 namespace {
 
 int threadCount(int requested) {
-    return requested > 0 ? requested : int(std::max(1u, std::thread::hardware_concurrency()));
-}
-
-// Runs body(worker, view) over all views on `threads` threads; the first exception is rethrown.
-template <class Body> void parallelViews(int views, int threads, Body&& body) {
-    std::atomic<int> next{0};
-    std::exception_ptr failure;
-    std::mutex lock;
-    auto worker = [&](int w) {
-        try {
-            for (int v; (v = next++) < views;)
-                body(w, v);
-        } catch (...) {
-            std::lock_guard<std::mutex> g(lock);
-            if (!failure) failure = std::current_exception();
-            next = views;
-        }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t)
-        pool.emplace_back(worker, t);
-    for (auto& t : pool)
-        t.join();
-    if (failure) std::rethrow_exception(failure);
+    return parallelThreads(requested);
 }
 
 // 8-bit code of a value in [0, peak] (peak >= 1: the set's largest RGB value, so shaded
@@ -78,30 +53,38 @@ void fromRgba8(const std::vector<uint8_t>& rgba, ImageRGBA& out, int w, int h, f
     }
 }
 
+// Per-view figures in fixed slots (filled by any thread), summed in view order at the end.
 struct Sums {
-    std::mutex lock;
-    double mse = 0, ssim = 0;
-    uint64_t bytes = 0;
+    std::vector<double> mse, ssim;
+    std::vector<uint64_t> bytes;
+    explicit Sums(int views) : mse(size_t(views)), ssim(size_t(views)), bytes(size_t(views)) {}
 };
 
-ComparePoint finish(const std::string& method, const std::string& params, const Sums& s, int views) {
+ComparePoint finish(const std::string& method, const std::string& params, const Sums& s) {
     ComparePoint p;
     p.method = method;
     p.params = params;
-    p.bytes = s.bytes;
-    const double meanMse = s.mse / views;
-    p.psnrDb = meanMse > 0 ? 10.0 * std::log10(1.0 / meanMse) : INFINITY;
-    p.ssim = s.ssim / views;
+    for (uint64_t b : s.bytes)
+        p.bytes += b;
+    p.psnrDb = setPsnr(s.mse);
+    double ssimSum = 0;
+    for (double q : s.ssim)
+        ssimSum += q;
+    p.ssim = ssimSum / double(s.ssim.size());
     return p;
 }
 
-void addView(Sums& s, const ImageRGBA& ref, const ImageRGBA& test, uint64_t bytes) {
-    const double m = mse(ref, test);
-    const double q = ssim(ref, test, SsimWindow::Gaussian11);
-    std::lock_guard<std::mutex> g(s.lock);
-    s.mse += m;
-    s.ssim += q;
-    s.bytes += bytes;
+void addView(Sums& s, int view, const ImageRGBA& ref, const ImageRGBA& test, uint64_t bytes) {
+    const ViewMetrics m = measureView(ref, test, SsimSet::Gaussian11);
+    s.mse[size_t(view)] = m.mse;
+    s.ssim[size_t(view)] = m.ssim;
+    s.bytes[size_t(view)] = bytes;
+}
+
+// body(view, worker) for every view of the set on `threads` threads (parallelFor).
+template <class Body> void forEachView(const ImageSet& set, int threads, Body&& body) {
+    parallelFor(
+        size_t(set.size()), [&](size_t v, int worker) { body(int(v), worker); }, threads);
 }
 
 ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) {
@@ -115,9 +98,9 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) 
     const int w = set.width(), h = set.height();
     const size_t blocks = size_t((w + block - 1) / block) * size_t((h + block - 1) / block);
     const astcenc_swizzle swizzle{ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A};
-    Sums sums;
+    Sums sums(set.size());
     try {
-        parallelViews(set.size(), threads, [&](int worker, int v) {
+        forEachView(set, threads, [&](int v, int worker) {
             astcenc_context* ctx = contexts[size_t(worker)];
             std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
             void* slice = in.data();
@@ -136,7 +119,7 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) 
                 throw Error(cat("astcenc: view ", v, ": ", astcenc_get_error_string(e)));
             ImageRGBA test;
             fromRgba8(decoded, test, w, h, peak);
-            addView(sums, set.images[size_t(v)], test, coded.size());
+            addView(sums, v, set.images[size_t(v)], test, coded.size());
         });
     } catch (...) {
         for (auto* c : contexts)
@@ -145,43 +128,43 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) 
     }
     for (auto* c : contexts)
         astcenc_context_free(c);
-    return finish("astc", cat(block, "x", block, " medium"), sums, set.size());
+    return finish("astc", cat(block, "x", block, " medium"), sums);
 }
 
 ComparePoint bc1Point(const ImageSet& set, int threads, float peak) {
     const int w = set.width(), h = set.height();
     const int flags = squish::kDxt1 | squish::kColourClusterFit;
     const size_t size = size_t(squish::GetStorageRequirements(w, h, flags));
-    Sums sums;
-    parallelViews(set.size(), threads, [&](int, int v) {
+    Sums sums(set.size());
+    forEachView(set, threads, [&](int v, int) {
         std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
         std::vector<uint8_t> coded(size), decoded(in.size());
         squish::CompressImage(in.data(), w, h, coded.data(), flags);
         squish::DecompressImage(decoded.data(), w, h, coded.data(), flags);
         ImageRGBA test;
         fromRgba8(decoded, test, w, h, peak);
-        addView(sums, set.images[size_t(v)], test, coded.size());
+        addView(sums, v, set.images[size_t(v)], test, coded.size());
     });
-    return finish("bc1", "cluster fit", sums, set.size());
+    return finish("bc1", "cluster fit", sums);
 }
 
 // The 8-bit input itself, uncompressed: the ceiling every codec here works under.
 ComparePoint rawPoint(const ImageSet& set, int threads, float peak) {
     const int w = set.width(), h = set.height();
-    Sums sums;
-    parallelViews(set.size(), threads, [&](int, int v) {
+    Sums sums(set.size());
+    forEachView(set, threads, [&](int v, int) {
         ImageRGBA test;
         fromRgba8(rgba8(set.images[size_t(v)], peak), test, w, h, peak);
-        addView(sums, set.images[size_t(v)], test, uint64_t(w) * uint64_t(h) * 3);
+        addView(sums, v, set.images[size_t(v)], test, uint64_t(w) * uint64_t(h) * 3);
     });
-    return finish("rgb8", "uncompressed", sums, set.size());
+    return finish("rgb8", "uncompressed", sums);
 }
 
 ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityFlag, int quality, int threads,
                         float peak) {
     const int w = set.width(), h = set.height();
-    Sums sums;
-    parallelViews(set.size(), threads, [&](int, int v) {
+    Sums sums(set.size());
+    forEachView(set, threads, [&](int v, int) {
         const ImageRGBA& ref = set.images[size_t(v)];
         cv::Mat bgr(h, w, CV_8UC3);
         for (int y = 0; y < h; ++y)
@@ -205,9 +188,9 @@ ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityF
                 p[2] = fromByte(c[0], peak);
                 p[3] = 1.0f;
             }
-        addView(sums, ref, test, coded.size());
+        addView(sums, v, ref, test, coded.size());
     });
-    return finish(extension + 1, cat("q", quality), sums, set.size());
+    return finish(extension + 1, cat("q", quality), sums);
 }
 
 } // namespace
@@ -244,20 +227,6 @@ std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselin
     for (ComparePoint& p : out)
         p.peak = peak;
     return out;
-}
-
-void measureViews(const ImageSet& reference, const std::function<void(int, ImageRGBA&)>& produce, int threads,
-                  double& psnrDb, double& ssimMean) {
-    if (reference.size() == 0) throw Error("measureViews: empty image set");
-    Sums sums;
-    std::vector<ImageRGBA> buffers(size_t(threadCount(threads)));
-    parallelViews(reference.size(), int(buffers.size()), [&](int w, int v) {
-        produce(v, buffers[size_t(w)]);
-        addView(sums, reference.images[size_t(v)], buffers[size_t(w)], 0);
-    });
-    const ComparePoint p = finish("", "", sums, reference.size());
-    psnrDb = p.psnrDb;
-    ssimMean = p.ssim;
 }
 
 uint64_t zstdCompressedSize(std::span<const std::byte> bytes, int level) {

@@ -1,6 +1,7 @@
 #include "eigenpack/io/ImageSetIo.h"
 
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageIo.h"
 
@@ -8,14 +9,12 @@
 #include <atomic>
 #include <cctype>
 #include <cstdio>
-#include <exception>
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <system_error>
-#include <thread>
 
 namespace eigenpack {
 namespace fs = std::filesystem;
@@ -30,47 +29,24 @@ constexpr int kVersion = 1;
 // without fighting the renderer for more.
 constexpr int kIoThreads = 2;
 
-// Runs task(i) for every i in [0, count) on up to kIoThreads threads (the caller's included).
-// progress runs on the calling thread only; the first exception stops the remaining work and is
-// rethrown after all threads have finished.
+// Runs task(i) for every i in [0, count) on kIoThreads threads (parallelFor: the caller's is
+// worker 0). progress runs on the calling thread only; an exception stops the remaining work and
+// the lowest failing view's is rethrown, so a corrupt file is named the same way on every run.
 void forEachParallel(int count, const std::function<void(int)>& task,
                      const std::function<void(int, int)>& progress) {
-    std::atomic<int> next{0};
     std::atomic<int> done{0};
-    std::atomic<bool> failed{false};
-    std::exception_ptr error;
-    std::mutex errorMutex;
     int reported = -1;
-    auto work = [&](bool onCaller) {
-        while (!failed) {
-            int i = next++;
-            if (i >= count) return;
-            try {
-                task(i);
-                int d = ++done;
-                if (onCaller && progress) {
-                    progress(d, count);
-                    reported = d;
-                }
-            } catch (...) {
-                std::lock_guard lock(errorMutex);
-                if (!error) error = std::current_exception();
-                failed = true;
+    parallelFor(
+        size_t(std::max(count, 0)),
+        [&](size_t i, int worker) {
+            task(int(i));
+            const int d = ++done;
+            if (worker == 0 && progress) {
+                progress(d, count);
+                reported = d;
             }
-        }
-    };
-    std::vector<std::thread> helpers;
-    for (int t = 1; t < std::min(kIoThreads, count); ++t) {
-        try {
-            helpers.emplace_back(work, false);
-        } catch (const std::system_error&) {
-            break; // no thread to spare: the caller does it all
-        }
-    }
-    work(true);
-    for (auto& t : helpers)
-        t.join();
-    if (error) std::rethrow_exception(error);
+        },
+        kIoThreads);
     if (progress && reported != count) progress(count, count);
 }
 

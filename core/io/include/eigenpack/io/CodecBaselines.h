@@ -25,7 +25,7 @@ struct ComparePoint {
     std::string method; // e.g. "astc", "bc1", "jpeg", "webp", "pack"
     std::string params; // e.g. "8x8 medium", "q92"
     uint64_t bytes = 0;
-    double psnrDb = 0; // RGB over all views: 10 log10(1 / mean of the views' MSE), peak 1
+    double psnrDb = 0; // the set PSNR (Metrics.h setPsnr): RGB over all views, peak 1
     double ssim = 0;   // mean over views, Gaussian11 on luminance (Metrics.h)
     float peak = 0;    // codecs: the value 8-bit code 255 stood for (0 for packs)
 };
@@ -36,19 +36,13 @@ struct CodecBaselineSettings {
     std::vector<int> jpegQualities{50, 75, 92, 97};
     std::vector<int> webpQualities{50, 75, 92, 97};
     bool raw8 = true; // also the uncompressed 8-bit input (method "rgb8"): the codecs' ceiling
-    int threads = 0; // 0: hardware concurrency
+    int threads = 0; // parallelFor's: 0 = hardware concurrency
 };
 
 // Runs every configured codec over every view. progress(label) is called before each codec.
 // Throws Error when a codec fails (naming it and the view).
 std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselineSettings& settings,
                                          const std::function<void(const std::string&)>& progress = {});
-
-// Quality of views produced one at a time (produce(view, out) fills out; called from `threads`
-// worker threads at once, each with its own out) against the reference views, in the
-// ComparePoint sense (psnrDb, ssim). Throws Error on size mismatches.
-void measureViews(const ImageSet& reference, const std::function<void(int view, ImageRGBA& out)>& produce,
-                  int threads, double& psnrDb, double& ssim);
 
 // zstd-compressed size of `bytes` at `level` (for comparing our rANS score coding with zstd).
 uint64_t zstdCompressedSize(std::span<const std::byte> bytes, int level);

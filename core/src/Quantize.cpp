@@ -1,0 +1,59 @@
+#include "eigenpack/core/Quantize.h"
+
+#include "eigenpack/core/ScoreCoding.h" // quantizeScoresInPlace
+#include "eigenpack/player/Error.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace eigenpack {
+
+float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep, int32_t maxLevel) {
+    float peak = 0;
+    for (float w : row)
+        peak = std::max(peak, std::fabs(w));
+    float scale = peak / float(std::clamp(maxLevel, 1, kBasisWideMaxMagnitude));
+    if (scoreStep > 0 && eigenvalue > 0)
+        scale = std::max(scale, float(double(scoreStep) / std::sqrt(eigenvalue)));
+    return scale;
+}
+
+void quantizeScores(PackModel& model, float step) {
+    if (step == 0) {
+        model.scoreStep = 0;
+        return;
+    }
+    quantizeScoresInPlace(model.scores, step); // validates the step
+    model.scoreStep = step;
+}
+
+float meanStepFor(float scoreStep, int views) {
+    return scoreStep > 0 && views > 0 ? float(double(scoreStep) / std::sqrt(double(views))) : 0.0f;
+}
+
+void quantizeMeans(PackModel& model, float step) {
+    if (step == 0) return;
+    if (!(step > 0) || !std::isfinite(step)) throw Error("mean quantisation: step must be > 0 and finite");
+    for (BlockModel& b : model.blocks)
+        for (float& v : b.mean)
+            v = float(std::round(double(v) / double(step)) * double(step));
+    model.meanStep = step;
+}
+
+void quantizeBasis(PackModel& model, float scoreStep, int32_t maxLevel) {
+    for (BlockModel& b : model.blocks) {
+        const size_t n = size_t(b.valueCount());
+        b.basisScale.assign(size_t(b.k), 0.0f);
+        for (int j = 0; j < b.k; ++j) {
+            float* w = b.basis.data() + size_t(j) * n;
+            const double eigenvalue = size_t(j) < b.eigenvalues.size() ? b.eigenvalues[size_t(j)] : 0.0;
+            const float scale = basisRowScale(std::span<const float>(w, n), eigenvalue, scoreStep, maxLevel);
+            b.basisScale[size_t(j)] = scale;
+            for (size_t i = 0; i < n; ++i)
+                w[i] = float(basisLevel(w[i], scale)) * scale;
+        }
+    }
+    model.quantizedBasis = true;
+}
+
+} // namespace eigenpack
