@@ -39,15 +39,11 @@ if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY AND TARGET studio_tests AND TA
     target_compile_definitions(studio_tests PRIVATE EIGENPACK_STUDIO_EXE="$<TARGET_FILE:eigenpack-studio>"
                                                     EIGENPACK_XVFB_RUN="${EIGENPACK_XVFB_RUN}")
   endif()
-  # The studio's non-GUI parts, unit-tested directly (StudioParts_test.cpp).
-  target_sources(studio_tests PRIVATE ${PROJECT_SOURCE_DIR}/studio/app/Autosave.cpp
-                 ${PROJECT_SOURCE_DIR}/studio/app/RecentFiles.cpp ${PROJECT_SOURCE_DIR}/studio/app/BackgroundJobs.cpp
-                 ${PROJECT_SOURCE_DIR}/studio/app/RdBudget.cpp ${PROJECT_SOURCE_DIR}/studio/app/QualityChart.cpp
-                 ${PROJECT_SOURCE_DIR}/studio/app/CodecBaselineJob.cpp)
-  target_include_directories(studio_tests PRIVATE ${PROJECT_SOURCE_DIR}/studio/app)
+  # The studio's non-GUI parts, unit-tested directly (StudioParts_test.cpp): the library the editor links.
+  target_link_libraries(studio_tests PRIVATE eigenpack_studio_parts)
   target_compile_definitions(studio_tests PRIVATE EIGENPACK_STUDIO_PARTS)
 endif()
+add_subdirectory(player)
 
 # The web player in headless Chromium (skips without chromium or emcc).
 add_subdirectory(web)
-add_subdirectory(player)

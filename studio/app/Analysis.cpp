@@ -4,15 +4,16 @@
 #include "Analysis.h"
 
 #include "RdBudget.h"
-#include "eigenpack/core/Bake.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackInfo.h"
 #include "eigenpack/core/PackWriter.h"
-#include "eigenpack/renderer/RayCaster.h"
 #include "eigenpack/core/Rebudget.h"
-#include "eigenpack/player/Reconstructor.h"
 #include "eigenpack/core/Smoothing.h"
+#include "eigenpack/pipeline/BakeProject.h"
+#include "eigenpack/pipeline/EvaluatePack.h"
+#include "eigenpack/pipeline/RenderViews.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <chrono>
 #include <cmath>
@@ -37,18 +38,13 @@ ViewSet analysisViewSet(const ViewSet& full, int stride) {
     return ViewSet(full.settings(), azEl);
 }
 
-// RGB PSNR of the model on the sample views, as the codec baselines measure it: 10 log10(1 / the
-// mean of the views' MSE). NaN when cancelled.
-double samplePsnr(const PackModel& model, const ImageSet& images, const std::vector<int>& sample,
-                  const std::atomic<bool>& cancel) {
-    double sum = 0;
-    ImageRGBA rec;
-    for (int v : sample) {
-        if (cancel) return std::nan("");
-        reconstructView(model, v, rec);
-        sum += mse(images.images[size_t(v)], rec);
-    }
-    return psnrFromMse(sum / double(std::max<size_t>(1, sample.size())));
+// The set PSNR (RGB) of the model on the sample views, as the codec baselines measure it (no
+// seam smoothing): the pipeline's evaluation without SSIM.
+double samplePsnr(const PackModel& model, const ImageSet& images, const std::vector<int>& sample) {
+    EvaluateOptions eo;
+    eo.views = sample;
+    eo.ssims = SsimSet::None;
+    return evaluatePack(model, images, eo).psnrOverall;
 }
 
 // Every block's k (the allocation rdPredict takes).
@@ -59,7 +55,7 @@ std::vector<int> blockKs(const PackModel& model) {
     return k;
 }
 
-constexpr int kSweepPoints = 14;       // rate-distortion sweep: byte budgets
+constexpr int kSweepPoints = 14;         // rate-distortion sweep: byte budgets
 constexpr int kMeasuredSweepPoints = 16; // fixed k / explained variance: at most this many measured
 
 } // namespace
@@ -144,93 +140,242 @@ void Analysis::setStage(const char* stage, int done, int total) {
     mStatus.total = total;
 }
 
+// [stage 1] render the analysed views (or take the image folder's); cached by keys.images.
+std::shared_ptr<const ImageSet> Analysis::renderStage(const AnalysisInput& in, const AnalysisKeys& keys,
+                                                      const std::atomic<bool>& cancel, BakeTiming& measured) {
+    {
+        std::lock_guard lock(mMutex);
+        if (mImagesKey == keys.images) {
+            measured.renderSeconds = mMeasured.renderSeconds;
+            return mImages;
+        }
+    }
+    auto set = std::make_shared<ImageSet>();
+    const auto t0 = std::chrono::steady_clock::now();
+    if (in.imageFolder) {
+        set->viewSet = analysisViewSet(in.imageFolder->viewSet, in.azimuthStride);
+        for (const View& v : set->viewSet.views()) {
+            // Same order as the source when stride 1; else pick the matching source view.
+            int src = v.index;
+            if (in.azimuthStride > 1) {
+                const SurroundingViews s = in.imageFolder->viewSet.surrounding(v.azimuthDeg, v.elevationDeg);
+                src = s.count > 0 ? s.index[0] : 0;
+            }
+            set->images.push_back(in.imageFolder->images[size_t(src)]);
+        }
+    } else {
+        RenderViewsControl control;
+        control.cancel = &cancel;
+        control.progress = [this](int done, int total) { setStage("render", done, total); };
+        *set =
+            renderViews(in.project, *in.volume,
+                        analysisViewSet(projectViewSet(in.project, *in.volume), in.azimuthStride), control);
+    }
+    measured.renderSeconds = secondsSince(t0);
+    std::lock_guard lock(mMutex);
+    mImagesKey = keys.images;
+    mImages = set;
+    mMeasured.renderSeconds = measured.renderSeconds;
+    mBakeKey.clear();
+    mFull.reset();
+    return set;
+}
+
+// [stage 2] bake once with a generous k (budgets are truncations of it); cached by keys.bake.
+std::shared_ptr<const PackModel> Analysis::bakeStage(const AnalysisInput& in, const AnalysisKeys& keys,
+                                                     const std::shared_ptr<const ImageSet>& images,
+                                                     const std::atomic<bool>& cancel, BakeTiming& measured) {
+    {
+        std::lock_guard lock(mMutex);
+        if (mImages == images && mFull && mBakeKey == keys.bake) {
+            measured.pcaSeconds = mMeasured.pcaSeconds;
+            return mFull;
+        }
+    }
+    const int kBaked = analysisK(in.project);
+    const RdBudgetSettings& rd = in.project.rdBudget;
+    // The pipeline's bake without its budget step: with the rate-distortion budget on,
+    // exactly what `eigenpack bake` bakes before planning (fullBakeSettings); else a
+    // generous fixed k that every per-block budget truncates.
+    BakeRequest request;
+    request.bake = in.project.bake;
+    request.bake.budget.mode = BudgetMode::FixedK;
+    request.bake.budget.fixedK = kBaked;
+    if (rd.active()) request.bake = fullBakeSettings(bakeRequest(in.project));
+    BakeProgress progress;
+    progress.cancel = &cancel;
+    progress.report = [this](const char* stage, int done, int total) { setStage(stage, done, total); };
+    const auto t0 = std::chrono::steady_clock::now();
+    setStage("pca", 0, 1);
+    auto full = std::make_shared<const PackModel>(bakeProject(*images, request, progress).pack);
+    measured.pcaSeconds = secondsSince(t0);
+    std::lock_guard lock(mMutex);
+    mBakeKey = keys.bake;
+    mFull = full;
+    mMeasured.pcaSeconds = measured.pcaSeconds;
+    return full;
+}
+
+// [stage 3, rd] planner (cached with the bake), the byte-budget sweep, the target's pack.
+bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
+                             const std::shared_ptr<const PackModel>& full, AnalysisResult& result,
+                             const std::atomic<bool>& cancel) {
+    AnalysisResult* r = &result;
+    const ImageSet* images = result.images.get();
+    const RdBudgetSettings& rd = in.project.rdBudget;
+    const int samples = int(result.sampleViews.size());
+    const std::vector<float> steps = rdPlannerSteps(rd);
+    nlohmann::json stepsJson = steps;
+    const std::string plannerKey = keys.bake + stepsJson.dump() + std::to_string(samples);
+    std::shared_ptr<const RdPlanner> planner;
+    std::vector<QualityPoint> rdCurve;
+    std::vector<QualityChartInput::Sweep> rdSweep;
+    {
+        std::lock_guard lock(mMutex);
+        if (mPlannerKey == plannerKey && mPlannerFull == full) {
+            planner = mPlanner;
+            rdCurve = mRdCurve;
+            rdSweep = mRdSweep;
+        }
+    }
+    const RdOptions options = rdOptions(rd);
+    if (!planner) {
+        setStage("rd plan", 0, 1);
+        planner = std::make_shared<const RdPlanner>(*full, steps, options.alphaWeight, options.int8Basis);
+        const std::vector<double> budgets = rdSweepBudgets(*planner, kSweepPoints);
+        for (size_t i = 0; i < budgets.size(); ++i) {
+            if (cancel) return false;
+            setStage("rd sweep", int(i), int(budgets.size()));
+            RdBudgetSettings point = rd;
+            point.mode = RdBudgetMode::Bytes;
+            point.bytes = budgets[i];
+            BakedPack p;
+            try {
+                p = planBudget(*planner, point);
+            } catch (const Error&) {
+                continue; // a budget the coder cannot meet (the smallest ones): not a point
+            }
+            QualityPoint q;
+            q.budget = in.project.bake.budget;
+            q.packBytes = p.bytes;
+            q.predictedPsnr = p.predicted.psnr;
+            rdCurve.push_back(q);
+            char label[48];
+            std::snprintf(label, sizeof label, "<= %.2f MB", budgets[i] / 1e6);
+            rdSweep.push_back(
+                {double(p.bytes), p.predicted.psnr, samplePsnr(p.pack, *images, r->sampleViews), label});
+        }
+        if (cancel) return false;
+        std::lock_guard lock(mMutex);
+        mPlannerKey = plannerKey;
+        mPlannerFull = full;
+        mPlanner = planner;
+        mRdCurve = rdCurve;
+        mRdSweep = rdSweep;
+    }
+    setStage("estimate", 0, 1);
+    BakedPack chosen = planBudget(*planner, rd); // the pack the Bake button writes
+    r->rd = true;
+    r->rdScoreStep = chosen.scoreStep;
+    r->rdQuantizedBasis = chosen.quantizedBasis;
+    r->rdPredicted = chosen.predicted;
+    r->model = std::make_shared<const PackModel>(std::move(chosen.pack));
+    r->estimate = estimatePack(*r->model);
+    const std::vector<std::byte> bytes = serializePack(*r->model);
+    r->estimate.packBytes = bytes.size();
+    r->estimate.sections = bytesBySection(bytes); // the v2 sections (QSCR, int8 basis) as written
+    r->curve = rdCurve;
+    r->chartSweep = rdSweep;
+    r->chartCurrent = {double(bytes.size()), chosen.predicted.psnr,
+                       samplePsnr(*r->model, *images, r->sampleViews), rdTargetText(rd)};
+    return true;
+}
+
+namespace {
+
+// [stage 3, per-block budget] rebudget the full bake, its quality curve and the chart's sweep.
+bool blockBudgetStage(const AnalysisInput& in, const PackModel& fullModel, AnalysisResult& result,
+                      const std::atomic<bool>& cancel) {
+    AnalysisResult* r = &result;
+    const PackModel* full = &fullModel;
+    const ImageSet* images = result.images.get();
+    r->model = std::make_shared<const PackModel>(rebudget(*full, in.project.bake.budget));
+    r->estimate = estimatePack(*r->model);
+    r->curve = qualityCurve(*full, in.project.bake.budget);
+    // The chart's sweep on RGB: predicted from the same eigenvalues as the rate-distortion
+    // planner (RGB share of each component), measured on the sample for at most
+    // kMeasuredSweepPoints budgets of the curve.
+    const RdProblem rgb = rdProblem(*full, RdCostSettings{});
+    const size_t m = r->curve.size();
+    const size_t shown = std::min<size_t>(m, kMeasuredSweepPoints);
+    for (size_t i = 0; i < shown; ++i) {
+        if (cancel) return false;
+        const QualityPoint& q = r->curve[shown == 1 ? 0 : i * (m - 1) / (shown - 1)];
+        const PackModel p = rebudget(*full, q.budget);
+        char label[48];
+        if (q.budget.mode == BudgetMode::FixedK)
+            std::snprintf(label, sizeof label, "k = %d", q.budget.fixedK);
+        else
+            std::snprintf(label, sizeof label, "ev %.4f", q.budget.explainedVariance);
+        r->chartSweep.push_back({double(q.packBytes), rdPredict(rgb, blockKs(p)).psnr,
+                                 samplePsnr(p, *images, r->sampleViews), label});
+    }
+    char label[48];
+    if (in.project.bake.budget.mode == BudgetMode::FixedK)
+        std::snprintf(label, sizeof label, "k = %d", in.project.bake.budget.fixedK);
+    else
+        std::snprintf(label, sizeof label, "ev %.4f", in.project.bake.budget.explainedVariance);
+    r->chartCurrent = {double(r->estimate.packBytes), rdPredict(rgb, blockKs(*r->model)).psnr,
+                       samplePsnr(*r->model, *images, r->sampleViews), label};
+    return true;
+}
+
+// [stage 4] measurements on the sample: reconstruction time, RGBA error, the set PSNR / SSIM.
+bool measureSampleStage(const AnalysisInput& in, AnalysisResult& result, const std::atomic<bool>& cancel) {
+    AnalysisResult* r = &result;
+    const ImageSet* images = result.images.get();
+    const int samples = int(result.sampleViews.size());
+    double rgbaMse = 0, reconSeconds = 0, smoothSeconds = 0;
+    ImageRGBA rec;
+    for (int s = 0; s < samples; ++s) {
+        if (cancel) return false;
+        const int v = r->sampleViews[size_t(s)];
+        auto t0 = std::chrono::steady_clock::now();
+        reconstructView(*r->model, v, rec);
+        reconSeconds += secondsSince(t0);
+        rgbaMse += mse(images->images[size_t(v)], rec, true);
+        if (in.project.seams.mode != SeamMode::Off) {
+            t0 = std::chrono::steady_clock::now();
+            smoothSeams(rec, in.project.bake.cellSize, in.project.seams);
+            smoothSeconds += secondsSince(t0);
+        }
+    }
+    // The figures: the pipeline's evaluation of the sample, seams as set.
+    EvaluateOptions eo;
+    eo.views = r->sampleViews;
+    eo.seams = &in.project.seams;
+    eo.ssims = SsimSet::Gaussian11;
+    const SetMetrics sample = evaluatePack(*r->model, *images, eo);
+    r->measuredPsnr = sample.psnrOverall;
+    r->measuredSsim = sample.ssimMean;
+    r->measuredRgbaPsnr = psnrFromMse(rgbaMse / samples);
+    r->reconstructMs = 1000.0 * reconSeconds / samples;
+    r->smoothMs = 1000.0 * smoothSeconds / samples;
+    return true;
+}
+
+} // namespace
+
 void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std::atomic<bool>& cancel) {
     try {
-        std::shared_ptr<const ImageSet> images;
-        std::shared_ptr<const PackModel> full;
         BakeTiming measured;
-        {
-            std::lock_guard lock(mMutex);
-            if (mImagesKey == keys.images) {
-                images = mImages;
-                measured.renderSeconds = mMeasured.renderSeconds;
-            }
-            if (images && mBakeKey == keys.bake) {
-                full = mFull;
-                measured.pcaSeconds = mMeasured.pcaSeconds;
-            }
-        }
-        int projectViews = 0;
-        if (in.imageFolder) {
-            projectViews = in.imageFolder->size();
-        } else {
-            projectViews = projectViewSet(in.project, *in.volume).size();
-        }
-
-        // [stage 1] render the analysed views (or take the image folder's)
-        if (!images) {
-            auto set = std::make_shared<ImageSet>();
-            const auto t0 = std::chrono::steady_clock::now();
-            if (in.imageFolder) {
-                set->viewSet = analysisViewSet(in.imageFolder->viewSet, in.azimuthStride);
-                for (const View& v : set->viewSet.views()) {
-                    // Same order as the source when stride 1; else pick the matching source view.
-                    int src = v.index;
-                    if (in.azimuthStride > 1) {
-                        const SurroundingViews s =
-                            in.imageFolder->viewSet.surrounding(v.azimuthDeg, v.elevationDeg);
-                        src = s.count > 0 ? s.index[0] : 0;
-                    }
-                    set->images.push_back(in.imageFolder->images[size_t(src)]);
-                }
-            } else {
-                set->viewSet = analysisViewSet(projectViewSet(in.project, *in.volume), in.azimuthStride);
-                const RayCaster caster(*in.volume, in.project.transferFunction, in.project.render);
-                const int n = set->viewSet.size();
-                set->images.resize(size_t(n));
-                for (int i = 0; i < n; ++i) {
-                    if (cancel) return;
-                    setStage("render", i, n);
-                    set->images[size_t(i)] =
-                        caster.render(set->viewSet[i].camera, in.project.imageWidth, in.project.imageHeight);
-                }
-            }
-            measured.renderSeconds = secondsSince(t0);
-            images = set;
-            std::lock_guard lock(mMutex);
-            mImagesKey = keys.images;
-            mImages = images;
-            mMeasured.renderSeconds = measured.renderSeconds;
-            mBakeKey.clear();
-            mFull.reset();
-        }
+        const int projectViews =
+            in.imageFolder ? in.imageFolder->size() : projectViewSet(in.project, *in.volume).size();
+        const std::shared_ptr<const ImageSet> images = renderStage(in, keys, cancel, measured);
+        if (cancel) return;
+        const std::shared_ptr<const PackModel> full = bakeStage(in, keys, images, cancel, measured);
         if (cancel) return;
 
-        // [stage 2] bake once with a generous k; budgets are truncations of this
-        const int kBaked = analysisK(in.project);
-        const RdBudgetSettings& rd = in.project.rdBudget;
-        if (!full) {
-            BakeSettings s = in.project.bake;
-            s.budget.mode = BudgetMode::FixedK;
-            s.budget.fixedK = kBaked;
-            if (rd.active()) s = rdBakeSettings(in.project.bake, rd); // what `eigenpack bake` bakes
-            BakeProgress progress;
-            progress.cancel = &cancel;
-            progress.report = [this](const char* stage, int done, int total) {
-                setStage(stage, done, total);
-            };
-            const auto t0 = std::chrono::steady_clock::now();
-            setStage("pca", 0, 1);
-            full = std::make_shared<const PackModel>(bakePack(*images, s, progress));
-            measured.pcaSeconds = secondsSince(t0);
-            std::lock_guard lock(mMutex);
-            mBakeKey = keys.bake;
-            mFull = full;
-            mMeasured.pcaSeconds = measured.pcaSeconds;
-        }
-        if (cancel) return;
-
-        // [stage 3] the current budget, the curve, measurements on a sample
         setStage("estimate", 0, 1);
         auto r = std::make_shared<AnalysisResult>();
         r->key = keys.result;
@@ -240,104 +385,10 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         const int samples = std::min(n, std::max(1, in.sampleViews));
         for (int s = 0; s < samples; ++s)
             r->sampleViews.push_back(int((long long)s * n / samples));
-        if (rd.active()) {
-            // [stage 3, rd] planner (cached with the bake), the target, the byte-budget sweep
-            const std::vector<float> steps = rdPlannerSteps(rd);
-            nlohmann::json stepsJson = steps;
-            const std::string plannerKey = keys.bake + stepsJson.dump() + std::to_string(samples);
-            std::shared_ptr<const RdPlanner> planner;
-            std::vector<QualityPoint> rdCurve;
-            std::vector<QualityChartInput::Sweep> rdSweep;
-            {
-                std::lock_guard lock(mMutex);
-                if (mPlannerKey == plannerKey && mPlannerFull == full) {
-                    planner = mPlanner;
-                    rdCurve = mRdCurve;
-                    rdSweep = mRdSweep;
-                }
-            }
-            const RdOptions options = rdOptions(rd);
-            if (!planner) {
-                setStage("rd plan", 0, 1);
-                planner = std::make_shared<const RdPlanner>(*full, steps, options.alphaWeight, options.int8Basis);
-                const std::vector<double> budgets = rdSweepBudgets(*planner, kSweepPoints);
-                for (size_t i = 0; i < budgets.size(); ++i) {
-                    if (cancel) return;
-                    setStage("rd sweep", int(i), int(budgets.size()));
-                    RdOptions o = options;
-                    o.target = RdTargetKind::Bytes;
-                    o.bytes = budgets[i];
-                    RdResult p;
-                    try {
-                        p = planner->pack(o);
-                    } catch (const Error&) {
-                        continue; // a budget the coder cannot meet (the smallest ones): not a point
-                    }
-                    QualityPoint q;
-                    q.budget = in.project.bake.budget;
-                    q.packBytes = p.bytes;
-                    q.predictedPsnr = p.predicted.psnr;
-                    rdCurve.push_back(q);
-                    char label[48];
-                    std::snprintf(label, sizeof label, "<= %.2f MB", budgets[i] / 1e6);
-                    rdSweep.push_back({double(p.bytes), p.predicted.psnr,
-                                       samplePsnr(p.pack, *images, r->sampleViews, cancel), label});
-                }
-                if (cancel) return;
-                std::lock_guard lock(mMutex);
-                mPlannerKey = plannerKey;
-                mPlannerFull = full;
-                mPlanner = planner;
-                mRdCurve = rdCurve;
-                mRdSweep = rdSweep;
-            }
-            setStage("estimate", 0, 1);
-            RdResult chosen = planner->pack(options);
-            r->rd = true;
-            r->rdScoreStep = chosen.scoreStep;
-            r->rdQuantizedBasis = chosen.quantizedBasis;
-            r->rdPredicted = chosen.predicted;
-            r->model = std::make_shared<const PackModel>(std::move(chosen.pack));
-            r->estimate = estimatePack(*r->model);
-            const std::vector<std::byte> bytes = serializePack(*r->model);
-            r->estimate.packBytes = bytes.size();
-            r->estimate.sections = bytesBySection(bytes); // the v2 sections (QSCR, int8 basis) as written
-            r->curve = rdCurve;
-            r->chartSweep = rdSweep;
-            r->chartCurrent = {double(bytes.size()), chosen.predicted.psnr,
-                               samplePsnr(*r->model, *images, r->sampleViews, cancel), rdTargetText(rd)};
-        } else {
-            r->model = std::make_shared<const PackModel>(rebudget(*full, in.project.bake.budget));
-            r->estimate = estimatePack(*r->model);
-            r->curve = qualityCurve(*full, in.project.bake.budget);
-            // The chart's sweep on RGB: predicted from the same eigenvalues as the rate-distortion
-            // planner (RGB share of each component), measured on the sample for at most
-            // kMeasuredSweepPoints budgets of the curve.
-            const RdProblem rgb = rdProblem(*full, RdCostSettings{});
-            const size_t m = r->curve.size();
-            const size_t shown = std::min<size_t>(m, kMeasuredSweepPoints);
-            for (size_t i = 0; i < shown; ++i) {
-                if (cancel) return;
-                const QualityPoint& q = r->curve[shown == 1 ? 0 : i * (m - 1) / (shown - 1)];
-                const PackModel p = rebudget(*full, q.budget);
-                char label[48];
-                if (q.budget.mode == BudgetMode::FixedK)
-                    std::snprintf(label, sizeof label, "k = %d", q.budget.fixedK);
-                else
-                    std::snprintf(label, sizeof label, "ev %.4f", q.budget.explainedVariance);
-                r->chartSweep.push_back({double(q.packBytes), rdPredict(rgb, blockKs(p)).psnr,
-                                         samplePsnr(p, *images, r->sampleViews, cancel), label});
-            }
-            char label[48];
-            if (in.project.bake.budget.mode == BudgetMode::FixedK)
-                std::snprintf(label, sizeof label, "k = %d", in.project.bake.budget.fixedK);
-            else
-                std::snprintf(label, sizeof label, "ev %.4f", in.project.bake.budget.explainedVariance);
-            r->chartCurrent = {double(r->estimate.packBytes), rdPredict(rgb, blockKs(*r->model)).psnr,
-                               samplePsnr(*r->model, *images, r->sampleViews, cancel), label};
-        }
-        if (cancel) return;
-        r->kBaked = kBaked;
+        const bool done = in.project.rdBudget.active() ? rdBudgetStage(in, keys, full, *r, cancel)
+                                                       : blockBudgetStage(in, *full, *r, cancel);
+        if (!done || cancel) return;
+        r->kBaked = analysisK(in.project);
         r->analysedViews = images->size();
         r->projectViews = projectViews;
         r->measured = measured;
@@ -346,31 +397,7 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         BakeWorkload to = from;
         to.views = projectViews;
         r->bakeEstimate = extrapolateBakeTime(measured, from, to);
-
-        double psnrSum = 0, ssimSum = 0, rgbaMse = 0, reconSeconds = 0, smoothSeconds = 0;
-        ImageRGBA rec;
-        for (int s = 0; s < samples; ++s) {
-            if (cancel) return;
-            const int v = r->sampleViews[size_t(s)];
-            auto t0 = std::chrono::steady_clock::now();
-            reconstructView(*r->model, v, rec);
-            reconSeconds += secondsSince(t0);
-            const ImageRGBA& truth = images->images[size_t(v)];
-            rgbaMse += mse(truth, rec, true);
-            if (in.project.seams.mode != SeamMode::Off) {
-                t0 = std::chrono::steady_clock::now();
-                smoothSeams(rec, in.project.bake.cellSize, in.project.seams);
-                smoothSeconds += secondsSince(t0);
-            }
-            const ViewMetrics m = measureView(truth, rec);
-            psnrSum += std::isfinite(m.psnr) ? m.psnr : 100.0;
-            ssimSum += m.ssim;
-        }
-        r->measuredPsnr = psnrSum / samples;
-        r->measuredSsim = ssimSum / samples;
-        r->measuredRgbaPsnr = psnrFromMse(rgbaMse / samples);
-        r->reconstructMs = 1000.0 * reconSeconds / samples;
-        r->smoothMs = 1000.0 * smoothSeconds / samples;
+        if (!measureSampleStage(in, *r, cancel)) return;
 
         std::lock_guard lock(mMutex);
         mResult = r;

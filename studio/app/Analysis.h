@@ -20,8 +20,8 @@
 #include "Document.h"
 #include "QualityChart.h"
 #include "eigenpack/core/Estimate.h"
-#include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/core/ImageSet.h"
+#include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/player/PackModel.h"
 
 #include <memory>
@@ -58,7 +58,7 @@ struct AnalysisResult {
     std::shared_ptr<const PackModel> full;  // baked with analysisK components
     std::shared_ptr<const PackModel> model; // rebudget(full, project budget), or the rate-distortion pack
     PackEstimate estimate;                  // of `model` (sections from the serialised pack when rd)
-    std::vector<QualityPoint> curve;        // qualityCurve(full, budget); rd: the byte-budget sweep (RGB PSNR)
+    std::vector<QualityPoint> curve; // qualityCurve(full, budget); rd: the byte-budget sweep (RGB PSNR)
     // Rate-distortion budget (rd = true): what the planner chose and predicted (RGB, all views).
     bool rd = false;
     float rdScoreStep = 0;
@@ -72,7 +72,7 @@ struct AnalysisResult {
     int kBaked = 0;
     int analysedViews = 0, projectViews = 0;
     std::vector<int> sampleViews; // indices into images
-    double measuredPsnr = 0;      // RGB, mean over the sample, seams as set
+    double measuredPsnr = 0;      // the set PSNR (RGB) of the sample, seams as set (evaluatePack)
     double measuredSsim = 0;      // Gaussian11, mean over the sample
     double measuredRgbaPsnr = 0;  // from the mean RGBA MSE over the sample, no smoothing (vs predicted)
     double reconstructMs = 0;     // reconstructView (reference CPU) per frame, mean over the sample
@@ -100,6 +100,16 @@ class Analysis {
 
   private:
     void run(const AnalysisInput& in, const AnalysisKeys& keys, const std::atomic<bool>& cancel);
+    // The stages of run(), on the worker; each takes its cached result when the keys match.
+    std::shared_ptr<const ImageSet> renderStage(const AnalysisInput& in, const AnalysisKeys& keys,
+                                                const std::atomic<bool>& cancel, BakeTiming& measured);
+    std::shared_ptr<const PackModel> bakeStage(const AnalysisInput& in, const AnalysisKeys& keys,
+                                               const std::shared_ptr<const ImageSet>& images,
+                                               const std::atomic<bool>& cancel, BakeTiming& measured);
+    // False when cancelled.
+    bool rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
+                       const std::shared_ptr<const PackModel>& full, AnalysisResult& result,
+                       const std::atomic<bool>& cancel);
     void setStage(const char* stage, int done, int total);
 
     std::mutex mMutex; // guards everything below that the job touches

@@ -3,13 +3,12 @@
 #include "App.h"
 #include "EstimatePanel.h"
 #include "RdBudget.h"
-#include "eigenpack/core/Bake.h"
-#include "eigenpack/io/CodecBaselines.h"
-#include "eigenpack/player/Error.h"
-#include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/core/PackWriter.h"
-#include "eigenpack/renderer/RayCaster.h"
-#include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/pipeline/BakeProject.h"
+#include "eigenpack/pipeline/EvaluatePack.h"
+#include "eigenpack/pipeline/RenderViews.h"
+#include "eigenpack/player/Error.h"
 
 #include <chrono>
 #include <imgui.h>
@@ -85,42 +84,34 @@ void BakePanel::start(App& app) {
                 set = *folder;
                 setStage("render", set.size(), set.size(), 0);
             } else {
-                set.viewSet = projectViewSet(project, *volume);
-                const RayCaster caster(*volume, project.transferFunction, project.render);
-                const int n = set.viewSet.size();
-                set.images.resize(size_t(n));
-                for (int i = 0; i < n; ++i) {
-                    if (mCancel) throw Error("bake cancelled");
-                    set.images[size_t(i)] =
-                        caster.render(set.viewSet[i].camera, project.imageWidth, project.imageHeight);
-                    setStage("render", i + 1, n, since(tr));
-                }
+                RenderViewsControl control;
+                control.cancel = &mCancel;
+                control.progress = [&](int done, int total) { setStage("render", done, total, since(tr)); };
+                set = renderViews(project, *volume, control);
             }
-            // [pca] the bake itself, with its own progress and the cancel flag
+            // [pca] + [budget]: the pipeline's bake, with its own progress and the cancel flag
             const auto tp = std::chrono::steady_clock::now();
             BakeProgress progress;
             progress.cancel = &mCancel;
             progress.report = [&](const char*, int done, int total) {
                 setStage("pca", done, total, since(tp));
             };
+            std::chrono::steady_clock::time_point tb;
+            const BakeRequest request = bakeRequest(project);
+            BakedPack baked = bakeProject(set, request, progress, [&] {
+                tb = std::chrono::steady_clock::now();
+                if (request.rd.active()) setStage("budget", 0, 1, 0);
+            });
             BakeSummary rdInfo;
-            PackModel model;
-            if (project.rdBudget.active()) {
-                std::chrono::steady_clock::time_point tb;
-                RdResult r = bakeWithRdBudget(set, project.bake, project.rdBudget, progress, [&] {
-                    tb = std::chrono::steady_clock::now();
-                    setStage("budget", 0, 1, 0);
-                });
+            if (baked.rd) {
                 setStage("budget", 1, 1, since(tb));
                 rdInfo.rd = true;
                 rdInfo.rdTarget = rdTargetText(project.rdBudget);
-                rdInfo.scoreStep = r.scoreStep;
-                rdInfo.quantizedBasis = r.quantizedBasis;
-                rdInfo.rdPredictedPsnr = r.predicted.psnr;
-                model = std::move(r.pack);
-            } else {
-                model = bakePack(set, project.bake, progress);
+                rdInfo.scoreStep = baked.scoreStep;
+                rdInfo.quantizedBasis = baked.quantizedBasis;
+                rdInfo.rdPredictedPsnr = baked.predicted.psnr;
             }
+            const PackModel& model = baked.pack;
             // [write]
             const auto tw = std::chrono::steady_clock::now();
             if (pack.has_parent_path()) fs::create_directories(pack.parent_path());
@@ -136,9 +127,9 @@ void BakePanel::start(App& app) {
             // [measure] the written model over every view (a few ms per view, all cores)
             const auto tm = std::chrono::steady_clock::now();
             setStage("measure", 0, 1, 0);
-            double psnrDb = 0, ssimMean = 0;
-            measureViews(
-                set, [&](int view, ImageRGBA& out) { reconstructView(model, view, out); }, 0, psnrDb, ssimMean);
+            EvaluateOptions eo;
+            eo.ssims = SsimSet::Gaussian11;
+            const SetMetrics measured = evaluatePack(model, set, eo);
             setStage("measure", 1, 1, since(tm));
             const PackEstimate e = estimatePack(model);
             std::lock_guard lock(mMutex);
@@ -146,8 +137,8 @@ void BakePanel::start(App& app) {
             summary.packBytes = e.packBytes;
             summary.k = e.k;
             summary.predictedPsnr = e.predictedPsnr;
-            summary.measuredPsnr = psnrDb;
-            summary.measuredSsim = ssimMean;
+            summary.measuredPsnr = measured.psnrOverall;
+            summary.measuredSsim = measured.ssimMean;
             summary.seconds = since(t0);
             summary.views = set.size();
             summary.packPath = pack.string();

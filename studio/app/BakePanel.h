@@ -1,5 +1,5 @@
-// Bake and export: renders every view, bakes the pack with the project's settings (with the
-// rate-distortion budget on: bakeWithRdBudget, a v2 pack, as `eigenpack bake PROJECT`), writes it
+// Bake and export: renders every view (renderViews), bakes the pack with the project's settings
+// (bakeProject: the function `eigenpack bake PROJECT` calls, rate-distortion budget included), writes it
 // (and the images as EXR / PNG when asked), on a background worker with a progress bar per stage
 // and Cancel; a summary when done.
 #pragma once
@@ -28,7 +28,7 @@ struct BakeSummary {
     uint64_t packBytes = 0;
     PackKStats k;
     double predictedPsnr = 0; // RGBA, from the discarded eigenvalues
-    // Over every view of the written pack (CodecBaselines.h measureViews: RGB, 10 log10(1 / mean MSE)).
+    // Over every view of the written pack (evaluatePack: the set PSNR, RGB; mean Gaussian-11 SSIM).
     double measuredPsnr = 0, measuredSsim = 0;
     // The rate-distortion budget, when on: its target, what the planner chose and predicted (RGB).
     bool rd = false;

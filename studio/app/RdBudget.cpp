@@ -1,35 +1,11 @@
 // The studio's global rate-distortion budget (see RdBudget.h).
 #include "RdBudget.h"
 
-#include "eigenpack/player/Error.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 namespace eigenpack::studio {
-
-BakeSettings rdBakeSettings(const BakeSettings& bake, const RdBudgetSettings& rd) {
-    BakeSettings s = bake;
-    s.budget.mode = BudgetMode::FixedK;
-    s.budget.fixedK = rd.maxK;
-    s.budget.maxK = rd.maxK;
-    return s;
-}
-
-RdOptions rdOptions(const RdBudgetSettings& rd) {
-    if (!rd.active()) throw Error("rate-distortion budget is off");
-    RdOptions o;
-    o.target = rd.mode == RdBudgetMode::Bytes ? RdTargetKind::Bytes : RdTargetKind::Psnr;
-    o.bytes = rd.bytes;
-    o.psnrDb = rd.targetPsnr;
-    o.scoreStep = float(rd.scoreStep);
-    return o;
-}
-
-std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd) {
-    return rd.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{float(rd.scoreStep)};
-}
 
 std::vector<double> rdSweepBudgets(const RdPlanner& planner, int count) {
     if (count < 1 || planner.candidateCount() == 0) return {};
@@ -62,14 +38,6 @@ std::string rdTargetText(const RdBudgetSettings& rd) {
     else
         std::snprintf(buf, sizeof buf, "off");
     return buf;
-}
-
-RdResult bakeWithRdBudget(const ImageSet& set, const BakeSettings& bake, const RdBudgetSettings& rd,
-                          const BakeProgress& progress, const std::function<void()>& planning) {
-    const RdOptions options = rdOptions(rd);
-    const PackModel full = bakePack(set, rdBakeSettings(bake, rd), progress);
-    if (planning) planning();
-    return RdPlanner(full, rdPlannerSteps(rd), options.alphaWeight, options.int8Basis).pack(options);
 }
 
 } // namespace eigenpack::studio

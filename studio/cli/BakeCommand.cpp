@@ -4,17 +4,14 @@
 #include "CommandSupport.h"
 #include "Commands.h"
 #include "Progress.h"
-
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/Budget.h"
-#include "eigenpack/player/Error.h"
-#include "eigenpack/io/ImageIo.h"
 #include "eigenpack/core/PackInfo.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
-#include "eigenpack/core/RateDistortion.h"
-#include "eigenpack/renderer/RayCaster.h"
-#include "eigenpack/core/StreamingBake.h"
+#include "eigenpack/player/Error.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -36,45 +33,71 @@ struct BakeOptions {
     std::string kMap;
     std::string settingsFrom;
     BakeOverrides overrides;
-    double bytes = 0;        // > 0: global rate-distortion budget in pack bytes
-    double targetPsnr = 0;   // > 0: fewest bytes reaching this predicted PSNR (RGB)
-    double scoreStep = -1;   // < 0: auto (searched when budgeting, float otherwise); 0 float; > 0 quantise
-    int rdMaxK = 48;         // components baked per block before the budget picks k
+    double bytes = 0;          // > 0: global rate-distortion budget in pack bytes
+    double targetPsnr = 0;     // > 0: fewest bytes reaching this predicted PSNR (RGB)
+    double scoreStep = -1;     // < 0: auto (searched when budgeting, float otherwise); 0 float; > 0 quantise
+    int rdMaxK = 48;           // components baked per block before the budget picks k
     bool renderStream = false; // render the project band by band into the streaming bake
     int bandCells = 1;         // rows of cells per band with --render-stream
     bool scoreStepGiven = false, rdMaxKGiven = false;
 };
 
-// Renders the project band by band into bakePackStreamed; prints the stage times and memory.
-PackModel streamedBake(const Project& project, const BakeSettings& settings, int bandCells,
-                       const BakeProgress& progress, double& pcaSeconds) {
-    Volume volume = loadProjectVolume(project);
-    ViewSet viewSet = projectViewSet(project, volume);
-    RayCaster caster(volume, project.transferFunction, project.render);
-    const int w = project.imageWidth, h = project.imageHeight;
-    RenderStats total;
-    BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& views) {
-        for (int v = 0; v < viewSet.size(); ++v) {
-            RenderStats stats;
-            views[size_t(v)] = caster.renderRows(viewSet[v].camera, w, h, firstRow, rowCount, &stats);
-            total.rays += stats.rays;
-            total.samples += stats.samples;
-        }
-    };
-    StreamingBakeSettings stream;
-    stream.bandCellRows = bandCells;
-    StreamingBakeStats st;
-    PackModel model = bakePackStreamed(viewSet, w, h, source, settings, stream, progress, &st);
-    pcaSeconds = st.bakeSeconds;
-    const double whole = double(viewSet.size()) * w * h * 4 * sizeof(float);
-    std::printf("stream   %d bands of %d rows: render %.2f s (%s rays/s), PCA %.2f s, wall %.2f s, overlap %.2f s, "
-                "PCA waited %.2f s for bands\n",
-                st.bands, st.bandRows, st.produceSeconds,
-                formatCount(double(viewSet.size()) * w * h / std::max(st.produceSeconds, 1e-9)).c_str(),
-                st.bakeSeconds, st.wallSeconds, st.overlapSeconds, st.waitSeconds);
+// Prints the streamed bake's stage times and memory.
+void printStreamStats(const StreamingBakeStats& st, int views, int w, int h) {
+    const double whole = double(views) * w * h * 4 * sizeof(float);
+    std::printf(
+        "stream   %d bands of %d rows: render %.2f s (%s rays/s), PCA %.2f s, wall %.2f s, overlap %.2f s, "
+        "PCA waited %.2f s for bands\n",
+        st.bands, st.bandRows, st.produceSeconds,
+        formatCount(double(views) * w * h / std::max(st.produceSeconds, 1e-9)).c_str(), st.bakeSeconds,
+        st.wallSeconds, st.overlapSeconds, st.waitSeconds);
     std::printf("memory   peak band memory %s (at most two bands held; the whole float view set is %s)\n",
                 formatBytes(double(st.peakBandBytes)).c_str(), formatBytes(whole).c_str());
-    return model;
+}
+
+// The request the command line asks for: the input's (or --settings-from's) bake settings with
+// the flags applied, and the project's rate-distortion budget unless the flags give one.
+BakeRequest requestFrom(const BakeOptions& o, BakeSettings settings) {
+    if (!o.settingsFrom.empty()) settings = loadProject(o.settingsFrom).bake;
+    BakeRequest request;
+    request.bake = applyOverrides(settings, o.overrides);
+    RdBudgetSettings& rd = request.rd;
+    rd.maxK = o.rdMaxK;
+    rd.scoreStep = o.scoreStep;
+    if (o.bytes > 0) {
+        rd.mode = RdBudgetMode::Bytes;
+        rd.bytes = o.bytes;
+    } else if (o.targetPsnr > 0) {
+        rd.mode = RdBudgetMode::TargetPsnr;
+        rd.targetPsnr = o.targetPsnr;
+    } else if (!o.settingsFrom.empty() || !fs::is_directory(o.input)) {
+        // The project's own budget (bake.rate_distortion, as the studio writes it).
+        const RdBudgetSettings project =
+            loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom).rdBudget;
+        if (project.active()) {
+            rd = project;
+            if (o.scoreStepGiven) rd.scoreStep = o.scoreStep;
+            if (o.rdMaxKGiven) rd.maxK = o.rdMaxK;
+            if (rd.maxK < 1) throw Error("--rd-max-k must be at least 1");
+        }
+    }
+    if (!rd.active() && o.scoreStep > 0) request.scoreStep = float(o.scoreStep);
+    return request;
+}
+
+// The k-per-cell map as a PNG, scaled up (nearest) to about the view size: one pixel per cell is
+// too small to look at.
+void writeKMap(const fs::path& file, const PackModel& model) {
+    int w = 0, h = 0;
+    std::vector<uint8_t> rgb = kMapRgb(model, w, h);
+    int scale = std::max(1, std::min(model.imageWidth / std::max(1, w), model.imageHeight / std::max(1, h)));
+    std::vector<uint8_t> big(size_t(w * scale) * size_t(h * scale) * 3);
+    for (int y = 0; y < h * scale; ++y)
+        for (int x = 0; x < w * scale; ++x)
+            for (int c = 0; c < 3; ++c)
+                big[(size_t(y) * size_t(w * scale) + size_t(x)) * 3 + size_t(c)] =
+                    rgb[(size_t(y / scale) * size_t(w) + size_t(x / scale)) * 3 + size_t(c)];
+    writePngRgb8(file, w * scale, h * scale, big);
 }
 
 void runBake(const BakeOptions& o) {
@@ -82,43 +105,35 @@ void runBake(const BakeOptions& o) {
     if (o.rdMaxK < 1) throw Error("--rd-max-k must be at least 1");
     if (o.bandCells < 1) throw Error("--band-cells must be at least 1");
     if (o.renderStream && fs::is_directory(o.input))
-        throw Error(fs::path(o.input), "--render-stream renders a project: give its project file, not an image folder");
-    BakeSettings settings;
+        throw Error(fs::path(o.input),
+                    "--render-stream renders a project: give its project file, not an image folder");
+    BakeSettings inputSettings;
     std::string name;
     auto t0 = std::chrono::steady_clock::now();
     ImageSet set;
     std::optional<Project> project;
     if (o.renderStream) {
         project = loadProject(o.input);
-        settings = project->bake;
+        inputSettings = project->bake;
         name = project->name;
     } else {
-        set = imageSetFromInput(o.input, &settings, nullptr, &name);
+        set = imageSetFromInput(o.input, &inputSettings, nullptr, &name);
     }
-    if (!o.settingsFrom.empty()) settings = loadProject(o.settingsFrom).bake;
-    settings = applyOverrides(settings, o.overrides);
+    const BakeRequest request = requestFrom(o, inputSettings);
+    const BakeSettings& settings = request.bake;
     const int viewCount = project ? ViewSet(project->viewSet).size() : set.size();
     const int width = project ? project->imageWidth : set.width();
     const int height = project ? project->imageHeight : set.height();
-    // The project's own rate-distortion budget (bake.rate_distortion, as the studio writes it)
-    // applies unless the command line gives one.
-    BakeOptions opt = o;
-    if (o.bytes <= 0 && o.targetPsnr <= 0 && (!o.settingsFrom.empty() || !fs::is_directory(o.input))) {
-        const RdBudgetSettings rd = loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom).rdBudget;
-        if (rd.mode == RdBudgetMode::Bytes) opt.bytes = rd.bytes;
-        if (rd.mode == RdBudgetMode::TargetPsnr) opt.targetPsnr = rd.targetPsnr;
-        if (rd.active() && !o.scoreStepGiven) opt.scoreStep = rd.scoreStep;
-        if (rd.active() && !o.rdMaxKGiven) opt.rdMaxK = rd.maxK;
-        if (opt.rdMaxK < 1) throw Error("--rd-max-k must be at least 1");
-    }
 
-    std::printf("bake     %s: %d views of %d x %d%s, %d px cells, %s, %s, %s\n", name.c_str(), viewCount, width, height,
-                project ? " (rendered in bands)" : "", settings.cellSize,
-                settings.channelMode == ChannelMode::JointRgba ? (settings.dropAlpha ? "joint RGB (alpha dropped)" : "joint RGBA")
-                                                                : (settings.dropAlpha ? "per channel, RGB (alpha dropped)" : "per channel"),
+    std::printf("bake     %s: %d views of %d x %d%s, %d px cells, %s, %s, %s\n", name.c_str(), viewCount,
+                width, height, project ? " (rendered in bands)" : "", settings.cellSize,
+                settings.channelMode == ChannelMode::JointRgba
+                    ? (settings.dropAlpha ? "joint RGB (alpha dropped)" : "joint RGBA")
+                    : (settings.dropAlpha ? "per channel, RGB (alpha dropped)" : "per channel"),
                 settings.budget.mode == BudgetMode::FixedK
                     ? ("fixed k = " + std::to_string(settings.budget.fixedK)).c_str()
-                    : ("explained variance " + std::to_string(settings.budget.explainedVariance).substr(0, 6)).c_str(),
+                    : ("explained variance " + std::to_string(settings.budget.explainedVariance).substr(0, 6))
+                          .c_str(),
                 settings.storage == StorageType::Float16 ? "fp16" : "fp32");
     std::fflush(stdout);
 
@@ -132,37 +147,35 @@ void runBake(const BakeOptions& o) {
     };
     auto tBake = std::chrono::steady_clock::now();
     const std::clock_t cpuBake = std::clock(); // process CPU time, all threads: fairer on a shared machine
-    const bool budgeted = opt.bytes > 0 || opt.targetPsnr > 0;
-    if (budgeted) { // a generous k_max; the global budget truncates it
-        settings.budget.mode = BudgetMode::FixedK;
-        settings.budget.fixedK = opt.rdMaxK;
-        settings.budget.maxK = opt.rdMaxK;
-    }
     double bakeSeconds = 0;
-    PackModel model;
+    BakedPack baked;
     if (project) {
-        model = streamedBake(*project, settings, o.bandCells, progress, bakeSeconds);
-        for (auto& [stage, bar] : bars) bar->finish();
+        const Volume volume = loadProjectVolume(*project);
+        StreamingBakeSettings stream;
+        stream.bandCellRows = o.bandCells;
+        StreamingBakeStats st;
+        baked = bakeProjectStreamed(*project, volume, request, stream, progress, &st);
+        for (auto& [stage, bar] : bars)
+            bar->finish();
+        printStreamStats(st, viewCount, width, height);
+        bakeSeconds = st.bakeSeconds;
     } else {
-        model = bakePack(set, settings, progress);
-        for (auto& [stage, bar] : bars) bar->finish();
-        bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
+        baked = bakeProject(set, request, progress, [&] {
+            for (auto& [stage, bar] : bars)
+                bar->finish();
+            bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
+        });
     }
     const double bakeCpuSeconds = double(std::clock() - cpuBake) / CLOCKS_PER_SEC;
-    if (budgeted) {
-        RdOptions rd;
-        rd.target = opt.bytes > 0 ? RdTargetKind::Bytes : RdTargetKind::Psnr;
-        rd.bytes = opt.bytes;
-        rd.psnrDb = opt.targetPsnr;
-        rd.scoreStep = float(opt.scoreStep);
-        RdResult r = rateDistortionPack(model, rd);
+    const PackModel& model = baked.pack;
+    if (baked.rd) {
+        const RdBudgetSettings& rd = request.rd;
         std::printf("budget   %s: score step %s, predicted %.2f dB PSNR (RGB) in %s, measured size %s\n",
-                    opt.bytes > 0 ? ("<= " + formatBytes(opt.bytes)).c_str() : (">= " + std::to_string(opt.targetPsnr) + " dB").c_str(),
-                    r.scoreStep > 0 ? std::to_string(r.scoreStep).c_str() : "float32", r.predicted.psnr,
-                    formatBytes(r.predicted.bytes).c_str(), formatBytes(double(r.bytes)).c_str());
-        model = std::move(r.pack);
-    } else if (opt.scoreStep > 0) {
-        quantizeScores(model, float(opt.scoreStep));
+                    rd.mode == RdBudgetMode::Bytes ? ("<= " + formatBytes(rd.bytes)).c_str()
+                                                   : (">= " + std::to_string(rd.targetPsnr) + " dB").c_str(),
+                    baked.scoreStep > 0 ? std::to_string(baked.scoreStep).c_str() : "float32",
+                    baked.predicted.psnr, formatBytes(baked.predicted.bytes).c_str(),
+                    formatBytes(double(baked.bytes)).c_str());
     }
 
     fs::path out = o.out;
@@ -171,24 +184,15 @@ void runBake(const BakeOptions& o) {
     std::vector<std::byte> bytes = serializePack(model);
     double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-    if (!o.kMap.empty()) {
-        int w = 0, h = 0;
-        std::vector<uint8_t> rgb = kMapRgb(model, w, h);
-        // One pixel per cell is too small to look at: scale up (nearest) to about the view size.
-        int scale = std::max(1, std::min(model.imageWidth / std::max(1, w), model.imageHeight / std::max(1, h)));
-        std::vector<uint8_t> big(size_t(w * scale) * size_t(h * scale) * 3);
-        for (int y = 0; y < h * scale; ++y)
-            for (int x = 0; x < w * scale; ++x)
-                for (int c = 0; c < 3; ++c)
-                    big[(size_t(y) * size_t(w * scale) + size_t(x)) * 3 + size_t(c)] =
-                        rgb[(size_t(y / scale) * size_t(w) + size_t(x / scale)) * 3 + size_t(c)];
-        writePngRgb8(o.kMap, w * scale, h * scale, big);
-    }
+    if (!o.kMap.empty()) writeKMap(o.kMap, model);
     double raw = double(viewCount) * width * height * 4 * 4;
     std::printf("\n%s", packInfoText(model, bytes).c_str());
-    std::printf("\nbaked in %.2f s (PCA stage), %.2f s in all; %.2f s CPU (%s); pack %s = %.1f%% of the float views (%s)\n",
-                bakeSeconds, total, bakeCpuSeconds, project ? "render + PCA, all threads" : "PCA stage, all threads",
-                formatBytes(double(bytes.size())).c_str(), 100.0 * double(bytes.size()) / raw, formatBytes(raw).c_str());
+    std::printf("\nbaked in %.2f s (PCA stage), %.2f s in all; %.2f s CPU (%s); pack %s = %.1f%% of the "
+                "float views (%s)\n",
+                bakeSeconds, total, bakeCpuSeconds,
+                project ? "render + PCA, all threads" : "PCA stage, all threads",
+                formatBytes(double(bytes.size())).c_str(), 100.0 * double(bytes.size()) / raw,
+                formatBytes(raw).c_str());
     std::printf("wrote    %s%s%s\n", out.string().c_str(), o.kMap.empty() ? "" : " + k map ", o.kMap.c_str());
 }
 
@@ -196,7 +200,8 @@ void runBake(const BakeOptions& o) {
 
 void addBakeCommand(CLI::App& app) {
     auto options = std::make_shared<BakeOptions>();
-    CLI::App* cmd = app.add_subcommand("bake", "Cell PCA of a view set (project or image folder) into a pack");
+    CLI::App* cmd =
+        app.add_subcommand("bake", "Cell PCA of a view set (project or image folder) into a pack");
     cmd->add_option("input", options->input, "Project file (.json) or image-set folder (with manifest.json)")
         ->required()
         ->check(CLI::ExistingPath);
@@ -206,19 +211,23 @@ void addBakeCommand(CLI::App& app) {
                     "Take the bake settings from this project (e.g. when baking its rendered image folder)")
         ->check(CLI::ExistingFile);
     addBakeOverrideOptions(*cmd, options->overrides);
-    cmd->add_option("--bytes", options->bytes,
-                    "Global rate-distortion budget: the best pack of at most this many bytes (k per cell chosen "
-                    "across all cells; quantised, entropy-coded scores unless --score-step 0)");
-    cmd->add_option("--target-psnr", options->targetPsnr,
-                    "Global rate-distortion budget: the smallest pack whose predicted PSNR (RGB, dB) reaches this");
+    cmd->add_option(
+        "--bytes", options->bytes,
+        "Global rate-distortion budget: the best pack of at most this many bytes (k per cell chosen "
+        "across all cells; quantised, entropy-coded scores unless --score-step 0)");
+    cmd->add_option(
+        "--target-psnr", options->targetPsnr,
+        "Global rate-distortion budget: the smallest pack whose predicted PSNR (RGB, dB) reaches this");
     CLI::Option* step = cmd->add_option("--score-step", options->scoreStep,
-                    "Score quantisation step (quantised, entropy-coded pack; 0: float32 scores; default: searched when budgeting)");
+                                        "Score quantisation step (quantised, entropy-coded pack; 0: float32 "
+                                        "scores; default: searched when budgeting)");
     CLI::Option* maxK =
         cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
             ->capture_default_str();
-    cmd->add_flag("--render-stream", options->renderStream,
-                  "Render the project band by band straight into the bake (no image set on disk or in memory; "
-                  "render and PCA overlap, at most two bands of rows held; the same pack as baking the project)");
+    cmd->add_flag(
+        "--render-stream", options->renderStream,
+        "Render the project band by band straight into the bake (no image set on disk or in memory; "
+        "render and PCA overlap, at most two bands of rows held; the same pack as baking the project)");
     cmd->add_option("--band-cells", options->bandCells, "Rows of cells per band with --render-stream")
         ->capture_default_str();
     cmd->callback([options, step, maxK] {

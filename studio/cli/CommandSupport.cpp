@@ -6,6 +6,7 @@
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/pipeline/Project.h"
+#include "eigenpack/pipeline/RenderViews.h"
 #include "eigenpack/renderer/RayCaster.h"
 
 #include <cstdio>
@@ -100,7 +101,9 @@ ImageSet imageSetFromInput(const fs::path& input, BakeSettings* projectBake, Sea
     const Volume volume = loadProjectVolume(project);
     Progress progress("render", projectViewSet(project, volume).size(), "rays/s",
                       double(project.imageWidth) * project.imageHeight);
-    ImageSet set = renderProjectViews(project, volume, [&](int done, int) { progress.update(done); });
+    RenderViewsControl control;
+    control.progress = [&](int done, int) { progress.update(done); };
+    ImageSet set = renderViews(project, volume, control);
     progress.finish();
     return set;
 }

@@ -6,25 +6,27 @@
 #include "CommandSupport.h"
 #include "Progress.h"
 #include "SvgPlot.h"
-
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/Budget.h"
-#include "eigenpack/io/CodecBaselines.h"
 #include "eigenpack/core/Deblock.h"
-#include "eigenpack/player/Error.h"
-#include "eigenpack/io/ImageIo.h"
 #include "eigenpack/core/Metrics.h"
-#include "eigenpack/player/NovelView.h"
-#include "eigenpack/player/PackReader.h"
+#include "eigenpack/core/PackInfo.h"
 #include "eigenpack/core/PackWriter.h"
-#include "eigenpack/pipeline/Project.h"
 #include "eigenpack/core/RateDistortion.h"
-#include "eigenpack/renderer/RayCaster.h"
 #include "eigenpack/core/Rebudget.h"
-#include "eigenpack/player/Reconstructor.h"
 #include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/core/Smoothing.h"
+#include "eigenpack/io/CodecBaselines.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/pipeline/BakeProject.h"
+#include "eigenpack/pipeline/EvaluatePack.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/NovelView.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/renderer/RayCaster.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -33,6 +35,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <set>
 
 namespace eigenpack::cli {
@@ -56,14 +59,13 @@ ComparePoint measurePack(const ImageSet& set, const PackModel& model, std::strin
     p.method = std::move(method);
     p.params = std::move(params);
     p.bytes = serializePack(model).size();
-    measureViews(
-        set,
-        [&](int v, ImageRGBA& out) {
-            reconstructView(model, v, out);
-            if (seams) smoothSeams(out, model.cellSize, *seams);
-            if (deblock) deblockCells(out, model.cellSize, *deblock);
-        },
-        0, p.psnrDb, p.ssim);
+    EvaluateOptions eo;
+    eo.seams = seams;
+    eo.deblock = deblock;
+    eo.ssims = SsimSet::Gaussian11; // the comparison reports Wang's SSIM only
+    const SetMetrics m = evaluatePack(model, set, eo);
+    p.psnrDb = m.psnrOverall;
+    p.ssim = m.ssimMean;
     std::printf("  %-10s %-34s %10s  %7.2f dB  SSIM %.4f\n", p.method.c_str(), p.params.c_str(),
                 formatBytes(double(p.bytes)).c_str(), p.psnrDb, p.ssim);
     std::fflush(stdout);
@@ -71,7 +73,8 @@ ComparePoint measurePack(const ImageSet& set, const PackModel& model, std::strin
 }
 
 // The best (highest PSNR) point of `method` with bytes <= limit, or nullptr.
-const ComparePoint* bestWithin(const std::vector<ComparePoint>& points, const std::string& method, uint64_t limit) {
+const ComparePoint* bestWithin(const std::vector<ComparePoint>& points, const std::string& method,
+                               uint64_t limit) {
     const ComparePoint* best = nullptr;
     for (const auto& p : points)
         if (p.method == method && p.bytes <= limit && (!best || p.psnrDb > best->psnrDb)) best = &p;
@@ -91,7 +94,8 @@ double bytesForPsnr(const std::vector<ComparePoint>& points, const std::string& 
         const auto *a = curve[i - 1], *b = curve[i];
         if (a->psnrDb >= psnr) return double(a->bytes);
         const double t = (psnr - a->psnrDb) / (b->psnrDb - a->psnrDb);
-        return std::exp(std::log(double(a->bytes)) + t * (std::log(double(b->bytes)) - std::log(double(a->bytes))));
+        return std::exp(std::log(double(a->bytes)) +
+                        t * (std::log(double(b->bytes)) - std::log(double(a->bytes))));
     }
     return -1;
 }
@@ -101,52 +105,57 @@ std::vector<uint8_t> zoomCrop(const ImageRGBA& img, int x0, int y0, int size, in
     std::vector<uint8_t> rgb(size_t(size * zoom) * size_t(size * zoom) * 3);
     for (int y = 0; y < size * zoom; ++y)
         for (int x = 0; x < size * zoom; ++x) {
-            const float* p = img.pixel(std::min(img.width - 1, x0 + x / zoom), std::min(img.height - 1, y0 + y / zoom));
+            const float* p =
+                img.pixel(std::min(img.width - 1, x0 + x / zoom), std::min(img.height - 1, y0 + y / zoom));
             for (int c = 0; c < 3; ++c) {
                 // sRGB-ish display encoding of the linear value
                 const float v = std::clamp(p[c], 0.0f, 1.0f);
                 const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-                rgb[(size_t(y) * size_t(size * zoom) + size_t(x)) * 3 + size_t(c)] = uint8_t(std::lround(s * 255.0f));
+                rgb[(size_t(y) * size_t(size * zoom) + size_t(x)) * 3 + size_t(c)] =
+                    uint8_t(std::lround(s * 255.0f));
             }
         }
     return rgb;
 }
 
-} // namespace
-
-void addCompareOptions(CLI::App& cmd, CompareOptions& o) {
-    cmd.add_option("--compare-cell", o.cell, "Cell size of the rate-distortion packs in --compare")->capture_default_str();
-    cmd.add_option("--compare-max-k", o.maxK, "Components baked per cell before the budget chooses (--compare)")
-        ->capture_default_str();
-    cmd.add_option("--thesis-cell", o.thesisCell, "Cell size of the thesis-settings packs (--compare)")
-        ->capture_default_str();
-    cmd.add_option("--thesis-k", o.thesisK, "Fixed k of the thesis-settings packs (--compare)")->capture_default_str();
-    cmd.add_option("--budgets-mb", o.extraBudgetsMb,
-                   "Pack byte budgets (MB) besides the codec points' sizes (--compare)")
-        ->capture_default_str();
-    cmd.add_option("--novel-views", o.novelViews, "Directions between stored views to measure (0: none)")
-        ->capture_default_str();
-    cmd.add_option("--project", o.project, "Project that rendered an image-folder input (for novel views)");
-    cmd.add_flag("!--no-codecs", o.codecs, "Skip the ASTC / BC1 / JPEG / WebP baselines");
-    cmd.add_option("--compare-alpha", o.alpha,
-                   "drop: every pack stores RGB only, as the codecs do; keep: RGBA packs (alpha costs bytes the codecs do not spend)")
-        ->check(CLI::IsMember({"keep", "drop"}))
-        ->capture_default_str();
-}
-
-void runCompare(const CompareOptions& o) {
-    const auto tStart = std::chrono::steady_clock::now();
+// One `report --compare` run: the view set, the points and notes the studies add, and what later
+// studies take from earlier ones (the rate-distortion source and its planner, the focus pack).
+struct CompareRun {
+    const CompareOptions& o;
+    std::chrono::steady_clock::time_point tStart = std::chrono::steady_clock::now();
     std::string name;
     BakeSettings base;
-    ImageSet set = imageSetFromInput(o.input, &base, nullptr, &name);
-    base.dropAlpha = o.alpha == "drop";
-    const char* joint = base.dropAlpha ? "joint RGB" : "joint RGBA";
-    const fs::path out = o.out;
-    fs::create_directories(out);
+    ImageSet set;
+    const char* joint = "joint RGBA";
+    fs::path out;
     std::vector<ComparePoint> points;
     std::string notes;
-    std::printf("compare  %s: %d views of %d x %d\n", name.c_str(), set.size(), set.width(), set.height());
+    PackModel rdFull;                    // the rate-distortion source bake
+    std::unique_ptr<RdPlanner> qPlanner; // quantised-score planner over rdFull (references it)
+    RdResult focus;                      // one representative v2 pack
+    std::string focusName, rdTable, seamTable, codingNote, novelTable;
 
+    explicit CompareRun(const CompareOptions& options) : o(options) {
+        set = imageSetFromInput(o.input, &base, nullptr, &name);
+        base.dropAlpha = o.alpha == "drop";
+        joint = base.dropAlpha ? "joint RGB" : "joint RGBA";
+        out = o.out;
+        fs::create_directories(out);
+        std::printf("compare  %s: %d views of %d x %d\n", name.c_str(), set.size(), set.width(),
+                    set.height());
+    }
+    void codecStudy();
+    void thesisStudy();
+    void rateDistortionStudy();
+    void chooseFocus();
+    void seamStudy();
+    void scoreCodingStudy();
+    void novelViewStudy();
+    void writeOutputs();
+};
+
+// (c)-(e) the codecs on the same views.
+void CompareRun::codecStudy() {
     // (c)-(e) codecs.
     if (o.codecs) {
         auto t0 = std::chrono::steady_clock::now();
@@ -158,13 +167,19 @@ void runCompare(const CompareOptions& o) {
             std::printf("  %-10s %-34s %10s  %7.2f dB  SSIM %.4f\n", p.method.c_str(), p.params.c_str(),
                         formatBytes(double(p.bytes)).c_str(), p.psnrDb, p.ssim);
         points.insert(points.end(), c.begin(), c.end());
-        notes += "Codec input: 8-bit linear RGB, code 255 = " + fmt("%.3f", c.empty() ? 1.0 : c.front().peak) +
-                 " (the set's largest RGB value, at least 1); codecs took " + fmt("%.0f", seconds(t0)) + " s.\n";
+        notes +=
+            "Codec input: 8-bit linear RGB, code 255 = " + fmt("%.3f", c.empty() ? 1.0 : c.front().peak) +
+            " (the set's largest RGB value, at least 1); codecs took " + fmt("%.0f", seconds(t0)) + " s.\n";
     }
+}
 
-    notes += base.dropAlpha ? "Packs: RGB only (alpha dropped, `--compare-alpha drop`), the information the codecs store; "
-                              "thesis packs: one PCA per colour channel R, G, B.\n"
-                            : "Packs: RGBA (`--compare-alpha keep`): they also store alpha, which the codecs do not.\n";
+// (a), (b1) the thesis' settings and joint fp16 at the same fixed k.
+void CompareRun::thesisStudy() {
+    notes +=
+        base.dropAlpha
+            ? "Packs: RGB only (alpha dropped, `--compare-alpha drop`), the information the codecs store; "
+              "thesis packs: one PCA per colour channel R, G, B.\n"
+            : "Packs: RGBA (`--compare-alpha keep`): they also store alpha, which the codecs do not.\n";
 
     // (a) the thesis' settings: one PCA per colour channel, the same k in every cell, fp32.
     const int thesisMax = *std::max_element(o.thesisK.begin(), o.thesisK.end());
@@ -184,7 +199,8 @@ void runCompare(const CompareOptions& o) {
         for (int k : o.thesisK) {
             BudgetSettings bs = b.budget;
             bs.fixedK = k;
-            points.push_back(measurePack(set, rebudget(full, bs), "thesis", tc + "per-channel k=" + std::to_string(k) + " fp32"));
+            points.push_back(measurePack(set, rebudget(full, bs), "thesis",
+                                         tc + "per-channel k=" + std::to_string(k) + " fp32"));
         }
         // (b1) joint RGBA + fp16 at the same fixed k.
         b.channelMode = ChannelMode::JointRgba;
@@ -195,10 +211,14 @@ void runCompare(const CompareOptions& o) {
         for (int k : o.thesisK) {
             BudgetSettings bs = b.budget;
             bs.fixedK = k;
-            points.push_back(measurePack(set, rebudget(full, bs), "joint-fp16", tc + "joint k=" + std::to_string(k) + " fp16"));
+            points.push_back(measurePack(set, rebudget(full, bs), "joint-fp16",
+                                         tc + "joint k=" + std::to_string(k) + " fp16"));
         }
     }
+}
 
+// (b2, b3) the global rate-distortion budget, float then quantised scores.
+void CompareRun::rateDistortionStudy() {
     // (b2, b3) the global rate-distortion budget on a generous bake, float then quantised scores.
     BakeSettings rb = base;
     rb.cellSize = o.cell;
@@ -210,12 +230,15 @@ void runCompare(const CompareOptions& o) {
     std::printf("bake     rate-distortion source (%d px, %s, k up to %d, fp16)\n", o.cell, joint, o.maxK);
     std::fflush(stdout);
     auto tBake = std::chrono::steady_clock::now();
-    const PackModel full = bakePack(set, rb);
+    BakeRequest source;
+    source.bake = rb;
+    rdFull = bakeProject(set, source).pack;
+    const PackModel& full = rdFull;
     const KStats ks = kStatistics(full);
     notes += "Rate-distortion source: " + std::to_string(ks.blocks) + " blocks of " + std::to_string(o.cell) +
-             " px: " + std::to_string(ks.empty) + " Empty (cost: their block record), " + std::to_string(ks.constant) +
-             " Constant (record + mean), " + std::to_string(ks.pca) + " Pca; baked in " + fmt("%.0f", seconds(tBake)) +
-             " s.\n";
+             " px: " + std::to_string(ks.empty) + " Empty (cost: their block record), " +
+             std::to_string(ks.constant) + " Constant (record + mean), " + std::to_string(ks.pca) +
+             " Pca; baked in " + fmt("%.0f", seconds(tBake)) + " s.\n";
 
     std::set<uint64_t> budgets;
     for (const auto& p : points)
@@ -223,29 +246,28 @@ void runCompare(const CompareOptions& o) {
     for (double mb : o.extraBudgetsMb)
         budgets.insert(uint64_t(mb * 1e6));
 
-    std::string rdTable = "| scores | budget | step | predicted PSNR | measured PSNR | bytes | mean k |\n|---|---|---|---|---|---|---|\n";
+    rdTable = "| scores | budget | step | predicted PSNR | measured PSNR | bytes | mean k "
+              "|\n|---|---|---|---|---|---|---|\n";
     auto runBudgets = [&](const RdPlanner& planner, const std::string& method, const char* label) {
         for (uint64_t budget : budgets) {
-            RdOptions ro;
-            ro.target = RdTargetKind::Bytes;
-            ro.bytes = double(budget);
-            RdResult r;
+            RdBudgetSettings rd;
+            rd.mode = RdBudgetMode::Bytes;
+            rd.bytes = double(budget);
+            BakedPack r;
             try {
-                r = planner.pack(ro);
+                r = planBudget(planner, rd);
             } catch (const Error&) {
                 continue; // below the k = 0 pack
             }
-            double sumK = 0;
-            for (int k : r.k)
-                sumK += k;
             const std::string params = std::string(label) + " <= " + formatBytes(double(budget)) +
                                        (r.scoreStep > 0 ? " step " + fmt("%.4g", r.scoreStep) : "") +
                                        (r.quantizedBasis ? " coded basis" : "");
             ComparePoint p = measurePack(set, r.pack, method, params);
             rdTable += "| " + std::string(label) + " | " + formatBytes(double(budget)) + " | " +
-                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") + (r.quantizedBasis ? ", coded basis" : "") + " | " + fmt("%.2f", r.predicted.psnr) +
+                       (r.scoreStep > 0 ? fmt("%.4g", r.scoreStep) : "float32") +
+                       (r.quantizedBasis ? ", coded basis" : "") + " | " + fmt("%.2f", r.predicted.psnr) +
                        " | " + fmt("%.2f", p.psnrDb) + " | " + formatBytes(double(p.bytes)) + " | " +
-                       fmt("%.2f", sumK / double(r.k.size())) + " |\n";
+                       fmt("%.2f", meanK(r.pack)) + " |\n";
             points.push_back(p);
         }
     };
@@ -255,9 +277,12 @@ void runCompare(const CompareOptions& o) {
         runBudgets(planner, "rd-float", "float");
     }
     std::printf("rd       quantised, rANS-coded scores, coded basis and means (pack v3)\n");
-    const RdPlanner qPlanner(full);
-    runBudgets(qPlanner, "rd-v2", "v2");
+    qPlanner = std::make_unique<RdPlanner>(full);
+    runBudgets(*qPlanner, "rd-v2", "v2");
+}
 
+// The pack the seam, score-coding and novel-view studies look at.
+void CompareRun::chooseFocus() {
     // One representative v2 pack (at the ASTC 8x8 size when there is one, else 4 MB) for seams,
     // zstd and novel views.
     uint64_t focusBudget = 4000000;
@@ -265,14 +290,17 @@ void runCompare(const CompareOptions& o) {
         if (p.method == "astc" && p.params.rfind("8x8", 0) == 0) focusBudget = p.bytes;
     RdOptions fo;
     fo.bytes = double(focusBudget);
-    RdResult focus = qPlanner.pack(fo);
-    const std::string focusName = "v2 <= " + formatBytes(double(focusBudget));
+    focus = qPlanner->pack(fo);
+    focusName = "v2 <= " + formatBytes(double(focusBudget));
+}
 
+// Seam smoothing and deblocking on the focus pack and a low-rate one.
+void CompareRun::seamStudy() {
     // Seams: on the focus pack and on a low-rate one (2 MB), where cell borders show.
-    std::string seamTable = "| pack | seams | PSNR (dB) | SSIM |\n|---|---|---|---|\n";
+    seamTable = "| pack | seams | PSNR (dB) | SSIM |\n|---|---|---|---|\n";
     RdOptions lo;
     lo.bytes = 2e6;
-    const RdResult low = qPlanner.pack(lo);
+    const RdResult low = qPlanner->pack(lo);
     for (const RdResult* which : std::array<const RdResult*, 2>{&low, &focus}) {
         const std::string packName = which == &low ? "v2 <= 2.00 MB" : focusName;
         const PackModel& seamPack = which->pack;
@@ -289,7 +317,8 @@ void runCompare(const CompareOptions& o) {
         const ComparePoint wh = measurePack(set, seamPack, "seams", "median whole 3x3", &whole);
         const ComparePoint db = measurePack(set, seamPack, "seams", "deblock", nullptr, &deblock);
         for (const auto* p : {&off, &b, &wh, &db})
-            seamTable += "| " + packName + " | " + p->params + " | " + fmt("%.3f", p->psnrDb) + " | " + fmt("%.5f", p->ssim) + " |\n";
+            seamTable += "| " + packName + " | " + p->params + " | " + fmt("%.3f", p->psnrDb) + " | " +
+                         fmt("%.5f", p->ssim) + " |\n";
         // Zoomed picture: the centre 48 x 48 of view 0 at 6x, four variants side by side + truth.
         const int crop = std::min({48, set.width(), set.height()}), zoom = 6;
         const int x0 = (set.width() - crop) / 2, y0 = (set.height() - crop) / 2;
@@ -311,22 +340,25 @@ void runCompare(const CompareOptions& o) {
                 std::copy_n(z.data() + size_t(y) * size_t(tile) * 3, size_t(tile) * 3,
                             strip.data() + (size_t(y) * size_t(tile) * 5 + size_t(i) * size_t(tile)) * 3);
         }
-         const std::string png = which == &low ? "seams_zoom_low.png" : "seams_zoom.png";
+        const std::string png = which == &low ? "seams_zoom_low.png" : "seams_zoom.png";
         writePngRgb8(out / png, tile * 5, tile, strip);
-        seamTable += "\n`" + png + "` (" + packName + "): view " + std::to_string(view) + ", centre " + std::to_string(crop) + " px at " +
-                     std::to_string(zoom) + "x; left to right: truth, off, median band, deblock, median whole.\n\n";
+        seamTable += "\n`" + png + "` (" + packName + "): view " + std::to_string(view) + ", centre " +
+                     std::to_string(crop) + " px at " + std::to_string(zoom) +
+                     "x; left to right: truth, off, median band, deblock, median whole.\n\n";
     }
+}
 
+// Our rANS score coding against zstd on the same quantised scores.
+void CompareRun::scoreCodingStudy() {
     // zstd against our rANS on the same quantised scores.
-    std::string codingNote;
     {
         const std::vector<std::byte> bytes = serializePack(focus.pack);
         const PackLayout layout = readPackLayout(bytes);
         const PackSectionEntry& q = *layout.find(kSectionQuantizedScore);
         std::vector<std::byte> ints(focus.pack.scores.size() * 4);
         for (size_t i = 0; i < focus.pack.scores.size(); ++i)
-            storeLe32(ints.data() + 4 * i,
-                      uint32_t(int32_t(std::llround(double(focus.pack.scores[i]) / double(focus.pack.scoreStep)))));
+            storeLe32(ints.data() + 4 * i, uint32_t(int32_t(std::llround(double(focus.pack.scores[i]) /
+                                                                         double(focus.pack.scoreStep)))));
         std::vector<std::byte> ints16(focus.pack.scores.size() * 2);
         bool fits16 = true;
         for (size_t i = 0; i < focus.pack.scores.size(); ++i) {
@@ -340,30 +372,35 @@ void runCompare(const CompareOptions& o) {
         const size_t width = fits16 ? 2 : 4;
         const auto& src = fits16 ? ints16 : ints;
         for (int v = 0; v < focus.pack.viewCount(); ++v)
-            perView += zstdCompressedSize(std::span<const std::byte>(src).subspan(
-                                              size_t(v) * focus.pack.scoresPerView * width, focus.pack.scoresPerView * width),
-                                          19);
+            perView += zstdCompressedSize(
+                std::span<const std::byte>(src).subspan(size_t(v) * focus.pack.scoresPerView * width,
+                                                        focus.pack.scoresPerView * width),
+                19);
         // Decode cost of one view's scores.
-        const CodedScores coded = parseCodedScores(std::span<const std::byte>(bytes).subspan(size_t(q.offset), size_t(q.size)),
-                                                   uint32_t(focus.pack.viewCount()), focus.pack.scoresPerView, "pack");
+        const CodedScores coded =
+            parseCodedScores(std::span<const std::byte>(bytes).subspan(size_t(q.offset), size_t(q.size)),
+                             uint32_t(focus.pack.viewCount()), focus.pack.scoresPerView, "pack");
         const ScoreDecoder decoder(coded);
         std::vector<float> scores(focus.pack.scoresPerView);
         auto t0 = std::chrono::steady_clock::now();
         for (int v = 0; v < focus.pack.viewCount(); ++v)
             decoder.decodeView(uint32_t(v), scores);
         const double usPerView = seconds(t0) * 1e6 / focus.pack.viewCount();
-        codingNote = "Scores of " + focusName + " (" + std::to_string(focus.pack.scoresPerView) + " per view, step " +
-                     fmt("%.4g", focus.pack.scoreStep) + "): rANS section QSCR " + formatBytes(double(q.size)) +
-                     " (per-view streams, models and offsets included); zstd -19 of the int" + (fits16 ? "16" : "32") +
-                     " values: " + formatBytes(double(z19)) + " as one stream, " + formatBytes(double(perView)) +
-                     " view by view; float32 would be " + formatBytes(4.0 * double(focus.pack.scores.size())) +
-                     ". Decoding one view's scores: " + fmt("%.0f", usPerView) + " us (one thread, this machine).\n";
+        codingNote =
+            "Scores of " + focusName + " (" + std::to_string(focus.pack.scoresPerView) + " per view, step " +
+            fmt("%.4g", focus.pack.scoreStep) + "): rANS section QSCR " + formatBytes(double(q.size)) +
+            " (per-view streams, models and offsets included); zstd -19 of the int" + (fits16 ? "16" : "32") +
+            " values: " + formatBytes(double(z19)) + " as one stream, " + formatBytes(double(perView)) +
+            " view by view; float32 would be " + formatBytes(4.0 * double(focus.pack.scores.size())) +
+            ". Decoding one view's scores: " + fmt("%.0f", usPerView) + " us (one thread, this machine).\n";
         std::printf("%s", codingNote.c_str());
     }
+}
 
+// Directions between stored views: blended scores against nearest views and exact renders.
+void CompareRun::novelViewStudy() {
     // Novel views: directions half-way between stored ones.
-    std::string novelTable;
-    const fs::path projectPath = !o.project.empty() ? fs::path(o.project)
+    const fs::path projectPath = !o.project.empty()             ? fs::path(o.project)
                                  : fs::is_regular_file(o.input) ? fs::path(o.input)
                                                                 : fs::path();
     if (o.novelViews > 0 && !projectPath.empty() && set.viewSet.isGrid()) {
@@ -377,11 +414,13 @@ void runCompare(const CompareOptions& o) {
         double mseInterp = 0, mseNearestTruth = 0, mseNearestPack = 0, mseBlendTruth = 0;
         double ssimInterp = 0, ssimNearestTruth = 0, ssimNearestPack = 0, ssimBlendTruth = 0;
         for (int i = 0; i < o.novelViews; ++i) {
-            const float az = (float(i * s.azimuthCount / o.novelViews) + 0.5f) * 360.0f / float(s.azimuthCount);
+            const float az =
+                (float(i * s.azimuthCount / o.novelViews) + 0.5f) * 360.0f / float(s.azimuthCount);
             const size_t row = size_t(i) % std::max<size_t>(1, els.size() - 1);
             const float el = els.size() > 1 ? 0.5f * (els[row] + els[row + 1]) : els[0];
-            const ImageRGBA truth = caster.render(orbitCamera(az, el, s.boundingRadius, s.projection, s.fovYDeg),
-                                                  project.imageWidth, project.imageHeight);
+            const ImageRGBA truth =
+                caster.render(orbitCamera(az, el, s.boundingRadius, s.projection, s.fovYDeg),
+                              project.imageWidth, project.imageHeight);
             const SurroundingViews around = vs.surrounding(az, el);
             ImageRGBA interp;
             reconstructFromScores(focus.pack, interpolateScores(focus.pack, around), interp);
@@ -411,16 +450,21 @@ void runCompare(const CompareOptions& o) {
         }
         const double n = o.novelViews;
         auto row = [&](const char* what, double m, double q) {
-            return std::string("| ") + what + " | " + fmt("%.2f", 10 * std::log10(n / m)) + " | " + fmt("%.4f", q / n) + " |\n";
+            return std::string("| ") + what + " | " + fmt("%.2f", 10 * std::log10(n / m)) + " | " +
+                   fmt("%.4f", q / n) + " |\n";
         };
-        novelTable = "| reconstruction of a direction between stored views | PSNR (dB) | SSIM |\n|---|---|---|\n" +
-                     row("pack: bilinear blend of the 4 surrounding views' scores", mseInterp, ssimInterp) +
-                     row("pack: nearest stored view", mseNearestPack, ssimNearestPack) +
-                     row("exact render of the nearest stored view", mseNearestTruth, ssimNearestTruth) +
-                     row("bilinear blend of the 4 surrounding exact renders", mseBlendTruth, ssimBlendTruth);
+        novelTable =
+            "| reconstruction of a direction between stored views | PSNR (dB) | SSIM |\n|---|---|---|\n" +
+            row("pack: bilinear blend of the 4 surrounding views' scores", mseInterp, ssimInterp) +
+            row("pack: nearest stored view", mseNearestPack, ssimNearestPack) +
+            row("exact render of the nearest stored view", mseNearestTruth, ssimNearestTruth) +
+            row("bilinear blend of the 4 surrounding exact renders", mseBlendTruth, ssimBlendTruth);
         std::printf("%s", novelTable.c_str());
     }
+}
 
+// compare.csv, compare.md and the plots.
+void CompareRun::writeOutputs() {
     // Outputs.
     writeFileAtomic(out / "compare.csv", compareCsv(points));
     std::string table = "| method | params | bytes | PSNR (dB) | SSIM |\n|---|---|---|---|---|\n";
@@ -428,31 +472,36 @@ void runCompare(const CompareOptions& o) {
         table += "| " + p.method + " | " + p.params + " | " + formatBytes(double(p.bytes)) + " | " +
                  fmt("%.2f", p.psnrDb) + " | " + fmt("%.4f", p.ssim) + " |\n";
     // Targets.
-    std::string targets = "| codec point | its bytes | its PSNR | best v2 pack of no more bytes | difference |\n|---|---|---|---|---|\n";
+    std::string targets = "| codec point | its bytes | its PSNR | best v2 pack of no more bytes | difference "
+                          "|\n|---|---|---|---|---|\n";
     for (const auto& p : points) {
         if (p.method != "astc" && p.method != "bc1" && p.method != "webp" && p.method != "jpg") continue;
         const ComparePoint* best = bestWithin(points, "rd-v2", p.bytes);
-        targets += "| " + p.method + " " + p.params + " | " + formatBytes(double(p.bytes)) + " | " + fmt("%.2f", p.psnrDb) +
-                   " | " + (best ? fmt("%.2f", best->psnrDb) + " dB in " + formatBytes(double(best->bytes)) : "none") +
-                   " | " + (best ? fmt("%+.2f dB", best->psnrDb - p.psnrDb) : "-") + " |\n";
+        targets +=
+            "| " + p.method + " " + p.params + " | " + formatBytes(double(p.bytes)) + " | " +
+            fmt("%.2f", p.psnrDb) + " | " +
+            (best ? fmt("%.2f", best->psnrDb) + " dB in " + formatBytes(double(best->bytes)) : "none") +
+            " | " + (best ? fmt("%+.2f dB", best->psnrDb - p.psnrDb) : "-") + " |\n";
     }
-    targets += "\n| thesis point | its bytes | its PSNR | v2 bytes at that PSNR | ratio |\n|---|---|---|---|---|\n";
+    targets +=
+        "\n| thesis point | its bytes | its PSNR | v2 bytes at that PSNR | ratio |\n|---|---|---|---|---|\n";
     for (const auto& p : points) {
         if (p.method != "thesis") continue;
         const double b = bytesForPsnr(points, "rd-v2", p.psnrDb);
-        targets += "| " + p.params + " | " + formatBytes(double(p.bytes)) + " | " + fmt("%.2f", p.psnrDb) + " | " +
-                   (b > 0 ? formatBytes(b) : "not reached") + " | " + (b > 0 ? fmt("1/%.1f", double(p.bytes) / b) : "-") +
-                   " |\n";
+        targets += "| " + p.params + " | " + formatBytes(double(p.bytes)) + " | " + fmt("%.2f", p.psnrDb) +
+                   " | " + (b > 0 ? formatBytes(b) : "not reached") + " | " +
+                   (b > 0 ? fmt("1/%.1f", double(p.bytes) / b) : "-") + " |\n";
     }
-    const std::string md = "# Compression comparison: " + name + "\n\n" + std::to_string(set.size()) + " views of " +
-                           std::to_string(set.width()) + " x " + std::to_string(set.height()) +
-                           ". PSNR on RGB over all views (10 log10 of 1 / mean MSE), SSIM = mean Gaussian-11 SSIM on "
-                           "luminance. Pack bytes are whole pack files; codec bytes are their payloads.\n\n" +
-                           notes + "\n## All points\n\n" + table + "\n## Targets\n\n" + targets +
-                           "\n## Rate-distortion budgets (predicted vs measured)\n\n" + rdTable +
-                           "\n## Score coding\n\n" + codingNote + "\n## Seams (on " + focusName + ")\n\n" + seamTable +
-                           (novelTable.empty() ? "" : "\n## Novel views (" + focusName + ")\n\n" + novelTable) +
-                           "\nTotal time " + fmt("%.0f", seconds(tStart)) + " s.\n";
+    const std::string md =
+        "# Compression comparison: " + name + "\n\n" + std::to_string(set.size()) + " views of " +
+        std::to_string(set.width()) + " x " + std::to_string(set.height()) +
+        ". PSNR on RGB over all views (10 log10 of 1 / mean MSE), SSIM = mean Gaussian-11 SSIM on "
+        "luminance. Pack bytes are whole pack files; codec bytes are their payloads.\n\n" +
+        notes + "\n## All points\n\n" + table + "\n## Targets\n\n" + targets +
+        "\n## Rate-distortion budgets (predicted vs measured)\n\n" + rdTable + "\n## Score coding\n\n" +
+        codingNote + "\n## Seams (on " + focusName + ")\n\n" + seamTable +
+        (novelTable.empty() ? "" : "\n## Novel views (" + focusName + ")\n\n" + novelTable) +
+        "\nTotal time " + fmt("%.0f", seconds(tStart)) + " s.\n";
     writeFileAtomic(out / "compare.md", md);
 
     std::map<std::string, PlotSeries> byMethod;
@@ -486,13 +535,55 @@ void runCompare(const CompareOptions& o) {
                 }
         ssimSeries.push_back(q);
     }
-    const std::string where = name + ", " + std::to_string(set.size()) + " views of " + std::to_string(set.width()) + "²";
-    writeSvgPlot(out / "compare_psnr.svg", {"PSNR (RGB) against total bytes (" + where + ")", "bytes (all views)", "PSNR (dB)", true},
+    const std::string where =
+        name + ", " + std::to_string(set.size()) + " views of " + std::to_string(set.width()) + "²";
+    writeSvgPlot(out / "compare_psnr.svg",
+                 {"PSNR (RGB) against total bytes (" + where + ")", "bytes (all views)", "PSNR (dB)", true},
                  series);
-    writeSvgPlot(out / "compare_ssim.svg", {"SSIM against total bytes (" + where + ")", "bytes (all views)", "mean SSIM", true},
+    writeSvgPlot(out / "compare_ssim.svg",
+                 {"SSIM against total bytes (" + where + ")", "bytes (all views)", "mean SSIM", true},
                  ssimSeries);
-    std::printf("\n%s\n%s\nwrote    %s/{compare.csv, compare.md, compare_psnr.svg, compare_ssim.svg, seams_zoom.png}\n",
+    std::printf("\n%s\n%s\nwrote    %s/{compare.csv, compare.md, compare_psnr.svg, compare_ssim.svg, "
+                "seams_zoom.png}\n",
                 table.c_str(), targets.c_str(), out.string().c_str());
+}
+
+} // namespace
+
+void addCompareOptions(CLI::App& cmd, CompareOptions& o) {
+    cmd.add_option("--compare-cell", o.cell, "Cell size of the rate-distortion packs in --compare")
+        ->capture_default_str();
+    cmd.add_option("--compare-max-k", o.maxK,
+                   "Components baked per cell before the budget chooses (--compare)")
+        ->capture_default_str();
+    cmd.add_option("--thesis-cell", o.thesisCell, "Cell size of the thesis-settings packs (--compare)")
+        ->capture_default_str();
+    cmd.add_option("--thesis-k", o.thesisK, "Fixed k of the thesis-settings packs (--compare)")
+        ->capture_default_str();
+    cmd.add_option("--budgets-mb", o.extraBudgetsMb,
+                   "Pack byte budgets (MB) besides the codec points' sizes (--compare)")
+        ->capture_default_str();
+    cmd.add_option("--novel-views", o.novelViews, "Directions between stored views to measure (0: none)")
+        ->capture_default_str();
+    cmd.add_option("--project", o.project, "Project that rendered an image-folder input (for novel views)");
+    cmd.add_flag("!--no-codecs", o.codecs, "Skip the ASTC / BC1 / JPEG / WebP baselines");
+    cmd.add_option("--compare-alpha", o.alpha,
+                   "drop: every pack stores RGB only, as the codecs do; keep: RGBA packs (alpha costs bytes "
+                   "the codecs do not spend)")
+        ->check(CLI::IsMember({"keep", "drop"}))
+        ->capture_default_str();
+}
+
+void runCompare(const CompareOptions& o) {
+    CompareRun run(o);
+    run.codecStudy();
+    run.thesisStudy();
+    run.rateDistortionStudy();
+    run.chooseFocus();
+    run.seamStudy();
+    run.scoreCodingStudy();
+    run.novelViewStudy();
+    run.writeOutputs();
 }
 
 } // namespace eigenpack::cli

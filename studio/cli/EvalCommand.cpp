@@ -8,17 +8,16 @@
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackInfo.h"
+#include "eigenpack/pipeline/EvaluatePack.h"
 #include "eigenpack/player/Reconstructor.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 namespace eigenpack::cli {
 namespace fs = std::filesystem;
@@ -48,31 +47,27 @@ void runEval(const EvalOptions& o) {
     SeamSmoothing seams = seamSmoothingFrom(o.seams, o.seamKernel);
 
     // Reconstruction time: the reference CPU path, one frame after another on one thread.
-    std::vector<ImageRGBA> recon(size_t(m.viewCount()));
+    ImageRGBA image;
     auto t0 = std::chrono::steady_clock::now();
-    for (int v = 0; v < m.viewCount(); ++v) reconstructView(m, v, recon[size_t(v)]);
+    for (int v = 0; v < m.viewCount(); ++v) reconstructView(m, v, image);
     double reconSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     auto t1 = std::chrono::steady_clock::now();
-    for (auto& image : recon) smoothSeams(image, m.cellSize, seams);
+    for (int v = 0; v < m.viewCount(); ++v) smoothSeams(image, m.cellSize, seams);
     double smoothSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
 
-    std::vector<ViewMetrics> metrics(size_t(m.viewCount()));
-    std::atomic<int> next{0}, done{0};
+    // The figures: the pipeline's evaluation on all cores (seams as given).
     Progress progress("metrics", m.viewCount());
-    auto worker = [&] {
-        for (int v; (v = next++) < m.viewCount();) {
-            metrics[size_t(v)] = measureView(truth.images[size_t(v)], recon[size_t(v)]);
-            progress.update(++done);
-        }
-    };
-    std::vector<std::thread> pool;
-    for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
+    EvaluateOptions eo;
+    eo.seams = &seams;
+    eo.progress = [&](int done, int) { progress.update(done); };
+    const SetMetrics s = evaluatePack(m, truth, eo);
     progress.finish();
-    SetMetrics s = summarize(metrics);
 
-    if (!o.heatMap.empty())
-        writeImage(o.heatMap, errorHeatMap(truth.images[size_t(s.worstPsnrView)], recon[size_t(s.worstPsnrView)]));
+    if (!o.heatMap.empty()) {
+        reconstructView(m, s.worstPsnrView, image);
+        smoothSeams(image, m.cellSize, seams);
+        writeImage(o.heatMap, errorHeatMap(truth.images[size_t(s.worstPsnrView)], image));
+    }
 
     double msPerFrame = 1000.0 * reconSeconds / m.viewCount();
     double msSmooth = 1000.0 * smoothSeconds / m.viewCount();
@@ -85,6 +80,7 @@ void runEval(const EvalOptions& o) {
         j["height"] = m.imageHeight;
         // JSON has no infinity: a lossless pack reports PSNR as null.
         auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+        j["psnr"] = num(s.psnrOverall); // the set PSNR (docs/metrics.md)
         j["psnr_mean"] = num(s.psnrMean);
         j["psnr_worst"] = num(s.psnrWorst);
         j["psnr_overall"] = num(s.psnrOverall);
@@ -105,8 +101,8 @@ void runEval(const EvalOptions& o) {
     }
     std::printf("\neval     %s against %s (%d views, %d x %d), seams %s\n", o.pack.c_str(), o.views.c_str(),
                 m.viewCount(), m.imageWidth, m.imageHeight, toString(seams.mode));
-    std::printf("  PSNR   mean %6.2f dB   worst %6.2f dB (view %d)   overall %6.2f dB\n", finiteOr(s.psnrMean, 999),
-                finiteOr(s.psnrWorst, 999), s.worstPsnrView, finiteOr(s.psnrOverall, 999));
+    std::printf("  PSNR   set %6.2f dB (10 log10 1 / mean MSE)   mean of views %6.2f dB   worst %6.2f dB (view %d)\n",
+                finiteOr(s.psnrOverall, 999), finiteOr(s.psnrMean, 999), finiteOr(s.psnrWorst, 999), s.worstPsnrView);
     std::printf("  SSIM   mean %.4f      worst %.4f (view %d)      [Wang 2004, 11x11 Gaussian]\n", s.ssimMean,
                 s.ssimWorst, s.worstSsimView);
     std::printf("  SSIM7  mean %.4f      worst %.4f              [scikit-image default, 7x7 uniform]\n",

@@ -5,6 +5,7 @@
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/pipeline/Project.h"
+#include "eigenpack/pipeline/RenderViews.h"
 #include "eigenpack/renderer/RayCaster.h"
 
 #include <CLI/CLI.hpp>
@@ -39,20 +40,13 @@ void runRender(const RenderOptions& o) {
                 project.viewSet.elevationCount, project.imageWidth, project.imageHeight);
     std::fflush(stdout);
 
-    RayCaster caster(volume, project.transferFunction, project.render);
-    ImageSet set;
-    set.viewSet = viewSet;
-    set.images.resize(size_t(viewSet.size()));
     double rays = double(project.imageWidth) * project.imageHeight;
     Progress progress("render", viewSet.size(), "rays/s", rays);
     RenderStats total;
-    for (int i = 0; i < viewSet.size(); ++i) {
-        RenderStats stats;
-        set.images[size_t(i)] = caster.render(viewSet[i].camera, project.imageWidth, project.imageHeight, &stats);
-        total.rays += stats.rays;
-        total.samples += stats.samples;
-        progress.update(i + 1);
-    }
+    RenderViewsControl control;
+    control.progress = [&](int done, int) { progress.update(done); };
+    control.stats = &total;
+    const ImageSet set = renderViews(project, volume, viewSet, control);
     progress.finish();
     double renderSeconds = progress.seconds();
 

@@ -11,11 +11,14 @@
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/core/Metrics.h"
+#include "eigenpack/core/PackInfo.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/Rebudget.h"
 #include "eigenpack/player/Reconstructor.h"
 #include "eigenpack/player/CpuSimdReconstructor.h"
 #include "eigenpack/core/SpeedBench.h"
+#include "eigenpack/pipeline/BakeProject.h"
+#include "eigenpack/pipeline/EvaluatePack.h"
 #ifdef EIGENPACK_HAVE_OPENCL
 #include "eigenpack/opencl/OpenClReconstructor.h"
 #endif
@@ -27,13 +30,11 @@
 #include <fstream>
 #include <map>
 #include <optional>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <sstream>
-#include <thread>
 
 namespace eigenpack::cli {
 namespace fs = std::filesystem;
@@ -58,8 +59,9 @@ struct ReportOptions {
 struct Row {
     int cell;
     std::string budget;
-    double meanK;
+    double meanK; // PackInfo.h meanK
     uint64_t bytes;
+    double psnr; // the set PSNR (Metrics.h setPsnr)
     double psnrMean, psnrWorst, ssimMean, ssimWorst, ssim7Mean;
     double msPerFrame;
     double fpsCpu = 0, fpsOpenCl = 0; // --speed: fast backends, RGBA8 output, fp16 basis
@@ -118,13 +120,7 @@ Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<in
     r.cell = cell;
     r.budget = std::move(budget);
     r.bytes = serializePack(model).size();
-    double sumK = 0;
-    int pcaBlocks = 0;
-    for (const auto& b : model.blocks) {
-        sumK += b.k;
-        pcaBlocks += b.kind != BlockKind::Empty;
-    }
-    r.meanK = pcaBlocks ? sumK / pcaBlocks : 0;
+    r.meanK = meanK(model);
 
     // Time first, alone on one thread (the metrics below keep every core busy).
     {
@@ -135,25 +131,61 @@ Row evaluate(const PackModel& model, const ImageSet& truth, const std::vector<in
         for (size_t i = 0; i < n; ++i) reconstructView(model, views[i], image);
         r.msPerFrame = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / double(n);
     }
-    std::vector<ViewMetrics> metrics(views.size());
-    std::atomic<size_t> next{0};
-    auto worker = [&] {
-        ImageRGBA image;
-        for (size_t i; (i = next++) < views.size();) {
-            reconstructView(model, views[i], image);
-            metrics[i] = measureView(truth.images[size_t(views[i])], image);
-        }
-    };
-    std::vector<std::thread> pool;
-    for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
-    SetMetrics s = summarize(metrics);
+    EvaluateOptions eo;
+    eo.views = views;
+    const SetMetrics s = evaluatePack(model, truth, eo);
+    r.psnr = s.psnrOverall;
     r.psnrMean = s.psnrMean;
     r.psnrWorst = s.psnrWorst;
     r.ssimMean = s.ssimMean;
     r.ssimWorst = s.ssimWorst;
     r.ssim7Mean = s.ssimUniform7Mean;
     return r;
+}
+
+// The study of one cell size: one PCA with up to maxK components, every budget a truncation of it.
+void sweepCellSize(const ReportOptions& o, const ImageSet& set, const BakeSettings& base, const std::vector<int>& views,
+                   int cell, std::vector<Row>& rows) {
+    BakeRequest request;
+    BakeSettings& bake = request.bake;
+    bake = base;
+    bake.cellSize = cell;
+    bake.storage = o.storage == "fp32" ? StorageType::Float32 : StorageType::Float16;
+    bake.budget.mode = BudgetMode::FixedK;
+    int maxK = o.maxK > 0 ? o.maxK : std::max(64, cell * cell / 3);
+    bake.budget.fixedK = maxK;
+    bake.budget.maxK = maxK;
+    std::printf("cell %2d px: PCA with up to %d components\n", cell, maxK);
+    std::fflush(stdout);
+    auto t0 = std::chrono::steady_clock::now();
+    const PackModel full = bakeProject(set, request).pack;
+    double bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    std::vector<std::pair<std::string, BudgetSettings>> budgets;
+    for (int k : o.fixedK) {
+        BudgetSettings b = bake.budget;
+        b.mode = BudgetMode::FixedK;
+        b.fixedK = k;
+        budgets.push_back({"k=" + std::to_string(k), b});
+    }
+    for (double v : o.variances) {
+        BudgetSettings b = bake.budget;
+        b.mode = BudgetMode::ExplainedVariance;
+        b.explainedVariance = v;
+        std::ostringstream label;
+        label << "ev=" << v;
+        budgets.push_back({label.str(), b});
+    }
+    Progress progress("settings", int(budgets.size()));
+    int done = 0;
+    for (const auto& [label, b] : budgets) {
+        const PackModel model = rebudget(full, b);
+        rows.push_back(evaluate(model, set, views, cell, label));
+        if (o.speed) timeFastBackends(model, rows.back());
+        progress.update(++done);
+    }
+    progress.finish();
+    std::printf("  PCA %.1f s\n", bakeSeconds);
 }
 
 void runReport(const ReportOptions& o) {
@@ -170,46 +202,8 @@ void runReport(const ReportOptions& o) {
     for (int i = 0; i < n; ++i) views.push_back(int(int64_t(i) * set.size() / n));
 
     std::vector<Row> rows;
-    for (int cell : o.cells) {
-        BakeSettings bake = base;
-        bake.cellSize = cell;
-        bake.storage = o.storage == "fp32" ? StorageType::Float32 : StorageType::Float16;
-        bake.budget.mode = BudgetMode::FixedK;
-        int maxK = o.maxK > 0 ? o.maxK : std::max(64, cell * cell / 3);
-        bake.budget.fixedK = maxK;
-        bake.budget.maxK = maxK;
-        std::printf("cell %2d px: PCA with up to %d components\n", cell, maxK);
-        std::fflush(stdout);
-        auto t0 = std::chrono::steady_clock::now();
-        PackModel full = bakePack(set, bake);
-        double bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
-        std::vector<std::pair<std::string, BudgetSettings>> budgets;
-        for (int k : o.fixedK) {
-            BudgetSettings b = bake.budget;
-            b.mode = BudgetMode::FixedK;
-            b.fixedK = k;
-            budgets.push_back({"k=" + std::to_string(k), b});
-        }
-        for (double v : o.variances) {
-            BudgetSettings b = bake.budget;
-            b.mode = BudgetMode::ExplainedVariance;
-            b.explainedVariance = v;
-            std::ostringstream label;
-            label << "ev=" << v;
-            budgets.push_back({label.str(), b});
-        }
-        Progress progress("settings", int(budgets.size()));
-        int done = 0;
-        for (const auto& [label, b] : budgets) {
-            const PackModel model = rebudget(full, b);
-            rows.push_back(evaluate(model, set, views, cell, label));
-            if (o.speed) timeFastBackends(model, rows.back());
-            progress.update(++done);
-        }
-        progress.finish();
-        std::printf("  PCA %.1f s\n", bakeSeconds);
-    }
+    for (int cell : o.cells)
+        sweepCellSize(o, set, base, views, cell, rows);
 
     if (cuda) {
         for (Row& r : rows)
@@ -222,8 +216,8 @@ void runReport(const ReportOptions& o) {
 
     // Table: CSV for scripts, Markdown for docs.
     std::string csv = "cell_px,budget,mean_k,pack_bytes,psnr_mean_db,psnr_worst_db,ssim_mean,ssim_worst,"
-                      "ssim7_mean,ms_per_frame,fps_cpu_fast,fps_opencl,fps_cuda\n";
-    std::string md = "| cell px | budget | mean k | pack bytes | PSNR mean / worst (dB) | SSIM mean / worst | "
+                      "ssim7_mean,ms_per_frame,fps_cpu_fast,fps_opencl,fps_cuda,psnr_db\n";
+    std::string md = "| cell px | budget | mean k | pack bytes | PSNR set / mean / worst (dB) | SSIM mean / worst | "
                      "SSIM 7x7 mean | ms / frame |";
     if (o.speed) md += " FPS CPU fast | FPS OpenCL |";
     if (withCuda) md += " FPS CUDA (" + cuda->device + ") |";
@@ -233,12 +227,12 @@ void runReport(const ReportOptions& o) {
     md += "\n";
     for (const Row& r : rows) {
         char line[512];
-        std::snprintf(line, sizeof line, "%d,%s,%.2f,%llu,%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.1f,%.1f,%.1f\n", r.cell,
+        std::snprintf(line, sizeof line, "%d,%s,%.2f,%llu,%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.1f,%.1f,%.1f,%.3f\n", r.cell,
                       r.budget.c_str(), r.meanK, static_cast<unsigned long long>(r.bytes), r.psnrMean, r.psnrWorst,
-                      r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame, r.fpsCpu, r.fpsOpenCl, r.fpsCuda);
+                      r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame, r.fpsCpu, r.fpsOpenCl, r.fpsCuda, r.psnr);
         csv += line;
-        std::snprintf(line, sizeof line, "| %d | %s | %.1f | %s | %.2f / %.2f | %.4f / %.4f | %.4f | %.2f |", r.cell,
-                      r.budget.c_str(), r.meanK, formatBytes(double(r.bytes)).c_str(), r.psnrMean, r.psnrWorst,
+        std::snprintf(line, sizeof line, "| %d | %s | %.1f | %s | %.2f / %.2f / %.2f | %.4f / %.4f | %.4f | %.2f |", r.cell,
+                      r.budget.c_str(), r.meanK, formatBytes(double(r.bytes)).c_str(), r.psnr, r.psnrMean, r.psnrWorst,
                       r.ssimMean, r.ssimWorst, r.ssim7Mean, r.msPerFrame);
         md += line;
         if (o.speed) {
@@ -293,16 +287,16 @@ void runReport(const ReportOptions& o) {
     };
     auto bytesOf = [](const Row& r) { return double(r.bytes); };
     auto msOf = [](const Row& r) { return r.msPerFrame; };
-    auto psnrOf = [](const Row& r) { return r.psnrMean; };
+    auto psnrOf = [](const Row& r) { return r.psnr; };
     auto ssimOf = [](const Row& r) { return r.ssimMean; };
     std::string where = name + ", " + std::to_string(set.size()) + " views";
-    writeSvgPlot(out / "psnr_vs_bytes.svg", {"PSNR against pack bytes (" + where + ")", "pack bytes", "mean PSNR (dB)", true},
+    writeSvgPlot(out / "psnr_vs_bytes.svg", {"PSNR against pack bytes (" + where + ")", "pack bytes", "set PSNR (dB)", true},
                  series(bytesOf, psnrOf, true));
     writeSvgPlot(out / "ssim_vs_bytes.svg", {"SSIM against pack bytes (" + where + ")", "pack bytes", "mean SSIM", true},
                  series(bytesOf, ssimOf, true));
     writeSvgPlot(out / "psnr_vs_time.svg",
                  {"PSNR against reconstruction time (" + where + ")", "ms per frame (reference CPU, 1 thread)",
-                  "mean PSNR (dB)", true},
+                  "set PSNR (dB)", true},
                  series(msOf, psnrOf, false));
     writeSvgPlot(out / "ssim_vs_time.svg",
                  {"SSIM against reconstruction time (" + where + ")", "ms per frame (reference CPU, 1 thread)",
@@ -313,7 +307,7 @@ void runReport(const ReportOptions& o) {
         auto fpsClOf = [](const Row& r) { return r.fpsOpenCl; };
         writeSvgPlot(out / "psnr_vs_fps_cpu.svg",
                      {"PSNR against frames/s, CPU SIMD, all cores (" + where + ")", "frames/s (RGBA8, fp16 basis)",
-                      "mean PSNR (dB)", true},
+                      "set PSNR (dB)", true},
                      series(fpsCpuOf, psnrOf, false));
         writeSvgPlot(out / "ssim_vs_fps_cpu.svg",
                      {"SSIM against frames/s, CPU SIMD, all cores (" + where + ")", "frames/s (RGBA8, fp16 basis)",
@@ -321,7 +315,7 @@ void runReport(const ReportOptions& o) {
                      series(fpsCpuOf, ssimOf, false));
         if (std::any_of(rows.begin(), rows.end(), [](const Row& r) { return r.fpsOpenCl > 0; })) {
             writeSvgPlot(out / "psnr_vs_fps_opencl.svg",
-                         {"PSNR against frames/s, OpenCL (" + where + ")", "frames/s (RGBA8, fp16 basis)", "mean PSNR (dB)", true},
+                         {"PSNR against frames/s, OpenCL (" + where + ")", "frames/s (RGBA8, fp16 basis)", "set PSNR (dB)", true},
                          series(fpsClOf, psnrOf, false));
             writeSvgPlot(out / "ssim_vs_fps_opencl.svg",
                          {"SSIM against frames/s, OpenCL (" + where + ")", "frames/s (RGBA8, fp16 basis)", "mean SSIM", true},
@@ -346,7 +340,7 @@ void runReport(const ReportOptions& o) {
         };
         writeSvgPlot(out / "psnr_vs_fps_cuda.svg",
                      {"PSNR against frames/s, CUDA on " + cuda->device + " (" + where + ")", "frames/s (RGBA8, fp16 basis)",
-                      "mean PSNR (dB)", true},
+                      "set PSNR (dB)", true},
                      cudaSeries(psnrOf));
         writeSvgPlot(out / "ssim_vs_fps_cuda.svg",
                      {"SSIM against frames/s, CUDA on " + cuda->device + " (" + where + ")", "frames/s (RGBA8, fp16 basis)",

@@ -1,4 +1,5 @@
 #include "eigenpack/pipeline/Project.h"
+#include "eigenpack/pipeline/RenderViews.h"
 
 #include "TestSupport.h"
 #include "eigenpack/player/Error.h"
@@ -73,7 +74,9 @@ TEST(Project, RenderProjectViewsIsEveryViewOfTheViewSetInOrder) {
     p.imageHeight = 9;
     const Volume volume = loadProjectVolume(p);
     std::vector<std::pair<int, int>> calls;
-    const ImageSet set = renderProjectViews(p, volume, [&](int done, int total) { calls.push_back({done, total}); });
+    RenderViewsControl control;
+    control.progress = [&](int done, int total) { calls.push_back({done, total}); };
+    const ImageSet set = renderViews(p, volume, control);
     const ViewSet vs = projectViewSet(p, volume);
     ASSERT_EQ(set.size(), vs.size());
     ASSERT_EQ(set.viewSet.size(), vs.size());

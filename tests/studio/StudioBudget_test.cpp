@@ -10,7 +10,9 @@
 #include "eigenpack/core/Estimate.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
+#include "eigenpack/pipeline/RenderViews.h"
 #include "eigenpack/renderer/RayCaster.h"
 #include "eigenpack/player/Reconstructor.h"
 
@@ -40,7 +42,7 @@ Project smallProject() {
 }
 
 ImageSet render(const Project& p) {
-    return renderProjectViews(p, loadProjectVolume(p));
+    return renderViews(p, loadProjectVolume(p));
 }
 
 // RGB PSNR over every view, 10 log10(1 / mean MSE) (the comparison's measure).
@@ -110,13 +112,16 @@ TEST(StudioRdBudgetProject, BadFieldsNameTheKeyAndTheFile) {
 }
 
 TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
-    const Project p = smallProject();
+    Project p = smallProject();
     const ImageSet set = render(p);
-    RdBudgetSettings rd;
+    RdBudgetSettings& rd = p.rdBudget;
     rd.maxK = 48; // every component of 48 views: the prediction has no tail to guess
+    // bakeProject(views, bakeRequest(project)) is what `eigenpack bake PROJECT`, the Bake button
+    // and (split at the planner) the live analysis run.
+    auto bake = [&] { return bakeProject(set, bakeRequest(p)); };
 
-    // The range a budget can take, from the planner the studio builds.
-    const PackModel full = bakePack(set, rdBakeSettings(p.bake, rd));
+    // The range a budget can take, from the planner the studio builds over the full bake.
+    const PackModel full = bakePack(set, fullBakeSettings(bakeRequest(p)));
     const RdPlanner planner(full, rdPlannerSteps(rd));
     const std::vector<double> ladder = rdSweepBudgets(planner, 5);
     ASSERT_EQ(ladder.size(), 5u);
@@ -127,16 +132,15 @@ TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
     double lastPsnr = -1;
     for (double budget : {ladder[1], ladder[2], ladder[3]}) {
         rd.bytes = budget;
-        const RdResult r = bakeWithRdBudget(set, p.bake, rd);
+        const BakedPack r = bake();
+        ASSERT_TRUE(r.rd);
         const uint64_t bytes = serializePack(r.pack).size();
         EXPECT_EQ(bytes, r.bytes);
         EXPECT_LE(double(bytes), budget);
         EXPECT_GT(double(bytes), 0.7 * budget) << "the budget should be mostly used";
         EXPECT_GT(r.pack.scoreStep, 0) << "searched step: a v2 pack";
-        // What `eigenpack bake --bytes` computes: the same pack, to the byte.
-        RdOptions cli;
-        cli.bytes = budget;
-        EXPECT_EQ(serializePack(rateDistortionPack(full, cli).pack), serializePack(r.pack));
+        // The analysis' cached planner gives the pack the bake writes, to the byte.
+        EXPECT_EQ(serializePack(planBudget(planner, rd).pack), serializePack(r.pack));
         const double psnr = measuredPsnr(set, r.pack);
         EXPECT_GT(psnr, lastPsnr) << "more bytes, better quality";
         lastPsnr = psnr;
@@ -145,7 +149,7 @@ TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
     rd.mode = RdBudgetMode::TargetPsnr;
     for (double target : {30.0, 38.0}) {
         rd.targetPsnr = target;
-        const RdResult r = bakeWithRdBudget(set, p.bake, rd);
+        const BakedPack r = bake();
         EXPECT_GE(r.predicted.psnr, target - 1e-9);
         EXPECT_NEAR(measuredPsnr(set, r.pack), r.predicted.psnr, 0.5) << "the prediction holds at " << target;
         EXPECT_GE(measuredPsnr(set, r.pack), target - 0.5);
@@ -153,7 +157,7 @@ TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
 
     // Float scores when the step is 0: a v1 pack.
     rd.scoreStep = 0;
-    EXPECT_EQ(bakeWithRdBudget(set, p.bake, rd).pack.scoreStep, 0.0f);
+    EXPECT_EQ(bake().pack.scoreStep, 0.0f);
     EXPECT_THROW(rdOptions(RdBudgetSettings{}), Error);
 }
 

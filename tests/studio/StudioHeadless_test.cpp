@@ -6,7 +6,9 @@
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
+#include "eigenpack/pipeline/RenderViews.h"
 #include "eigenpack/renderer/RayCaster.h"
 
 #include <cstdlib>
@@ -66,9 +68,9 @@ std::string logOf(const fs::path& dir) {
     return s.str();
 }
 
-// The pack size core gives for a project: render every view, bake with the project's settings.
+// The pack size the pipeline gives for a project: render every view, bake with the project's settings.
 uint64_t corePackBytes(const Project& project) {
-    return packFileSize(bakePack(renderProjectViews(project, loadProjectVolume(project)), project.bake));
+    return packFileSize(bakeProject(renderViews(project, loadProjectVolume(project)), bakeRequest(project)).pack);
 }
 
 } // namespace

@@ -289,18 +289,4 @@ ViewSet projectViewSet(const Project& project, const Volume& volume) {
     return ViewSet(s);
 }
 
-ImageSet renderProjectViews(const Project& project, const Volume& volume,
-                            const std::function<void(int done, int total)>& afterView) {
-    ImageSet set;
-    set.viewSet = projectViewSet(project, volume);
-    const RayCaster caster(volume, project.transferFunction, project.render);
-    const int n = set.viewSet.size();
-    set.images.resize(size_t(n));
-    for (int i = 0; i < n; ++i) {
-        set.images[size_t(i)] = caster.render(set.viewSet[i].camera, project.imageWidth, project.imageHeight);
-        if (afterView) afterView(i + 1, n);
-    }
-    return set;
-}
-
 } // namespace eigenpack

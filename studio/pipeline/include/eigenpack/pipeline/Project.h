@@ -4,15 +4,14 @@
 
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/ImageSet.h"
+#include "eigenpack/core/Smoothing.h"
+#include "eigenpack/core/ViewSet.h"
 #include "eigenpack/renderer/Orientation.h"
 #include "eigenpack/renderer/RayCaster.h"
-#include "eigenpack/core/Smoothing.h"
 #include "eigenpack/renderer/TransferFunction.h"
-#include "eigenpack/core/ViewSet.h"
 #include "eigenpack/renderer/Volume.h"
 
 #include <filesystem>
-#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
@@ -41,10 +40,10 @@ enum class RdBudgetMode { Off, Bytes, TargetPsnr };
 
 struct RdBudgetSettings {
     RdBudgetMode mode = RdBudgetMode::Off;
-    double bytes = 4e6;       // Bytes: total pack file bytes, never exceeded by the written file
-    double targetPsnr = 40;   // TargetPsnr: predicted PSNR (RGB, dB, peak 1) to reach with fewest bytes
-    double scoreStep = -1;    // < 0: searched (rdStepCandidates); 0: float32 scores (v1); > 0: this step
-    int maxK = 48;            // components baked per block before the budget picks k
+    double bytes = 4e6;     // Bytes: total pack file bytes, never exceeded by the written file
+    double targetPsnr = 40; // TargetPsnr: predicted PSNR (RGB, dB, peak 1) to reach with fewest bytes
+    double scoreStep = -1;  // < 0: searched (rdStepCandidates); 0: float32 scores (v1); > 0: this step
+    int maxK = 48;          // components baked per block before the budget picks k
 
     bool active() const { return mode != RdBudgetMode::Off; }
 };
@@ -79,9 +78,6 @@ Project projectFromJson(const nlohmann::json& j, const std::filesystem::path& fi
 Volume loadProjectVolume(const Project& project);
 // The project's view set, framed on the volume's bounding sphere.
 ViewSet projectViewSet(const Project& project, const Volume& volume);
-// Ray-casts every view of projectViewSet(project, volume) at the project's image size, in view
-// order. `afterView` (optional) is called with (views done, view count) after each view.
-ImageSet renderProjectViews(const Project& project, const Volume& volume,
-                            const std::function<void(int done, int total)>& afterView = {});
+// Rendering the views: RenderViews.h.
 
 } // namespace eigenpack

@@ -1,0 +1,72 @@
+// Step 2 of the pipeline: bake a view set into a pack with the project's budget -- the per-block
+// budget (bake.budget), or a global rate-distortion budget (bake.rate_distortion: bake maxK
+// components per block, then the planner picks k per block for the whole pack, RateDistortion.h).
+// The one bake-then-budget of `eigenpack bake`, the studio's Bake button, its live analysis and
+// the report / compare studies: the same request gives the same pack, to the byte.
+#pragma once
+
+#include "eigenpack/core/Bake.h"
+#include "eigenpack/core/ImageSet.h"
+#include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/core/StreamingBake.h"
+#include "eigenpack/pipeline/Project.h"
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace eigenpack {
+
+// Everything bakeProject needs besides the views.
+struct BakeRequest {
+    BakeSettings bake;   // cell grid, channels, storage; bake.budget picks k when rd is Off
+    RdBudgetSettings rd; // a global rate-distortion budget (Project.h); Off: none
+    // rd Off only: > 0 rounds the scores to multiples of this step (`eigenpack bake --score-step`).
+    float scoreStep = 0;
+};
+
+// The project's own request: its bake settings and its rate-distortion budget.
+BakeRequest bakeRequest(const Project& project);
+
+// The settings of the bake before the budget: request.bake, or with rd active FixedK = maxK
+// components per block (what the planner then truncates).
+BakeSettings fullBakeSettings(const BakeRequest& request);
+// The rate-distortion target as RdOptions (scoreStep as set: < 0 searched). Throws Error when rd is Off.
+RdOptions rdOptions(const RdBudgetSettings& rd);
+// The score steps the planner costs: rdStepCandidates() when searched, else just rd.scoreStep.
+std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd);
+
+// A baked pack and what the budget chose.
+struct BakedPack {
+    PackModel pack;
+    bool rd = false;             // the rate-distortion budget chose k (the fields below are set)
+    float scoreStep = 0;         // rd: the chosen score step (0: float32 scores)
+    bool quantizedBasis = false; // rd: coded basis rows
+    RdPrediction predicted;      // rd: predicted size and RGB PSNR of all views
+    uint64_t bytes = 0;          // rd: serializePack(pack).size()
+};
+
+// The rate-distortion step alone: the planner's pack for rd's target (a planner built over a pack
+// baked with fullBakeSettings, with rdPlannerSteps(rd); the studio and compare keep one for many
+// targets). Throws Error when rd is Off or the target is impossible.
+BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd);
+
+// The budget step on a pack baked with fullBakeSettings(request): with rd active planBudget over
+// a planner built for it, else `full` itself with request.scoreStep applied.
+BakedPack applyBudget(PackModel full, const BakeRequest& request);
+
+// The whole bake of `views`: bakePack(views, fullBakeSettings(request), progress), then
+// applyBudget. planning (optional) is called between the two (costing every score step can take
+// as long as the PCA). Throws Error for bad settings, an impossible budget, or on cancel.
+BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress = {},
+                      const std::function<void()>& planning = {});
+
+// The same bake with the project's views rendered band by band straight into the streaming bake
+// (StreamingBake.h): render and PCA overlap, at most two bands of rows in memory; the same pack
+// as bakeProject(renderViews(project, volume), request). `stats` (optional) receives the stream's
+// timings; `render` (optional) the rays and samples of all views.
+BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, const BakeRequest& request,
+                              const StreamingBakeSettings& stream, const BakeProgress& progress = {},
+                              StreamingBakeStats* stats = nullptr, RenderStats* render = nullptr);
+
+} // namespace eigenpack

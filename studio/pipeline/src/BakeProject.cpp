@@ -1,0 +1,94 @@
+#include "eigenpack/pipeline/BakeProject.h"
+
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/RayCaster.h"
+
+namespace eigenpack {
+
+BakeRequest bakeRequest(const Project& project) {
+    BakeRequest r;
+    r.bake = project.bake;
+    r.rd = project.rdBudget;
+    return r;
+}
+
+BakeSettings fullBakeSettings(const BakeRequest& request) {
+    BakeSettings s = request.bake;
+    if (!request.rd.active()) return s;
+    if (request.rd.maxK < 1) throw Error("rate-distortion budget: max k must be at least 1");
+    // A generous k_max per block; the global budget truncates it.
+    s.budget.mode = BudgetMode::FixedK;
+    s.budget.fixedK = request.rd.maxK;
+    s.budget.maxK = request.rd.maxK;
+    return s;
+}
+
+RdOptions rdOptions(const RdBudgetSettings& rd) {
+    if (!rd.active()) throw Error("rate-distortion budget is off");
+    RdOptions o;
+    o.target = rd.mode == RdBudgetMode::Bytes ? RdTargetKind::Bytes : RdTargetKind::Psnr;
+    o.bytes = rd.bytes;
+    o.psnrDb = rd.targetPsnr;
+    o.scoreStep = float(rd.scoreStep);
+    return o;
+}
+
+std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd) {
+    return rd.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{float(rd.scoreStep)};
+}
+
+BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd) {
+    RdResult r = planner.pack(rdOptions(rd));
+    BakedPack out;
+    out.pack = std::move(r.pack);
+    out.rd = true;
+    out.scoreStep = r.scoreStep;
+    out.quantizedBasis = r.quantizedBasis;
+    out.predicted = r.predicted;
+    out.bytes = r.bytes;
+    return out;
+}
+
+BakedPack applyBudget(PackModel full, const BakeRequest& request) {
+    if (request.rd.active()) {
+        const RdOptions options = rdOptions(request.rd);
+        const RdPlanner planner(full, rdPlannerSteps(request.rd), options.alphaWeight, options.int8Basis);
+        return planBudget(planner, request.rd);
+    }
+    if (request.scoreStep > 0) quantizeScores(full, request.scoreStep);
+    BakedPack out;
+    out.pack = std::move(full);
+    return out;
+}
+
+BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress,
+                      const std::function<void()>& planning) {
+    PackModel full = bakePack(views, fullBakeSettings(request), progress);
+    if (planning) planning();
+    return applyBudget(std::move(full), request);
+}
+
+BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, const BakeRequest& request,
+                              const StreamingBakeSettings& stream, const BakeProgress& progress,
+                              StreamingBakeStats* stats, RenderStats* render) {
+    const ViewSet viewSet = projectViewSet(project, volume);
+    const RayCaster caster(volume, project.transferFunction, project.render);
+    const int w = project.imageWidth, h = project.imageHeight;
+    RenderStats total;
+    // The source runs on the streaming bake's producer thread, one band at a time.
+    BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& images) {
+        for (int v = 0; v < viewSet.size(); ++v) {
+            RenderStats s;
+            images[size_t(v)] = caster.renderRows(viewSet[v].camera, w, h, firstRow, rowCount, &s);
+            total.rays += s.rays;
+            total.samples += s.samples;
+            total.seconds += s.seconds;
+        }
+    };
+    PackModel full =
+        bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), stream, progress, stats);
+    if (render) *render = total;
+    return applyBudget(std::move(full), request);
+}
+
+} // namespace eigenpack
