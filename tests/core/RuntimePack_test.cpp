@@ -1,4 +1,5 @@
 #include "PackTestModels.h"
+#include "TestSupport.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Half.h"
 #include "eigenpack/player/RuntimePack.h"
@@ -11,16 +12,10 @@
 using namespace eigenpack;
 using eigenpack::test::makeTestModel;
 
+using eigenpack::test::expectErrorContaining;
+
 namespace {
 
-void expectErrorContaining(const std::function<void()>& f, const std::string& part) {
-    try {
-        f();
-        FAIL() << "expected an Error containing '" << part << "'";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-    }
-}
 
 } // namespace
 

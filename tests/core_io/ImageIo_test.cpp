@@ -15,6 +15,8 @@
 using namespace eigenpack;
 namespace fs = std::filesystem;
 
+using eigenpack::test::expectErrorContaining;
+
 namespace {
 
 float srgbDecode(float s) {
@@ -158,16 +160,6 @@ void writeRawPng(const fs::path& path, int w, int h, int bitDepth, int colourTyp
     writeBytes(path, s);
 }
 
-template <typename F> void expectErrorContaining(F&& f, const std::string& a, const std::string& b) {
-    try {
-        f();
-        FAIL() << "expected an Error mentioning '" << a << "' and '" << b << "'";
-    } catch (const Error& e) {
-        std::string what = e.what();
-        EXPECT_NE(what.find(a), std::string::npos) << what;
-        EXPECT_NE(what.find(b), std::string::npos) << what;
-    }
-}
 
 } // namespace
 

@@ -15,6 +15,8 @@ using namespace eigenpack;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+using eigenpack::test::expectErrorContaining;
+
 namespace {
 
 ViewSetSettings smallGrid() {
@@ -73,16 +75,6 @@ json readJson(const fs::path& p) {
     return json::parse(in);
 }
 
-template <typename F> void expectErrorContaining(F&& f, const std::string& a, const std::string& b) {
-    try {
-        f();
-        FAIL() << "expected an Error mentioning '" << a << "' and '" << b << "'";
-    } catch (const Error& e) {
-        std::string what = e.what();
-        EXPECT_NE(what.find(a), std::string::npos) << what;
-        EXPECT_NE(what.find(b), std::string::npos) << what;
-    }
-}
 
 void expectSameViews(const ViewSet& a, const ViewSet& b) {
     ASSERT_EQ(a.size(), b.size());

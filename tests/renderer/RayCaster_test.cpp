@@ -15,6 +15,8 @@
 
 using namespace eigenpack;
 
+using eigenpack::test::expectErrorContaining;
+
 namespace {
 
 Volume makeVolume(int n, float fill = 0.0f) {
@@ -109,15 +111,6 @@ float chordLength(const Ray& r, Vec3 e) {
     return std::max(t1 - t0, 0.0f);
 }
 
-template <class F>
-void expectError(F&& f, const char* fragment) {
-    try {
-        f();
-        ADD_FAILURE() << "no Error thrown";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
-}
 
 } // namespace
 
@@ -371,10 +364,10 @@ TEST(RayCaster, RenderRowsRejectsRowsOutsideTheImage) {
     Volume vol = makeVolume(8, 0.5f);
     RayCaster rc(vol, TransferFunction{}, RenderSettings{});
     Camera cam = orbitCamera(0, 0, vol.boundingRadius(), Projection::Perspective);
-    expectError([&] { rc.renderRows(cam, 16, 16, 10, 7); }, "rows 10 + 7 do not lie inside the 16 rows");
-    expectError([&] { rc.renderRows(cam, 16, 16, -1, 2); }, "rows -1 + 2");
-    expectError([&] { rc.renderRows(cam, 16, 16, 0, 0); }, "rows 0 + 0");
-    expectError([&] { rc.renderRows(cam, 0, 16, 0, 1); }, "image size");
+    expectErrorContaining([&] { rc.renderRows(cam, 16, 16, 10, 7); }, "rows 10 + 7 do not lie inside the 16 rows");
+    expectErrorContaining([&] { rc.renderRows(cam, 16, 16, -1, 2); }, "rows -1 + 2");
+    expectErrorContaining([&] { rc.renderRows(cam, 16, 16, 0, 0); }, "rows 0 + 0");
+    expectErrorContaining([&] { rc.renderRows(cam, 0, 16, 0, 1); }, "image size");
 }
 
 // Jitter moves samples inside their segments: pixels change, the image mean stays within 1 %.
@@ -467,35 +460,35 @@ TEST(RayCaster, InvalidInputThrowsNamingTheProblem) {
     TransferFunction tf;
     RenderSettings bad;
     bad.stepVoxels = 0;
-    expectError([&] { RayCaster rc(vol, tf, bad); }, "stepVoxels");
+    expectErrorContaining([&] { RayCaster rc(vol, tf, bad); }, "stepVoxels");
     bad = RenderSettings{};
     bad.brickSize = 0;
-    expectError([&] { RayCaster rc(vol, tf, bad); }, "brickSize");
+    expectErrorContaining([&] { RayCaster rc(vol, tf, bad); }, "brickSize");
     bad.brickSize = 5000;
-    expectError([&] { RayCaster rc(vol, tf, bad); }, "brickSize");
+    expectErrorContaining([&] { RayCaster rc(vol, tf, bad); }, "brickSize");
     bad = RenderSettings{};
     bad.terminationAlpha = 1.5f;
-    expectError([&] { RayCaster rc(vol, tf, bad); }, "terminationAlpha");
+    expectErrorContaining([&] { RayCaster rc(vol, tf, bad); }, "terminationAlpha");
     bad = RenderSettings{};
     bad.threads = -2;
-    expectError([&] { RayCaster rc(vol, tf, bad); }, "threads");
+    expectErrorContaining([&] { RayCaster rc(vol, tf, bad); }, "threads");
 
     Volume wrong = vol;
     wrong.data.resize(10);
-    expectError([&] { RayCaster rc(wrong, tf, RenderSettings{}); }, "holds 10 values");
+    expectErrorContaining([&] { RayCaster rc(wrong, tf, RenderSettings{}); }, "holds 10 values");
     Volume empty;
-    expectError([&] { RayCaster rc(empty, tf, RenderSettings{}); }, "no voxels");
+    expectErrorContaining([&] { RayCaster rc(empty, tf, RenderSettings{}); }, "no voxels");
     Volume flat = vol;
     flat.spacing[1] = 0;
-    expectError([&] { RayCaster rc(flat, tf, RenderSettings{}); }, "spacing");
+    expectErrorContaining([&] { RayCaster rc(flat, tf, RenderSettings{}); }, "spacing");
 
     RayCaster rc(vol, tf, RenderSettings{});
-    expectError([&] { rc.render(Camera{}, 0, 10); }, "image size");
+    expectErrorContaining([&] { rc.render(Camera{}, 0, 10); }, "image size");
     TransferFunction badRef = tf;
     badRef.referenceStep = -1;
-    expectError([&] { rc.setTransferFunction(badRef); }, "referenceStep");
+    expectErrorContaining([&] { rc.setTransferFunction(badRef); }, "referenceStep");
     EXPECT_EQ(rc.transferFunction().referenceStep, tf.referenceStep); // unchanged after the throw
-    expectError([&] { RayCaster bad(vol, badRef, RenderSettings{}); }, "referenceStep");
+    expectErrorContaining([&] { RayCaster bad(vol, badRef, RenderSettings{}); }, "referenceStep");
 }
 
 TEST(RayCasterShared, PixelJitterIsInUnitIntervalAndSpread) {

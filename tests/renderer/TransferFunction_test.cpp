@@ -1,5 +1,6 @@
 #include "eigenpack/renderer/TransferFunction.h"
 
+#include "TestSupport.h"
 #include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
@@ -11,19 +12,10 @@
 
 using namespace eigenpack;
 
+using eigenpack::test::expectErrorContaining;
+
 namespace {
 
-// Runs `f`, expects an Error whose message contains every fragment.
-template <class F>
-void expectError(F&& f, std::initializer_list<const char*> fragments) {
-    try {
-        f();
-        ADD_FAILURE() << "no Error thrown";
-    } catch (const Error& e) {
-        std::string msg = e.what();
-        for (const char* frag : fragments) EXPECT_NE(msg.find(frag), std::string::npos) << "'" << msg << "' lacks '" << frag << "'";
-    }
-}
 
 } // namespace
 
@@ -64,13 +56,13 @@ TEST(TransferFunction, DefaultIsTheRampPreset) {
 }
 
 TEST(TransferFunction, InvalidPointsThrowNamingTheProblem) {
-    expectError([] { TransferFunction tf(std::vector<TfPoint>{}); }, {"no points"});
-    expectError([] { TransferFunction tf({{1.5f, 0, 0, 0, 0}}); }, {"value", "[0, 1]"});
-    expectError([] { TransferFunction tf({{0.5f, 0, 2.0f, 0, 0}}); }, {"colour"});
-    expectError([] { TransferFunction tf({{0.5f, 0, 0, 0, -0.1f}}); }, {"opacity"});
+    expectErrorContaining([] { TransferFunction tf(std::vector<TfPoint>{}); }, {"no points"});
+    expectErrorContaining([] { TransferFunction tf({{1.5f, 0, 0, 0, 0}}); }, {"value", "[0, 1]"});
+    expectErrorContaining([] { TransferFunction tf({{0.5f, 0, 2.0f, 0, 0}}); }, {"colour"});
+    expectErrorContaining([] { TransferFunction tf({{0.5f, 0, 0, 0, -0.1f}}); }, {"opacity"});
     float nan = std::numeric_limits<float>::quiet_NaN();
-    expectError([nan] { TransferFunction tf({{nan, 0, 0, 0, 0}}); }, {"value"});
-    expectError([] { TransferFunction tf({{0.5f, 0, 0, 0, 0}}, 0.0f); }, {"referenceStep"});
+    expectErrorContaining([nan] { TransferFunction tf({{nan, 0, 0, 0, 0}}); }, {"value"});
+    expectErrorContaining([] { TransferFunction tf({{0.5f, 0, 0, 0, 0}}, 0.0f); }, {"referenceStep"});
 }
 
 TEST(TransferFunction, JsonRoundTripIsExactForEveryPreset) {
@@ -100,19 +92,19 @@ TEST(TransferFunction, FromJsonAcceptsAPresetName) {
 
 TEST(TransferFunction, MalformedJsonThrowsNamingTheProblem) {
     using nlohmann::json;
-    expectError([] { TransferFunction::fromJson(json::array()); }, {"expected an object"});
-    expectError([] { TransferFunction::fromJson(json::object()); }, {"points"});
-    expectError([] { TransferFunction::fromJson(json{{"points", json::array({1})}}); }, {"point 0", "object"});
-    expectError([] { TransferFunction::fromJson(json{{"points", json::array({json{{"value", 0.5}}})}}); },
+    expectErrorContaining([] { TransferFunction::fromJson(json::array()); }, {"expected an object"});
+    expectErrorContaining([] { TransferFunction::fromJson(json::object()); }, {"points"});
+    expectErrorContaining([] { TransferFunction::fromJson(json{{"points", json::array({1})}}); }, {"point 0", "object"});
+    expectErrorContaining([] { TransferFunction::fromJson(json{{"points", json::array({json{{"value", 0.5}}})}}); },
                 {"point 0", "alpha"});
-    expectError([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1],"alpha":0.1}]})")); },
+    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1],"alpha":0.1}]})")); },
                 {"rgb", "3"});
-    expectError([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":"x","rgb":[1,1,1],"alpha":0.1}]})")); },
+    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":"x","rgb":[1,1,1],"alpha":0.1}]})")); },
                 {"value", "number"});
-    expectError([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1,1],"alpha":7}]})")); },
+    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1,1],"alpha":7}]})")); },
                 {"opacity"});
-    expectError([] { TransferFunction::fromJson(json::parse(R"({"referenceStep":"a","points":[]})")); }, {"referenceStep"});
-    expectError([] { TransferFunction::fromJson(json{{"preset", "nope"}}); }, {"unknown preset", "nope"});
+    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"referenceStep":"a","points":[]})")); }, {"referenceStep"});
+    expectErrorContaining([] { TransferFunction::fromJson(json{{"preset", "nope"}}); }, {"unknown preset", "nope"});
 }
 
 TEST(TransferFunction, PresetNamesRoundTrip) {

@@ -18,6 +18,8 @@
 using namespace eigenpack;
 namespace fs = std::filesystem;
 
+using eigenpack::test::expectErrorContaining;
+
 namespace {
 
 using Bytes = std::vector<std::byte>;
@@ -80,17 +82,6 @@ nlohmann::json sidecar(const std::string& name, std::array<int, 3> dims, const c
             {"raw_file", name + ".raw"}};
 }
 
-// Runs f, expects an eigenpack::Error whose message contains every one of `parts`.
-void expectError(const std::function<void()>& f, const std::vector<std::string>& parts) {
-    try {
-        f();
-        ADD_FAILURE() << "no eigenpack::Error thrown; expected one mentioning '" << parts.front() << "'";
-    } catch (const Error& e) {
-        std::string what = e.what();
-        for (const auto& p : parts)
-            EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' not in: " << what;
-    }
-}
 
 std::vector<float> ramp(size_t n, float scale, float offset) {
     std::vector<float> v(n);
@@ -238,31 +229,31 @@ TEST(VolumeFromValues, ConstantVolumeMapsToZero) {
 
 TEST(VolumeFromValues, RejectsBadInput) {
     std::vector<float> values(8, 1.0f);
-    expectError(
+    expectErrorContaining(
         [&] {
             volumeFromValues(values, {2, 2, 3}, {1, 1, 1}, VoxelType::UInt8, {}, "n");
         },
         {"'n'", "8 values", "2x2x3"});
-    expectError(
+    expectErrorContaining(
         [&] {
             volumeFromValues(values, {2, 0, 4}, {1, 1, 1}, VoxelType::UInt8, {}, "n");
         },
         {"dims must be positive"});
-    expectError(
+    expectErrorContaining(
         [&] {
             volumeFromValues(values, {2, 2, 2}, {1, 0, 1}, VoxelType::UInt8, {}, "n");
         },
         {"spacing must be positive"});
     VolumeLoadOptions opt;
     opt.window = ValueWindow{5, 5};
-    expectError(
+    expectErrorContaining(
         [&] {
             volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::UInt8, opt, "n");
         },
         {"high > low"});
     values[3] = std::nanf("");
     values[5] = INFINITY;
-    expectError(
+    expectErrorContaining(
         [&] {
             volumeFromValues(values, {2, 2, 2}, {1, 1, 1}, VoxelType::Float32, {}, "n");
         },
@@ -333,23 +324,23 @@ TEST(RawJson, AppliesAnExplicitWindow) {
 
 TEST(RawJsonErrors, MissingJsonAndMissingRawFile) {
     fs::path dir = test::tempDir();
-    expectError([&] { loadRawJson(dir / "nope.json"); }, {(dir / "nope.json").string(), "does not exist"});
+    expectErrorContaining([&] { loadRawJson(dir / "nope.json"); }, {(dir / "nope.json").string(), "does not exist"});
     writeText(dir / "a.json", sidecar("gone", {2, 2, 2}, "uint8").dump());
-    expectError([&] { loadRawJson(dir / "a.json"); },
+    expectErrorContaining([&] { loadRawJson(dir / "a.json"); },
                 {(dir / "gone.raw").string(), "does not exist", "a.json"});
 }
 
 TEST(RawJsonErrors, SizeMismatchSaysBothNumbers) {
     fs::path dir = test::tempDir();
     fs::path json = writeRawJson(dir, "s", sidecar("s", {4, 4, 4}, "uint16"), Bytes(100));
-    expectError([&] { loadRawJson(json); },
+    expectErrorContaining([&] { loadRawJson(json); },
                 {(dir / "s.raw").string(), "100 bytes", "128 bytes", "4x4x4 uint16"});
 }
 
 TEST(RawJsonErrors, UnknownType) {
     fs::path dir = test::tempDir();
     fs::path json = writeRawJson(dir, "t", sidecar("t", {2, 2, 2}, "int64"), Bytes(64));
-    expectError([&] { loadRawJson(json); }, {json.string(), "unknown voxel type 'int64'"});
+    expectErrorContaining([&] { loadRawJson(json); }, {json.string(), "unknown voxel type 'int64'"});
 }
 
 TEST(RawJsonErrors, NanAndInfInFloatData) {
@@ -359,7 +350,7 @@ TEST(RawJsonErrors, NanAndInfInFloatData) {
     values[20] = -INFINITY;
     fs::path json =
         writeRawJson(dir, "f", sidecar("f", {3, 3, 3}, "float32"), encode(values, VoxelType::Float32, false));
-    expectError([&] { loadRawJson(json); },
+    expectErrorContaining([&] { loadRawJson(json); },
                 {(dir / "f.raw").string(), "2 NaN/Inf values", "voxel 13 = (1,1,1)"});
 }
 
@@ -376,7 +367,7 @@ TEST(RawJsonErrors, ZeroNegativeAndAbsurdDims) {
     for (const auto& c : cases) {
         nlohmann::json h{{"dims", c.dims}, {"type", "uint8"}, {"raw_file", "x.raw"}};
         writeText(dir / "x.json", h.dump());
-        expectError([&] { loadRawJson(dir / "x.json"); }, {(dir / "x.json").string(), c.message});
+        expectErrorContaining([&] { loadRawJson(dir / "x.json"); }, {(dir / "x.json").string(), c.message});
     }
 }
 
@@ -416,7 +407,7 @@ TEST(RawJsonErrors, MalformedJson) {
     };
     for (const auto& c : cases) {
         writeText(json, c.text);
-        expectError([&] { loadRawJson(json); }, {json.string(), c.message});
+        expectErrorContaining([&] { loadRawJson(json); }, {json.string(), c.message});
     }
 }
 
@@ -425,13 +416,13 @@ TEST(RawJsonErrors, WindowHighNotAboveLow) {
     fs::path json = writeRawJson(dir, "w", sidecar("w", {2, 2, 2}, "uint8"), Bytes(8));
     VolumeLoadOptions opt;
     opt.window = ValueWindow{10, 10};
-    expectError([&] { loadRawJson(json, opt); }, {json.string(), "high > low"});
+    expectErrorContaining([&] { loadRawJson(json, opt); }, {json.string(), "high > low"});
     opt.window = ValueWindow{10, 3};
-    expectError([&] { loadVolume(json, opt); }, {json.string(), "high > low"});
+    expectErrorContaining([&] { loadVolume(json, opt); }, {json.string(), "high > low"});
 }
 
 TEST(VolumeIoErrors, UnknownExtension) {
-    expectError([] { loadVolume("volume.vti"); }, {"volume.vti", "unknown volume file extension '.vti'"});
+    expectErrorContaining([] { loadVolume("volume.vti"); }, {"volume.vti", "unknown volume file extension '.vti'"});
 }
 
 // ---- shared CT volumes -----------------------------------------------------------------------
@@ -629,11 +620,11 @@ TEST(NrrdErrors, MalformedHeaders) {
     };
     for (const auto& c : cases) {
         writeBytes(f, concat(c.header + "\n", raw));
-        expectError([&] { loadNrrd(f); }, {f.string(), c.message});
+        expectErrorContaining([&] { loadNrrd(f); }, {f.string(), c.message});
     }
     // A header with no blank line and no data file.
     writeText(f, good);
-    expectError([&] { loadNrrd(f); }, {f.string(), "no blank line ends the header"});
+    expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "no blank line ends the header"});
 }
 
 TEST(NrrdErrors, DataProblems) {
@@ -642,40 +633,40 @@ TEST(NrrdErrors, DataProblems) {
     fs::path f = dir / "d.nrrd";
     // Size mismatch, attached raw: both numbers.
     writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "raw", "") + "\n", Bytes(40)));
-    expectError([&] { loadNrrd(f); }, {f.string(), "40 bytes", "4x4x2 uint16 = 64 bytes"});
+    expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "40 bytes", "4x4x2 uint16 = 64 bytes"});
     // Detached data file missing.
     fs::path h = dir / "d.nhdr";
     writeText(h, nrrdHeader(VoxelType::UInt16, dims, false, "raw", "data file: missing.raw\n"));
-    expectError([&] { loadNrrd(h); }, {(dir / "missing.raw").string(), "does not exist", "d.nhdr"});
+    expectErrorContaining([&] { loadNrrd(h); }, {(dir / "missing.raw").string(), "does not exist", "d.nhdr"});
     // Gzip: garbage, truncated, too long, too short.
     Bytes raw = encode(ramp(32, 100.0f, 0.0f), VoxelType::UInt16, false);
     Bytes gz = deflateBytes(raw, 16 + MAX_WBITS);
     Bytes garbage(50, std::byte(0x5a));
     writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n", garbage));
-    expectError([&] { loadNrrd(f); }, {f.string(), "bad gzip stream"});
+    expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "bad gzip stream"});
     Bytes truncated(gz.begin(), gz.begin() + long(gz.size() / 2));
     writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n", truncated));
-    expectError([&] { loadNrrd(f); }, {f.string(), "truncated gzip stream"});
+    expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "truncated gzip stream"});
     Bytes longer = raw;
     longer.insert(longer.end(), raw.begin(), raw.end());
     writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n",
                          deflateBytes(longer, 16 + MAX_WBITS)));
-    expectError([&] { loadNrrd(f); }, {f.string(), "inflates to more than the expected 64 bytes"});
+    expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "inflates to more than the expected 64 bytes"});
     Bytes shorter(raw.begin(), raw.begin() + 20);
     writeBytes(f, concat(nrrdHeader(VoxelType::UInt16, dims, false, "gzip", "") + "\n",
                          deflateBytes(shorter, 16 + MAX_WBITS)));
-    expectError([&] { loadNrrd(f); }, {f.string(), "inflates to 20 bytes", "64 bytes"});
+    expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "inflates to 20 bytes", "64 bytes"});
     // NaN in float data.
     std::vector<float> values(32, 0.5f);
     values[31] = std::nanf("");
     writeBytes(f, concat(nrrdHeader(VoxelType::Float32, dims, true, "raw", "") + "\n",
                          encode(values, VoxelType::Float32, true)));
-    expectError([&] { loadNrrd(f); }, {f.string(), "1 NaN/Inf value", "voxel 31 = (3,3,1)"});
+    expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "1 NaN/Inf value", "voxel 31 = (3,3,1)"});
     // Missing file, bad window.
-    expectError([&] { loadNrrd(dir / "none.nrrd"); }, {(dir / "none.nrrd").string(), "does not exist"});
+    expectErrorContaining([&] { loadNrrd(dir / "none.nrrd"); }, {(dir / "none.nrrd").string(), "does not exist"});
     VolumeLoadOptions opt;
     opt.window = ValueWindow{1, 0};
-    expectError([&] { loadNrrd(f, opt); }, {f.string(), "high > low"});
+    expectErrorContaining([&] { loadNrrd(f, opt); }, {f.string(), "high > low"});
 }
 
 // ---- MetaImage errors ------------------------------------------------------------------------
@@ -718,7 +709,7 @@ TEST(MetaImageErrors, MalformedHeaders) {
     };
     for (const auto& c : cases) {
         writeBytes(f, concat(c.header, Bytes(8)));
-        expectError([&] { loadMetaImage(f); }, {f.string(), c.message});
+        expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), c.message});
     }
 }
 
@@ -727,17 +718,17 @@ TEST(MetaImageErrors, DataProblems) {
     const std::array<int, 3> dims{4, 2, 2};
     fs::path f = dir / "d.mha";
     writeBytes(f, concat(metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, false, "LOCAL"), Bytes(33)));
-    expectError([&] { loadMetaImage(f); }, {f.string(), "33 bytes", "4x2x2 int16 = 32 bytes"});
+    expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), "33 bytes", "4x2x2 int16 = 32 bytes"});
     fs::path m = dir / "d.mhd";
     writeText(m, metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, false, "gone.raw"));
-    expectError([&] { loadMetaImage(m); }, {(dir / "gone.raw").string(), "does not exist", "d.mhd"});
+    expectErrorContaining([&] { loadMetaImage(m); }, {(dir / "gone.raw").string(), "does not exist", "d.mhd"});
     writeBytes(f, concat(metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, true, "LOCAL"),
                          Bytes(40, std::byte(7))));
-    expectError([&] { loadMetaImage(f); }, {f.string(), "bad zlib stream"});
+    expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), "bad zlib stream"});
     std::vector<float> values(16, 1.0f);
     values[4] = INFINITY;
     writeBytes(f, concat(metaHeader(VoxelType::Float32, dims, {1, 1, 1}, false, false, "LOCAL"),
                          encode(values, VoxelType::Float32, false)));
-    expectError([&] { loadMetaImage(f); }, {f.string(), "1 NaN/Inf value", "voxel 4 = (0,1,0)"});
-    expectError([&] { loadMetaImage(dir / "none.mhd"); }, {(dir / "none.mhd").string(), "does not exist"});
+    expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), "1 NaN/Inf value", "voxel 4 = (0,1,0)"});
+    expectErrorContaining([&] { loadMetaImage(dir / "none.mhd"); }, {(dir / "none.mhd").string(), "does not exist"});
 }

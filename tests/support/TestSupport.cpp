@@ -1,5 +1,7 @@
 #include "TestSupport.h"
 
+#include "eigenpack/player/Error.h"
+
 #include <gtest/gtest.h>
 
 namespace eigenpack::test {
@@ -19,6 +21,20 @@ fs::path tempDir() {
     fs::remove_all(dir);
     fs::create_directories(dir);
     return dir;
+}
+
+void expectErrorContaining(const std::function<void()>& f, const std::vector<std::string>& parts) {
+    std::string expected;
+    for (const std::string& p : parts)
+        expected += (expected.empty() ? "'" : ", '") + p + "'";
+    try {
+        f();
+        ADD_FAILURE() << "no eigenpack::Error thrown; expected one mentioning " << expected;
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        for (const std::string& p : parts)
+            EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' not in: " << what;
+    }
 }
 
 } // namespace eigenpack::test
