@@ -31,6 +31,7 @@ export async function runConformance(player, specUrl, resultElement) {
     result.error = e.message;
   }
   resultElement.textContent = JSON.stringify(result);
+  await report(result);
 }
 
 function compareImages(got, want) {
@@ -51,9 +52,8 @@ function compareImages(got, want) {
 // the time covers the work, not just its submission.
 export async function runBench(player, frames, resultElement) {
   const gl = player.renderer.gl;
-  const pixel = new Uint8Array(4);
   const o = player.orbit;
-  const drain = () => gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+  const drain = () => gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
   const frame = (i) => {
     const az = o.azimuth + i, el = o.elevation + 10 * Math.sin(i * 0.05);
     player.renderDirection(az, el, player.mode);
@@ -71,11 +71,38 @@ export async function runBench(player, frames, resultElement) {
   }
   const total = performance.now() - t0;
   times.sort((a, b) => a - b);
+  // Where a frame goes, each stage drained on its own (so the sum exceeds a pipelined frame).
+  const stages = { blendMs: 0, reconstructMs: 0, drawMs: 0 };
+  const stageFrames = Math.min(frames, 60);
+  for (let i = 0; i < stageFrames; ++i) {
+    const az = o.azimuth + i, el = o.elevation;
+    let t = performance.now();
+    player.pack.setDirection(az, el, player.mode);
+    stages.blendMs += performance.now() - t;
+    t = performance.now();
+    player.reconstructor.reconstruct(player.pack);
+    drain();
+    stages.reconstructMs += performance.now() - t;
+    t = performance.now();
+    player.renderer.drawScene(az, el, o.zoom);
+    drain();
+    stages.drawMs += performance.now() - t;
+  }
+  for (const k of Object.keys(stages)) stages[k] /= stageFrames;
   const result = {
     ok: true, path: player.reconstructor.name, frames, canvas: [player.canvas.width, player.canvas.height],
     image: [player.pack.width, player.pack.height], totalMs: total, meanMs: total / frames,
     medianMs: times[Math.floor(frames / 2)], p95Ms: times[Math.floor(frames * 0.95)], fps: 1000 * frames / total,
-    gpuBytes: player.reconstructor.gpuBytes, renderer: gl.getParameter(gl.RENDERER),
+    stages, gpuBytes: player.reconstructor.gpuBytes, renderer: gl.getParameter(gl.RENDERER),
   };
   resultElement.textContent = JSON.stringify(result);
+  await report(result);
+}
+
+// ?report=PATH: also POST the result there (tests/web/bench_web_player.py's server). Timings need
+// it: --dump-dom only waits for the page under --virtual-time-budget, which freezes
+// performance.now().
+async function report(result) {
+  const path = new URLSearchParams(location.search).get('report');
+  if (path) await fetch(path, { method: 'POST', body: JSON.stringify(result) });
 }

@@ -30,7 +30,7 @@ class Player {
     this.lastFrame = 0;
     this.orbit = new OrbitControls(canvas, {
       azimuth: Number(params.get('az') ?? 30), elevation: Number(params.get('el') ?? 15),
-      zoom: Number(params.get('zoom') ?? 1), onChange: () => { this.dirty = true; },
+      zoom: Number(params.get('zoom') ?? 0.8), onChange: () => { this.dirty = true; },
     });
     this.resize();
     window.addEventListener('resize', () => { this.resize(); this.dirty = true; });
@@ -71,10 +71,13 @@ class Player {
   }
 
   // Blends the scores for a direction and reconstructs it; returns the reconstruction's ms.
-  renderDirection(azimuth, elevation, mode) {
+  // With sync, waits for the GPU (a one-pixel readPixels), so the figure is the work done rather
+  // than its submission; WebGL2 has no portable timer query (SwiftShader exposes none).
+  renderDirection(azimuth, elevation, mode, sync = false) {
     const t0 = performance.now();
     this.views = this.pack.setDirection(azimuth, elevation, mode);
     this.reconstructor.reconstruct(this.pack);
+    if (sync) this.renderer.drain();
     return performance.now() - t0;
   }
 
@@ -83,7 +86,7 @@ class Player {
     this.lastFrame = now;
     if (this.pack && this.dirty) {
       try {
-        this.reconstructMs = this.renderDirection(this.orbit.azimuth, this.orbit.elevation, this.mode);
+        this.reconstructMs = this.renderDirection(this.orbit.azimuth, this.orbit.elevation, this.mode, true);
       } catch (e) {
         showError(e.message);
       }
@@ -100,19 +103,19 @@ class Player {
       return;
     }
     const p = this.pack, info = p.info, o = this.orbit;
-    const views = this.views.map((v) => {
-      const [az, el] = info.views[v.index];
-      return `#${v.index} (${az.toFixed(1)}°, ${el.toFixed(1)}°) ×${v.weight.toFixed(2)}`;
-    }).join('  ');
-    const gpuBytes = this.reconstructor.gpuBytes;
+    // The view that weighs most (the nearest one), then every blended view's weight.
+    const first = this.views.reduce((best, v) => (!best || v.weight > best.weight ? v : best), null);
+    const [az0, el0] = first ? info.views[first.index] : [0, 0];
+    const weights = this.views.map((v) => `${v.index}:${v.weight.toFixed(2)}`).join(' ');
+    const mode = this.mode === BlendMode.Nearest ? 'nearest' : 'bilinear';
     hud.textContent = [
       `${p.name}  ${info.width}×${info.height}, ${info.viewCount} views, cell ${info.cellSize}, k ≤ ${info.maxK}`,
-      `frame ${this.frameMs.toFixed(2)} ms   reconstruction ${this.reconstructMs.toFixed(2)} ms (${this.reconstructor.name})`,
-      `GPU memory ${mib(gpuBytes)}   CPU memory ${mib(info.cpuBytes)}   file ${mib(info.fileBytes)}`,
+      `frame ${this.frameMs.toFixed(1)} ms  reconstruction ${this.reconstructMs.toFixed(1)} ms  ${this.reconstructor.name}`,
+      `GPU ${mib(this.reconstructor.gpuBytes)}  CPU ${mib(info.cpuBytes)}  file ${mib(info.fileBytes)}`,
       `camera az ${o.azimuth.toFixed(1)}°  el ${o.elevation.toFixed(1)}°  zoom ${o.zoom.toFixed(2)}`,
-      `views ${views}`,
-      `blend ${this.mode === BlendMode.Nearest ? 'nearest' : 'bilinear'} (B to switch)` +
-        (this.fallbackReason ? `\nGPU path off: ${this.fallbackReason}` : ''),
+      first ? `view #${first.index} (${az0.toFixed(1)}°, ${el0.toFixed(1)}°)  ${mode} (B)` : '',
+      `weights ${weights}`,
+      ...(this.fallbackReason ? [`GPU path off: ${this.fallbackReason}`] : []),
     ].join('\n');
   }
 
@@ -197,8 +200,15 @@ async function main() {
   } else if (params.get('bench')) {
     await runBench(player, Number(params.get('bench')), $('result'));
   }
+  // ?ready=PATH: orbit into the requested direction over 60 real frames (so the HUD's figures are
+  // measured ones), then POST to PATH -- tests/web/bench_web_player.py takes its screenshot then.
+  const ready = params.get('ready');
+  const target = { azimuth: player.orbit.azimuth, elevation: player.orbit.elevation };
+  let frames = 0;
   const loop = (now) => {
+    if (ready && frames <= 60) player.orbit.set(target.azimuth - (60 - frames) * 0.5, target.elevation);
     player.frame(now);
+    if (ready && ++frames === 64) fetch(ready, { method: 'POST', body: '{}' });
     requestAnimationFrame(loop);
   };
   requestAnimationFrame(loop);

@@ -141,6 +141,15 @@ export class Renderer {
     gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, o.width, o.height, gl.RGBA, gl.UNSIGNED_BYTE, this.flipBuffer);
   }
 
+  // Waits until the GPU has finished the work submitted so far (readPixels of one pixel).
+  drain() {
+    const gl = this.gl;
+    if (!this.drainPixel) this.drainPixel = new Uint8Array(4);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.output ? this.output.framebuffer : null);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, this.drainPixel);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  }
+
   // The output texture's pixels, top row first (what the reconstruction wrote, before blending).
   readOutput() {
     const gl = this.gl, o = this.output;
