@@ -29,6 +29,75 @@ std::vector<float> decodeFloats(const std::byte* base, uint64_t first, uint64_t 
     return out;
 }
 
+// What one block takes from the value sections.
+struct RecordExtent {
+    BlockKind kind = BlockKind::Empty;
+    uint64_t values = 0, meanCount = 0, basisCount = 0, basisByteCount = 0;
+};
+
+// Checks record b against the header and the sections' value counts; every offset must be the
+// running sum so far (cursors).
+RecordExtent checkBlockRecord(const PackBlockRecord& r, uint32_t b, const PackHeader& h,
+                              const PackEncoding& encoding, const PackSections& sections,
+                              const BlockCursors& cursors, const std::string& sourceName) {
+    const bool compactBlocks = encoding.compactBlocks, codedBasis = encoding.codedBasis,
+               int8Basis = encoding.int8Basis;
+    const uint64_t elementSize = encoding.elementSize, meanTotal = sections.meanTotal,
+                   basisTotal = sections.basisTotal, eigenTotal = sections.eigenTotal;
+    const PackSectionEntry& basis = *sections.basis;
+    const uint64_t meanCursor = cursors.mean, basisCursor = cursors.basis,
+                   basisByteCursor = cursors.basisBytes, eigenCursor = cursors.eigen;
+    const std::string at = cat("section ", compactBlocks ? "CBLK" : "BLCK", ": block ", b, ": ");
+    if (r.kind > uint8_t(BlockKind::Pca)) fail(sourceName, cat(at, "unknown block kind ", r.kind));
+    if (r.reserved0 != 0 || r.reserved1 != 0) fail(sourceName, cat(at, "reserved field is not zero"));
+    if ((r.channelCount != 1 && r.channelCount != 4) || r.firstChannel + r.channelCount > 4)
+        fail(sourceName, cat(at, "channels [", r.firstChannel, ", ", r.firstChannel + r.channelCount,
+                             ") are not 4 joint channels or 1 of RGBA"));
+    if (r.width < 1 || r.width > h.cellSize || r.height < 1 || r.height > h.cellSize)
+        fail(sourceName,
+             cat(at, "size ", r.width, "x", r.height, " outside [1, cell size ", h.cellSize, "]"));
+    if (r.x >= h.imageWidth || r.y >= h.imageHeight)
+        fail(sourceName, cat(at, "cell rect at (", r.x, ", ", r.y, ") outside the ", h.imageWidth, "x",
+                             h.imageHeight, " image"));
+    if (r.cell > uint32_t(INT_MAX)) fail(sourceName, cat(at, "cell index ", r.cell, " too large"));
+    // width, height <= 4096, channelCount <= 4: no overflow.
+    const uint64_t values = uint64_t(r.width) * r.height * r.channelCount;
+    if (r.valueCount != values)
+        fail(sourceName, cat(at, "value count ", r.valueCount, " does not match ", r.width, "x", r.height,
+                             "x", r.channelCount, " = ", values));
+    const BlockKind kind = BlockKind(r.kind);
+    if (r.k > values) fail(sourceName, cat(at, "k = ", r.k, " exceeds the value count ", values));
+    if (kind != BlockKind::Pca && r.k != 0)
+        fail(sourceName, cat(at, "k = ", r.k, " on a ", kindName(kind), " block (must be 0)"));
+    if (uint64_t(r.scoreOffset) + r.k > h.scoresPerView)
+        fail(sourceName, cat(at, "scores [", r.scoreOffset, ", ", uint64_t(r.scoreOffset) + r.k,
+                             ") outside the ", h.scoresPerView, " scores per view (section SCOR)"));
+    const uint64_t meanCount = kind == BlockKind::Empty ? 0 : values;
+    const uint64_t basisCount = uint64_t(r.k) * values; // <= 2^52
+    // Contiguous storage in block order: each offset is the running sum, which also bounds the
+    // decoded size by the section sizes (no two blocks can alias one huge range).
+    if (r.meanOffset != meanCursor || r.basisOffset != basisCursor || r.eigenOffset != eigenCursor)
+        fail(sourceName, cat(at, "offsets (mean ", r.meanOffset, ", basis ", r.basisOffset, ", eigenvalue ",
+                             r.eigenOffset, ") are not the running sums (", meanCursor, ", ", basisCursor,
+                             ", ", eigenCursor, "): v1 stores blocks contiguously in block order"));
+    if (!rangeInside(meanCursor, meanCount, meanTotal))
+        fail(sourceName, cat(at, "mean values [", meanCursor, ", +", meanCount, ") outside section MEAN (",
+                             meanTotal, " values)"));
+    // Coded rows: the values are bounded by what a stream of the section's size can hold.
+    const uint64_t basisByteCount = codedBasis  ? 0
+                                    : int8Basis ? uint64_t(r.k) * (4 + values)
+                                                : basisCount * elementSize;
+    if (codedBasis ? !rangeInside(basisCursor, basisCount, kScoreMaxScoresPerByte * basis.size)
+                   : !rangeInside(basisCursor, basisCount, basisTotal) ||
+                         !rangeInside(basisByteCursor, basisByteCount, basis.size))
+        fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount, ") outside section BASE (",
+                             basis.size, " bytes)"));
+    if (!rangeInside(eigenCursor, r.k, eigenTotal))
+        fail(sourceName, cat(at, "eigenvalues [", eigenCursor, ", +", r.k, ") outside section EIGV (",
+                             eigenTotal, " eigenvalues)"));
+    return {kind, values, meanCount, basisCount, basisByteCount};
+}
+
 } // namespace
 
 BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayout& layout,
@@ -39,10 +108,8 @@ BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayo
     const bool codedBasis = encoding.codedBasis, int8Basis = encoding.int8Basis,
                perChannel = encoding.perChannel;
     const StorageType storage = encoding.storage;
-    const uint64_t elementSize = encoding.elementSize, recordSize = sections.recordSize;
-    const uint64_t meanTotal = sections.meanTotal, basisTotal = sections.basisTotal;
+    const uint64_t recordSize = sections.recordSize;
     const uint64_t eigenSize = sections.eigenSize, eigenPairsBytes = sections.eigenPairsBytes;
-    const uint64_t eigenTotal = sections.eigenTotal;
     const PackSectionEntry &block = *sections.block, &mean = *sections.mean, &basis = *sections.basis,
                            &eigen = *sections.eigen;
     auto loadEigen = [eigenSize](const std::byte* p) {
@@ -65,56 +132,10 @@ BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayo
                                                     b, meanCursor, basisCursor, scoreCursor, eigenCursor)
                           : decodePackBlockRecord(rb);
         scoreCursor += r.k; // < 2^16 per block in CBLK; the range check below bounds the sum
-        const std::string at = cat("section ", compactBlocks ? "CBLK" : "BLCK", ": block ", b, ": ");
-        if (r.kind > uint8_t(BlockKind::Pca)) fail(sourceName, cat(at, "unknown block kind ", r.kind));
-        if (r.reserved0 != 0 || r.reserved1 != 0) fail(sourceName, cat(at, "reserved field is not zero"));
-        if ((r.channelCount != 1 && r.channelCount != 4) || r.firstChannel + r.channelCount > 4)
-            fail(sourceName, cat(at, "channels [", r.firstChannel, ", ", r.firstChannel + r.channelCount,
-                                 ") are not 4 joint channels or 1 of RGBA"));
-        if (r.width < 1 || r.width > h.cellSize || r.height < 1 || r.height > h.cellSize)
-            fail(sourceName,
-                 cat(at, "size ", r.width, "x", r.height, " outside [1, cell size ", h.cellSize, "]"));
-        if (r.x >= h.imageWidth || r.y >= h.imageHeight)
-            fail(sourceName, cat(at, "cell rect at (", r.x, ", ", r.y, ") outside the ", h.imageWidth, "x",
-                                 h.imageHeight, " image"));
-        if (r.cell > uint32_t(INT_MAX)) fail(sourceName, cat(at, "cell index ", r.cell, " too large"));
-        // width, height <= 4096, channelCount <= 4: no overflow.
-        const uint64_t values = uint64_t(r.width) * r.height * r.channelCount;
-        if (r.valueCount != values)
-            fail(sourceName, cat(at, "value count ", r.valueCount, " does not match ", r.width, "x", r.height,
-                                 "x", r.channelCount, " = ", values));
-        const BlockKind kind = BlockKind(r.kind);
-        if (r.k > values) fail(sourceName, cat(at, "k = ", r.k, " exceeds the value count ", values));
-        if (kind != BlockKind::Pca && r.k != 0)
-            fail(sourceName, cat(at, "k = ", r.k, " on a ", kindName(kind), " block (must be 0)"));
-        if (uint64_t(r.scoreOffset) + r.k > h.scoresPerView)
-            fail(sourceName, cat(at, "scores [", r.scoreOffset, ", ", uint64_t(r.scoreOffset) + r.k,
-                                 ") outside the ", h.scoresPerView, " scores per view (section SCOR)"));
-        const uint64_t meanCount = kind == BlockKind::Empty ? 0 : values;
-        const uint64_t basisCount = uint64_t(r.k) * values; // <= 2^52
-        // Contiguous storage in block order: each offset is the running sum, which also bounds the
-        // decoded size by the section sizes (no two blocks can alias one huge range).
-        if (r.meanOffset != meanCursor || r.basisOffset != basisCursor || r.eigenOffset != eigenCursor)
-            fail(sourceName,
-                 cat(at, "offsets (mean ", r.meanOffset, ", basis ", r.basisOffset, ", eigenvalue ",
-                     r.eigenOffset, ") are not the running sums (", meanCursor, ", ", basisCursor, ", ",
-                     eigenCursor, "): v1 stores blocks contiguously in block order"));
-        if (!rangeInside(meanCursor, meanCount, meanTotal))
-            fail(sourceName, cat(at, "mean values [", meanCursor, ", +", meanCount,
-                                 ") outside section MEAN (", meanTotal, " values)"));
-        // Coded rows: the values are bounded by what a stream of the section's size can hold.
-        const uint64_t basisByteCount = codedBasis  ? 0
-                                        : int8Basis ? uint64_t(r.k) * (4 + values)
-                                                    : basisCount * elementSize;
-        if (codedBasis ? !rangeInside(basisCursor, basisCount, kScoreMaxScoresPerByte * basis.size)
-                       : !rangeInside(basisCursor, basisCount, basisTotal) ||
-                             !rangeInside(basisByteCursor, basisByteCount, basis.size))
-            fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount,
-                                 ") outside section BASE (", basis.size, " bytes)"));
-        if (!rangeInside(eigenCursor, r.k, eigenTotal))
-            fail(sourceName, cat(at, "eigenvalues [", eigenCursor, ", +", r.k, ") outside section EIGV (",
-                                 eigenTotal, " eigenvalues)"));
-
+        const RecordExtent e = checkBlockRecord(r, b, h, encoding, sections, c, sourceName);
+        const BlockKind kind = e.kind;
+        const uint64_t values = e.values, meanCount = e.meanCount, basisCount = e.basisCount,
+                       basisByteCount = e.basisByteCount;
         BlockModel& m = model.blocks[b];
         m.cell = int(r.cell);
         m.x = int(r.x);
