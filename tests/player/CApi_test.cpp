@@ -164,6 +164,21 @@ TEST(CApi, FailuresReturnAStatusAndAMessage) {
     eigenpack_player_close(nullptr);
 }
 
+// options.basis_float32 doubles the runtime basis (the bytes a frame reads and the handle keeps).
+TEST(CApi, Float32BasisOption) {
+    const std::vector<std::byte> bytes = goldenBytes(readGoldenManifest().front().file);
+    Handle half, full;
+    const eigenpack_open_options fp32{0, 1};
+    ASSERT_EQ(eigenpack_player_open_memory(bytes.data(), bytes.size(), "a", nullptr, &half.p), EIGENPACK_OK);
+    ASSERT_EQ(eigenpack_player_open_memory(bytes.data(), bytes.size(), "a", &fp32, &full.p), EIGENPACK_OK);
+    eigenpack_pack_info a{}, b{};
+    eigenpack_player_get_info(half.p, &a);
+    eigenpack_player_get_info(full.p, &b);
+    const PlayerPack pack = PlayerPack::fromBytes(bytes, "a");
+    EXPECT_EQ(b.bytes_per_frame - a.bytes_per_frame, pack.runtime().basisBytes());
+    EXPECT_EQ(b.cpu_bytes - a.cpu_bytes, pack.runtime().basisBytes());
+}
+
 TEST(CApi, LastErrorIsPerThread) {
     eigenpack_player* p = nullptr;
     EXPECT_EQ(eigenpack_player_open_memory(nullptr, 1, nullptr, nullptr, &p),

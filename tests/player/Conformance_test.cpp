@@ -21,10 +21,18 @@
 #include <algorithm>
 #include <cmath>
 #include <gtest/gtest.h>
+#include <ostream>
 #include <tuple>
 
 using namespace eigenpack;
 using namespace eigenpack::test;
+
+namespace eigenpack {
+// Readable parameters in test listings (gtest finds it by argument-dependent lookup).
+void PrintTo(StorageType storage, std::ostream* os) {
+    *os << (storage == StorageType::Float16 ? "fp16" : "fp32");
+}
+} // namespace eigenpack
 
 namespace {
 
