@@ -7,6 +7,7 @@
 #include "CodecBaselineJob.h"
 #include "QualityChart.h"
 
+#include <imgui.h>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,11 @@ struct QualityChartPanel {
     QualityChart chart(App& app);
     bool loadCsv(const std::string& path); // false: csvError says why
     void draw(App& app, float width, float height);
+
+  private:
+    void drawControls(const CodecBaselineJob::Snapshot& snap); // codec views, csv field, status
+    void drawLegend(App& app, ImDrawList* draw, ImVec2 p0, ImVec2 p1,
+                    const CodecBaselineJob::Snapshot& snap) const;
 };
 
 } // namespace eigenpack::studio
