@@ -5,8 +5,8 @@
 The page reconstructs a stored view and directions between stored views, reads the pixels back
 (readPixels) and compares them with the references; its verdict comes out through --dump-dom.
 
-Both the GPU path (shared shader, fp16 textures) and the CPU-in-wasm fallback are checked,
-within 2/255 per RGBA8 channel. Exit 77 (ctest SKIP_RETURN_CODE) when chromium or the built web
+The GPU path (shared shader, fp16 textures) and the CPU-in-wasm fallback are checked within
+2/255 per RGBA8 channel; the GPU path with snorm8 textures is run and reported, not held to it. Exit 77 (ctest SKIP_RETURN_CODE) when chromium or the built web
 player is missing."""
 import argparse
 import json
@@ -121,26 +121,32 @@ def main():
 
         server, port = serve(site)
         failed = False
-        for path in ("gpu", "cpu"):
-            url = f"http://127.0.0.1:{port}/index.html?pack=tiny.epk&test=test/spec.json&path={path}"
+        # (label, query, must pass): fp16 textures and the CPU path are held to the tolerance; snorm8
+        # (lossy where the pack's coded rows exceed 127 levels) is reported only.
+        for path, query, required in (("gpu", "path=gpu&format=fp16", True), ("cpu", "path=cpu", True),
+                                      ("gpu-snorm8", "path=gpu&format=snorm8", False)):
+            url = f"http://127.0.0.1:{port}/index.html?pack=tiny.epk&test=test/spec.json&{query}"
             t0 = time.time()
             result = page_result(chromium, url, os.path.join(tmp, f"profile-{path}"))
             seconds = time.time() - t0
             if result.get("error"):
                 print(f"web test [{path}]: FAIL: {result['error']}")
-                failed = True
+                failed = failed or required
                 continue
             print(f"web test [{path}] {result.get('path')}: tolerance {result.get('tolerance')}/255, {seconds:.1f} s")
             for c in result["cases"]:
                 views = " ".join(f"#{v['index']}x{v['weight']:.2f}" for v in c["views"])
-                print(f"  {c['name']:24s} {'ok  ' if c['pass'] else 'FAIL'} max |diff| {c['maxDiff']}/255, "
+                verdict = ("ok  " if c["pass"] else "FAIL") if required else "info"
+                print(f"  {c['name']:24s} {verdict} max |diff| {c['maxDiff']}/255, "
                       f"mean {c['meanDiff']:.4f}, values > 1: {c['valuesOver1']}, non-zero ref values "
                       f"{c['nonZeroValues']}  views {views}")
-                failed = failed or not c["pass"] or c["nonZeroValues"] == 0
-            if path == "gpu" and not result.get("path", "").startswith("gpu"):
-                print("web test [gpu]: FAIL: the page fell back to the CPU path")
+                if required:
+                    failed = failed or not c["pass"] or c["nonZeroValues"] == 0
+            if path.startswith("gpu") and not result.get("path", "").startswith("gpu"):
+                print(f"web test [{path}]: FAIL: the page fell back to the CPU path")
                 failed = True
-            failed = failed or not result.get("ok")
+            if required:
+                failed = failed or not result.get("ok")
         # A damaged pack: the page must say what is wrong, naming the file.
         with open(pack, "rb") as f:
             data = bytearray(f.read())
