@@ -1,0 +1,493 @@
+// eigenpack_gl_bench: headless GL reconstruction benchmark (EGL, no window, no GLFW), the GL
+// counterpart of cuda_bench (bench/cuda/CudaBench.cpp) on the same synthetic pack:
+// syntheticPackModel(W, H, cell, k, JointRgba, 16 views, seed 1) -> buildRuntimePack(fp16) ->
+// buildGpuLayout(fp16 | snorm8) -> GlReconstructor. One JSON object per line.
+//
+// usage: eigenpack_gl_bench [--size W H] [--cell C] [--k K] [--views V] [--seconds S] [--quick]
+//                           [--platform auto|device|surfaceless|default] [--formats fp16,snorm8]
+//                           [--paths fragment,compute]
+//
+// Per format and pass it first checks one reconstruction against the CPU float reference
+// (reconstructFromScores; <= 2/255 per RGBA8 channel for fp16, 3/255 for snorm8), then times:
+//   ms_per_frame            best batch of back-to-back passes (coefficients resident, as
+//                           cuda_bench's timeFrames), GL_TIMESTAMP queries around the batch
+//   median_ms_per_frame     the median batch
+//   isolated_ms_median      one pass between its own timestamp pair, pipeline drained each time
+//   upload_ms_per_frame     batches where every frame first uploads another view's coefficients
+//                           (the player's per-view-change work on the GPU side)
+//   wall_ms_per_frame       host clock over a batch, glFinish on both ends (CPU submission included)
+// Exit status: 0, 1 on an error, 2 when a pass is outside its tolerance.
+#include "eigenpack/core/SyntheticPack.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/GpuLayout.h"
+#include "eigenpack/player/NovelView.h"
+#include "eigenpack/player/RuntimePack.h"
+#include "eigenpack/player/gl/GlApi.h"
+#include "eigenpack/player/gl/GlReconstructor.h"
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <string_view>
+#include <vector>
+
+using namespace eigenpack;
+
+namespace {
+
+#ifndef EGL_PLATFORM_SURFACELESS_MESA
+#define EGL_PLATFORM_SURFACELESS_MESA 0x31DD
+#endif
+
+bool hasExtension(const char* list, const char* name) {
+    if (!list) return false;
+    const size_t n = std::strlen(name);
+    for (const char* p = list; (p = std::strstr(p, name)) != nullptr; p += n)
+        if ((p == list || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return true;
+    return false;
+}
+
+std::string hex(unsigned v) {
+    char text[16];
+    std::snprintf(text, sizeof text, "0x%x", v);
+    return text;
+}
+
+std::string jsonEscape(const char* s) {
+    std::string out;
+    for (const char* p = s ? s : ""; *p; ++p) {
+        if (*p == '"' || *p == '\\') out += '\\';
+        if (static_cast<unsigned char>(*p) >= 0x20) out += *p;
+    }
+    return out;
+}
+
+// A current GL 4.3+ core context on an EGL display with no window: the device platform
+// (EGL_EXT_platform_device; NVIDIA's headless path), Mesa's surfaceless platform, or the default
+// display. Made current without a surface (EGL_KHR_surfaceless_context) or on a 16 x 16 pbuffer.
+class EglContext {
+  public:
+    explicit EglContext(std::string_view platform) {
+        const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+        auto getPlatformDisplay =
+            reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+        const bool any = platform == "auto";
+        if ((any || platform == "device") && getPlatformDisplay &&
+            hasExtension(client, "EGL_EXT_platform_device"))
+            tryDevices(getPlatformDisplay);
+        if (!mContext && (any || platform == "surfaceless") && getPlatformDisplay &&
+            hasExtension(client, "EGL_MESA_platform_surfaceless"))
+            tryDisplay(getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr),
+                       "surfaceless");
+        if (!mContext && (any || platform == "default"))
+            tryDisplay(eglGetDisplay(EGL_DEFAULT_DISPLAY), "default");
+        if (!mContext)
+            throw Error("gl bench: no EGL display gave a GL 4.3+ (or 3.3) core context (platform " +
+                        std::string(platform) + ", EGL error " + hex(eglGetError()) +
+                        "; client extensions: " + (client ? client : "none") + ")");
+    }
+    EglContext(const EglContext&) = delete;
+    EglContext& operator=(const EglContext&) = delete;
+    ~EglContext() {
+        if (mDisplay == EGL_NO_DISPLAY) return;
+        eglMakeCurrent(mDisplay, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+        if (mContext) eglDestroyContext(mDisplay, mContext);
+        if (mSurface != EGL_NO_SURFACE) eglDestroySurface(mDisplay, mSurface);
+        eglTerminate(mDisplay);
+    }
+
+    const std::string& platform() const { return mPlatform; }
+    const char* vendor() const { return eglQueryString(mDisplay, EGL_VENDOR); }
+    int glVersion() const { return mVersion; }
+    bool surfaceless() const { return mSurface == EGL_NO_SURFACE; }
+
+  private:
+    void tryDevices(PFNEGLGETPLATFORMDISPLAYEXTPROC getPlatformDisplay) {
+        auto queryDevices =
+            reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+        auto queryDeviceString =
+            reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
+        if (!queryDevices) return;
+        EGLDeviceEXT devices[16];
+        EGLint count = 0;
+        if (!queryDevices(16, devices, &count)) return;
+        // Hardware devices first: Mesa lists a software device (llvmpipe) as well.
+        for (int pass = 0; pass < 2 && !mContext; ++pass)
+            for (EGLint i = 0; i < count && !mContext; ++i) {
+                const char* ext = queryDeviceString ? queryDeviceString(devices[i], EGL_EXTENSIONS) : nullptr;
+                if (hasExtension(ext, "EGL_MESA_device_software") != (pass == 1)) continue;
+                tryDisplay(getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr),
+                           "device " + std::to_string(i) + "/" + std::to_string(count));
+            }
+    }
+
+    void tryDisplay(EGLDisplay display, const std::string& name) {
+        if (display == EGL_NO_DISPLAY) return;
+        EGLint major = 0, minor = 0;
+        if (!eglInitialize(display, &major, &minor)) return;
+        if (!eglBindAPI(EGL_OPENGL_API)) {
+            eglTerminate(display);
+            return;
+        }
+        const EGLint withPbuffer[] = {EGL_SURFACE_TYPE,
+                                      EGL_PBUFFER_BIT,
+                                      EGL_RENDERABLE_TYPE,
+                                      EGL_OPENGL_BIT,
+                                      EGL_RED_SIZE,
+                                      8,
+                                      EGL_GREEN_SIZE,
+                                      8,
+                                      EGL_BLUE_SIZE,
+                                      8,
+                                      EGL_ALPHA_SIZE,
+                                      8,
+                                      EGL_NONE};
+        const EGLint anySurface[] = {EGL_SURFACE_TYPE, 0, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+        EGLConfig config = nullptr;
+        EGLint configs = 0;
+        bool pbufferConfig = true;
+        if (!eglChooseConfig(display, withPbuffer, &config, 1, &configs) || configs < 1) {
+            pbufferConfig = false;
+            if (!eglChooseConfig(display, anySurface, &config, 1, &configs) || configs < 1) {
+                eglTerminate(display);
+                return;
+            }
+        }
+        for (int version : {46, 45, 44, 43, 33}) {
+            const EGLint attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                         version / 10,
+                                         EGL_CONTEXT_MINOR_VERSION,
+                                         version % 10,
+                                         EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                         EGL_NONE};
+            mContext = eglCreateContext(display, config, EGL_NO_CONTEXT, attributes);
+            if (mContext) break;
+        }
+        if (!mContext) {
+            eglTerminate(display);
+            return;
+        }
+        bool current = false;
+        if (hasExtension(eglQueryString(display, EGL_EXTENSIONS), "EGL_KHR_surfaceless_context"))
+            current = eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, mContext);
+        if (!current && pbufferConfig) {
+            const EGLint size[] = {EGL_WIDTH, 16, EGL_HEIGHT, 16, EGL_NONE};
+            mSurface = eglCreatePbufferSurface(display, config, size);
+            if (mSurface != EGL_NO_SURFACE) current = eglMakeCurrent(display, mSurface, mSurface, mContext);
+        }
+        if (!current) {
+            if (mSurface != EGL_NO_SURFACE) eglDestroySurface(display, mSurface);
+            mSurface = EGL_NO_SURFACE;
+            eglDestroyContext(display, mContext);
+            mContext = nullptr;
+            eglTerminate(display);
+            return;
+        }
+        GLint glMajor = 0, glMinor = 0;
+        glGetIntegerv(GL_MAJOR_VERSION, &glMajor);
+        glGetIntegerv(GL_MINOR_VERSION, &glMinor);
+        mVersion = glMajor * 10 + glMinor;
+        mDisplay = display;
+        mPlatform = name;
+    }
+
+    EGLDisplay mDisplay = EGL_NO_DISPLAY;
+    EGLContext mContext = nullptr;
+    EGLSurface mSurface = EGL_NO_SURFACE;
+    std::string mPlatform;
+    int mVersion = 0;
+};
+
+struct Options {
+    int width = 720, height = 720, cell = 10, k = 13, views = 16;
+    double seconds = 1.0;
+    std::string platform = "auto";
+    std::vector<GpuBasisFormat> formats{GpuBasisFormat::Float16, GpuBasisFormat::Snorm8};
+    std::vector<gl::GlReconstructPath> paths{gl::GlReconstructPath::Fragment, gl::GlReconstructPath::Compute};
+};
+
+std::vector<std::string> splitList(const char* s) {
+    std::vector<std::string> out;
+    std::string cur;
+    for (const char* p = s;; ++p) {
+        if (*p == ',' || *p == '\0') {
+            if (!cur.empty()) out.push_back(cur);
+            cur.clear();
+            if (*p == '\0') break;
+        } else {
+            cur += *p;
+        }
+    }
+    return out;
+}
+
+Options parseOptions(int argc, char** argv) {
+    Options o;
+    auto need = [&](int i, int n) {
+        if (i + n >= argc)
+            throw Error(std::string("gl bench: ") + argv[i] + " needs " + std::to_string(n) + " value(s)");
+    };
+    for (int i = 1; i < argc; ++i) {
+        const std::string_view a = argv[i];
+        if (a == "--size") {
+            need(i, 2);
+            o.width = std::atoi(argv[i + 1]);
+            o.height = std::atoi(argv[i + 2]);
+            i += 2;
+        } else if (a == "--cell") {
+            need(i, 1);
+            o.cell = std::atoi(argv[++i]);
+        } else if (a == "--k") {
+            need(i, 1);
+            o.k = std::atoi(argv[++i]);
+        } else if (a == "--views") {
+            need(i, 1);
+            o.views = std::atoi(argv[++i]);
+        } else if (a == "--seconds") {
+            need(i, 1);
+            o.seconds = std::atof(argv[++i]);
+        } else if (a == "--quick") {
+            o.seconds = 0.2;
+        } else if (a == "--platform") {
+            need(i, 1);
+            o.platform = argv[++i];
+        } else if (a == "--formats") {
+            need(i, 1);
+            o.formats.clear();
+            for (const std::string& f : splitList(argv[++i])) {
+                GpuBasisFormat format{};
+                if (!parseGpuBasisFormat(f, format)) throw Error("gl bench: unknown format " + f);
+                o.formats.push_back(format);
+            }
+        } else if (a == "--paths") {
+            need(i, 1);
+            o.paths.clear();
+            for (const std::string& p : splitList(argv[++i])) {
+                if (p == "fragment")
+                    o.paths.push_back(gl::GlReconstructPath::Fragment);
+                else if (p == "compute")
+                    o.paths.push_back(gl::GlReconstructPath::Compute);
+                else
+                    throw Error("gl bench: unknown path " + p);
+            }
+        } else {
+            throw Error(
+                "gl bench: unknown argument " + std::string(a) +
+                " (--size W H, --cell, --k, --views, --seconds, --quick, --platform, --formats, --paths)");
+        }
+    }
+    if (o.width < 1 || o.height < 1 || o.width > 16384 || o.height > 16384 || o.cell < 1 || o.k < 0 ||
+        o.views < 1 || !(o.seconds > 0))
+        throw Error("gl bench: sizes, cell, views and seconds must be positive and k >= 0");
+    return o;
+}
+
+uint8_t toByte(float v) {
+    return uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct PassResult {
+    int maxDiff = 0;
+    int brightest = 0;
+    int frames = 0;
+    int batch = 0;
+    double bestMs = 0, medianMs = 0, isolatedMs = 0, uploadMs = 0, wallMs = 0;
+};
+
+// A pair of GL_TIMESTAMP queries (glQueryCounter). The bench keeps its own pair rather than
+// gl::GlTimer, whose constructor generates kRing query names for its 2 * kRing slots (slots 2 and 3
+// use query name 0: GL_INVALID_OPERATION, and a result of 0 ms every other measurement).
+class TimestampPair {
+  public:
+    TimestampPair() { glGenQueries(2, mQueries); }
+    TimestampPair(const TimestampPair&) = delete;
+    TimestampPair& operator=(const TimestampPair&) = delete;
+    ~TimestampPair() { glDeleteQueries(2, mQueries); }
+    void begin() { glQueryCounter(mQueries[0], GL_TIMESTAMP); }
+    void end() { glQueryCounter(mQueries[1], GL_TIMESTAMP); }
+    // Milliseconds between begin and end, waiting for the GPU.
+    double waitMs() const {
+        GLuint64 a = 0, b = 0;
+        glGetQueryObjectui64v(mQueries[0], GL_QUERY_RESULT, &a);
+        glGetQueryObjectui64v(mQueries[1], GL_QUERY_RESULT, &b);
+        return b > a ? double(b - a) * 1e-6 : 0.0;
+    }
+
+  private:
+    GLuint mQueries[2] = {0, 0};
+};
+
+// Times `batch` frames between one pair of timestamps; upload: each frame first uploads the next
+// view's coefficients.
+double timeBatch(gl::GlReconstructor& gpu, TimestampPair& timer, gl::GlReconstructPath path, int batch,
+                 const std::vector<std::vector<float>>* upload, int& view) {
+    timer.begin();
+    for (int f = 0; f < batch; ++f) {
+        if (upload) {
+            gpu.uploadCoefficients((*upload)[size_t(view)]);
+            view = (view + 1) % int(upload->size());
+        }
+        gpu.reconstruct(path);
+    }
+    timer.end();
+    return timer.waitMs();
+}
+
+PassResult runPass(const Options& o, const PackModel& model, gl::GlReconstructor& gpu,
+                   const std::vector<std::vector<float>>& coefficients, gl::GlReconstructPath path,
+                   const std::vector<float>& scores0) {
+    PassResult r;
+    // Correctness first: view 0 against the CPU float reference.
+    gpu.uploadCoefficients(coefficients[0]);
+    std::vector<uint8_t> poison(size_t(gpu.width()) * size_t(gpu.height()) * 4, 0x5a);
+    glBindTexture(GL_TEXTURE_2D, gpu.outputTexture());
+    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, gpu.width(), gpu.height(), GL_RGBA, GL_UNSIGNED_BYTE,
+                    poison.data());
+    gpu.reconstruct(path);
+    const std::vector<uint8_t> got = gpu.readOutput();
+    ImageRGBA ref;
+    reconstructFromScores(model, scores0, ref);
+    for (size_t i = 0; i < ref.rgba.size() && i < got.size(); ++i) {
+        r.maxDiff = std::max(r.maxDiff, std::abs(int(got[i]) - int(toByte(ref.rgba[i]))));
+        r.brightest = std::max(r.brightest, int(got[i]));
+    }
+
+    TimestampPair timer;
+    int view = 0;
+    for (int i = 0; i < 20; ++i)
+        gpu.reconstruct(path); // warm-up
+    glFinish();
+    timeBatch(gpu, timer, path, 3, nullptr, view);
+    // The probe takes the larger of GPU and host time, so a driver whose timestamps miss the work
+    // (llvmpipe) does not make huge batches.
+    const auto p0 = std::chrono::steady_clock::now();
+    const double probeGpu = timeBatch(gpu, timer, path, 5, nullptr, view) / 5.0;
+    glFinish();
+    const double probeWall =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - p0).count() / 5.0;
+    const double probe = std::max(probeGpu, probeWall);
+    // About 50 ms of frames a batch, as cuda_bench's benchBackend.
+    r.batch = std::clamp(int(50.0 / std::max(probe, 1e-4)), 5, 20000);
+    std::vector<double> perFrame;
+    double total = 0;
+    while (total < o.seconds * 1e3 || perFrame.size() < 3) {
+        const double ms = timeBatch(gpu, timer, path, r.batch, nullptr, view);
+        perFrame.push_back(ms / r.batch);
+        total += ms;
+        r.frames += r.batch;
+    }
+    r.bestMs = *std::min_element(perFrame.begin(), perFrame.end());
+    r.medianMs = median(perFrame);
+
+    // One pass between its own timestamps, the pipeline drained in between.
+    std::vector<double> isolated;
+    const int isolatedCount = std::clamp(int(0.2 * o.seconds * 1e3 / std::max(probe, 1e-4)), 5, 200);
+    for (int i = 0; i < isolatedCount; ++i)
+        isolated.push_back(timeBatch(gpu, timer, path, 1, nullptr, view));
+    r.isolatedMs = median(isolated);
+
+    // Every frame another view's coefficients first.
+    std::vector<double> upload;
+    total = 0;
+    while (total < 0.3 * o.seconds * 1e3 || upload.size() < 3) {
+        const double ms = timeBatch(gpu, timer, path, r.batch, &coefficients, view);
+        upload.push_back(ms / r.batch);
+        total += ms;
+    }
+    r.uploadMs = median(upload);
+
+    // Host clock, CPU submission included.
+    std::vector<double> wall;
+    for (int rep = 0; rep < 3; ++rep) {
+        glFinish();
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int f = 0; f < r.batch; ++f)
+            gpu.reconstruct(path);
+        glFinish();
+        const auto t1 = std::chrono::steady_clock::now();
+        wall.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count() / r.batch);
+    }
+    r.wallMs = median(wall);
+    return r;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    try {
+        const Options o = parseOptions(argc, argv);
+        EglContext context(o.platform);
+        const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+        const char* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+        std::printf(
+            "{\"backend\":\"gl-context\",\"platform\":\"%s\",\"egl_vendor\":\"%s\",\"surfaceless\":%s,"
+            "\"renderer\":\"%s\",\"gl_version\":\"%s\"}\n",
+            jsonEscape(context.platform().c_str()).c_str(), jsonEscape(context.vendor()).c_str(),
+            context.surfaceless() ? "true" : "false", jsonEscape(renderer).c_str(),
+            jsonEscape(version).c_str());
+        std::fflush(stdout);
+
+        // cuda_bench's headline pack: the same function, sizes, views and seed.
+        const PackModel model =
+            syntheticPackModel(o.width, o.height, o.cell, o.k, ChannelMode::JointRgba, o.views);
+        const RuntimePack runtime = buildRuntimePack(model, StorageType::Float16);
+        const std::vector<float> scores0(runtime.viewScores(0),
+                                         runtime.viewScores(0) + runtime.scoresPerView);
+        bool allWithin = true;
+        for (GpuBasisFormat format : o.formats) {
+            GpuLayout layout = buildGpuLayout(runtime, format);
+            std::vector<std::vector<float>> coefficients;
+            for (int v = 0; v < runtime.viewCount; ++v)
+                coefficients.push_back(layout.coefficientsFor(
+                    std::span<const float>(runtime.viewScores(v), size_t(runtime.scoresPerView))));
+            gl::GlReconstructor gpu(layout);
+            layout.releaseBasisTexels();
+            const int tolerance = format == GpuBasisFormat::Float16 ? 2 : 3;
+            for (gl::GlReconstructPath path : o.paths) {
+                const char* pathName = path == gl::GlReconstructPath::Fragment ? "fragment" : "compute";
+                if (path == gl::GlReconstructPath::Compute && !gpu.computeAvailable()) {
+                    std::printf("{\"backend\":\"gl-compute\",\"skipped\":\"no GL 4.3 context\"}\n");
+                    continue;
+                }
+                const PassResult r = runPass(o, model, gpu, coefficients, path, scores0);
+                const bool within = r.maxDiff <= tolerance && r.brightest > 64;
+                allWithin = allWithin && within;
+                const size_t bytes = layout.bytesPerFrame();
+                std::printf(
+                    "{\"backend\":\"gl-%s\",\"width\":%d,\"height\":%d,\"cell\":%d,\"k\":%d,\"storage\":\"%"
+                    "s\","
+                    "\"output\":\"rgba8\",\"frames\":%d,\"batch\":%d,\"fps\":%.3f,\"ms_per_frame\":%.6f,"
+                    "\"median_ms_per_frame\":%.6f,\"isolated_ms_median\":%.6f,\"upload_ms_per_frame\":%.6f,"
+                    "\"wall_ms_per_frame\":%.6f,\"bytes_per_frame\":%zu,\"runtime_bytes_per_frame\":%zu,"
+                    "\"effective_gbs\":%.2f,\"gpu_bytes\":%zu,\"max_diff_255\":%d,\"tolerance_255\":%d,"
+                    "\"within\":%s,\"renderer\":\"%s\"}\n",
+                    pathName, o.width, o.height, o.cell, o.k, std::string(gpuBasisFormatName(format)).c_str(),
+                    r.frames, r.batch, 1e3 / r.bestMs, r.bestMs, r.medianMs, r.isolatedMs, r.uploadMs,
+                    r.wallMs, bytes, runtime.bytesPerFrame(), double(bytes) / (r.bestMs * 1e-3) / 1e9,
+                    gpu.gpuBytes(), r.maxDiff, tolerance, within ? "true" : "false",
+                    jsonEscape(renderer).c_str());
+                std::fflush(stdout);
+            }
+        }
+        const GLenum e = glGetError();
+        if (e != GL_NO_ERROR) throw Error("gl bench: GL error " + hex(unsigned(e)) + " after the runs");
+        return allWithin ? 0 : 2;
+    } catch (const std::exception& e) {
+        std::printf("{\"error\":\"%s\"}\n", jsonEscape(e.what()).c_str());
+        return 1;
+    }
+}
