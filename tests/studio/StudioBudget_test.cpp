@@ -116,6 +116,7 @@ TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
     const ImageSet set = render(p);
     RdBudgetSettings& rd = p.rdBudget;
     rd.maxK = 48; // every component of 48 views: the prediction has no tail to guess
+    rd.mode = RdBudgetMode::Bytes; // on, so that the full bake is the budget's (maxK components)
     // bakeProject(views, bakeRequest(project)) is what `eigenpack bake PROJECT`, the Bake button
     // and (split at the planner) the live analysis run.
     auto bake = [&] { return bakeProject(set, bakeRequest(p)); };
@@ -128,7 +129,6 @@ TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
     for (size_t i = 1; i < ladder.size(); ++i)
         EXPECT_GT(ladder[i], ladder[i - 1]);
 
-    rd.mode = RdBudgetMode::Bytes;
     double lastPsnr = -1;
     for (double budget : {ladder[1], ladder[2], ladder[3]}) {
         rd.bytes = budget;
