@@ -37,7 +37,8 @@ PlayerPack PlayerPack::fromBytes(std::span<const std::byte> bytes, const std::st
         p.mFloatScores = std::move(model.scores);
         p.mFloatScores.shrink_to_fit();
     }
-    p.mScratch.resize(p.mRuntime.scoresPerView);
+    p.mCacheView.fill(-1);
+    p.mCacheScores.resize(size_t(kCachedViews) * p.mRuntime.scoresPerView);
     return p;
 }
 
@@ -74,22 +75,35 @@ SurroundingViews PlayerPack::surrounding(float azimuthDeg, float elevationDeg, B
     return surroundingScattered(mViewAzEl, azimuthDeg, elevationDeg);
 }
 
+const float* PlayerPack::cachedScores(int view) const {
+    int slot = 0;
+    for (int i = 0; i < kCachedViews; ++i) {
+        if (mCacheView[size_t(i)] == view) {
+            mCacheUse[size_t(i)] = ++mCacheClock;
+            return mCacheScores.data() + size_t(i) * mRuntime.scoresPerView;
+        }
+        if (mCacheUse[size_t(i)] < mCacheUse[size_t(slot)]) slot = i;
+    }
+    float* s = mCacheScores.data() + size_t(slot) * mRuntime.scoresPerView;
+    mCacheView[size_t(slot)] = -1; // stays free if decoding throws
+    decodeScores(view, std::span<float>(s, mRuntime.scoresPerView));
+    mCacheView[size_t(slot)] = view;
+    mCacheUse[size_t(slot)] = ++mCacheClock;
+    return s;
+}
+
 void PlayerPack::blendScores(const SurroundingViews& around, std::span<float> out) const {
     if (around.count < 1 || around.count > 4)
         throw Error(std::filesystem::path(mSource), "blend: no surrounding views");
     if (out.size() != mRuntime.scoresPerView)
         throw Error(std::filesystem::path(mSource),
                     cat("score buffer holds ", out.size(), " scores, not ", mRuntime.scoresPerView));
-    if (around.count == 1) {
-        decodeScores(around.index[0], out);
-        return;
-    }
     std::fill(out.begin(), out.end(), 0.0f);
     for (int i = 0; i < around.count; ++i) {
-        decodeScores(around.index[size_t(i)], mScratch);
+        const float* scores = cachedScores(around.index[size_t(i)]);
         const float w = around.weight[size_t(i)];
         for (size_t j = 0; j < out.size(); ++j)
-            out[j] += w * mScratch[j];
+            out[j] += w * scores[j];
     }
 }
 
@@ -103,7 +117,7 @@ void PlayerPack::releaseBasis() {
 size_t PlayerPack::cpuBytes() const {
     size_t n = mRuntime.basisBytes() + mRuntime.blocks.size() * sizeof(RuntimeBlock) +
                mViewAzEl.size() * sizeof(mViewAzEl[0]) + mFloatScores.size() * sizeof(float) +
-               mScratch.size() * sizeof(float);
+               mCacheScores.size() * sizeof(float);
     if (mCoded) {
         n += mCoded->streams.size() + mCoded->viewOffset.size() * sizeof(uint64_t) +
              mCoded->slotClass.size() + mCoded->slotFirst.size();

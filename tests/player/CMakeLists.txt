@@ -11,7 +11,7 @@
 # tests/data/make-golden-packs.sh (the packs themselves, then the expectations).
 set(EIGENPACK_PLAYER_TEST_DATA ${PROJECT_SOURCE_DIR}/tests/data)
 
-add_executable(player_tests CApi_test.cpp GoldenPack_test.cpp GoldenPacks.cpp ../support/TestSupport.cpp)
+add_executable(player_tests CApi_test.cpp GoldenPack_test.cpp PlayerPack_test.cpp GoldenPacks.cpp ../support/TestSupport.cpp)
 target_include_directories(player_tests PRIVATE ../support)
 target_link_libraries(player_tests PRIVATE eigenpack_player GTest::gtest_main)
 target_compile_definitions(player_tests PRIVATE EIGENPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

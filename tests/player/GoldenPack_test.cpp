@@ -1,6 +1,9 @@
 // Format compatibility against fixed bytes: the committed v1, v2 and v3 packs (written by the
-// writers of those versions, tests/data/make-golden-packs.sh) must parse, carry their version and
-// reconstruct (reference path) to exactly the stored RGBA8 images and hashes.
+// writers of those versions, tests/data/make-golden-packs.sh) must parse, carry their version,
+// decode to exactly the stored hashes (every view's scores, every block's mean and basis: the
+// decoding is bit-exact on any build) and reconstruct (reference path) to the stored RGBA8 images
+// within one code (the reconstruction's sums may round differently where the compiler fuses
+// multiply-adds, e.g. under -march=native).
 //
 // Update mode, on purpose only: EIGENPACK_UPDATE_GOLDEN=1 rewrites golden-packs.txt and the
 // expected images from the packs on disk (the packs themselves come from make-golden-packs.sh).
@@ -9,6 +12,7 @@
 #include "eigenpack/player/NovelView.h"
 #include "eigenpack/player/PackReader.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <gtest/gtest.h>
@@ -39,13 +43,23 @@ GoldenEntry defaultEntry(uint32_t version) {
 
 // Recomputes the expectations of `e` from its pack.
 std::vector<uint8_t> expectations(GoldenEntry& e, const PackModel& model) {
+    auto bytesOf = [](const auto& values) {
+        return std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(values.data()),
+                                        values.size() * sizeof(values[0]));
+    };
     e.viewHashes.clear();
     for (int v = 0; v < model.viewCount(); ++v)
-        e.viewHashes.push_back(fnv1a64(referenceViewRgba8(model, v)));
+        e.viewHashes.push_back(fnv1a64(bytesOf(std::span<const float>(
+            model.scores.data() + size_t(v) * model.scoresPerView, model.scoresPerView))));
+    std::vector<float> basis;
+    for (const BlockModel& b : model.blocks) {
+        basis.insert(basis.end(), b.mean.begin(), b.mean.end());
+        basis.insert(basis.end(), b.basis.begin(), b.basis.end());
+    }
+    e.blendHash = fnv1a64(bytesOf(basis));
     const std::vector<float> blended =
         interpolateScores(model, surroundingOf(model, e.azimuthDeg, e.elevationDeg, e.mode));
     const std::vector<uint8_t> blend = referenceScoresRgba8(model, blended);
-    e.blendHash = fnv1a64(blend);
     std::vector<uint8_t> images = referenceViewRgba8(model, e.view);
     images.insert(images.end(), blend.begin(), blend.end());
     return images;
@@ -94,11 +108,14 @@ TEST_F(GoldenPack, ReferenceReconstructionMatchesStoredBytes) {
         const GoldenEntry stored = e;
         const std::vector<uint8_t> images = expectations(e, model);
         for (size_t v = 0; v < e.viewHashes.size(); ++v)
-            EXPECT_EQ(e.viewHashes[v], stored.viewHashes[v]) << "view " << v;
-        EXPECT_EQ(e.blendHash, stored.blendHash) << "blended direction";
+            EXPECT_EQ(e.viewHashes[v], stored.viewHashes[v]) << "scores of view " << v;
+        EXPECT_EQ(e.blendHash, stored.blendHash) << "means and basis";
         const std::vector<std::byte> expected = readBytes(goldenDataDir() / e.expected);
         ASSERT_EQ(expected.size(), images.size()) << e.expected;
-        EXPECT_EQ(0, std::memcmp(expected.data(), images.data(), images.size())) << e.expected;
+        int worst = 0;
+        for (size_t i = 0; i < images.size(); ++i)
+            worst = std::max(worst, std::abs(int(images[i]) - int(uint8_t(expected[i]))));
+        EXPECT_LE(worst, 1) << e.expected << ": largest difference in RGBA8 codes";
     }
 }
 

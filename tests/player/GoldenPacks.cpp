@@ -57,7 +57,8 @@ void writeGoldenManifest(const std::vector<GoldenEntry>& entries) {
     out << "# Golden packs and their expected reference reconstructions (tests/player/GoldenPacks.h).\n"
            "# Written by EIGENPACK_UPDATE_GOLDEN=1 build/tests/player/player_tests "
            "--gtest_filter='GoldenPack.*'\n"
-           "# FILE VERSION EXPECTED VIEW AZIMUTH ELEVATION MODE HASH_0 .. HASH_{views-1} HASH_BLEND\n";
+           "# FILE VERSION EXPECTED VIEW AZIMUTH ELEVATION MODE SCORES_HASH_0 .. SCORES_HASH_{views-1} "
+           "BASIS_HASH\n";
     for (const GoldenEntry& e : entries) {
         out << e.file << ' ' << e.version << ' ' << e.expected << ' ' << e.view << ' ' << e.azimuthDeg << ' '
             << e.elevationDeg << ' ' << (e.mode == BlendMode::Nearest ? 0 : 1);

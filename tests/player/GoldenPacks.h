@@ -28,8 +28,10 @@ struct GoldenEntry {
     int view = 0;
     float azimuthDeg = 0, elevationDeg = 0;
     BlendMode mode = BlendMode::Bilinear;
-    std::vector<uint64_t> viewHashes; // one per stored view
-    uint64_t blendHash = 0;
+    // Hashes of the decoded model, bit-exact on every build (decoding is integer work and single
+    // IEEE multiplies): one of each stored view's scores, and one of every block's mean and basis.
+    std::vector<uint64_t> viewHashes;
+    uint64_t blendHash = 0; // the means and basis (the manifest's last column)
 };
 
 std::filesystem::path goldenDataDir();

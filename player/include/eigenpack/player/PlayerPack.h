@@ -51,7 +51,10 @@ class PlayerPack {
     // The stored views a direction blends (weights sum to 1).
     SurroundingViews surrounding(float azimuthDeg, float elevationDeg, BlendMode mode) const;
     // sum_i weight_i * scores(view_i): one view's worth, reconstruction being affine in the scores.
+    // The last kCachedViews decoded views are kept, so orbiting between the same stored views
+    // decodes nothing. Not thread-safe (one player thread per PlayerPack).
     void blendScores(const SurroundingViews& around, std::span<float> out) const;
+    static constexpr int kCachedViews = 4; // a grid cell's corners
 
     // Frees the runtime basis (means included) once a GPU player has uploaded it: the CPU then
     // keeps only the block table, the coded scores and the view list. runtime() keeps its block
@@ -79,7 +82,12 @@ class PlayerPack {
     std::vector<float> mFloatScores;        // float32 packs only
     std::unique_ptr<CodedScores> mCoded;    // coded packs only
     std::unique_ptr<ScoreDecoder> mDecoder; // refers to *mCoded
-    mutable std::vector<float> mScratch;    // blendScores: one view's scores
+    // blendScores' decoded views: view index (-1 free) and last use, scores in mCacheScores.
+    mutable std::array<int, kCachedViews> mCacheView{};
+    mutable std::array<uint64_t, kCachedViews> mCacheUse{};
+    mutable std::vector<float> mCacheScores; // kCachedViews * scoresPerView
+    mutable uint64_t mCacheClock = 0;
+    const float* cachedScores(int view) const;
     bool mBasisReleased = false;
     GpuBasisFormat mRecommendedFormat = GpuBasisFormat::Float16;
 };
