@@ -5,8 +5,9 @@
 The page reconstructs a stored view and directions between stored views, reads the pixels back
 (readPixels) and compares them with the references; its verdict comes out through --dump-dom.
 
-The GPU path (shared shader, fp16 textures) and the CPU-in-wasm fallback are checked within
-2/255 per RGBA8 channel; the GPU path with snorm8 textures is run and reported, not held to it. Exit 77 (ctest SKIP_RETURN_CODE) when chromium or the built web
+The GPU path (shared shader, fp16 textures; a joint-RGBA pack with coded scores and a
+per-channel pack with an fp32 basis) and the CPU-in-wasm fallback are checked within 2/255 per
+RGBA8 channel; the GPU path with snorm8 textures is run and reported, not held to it. Exit 77 (ctest SKIP_RETURN_CODE) when chromium or the built web
 player is missing."""
 import argparse
 import json
@@ -118,16 +119,24 @@ def main():
         site = os.path.join(tmp, "site")
         run([a.cli, "export-web", pack, "-o", site, "--web-dir", a.web_dir])
         run([a.reference, pack, os.path.join(site, "test"), *CASES])
+        # The per-channel layout (R16F basis, four blocks a cell: the shader's EP_PER_CHANNEL) with
+        # an fp32 file basis, on the GPU path.
+        pack_pc = os.path.join(site, "tiny-per-channel.epk")
+        run([a.cli, "bake", project_path, "-o", pack_pc, "--channels", "per-channel", "--storage", "fp32"])
+        run([a.reference, pack_pc, os.path.join(site, "test-pc"), *CASES])
 
         server, port = serve(site)
         failed = False
         # (label, query, must pass): fp16 textures and the CPU path are held to the tolerance; snorm8
         # (lossy where the pack's coded rows exceed 127 levels) is reported only.
-        for path, query, required in (("gpu", "path=gpu&format=fp16", True), ("cpu", "path=cpu", True),
-                                      ("gpu-snorm8", "path=gpu&format=snorm8", False)):
-            url = f"http://127.0.0.1:{port}/index.html?pack=tiny.epk&test=test/spec.json&{query}"
+        for path, query, required in (
+                ("gpu", "pack=tiny.epk&test=test/spec.json&path=gpu&format=fp16", True),
+                ("cpu", "pack=tiny.epk&test=test/spec.json&path=cpu", True),
+                ("gpu per-channel", "pack=tiny-per-channel.epk&test=test-pc/spec.json&path=gpu&format=fp16", True),
+                ("gpu-snorm8", "pack=tiny.epk&test=test/spec.json&path=gpu&format=snorm8", False)):
+            url = f"http://127.0.0.1:{port}/index.html?{query}"
             t0 = time.time()
-            result = page_result(chromium, url, os.path.join(tmp, f"profile-{path}"))
+            result = page_result(chromium, url, os.path.join(tmp, "profile-" + path.replace(" ", "-")))
             seconds = time.time() - t0
             if result.get("error"):
                 print(f"web test [{path}]: FAIL: {result['error']}")
