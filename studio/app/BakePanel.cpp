@@ -11,6 +11,7 @@
 #include "eigenpack/player/Error.h"
 
 #include <chrono>
+#include <iterator>
 #include <imgui.h>
 #include <imgui_stdlib.h>
 
@@ -18,19 +19,10 @@ namespace eigenpack::studio {
 namespace fs = std::filesystem;
 
 const char* toString(BakeState s) {
-    switch (s) {
-    case BakeState::Idle:
-        return "idle";
-    case BakeState::Running:
-        return "running";
-    case BakeState::Done:
-        return "done";
-    case BakeState::Cancelled:
-        return "cancelled";
-    case BakeState::Failed:
-        return "failed";
-    }
-    return "?";
+    // In enum order (BakePanel.h).
+    constexpr const char* kNames[] = {"idle", "running", "done", "cancelled", "failed"};
+    const size_t i = size_t(s);
+    return i < std::size(kNames) ? kNames[i] : "?";
 }
 
 namespace {
