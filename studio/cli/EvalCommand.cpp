@@ -2,6 +2,7 @@
 #include "CommandSupport.h"
 #include "Commands.h"
 #include "Progress.h"
+#include "RuntimeFigures.h"
 
 #include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageIo.h"
@@ -31,6 +32,7 @@ struct EvalOptions {
     std::string heatMap;
     std::string seams;
     int seamKernel = 3;
+    bool playerBench = false;
 };
 
 double finiteOr(double v, double fallback) { return std::isfinite(v) ? v : fallback; }
@@ -72,6 +74,7 @@ void runEval(const EvalOptions& o) {
     double msPerFrame = 1000.0 * reconSeconds / m.viewCount();
     double msSmooth = 1000.0 * smoothSeconds / m.viewCount();
     std::vector<SectionBytes> sections = bytesBySection(p.bytes);
+    const RuntimeFigures runtime = runtimeFigures(p.bytes, o.pack, o.playerBench);
     if (o.json) {
         nlohmann::json j;
         j["pack"] = o.pack;
@@ -96,6 +99,7 @@ void runEval(const EvalOptions& o) {
         j["seams"] = toString(seams.mode);
         auto& b = j["bytes_by_section"] = nlohmann::json::object();
         for (const auto& sec : sections) b[sec.id] = sec.bytes;
+        j["runtime"] = runtimeFiguresJson(runtime);
         std::printf("%s\n", j.dump().c_str());
         return;
     }
@@ -114,6 +118,7 @@ void runEval(const EvalOptions& o) {
     if (seams.mode != SeamMode::Off) std::printf("; seams +%.3f ms", msSmooth);
     std::printf("\n");
     if (!o.heatMap.empty()) std::printf("  heat   error map of view %d -> %s\n", s.worstPsnrView, o.heatMap.c_str());
+    std::fputs(runtimeFiguresText(runtime).c_str(), stdout);
 }
 
 } // namespace
@@ -128,6 +133,8 @@ void addEvalCommand(CLI::App& app) {
     cmd->add_flag("--json", o->json, "Print one JSON object");
     cmd->add_option("--heat-map", o->heatMap, "Write the worst view's error heat map (PNG)");
     addSeamOption(*cmd, o->seams, o->seamKernel);
+    cmd->add_flag("--player-bench", o->playerBench,
+                  "Also measure the desktop player's frame time on this machine (eigenpack-player --bench)");
     cmd->callback([o] { runEval(*o); });
 }
 
