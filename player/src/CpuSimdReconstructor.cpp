@@ -7,7 +7,14 @@
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Half.h"
 
+// x86 SIMD kernels where the compiler targets x86; elsewhere (ARM phones, WebAssembly) the scalar
+// kernels only, and cpuIsaSupported says so.
+#if defined(__x86_64__) || defined(__i386__)
+#define EP_X86_SIMD 1
 #include <immintrin.h>
+#else
+#define EP_X86_SIMD 0
+#endif
 
 #include <algorithm>
 #include <chrono>
@@ -26,8 +33,7 @@ constexpr int kGroup = 4; // tiles accumulated together: 4 independent FMA chain
 
 // ---- scalar ---------------------------------------------------------------------------------
 
-template <typename Basis>
-float loadScalar(const Basis* p) {
+template <typename Basis> float loadScalar(const Basis* p) {
     if constexpr (std::is_same_v<Basis, uint16_t>)
         return halfToFloat(*p);
     else
@@ -40,9 +46,11 @@ void tilesScalar(const Basis* basis, const float* s, int k, int tiles, float* va
     for (int t = 0; t < tiles; ++t) {
         float acc[kTileWidth];
         const Basis* b = basis + size_t(t) * size_t(k + 1) * kTileWidth;
-        for (int l = 0; l < kTileWidth; ++l) acc[l] = loadScalar(b + l);
+        for (int l = 0; l < kTileWidth; ++l)
+            acc[l] = loadScalar(b + l);
         for (int j = 0; j < k; ++j)
-            for (int l = 0; l < kTileWidth; ++l) acc[l] += s[j] * loadScalar(b + (j + 1) * kTileWidth + l);
+            for (int l = 0; l < kTileWidth; ++l)
+                acc[l] += s[j] * loadScalar(b + (j + 1) * kTileWidth + l);
         std::memcpy(values + t * kTileWidth, acc, sizeof acc);
     }
 }
@@ -54,9 +62,11 @@ inline uint8_t toUnorm8(float v) {
 }
 
 void toRgba8Scalar(const float* v, uint8_t* out, int n) {
-    for (int i = 0; i < n; ++i) out[i] = toUnorm8(v[i]);
+    for (int i = 0; i < n; ++i)
+        out[i] = toUnorm8(v[i]);
 }
 
+#if EP_X86_SIMD
 // ---- AVX2 + F16C + FMA ----------------------------------------------------------------------
 
 #define EP_AVX2 __attribute__((target("avx2,f16c,fma")))
@@ -77,7 +87,8 @@ EP_AVX2 void tilesAvx2(const Basis* basis, const float* s, int k, int tiles, flo
     for (; t + kGroup <= tiles; t += kGroup) {
         __m256 lo[kGroup], hi[kGroup];
         const Basis* b = basis + size_t(t) * stride;
-        for (int q = 0; q < kGroup; ++q) load16(b + q * stride, lo[q], hi[q]);
+        for (int q = 0; q < kGroup; ++q)
+            load16(b + q * stride, lo[q], hi[q]);
         b += kTileWidth;
         for (int j = 0; j < k; ++j) {
             const __m256 sj = _mm256_set1_ps(s[j]);
@@ -121,7 +132,8 @@ EP_AVX2 void toRgba8Avx2(const float* v, uint8_t* out, int n) {
         __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
         _mm_storel_epi64(reinterpret_cast<__m128i*>(out + i), _mm_packus_epi16(w, w));
     }
-    for (; i < n; ++i) out[i] = toUnorm8(v[i]);
+    for (; i < n; ++i)
+        out[i] = toUnorm8(v[i]);
 }
 
 // ---- AVX-512F + F16C ------------------------------------------------------------------------
@@ -131,7 +143,9 @@ EP_AVX2 void toRgba8Avx2(const float* v, uint8_t* out, int n) {
 EP_AVX512 inline __m512 load16x(const uint16_t* p) {
     return _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
 }
-EP_AVX512 inline __m512 load16x(const float* p) { return _mm512_loadu_ps(p); }
+EP_AVX512 inline __m512 load16x(const float* p) {
+    return _mm512_loadu_ps(p);
+}
 
 template <typename Basis>
 EP_AVX512 void tilesAvx512(const Basis* basis, const float* s, int k, int tiles, float* values) {
@@ -140,20 +154,23 @@ EP_AVX512 void tilesAvx512(const Basis* basis, const float* s, int k, int tiles,
     for (; t + kGroup <= tiles; t += kGroup) {
         __m512 acc[kGroup];
         const Basis* b = basis + size_t(t) * stride;
-        for (int q = 0; q < kGroup; ++q) acc[q] = load16x(b + q * stride);
+        for (int q = 0; q < kGroup; ++q)
+            acc[q] = load16x(b + q * stride);
         b += kTileWidth;
         for (int j = 0; j < k; ++j) {
             const __m512 sj = _mm512_set1_ps(s[j]);
             for (int q = 0; q < kGroup; ++q)
                 acc[q] = _mm512_fmadd_ps(load16x(b + q * stride + size_t(j) * kTileWidth), sj, acc[q]);
         }
-        for (int q = 0; q < kGroup; ++q) _mm512_storeu_ps(values + (t + q) * kTileWidth, acc[q]);
+        for (int q = 0; q < kGroup; ++q)
+            _mm512_storeu_ps(values + (t + q) * kTileWidth, acc[q]);
     }
     for (; t < tiles; ++t) {
         const Basis* b = basis + size_t(t) * stride;
         __m512 acc = load16x(b);
         b += kTileWidth;
-        for (int j = 0; j < k; ++j) acc = _mm512_fmadd_ps(load16x(b + size_t(j) * kTileWidth), _mm512_set1_ps(s[j]), acc);
+        for (int j = 0; j < k; ++j)
+            acc = _mm512_fmadd_ps(load16x(b + size_t(j) * kTileWidth), _mm512_set1_ps(s[j]), acc);
         _mm512_storeu_ps(values + t * kTileWidth, acc);
     }
 }
@@ -176,6 +193,8 @@ EP_AVX512 void toRgba8Avx512(const float* v, uint8_t* out, int n) {
     }
 }
 
+#endif // EP_X86_SIMD
+
 // ---- dispatch -------------------------------------------------------------------------------
 
 using TilesFn16 = void (*)(const uint16_t*, const float*, int, int, float*);
@@ -190,9 +209,14 @@ struct Kernels {
 
 Kernels kernelsFor(CpuIsa isa) {
     switch (isa) {
-    case CpuIsa::Avx512: return {tilesAvx512<uint16_t>, tilesAvx512<float>, toRgba8Avx512};
-    case CpuIsa::Avx2: return {tilesAvx2<uint16_t>, tilesAvx2<float>, toRgba8Avx2};
-    default: return {tilesScalar<uint16_t>, tilesScalar<float>, toRgba8Scalar};
+#if EP_X86_SIMD
+    case CpuIsa::Avx512:
+        return {tilesAvx512<uint16_t>, tilesAvx512<float>, toRgba8Avx512};
+    case CpuIsa::Avx2:
+        return {tilesAvx2<uint16_t>, tilesAvx2<float>, toRgba8Avx2};
+#endif
+    default:
+        return {tilesScalar<uint16_t>, tilesScalar<float>, toRgba8Scalar};
     }
 }
 
@@ -214,7 +238,8 @@ void writeFloat(const RuntimeBlock& b, const float* values, float* out, int imag
             std::memcpy(row, v, sizeof(float) * 4 * b.width);
         } else {
             for (int x = 0; x < b.width; ++x)
-                for (int c = 0; c < ch; ++c) row[x * 4 + c] = v[x * ch + c];
+                for (int c = 0; c < ch; ++c)
+                    row[x * 4 + c] = v[x * ch + c];
         }
     }
 }
@@ -228,7 +253,8 @@ void writeRgba8(const RuntimeBlock& b, const float* values, uint8_t* out, int im
             convert(v, row, 4 * b.width);
         } else {
             for (int x = 0; x < b.width; ++x)
-                for (int c = 0; c < ch; ++c) row[x * 4 + c] = toUnorm8(v[x * ch + c]);
+                for (int c = 0; c < ch; ++c)
+                    row[x * 4 + c] = toUnorm8(v[x * ch + c]);
         }
     }
 }
@@ -237,21 +263,33 @@ void writeRgba8(const RuntimeBlock& b, const float* values, uint8_t* out, int im
 
 bool cpuIsaSupported(CpuIsa isa) {
     switch (isa) {
+#if EP_X86_SIMD
     case CpuIsa::Avx512:
-        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-               __builtin_cpu_supports("f16c");
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") &&
+               __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
     case CpuIsa::Avx2:
-        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
-    default: return true;
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+               __builtin_cpu_supports("f16c");
+#else
+    case CpuIsa::Avx512:
+    case CpuIsa::Avx2:
+        return false;
+#endif
+    default:
+        return true;
     }
 }
 
 const char* cpuIsaName(CpuIsa isa) {
     switch (isa) {
-    case CpuIsa::Avx512: return "avx512";
-    case CpuIsa::Avx2: return "avx2";
-    case CpuIsa::Scalar: return "scalar";
-    default: return "auto";
+    case CpuIsa::Avx512:
+        return "avx512";
+    case CpuIsa::Avx2:
+        return "avx2";
+    case CpuIsa::Scalar:
+        return "scalar";
+    default:
+        return "auto";
     }
 }
 
@@ -300,8 +338,10 @@ struct CpuSimdReconstructor::Pool {
 CpuSimdReconstructor::CpuSimdReconstructor(const RuntimePack& pack, int threads, CpuIsa isa)
     : ReconstructionBackend(pack.imageWidth, pack.imageHeight), mPack(pack), mIsa(resolve(isa)),
       mPool(std::make_unique<Pool>()) {
-    if (!cpuIsaSupported(mIsa)) throw Error(std::string("cpu reconstruction: this CPU lacks ") + cpuIsaName(mIsa));
-    if (threads < 0) throw Error("cpu reconstruction: thread count must not be negative, got " + std::to_string(threads));
+    if (!cpuIsaSupported(mIsa))
+        throw Error(std::string("cpu reconstruction: this CPU lacks ") + cpuIsaName(mIsa));
+    if (threads < 0)
+        throw Error("cpu reconstruction: thread count must not be negative, got " + std::to_string(threads));
     int n = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
     n = std::max(1, std::min<int>(n, int(std::max<size_t>(1, pack.blocks.size()))));
 
@@ -321,7 +361,8 @@ CpuSimdReconstructor::CpuSimdReconstructor(const RuntimePack& pack, int threads,
         mSplit[size_t(t)] = std::max(mSplit[size_t(t)], mSplit[size_t(t) - 1]);
     }
     mPool->scratch.assign(size_t(n), std::vector<float>(maxValues + kTileWidth));
-    for (int t = 1; t < n; ++t) mPool->workers.emplace_back([this, t] { mPool->workerLoop(t); });
+    for (int t = 1; t < n; ++t)
+        mPool->workers.emplace_back([this, t] { mPool->workerLoop(t); });
 }
 
 CpuSimdReconstructor::~CpuSimdReconstructor() {
@@ -330,12 +371,17 @@ CpuSimdReconstructor::~CpuSimdReconstructor() {
         mPool->quit = true;
     }
     mPool->wake.notify_all();
-    for (std::thread& t : mPool->workers) t.join();
+    for (std::thread& t : mPool->workers)
+        t.join();
 }
 
-int CpuSimdReconstructor::threads() const { return int(mSplit.size()) - 1; }
+int CpuSimdReconstructor::threads() const {
+    return int(mSplit.size()) - 1;
+}
 
-std::string CpuSimdReconstructor::name() const { return std::string("cpu-") + cpuIsaName(mIsa); }
+std::string CpuSimdReconstructor::name() const {
+    return std::string("cpu-") + cpuIsaName(mIsa);
+}
 
 void CpuSimdReconstructor::run(const float* scores, void* out, OutputFormat format) {
     const RuntimePack& p = mPack;
@@ -355,9 +401,11 @@ void CpuSimdReconstructor::run(const float* scores, void* out, OutputFormat form
             if (rb.empty) {
                 std::fill_n(values, n, 0.0f);
             } else if (p.storage == StorageType::Float16) {
-                kernels.half(p.basis16.data() + rb.basisOffset, scores + rb.scoreOffset, rb.k, rb.tiles, values);
+                kernels.half(p.basis16.data() + rb.basisOffset, scores + rb.scoreOffset, rb.k, rb.tiles,
+                             values);
             } else {
-                kernels.single(p.basis32.data() + rb.basisOffset, scores + rb.scoreOffset, rb.k, rb.tiles, values);
+                kernels.single(p.basis32.data() + rb.basisOffset, scores + rb.scoreOffset, rb.k, rb.tiles,
+                               values);
             }
             if (format == OutputFormat::Float32)
                 writeFloat(rb, values, static_cast<float*>(out), p.imageWidth);
@@ -378,7 +426,9 @@ void CpuSimdReconstructor::reconstructRgba8(int view, uint8_t* out) {
     run(mPack.viewScores(view), out, OutputFormat::Rgba8);
 }
 
-void CpuSimdReconstructor::reconstructScores(const float* scores, float* out) { run(scores, out, OutputFormat::Float32); }
+void CpuSimdReconstructor::reconstructScores(const float* scores, float* out) {
+    run(scores, out, OutputFormat::Float32);
+}
 
 void CpuSimdReconstructor::reconstructScoresRgba8(const float* scores, uint8_t* out) {
     run(scores, out, OutputFormat::Rgba8);
