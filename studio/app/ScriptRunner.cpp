@@ -4,6 +4,7 @@
 
 #include "App.h"
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/pipeline/SettingNames.h"
 #include "eigenpack/player/Error.h"
 
 #include <csignal>
@@ -38,37 +39,21 @@ void setValue(App& app, const std::string& key, const std::string& value) {
     bool edit = true;
     if (key == "cell_size")
         p.bake.cellSize = std::stoi(value);
-    else if (key == "channel_mode") {
-        if (value == "joint-rgba")
-            p.bake.channelMode = ChannelMode::JointRgba;
-        else if (value == "per-channel")
-            p.bake.channelMode = ChannelMode::PerChannel;
-        else
-            throw Error("channel_mode: joint-rgba or per-channel, got '" + value + "'");
-    } else if (key == "alpha") {
-        if (value != "keep" && value != "drop") throw Error("alpha: keep or drop, got '" + value + "'");
-        p.bake.dropAlpha = value == "drop";
-    } else if (key == "storage") {
-        if (value == "fp16")
-            p.bake.storage = StorageType::Float16;
-        else if (value == "fp32")
-            p.bake.storage = StorageType::Float32;
-        else
-            throw Error("storage: fp16 or fp32, got '" + value + "'");
-    } else if (key == "budget.mode") {
+    else if (key == "channel_mode")
+        p.bake.channelMode = parseSetting(kChannelModeNames, value, key);
+    else if (key == "alpha")
+        p.bake.dropAlpha = parseSetting(kAlphaNames, value, key);
+    else if (key == "storage")
+        p.bake.storage = parseSetting(kStorageNames, value, key);
+    else if (key == "budget.mode") {
         // fixed-k / explained-variance: bake.budget (the rate-distortion budget off); bytes /
         // target-psnr: the rate-distortion budget (bake.rate_distortion).
-        p.rdBudget.mode = RdBudgetMode::Off;
-        if (value == "fixed-k")
-            p.bake.budget.mode = BudgetMode::FixedK;
-        else if (value == "explained-variance")
-            p.bake.budget.mode = BudgetMode::ExplainedVariance;
-        else if (value == "bytes")
-            p.rdBudget.mode = RdBudgetMode::Bytes;
-        else if (value == "target-psnr")
-            p.rdBudget.mode = RdBudgetMode::TargetPsnr;
-        else
+        const std::optional<BudgetMode> perBlock = settingFromName(kBudgetModeNames, value);
+        const std::optional<RdBudgetMode> rd = settingFromName(kRdBudgetModeNames, value);
+        if (!perBlock && !(rd && *rd != RdBudgetMode::Off))
             throw Error("budget.mode: fixed-k, explained-variance, bytes or target-psnr, got '" + value + "'");
+        p.rdBudget.mode = perBlock ? RdBudgetMode::Off : *rd;
+        if (perBlock) p.bake.budget.mode = *perBlock;
     } else if (key == "budget.bytes") {
         p.rdBudget.bytes = std::stod(value);
         if (!(p.rdBudget.bytes > 0)) throw Error("budget.bytes must be > 0");

@@ -7,6 +7,7 @@
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
+#include "eigenpack/pipeline/SettingNames.h"
 #include "eigenpack/renderer/RayCaster.h"
 
 #include <cstdio>
@@ -36,10 +37,10 @@ void addBakeOverrideOptions(CLI::App& cmd, BakeOverrides& o) {
     cmd.add_option("--variance", o.explainedVariance, "Per-cell k from this explained-variance fraction");
     cmd.add_option("--max-k", o.maxK, "Upper bound on k per cell");
     cmd.add_option("--channels", o.channelMode, "joint-rgba (default) or per-channel")
-        ->check(CLI::IsMember({"joint-rgba", "per-channel"}));
+        ->check(CLI::IsMember(settingNames(kChannelModeNames)));
     cmd.add_option("--alpha", o.alpha, "keep (default) or drop: bake RGB only, alpha reconstructs as 0")
-        ->check(CLI::IsMember({"keep", "drop"}));
-    cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")->check(CLI::IsMember({"fp16", "fp32"}));
+        ->check(CLI::IsMember(settingNames(kAlphaNames)));
+    cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")->check(CLI::IsMember(settingNames(kStorageNames)));
 }
 
 BakeSettings applyOverrides(BakeSettings s, const BakeOverrides& o) {
@@ -54,10 +55,9 @@ BakeSettings applyOverrides(BakeSettings s, const BakeOverrides& o) {
         s.budget.explainedVariance = *o.explainedVariance;
     }
     if (o.maxK) s.budget.maxK = *o.maxK;
-    if (!o.channelMode.empty())
-        s.channelMode = o.channelMode == "per-channel" ? ChannelMode::PerChannel : ChannelMode::JointRgba;
-    if (!o.alpha.empty()) s.dropAlpha = o.alpha == "drop";
-    if (!o.storage.empty()) s.storage = o.storage == "fp32" ? StorageType::Float32 : StorageType::Float16;
+    if (!o.channelMode.empty()) s.channelMode = parseSetting(kChannelModeNames, o.channelMode, "--channels");
+    if (!o.alpha.empty()) s.dropAlpha = parseSetting(kAlphaNames, o.alpha, "--alpha");
+    if (!o.storage.empty()) s.storage = parseSetting(kStorageNames, o.storage, "--storage");
     if (s.cellSize < 1) throw Error("--cell must be at least 1");
     if (s.budget.fixedK < 0) throw Error("--k must not be negative");
     if (!(s.budget.explainedVariance > 0 && s.budget.explainedVariance <= 1))

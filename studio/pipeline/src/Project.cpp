@@ -1,5 +1,7 @@
 #include "eigenpack/pipeline/Project.h"
 
+#include "eigenpack/pipeline/SettingNames.h"
+
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/Phantom.h"
@@ -16,20 +18,11 @@ using nlohmann::json;
 
 namespace {
 
-const char* channelModeName(ChannelMode m) { return m == ChannelMode::JointRgba ? "joint-rgba" : "per-channel"; }
-const char* storageName(StorageType s) { return s == StorageType::Float16 ? "fp16" : "fp32"; }
-const char* budgetModeName(BudgetMode m) { return m == BudgetMode::FixedK ? "fixed-k" : "explained-variance"; }
-
-template <class Enum>
-Enum parseName(const json& j, const char* key, std::initializer_list<std::pair<const char*, Enum>> names, Enum fallback) {
+// j[key] by its name in `names` (SettingNames.h); `fallback` when absent.
+template <class Value, size_t N>
+Value parseName(const json& j, const char* key, const SettingName<Value> (&names)[N], Value fallback) {
     if (!j.contains(key)) return fallback;
-    std::string v = j.at(key).get<std::string>();
-    std::string choices;
-    for (auto& [n, e] : names) {
-        if (v == n) return e;
-        choices.append(choices.empty() ? "" : ", ").append(n);
-    }
-    throw Error(std::string("'") + key + "' is '" + v + "'; expected one of: " + choices);
+    return parseSetting(names, j.at(key).get<std::string>(), key);
 }
 
 json renderToJson(const RenderSettings& r) {
@@ -51,11 +44,11 @@ RenderSettings renderFromJson(const json& j) {
 
 json bakeToJson(const BakeSettings& b) {
     return {{"cell_size", b.cellSize},
-            {"channel_mode", channelModeName(b.channelMode)},
-            {"storage", storageName(b.storage)},
-            {"alpha", b.dropAlpha ? "drop" : "keep"},
+            {"channel_mode", settingName(kChannelModeNames, b.channelMode)},
+            {"storage", settingName(kStorageNames, b.storage)},
+            {"alpha", settingName(kAlphaNames, b.dropAlpha)},
             {"budget",
-             {{"mode", budgetModeName(b.budget.mode)},
+             {{"mode", settingName(kBudgetModeNames, b.budget.mode)},
               {"fixed_k", b.budget.fixedK},
               {"explained_variance", b.budget.explainedVariance},
               {"max_k", b.budget.maxK}}}};
@@ -64,16 +57,12 @@ json bakeToJson(const BakeSettings& b) {
 BakeSettings bakeFromJson(const json& j) {
     BakeSettings b;
     b.cellSize = j.value("cell_size", b.cellSize);
-    b.channelMode = parseName(j, "channel_mode",
-                              {{"joint-rgba", ChannelMode::JointRgba}, {"per-channel", ChannelMode::PerChannel}},
-                              b.channelMode);
-    b.storage = parseName(j, "storage", {{"fp16", StorageType::Float16}, {"fp32", StorageType::Float32}}, b.storage);
-    b.dropAlpha = parseName(j, "alpha", {{"keep", false}, {"drop", true}}, b.dropAlpha);
+    b.channelMode = parseName(j, "channel_mode", kChannelModeNames, b.channelMode);
+    b.storage = parseName(j, "storage", kStorageNames, b.storage);
+    b.dropAlpha = parseName(j, "alpha", kAlphaNames, b.dropAlpha);
     if (j.contains("budget")) {
         const json& bj = j.at("budget");
-        b.budget.mode = parseName(bj, "mode",
-                                  {{"fixed-k", BudgetMode::FixedK}, {"explained-variance", BudgetMode::ExplainedVariance}},
-                                  b.budget.mode);
+        b.budget.mode = parseName(bj, "mode", kBudgetModeNames, b.budget.mode);
         b.budget.fixedK = bj.value("fixed_k", b.budget.fixedK);
         b.budget.explainedVariance = bj.value("explained_variance", b.budget.explainedVariance);
         b.budget.maxK = bj.value("max_k", b.budget.maxK);
@@ -133,21 +122,11 @@ SeamSmoothing seamsFromJson(const json& j) {
 } // namespace
 
 const char* toString(RdBudgetMode mode) {
-    switch (mode) {
-    case RdBudgetMode::Off:
-        return "off";
-    case RdBudgetMode::Bytes:
-        return "bytes";
-    case RdBudgetMode::TargetPsnr:
-        return "target-psnr";
-    }
-    return "off";
+    return settingName(kRdBudgetModeNames, mode);
 }
 
 std::optional<RdBudgetMode> rdBudgetModeFromName(const std::string& name) {
-    for (RdBudgetMode m : {RdBudgetMode::Off, RdBudgetMode::Bytes, RdBudgetMode::TargetPsnr})
-        if (name == toString(m)) return m;
-    return std::nullopt;
+    return settingFromName(kRdBudgetModeNames, name);
 }
 
 fs::path Project::resolve(const fs::path& p) const {
