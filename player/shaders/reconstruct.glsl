@@ -4,7 +4,7 @@
 // The loader prepends, in this order:
 //   the version line   "#version 330 core" | "#version 300 es" | "#version 430 core" (compute)
 //   one stage define   EP_RECONSTRUCT_VS, EP_RECONSTRUCT_FS, EP_RECONSTRUCT_CS,
-//                      EP_QUAD_VS, EP_QUAD_FS, EP_GROUND_VS, EP_GROUND_FS
+//                      EP_QUAD_VS, EP_QUAD_FS, EP_GROUND_VS, EP_GROUND_FS, EP_GRID_VS, EP_GRID_FS
 //   EP_PER_CHANNEL     when the pack is per-channel (R16F / R8_SNORM basis); joint RGBA otherwise
 // Nothing else differs between the platforms.
 //
@@ -177,4 +177,19 @@ void main() {
     }
     fragColor = vec4(color, 1.0);
 }
+#endif
+
+#ifdef EP_GRID_VS
+// The ground as geometry (a plane and its 1-unit grid lines in world space): a few hundred
+// vertices and flat fills, far cheaper per pixel than EP_GROUND_FS's per-pixel ray cast on
+// software rasterisers (llvmpipe, SwiftShader).
+uniform mat4 uViewProjection;
+layout(location = 0) in vec3 aPosition;
+void main() { gl_Position = uViewProjection * vec4(aPosition, 1.0); }
+#endif
+
+#ifdef EP_GRID_FS
+uniform vec4 uColor;
+out vec4 fragColor;
+void main() { fragColor = uColor; }
 #endif

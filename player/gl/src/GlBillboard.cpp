@@ -1,5 +1,7 @@
 #include "eigenpack/player/gl/GlBillboard.h"
 
+#include <vector>
+
 namespace eigenpack::gl {
 
 GlBillboard::GlBillboard(GlslDialect dialect) : mProgram(dialect, "QUAD_VS", "QUAD_FS", false) {
@@ -38,25 +40,54 @@ void GlBillboard::draw(GLuint imageTexture, int imageWidth, int imageHeight, con
     glDisable(GL_BLEND);
 }
 
-GlGround::GlGround(GlslDialect dialect) : mProgram(dialect, "GROUND_VS", "GROUND_FS", false) {
+namespace {
+
+constexpr int kGridHalfExtent = 24; // world units either side of the origin
+constexpr GLsizei kPlaneVertices = 6;
+
+} // namespace
+
+GlGround::GlGround(GlslDialect dialect) : mProgram(dialect, "GRID_VS", "GRID_FS", false) {
+    // A plane at y = 0 (moved to groundY by the matrix) and lines every unit across it.
+    const float e = float(kGridHalfExtent);
+    std::vector<float> v = {-e, 0, -e, e, 0, -e, e, 0, e, -e, 0, -e, e, 0, e, -e, 0, e};
+    for (int i = -kGridHalfExtent; i <= kGridHalfExtent; ++i) {
+        const float f = float(i);
+        v.insert(v.end(), {f, 0, -e, f, 0, e, -e, 0, f, e, 0, f});
+    }
+    mLineVertices = GLsizei(v.size() / 3) - kPlaneVertices;
     glGenVertexArrays(1, &mVertexArray);
+    glGenBuffers(1, &mVertexBuffer);
+    glBindVertexArray(mVertexArray);
+    glBindBuffer(GL_ARRAY_BUFFER, mVertexBuffer);
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(v.size() * sizeof(float)), v.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
+    glBindVertexArray(0);
 }
 
 GlGround::~GlGround() {
+    if (mVertexBuffer) glDeleteBuffers(1, &mVertexBuffer);
     if (mVertexArray) glDeleteVertexArrays(1, &mVertexArray);
 }
 
 void GlGround::draw(const OrbitCamera& camera, float viewportAspect, float groundY) const {
-    const Mat4f inv = inverse(camera.viewProjection(viewportAspect));
-    const Vec3f e = camera.eye();
+    Mat4f lift{};
+    lift[0] = lift[5] = lift[10] = lift[15] = 1.0f;
+    lift[13] = groundY;
+    const Mat4f vp = multiply(camera.viewProjection(viewportAspect), lift);
+    glClearColor(0.30f, 0.34f, 0.40f, 1.0f); // sky
+    glClear(GL_COLOR_BUFFER_BIT);
     glUseProgram(mProgram.id());
-    glUniformMatrix4fv(mProgram.uniform("uInverseViewProjection"), 1, GL_FALSE, inv.data());
-    glUniform3f(mProgram.uniform("uEye"), e[0], e[1], e[2]);
-    glUniform1f(mProgram.uniform("uGroundY"), groundY);
+    glUniformMatrix4fv(mProgram.uniform("uViewProjection"), 1, GL_FALSE, vp.data());
     glDisable(GL_BLEND);
     glDisable(GL_DEPTH_TEST);
     glBindVertexArray(mVertexArray);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glUniform4f(mProgram.uniform("uColor"), 0.17f, 0.18f, 0.19f, 1.0f);
+    glDrawArrays(GL_TRIANGLES, 0, kPlaneVertices);
+    glUniform4f(mProgram.uniform("uColor"), 0.42f, 0.44f, 0.47f, 1.0f);
+    glDrawArrays(GL_LINES, kPlaneVertices, mLineVertices);
+    glBindVertexArray(0);
 }
 
 } // namespace eigenpack::gl

@@ -5,11 +5,11 @@
 namespace eigenpack::gl {
 
 GlTimer::GlTimer() {
-    glGenQueries(kRing, mQueries.data());
+    glGenQueries(2 * kRing, mQueries.data());
 }
 
 GlTimer::~GlTimer() {
-    glDeleteQueries(kRing, mQueries.data());
+    glDeleteQueries(2 * kRing, mQueries.data());
 }
 
 void GlTimer::begin() {

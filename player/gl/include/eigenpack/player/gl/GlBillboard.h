@@ -28,7 +28,8 @@ class GlBillboard {
     GLuint mVertexArray = 0;
 };
 
-// The background: sky gradient and a ground plane with a 1-unit grid at y = groundY.
+// The background: a sky colour and a ground plane with a 1-unit grid at y = groundY, drawn as
+// geometry (cheap on software rasterisers).
 class GlGround {
   public:
     explicit GlGround(GlslDialect dialect = GlslDialect::DesktopCore);
@@ -40,6 +41,8 @@ class GlGround {
   private:
     GlProgram mProgram;
     GLuint mVertexArray = 0;
+    GLuint mVertexBuffer = 0;
+    GLsizei mLineVertices = 0;
 };
 
 } // namespace eigenpack::gl
