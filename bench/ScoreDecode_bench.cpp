@@ -39,8 +39,10 @@ void BM_DecodeOneView(benchmark::State& state) {
     state.SetItemsProcessed(int64_t(state.iterations()) * slots);
     state.counters["bits/score"] = 8.0 * double(coded.streams.size()) / (double(views) * slots);
 }
-// 256^2 view, 5 px cells: 2704 blocks; ~10 components each -> ~27k scores per view.
-BENCHMARK(BM_DecodeOneView)->Arg(27000)->Arg(100000)->Unit(benchmark::kMicrosecond);
+// 256^2 view, 5 px cells: 2704 blocks; ~10 components each -> ~27k scores per view. 720^2, 10 px
+// cells, k = 13 (the players' headline case): 5184 blocks x 13 = 67,392; 720^2, 5 px, ~10 each:
+// 207,360 (the player decodes one view on every view change: target <= 1 ms at 720^2).
+BENCHMARK(BM_DecodeOneView)->Arg(27000)->Arg(67392)->Arg(100000)->Arg(207360)->Unit(benchmark::kMicrosecond);
 
 void BM_EncodeAllViews(benchmark::State& state) {
     const uint32_t slots = 27000, views = uint32_t(state.range(0));
