@@ -506,7 +506,37 @@ nlohmann::json App::stateJson() {
         e["sample_views"] = r->sampleViews;
         e["reconstruct_ms"] = r->reconstructMs;
         e["smooth_ms"] = r->smoothMs;
-        e["fps"] = r->reconstructMs + r->smoothMs > 0 ? 1000.0 / (r->reconstructMs + r->smoothMs) : 0.0;
+        // The FPS figure is the GL player's, measured on this context; the CPU reference's is
+        // reference_fps.
+        const double referenceFps =
+            r->reconstructMs + r->smoothMs > 0 ? 1000.0 / (r->reconstructMs + r->smoothMs) : 0.0;
+        const StudioRuntimeFigures& rt = estimates.runtimeFigures(*this);
+        e["reference_fps"] = referenceFps;
+        e["fps"] = rt.measured ? rt.glFps() : referenceFps;
+        e["fps_source"] = rt.measured ? "gl-player" : "cpu-reference";
+        json runtime = {{"valid", rt.valid}, {"error", rt.error}};
+        if (rt.valid) {
+            const RuntimeEstimate& re = rt.estimate;
+            runtime["gpu_format"] = std::string(gpuBasisFormatName(re.format));
+            runtime["file_bytes"] = re.fileBytes;
+            runtime["gpu_bytes"] = re.gpuBytes;
+            runtime["cpu_bytes"] = re.cpuBytes;
+            runtime["memory_to_file"] = re.memoryRatio();
+            runtime["bytes_per_frame"] = re.bytesPerFrame;
+            json modelled = json::array();
+            for (const ModelledFrame& m : re.modelled)
+                modelled.push_back({{"device", m.device}, {"ms", m.ms}, {"fps", m.fps}});
+            runtime["modelled"] = modelled;
+        }
+        if (rt.measured)
+            runtime["measured"] = {
+                {"gl_ms", rt.glMs},    {"fps", rt.glFps()},        {"frames", rt.glFrames},
+                {"view", rt.glView},   {"decode_ms", rt.decodeMs}, {"gl_gpu_bytes", rt.glGpuBytes},
+                {"width", rt.glWidth}, {"height", rt.glHeight},    {"renderer", rt.renderer}};
+        else
+            runtime["measured"] = nullptr;
+        runtime["measure_error"] = rt.measureError;
+        e["runtime"] = runtime;
         e["analysed_views"] = r->analysedViews;
         e["project_views"] = r->projectViews;
         e["k_baked"] = r->kBaked;

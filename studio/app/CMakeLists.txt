@@ -15,7 +15,9 @@ foreach(part ${EIGENPACK_STUDIO_PARTS})
   list(REMOVE_ITEM EIGENPACK_STUDIO_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${part})
 endforeach()
 add_executable(eigenpack-studio ${EIGENPACK_STUDIO_SOURCES})
+# eigenpack_player_gl: the estimate panel measures the GL player's reconstruction on the studio's
+# own context (EstimatePanel.cpp).
 target_link_libraries(eigenpack-studio PRIVATE eigenpack_studio_parts eigenpack_pipeline eigenpack_core_io
-  PkgConfig::IMGUI glfw OpenGL::GL CLI11::CLI11 Threads::Threads)
+  eigenpack_player_gl PkgConfig::IMGUI glfw OpenGL::GL CLI11::CLI11 Threads::Threads)
 target_compile_definitions(eigenpack-studio PRIVATE EIGENPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 eigenpack_warnings(eigenpack-studio)

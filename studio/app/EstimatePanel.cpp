@@ -2,11 +2,18 @@
 
 #include "App.h"
 #include "RdBudget.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/player/PlayerPack.h"
+#include "eigenpack/player/gl/GlReconstructor.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <imgui.h>
+#include <stdexcept>
+#include <vector>
 
 namespace eigenpack::studio {
 
@@ -18,6 +25,183 @@ const char* formatBytes(double bytes, char* buffer, int size) {
     else
         std::snprintf(buffer, size_t(size), "%.0f B", bytes);
     return buffer;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// The GL state GlReconstructor changes (framebuffer, viewport, program, VAO, textures, blend,
+// depth, unpack alignment), put back afterwards: the measurement runs in the middle of the
+// studio's frame, with its context current.
+class SavedGlState {
+  public:
+    SavedGlState() {
+        glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &mDrawFb);
+        glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &mReadFb);
+        glGetIntegerv(GL_VIEWPORT, mViewport);
+        glGetIntegerv(GL_CURRENT_PROGRAM, &mProgram);
+        glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &mVao);
+        glGetIntegerv(GL_ACTIVE_TEXTURE, &mActiveTexture);
+        glGetIntegerv(GL_UNPACK_ALIGNMENT, &mUnpack);
+        glGetIntegerv(GL_PACK_ALIGNMENT, &mPack);
+        for (int i = 0; i < kUnits; ++i) {
+            glActiveTexture(GLenum(GL_TEXTURE0 + i));
+            glGetIntegerv(GL_TEXTURE_BINDING_2D, &mTexture2d[i]);
+            glGetIntegerv(GL_TEXTURE_BINDING_2D_ARRAY, &mTextureArray[i]);
+        }
+        glActiveTexture(GLenum(mActiveTexture));
+        mBlend = glIsEnabled(GL_BLEND);
+        mDepth = glIsEnabled(GL_DEPTH_TEST);
+    }
+    SavedGlState(const SavedGlState&) = delete;
+    SavedGlState& operator=(const SavedGlState&) = delete;
+    ~SavedGlState() {
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(mDrawFb));
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(mReadFb));
+        glViewport(mViewport[0], mViewport[1], mViewport[2], mViewport[3]);
+        glUseProgram(GLuint(mProgram));
+        glBindVertexArray(GLuint(mVao));
+        for (int i = 0; i < kUnits; ++i) {
+            glActiveTexture(GLenum(GL_TEXTURE0 + i));
+            glBindTexture(GL_TEXTURE_2D, GLuint(mTexture2d[i]));
+            glBindTexture(GL_TEXTURE_2D_ARRAY, GLuint(mTextureArray[i]));
+        }
+        glActiveTexture(GLenum(mActiveTexture));
+        glPixelStorei(GL_UNPACK_ALIGNMENT, mUnpack);
+        glPixelStorei(GL_PACK_ALIGNMENT, mPack);
+        mBlend ? glEnable(GL_BLEND) : glDisable(GL_BLEND);
+        mDepth ? glEnable(GL_DEPTH_TEST) : glDisable(GL_DEPTH_TEST);
+    }
+
+  private:
+    static constexpr int kUnits = 4; // the reconstructor's four samplers
+    GLint mDrawFb = 0, mReadFb = 0, mViewport[4] = {0, 0, 0, 0}, mProgram = 0, mVao = 0;
+    GLint mActiveTexture = GL_TEXTURE0, mUnpack = 4, mPack = 4;
+    GLint mTexture2d[kUnits] = {}, mTextureArray[kUnits] = {};
+    GLboolean mBlend = GL_FALSE, mDepth = GL_FALSE;
+};
+
+// Times the GL player's reconstruction of one stored view on the current context: upload the
+// layout, one view's coefficients, one warm-up pass (drivers compile lazily), then up to
+// kFrames passes with glFinish around them (fewer when a pass is slow: about 1 s at most).
+void measureGlPlayer(const PlayerPack& pack, GpuBasisFormat format, int view, StudioRuntimeFigures& f) {
+    constexpr int kFrames = 20;
+    const SavedGlState saved;
+    GpuLayout layout = buildGpuLayout(pack.runtime(), format);
+    gl::GlReconstructor gpu(layout);
+    layout.releaseBasisTexels();
+    std::vector<float> scores(pack.scoresPerView()), coefficients(layout.rowCount);
+    const auto d0 = Clock::now();
+    pack.decodeScores(view, scores);
+    layout.fillCoefficients(scores, coefficients);
+    f.decodeMs = msSince(d0);
+    gpu.uploadCoefficients(coefficients);
+    glFinish();
+    double warmMs = 0; // the second warm-up pass: the first includes the driver's lazy compile
+    for (int i = 0; i < 2; ++i) {
+        const auto w0 = Clock::now();
+        gpu.reconstruct(gl::GlReconstructPath::Fragment);
+        glFinish();
+        warmMs = msSince(w0);
+    }
+    const int frames = std::clamp(int(1000.0 / std::max(warmMs, 1e-3)), 3, kFrames);
+    const auto t0 = Clock::now();
+    for (int i = 0; i < frames; ++i)
+        gpu.reconstruct(gl::GlReconstructPath::Fragment);
+    glFinish();
+    f.glMs = msSince(t0) / frames;
+    f.glFrames = frames;
+    f.glView = view;
+    f.glGpuBytes = gpu.gpuBytes();
+    f.glWidth = gpu.width();
+    f.glHeight = gpu.height();
+    const GLubyte* renderer = glGetString(GL_RENDERER);
+    f.renderer = renderer ? reinterpret_cast<const char*>(renderer) : "?";
+    const GLenum error = glGetError();
+    if (error != GL_NO_ERROR) {
+        char text[64];
+        std::snprintf(text, sizeof text, "GL error 0x%04x during the measurement", unsigned(error));
+        throw std::runtime_error(text);
+    }
+    f.measured = f.glMs > 0;
+}
+
+} // namespace
+
+const StudioRuntimeFigures& EstimatePanel::runtimeFigures(App& app) {
+    const auto r = app.analysis.result();
+    if (r == mRuntimeFor) return mRuntime;
+    mRuntimeFor = r;
+    mRuntime = StudioRuntimeFigures{};
+    if (!r || !r->model) return mRuntime;
+    try {
+        const std::vector<std::byte> bytes = serializePack(*r->model);
+        const PlayerPack pack = PlayerPack::fromBytes(bytes, "analysis pack");
+        const GpuBasisFormat format = pack.recommendedGpuFormat();
+        mRuntime.estimate = estimateRuntime(pack, format);
+        mRuntime.valid = true;
+        try {
+            const int view = std::clamp(app.selectedView, 0, std::max(0, pack.viewCount() - 1));
+            measureGlPlayer(pack, format, view, mRuntime);
+        } catch (const std::exception& e) {
+            mRuntime.measured = false;
+            mRuntime.measureError = e.what();
+        }
+    } catch (const std::exception& e) {
+        mRuntime.valid = false;
+        mRuntime.error = e.what();
+    }
+    return mRuntime;
+}
+
+void EstimatePanel::drawRuntime(App& app) {
+    const StudioRuntimeFigures& f = runtimeFigures(app);
+    ImGui::TextColored(ImVec4(0.6f, 0.85f, 1, 1), "Runtime (player)");
+    if (!f.valid) {
+        ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "  no runtime figures: %s",
+                           f.error.empty() ? "no pack" : f.error.c_str());
+        return;
+    }
+    const RuntimeEstimate& e = f.estimate;
+    char a[48], b[48], c[48];
+    if (f.measured)
+        ImGui::TextColored(ImVec4(0.55f, 1, 0.6f, 1), "Player (GL, this machine): %.2f ms/frame = %.0f FPS",
+                           f.glMs, f.glFps());
+    else
+        ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1), "Player (GL, this machine): not measured (%s)",
+                           f.measureError.c_str());
+    ImGui::Text("  basis textures: %s (the player's pick)", gpuBasisFormatName(e.format).data());
+    ImGui::Text("  disk %s, GPU %s, CPU %s after upload", formatBytes(double(e.fileBytes), a, sizeof a),
+                formatBytes(double(e.gpuBytes), b, sizeof b), formatBytes(double(e.cpuBytes), c, sizeof c));
+    ImGui::Text("  (GPU + CPU) / file = %.2fx; reads %s per frame", e.memoryRatio(),
+                formatBytes(double(e.bytesPerFrame), a, sizeof a));
+    if (ImGui::BeginTable("modelled", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV)) {
+        ImGui::TableSetupColumn("modelled device class", ImGuiTableColumnFlags_WidthStretch);
+        ImGui::TableSetupColumn("ms/frame", ImGuiTableColumnFlags_WidthFixed, 64);
+        ImGui::TableSetupColumn("FPS", ImGuiTableColumnFlags_WidthFixed, 48);
+        ImGui::TableHeadersRow();
+        for (const ModelledFrame& m : e.modelled) {
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            ImGui::TextUnformatted(m.device.c_str());
+            ImGui::TableNextColumn();
+            ImGui::Text("%.3f", m.ms);
+            ImGui::TableNextColumn();
+            ImGui::Text("%.0f", m.fps);
+        }
+        ImGui::EndTable();
+    }
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+    if (f.measured)
+        ImGui::TextWrapped("GL: %d x %d, view %d, mean of %d passes on %s; view change (decode + "
+                           "coefficients) %.3f ms.",
+                           f.glWidth, f.glHeight, f.glView, f.glFrames, f.renderer.c_str(), f.decodeMs);
+    ImGui::TextWrapped("Model: fixed + bytes per frame / (efficiency x bandwidth), docs/player.md.");
+    ImGui::PopStyleColor();
 }
 
 void EstimatePanel::drawStatus(App& app) {
@@ -56,7 +240,8 @@ void EstimatePanel::drawCurve(App& app, float width, float height) {
             ymax = std::max(ymax, q.predictedPsnr);
         }
     }
-    const double cur = double(r->estimate.packBytes), curY = r->rd ? r->rdPredicted.psnr : r->estimate.predictedPsnr;
+    const double cur = double(r->estimate.packBytes),
+                 curY = r->rd ? r->rdPredicted.psnr : r->estimate.predictedPsnr;
     xmin = std::min(xmin, cur);
     xmax = std::max(xmax, cur);
     if (std::isfinite(curY)) {
@@ -99,9 +284,10 @@ void EstimatePanel::drawCurve(App& app, float width, float height) {
     const bool nearRight = c.x > p1.x - 70;
     draw->AddText(ImVec2(nearRight ? c.x - 62 : c.x + 9, c.y + 6), IM_COL32(255, 120, 100, 255), "current");
     draw->AddText(ImVec2(p0.x + 6, p0.y + 4), IM_COL32(200, 200, 210, 255),
-                  r->rd                             ? "predicted PSNR (RGB) against pack bytes, byte budgets"
-                  : app.doc.project.bake.dropAlpha ? "predicted PSNR (RGB + alpha 0) against pack bytes, budget sweep"
-                                                    : "predicted PSNR (RGBA) against pack bytes, budget sweep");
+                  r->rd ? "predicted PSNR (RGB) against pack bytes, byte budgets"
+                  : app.doc.project.bake.dropAlpha
+                      ? "predicted PSNR (RGB + alpha 0) against pack bytes, budget sweep"
+                      : "predicted PSNR (RGBA) against pack bytes, budget sweep");
 }
 
 void EstimatePanel::draw(App& app) {
@@ -121,14 +307,16 @@ void EstimatePanel::draw(App& app) {
                 static_cast<unsigned long long>(r->estimate.packBytes));
     ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
     if (r->rd)
-        ImGui::TextWrapped("%s: serializePack(rate-distortion pack of the bake with k=%d) over %d of %d views at "
-                           "%d x %d",
-                           r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
-                           r->analysedViews, r->projectViews, r->images->width(), r->images->height());
+        ImGui::TextWrapped(
+            "%s: serializePack(rate-distortion pack of the bake with k=%d) over %d of %d views at "
+            "%d x %d",
+            r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
+            r->analysedViews, r->projectViews, r->images->width(), r->images->height());
     else
-        ImGui::TextWrapped("%s: packFileSize(rebudget(bake with k=%d, budget)) over %d of %d views at %d x %d",
-                           r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
-                           r->analysedViews, r->projectViews, r->images->width(), r->images->height());
+        ImGui::TextWrapped(
+            "%s: packFileSize(rebudget(bake with k=%d, budget)) over %d of %d views at %d x %d",
+            r->analysedViews == r->projectViews ? "exact" : "on a reduced view set", r->kBaked,
+            r->analysedViews, r->projectViews, r->images->width(), r->images->height());
     ImGui::PopStyleColor();
     if (ImGui::BeginTable("sections", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV)) {
         ImGui::TableSetupColumn("section");
@@ -155,13 +343,14 @@ void EstimatePanel::draw(App& app) {
     if (r->rd) {
         ImGui::TextColored(ImVec4(0.6f, 0.85f, 1, 1), "Rate-distortion budget %s",
                            rdTargetText(app.doc.project.rdBudget).c_str());
-        ImGui::Text("  %s, score step %.4g, %s basis", r->rdScoreStep > 0 ? "quantised (rANS scores)" : "float scores",
-                    r->rdScoreStep, r->rdQuantizedBasis ? "quantised, coded" : "storage-type");
+        ImGui::Text("  %s, score step %.4g, %s basis",
+                    r->rdScoreStep > 0 ? "quantised (rANS scores)" : "float scores", r->rdScoreStep,
+                    r->rdQuantizedBasis ? "quantised, coded" : "storage-type");
         ImGui::Text("Predicted PSNR (RGB, all views, with quantisation): %.2f dB", r->rdPredicted.psnr);
         const RdBudgetSettings& rd = app.doc.project.rdBudget;
         if (rd.mode == RdBudgetMode::TargetPsnr && r->rdPredicted.psnr < rd.targetPsnr - 1e-9)
-            ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1), "  target not reached with baked k = %d: all kept; raise it",
-                               r->kBaked);
+            ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1),
+                               "  target not reached with baked k = %d: all kept; raise it", r->kBaked);
         ImGui::Text("Measured  PSNR (RGB, %zu views, 1/mean MSE): %.2f dB", r->sampleViews.size(),
                     r->chartCurrent.measuredPsnr);
     } else {
@@ -175,9 +364,14 @@ void EstimatePanel::draw(App& app) {
                 app.doc.project.seams.mode != SeamMode::Off ? ", smoothed" : "", r->measuredPsnr);
     ImGui::Text("Measured  SSIM (luminance): %.4f", r->measuredSsim);
     ImGui::Separator();
+    drawRuntime(app);
     const double frameMs = r->reconstructMs + r->smoothMs;
-    ImGui::Text("Reconstruction (CPU reference): %.2f ms/frame = %.0f FPS", frameMs,
-                frameMs > 0 ? 1000.0 / frameMs : 0.0);
+    // The reference path, for comparison only: smaller and dimmed (the FPS figure is the player's).
+    ImGui::SetWindowFontScale(0.9f);
+    ImGui::TextDisabled("CPU reference path (not the player): %.2f ms/frame = %.0f FPS", frameMs,
+                        frameMs > 0 ? 1000.0 / frameMs : 0.0);
+    ImGui::SetWindowFontScale(1.0f);
+    ImGui::Separator();
     ImGui::Text("Analysis took: render %.1f s, PCA (k=%d) %.1f s", r->measured.renderSeconds, r->kBaked,
                 r->measured.pcaSeconds);
     ImGui::Text("Bake estimate (%d views): render %.1f s + PCA %.1f s", r->projectViews,

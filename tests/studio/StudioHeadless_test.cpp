@@ -349,3 +349,77 @@ TEST(StudioHeadless, RateDistortionBudgetBakesWithinItChartsItAndSavesIt) {
     EXPECT_GE(t["chart"]["current"]["psnr"].get<double>(), 32.5) << "measured on the sample";
     EXPECT_EQ(t["project"]["bake"]["rate_distortion"]["mode"], "target-psnr");
 }
+
+// The estimate panel's runtime figures (dump-state estimate.runtime): what the GL / WebGL player
+// holds and reads for the analysed pack, the modelled frame time per device class, and the GL
+// player's reconstruction measured on the studio's own context (llvmpipe under xvfb), which is
+// the panel's FPS figure.
+TEST(StudioHeadless, EstimatePanelShowsThePlayersRuntimeFiguresAndMeasuredGlFps) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = dir / "project.json";
+    {
+        json j = readJson(test::sourceDir() / "projects/default/project.json");
+        j["view_set"]["azimuth_count"] = 20;
+        j["view_set"]["elevation_count"] = 3;
+        j["image"]["width"] = 64;
+        j["image"]["height"] = 64;
+        j["bake"]["cell_size"] = 8;
+        j["volume"]["phantom"]["size"] = 48;
+        j["volume"]["phantom"]["supersample"] = 1;
+        std::ofstream(project) << j.dump(2);
+    }
+    // A rate-distortion pack: coded scores, so the measurement decodes a view as the player does.
+    const std::string script = "set budget.mode bytes\n"
+                               "set budget.bytes 150000\n"
+                               "panel estimates\n"
+                               "wait-idle\n"
+                               "wait-frames 3\n"
+                               "dump-state " +
+                               (dir / "runtime.json").string() +
+                               "\n"
+                               "quit\n";
+    ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
+
+    const json e = readJson(dir / "runtime.json")["estimate"];
+    ASSERT_TRUE(e["up_to_date"].get<bool>()) << e.dump(2);
+    ASSERT_TRUE(e.contains("runtime")) << e.dump(2);
+    const json& rt = e["runtime"];
+    ASSERT_TRUE(rt["valid"].get<bool>()) << rt.dump(2);
+    const std::string format = rt["gpu_format"].get<std::string>();
+    EXPECT_TRUE(format == "fp16" || format == "snorm8") << format;
+    const double file = rt["file_bytes"].get<double>(), gpu = rt["gpu_bytes"].get<double>(),
+                 cpu = rt["cpu_bytes"].get<double>();
+    EXPECT_EQ(rt["file_bytes"].get<uint64_t>(), e["pack_bytes"].get<uint64_t>())
+        << "the analysed pack, as written";
+    EXPECT_GT(gpu, 0.0);
+    EXPECT_GT(cpu, 0.0);
+    EXPECT_DOUBLE_EQ(rt["memory_to_file"].get<double>(), (gpu + cpu) / file);
+    EXPECT_GT(rt["bytes_per_frame"].get<double>(), 0.0);
+
+    // Modelled: one entry per device class, slower from the desktop class to the phone classes.
+    const json& modelled = rt["modelled"];
+    ASSERT_GE(modelled.size(), 3u) << modelled.dump(2);
+    EXPECT_NE(modelled.front()["device"].get<std::string>().find("desktop"), std::string::npos);
+    EXPECT_NE(modelled.back()["device"].get<std::string>().find("phone"), std::string::npos);
+    for (size_t i = 1; i < modelled.size(); ++i)
+        EXPECT_GT(modelled[i]["ms"].get<double>(), modelled[i - 1]["ms"].get<double>()) << modelled.dump(2);
+    for (const json& m : modelled) {
+        if (m["device"].get<std::string>().find("phone") != std::string::npos) {
+            EXPECT_GT(m["ms"].get<double>(), modelled.front()["ms"].get<double>());
+        }
+    }
+
+    // Measured on the studio's GL context: the reconstructor allocated what the estimate says,
+    // and its time is the panel's FPS figure (the CPU reference is reported beside it).
+    ASSERT_TRUE(rt["measured"].is_object()) << rt["measure_error"];
+    const json& m = rt["measured"];
+    EXPECT_GT(m["gl_ms"].get<double>(), 0.0);
+    EXPECT_GE(m["frames"].get<int>(), 3);
+    EXPECT_EQ(m["gl_gpu_bytes"].get<uint64_t>(), rt["gpu_bytes"].get<uint64_t>());
+    EXPECT_EQ(m["width"], 64);
+    EXPECT_EQ(m["height"], 64);
+    EXPECT_EQ(e["fps_source"], "gl-player");
+    EXPECT_DOUBLE_EQ(e["fps"].get<double>(), 1000.0 / m["gl_ms"].get<double>());
+    EXPECT_GT(e["reference_fps"].get<double>(), 0.0);
+}
