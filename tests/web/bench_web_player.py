@@ -89,6 +89,9 @@ def main():
     ap.add_argument("--elevation", type=float, default=15)
     ap.add_argument("--zoom", type=float, default=0.8)
     ap.add_argument("--chromium", default=shutil.which("chromium") or "chromium")
+    ap.add_argument("--gl", choices=["swiftshader", "llvmpipe"], default="swiftshader",
+                    help="WebGL2 through ANGLE's SwiftShader (headless, CI) or through Mesa's OpenGL "
+                         "(llvmpipe; run under xvfb-run: the browser then uses the X display)")
     a = ap.parse_args()
 
     pack_name = os.path.basename(a.pack)
@@ -117,8 +120,10 @@ def main():
     w, h = a.size.split("x")
     query = f"pack={pack_name}&path={a.path}&blend={a.blend}&az={a.azimuth}&el={a.elevation}&zoom={a.zoom}"
     profile = tempfile.mkdtemp(prefix="eigenpack-web-bench-")
-    common = [a.chromium, "--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-              f"--user-data-dir={profile}", "--no-first-run", f"--window-size={w},{h}"]
+    backend = (["--headless=new", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"] if a.gl == "swiftshader"
+               else ["--use-gl=angle", "--use-angle=gl", "--ignore-gpu-blocklist", "--enable-gpu"])
+    common = [a.chromium, "--no-sandbox", *backend, f"--user-data-dir={profile}", "--no-first-run",
+              f"--window-size={w},{h}"]
     try:
         if a.screenshot:
             url = f"http://127.0.0.1:{port}/index.html?{query}&ready=/ready"

@@ -106,6 +106,8 @@ export class Pack {
     return new Uint32Array(this.mod.HEAPU8.buffer, this.mod._epw_gpu_cell_map(this.handle), w * h);
   }
   releaseGpuBasis() { this.mod._epw_gpu_release_basis(this.handle); }
+  // CPU bytes the player keeps now (drops once the GPU holds the basis).
+  get cpuBytes() { return this.mod._epw_cpu_bytes(this.handle); }
   // The per-view upload for the current scores.
   gpuCoefficients() {
     const [w, h] = this.gpu.coefficients;

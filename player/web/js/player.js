@@ -2,7 +2,7 @@
 // ?pack=URL), orbits it and reconstructs the current direction on the GPU (the shared shader)
 // or, as the fallback, in WebAssembly. Query options:
 //   pack=URL  (default: the pack player-config.json names, as export-web writes it)
-//   az=DEG el=DEG zoom=Z  blend=nearest|bilinear  path=gpu|cpu  format=fp16|snorm8
+//   az=DEG el=DEG zoom=Z  blend=nearest|bilinear  path=gpu|cpu  format=auto|fp16|snorm8
 //   test=URL  (tests/web: renders the cases a JSON spec lists, compares with reference images)
 //   bench=N   (renders N frames of an orbit back to back and reports the frame time)
 import { loadPlayerModule, Pack, BlendMode } from './pack.js';
@@ -60,7 +60,11 @@ class Player {
     if (params.get('path') !== 'cpu' && this.renderer.sharedSource) {
       this.fallbackReason = '';
       try {
-        return await GpuReconstructor.create(this.renderer, pack, params.get('format') ?? 'fp16');
+        // format=auto (the default): the smallest basis format that keeps this pack's quality
+        // (chooseGpuBasisFormat in the player library); fp16 / snorm8 force one.
+        const asked = params.get('format') ?? 'auto';
+        const format = asked === 'auto' ? (pack.info.recommendedFormat ?? 'fp16') : asked;
+        return await GpuReconstructor.create(this.renderer, pack, format);
       } catch (e) {
         this.fallbackReason = e.message;
         if (params.get('path') === 'gpu') throw e; // asked for the GPU path: say why it failed
@@ -111,7 +115,7 @@ class Player {
     hud.textContent = [
       `${p.name}  ${info.width}×${info.height}, ${info.viewCount} views, cell ${info.cellSize}, k ≤ ${info.maxK}`,
       `frame ${this.frameMs.toFixed(1)} ms  reconstruction ${this.reconstructMs.toFixed(1)} ms  ${this.reconstructor.name}`,
-      `GPU ${mib(this.reconstructor.gpuBytes)}  CPU ${mib(info.cpuBytes)}  file ${mib(info.fileBytes)}`,
+      `GPU ${mib(this.reconstructor.gpuBytes)}  CPU ${mib(this.pack.cpuBytes)}  file ${mib(info.fileBytes)}`,
       `camera az ${o.azimuth.toFixed(1)}°  el ${o.elevation.toFixed(1)}°  zoom ${o.zoom.toFixed(2)}`,
       first ? `view #${first.index} (${az0.toFixed(1)}°, ${el0.toFixed(1)}°)  ${mode} (B)` : '',
       `weights ${weights}`,

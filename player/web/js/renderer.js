@@ -88,8 +88,24 @@ export class Renderer {
     this.canvas = canvas;
     this.shared = !!sharedSource;
     if (sharedSource) {
-      this.background = compileProgram(gl, sharedStage(sharedSource, 'EP_GROUND_VS'),
-                                       sharedStage(sharedSource, 'EP_GROUND_FS'), `${kShaderUrl} (ground)`);
+      // The ground as geometry (EP_GRID_*: a plane and 1-unit lines), as the desktop player draws
+      // it: a per-pixel ray cast (EP_GROUND_*) costs a software rasteriser several ms a frame.
+      this.grid = compileProgram(gl, sharedStage(sharedSource, 'EP_GRID_VS'),
+                                 sharedStage(sharedSource, 'EP_GRID_FS'), `${kShaderUrl} (grid)`);
+      this.gridU = { uViewProjection: gl.getUniformLocation(this.grid, 'uViewProjection'),
+                     uColor: gl.getUniformLocation(this.grid, 'uColor') };
+      const e = 24, v = [-e, 0, -e, e, 0, -e, e, 0, e, -e, 0, -e, e, 0, e, -e, 0, e];
+      for (let i = -e; i <= e; ++i) v.push(i, 0, -e, i, 0, e, -e, 0, i, e, 0, i);
+      this.gridLineVertices = v.length / 3 - 6;
+      this.gridVao = gl.createVertexArray();
+      gl.bindVertexArray(this.gridVao);
+      const buffer = gl.createBuffer();
+      gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
+      gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(v), gl.STATIC_DRAW);
+      gl.enableVertexAttribArray(0);
+      gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 12, 0);
+      gl.bindVertexArray(null);
+      this.background = null;
       this.quad = compileProgram(gl, sharedStage(sharedSource, 'EP_QUAD_VS'),
                                  sharedStage(sharedSource, 'EP_QUAD_FS'), `${kShaderUrl} (quad)`);
     } else {
@@ -97,7 +113,8 @@ export class Renderer {
       this.quad = compileProgram(gl, kQuadVs, kQuadFs, 'quad');
     }
     this.uniforms = (program, names) => Object.fromEntries(names.map((n) => [n, gl.getUniformLocation(program, n)]));
-    this.groundU = this.uniforms(this.background, ['uInverseViewProjection', 'uEye', 'uGroundY', 'uResolution']);
+    this.groundU = this.background
+      ? this.uniforms(this.background, ['uInverseViewProjection', 'uEye', 'uGroundY', 'uResolution']) : null;
     this.quadU = this.uniforms(this.quad, ['uViewProjection', 'uCenter', 'uRight', 'uUp', 'uImageTexture',
                                            'uErrorOverlay', 'uHalfSize', 'uImage']);
     this.vao = gl.createVertexArray(); // attribute-less draws still need one bound
@@ -172,15 +189,30 @@ export class Renderer {
     const cam = orbitCamera(azimuthDeg, elevationDeg, distance, c.width / c.height, fovY);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.viewport(0, 0, c.width, c.height);
-    gl.bindVertexArray(this.vao);
     gl.disable(gl.BLEND);
-    gl.useProgram(this.background);
-    const g = this.groundU;
-    if (g.uInverseViewProjection) gl.uniformMatrix4fv(g.uInverseViewProjection, false, cam.inverseViewProjection);
-    if (g.uEye) gl.uniform3fv(g.uEye, cam.eye);
-    if (g.uGroundY) gl.uniform1f(g.uGroundY, -1.05);
-    if (g.uResolution) gl.uniform2f(g.uResolution, c.width, c.height);
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    if (this.grid) {
+      // Sky, then the ground plane lifted to y = -1.05 and its grid lines.
+      gl.clearColor(0.30, 0.34, 0.40, 1);
+      gl.clear(gl.COLOR_BUFFER_BIT);
+      const vp = cam.viewProjection.slice();
+      for (let r = 0; r < 4; ++r) vp[12 + r] += -1.05 * vp[4 + r]; // vp * translate(0, -1.05, 0)
+      gl.useProgram(this.grid);
+      gl.uniformMatrix4fv(this.gridU.uViewProjection, false, vp);
+      gl.bindVertexArray(this.gridVao);
+      gl.uniform4f(this.gridU.uColor, 0.17, 0.18, 0.19, 1);
+      gl.drawArrays(gl.TRIANGLES, 0, 6);
+      gl.uniform4f(this.gridU.uColor, 0.42, 0.44, 0.47, 1);
+      gl.drawArrays(gl.LINES, 6, this.gridLineVertices);
+    } else {
+      gl.useProgram(this.background);
+      const g = this.groundU;
+      if (g.uInverseViewProjection) gl.uniformMatrix4fv(g.uInverseViewProjection, false, cam.inverseViewProjection);
+      if (g.uEye) gl.uniform3fv(g.uEye, cam.eye);
+      if (g.uGroundY) gl.uniform1f(g.uGroundY, -1.05);
+      if (g.uResolution) gl.uniform2f(g.uResolution, c.width, c.height);
+      gl.drawArrays(gl.TRIANGLES, 0, 3);
+    }
+    gl.bindVertexArray(this.vao);
     if (!o) return;
     const halfH = 1, halfW = o.width / o.height;
     gl.enable(gl.BLEND);

@@ -86,6 +86,7 @@ std::string describe(const PlayerPack& p) {
       << "\",\"viewCount\":" << p.viewCount() << ",\"scoresPerView\":" << p.scoresPerView()
       << ",\"maxK\":" << r.maxK << ",\"blocks\":" << r.blocks.size() << ",\"fileBytes\":" << p.fileBytes()
       << ",\"cpuBytes\":" << p.cpuBytes() << ",\"scoresCoded\":" << (p.scoresCoded() ? "true" : "false")
+      << ",\"recommendedFormat\":\"" << gpuBasisFormatName(p.recommendedGpuFormat()) << "\""
       << ",\"grid\":";
     if (p.grid())
         o << "{\"azimuthCount\":" << p.grid()->azimuthCount
@@ -239,12 +240,21 @@ EMSCRIPTEN_KEEPALIVE const uint32_t* epw_gpu_cell_map(int handle) {
     return guarded<const uint32_t*>(
         nullptr, [&] { return session(handle).gpu ? session(handle).gpu->cellBlocks.data() : nullptr; });
 }
-// Frees the basis texels once uploaded (the GPU holds them now).
+// Frees the basis texels and the CPU runtime basis once uploaded (the GPU holds them now; the
+// CPU path is no longer available for this handle).
 EMSCRIPTEN_KEEPALIVE void epw_gpu_release_basis(int handle) {
     guarded(0, [&] {
         Session& s = session(handle);
         if (s.gpu) s.gpu->releaseBasisTexels();
+        s.pack.releaseBasis();
         return 0;
+    });
+}
+// CPU bytes the handle keeps now (PlayerPack::cpuBytes + the texture plan's tables).
+EMSCRIPTEN_KEEPALIVE double epw_cpu_bytes(int handle) {
+    return guarded(0.0, [&] {
+        Session& s = session(handle);
+        return double(s.pack.cpuBytes() + (s.gpu ? s.gpu->cpuBytes() : 0));
     });
 }
 // The coefficients texture's contents for the current scores (coefficients.texels() floats).
