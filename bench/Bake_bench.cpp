@@ -6,7 +6,6 @@
 #include "eigenpack/core/PackInfo.h"
 
 #include <benchmark/benchmark.h>
-
 #include <cmath>
 #include <random>
 
@@ -24,7 +23,8 @@ ImageSet smoothSet(int size) {
         float cx, cy, r, phase, colour[3];
     };
     std::vector<Blob> blobs(6);
-    for (Blob& b : blobs) b = {u(rng), u(rng), 0.1f + 0.2f * u(rng), 6.28f * u(rng), {u(rng), u(rng), u(rng)}};
+    for (Blob& b : blobs)
+        b = {u(rng), u(rng), 0.1f + 0.2f * u(rng), 6.28f * u(rng), {u(rng), u(rng), u(rng)}};
     for (const View& v : set.viewSet.views()) {
         const float az = v.azimuthDeg * 0.0174533f, el = v.elevationDeg * 0.0174533f;
         ImageRGBA img(size, size);
@@ -32,14 +32,17 @@ ImageSet smoothSet(int size) {
             for (int x = 0; x < size; ++x) {
                 float px = float(x) / float(size), py = float(y) / float(size), a = 0, c[3] = {0, 0, 0};
                 for (const Blob& b : blobs) {
-                    float bx = b.cx + 0.15f * std::sin(az + b.phase), by = b.cy + 0.15f * std::sin(el + b.phase);
+                    float bx = b.cx + 0.15f * std::sin(az + b.phase),
+                          by = b.cy + 0.15f * std::sin(el + b.phase);
                     float w = std::exp(-((px - bx) * (px - bx) + (py - by) * (py - by)) / (b.r * b.r));
                     a += w;
-                    for (int i = 0; i < 3; ++i) c[i] += w * b.colour[i];
+                    for (int i = 0; i < 3; ++i)
+                        c[i] += w * b.colour[i];
                 }
                 float alpha = std::min(1.0f, a), scale = a > 0 ? alpha / a : 0;
                 float* p = img.pixel(x, y);
-                for (int i = 0; i < 3; ++i) p[i] = c[i] * scale;
+                for (int i = 0; i < 3; ++i)
+                    p[i] = c[i] * scale;
                 p[3] = alpha;
             }
         set.images.push_back(std::move(img));
@@ -62,15 +65,20 @@ void bakeWith(benchmark::State& state, BudgetMode mode) {
     state.counters["meanK"] = meanK;
 }
 
-void BakeExplainedVariance(benchmark::State& state) { bakeWith(state, BudgetMode::ExplainedVariance); }
-void BakeFixedK8(benchmark::State& state) { bakeWith(state, BudgetMode::FixedK); }
+void BakeExplainedVariance(benchmark::State& state) {
+    bakeWith(state, BudgetMode::ExplainedVariance);
+}
+void BakeFixedK8(benchmark::State& state) {
+    bakeWith(state, BudgetMode::FixedK);
+}
 
 // One full 10 x 10 RGBA cell over 900 views: Gram (400 x 400, double) + full eigensolver.
 void BlockPca900x400(benchmark::State& state) {
     std::mt19937 rng(3);
     std::normal_distribution<float> n(0.0f, 1.0f);
     std::vector<float> data(900 * 400);
-    for (float& f : data) f = n(rng);
+    for (float& f : data)
+        f = n(rng);
     for (auto _ : state) {
         BlockPca p = computeBlockPca(data.data(), 900, 400, int(state.range(0)));
         benchmark::DoNotOptimize(p.scores.data());

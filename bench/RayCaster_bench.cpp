@@ -7,7 +7,6 @@
 #include "eigenpack/renderer/VolumeIo.h"
 
 #include <benchmark/benchmark.h>
-
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -67,22 +66,33 @@ int main(int argc, char** argv) {
         for (bool skipping : {true, false}) {
             std::string name = std::string("RayCaster/engine512/") + (skipping ? "skip" : "noskip") +
                                (threads == 0 ? "/allCores" : "/1thread");
-            benchmark::RegisterBenchmark(name.c_str(), [&engine, skipping, threads](benchmark::State& st) {
-                renderView(st, engine, vtkAnchorTf(engine), skipping, threads, 8);
-            })->Unit(benchmark::kMillisecond)->UseRealTime();
+            benchmark::RegisterBenchmark(name.c_str(),
+                                         [&engine, skipping, threads](benchmark::State& st) {
+                                             renderView(st, engine, vtkAnchorTf(engine), skipping, threads,
+                                                        8);
+                                         })
+                ->Unit(benchmark::kMillisecond)
+                ->UseRealTime();
         }
     }
     // Brick size trade-off (finer bricks skip more zero-opacity samples but need more jumps).
     for (int brick : {4, 16}) {
         std::string name = "RayCaster/engine512/skip/1thread/brick" + std::to_string(brick);
-        benchmark::RegisterBenchmark(name.c_str(), [&engine, brick](benchmark::State& st) {
-            renderView(st, engine, vtkAnchorTf(engine), true, 1, brick);
-        })->Unit(benchmark::kMillisecond)->UseRealTime();
+        benchmark::RegisterBenchmark(name.c_str(),
+                                     [&engine, brick](benchmark::State& st) {
+                                         renderView(st, engine, vtkAnchorTf(engine), true, 1, brick);
+                                     })
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
     }
     // headsq_ct with the skin preset (not VTK's TF: for orientation only, same view and step).
-    benchmark::RegisterBenchmark("RayCaster/headsq512/ctSkin/skip/allCores", [&headsq](benchmark::State& st) {
-        renderView(st, headsq, TransferFunction::preset(TfPreset::CtSkin), true, 0, 8);
-    })->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("RayCaster/headsq512/ctSkin/skip/allCores",
+                                 [&headsq](benchmark::State& st) {
+                                     renderView(st, headsq, TransferFunction::preset(TfPreset::CtSkin), true,
+                                                0, 8);
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     benchmark::Initialize(&argc, argv);
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     benchmark::RunSpecifiedBenchmarks();

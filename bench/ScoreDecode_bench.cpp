@@ -5,7 +5,6 @@
 #include "eigenpack/core/ScoreCoding.h"
 
 #include <benchmark/benchmark.h>
-
 #include <cmath>
 #include <random>
 

@@ -47,3 +47,7 @@ add_subdirectory(player)
 
 # The web player in headless Chromium (skips without chromium or emcc).
 add_subdirectory(web)
+
+# Formatting: every tracked C/C++/CUDA source as the pinned clang-format-14 formats it
+# (scripts/check-format; `scripts/check-format --fix` formats the tree).
+add_test(NAME hygiene.format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

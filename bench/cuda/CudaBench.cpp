@@ -4,18 +4,17 @@
 // usage: cuda_bench [--quick]     headline cases, tuning variants, GPU PCA
 //        cuda_bench --sweep W H   fp16 -> RGBA8 frames/s for cells 5/10/20/30 x k 1..32 at W x H,
 //                                 for `eigenpack report --speed --cuda-fps FILE`
+#include "eigenpack/core/SpeedBench.h"
+#include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/cuda/CudaPca.h"
 #include "eigenpack/cuda/CudaReconstructor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/RuntimePack.h"
-#include "eigenpack/core/SyntheticPack.h"
-#include "eigenpack/core/SpeedBench.h"
-
-#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <nlohmann/json.hpp>
 
 using namespace eigenpack;
 
@@ -42,7 +41,8 @@ int main(int argc, char** argv) {
                 throw Error("cuda_bench: --sweep needs a width and height in [1, 65535]");
             for (int cell : {5, 10, 20, 30})
                 for (int k : {1, 2, 4, 8, 13, 16, 32}) {
-                    const PackModel model = syntheticPackModel(width, height, cell, k, ChannelMode::JointRgba, 16);
+                    const PackModel model =
+                        syntheticPackModel(width, height, cell, k, ChannelMode::JointRgba, 16);
                     const RuntimePack pack = buildRuntimePack(model, StorageType::Float16);
                     CudaReconstructor gpu(pack);
                     const SpeedResult r = benchBackend(gpu, pack, OutputFormat::Rgba8, bandwidth, 0.3);
@@ -51,7 +51,9 @@ int main(int argc, char** argv) {
                 }
             return 0;
         }
-        struct Case { int cell, k; };
+        struct Case {
+            int cell, k;
+        };
         for (Case c : {Case{10, 13}, Case{20, 25}, Case{5, 4}}) {
             const PackModel model = syntheticPackModel(720, 720, c.cell, c.k, ChannelMode::JointRgba, 16);
             for (StorageType storage : {StorageType::Float16, StorageType::Float32}) {
@@ -68,7 +70,10 @@ int main(int argc, char** argv) {
                 }
                 // The tuning knobs on the headline case (the defaults are the measured best).
                 if (c.cell == 10 && storage == StorageType::Float16) {
-                    struct Variant { const char* name; CudaReconstructorOptions options; };
+                    struct Variant {
+                        const char* name;
+                        CudaReconstructorOptions options;
+                    };
                     using M = CudaWorkMapping;
                     using L = CudaRowLoads;
                     // {streamingLoads, mapping, alternateOrder, rowLoads, threadsPerCta}; "cuda"
@@ -78,14 +83,18 @@ int main(int argc, char** argv) {
                         {"cuda-tiletable-ldcs-full8-t256", {true, M::TileTable, false, L::Full8, 256}},
                         {"cuda-tiletable-ldg-pred8-t128", {false, M::TileTable, false, L::Predicated8, 128}},
                         {"cuda-tiletable-ldcs-pred8-t256", {true, M::TileTable, false, L::Predicated8, 256}},
-                        {"cuda-tiletable-ldcs-pred16-t128", {true, M::TileTable, false, L::Predicated16, 128}},
+                        {"cuda-tiletable-ldcs-pred16-t128",
+                         {true, M::TileTable, false, L::Predicated16, 128}},
                         {"cuda-search-ldcs-pred8-t128", {true, M::CtaSearch, false, L::Predicated8, 128}},
-                        {"cuda-tiletable-ldcs-pred8-t128-alternate", {true, M::TileTable, true, L::Predicated8, 128}},
+                        {"cuda-tiletable-ldcs-pred8-t128-alternate",
+                         {true, M::TileTable, true, L::Predicated8, 128}},
                     };
                     for (const Variant& variant : variants) {
-                        try { // a variant that fails (a CUDA error) is reported and the run goes on: device time is scarce
+                        try { // a variant that fails (a CUDA error) is reported and the run goes on: device
+                              // time is scarce
                             CudaReconstructor tuned(pack, variant.options);
-                            SpeedResult r = benchBackend(tuned, pack, OutputFormat::Rgba8, bandwidth, quick ? 0.2 : 1.0);
+                            SpeedResult r =
+                                benchBackend(tuned, pack, OutputFormat::Rgba8, bandwidth, quick ? 0.2 : 1.0);
                             r.backend = variant.name;
                             r.sameSizeBandwidth = sameSize;
                             std::printf("%s\n", speedJson(r).c_str());

@@ -47,22 +47,25 @@ void commit(const fs::path& tmp, const fs::path& path, Durability durability) {
 } // namespace
 
 void writeFileAtomic(const fs::path& path, std::span<const std::byte> bytes, Durability durability) {
-    writeFileAtomicVia(path, [&](const fs::path& tmp) {
-        int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (fd < 0) throw Error(path, std::string("cannot create file: ") + std::strerror(errno));
-        size_t done = 0;
-        while (done < bytes.size()) {
-            ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-            if (n < 0) {
-                if (errno == EINTR) continue;
-                int err = errno;
-                ::close(fd);
-                throw Error(path, std::string("write failed: ") + std::strerror(err));
+    writeFileAtomicVia(
+        path,
+        [&](const fs::path& tmp) {
+            int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            if (fd < 0) throw Error(path, std::string("cannot create file: ") + std::strerror(errno));
+            size_t done = 0;
+            while (done < bytes.size()) {
+                ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+                if (n < 0) {
+                    if (errno == EINTR) continue;
+                    int err = errno;
+                    ::close(fd);
+                    throw Error(path, std::string("write failed: ") + std::strerror(err));
+                }
+                done += size_t(n);
             }
-            done += size_t(n);
-        }
-        if (::close(fd) != 0) throw Error(path, std::string("close failed: ") + std::strerror(errno));
-    }, durability);
+            if (::close(fd) != 0) throw Error(path, std::string("close failed: ") + std::strerror(errno));
+        },
+        durability);
 }
 
 void writeFileAtomic(const fs::path& path, std::string_view text, Durability durability) {

@@ -1,7 +1,6 @@
 #include "eigenpack/core/Bake.h"
 
 #include "BakeDetail.h"
-
 #include "eigenpack/core/CellGrid.h"
 #include "eigenpack/player/Error.h"
 
@@ -28,7 +27,8 @@ void validateImages(const ImageSet& set) {
 
 PackModel bakePack(const ImageSet& set, const BakeSettings& s, const BakeProgress& progress) {
     validateBudget(s.budget);
-    if (s.threads < 0) throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
+    if (s.threads < 0)
+        throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
     validateImages(set);
     const CellGrid grid = makeCellGrid(set.width(), set.height(), s.cellSize);
 
@@ -36,7 +36,8 @@ PackModel bakePack(const ImageSet& set, const BakeSettings& s, const BakeProgres
     const int blockCount = int(pack.blocks.size());
     std::vector<std::vector<float>> blockScores(static_cast<size_t>(blockCount));
     detail::BlockCounter counter{0, blockCount};
-    detail::bakeBlockRange(set, 0, s, pack, 0, blockCount, blockScores, detail::bakeThreads(s), progress, counter);
+    detail::bakeBlockRange(set, 0, s, pack, 0, blockCount, blockScores, detail::bakeThreads(s), progress,
+                           counter);
     detail::assembleScores(pack, blockScores);
     return pack;
 }

@@ -36,9 +36,12 @@ BlockPca leadingComponents(const BlockPcaSolver& solver, const BudgetSettings& b
         if (!solver.leadingPays(tryK)) return solver.full(budget.maxK);
         BlockPca pca = solver.leading(tryK);
         if (pca.eigenvalues.size() > size_t(pca.basis.rows())) // leading() fell back to the full solver
-            return chooseK(pca.eigenvalues, pca.totalEnergy, budget) <= pca.basis.rows() ? pca : solver.full(budget.maxK);
+            return chooseK(pca.eigenvalues, pca.totalEnergy, budget) <= pca.basis.rows()
+                       ? pca
+                       : solver.full(budget.maxK);
         double sum = 0;
-        for (double e : pca.eigenvalues) sum += e;
+        for (double e : pca.eigenvalues)
+            sum += e;
         const bool wholeRank = int(pca.eigenvalues.size()) < tryK;
         if (wholeRank || tryK == budget.maxK || sum >= budget.explainedVariance * pca.totalEnergy) return pca;
     }
@@ -49,8 +52,8 @@ using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::
 // One block's share of the bake: fills the block in place and returns its scores, views x k
 // row-major. Pure in the block's pixels, so the result does not depend on which thread runs it
 // nor on whether `set` holds whole views or a band of their rows (starting at sourceFirstRow).
-std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const BakeSettings& s, BlockModel& block,
-                             std::vector<float>& buffer) {
+std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const BakeSettings& s,
+                             BlockModel& block, std::vector<float>& buffer) {
     const int views = set.size();
     const int values = block.valueCount();
     // The block's rectangle in the source's rows; only the geometry is copied.
@@ -71,7 +74,8 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
             block.totalEnergy = block.discardedEnergy = 0;
             return {};
         }
-        for (size_t i = size_t(at.channelCount - 1); i < buffer.size(); i += size_t(at.channelCount)) buffer[i] = 0.0f;
+        for (size_t i = size_t(at.channelCount - 1); i < buffer.size(); i += size_t(at.channelCount))
+            buffer[i] = 0.0f;
     }
 
     if (isTransparent(set, at, budget.transparentAlpha)) {
@@ -85,8 +89,10 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
     // Gram matrix and the solver. Two passes in double, no copy of the block.
     std::vector<double> mean(size_t(values), 0.0);
     for (int v = 0; v < views; ++v)
-        for (int i = 0; i < values; ++i) mean[size_t(i)] += double(buffer[size_t(v) * size_t(values) + size_t(i)]);
-    for (double& m : mean) m /= double(views);
+        for (int i = 0; i < values; ++i)
+            mean[size_t(i)] += double(buffer[size_t(v) * size_t(values) + size_t(i)]);
+    for (double& m : mean)
+        m /= double(views);
     double scatter = 0;
     for (int v = 0; v < views; ++v)
         for (int i = 0; i < values; ++i) {
@@ -120,7 +126,8 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
     block.eigenvalues.assign(pca.eigenvalues.begin(), pca.eigenvalues.begin() + k);
     block.totalEnergy = pca.totalEnergy;
     double kept = 0;
-    for (double e : block.eigenvalues) kept += e;
+    for (double e : block.eigenvalues)
+        kept += e;
     block.discardedEnergy = std::max(0.0, pca.totalEnergy - kept);
     std::vector<float> scores(size_t(views) * size_t(k));
     Eigen::Map<RowMatrixXf>(scores.data(), views, k) = pca.scores.leftCols(k);
@@ -150,7 +157,10 @@ void validateViewImage(const std::string& context, const ViewSet& viewSet, int v
         if (!band)
             m.append(" but view 0 is ").append(std::to_string(w)).append("x").append(std::to_string(rows));
         else
-            m.append(" but the band needs ").append(std::to_string(w)).append("x").append(std::to_string(rows));
+            m.append(" but the band needs ")
+                .append(std::to_string(w))
+                .append("x")
+                .append(std::to_string(rows));
         throw Error(m);
     }
     if (img.rgba.size() != img.pixelCount() * 4) {
@@ -165,7 +175,9 @@ void validateViewImage(const std::string& context, const ViewSet& viewSet, int v
             std::string m = context;
             m.append(describeView(viewSet, v)).append(" has a non-finite value (");
             m.append(std::isnan(img.rgba[i]) ? "NaN" : "infinity").append(") at pixel (");
-            m.append(std::to_string(p % size_t(w))).append(", ").append(std::to_string(p / size_t(w) + size_t(firstRow)));
+            m.append(std::to_string(p % size_t(w)))
+                .append(", ")
+                .append(std::to_string(p / size_t(w) + size_t(firstRow)));
             m.append(") channel ").append(std::to_string(i % 4));
             throw Error(m);
         }
@@ -179,7 +191,8 @@ PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeS
     pack.cellSize = grid.cellSize;
     pack.channelMode = s.channelMode;
     pack.storage = s.storage;
-    for (const View& v : viewSet.views()) pack.viewAzEl.push_back({v.azimuthDeg, v.elevationDeg});
+    for (const View& v : viewSet.views())
+        pack.viewAzEl.push_back({v.azimuthDeg, v.elevationDeg});
     pack.blocks = blockLayout(grid, s.channelMode);
     return pack;
 }
@@ -188,9 +201,9 @@ int bakeThreads(const BakeSettings& s) {
     return parallelThreads(s.threads);
 }
 
-void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettings& s, PackModel& pack, int begin,
-                    int end, std::vector<std::vector<float>>& blockScores, int threads, const BakeProgress& progress,
-                    BlockCounter& counter) {
+void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettings& s, PackModel& pack,
+                    int begin, int end, std::vector<std::vector<float>>& blockScores, int threads,
+                    const BakeProgress& progress, BlockCounter& counter) {
     if (end <= begin) return;
     auto cancelled = [&] { return progress.cancel && progress.cancel->load(); };
     std::vector<std::vector<float>> buffers(size_t(parallelThreads(threads))); // per worker, reused
@@ -202,7 +215,8 @@ void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettin
             [&](size_t i, int worker) {
                 if (cancelled()) throw Error("bake cancelled");
                 const int b = begin + int(i);
-                blockScores[size_t(b)] = bakeBlock(source, sourceFirstRow, s, pack.blocks[size_t(b)], buffers[size_t(worker)]);
+                blockScores[size_t(b)] =
+                    bakeBlock(source, sourceFirstRow, s, pack.blocks[size_t(b)], buffers[size_t(worker)]);
                 std::lock_guard guard(lock);
                 ++counter.done;
                 if (progress.report) progress.report("pca", counter.done, counter.total);

@@ -19,8 +19,8 @@ std::string describeView(const ViewSet& viewSet, int v);
 // values. `context` starts the message ("bake: "), `firstRow` is the image's first row in the
 // whole view, so a bad pixel is named in whole-image coordinates; `band`: the image is a band of
 // rows (the size is compared with the band's, not with view 0's).
-void validateViewImage(const std::string& context, const ViewSet& viewSet, int v, const ImageRGBA& image, int width,
-                       int rows, int firstRow, bool band);
+void validateViewImage(const std::string& context, const ViewSet& viewSet, int v, const ImageRGBA& image,
+                       int width, int rows, int firstRow, bool band);
 
 // Everything of the pack but the per-block results: sizes, settings, views, block layout.
 PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeSettings& settings);

@@ -14,7 +14,8 @@ void validateBudget(const BudgetSettings& s) {
         throw Error("budget: fixed k must be at least 1, got " + std::to_string(s.fixedK));
     if (s.mode == BudgetMode::ExplainedVariance) {
         if (!(s.explainedVariance > 0 && s.explainedVariance <= 1))
-            throw Error("budget: explained variance must be in (0, 1], got " + std::to_string(s.explainedVariance));
+            throw Error("budget: explained variance must be in (0, 1], got " +
+                        std::to_string(s.explainedVariance));
         if (s.maxK < 1) throw Error("budget: max k must be at least 1, got " + std::to_string(s.maxK));
     }
     if (!(s.constantThreshold >= 0 && std::isfinite(s.constantThreshold)))
@@ -43,9 +44,15 @@ KStats kStatistics(const PackModel& pack) {
     std::vector<int> ks;
     for (const BlockModel& b : pack.blocks) {
         switch (b.kind) {
-        case BlockKind::Empty: ++st.empty; break;
-        case BlockKind::Constant: ++st.constant; break;
-        case BlockKind::Pca: ks.push_back(b.k); break;
+        case BlockKind::Empty:
+            ++st.empty;
+            break;
+        case BlockKind::Constant:
+            ++st.constant;
+            break;
+        case BlockKind::Pca:
+            ks.push_back(b.k);
+            break;
         }
     }
     st.pca = int(ks.size());
@@ -55,15 +62,16 @@ KStats kStatistics(const PackModel& pack) {
     st.maxK = ks.back();
     st.medianK = ks[(ks.size() - 1) / 2];
     st.histogram.assign(size_t(st.maxK) + 1, 0);
-    for (int k : ks) ++st.histogram[size_t(k)];
+    for (int k : ks)
+        ++st.histogram[size_t(k)];
     return st;
 }
 
 namespace {
 
 // Five stops of matplotlib's viridis (van der Walt & Smith), linearly interpolated.
-constexpr std::array<std::array<double, 3>, 5> kStops{{
-    {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}}};
+constexpr std::array<std::array<double, 3>, 5> kStops{
+    {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}}};
 
 std::array<uint8_t, 3> ramp(double t) {
     t = std::clamp(t, 0.0, 1.0) * double(kStops.size() - 1);
@@ -88,7 +96,8 @@ std::vector<uint8_t> kMapRgb(const PackModel& pack, int& width, int& height) {
     for (const BlockModel& b : pack.blocks)
         if (b.kind == BlockKind::Pca) largestK = std::max(largestK, b.k);
     for (const BlockModel& b : pack.blocks) {
-        if (b.cell < 0 || b.cell >= cols * rows) throw Error("k map: block cell " + std::to_string(b.cell) + " outside the grid");
+        if (b.cell < 0 || b.cell >= cols * rows)
+            throw Error("k map: block cell " + std::to_string(b.cell) + " outside the grid");
         int px = (b.cell % cols) * scale, py = (b.cell / cols) * scale;
         if (perChannel) {
             px += b.firstChannel % 2;

@@ -9,7 +9,8 @@ namespace eigenpack {
 
 CellRect CellGrid::cellRect(int cell) const {
     int cols = columns();
-    if (cell < 0 || cell >= cellCount()) throw Error("cell grid: cell index " + std::to_string(cell) + " out of range");
+    if (cell < 0 || cell >= cellCount())
+        throw Error("cell grid: cell index " + std::to_string(cell) + " out of range");
     CellRect r;
     r.x = (cell % cols) * cellSize;
     r.y = (cell / cols) * cellSize;
@@ -21,7 +22,10 @@ CellRect CellGrid::cellRect(int cell) const {
 CellGrid makeCellGrid(int imageWidth, int imageHeight, int cellSize) {
     if (imageWidth < 1 || imageHeight < 1) {
         std::string m = "cell grid: image size ";
-        m.append(std::to_string(imageWidth)).append("x").append(std::to_string(imageHeight)).append(" is empty");
+        m.append(std::to_string(imageWidth))
+            .append("x")
+            .append(std::to_string(imageHeight))
+            .append(" is empty");
         throw Error(m);
     }
     if (cellSize < 1 || cellSize > kMaxCellSize) {
@@ -76,8 +80,8 @@ void gatherBlock(const ImageSet& images, const BlockModel& block, std::span<floa
         throw Error("gather: block channels out of range");
     for (size_t v = 0; v < images.images.size(); ++v) {
         const ImageRGBA& img = images.images[v];
-        if (block.x < 0 || block.y < 0 || block.x + block.width > img.width || block.y + block.height > img.height ||
-            img.rgba.size() != img.pixelCount() * 4) {
+        if (block.x < 0 || block.y < 0 || block.x + block.width > img.width ||
+            block.y + block.height > img.height || img.rgba.size() != img.pixelCount() * 4) {
             std::string m = "gather: block at (";
             m.append(std::to_string(block.x)).append(", ").append(std::to_string(block.y));
             m.append(") lies outside the image of view ").append(std::to_string(v));
@@ -87,7 +91,8 @@ void gatherBlock(const ImageSet& images, const BlockModel& block, std::span<floa
         for (int y = 0; y < block.height; ++y) {
             const float* row = img.pixel(block.x, block.y + y);
             for (int x = 0; x < block.width; ++x)
-                for (int c = 0; c < block.channelCount; ++c) *dst++ = row[x * 4 + block.firstChannel + c];
+                for (int c = 0; c < block.channelCount; ++c)
+                    *dst++ = row[x * 4 + block.firstChannel + c];
         }
     }
 }

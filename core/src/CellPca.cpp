@@ -27,7 +27,8 @@ using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::
 void orthonormaliseRows(Eigen::MatrixXd& b) {
     for (int pass = 0; pass < 2; ++pass) {
         for (Eigen::Index i = 0; i < b.rows(); ++i) {
-            for (Eigen::Index j = 0; j < i; ++j) b.row(i) -= b.row(i).dot(b.row(j)) * b.row(j);
+            for (Eigen::Index j = 0; j < i; ++j)
+                b.row(i) -= b.row(i).dot(b.row(j)) * b.row(j);
             double norm = b.row(i).norm();
             if (norm > 0) b.row(i) /= norm;
         }
@@ -126,7 +127,9 @@ BlockPca BlockPcaSolver::full(int kMax) const {
     return fromEigenpairs(solver.eigenvalues().reverse(), solver.eigenvectors().rowwise().reverse(), kMax);
 }
 
-bool BlockPcaSolver::leadingPays(int kMax) const { return 4 * leadingBlockSize(kMax, mGram.rows()) <= mGram.rows(); }
+bool BlockPcaSolver::leadingPays(int kMax) const {
+    return 4 * leadingBlockSize(kMax, mGram.rows()) <= mGram.rows();
+}
 
 BlockPca BlockPcaSolver::leading(int kMax) const {
     if (kMax < 0) throw Error("cell PCA: kMax must not be negative, got " + std::to_string(kMax));

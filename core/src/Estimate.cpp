@@ -1,9 +1,9 @@
 #include "eigenpack/core/Estimate.h"
 
 #include "eigenpack/core/CellGrid.h"
-#include "eigenpack/player/PackFormat.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/Rebudget.h"
+#include "eigenpack/player/PackFormat.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,12 +22,13 @@ std::vector<SectionBytes> estimateSectionBytes(const PackModel& model) {
         eigenvalues += b.eigenvalues.size();
     }
     const bool compact = packUsesCompactBlocks(model);
-    const uint64_t sizes[] = {uint64_t(model.viewAzEl.size()) * 8,
-                              uint64_t(model.blocks.size()) * (compact ? kPackCompactRecordSize : kPackBlockRecordSize),
-                              means * elementSize,
-                              bases * elementSize,
-                              uint64_t(model.scores.size()) * 4,
-                              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize};
+    const uint64_t sizes[] = {
+        uint64_t(model.viewAzEl.size()) * 8,
+        uint64_t(model.blocks.size()) * (compact ? kPackCompactRecordSize : kPackBlockRecordSize),
+        means * elementSize,
+        bases * elementSize,
+        uint64_t(model.scores.size()) * 4,
+        uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize};
     std::vector<SectionBytes> out;
     out.push_back({"header", kPackHeaderSize});
     out.push_back({"section table", uint64_t(kPackSections.size()) * kPackSectionEntrySize});

@@ -1,15 +1,15 @@
 // Pack writer (format v2, docs/pack-format.md). The layout is fixed: header, section table, then
 // VIEW BLCK MEAN BASE SCOR|QSCR EIGV, each at the next 64-byte boundary, zero padding in between and
-// at the end (QSCR, the quantised entropy-coded scores, when model.scoreStep > 0). Blocks are stored contiguously in block order, so every record's offsets are running
-// sums (the reader checks this).
+// at the end (QSCR, the quantised entropy-coded scores, when model.scoreStep > 0). Blocks are stored
+// contiguously in block order, so every record's offsets are running sums (the reader checks this).
 #include "eigenpack/core/PackWriter.h"
 
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Half.h"
 #include "eigenpack/player/PackFormat.h"
 #include "eigenpack/player/PackReader.h"
-#include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
@@ -127,12 +127,14 @@ std::vector<std::byte> codedMeanSection(const PackModel& model) {
 
 // qscrSize: the QSCR section's size when the scores are quantised (ignored otherwise); codedBase:
 // the coded BASE section's size (0: BASE is stored plainly).
-Layout computeLayout(const PackModel& model, bool compact, uint64_t qscrSize, uint64_t codedBase, uint64_t qmeaSize) {
+Layout computeLayout(const PackModel& model, bool compact, uint64_t qscrSize, uint64_t codedBase,
+                     uint64_t qmeaSize) {
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
     uint64_t means = 0, basisBytes = 0, eigenvalues = 0;
     for (const BlockModel& b : model.blocks) {
         means += b.mean.size();
-        basisBytes += model.quantizedBasis ? uint64_t(b.k) * (4 + uint64_t(b.valueCount())) : b.basis.size() * elementSize;
+        basisBytes += model.quantizedBasis ? uint64_t(b.k) * (4 + uint64_t(b.valueCount()))
+                                           : b.basis.size() * elementSize;
         eigenvalues += b.eigenvalues.size();
     }
     if (codedBase > 0) basisBytes = codedBase;
@@ -167,16 +169,19 @@ void storeValues(std::byte* p, const std::vector<float>& values, StorageType sto
 bool packUsesCompactBlocks(const PackModel& model) {
     if (model.cellSize < 1 || model.imageWidth < 1 || model.imageHeight < 1) return false;
     const bool perChannel = model.channelMode == ChannelMode::PerChannel;
-    const uint64_t expected = uint64_t(model.gridColumns()) * uint64_t(model.gridRows()) * (perChannel ? 4 : 1);
+    const uint64_t expected =
+        uint64_t(model.gridColumns()) * uint64_t(model.gridRows()) * (perChannel ? 4 : 1);
     if (model.blocks.size() != expected || model.scoreOffset.size() != expected) return false;
     uint32_t scoreCursor = 0;
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         const BlockModel& m = model.blocks[b];
-        const PackBlockRecord r = compactBlockRecord(uint32_t(model.imageWidth), uint32_t(model.imageHeight),
-                                                     uint32_t(model.cellSize), perChannel, uint32_t(b), 0, 0, 0, 0, 0, 0);
-        if (m.k < 0 || m.k > 0xffff || uint32_t(m.cell) != r.cell || uint32_t(m.x) != r.x || uint32_t(m.y) != r.y ||
-            uint32_t(m.width) != r.width || uint32_t(m.height) != r.height || m.firstChannel != r.firstChannel ||
-            m.channelCount != r.channelCount || model.scoreOffset[b] != scoreCursor)
+        const PackBlockRecord r =
+            compactBlockRecord(uint32_t(model.imageWidth), uint32_t(model.imageHeight),
+                               uint32_t(model.cellSize), perChannel, uint32_t(b), 0, 0, 0, 0, 0, 0);
+        if (m.k < 0 || m.k > 0xffff || uint32_t(m.cell) != r.cell || uint32_t(m.x) != r.x ||
+            uint32_t(m.y) != r.y || uint32_t(m.width) != r.width || uint32_t(m.height) != r.height ||
+            m.firstChannel != r.firstChannel || m.channelCount != r.channelCount ||
+            model.scoreOffset[b] != scoreCursor)
             return false;
         scoreCursor += uint32_t(m.k);
     }
@@ -184,12 +189,16 @@ bool packUsesCompactBlocks(const PackModel& model) {
 }
 
 uint64_t packFileSize(const PackModel& model, const PackWriteOptions& options) {
-    return computeLayout(model, options.compactBlocks && packUsesCompactBlocks(model), model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
-                         chosenCodedBasis(model).bytes.size(), model.meanStep > 0 ? codedMeanSection(model).size() : 0)
+    return computeLayout(model, options.compactBlocks && packUsesCompactBlocks(model),
+                         model.scoreStep > 0 ? codedScoreSection(model).size() : 0,
+                         chosenCodedBasis(model).bytes.size(),
+                         model.meanStep > 0 ? codedMeanSection(model).size() : 0)
         .fileSize;
 }
 
-std::vector<std::byte> serializePack(const PackModel& model) { return serializePack(model, PackWriteOptions{}); }
+std::vector<std::byte> serializePack(const PackModel& model) {
+    return serializePack(model, PackWriteOptions{});
+}
 
 std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOptions& options) {
     validatePackModel(model, "pack model");
@@ -197,7 +206,8 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
     const CodedBasis coded = chosenCodedBasis(model);
     const std::vector<std::byte>& codedBase = coded.bytes;
-    const std::vector<std::byte> qmea = model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
+    const std::vector<std::byte> qmea =
+        model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
     const bool compact = options.compactBlocks && packUsesCompactBlocks(model);
     const Layout l = computeLayout(model, compact, qscr.size(), codedBase.size(), qmea.size());
     auto sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
@@ -302,9 +312,9 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
-    h.basisStorage = !codedBase.empty() ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
-                     : model.quantizedBasis  ? kBasisStorageInt8Rows
-                                        : kBasisStorageAsStorage;
+    h.basisStorage = !codedBase.empty()     ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
+                     : model.quantizedBasis ? kBasisStorageInt8Rows
+                                            : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
     encodePackHeader(base, h);
     return out;

@@ -18,7 +18,8 @@ void parallelFor(size_t count, const std::function<void(size_t, int)>& body, int
     if (count == 0) return;
     const int n = int(std::min<size_t>(size_t(parallelThreads(threads)), count));
     if (n <= 1) {
-        for (size_t i = 0; i < count; ++i) body(i, 0);
+        for (size_t i = 0; i < count; ++i)
+            body(i, 0);
         return;
     }
     std::atomic<size_t> next{0};
@@ -44,9 +45,11 @@ void parallelFor(size_t count, const std::function<void(size_t, int)>& body, int
     };
     std::vector<std::thread> pool;
     pool.reserve(size_t(n) - 1);
-    for (int t = 1; t < n; ++t) pool.emplace_back(work, t);
+    for (int t = 1; t < n; ++t)
+        pool.emplace_back(work, t);
     work(0);
-    for (std::thread& t : pool) t.join();
+    for (std::thread& t : pool)
+        t.join();
     if (failure) std::rethrow_exception(failure);
 }
 

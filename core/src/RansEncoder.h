@@ -48,7 +48,8 @@ struct Encoder {
     // A symbol and its extra bits. The decoder reads the symbol, then the extra bits in 8-bit
     // chunks, low chunk first; encoding runs backwards, so the high chunk goes in first and the
     // symbol last.
-    void putSymbol(const ScoreSymbol& s, const std::vector<uint32_t>& start, const std::vector<uint16_t>& freq) {
+    void putSymbol(const ScoreSymbol& s, const std::vector<uint32_t>& start,
+                   const std::vector<uint16_t>& freq) {
         const int chunks = (s.extraBits + 7) / 8;
         for (int chunk = chunks; chunk-- > 0;) {
             const int done = 8 * chunk;
@@ -60,7 +61,8 @@ struct Encoder {
 };
 
 // Cumulative starts of every class's frequencies (one more entry than symbols).
-inline std::vector<std::vector<uint32_t>> cumulativeStarts(const std::vector<std::vector<uint16_t>>& classFreq) {
+inline std::vector<std::vector<uint32_t>>
+cumulativeStarts(const std::vector<std::vector<uint16_t>>& classFreq) {
     std::vector<std::vector<uint32_t>> start(classFreq.size());
     for (size_t k = 0; k < classFreq.size(); ++k) {
         const auto& f = classFreq[k];

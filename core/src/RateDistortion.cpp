@@ -13,20 +13,19 @@
 // (sum of w_ji^2 over RGB values i) turns it into RGB error.
 #include "eigenpack/core/RateDistortion.h"
 
-#include "eigenpack/core/ParallelFor.h"
-
-#include "eigenpack/player/Error.h"
-#include "eigenpack/player/PackFormat.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/core/Rebudget.h"
 #include "eigenpack/core/ScoreCoding.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackFormat.h"
 
 #include <algorithm>
-#include <mutex>
-#include <vector>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <string>
+#include <vector>
 
 namespace eigenpack {
 
@@ -47,8 +46,8 @@ std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps)
         std::vector<double> c(s.size() + 1, 0.0), g(s.size() + 1, 0.0);
         for (size_t j = 0; j < s.size(); ++j) {
             if (!(s[j].bytes >= 0) || !std::isfinite(s[j].gain))
-                throw Error("rate-distortion: block " + std::to_string(b) + " component " + std::to_string(j) +
-                            " has negative bytes or a non-finite gain");
+                throw Error("rate-distortion: block " + std::to_string(b) + " component " +
+                            std::to_string(j) + " has negative bytes or a non-finite gain");
             c[j + 1] = c[j] + s[j].bytes;
             g[j + 1] = g[j] + s[j].gain;
         }
@@ -124,7 +123,8 @@ void forEachInt8Row(const PackModel& full, float scoreStep, Visit visit) {
         q.resize(n);
         for (int j = 0; j < m.k; ++j) {
             const float* w = m.basis.data() + size_t(j) * n;
-            const float scale = basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
+            const float scale =
+                basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
             for (size_t i = 0; i < n; ++i)
                 q[i] = basisLevel(w[i], scale);
             visit(b, j, std::span<const int32_t>(q), scale);
@@ -208,7 +208,8 @@ void checkProblemInput(const PackModel& full, const RdCostSettings& settings) {
     if (!(settings.scoreStep >= 0) || !std::isfinite(settings.scoreStep))
         throw Error("rate-distortion: score step must be >= 0 and finite");
     if (!(settings.alphaWeight >= 0)) throw Error("rate-distortion: alpha weight must be >= 0");
-    if (full.scores.size() != size_t(full.viewCount()) * full.scoresPerView || full.scoreOffset.size() != full.blocks.size())
+    if (full.scores.size() != size_t(full.viewCount()) * full.scoresPerView ||
+        full.scoreOffset.size() != full.blocks.size())
         throw Error("rate-distortion: the pack's scores do not match its views and blocks");
 }
 
@@ -241,7 +242,8 @@ ScoreCosts scoreCosts(const PackModel& full, float step) {
                 bytes += 2 + 2.0 * double(f.size());
             return bytes;
         };
-        const CodedScores contextModels = scoreModels(full.scores, views, perView, step, scoreBlockStarts(full));
+        const CodedScores contextModels =
+            scoreModels(full.scores, views, perView, step, scoreBlockStarts(full));
         c.bits = scoreSlotBits(contextModels, full.scores);
         double bytes = total(contextModels, c.bits);
         if (uint64_t(views) * perView < kAlwaysContextsScores) {
@@ -306,7 +308,8 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
     for (size_t b = 0; b < full.blocks.size(); ++b) {
         const BlockModel& m = full.blocks[b];
         const int n = m.valueCount();
-        p.baseBytes += double((compactBlocks ? kPackCompactRecordSize : kPackBlockRecordSize) + kPackEigenPairSize);
+        p.baseBytes +=
+            double((compactBlocks ? kPackCompactRecordSize : kPackBlockRecordSize) + kPackEigenPairSize);
         if (m.kind != BlockKind::Empty && !quantized) p.baseBytes += elem * n;
         const bool joint = m.channelCount == 4;
         const double tailRgb = joint ? 0.75 : (m.firstChannel < 3 ? 1.0 : 0.0);
@@ -339,8 +342,8 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
             }
             RdStep s;
             // int8: the row's scale, class byte and coded values (kBasisStorageInt8Coded).
-            s.bytes = (settings.quantizedBasis ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) + double(kPackEigenValueSize) +
-                      (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
+            s.bytes = (settings.quantizedBasis ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) +
+                      double(kPackEigenValueSize) + (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
             s.gain = obj * kept - energy[slot] * (basisRgb + settings.alphaWeight * basisAlpha);
             p.steps[b].push_back(s);
             p.rgbGain[b].push_back(rgb * kept - energy[slot] * basisRgb);
@@ -407,7 +410,8 @@ RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alp
         costOf[i] = size_t(std::find(steps.begin(), steps.end(), mCandidates[i].scoreStep) - steps.begin());
     parallelFor(steps.size(), [&](size_t i, int) { costs[i] = scoreCosts(full, steps[i]); });
     mProblems.resize(mCandidates.size());
-    parallelFor(mCandidates.size(), [&](size_t i, int) { mProblems[i] = problemWith(full, mCandidates[i], costs[costOf[i]]); });
+    parallelFor(mCandidates.size(),
+                [&](size_t i, int) { mProblems[i] = problemWith(full, mCandidates[i], costs[costOf[i]]); });
 }
 
 RdResult RdPlanner::pack(const RdOptions& o) const {
@@ -433,9 +437,11 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
             if (o.target == RdTargetKind::Bytes) {
                 better = pred.psnr > bestPred.psnr;
             } else {
-                const bool reaches = pred.psnr >= o.psnrDb - 1e-9, bestReaches = bestPred.psnr >= o.psnrDb - 1e-9;
-                better = reaches != bestReaches ? reaches
-                                                : (reaches ? pred.bytes < bestPred.bytes : pred.psnr > bestPred.psnr);
+                const bool reaches = pred.psnr >= o.psnrDb - 1e-9,
+                           bestReaches = bestPred.psnr >= o.psnrDb - 1e-9;
+                better = reaches != bestReaches
+                             ? reaches
+                             : (reaches ? pred.bytes < bestPred.bytes : pred.psnr > bestPred.psnr);
             }
         }
         if (better) {
@@ -461,7 +467,8 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
         r.bytes = serializePack(r.pack).size();
         if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;
         if (attempt == 8)
-            throw Error("rate-distortion: could not meet the byte budget of " + std::to_string(uint64_t(o.bytes)));
+            throw Error("rate-distortion: could not meet the byte budget of " +
+                        std::to_string(uint64_t(o.bytes)));
         // The coder spent more than predicted (its models differ from the full pack's): retry
         // with the excess taken off the budget.
         budget -= (double(r.bytes) - o.bytes) * 1.1 + 64;

@@ -1,7 +1,6 @@
 // Coded integer rows, encoding side (ScoreCoding.h): models, the rANS stream and its bytes.
-#include "eigenpack/core/ScoreCoding.h"
-
 #include "RansEncoder.h"
+#include "eigenpack/core/ScoreCoding.h"
 
 #include <algorithm>
 #include <cmath>
@@ -34,7 +33,8 @@ CodedRows modelRows(std::span<const int32_t> values, std::span<const uint32_t> r
         classCount = std::max(classCount, int(r.rowClass[i]) + 1);
         at += rowLength[i];
     }
-    std::vector<std::vector<uint64_t>> counts(size_t(classCount), std::vector<uint64_t>(kScoreSymbolCount, 0));
+    std::vector<std::vector<uint64_t>> counts(size_t(classCount),
+                                              std::vector<uint64_t>(kScoreSymbolCount, 0));
     at = 0;
     for (size_t i = 0; i < rowLength.size(); ++i)
         for (uint32_t j = 0; j < rowLength[i]; ++j)
@@ -65,7 +65,8 @@ CodedRows encodeRows(std::span<const int32_t> values, std::span<const uint32_t> 
     std::reverse(enc.out.begin(), enc.out.end());
     r.stream = std::move(enc.out);
     if (values.size() > kScoreMaxScoresPerByte * r.stream.size())
-        throw Error(cat("row coding: ", values.size(), " values compress below 1/512 bit each, past what a reader accepts"));
+        throw Error(cat("row coding: ", values.size(),
+                        " values compress below 1/512 bit each, past what a reader accepts"));
     return r;
 }
 

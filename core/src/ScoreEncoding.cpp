@@ -1,8 +1,7 @@
 // Quantisation, models and rANS encoding of scores (ScoreCoding.h); the decoder is the player's
 // (ScoreDecoding.cpp), the shared stream core is RansCore.h.
-#include "eigenpack/core/ScoreCoding.h"
-
 #include "RansEncoder.h"
+#include "eigenpack/core/ScoreCoding.h"
 
 #include <algorithm>
 #include <cmath>
@@ -93,7 +92,8 @@ Modelled modelScores(std::span<const float> scores, uint32_t viewCount, uint32_t
     if (!(step > 0) || !std::isfinite(step))
         throw Error(cat("score coding: step ", step, " must be > 0 and finite"));
     if (scores.size() != uint64_t(viewCount) * scoresPerView)
-        throw Error(cat("score coding: ", scores.size(), " scores for ", viewCount, " views x ", scoresPerView));
+        throw Error(
+            cat("score coding: ", scores.size(), " scores for ", viewCount, " views x ", scoresPerView));
     Modelled m;
     CodedScores& c = m.coded;
     c.step = step;
@@ -101,7 +101,8 @@ Modelled modelScores(std::span<const float> scores, uint32_t viewCount, uint32_t
     c.scoresPerView = scoresPerView;
     if (!firstOfBlock.empty()) {
         if (firstOfBlock.size() != scoresPerView)
-            throw Error(cat("score coding: ", firstOfBlock.size(), " block-start flags for ", scoresPerView, " slots"));
+            throw Error(cat("score coding: ", firstOfBlock.size(), " block-start flags for ", scoresPerView,
+                            " slots"));
         c.contextCount = kScoreContextCount;
         c.slotFirst.assign(firstOfBlock.begin(), firstOfBlock.end());
     }
@@ -149,7 +150,8 @@ CodedScores scoreModels(std::span<const float> scores, uint32_t viewCount, uint3
 
 std::vector<double> scoreSlotBits(const CodedScores& c, std::span<const float> scores) {
     if (scores.size() != uint64_t(c.viewCount) * c.scoresPerView)
-        throw Error(cat("score coding: ", scores.size(), " scores for ", c.viewCount, " views x ", c.scoresPerView));
+        throw Error(
+            cat("score coding: ", scores.size(), " scores for ", c.viewCount, " views x ", c.scoresPerView));
     std::vector<std::vector<double>> table(c.classFreq.size());
     for (size_t k = 0; k < table.size(); ++k)
         for (int s = 0; s < kScoreSymbolCount; ++s)
@@ -166,8 +168,8 @@ std::vector<double> scoreSlotBits(const CodedScores& c, std::span<const float> s
     return bits;
 }
 
-CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView, float step,
-                         std::span<const uint8_t> firstOfBlock) {
+CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView,
+                         float step, std::span<const uint8_t> firstOfBlock) {
     Modelled m = modelScores(scores, viewCount, scoresPerView, step, firstOfBlock);
     CodedScores& c = m.coded;
     const std::vector<ScoreSymbol>& symbols = m.symbols;
@@ -193,7 +195,8 @@ CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint
         c.viewOffset[size_t(v) + 1] = c.streams.size();
     }
     if (scores.size() > kScoreMaxScoresPerByte * serializedCodedScoresSize(c))
-        throw Error(cat("score coding: ", scores.size(), " scores compress below 1/512 bit each, past what a "
+        throw Error(cat("score coding: ", scores.size(),
+                        " scores compress below 1/512 bit each, past what a "
                         "reader accepts; use a smaller step"));
     return std::move(m.coded);
 }

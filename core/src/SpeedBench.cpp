@@ -2,13 +2,12 @@
 
 #include "eigenpack/core/ParallelFor.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 namespace eigenpack {
@@ -21,10 +20,13 @@ uint64_t sumWords(const uint64_t* p, size_t n) {
     uint64_t acc[8] = {};
     size_t i = 0;
     for (; i + 8 <= n; i += 8)
-        for (int l = 0; l < 8; ++l) acc[l] += p[i + size_t(l)];
-    for (; i < n; ++i) acc[0] += p[i];
+        for (int l = 0; l < 8; ++l)
+            acc[l] += p[i + size_t(l)];
+    for (; i < n; ++i)
+        acc[0] += p[i];
     uint64_t s = 0;
-    for (uint64_t a : acc) s += a;
+    for (uint64_t a : acc)
+        s += a;
     return s;
 }
 
@@ -37,10 +39,12 @@ double measureReadBandwidth(int threads, size_t bytes, int repeats) {
     // One slice of the buffer per thread. First touch from the threads that read, so pages sit near them.
     auto slices = [&](auto&& body) {
         parallelFor(
-            size_t(n), [&](size_t t, int) { body(t, t * words / size_t(n), (t + 1) * words / size_t(n)); }, n);
+            size_t(n), [&](size_t t, int) { body(t, t * words / size_t(n), (t + 1) * words / size_t(n)); },
+            n);
     };
     slices([&](size_t, size_t a, size_t b) {
-        for (size_t i = a; i < b; ++i) buffer[i] = i;
+        for (size_t i = a; i < b; ++i)
+            buffer[i] = i;
     });
     double best = 0;
     std::vector<uint64_t> sink(static_cast<size_t>(n), 0);
@@ -52,7 +56,8 @@ double measureReadBandwidth(int threads, size_t bytes, int repeats) {
     }
     // Keep the sums alive so the reads are not optimised away.
     uint64_t all = 0;
-    for (uint64_t v : sink) all ^= v;
+    for (uint64_t v : sink)
+        all ^= v;
     if (all == 0x5eed) std::fputs("", stderr);
     return best;
 }
@@ -112,13 +117,16 @@ std::string speedJson(const SpeedResult& r) {
 
 std::string speedLine(const SpeedResult& r) {
     char line[320];
-    std::snprintf(line, sizeof line, "%-14s %4dx%-4d cell %2d k %2d %s -> %-5s %9.1f fps %8.3f ms  %6.1f MB/frame  %5.1f %% of %.1f GB/s",
-                  r.backend.c_str(), r.width, r.height, r.cell, r.k, r.storage.c_str(), r.output.c_str(), r.fps,
-                  r.msPerFrame, double(r.bytesPerFrame) / 1e6, 100.0 * r.bandwidthFraction, r.readBandwidth / 1e9);
+    std::snprintf(
+        line, sizeof line,
+        "%-14s %4dx%-4d cell %2d k %2d %s -> %-5s %9.1f fps %8.3f ms  %6.1f MB/frame  %5.1f %% of %.1f GB/s",
+        r.backend.c_str(), r.width, r.height, r.cell, r.k, r.storage.c_str(), r.output.c_str(), r.fps,
+        r.msPerFrame, double(r.bytesPerFrame) / 1e6, 100.0 * r.bandwidthFraction, r.readBandwidth / 1e9);
     std::string out = line;
     if (r.sameSizeBandwidth > 0) {
         std::snprintf(line, sizeof line, " (%.0f %% of a same-size re-read, %.1f GB/s)",
-                      100.0 * double(r.bytesPerFrame) * r.fps / r.sameSizeBandwidth, r.sameSizeBandwidth / 1e9);
+                      100.0 * double(r.bytesPerFrame) * r.fps / r.sameSizeBandwidth,
+                      r.sameSizeBandwidth / 1e9);
         out += line;
     }
     return out;

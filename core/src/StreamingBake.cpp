@@ -6,7 +6,6 @@
 #include "eigenpack/core/StreamingBake.h"
 
 #include "BakeDetail.h"
-
 #include "eigenpack/core/CellGrid.h"
 #include "eigenpack/player/Error.h"
 
@@ -21,7 +20,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double secondsSince(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 struct Band {
     ImageSet images; // images only; the view set stays with the caller
@@ -40,13 +41,15 @@ std::string rowsText(int firstRow, int rowCount) {
 } // namespace
 
 PackModel bakePackStreamed(const ViewSet& viewSet, int width, int height, const BandSource& source,
-                           const BakeSettings& s, const StreamingBakeSettings& stream, const BakeProgress& progress,
-                           StreamingBakeStats* stats) {
+                           const BakeSettings& s, const StreamingBakeSettings& stream,
+                           const BakeProgress& progress, StreamingBakeStats* stats) {
     const auto start = Clock::now();
     validateBudget(s.budget);
-    if (s.threads < 0) throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
+    if (s.threads < 0)
+        throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
     if (stream.bandCellRows < 1)
-        throw Error("bake: a band must hold at least one row of cells, got " + std::to_string(stream.bandCellRows));
+        throw Error("bake: a band must hold at least one row of cells, got " +
+                    std::to_string(stream.bandCellRows));
     if (viewSet.size() < 1) throw Error("bake: the view set has no views");
     if (!source) throw Error("bake: no band source");
     const CellGrid grid = makeCellGrid(width, height, s.cellSize);
@@ -106,11 +109,14 @@ PackModel bakePackStreamed(const ViewSet& viewSet, int width, int height, const 
         // The band's blocks are contiguous: the layout is cell-major, cells row-major.
         const int begin = nextBlock;
         int end = begin;
-        while (end < blockCount && pack.blocks[size_t(end)].y < band.firstRow + band.rowCount) ++end;
+        while (end < blockCount && pack.blocks[size_t(end)].y < band.firstRow + band.rowCount)
+            ++end;
         nextBlock = end;
         const auto tBake = Clock::now();
-        // On a throw here `pending`'s destructor waits for the band in production: no thread outlives the call.
-        detail::bakeBlockRange(band.images, band.firstRow, s, pack, begin, end, blockScores, threads, progress, counter);
+        // On a throw here `pending`'s destructor waits for the band in production: no thread outlives the
+        // call.
+        detail::bakeBlockRange(band.images, band.firstRow, s, pack, begin, end, blockScores, threads,
+                               progress, counter);
         st.bakeSeconds += secondsSince(tBake);
     }
     if (nextBlock != blockCount) throw Error("bake: internal error, blocks left outside every band");

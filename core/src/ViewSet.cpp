@@ -18,7 +18,8 @@ void validate(const ViewSetSettings& s) {
         throw Error("view set: elevation count must be 1..100000, got " + std::to_string(s.elevationCount));
     if (!(s.maxElevationDeg >= 0 && s.maxElevationDeg <= 90))
         throw Error("view set: max elevation must be in [0, 90] degrees");
-    if (!(s.fovYDeg > 0 && s.fovYDeg < 179)) throw Error("view set: field of view must be in (0, 179) degrees");
+    if (!(s.fovYDeg > 0 && s.fovYDeg < 179))
+        throw Error("view set: field of view must be in (0, 179) degrees");
     if (!(s.boundingRadius > 0 && std::isfinite(s.boundingRadius)))
         throw Error("view set: bounding radius must be positive");
 }
@@ -35,8 +36,8 @@ ViewSet::ViewSet(const ViewSetSettings& settings) : mSettings(settings), mGrid(t
     mViews.reserve(size_t(settings.azimuthCount) * elevations.size());
     for (size_t e = 0; e < elevations.size(); ++e)
         for (int a = 0; a < settings.azimuthCount; ++a)
-            mViews.push_back(makeView(settings, int(mViews.size()), 360.0f * float(a) / float(settings.azimuthCount),
-                                      elevations[e]));
+            mViews.push_back(makeView(settings, int(mViews.size()),
+                                      360.0f * float(a) / float(settings.azimuthCount), elevations[e]));
 }
 
 ViewSet::ViewSet(const ViewSetSettings& settings, const std::vector<std::array<float, 2>>& azEl)
@@ -63,7 +64,8 @@ std::vector<float> ViewSet::elevationsDeg() const {
         out.push_back(s.hemisphere ? hi * 0.5f : 0.0f);
         return out;
     }
-    for (int e = 0; e < n; ++e) out.push_back(lo + (hi - lo) * float(e) / float(n - 1));
+    for (int e = 0; e < n; ++e)
+        out.push_back(lo + (hi - lo) * float(e) / float(n - 1));
     return out;
 }
 
@@ -72,7 +74,8 @@ SurroundingViews ViewSet::surrounding(float azimuthDeg, float elevationDeg) cons
     if (!mGrid) {
         std::vector<std::array<float, 2>> azEl;
         azEl.reserve(mViews.size());
-        for (const View& v : mViews) azEl.push_back({v.azimuthDeg, v.elevationDeg});
+        for (const View& v : mViews)
+            azEl.push_back({v.azimuthDeg, v.elevationDeg});
         return surroundingScattered(azEl, azimuthDeg, elevationDeg);
     }
     return surroundingOnGrid(ViewGrid{mSettings.azimuthCount, elevationsDeg()}, azimuthDeg, elevationDeg);
@@ -99,9 +102,12 @@ ViewSetSettings viewSetSettingsFromJson(const nlohmann::json& j) {
         s.fovYDeg = j.value("fov_y_deg", s.fovYDeg);
         s.boundingRadius = j.value("bounding_radius", s.boundingRadius);
         std::string p = j.value("projection", std::string("perspective"));
-        if (p == "perspective") s.projection = Projection::Perspective;
-        else if (p == "orthographic") s.projection = Projection::Orthographic;
-        else throw Error("view set: unknown projection '" + p + "' (perspective or orthographic)");
+        if (p == "perspective")
+            s.projection = Projection::Perspective;
+        else if (p == "orthographic")
+            s.projection = Projection::Orthographic;
+        else
+            throw Error("view set: unknown projection '" + p + "' (perspective or orthographic)");
     } catch (const nlohmann::json::exception& e) {
         throw Error(std::string("view set: ") + e.what());
     }
@@ -114,7 +120,8 @@ nlohmann::json ViewSet::toJson() const {
     j["grid"] = mGrid;
     if (!mGrid) {
         auto& list = j["views"] = nlohmann::json::array();
-        for (const auto& v : mViews) list.push_back({v.azimuthDeg, v.elevationDeg});
+        for (const auto& v : mViews)
+            list.push_back({v.azimuthDeg, v.elevationDeg});
     }
     return j;
 }
@@ -124,7 +131,8 @@ ViewSet ViewSet::fromJson(const nlohmann::json& j) {
     if (j.value("grid", true)) return ViewSet(s);
     std::vector<std::array<float, 2>> azEl;
     try {
-        for (const auto& v : j.at("views")) azEl.push_back({v.at(0).get<float>(), v.at(1).get<float>()});
+        for (const auto& v : j.at("views"))
+            azEl.push_back({v.at(0).get<float>(), v.at(1).get<float>()});
     } catch (const nlohmann::json::exception& e) {
         throw Error(std::string("view set: bad 'views' list: ") + e.what());
     }

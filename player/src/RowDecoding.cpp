@@ -1,7 +1,6 @@
 // Decoding of coded integer rows (basisStorage 4 and 5, QMEA): read once at load (ScoreDecoding.h).
-#include "eigenpack/player/ScoreDecoding.h"
-
 #include "eigenpack/player/RansCore.h"
+#include "eigenpack/player/ScoreDecoding.h"
 
 namespace eigenpack {
 
@@ -20,7 +19,9 @@ CodedRows parseCodedRows(std::span<const std::byte> bytes, size_t rowCount, cons
     at = 4;
     if (classCount > uint32_t(kScoreMaxClasses))
         failIn(sourceName, section, cat(classCount, " classes (at most ", kScoreMaxClasses, ")"));
-    r.classFreq = loadModels(bytes, at, classCount, [&](const std::string& what) { failIn(sourceName, section, "coded rows: " + what); });
+    r.classFreq = loadModels(bytes, at, classCount, [&](const std::string& what) {
+        failIn(sourceName, section, "coded rows: " + what);
+    });
     need(rowCount, "the row classes");
     r.rowClass.resize(rowCount);
     for (size_t i = 0; i < rowCount; ++i) {
@@ -43,8 +44,9 @@ void decodeRows(const CodedRows& r, std::span<const uint32_t> rowLength, std::sp
     for (uint32_t n : rowLength)
         total += n;
     if (rowLength.size() != r.rowClass.size() || total != out.size())
-        failIn(sourceName, section, cat("coded rows: ", r.rowClass.size(), " rows coded, ", rowLength.size(),
-                                        " rows of ", total, " values asked for ", out.size()));
+        failIn(sourceName, section,
+               cat("coded rows: ", r.rowClass.size(), " rows coded, ", rowLength.size(), " rows of ", total,
+                   " values asked for ", out.size()));
     if (total > kScoreMaxScoresPerByte * r.stream.size())
         failIn(sourceName, section, cat(total, " values cannot be coded in ", r.stream.size(), " bytes"));
     if (r.stream.size() < 4) failIn(sourceName, section, "coded rows: stream shorter than 4 bytes");
@@ -54,8 +56,10 @@ void decodeRows(const CodedRows& r, std::span<const uint32_t> rowLength, std::sp
         uint32_t sum = 0;
         for (uint16_t f : r.classFreq[k])
             sum += f;
-        if (!r.classFreq[k].empty() && (sum != kScoreProbScale || !buildDecodeTables(r.classFreq[k], lookup[k], entries[k])))
-            failIn(sourceName, section, cat("class ", k, ": frequencies sum to ", sum, ", not ", kScoreProbScale));
+        if (!r.classFreq[k].empty() &&
+            (sum != kScoreProbScale || !buildDecodeTables(r.classFreq[k], lookup[k], entries[k])))
+            failIn(sourceName, section,
+                   cat("class ", k, ": frequencies sum to ", sum, ", not ", kScoreProbScale));
     }
     RansReader in(r.stream.data(), r.stream.data() + r.stream.size());
     size_t at = 0;
@@ -68,7 +72,8 @@ void decodeRows(const CodedRows& r, std::span<const uint32_t> rowLength, std::sp
             if (!in.value(lookup[k], entries[k], q))
                 failIn(sourceName, section, cat("coded rows: stream ends early in row ", i));
             if (q > maxMagnitude || -q > maxMagnitude)
-                failIn(sourceName, section, cat("row ", i, ": value ", q, " outside [-", maxMagnitude, ", ", maxMagnitude, "]"));
+                failIn(sourceName, section,
+                       cat("row ", i, ": value ", q, " outside [-", maxMagnitude, ", ", maxMagnitude, "]"));
             out[at++] = int32_t(q);
         }
     }

@@ -22,7 +22,8 @@ std::string blockMessage(size_t b, const char* what) {
 } // namespace
 
 RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
-    if (model.imageWidth <= 0 || model.imageHeight <= 0 || model.imageWidth > 65535 || model.imageHeight > 65535)
+    if (model.imageWidth <= 0 || model.imageHeight <= 0 || model.imageWidth > 65535 ||
+        model.imageHeight > 65535)
         throw Error("runtime pack: image size must be 1..65535 pixels per side");
     if (model.viewCount() < 1) throw Error("runtime pack: the model has no views");
     if (model.scores.size() < size_t(model.viewCount()) * model.scoresPerView)
@@ -38,7 +39,8 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
     rt.storage = storage;
     rt.viewCount = model.viewCount();
     rt.scoresPerView = model.scoresPerView;
-    rt.scores.assign(model.scores.begin(), model.scores.begin() + ptrdiff_t(size_t(rt.viewCount) * rt.scoresPerView));
+    rt.scores.assign(model.scores.begin(),
+                     model.scores.begin() + ptrdiff_t(size_t(rt.viewCount) * rt.scoresPerView));
 
     // Coverage: how often each pixel channel is written (must be exactly once to skip the clear).
     std::vector<uint8_t> covered(size_t(model.imageWidth) * size_t(model.imageHeight) * 4, 0);
@@ -57,7 +59,8 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
         if (k < 0 || k > 65535) throw Error(blockMessage(b, "has a component count outside 0..65535"));
         if (block.kind != BlockKind::Empty && block.mean.size() != n)
             throw Error(blockMessage(b, "has a mean that does not match its value count"));
-        if (block.basis.size() < size_t(k) * n) throw Error(blockMessage(b, "has fewer basis values than k * values"));
+        if (block.basis.size() < size_t(k) * n)
+            throw Error(blockMessage(b, "has fewer basis values than k * values"));
         if (uint64_t(model.scoreOffset[b]) + uint64_t(k) > model.scoresPerView)
             throw Error(blockMessage(b, "has scores beyond scoresPerView"));
         const size_t tiles = (n + kTileWidth - 1) / kTileWidth;
@@ -83,13 +86,15 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
         for (int y = 0; y < block.height; ++y)
             for (int x = 0; x < block.width; ++x)
                 for (int c = 0; c < block.channelCount; ++c) {
-                    uint8_t& hit = covered[(size_t(block.y + y) * size_t(model.imageWidth) + size_t(block.x + x)) * 4 +
-                                           size_t(block.firstChannel + c)];
+                    uint8_t& hit =
+                        covered[(size_t(block.y + y) * size_t(model.imageWidth) + size_t(block.x + x)) * 4 +
+                                size_t(block.firstChannel + c)];
                     overlap = overlap || hit != 0;
                     hit = 1;
                 }
     }
-    rt.coversImage = !overlap && std::all_of(covered.begin(), covered.end(), [](uint8_t h) { return h != 0; });
+    rt.coversImage =
+        !overlap && std::all_of(covered.begin(), covered.end(), [](uint8_t h) { return h != 0; });
 
     if (storage == StorageType::Float16)
         rt.basis16.assign(size_t(basisSize), 0);
@@ -103,7 +108,8 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
         const size_t rows = size_t(rb.rows());
         for (size_t r = 0; r < rows; ++r)
             for (size_t i = 0; i < n; ++i) {
-                const size_t at = rb.basisOffset + ((i / kTileWidth) * rows + r) * kTileWidth + i % kTileWidth;
+                const size_t at =
+                    rb.basisOffset + ((i / kTileWidth) * rows + r) * kTileWidth + i % kTileWidth;
                 const float v = r == 0 ? block.mean[i] : block.basis[(r - 1) * n + i];
                 if (storage == StorageType::Float16)
                     rt.basis16[at] = floatToHalf(v);
@@ -113,6 +119,5 @@ RuntimePack buildRuntimePack(const PackModel& model, StorageType storage) {
     }
     return rt;
 }
-
 
 } // namespace eigenpack

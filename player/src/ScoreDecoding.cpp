@@ -16,8 +16,8 @@ CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCoun
     c.viewCount = viewCount;
     c.scoresPerView = scoresPerView;
     if (uint64_t(viewCount) * scoresPerView > kScoreMaxScoresPerByte * uint64_t(bytes.size()))
-        fail(sourceName, cat(viewCount, " views x ", scoresPerView, " scores cannot be coded in ", bytes.size(),
-                             " bytes (at most ", kScoreMaxScoresPerByte, " scores per byte)"));
+        fail(sourceName, cat(viewCount, " views x ", scoresPerView, " scores cannot be coded in ",
+                             bytes.size(), " bytes (at most ", kScoreMaxScoresPerByte, " scores per byte)"));
     size_t at = 0;
     auto need = [&](uint64_t n, const char* what) {
         if (n > bytes.size() - at)
@@ -29,7 +29,8 @@ CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCoun
     const uint32_t classCount = modelField & 0xffffu; // models: classes x contexts
     const uint32_t contexts = modelField >> 16;
     at = 8;
-    if (!(c.step > 0) || !std::isfinite(c.step)) fail(sourceName, cat("step ", c.step, " is not > 0 and finite"));
+    if (!(c.step > 0) || !std::isfinite(c.step))
+        fail(sourceName, cat("step ", c.step, " is not > 0 and finite"));
     if (contexts != 0 && contexts != uint32_t(kScoreContextCount))
         fail(sourceName, cat(contexts, " contexts per class (0 or ", kScoreContextCount, ")"));
     c.contextCount = contexts == 0 ? 1 : contexts;
@@ -46,7 +47,8 @@ CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCoun
             c.slotFirst[j] = byte >> 7;
             // Every context of the class must fit in the table; empty models are found when used.
             if ((uint64_t(c.slotClass[j]) + 1) * c.contextCount > classCount)
-                fail(sourceName, cat("score slot ", j, " uses class ", c.slotClass[j], ", which has no models"));
+                fail(sourceName,
+                     cat("score slot ", j, " uses class ", c.slotClass[j], ", which has no models"));
         } else if (byte >= classCount || c.classFreq[byte].empty()) {
             fail(sourceName, cat("score slot ", j, " uses class ", uint32_t(byte), ", which has no model"));
         }
@@ -64,8 +66,8 @@ CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCoun
             c.viewOffset[v + 1] - c.viewOffset[v] < 4)
             fail(sourceName, cat("view ", v, ": stream offsets are not ascending by at least 4 bytes"));
     if (c.viewOffset[viewCount] != streamBytes)
-        fail(sourceName, cat("the streams end at ", c.viewOffset[viewCount], ", but the section has ", streamBytes,
-                             " stream bytes"));
+        fail(sourceName, cat("the streams end at ", c.viewOffset[viewCount], ", but the section has ",
+                             streamBytes, " stream bytes"));
     c.streams.assign(bytes.begin() + std::ptrdiff_t(at), bytes.end());
     return c;
 }
@@ -79,7 +81,8 @@ ScoreDecoder::ScoreDecoder(const CodedScores& coded, std::string sourceName)
             fail(mSource, cat("class ", k, ": frequencies do not sum to the scale"));
     if (coded.contextCount == 1)
         for (uint8_t k : coded.slotClass)
-            if (k >= mLookup.size() || mLookup[k].empty()) fail(mSource, "a score slot uses a class without a model");
+            if (k >= mLookup.size() || mLookup[k].empty())
+                fail(mSource, "a score slot uses a class without a model");
     if (coded.contextCount > 1 && coded.slotFirst.size() != coded.slotClass.size())
         fail(mSource, "contexts without block-start flags");
 }

@@ -36,7 +36,8 @@ std::optional<ViewGrid> detectViewGrid(std::span<const std::array<float, 2>> azE
     if (azEl.empty()) return std::nullopt;
     // Azimuths per ring: the views before the elevation first changes.
     size_t perRing = 1;
-    while (perRing < azEl.size() && std::fabs(azEl[perRing][1] - azEl[0][1]) <= kGridTolerance) ++perRing;
+    while (perRing < azEl.size() && std::fabs(azEl[perRing][1] - azEl[0][1]) <= kGridTolerance)
+        ++perRing;
     if (azEl.size() % perRing != 0) return std::nullopt;
     ViewGrid grid;
     grid.azimuthCount = int(perRing);
@@ -46,7 +47,8 @@ std::optional<ViewGrid> detectViewGrid(std::span<const std::array<float, 2>> azE
         for (size_t a = 0; a < perRing; ++a) {
             const auto& v = azEl[e * perRing + a];
             const float expected = 360.0f * float(a) / float(perRing);
-            if (std::fabs(v[1] - el) > kGridTolerance || std::fabs(v[0] - expected) > kGridTolerance) return std::nullopt;
+            if (std::fabs(v[1] - el) > kGridTolerance || std::fabs(v[0] - expected) > kGridTolerance)
+                return std::nullopt;
         }
         grid.elevationsDeg.push_back(el);
     }
@@ -119,7 +121,8 @@ SurroundingViews surroundingScattered(std::span<const std::array<float, 2>> azEl
         return r;
     }
     float sum = 0;
-    for (size_t i = 0; i < n; ++i) sum += 1.0f / d[i].first;
+    for (size_t i = 0; i < n; ++i)
+        sum += 1.0f / d[i].first;
     for (size_t i = 0; i < n; ++i) {
         r.index[i] = d[i].second;
         r.weight[i] = (1.0f / d[i].first) / sum;
@@ -128,7 +131,8 @@ SurroundingViews surroundingScattered(std::span<const std::array<float, 2>> azEl
     return r;
 }
 
-SurroundingViews nearestView(std::span<const std::array<float, 2>> azEl, float azimuthDeg, float elevationDeg) {
+SurroundingViews nearestView(std::span<const std::array<float, 2>> azEl, float azimuthDeg,
+                             float elevationDeg) {
     SurroundingViews r;
     float best = 1e30f;
     for (size_t i = 0; i < azEl.size(); ++i) {

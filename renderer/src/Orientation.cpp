@@ -16,12 +16,18 @@ std::optional<UpAxis> upAxisFromName(std::string_view n) {
 
 const char* toString(UpAxis a) {
     switch (a) {
-    case UpAxis::PlusY: return "+y";
-    case UpAxis::MinusY: return "-y";
-    case UpAxis::PlusZ: return "+z";
-    case UpAxis::MinusZ: return "-z";
-    case UpAxis::PlusX: return "+x";
-    case UpAxis::MinusX: return "-x";
+    case UpAxis::PlusY:
+        return "+y";
+    case UpAxis::MinusY:
+        return "-y";
+    case UpAxis::PlusZ:
+        return "+z";
+    case UpAxis::MinusZ:
+        return "-z";
+    case UpAxis::PlusX:
+        return "+x";
+    case UpAxis::MinusX:
+        return "-x";
     }
     return "?";
 }
@@ -35,12 +41,23 @@ Volume reorientUp(const Volume& v, UpAxis up) {
     };
     std::array<Axis, 3> map;
     switch (up) {
-    case UpAxis::PlusY: return v;
-    case UpAxis::MinusY: map = {{{0, true}, {1, true}, {2, false}}}; break;  // rotate 180 deg about z
-    case UpAxis::PlusZ: map = {{{0, false}, {2, false}, {1, true}}}; break;  // y' = z, z' = -y
-    case UpAxis::MinusZ: map = {{{0, false}, {2, true}, {1, false}}}; break; // y' = -z, z' = y
-    case UpAxis::PlusX: map = {{{1, true}, {0, false}, {2, false}}}; break;  // x' = -y, y' = x
-    case UpAxis::MinusX: map = {{{1, false}, {0, true}, {2, false}}}; break; // x' = y, y' = -x
+    case UpAxis::PlusY:
+        return v;
+    case UpAxis::MinusY:
+        map = {{{0, true}, {1, true}, {2, false}}};
+        break; // rotate 180 deg about z
+    case UpAxis::PlusZ:
+        map = {{{0, false}, {2, false}, {1, true}}};
+        break; // y' = z, z' = -y
+    case UpAxis::MinusZ:
+        map = {{{0, false}, {2, true}, {1, false}}};
+        break; // y' = -z, z' = y
+    case UpAxis::PlusX:
+        map = {{{1, true}, {0, false}, {2, false}}};
+        break; // x' = -y, y' = x
+    case UpAxis::MinusX:
+        map = {{{1, false}, {0, true}, {2, false}}};
+        break; // x' = y, y' = -x
     }
     Volume out = v;
     for (int a = 0; a < 3; ++a) {

@@ -1,7 +1,7 @@
 #include "eigenpack/renderer/RayCaster.h"
 
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/ParallelFor.h"
+#include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCasterShared.h"
 
 #include <algorithm>
@@ -13,7 +13,7 @@ namespace eigenpack {
 
 namespace {
 
-constexpr int kTileSize = 16;    // pixels per side of a work unit
+constexpr int kTileSize = 16; // pixels per side of a work unit
 constexpr int kMaxBrickSize = 1024;
 constexpr int kMaxSkipDistance = 32; // bricks; larger distances are clamped (shorter, still safe jumps)
 
@@ -21,11 +21,13 @@ void validateSettings(const RenderSettings& s) {
     if (!std::isfinite(s.stepVoxels) || s.stepVoxels <= 0.0f)
         throw Error("ray caster: stepVoxels must be a positive number, got " + std::to_string(s.stepVoxels));
     if (!(s.terminationAlpha > 0.0f && s.terminationAlpha <= 1.0f))
-        throw Error("ray caster: terminationAlpha must lie in (0, 1], got " + std::to_string(s.terminationAlpha));
+        throw Error("ray caster: terminationAlpha must lie in (0, 1], got " +
+                    std::to_string(s.terminationAlpha));
     if (s.brickSize < 1 || s.brickSize > kMaxBrickSize)
         throw Error("ray caster: brickSize must lie in [1, " + std::to_string(kMaxBrickSize) + "], got " +
                     std::to_string(s.brickSize));
-    if (s.threads < 0) throw Error("ray caster: threads must be >= 0 (0 = all cores), got " + std::to_string(s.threads));
+    if (s.threads < 0)
+        throw Error("ray caster: threads must be >= 0 (0 = all cores), got " + std::to_string(s.threads));
     if (s.shading && !(s.shininess >= 0.0f)) throw Error("ray caster: shininess must be >= 0");
 }
 
@@ -35,13 +37,17 @@ void validateVolume(const Volume& v) {
         if (v.dims[k] < 1) throw Error("ray caster: " + name + " has a zero dimension (no voxels)");
     if (v.data.size() != v.voxelCount()) {
         std::string msg = "ray caster: ";
-        msg.append(name).append(" holds ").append(std::to_string(v.data.size())).append(" values but its dims need ");
+        msg.append(name)
+            .append(" holds ")
+            .append(std::to_string(v.data.size()))
+            .append(" values but its dims need ");
         msg.append(std::to_string(v.voxelCount()));
         throw Error(msg);
     }
     // The inner loop indexes the padded copy with int.
     size_t padded = (size_t(v.dims[0]) + 2) * (size_t(v.dims[1]) + 2) * (size_t(v.dims[2]) + 2);
-    if (padded > size_t(0x7fffffff)) throw Error("ray caster: " + name + " is too large (2^31 padded voxels at most)");
+    if (padded > size_t(0x7fffffff))
+        throw Error("ray caster: " + name + " is too large (2^31 padded voxels at most)");
     for (int k = 0; k < 3; ++k)
         if (!std::isfinite(v.spacing[k]) || v.spacing[k] <= 0.0f)
             throw Error("ray caster: " + name + " has a non-positive spacing");
@@ -62,7 +68,8 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     validateVolume(mVolume);
     validateReferenceStep(mTf);
     Vec3 ext = mVolume.worldExtent();
-    float voxel = std::min({ext.x / float(mVolume.dims[0]), ext.y / float(mVolume.dims[1]), ext.z / float(mVolume.dims[2])});
+    float voxel = std::min(
+        {ext.x / float(mVolume.dims[0]), ext.y / float(mVolume.dims[1]), ext.z / float(mVolume.dims[2])});
     mStep = mSettings.stepVoxels * voxel;
 
     // Bricks of B^3 trilinear cells (lower corners 0 .. max(dims - 2, 0) per axis).
@@ -110,7 +117,8 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
                             hi = std::max(hi, row[x]);
                         }
                     }
-                size_t bi = (size_t(bz) * size_t(mBrickCounts[1]) + size_t(by)) * size_t(mBrickCounts[0]) + size_t(bx);
+                size_t bi = (size_t(bz) * size_t(mBrickCounts[1]) + size_t(by)) * size_t(mBrickCounts[0]) +
+                            size_t(bx);
                 mBrickMin[bi] = lo;
                 mBrickMax[bi] = hi;
             }
@@ -119,7 +127,8 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     for (int k = 0; k < 3; ++k) {
         const int dim = mVolume.dims[k];
         mBrickOf[k].resize(size_t(dim) + 1);
-        for (int i = 0; i <= dim; ++i) mBrickOf[k][size_t(i)] = std::clamp(i - 1, 0, std::max(dim - 2, 0)) / B;
+        for (int i = 0; i <= dim; ++i)
+            mBrickOf[k][size_t(i)] = std::clamp(i - 1, 0, std::max(dim - 2, 0)) / B;
     }
     buildLut();
     buildOccupancy();
@@ -151,7 +160,8 @@ void RayCaster::buildOccupancy() {
     // Prefix count of non-zero LUT opacities so a brick's [min, max] test is O(1). The index range
     // is widened by one entry on each side: a trilinear value can exceed its corners by rounding.
     std::vector<int> nonZero(size_t(kLutSize) + 1, 0);
-    for (int i = 0; i < kLutSize; ++i) nonZero[size_t(i) + 1] = nonZero[size_t(i)] + (mLut[size_t(i) * 4 + 3] > 0.0f ? 1 : 0);
+    for (int i = 0; i < kLutSize; ++i)
+        nonZero[size_t(i) + 1] = nonZero[size_t(i)] + (mLut[size_t(i) * 4 + 3] > 0.0f ? 1 : 0);
     const float scale = float(kLutSize - 1);
     const size_t count = mBrickMin.size();
     // Chessboard distance transform over the brick grid, one axis at a time:
@@ -177,18 +187,22 @@ void RayCaster::buildOccupancy() {
         for (int a = 0; a < n[o1]; ++a)
             for (int c = 0; c < n[o2]; ++c) {
                 size_t base = size_t(a) * stride[o1] + size_t(c) * stride[o2];
-                for (int i = 0; i < len; ++i) line[size_t(i)] = dist[base + size_t(i) * stride[axis]];
+                for (int i = 0; i < len; ++i)
+                    line[size_t(i)] = dist[base + size_t(i) * stride[axis]];
                 for (int i = 0; i < len; ++i) {
                     int best = kFar;
                     const int j0 = std::max(i - kFar + 1, 0), j1 = std::min(i + kFar, len);
-                    for (int j = j0; j < j1; ++j) best = std::min(best, std::max(std::abs(i - j), line[size_t(j)]));
+                    for (int j = j0; j < j1; ++j)
+                        best = std::min(best, std::max(std::abs(i - j), line[size_t(j)]));
                     out[size_t(i)] = best;
                 }
-                for (int i = 0; i < len; ++i) dist[base + size_t(i) * stride[axis]] = out[size_t(i)];
+                for (int i = 0; i < len; ++i)
+                    dist[base + size_t(i) * stride[axis]] = out[size_t(i)];
             }
     }
     mBrickSkip.resize(count);
-    for (size_t b = 0; b < count; ++b) mBrickSkip[b] = uint8_t(std::min(dist[b], kFar));
+    for (size_t b = 0; b < count; ++b)
+        mBrickSkip[b] = uint8_t(std::min(dist[b], kFar));
 }
 
 double RayCaster::emptyBrickFraction() const {
@@ -204,7 +218,8 @@ ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderS
 ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int firstRow, int rowCount,
                                 RenderStats* stats) const {
     if (width <= 0 || height <= 0)
-        throw Error("ray caster: image size must be positive, got " + std::to_string(width) + "x" + std::to_string(height));
+        throw Error("ray caster: image size must be positive, got " + std::to_string(width) + "x" +
+                    std::to_string(height));
     if (firstRow < 0 || rowCount < 1 || rowCount > height - firstRow) {
         std::string m = "ray caster: rows ";
         m.append(std::to_string(firstRow)).append(" + ").append(std::to_string(rowCount));

@@ -2,18 +2,19 @@
 
 #include "eigenpack/player/Error.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace eigenpack {
 
 namespace {
 
-bool inUnit(float v) { return std::isfinite(v) && v >= 0.0f && v <= 1.0f; }
+bool inUnit(float v) {
+    return std::isfinite(v) && v >= 0.0f && v <= 1.0f;
+}
 
 std::string pointLabel(size_t i, const TfPoint& p) {
     std::string s = "transfer function point ";
@@ -37,7 +38,8 @@ void validate(const std::vector<TfPoint>& points, float referenceStep) {
 
 std::string lower(std::string_view s) {
     std::string out(s);
-    for (char& c : out) c = char(std::tolower(static_cast<unsigned char>(c)));
+    for (char& c : out)
+        c = char(std::tolower(static_cast<unsigned char>(c)));
     return out;
 }
 
@@ -54,17 +56,22 @@ float jsonFloat(const nlohmann::json& j, const char* what, size_t index) {
 
 const char* toString(TfPreset p) {
     switch (p) {
-    case TfPreset::CtSkin: return "ct-skin";
-    case TfPreset::CtBone: return "ct-bone";
-    case TfPreset::Mri: return "mri";
-    case TfPreset::Ramp: return "ramp";
+    case TfPreset::CtSkin:
+        return "ct-skin";
+    case TfPreset::CtBone:
+        return "ct-bone";
+    case TfPreset::Mri:
+        return "mri";
+    case TfPreset::Ramp:
+        return "ramp";
     }
     return "?";
 }
 
 std::optional<TfPreset> tfPresetFromName(std::string_view name) {
     std::string n = lower(name);
-    n.erase(std::remove_if(n.begin(), n.end(), [](char c) { return c == '-' || c == '_' || c == ' '; }), n.end());
+    n.erase(std::remove_if(n.begin(), n.end(), [](char c) { return c == '-' || c == '_' || c == ' '; }),
+            n.end());
     if (n == "ctskin") return TfPreset::CtSkin;
     if (n == "ctbone") return TfPreset::CtBone;
     if (n == "mri") return TfPreset::Mri;

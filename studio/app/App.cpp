@@ -5,9 +5,9 @@
 
 #include "Autosave.h"
 #include "EstimatePanel.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/player/Error.h"
 
 #include <GL/gl.h>
 #include <GLFW/glfw3.h>
@@ -317,9 +317,8 @@ void App::drawStatusBar() {
     ImGui::Text("pack %s%s | PSNR %.1f dB%s | frame %.1f ms (max %.0f) | %s%s%s| %s", bytes,
                 analysis.upToDate() ? "" : " (stale)",
                 r ? (r->rd ? r->rdPredicted.psnr : r->estimate.predictedPsnr) : 0.0,
-                r && r->rd ? " RGB, rd budget" : "",
-                frames.count ? frames.sumMs / frames.count : 0.0, frames.maxMs,
-                analysis.busy() ? "estimating " : "", preview.busy() ? "preview " : "",
+                r && r->rd ? " RGB, rd budget" : "", frames.count ? frames.sumMs / frames.count : 0.0,
+                frames.maxMs, analysis.busy() ? "estimating " : "", preview.busy() ? "preview " : "",
                 bake.busy() ? "baking " : "", message.c_str());
     ImGui::End();
 }
@@ -570,31 +569,41 @@ nlohmann::json App::stateJson() {
                                  : p.series == ChartSeries::SweepMeasured  ? "sweep-measured"
                                  : p.series == ChartSeries::Csv            ? "csv"
                                                                            : "current";
-            points.push_back({{"series", series}, {"label", p.label}, {"bytes", p.bytes}, {"psnr", finite(p.psnr)}});
+            points.push_back(
+                {{"series", series}, {"label", p.label}, {"bytes", p.bytes}, {"psnr", finite(p.psnr)}});
         }
         const CodecBaselineJob::Snapshot cs = qualityChart.codecs.snapshot();
-        j["chart"] = {{"points", points},
-                      {"have_current", c.haveCurrent},
-                      {"current", {{"bytes", c.current.bytes}, {"psnr", finite(c.current.psnr)}, {"label", c.current.label}}},
-                      {"codec_scale", c.codecScale},
-                      {"pack_scale", c.packScale},
-                      {"note", c.note},
-                      {"codec_views", cs.views},
-                      {"codec_error", cs.error},
-                      {"csv_file", qualityChart.csvFile},
-                      {"csv_error", qualityChart.csvError},
-                      {"axes", {c.logBytesMin, c.logBytesMax, c.psnrMin, c.psnrMax}}};
+        j["chart"] = {
+            {"points", points},
+            {"have_current", c.haveCurrent},
+            {"current",
+             {{"bytes", c.current.bytes}, {"psnr", finite(c.current.psnr)}, {"label", c.current.label}}},
+            {"codec_scale", c.codecScale},
+            {"pack_scale", c.packScale},
+            {"note", c.note},
+            {"codec_views", cs.views},
+            {"codec_error", cs.error},
+            {"csv_file", qualityChart.csvFile},
+            {"csv_error", qualityChart.csvError},
+            {"axes", {c.logBytesMin, c.logBytesMax, c.psnrMin, c.psnrMax}}};
     }
     const BakePanel::Snapshot b = bake.snapshot();
     json stages = json::object();
     for (const auto& [name, s] : b.stages)
         stages[name] = {{"done", s.done}, {"total", s.total}, {"seconds", s.seconds}};
-    j["bake"] = {{"state", toString(b.state)}, {"error", b.error},
-                 {"stages", stages},           {"pack_bytes", b.summary.packBytes},
-                 {"pack", b.summary.packPath}, {"seconds", b.summary.seconds},
-                 {"measured_psnr_rgb", b.summary.measuredPsnr}, {"measured_ssim", b.summary.measuredSsim},
-                 {"rd", b.summary.rd}, {"rd_target", b.summary.rdTarget}, {"rd_score_step", b.summary.scoreStep},
-                 {"rd_quantized_basis", b.summary.quantizedBasis}, {"rd_predicted_psnr_rgb", b.summary.rdPredictedPsnr}};
+    j["bake"] = {{"state", toString(b.state)},
+                 {"error", b.error},
+                 {"stages", stages},
+                 {"pack_bytes", b.summary.packBytes},
+                 {"pack", b.summary.packPath},
+                 {"seconds", b.summary.seconds},
+                 {"measured_psnr_rgb", b.summary.measuredPsnr},
+                 {"measured_ssim", b.summary.measuredSsim},
+                 {"rd", b.summary.rd},
+                 {"rd_target", b.summary.rdTarget},
+                 {"rd_score_step", b.summary.scoreStep},
+                 {"rd_quantized_basis", b.summary.quantizedBasis},
+                 {"rd_predicted_psnr_rgb", b.summary.rdPredictedPsnr}};
     j["frames"] = {{"count", frames.count},
                    {"mean_ms", frames.count ? frames.sumMs / frames.count : 0.0},
                    {"max_ms", frames.maxMs},

@@ -11,9 +11,9 @@
 #include "eigenpack/player/Error.h"
 
 #include <chrono>
-#include <iterator>
 #include <imgui.h>
 #include <imgui_stdlib.h>
+#include <iterator>
 
 namespace eigenpack::studio {
 namespace fs = std::filesystem;
@@ -179,7 +179,8 @@ void BakePanel::draw(App& app) {
     for (const char* name : stages) {
         auto it = s.stages.find(name);
         const std::string n = name;
-        const bool always = n == "render" || n == "pca" || n == "write" || (n == "budget" && p.rdBudget.active());
+        const bool always =
+            n == "render" || n == "pca" || n == "write" || (n == "budget" && p.rdBudget.active());
         if (it == s.stages.end() && !(running && always)) continue;
         const BakeStageProgress st = it == s.stages.end() ? BakeStageProgress{} : it->second;
         char overlay[96];
@@ -195,10 +196,12 @@ void BakePanel::draw(App& app) {
         ImGui::Text("Done in %.1f s: %d views -> %s", s.summary.seconds, s.summary.views,
                     s.summary.packPath.c_str());
         if (s.summary.rd) {
-            ImGui::Text("rate-distortion budget %s: pack %s (%llu bytes), quantised, score step %.4g, %s basis",
-                        s.summary.rdTarget.c_str(), formatBytes(double(s.summary.packBytes), buf, sizeof buf),
-                        static_cast<unsigned long long>(s.summary.packBytes), s.summary.scoreStep,
-                        s.summary.quantizedBasis ? "coded" : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));
+            ImGui::Text(
+                "rate-distortion budget %s: pack %s (%llu bytes), quantised, score step %.4g, %s basis",
+                s.summary.rdTarget.c_str(), formatBytes(double(s.summary.packBytes), buf, sizeof buf),
+                static_cast<unsigned long long>(s.summary.packBytes), s.summary.scoreStep,
+                s.summary.quantizedBasis ? "coded"
+                                         : (p.bake.storage == StorageType::Float16 ? "fp16" : "fp32"));
             ImGui::Text("PSNR (RGB, all views): predicted %.2f dB, measured %.2f dB; SSIM %.4f",
                         s.summary.rdPredictedPsnr, s.summary.measuredPsnr, s.summary.measuredSsim);
         } else {

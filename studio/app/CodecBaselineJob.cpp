@@ -6,7 +6,8 @@
 
 namespace eigenpack::studio {
 
-void CodecBaselineJob::request(std::shared_ptr<const ImageSet> images, int maxViews, CodecBaselineSettings settings) {
+void CodecBaselineJob::request(std::shared_ptr<const ImageSet> images, int maxViews,
+                               CodecBaselineSettings settings) {
     if (!images || images->size() == 0) return;
     if (images == mRequested && maxViews == mRequestedViews) return;
     mRequested = images;
@@ -21,11 +22,12 @@ void CodecBaselineJob::request(std::shared_ptr<const ImageSet> images, int maxVi
                 azEl.push_back({images->viewSet[v].azimuthDeg, images->viewSet[v].elevationDeg});
             }
             subset.viewSet = ViewSet(images->viewSet.settings(), azEl);
-            std::vector<ComparePoint> points = codecBaselines(subset, settings, [&](const std::string& label) {
-                if (cancel) throw Error("codec baselines cancelled");
-                std::lock_guard lock(mMutex);
-                mState.stage = label;
-            });
+            std::vector<ComparePoint> points =
+                codecBaselines(subset, settings, [&](const std::string& label) {
+                    if (cancel) throw Error("codec baselines cancelled");
+                    std::lock_guard lock(mMutex);
+                    mState.stage = label;
+                });
             std::lock_guard lock(mMutex);
             mState.points = std::move(points);
             mState.views = int(pick.size());

@@ -6,8 +6,8 @@
 #pragma once
 
 #include "BackgroundJobs.h"
-#include "eigenpack/io/CodecBaselines.h"
 #include "eigenpack/core/ImageSet.h"
+#include "eigenpack/io/CodecBaselines.h"
 
 #include <memory>
 #include <mutex>
@@ -19,10 +19,10 @@ namespace eigenpack::studio {
 class CodecBaselineJob {
   public:
     struct Snapshot {
-        std::vector<ComparePoint> points; // of the latest finished run
-        int views = 0;                    // views that run used (0: none finished)
+        std::vector<ComparePoint> points;       // of the latest finished run
+        int views = 0;                          // views that run used (0: none finished)
         std::shared_ptr<const ImageSet> source; // the images it ran on
-        std::string stage;                // the codec running now, "" when none
+        std::string stage;                      // the codec running now, "" when none
         std::string error;
     };
 
@@ -40,9 +40,9 @@ class CodecBaselineJob {
 
   private:
     std::mutex mMutex;
-    Snapshot mState; // guarded
+    Snapshot mState;                          // guarded
     std::shared_ptr<const ImageSet> mDoneFor; // guarded: the images the last finished run was for
-    int mDoneViews = 0;                 // guarded: the maxViews it ran with
+    int mDoneViews = 0;                       // guarded: the maxViews it ran with
     // UI thread only.
     std::shared_ptr<const ImageSet> mRequested;
     int mRequestedViews = 0;

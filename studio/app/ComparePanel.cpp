@@ -3,8 +3,8 @@
 #include "App.h"
 #include "RdBudget.h"
 #include "eigenpack/core/Budget.h"
-#include "eigenpack/player/Reconstructor.h"
 #include "eigenpack/core/Smoothing.h"
+#include "eigenpack/player/Reconstructor.h"
 
 #include <algorithm>
 #include <cmath>
@@ -91,17 +91,20 @@ void ComparePanel::draw(App& app) {
         r->estimate.k.maxK);
     if (r->rd) {
         char buf[32];
-        ImGui::Text("rate-distortion budget %s: %s, k mean %.2f (max %d), step %.4g, %s basis, predicted %.2f dB "
-                    "(RGB)",
-                    rdTargetText(app.doc.project.rdBudget).c_str(),
-                    formatBytes(double(r->estimate.packBytes), buf, sizeof buf), r->estimate.k.meanK,
-                    r->estimate.k.maxK, r->rdScoreStep,
-                    r->rdQuantizedBasis ? "coded" : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
-                    r->rdPredicted.psnr);
+        ImGui::Text(
+            "rate-distortion budget %s: %s, k mean %.2f (max %d), step %.4g, %s basis, predicted %.2f dB "
+            "(RGB)",
+            rdTargetText(app.doc.project.rdBudget).c_str(),
+            formatBytes(double(r->estimate.packBytes), buf, sizeof buf), r->estimate.k.meanK,
+            r->estimate.k.maxK, r->rdScoreStep,
+            r->rdQuantizedBasis ? "coded"
+                                : (app.doc.project.bake.storage == StorageType::Float16 ? "fp16" : "fp32"),
+            r->rdPredicted.psnr);
         const RdBudgetSettings& rd = app.doc.project.rdBudget;
         if (rd.mode == RdBudgetMode::TargetPsnr && r->rdPredicted.psnr < rd.targetPsnr - 1e-9) {
             ImGui::SameLine();
-            ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1), " target not reached: raise baked k (%d)", r->kBaked);
+            ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1), " target not reached: raise baked k (%d)",
+                               r->kBaked);
         }
     }
     ImGui::Separator();

@@ -1,7 +1,7 @@
 #include "ImageFolderLoader.h"
 
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/player/Error.h"
 
 namespace eigenpack::studio {
 

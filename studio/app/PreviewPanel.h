@@ -6,9 +6,9 @@
 
 #include "BackgroundJobs.h"
 #include "GlTexture.h"
+#include "eigenpack/core/ViewSet.h"
 #include "eigenpack/player/Image.h"
 #include "eigenpack/renderer/RayCaster.h"
-#include "eigenpack/core/ViewSet.h"
 
 #include <memory>
 #include <mutex>

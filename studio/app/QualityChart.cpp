@@ -17,7 +17,8 @@ QualityChart buildQualityChart(const QualityChartInput& in) {
     if (in.codecViews > 0) c.codecScale = views / double(in.codecViews);
     if (in.analysedViews > 0) c.packScale = views / double(in.analysedViews);
     for (const ComparePoint& p : in.codecs)
-        c.points.push_back({ChartSeries::Codec, p.method + " " + p.params, double(p.bytes) * c.codecScale, p.psnrDb});
+        c.points.push_back(
+            {ChartSeries::Codec, p.method + " " + p.params, double(p.bytes) * c.codecScale, p.psnrDb});
     for (const auto& s : in.sweep) {
         c.points.push_back({ChartSeries::SweepPredicted, s.label, s.bytes * c.packScale, s.predictedPsnr});
         c.points.push_back({ChartSeries::SweepMeasured, s.label, s.bytes * c.packScale, s.measuredPsnr});
@@ -26,7 +27,8 @@ QualityChart buildQualityChart(const QualityChartInput& in) {
         c.points.push_back({ChartSeries::Csv, p.method + " " + p.params, double(p.bytes), p.psnrDb});
     if (in.current.bytes > 0) {
         c.haveCurrent = true;
-        c.current = {ChartSeries::Current, in.current.label, in.current.bytes * c.packScale, in.current.measuredPsnr};
+        c.current = {ChartSeries::Current, in.current.label, in.current.bytes * c.packScale,
+                     in.current.measuredPsnr};
         c.points.push_back(c.current);
     }
 
@@ -96,7 +98,8 @@ std::vector<ComparePoint> parseCompareCsv(const std::string& text, const std::fi
         if (!line.empty() && line.back() == '\r') line.pop_back();
         if (lineNo == 1) {
             if (line != "method,params,bytes,psnr_db,ssim")
-                fail("not a compare.csv header (expected 'method,params,bytes,psnr_db,ssim', got '" + line + "')");
+                fail("not a compare.csv header (expected 'method,params,bytes,psnr_db,ssim', got '" + line +
+                     "')");
             continue;
         }
         if (line.empty()) continue;

@@ -32,9 +32,9 @@ struct QualityChartInput {
         double bytes = 0, predictedPsnr = 0, measuredPsnr = 0;
         std::string label;
     };
-    std::vector<Sweep> sweep; // the pack's budget sweep, bytes for the analysed view set
-    Sweep current;            // the current setting (bytes = 0: none)
-    int analysedViews = 0;    // views the sweep / current bytes are for
+    std::vector<Sweep> sweep;      // the pack's budget sweep, bytes for the analysed view set
+    Sweep current;                 // the current setting (bytes = 0: none)
+    int analysedViews = 0;         // views the sweep / current bytes are for
     std::vector<ComparePoint> csv; // loaded compare.csv (already for its own whole set), may be empty
 };
 

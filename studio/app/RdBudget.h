@@ -3,9 +3,9 @@
 // steps, the budgeted pack) is the pipeline's (BakeProject.h), shared with `eigenpack bake`. No GUI.
 #pragma once
 
+#include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
-#include "eigenpack/core/RateDistortion.h"
 
 #include <string>
 #include <vector>

@@ -51,7 +51,8 @@ void setValue(App& app, const std::string& key, const std::string& value) {
         const std::optional<BudgetMode> perBlock = settingFromName(kBudgetModeNames, value);
         const std::optional<RdBudgetMode> rd = settingFromName(kRdBudgetModeNames, value);
         if (!perBlock && !(rd && *rd != RdBudgetMode::Off))
-            throw Error("budget.mode: fixed-k, explained-variance, bytes or target-psnr, got '" + value + "'");
+            throw Error("budget.mode: fixed-k, explained-variance, bytes or target-psnr, got '" + value +
+                        "'");
         p.rdBudget.mode = perBlock ? RdBudgetMode::Off : *rd;
         if (perBlock) p.bake.budget.mode = *perBlock;
     } else if (key == "budget.bytes") {

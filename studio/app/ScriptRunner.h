@@ -3,7 +3,8 @@
 //   open PATH | open-volume FILE | open-images DIR | new | save [PATH] | close
 //   answer save|discard|cancel
 //   recover-autosave | decline-autosave
-//   set KEY VALUE        keys: cell_size, channel_mode (joint-rgba|per-channel), alpha (keep|drop), storage (fp16|fp32),
+//   set KEY VALUE        keys: cell_size, channel_mode (joint-rgba|per-channel), alpha (keep|drop), storage
+//   (fp16|fp32),
 //                        budget.mode (fixed-k|explained-variance|bytes|target-psnr), budget.fixed_k,
 //                        budget.explained_variance, budget.max_k, budget.bytes, budget.target_psnr,
 //                        budget.score_step (auto|S), budget.rd_max_k, view_set.azimuth_count,

@@ -40,8 +40,9 @@ void ViewSetPanel::draw(App& app) {
         }
         if (ImGui::Checkbox("drop alpha (RGB only)", &p.bake.dropAlpha)) changed = true;
         if (ImGui::IsItemHovered())
-            ImGui::SetTooltip("The pack stores no alpha (it reconstructs as 0): for opaque presentation over black.\n"
-                              "Transparent cells still cost nothing.");
+            ImGui::SetTooltip(
+                "The pack stores no alpha (it reconstructs as 0): for opaque presentation over black.\n"
+                "Transparent cells still cost nothing.");
         int storage = int(p.bake.storage);
         if (ImGui::Combo("storage", &storage, "fp32\0fp16\0")) {
             p.bake.storage = StorageType(storage);
@@ -50,9 +51,7 @@ void ViewSetPanel::draw(App& app) {
         BudgetSettings& b = p.bake.budget;
         RdBudgetSettings& rd = p.rdBudget;
         // fixed k / explained variance (bake.budget), or the global rate-distortion budget.
-        int mode = rd.mode == RdBudgetMode::Bytes        ? 2
-                   : rd.mode == RdBudgetMode::TargetPsnr ? 3
-                                                         : int(b.mode);
+        int mode = rd.mode == RdBudgetMode::Bytes ? 2 : rd.mode == RdBudgetMode::TargetPsnr ? 3 : int(b.mode);
         if (ImGui::Combo("budget", &mode, "fixed k\0explained variance\0byte budget\0target PSNR\0")) {
             if (mode < 2) {
                 b.mode = BudgetMode(mode);

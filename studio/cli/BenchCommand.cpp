@@ -3,15 +3,14 @@
 // packs (random orthonormal bases; no bake needed) so any size can be measured; --json prints
 // one JSON object per line.
 #include "Commands.h"
-
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/PackInfo.h"
 #include "eigenpack/core/ParallelFor.h"
-#include "eigenpack/player/Error.h"
-#include "eigenpack/player/CpuSimdReconstructor.h"
-#include "eigenpack/player/RuntimePack.h"
-#include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/core/SpeedBench.h"
+#include "eigenpack/core/SyntheticPack.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/RuntimePack.h"
 #ifdef EIGENPACK_HAVE_OPENCL
 #include "eigenpack/opencl/OpenClReconstructor.h"
 #endif
@@ -21,12 +20,11 @@
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <random>
 
 namespace eigenpack::cli {
@@ -52,14 +50,16 @@ void emit(const BenchOptions& o, const SpeedResult& r) {
     std::fflush(stdout);
 }
 
-std::vector<std::unique_ptr<ReconstructionBackend>> makeBackends(const BenchOptions& o, const RuntimePack& pack) {
+std::vector<std::unique_ptr<ReconstructionBackend>> makeBackends(const BenchOptions& o,
+                                                                 const RuntimePack& pack) {
     std::vector<std::unique_ptr<ReconstructionBackend>> all;
     for (const std::string& b : o.backends) {
         if (b == "cpu") {
             all.push_back(std::make_unique<CpuSimdReconstructor>(pack, o.threads));
         } else if (b == "cpu-avx2" || b == "cpu-scalar") {
             const CpuIsa isa = b == "cpu-avx2" ? CpuIsa::Avx2 : CpuIsa::Scalar;
-            if (cpuIsaSupported(isa)) all.push_back(std::make_unique<CpuSimdReconstructor>(pack, o.threads, isa));
+            if (cpuIsaSupported(isa))
+                all.push_back(std::make_unique<CpuSimdReconstructor>(pack, o.threads, isa));
         } else if (b == "opencl") {
 #ifdef EIGENPACK_HAVE_OPENCL
             if (openClAvailable())
@@ -97,9 +97,11 @@ ImageSet syntheticViews(const BenchOptions& o, int width, int height) {
     std::normal_distribution<float> gauss(0.0f, 1.0f);
     const int pixels = width * height;
     Eigen::MatrixXf patterns(o.bakeRank, pixels * 4), weights(o.bakeViews, o.bakeRank);
-    for (Eigen::Index i = 0; i < patterns.size(); ++i) patterns.data()[i] = 0.02f * gauss(rng);
+    for (Eigen::Index i = 0; i < patterns.size(); ++i)
+        patterns.data()[i] = 0.02f * gauss(rng);
     for (int v = 0; v < o.bakeViews; ++v)
-        for (int r = 0; r < o.bakeRank; ++r) weights(v, r) = gauss(rng) / float(1 + r);
+        for (int r = 0; r < o.bakeRank; ++r)
+            weights(v, r) = gauss(rng) / float(1 + r);
     for (int v = 0; v < o.bakeViews; ++v) {
         ImageRGBA img(width, height);
         Eigen::Map<Eigen::RowVectorXf>(img.rgba.data(), pixels * 4) = weights.row(v) * patterns;
@@ -122,7 +124,8 @@ double measureGemmRate(int threads, int views, int values) {
             size_t(n),
             [&](size_t, int) {
                 Eigen::MatrixXd x = Eigen::MatrixXd::Random(views, values), g(values, values);
-                for (int i = 0; i < perThread; ++i) g.noalias() = x.transpose() * x;
+                for (int i = 0; i < perThread; ++i)
+                    g.noalias() = x.transpose() * x;
                 if (g(0, 0) == 12345.0) std::fputs("", stderr);
             },
             n);
@@ -154,7 +157,8 @@ void benchBake(const BenchOptions& o) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const int cells = columns * rows;
     const int values = o.cell * o.cell * 4;
-    const double gramFlops = double(cells) * o.bakeViews * double(values) * double(values); // symmetric: n^2 v
+    const double gramFlops =
+        double(cells) * o.bakeViews * double(values) * double(values); // symmetric: n^2 v
     const double gemm = measureGemmRate(o.threads, o.bakeViews, values);
     const double meanK = eigenpack::meanK(model);
     const int fullCells = ((o.width + o.cell - 1) / o.cell) * ((o.height + o.cell - 1) / o.cell);
@@ -174,10 +178,12 @@ void benchBake(const BenchOptions& o) {
     if (o.json) {
         std::printf("%s\n", j.dump().c_str());
     } else {
-        std::printf("bake-cpu       %d views, %d cells of %d px, mean k %.1f: %.2f s (%.2f ms/cell) -> %.1f s for %dx%d; "
+        std::printf("bake-cpu       %d views, %d cells of %d px, mean k %.1f: %.2f s (%.2f ms/cell) -> %.1f "
+                    "s for %dx%d; "
                     "Gram %.1f GFLOP/s (%.0f %% of a %.1f GFLOP/s double GEMM)\n",
-                    o.bakeViews, cells, o.cell, meanK, seconds, 1e3 * seconds / cells, seconds / cells * fullCells,
-                    o.width, o.height, gramFlops / seconds / 1e9, 100 * gramFlops / seconds / gemm, gemm / 1e9);
+                    o.bakeViews, cells, o.cell, meanK, seconds, 1e3 * seconds / cells,
+                    seconds / cells * fullCells, o.width, o.height, gramFlops / seconds / 1e9,
+                    100 * gramFlops / seconds / gemm, gemm / 1e9);
     }
     std::fflush(stdout);
 }
@@ -192,13 +198,15 @@ void runBench(const BenchOptions& o) {
         j["read_bandwidth_gbs"] = bandwidth / 1e9;
         std::printf("%s\n", j.dump().c_str());
     } else {
-        std::printf("memory read    %.1f GB/s (%d MiB buffer, %u threads, best of 5)\n", bandwidth / 1e9, o.bandwidthMb,
-                    unsigned(parallelThreads(o.threads)));
+        std::printf("memory read    %.1f GB/s (%d MiB buffer, %u threads, best of 5)\n", bandwidth / 1e9,
+                    o.bandwidthMb, unsigned(parallelThreads(o.threads)));
     }
-    const ChannelMode mode = o.channelMode == "per-channel" ? ChannelMode::PerChannel : ChannelMode::JointRgba;
+    const ChannelMode mode =
+        o.channelMode == "per-channel" ? ChannelMode::PerChannel : ChannelMode::JointRgba;
     const PackModel model = syntheticPackModel(o.width, o.height, o.cell, o.k, mode, o.views);
     for (const std::string& storage : o.storages) {
-        const RuntimePack pack = buildRuntimePack(model, storage == "fp32" ? StorageType::Float32 : StorageType::Float16);
+        const RuntimePack pack =
+            buildRuntimePack(model, storage == "fp32" ? StorageType::Float32 : StorageType::Float16);
         auto backends = makeBackends(o, pack);
         for (auto& backend : backends)
             for (const std::string& output : o.outputs) {
@@ -210,10 +218,12 @@ void runBench(const BenchOptions& o) {
                 if (backend->name() == "cuda") near = cudaReadBandwidth(size_t(4) << 30); // device memory
 #endif
                 if (near == 0) {
-                    near = std::max(bandwidth, measureReadBandwidth(o.threads, size_t(o.bandwidthMb) << 20, 3));
+                    near =
+                        std::max(bandwidth, measureReadBandwidth(o.threads, size_t(o.bandwidthMb) << 20, 3));
                     sameSize = measureReadBandwidth(o.threads, pack.bytesPerFrame(), 10);
                 }
-                SpeedResult r = benchBackend(*backend, pack, output == "float" ? OutputFormat::Float32 : OutputFormat::Rgba8,
+                SpeedResult r = benchBackend(*backend, pack,
+                                             output == "float" ? OutputFormat::Float32 : OutputFormat::Rgba8,
                                              near, o.seconds);
                 r.sameSizeBandwidth = sameSize;
                 emit(o, r);
@@ -226,26 +236,51 @@ void runBench(const BenchOptions& o) {
 
 void addBenchCommand(CLI::App& app) {
     auto o = std::make_shared<BenchOptions>();
-    CLI::App* cmd = app.add_subcommand("bench", "Reconstruction FPS per backend and bake speed against measured machine rates");
-    cmd->add_option("--width", o->width, "View width (px)")->capture_default_str()->check(CLI::Range(1, 65535));
-    cmd->add_option("--height", o->height, "View height (px)")->capture_default_str()->check(CLI::Range(1, 65535));
+    CLI::App* cmd = app.add_subcommand(
+        "bench", "Reconstruction FPS per backend and bake speed against measured machine rates");
+    cmd->add_option("--width", o->width, "View width (px)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 65535));
+    cmd->add_option("--height", o->height, "View height (px)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 65535));
     cmd->add_option("--cell", o->cell, "Cell size (px)")->capture_default_str()->check(CLI::Range(1, 256));
     cmd->add_option("--k", o->k, "Components per cell")->capture_default_str()->check(CLI::Range(0, 1024));
-    cmd->add_option("--views", o->views, "Views with scores (frames cycle through them)")->capture_default_str()->check(CLI::Range(1, 100000));
+    cmd->add_option("--views", o->views, "Views with scores (frames cycle through them)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000));
     cmd->add_option("--channel-mode", o->channelMode, "joint-rgba or per-channel")
-        ->check(CLI::IsMember({"joint-rgba", "per-channel"}))->capture_default_str();
-    cmd->add_option("--storage", o->storages, "Basis storage: fp16, fp32")->check(CLI::IsMember({"fp16", "fp32"}))->capture_default_str();
-    cmd->add_option("--output", o->outputs, "Output: rgba8 (linear unorm), float")->check(CLI::IsMember({"rgba8", "float"}))->capture_default_str();
-    cmd->add_option("--backends", o->backends, "cpu, cpu-avx2, cpu-scalar, opencl, cuda")->capture_default_str();
-    cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str()->check(CLI::Range(0, 1024));
+        ->check(CLI::IsMember({"joint-rgba", "per-channel"}))
+        ->capture_default_str();
+    cmd->add_option("--storage", o->storages, "Basis storage: fp16, fp32")
+        ->check(CLI::IsMember({"fp16", "fp32"}))
+        ->capture_default_str();
+    cmd->add_option("--output", o->outputs, "Output: rgba8 (linear unorm), float")
+        ->check(CLI::IsMember({"rgba8", "float"}))
+        ->capture_default_str();
+    cmd->add_option("--backends", o->backends, "cpu, cpu-avx2, cpu-scalar, opencl, cuda")
+        ->capture_default_str();
+    cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 1024));
     cmd->add_option("--seconds", o->seconds, "Minimum timing per case (s)")->capture_default_str();
-    cmd->add_option("--bandwidth-mib", o->bandwidthMb, "Buffer for the read-bandwidth measurement (MiB)")->capture_default_str()->check(CLI::Range(16, 1 << 16));
+    cmd->add_option("--bandwidth-mib", o->bandwidthMb, "Buffer for the read-bandwidth measurement (MiB)")
+        ->capture_default_str()
+        ->check(CLI::Range(16, 1 << 16));
     cmd->add_flag("--json", o->json, "One JSON object per line");
     cmd->add_flag("--bake", o->bake, "Also time the bake's PCA stage on synthetic views");
-    cmd->add_option("--bake-views", o->bakeViews, "Views for the bake benchmark")->capture_default_str()->check(CLI::Range(2, 100000));
-    cmd->add_option("--bake-cells", o->bakeCells, "Cells baked (the time is projected to the full image)")->capture_default_str()->check(CLI::Range(1, 1000000));
-    cmd->add_option("--bake-variance", o->bakeVariance, "Bake budget: explained variance (0: fixed k = --k)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
-    cmd->add_option("--bake-rank", o->bakeRank, "Rank of the synthetic bake signal")->capture_default_str()->check(CLI::Range(1, 100000));
+    cmd->add_option("--bake-views", o->bakeViews, "Views for the bake benchmark")
+        ->capture_default_str()
+        ->check(CLI::Range(2, 100000));
+    cmd->add_option("--bake-cells", o->bakeCells, "Cells baked (the time is projected to the full image)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000000));
+    cmd->add_option("--bake-variance", o->bakeVariance, "Bake budget: explained variance (0: fixed k = --k)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 1.0));
+    cmd->add_option("--bake-rank", o->bakeRank, "Rank of the synthetic bake signal")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000));
     cmd->callback([o] { runBench(*o); });
 }
 

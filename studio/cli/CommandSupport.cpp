@@ -1,13 +1,12 @@
 #include "CommandSupport.h"
 
 #include "Progress.h"
-
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageSetIo.h"
-#include "eigenpack/player/PackReader.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
 #include "eigenpack/pipeline/SettingNames.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackReader.h"
 #include "eigenpack/renderer/RayCaster.h"
 
 #include <cstdio>
@@ -40,7 +39,8 @@ void addBakeOverrideOptions(CLI::App& cmd, BakeOverrides& o) {
         ->check(CLI::IsMember(settingNames(kChannelModeNames)));
     cmd.add_option("--alpha", o.alpha, "keep (default) or drop: bake RGB only, alpha reconstructs as 0")
         ->check(CLI::IsMember(settingNames(kAlphaNames)));
-    cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")->check(CLI::IsMember(settingNames(kStorageNames)));
+    cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")
+        ->check(CLI::IsMember(settingNames(kStorageNames)));
 }
 
 BakeSettings applyOverrides(BakeSettings s, const BakeOverrides& o) {
@@ -84,8 +84,9 @@ ImageSet imageSetFromInput(const fs::path& input, BakeSettings* projectBake, Sea
     if (fs::is_directory(input)) {
         // A project's renders live in <name>/views: name the set after the folder above.
         fs::path dir = input.filename().empty() ? input.parent_path() : input;
-        if (name) *name = dir.filename() == "views" && dir.has_parent_path() ? dir.parent_path().filename().string()
-                                                                           : dir.filename().string();
+        if (name)
+            *name = dir.filename() == "views" && dir.has_parent_path() ? dir.parent_path().filename().string()
+                                                                       : dir.filename().string();
         std::unique_ptr<Progress> progress;
         ImageSet set = loadImageSet(input, [&](int done, int total) {
             if (!progress) progress = std::make_unique<Progress>("load", total);

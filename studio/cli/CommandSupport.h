@@ -3,8 +3,8 @@
 
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/ImageSet.h"
-#include "eigenpack/player/PackModel.h"
 #include "eigenpack/core/Smoothing.h"
+#include "eigenpack/player/PackModel.h"
 
 #include <CLI/CLI.hpp>
 #include <cstddef>

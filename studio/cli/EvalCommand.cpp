@@ -3,13 +3,12 @@
 #include "Commands.h"
 #include "Progress.h"
 #include "RuntimeFigures.h"
-
-#include "eigenpack/player/Error.h"
-#include "eigenpack/io/ImageIo.h"
-#include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackInfo.h"
+#include "eigenpack/io/ImageIo.h"
+#include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/pipeline/EvaluatePack.h"
+#include "eigenpack/player/Error.h"
 #include "eigenpack/player/Reconstructor.h"
 
 #include <CLI/CLI.hpp>
@@ -35,26 +34,32 @@ struct EvalOptions {
     bool playerBench = false;
 };
 
-double finiteOr(double v, double fallback) { return std::isfinite(v) ? v : fallback; }
+double finiteOr(double v, double fallback) {
+    return std::isfinite(v) ? v : fallback;
+}
 
 void runEval(const EvalOptions& o) {
     LoadedPack p = loadPackFile(o.pack);
     ImageSet truth = imageSetFromInput(o.views);
     const PackModel& m = p.model;
     if (truth.size() != m.viewCount())
-        throw Error(o.views, "has " + std::to_string(truth.size()) + " views, the pack " + std::to_string(m.viewCount()));
+        throw Error(o.views, "has " + std::to_string(truth.size()) + " views, the pack " +
+                                 std::to_string(m.viewCount()));
     if (truth.width() != m.imageWidth || truth.height() != m.imageHeight)
-        throw Error(o.views, "images are " + std::to_string(truth.width()) + " x " + std::to_string(truth.height()) +
-                                 ", the pack's " + std::to_string(m.imageWidth) + " x " + std::to_string(m.imageHeight));
+        throw Error(o.views, "images are " + std::to_string(truth.width()) + " x " +
+                                 std::to_string(truth.height()) + ", the pack's " +
+                                 std::to_string(m.imageWidth) + " x " + std::to_string(m.imageHeight));
     SeamSmoothing seams = seamSmoothingFrom(o.seams, o.seamKernel);
 
     // Reconstruction time: the reference CPU path, one frame after another on one thread.
     ImageRGBA image;
     auto t0 = std::chrono::steady_clock::now();
-    for (int v = 0; v < m.viewCount(); ++v) reconstructView(m, v, image);
+    for (int v = 0; v < m.viewCount(); ++v)
+        reconstructView(m, v, image);
     double reconSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     auto t1 = std::chrono::steady_clock::now();
-    for (int v = 0; v < m.viewCount(); ++v) smoothSeams(image, m.cellSize, seams);
+    for (int v = 0; v < m.viewCount(); ++v)
+        smoothSeams(image, m.cellSize, seams);
     double smoothSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
 
     // The figures: the pipeline's evaluation on all cores (seams as given).
@@ -98,26 +103,30 @@ void runEval(const EvalOptions& o) {
         j["seam_ms_per_frame"] = msSmooth;
         j["seams"] = toString(seams.mode);
         auto& b = j["bytes_by_section"] = nlohmann::json::object();
-        for (const auto& sec : sections) b[sec.id] = sec.bytes;
+        for (const auto& sec : sections)
+            b[sec.id] = sec.bytes;
         j["runtime"] = runtimeFiguresJson(runtime);
         std::printf("%s\n", j.dump().c_str());
         return;
     }
     std::printf("\neval     %s against %s (%d views, %d x %d), seams %s\n", o.pack.c_str(), o.views.c_str(),
                 m.viewCount(), m.imageWidth, m.imageHeight, toString(seams.mode));
-    std::printf("  PSNR   set %6.2f dB (10 log10 1 / mean MSE)   mean of views %6.2f dB   worst %6.2f dB (view %d)\n",
-                finiteOr(s.psnrOverall, 999), finiteOr(s.psnrMean, 999), finiteOr(s.psnrWorst, 999), s.worstPsnrView);
+    std::printf(
+        "  PSNR   set %6.2f dB (10 log10 1 / mean MSE)   mean of views %6.2f dB   worst %6.2f dB (view %d)\n",
+        finiteOr(s.psnrOverall, 999), finiteOr(s.psnrMean, 999), finiteOr(s.psnrWorst, 999), s.worstPsnrView);
     std::printf("  SSIM   mean %.4f      worst %.4f (view %d)      [Wang 2004, 11x11 Gaussian]\n", s.ssimMean,
                 s.ssimWorst, s.worstSsimView);
     std::printf("  SSIM7  mean %.4f      worst %.4f              [scikit-image default, 7x7 uniform]\n",
                 s.ssimUniform7Mean, s.ssimUniform7Worst);
     std::printf("  pack   %s:", formatBytes(double(p.bytes.size())).c_str());
-    for (const auto& sec : sections) std::printf("  %s %s", sec.id.c_str(), formatBytes(double(sec.bytes)).c_str());
-    std::printf("\n  time   %.3f ms per frame reconstruction (reference CPU path, 1 thread) = %.0f FPS", msPerFrame,
-                1000.0 / msPerFrame);
+    for (const auto& sec : sections)
+        std::printf("  %s %s", sec.id.c_str(), formatBytes(double(sec.bytes)).c_str());
+    std::printf("\n  time   %.3f ms per frame reconstruction (reference CPU path, 1 thread) = %.0f FPS",
+                msPerFrame, 1000.0 / msPerFrame);
     if (seams.mode != SeamMode::Off) std::printf("; seams +%.3f ms", msSmooth);
     std::printf("\n");
-    if (!o.heatMap.empty()) std::printf("  heat   error map of view %d -> %s\n", s.worstPsnrView, o.heatMap.c_str());
+    if (!o.heatMap.empty())
+        std::printf("  heat   error map of view %d -> %s\n", s.worstPsnrView, o.heatMap.c_str());
     std::fputs(runtimeFiguresText(runtime).c_str(), stdout);
 }
 

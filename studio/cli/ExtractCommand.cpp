@@ -1,9 +1,8 @@
 // eigenpack extract PACK --view N -o FILE.png|.exr: one reconstructed view.
 #include "CommandSupport.h"
 #include "Commands.h"
-
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageIo.h"
+#include "eigenpack/player/Error.h"
 #include "eigenpack/player/Reconstructor.h"
 
 #include <CLI/CLI.hpp>
@@ -35,7 +34,8 @@ void addExtractCommand(CLI::App& app) {
         smoothSeams(image, p.model.cellSize, seamSmoothingFrom(o->seams, o->seamKernel));
         writeImage(o->out, image);
         const auto& azEl = p.model.viewAzEl[size_t(o->view)];
-        std::printf("view %d (azimuth %.1f, elevation %.1f) -> %s\n", o->view, azEl[0], azEl[1], o->out.c_str());
+        std::printf("view %d (azimuth %.1f, elevation %.1f) -> %s\n", o->view, azEl[0], azEl[1],
+                    o->out.c_str());
     });
 }
 

@@ -57,8 +57,8 @@ void Progress::draw(int done, bool final) {
         std::snprintf(buf, sizeof buf, "  %.2f s", t);
         eta = buf;
     }
-    std::fprintf(stderr, "%s%-8s [%s] %d/%d%s%s%s", mTty ? "\r" : "", mLabel.c_str(), bar.c_str(), done, mTotal,
-                 rate.c_str(), eta.c_str(), mTty ? "\033[K" : "\n");
+    std::fprintf(stderr, "%s%-8s [%s] %d/%d%s%s%s", mTty ? "\r" : "", mLabel.c_str(), bar.c_str(), done,
+                 mTotal, rate.c_str(), eta.c_str(), mTty ? "\033[K" : "\n");
     if (mTty && final) std::fputc('\n', stderr);
     std::fflush(stderr);
 }

@@ -9,7 +9,7 @@
 namespace eigenpack::cli {
 
 class Progress {
-public:
+  public:
     // `unit` names what is counted (e.g. "views"); `rateUnit` and rateScale turn done items
     // into a second rate (e.g. rays/s = done * raysPerView).
     Progress(std::string label, int total, std::string rateUnit = "", double rateScale = 0);
@@ -17,7 +17,7 @@ public:
     void finish();
     double seconds() const;
 
-private:
+  private:
     void draw(int done, bool final);
 
     std::string mLabel;

@@ -1,7 +1,6 @@
 // eigenpack render PROJECT [-o DIR]: ray-casts the project's view set and writes an image set.
 #include "Commands.h"
 #include "Progress.h"
-
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/pipeline/Project.h"
@@ -34,10 +33,11 @@ void runRender(const RenderOptions& o) {
     fs::path out = o.out.empty() ? fs::path("out") / project.name / "views" : fs::path(o.out);
 
     std::printf("project  %s (%s)\n", project.name.c_str(), o.project.c_str());
-    std::printf("volume   %s  %d x %d x %d  %s\n", volume.name.c_str(), volume.dims[0], volume.dims[1], volume.dims[2],
-                toString(volume.sourceType));
-    std::printf("views    %d (%d azimuth x %d elevation) at %d x %d\n", viewSet.size(), project.viewSet.azimuthCount,
-                project.viewSet.elevationCount, project.imageWidth, project.imageHeight);
+    std::printf("volume   %s  %d x %d x %d  %s\n", volume.name.c_str(), volume.dims[0], volume.dims[1],
+                volume.dims[2], toString(volume.sourceType));
+    std::printf("views    %d (%d azimuth x %d elevation) at %d x %d\n", viewSet.size(),
+                project.viewSet.azimuthCount, project.viewSet.elevationCount, project.imageWidth,
+                project.imageHeight);
     std::fflush(stdout);
 
     double rays = double(project.imageWidth) * project.imageHeight;
@@ -61,17 +61,21 @@ void runRender(const RenderOptions& o) {
     if (o.sheetViews > 0) {
         std::vector<int> picks;
         int n = std::min(o.sheetViews, set.size());
-        for (int i = 0; i < n; ++i) picks.push_back(int(int64_t(i) * set.size() / n));
+        for (int i = 0; i < n; ++i)
+            picks.push_back(int(int64_t(i) * set.size() / n));
         int columns = int(std::ceil(std::sqrt(double(n))));
-        writeImage(out / "contact_sheet.png", contactSheet(set, picks, columns, std::min(160, project.imageWidth)));
+        writeImage(out / "contact_sheet.png",
+                   contactSheet(set, picks, columns, std::min(160, project.imageWidth)));
     }
 
     double primary = rays * set.size();
     std::printf("\nrendered %d views of %d x %d in %.2f s: %s rays/s, %s samples/s\n"
                 "         %.0f%% of the rays hit the volume, %.1f samples per hitting ray (after skipping)\n",
                 set.size(), project.imageWidth, project.imageHeight, renderSeconds,
-                formatCount(primary / renderSeconds).c_str(), formatCount(double(total.samples) / renderSeconds).c_str(),
-                100.0 * double(total.rays) / primary, total.rays ? double(total.samples) / double(total.rays) : 0.0);
+                formatCount(primary / renderSeconds).c_str(),
+                formatCount(double(total.samples) / renderSeconds).c_str(),
+                100.0 * double(total.rays) / primary,
+                total.rays ? double(total.samples) / double(total.rays) : 0.0);
     std::printf("wrote    %s/manifest.json%s%s%s\n", out.string().c_str(), write.exr ? " + EXR" : "",
                 write.png ? " + PNG" : "", o.sheetViews > 0 ? " + contact_sheet.png" : "");
 }
@@ -81,11 +85,14 @@ void runRender(const RenderOptions& o) {
 void addRenderCommand(CLI::App& app) {
     auto options = std::make_shared<RenderOptions>();
     CLI::App* cmd = app.add_subcommand("render", "Ray-cast a project's view set into an image set");
-    cmd->add_option("project", options->project, "Project file (.json)")->required()->check(CLI::ExistingFile);
+    cmd->add_option("project", options->project, "Project file (.json)")
+        ->required()
+        ->check(CLI::ExistingFile);
     cmd->add_option("-o,--out", options->out, "Output folder (default out/<project name>/views)");
     cmd->add_flag("--no-png", options->noPng, "Skip the 8-bit PNG copies");
     cmd->add_flag("--no-exr", options->noExr, "Skip the half-float EXR images (then PNG is the image set)");
-    cmd->add_option("--sheet", options->sheetViews, "Views on the contact sheet (0: none)")->capture_default_str();
+    cmd->add_option("--sheet", options->sheetViews, "Views on the contact sheet (0: none)")
+        ->capture_default_str();
     cmd->callback([options] { runRender(*options); });
 }
 

@@ -17,10 +17,14 @@ const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
 std::string escape(const std::string& s) {
     std::string out;
     for (char c : s) {
-        if (c == '<') out += "&lt;";
-        else if (c == '>') out += "&gt;";
-        else if (c == '&') out += "&amp;";
-        else out += c;
+        if (c == '<')
+            out += "&lt;";
+        else if (c == '>')
+            out += "&gt;";
+        else if (c == '&')
+            out += "&amp;";
+        else
+            out += c;
     }
     return out;
 }
@@ -42,7 +46,8 @@ std::vector<double> linearTicks(double lo, double hi) {
             break;
         }
     std::vector<double> t;
-    for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) t.push_back(v);
+    for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step)
+        t.push_back(v);
     return t;
 }
 
@@ -75,8 +80,8 @@ std::string svgPlot(const PlotSettings& s, const std::vector<PlotSeries>& series
     o += "<svg xmlns='http://www.w3.org/2000/svg' width='" + std::to_string(s.width) + "' height='" +
          std::to_string(s.height) + "' font-family='sans-serif' font-size='12'>\n";
     o += "<rect width='100%' height='100%' fill='white'/>\n";
-    o += "<text x='" + fmt("%.1f", left + pw / 2) + "' y='22' text-anchor='middle' font-size='15'>" + escape(s.title) +
-         "</text>\n";
+    o += "<text x='" + fmt("%.1f", left + pw / 2) + "' y='22' text-anchor='middle' font-size='15'>" +
+         escape(s.title) + "</text>\n";
     // Grid and ticks.
     std::vector<double> xt;
     if (s.logX) {
@@ -94,24 +99,24 @@ std::string svgPlot(const PlotSettings& s, const std::vector<PlotSeries>& series
         std::string label = std::abs(value) >= 1e6   ? fmt("%.3g", value / 1e6) + "M"
                             : std::abs(value) >= 1e3 ? fmt("%.3g", value / 1e3) + "k"
                                                      : fmt("%.3g", value);
-        o += "<line x1='" + fmt("%.1f", X) + "' x2='" + fmt("%.1f", X) + "' y1='" + fmt("%.1f", top) + "' y2='" +
-             fmt("%.1f", top + ph) + "' stroke='#e5e5e5'/>\n";
-        o += "<text x='" + fmt("%.1f", X) + "' y='" + fmt("%.1f", top + ph + 16) + "' text-anchor='middle'>" + label +
-             "</text>\n";
+        o += "<line x1='" + fmt("%.1f", X) + "' x2='" + fmt("%.1f", X) + "' y1='" + fmt("%.1f", top) +
+             "' y2='" + fmt("%.1f", top + ph) + "' stroke='#e5e5e5'/>\n";
+        o += "<text x='" + fmt("%.1f", X) + "' y='" + fmt("%.1f", top + ph + 16) + "' text-anchor='middle'>" +
+             label + "</text>\n";
     }
     for (double t : linearTicks(y0, y1)) {
         double Y = py(t);
-        o += "<line x1='" + fmt("%.1f", left) + "' x2='" + fmt("%.1f", left + pw) + "' y1='" + fmt("%.1f", Y) +
-             "' y2='" + fmt("%.1f", Y) + "' stroke='#e5e5e5'/>\n";
+        o += "<line x1='" + fmt("%.1f", left) + "' x2='" + fmt("%.1f", left + pw) + "' y1='" +
+             fmt("%.1f", Y) + "' y2='" + fmt("%.1f", Y) + "' stroke='#e5e5e5'/>\n";
         o += "<text x='" + fmt("%.1f", left - 6) + "' y='" + fmt("%.1f", Y + 4) + "' text-anchor='end'>" +
              fmt("%.4g", t) + "</text>\n";
     }
-    o += "<rect x='" + fmt("%.1f", left) + "' y='" + fmt("%.1f", top) + "' width='" + fmt("%.1f", pw) + "' height='" +
-         fmt("%.1f", ph) + "' fill='none' stroke='#444'/>\n";
+    o += "<rect x='" + fmt("%.1f", left) + "' y='" + fmt("%.1f", top) + "' width='" + fmt("%.1f", pw) +
+         "' height='" + fmt("%.1f", ph) + "' fill='none' stroke='#444'/>\n";
     o += "<text x='" + fmt("%.1f", left + pw / 2) + "' y='" + fmt("%.1f", double(s.height) - 12) +
          "' text-anchor='middle'>" + escape(s.xLabel) + "</text>\n";
-    o += "<text transform='translate(18," + fmt("%.1f", top + ph / 2) + ") rotate(-90)' text-anchor='middle'>" +
-         escape(s.yLabel) + "</text>\n";
+    o += "<text transform='translate(18," + fmt("%.1f", top + ph / 2) +
+         ") rotate(-90)' text-anchor='middle'>" + escape(s.yLabel) + "</text>\n";
 
     for (size_t si = 0; si < series.size(); ++si) {
         const auto& ser = series[si];
@@ -124,17 +129,18 @@ std::string svgPlot(const PlotSettings& s, const std::vector<PlotSeries>& series
         o += "<path d='" + path + "' fill='none' stroke='" + c + "' stroke-width='1.6'/>\n";
         for (size_t i = 0; i < ser.x.size(); ++i) {
             if (!std::isfinite(ser.y[i])) continue;
-            o += "<circle cx='" + fmt("%.1f", px(ser.x[i])) + "' cy='" + fmt("%.1f", py(ser.y[i])) + "' r='3' fill='" +
-                 c + "'/>\n";
+            o += "<circle cx='" + fmt("%.1f", px(ser.x[i])) + "' cy='" + fmt("%.1f", py(ser.y[i])) +
+                 "' r='3' fill='" + c + "'/>\n";
             if (i < ser.pointLabels.size() && !ser.pointLabels[i].empty())
                 o += "<text x='" + fmt("%.1f", px(ser.x[i]) + 5) + "' y='" + fmt("%.1f", py(ser.y[i]) - 5) +
                      "' font-size='9' fill='" + c + "'>" + escape(ser.pointLabels[i]) + "</text>\n";
         }
         double ly = top + 14 + 18 * double(si);
         o += "<line x1='" + fmt("%.1f", left + pw + 14) + "' x2='" + fmt("%.1f", left + pw + 34) + "' y1='" +
-             fmt("%.1f", ly - 4) + "' y2='" + fmt("%.1f", ly - 4) + "' stroke='" + c + "' stroke-width='2'/>\n";
-        o += "<text x='" + fmt("%.1f", left + pw + 40) + "' y='" + fmt("%.1f", ly) + "'>" + escape(ser.label) +
-             "</text>\n";
+             fmt("%.1f", ly - 4) + "' y2='" + fmt("%.1f", ly - 4) + "' stroke='" + c +
+             "' stroke-width='2'/>\n";
+        o += "<text x='" + fmt("%.1f", left + pw + 40) + "' y='" + fmt("%.1f", ly) + "'>" +
+             escape(ser.label) + "</text>\n";
     }
     o += "</svg>\n";
     return o;

@@ -1,7 +1,6 @@
 // eigenpack: the command-line face of Eigenpack Studio. Every command is a thin layer over
 // core + renderer; errors print one line naming the problem and the file, exit status 1.
 #include "Commands.h"
-
 #include "eigenpack/player/Error.h"
 
 #include <CLI/CLI.hpp>

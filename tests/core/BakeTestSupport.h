@@ -4,13 +4,12 @@
 #pragma once
 
 #include "eigenpack/core/ImageSet.h"
-#include "eigenpack/player/PackModel.h"
 #include "eigenpack/core/ViewSet.h"
-
-#include <gtest/gtest.h>
+#include "eigenpack/player/PackModel.h"
 
 #include <cmath>
 #include <cstring>
+#include <gtest/gtest.h>
 #include <random>
 
 namespace eigenpack::test {
@@ -44,7 +43,8 @@ inline ImageSet syntheticBakeSet(int azimuths = 12, int elevations = 3, int widt
                 }
                 const float fx = float(x), fy = float(y);
                 float a = 0.6f + 0.3f * std::sin(0.21f * fx + az) * std::cos(0.17f * fy - el);
-                p[0] = a * (0.5f + 0.4f * std::sin(0.3f * fx + 2 * az + el) * std::cos(0.25f * fy)) + noise(rng);
+                p[0] =
+                    a * (0.5f + 0.4f * std::sin(0.3f * fx + 2 * az + el) * std::cos(0.25f * fy)) + noise(rng);
                 p[1] = a * (0.5f + 0.3f * std::cos(0.02f * fx * fy + az - el)) + noise(rng);
                 p[2] = a * (0.4f + 0.2f * std::sin(0.13f * (fx + fy) + 3 * az)) + noise(rng);
                 p[3] = a;
@@ -54,8 +54,7 @@ inline ImageSet syntheticBakeSet(int azimuths = 12, int elevations = 3, int widt
     return set;
 }
 
-template <class T>
-inline bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
+template <class T> inline bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
     return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 

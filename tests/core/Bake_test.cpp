@@ -1,16 +1,13 @@
+#include "BakeTestSupport.h"
 #include "eigenpack/core/Bake.h"
-
 #include "eigenpack/core/CellGrid.h"
 #include "eigenpack/core/CellPca.h"
 #include "eigenpack/core/PackInfo.h"
 #include "eigenpack/player/Error.h"
 
-#include "BakeTestSupport.h"
-
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstring>
+#include <gtest/gtest.h>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -72,7 +69,8 @@ ErrorSums reconstructionError(const ImageSet& set, const PackModel& pack, int wo
 
 double discarded(const PackModel& pack) {
     double d = 0;
-    for (const BlockModel& b : pack.blocks) d += b.discardedEnergy;
+    for (const BlockModel& b : pack.blocks)
+        d += b.discardedEnergy;
     return d;
 }
 
@@ -137,7 +135,8 @@ void expectConsistentModel(const ImageSet& set, const PackModel& pack, const Bak
     EXPECT_EQ(st.blocks, int(pack.blocks.size()));
     EXPECT_EQ(st.empty + st.constant + st.pca, st.blocks);
     EXPECT_EQ(std::accumulate(st.histogram.begin(), st.histogram.end(), 0), st.pca);
-    EXPECT_NEAR(meanK(pack) * st.blocks, double(offset), 1e-9) << "mean k over all blocks = scores per view / blocks";
+    EXPECT_NEAR(meanK(pack) * st.blocks, double(offset), 1e-9)
+        << "mean k over all blocks = scores per view / blocks";
     int w = 0, h = 0;
     std::vector<uint8_t> map = kMapRgb(pack, w, h);
     const int scale = s.channelMode == ChannelMode::PerChannel ? 2 : 1;
@@ -161,8 +160,8 @@ TEST(Bake, ReconstructionErrorIsTheDiscardedEnergyInBothChannelModes) {
     const ImageSet set = syntheticBakeSet();
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
         for (BudgetMode budget : {BudgetMode::ExplainedVariance, BudgetMode::FixedK}) {
-            SCOPED_TRACE(testing::Message() << "per channel " << (mode == ChannelMode::PerChannel) << ", fixed k "
-                                            << (budget == BudgetMode::FixedK));
+            SCOPED_TRACE(testing::Message() << "per channel " << (mode == ChannelMode::PerChannel)
+                                            << ", fixed k " << (budget == BudgetMode::FixedK));
             BakeSettings s = settings(mode, budget);
             PackModel pack = bakePack(set, s);
             expectConsistentModel(set, pack, s);
@@ -180,7 +179,9 @@ TEST(Bake, ClassifiesTheSyntheticRegions) {
         PackModel pack = bakePack(set, settings(mode, BudgetMode::ExplainedVariance));
         for (const BlockModel& b : pack.blocks) {
             const int col = b.cell % 5, row = b.cell / 5;
-            BlockKind expected = col == 0 ? BlockKind::Empty : row == 3 ? BlockKind::Constant : BlockKind::Pca;
+            BlockKind expected = col == 0   ? BlockKind::Empty
+                                 : row == 3 ? BlockKind::Constant
+                                            : BlockKind::Pca;
             EXPECT_EQ(b.kind, expected) << "cell " << b.cell << " channel " << b.firstChannel;
         }
         KStats st = kStatistics(pack);
@@ -199,10 +200,12 @@ TEST(Bake, AllComponentsReconstructExactly) {
         expectConsistentModel(set, pack, s);
         ErrorSums e = reconstructionError(set, pack, 5);
         double lost = 0, emptyEnergy = 0;
-        for (const BlockModel& b : pack.blocks) (b.kind == BlockKind::Empty ? emptyEnergy : lost) += b.discardedEnergy;
+        for (const BlockModel& b : pack.blocks)
+            (b.kind == BlockKind::Empty ? emptyEnergy : lost) += b.discardedEnergy;
         EXPECT_LT(lost, 1e-12 * e.raw);
         EXPECT_GT(emptyEnergy, 1e-5);
-        EXPECT_NEAR(e.squared, emptyEnergy, 1e-4 * emptyEnergy + 1e-11 * e.raw); // Empty blocks drop their values
+        EXPECT_NEAR(e.squared, emptyEnergy,
+                    1e-4 * emptyEnergy + 1e-11 * e.raw); // Empty blocks drop their values
         EXPECT_LT(e.worst, 1e-5);
         for (const BlockModel& b : pack.blocks)
             if (b.kind == BlockKind::Pca) {
@@ -232,12 +235,15 @@ TEST(Bake, DroppedAlphaStoresRgbOnly) {
                 EXPECT_EQ(blk.totalEnergy, 0.0);
                 continue;
             }
-            EXPECT_EQ(blk.kind == BlockKind::Empty, kept.blocks[b].kind == BlockKind::Empty) << "cell " << blk.cell;
+            EXPECT_EQ(blk.kind == BlockKind::Empty, kept.blocks[b].kind == BlockKind::Empty)
+                << "cell " << blk.cell;
             if (blk.channelCount != 4) continue;
             const size_t n = size_t(blk.valueCount());
-            for (size_t i = 3; i < blk.mean.size(); i += 4, ++alphaValues) EXPECT_EQ(blk.mean[i], 0.0f);
+            for (size_t i = 3; i < blk.mean.size(); i += 4, ++alphaValues)
+                EXPECT_EQ(blk.mean[i], 0.0f);
             for (int j = 0; j < blk.k; ++j)
-                for (size_t i = 3; i < n; i += 4, ++alphaValues) EXPECT_EQ(blk.basis[size_t(j) * n + i], 0.0f);
+                for (size_t i = 3; i < n; i += 4, ++alphaValues)
+                    EXPECT_EQ(blk.basis[size_t(j) * n + i], 0.0f);
         }
         if (mode == ChannelMode::JointRgba) {
             EXPECT_GT(alphaValues, 0);
@@ -250,7 +256,8 @@ TEST(Bake, DroppedAlphaStoresRgbOnly) {
                 if (i % 4 == 3)
                     worstAlpha = std::max(worstAlpha, std::abs(double(r.rgba[i])));
                 else
-                    worstRgb = std::max(worstRgb, std::abs(double(set.images[size_t(v)].rgba[i]) - double(r.rgba[i])));
+                    worstRgb = std::max(worstRgb,
+                                        std::abs(double(set.images[size_t(v)].rgba[i]) - double(r.rgba[i])));
             }
         }
         EXPECT_LT(worstRgb, 1e-5);
@@ -295,7 +302,8 @@ TEST(Bake, EmptyAndConstantThresholdsAreSharp) {
         BakeSettings s = settings(mode, BudgetMode::ExplainedVariance);
         s.cellSize = 2;
         PackModel pack = bakePack(set, s);
-        const BlockKind expected[4] = {BlockKind::Empty, BlockKind::Constant, BlockKind::Constant, BlockKind::Pca};
+        const BlockKind expected[4] = {BlockKind::Empty, BlockKind::Constant, BlockKind::Constant,
+                                       BlockKind::Pca};
         for (const BlockModel& b : pack.blocks) {
             EXPECT_EQ(b.kind, expected[b.cell]) << "cell " << b.cell << " channel " << b.firstChannel;
             if (b.kind == BlockKind::Pca) {
@@ -305,13 +313,14 @@ TEST(Bake, EmptyAndConstantThresholdsAreSharp) {
         ErrorSums e = reconstructionError(set, pack);
         EXPECT_NEAR(e.squared, discarded(pack), 1e-4 * discarded(pack));
 
-        s.budget.transparentAlpha = 0; // nothing is below 0: no Empty blocks
+        s.budget.transparentAlpha = 0;  // nothing is below 0: no Empty blocks
         s.budget.constantThreshold = 0; // and nothing Constant unless exactly flat
         pack = bakePack(set, s);
         for (const BlockModel& b : pack.blocks) {
             // Cell 1's colour channels are exactly 0 in both views: flat, so Constant even now.
             const bool flat = b.cell == 1 && b.channelCount == 1 && b.firstChannel < 3;
-            EXPECT_EQ(b.kind, flat ? BlockKind::Constant : BlockKind::Pca) << "cell " << b.cell << " channel " << b.firstChannel;
+            EXPECT_EQ(b.kind, flat ? BlockKind::Constant : BlockKind::Pca)
+                << "cell " << b.cell << " channel " << b.firstChannel;
         }
     }
 }
@@ -327,7 +336,8 @@ TEST(Bake, ReportsProgressPerBlock) {
     };
     bakePack(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK, 3, 2), progress);
     ASSERT_EQ(done.size(), 20u);
-    for (size_t i = 0; i < done.size(); ++i) EXPECT_EQ(done[i], int(i) + 1);
+    for (size_t i = 0; i < done.size(); ++i)
+        EXPECT_EQ(done[i], int(i) + 1);
 }
 
 TEST(Bake, CancelStopsTheBake) {
@@ -335,14 +345,16 @@ TEST(Bake, CancelStopsTheBake) {
     std::atomic<bool> cancel{true};
     BakeProgress progress;
     progress.cancel = &cancel;
-    EXPECT_EQ(bakeError(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK), progress), "bake cancelled");
+    EXPECT_EQ(bakeError(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK), progress),
+              "bake cancelled");
     cancel = false;
     int calls = 0;
     progress.report = [&](const char*, int d, int) {
         ++calls;
         if (d == 3) cancel = true;
     };
-    EXPECT_EQ(bakeError(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK, 3, 2), progress), "bake cancelled");
+    EXPECT_EQ(bakeError(set, settings(ChannelMode::JointRgba, BudgetMode::FixedK, 3, 2), progress),
+              "bake cancelled");
     EXPECT_LT(calls, 20);
 }
 
@@ -428,13 +440,15 @@ TEST(Bake, LeadingEigenpairsPathAgreesWithTheFullSolver) {
             BlockPca full = solver.full(s.budget.maxK);
             EXPECT_EQ(b.k, chooseK(full.eigenvalues, full.totalEnergy, s.budget)) << "cell " << b.cell;
             double fullDiscarded = full.totalEnergy;
-            for (int i = 0; i < b.k; ++i) fullDiscarded -= full.eigenvalues[size_t(i)];
+            for (int i = 0; i < b.k; ++i)
+                fullDiscarded -= full.eigenvalues[size_t(i)];
             EXPECT_NEAR(b.discardedEnergy, fullDiscarded, 1e-8 * full.totalEnergy) << "cell " << b.cell;
             for (int i = 0; i < std::min(b.k, 3); ++i) {
                 double diff = 0;
                 for (int j = 0; j < b.valueCount(); ++j)
-                    diff = std::max(diff, double(std::abs(b.basis[size_t(i) * size_t(b.valueCount()) + size_t(j)] -
-                                                          full.basis(i, j))));
+                    diff = std::max(diff,
+                                    double(std::abs(b.basis[size_t(i) * size_t(b.valueCount()) + size_t(j)] -
+                                                    full.basis(i, j))));
                 EXPECT_LT(diff, 1e-4) << "cell " << b.cell << " component " << i;
             }
         }

@@ -1,12 +1,10 @@
 #include "eigenpack/core/Budget.h"
 #include "eigenpack/core/PackInfo.h"
-
 #include "eigenpack/player/Error.h"
-
-#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <gtest/gtest.h>
 #include <numeric>
 #include <random>
 #include <string>
@@ -78,7 +76,8 @@ TEST(Budget, ExplainedVariancePicksTheSmallestSufficientK) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     for (int trial = 0; trial < 200; ++trial) {
         std::vector<double> e(size_t(1 + trial % 40));
-        for (double& x : e) x = std::pow(u(rng), 3.0) * 100;
+        for (double& x : e)
+            x = std::pow(u(rng), 3.0) * 100;
         std::sort(e.rbegin(), e.rend());
         double total = std::accumulate(e.begin(), e.end(), 0.0);
         double f = 0.05 + 0.95 * u(rng);
@@ -111,8 +110,9 @@ TEST(Budget, RejectsBadSettingsByName) {
 
 TEST(Budget, KStatisticsCountKindsAndSummariseK) {
     PackModel p;
-    p.blocks = {block(0, BlockKind::Empty, 0),    block(1, BlockKind::Constant, 0), block(2, BlockKind::Pca, 4),
-                block(3, BlockKind::Pca, 1),      block(4, BlockKind::Pca, 9),      block(5, BlockKind::Pca, 4),
+    p.blocks = {block(0, BlockKind::Empty, 0),    block(1, BlockKind::Constant, 0),
+                block(2, BlockKind::Pca, 4),      block(3, BlockKind::Pca, 1),
+                block(4, BlockKind::Pca, 9),      block(5, BlockKind::Pca, 4),
                 block(6, BlockKind::Constant, 0), block(7, BlockKind::Pca, 2)};
     KStats st = kStatistics(p);
     EXPECT_EQ(st.blocks, 8);
@@ -160,14 +160,16 @@ TEST(Budget, KMapHasOnePixelPerCellAndTellsKindsApart) {
     auto brightness = [](std::array<int, 3> c) { return c[0] + c[1] + c[2]; };
     EXPECT_LT(brightness(px(2, 0)), brightness(px(0, 1))); // the ramp brightens with k
     EXPECT_LT(brightness(px(0, 1)), brightness(px(1, 1)));
-    for (auto c : {px(2, 0), px(0, 1), px(1, 1)}) EXPECT_FALSE(c[0] == c[1] && c[1] == c[2]); // never grey
+    for (auto c : {px(2, 0), px(0, 1), px(1, 1)})
+        EXPECT_FALSE(c[0] == c[1] && c[1] == c[2]); // never grey
 
     PackModel split = p;
     split.channelMode = ChannelMode::PerChannel;
     split.blocks.clear();
     for (int cell = 0; cell < 6; ++cell)
         for (int c = 0; c < 4; ++c)
-            split.blocks.push_back(block(cell, c == 3 ? BlockKind::Constant : BlockKind::Pca, 1 + cell, c, 1));
+            split.blocks.push_back(
+                block(cell, c == 3 ? BlockKind::Constant : BlockKind::Pca, 1 + cell, c, 1));
     rgb = kMapRgb(split, w, h);
     ASSERT_EQ(w, 6);
     ASSERT_EQ(h, 4);

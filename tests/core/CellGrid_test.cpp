@@ -1,9 +1,7 @@
 #include "eigenpack/core/CellGrid.h"
-
 #include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
-
 #include <numeric>
 #include <string>
 
@@ -21,7 +19,9 @@ std::string errorOf(int w, int h, int cell) {
 }
 
 // A distinct, recomputable value for every (view, pixel, channel).
-float probe(int view, int x, int y, int c) { return float(view * 100000 + y * 1000 + x * 10 + c); }
+float probe(int view, int x, int y, int c) {
+    return float(view * 100000 + y * 1000 + x * 10 + c);
+}
 
 ImageSet probeSet(int views, int w, int h) {
     ImageSet set;
@@ -30,7 +30,8 @@ ImageSet probeSet(int views, int w, int h) {
         ImageRGBA img(w, h);
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
-                for (int c = 0; c < 4; ++c) img.pixel(x, y)[c] = probe(v, x, y, c);
+                for (int c = 0; c < 4; ++c)
+                    img.pixel(x, y)[c] = probe(v, x, y, c);
         set.images.push_back(std::move(img));
     }
     return set;
@@ -56,9 +57,11 @@ TEST(CellGrid, ClippedCellsTileTheImageExactly) {
             EXPECT_LE(r.width, cell);
             EXPECT_LE(r.height, cell);
             for (int y = r.y; y < r.y + r.height; ++y)
-                for (int x = r.x; x < r.x + r.width; ++x) ++covered[size_t(y) * size_t(w) + size_t(x)];
+                for (int x = r.x; x < r.x + r.width; ++x)
+                    ++covered[size_t(y) * size_t(w) + size_t(x)];
         }
-        for (int c : covered) ASSERT_EQ(c, 1);
+        for (int c : covered)
+            ASSERT_EQ(c, 1);
     }
     CellGrid g = makeCellGrid(23, 17, 5);
     CellRect corner = g.cellRect(g.cellCount() - 1);
@@ -85,7 +88,8 @@ TEST(CellGrid, BlockLayoutCoversEveryValueOnceInBothModes) {
     ASSERT_EQ(joint.size(), size_t(g.cellCount()));
     ASSERT_EQ(split.size(), size_t(g.cellCount()) * 4);
     auto total = [](const std::vector<BlockModel>& bs) {
-        return std::accumulate(bs.begin(), bs.end(), 0, [](int s, const BlockModel& b) { return s + b.valueCount(); });
+        return std::accumulate(bs.begin(), bs.end(), 0,
+                               [](int s, const BlockModel& b) { return s + b.valueCount(); });
     };
     EXPECT_EQ(total(joint), 23 * 17 * 4);
     EXPECT_EQ(total(split), 23 * 17 * 4);
@@ -138,7 +142,8 @@ TEST(CellGrid, GatherRejectsWrongBuffersAndBlocks) {
         gatherBlock(set, b, small);
         FAIL() << "no error";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("buffer holds 64 floats, block needs 128"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("buffer holds 64 floats, block needs 128"), std::string::npos)
+            << e.what();
     }
     b.x = 6; // 4 wide from x = 6 runs off an 8 wide image
     std::vector<float> out(size_t(b.valueCount()) * 2);

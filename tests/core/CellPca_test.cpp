@@ -1,12 +1,10 @@
 #include "eigenpack/core/CellPca.h"
-
 #include "eigenpack/player/Error.h"
-
-#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <gtest/gtest.h>
 #include <random>
 #include <vector>
 
@@ -23,14 +21,18 @@ struct Data {
 
 // offset + sum_r scale * decay^r * a(v, r) * u_r, with random a and u: a generic spectrum
 // (distinct eigenvalues) of rank <= `rank` after centring.
-Data lowRank(int views, int values, int rank, double scale, double offset, unsigned seed, double decay = 0.85) {
+Data lowRank(int views, int values, int rank, double scale, double offset, unsigned seed,
+             double decay = 0.85) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> n01(0.0, 1.0);
     std::vector<double> u(size_t(rank) * size_t(values)), a(size_t(views) * size_t(rank));
     std::vector<double> off(static_cast<size_t>(values));
-    for (double& e : u) e = n01(rng);
-    for (double& e : a) e = n01(rng);
-    for (double& e : off) e = offset * (1.0 + 0.25 * n01(rng));
+    for (double& e : u)
+        e = n01(rng);
+    for (double& e : a)
+        e = n01(rng);
+    for (double& e : off)
+        e = offset * (1.0 + 0.25 * n01(rng));
     Data d{views, values, std::vector<float>(size_t(views) * size_t(values))};
     for (int v = 0; v < views; ++v)
         for (int j = 0; j < values; ++j) {
@@ -45,13 +47,15 @@ Data lowRank(int views, int values, int rank, double scale, double offset, unsig
 
 double maxAbs(const Data& d) {
     double m = 0;
-    for (float f : d.x) m = std::max(m, double(std::abs(f)));
+    for (float f : d.x)
+        m = std::max(m, double(std::abs(f)));
     return m;
 }
 
 double rawEnergy(const Data& d) {
     double e = 0;
-    for (float f : d.x) e += double(f) * double(f);
+    for (float f : d.x)
+        e += double(f) * double(f);
     return e;
 }
 
@@ -62,7 +66,8 @@ std::pair<double, double> reconstructionError(const Data& d, const BlockPca& p, 
     for (int v = 0; v < d.views; ++v)
         for (int j = 0; j < d.values; ++j) {
             double r = double(p.mean(j));
-            for (int i = 0; i < k; ++i) r += double(p.scores(v, i)) * double(p.basis(i, j));
+            for (int i = 0; i < k; ++i)
+                r += double(p.scores(v, i)) * double(p.basis(i, j));
             double e = d.at(v, j) - r;
             sq += e * e;
             worst = std::max(worst, std::abs(e));
@@ -83,7 +88,8 @@ void expectInvariants(const Data& d, const BlockPca& p, int kMax) {
     // Mean over views.
     for (int j = 0; j < d.values; ++j) {
         double m = 0;
-        for (int v = 0; v < d.views; ++v) m += d.at(v, j);
+        for (int v = 0; v < d.views; ++v)
+            m += d.at(v, j);
         m /= d.views;
         EXPECT_NEAR(p.mean(j), m, 1e-6 * (std::abs(m) + 1e-30) + 1e-37) << "value " << j;
     }
@@ -113,13 +119,15 @@ void expectInvariants(const Data& d, const BlockPca& p, int kMax) {
     double rowNorm = 0;
     for (int v = 0; v < d.views; ++v) {
         double n = 0;
-        for (int j = 0; j < d.values; ++j) n += d.at(v, j) * d.at(v, j);
+        for (int j = 0; j < d.values; ++j)
+            n += d.at(v, j) * d.at(v, j);
         rowNorm = std::max(rowNorm, std::sqrt(n));
     }
     for (int v = 0; v < d.views; ++v)
         for (int i = 0; i < kept; ++i) {
             double s = 0;
-            for (int j = 0; j < d.values; ++j) s += (d.at(v, j) - double(p.mean(j))) * b(i, j);
+            for (int j = 0; j < d.values; ++j)
+                s += (d.at(v, j) - double(p.mean(j))) * b(i, j);
             EXPECT_NEAR(p.scores(v, i), s, 1e-5 * rowNorm) << "view " << v << " component " << i;
         }
     // Scatter: sum over views of squared scores.
@@ -136,7 +144,8 @@ void expectInvariants(const Data& d, const BlockPca& p, int kMax) {
     // term is the float floor: rounding mean / basis / scores to float (~6e-8 relative).
     for (int k = 0; k <= kept; k += std::max(1, kept / 6)) {
         double discarded = 0;
-        for (int i = k; i < rank; ++i) discarded += p.eigenvalues[size_t(i)];
+        for (int i = k; i < rank; ++i)
+            discarded += p.eigenvalues[size_t(i)];
         auto [sq, worst] = reconstructionError(d, p, k);
         EXPECT_NEAR(sq, discarded, 1e-4 * discarded + 1e-11 * rawEnergy(d)) << "k = " << k;
     }
@@ -153,7 +162,8 @@ void expectSameResult(const BlockPca& a, const BlockPca& b, int compareRows) {
     const double scoreScale = std::sqrt(top);
     for (int i = 0; i < std::min<int>(compareRows, int(a.basis.rows())); ++i) {
         EXPECT_LT((a.basis.row(i) - b.basis.row(i)).cwiseAbs().maxCoeff(), 1e-5) << "component " << i;
-        EXPECT_LT((a.scores.col(i) - b.scores.col(i)).cwiseAbs().maxCoeff(), 1e-5 * scoreScale) << "component " << i;
+        EXPECT_LT((a.scores.col(i) - b.scores.col(i)).cwiseAbs().maxCoeff(), 1e-5 * scoreScale)
+            << "component " << i;
     }
 }
 
@@ -211,7 +221,8 @@ TEST(CellPca, ConstantDataHasNoComponents) {
         EXPECT_EQ(p.basis.rows(), 0);
         EXPECT_EQ(p.scores.cols(), 0);
         EXPECT_EQ(p.totalEnergy, 0.0);
-        for (int j = 0; j < d.values; ++j) EXPECT_EQ(p.mean(j), d.x[size_t(j)]);
+        for (int j = 0; j < d.values; ++j)
+            EXPECT_EQ(p.mean(j), d.x[size_t(j)]);
     }
 }
 
@@ -252,7 +263,8 @@ TEST(CellPca, TinyAndHugeValueRangesScaleExactly) {
     for (float scale : {1e-6f, 1e4f}) {
         SCOPED_TRACE(testing::Message() << "scale " << scale);
         Data d = unit;
-        for (float& f : d.x) f *= scale;
+        for (float& f : d.x)
+            f *= scale;
         for (GramSide side : {GramSide::Views, GramSide::Values}) {
             BlockPca p = computeBlockPca(d.x.data(), d.views, d.values, 64, side);
             expectInvariants(d, p, 64);
@@ -261,7 +273,8 @@ TEST(CellPca, TinyAndHugeValueRangesScaleExactly) {
             for (size_t i = 0; i < ref.eigenvalues.size(); ++i)
                 EXPECT_NEAR(p.eigenvalues[i] / s2, ref.eigenvalues[i], 1e-5 * ref.eigenvalues.front());
             for (int i = 0; i < 10; ++i)
-                EXPECT_LT((p.basis.row(i) - ref.basis.row(i)).cwiseAbs().maxCoeff(), 1e-4) << "component " << i;
+                EXPECT_LT((p.basis.row(i) - ref.basis.row(i)).cwiseAbs().maxCoeff(), 1e-4)
+                    << "component " << i;
         }
     }
 }
@@ -273,7 +286,8 @@ TEST(CellPca, ASingleViewIsAllMean) {
     EXPECT_EQ(p.totalEnergy, 0.0);
     EXPECT_EQ(p.scores.rows(), 1);
     EXPECT_EQ(p.scores.cols(), 0);
-    for (int j = 0; j < 48; ++j) EXPECT_EQ(p.mean(j), d.x[size_t(j)]);
+    for (int j = 0; j < 48; ++j)
+        EXPECT_EQ(p.mean(j), d.x[size_t(j)]);
 }
 
 TEST(CellPca, ASingleValueHasOneComponent) {
@@ -293,7 +307,8 @@ TEST(CellPca, SignsAreDeterministicAndFollowTheData) {
     EXPECT_EQ(a.eigenvalues, b.eigenvalues);
     // Negating the data leaves the basis (sign-fixed) and negates the scores.
     Data neg = d;
-    for (float& f : neg.x) f = -f;
+    for (float& f : neg.x)
+        f = -f;
     BlockPca n = computeBlockPca(neg.x.data(), neg.views, neg.values, 16);
     for (int i = 0; i < 16; ++i) {
         EXPECT_LT((n.basis.row(i) - a.basis.row(i)).cwiseAbs().maxCoeff(), 1e-5) << "component " << i;
@@ -333,9 +348,11 @@ TEST(CellPca, LeadingSolverMatchesTheFullSolver) {
             EXPECT_EQ(lead.totalEnergy, full.totalEnergy);
             EXPECT_EQ(lead.mean, full.mean);
             for (int i = 0; i < k; ++i)
-                EXPECT_NEAR(lead.eigenvalues[size_t(i)], full.eigenvalues[size_t(i)], 1e-9 * full.eigenvalues[0]);
+                EXPECT_NEAR(lead.eigenvalues[size_t(i)], full.eigenvalues[size_t(i)],
+                            1e-9 * full.eigenvalues[0]);
             for (int i = 0; i < k; ++i) {
-                EXPECT_LT((lead.basis.row(i) - full.basis.row(i)).cwiseAbs().maxCoeff(), 1e-5) << "component " << i;
+                EXPECT_LT((lead.basis.row(i) - full.basis.row(i)).cwiseAbs().maxCoeff(), 1e-5)
+                    << "component " << i;
                 EXPECT_LT((lead.scores.col(i) - full.scores.col(i)).cwiseAbs().maxCoeff(),
                           1e-5 * std::sqrt(full.eigenvalues[0]));
             }
@@ -343,7 +360,8 @@ TEST(CellPca, LeadingSolverMatchesTheFullSolver) {
             Eigen::MatrixXd b = lead.basis.cast<double>();
             EXPECT_LT((b * b.transpose() - Eigen::MatrixXd::Identity(k, k)).cwiseAbs().maxCoeff(), 1e-5);
             double kept = 0;
-            for (double e : lead.eigenvalues) kept += e;
+            for (double e : lead.eigenvalues)
+                kept += e;
             auto [sq, worst] = reconstructionError(d, lead, k);
             EXPECT_NEAR(sq, lead.totalEnergy - kept, 1e-4 * (lead.totalEnergy - kept) + 1e-11 * rawEnergy(d));
             BlockPca again = solver.leading(k);
@@ -367,7 +385,8 @@ TEST(CellPca, LeadingSolverHandlesRankDeficiencyAndFlatSpectra) {
     BlockPca q = sn.leading(4);
     ASSERT_EQ(q.basis.rows(), 4);
     BlockPca f = sn.full(4);
-    for (int i = 0; i < 4; ++i) EXPECT_NEAR(q.eigenvalues[size_t(i)], f.eigenvalues[size_t(i)], 1e-8 * f.eigenvalues[0]);
+    for (int i = 0; i < 4; ++i)
+        EXPECT_NEAR(q.eigenvalues[size_t(i)], f.eigenvalues[size_t(i)], 1e-8 * f.eigenvalues[0]);
     Eigen::MatrixXd b = q.basis.cast<double>();
     EXPECT_LT((b * b.transpose() - Eigen::MatrixXd::Identity(4, 4)).cwiseAbs().maxCoeff(), 1e-5);
 }
@@ -380,8 +399,10 @@ TEST(CellPca, ExactlyDegenerateEigenvaluesStillGiveAValidBasis) {
     for (int v = 0; v < views; ++v) {
         const double t = 2 * 3.14159265358979 * v / views;
         for (int j = 0; j < values; ++j) {
-            const double u1 = (j % 2 == 0 ? 1.0 : -1.0) / 8.0, u2 = (j < 32 ? 1.0 : -1.0) / 8.0; // orthonormal
-            d.x[size_t(v) * size_t(values) + size_t(j)] = float(0.5 + std::cos(t) * u1 + std::sin(t) * u2 + 0.01 * (j % 3) * std::cos(3 * t));
+            const double u1 = (j % 2 == 0 ? 1.0 : -1.0) / 8.0,
+                         u2 = (j < 32 ? 1.0 : -1.0) / 8.0; // orthonormal
+            d.x[size_t(v) * size_t(values) + size_t(j)] =
+                float(0.5 + std::cos(t) * u1 + std::sin(t) * u2 + 0.01 * (j % 3) * std::cos(3 * t));
         }
     }
     for (GramSide side : {GramSide::Views, GramSide::Values}) {

@@ -1,7 +1,7 @@
 #include "PackTestModels.h"
-#include "eigenpack/player/Error.h"
-#include "eigenpack/player/CpuSimdReconstructor.h"
 #include "eigenpack/core/SyntheticPack.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
+#include "eigenpack/player/Error.h"
 #include "eigenpack/player/Half.h"
 #include "eigenpack/player/Reconstructor.h"
 
@@ -17,8 +17,10 @@ namespace {
 // The model with its basis and means rounded to fp16, i.e. exactly what an fp16 runtime pack holds.
 PackModel roundedToHalf(PackModel m) {
     for (BlockModel& b : m.blocks) {
-        for (float& v : b.basis) v = halfToFloat(floatToHalf(v));
-        for (float& v : b.mean) v = halfToFloat(floatToHalf(v));
+        for (float& v : b.basis)
+            v = halfToFloat(floatToHalf(v));
+        for (float& v : b.mean)
+            v = halfToFloat(floatToHalf(v));
     }
     return m;
 }
@@ -34,10 +36,13 @@ std::vector<double> magnitudes(const PackModel& m, int view) {
         for (int i = 0; i < n; ++i) {
             double s = std::abs(block.mean[size_t(i)]);
             for (int j = 0; j < block.k; ++j)
-                s += std::abs(double(m.scores[size_t(view) * m.scoresPerView + m.scoreOffset[b] + size_t(j)]) *
-                              block.basis[size_t(j) * size_t(n) + size_t(i)]);
+                s +=
+                    std::abs(double(m.scores[size_t(view) * m.scoresPerView + m.scoreOffset[b] + size_t(j)]) *
+                             block.basis[size_t(j) * size_t(n) + size_t(i)]);
             const int c = i % block.channelCount, p = i / block.channelCount;
-            mag[(size_t(block.y + p / block.width) * size_t(m.imageWidth) + size_t(block.x + p % block.width)) * 4 +
+            mag[(size_t(block.y + p / block.width) * size_t(m.imageWidth) +
+                 size_t(block.x + p % block.width)) *
+                    4 +
                 size_t(block.firstChannel + c)] = s;
         }
     }
@@ -58,7 +63,8 @@ void expectMatchesReference(const PackModel& model, StorageType storage, CpuIsa 
     const RuntimePack rt = buildRuntimePack(model, storage);
     CpuSimdReconstructor fast(rt, threads, isa);
     int maxK = 0;
-    for (const BlockModel& b : model.blocks) maxK = std::max(maxK, b.k);
+    for (const BlockModel& b : model.blocks)
+        maxK = std::max(maxK, b.k);
     const double eps = double(maxK + 2) * std::ldexp(1.0, -24);
     ImageRGBA got;
     std::vector<uint8_t> bytes(size_t(rt.imageWidth) * size_t(rt.imageHeight) * 4);
@@ -85,7 +91,8 @@ TEST(CpuSimdReconstructor, MatchesTheReferenceForEveryIsaModeAndStorage) {
     for (CpuIsa isa : supportedIsas())
         for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
             for (StorageType storage : {StorageType::Float32, StorageType::Float16}) {
-                SCOPED_TRACE(std::string(cpuIsaName(isa)) + (mode == ChannelMode::JointRgba ? " joint" : " per-channel") +
+                SCOPED_TRACE(std::string(cpuIsaName(isa)) +
+                             (mode == ChannelMode::JointRgba ? " joint" : " per-channel") +
                              (storage == StorageType::Float16 ? " fp16" : " fp32"));
                 // Edge cells, Empty and Constant blocks, k 1..3.
                 expectMatchesReference(makeTestModel(mode, storage, 11, 4), storage, isa, 2);

@@ -1,9 +1,8 @@
 #include "eigenpack/core/Deblock.h"
 #include "eigenpack/player/Error.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+#include <gtest/gtest.h>
 
 using namespace eigenpack;
 

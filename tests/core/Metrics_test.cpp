@@ -1,5 +1,5 @@
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/Metrics.h"
+#include "eigenpack/player/Error.h"
 
 #include <cmath>
 #include <gtest/gtest.h>

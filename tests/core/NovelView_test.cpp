@@ -3,9 +3,8 @@
 #include "eigenpack/player/NovelView.h"
 #include "eigenpack/player/Reconstructor.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+#include <gtest/gtest.h>
 
 using namespace eigenpack;
 using eigenpack::test::makeTestModel;

@@ -1,13 +1,12 @@
 // Format v2 (quantised, rANS-coded scores) and reading v1 files.
 #include "PackTestModels.h"
-#include "eigenpack/player/Error.h"
-#include "eigenpack/player/PackReader.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
-
-#include <gtest/gtest.h>
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackReader.h"
 
 #include <cmath>
+#include <gtest/gtest.h>
 #include <tuple>
 
 using namespace eigenpack;
@@ -22,7 +21,8 @@ std::vector<std::byte> asLegacyFile(const std::vector<std::byte>& bytes, uint32_
     const PackLayout layout = readPackLayout(bytes, "legacy");
     std::vector<std::vector<std::byte>> payloads;
     for (const PackSectionEntry& e : layout.sections) {
-        std::vector<std::byte> p(bytes.begin() + std::ptrdiff_t(e.offset), bytes.begin() + std::ptrdiff_t(e.offset + e.size));
+        std::vector<std::byte> p(bytes.begin() + std::ptrdiff_t(e.offset),
+                                 bytes.begin() + std::ptrdiff_t(e.offset + e.size));
         if (e.id == kSectionEigen) {
             std::vector<std::byte> wide(p.size() * 2);
             for (size_t i = 0; i < p.size() / 4; ++i)
@@ -119,7 +119,8 @@ TEST(PackFormatV2, Version1And2FilesStillRead) {
     PackModel q = m;
     quantizeScores(q, 0.1f);
     const auto bad = withHeader(serializePack(q, kFullRecords), [](PackHeader& h) { h.version = 1; });
-    EXPECT_NE(parseError(bad).find("v2.epk: header: score storage 2 is not supported in version 1"), std::string::npos)
+    EXPECT_NE(parseError(bad).find("v2.epk: header: score storage 2 is not supported in version 1"),
+              std::string::npos)
         << parseError(bad);
 }
 
@@ -167,7 +168,8 @@ TEST(PackFormatV2, Int8BasisRowsRoundTripWithinHalfAStep) {
     PackModel floatScores = original;
     quantizeBasis(floatScores, 0, kBasisInt8MaxMagnitude);
     const auto v1 = withHeader(serializePack(floatScores), [](PackHeader& h) { h.version = 1; });
-    EXPECT_NE(parseError(v1).find("basis storage 3 is not supported in version 1"), std::string::npos) << parseError(v1);
+    EXPECT_NE(parseError(v1).find("basis storage 3 is not supported in version 1"), std::string::npos)
+        << parseError(v1);
 }
 
 // Levels up to 2047 (the default quantiser without a score step: max |row| / 2047) need the wide
@@ -196,7 +198,8 @@ TEST(PackFormatV2, WideCodedBasisRowsRoundTripBitExactlyAndNeedVersion3) {
     EXPECT_EQ(serializePack(back, kFullRecords), bytes);
     EXPECT_EQ(packFileSize(m, kFullRecords), bytes.size());
     const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
-    EXPECT_NE(parseError(v2).find("basis storage 5 is not supported in version 2"), std::string::npos) << parseError(v2);
+    EXPECT_NE(parseError(v2).find("basis storage 5 is not supported in version 2"), std::string::npos)
+        << parseError(v2);
     // Relabelled as coded int8 rows, the levels above 127 are refused.
     const auto asInt8 = withHeader(bytes, [](PackHeader& h) { h.basisStorage = kBasisStorageInt8Coded; });
     EXPECT_NE(parseError(asInt8).find("section BASE: row 0: value"), std::string::npos) << parseError(asInt8);
@@ -219,7 +222,8 @@ TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
     EXPECT_EQ(m.meanStep, meanStep);
     for (size_t b = 0; b < m.blocks.size(); ++b)
         for (size_t i = 0; i < m.blocks[b].mean.size(); ++i)
-            ASSERT_LE(std::fabs(m.blocks[b].mean[i] - unrounded.blocks[b].mean[i]), 0.5f * meanStep * 1.0001f);
+            ASSERT_LE(std::fabs(m.blocks[b].mean[i] - unrounded.blocks[b].mean[i]),
+                      0.5f * meanStep * 1.0001f);
     const std::vector<std::byte> bytes = serializePack(m, kFullRecords);
     const PackLayout layout = readPackLayout(bytes, "v3.epk");
     ASSERT_NE(layout.find(kSectionQuantizedMean), nullptr);
@@ -232,13 +236,15 @@ TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
     EXPECT_EQ(packFileSize(m, kFullRecords), bytes.size());
     // Not under a v2 header; a damaged QMEA names its section.
     const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
-    EXPECT_NE(parseError(v2).find("v2.epk: section QMEA: coded means are not supported in version 2"), std::string::npos)
+    EXPECT_NE(parseError(v2).find("v2.epk: section QMEA: coded means are not supported in version 2"),
+              std::string::npos)
         << parseError(v2);
     const PackSectionEntry e = *layout.find(kSectionQuantizedMean);
     for (uint64_t i = e.offset; i < e.offset + e.size; ++i) {
         std::vector<std::byte> bad = bytes;
         bad[size_t(i)] ^= std::byte{0x08};
-        EXPECT_NE(parseError(bad).find("v2.epk: section QMEA"), std::string::npos) << i << ": " << parseError(bad);
+        EXPECT_NE(parseError(bad).find("v2.epk: section QMEA"), std::string::npos)
+            << i << ": " << parseError(bad);
     }
 }
 
@@ -259,7 +265,8 @@ TEST(PackFormatV2, CompactBlockRecordsRoundTripAndNeedTheCanonicalLayout) {
         for (size_t b = 0; b < back.blocks.size(); ++b) {
             const BlockModel &x = back.blocks[b], &y = full.blocks[b];
             EXPECT_EQ(std::tie(x.cell, x.x, x.y, x.width, x.height, x.firstChannel, x.channelCount, x.k),
-                      std::tie(y.cell, y.x, y.y, y.width, y.height, y.firstChannel, y.channelCount, y.k)) << b;
+                      std::tie(y.cell, y.x, y.y, y.width, y.height, y.firstChannel, y.channelCount, y.k))
+                << b;
             EXPECT_EQ(x.kind, y.kind);
             EXPECT_EQ(x.mean, y.mean);
             EXPECT_EQ(x.basis, y.basis);
@@ -275,18 +282,25 @@ TEST(PackFormatV2, CompactBlockRecordsRoundTripAndNeedTheCanonicalLayout) {
             PackLayout l = readPackLayout(bytes, "c.epk");
             for (size_t i = 0; i < l.sections.size(); ++i)
                 if (l.sections[i].id == kSectionCompactBlock) {
-                    l.sections[i].crc = crc32(std::span<const std::byte>(bad.data() + at, size_t(l.sections[i].size)));
-                    encodePackSectionEntry(bad.data() + kPackHeaderSize + i * kPackSectionEntrySize, l.sections[i]);
+                    l.sections[i].crc =
+                        crc32(std::span<const std::byte>(bad.data() + at, size_t(l.sections[i].size)));
+                    encodePackSectionEntry(bad.data() + kPackHeaderSize + i * kPackSectionEntrySize,
+                                           l.sections[i]);
                 }
-            l.header.tableCrc = crc32(std::span<const std::byte>(bad.data() + kPackHeaderSize, l.sections.size() * kPackSectionEntrySize));
+            l.header.tableCrc = crc32(std::span<const std::byte>(bad.data() + kPackHeaderSize,
+                                                                 l.sections.size() * kPackSectionEntrySize));
             encodePackHeader(bad.data(), l.header);
             return parseError(bad);
         };
-        EXPECT_NE(patched(0, 7).find("v2.epk: section CBLK: block 0: unknown block kind 7"), std::string::npos) << patched(0, 7);
-        EXPECT_NE(patched(3 * 2 + 1, 200).find("v2.epk: section CBLK: block 2: "), std::string::npos) << patched(7, 200);
+        EXPECT_NE(patched(0, 7).find("v2.epk: section CBLK: block 0: unknown block kind 7"),
+                  std::string::npos)
+            << patched(0, 7);
+        EXPECT_NE(patched(3 * 2 + 1, 200).find("v2.epk: section CBLK: block 2: "), std::string::npos)
+            << patched(7, 200);
         const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
         EXPECT_NE(parseError(v2).find("section CBLK: compact block records are not supported in version 2"),
-                  std::string::npos) << parseError(v2);
+                  std::string::npos)
+            << parseError(v2);
     }
     // Blocks out of the grid's order (or one missing) keep full records.
     PackModel shuffled = makeTestModel(ChannelMode::JointRgba, StorageType::Float32, 11);

@@ -1,8 +1,8 @@
 #include "PackTestModels.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/PackInfo.h"
-#include "eigenpack/player/PackReader.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackReader.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -94,7 +94,9 @@ TEST(PackInfo, TextNamesEverySectionAndTheStats) {
     const std::string text = packInfoText(model, bytes);
     for (const char* id : {"VIEW", "BLCK", "MEAN", "BASE", "SCOR", "EIGV", "header", "padding"})
         EXPECT_NE(text.find(id), std::string::npos) << id << "\n" << text;
-    EXPECT_NE(text.find("pack format v" + std::to_string(kPackFormatVersion) + ", " + std::to_string(bytes.size()) + " bytes"), std::string::npos)
+    EXPECT_NE(text.find("pack format v" + std::to_string(kPackFormatVersion) + ", " +
+                        std::to_string(bytes.size()) + " bytes"),
+              std::string::npos)
         << text;
     EXPECT_NE(text.find("per_channel"), std::string::npos);
     EXPECT_NE(text.find("1 empty, 1 constant, 22 pca"), std::string::npos) << text;

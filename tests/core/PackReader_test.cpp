@@ -1,11 +1,11 @@
 #include "PackTestModels.h"
 #include "TestSupport.h"
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/PackWriter.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Half.h"
 #include "eigenpack/player/PackFormat.h"
 #include "eigenpack/player/PackReader.h"
-#include "eigenpack/core/PackWriter.h"
 
 #include <cmath>
 #include <cstring>

@@ -3,8 +3,8 @@
 // column is 2 pixels wide and bottom row 2 pixels high, so clipped edge cells are always covered.
 #pragma once
 
-#include "eigenpack/player/PackModel.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/player/PackModel.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,9 +1,9 @@
 #include "PackTestModels.h"
 #include "TestSupport.h"
+#include "eigenpack/core/PackWriter.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackFormat.h"
 #include "eigenpack/player/PackReader.h"
-#include "eigenpack/core/PackWriter.h"
 
 #include <cstring>
 #include <functional>

@@ -1,15 +1,14 @@
 #include "eigenpack/core/Bake.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/Metrics.h"
-#include "eigenpack/player/PackReader.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackReader.h"
 #include "eigenpack/player/Reconstructor.h"
-
-#include <gtest/gtest.h>
 
 #include <cmath>
 #include <functional>
+#include <gtest/gtest.h>
 #include <random>
 
 using namespace eigenpack;
@@ -119,7 +118,8 @@ TEST(RateDistortion, EqualCostsTakeTheLargestEigenvaluesAndAreOptimalForEveryBud
             double bytes = 0;
             const double gain = totals(steps, k, bytes);
             ASSERT_LE(bytes, budget);
-            ASSERT_NEAR(gain, bruteForceBest(steps, budget), 1e-9) << "trial " << trial << " budget " << budget;
+            ASSERT_NEAR(gain, bruteForceBest(steps, budget), 1e-9)
+                << "trial " << trial << " budget " << budget;
         }
     }
 }
@@ -254,17 +254,18 @@ TEST(RateDistortion, TruncateCutsEachBlockAndRejectsBadK) {
         rateDistortionPack(full, o);
         FAIL();
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("below the pack with no components"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("below the pack with no components"), std::string::npos)
+            << e.what();
     }
 }
 
 TEST(RateDistortion, Int8RowScaleFollowsTheScoreStepAndTheEigenvalue) {
     const std::vector<float> row = {0.5f, -0.25f, 0.125f, 0.0f};
-    EXPECT_EQ(basisRowScale(row, 100.0, 0.0f), 0.5f / 2047.0f);         // no step: max |row| / 2047
-    EXPECT_EQ(basisRowScale(row, 1e12, 0.1f), 0.5f / 2047.0f);          // strong component: the level limit
-    EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f), 0.05f);              // weak: step / sqrt(eigenvalue)
-    EXPECT_EQ(basisRowScale(row, 0.0, 0.1f), 0.5f / 2047.0f);           // no energy: the level limit
-    EXPECT_EQ(basisRowScale(row, 1e8, 0.1f, 127), 0.5f / 127.0f);       // int8 rows
+    EXPECT_EQ(basisRowScale(row, 100.0, 0.0f), 0.5f / 2047.0f);   // no step: max |row| / 2047
+    EXPECT_EQ(basisRowScale(row, 1e12, 0.1f), 0.5f / 2047.0f);    // strong component: the level limit
+    EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f), 0.05f);        // weak: step / sqrt(eigenvalue)
+    EXPECT_EQ(basisRowScale(row, 0.0, 0.1f), 0.5f / 2047.0f);     // no energy: the level limit
+    EXPECT_EQ(basisRowScale(row, 1e8, 0.1f, 127), 0.5f / 127.0f); // int8 rows
     EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f, 127), 0.05f);
 }
 
@@ -290,7 +291,8 @@ TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
                 top = std::max(top, std::abs(basisLevel(b.basis[size_t(j) * size_t(b.valueCount()) + i],
                                                         b.basisScale[size_t(j)])));
     }
-    EXPECT_EQ(layout.header.basisStorage, top > kBasisInt8MaxMagnitude ? kBasisStorageWideCoded : kBasisStorageInt8Coded);
+    EXPECT_EQ(layout.header.basisStorage,
+              top > kBasisInt8MaxMagnitude ? kBasisStorageWideCoded : kBasisStorageInt8Coded);
     EXPECT_LT(layout.find(kSectionBasis)->size, plainInt8);
     EXPECT_NEAR(r.predicted.bytes, double(r.bytes), 0.05 * double(r.bytes));
     // Weak components' rows are coarser than the level limit, so the reader must take the scales
@@ -326,12 +328,15 @@ TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
         }
         return std::string("no error");
     };
-    EXPECT_NE(errorOf(v1).find("rd.epk: header: score storage 2 is not supported in version 1"), std::string::npos) << errorOf(v1);
+    EXPECT_NE(errorOf(v1).find("rd.epk: header: score storage 2 is not supported in version 1"),
+              std::string::npos)
+        << errorOf(v1);
     std::vector<std::byte> v2 = bytes;
     h = decodePackHeader(v2.data());
     h.version = 2;
     encodePackHeader(v2.data(), h);
-    EXPECT_NE(errorOf(v2).find("rd.epk: header: basis storage 4 is not supported in version 2"), std::string::npos)
+    EXPECT_NE(errorOf(v2).find("rd.epk: header: basis storage 4 is not supported in version 2"),
+              std::string::npos)
         << errorOf(v2);
     const PackSectionEntry base = *layout.find(kSectionBasis);
     for (uint64_t i = base.offset; i < base.offset + base.size; i += 7) {

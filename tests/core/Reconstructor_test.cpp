@@ -1,7 +1,7 @@
 #include "PackTestModels.h"
+#include "eigenpack/core/PackWriter.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackReader.h"
-#include "eigenpack/core/PackWriter.h"
 #include "eigenpack/player/Reconstructor.h"
 
 #include <cmath>

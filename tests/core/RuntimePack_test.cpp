@@ -1,9 +1,9 @@
 #include "PackTestModels.h"
 #include "TestSupport.h"
+#include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Half.h"
 #include "eigenpack/player/RuntimePack.h"
-#include "eigenpack/core/SyntheticPack.h"
 
 #include <cmath>
 #include <gtest/gtest.h>
@@ -14,10 +14,7 @@ using eigenpack::test::makeTestModel;
 
 using eigenpack::test::expectErrorContaining;
 
-namespace {
-
-
-} // namespace
+namespace {} // namespace
 
 TEST(RuntimePack, EveryBasisValueLandsInItsTile) {
     for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
@@ -41,8 +38,11 @@ TEST(RuntimePack, EveryBasisValueLandsInItsTile) {
                 expectedBasis += tiles * kTileWidth * rows;
                 for (size_t i = 0; i < tiles * kTileWidth && !rb.empty; ++i) {
                     for (size_t r = 0; r < rows; ++r) {
-                        const size_t at = rb.basisOffset + ((i / kTileWidth) * rows + r) * kTileWidth + i % kTileWidth;
-                        const float want = i >= n ? 0.0f : r == 0 ? block.mean[i] : block.basis[(r - 1) * n + i];
+                        const size_t at =
+                            rb.basisOffset + ((i / kTileWidth) * rows + r) * kTileWidth + i % kTileWidth;
+                        const float want = i >= n   ? 0.0f
+                                           : r == 0 ? block.mean[i]
+                                                    : block.basis[(r - 1) * n + i];
                         if (storage == StorageType::Float32)
                             EXPECT_EQ(rt.basis32[at], want);
                         else
@@ -53,7 +53,8 @@ TEST(RuntimePack, EveryBasisValueLandsInItsTile) {
             EXPECT_EQ(rt.basisElements(), expectedBasis);
             EXPECT_TRUE(rt.coversImage);
             EXPECT_EQ(rt.scores, model.scores);
-            EXPECT_EQ(rt.bytesPerFrame(), rt.basisBytes() + rt.scoresPerView * 4 + rt.blocks.size() * sizeof(RuntimeBlock));
+            EXPECT_EQ(rt.bytesPerFrame(),
+                      rt.basisBytes() + rt.scoresPerView * 4 + rt.blocks.size() * sizeof(RuntimeBlock));
         }
 }
 
@@ -74,7 +75,8 @@ TEST(RuntimePack, RejectsInconsistentModels) {
     expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float16); }, "block 3 has a mean");
     m = good;
     m.blocks[4].basis.resize(2);
-    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float16); }, "block 4 has fewer basis values");
+    expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float16); },
+                          "block 4 has fewer basis values");
     m = good;
     m.blocks[2].x = 9;
     expectErrorContaining([&] { buildRuntimePack(m, StorageType::Float32); }, "block 2 leaves the image");
@@ -99,7 +101,8 @@ TEST(RuntimePack, SyntheticModelsHaveOrthonormalBases) {
         for (int i = 0; i < b.k; ++i)
             for (int j = 0; j < b.k; ++j) {
                 double dot = 0;
-                for (int v = 0; v < n; ++v) dot += double(b.basis[size_t(i * n + v)]) * b.basis[size_t(j * n + v)];
+                for (int v = 0; v < n; ++v)
+                    dot += double(b.basis[size_t(i * n + v)]) * b.basis[size_t(j * n + v)];
                 EXPECT_NEAR(dot, i == j ? 1.0 : 0.0, 1e-5);
             }
     }

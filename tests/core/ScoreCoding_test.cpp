@@ -1,10 +1,9 @@
+#include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackFormat.h"
-#include "eigenpack/core/ScoreCoding.h"
-
-#include <gtest/gtest.h>
 
 #include <cmath>
+#include <gtest/gtest.h>
 #include <map>
 #include <random>
 
@@ -79,7 +78,8 @@ TEST(ScoreCoding, RoundTripGivesTheQuantisedScoresViewByView) {
         ASSERT_LE(std::fabs(expected[i]), std::fabs(scores[i]) + 0.5f * step * 1.0001f);
         const double rounded = std::round(double(scores[i]) / step);
         const double q = double(expected[i]) / step;
-        ASSERT_TRUE(std::fabs(q - rounded) < 1e-3 || std::fabs(q - (rounded - (rounded > 0 ? 1 : -1))) < 1e-3) << i;
+        ASSERT_TRUE(std::fabs(q - rounded) < 1e-3 || std::fabs(q - (rounded - (rounded > 0 ? 1 : -1))) < 1e-3)
+            << i;
     }
 }
 
@@ -118,8 +118,9 @@ TEST(ScoreCoding, CorruptStreamsAndTablesAreReported) {
             ++used;
         }
         bad[at + 2] = std::byte(uint8_t(bad[at + 2]) ^ 0x01u); // first frequency of the first used class
-        EXPECT_NE(errorOf([&] { parseCodedScores(bad, views, slots, "t.epk"); })
-                      .find("t.epk: section QSCR: class " + std::to_string(used) + ": frequencies sum"),
+        EXPECT_NE(errorOf([&] {
+                      parseCodedScores(bad, views, slots, "t.epk");
+                  }).find("t.epk: section QSCR: class " + std::to_string(used) + ": frequencies sum"),
                   std::string::npos);
     }
     // Truncation.
@@ -135,14 +136,16 @@ TEST(ScoreCoding, CorruptStreamsAndTablesAreReported) {
         bad.viewOffset[3] -= 1; // and one byte short: must not read past it
         const ScoreDecoder decoder(bad, "t.epk");
         std::vector<float> out(slots);
-        EXPECT_NE(errorOf([&] { decoder.decodeView(2, out); }).find("t.epk: section QSCR: view 2"), std::string::npos);
+        EXPECT_NE(errorOf([&] { decoder.decodeView(2, out); }).find("t.epk: section QSCR: view 2"),
+                  std::string::npos);
         EXPECT_NE(errorOf([&] { decoder.decodeView(views, out); }).find("out of range"), std::string::npos);
     }
     // Bad steps and too small steps.
     const std::vector<float> s = {1.0f, 2.0f};
     EXPECT_NE(errorOf([&] { encodeScores(s, 1, 2, 0.0f); }).find("step"), std::string::npos);
     EXPECT_NE(errorOf([&] { encodeScores(s, 1, 2, 1e-12f); }).find("step is too small"), std::string::npos);
-    EXPECT_NE(errorOf([&] { encodeScores(s, 1, 3, 1.0f); }).find("2 scores for 1 views x 3"), std::string::npos);
+    EXPECT_NE(errorOf([&] { encodeScores(s, 1, 3, 1.0f); }).find("2 scores for 1 views x 3"),
+              std::string::npos);
 }
 
 namespace {
@@ -202,21 +205,25 @@ TEST(ScoreCoding, CorruptCodedRowsAreReported) {
     };
     EXPECT_EQ(decode(coded), "no error");
     // Truncated before the stream, a row class without a model, too many classes.
-    EXPECT_NE(errorOf([&] { parseCodedRows(std::span<const std::byte>(bytes).first(3), lengths.size(), "r.epk", "BASE"); })
-                  .find("r.epk: section BASE: coded rows truncated"),
+    EXPECT_NE(errorOf([&] {
+                  parseCodedRows(std::span<const std::byte>(bytes).first(3), lengths.size(), "r.epk", "BASE");
+              }).find("r.epk: section BASE: coded rows truncated"),
               std::string::npos);
     {
         std::vector<std::byte> bad = bytes;
         storeLe32(bad.data(), 65);
-        EXPECT_NE(errorOf([&] { parseCodedRows(bad, lengths.size(), "r.epk", "BASE"); }).find("65 classes"), std::string::npos);
+        EXPECT_NE(errorOf([&] { parseCodedRows(bad, lengths.size(), "r.epk", "BASE"); }).find("65 classes"),
+                  std::string::npos);
     }
     // The stream one byte short, one byte long, a flipped byte, a value past the bound.
     CodedRows shortStream = coded;
     shortStream.stream.pop_back();
-    EXPECT_NE(decode(shortStream).find("r.epk: section BASE: coded rows: stream"), std::string::npos) << decode(shortStream);
+    EXPECT_NE(decode(shortStream).find("r.epk: section BASE: coded rows: stream"), std::string::npos)
+        << decode(shortStream);
     CodedRows longStream = coded;
     longStream.stream.push_back(std::byte{0});
-    EXPECT_NE(decode(longStream).find("r.epk: section BASE: coded rows: stream"), std::string::npos) << decode(longStream);
+    EXPECT_NE(decode(longStream).find("r.epk: section BASE: coded rows: stream"), std::string::npos)
+        << decode(longStream);
     EXPECT_NE(decode(coded, 3).find("outside [-3, 3]"), std::string::npos);
     CodedRows badFreq = coded;
     for (auto& f : badFreq.classFreq)
@@ -226,16 +233,21 @@ TEST(ScoreCoding, CorruptCodedRowsAreReported) {
         }
     EXPECT_NE(decode(badFreq).find("frequencies sum"), std::string::npos);
     // Lengths that do not match the values or the rows.
-    EXPECT_NE(errorOf([&] { encodeRows(values, std::vector<uint32_t>{1, 2}); }).find("row coding"), std::string::npos);
+    EXPECT_NE(errorOf([&] {
+                  encodeRows(values, std::vector<uint32_t>{1, 2});
+              }).find("row coding"),
+              std::string::npos);
     std::vector<uint32_t> fewer(lengths.begin(), lengths.end() - 1);
-    EXPECT_NE(errorOf([&] { decodeRows(coded, fewer, out, 127, "r.epk", "BASE"); }).find("rows"), std::string::npos);
+    EXPECT_NE(errorOf([&] { decodeRows(coded, fewer, out, 127, "r.epk", "BASE"); }).find("rows"),
+              std::string::npos);
 }
 
 namespace {
 
 // views x (blocks x 6 components): within a block of a view, every component shares one
 // magnitude (0.01 or 1 times 2^-j), so the earlier components predict the later ones' size.
-std::vector<float> blockCorrelatedScores(uint32_t views, uint32_t blocks, unsigned seed, std::vector<uint8_t>& first) {
+std::vector<float> blockCorrelatedScores(uint32_t views, uint32_t blocks, unsigned seed,
+                                         std::vector<uint8_t>& first) {
     std::mt19937 rng(seed);
     std::normal_distribution<float> normal(0.0f, 1.0f);
     std::bernoulli_distribution loud(0.3);
@@ -292,15 +304,19 @@ TEST(ScoreCoding, ContextsRoundTripAndPayWhereBlocksShareTheirMagnitude) {
     // A context count other than 0 or 8, and a block-start flag without contexts, are refused.
     std::vector<std::byte> bad = bytes;
     storeLe32(bad.data() + 4, (loadLe32(bad.data() + 4) & 0xffffu) | (3u << 16));
-    EXPECT_NE(errorOf([&] { parseCodedScores(bad, views, slots, "t.epk"); }).find("3 contexts per class"), std::string::npos);
+    EXPECT_NE(errorOf([&] { parseCodedScores(bad, views, slots, "t.epk"); }).find("3 contexts per class"),
+              std::string::npos);
     std::vector<std::byte> flagged = serializeCodedScores(plain);
     size_t at = 8;
     for (const auto& f : plain.classFreq)
         at += 2 + 2 * f.size();
     flagged[at] = std::byte(uint8_t(flagged[at]) | 0x80u);
-    EXPECT_NE(errorOf([&] { parseCodedScores(flagged, views, slots, "t.epk"); }).find("t.epk: section QSCR: score slot 0"),
+    EXPECT_NE(errorOf([&] {
+                  parseCodedScores(flagged, views, slots, "t.epk");
+              }).find("t.epk: section QSCR: score slot 0"),
               std::string::npos);
-    EXPECT_NE(errorOf([&] { encodeScores(scores, views, slots, step, std::vector<uint8_t>(3, 0)); })
-                  .find("3 block-start flags"),
+    EXPECT_NE(errorOf([&] {
+                  encodeScores(scores, views, slots, step, std::vector<uint8_t>(3, 0));
+              }).find("3 block-start flags"),
               std::string::npos);
 }

@@ -1,5 +1,5 @@
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/Smoothing.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <cstring>

@@ -1,5 +1,4 @@
 #include "eigenpack/core/ViewSet.h"
-
 #include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
@@ -29,7 +28,8 @@ TEST(ViewSet, HemisphereStaysAboveTheEquator) {
     s.hemisphere = true;
     ViewSet vs{s};
     ASSERT_EQ(vs.size(), 48);
-    for (const auto& v : vs.views()) EXPECT_GE(v.elevationDeg, 0.0f);
+    for (const auto& v : vs.views())
+        EXPECT_GE(v.elevationDeg, 0.0f);
 }
 
 TEST(ViewSet, SurroundingViewsOfAStoredViewIsThatView) {

@@ -2,9 +2,8 @@
 #include "eigenpack/io/CodecBaselines.h"
 #include "eigenpack/player/Error.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+#include <gtest/gtest.h>
 #include <random>
 #include <sstream>
 
@@ -48,9 +47,9 @@ TEST(CodecBaselines, BytesFollowTheFormatsAndQualityFollowsTheRate) {
     EXPECT_EQ(p[8].bytes, 4u * 32 * 32 * 3);
     EXPECT_GT(p[8].psnrDb, p[0].psnrDb) << "no codec beats its own 8-bit input";
     EXPECT_EQ(p[8].peak, 1.0f);
-    EXPECT_EQ(p[0].bytes, 4u * 8 * 8 * 16);  // ASTC 4x4: 64 blocks of 16 bytes per view
-    EXPECT_EQ(p[1].bytes, 4u * 4 * 4 * 16);  // 8x8
-    EXPECT_EQ(p[2].bytes, 4u * 3 * 3 * 16);  // 12x12: 32 / 12 rounded up
+    EXPECT_EQ(p[0].bytes, 4u * 8 * 8 * 16); // ASTC 4x4: 64 blocks of 16 bytes per view
+    EXPECT_EQ(p[1].bytes, 4u * 4 * 4 * 16); // 8x8
+    EXPECT_EQ(p[2].bytes, 4u * 3 * 3 * 16); // 12x12: 32 / 12 rounded up
     EXPECT_GT(p[0].psnrDb, p[1].psnrDb);
     EXPECT_GT(p[1].psnrDb, p[2].psnrDb);
     EXPECT_EQ(p[3].method, "bc1");
@@ -90,7 +89,8 @@ TEST(CodecBaselines, MeasureViewsCsvAndZstd) {
     const ImageSet set = smallSet();
     MeasureOptions two;
     two.threads = 2;
-    SetMetrics m = measureViews(set, [&](int v, ImageRGBA& out) { out = set.images[size_t(v)]; }, two);
+    SetMetrics m = measureViews(
+        set, [&](int v, ImageRGBA& out) { out = set.images[size_t(v)]; }, two);
     EXPECT_TRUE(std::isinf(m.psnrOverall));
     EXPECT_NEAR(m.ssimMean, 1.0, 1e-9);
     m = measureViews(
@@ -103,8 +103,10 @@ TEST(CodecBaselines, MeasureViewsCsvAndZstd) {
         two);
     EXPECT_NEAR(m.psnrOverall, 40.0, 1e-3);
 
-    const std::string csv = compareCsv({{"astc", "8x8 medium", 1234, 40.5, 0.97}, {"pack", "v2", 99, 41.25, 0.98}});
-    EXPECT_EQ(csv, "method,params,bytes,psnr_db,ssim\nastc,8x8 medium,1234,40.5000,0.970000\npack,v2,99,41.2500,0.980000\n");
+    const std::string csv =
+        compareCsv({{"astc", "8x8 medium", 1234, 40.5, 0.97}, {"pack", "v2", 99, 41.25, 0.98}});
+    EXPECT_EQ(csv, "method,params,bytes,psnr_db,ssim\nastc,8x8 "
+                   "medium,1234,40.5000,0.970000\npack,v2,99,41.2500,0.980000\n");
 
     std::vector<std::byte> zeros(100000, std::byte{0}), noise(100000);
     std::mt19937 rng(1);

@@ -1,6 +1,6 @@
 #include "TestSupport.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageIo.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <cmath>
@@ -159,7 +159,6 @@ void writeRawPng(const fs::path& path, int w, int h, int bitDepth, int colourTyp
     putChunk(s, "IEND", "");
     writeBytes(path, s);
 }
-
 
 } // namespace
 

@@ -1,7 +1,7 @@
 #include "TestSupport.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/player/Error.h"
 
 #include <cmath>
 #include <fstream>
@@ -74,7 +74,6 @@ json readJson(const fs::path& p) {
     std::ifstream in(p);
     return json::parse(in);
 }
-
 
 void expectSameViews(const ViewSet& a, const ViewSet& b) {
     ASSERT_EQ(a.size(), b.size());

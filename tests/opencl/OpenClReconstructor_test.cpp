@@ -1,8 +1,8 @@
 #include "../core/PackTestModels.h"
-#include "eigenpack/player/Error.h"
-#include "eigenpack/player/CpuSimdReconstructor.h"
 #include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/opencl/OpenClReconstructor.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
+#include "eigenpack/player/Error.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -30,8 +30,10 @@ void expectMatchesCpu(const PackModel& model, StorageType storage) {
         cpu.reconstructRgba8(view, want8.data());
         cl.reconstructRgba8(view, got8.data());
         double scoreSum = 0;
-        for (uint32_t i = 0; i < rt.scoresPerView; ++i) scoreSum = std::max(scoreSum, double(std::abs(rt.viewScores(view)[i])));
-        const double tolerance = double(rt.maxK + 2) * std::ldexp(1.0, -23) * (2.0 + 2.0 * scoreSum * rt.maxK);
+        for (uint32_t i = 0; i < rt.scoresPerView; ++i)
+            scoreSum = std::max(scoreSum, double(std::abs(rt.viewScores(view)[i])));
+        const double tolerance =
+            double(rt.maxK + 2) * std::ldexp(1.0, -23) * (2.0 + 2.0 * scoreSum * rt.maxK);
         for (size_t i = 0; i < n; ++i) {
             ASSERT_NEAR(got[i], want[i], tolerance) << "view " << view << " value " << i;
             ASSERT_LE(std::abs(int(got8[i]) - int(want8[i])), 1) << "view " << view << " value " << i;

@@ -29,12 +29,14 @@ TEST(Orientation, PlusZBecomesUpWithoutMirroring) {
     // y' = z, z' = -y: the new voxel (x, y', z') reads old (x, y = ny-1-z', z = y').
     for (int z = 0; z < 3; ++z)
         for (int y = 0; y < 2; ++y)
-            for (int x = 0; x < 4; ++x) EXPECT_EQ(r.at(x, y, z), v.at(x, 3 - 1 - z, y));
+            for (int x = 0; x < 4; ++x)
+                EXPECT_EQ(r.at(x, y, z), v.at(x, 3 - 1 - z, y));
 }
 
 TEST(Orientation, EveryMappingIsAPermutationOfTheValues) {
     Volume v = ramp(5, 4, 3);
-    for (UpAxis a : {UpAxis::PlusY, UpAxis::MinusY, UpAxis::PlusZ, UpAxis::MinusZ, UpAxis::PlusX, UpAxis::MinusX}) {
+    for (UpAxis a :
+         {UpAxis::PlusY, UpAxis::MinusY, UpAxis::PlusZ, UpAxis::MinusZ, UpAxis::PlusX, UpAxis::MinusX}) {
         Volume r = reorientUp(v, a);
         EXPECT_EQ(r.voxelCount(), v.voxelCount()) << toString(a);
         std::vector<float> a1 = v.data, a2 = r.data;

@@ -1,16 +1,13 @@
-#include "eigenpack/renderer/RayCaster.h"
-
+#include "TestSupport.h"
 #include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/RayCaster.h"
 #include "eigenpack/renderer/RayCasterShared.h"
 #include "eigenpack/renderer/VolumeIo.h"
-
-#include "TestSupport.h"
-
-#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <gtest/gtest.h>
 #include <string>
 
 using namespace eigenpack;
@@ -31,11 +28,13 @@ Volume makeVolume(int n, float fill = 0.0f) {
 // World position of voxel (i, j, k)'s centre (cube of side 1 centred at the origin).
 Vec3 voxelCentre(const Volume& v, int i, int j, int k) {
     Vec3 e = v.worldExtent();
-    return {(float(i) + 0.5f) / float(v.dims[0]) * e.x - 0.5f * e.x, (float(j) + 0.5f) / float(v.dims[1]) * e.y - 0.5f * e.y,
+    return {(float(i) + 0.5f) / float(v.dims[0]) * e.x - 0.5f * e.x,
+            (float(j) + 0.5f) / float(v.dims[1]) * e.y - 0.5f * e.y,
             (float(k) + 0.5f) / float(v.dims[2]) * e.z - 0.5f * e.z};
 }
 
-// A few Gaussian blobs in empty space, values in [0, 1]; widthScale 1 gives sigma of 1.6-2.6 voxels at n = 32.
+// A few Gaussian blobs in empty space, values in [0, 1]; widthScale 1 gives sigma of 1.6-2.6 voxels at n
+// = 32.
 Volume blobVolume(int n, float widthScale = 1.0f) {
     Volume v = makeVolume(n);
     const Vec3 centres[3] = {{-0.2f, -0.15f, 0.1f}, {0.18f, 0.2f, -0.1f}, {0.1f, -0.2f, -0.2f}};
@@ -80,13 +79,15 @@ Camera axisOrtho(float halfHeight) {
 
 float maxAbsDiff(const ImageRGBA& a, const ImageRGBA& b) {
     float m = 0;
-    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::fabs(a.rgba[i] - b.rgba[i]));
+    for (size_t i = 0; i < a.rgba.size(); ++i)
+        m = std::max(m, std::fabs(a.rgba[i] - b.rgba[i]));
     return m;
 }
 
 double meanChannel(const ImageRGBA& im, int c) {
     double s = 0;
-    for (size_t p = 0; p < im.pixelCount(); ++p) s += im.rgba[p * 4 + size_t(c)];
+    for (size_t p = 0; p < im.pixelCount(); ++p)
+        s += im.rgba[p * 4 + size_t(c)];
     return s / double(im.pixelCount());
 }
 
@@ -98,7 +99,8 @@ bool sameBytes(const ImageRGBA& a, const ImageRGBA& b) {
 // Independent chord length of a world ray through the box [-e/2, e/2].
 float chordLength(const Ray& r, Vec3 e) {
     float t0 = 0, t1 = 1e30f;
-    const float o[3] = {r.origin.x, r.origin.y, r.origin.z}, d[3] = {r.dir.x, r.dir.y, r.dir.z}, h[3] = {0.5f * e.x, 0.5f * e.y, 0.5f * e.z};
+    const float o[3] = {r.origin.x, r.origin.y, r.origin.z}, d[3] = {r.dir.x, r.dir.y, r.dir.z},
+                h[3] = {0.5f * e.x, 0.5f * e.y, 0.5f * e.z};
     for (int k = 0; k < 3; ++k) {
         if (std::fabs(d[k]) < 1e-12f) {
             if (std::fabs(o[k]) > h[k]) return 0;
@@ -110,7 +112,6 @@ float chordLength(const Ray& r, Vec3 e) {
     }
     return std::max(t1 - t0, 0.0f);
 }
-
 
 } // namespace
 
@@ -143,7 +144,8 @@ TEST(RayCaster, ConstantDensitySlabMatchesAnalyticIntegral_Tol2e4) {
                 float alpha = 1.0f - std::exp(-sigma * L);
                 const float* p = im.pixel(x, y);
                 hits += L > 0;
-                for (int k = 0; k < 3; ++k) EXPECT_NEAR(p[k], c[k] * alpha, 2e-4f) << x << "," << y;
+                for (int k = 0; k < 3; ++k)
+                    EXPECT_NEAR(p[k], c[k] * alpha, 2e-4f) << x << "," << y;
                 EXPECT_NEAR(p[3], alpha, 2e-4f) << x << "," << y;
             }
         EXPECT_GT(hits, 500);
@@ -163,7 +165,8 @@ TEST(RayCaster, ConstantDensitySphereMatchesAnalyticChord_Tol1e2) {
                 vol.data[(size_t(k) * n + j) * n + i] = std::clamp(0.5f + (R - r) / (2.0f * h), 0.0f, 1.0f);
             }
     const float a = 0.06f, ref = h;
-    TransferFunction tf({{0.0f, 1, 1, 1, 0}, {0.499f, 1, 1, 1, 0}, {0.5f, 1, 1, 1, a}, {1.0f, 1, 1, 1, a}}, ref);
+    TransferFunction tf({{0.0f, 1, 1, 1, 0}, {0.499f, 1, 1, 1, 0}, {0.5f, 1, 1, 1, a}, {1.0f, 1, 1, 1, a}},
+                        ref);
     RenderSettings s;
     s.stepVoxels = 0.1f;
     s.earlyTermination = false;
@@ -247,13 +250,15 @@ TEST(RayCaster, LongSkipsPastALoneFeatureAreBitIdentical_Tol0) {
     Volume vol = makeVolume(n);
     for (int k = 60; k < 64; ++k)
         for (int j = 8; j < 12; ++j)
-            for (int i = 30; i < 34; ++i) vol.data[(size_t(k) * n + j) * n + i] = 1.0f;
+            for (int i = 30; i < 34; ++i)
+                vol.data[(size_t(k) * n + j) * n + i] = 1.0f;
     TransferFunction tf = thresholdTf(0.2f, 0.8f);
     for (int brick : {1, 2}) {
         RenderSettings on, off;
         on.brickSize = off.brickSize = brick;
         off.emptySpaceSkipping = false;
-        for (Camera cam : {orbitCamera(15, 35, vol.boundingRadius(), Projection::Perspective), axisOrtho(0.5f)}) {
+        for (Camera cam :
+             {orbitCamera(15, 35, vol.boundingRadius(), Projection::Perspective), axisOrtho(0.5f)}) {
             RenderStats sOn, sOff;
             ImageRGBA a = RayCaster(vol, tf, on).render(cam, 48, 48, &sOn);
             ImageRGBA b = RayCaster(vol, tf, off).render(cam, 48, 48, &sOff);
@@ -278,7 +283,8 @@ TEST(RayCaster, EarlyTerminationChangesPixelsByAtMostOneMinusThreshold) {
     EXPECT_LE(maxAbsDiff(a, b), 1.0f - on.terminationAlpha + 1e-6f);
     EXPECT_LT(sOn.samples, sOff.samples); // it did terminate somewhere
     int opaque = 0;
-    for (size_t p = 0; p < a.pixelCount(); ++p) opaque += a.rgba[p * 4 + 3] >= on.terminationAlpha;
+    for (size_t p = 0; p < a.pixelCount(); ++p)
+        opaque += a.rgba[p * 4 + 3] >= on.terminationAlpha;
     EXPECT_GT(opaque, 10);
 }
 
@@ -299,7 +305,8 @@ TEST(RayCaster, OrthographicEmissionOnlyEqualsAxisSum_RelTol1e3) {
         for (int x = 0; x < n; ++x) {
             double sum = 0;
             int j = n - 1 - y; // top row is +y
-            for (int z = 0; z < n; ++z) sum += k * vol.at(x, j, z);
+            for (int z = 0; z < n; ++z)
+                sum += k * vol.at(x, j, z);
             const float* p = im.pixel(x, y);
             const double tol = 1e-3 * sum + n * k / 8190.0;
             EXPECT_NEAR(p[3], sum, tol) << x << "," << y;
@@ -344,7 +351,8 @@ TEST(RayCaster, RenderRowsEqualsTheRowsOfTheFullRender_Bitwise) {
             RayCaster rc(vol, tf, s);
             ImageRGBA full = rc.render(cam, w, h);
             double coverage = 0;
-            for (size_t i = 0; i < full.pixelCount(); ++i) coverage += full.rgba[i * 4 + 3];
+            for (size_t i = 0; i < full.pixelCount(); ++i)
+                coverage += full.rgba[i * 4 + 3];
             ASSERT_GT(coverage, 10.0); // the volume is in view: the comparison is not of empty images
             const int bands[][2] = {{0, 10}, {10, 10}, {13, 7}, {40, 7}, {46, 1}, {0, h}, {15, 2}};
             for (const auto& band : bands) {
@@ -352,7 +360,9 @@ TEST(RayCaster, RenderRowsEqualsTheRowsOfTheFullRender_Bitwise) {
                 ImageRGBA rows = rc.renderRows(cam, w, h, band[0], band[1], &stats);
                 ASSERT_EQ(rows.width, w);
                 ASSERT_EQ(rows.height, band[1]);
-                EXPECT_EQ(std::memcmp(rows.rgba.data(), full.pixel(0, band[0]), rows.rgba.size() * sizeof(float)), 0)
+                EXPECT_EQ(
+                    std::memcmp(rows.rgba.data(), full.pixel(0, band[0]), rows.rgba.size() * sizeof(float)),
+                    0)
                     << "rows " << band[0] << " + " << band[1] << ", threads " << threads;
                 EXPECT_GT(stats.seconds, 0.0);
             }
@@ -364,7 +374,8 @@ TEST(RayCaster, RenderRowsRejectsRowsOutsideTheImage) {
     Volume vol = makeVolume(8, 0.5f);
     RayCaster rc(vol, TransferFunction{}, RenderSettings{});
     Camera cam = orbitCamera(0, 0, vol.boundingRadius(), Projection::Perspective);
-    expectErrorContaining([&] { rc.renderRows(cam, 16, 16, 10, 7); }, "rows 10 + 7 do not lie inside the 16 rows");
+    expectErrorContaining([&] { rc.renderRows(cam, 16, 16, 10, 7); },
+                          "rows 10 + 7 do not lie inside the 16 rows");
     expectErrorContaining([&] { rc.renderRows(cam, 16, 16, -1, 2); }, "rows -1 + 2");
     expectErrorContaining([&] { rc.renderRows(cam, 16, 16, 0, 0); }, "rows 0 + 0");
     expectErrorContaining([&] { rc.renderRows(cam, 0, 16, 0, 1); }, "image size");
@@ -405,7 +416,8 @@ TEST(RayCaster, ShadingIsIdentityWithPureAmbientAndLightsFacingSurfaces) {
             for (int i = 0; i < n; ++i)
                 vol.data[(size_t(k) * n + j) * n + i] =
                     std::clamp(0.5f + (0.3f - length(voxelCentre(vol, i, j, k))) * float(n), 0.0f, 1.0f);
-    TransferFunction tf({{0.0f, 1, 1, 1, 0}, {0.45f, 1, 1, 1, 0}, {0.5f, 1, 1, 1, 1}, {1.0f, 1, 1, 1, 1}}, 1.0f / n);
+    TransferFunction tf({{0.0f, 1, 1, 1, 0}, {0.45f, 1, 1, 1, 0}, {0.5f, 1, 1, 1, 1}, {1.0f, 1, 1, 1, 1}},
+                        1.0f / n);
     RenderSettings plain, ambientOnly, lit;
     ambientOnly.shading = lit.shading = true;
     ambientOnly.ambient = 1.0f;
@@ -447,7 +459,8 @@ TEST(RayCaster, RaysMissingTheBoxLeaveTransparentPixels) {
     ImageRGBA im = rc.render(cam, 16, 16, &st);
     EXPECT_EQ(st.rays, 0u);
     EXPECT_EQ(st.samples, 0u);
-    for (float v : im.rgba) EXPECT_EQ(v, 0.0f);
+    for (float v : im.rgba)
+        EXPECT_EQ(v, 0.0f);
     // Camera inside the volume: rays start at the eye.
     Camera inside = orbitCamera(0, 0, 0.01f, Projection::Perspective);
     ImageRGBA in = rc.render(inside, 16, 16, &st);
@@ -523,6 +536,7 @@ TEST(RayCaster, HeadsqCtPresetsRenderAndSkipExactly) {
         EXPECT_LT(sOn.samples, sOff.samples) << toString(p);
         EXPECT_GT(rc.emptyBrickFraction(), 0.1) << toString(p);
         EXPECT_GT(meanChannel(a, 3), 0.05) << toString(p);
-        for (float v : a.rgba) ASSERT_TRUE(std::isfinite(v));
+        for (float v : a.rgba)
+            ASSERT_TRUE(std::isfinite(v));
     }
 }

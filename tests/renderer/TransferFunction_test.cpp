@@ -1,27 +1,23 @@
-#include "eigenpack/renderer/TransferFunction.h"
-
 #include "TestSupport.h"
 #include "eigenpack/player/Error.h"
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
+#include "eigenpack/renderer/TransferFunction.h"
 
 #include <cmath>
+#include <gtest/gtest.h>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
 
 using namespace eigenpack;
 
 using eigenpack::test::expectErrorContaining;
 
-namespace {
-
-
-} // namespace
+namespace {} // namespace
 
 TEST(TransferFunction, EvaluateIsPiecewiseLinearAndClampedAtTheEnds_Exact1e6) {
     TransferFunction tf({{0.2f, 0.0f, 0.0f, 0.0f, 0.0f}, {0.6f, 1.0f, 0.5f, 0.25f, 0.8f}});
-    TfPoint below = tf.evaluate(0.0f), above = tf.evaluate(1.0f), mid = tf.evaluate(0.4f), q = tf.evaluate(0.5f);
+    TfPoint below = tf.evaluate(0.0f), above = tf.evaluate(1.0f), mid = tf.evaluate(0.4f),
+            q = tf.evaluate(0.5f);
     EXPECT_FLOAT_EQ(below.a, 0.0f);
     EXPECT_FLOAT_EQ(below.r, 0.0f);
     EXPECT_FLOAT_EQ(above.r, 1.0f);
@@ -39,9 +35,11 @@ TEST(TransferFunction, EvaluateIsPiecewiseLinearAndClampedAtTheEnds_Exact1e6) {
 }
 
 TEST(TransferFunction, ConstructorSortsPointsAndEqualValuesMakeAStep) {
-    TransferFunction tf({{1.0f, 1, 1, 1, 1.0f}, {0.5f, 0, 0, 0, 0.0f}, {0.5f, 1, 1, 1, 1.0f}, {0.0f, 0, 0, 0, 0.0f}});
+    TransferFunction tf(
+        {{1.0f, 1, 1, 1, 1.0f}, {0.5f, 0, 0, 0, 0.0f}, {0.5f, 1, 1, 1, 1.0f}, {0.0f, 0, 0, 0, 0.0f}});
     ASSERT_EQ(tf.points().size(), 4u);
-    for (size_t i = 1; i < tf.points().size(); ++i) EXPECT_LE(tf.points()[i - 1].value, tf.points()[i].value);
+    for (size_t i = 1; i < tf.points().size(); ++i)
+        EXPECT_LE(tf.points()[i - 1].value, tf.points()[i].value);
     EXPECT_NEAR(tf.evaluate(0.25f).a, 0.0f, 1e-6f);
     EXPECT_NEAR(tf.evaluate(0.4999f).a, 0.0f, 1e-6f);
     EXPECT_NEAR(tf.evaluate(0.5001f).a, 1.0f, 1e-6f);
@@ -94,17 +92,40 @@ TEST(TransferFunction, MalformedJsonThrowsNamingTheProblem) {
     using nlohmann::json;
     expectErrorContaining([] { TransferFunction::fromJson(json::array()); }, {"expected an object"});
     expectErrorContaining([] { TransferFunction::fromJson(json::object()); }, {"points"});
-    expectErrorContaining([] { TransferFunction::fromJson(json{{"points", json::array({1})}}); }, {"point 0", "object"});
-    expectErrorContaining([] { TransferFunction::fromJson(json{{"points", json::array({json{{"value", 0.5}}})}}); },
-                {"point 0", "alpha"});
-    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1],"alpha":0.1}]})")); },
-                {"rgb", "3"});
-    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":"x","rgb":[1,1,1],"alpha":0.1}]})")); },
-                {"value", "number"});
-    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1,1],"alpha":7}]})")); },
-                {"opacity"});
-    expectErrorContaining([] { TransferFunction::fromJson(json::parse(R"({"referenceStep":"a","points":[]})")); }, {"referenceStep"});
-    expectErrorContaining([] { TransferFunction::fromJson(json{{"preset", "nope"}}); }, {"unknown preset", "nope"});
+    expectErrorContaining(
+        [] {
+            TransferFunction::fromJson(json{{"points", json::array({1})}});
+        },
+        {"point 0", "object"});
+    expectErrorContaining(
+        [] {
+            TransferFunction::fromJson(json{{"points", json::array({json{{"value", 0.5}}})}});
+        },
+        {"point 0", "alpha"});
+    expectErrorContaining(
+        [] {
+            TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1],"alpha":0.1}]})"));
+        },
+        {"rgb", "3"});
+    expectErrorContaining(
+        [] {
+            TransferFunction::fromJson(
+                json::parse(R"({"points":[{"value":"x","rgb":[1,1,1],"alpha":0.1}]})"));
+        },
+        {"value", "number"});
+    expectErrorContaining(
+        [] {
+            TransferFunction::fromJson(json::parse(R"({"points":[{"value":0.5,"rgb":[1,1,1],"alpha":7}]})"));
+        },
+        {"opacity"});
+    expectErrorContaining(
+        [] { TransferFunction::fromJson(json::parse(R"({"referenceStep":"a","points":[]})")); },
+        {"referenceStep"});
+    expectErrorContaining(
+        [] {
+            TransferFunction::fromJson(json{{"preset", "nope"}});
+        },
+        {"unknown preset", "nope"});
 }
 
 TEST(TransferFunction, PresetNamesRoundTrip) {
@@ -126,6 +147,6 @@ TEST(TransferFunction, CtPresetsSeparateAirSkinAndBoneOfHeadsq) {
     EXPECT_EQ(skin.evaluate(norm(200)).a, 0.0f);  // air / noise
     EXPECT_GT(skin.evaluate(norm(800)).a, 0.05f); // skin
     EXPECT_GT(skin.evaluate(norm(2000)).a, skin.evaluate(norm(800)).a);
-    EXPECT_EQ(bone.evaluate(norm(800)).a, 0.0f);  // bone preset hides skin
+    EXPECT_EQ(bone.evaluate(norm(800)).a, 0.0f); // bone preset hides skin
     EXPECT_GT(bone.evaluate(norm(2000)).a, 0.3f);
 }

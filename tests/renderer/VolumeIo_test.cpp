@@ -82,7 +82,6 @@ nlohmann::json sidecar(const std::string& name, std::array<int, 3> dims, const c
             {"raw_file", name + ".raw"}};
 }
 
-
 std::vector<float> ramp(size_t n, float scale, float offset) {
     std::vector<float> v(n);
     for (size_t i = 0; i < n; ++i)
@@ -324,17 +323,18 @@ TEST(RawJson, AppliesAnExplicitWindow) {
 
 TEST(RawJsonErrors, MissingJsonAndMissingRawFile) {
     fs::path dir = test::tempDir();
-    expectErrorContaining([&] { loadRawJson(dir / "nope.json"); }, {(dir / "nope.json").string(), "does not exist"});
+    expectErrorContaining([&] { loadRawJson(dir / "nope.json"); },
+                          {(dir / "nope.json").string(), "does not exist"});
     writeText(dir / "a.json", sidecar("gone", {2, 2, 2}, "uint8").dump());
     expectErrorContaining([&] { loadRawJson(dir / "a.json"); },
-                {(dir / "gone.raw").string(), "does not exist", "a.json"});
+                          {(dir / "gone.raw").string(), "does not exist", "a.json"});
 }
 
 TEST(RawJsonErrors, SizeMismatchSaysBothNumbers) {
     fs::path dir = test::tempDir();
     fs::path json = writeRawJson(dir, "s", sidecar("s", {4, 4, 4}, "uint16"), Bytes(100));
     expectErrorContaining([&] { loadRawJson(json); },
-                {(dir / "s.raw").string(), "100 bytes", "128 bytes", "4x4x4 uint16"});
+                          {(dir / "s.raw").string(), "100 bytes", "128 bytes", "4x4x4 uint16"});
 }
 
 TEST(RawJsonErrors, UnknownType) {
@@ -351,7 +351,7 @@ TEST(RawJsonErrors, NanAndInfInFloatData) {
     fs::path json =
         writeRawJson(dir, "f", sidecar("f", {3, 3, 3}, "float32"), encode(values, VoxelType::Float32, false));
     expectErrorContaining([&] { loadRawJson(json); },
-                {(dir / "f.raw").string(), "2 NaN/Inf values", "voxel 13 = (1,1,1)"});
+                          {(dir / "f.raw").string(), "2 NaN/Inf values", "voxel 13 = (1,1,1)"});
 }
 
 TEST(RawJsonErrors, ZeroNegativeAndAbsurdDims) {
@@ -422,7 +422,8 @@ TEST(RawJsonErrors, WindowHighNotAboveLow) {
 }
 
 TEST(VolumeIoErrors, UnknownExtension) {
-    expectErrorContaining([] { loadVolume("volume.vti"); }, {"volume.vti", "unknown volume file extension '.vti'"});
+    expectErrorContaining([] { loadVolume("volume.vti"); },
+                          {"volume.vti", "unknown volume file extension '.vti'"});
 }
 
 // ---- shared CT volumes -----------------------------------------------------------------------
@@ -663,7 +664,8 @@ TEST(NrrdErrors, DataProblems) {
                          encode(values, VoxelType::Float32, true)));
     expectErrorContaining([&] { loadNrrd(f); }, {f.string(), "1 NaN/Inf value", "voxel 31 = (3,3,1)"});
     // Missing file, bad window.
-    expectErrorContaining([&] { loadNrrd(dir / "none.nrrd"); }, {(dir / "none.nrrd").string(), "does not exist"});
+    expectErrorContaining([&] { loadNrrd(dir / "none.nrrd"); },
+                          {(dir / "none.nrrd").string(), "does not exist"});
     VolumeLoadOptions opt;
     opt.window = ValueWindow{1, 0};
     expectErrorContaining([&] { loadNrrd(f, opt); }, {f.string(), "high > low"});
@@ -721,7 +723,8 @@ TEST(MetaImageErrors, DataProblems) {
     expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), "33 bytes", "4x2x2 int16 = 32 bytes"});
     fs::path m = dir / "d.mhd";
     writeText(m, metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, false, "gone.raw"));
-    expectErrorContaining([&] { loadMetaImage(m); }, {(dir / "gone.raw").string(), "does not exist", "d.mhd"});
+    expectErrorContaining([&] { loadMetaImage(m); },
+                          {(dir / "gone.raw").string(), "does not exist", "d.mhd"});
     writeBytes(f, concat(metaHeader(VoxelType::Int16, dims, {1, 1, 1}, false, true, "LOCAL"),
                          Bytes(40, std::byte(7))));
     expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), "bad zlib stream"});
@@ -730,5 +733,6 @@ TEST(MetaImageErrors, DataProblems) {
     writeBytes(f, concat(metaHeader(VoxelType::Float32, dims, {1, 1, 1}, false, false, "LOCAL"),
                          encode(values, VoxelType::Float32, false)));
     expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), "1 NaN/Inf value", "voxel 4 = (0,1,0)"});
-    expectErrorContaining([&] { loadMetaImage(dir / "none.mhd"); }, {(dir / "none.mhd").string(), "does not exist"});
+    expectErrorContaining([&] { loadMetaImage(dir / "none.mhd"); },
+                          {(dir / "none.mhd").string(), "does not exist"});
 }

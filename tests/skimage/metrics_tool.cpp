@@ -3,9 +3,9 @@
 //
 // Raw image format (written by crosscheck.py, little-endian): uint32 width, uint32 height, then
 // width * height * 4 float32, premultiplied RGBA, row-major, top row first.
+#include "eigenpack/core/Metrics.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Image.h"
-#include "eigenpack/core/Metrics.h"
 
 #include <algorithm>
 #include <cstdint>

@@ -1,7 +1,6 @@
+#include "TestSupport.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
-
-#include "TestSupport.h"
 #include "eigenpack/player/Error.h"
 
 #include <fstream>
@@ -13,7 +12,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void writeText(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+void writeText(const fs::path& p, const std::string& text) {
+    std::ofstream(p) << text;
+}
 
 std::string errorOf(const fs::path& p) {
     try {
@@ -100,18 +101,21 @@ TEST(Project, BadFilesNameTheFileAndTheProblem) {
     writeText(dir / "other.json", R"({"format": "something-else", "version": 1})");
     EXPECT_NE(errorOf(dir / "other.json").find("not an Eigenpack project"), std::string::npos);
 
-    writeText(dir / "future.json", R"({"format": "eigenpack-project", "version": 7, "volume": {"phantom": {}}})");
+    writeText(dir / "future.json",
+              R"({"format": "eigenpack-project", "version": 7, "volume": {"phantom": {}}})");
     EXPECT_NE(errorOf(dir / "future.json").find("unsupported project version 7"), std::string::npos);
 
     writeText(dir / "novolume.json", R"({"format": "eigenpack-project", "version": 1})");
     EXPECT_NE(errorOf(dir / "novolume.json").find("volume"), std::string::npos);
 
-    writeText(dir / "window.json",
-              R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}, "window": [5, 1]}})");
+    writeText(
+        dir / "window.json",
+        R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}, "window": [5, 1]}})");
     EXPECT_NE(errorOf(dir / "window.json").find("window"), std::string::npos);
 
-    writeText(dir / "cell.json",
-              R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}}, "bake": {"cell_size": -3}})");
+    writeText(
+        dir / "cell.json",
+        R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}}, "bake": {"cell_size": -3}})");
     EXPECT_NE(errorOf(dir / "cell.json").find("cell_size"), std::string::npos);
 
     writeText(dir / "mode.json", R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}},
@@ -123,8 +127,9 @@ TEST(Project, BadFilesNameTheFileAndTheProblem) {
     EXPECT_NE(errorOf(dir / "alpha.json").find("'alpha' is 'premultiplied'; expected one of: keep, drop"),
               std::string::npos);
 
-    writeText(dir / "type.json",
-              R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}}, "image": {"width": "wide"}})");
+    writeText(
+        dir / "type.json",
+        R"({"format": "eigenpack-project", "version": 1, "volume": {"phantom": {}}, "image": {"width": "wide"}})");
     EXPECT_NE(errorOf(dir / "type.json").find("type.json"), std::string::npos);
 
     EXPECT_NE(errorOf(dir / "absent.json").find("absent.json"), std::string::npos);

@@ -6,15 +6,15 @@
 #include "CodecBaselineJob.h"
 #include "QualityChart.h"
 #include "RdBudget.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/Estimate.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
-#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/player/Error.h"
 #include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/renderer/RayCaster.h"
 
 #include <chrono>
 #include <cmath>
@@ -115,7 +115,7 @@ TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
     Project p = smallProject();
     const ImageSet set = render(p);
     RdBudgetSettings& rd = p.rdBudget;
-    rd.maxK = 48; // every component of 48 views: the prediction has no tail to guess
+    rd.maxK = 48;                  // every component of 48 views: the prediction has no tail to guess
     rd.mode = RdBudgetMode::Bytes; // on, so that the full bake is the budget's (maxK components)
     // bakeProject(views, bakeRequest(project)) is what `eigenpack bake PROJECT`, the Bake button
     // and (split at the planner) the live analysis run.
@@ -163,7 +163,8 @@ TEST(StudioRdBudget, ByteBudgetIsMetAndTargetPsnrReachedAsTheCliBakes) {
 
 TEST(StudioQualityChart, ScalesCodecBytesToTheWholeSetAndMarksTheCurrentSetting) {
     QualityChartInput in;
-    in.codecs = {{"astc", "8x8 medium", 1000, 38.0, 0.9}, {"jpg", "q92", 2000, 45.0, 0.95},
+    in.codecs = {{"astc", "8x8 medium", 1000, 38.0, 0.9},
+                 {"jpg", "q92", 2000, 45.0, 0.95},
                  {"rgb8", "uncompressed", 90000, INFINITY, 1.0}};
     in.codecViews = 90;
     in.projectViews = 900;
@@ -207,8 +208,8 @@ TEST(StudioQualityChart, ScalesCodecBytesToTheWholeSetAndMarksTheCurrentSetting)
     EXPECT_DOUBLE_EQ(c.current.psnr, 35.4) << "the marker is the measured quality";
     EXPECT_DOUBLE_EQ(chartFractionY(c, INFINITY), 1.0) << "lossless at the top";
     // log x: equal ratios, equal distances; more bytes further right.
-    EXPECT_NEAR(chartFractionX(c, 2e4) - chartFractionX(c, 1e4), chartFractionX(c, 2e5) - chartFractionX(c, 1e5),
-                1e-12);
+    EXPECT_NEAR(chartFractionX(c, 2e4) - chartFractionX(c, 1e4),
+                chartFractionX(c, 2e5) - chartFractionX(c, 1e5), 1e-12);
     EXPECT_LT(chartFractionX(c, 1e4), chartFractionX(c, 1e5));
     EXPECT_EQ(std::fmod(c.psnrMin, 5.0), 0.0);
 

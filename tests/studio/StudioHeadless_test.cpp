@@ -4,8 +4,8 @@
 // studio or no xvfb-run (see tests/CMakeLists.txt).
 #include "TestSupport.h"
 #include "eigenpack/core/Bake.h"
-#include "eigenpack/io/ImageIo.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/io/ImageIo.h"
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
@@ -13,8 +13,8 @@
 
 #include <cstdlib>
 #include <fstream>
-#include <iterator>
 #include <gtest/gtest.h>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -70,7 +70,8 @@ std::string logOf(const fs::path& dir) {
 
 // The pack size the pipeline gives for a project: render every view, bake with the project's settings.
 uint64_t corePackBytes(const Project& project) {
-    return packFileSize(bakeProject(renderViews(project, loadProjectVolume(project)), bakeRequest(project)).pack);
+    return packFileSize(
+        bakeProject(renderViews(project, loadProjectVolume(project)), bakeRequest(project)).pack);
 }
 
 } // namespace
@@ -257,22 +258,34 @@ TEST(StudioHeadless, RateDistortionBudgetBakesWithinItChartsItAndSavesIt) {
     const fs::path csv = dir / "compare.csv";
     std::ofstream(csv) << "method,params,bytes,psnr_db,ssim\nrd-v2,x,123456,41.5,0.99\n";
     const std::string script = "set budget.mode bytes\n"
-                               "set budget.bytes " + std::to_string(budget) + "\n"
+                               "set budget.bytes " +
+                               std::to_string(budget) +
+                               "\n"
                                "set chart.codec_views 12\n"
                                "panel compare\n"
-                               "load-compare-csv " + csv.string() + "\n"
+                               "load-compare-csv " +
+                               csv.string() +
+                               "\n"
                                "wait-idle\n"
                                "wait-frames 3\n"
-                               "dump-state " + (dir / "bytes.json").string() + "\n"
-                               "screenshot " + (dir / "compare.png").string() + "\n"
+                               "dump-state " +
+                               (dir / "bytes.json").string() +
+                               "\n"
+                               "screenshot " +
+                               (dir / "compare.png").string() +
+                               "\n"
                                "bake\n"
                                "wait-bake\n"
-                               "dump-state " + (dir / "baked.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "baked.json").string() +
+                               "\n"
                                "save\n"
                                "set budget.mode target-psnr\n"
                                "set budget.target_psnr 33\n"
                                "wait-idle\n"
-                               "dump-state " + (dir / "psnr.json").string() + "\n"
+                               "dump-state " +
+                               (dir / "psnr.json").string() +
+                               "\n"
                                "quit\n";
     ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
 
@@ -320,8 +333,8 @@ TEST(StudioHeadless, RateDistortionBudgetBakesWithinItChartsItAndSavesIt) {
     const fs::path pack = baked["bake"]["pack"].get<std::string>();
     EXPECT_EQ(fs::file_size(pack), estimated);
     EXPECT_EQ(baked["bake"]["pack_bytes"].get<uint64_t>(), estimated);
-    EXPECT_NEAR(baked["bake"]["measured_psnr_rgb"].get<double>(), baked["bake"]["rd_predicted_psnr_rgb"].get<double>(),
-                0.5);
+    EXPECT_NEAR(baked["bake"]["measured_psnr_rgb"].get<double>(),
+                baked["bake"]["rd_predicted_psnr_rgb"].get<double>(), 0.5);
 
     // Saved: the project file holds the budget, and reads back.
     const Project saved = loadProject(project);
@@ -333,8 +346,8 @@ TEST(StudioHeadless, RateDistortionBudgetBakesWithinItChartsItAndSavesIt) {
     const fs::path cli = fs::path(kStudio).parent_path().parent_path() / "cli" / "eigenpack";
     if (fs::exists(cli)) {
         const fs::path cliPack = dir / "cli.pack";
-        const std::string cmd = "'" + cli.string() + "' bake '" + project.string() + "' -o '" + cliPack.string() +
-                                "' > '" + (dir / "cli.log").string() + "' 2>&1";
+        const std::string cmd = "'" + cli.string() + "' bake '" + project.string() + "' -o '" +
+                                cliPack.string() + "' > '" + (dir / "cli.log").string() + "' 2>&1";
         ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
         auto bytesOf = [](const fs::path& f) {
             std::ifstream in(f, std::ios::binary);

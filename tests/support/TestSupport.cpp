@@ -7,7 +7,9 @@
 namespace eigenpack::test {
 namespace fs = std::filesystem;
 
-fs::path sourceDir() { return fs::path(EIGENPACK_SOURCE_DIR); }
+fs::path sourceDir() {
+    return fs::path(EIGENPACK_SOURCE_DIR);
+}
 
 fs::path sharedVolume(const std::string& name) {
     fs::path p = sourceDir().parent_path() / "shared" / "volumes" / name / (name + ".json");

@@ -2,16 +2,14 @@
 // values x views matrix A (= the row-major views x values block), centred in place; the
 // values-side Gram G = A A^T; subspace iteration Q <- orth(G Q) with Cholesky-QR2 in double;
 // Rayleigh-Ritz T = Q^T G Q, eig(T) = W diag(theta) W^T; basis Q W, scores A^T Q W.
-#include "eigenpack/cuda/CudaPca.h"
-
 #include "CudaCheck.h"
-
-#include <cublas_v2.h>
-#include <cusolverDn.h>
+#include "eigenpack/cuda/CudaPca.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cublas_v2.h>
+#include <cusolverDn.h>
 #include <string>
 
 namespace eigenpack {
@@ -25,7 +23,9 @@ namespace {
 constexpr int kMaxBlock = 32;
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // Mean over views, centring in place, and the total scatter (double, fixed reduction order).
 __global__ void centreKernel(float* a, float* mean, double* total, int views, int values) {
@@ -33,7 +33,8 @@ __global__ void centreKernel(float* a, float* mean, double* total, int views, in
     double energy = 0;
     for (int i = threadIdx.x; i < values; i += blockDim.x) {
         double sum = 0;
-        for (int v = 0; v < views; ++v) sum += block[size_t(v) * values + i];
+        for (int v = 0; v < views; ++v)
+            sum += block[size_t(v) * values + i];
         const float m = float(sum / views);
         mean[size_t(blockIdx.x) * values + i] = m;
         for (int v = 0; v < views; ++v) {
@@ -54,7 +55,8 @@ __global__ void centreKernel(float* a, float* mean, double* total, int views, in
 
 // A fixed pseudo-random start block (splitmix-style hash), so results are reproducible.
 __global__ void startKernel(float* q, size_t n) {
-    for (size_t i = blockIdx.x * size_t(blockDim.x) + threadIdx.x; i < n; i += size_t(gridDim.x) * blockDim.x) {
+    for (size_t i = blockIdx.x * size_t(blockDim.x) + threadIdx.x; i < n;
+         i += size_t(gridDim.x) * blockDim.x) {
         unsigned long long z = (i + 1) * 0x9e3779b97f4a7c15ull;
         z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
         z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
@@ -76,23 +78,27 @@ __global__ void cholQr2Kernel(float* y, int values, int b) {
             const int i = p / b, j = p % b;
             if (j < i) continue;
             double sum = 0;
-            for (int r = 0; r < values; ++r) sum += double(block[r + size_t(i) * values]) * block[r + size_t(j) * values];
+            for (int r = 0; r < values; ++r)
+                sum += double(block[r + size_t(i) * values]) * block[r + size_t(j) * values];
             m[i][j] = sum;
         }
         __syncthreads();
         if (tid == 0) {
             double trace = 0;
-            for (int c = 0; c < b; ++c) trace += m[c][c];
+            for (int c = 0; c < b; ++c)
+                trace += m[c][c];
             const double shift = 1e-13 * trace + 1e-300;
             // Upper Cholesky factor in place: m[c][c..] = row c of R.
             for (int c = 0; c < b; ++c) {
                 double d = m[c][c] + shift;
-                for (int l = 0; l < c; ++l) d -= m[l][c] * m[l][c];
+                for (int l = 0; l < c; ++l)
+                    d -= m[l][c] * m[l][c];
                 d = d > shift ? sqrt(d) : sqrt(shift);
                 m[c][c] = d;
                 for (int col = c + 1; col < b; ++col) {
                     double e = m[c][col];
-                    for (int l = 0; l < c; ++l) e -= m[l][c] * m[l][col];
+                    for (int l = 0; l < c; ++l)
+                        e -= m[l][c] * m[l][col];
                     m[c][col] = e / d;
                 }
             }
@@ -102,10 +108,12 @@ __global__ void cholQr2Kernel(float* y, int values, int b) {
             double q[kMaxBlock];
             for (int c = 0; c < b; ++c) {
                 double e = block[r + size_t(c) * values];
-                for (int l = 0; l < c; ++l) e -= q[l] * m[l][c];
+                for (int l = 0; l < c; ++l)
+                    e -= q[l] * m[l][c];
                 q[c] = e / m[c][c];
             }
-            for (int c = 0; c < b; ++c) block[r + size_t(c) * values] = float(q[c]);
+            for (int c = 0; c < b; ++c)
+                block[r + size_t(c) * values] = float(q[c]);
         }
         __syncthreads();
     }
@@ -113,7 +121,8 @@ __global__ void cholQr2Kernel(float* y, int values, int b) {
 
 // Per block, per kept Ritz pair (columns b-1 .. b-k of v, eigenvalues ascending in w):
 // |G v - theta v|; the block's maximum relative to its largest theta goes to out.
-__global__ void residualKernel(const float* gv, const float* v, const float* w, float* out, int values, int b, int k) {
+__global__ void residualKernel(const float* gv, const float* v, const float* w, float* out, int values, int b,
+                               int k) {
     const size_t base = size_t(blockIdx.x) * size_t(values) * size_t(b);
     const float* theta = w + size_t(blockIdx.x) * b;
     __shared__ float worst;
@@ -122,10 +131,12 @@ __global__ void residualKernel(const float* gv, const float* v, const float* w, 
     for (int c = b - k + int(threadIdx.x); c < b; c += blockDim.x) {
         double sum = 0;
         for (int r = 0; r < values; ++r) {
-            const double d = double(gv[base + r + size_t(c) * values]) - double(theta[c]) * v[base + r + size_t(c) * values];
+            const double d = double(gv[base + r + size_t(c) * values]) -
+                             double(theta[c]) * v[base + r + size_t(c) * values];
             sum += d * d;
         }
-        atomicMax(reinterpret_cast<int*>(&worst), __float_as_int(float(sqrt(sum)))); // non-negative floats order as ints
+        atomicMax(reinterpret_cast<int*>(&worst),
+                  __float_as_int(float(sqrt(sum)))); // non-negative floats order as ints
     }
     __syncthreads();
     if (threadIdx.x == 0) out[blockIdx.x] = theta[b - 1] > 0 ? worst / theta[b - 1] : 0.0f;
@@ -150,18 +161,19 @@ struct Handles {
 };
 
 // C_i = op(A_i) op(B_i), column-major, for every block i.
-void gemmBatched(cublasHandle_t h, cublasOperation_t ta, cublasOperation_t tb, int m, int n, int k, const float* a,
-                 int lda, long long strideA, const float* b, int ldb, long long strideB, float* c, int ldc,
-                 long long strideC, int batch) {
+void gemmBatched(cublasHandle_t h, cublasOperation_t ta, cublasOperation_t tb, int m, int n, int k,
+                 const float* a, int lda, long long strideA, const float* b, int ldb, long long strideB,
+                 float* c, int ldc, long long strideC, int batch) {
     const float one = 1.0f, zero = 0.0f;
-    checkCode(cublasSgemmStridedBatched(h, ta, tb, m, n, k, &one, a, lda, strideA, b, ldb, strideB, &zero, c, ldc,
-                                        strideC, batch),
+    checkCode(cublasSgemmStridedBatched(h, ta, tb, m, n, k, &one, a, lda, strideA, b, ldb, strideB, &zero, c,
+                                        ldc, strideC, batch),
               "cublasSgemmStridedBatched");
 }
 
 void validate(int blocks, int views, int values, const GpuPcaSettings& s) {
     const int b = s.k + s.guard;
-    if (blocks < 1 || views < 2 || values < 1) throw Error("gpu pca: need at least one block, two views and one value");
+    if (blocks < 1 || views < 2 || values < 1)
+        throw Error("gpu pca: need at least one block, two views and one value");
     if (s.k < 1 || s.guard < 0 || b > kMaxBlock || b > values || s.iterations < 1)
         throw Error("gpu pca: need 1 <= k, k + guard <= min(32, values) and at least one iteration, got k " +
                     std::to_string(s.k) + " guard " + std::to_string(s.guard));
@@ -169,7 +181,8 @@ void validate(int blocks, int views, int values, const GpuPcaSettings& s) {
 
 // Adds 0.5 + noise * hash to every value (the synthetic data's mean and full-rank floor).
 __global__ void offsetKernel(float* a, size_t n, float noise) {
-    for (size_t i = blockIdx.x * size_t(blockDim.x) + threadIdx.x; i < n; i += size_t(gridDim.x) * blockDim.x) {
+    for (size_t i = blockIdx.x * size_t(blockDim.x) + threadIdx.x; i < n;
+         i += size_t(gridDim.x) * blockDim.x) {
         unsigned long long z = (i + 7) * 0xd1b54a32d192ed03ull;
         z = (z ^ (z >> 29)) * 0xbf58476d1ce4e5b9ull;
         z ^= z >> 32;
@@ -185,7 +198,8 @@ __global__ void scaleColumnsKernel(float* w, int rows, int cols, size_t n) {
 }
 
 // The pipeline on device data (centred in place, so destroyed).
-GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int views, int values, const GpuPcaSettings& s) {
+GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int views, int values,
+                         const GpuPcaSettings& s) {
     const int b = s.k + s.guard;
     GpuPcaResult r;
     r.blocks = blocks;
@@ -201,8 +215,8 @@ GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int vie
     const long long gramStride = (long long)values * values, qStride = (long long)values * b;
     DeviceBuffer<float> gram(size_t(blocks) * size_t(gramStride));
     // G = A A^T with A values x views column-major (lda = values).
-    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_T, values, values, views, a.ptr, values, (long long)blockData, a.ptr,
-                values, (long long)blockData, gram.ptr, values, gramStride, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_T, values, values, views, a.ptr, values, (long long)blockData,
+                a.ptr, values, (long long)blockData, gram.ptr, values, gramStride, blocks);
     check(cudaDeviceSynchronize(), "cudaDeviceSynchronize");
     r.gramSeconds = since(t);
 
@@ -213,36 +227,36 @@ GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int vie
     cholQr2Kernel<<<blocks, cholThreads>>>(q.ptr, values, b);
     check(cudaGetLastError(), "cholQr2 kernel");
     for (int it = 0; it < s.iterations; ++it) {
-        gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, values, gram.ptr, values, gramStride, q.ptr, values,
-                    qStride, y.ptr, values, qStride, blocks);
+        gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, values, gram.ptr, values, gramStride, q.ptr,
+                    values, qStride, y.ptr, values, qStride, blocks);
         cholQr2Kernel<<<blocks, cholThreads>>>(y.ptr, values, b);
         check(cudaGetLastError(), "cholQr2 kernel");
         std::swap(q, y);
     }
     // Rayleigh-Ritz: y = G q, T = q^T y (b x b), eig(T), v = q W.
-    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, values, gram.ptr, values, gramStride, q.ptr, values, qStride,
-                y.ptr, values, qStride, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, values, gram.ptr, values, gramStride, q.ptr,
+                values, qStride, y.ptr, values, qStride, blocks);
     DeviceBuffer<float> tmat(size_t(blocks) * b * b), w(size_t(blocks) * b);
-    gemmBatched(h.blas, CUBLAS_OP_T, CUBLAS_OP_N, b, b, values, q.ptr, values, qStride, y.ptr, values, qStride, tmat.ptr, b,
-                (long long)b * b, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_T, CUBLAS_OP_N, b, b, values, q.ptr, values, qStride, y.ptr, values,
+                qStride, tmat.ptr, b, (long long)b * b, blocks);
     int lwork = 0;
-    checkCode(cusolverDnSsyevjBatched_bufferSize(h.solver, CUSOLVER_EIG_MODE_VECTOR, CUBLAS_FILL_MODE_LOWER, b, tmat.ptr,
-                                                 b, w.ptr, &lwork, h.syevj, blocks),
+    checkCode(cusolverDnSsyevjBatched_bufferSize(h.solver, CUSOLVER_EIG_MODE_VECTOR, CUBLAS_FILL_MODE_LOWER,
+                                                 b, tmat.ptr, b, w.ptr, &lwork, h.syevj, blocks),
               "cusolverDnSsyevjBatched_bufferSize");
     DeviceBuffer<float> work(size_t(std::max(lwork, 1)));
     DeviceBuffer<int> info{size_t(blocks)};
-    checkCode(cusolverDnSsyevjBatched(h.solver, CUSOLVER_EIG_MODE_VECTOR, CUBLAS_FILL_MODE_LOWER, b, tmat.ptr, b, w.ptr,
-                                      work.ptr, lwork, info.ptr, h.syevj, blocks),
+    checkCode(cusolverDnSsyevjBatched(h.solver, CUSOLVER_EIG_MODE_VECTOR, CUBLAS_FILL_MODE_LOWER, b, tmat.ptr,
+                                      b, w.ptr, work.ptr, lwork, info.ptr, h.syevj, blocks),
               "cusolverDnSsyevjBatched");
     DeviceBuffer<float> v(size_t(blocks) * size_t(qStride));
-    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, b, q.ptr, values, qStride, tmat.ptr, b, (long long)b * b,
-                v.ptr, values, qStride, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, b, q.ptr, values, qStride, tmat.ptr, b,
+                (long long)b * b, v.ptr, values, qStride, blocks);
     // Scores A^T v (views x b) and the residual check G v - theta v.
     DeviceBuffer<float> scores(size_t(blocks) * size_t(views) * b);
-    gemmBatched(h.blas, CUBLAS_OP_T, CUBLAS_OP_N, views, b, values, a.ptr, values, (long long)blockData, v.ptr, values,
-                qStride, scores.ptr, views, (long long)views * b, blocks);
-    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, values, gram.ptr, values, gramStride, v.ptr, values, qStride,
-                y.ptr, values, qStride, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_T, CUBLAS_OP_N, views, b, values, a.ptr, values, (long long)blockData,
+                v.ptr, values, qStride, scores.ptr, views, (long long)views * b, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, values, gram.ptr, values, gramStride, v.ptr,
+                values, qStride, y.ptr, values, qStride, blocks);
     DeviceBuffer<float> residual{size_t(blocks)};
     residualKernel<<<blocks, 32>>>(y.ptr, v.ptr, w.ptr, residual.ptr, values, b, s.k);
     check(cudaGetLastError(), "residual kernel");
@@ -279,10 +293,12 @@ GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int vie
                 if (std::abs(col[i]) > std::abs(col[at])) at = i;
             const float sign = col[at] < 0 ? -1.0f : 1.0f;
             float* row = r.basis.data() + (size_t(blk) * s.k + j) * values;
-            for (int i = 0; i < values; ++i) row[i] = sign * col[i];
+            for (int i = 0; i < values; ++i)
+                row[i] = sign * col[i];
             r.eigenvalues[size_t(blk) * s.k + j] = hw[size_t(blk) * b + c];
             const float* sc = hs.data() + size_t(blk) * views * b + size_t(c) * views;
-            for (int vw = 0; vw < views; ++vw) r.scores[(size_t(blk) * views + vw) * s.k + j] = sign * sc[vw];
+            for (int vw = 0; vw < views; ++vw)
+                r.scores[(size_t(blk) * views + vw) * s.k + j] = sign * sc[vw];
         }
     }
     return r;
@@ -309,13 +325,15 @@ GpuPcaResult gpuSyntheticBlockPca(int blocks, int views, int values, int rank, c
     Handles h;
     const auto t = Clock::now();
     DeviceBuffer<float> a(size_t(blocks) * size_t(views) * size_t(values));
-    DeviceBuffer<float> p(size_t(blocks) * size_t(values) * size_t(rank)), w(size_t(blocks) * size_t(rank) * size_t(views));
+    DeviceBuffer<float> p(size_t(blocks) * size_t(values) * size_t(rank)),
+        w(size_t(blocks) * size_t(rank) * size_t(views));
     startKernel<<<1024, 256>>>(p.ptr, p.count);
     startKernel<<<1024, 256>>>(w.ptr, w.count);
     scaleColumnsKernel<<<1024, 256>>>(w.ptr, rank, views, w.count);
     // A (values x views) = P (values x rank) W (rank x views), per block.
-    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, views, rank, p.ptr, values, (long long)values * rank, w.ptr,
-                rank, (long long)rank * views, a.ptr, values, (long long)values * views, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, views, rank, p.ptr, values,
+                (long long)values * rank, w.ptr, rank, (long long)rank * views, a.ptr, values,
+                (long long)values * views, blocks);
     offsetKernel<<<1024, 256>>>(a.ptr, a.count, 1e-3f);
     check(cudaDeviceSynchronize(), "cudaDeviceSynchronize");
     const double made = since(t);

@@ -11,12 +11,10 @@
 // Options (CudaReconstructorOptions) select the work mapping, the load cache policy, the row
 // batches, the CTA size and whether successive frames alternate the traversal direction (the
 // tail of one frame, still in L2, starts the next).
+#include "CudaCheck.h"
 #include "eigenpack/cuda/CudaReconstructor.h"
 
-#include "CudaCheck.h"
-
 #include <cuda_fp16.h>
-
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -31,16 +29,9 @@ namespace {
 constexpr int kValuesPerThread = 8;
 
 // One basis row's 8 values of this thread, raw, so eight rows in flight cost 32 registers (fp16).
-template <typename Basis>
-struct RawRow;
-template <>
-struct RawRow<__half> {
-    uint4 a;
-};
-template <>
-struct RawRow<float> {
-    float4 a, b;
-};
+template <typename Basis> struct RawRow;
+template <> struct RawRow<__half> { uint4 a; };
+template <> struct RawRow<float> { float4 a, b; };
 
 template <bool Streaming, class Chunk> // uint4 (8 halves) or float4
 __device__ inline Chunk loadChunk(const Chunk* p) {
@@ -50,12 +41,10 @@ __device__ inline Chunk loadChunk(const Chunk* p) {
         return __ldg(p);
 }
 
-template <bool Streaming>
-__device__ inline RawRow<__half> loadRow(const __half* p) {
+template <bool Streaming> __device__ inline RawRow<__half> loadRow(const __half* p) {
     return {loadChunk<Streaming>(reinterpret_cast<const uint4*>(p))};
 }
-template <bool Streaming>
-__device__ inline RawRow<float> loadRow(const float* p) {
+template <bool Streaming> __device__ inline RawRow<float> loadRow(const float* p) {
     const float4* q = reinterpret_cast<const float4*>(p);
     return {loadChunk<Streaming>(q), loadChunk<Streaming>(q + 1)};
 }
@@ -79,13 +68,18 @@ __device__ inline unsigned char toUnorm8(float v) {
     v = v < 1.0f ? v : 1.0f;
     return (unsigned char)(int)(v * 255.0f + 0.5f);
 }
-__device__ inline void storeOne(float* out, size_t at, float v) { out[at] = v; }
-__device__ inline void storeOne(unsigned char* out, size_t at, float v) { out[at] = toUnorm8(v); }
+__device__ inline void storeOne(float* out, size_t at, float v) {
+    out[at] = v;
+}
+__device__ inline void storeOne(unsigned char* out, size_t at, float v) {
+    out[at] = toUnorm8(v);
+}
 __device__ inline void storePixel(float* out, size_t at, const float* v) {
     *reinterpret_cast<float4*>(out + at) = make_float4(v[0], v[1], v[2], v[3]);
 }
 __device__ inline void storePixel(unsigned char* out, size_t at, const float* v) {
-    *reinterpret_cast<uchar4*>(out + at) = make_uchar4(toUnorm8(v[0]), toUnorm8(v[1]), toUnorm8(v[2]), toUnorm8(v[3]));
+    *reinterpret_cast<uchar4*>(out + at) =
+        make_uchar4(toUnorm8(v[0]), toUnorm8(v[1]), toUnorm8(v[2]), toUnorm8(v[3]));
 }
 
 // Which block and which of its tiles a work item belongs to. Two mappings (CudaWorkMapping):
@@ -106,11 +100,10 @@ struct WorkTables {
 // k are not loaded and add nothing; otherwise the last batch is full, rows past k repeating row
 // k (an L1/L2 hit) with score 0.
 template <typename Basis, typename Out, bool Streaming, bool Search, int Threads, int Batch, bool Predicated>
-__global__ void __launch_bounds__(Threads) reconstructKernel(const Basis* __restrict__ basis,
-                                                             const uint32_t* __restrict__ blocks, WorkTables work,
-                                                             uint32_t items, bool reverse,
-                                                             const float* __restrict__ scores, Out* __restrict__ out,
-                                                             int width) {
+__global__ void __launch_bounds__(Threads)
+    reconstructKernel(const Basis* __restrict__ basis, const uint32_t* __restrict__ blocks, WorkTables work,
+                      uint32_t items, bool reverse, const float* __restrict__ scores, Out* __restrict__ out,
+                      int width) {
     constexpr int kTilesPerCta = Threads * kValuesPerThread / kTileWidth;
     const uint32_t cta = reverse ? gridDim.x - 1 - blockIdx.x : blockIdx.x;
     const uint32_t item = cta * uint32_t(Threads) + threadIdx.x;
@@ -119,7 +112,8 @@ __global__ void __launch_bounds__(Threads) reconstructKernel(const Basis* __rest
         __shared__ uint32_t first[kTilesPerCta + 1];
         const uint32_t lo = __ldg(work.ctaFirstBlock + cta);
         const uint32_t count = min(uint32_t(kTilesPerCta) + 1, work.blockCount + 1 - lo);
-        for (uint32_t i = threadIdx.x; i < count; i += Threads) first[i] = __ldg(work.firstTile + lo + i);
+        for (uint32_t i = threadIdx.x; i < count; i += Threads)
+            first[i] = __ldg(work.firstTile + lo + i);
         __syncthreads();
         if (item >= items) return;
         // Every block has at least one tile, so the item's block is among the next kTilesPerCta.
@@ -145,10 +139,12 @@ __global__ void __launch_bounds__(Threads) reconstructKernel(const Basis* __rest
     const int fc = int(w5 & 0xffu), cc = int((w5 >> 8) & 0xffu);
     const bool empty = ((w5 >> 16) & 0xffu) != 0;
     const int n = w * h * cc;
-    const int first = int(tile.y) * kTileWidth + int(item & 1u) * kValuesPerThread; // value index in the block
+    const int first =
+        int(tile.y) * kTileWidth + int(item & 1u) * kValuesPerThread; // value index in the block
     float v[kValuesPerThread] = {0, 0, 0, 0, 0, 0, 0, 0};
     if (!empty) {
-        const Basis* b = basis + basisOffset + size_t(tile.y) * size_t(k + 1) * kTileWidth + (item & 1u) * kValuesPerThread;
+        const Basis* b = basis + basisOffset + size_t(tile.y) * size_t(k + 1) * kTileWidth +
+                         (item & 1u) * kValuesPerThread;
         const float* s = scores + scoreOffset;
         unpack(loadRow<Streaming>(b), v);
         for (int j = 0; j < k; j += Batch) {
@@ -168,7 +164,8 @@ __global__ void __launch_bounds__(Threads) reconstructKernel(const Basis* __rest
                 float x[8];
                 unpack(raw[u], x);
 #pragma unroll
-                for (int m = 0; m < kValuesPerThread; ++m) v[m] = fmaf(x[m], sj, v[m]);
+                for (int m = 0; m < kValuesPerThread; ++m)
+                    v[m] = fmaf(x[m], sj, v[m]);
             }
         }
     }
@@ -182,14 +179,16 @@ __global__ void __launch_bounds__(Threads) reconstructKernel(const Basis* __rest
     } else {
         for (int m = 0; m < kValuesPerThread && first + m < n; ++m) {
             const int c = (first + m) % cc, p = (first + m) / cc;
-            storeOne(out, (size_t(by + p / w) * size_t(width) + size_t(bx + p % w)) * 4 + size_t(fc + c), v[m]);
+            storeOne(out, (size_t(by + p / w) * size_t(width) + size_t(bx + p % w)) * 4 + size_t(fc + c),
+                     v[m]);
         }
     }
 }
 
 __global__ void readKernel(const uint4* __restrict__ p, size_t n, unsigned int* sink) {
     unsigned int acc = 0;
-    for (size_t i = blockIdx.x * size_t(blockDim.x) + threadIdx.x; i < n; i += size_t(gridDim.x) * blockDim.x) {
+    for (size_t i = blockIdx.x * size_t(blockDim.x) + threadIdx.x; i < n;
+         i += size_t(gridDim.x) * blockDim.x) {
         const uint4 v = __ldg(p + i);
         acc ^= v.x ^ v.y ^ v.z ^ v.w;
     }
@@ -197,20 +196,22 @@ __global__ void readKernel(const uint4* __restrict__ p, size_t n, unsigned int* 
 }
 
 // Run-time options to template arguments.
-template <class F>
-void withBool(bool b, F&& f) {
+template <class F> void withBool(bool b, F&& f) {
     if (b)
         f(std::true_type{});
     else
         f(std::false_type{});
 }
-template <class F>
-void withRowLoads(CudaRowLoads loads, F&& f) {
+template <class F> void withRowLoads(CudaRowLoads loads, F&& f) {
     switch (loads) {
-    case CudaRowLoads::Full8: return f(std::integral_constant<int, 8>{}, std::false_type{});
-    case CudaRowLoads::Predicated8: return f(std::integral_constant<int, 8>{}, std::true_type{});
-    case CudaRowLoads::Full16: return f(std::integral_constant<int, 16>{}, std::false_type{});
-    case CudaRowLoads::Predicated16: return f(std::integral_constant<int, 16>{}, std::true_type{});
+    case CudaRowLoads::Full8:
+        return f(std::integral_constant<int, 8>{}, std::false_type{});
+    case CudaRowLoads::Predicated8:
+        return f(std::integral_constant<int, 8>{}, std::true_type{});
+    case CudaRowLoads::Full16:
+        return f(std::integral_constant<int, 16>{}, std::false_type{});
+    case CudaRowLoads::Predicated16:
+        return f(std::integral_constant<int, 16>{}, std::true_type{});
     }
 }
 
@@ -253,9 +254,10 @@ struct CudaReconstructor::State {
                     withRowLoads(options.rowLoads, [&](auto batch, auto predicated) {
                         constexpr int threads = decltype(small)::value ? 128 : 256;
                         const dim3 grid((items + threads - 1) / threads);
-                        reconstructKernel<Basis, Out, decltype(streaming)::value, decltype(search)::value, threads,
-                                          decltype(batch)::value, decltype(predicated)::value>
-                            <<<grid, threads, 0, stream>>>(basis, blocks.ptr, work, items, reverse, s, out, pack->imageWidth);
+                        reconstructKernel<Basis, Out, decltype(streaming)::value, decltype(search)::value,
+                                          threads, decltype(batch)::value, decltype(predicated)::value>
+                            <<<grid, threads, 0, stream>>>(basis, blocks.ptr, work, items, reverse, s, out,
+                                                           pack->imageWidth);
                     });
                 });
             });
@@ -318,7 +320,8 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
     // write zeros; they store no tiles but need ceil(values / 16) items).
     std::vector<uint32_t> firstTile(pack.blocks.size() + 1, 0);
     for (size_t b = 0; b < pack.blocks.size(); ++b)
-        firstTile[b + 1] = firstTile[b] + uint32_t((pack.blocks[b].valueCount() + kTileWidth - 1) / kTileWidth);
+        firstTile[b + 1] =
+            firstTile[b] + uint32_t((pack.blocks[b].valueCount() + kTileWidth - 1) / kTileWidth);
     const size_t tileCount = firstTile.back();
     if (tileCount * 2 > size_t(UINT32_MAX) - 256) throw Error("cuda: pack has too many tiles for one launch");
     s.items = uint32_t(tileCount * 2);
@@ -327,7 +330,8 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
         std::vector<uint2> tiles;
         tiles.reserve(tileCount);
         for (size_t b = 0; b < pack.blocks.size(); ++b)
-            for (uint32_t t = 0; t < firstTile[b + 1] - firstTile[b]; ++t) tiles.push_back(make_uint2(uint32_t(b), t));
+            for (uint32_t t = 0; t < firstTile[b + 1] - firstTile[b]; ++t)
+                tiles.push_back(make_uint2(uint32_t(b), t));
         s.tiles = DeviceBuffer<uint2>(tiles.size());
         s.tiles.upload(tiles.data(), tiles.size());
         s.work.tiles = s.tiles.ptr;
@@ -338,7 +342,8 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
         uint32_t b = 0;
         for (uint32_t c = 0; c < ctas; ++c) {
             const uint32_t t = c * threads * kValuesPerThread / kTileWidth;
-            while (firstTile[b + 1] <= t) ++b;
+            while (firstTile[b + 1] <= t)
+                ++b;
             ctaFirst[c] = b;
         }
         s.firstTile = DeviceBuffer<uint32_t>(firstTile.size());
@@ -357,19 +362,23 @@ CudaReconstructor::CudaReconstructor(const RuntimePack& pack, const CudaReconstr
 
 CudaReconstructor::~CudaReconstructor() = default;
 
-std::string CudaReconstructor::deviceName() const { return cudaDeviceName(); }
+std::string CudaReconstructor::deviceName() const {
+    return cudaDeviceName();
+}
 
 std::string cudaDeviceName() {
     int device = 0;
     cudaDeviceProp prop{};
-    if (cudaGetDevice(&device) != cudaSuccess || cudaGetDeviceProperties(&prop, device) != cudaSuccess) return "?";
+    if (cudaGetDevice(&device) != cudaSuccess || cudaGetDeviceProperties(&prop, device) != cudaSuccess)
+        return "?";
     return prop.name;
 }
 
 void CudaReconstructor::reconstruct(int view, float* out) {
     checkView(*mState->pack, view);
     mState->launch(view, OutputFormat::Float32);
-    check(cudaMemcpyAsync(out, mState->outFloat.ptr, mState->outFloat.count * 4, cudaMemcpyDeviceToHost, mState->stream),
+    check(cudaMemcpyAsync(out, mState->outFloat.ptr, mState->outFloat.count * 4, cudaMemcpyDeviceToHost,
+                          mState->stream),
           "cudaMemcpyAsync");
     check(cudaStreamSynchronize(mState->stream), "cudaStreamSynchronize");
 }
@@ -377,7 +386,8 @@ void CudaReconstructor::reconstruct(int view, float* out) {
 void CudaReconstructor::reconstructRgba8(int view, uint8_t* out) {
     checkView(*mState->pack, view);
     mState->launch(view, OutputFormat::Rgba8);
-    check(cudaMemcpyAsync(out, mState->outRgba8.ptr, mState->outRgba8.count, cudaMemcpyDeviceToHost, mState->stream),
+    check(cudaMemcpyAsync(out, mState->outRgba8.ptr, mState->outRgba8.count, cudaMemcpyDeviceToHost,
+                          mState->stream),
           "cudaMemcpyAsync");
     check(cudaStreamSynchronize(mState->stream), "cudaStreamSynchronize");
 }
@@ -386,7 +396,8 @@ double CudaReconstructor::timeFrames(int firstView, int frames, OutputFormat for
     checkView(*mState->pack, firstView);
     State& s = *mState;
     check(cudaEventRecord(s.start, s.stream), "cudaEventRecord");
-    for (int f = 0; f < frames; ++f) s.launch((firstView + f) % s.pack->viewCount, format);
+    for (int f = 0; f < frames; ++f)
+        s.launch((firstView + f) % s.pack->viewCount, format);
     check(cudaEventRecord(s.stop, s.stream), "cudaEventRecord");
     check(cudaEventSynchronize(s.stop), "cudaEventSynchronize");
     float ms = 0;

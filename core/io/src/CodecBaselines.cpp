@@ -1,20 +1,19 @@
 // Codec baselines (CodecBaselines.h): astcenc, libsquish, OpenCV imencode/imdecode, zstd.
 #include "eigenpack/io/CodecBaselines.h"
-#include "eigenpack/player/StringCat.h"
 
-#include "eigenpack/player/Error.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/ParallelFor.h"
-
-#include <astcenc.h>
-#include <opencv2/imgcodecs.hpp>
-#include <squish.h>
-#include <zstd.h>
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
+#include <astcenc.h>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <squish.h>
 #include <type_traits>
+#include <zstd.h>
 
 namespace eigenpack {
 
@@ -89,12 +88,13 @@ template <class Body> void forEachView(const ImageSet& set, int threads, Body&& 
 
 ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) {
     astcenc_config config;
-    if (astcenc_config_init(ASTCENC_PRF_LDR, unsigned(block), unsigned(block), 1, ASTCENC_PRE_MEDIUM, 0, &config) !=
-        ASTCENC_SUCCESS)
+    if (astcenc_config_init(ASTCENC_PRF_LDR, unsigned(block), unsigned(block), 1, ASTCENC_PRE_MEDIUM, 0,
+                            &config) != ASTCENC_SUCCESS)
         throw Error(cat("astcenc: block size ", block, " is not supported"));
     std::vector<astcenc_context*> contexts(size_t(threads), nullptr);
     for (auto& c : contexts)
-        if (astcenc_context_alloc(&config, 1, &c) != ASTCENC_SUCCESS) throw Error("astcenc: context allocation failed");
+        if (astcenc_context_alloc(&config, 1, &c) != ASTCENC_SUCCESS)
+            throw Error("astcenc: context allocation failed");
     const int w = set.width(), h = set.height();
     const size_t blocks = size_t((w + block - 1) / block) * size_t((h + block - 1) / block);
     const astcenc_swizzle swizzle{ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A};
@@ -170,7 +170,8 @@ ComparePoint imagePoint(const ImageSet& set, const char* extension, int qualityF
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
                 const float* p = ref.pixel(x, y);
-                bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(toByte(p[2], peak), toByte(p[1], peak), toByte(p[0], peak));
+                bgr.at<cv::Vec3b>(y, x) =
+                    cv::Vec3b(toByte(p[2], peak), toByte(p[1], peak), toByte(p[0], peak));
             }
         std::vector<uchar> coded;
         if (!cv::imencode(extension, bgr, coded, {qualityFlag, quality}))
@@ -240,7 +241,8 @@ std::string compareCsv(const std::vector<ComparePoint>& points) {
     std::string csv = "method,params,bytes,psnr_db,ssim\n";
     for (const ComparePoint& p : points) {
         char line[256];
-        std::snprintf(line, sizeof line, ",%llu,%.4f,%.6f\n", static_cast<unsigned long long>(p.bytes), p.psnrDb, p.ssim);
+        std::snprintf(line, sizeof line, ",%llu,%.4f,%.6f\n", static_cast<unsigned long long>(p.bytes),
+                      p.psnrDb, p.ssim);
         csv.append(p.method).append(",").append(p.params).append(line);
     }
     return csv;

@@ -1,6 +1,6 @@
 // contactSheet (declared in ImageSetIo.h): thumbnails of chosen views in a grid.
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -42,7 +42,7 @@ float srgbToLinear(float s) {
 // monotonic, code k covers linear values in [decode((k-0.5)/255), decode((k+0.5)/255)): a binary
 // search over those 255 thresholds is exact and avoids a pow per channel.
 class SrgbEncoder {
-public:
+  public:
     SrgbEncoder() {
         for (int k = 0; k < 255; ++k)
             mThreshold[size_t(k)] = srgbToLinear((float(k) + 0.5f) / 255.0f);
@@ -51,7 +51,7 @@ public:
         return uint8_t(std::upper_bound(mThreshold.begin(), mThreshold.end(), linear) - mThreshold.begin());
     }
 
-private:
+  private:
     std::array<float, 255> mThreshold{};
 };
 
@@ -87,7 +87,7 @@ void requireFinite(const fs::path& path, const ImageRGBA& image, float maxMagnit
 // OpenEXR writes through an OStream; this one collects the file in memory so it can go to disk
 // through writeFileAtomic in one piece.
 class MemoryOStream : public Imf::OStream {
-public:
+  public:
     MemoryOStream() : Imf::OStream("memory") {}
     void write(const char c[], int n) override {
         size_t end = mPos + size_t(n);
@@ -99,7 +99,7 @@ public:
     void seekp(uint64_t pos) override { mPos = size_t(pos); }
     std::span<const std::byte> bytes() const { return std::as_bytes(std::span<const char>(mBytes)); }
 
-private:
+  private:
     std::vector<char> mBytes;
     size_t mPos = 0;
 };

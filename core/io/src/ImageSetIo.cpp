@@ -2,8 +2,8 @@
 
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/ParallelFor.h"
-#include "eigenpack/player/Error.h"
 #include "eigenpack/io/ImageIo.h"
+#include "eigenpack/player/Error.h"
 
 #include <algorithm>
 #include <atomic>
@@ -206,8 +206,10 @@ void saveImageSet(const fs::path& dir, const ImageSet& set, const ImageSetWriteO
     forEachParallel(
         set.size(),
         [&](int i) {
-            if (options.exr) writeExr(dir / viewFileName(i, "exr"), set.images[size_t(i)], Durability::NoSync);
-            if (options.png) writePng(dir / viewFileName(i, "png"), set.images[size_t(i)], Durability::NoSync);
+            if (options.exr)
+                writeExr(dir / viewFileName(i, "exr"), set.images[size_t(i)], Durability::NoSync);
+            if (options.png)
+                writePng(dir / viewFileName(i, "png"), set.images[size_t(i)], Durability::NoSync);
         },
         progress);
 

@@ -3,7 +3,6 @@
 #include "eigenpack/player/Error.h"
 
 #include <CL/cl.h>
-
 #include <algorithm>
 #include <chrono>
 #include <string>
@@ -100,7 +99,12 @@ __kernel void clearRgba8(__global uchar* out) { out[get_global_id(0)] = 0; }
 )CLC";
 
 void check(cl_int status, const char* call) {
-    if (status != CL_SUCCESS) throw Error(std::string("opencl: ").append(call).append(" failed (error ").append(std::to_string(status)).append(")"));
+    if (status != CL_SUCCESS)
+        throw Error(std::string("opencl: ")
+                        .append(call)
+                        .append(" failed (error ")
+                        .append(std::to_string(status))
+                        .append(")"));
 }
 
 std::vector<cl_device_id> allDevices() {
@@ -205,7 +209,8 @@ OpenClReconstructor::OpenClReconstructor(const RuntimePack& pack)
     const char* source = kKernelSource;
     s.program = clCreateProgramWithSource(s.context, 1, &source, nullptr, &status);
     check(status, "clCreateProgramWithSource");
-    const std::string options = std::string("-cl-std=CL1.2 -DBASIS_HALF=") + (pack.storage == StorageType::Float16 ? "1" : "0");
+    const std::string options =
+        std::string("-cl-std=CL1.2 -DBASIS_HALF=") + (pack.storage == StorageType::Float16 ? "1" : "0");
     if (clBuildProgram(s.program, 1, &s.device, options.c_str(), nullptr, nullptr) != CL_SUCCESS) {
         size_t size = 0;
         clGetProgramBuildInfo(s.program, s.device, CL_PROGRAM_BUILD_LOG, 0, nullptr, &size);
@@ -216,16 +221,19 @@ OpenClReconstructor::OpenClReconstructor(const RuntimePack& pack)
     cl_device_type type = 0;
     check(clGetDeviceInfo(s.device, CL_DEVICE_TYPE, sizeof type, &type, nullptr), "clGetDeviceInfo");
     s.tileKernels = (type & CL_DEVICE_TYPE_CPU) != 0;
-    s.kFloat = clCreateKernel(s.program, s.tileKernels ? "reconstructTilesFloat" : "reconstructFloat", &status);
+    s.kFloat =
+        clCreateKernel(s.program, s.tileKernels ? "reconstructTilesFloat" : "reconstructFloat", &status);
     check(status, "clCreateKernel");
-    s.kRgba8 = clCreateKernel(s.program, s.tileKernels ? "reconstructTilesRgba8" : "reconstructRgba8", &status);
+    s.kRgba8 =
+        clCreateKernel(s.program, s.tileKernels ? "reconstructTilesRgba8" : "reconstructRgba8", &status);
     check(status, "clCreateKernel");
     s.kClearFloat = clCreateKernel(s.program, "clearFloat", &status);
     check(status, "clCreateKernel");
     s.kClearRgba8 = clCreateKernel(s.program, "clearRgba8", &status);
     check(status, "clCreateKernel");
     size_t maxLocal = 0;
-    check(clGetKernelWorkGroupInfo(s.kFloat, s.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof maxLocal, &maxLocal, nullptr),
+    check(clGetKernelWorkGroupInfo(s.kFloat, s.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof maxLocal, &maxLocal,
+                                   nullptr),
           "clGetKernelWorkGroupInfo");
     s.localSize = std::max<size_t>(1, std::min<size_t>(s.tileKernels ? 8 : 64, maxLocal));
 
@@ -244,7 +252,9 @@ OpenClReconstructor::OpenClReconstructor(const RuntimePack& pack)
 
 OpenClReconstructor::~OpenClReconstructor() = default;
 
-std::string OpenClReconstructor::name() const { return mState->tileKernels ? "opencl-tiles" : "opencl"; }
+std::string OpenClReconstructor::name() const {
+    return mState->tileKernels ? "opencl-tiles" : "opencl";
+}
 
 std::string OpenClReconstructor::deviceName() const {
     char name[256] = {};
@@ -272,7 +282,8 @@ double OpenClReconstructor::timeFrames(int firstView, int frames, OutputFormat f
     checkView(*mState->pack, firstView);
     check(clFinish(mState->queue), "clFinish");
     const auto start = std::chrono::steady_clock::now();
-    for (int f = 0; f < frames; ++f) mState->enqueue((firstView + f) % mState->pack->viewCount, format);
+    for (int f = 0; f < frames; ++f)
+        mState->enqueue((firstView + f) % mState->pack->viewCount, format);
     check(clFinish(mState->queue), "clFinish");
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }

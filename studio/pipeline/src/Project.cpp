@@ -1,8 +1,7 @@
 #include "eigenpack/pipeline/Project.h"
 
-#include "eigenpack/pipeline/SettingNames.h"
-
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/pipeline/SettingNames.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/Phantom.h"
 #include "eigenpack/renderer/VolumeIo.h"
@@ -26,8 +25,10 @@ Value parseName(const json& j, const char* key, const SettingName<Value> (&names
 }
 
 json renderToJson(const RenderSettings& r) {
-    return {{"step_voxels", r.stepVoxels},       {"empty_space_skipping", r.emptySpaceSkipping},
-            {"early_termination", r.earlyTermination}, {"jitter", r.jitter},
+    return {{"step_voxels", r.stepVoxels},
+            {"empty_space_skipping", r.emptySpaceSkipping},
+            {"early_termination", r.earlyTermination},
+            {"jitter", r.jitter},
             {"shading", r.shading}};
 }
 
@@ -38,7 +39,8 @@ RenderSettings renderFromJson(const json& j) {
     r.earlyTermination = j.value("early_termination", r.earlyTermination);
     r.jitter = j.value("jitter", r.jitter);
     r.shading = j.value("shading", r.shading);
-    if (!(r.stepVoxels > 0.01f && r.stepVoxels <= 16)) throw Error("'render.step_voxels' must be in (0.01, 16]");
+    if (!(r.stepVoxels > 0.01f && r.stepVoxels <= 16))
+        throw Error("'render.step_voxels' must be in (0.01, 16]");
     return r;
 }
 
@@ -88,7 +90,8 @@ RdBudgetSettings rdBudgetFromJson(const json& j) {
     if (j.contains("mode")) {
         const std::string m = j.at("mode").get<std::string>();
         const auto mode = rdBudgetModeFromName(m);
-        if (!mode) throw Error("'bake.rate_distortion.mode' is '" + m + "'; expected off, bytes or target-psnr");
+        if (!mode)
+            throw Error("'bake.rate_distortion.mode' is '" + m + "'; expected off, bytes or target-psnr");
         r.mode = *mode;
     }
     r.bytes = j.value("bytes", r.bytes);
@@ -102,7 +105,9 @@ RdBudgetSettings rdBudgetFromJson(const json& j) {
     return r;
 }
 
-json seamsToJson(const SeamSmoothing& s) { return {{"mode", toString(s.mode)}, {"kernel", s.kernel}, {"band", s.band}}; }
+json seamsToJson(const SeamSmoothing& s) {
+    return {{"mode", toString(s.mode)}, {"kernel", s.kernel}, {"band", s.band}};
+}
 
 SeamSmoothing seamsFromJson(const json& j) {
     SeamSmoothing s;
@@ -137,9 +142,11 @@ fs::path Project::resolve(const fs::path& p) const {
 json projectToJson(const Project& p) {
     json volume;
     if (p.volume.isPhantom())
-        volume["phantom"] = {
-            {"kind", "shepp-logan"}, {"size", p.volume.phantomSize}, {"supersample", p.volume.phantomSupersample}};
-    else volume["path"] = p.volume.path.generic_string();
+        volume["phantom"] = {{"kind", "shepp-logan"},
+                             {"size", p.volume.phantomSize},
+                             {"supersample", p.volume.phantomSupersample}};
+    else
+        volume["path"] = p.volume.path.generic_string();
     if (p.volume.window) volume["window"] = {p.volume.window->low, p.volume.window->high};
     volume["up"] = toString(p.volume.up);
     json bake = bakeToJson(p.bake);

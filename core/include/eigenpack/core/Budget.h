@@ -15,7 +15,8 @@ struct BudgetSettings {
     int fixedK = 8;                  // FixedK: components per block (fewer if the rank is lower)
     double explainedVariance = 0.99; // ExplainedVariance: fraction of the block's scatter to keep, (0, 1]
     int maxK = 64;                   // ExplainedVariance: upper bound on k
-    double constantThreshold = 1e-6; // per-value variance (scatter / (views * values)) below which a block is Constant
+    double constantThreshold =
+        1e-6; // per-value variance (scatter / (views * values)) below which a block is Constant
     float transparentAlpha = 1.0f / 1024; // a block whose alpha stays below this in every view is Empty
 };
 

@@ -15,8 +15,8 @@ struct Camera {
     Vec3 target{0, 0, 0};
     Vec3 up{0, 1, 0};
     Projection projection = Projection::Perspective;
-    float fovYDeg = 30.0f;      // perspective: full vertical field of view
-    float orthoHalfHeight = 1;  // orthographic: half the visible height in world units
+    float fovYDeg = 30.0f;     // perspective: full vertical field of view
+    float orthoHalfHeight = 1; // orthographic: half the visible height in world units
 };
 
 struct Ray {

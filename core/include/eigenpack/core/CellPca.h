@@ -11,10 +11,10 @@ struct BlockPca {
     // Every eigenvalue above the rank tolerance, descending, as scatter: the sum over views
     // of squared scores (not divided by the view count). Its size is the numerical rank.
     std::vector<double> eigenvalues;
-    Eigen::VectorXf mean;  // values: mean over views
-    Eigen::MatrixXf basis; // min(kMax, rank) x values, orthonormal rows, descending eigenvalue
-    Eigen::MatrixXf scores; // views x basis.rows(): (x_view - mean) . basis_i
-    double totalEnergy = 0; // sum over views and values of (x - mean)^2 = sum of all eigenvalues
+    Eigen::VectorXf mean;      // values: mean over views
+    Eigen::MatrixXf basis;     // min(kMax, rank) x values, orthonormal rows, descending eigenvalue
+    Eigen::MatrixXf scores;    // views x basis.rows(): (x_view - mean) . basis_i
+    double totalEnergy = 0;    // sum over views and values of (x - mean)^2 = sum of all eigenvalues
     int leadingIterations = 0; // subspace iterations BlockPcaSolver::leading took; 0: the full solver ran
 };
 
@@ -34,7 +34,7 @@ BlockPca computeBlockPca(const float* data, int views, int values, int kMax, Gra
 // widens the leading solve until the explained-variance target is met). Holds copies; the
 // input pointer is not kept.
 class BlockPcaSolver {
-public:
+  public:
     // Throws Error like computeBlockPca.
     BlockPcaSolver(const float* data, int views, int values, GramSide side = GramSide::Auto);
 
@@ -52,12 +52,13 @@ public:
     // Whether leading(kMax) is expected to beat full(kMax): its block is well below the Gram size.
     bool leadingPays(int kMax) const;
 
-private:
-    BlockPca fromEigenpairs(const Eigen::VectorXd& lambdaDescending, const Eigen::MatrixXd& vectors, int kMax) const;
+  private:
+    BlockPca fromEigenpairs(const Eigen::VectorXd& lambdaDescending, const Eigen::MatrixXd& vectors,
+                            int kMax) const;
 
     Eigen::MatrixXd mCentred; // views x values
     Eigen::RowVectorXd mMean;
-    Eigen::MatrixXd mGram;    // lower triangle only
+    Eigen::MatrixXd mGram; // lower triangle only
     double mTotalEnergy = 0;
     bool mViewsSide = false;
 };

@@ -14,9 +14,9 @@
 namespace eigenpack {
 
 struct DeblockSettings {
-    float alpha = 0.1f;  // largest border step treated as an artefact
-    float beta = 0.04f;  // largest step inside each side
-    float tc = 0.05f;    // largest change per pixel
+    float alpha = 0.1f; // largest border step treated as an artefact
+    float beta = 0.04f; // largest step inside each side
+    float tc = 0.05f;   // largest change per pixel
 };
 
 // In place. Throws Error for cellSize < 1 or negative thresholds.

@@ -3,8 +3,8 @@
 // (library eigenpack_core_io).
 #pragma once
 
-#include "eigenpack/player/Image.h"
 #include "eigenpack/core/ViewSet.h"
+#include "eigenpack/player/Image.h"
 
 #include <vector>
 

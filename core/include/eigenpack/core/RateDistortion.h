@@ -16,9 +16,9 @@
 // peak 1 (Metrics.h psnr). Pure numerics: no files.
 #pragma once
 
-#include "eigenpack/player/PackModel.h"
 #include "eigenpack/core/Quantize.h" // the quantisers the budget applies
-#include "eigenpack/core/Rebudget.h"  // truncatePack
+#include "eigenpack/core/Rebudget.h" // truncatePack
+#include "eigenpack/player/PackModel.h"
 
 #include <cstddef>
 #include <span>
@@ -63,12 +63,12 @@ struct RdCostSettings {
 
 // The costs and gains of every component of `full`'s Pca blocks, plus what does not depend on k.
 struct RdProblem {
-    std::vector<std::vector<RdStep>> steps; // per block, components 0..k_max-1
+    std::vector<std::vector<RdStep>> steps;   // per block, components 0..k_max-1
     std::vector<std::vector<double>> rgbGain; // per block: the RGB-only gain of each component
-    double baseBytes = 0;      // the pack with k = 0 everywhere (header, records, means, tables)
-    double baseError = 0;      // its squared error (objective weights: RGB + alphaWeight alpha)
-    double baseRgbError = 0;   // its squared RGB error
-    double rgbValues = 0;      // views x pixels x 3 (divides squared RGB error into MSE)
+    double baseBytes = 0;    // the pack with k = 0 everywhere (header, records, means, tables)
+    double baseError = 0;    // its squared error (objective weights: RGB + alphaWeight alpha)
+    double baseRgbError = 0; // its squared RGB error
+    double rgbValues = 0;    // views x pixels x 3 (divides squared RGB error into MSE)
 };
 
 // Throws Error for a model without Pca eigenvalues of the right size or bad settings.
@@ -86,8 +86,8 @@ enum class RdTargetKind { Bytes, Psnr };
 
 struct RdOptions {
     RdTargetKind target = RdTargetKind::Bytes;
-    double bytes = 0;    // Bytes: total pack bytes, measured (serializePack) never above this
-    double psnrDb = 40;  // Psnr: predicted PSNR (RGB) to reach with the fewest bytes
+    double bytes = 0;   // Bytes: total pack bytes, measured (serializePack) never above this
+    double psnrDb = 40; // Psnr: predicted PSNR (RGB) to reach with the fewest bytes
     // Score step: 0 float32 scores; > 0 this step; < 0 search a geometric grid of steps for the
     // best prediction (smallest error for Bytes, fewest bytes for Psnr).
     float scoreStep = -1;
@@ -111,17 +111,18 @@ std::vector<float> rdStepCandidates();
 // Costs for several steps computed once, for many targets (sweeps, the studio's live chart).
 // Holds a reference to `full`, which must outlive it.
 class RdPlanner {
-public:
+  public:
     // steps: 0 (float scores) and/or positive steps; empty = rdStepCandidates(). int8Basis: also
     // try int8 basis rows with every positive step (the better prediction wins).
-    RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0, bool int8Basis = true);
+    RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0,
+              bool int8Basis = true);
     // As rateDistortionPack, searching this planner's steps (options.scoreStep is ignored).
     RdResult pack(const RdOptions& options) const;
     size_t candidateCount() const { return mProblems.size(); }
     const RdProblem& problem(size_t i) const { return mProblems[i]; }
     const RdCostSettings& candidate(size_t i) const { return mCandidates[i]; }
 
-private:
+  private:
     const PackModel& mFull;
     std::vector<RdCostSettings> mCandidates;
     std::vector<RdProblem> mProblems;

@@ -30,8 +30,8 @@ CodedScores scoreModels(std::span<const float> scores, uint32_t viewCount, uint3
 // Quantises view-major scores (views x scoresPerView) with `step`, chooses classes and models,
 // and codes every view. Throws Error for step <= 0 or not finite, a size mismatch, a non-finite
 // score or |score / step| beyond kScoreMaxMagnitude (the step is too small for these scores).
-CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView, float step,
-                         std::span<const uint8_t> firstOfBlock = {});
+CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView,
+                         float step, std::span<const uint8_t> firstOfBlock = {});
 
 // Per score slot, the bits the models spend on it over all views (symbols and extra bits):
 // what the rate-distortion budget charges a component's scores.

@@ -16,15 +16,16 @@ namespace eigenpack {
 double measureReadBandwidth(int threads, size_t bytes, int repeats = 5);
 
 struct SpeedResult {
-    std::string backend;  // "cpu-avx512", "opencl", "cuda", "torch-baddbmm", ...
+    std::string backend; // "cpu-avx512", "opencl", "cuda", "torch-baddbmm", ...
     int width = 0, height = 0, cell = 0, k = 0;
-    std::string storage;  // "fp16" | "fp32"
-    std::string output;   // "float" | "rgba8"
+    std::string storage; // "fp16" | "fp32"
+    std::string output;  // "float" | "rgba8"
     int frames = 0;
     double fps = 0, msPerFrame = 0;
-    size_t bytesPerFrame = 0;     // basis + means + scores + block table
-    double readBandwidth = 0;     // bytes/s measured in the same run (the bound's denominator)
-    double sameSizeBandwidth = 0; // bytes/s re-reading a buffer of bytesPerFrame (same cache effects); 0: not measured
+    size_t bytesPerFrame = 0; // basis + means + scores + block table
+    double readBandwidth = 0; // bytes/s measured in the same run (the bound's denominator)
+    double sameSizeBandwidth =
+        0; // bytes/s re-reading a buffer of bytesPerFrame (same cache effects); 0: not measured
     double bandwidthFraction = 0; // (bytesPerFrame * fps) / readBandwidth
 };
 

@@ -5,9 +5,9 @@
 #pragma once
 
 #include "eigenpack/core/Bake.h"
+#include "eigenpack/core/ViewSet.h"
 #include "eigenpack/player/Image.h"
 #include "eigenpack/player/PackModel.h"
-#include "eigenpack/core/ViewSet.h"
 
 #include <cstddef>
 #include <functional>
@@ -23,16 +23,17 @@ namespace eigenpack {
 using BandSource = std::function<void(int firstRow, int rowCount, std::vector<ImageRGBA>& views)>;
 
 struct StreamingBakeSettings {
-    int bandCellRows = 1; // rows of cells per band: a band is bandCellRows * cellSize pixel rows (the last one clipped)
+    int bandCellRows =
+        1; // rows of cells per band: a band is bandCellRows * cellSize pixel rows (the last one clipped)
 };
 
 struct StreamingBakeStats {
     int bands = 0;
-    int bandRows = 0;           // pixel rows per band (the last band may be shorter)
-    double produceSeconds = 0;  // time inside the callback, summed over bands (producer thread)
-    double bakeSeconds = 0;     // time baking blocks, summed over bands (consumer thread)
-    double waitSeconds = 0;     // time the consumer waited for a band it needed
-    double wallSeconds = 0;     // the whole call
+    int bandRows = 0;          // pixel rows per band (the last band may be shorter)
+    double produceSeconds = 0; // time inside the callback, summed over bands (producer thread)
+    double bakeSeconds = 0;    // time baking blocks, summed over bands (consumer thread)
+    double waitSeconds = 0;    // time the consumer waited for a band it needed
+    double wallSeconds = 0;    // the whole call
     // produceSeconds + bakeSeconds - wallSeconds, at least 0: time both stages ran at once.
     double overlapSeconds = 0;
     // Largest sum of the pixel bytes of the bands held at once (the band being baked and the one

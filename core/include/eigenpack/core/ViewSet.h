@@ -30,7 +30,7 @@ struct ViewSetSettings {
 };
 
 class ViewSet {
-public:
+  public:
     ViewSet() = default;
     explicit ViewSet(const ViewSetSettings& settings);
     // An arbitrary list of (azimuth, elevation) views, e.g. imported from a layout file.
@@ -52,7 +52,7 @@ public:
     nlohmann::json toJson() const;
     static ViewSet fromJson(const nlohmann::json& j); // throws Error on malformed input
 
-private:
+  private:
     ViewSetSettings mSettings;
     std::vector<View> mViews;
     bool mGrid = false;

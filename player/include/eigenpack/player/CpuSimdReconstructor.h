@@ -24,7 +24,7 @@ bool cpuIsaSupported(CpuIsa isa);
 const char* cpuIsaName(CpuIsa isa);
 
 class CpuSimdReconstructor final : public ReconstructionBackend {
-public:
+  public:
     // threads 0: std::thread::hardware_concurrency(). Throws Error when isa is not supported
     // here or threads < 0.
     explicit CpuSimdReconstructor(const RuntimePack& pack, int threads = 0, CpuIsa isa = CpuIsa::Auto);
@@ -45,7 +45,7 @@ public:
     CpuIsa isa() const { return mIsa; }
     int threads() const;
 
-private:
+  private:
     struct Pool;
     void run(const float* scores, void* out, OutputFormat format);
 

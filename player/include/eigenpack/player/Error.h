@@ -8,7 +8,7 @@
 namespace eigenpack {
 
 class Error : public std::runtime_error {
-public:
+  public:
     explicit Error(const std::string& message) : std::runtime_error(message) {}
     // "<path>: <message>", so the CLI can print what() as is.
     Error(const std::filesystem::path& file, const std::string& message)
@@ -16,7 +16,7 @@ public:
 
     const std::filesystem::path& file() const { return mFile; }
 
-private:
+  private:
     std::filesystem::path mFile;
 };
 

@@ -87,8 +87,10 @@ inline constexpr uint32_t kSectionBasis = packFourCc("BASE"); // bases, storage 
 inline constexpr uint32_t kSectionScore = packFourCc("SCOR"); // scores, always float32, view-major
 inline constexpr uint32_t kSectionEigen = packFourCc("EIGV"); // energies + eigenvalues, float64
 inline constexpr uint32_t kSectionQuantizedScore = packFourCc("QSCR"); // v2: quantised, rANS-coded scores
-inline constexpr uint32_t kSectionQuantizedMean = packFourCc("QMEA");  // v3: quantised, coded means (instead of MEAN)
-inline constexpr uint32_t kSectionCompactBlock = packFourCc("CBLK");   // v3: compact block records (instead of BLCK)
+inline constexpr uint32_t kSectionQuantizedMean =
+    packFourCc("QMEA"); // v3: quantised, coded means (instead of MEAN)
+inline constexpr uint32_t kSectionCompactBlock =
+    packFourCc("CBLK"); // v3: compact block records (instead of BLCK)
 // The order the writer emits them in (readers require all six, in any order): v1 / float scores,
 // and v2 with quantised scores; from v3 CBLK may stand in BLCK's place and QMEA in MEAN's.
 inline constexpr std::array<uint32_t, 6> kPackSections = {kSectionView,  kSectionBlock, kSectionMean,
@@ -311,9 +313,10 @@ inline void encodePackBlockRecord(std::byte* p, const PackBlockRecord& r) {
 // of the blocks before, a record stores only kind (u8) and k (u16); this is the full record
 // those imply. The caller checks b < cells (x 4 per channel) first.
 inline constexpr uint64_t kPackCompactRecordSize = 3;
-inline PackBlockRecord compactBlockRecord(uint32_t imageWidth, uint32_t imageHeight, uint32_t cellSize, bool perChannel,
-                                          uint32_t b, uint8_t kind, uint32_t k, uint64_t meanOffset,
-                                          uint64_t basisOffset, uint32_t scoreOffset, uint64_t eigenOffset) {
+inline PackBlockRecord compactBlockRecord(uint32_t imageWidth, uint32_t imageHeight, uint32_t cellSize,
+                                          bool perChannel, uint32_t b, uint8_t kind, uint32_t k,
+                                          uint64_t meanOffset, uint64_t basisOffset, uint32_t scoreOffset,
+                                          uint64_t eigenOffset) {
     const uint32_t columns = (imageWidth + cellSize - 1) / cellSize;
     PackBlockRecord r;
     r.cell = perChannel ? b / 4 : b;
@@ -341,10 +344,11 @@ inline void encodePackCompactRecord(std::byte* p, const PackBlockRecord& r) {
 // A compact record's full record at block b, its offsets the running sums so far (see
 // compactBlockRecord).
 inline PackBlockRecord decodePackCompactRecord(const std::byte* p, uint32_t imageWidth, uint32_t imageHeight,
-                                               uint32_t cellSize, bool perChannel, uint32_t b, uint64_t meanOffset,
-                                               uint64_t basisOffset, uint32_t scoreOffset, uint64_t eigenOffset) {
-    return compactBlockRecord(imageWidth, imageHeight, cellSize, perChannel, b, uint8_t(p[0]), loadLe16(p + 1),
-                              meanOffset, basisOffset, scoreOffset, eigenOffset);
+                                               uint32_t cellSize, bool perChannel, uint32_t b,
+                                               uint64_t meanOffset, uint64_t basisOffset,
+                                               uint32_t scoreOffset, uint64_t eigenOffset) {
+    return compactBlockRecord(imageWidth, imageHeight, cellSize, perChannel, b, uint8_t(p[0]),
+                              loadLe16(p + 1), meanOffset, basisOffset, scoreOffset, eigenOffset);
 }
 
 inline PackBlockRecord decodePackBlockRecord(const std::byte* p) {
@@ -371,7 +375,9 @@ inline PackBlockRecord decodePackBlockRecord(const std::byte* p) {
 // EIGV layout: blockCount pairs (discardedEnergy, totalEnergy), then the kept eigenvalues of all
 // blocks concatenated (block b's at eigenOffset); float64 in v1/v2 files, float32 from v3.
 // EIGV values: f64 in v1 and v2 files, f32 from v3 (estimates and re-budgets need no more).
-inline constexpr uint64_t packEigenValueSize(uint32_t version) { return version >= 3 ? 4 : 8; }
+inline constexpr uint64_t packEigenValueSize(uint32_t version) {
+    return version >= 3 ? 4 : 8;
+}
 inline constexpr uint64_t kPackEigenValueSize = 4; // what the writer writes (kPackFormatVersion)
 inline constexpr uint64_t kPackEigenPairSize = 2 * kPackEigenValueSize;
 

@@ -31,9 +31,9 @@ struct BlockModel {
     int firstChannel = 0; // 0 for joint RGBA; 0..3 in per-channel mode
     int channelCount = 4; // 4 joint, 1 per channel
     BlockKind kind = BlockKind::Pca;
-    int k = 0;                      // components kept (0 unless kind == Pca)
-    std::vector<float> mean;        // valueCount() values (empty for Empty blocks)
-    std::vector<float> basis;       // k * valueCount(), component-major, orthonormal rows
+    int k = 0;                // components kept (0 unless kind == Pca)
+    std::vector<float> mean;  // valueCount() values (empty for Empty blocks)
+    std::vector<float> basis; // k * valueCount(), component-major, orthonormal rows
     // Eigenvalues of the kept components as sums over views of squared scores (scatter, not
     // covariance: the squared reconstruction error over all views with k components equals
     // the sum of the discarded ones).

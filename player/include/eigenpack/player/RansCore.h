@@ -26,10 +26,13 @@ namespace eigenpack::rans {
 
 inline constexpr uint32_t kRansLow = 1u << 23;
 
-[[noreturn]] inline void failIn(const std::string& source, const std::string& section, const std::string& what) {
+[[noreturn]] inline void failIn(const std::string& source, const std::string& section,
+                                const std::string& what) {
     throw Error(std::filesystem::path(source), cat("section ", section, ": ", what));
 }
-[[noreturn]] inline void fail(const std::string& source, const std::string& what) { failIn(source, "QSCR", what); }
+[[noreturn]] inline void fail(const std::string& source, const std::string& what) {
+    failIn(source, "QSCR", what);
+}
 
 // The class models as stored in QSCR and coded rows: per model u16 n, then n x u16 frequency.
 using Models = std::vector<std::vector<uint16_t>>;
@@ -53,7 +56,8 @@ Models loadModels(std::span<const std::byte> bytes, size_t& at, uint32_t count, 
         need(2);
         const uint32_t n = loadLe16(bytes.data() + at);
         at += 2;
-        if (n > uint32_t(kScoreSymbolCount)) bad(cat("class ", k, ": ", n, " symbols (at most ", kScoreSymbolCount, ")"));
+        if (n > uint32_t(kScoreSymbolCount))
+            bad(cat("class ", k, ": ", n, " symbols (at most ", kScoreSymbolCount, ")"));
         need(2 * uint64_t(n));
         uint32_t sum = 0;
         for (uint32_t s = 0; s < n; ++s) {
@@ -61,7 +65,8 @@ Models loadModels(std::span<const std::byte> bytes, size_t& at, uint32_t count, 
             sum += models[k].back();
         }
         at += 2 * size_t(n);
-        if (n > 0 && sum != kScoreProbScale) bad(cat("class ", k, ": frequencies sum to ", sum, ", not ", kScoreProbScale));
+        if (n > 0 && sum != kScoreProbScale)
+            bad(cat("class ", k, ": frequencies sum to ", sum, ", not ", kScoreProbScale));
     }
     return models;
 }
@@ -69,7 +74,8 @@ Models loadModels(std::span<const std::byte> bytes, size_t& at, uint32_t count, 
 // Decoding tables of one class: slot (12 bits) -> symbol, symbol -> (start, freq). false when the
 // frequencies do not sum to the scale.
 template <class Entry>
-bool buildDecodeTables(const std::vector<uint16_t>& f, std::vector<uint8_t>& lookup, std::vector<Entry>& entries) {
+bool buildDecodeTables(const std::vector<uint16_t>& f, std::vector<uint8_t>& lookup,
+                       std::vector<Entry>& entries) {
     lookup.assign(kScoreProbScale, 0);
     entries.resize(f.size());
     uint32_t start = 0;
@@ -84,7 +90,7 @@ bool buildDecodeTables(const std::vector<uint16_t>& f, std::vector<uint8_t>& loo
 
 // The decoding side of one rANS stream in [p, end) (at least 4 bytes).
 class RansReader {
-public:
+  public:
     RansReader(const std::byte* p, const std::byte* end) : mP(p), mEnd(end) {
         for (int i = 0; i < 4; ++i)
             mX = (mX << 8) | uint32_t(*mP++);
@@ -112,7 +118,7 @@ public:
     // Every byte used and the state back at the encoder's initial one.
     bool finished() const { return mP == mEnd && mX == kRansLow; }
 
-private:
+  private:
     bool take(uint32_t slot, uint32_t start, uint32_t freq) {
         mX = freq * (mX >> kScoreProbBits) + slot - start;
         while (mX < kRansLow) {
@@ -129,10 +135,11 @@ private:
 // The context of each score of a view in slot order (ScoreCoding.h): the magnitudes of up to
 // three earlier components of the same block.
 class ContextTracker {
-public:
+  public:
     int next(bool first) {
         if (first) mA = mB = mC = mSeen = 0;
-        return mSeen == 0 ? kScoreContextCount - 1 : int(std::min<int64_t>(mA + mB + mC, kScoreContextCount - 2));
+        return mSeen == 0 ? kScoreContextCount - 1
+                          : int(std::min<int64_t>(mA + mB + mC, kScoreContextCount - 2));
     }
     void push(int64_t q) {
         mC = mB;
@@ -141,7 +148,7 @@ public:
         ++mSeen;
     }
 
-private:
+  private:
     int64_t mA = 0, mB = 0, mC = 0;
     int mSeen = 0;
 };

@@ -19,7 +19,7 @@ namespace eigenpack {
 enum class OutputFormat { Float32, Rgba8 };
 
 class ReconstructionBackend {
-public:
+  public:
     ReconstructionBackend(int width, int height) : mWidth(width), mHeight(height) {}
     virtual ~ReconstructionBackend() = default;
     int width() const { return mWidth; }
@@ -38,7 +38,7 @@ public:
     // Into an image, resized to the pack's size (its buffer reused when the size matches).
     void reconstruct(int view, ImageRGBA& out);
 
-private:
+  private:
     int mWidth, mHeight;
 };
 

@@ -36,7 +36,7 @@ struct RuntimeBlock {
     uint16_t x = 0, y = 0;    // top-left pixel
     uint16_t width = 0, height = 0;
     uint8_t firstChannel = 0, channelCount = 4;
-    uint8_t empty = 0;        // 1: reconstructs to 0 (no rows stored)
+    uint8_t empty = 0; // 1: reconstructs to 0 (no rows stored)
     uint8_t pad = 0;
     int valueCount() const { return int(width) * int(height) * int(channelCount); }
     int rows() const { return empty ? 0 : k + 1; }
@@ -64,7 +64,9 @@ struct RuntimePack {
     std::vector<float> scores;     // viewCount * scoresPerView
 
     size_t basisElements() const { return storage == StorageType::Float16 ? basis16.size() : basis32.size(); }
-    size_t basisBytes() const { return storage == StorageType::Float16 ? basis16.size() * 2 : basis32.size() * 4; }
+    size_t basisBytes() const {
+        return storage == StorageType::Float16 ? basis16.size() * 2 : basis32.size() * 4;
+    }
     // Bytes one frame reads: basis (means included) + one view's scores + the block table.
     size_t bytesPerFrame() const {
         return basisBytes() + size_t(scoresPerView) * 4 + blocks.size() * sizeof(RuntimeBlock);
@@ -77,6 +79,5 @@ struct RuntimePack {
 // arrays do not match its k / value count, a block leaves the image, scores are missing) or
 // too large for the 32-bit offsets / 16-bit sizes of the layout.
 RuntimePack buildRuntimePack(const PackModel& model, StorageType storage);
-
 
 } // namespace eigenpack

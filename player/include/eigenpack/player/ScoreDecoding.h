@@ -33,11 +33,11 @@
 
 namespace eigenpack {
 
-inline constexpr int kScoreProbBits = 12;                 // model frequencies sum to 2^12
+inline constexpr int kScoreProbBits = 12; // model frequencies sum to 2^12
 inline constexpr uint32_t kScoreProbScale = 1u << kScoreProbBits;
 inline constexpr int kScoreMaxClasses = 64;
-inline constexpr int kScoreContextCount = 8; // contexts per class when a section has them
-inline constexpr int kScoreSymbolCount = 16 + 27 * 4;    // direct 0..15, then buckets of exponents 4..30
+inline constexpr int kScoreContextCount = 8;          // contexts per class when a section has them
+inline constexpr int kScoreSymbolCount = 16 + 27 * 4; // direct 0..15, then buckets of exponents 4..30
 inline constexpr int64_t kScoreMaxMagnitude = (int64_t(1) << 30) - 1;
 // Entropy coding can make all-zero scores nearly free; to keep a reader's decoded size bounded by
 // the file size, a section may hold at most this many scores per byte (1/512 bit per score on
@@ -60,12 +60,12 @@ struct CodedScores {
     uint32_t viewCount = 0, scoresPerView = 0;
     // 1: one model per class (no contexts); kScoreContextCount: model class * 8 + ctx.
     uint32_t contextCount = 1;
-    std::vector<uint8_t> slotClass;              // scoresPerView entries, each < kScoreMaxClasses
-    std::vector<uint8_t> slotFirst;              // contexts only: 1 where a block's first component is
+    std::vector<uint8_t> slotClass; // scoresPerView entries, each < kScoreMaxClasses
+    std::vector<uint8_t> slotFirst; // contexts only: 1 where a block's first component is
     // per model (class, or class * contextCount + ctx): frequencies of symbols 0..n-1, sum 2^12
     // (n = 0: unused)
     std::vector<std::vector<uint16_t>> classFreq;
-    std::vector<uint64_t> viewOffset;            // viewCount + 1 byte offsets into `streams`, ascending
+    std::vector<uint64_t> viewOffset; // viewCount + 1 byte offsets into `streams`, ascending
     std::vector<std::byte> streams;
 };
 
@@ -79,13 +79,13 @@ CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCoun
 // stream (no read past its end, every byte used, final state as the encoder's initial one) and
 // throws Error(sourceName, "section QSCR: view V: ...").
 class ScoreDecoder {
-public:
+  public:
     ScoreDecoder(const CodedScores& coded, std::string sourceName = "pack");
     // Writes scoresPerView dequantised scores of `view` to out.
     void decodeView(uint32_t view, std::span<float> out) const;
     const CodedScores& coded() const { return mCoded; }
 
-private:
+  private:
     struct Entry {
         uint16_t start = 0, freq = 0;
     };

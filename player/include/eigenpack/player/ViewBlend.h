@@ -32,8 +32,8 @@ SurroundingViews surroundingOnGrid(const ViewGrid& grid, float azimuthDeg, float
 
 // Up to four nearest views by great-circle angle, inverse-distance weights (one view, weight 1,
 // when the direction is on a stored view).
-SurroundingViews surroundingScattered(std::span<const std::array<float, 2>> azimuthElevationDeg, float azimuthDeg,
-                                      float elevationDeg);
+SurroundingViews surroundingScattered(std::span<const std::array<float, 2>> azimuthElevationDeg,
+                                      float azimuthDeg, float elevationDeg);
 
 // The closest stored view, weight 1.
 SurroundingViews nearestView(std::span<const std::array<float, 2>> azimuthElevationDeg, float azimuthDeg,

@@ -20,17 +20,18 @@ namespace eigenpack {
 struct RenderSettings {
     float stepVoxels = 0.5f;        // sample spacing in units of the smallest voxel side; > 0
     bool emptySpaceSkipping = true; // bit-identical output either way
-    bool earlyTermination = true;   // stop once alpha >= terminationAlpha (unshaded: changes a channel by <= 1 - terminationAlpha)
+    bool earlyTermination =
+        true; // stop once alpha >= terminationAlpha (unshaded: changes a channel by <= 1 - terminationAlpha)
     float terminationAlpha = 0.995f;
-    bool jitter = false;            // per-pixel offset of the samples inside their segments (0.5 = midpoint without)
-    uint32_t jitterSeed = 1;        // jitter is a pure function of (pixel, seed)
-    bool shading = false;           // Blinn-Phong, headlight, gradient by central differences
+    bool jitter = false;     // per-pixel offset of the samples inside their segments (0.5 = midpoint without)
+    uint32_t jitterSeed = 1; // jitter is a pure function of (pixel, seed)
+    bool shading = false;    // Blinn-Phong, headlight, gradient by central differences
     float ambient = 0.3f;
     float diffuse = 0.7f;
     float specular = 0.2f;
     float shininess = 32.0f;
-    int brickSize = 8;              // min-max brick side in voxels; 1 .. 1024
-    int threads = 0;                // 0 = all cores
+    int brickSize = 8; // min-max brick side in voxels; 1 .. 1024
+    int threads = 0;   // 0 = all cores
 };
 
 struct RenderStats {
@@ -40,7 +41,7 @@ struct RenderStats {
 };
 
 class RayCaster {
-public:
+  public:
     // Number of entries of the transfer-function lookup table (nearest-entry lookup).
     static constexpr int kLutSize = 4096;
 
@@ -68,7 +69,7 @@ public:
     // Fraction of bricks the current transfer function marks empty (0..1).
     double emptyBrickFraction() const;
 
-private:
+  private:
     void buildLut();
     void buildOccupancy();
 
@@ -77,9 +78,9 @@ private:
     RenderSettings mSettings;
     float mStep = 0;
     int mBrickCounts[3] = {0, 0, 0};
-    std::vector<float> mPadded;       // volume with one replicated edge voxel per side (VolumeView)
-    std::vector<int> mBrickOf[3];     // per axis: padded trilinear corner -> brick coordinate
-    std::vector<float> mLut;          // kLutSize * 4, premultiplied per-step colour + opacity
+    std::vector<float> mPadded;   // volume with one replicated edge voxel per side (VolumeView)
+    std::vector<int> mBrickOf[3]; // per axis: padded trilinear corner -> brick coordinate
+    std::vector<float> mLut;      // kLutSize * 4, premultiplied per-step colour + opacity
     std::vector<float> mBrickMin, mBrickMax;
     std::vector<uint8_t> mBrickSkip; // chessboard distance to the nearest non-empty brick (BrickView)
 };

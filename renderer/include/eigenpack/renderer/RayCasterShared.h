@@ -19,8 +19,8 @@ namespace eigenpack {
 // edge voxel on every side, so padded index I = i + 1 and (dims + 2) values per axis. With it the
 // trilinear lookup needs no clamping inside the box and still repeats the edge voxels (clamp to edge).
 struct VolumeView {
-    const float* data = nullptr; // padded voxel (0, 0, 0); x fastest, values clamped to [0, 1]
-    int dims[3] = {0, 0, 0};     // unpadded voxel counts
+    const float* data = nullptr;  // padded voxel (0, 0, 0); x fastest, values clamped to [0, 1]
+    int dims[3] = {0, 0, 0};      // unpadded voxel counts
     int strideY = 0, strideZ = 0; // padded: dims[0] + 2, (dims[0] + 2) * (dims[1] + 2)
     float boxMin[3] = {0, 0, 0};  // world-space corner of the box
     float toVoxel[3] = {1, 1, 1}; // voxel-space units per world unit, per axis
@@ -34,7 +34,8 @@ struct VolumeView {
 // are all empty and a ray can jump to the exit of that block at once.
 struct BrickView {
     const uint8_t* skip = nullptr; // counts[0] * counts[1] * counts[2], x fastest
-    const int* brickOf[3] = {nullptr, nullptr, nullptr}; // per axis: padded lower corner I -> brick coordinate (dims + 1 entries)
+    const int* brickOf[3] = {
+        nullptr, nullptr, nullptr}; // per axis: padded lower corner I -> brick coordinate (dims + 1 entries)
     int counts[3] = {0, 0, 0};
     int size = 8;
 };
@@ -49,7 +50,7 @@ struct TfLut {
 
 // The per-render constants of the marcher.
 struct MarchParams {
-    float step = 0;            // world units between samples
+    float step = 0; // world units between samples
     bool emptySpaceSkipping = true;
     bool earlyTermination = true;
     float terminationAlpha = 0.995f;
@@ -63,9 +64,15 @@ struct RaySample {
     bool hit = false;                 // the ray crosses the volume box
 };
 
-EP_HOST_DEVICE EP_INLINE float epMin(float a, float b) { return a < b ? a : b; }
-EP_HOST_DEVICE EP_INLINE float epMax(float a, float b) { return a > b ? a : b; }
-EP_HOST_DEVICE EP_INLINE float epClamp(float v, float lo, float hi) { return epMin(epMax(v, lo), hi); }
+EP_HOST_DEVICE EP_INLINE float epMin(float a, float b) {
+    return a < b ? a : b;
+}
+EP_HOST_DEVICE EP_INLINE float epMax(float a, float b) {
+    return a > b ? a : b;
+}
+EP_HOST_DEVICE EP_INLINE float epClamp(float v, float lo, float hi) {
+    return epMin(epMax(v, lo), hi);
+}
 
 // A per-pixel hash in [0, 1) (lowbias32 by C. Wellons): the same (x, y, seed) always gives the same offset.
 EP_HOST_DEVICE EP_INLINE float pixelJitter(uint32_t x, uint32_t y, uint32_t seed) {
@@ -103,7 +110,8 @@ EP_HOST_DEVICE EP_INLINE bool clipToBox(const VolumeView& v, const float o[3], c
 }
 
 // Trilinear value at padded sample-space corner (ix, iy, iz) with weights (fx, fy, fz).
-EP_HOST_DEVICE EP_INLINE float trilinear(const VolumeView& v, int ix, int iy, int iz, float fx, float fy, float fz) {
+EP_HOST_DEVICE EP_INLINE float trilinear(const VolumeView& v, int ix, int iy, int iz, float fx, float fy,
+                                         float fz) {
     const float* c = v.data + (iz * v.strideZ + iy * v.strideY + ix);
     const int sy = v.strideY, sz = v.strideZ;
     float c00 = c[0] + (c[1] - c[0]) * fx;
@@ -179,13 +187,15 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
     const float invD[3] = {d[0] != 0.0f ? 1.0f / d[0] : 0.0f, d[1] != 0.0f ? 1.0f / d[1] : 0.0f,
                            d[2] != 0.0f ? 1.0f / d[2] : 0.0f};
     const float invStep = 1.0f / mp.step;
-    const float lightX = -ray.dir.x, lightY = -ray.dir.y, lightZ = -ray.dir.z; // headlight, also the view vector
+    const float lightX = -ray.dir.x, lightY = -ray.dir.y,
+                lightZ = -ray.dir.z; // headlight, also the view vector
     float cr = 0, cg = 0, cb = 0, ca = 0;
     uint32_t taken = 0;
 
     // Sample i < count - 1 sits at base + dStep * i (voxel space); the last one is placed apart.
     const float t0 = tNear + jitter * mp.step;
-    const float base[3] = {o[0] + d[0] * t0 + 0.5f, o[1] + d[1] * t0 + 0.5f, o[2] + d[2] * t0 + 0.5f}; // padded sample space
+    const float base[3] = {o[0] + d[0] * t0 + 0.5f, o[1] + d[1] * t0 + 0.5f,
+                           o[2] + d[2] * t0 + 0.5f}; // padded sample space
     const float dStep[3] = {d[0] * mp.step, d[1] * mp.step, d[2] * mp.step};
 
     int checkAt = 0; // next sample index whose brick must be looked up

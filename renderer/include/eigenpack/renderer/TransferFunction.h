@@ -11,7 +11,6 @@
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
-
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -19,9 +18,9 @@
 namespace eigenpack {
 
 struct TfPoint {
-    float value = 0;        // normalised density in [0, 1]
+    float value = 0;           // normalised density in [0, 1]
     float r = 0, g = 0, b = 0; // linear RGB in [0, 1]
-    float a = 0;            // opacity in [0, 1] per referenceStep world units (see above)
+    float a = 0;               // opacity in [0, 1] per referenceStep world units (see above)
 };
 
 enum class TfPreset { CtSkin, CtBone, Mri, Ramp };
@@ -32,7 +31,7 @@ const char* toString(TfPreset p);
 std::optional<TfPreset> tfPresetFromName(std::string_view name);
 
 class TransferFunction {
-public:
+  public:
     static constexpr float kDefaultReferenceStep = 1.0f / 256.0f;
 
     TransferFunction(); // TfPreset::Ramp
@@ -54,7 +53,7 @@ public:
     // World units (longest volume side = 1) of the slab whose opacity the points' `a` gives; > 0.
     float referenceStep = kDefaultReferenceStep;
 
-private:
+  private:
     std::vector<TfPoint> mPoints;
 };
 

@@ -26,9 +26,9 @@ struct Volume {
 
     VoxelType sourceType = VoxelType::Float32;
     std::array<double, 2> sourceRange{0, 1}; // min / max of the raw values
-    ValueWindow window;                        // raw value window applied to get `data`
-    std::vector<uint64_t> histogram;           // counts over [window.low, window.high], 256 bins
-    std::string name;                          // file stem or phantom name
+    ValueWindow window;                      // raw value window applied to get `data`
+    std::vector<uint64_t> histogram;         // counts over [window.low, window.high], 256 bins
+    std::string name;                        // file stem or phantom name
 
     size_t voxelCount() const { return size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]); }
     float at(int x, int y, int z) const {

@@ -19,22 +19,24 @@ struct GpuPcaSettings {
 
 struct GpuPcaResult {
     int blocks = 0, views = 0, values = 0, k = 0;
-    std::vector<float> mean;        // blocks x values
-    std::vector<float> basis;       // blocks x k x values, orthonormal rows, descending eigenvalue
-    std::vector<float> eigenvalues; // blocks x k (scatter: sums over views of squared scores)
-    std::vector<float> scores;      // blocks x views x k
+    std::vector<float> mean;         // blocks x values
+    std::vector<float> basis;        // blocks x k x values, orthonormal rows, descending eigenvalue
+    std::vector<float> eigenvalues;  // blocks x k (scatter: sums over views of squared scores)
+    std::vector<float> scores;       // blocks x views x k
     std::vector<double> totalEnergy; // blocks
-    double maxRelativeResidual = 0; // max over blocks and kept pairs of |G v - theta v| / theta_max
+    double maxRelativeResidual = 0;  // max over blocks and kept pairs of |G v - theta v| / theta_max
     double uploadSeconds = 0, gramSeconds = 0, eigenSeconds = 0, downloadSeconds = 0;
 };
 
 // data: blocks x views x values floats, each block row-major views x values (gatherBlock's
 // layout). Throws Error on bad sizes (k + guard > 32 or > values) or a failed CUDA call.
-GpuPcaResult gpuBlockPca(const float* data, int blocks, int views, int values, const GpuPcaSettings& settings);
+GpuPcaResult gpuBlockPca(const float* data, int blocks, int views, int values,
+                         const GpuPcaSettings& settings);
 
 // For benchmarks: the same pipeline on data made on the device (no upload): per block a random
 // rank-`rank` signal with decaying weights + 0.5 + uniform noise of 1e-3. uploadSeconds then holds
 // the time to make the data.
-GpuPcaResult gpuSyntheticBlockPca(int blocks, int views, int values, int rank, const GpuPcaSettings& settings);
+GpuPcaResult gpuSyntheticBlockPca(int blocks, int views, int values, int rank,
+                                  const GpuPcaSettings& settings);
 
 } // namespace eigenpack

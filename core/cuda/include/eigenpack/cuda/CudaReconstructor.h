@@ -44,7 +44,7 @@ struct CudaReconstructorOptions {
 };
 
 class CudaReconstructor final : public ReconstructionBackend {
-public:
+  public:
     // Uses the current CUDA device. Throws Error naming the failed CUDA call.
     explicit CudaReconstructor(const RuntimePack& pack, const CudaReconstructorOptions& options = {});
     ~CudaReconstructor() override;
@@ -60,7 +60,7 @@ public:
 
     std::string deviceName() const;
 
-private:
+  private:
     struct State;
     std::unique_ptr<State> mState;
 };

@@ -5,8 +5,8 @@
 // Every codec gets each view's premultiplied RGB (composited over black) as 8-bit linear values
 // round(255 v / peak) with alpha 255 (opaque), so it spends nothing on alpha; peak = max(1, the
 // set's largest RGB value), so shaded highlights above 1 are scaled rather than clipped. The
-// decoded RGB x peak / 255 is compared with the float render. Bytes are the codec's payload summed over all views (ASTC / BC1:
-// blocks x 16 / 8 bytes; JPEG / WebP: the encoded file), no container.
+// decoded RGB x peak / 255 is compared with the float render. Bytes are the codec's payload summed over all
+// views (ASTC / BC1: blocks x 16 / 8 bytes; JPEG / WebP: the encoded file), no container.
 #pragma once
 
 #include "eigenpack/core/ImageSet.h"
@@ -36,7 +36,7 @@ struct CodecBaselineSettings {
     std::vector<int> jpegQualities{50, 75, 92, 97};
     std::vector<int> webpQualities{50, 75, 92, 97};
     bool raw8 = true; // also the uncompressed 8-bit input (method "rgb8"): the codecs' ceiling
-    int threads = 0; // parallelFor's: 0 = hardware concurrency
+    int threads = 0;  // parallelFor's: 0 = hardware concurrency
 };
 
 // Runs every configured codec over every view. progress(label) is called before each codec.

@@ -18,12 +18,14 @@ namespace eigenpack {
 
 // Half-float RGBA EXR. Throws on an empty image, or on a NaN / infinite value or a magnitude
 // above the half-float maximum (65504), which the file could not hold faithfully.
-void writeExr(const std::filesystem::path& path, const ImageRGBA& image, Durability durability = Durability::Sync);
+void writeExr(const std::filesystem::path& path, const ImageRGBA& image,
+              Durability durability = Durability::Sync);
 
 // 8-bit sRGB PNG with straight alpha: colour = premultiplied / alpha (clamped to [0, 1]),
 // encoded with the sRGB transfer function and rounded to the nearest code. Pixels whose alpha
 // rounds to code 0 are stored black. Throws on an empty image or a non-finite value.
-void writePng(const std::filesystem::path& path, const ImageRGBA& image, Durability durability = Durability::Sync);
+void writePng(const std::filesystem::path& path, const ImageRGBA& image,
+              Durability durability = Durability::Sync);
 
 // An opaque 8-bit RGB PNG of ready-made bytes (plots, error maps): rgb holds width * height * 3
 // bytes, rows top first, R G B order; written as is (no colour conversion).

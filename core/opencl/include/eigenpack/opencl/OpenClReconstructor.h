@@ -17,7 +17,7 @@ namespace eigenpack {
 bool openClAvailable();
 
 class OpenClReconstructor final : public ReconstructionBackend {
-public:
+  public:
     // Picks the first GPU device, else the first device of any type. Throws Error (naming the
     // OpenCL call and its error code, or the kernel build log) when there is none or setup fails.
     explicit OpenClReconstructor(const RuntimePack& pack);
@@ -33,7 +33,7 @@ public:
 
     std::string deviceName() const;
 
-private:
+  private:
     struct State;
     std::unique_ptr<State> mState;
 };
