@@ -24,13 +24,13 @@ if [ "${GL_BENCH_RUN_ONLY:-0}" != 1 ]; then
   cmake -DOUT="$PWD/$build/generated/eigenpack/player/gl/EmbeddedShaders.h" \
     -DSOURCES="$PWD/player/shaders/reconstruct.glsl" -P player/gl/EmbedShaders.cmake
 
-  flags=(-std=c++20 -O2 -march=native -DNDEBUG -Wall -Wno-maybe-uninitialized -pthread -Iplayer/include -Iplayer/gl/include
+  flags=(-std=c++20 -O2 -march=native -DNDEBUG -Wall -Wno-maybe-uninitialized -pthread -Iplayer/include -Iplayer/gl/include -Iplayer/gl/headless/include
     -Icore/include -I"$build/generated")
   [ -d .gl/include ] && flags+=(-isystem .gl/include)
   [ -d .gpu-deps/include ] && [ ! -f /usr/include/nlohmann/json_fwd.hpp ] && flags+=(-isystem .gpu-deps/include)
 
   # Only what the bench links: the texture plan, the runtime pack, the CPU reference, GL, the pack.
-  sources=(player/src/{GpuLayout,RuntimePack,NovelView}.cpp player/gl/src/*.cpp
+  sources=(player/src/{GpuLayout,RuntimePack,NovelView}.cpp player/gl/src/*.cpp player/gl/headless/src/*.cpp
     core/src/{SyntheticPack,CellGrid}.cpp player/gl/tools/GlBench.cpp)
   # One object per source, $(nproc) at a time.
   jobs_max=$(nproc)

@@ -16,4 +16,5 @@ add_library(eigenpack_player_gl ${EIGENPACK_PLAYER_GL_SOURCES} ${EIGENPACK_SHADE
 target_include_directories(eigenpack_player_gl PUBLIC include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(eigenpack_player_gl PUBLIC eigenpack_player OpenGL::GL)
 eigenpack_warnings(eigenpack_player_gl)
+add_subdirectory(headless)
 add_subdirectory(tools)

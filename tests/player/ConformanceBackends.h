@@ -20,6 +20,12 @@ struct ConformanceBackend {
     std::function<std::string()> unavailable;
     // A backend reconstructing every view of `pack` (which outlives it).
     std::function<std::unique_ptr<ReconstructionBackend>(const RuntimePack& pack)> make;
+    // false: the backend renders RGBA8 only (the GL player's output texture); its float output
+    // is RGBA8 / 255 and only the RGBA8 comparison applies.
+    bool floatOutput = true;
+    // true: the backend keeps the basis in fp16 whatever the pack's runtime storage (GPU
+    // textures), so the fp16 tolerances apply to every case.
+    bool fp16Always = false;
 };
 
 const std::vector<ConformanceBackend>& conformanceBackends();

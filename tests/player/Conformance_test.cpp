@@ -1,6 +1,7 @@
 // One conformance suite over every reconstruction backend of the build (ConformanceBackends.cpp:
-// CPU SIMD scalar / AVX2 / AVX-512 where the CPU has them, OpenCL where a device is there; the GL
-// player's backend goes in as another entry), on the golden packs and on synthetic ones, for
+// CPU SIMD scalar / AVX2 / AVX-512 where the CPU has them, OpenCL where a device is there, the GL
+// player's fragment and compute passes on a headless EGL context; the browser's WebGL2 path is
+// checked by tests/web against the same reference), on the golden packs and on synthetic ones, for
 // every stored view and for blended directions, against the CPU reference (reconstructFromScores
 // on the parsed model, float32, the file's values exactly).
 //
@@ -8,6 +9,7 @@
 //   fp16 runtime basis: float |d| <= 2e-3, RGBA8 |d| <= 2 (2/255);
 //   fp32 runtime basis: float |d| <= 1e-4, RGBA8 |d| <= 1 (the sum's order differs; rounding
 //   at .5 may flip one code).
+//   GL: fp16 textures whatever the runtime storage, RGBA8 output only: RGBA8 |d| <= 2.
 // The fp16 figures bound the basis and means rounded to 11 significant bits (relative error
 // 2^-11 on values of a few tenths, times a few scores of order 1).
 #include "ConformanceBackends.h"
@@ -110,7 +112,7 @@ TEST_P(Conformance, StoredViewsAndBlendedDirectionsMatchTheReference) {
     runtime.scores = scores;
     std::unique_ptr<ReconstructionBackend> recon = backend.make(runtime);
 
-    const bool fp16 = storage == StorageType::Float16;
+    const bool fp16 = storage == StorageType::Float16 || backend.fp16Always;
     const float floatTolerance = fp16 ? 2e-3f : 1e-4f;
     const int rgba8Tolerance = fp16 ? 2 : 1;
     const size_t values = size_t(runtime.imageWidth) * size_t(runtime.imageHeight) * 4;
@@ -136,7 +138,11 @@ TEST_P(Conformance, StoredViewsAndBlendedDirectionsMatchTheReference) {
             viewFloat = std::max(viewFloat, std::isnan(d) ? INFINITY : d);
             view8 = std::max(view8, std::abs(int(out8[i]) - int(reference8[i])));
         }
-        EXPECT_LE(viewFloat, floatTolerance) << "float, worst at value " << at << " (pixel " << at / 4 << ")";
+        if (backend.floatOutput)
+            EXPECT_LE(viewFloat, floatTolerance)
+                << "float, worst at value " << at << " (pixel " << at / 4 << ")";
+        else
+            viewFloat = 0; // RGBA8-only backend: its float output is the RGBA8 image / 255
         EXPECT_LE(view8, rgba8Tolerance) << "RGBA8";
         worstFloat = std::max(worstFloat, viewFloat);
         worst8 = std::max(worst8, view8);

@@ -4,7 +4,7 @@
 # scripts/gl-bench-device.sh builds the same program with a plain g++ command line.
 if(TARGET OpenGL::EGL)
   add_executable(eigenpack_gl_bench GlBench.cpp)
-  target_link_libraries(eigenpack_gl_bench PRIVATE eigenpack_player_gl eigenpack_core OpenGL::EGL)
+  target_link_libraries(eigenpack_gl_bench PRIVATE eigenpack_player_gl_headless eigenpack_core)
   eigenpack_warnings(eigenpack_gl_bench)
 else()
   message(STATUS "EGL not found: eigenpack_gl_bench is not built")
