@@ -21,7 +21,10 @@
 #include "eigenpack/player/PlayerPack.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <gtest/gtest.h>
 #include <ostream>
 #include <tuple>
@@ -65,6 +68,21 @@ const std::vector<ConformancePack>& conformancePacks() {
                      [] { return syntheticBytes(64, 48, 16, 4, ChannelMode::JointRgba, 6, true); }});
         p.push_back({"synthetic_perchannel_scattered",
                      [] { return syntheticBytes(50, 30, 12, 3, ChannelMode::PerChannel, 5, false); }});
+        // More packs on request (not in CI: e.g. the shared volumes' packs, which the repo does
+        // not hold): EIGENPACK_CONFORMANCE_PACKS=a.epk:b.epk.
+        if (const char* extra = std::getenv("EIGENPACK_CONFORMANCE_PACKS")) {
+            std::string list = extra;
+            for (size_t at = 0; at <= list.size();) {
+                const size_t end = std::min(list.find(':', at), list.size());
+                const std::filesystem::path path = list.substr(at, end - at);
+                at = end + 1;
+                if (path.empty()) continue;
+                std::string name = "extra_" + path.stem().string();
+                for (char& c : name)
+                    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                p.push_back({name, [path] { return readBytes(path); }});
+            }
+        }
         return p;
     }();
     return packs;
