@@ -10,7 +10,13 @@ function(eigenpack_test_suite name dir)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE EIGENPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   eigenpack_warnings(${name})
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+  # The studio's headless tests drive the whole app (analysis on every core): ctest gives them both
+  # cores instead of running another test beside them, which slowed the longest one 2.6x.
+  set(properties "")
+  if(name STREQUAL "studio_tests")
+    set(properties PROPERTIES PROCESSORS 2)
+  endif()
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60 ${properties})
 endfunction()
 
 eigenpack_test_suite(core_tests core eigenpack_core)
