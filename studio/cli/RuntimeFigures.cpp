@@ -15,13 +15,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// build/studio/cli/eigenpack -> build/player/desktop/eigenpack-player
+// build/studio/cli/eigenpack -> build/studio/player/eigenpack-player
 fs::path playerExecutable() {
     std::error_code ec;
     const fs::path self = fs::read_symlink("/proc/self/exe", ec);
     if (ec) return {};
-    const fs::path candidate =
-        self.parent_path().parent_path().parent_path() / "player/desktop/eigenpack-player";
+    const fs::path candidate = self.parent_path().parent_path() / "player/eigenpack-player";
     return fs::exists(candidate, ec) ? candidate : fs::path();
 }
 
