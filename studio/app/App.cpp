@@ -7,6 +7,7 @@
 #include "EstimatePanel.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
+#include "eigenpack/pipeline/RuntimeEstimateJson.h"
 #include "eigenpack/player/Error.h"
 
 #include <GL/gl.h>
@@ -514,19 +515,7 @@ nlohmann::json App::stateJson() {
         e["fps"] = rt.measured ? rt.glFps() : referenceFps;
         e["fps_source"] = rt.measured ? "gl-player" : "cpu-reference";
         json runtime = {{"valid", rt.valid}, {"error", rt.error}};
-        if (rt.valid) {
-            const RuntimeEstimate& re = rt.estimate;
-            runtime["gpu_format"] = std::string(gpuBasisFormatName(re.format));
-            runtime["file_bytes"] = re.fileBytes;
-            runtime["gpu_bytes"] = re.gpuBytes;
-            runtime["cpu_bytes"] = re.cpuBytes;
-            runtime["memory_to_file"] = re.memoryRatio();
-            runtime["bytes_per_frame"] = re.bytesPerFrame;
-            json modelled = json::array();
-            for (const ModelledFrame& m : re.modelled)
-                modelled.push_back({{"device", m.device}, {"ms", m.ms}, {"fps", m.fps}});
-            runtime["modelled"] = modelled;
-        }
+        if (rt.valid) runtime.update(runtimeEstimateJson(rt.estimate));
         if (rt.measured)
             runtime["measured"] = {
                 {"gl_ms", rt.glMs},    {"fps", rt.glFps()},        {"frames", rt.glFrames},

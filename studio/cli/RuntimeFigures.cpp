@@ -1,6 +1,7 @@
 #include "RuntimeFigures.h"
 
 #include "Progress.h"
+#include "eigenpack/pipeline/RuntimeEstimateJson.h"
 #include "eigenpack/player/PlayerPack.h"
 
 #include <array>
@@ -68,20 +69,6 @@ std::optional<MeasuredPlayer> measurePlayer(const fs::path& pack, std::string& n
     return m;
 }
 
-nlohmann::json estimateJson(const RuntimeEstimate& e) {
-    nlohmann::json j = {{"gpu_format", std::string(gpuBasisFormatName(e.format))},
-                        {"file_bytes", e.fileBytes},
-                        {"gpu_bytes", e.gpuBytes},
-                        {"cpu_bytes", e.cpuBytes},
-                        {"bytes_per_frame", e.bytesPerFrame},
-                        {"memory_to_file", e.memoryRatio()}};
-    nlohmann::json modelled = nlohmann::json::array();
-    for (const ModelledFrame& m : e.modelled)
-        modelled.push_back({{"device", m.device}, {"ms", m.ms}, {"fps", m.fps}});
-    j["modelled"] = modelled;
-    return j;
-}
-
 } // namespace
 
 RuntimeFigures runtimeFigures(std::span<const std::byte> packBytes, const fs::path& packPath, bool measure) {
@@ -131,8 +118,8 @@ std::string runtimeFiguresText(const RuntimeFigures& f) {
 }
 
 nlohmann::json runtimeFiguresJson(const RuntimeFigures& f) {
-    nlohmann::json j = estimateJson(f.estimate);
-    j["other_format"] = estimateJson(f.other);
+    nlohmann::json j = runtimeEstimateJson(f.estimate);
+    j["other_format"] = runtimeEstimateJson(f.other);
     if (f.measured)
         j["measured"] = {{"frame_ms", f.measured->frameMs},
                          {"reconstruct_ms", f.measured->reconstructMs},
