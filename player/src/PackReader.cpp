@@ -158,7 +158,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     return model;
 }
 
-PackModel readPack(const std::filesystem::path& path) {
+std::vector<std::byte> readPackBytes(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary | std::ios::ate);
     if (!in) throw Error(path, "cannot open pack file");
     const std::streamoff size = in.tellg();
@@ -167,7 +167,11 @@ PackModel readPack(const std::filesystem::path& path) {
     in.seekg(0);
     if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size)))
         throw Error(path, "reading the pack file failed");
-    return parsePack(bytes, path.string());
+    return bytes;
+}
+
+PackModel readPack(const std::filesystem::path& path) {
+    return parsePack(readPackBytes(path), path.string());
 }
 
 void validatePackModel(const PackModel& model, const std::string& sourceName) {

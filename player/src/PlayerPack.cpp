@@ -6,8 +6,6 @@
 #include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
-#include <fstream>
-#include <iterator>
 
 namespace eigenpack {
 
@@ -43,11 +41,7 @@ PlayerPack PlayerPack::fromBytes(std::span<const std::byte> bytes, const std::st
 }
 
 PlayerPack PlayerPack::fromFile(const std::filesystem::path& path, StorageType basisStorage) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path, "cannot open the pack");
-    std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (in.bad()) throw Error(path, "read failed");
-    return fromBytes(std::as_bytes(std::span<const char>(raw)), path.string(), basisStorage);
+    return fromBytes(readPackBytes(path), path.string(), basisStorage);
 }
 
 float PlayerPack::scoreStep() const {

@@ -10,8 +10,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <iterator>
 #include <stb_image.h>
 
 namespace eigenpack::desktop {
@@ -30,9 +28,7 @@ double psnr(double sumSquared, size_t count) {
 } // namespace
 
 int PlayerApp::runQuality() {
-    std::ifstream in(mOptions.pack, std::ios::binary);
-    const std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const PackModel model = parsePack(std::as_bytes(std::span<const char>(raw)), mOptions.pack.string());
+    const PackModel model = readPack(mOptions.pack);
     double glVsStored = 0, floatVsStored = 0, glVsFloat = 0;
     size_t count = 0;
     int views = 0;

@@ -36,6 +36,9 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
 // file's storage type (so serializePack(parsePack(b)) == b).
 PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceName = "pack");
 
+// A pack file's bytes, unparsed; errors carry the file name.
+std::vector<std::byte> readPackBytes(const std::filesystem::path& path);
+
 // Reads and parses a pack file; errors carry the file name.
 PackModel readPack(const std::filesystem::path& path);
 
