@@ -117,9 +117,7 @@ size_t PlayerPack::cpuBytes() const {
              mCoded->slotClass.size() + mCoded->slotFirst.size();
         for (const auto& f : mCoded->classFreq)
             n += f.size() * sizeof(uint16_t);
-        // ScoreDecoder: per model a 4096-entry slot table and one (start, freq) pair per symbol.
-        for (const auto& f : mCoded->classFreq)
-            if (!f.empty()) n += kScoreProbScale + f.size() * 4;
+        if (mDecoder) n += mDecoder->tableBytes();
     }
     return n;
 }

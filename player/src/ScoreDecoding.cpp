@@ -72,19 +72,76 @@ CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCoun
     return c;
 }
 
+namespace {
+
+// Symbol -> (base of z, extra bits), the inverse of scoreSymbol (ScoreSymbols.cpp), as a table.
+struct SymbolBase {
+    uint32_t base[kScoreSymbolCount];
+    uint8_t extraBits[kScoreSymbolCount];
+};
+constexpr SymbolBase makeSymbolBase() {
+    SymbolBase t{};
+    for (int s = 0; s < kScoreSymbolCount; ++s) {
+        if (s < 16) {
+            t.base[s] = uint32_t(s);
+            t.extraBits[s] = 0;
+        } else {
+            const int e = 4 + (s - 16) / 4;
+            t.base[s] = uint32_t(4 + (s - 16) % 4) << (e - 2);
+            t.extraBits[s] = uint8_t(e - 2);
+        }
+    }
+    return t;
+}
+constexpr SymbolBase kSymbolBase = makeSymbolBase();
+constexpr uint32_t kFirstFlag = 0x8000u; // mSlotModel: the slot starts a block (contexts only)
+
+} // namespace
+
 ScoreDecoder::ScoreDecoder(const CodedScores& coded, std::string sourceName)
     : mCoded(coded), mSource(std::move(sourceName)) {
-    mLookup.resize(coded.classFreq.size());
-    mEntries.resize(coded.classFreq.size());
-    for (size_t k = 0; k < coded.classFreq.size(); ++k)
-        if (!coded.classFreq[k].empty() && !buildDecodeTables(coded.classFreq[k], mLookup[k], mEntries[k]))
+    const size_t models = coded.classFreq.size();
+    // One flat table per kind, indexed by model: no per-value pointer chasing in decodeView. An
+    // empty model keeps frequency 0 everywhere, which decodeView reports when a value needs it.
+    mSymbolOf.assign(models * kScoreProbScale, 0);
+    mEntry.assign(models * kEntriesPerModel, 0);
+    for (size_t k = 0; k < models; ++k) {
+        const std::vector<uint16_t>& f = coded.classFreq[k];
+        if (f.empty()) continue;
+        if (f.size() > kEntriesPerModel)
+            fail(mSource, cat("class ", k, ": ", f.size(), " symbols (at most ", kEntriesPerModel, ")"));
+        uint32_t start = 0;
+        for (size_t s = 0; s < f.size(); ++s) {
+            if (f[s] == 0) continue;
+            if (start + f[s] > kScoreProbScale) break;
+            mEntry[k * kEntriesPerModel + s] = (start << 16) | f[s];
+            std::fill_n(mSymbolOf.begin() + std::ptrdiff_t(k * kScoreProbScale + start), f[s], uint8_t(s));
+            start += f[s];
+        }
+        if (start != kScoreProbScale)
             fail(mSource, cat("class ", k, ": frequencies do not sum to the scale"));
-    if (coded.contextCount == 1)
-        for (uint8_t k : coded.slotClass)
-            if (k >= mLookup.size() || mLookup[k].empty())
-                fail(mSource, "a score slot uses a class without a model");
+    }
     if (coded.contextCount > 1 && coded.slotFirst.size() != coded.slotClass.size())
         fail(mSource, "contexts without block-start flags");
+    // Per slot its model (contexts: the first of its class's contexts) and the block-start flag;
+    // every model a slot can reach exists, so decodeView indexes without checks.
+    mSlotModel.resize(coded.slotClass.size());
+    for (size_t j = 0; j < coded.slotClass.size(); ++j) {
+        const uint32_t k = coded.slotClass[j];
+        if (coded.contextCount == 1) {
+            if (k >= models || coded.classFreq[k].empty())
+                fail(mSource, "a score slot uses a class without a model");
+            mSlotModel[j] = uint16_t(k);
+        } else {
+            if ((size_t(k) + 1) * coded.contextCount > models)
+                fail(mSource, cat("score slot ", j, " uses class ", k, ", which has no models"));
+            mSlotModel[j] = uint16_t(k * coded.contextCount | (coded.slotFirst[j] ? kFirstFlag : 0u));
+        }
+    }
+}
+
+size_t ScoreDecoder::tableBytes() const {
+    return mSymbolOf.size() + mEntry.size() * sizeof(uint32_t) + mSlotModel.size() * sizeof(uint16_t);
 }
 
 void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
@@ -92,20 +149,84 @@ void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
     if (view >= c.viewCount) fail(mSource, cat("view ", view, " out of range (", c.viewCount, " views)"));
     if (out.size() != c.scoresPerView)
         fail(mSource, cat("decode buffer holds ", out.size(), " scores, not ", c.scoresPerView));
-    // viewOffset ascends by >= 4 (parseCodedScores): the initial state is in range.
-    RansReader in(c.streams.data() + c.viewOffset[view], c.streams.data() + c.viewOffset[size_t(view) + 1]);
+    // viewOffset ascends by >= 4 (parseCodedScores): the initial state is in range. The loop is
+    // RansReader::value and ContextTracker (RansCore.h) with the state in registers and the
+    // tables flat; the encoder (core ScoreEncoding.cpp) is the other half of the same format.
+    const std::byte* p = c.streams.data() + c.viewOffset[view];
+    const std::byte* const end = c.streams.data() + c.viewOffset[size_t(view) + 1];
+    uint32_t x = 0;
+    for (int i = 0; i < 4; ++i)
+        x = (x << 8) | uint32_t(*p++);
+    const uint8_t* const symbolOf = mSymbolOf.data();
+    const uint32_t* const entry = mEntry.data();
+    const uint16_t* const slotModel = mSlotModel.data();
+    const bool contexts = c.contextCount > 1;
     const double step = c.step;
-    ContextTracker ctx;
-    for (uint32_t j = 0; j < c.scoresPerView; ++j) {
-        const size_t k = modelOf(c, j, ctx);
-        if (k >= mLookup.size() || mLookup[k].empty())
-            fail(mSource, cat("view ", view, ": score slot ", j, " needs model ", k, ", which is empty"));
-        int64_t q = 0;
-        if (!in.value(mLookup[k], mEntries[k], q)) fail(mSource, cat("view ", view, ": stream ends early"));
-        ctx.push(q);
+    uint32_t a = 0, b = 0, m3 = 0; // magnitudes of the last three components of the block
+    bool seen = false;
+    // One value needs at most 2 renormalisation bytes for its symbol and 2 per 8 extra bits (at
+    // most 28): away from the stream's end the loop reads without bounds checks, and near it
+    // renormalise() checks each byte. Branch-free where the data decides (renormalisation, sign,
+    // up to 8 extra bits), as those branches are unpredictable.
+    constexpr ptrdiff_t kMaxBytesPerValue = 2 + 2 * 4;
+    auto renormaliseFast = [&]() {
+        const uint32_t one = x < kRansLow;
+        x = one ? (x << 8) | uint32_t(*p) : x;
+        p += one;
+        const uint32_t two = x < kRansLow;
+        x = two ? (x << 8) | uint32_t(*p) : x;
+        p += two;
+    };
+    auto renormaliseChecked = [&]() {
+        while (x < kRansLow) {
+            if (p == end) fail(mSource, cat("view ", view, ": stream ends early"));
+            x = (x << 8) | uint32_t(*p++);
+        }
+    };
+    const uint32_t n = c.scoresPerView;
+    for (uint32_t j = 0; j < n; ++j) {
+        const bool fast = end - p >= kMaxBytesPerValue;
+        uint32_t model = slotModel[j];
+        if (contexts) {
+            if (model & kFirstFlag) {
+                a = b = m3 = 0;
+                seen = false;
+                model &= ~kFirstFlag;
+            }
+            model += seen ? std::min<uint32_t>(a + b + m3, uint32_t(kScoreContextCount - 2))
+                          : uint32_t(kScoreContextCount - 1);
+        }
+        const uint32_t slot = x & (kScoreProbScale - 1);
+        const uint32_t symbol = symbolOf[size_t(model) * kScoreProbScale + slot];
+        const uint32_t e = entry[size_t(model) * kEntriesPerModel + symbol];
+        const uint32_t freq = e & 0xffffu;
+        if (freq == 0)
+            fail(mSource, cat("view ", view, ": score slot ", j, " needs model ", model, ", which is empty"));
+        x = freq * (x >> kScoreProbBits) + slot - (e >> 16);
+        fast ? renormaliseFast() : renormaliseChecked();
+        uint64_t z = kSymbolBase.base[symbol];
+        const int extraBits = kSymbolBase.extraBits[symbol];
+        // Extra bits in chunks of <= 8 with uniform frequency; a chunk of 0 bits leaves x as is.
+        for (int done = 0;;) {
+            const int bitsNow = std::min(8, extraBits - done);
+            const uint32_t s = x & (kScoreProbScale - 1);
+            const uint32_t bits = s >> (kScoreProbBits - bitsNow);
+            x = ((x >> kScoreProbBits) << (kScoreProbBits - bitsNow)) +
+                (s - (bits << (kScoreProbBits - bitsNow)));
+            fast ? renormaliseFast() : renormaliseChecked();
+            z |= uint64_t(bits) << done;
+            done += bitsNow;
+            if (done >= extraBits) break;
+        }
+        // z -> q: even z = 2q, odd z = -2q - 1; |q| = (z + 1) / 2.
+        const int64_t q = int64_t(z >> 1) ^ -int64_t(z & 1u);
+        m3 = b;
+        b = a;
+        a = uint32_t(std::min<uint64_t>((z + 1) >> 1, kScoreContextCount));
+        seen = true;
         out[j] = float(double(q) * step);
     }
-    if (!in.finished()) fail(mSource, cat("view ", view, ": stream does not decode to its end"));
+    if (p != end || x != kRansLow) fail(mSource, cat("view ", view, ": stream does not decode to its end"));
 }
 
 } // namespace eigenpack

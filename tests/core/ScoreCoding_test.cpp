@@ -83,6 +83,34 @@ TEST(ScoreCoding, RoundTripGivesTheQuantisedScoresViewByView) {
     }
 }
 
+TEST(ScoreCoding, RoundTripKeepsEveryMagnitudeUpToTheLargest) {
+    // Magnitudes 2^0 .. 2^29 steps (up to 28 extra bits, four chunks), signs alternating, in
+    // views long enough for the decoder's unchecked path and short ones for its checked tail.
+    const float step = 1.0f;
+    for (uint32_t slots : {3u, 60u, 600u}) {
+        const uint32_t views = 5;
+        std::mt19937 rng(slots);
+        std::vector<float> scores(size_t(views) * slots);
+        for (size_t i = 0; i < scores.size(); ++i) {
+            const int e = int(rng() % 30);
+            const double m = std::ldexp(1.0, e) + double(rng() % (1u << std::min(e, 20)));
+            scores[i] = float(std::min(m, double(kScoreMaxMagnitude)) * ((i % 2) ? -1.0 : 1.0));
+        }
+        std::vector<float> expected = scores;
+        quantizeScoresInPlace(expected, step);
+        const CodedScores coded = encodeScores(scores, views, slots, step);
+        const CodedScores parsed = parseCodedScores(serializeCodedScores(coded), views, slots, "t.epk");
+        const ScoreDecoder decoder(parsed, "t.epk");
+        std::vector<float> view(slots);
+        for (uint32_t v = 0; v < views; ++v) {
+            decoder.decodeView(v, view);
+            for (uint32_t j = 0; j < slots; ++j)
+                ASSERT_EQ(view[j], expected[size_t(v) * slots + j])
+                    << slots << " slots, view " << v << " slot " << j;
+        }
+    }
+}
+
 TEST(ScoreCoding, CostIsNearTheEntropyOfTheQuantisedScores) {
     // Slots of one Laplacian distribution (scale 6 steps): the coded size, less the 4-byte state
     // each view flushes, is within a few percent of the empirical entropy of the quantised values.

@@ -74,7 +74,7 @@ struct CodedScores {
 CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCount, uint32_t scoresPerView,
                              const std::string& sourceName);
 
-// Decodes views; owns its lookup tables (built once, ~4 KB per class) and refers to `coded`,
+// Decodes views; owns its lookup tables (built once, ~4.5 KB per model) and refers to `coded`,
 // which must outlive it. decodeView checks the
 // stream (no read past its end, every byte used, final state as the encoder's initial one) and
 // throws Error(sourceName, "section QSCR: view V: ...").
@@ -85,14 +85,16 @@ class ScoreDecoder {
     void decodeView(uint32_t view, std::span<float> out) const;
     const CodedScores& coded() const { return mCoded; }
 
+    // Bytes of the decoding tables (for the players' memory figures).
+    size_t tableBytes() const;
+
   private:
-    struct Entry {
-        uint16_t start = 0, freq = 0;
-    };
+    static constexpr size_t kEntriesPerModel = 128; // >= kScoreSymbolCount
     const CodedScores& mCoded;
     std::string mSource;
-    std::vector<std::vector<uint8_t>> mLookup; // per class: slot (12 bits) -> symbol
-    std::vector<std::vector<Entry>> mEntries;  // per class: symbol -> (start, freq)
+    std::vector<uint8_t> mSymbolOf;   // per model 4096 entries: slot (12 bits) -> symbol
+    std::vector<uint32_t> mEntry;     // per model kEntriesPerModel entries: start << 16 | freq
+    std::vector<uint16_t> mSlotModel; // per slot: its model (contexts: class * 8 | first-flag)
 };
 
 // Integer rows coded as ONE rANS stream, for data a reader decodes once at load rather than per
