@@ -58,7 +58,7 @@ int play(const ExampleOptions& o) {
     layout.releaseBasisTexels();                                                // (*)
     gl::GlBillboard quad;
     gl::GlGround ground;
-    std::vector<float> scores(pack.scoresPerView()), coefficients(layout.rowCount);
+    std::vector<float> scores(pack.scoresPerView()), coefficients(layout.coefficientFloats());
 
     gl::OrbitCamera camera;
     camera.distance = 4.7f;

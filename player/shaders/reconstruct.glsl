@@ -5,7 +5,8 @@
 //   the version line   "#version 330 core" | "#version 300 es" | "#version 430 core" (compute)
 //   one stage define   EP_RECONSTRUCT_VS, EP_RECONSTRUCT_FS, EP_RECONSTRUCT_CS,
 //                      EP_QUAD_VS, EP_QUAD_FS, EP_GROUND_VS, EP_GROUND_FS, EP_GRID_VS, EP_GRID_FS
-//   EP_PER_CHANNEL     when the pack is per-channel (R16F / R8_SNORM basis); joint RGBA otherwise
+//   EP_PER_CHANNEL     when the pack is per-channel (R16F / R8_SNORM / R8UI basis); joint RGBA otherwise
+//   EP_NIBBLE          when the basis is Nibble4 (RGBA8UI / R8UI bytes, RGBA32F coefficients a texel row)
 // Nothing else differs between the platforms.
 //
 // Texture layout and the meaning of every uniform: player/include/eigenpack/player/GpuLayout.h.
@@ -23,19 +24,34 @@ precision highp usampler2D;
 #endif
 
 #if defined(EP_RECONSTRUCT_FS) || defined(EP_RECONSTRUCT_CS)
+#ifdef EP_NIBBLE
+#ifdef GL_ES
+precision highp usampler2DArray;
+#endif
+uniform highp usampler2DArray uBasis; // RGBA8UI / R8UI: two 4-bit levels or one 8-bit level a byte
+uniform highp sampler2D uCoefficients; // RGBA32F, (low, high, constant, 0) a texel row
+#else
 uniform highp sampler2DArray uBasis;  // RGBA16F / R16F / RGBA8_SNORM / R8_SNORM, texelFetch only
 uniform highp sampler2D uCoefficients; // R32F, one float a basis row (the per-view upload)
+#endif
 uniform highp usampler2D uBlockTable;  // RGBA32UI (basisTexel, coefOffset, rows, scoreOffset)
 uniform highp usampler2D uCellMap;     // R32UI, block of (cell, channel); 0xffffffff: none
 uniform ivec4 uImage;  // image width, height (pixels), cell size (pixels), blocks per cell
 uniform ivec4 uLayout; // log2 basis width, basis layer height, log2 coefficient width, log2 block table width
 
+#ifdef EP_NIBBLE
+uvec4 basisTexel(int linear) {
+    int row = linear >> uLayout.x;
+    return texelFetch(uBasis, ivec3(linear & ((1 << uLayout.x) - 1), row % uLayout.y, row / uLayout.y), 0);
+}
+vec4 coefficient4(int i) { return texelFetch(uCoefficients, ivec2(i & ((1 << uLayout.z) - 1), i >> uLayout.z), 0); }
+#else
 vec4 basisTexel(int linear) {
     int row = linear >> uLayout.x;
     return texelFetch(uBasis, ivec3(linear & ((1 << uLayout.x) - 1), row % uLayout.y, row / uLayout.y), 0);
 }
-
 float coefficient(int i) { return texelFetch(uCoefficients, ivec2(i & ((1 << uLayout.z) - 1), i >> uLayout.z), 0).r; }
+#endif
 
 uvec4 blockEntry(int slot, ivec2 cell) {
     uint b = texelFetch(uCellMap, ivec2(cell.x * uImage.w + slot, cell.y), 0).r;
@@ -58,7 +74,15 @@ vec4 reconstructPixel(ivec2 px) {
         int at = int(block.x) + (p >> 4) * rows * 16 + (p & 15);
         int coef = int(block.y);
         float sum = 0.0;
+#ifdef EP_NIBBLE
+        for (int r = 0; r < rows; ++r) {
+            uint b = basisTexel(at + r * 16).r;
+            vec4 k = coefficient4(coef + r);
+            sum += k.x * float(b & 15u) + k.y * float(b >> 4u) + k.z;
+        }
+#else
         for (int r = 0; r < rows; ++r) sum += coefficient(coef + r) * basisTexel(at + r * 16).r;
+#endif
         value[c] = sum;
     }
 #else
@@ -67,7 +91,15 @@ vec4 reconstructPixel(ivec2 px) {
     int at = int(block.x) + (p >> 2) * rows * 4 + (p & 3);
     int coef = int(block.y);
     vec4 value = vec4(0.0);
+#ifdef EP_NIBBLE
+    for (int r = 0; r < rows; ++r) {
+        uvec4 b = basisTexel(at + r * 4);
+        vec4 k = coefficient4(coef + r);
+        value += k.x * vec4(b & 15u) + k.y * vec4(b >> 4u) + k.z;
+    }
+#else
     for (int r = 0; r < rows; ++r) value += coefficient(coef + r) * basisTexel(at + r * 4);
+#endif
 #endif
     return clamp(value, 0.0, 1.0);
 }

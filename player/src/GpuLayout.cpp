@@ -5,6 +5,7 @@
 #include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 
@@ -33,6 +34,155 @@ GpuTextureExtent extent2d(size_t count, int maxSide, const char* what) {
 
 float basisValue(const RuntimePack& rt, size_t i) {
     return rt.storage == StorageType::Float16 ? halfToFloat(rt.basis16[i]) : rt.basis32[i];
+}
+
+// Nibble4: how each basis row (every block's rows in order, the mean row first) is stored: as
+// levels of `scale` within +-maxLevel; maxLevel <= 7 fits a nibble.
+struct NibbleRowCode {
+    float scale = 0;
+    int maxLevel = 0;
+};
+
+// Per row: the fewest levels that represent it exactly (up to the runtime basis' fp16 rounding:
+// a row the pack coded as integer levels of some scale, k * scale, comes back as them), else 127
+// levels of max|row| / 127 as Snorm8 would store it.
+std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt) {
+    std::vector<NibbleRowCode> codes;
+    std::vector<float> row;
+    for (const RuntimeBlock& rb : rt.blocks) {
+        const size_t rows = size_t(rb.rows());
+        for (size_t r = 0; r < rows; ++r) {
+            row.clear();
+            float peak = 0;
+            for (size_t t = 0; t < rb.tiles; ++t) {
+                const size_t at = rb.basisOffset + (t * rows + r) * kTileWidth;
+                for (int lane = 0; lane < kTileWidth; ++lane) {
+                    const float v = basisValue(rt, at + lane);
+                    row.push_back(v);
+                    peak = std::max(peak, std::abs(v));
+                }
+            }
+            NibbleRowCode code{0.0f, 0};
+            if (peak > 0) {
+                code = {peak / 127.0f, 127};
+                for (int levels = 1; levels <= 127; ++levels) {
+                    const float scale = peak / float(levels);
+                    // fp16 keeps 11 significant bits: a level L comes back within L / 2^11.
+                    const float tolerance = 0.02f + float(levels) / 1024.0f;
+                    bool exact = true;
+                    for (float v : row) {
+                        const float l = v / scale;
+                        if (std::abs(l - std::round(l)) > tolerance) {
+                            exact = false;
+                            break;
+                        }
+                    }
+                    if (exact) {
+                        code = {scale, levels};
+                        break;
+                    }
+                }
+            }
+            codes.push_back(code);
+        }
+    }
+    return codes;
+}
+
+// Nibble4's texel rows: per block its 8-bit rows, then its 4-bit rows in pairs; rewrites the block
+// table's basis texel, coefficient offset and row count to texel rows.
+void planNibbleRows(const RuntimePack& rt, const std::vector<NibbleRowCode>& codes, GpuLayout& g) {
+    const uint32_t tileTexels = uint32_t(kTileWidth / g.texelChannels);
+    size_t texelCursor = 0;
+    uint32_t texRowCursor = 0, sourceRow = 0;
+    g.nibbleRows.clear();
+    g.maxRows = 0;
+    for (size_t b = 0; b < rt.blocks.size(); ++b) {
+        const RuntimeBlock& rb = rt.blocks[b];
+        const uint32_t rows = uint32_t(rb.rows());
+        auto scoreOf = [&](uint32_t r) {
+            return r == 0 ? GpuLayout::kNibbleMeanRow : int32_t(rb.scoreOffset + r - 1);
+        };
+        std::vector<uint32_t> small;
+        const uint32_t first = uint32_t(g.nibbleRows.size());
+        for (uint32_t r = 0; r < rows; ++r) {
+            const NibbleRowCode& c = codes[sourceRow + r];
+            if (c.maxLevel <= 7)
+                small.push_back(r);
+            else
+                g.nibbleRows.push_back({scoreOf(r), GpuLayout::kNibbleSplitRow, c.scale, 0.0f});
+        }
+        for (size_t i = 0; i < small.size(); i += 2) {
+            GpuLayout::NibbleRow n{scoreOf(small[i]), GpuLayout::kNibbleNoRow,
+                                   codes[sourceRow + small[i]].scale, 0.0f};
+            if (i + 1 < small.size()) {
+                n.hiScore = scoreOf(small[i + 1]);
+                n.hiScale = codes[sourceRow + small[i + 1]].scale;
+            }
+            g.nibbleRows.push_back(n);
+        }
+        const uint32_t texRows = uint32_t(g.nibbleRows.size()) - first;
+        uint32_t* t = &g.blockTexels[b * 4];
+        t[0] = uint32_t(texelCursor);
+        t[1] = texRowCursor;
+        t[2] = texRows;
+        texelCursor += size_t(rb.tiles) * texRows * tileTexels;
+        texRowCursor += texRows;
+        sourceRow += rows;
+        g.maxRows = std::max(g.maxRows, int(texRows));
+    }
+    g.basisTexelsUsed = texelCursor;
+    g.coefficientTexels = texRowCursor;
+    g.coefficientChannels = 4;
+}
+
+// Nibble4's bytes: the addressing of planNibbleRows, values quantised to their row's levels.
+void fillNibbleTexels(const RuntimePack& rt, const std::vector<NibbleRowCode>& codes, GpuLayout& g,
+                      size_t total) {
+    g.basisNibble.assign(total, 0x88u); // padding: level 0 in both nibbles (never read)
+    auto level = [&](const NibbleRowCode& c, float v) {
+        if (c.scale <= 0) return 0;
+        return int(std::clamp(std::round(v / c.scale), float(-c.maxLevel), float(c.maxLevel)));
+    };
+    uint32_t sourceRow = 0;
+    for (size_t b = 0; b < rt.blocks.size(); ++b) {
+        const RuntimeBlock& rb = rt.blocks[b];
+        const uint32_t rows = uint32_t(rb.rows());
+        const uint32_t* t = &g.blockTexels[b * 4];
+        const uint32_t texRows = t[2];
+        // The same order as planNibbleRows: 8-bit rows, then 4-bit pairs.
+        std::vector<std::array<int, 2>> texRowSources; // source rows (second -1: none; -2: 8-bit)
+        std::vector<uint32_t> small;
+        for (uint32_t r = 0; r < rows; ++r) {
+            if (codes[sourceRow + r].maxLevel <= 7)
+                small.push_back(r);
+            else
+                texRowSources.push_back({int(r), -2});
+        }
+        for (size_t i = 0; i < small.size(); i += 2)
+            texRowSources.push_back({int(small[i]), i + 1 < small.size() ? int(small[i + 1]) : -1});
+        for (size_t tile = 0; tile < rb.tiles; ++tile)
+            for (uint32_t tr = 0; tr < texRows; ++tr) {
+                const auto [lo, hi] = texRowSources[tr];
+                uint8_t* out = &g.basisNibble[size_t(t[0]) * size_t(g.texelChannels) +
+                                              (tile * texRows + tr) * kTileWidth];
+                auto value = [&](int r, int lane) {
+                    return basisValue(rt,
+                                      rb.basisOffset + (tile * rows + size_t(r)) * kTileWidth + size_t(lane));
+                };
+                for (int lane = 0; lane < kTileWidth; ++lane) {
+                    if (hi == -2) {
+                        out[lane] = uint8_t(level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 128);
+                    } else {
+                        const int a = level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 8;
+                        const int h =
+                            hi < 0 ? 8 : level(codes[sourceRow + uint32_t(hi)], value(hi, lane)) + 8;
+                        out[lane] = uint8_t(a | (h << 4));
+                    }
+                }
+            }
+        sourceRow += rows;
+    }
 }
 
 GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextureSide, bool withTexels) {
@@ -87,11 +237,18 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
         g.maxRows = std::max(g.maxRows, int(rows));
     }
     g.rowCount = rowCursor;
-    g.coefficients = extent2d(g.rowCount, side, "coefficient texture");
+    g.coefficientTexels = g.rowCount;
+    std::vector<NibbleRowCode> codes;
+    if (format == GpuBasisFormat::Nibble4) {
+        codes = nibbleRowCodes(rt);
+        planNibbleRows(rt, codes, g);
+    }
+    g.coefficients = extent2d(g.coefficientTexels, side, "coefficient texture");
 
-    // Basis: the runtime stream as is, texels in linear order over width, height, layers.
+    // Basis: the runtime stream as is (Nibble4: its texel rows), texels in linear order over
+    // width, height, layers.
     const size_t values = rt.basisElements();
-    g.basisTexelsUsed = values / valuesPerTexel;
+    if (format != GpuBasisFormat::Nibble4) g.basisTexelsUsed = values / valuesPerTexel;
     const size_t used = std::max<size_t>(g.basisTexelsUsed, 1);
     const size_t width = std::min<size_t>(size_t(side), std::bit_ceil(used));
     const size_t textureRows = (used + width - 1) / width;
@@ -120,6 +277,10 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
     if (!withTexels) return g;
 
     const size_t total = g.basis.texels() * valuesPerTexel;
+    if (format == GpuBasisFormat::Nibble4) {
+        fillNibbleTexels(rt, codes, g, total);
+        return g;
+    }
     if (format == GpuBasisFormat::Float16) {
         g.basisHalf.assign(total, 0);
         if (rt.storage == StorageType::Float16)
@@ -157,27 +318,48 @@ size_t GpuLayout::gpuBytes() const {
 }
 
 size_t GpuLayout::bytesPerFrame() const {
-    return basisTexelsUsed * bytesPerBasisTexel() + size_t(rowCount) * 4 + blockTableBytes() + cellMapBytes();
+    return basisTexelsUsed * bytesPerBasisTexel() + size_t(coefficientFloats()) * 4 + blockTableBytes() +
+           cellMapBytes();
 }
 
 size_t GpuLayout::cpuBytes() const {
-    return basisHalf.capacity() * sizeof(uint16_t) + basisSnorm.capacity() +
-           rowScale.capacity() * sizeof(float) + blockTexels.capacity() * sizeof(uint32_t) +
-           cellBlocks.capacity() * sizeof(uint32_t);
+    return basisHalf.capacity() * sizeof(uint16_t) + basisSnorm.capacity() + basisNibble.capacity() +
+           rowScale.capacity() * sizeof(float) + nibbleRows.capacity() * sizeof(NibbleRow) +
+           blockTexels.capacity() * sizeof(uint32_t) + cellBlocks.capacity() * sizeof(uint32_t);
 }
 
 void GpuLayout::releaseBasisTexels() {
     // swap, not `= {}`: assigning an empty list keeps the capacity.
     std::vector<uint16_t>().swap(basisHalf);
     std::vector<int8_t>().swap(basisSnorm);
+    std::vector<uint8_t>().swap(basisNibble);
 }
 
 void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float> out) const {
     if (scores.size() != scoresPerView)
         throw Error(
             cat("gpu layout: ", scores.size(), " scores given, the pack has ", scoresPerView, " per view"));
-    if (out.size() < rowCount)
-        throw Error(cat("gpu layout: coefficient buffer holds ", out.size(), " floats, needs ", rowCount));
+    if (out.size() < coefficientFloats())
+        throw Error(
+            cat("gpu layout: coefficient buffer holds ", out.size(), " floats, needs ", coefficientFloats()));
+    if (format == GpuBasisFormat::Nibble4) {
+        auto factor = [&](int32_t score, float scale) {
+            return score == kNibbleMeanRow ? scale : score >= 0 ? scores[size_t(score)] * scale : 0.0f;
+        };
+        for (size_t t = 0; t < nibbleRows.size(); ++t) {
+            const NibbleRow& n = nibbleRows[t];
+            const float lo = factor(n.loScore, n.loScale);
+            float* c = &out[4 * t];
+            if (n.hiScore == kNibbleSplitRow) {
+                c[0] = lo, c[1] = 16.0f * lo, c[2] = -128.0f * lo;
+            } else {
+                const float hi = factor(n.hiScore, n.hiScale);
+                c[0] = lo, c[1] = hi, c[2] = -8.0f * (lo + hi);
+            }
+            c[3] = 0.0f;
+        }
+        return;
+    }
     const size_t blocks = blockTexels.size() / 4;
     for (size_t b = 0; b < blocks; ++b) {
         const uint32_t* t = &blockTexels[b * 4];
@@ -193,7 +375,7 @@ void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float>
 }
 
 std::vector<float> GpuLayout::coefficientsFor(std::span<const float> scores) const {
-    std::vector<float> out(rowCount, 0.0f);
+    std::vector<float> out(coefficientFloats(), 0.0f);
     fillCoefficients(scores, out);
     return out;
 }
@@ -239,11 +421,20 @@ Snorm8Cost predictSnorm8Cost(const PackModel& model) {
 
 GpuBasisFormat chooseGpuBasisFormat(const PackModel& model, double maxAddedShare) {
     const Snorm8Cost c = predictSnorm8Cost(model);
-    return c.addedError <= maxAddedShare * c.packError ? GpuBasisFormat::Snorm8 : GpuBasisFormat::Float16;
+    // Nibble4 stores every row at least as exactly as Snorm8, in fewer bytes.
+    return c.addedError <= maxAddedShare * c.packError ? GpuBasisFormat::Nibble4 : GpuBasisFormat::Float16;
 }
 
 std::string_view gpuBasisFormatName(GpuBasisFormat format) {
-    return format == GpuBasisFormat::Float16 ? "fp16" : "snorm8";
+    switch (format) {
+    case GpuBasisFormat::Float16:
+        return "fp16";
+    case GpuBasisFormat::Snorm8:
+        return "snorm8";
+    case GpuBasisFormat::Nibble4:
+        return "nibble4";
+    }
+    return "unknown";
 }
 
 bool parseGpuBasisFormat(std::string_view name, GpuBasisFormat& out) {
@@ -253,6 +444,10 @@ bool parseGpuBasisFormat(std::string_view name, GpuBasisFormat& out) {
     }
     if (name == "snorm8") {
         out = GpuBasisFormat::Snorm8;
+        return true;
+    }
+    if (name == "nibble4") {
+        out = GpuBasisFormat::Nibble4;
         return true;
     }
     return false;

@@ -94,7 +94,7 @@ void measureGlPlayer(const PlayerPack& pack, GpuBasisFormat format, int view, St
     GpuLayout layout = buildGpuLayout(pack.runtime(), format);
     gl::GlReconstructor gpu(layout);
     layout.releaseBasisTexels();
-    std::vector<float> scores(pack.scoresPerView()), coefficients(layout.rowCount);
+    std::vector<float> scores(pack.scoresPerView()), coefficients(layout.coefficientFloats());
     const auto d0 = Clock::now();
     pack.decodeScores(view, scores);
     layout.fillCoefficients(scores, coefficients);

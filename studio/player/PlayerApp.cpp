@@ -50,7 +50,7 @@ PlayerApp::PlayerApp(const PlayerOptions& options)
     if (!options.views.empty())
         mReference = std::make_unique<ReferenceViews>(options.views, mPack.viewCount());
     mScores.assign(mPack.scoresPerView(), 0.0f);
-    mCoefficients.assign(mLayout.rowCount, 0.0f);
+    mCoefficients.assign(mLayout.coefficientFloats(), 0.0f);
     mCamera.azimuthDeg = options.azimuthDeg;
     mCamera.elevationDeg = options.elevationDeg;
     mCamera.distance = options.distance > 0 ? options.distance : framingDistance(mCamera.fovYDeg);

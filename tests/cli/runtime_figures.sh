@@ -29,7 +29,7 @@ for r, name in ((k2, "k2.epk"), (k8, "k8.epk")):
     assert r["gpu_bytes"] > 0 and r["cpu_bytes"] > 0 and r["bytes_per_frame"] > 0, r
     ratio = (r["gpu_bytes"] + r["cpu_bytes"]) / r["file_bytes"]
     assert abs(ratio - r["memory_to_file"]) < 1e-9, (ratio, r["memory_to_file"])
-    assert r["gpu_format"] in ("fp16", "snorm8") and r["other_format"]["gpu_format"] != r["gpu_format"], r
+    assert r["gpu_format"] in ("fp16", "snorm8", "nibble4") and r["other_format"]["gpu_format"] != r["gpu_format"], r
     assert r["measured"] is None, "measured only with --player-bench"
 assert k8["bytes_per_frame"] > k2["bytes_per_frame"], (k2["bytes_per_frame"], k8["bytes_per_frame"])
 for a, b in zip(k2["modelled"], k8["modelled"]):

@@ -34,10 +34,10 @@ ConformanceBackend cpu(const char* name, CpuIsa isa) {
 // back -- what eigenpack-player and the web page do per view change.
 class GlConformanceBackend final : public ReconstructionBackend {
   public:
-    GlConformanceBackend(const RuntimePack& pack, gl::GlReconstructPath path)
+    GlConformanceBackend(const RuntimePack& pack, gl::GlReconstructPath path, GpuBasisFormat format)
         : ReconstructionBackend(pack.imageWidth, pack.imageHeight), mPack(pack), mPath(path),
-          mLayout(buildGpuLayout(pack, GpuBasisFormat::Float16)), mGpu(mLayout),
-          mCoefficients(mLayout.coefficients.texels(), 0.0f) {
+          mLayout(buildGpuLayout(pack, format)), mGpu(mLayout),
+          mCoefficients(mLayout.coefficients.texels() * size_t(mLayout.coefficientChannels), 0.0f) {
         if (path == gl::GlReconstructPath::Compute && !mGpu.computeAvailable())
             throw Error("gl conformance: no compute shaders on this context");
     }
@@ -48,7 +48,7 @@ class GlConformanceBackend final : public ReconstructionBackend {
         checkView(mPack, view);
         mLayout.fillCoefficients(std::span<const float>(mPack.viewScores(view), mPack.scoresPerView),
                                  mCoefficients);
-        mGpu.uploadCoefficients(std::span<const float>(mCoefficients.data(), mLayout.rowCount));
+        mGpu.uploadCoefficients(std::span<const float>(mCoefficients.data(), mLayout.coefficientFloats()));
         mGpu.reconstruct(mPath);
         const std::vector<uint8_t> image = mGpu.readOutput();
         std::copy(image.begin(), image.end(), out);
@@ -90,7 +90,8 @@ gl::GlHeadlessContext* glContext(std::string* why) {
     return context.get();
 }
 
-ConformanceBackend glBackend(const char* name, gl::GlReconstructPath path) {
+ConformanceBackend glBackend(const char* name, gl::GlReconstructPath path,
+                             GpuBasisFormat format = GpuBasisFormat::Float16) {
     ConformanceBackend b{name,
                          [path] {
                              std::string why;
@@ -100,12 +101,16 @@ ConformanceBackend glBackend(const char* name, gl::GlReconstructPath path) {
                                  return std::string("no GL 4.3 compute shaders");
                              return std::string();
                          },
-                         [path](const RuntimePack& pack) {
+                         [path, format](const RuntimePack& pack) {
                              glContext(nullptr);
-                             return std::make_unique<GlConformanceBackend>(pack, path);
+                             return std::make_unique<GlConformanceBackend>(pack, path, format);
                          }};
     b.floatOutput = false;
     b.fp16Always = true;
+    // Nibble4 stores integer-level rows exactly and the others (means, float bases) at 127
+    // levels of max|row|, as Snorm8 would; measured worst: 1 on the golden and synthetic packs,
+    // 2 on the six shared-volume 3 MB packs (docs/player.md).
+    if (format == GpuBasisFormat::Nibble4) b.rgba8Tolerance = 2;
     return b;
 }
 #endif
@@ -126,6 +131,8 @@ const std::vector<ConformanceBackend>& conformanceBackends() {
 #ifdef EIGENPACK_HAVE_GL_HEADLESS
         b.push_back(glBackend("gl_fragment", gl::GlReconstructPath::Fragment));
         b.push_back(glBackend("gl_compute", gl::GlReconstructPath::Compute));
+        b.push_back(
+            glBackend("gl_fragment_nibble4", gl::GlReconstructPath::Fragment, GpuBasisFormat::Nibble4));
 #endif
         return b;
     }();

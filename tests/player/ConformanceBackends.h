@@ -26,6 +26,8 @@ struct ConformanceBackend {
     // true: the backend keeps the basis in fp16 whatever the pack's runtime storage (GPU
     // textures), so the fp16 tolerances apply to every case.
     bool fp16Always = false;
+    // > 0: the RGBA8 tolerance instead of the storage's (a lossy texture format).
+    int rgba8Tolerance = 0;
 };
 
 const std::vector<ConformanceBackend>& conformanceBackends();

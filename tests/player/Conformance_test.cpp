@@ -9,7 +9,8 @@
 //   fp16 runtime basis: float |d| <= 2e-3, RGBA8 |d| <= 2 (2/255);
 //   fp32 runtime basis: float |d| <= 1e-4, RGBA8 |d| <= 1 (the sum's order differs; rounding
 //   at .5 may flip one code).
-//   GL: fp16 textures whatever the runtime storage, RGBA8 output only: RGBA8 |d| <= 2.
+//   GL: fp16 textures whatever the runtime storage, RGBA8 output only: RGBA8 |d| <= 2;
+//   GL with Nibble4 textures (gl_fragment_nibble4): RGBA8 |d| <= 2 (ConformanceBackends.cpp).
 // The fp16 figures bound the basis and means rounded to 11 significant bits (relative error
 // 2^-11 on values of a few tenths, times a few scores of order 1).
 #include "ConformanceBackends.h"
@@ -132,7 +133,7 @@ TEST_P(Conformance, StoredViewsAndBlendedDirectionsMatchTheReference) {
 
     const bool fp16 = storage == StorageType::Float16 || backend.fp16Always;
     const float floatTolerance = fp16 ? 2e-3f : 1e-4f;
-    const int rgba8Tolerance = fp16 ? 2 : 1;
+    const int rgba8Tolerance = backend.rgba8Tolerance > 0 ? backend.rgba8Tolerance : fp16 ? 2 : 1;
     const size_t values = size_t(runtime.imageWidth) * size_t(runtime.imageHeight) * 4;
     std::vector<float> out(values);
     std::vector<uint8_t> out8(values);

@@ -2,6 +2,7 @@
 // way the shader reads it (a CPU emulation of player/shaders/reconstruct.glsl's addressing), and
 // its byte counts are the textures' sizes.
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/Quantize.h"
 #include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/player/GpuLayout.h"
 #include "eigenpack/player/Half.h"
@@ -26,6 +27,17 @@ float emulateShader(const GpuLayout& g, const std::vector<float>& coef, int x, i
     const uint32_t p = uint32_t((y - cy * g.cellSize) * width + (x - cx * g.cellSize));
     const uint32_t tileTexels = uint32_t(16 / g.texelChannels);
     float sum = 0.0f;
+    if (g.format == GpuBasisFormat::Nibble4) {
+        // Texel rows of bytes; coefficients RGBA per texel row.
+        for (uint32_t r = 0; r < t[2]; ++r) {
+            const size_t linear = t[0] + ((p / tileTexels) * t[2] + r) * tileTexels + p % tileTexels;
+            const uint8_t byte =
+                g.basisNibble[linear * size_t(g.texelChannels) + (g.texelChannels == 4 ? size_t(c) : 0)];
+            const float* k = &coef[4 * (t[1] + r)];
+            sum += k[0] * float(byte & 15u) + k[1] * float(byte >> 4) + k[2];
+        }
+        return sum;
+    }
     for (uint32_t r = 0; r < t[2]; ++r) {
         const size_t linear = t[0] + ((p / tileTexels) * t[2] + r) * tileTexels + p % tileTexels;
         const size_t value = linear * size_t(g.texelChannels) + (g.texelChannels == 4 ? size_t(c) : 0);
@@ -36,15 +48,20 @@ float emulateShader(const GpuLayout& g, const std::vector<float>& coef, int x, i
     return sum;
 }
 
-void expectMatchesReference(ChannelMode mode, GpuBasisFormat format, int maxSide, float tolerance) {
+// The worst |emulated shader - float reference| over view 3's pixel channels. basisLevels > 0:
+// the basis quantised to integer levels within +-basisLevels first (as rate-distortion packs are).
+float worstError(ChannelMode mode, GpuBasisFormat format, int maxSide, int basisLevels = 0) {
     PackModel model = syntheticPackModel(37, 29, 8, 5, mode, 6, 7);
+    if (basisLevels > 0) quantizeBasis(model, 0.0f, basisLevels);
     const std::vector<std::byte> bytes = serializePack(model);
     const PlayerPack pack = PlayerPack::fromBytes(bytes, "synthetic");
     const GpuLayout g = buildGpuLayout(pack.runtime(), format, maxSide);
-    ASSERT_LE(g.basis.width, std::max(64, maxSide));
-    ASSERT_LE(g.basis.height, std::max(64, maxSide));
+    EXPECT_LE(g.basis.width, std::max(64, maxSide));
+    EXPECT_LE(g.basis.height, std::max(64, maxSide));
     EXPECT_EQ(g.basisBytes(),
               g.basis.texels() * size_t(g.texelChannels) * (format == GpuBasisFormat::Float16 ? 2 : 1));
+    EXPECT_EQ(g.coefficientBytes(), g.coefficients.texels() * 4 * size_t(g.coefficientChannels));
+    EXPECT_GE(g.coefficients.texels(), g.coefficientTexels);
     EXPECT_GE(g.basis.texels(), g.basisTexelsUsed);
     // Dense: under one texture row of padding per layer.
     EXPECT_LT(g.basis.texels() - g.basisTexelsUsed, size_t(g.basis.width) * size_t(g.basis.layers));
@@ -59,7 +76,11 @@ void expectMatchesReference(ChannelMode mode, GpuBasisFormat format, int maxSide
         for (int x = 0; x < model.imageWidth; ++x)
             for (int c = 0; c < 4; ++c)
                 worst = std::max(worst, std::abs(emulateShader(g, coef, x, y, c) - ref.pixel(x, y)[c]));
-    EXPECT_LE(worst, tolerance);
+    return worst;
+}
+
+void expectMatchesReference(ChannelMode mode, GpuBasisFormat format, int maxSide, float tolerance) {
+    EXPECT_LE(worstError(mode, format, maxSide), tolerance);
 }
 
 TEST(GpuLayout, JointFp16MatchesReference) {
@@ -79,6 +100,37 @@ TEST(GpuLayout, PerChannelSnorm8IsClose) {
     expectMatchesReference(ChannelMode::PerChannel, GpuBasisFormat::Snorm8, 64, 4e-2f);
 }
 
+TEST(GpuLayout, JointNibble4IsClose) {
+    expectMatchesReference(ChannelMode::JointRgba, GpuBasisFormat::Nibble4, 4096, 4e-2f);
+}
+TEST(GpuLayout, PerChannelNibble4IsClose) {
+    expectMatchesReference(ChannelMode::PerChannel, GpuBasisFormat::Nibble4, 64, 4e-2f);
+}
+// Rows of integer levels (the rate-distortion packs' coded rows) are stored exactly: the error is
+// the fp16 runtime basis' and the means' 8-bit levels, never more than Snorm8's.
+TEST(GpuLayout, Nibble4KeepsIntegerLevelsExactly) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
+        for (int levels : {3, 7, 40, 127}) {
+            const float nibble = worstError(mode, GpuBasisFormat::Nibble4, 4096, levels);
+            const float snorm = worstError(mode, GpuBasisFormat::Snorm8, 4096, levels);
+            EXPECT_LE(nibble, snorm * 1.02f + 1e-4f) << levels << " levels";
+            EXPECT_LE(nibble, 2e-2f) << levels << " levels";
+        }
+}
+// 4-bit rows share bytes: with levels within +-7 the basis takes about half of Snorm8's bytes.
+TEST(GpuLayout, Nibble4PacksFourBitRowsTwoAByte) {
+    PackModel model = syntheticPackModel(40, 40, 10, 8, ChannelMode::JointRgba, 4, 3);
+    quantizeBasis(model, 0.0f, 7);
+    const PlayerPack pack = PlayerPack::fromBytes(serializePack(model), "synthetic");
+    const GpuLayout s = planGpuLayout(pack.runtime(), GpuBasisFormat::Snorm8);
+    const GpuLayout n = planGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4);
+    // Per block: k = 8 rows of 4-bit levels in 4 texel rows, the mean row in one.
+    EXPECT_EQ(n.coefficientTexels, 16u * 5u);
+    EXPECT_EQ(n.basisTexelsUsed * 9, s.basisTexelsUsed * 5);
+    EXPECT_EQ(n.coefficientFloats(), 4 * n.coefficientTexels);
+    EXPECT_EQ(buildGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4).gpuBytes(), n.gpuBytes());
+}
+
 TEST(GpuLayout, Snorm8HalvesTheBasis) {
     PackModel model = syntheticPackModel(40, 40, 10, 4, ChannelMode::JointRgba, 4, 3);
     const PlayerPack pack = PlayerPack::fromBytes(serializePack(model), "synthetic");
@@ -94,6 +146,8 @@ TEST(GpuLayout, FormatNames) {
     EXPECT_TRUE(parseGpuBasisFormat("snorm8", f));
     EXPECT_EQ(f, GpuBasisFormat::Snorm8);
     EXPECT_EQ(gpuBasisFormatName(GpuBasisFormat::Float16), "fp16");
+    EXPECT_TRUE(parseGpuBasisFormat(gpuBasisFormatName(GpuBasisFormat::Nibble4), f));
+    EXPECT_EQ(f, GpuBasisFormat::Nibble4);
     EXPECT_FALSE(parseGpuBasisFormat("bc7", f));
 }
 

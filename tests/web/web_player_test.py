@@ -6,8 +6,8 @@ The page reconstructs a stored view and directions between stored views, reads t
 (readPixels) and compares them with the references; its verdict comes out through --dump-dom.
 
 The GPU path (shared shader, fp16 textures; a joint-RGBA pack with coded scores and a
-per-channel pack with an fp32 basis) and the CPU-in-wasm fallback are checked within 2/255 per
-RGBA8 channel; the GPU path with snorm8 textures is run and reported, not held to it. Exit 77 (ctest SKIP_RETURN_CODE) when chromium or the built web
+per-channel pack with an fp32 basis), the same with Nibble4 textures and the CPU-in-wasm fallback
+are checked within 2/255 per RGBA8 channel; the GPU path with snorm8 textures is run and reported, not held to it. Exit 77 (ctest SKIP_RETURN_CODE) when chromium or the built web
 player is missing."""
 import argparse
 import json
@@ -127,12 +127,15 @@ def main():
 
         server, port = serve(site)
         failed = False
-        # (label, query, must pass): fp16 textures and the CPU path are held to the tolerance; snorm8
-        # (lossy where the pack's coded rows exceed 127 levels) is reported only.
+        # (label, query, must pass): fp16 and nibble4 textures (nibble4: integer-level rows exact, the
+        # others at 127 levels) and the CPU path are held to the tolerance; snorm8 (lossy where the
+        # pack's coded rows exceed 127 levels) is reported only.
         for path, query, required in (
                 ("gpu", "pack=tiny.epk&test=test/spec.json&path=gpu&format=fp16", True),
                 ("cpu", "pack=tiny.epk&test=test/spec.json&path=cpu", True),
                 ("gpu per-channel", "pack=tiny-per-channel.epk&test=test-pc/spec.json&path=gpu&format=fp16", True),
+                ("gpu-nibble4", "pack=tiny.epk&test=test/spec.json&path=gpu&format=nibble4", True),
+                ("gpu-nibble4 per-channel", "pack=tiny-per-channel.epk&test=test-pc/spec.json&path=gpu&format=nibble4", True),
                 ("gpu-snorm8", "pack=tiny.epk&test=test/spec.json&path=gpu&format=snorm8", False)):
             url = f"http://127.0.0.1:{port}/index.html?{query}"
             t0 = time.time()

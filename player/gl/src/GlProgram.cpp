@@ -53,7 +53,7 @@ GLuint link(std::initializer_list<GLuint> stages, std::string_view what) {
 
 } // namespace
 
-std::string shaderSource(GlslDialect dialect, std::string_view stage, bool perChannel) {
+std::string shaderSource(GlslDialect dialect, std::string_view stage, bool perChannel, bool nibble) {
     const bool computeStage = stage.ends_with("_CS");
     std::string s;
     if (dialect == GlslDialect::Es)
@@ -62,22 +62,24 @@ std::string shaderSource(GlslDialect dialect, std::string_view stage, bool perCh
         s = computeStage ? "#version 430 core\n" : "#version 330 core\n";
     s.append("#define EP_").append(stage).append(" 1\n");
     if (perChannel) s.append("#define EP_PER_CHANNEL 1\n");
+    if (nibble) s.append("#define EP_NIBBLE 1\n");
     s.append(kReconstructGlsl);
     return s;
 }
 
 GlProgram::GlProgram(GlslDialect dialect, std::string_view vertexStage, std::string_view fragmentStage,
-                     bool perChannel) {
+                     bool perChannel, bool nibble) {
     const GLuint vs =
-        compileStage(GL_VERTEX_SHADER, shaderSource(dialect, vertexStage, perChannel), vertexStage);
-    const GLuint fs =
-        compileStage(GL_FRAGMENT_SHADER, shaderSource(dialect, fragmentStage, perChannel), fragmentStage);
+        compileStage(GL_VERTEX_SHADER, shaderSource(dialect, vertexStage, perChannel, nibble), vertexStage);
+    const GLuint fs = compileStage(GL_FRAGMENT_SHADER,
+                                   shaderSource(dialect, fragmentStage, perChannel, nibble), fragmentStage);
     mId = link({vs, fs}, fragmentStage);
 }
 
-GlProgram GlProgram::compute(GlslDialect dialect, std::string_view stage, bool perChannel) {
+GlProgram GlProgram::compute(GlslDialect dialect, std::string_view stage, bool perChannel, bool nibble) {
     GlProgram p;
-    p.mId = link({compileStage(GL_COMPUTE_SHADER, shaderSource(dialect, stage, perChannel), stage)}, stage);
+    p.mId = link({compileStage(GL_COMPUTE_SHADER, shaderSource(dialect, stage, perChannel, nibble), stage)},
+                 stage);
     return p;
 }
 

@@ -39,27 +39,37 @@ int log2Exact(int v) {
 } // namespace
 
 GlReconstructor::GlReconstructor(const GpuLayout& g, GlslDialect dialect)
-    : mWidth(g.imageWidth), mHeight(g.imageHeight), mGpuBytes(g.gpuBytes()), mRowCount(g.rowCount),
+    : mWidth(g.imageWidth), mHeight(g.imageHeight), mGpuBytes(g.gpuBytes()), mRowCount(g.coefficientTexels),
       mCoefExtent(g.coefficients) {
     const bool half = g.format == GpuBasisFormat::Float16;
+    const bool nibble = g.format == GpuBasisFormat::Nibble4;
     const size_t values = g.basis.texels() * size_t(g.texelChannels);
-    if ((half ? g.basisHalf.size() : g.basisSnorm.size()) != values)
+    const size_t held = half ? g.basisHalf.size() : nibble ? g.basisNibble.size() : g.basisSnorm.size();
+    if (held != values)
         throw Error("GL reconstructor: the GPU layout holds no basis texels (planGpuLayout, or released)");
     const bool joint = g.texelChannels == 4;
     glGetError(); // start clean: errors below are ours
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
 
     mBasis = makeTexture(GL_TEXTURE_2D_ARRAY);
-    const GLenum internal = half ? (joint ? GL_RGBA16F : GL_R16F) : (joint ? GL_RGBA8_SNORM : GL_R8_SNORM);
+    GLenum internal = half ? (joint ? GL_RGBA16F : GL_R16F) : (joint ? GL_RGBA8_SNORM : GL_R8_SNORM);
+    GLenum format = joint ? GL_RGBA : GL_RED, type = half ? GL_HALF_FLOAT : GL_BYTE;
+    const void* texels =
+        half ? static_cast<const void*>(g.basisHalf.data()) : static_cast<const void*>(g.basisSnorm.data());
+    if (nibble) {
+        internal = joint ? GL_RGBA8UI : GL_R8UI;
+        format = joint ? GL_RGBA_INTEGER : GL_RED_INTEGER;
+        type = GL_UNSIGNED_BYTE;
+        texels = g.basisNibble.data();
+    }
     glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GLint(internal), g.basis.width, g.basis.height, g.basis.layers, 0,
-                 joint ? GL_RGBA : GL_RED, half ? GL_HALF_FLOAT : GL_BYTE,
-                 half ? static_cast<const void*>(g.basisHalf.data())
-                      : static_cast<const void*>(g.basisSnorm.data()));
+                 format, type, texels);
     checkGl("basis upload");
 
     mCoefficients = makeTexture(GL_TEXTURE_2D);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_R32F, g.coefficients.width, g.coefficients.height, 0, GL_RED, GL_FLOAT,
-                 nullptr);
+    mCoefRgba = g.coefficientChannels == 4;
+    glTexImage2D(GL_TEXTURE_2D, 0, mCoefRgba ? GL_RGBA32F : GL_R32F, g.coefficients.width,
+                 g.coefficients.height, 0, mCoefRgba ? GL_RGBA : GL_RED, GL_FLOAT, nullptr);
     mBlockTable = makeTexture(GL_TEXTURE_2D);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32UI, g.blockTable.width, g.blockTable.height, 0, GL_RGBA_INTEGER,
                  GL_UNSIGNED_INT, g.blockTexels.data());
@@ -81,13 +91,13 @@ GlReconstructor::GlReconstructor(const GpuLayout& g, GlslDialect dialect)
     glGenVertexArrays(1, &mVertexArray); // core profile: drawing needs a bound VAO, even empty
 
     const bool perChannel = !joint;
-    mFragment = GlProgram(dialect, "RECONSTRUCT_VS", "RECONSTRUCT_FS", perChannel);
+    mFragment = GlProgram(dialect, "RECONSTRUCT_VS", "RECONSTRUCT_FS", perChannel, nibble);
     GLint major = 0, minor = 0;
     glGetIntegerv(GL_MAJOR_VERSION, &major);
     glGetIntegerv(GL_MINOR_VERSION, &minor);
     const int version = major * 10 + minor;
     if (dialect == GlslDialect::Es ? version >= 31 : version >= 43)
-        mCompute = GlProgram::compute(dialect, "RECONSTRUCT_CS", perChannel);
+        mCompute = GlProgram::compute(dialect, "RECONSTRUCT_CS", perChannel, nibble);
 
     mImageUniform[0] = g.imageWidth;
     mImageUniform[1] = g.imageHeight;
@@ -108,19 +118,21 @@ GlReconstructor::~GlReconstructor() {
 }
 
 void GlReconstructor::uploadCoefficients(std::span<const float> c) {
-    if (c.size() < mRowCount)
-        throw Error(
-            cat("GL reconstructor: ", c.size(), " coefficients given, the layout has ", mRowCount, " rows"));
+    const size_t channels = mCoefRgba ? 4 : 1;
+    if (c.size() < mRowCount * channels)
+        throw Error(cat("GL reconstructor: ", c.size(), " coefficients given, the layout needs ",
+                        mRowCount * channels));
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glBindTexture(GL_TEXTURE_2D, mCoefficients);
     // Whole texture rows, then the partial last row (the rest of it is never read).
+    const GLenum format = mCoefRgba ? GL_RGBA : GL_RED;
     const int w = mCoefExtent.width;
     const int fullRows = int(mRowCount / uint32_t(w));
-    if (fullRows > 0) glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, w, fullRows, GL_RED, GL_FLOAT, c.data());
+    if (fullRows > 0) glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, w, fullRows, format, GL_FLOAT, c.data());
     const int tail = int(mRowCount % uint32_t(w));
     if (tail > 0)
-        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, fullRows, tail, 1, GL_RED, GL_FLOAT,
-                        c.data() + size_t(fullRows) * size_t(w));
+        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, fullRows, tail, 1, format, GL_FLOAT,
+                        c.data() + size_t(fullRows) * size_t(w) * channels);
 }
 
 void GlReconstructor::bindInputs(const GlProgram& program) const {

@@ -1,14 +1,14 @@
 // eigenpack_gl_bench: headless GL reconstruction benchmark (EGL, no window, no GLFW), the GL
 // counterpart of cuda_bench (bench/cuda/CudaBench.cpp) on the same synthetic pack:
 // syntheticPackModel(W, H, cell, k, JointRgba, 16 views, seed 1) -> buildRuntimePack(fp16) ->
-// buildGpuLayout(fp16 | snorm8) -> GlReconstructor. One JSON object per line.
+// buildGpuLayout(fp16 | snorm8 | nibble4) -> GlReconstructor. One JSON object per line.
 //
 // usage: eigenpack_gl_bench [--size W H] [--cell C] [--k K] [--views V] [--seconds S] [--quick]
-//                           [--platform auto|device|surfaceless|default] [--formats fp16,snorm8]
+//                           [--platform auto|device|surfaceless|default] [--formats fp16,snorm8,nibble4]
 //                           [--paths fragment,compute]
 //
 // Per format and pass it first checks one reconstruction against the CPU float reference
-// (reconstructFromScores; <= 2/255 per RGBA8 channel for fp16, 3/255 for snorm8), then times:
+// (reconstructFromScores; <= 2/255 per RGBA8 channel for fp16, 3/255 for snorm8 and nibble4), then times:
 //   ms_per_frame            best batch of back-to-back passes (coefficients resident, as
 //                           cuda_bench's timeFrames), GL_TIMESTAMP queries around the batch
 //   median_ms_per_frame     the median batch
@@ -59,7 +59,8 @@ struct Options {
     int width = 720, height = 720, cell = 10, k = 13, views = 16;
     double seconds = 1.0;
     std::string platform = "auto";
-    std::vector<GpuBasisFormat> formats{GpuBasisFormat::Float16, GpuBasisFormat::Snorm8};
+    std::vector<GpuBasisFormat> formats{GpuBasisFormat::Float16, GpuBasisFormat::Snorm8,
+                                        GpuBasisFormat::Nibble4};
     std::vector<gl::GlReconstructPath> paths{gl::GlReconstructPath::Fragment, gl::GlReconstructPath::Compute};
 };
 

@@ -1,7 +1,7 @@
 // The GPU path: the pack's texture plan (GpuLayout, computed by the player library in wasm)
 // uploaded once, and the shared shader's reconstruction pass (shaders/reconstruct.glsl,
 // EP_RECONSTRUCT_VS/FS, the same source as the desktop player) drawn into the output texture.
-// Per view only the coefficients texture (one float a basis row) is uploaded; the scores it is
+// Per view only the coefficients texture (one float a basis row; RGBA a texel row for Nibble4) is uploaded; the scores it is
 // filled from are decoded (and blended) on the CPU by the player library.
 import { compileProgram, fetchSharedShader, sharedStage, kShaderUrl } from './renderer.js';
 
@@ -26,25 +26,32 @@ export class GpuReconstructor {
     this.plan = plan;
     this.name = `gpu (WebGL2, ${plan.format})`;
     const perChannel = plan.texelChannels === 1;
-    const defines = perChannel ? ['EP_PER_CHANNEL'] : [];
+    const nibble = plan.format === 'nibble4';
+    const defines = [...(perChannel ? ['EP_PER_CHANNEL'] : []), ...(nibble ? ['EP_NIBBLE'] : [])];
     this.program = compileProgram(gl, sharedStage(source, 'EP_RECONSTRUCT_VS', defines),
                                   sharedStage(source, 'EP_RECONSTRUCT_FS', defines), `${kShaderUrl} (reconstruct)`);
 
-    // Basis: a 2D array of RGBA16F / R16F or RGBA8_SNORM / R8_SNORM texels.
+    // Basis: a 2D array of RGBA16F / R16F, RGBA8_SNORM / R8_SNORM or (Nibble4) RGBA8UI / R8UI texels.
     const [bw, bh, layers] = plan.basis;
     const fp16 = plan.format === 'fp16';
-    const internal = fp16 ? (perChannel ? gl.R16F : gl.RGBA16F) : (perChannel ? gl.R8_SNORM : gl.RGBA8_SNORM);
-    const pixelFormat = perChannel ? gl.RED : gl.RGBA;
+    let internal = fp16 ? (perChannel ? gl.R16F : gl.RGBA16F) : (perChannel ? gl.R8_SNORM : gl.RGBA8_SNORM);
+    let pixelFormat = perChannel ? gl.RED : gl.RGBA;
+    let type = fp16 ? gl.HALF_FLOAT : gl.BYTE;
+    if (nibble) {
+      internal = perChannel ? gl.R8UI : gl.RGBA8UI;
+      pixelFormat = perChannel ? gl.RED_INTEGER : gl.RGBA_INTEGER;
+      type = gl.UNSIGNED_BYTE;
+    }
     this.basis = this.texture(gl.TEXTURE_2D_ARRAY);
     gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, internal, bw, bh, layers);
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-    gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, 0, bw, bh, layers, pixelFormat,
-                     fp16 ? gl.HALF_FLOAT : gl.BYTE, pack.gpuBasis());
+    gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, 0, bw, bh, layers, pixelFormat, type, pack.gpuBasis());
     pack.releaseGpuBasis(); // the GPU holds it now
 
     const [cw, ch] = plan.coefficients;
     this.coefficients = this.texture(gl.TEXTURE_2D);
-    gl.texStorage2D(gl.TEXTURE_2D, 1, gl.R32F, cw, ch);
+    this.coefficientFormat = plan.coefficientChannels === 4 ? gl.RGBA : gl.RED;
+    gl.texStorage2D(gl.TEXTURE_2D, 1, plan.coefficientChannels === 4 ? gl.RGBA32F : gl.R32F, cw, ch);
     const [tw, th] = plan.blockTable;
     this.blockTable = this.texture(gl.TEXTURE_2D);
     gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32UI, tw, th);
@@ -85,7 +92,7 @@ export class GpuReconstructor {
     const coefficients = pack.gpuCoefficients();
     gl.activeTexture(gl.TEXTURE1);
     gl.bindTexture(gl.TEXTURE_2D, this.coefficients);
-    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, cw, ch, gl.RED, gl.FLOAT, coefficients);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, cw, ch, this.coefficientFormat, gl.FLOAT, coefficients);
     gl.activeTexture(gl.TEXTURE0);
     gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.basis);
     gl.activeTexture(gl.TEXTURE2);

@@ -114,6 +114,7 @@ std::string describeGpu(const GpuLayout& g) {
       << ",\"gridRows\":" << g.gridRows << ",\"blocksPerCell\":" << g.blocksPerCell
       << ",\"maxRows\":" << g.maxRows << ",\"basis\":" << extentJson(g.basis)
       << ",\"basisWidthLog2\":" << g.basisWidthLog2 << ",\"rowCount\":" << g.rowCount
+      << ",\"coefficientChannels\":" << g.coefficientChannels
       << ",\"coefficients\":" << extentJson(g.coefficients) << ",\"blockTable\":" << extentJson(g.blockTable)
       << ",\"cellMap\":" << extentJson(g.cellMap) << ",\"gpuBytes\":" << g.gpuBytes()
       << ",\"bytesPerFrame\":" << g.bytesPerFrame() << "}";
@@ -209,25 +210,30 @@ EMSCRIPTEN_KEEPALIVE int epw_has_gpu_layout() {
 }
 
 #if EPW_HAVE_GPU_LAYOUT
-// Builds the texture plan (format 0 fp16, 1 snorm8; maxTextureSide: the context's limit, at most
+// Builds the texture plan (format 0 fp16, 1 snorm8, 2 nibble4; maxTextureSide: the context's limit, at most
 // 4096 for phones' sake). Returns its description as JSON, or null on error.
 EMSCRIPTEN_KEEPALIVE const char* epw_gpu_build(int handle, int format, int maxTextureSide) {
     return guarded<const char*>(nullptr, [&] {
         Session& s = session(handle);
-        s.gpu = buildGpuLayout(
-            s.pack.runtime(), format == 1 ? GpuBasisFormat::Snorm8 : GpuBasisFormat::Float16, maxTextureSide);
-        s.coefficients.assign(s.gpu->coefficients.texels(), 0.0f);
+        const GpuBasisFormat f = format == 2   ? GpuBasisFormat::Nibble4
+                                 : format == 1 ? GpuBasisFormat::Snorm8
+                                               : GpuBasisFormat::Float16;
+        s.gpu = buildGpuLayout(s.pack.runtime(), f, maxTextureSide);
+        s.coefficients.assign(s.gpu->coefficients.texels() * size_t(s.gpu->coefficientChannels), 0.0f);
         s.gpuInfo = describeGpu(*s.gpu);
         return s.gpuInfo.c_str();
     });
 }
 
-// The texel data to upload (null when not built or released): basis (fp16 bits or int8 levels,
+// The texel data to upload (null when not built or released): basis (fp16 bits, int8 levels or
+// Nibble4 bytes,
 // basis.texels() * texelChannels), block table (4 words a texel), cell map (1 word a texel).
 EMSCRIPTEN_KEEPALIVE const void* epw_gpu_basis(int handle) {
     return guarded<const void*>(nullptr, [&]() -> const void* {
         const Session& s = session(handle);
         if (!s.gpu) return nullptr;
+        if (s.gpu->format == GpuBasisFormat::Nibble4)
+            return static_cast<const void*>(s.gpu->basisNibble.data());
         return s.gpu->format == GpuBasisFormat::Float16 ? static_cast<const void*>(s.gpu->basisHalf.data())
                                                         : static_cast<const void*>(s.gpu->basisSnorm.data());
     });
@@ -257,7 +263,8 @@ EMSCRIPTEN_KEEPALIVE double epw_cpu_bytes(int handle) {
         return double(s.pack.cpuBytes() + (s.gpu ? s.gpu->cpuBytes() : 0));
     });
 }
-// The coefficients texture's contents for the current scores (coefficients.texels() floats).
+// The coefficients texture's contents for the current scores (coefficients.texels() times
+// coefficientChannels floats).
 EMSCRIPTEN_KEEPALIVE const float* epw_gpu_coefficients(int handle) {
     return guarded<const float*>(nullptr, [&]() -> const float* {
         Session& s = session(handle);

@@ -15,6 +15,10 @@
 //      L = block.basisTexel + ((p / T) * rows + r) * T + p % T,  T = 16 / texelChannels
 //    Rows are packed densely: the layer height is trimmed so the padding is under one texture
 //    row per layer.
+//    Nibble4 (RGBA8UI / R8UI): the same addressing over a block's *texel rows* instead of its
+//    rows (its 8-bit rows first, then its 4-bit rows in pairs); a byte holds level + 128 of an
+//    8-bit row, or level + 8 of two 4-bit rows (low nibble: the first). The block table's
+//    coefficientOffset and rows count texel rows; see nibbleRows.
 //  - coefficients: R32F 2D, one float per basis row of every block (`rowCount`), the factor the
 //    shader multiplies that row by: rowScale * (1 for the mean row, else the row's score). It
 //    is the only per-view upload (fillCoefficients). Float16: rowScale is 1. Snorm8: each row
@@ -28,7 +32,10 @@
 //    1 and c = 0), or kGpuNoBlock (reconstructs to 0).
 //  - output: the RGBA8 image the reconstruction pass writes (imageWidth x imageHeight),
 //    premultiplied, then drawn as a camera-facing quad.
-// The reconstruction, per pixel and channel: value = sum_r coefficient[row r] * basis[row r].
+// The reconstruction, per pixel and channel: value = sum_r coefficient[row r] * basis[row r];
+// Nibble4: value = sum_t c.x * (byte_t & 15) + c.y * (byte_t >> 4) + c.z over texel rows t, with
+// c = (lo factor, hi factor, constant) = (s_a, s_b, -8 (s_a + s_b)) for a pair of 4-bit rows a, b
+// or (s, 16 s, -128 s) for an 8-bit row (s: the row's coefficient times its level scale).
 #pragma once
 
 #include "eigenpack/player/PackModel.h"
@@ -48,6 +55,13 @@ enum class GpuBasisFormat : uint8_t {
                  // Each value moves by at most max|row| / 254, means included; lossless (up to
                  // the runtime basis' fp16 rounding) for rows of integer levels whose largest is
                  // +-127 (PackModel::quantizedBasis, int8 rows). Measure before choosing it.
+    Nibble4 = 2, // RGBA8UI / R8UI holding 4-bit levels: two rows of levels within +-7 share a
+                 // byte (low and high nibble), a row needing more takes a whole byte (8-bit
+                 // levels, split into its two nibbles); the coefficient texture is RGBA32F, per
+                 // texel row (low-nibble factor, high-nibble factor, constant, 0). Rows the pack
+                 // coded as integer levels are stored exactly; other rows as Snorm8 stores them
+                 // (round(127 v / max|row|)). Never worse than Snorm8, and about half its bytes
+                 // on rate-distortion packs.
 };
 
 inline constexpr uint32_t kGpuNoBlock = 0xffffffffu;
@@ -73,15 +87,30 @@ struct GpuLayout {
     // Basis array texture. basisWidth = 1 << basisWidthLog2.
     GpuTextureExtent basis;
     int basisWidthLog2 = 0;
-    size_t basisTexelsUsed = 0;      // texels holding values (the rest is padding)
-    std::vector<uint16_t> basisHalf; // Float16: basis.texels() * texelChannels fp16 bits
-    std::vector<int8_t> basisSnorm;  // Snorm8: basis.texels() * texelChannels levels, -127..127
+    size_t basisTexelsUsed = 0;       // texels holding values (the rest is padding)
+    std::vector<uint16_t> basisHalf;  // Float16: basis.texels() * texelChannels fp16 bits
+    std::vector<int8_t> basisSnorm;   // Snorm8: basis.texels() * texelChannels levels, -127..127
+    std::vector<uint8_t> basisNibble; // Nibble4: basis.texels() * texelChannels bytes
 
     // Coefficients (the per-view upload): rowCount floats in a coefficients.width x .height
     // R32F texture (the tail of the last texture row is padding, never read).
-    uint32_t rowCount = 0;
+    // Nibble4 has coefficientChannels 4 and one coefficient texel per texel row (a byte row of
+    // the basis: two rows of 4-bit levels, or one of 8-bit levels); the others 1, one per row.
+    uint32_t rowCount = 0;          // basis rows of all blocks (k + 1 each)
+    uint32_t coefficientTexels = 0; // rowCount, or Nibble4's texel rows
+    int coefficientChannels = 1;    // R32F 1, RGBA32F 4
+    uint32_t coefficientFloats() const { return coefficientTexels * uint32_t(coefficientChannels); }
     GpuTextureExtent coefficients;
     std::vector<float> rowScale; // Snorm8: rowCount scales; Float16: empty (all 1)
+    // Nibble4: per texel row, the rows in its low and high nibbles as (score index, or
+    // kNibbleMeanRow for a block's mean row, or kNibbleNoRow) and their level scales; hiScore
+    // kNibbleSplitRow marks an 8-bit row (its low and high nibbles are one row's level + 128).
+    struct NibbleRow {
+        int32_t loScore = 0, hiScore = 0;
+        float loScale = 0, hiScale = 0;
+    };
+    static constexpr int32_t kNibbleMeanRow = -1, kNibbleNoRow = -2, kNibbleSplitRow = -3;
+    std::vector<NibbleRow> nibbleRows;
 
     // Block table (RGBA32UI, 4 words per block) and cell map (R32UI).
     GpuTextureExtent blockTable;
@@ -95,7 +124,7 @@ struct GpuLayout {
     // player holds for this pack.
     size_t bytesPerBasisTexel() const;
     size_t basisBytes() const { return basis.texels() * bytesPerBasisTexel(); }
-    size_t coefficientBytes() const { return coefficients.texels() * 4; }
+    size_t coefficientBytes() const { return coefficients.texels() * 4 * size_t(coefficientChannels); }
     size_t blockTableBytes() const { return blockTable.texels() * 16; }
     size_t cellMapBytes() const { return cellMap.texels() * 4; }
     size_t outputBytes() const { return size_t(imageWidth) * size_t(imageHeight) * 4; }
@@ -109,7 +138,7 @@ struct GpuLayout {
     // and fillCoefficients needs them).
     void releaseBasisTexels();
 
-    // Writes rowCount coefficients (the coefficients texture's contents) from one view's scores
+    // Writes coefficientFloats() coefficients (the coefficients texture's contents) from one view's scores
     // (scoresPerView values: PlayerPack::decodeScores or blendScores). `out` may be larger (the
     // texture's padding is left alone). Throws Error for wrong sizes.
     void fillCoefficients(std::span<const float> scores, std::span<float> out) const;
@@ -140,8 +169,8 @@ struct Snorm8Cost {
 };
 Snorm8Cost predictSnorm8Cost(const PackModel& model);
 
-std::string_view gpuBasisFormatName(GpuBasisFormat format); // "fp16", "snorm8"
-// Parses "fp16" / "snorm8"; returns false for anything else.
+std::string_view gpuBasisFormatName(GpuBasisFormat format); // "fp16", "snorm8", "nibble4"
+// Parses "fp16" / "snorm8" / "nibble4"; returns false for anything else.
 bool parseGpuBasisFormat(std::string_view name, GpuBasisFormat& out);
 
 } // namespace eigenpack

@@ -13,8 +13,9 @@ namespace eigenpack::gl {
 enum class GlslDialect : unsigned char { DesktopCore = 0, Es = 1 };
 
 // The source as given to glShaderSource for one stage: version line, EP_<stage> define,
-// EP_PER_CHANNEL when asked, then the embedded file. stage: "RECONSTRUCT_VS", "QUAD_FS", ...
-std::string shaderSource(GlslDialect dialect, std::string_view stage, bool perChannel);
+// EP_PER_CHANNEL and EP_NIBBLE (a Nibble4 basis) when asked, then the embedded file. stage:
+// "RECONSTRUCT_VS", "QUAD_FS", ...
+std::string shaderSource(GlslDialect dialect, std::string_view stage, bool perChannel, bool nibble = false);
 
 // A linked program; owns the GL name.
 class GlProgram {
@@ -22,9 +23,10 @@ class GlProgram {
     GlProgram() = default;
     // Compiles and links vertex + fragment stages. Throws Error with the driver's log on failure.
     GlProgram(GlslDialect dialect, std::string_view vertexStage, std::string_view fragmentStage,
-              bool perChannel);
+              bool perChannel, bool nibble = false);
     // A compute program (GL 4.3 / ES 3.1). Throws Error on failure.
-    static GlProgram compute(GlslDialect dialect, std::string_view stage, bool perChannel);
+    static GlProgram compute(GlslDialect dialect, std::string_view stage, bool perChannel,
+                             bool nibble = false);
     GlProgram(GlProgram&& other) noexcept;
     GlProgram& operator=(GlProgram&& other) noexcept;
     GlProgram(const GlProgram&) = delete;

@@ -29,7 +29,7 @@ class GlReconstructor {
     ~GlReconstructor();
 
     bool computeAvailable() const { return mCompute.id() != 0; }
-    // rowCount coefficients (GpuLayout::fillCoefficients). Throws Error for a wrong size.
+    // coefficientFloats() coefficients (GpuLayout::fillCoefficients). Throws Error for a wrong size.
     void uploadCoefficients(std::span<const float> coefficients);
     // Rebuilds the output texture. Leaves the viewport, framebuffer and program changed
     // (callers set their own). Compute falls back to Fragment when unavailable.
@@ -49,7 +49,8 @@ class GlReconstructor {
 
     int mWidth = 0, mHeight = 0;
     size_t mGpuBytes = 0;
-    uint32_t mRowCount = 0;
+    uint32_t mRowCount = 0;                // coefficient texels (GpuLayout::coefficientTexels)
+    bool mCoefRgba = false;                // Nibble4: RGBA32F coefficients
     GLint mImageUniform[4] = {0, 0, 0, 0}; // image w, h, cell, blocks per cell
     GLint mLayoutUniform[4] = {0, 0, 0, 0};
     GpuTextureExtent mCoefExtent;
