@@ -101,21 +101,27 @@ constexpr uint32_t kFirstFlag = 0x8000u; // mSlotModel: the slot starts a block 
 ScoreDecoder::ScoreDecoder(const CodedScores& coded, std::string sourceName)
     : mCoded(coded), mSource(std::move(sourceName)) {
     const size_t models = coded.classFreq.size();
-    // One flat table per kind, indexed by model: no per-value pointer chasing in decodeView. An
-    // empty model keeps frequency 0 everywhere, which decodeView reports when a value needs it.
-    mSymbolOf.assign(models * kScoreProbScale, 0);
-    mEntry.assign(models * kEntriesPerModel, 0);
+    // Flat tables, one per non-empty model, found through mTableOf (no per-value pointer chasing
+    // in decodeView). Table 0 is shared by the empty models: frequency 0 everywhere, which
+    // decodeView reports when a value needs it.
+    mTableOf.assign(models, 0);
+    uint32_t tables = 1;
+    for (size_t k = 0; k < models; ++k)
+        if (!coded.classFreq[k].empty()) mTableOf[k] = tables++;
+    mSymbolOf.assign(size_t(tables) * kScoreProbScale, 0);
+    mEntry.assign(size_t(tables) * kEntriesPerModel, 0);
     for (size_t k = 0; k < models; ++k) {
         const std::vector<uint16_t>& f = coded.classFreq[k];
         if (f.empty()) continue;
         if (f.size() > kEntriesPerModel)
             fail(mSource, cat("class ", k, ": ", f.size(), " symbols (at most ", kEntriesPerModel, ")"));
+        const size_t table = mTableOf[k];
         uint32_t start = 0;
         for (size_t s = 0; s < f.size(); ++s) {
             if (f[s] == 0) continue;
             if (start + f[s] > kScoreProbScale) break;
-            mEntry[k * kEntriesPerModel + s] = (start << 16) | f[s];
-            std::fill_n(mSymbolOf.begin() + std::ptrdiff_t(k * kScoreProbScale + start), f[s], uint8_t(s));
+            mEntry[table * kEntriesPerModel + s] = (start << 16) | f[s];
+            std::fill_n(mSymbolOf.begin() + std::ptrdiff_t(table * kScoreProbScale + start), f[s], uint8_t(s));
             start += f[s];
         }
         if (start != kScoreProbScale)
@@ -141,7 +147,8 @@ ScoreDecoder::ScoreDecoder(const CodedScores& coded, std::string sourceName)
 }
 
 size_t ScoreDecoder::tableBytes() const {
-    return mSymbolOf.size() + mEntry.size() * sizeof(uint32_t) + mSlotModel.size() * sizeof(uint16_t);
+    return mSymbolOf.size() + mEntry.size() * sizeof(uint32_t) + mSlotModel.size() * sizeof(uint16_t) +
+           mTableOf.size() * sizeof(uint32_t);
 }
 
 void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
@@ -159,6 +166,7 @@ void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
         x = (x << 8) | uint32_t(*p++);
     const uint8_t* const symbolOf = mSymbolOf.data();
     const uint32_t* const entry = mEntry.data();
+    const uint32_t* const tableOf = mTableOf.data();
     const uint16_t* const slotModel = mSlotModel.data();
     const bool contexts = c.contextCount > 1;
     const double step = c.step;
@@ -197,8 +205,9 @@ void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
                           : uint32_t(kScoreContextCount - 1);
         }
         const uint32_t slot = x & (kScoreProbScale - 1);
-        const uint32_t symbol = symbolOf[size_t(model) * kScoreProbScale + slot];
-        const uint32_t e = entry[size_t(model) * kEntriesPerModel + symbol];
+        const size_t table = tableOf[model];
+        const uint32_t symbol = symbolOf[table * kScoreProbScale + slot];
+        const uint32_t e = entry[table * kEntriesPerModel + symbol];
         const uint32_t freq = e & 0xffffu;
         if (freq == 0)
             fail(mSource, cat("view ", view, ": score slot ", j, " needs model ", model, ", which is empty"));
