@@ -46,7 +46,7 @@ struct NibbleRowCode {
 // Per row: the fewest levels that represent it exactly (up to the runtime basis' fp16 rounding:
 // a row the pack coded as integer levels of some scale, k * scale, comes back as them), else 127
 // levels of max|row| / 127 as Snorm8 would store it.
-std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt) {
+std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt, bool wide) {
     std::vector<NibbleRowCode> codes;
     std::vector<float> row;
     for (const RuntimeBlock& rb : rt.blocks) {
@@ -64,7 +64,7 @@ std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt) {
             }
             NibbleRowCode code{0.0f, 0};
             if (peak > 0) {
-                code = {peak / 127.0f, 127};
+                code = wide ? NibbleRowCode{peak / 32767.0f, 32767} : NibbleRowCode{peak / 127.0f, 127};
                 for (int levels = 1; levels <= 127; ++levels) {
                     const float scale = peak / float(levels);
                     // fp16 keeps 11 significant bits: a level L comes back within L / 2^11.
@@ -107,10 +107,14 @@ void planNibbleRows(const RuntimePack& rt, const std::vector<NibbleRowCode>& cod
         const uint32_t first = uint32_t(g.nibbleRows.size());
         for (uint32_t r = 0; r < rows; ++r) {
             const NibbleRowCode& c = codes[sourceRow + r];
-            if (c.maxLevel <= 7)
+            if (c.maxLevel <= 7) {
                 small.push_back(r);
-            else
+            } else if (c.maxLevel <= 127) {
                 g.nibbleRows.push_back({scoreOf(r), GpuLayout::kNibbleSplitRow, c.scale, 0.0f});
+            } else {
+                g.nibbleRows.push_back({scoreOf(r), GpuLayout::kNibbleWideLowRow, c.scale, 0.0f});
+                g.nibbleRows.push_back({scoreOf(r), GpuLayout::kNibbleWideHighRow, c.scale, 0.0f});
+            }
         }
         for (size_t i = 0; i < small.size(); i += 2) {
             GpuLayout::NibbleRow n{scoreOf(small[i]), GpuLayout::kNibbleNoRow,
@@ -151,13 +155,19 @@ void fillNibbleTexels(const RuntimePack& rt, const std::vector<NibbleRowCode>& c
         const uint32_t* t = &g.blockTexels[b * 4];
         const uint32_t texRows = t[2];
         // The same order as planNibbleRows: 8-bit rows, then 4-bit pairs.
-        std::vector<std::array<int, 2>> texRowSources; // source rows (second -1: none; -2: 8-bit)
+        // Source rows (second -1: none; -2: 8-bit; -3 / -4: low / high byte of a 16-bit row).
+        std::vector<std::array<int, 2>> texRowSources;
         std::vector<uint32_t> small;
         for (uint32_t r = 0; r < rows; ++r) {
-            if (codes[sourceRow + r].maxLevel <= 7)
+            const int maxLevel = codes[sourceRow + r].maxLevel;
+            if (maxLevel <= 7) {
                 small.push_back(r);
-            else
+            } else if (maxLevel <= 127) {
                 texRowSources.push_back({int(r), -2});
+            } else {
+                texRowSources.push_back({int(r), -3});
+                texRowSources.push_back({int(r), -4});
+            }
         }
         for (size_t i = 0; i < small.size(); i += 2)
             texRowSources.push_back({int(small[i]), i + 1 < small.size() ? int(small[i + 1]) : -1});
@@ -173,6 +183,9 @@ void fillNibbleTexels(const RuntimePack& rt, const std::vector<NibbleRowCode>& c
                 for (int lane = 0; lane < kTileWidth; ++lane) {
                     if (hi == -2) {
                         out[lane] = uint8_t(level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 128);
+                    } else if (hi == -3 || hi == -4) {
+                        const int u = level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 32768;
+                        out[lane] = uint8_t(hi == -3 ? u & 255 : u >> 8);
                     } else {
                         const int a = level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 8;
                         const int h =
@@ -239,8 +252,8 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
     g.rowCount = rowCursor;
     g.coefficientTexels = g.rowCount;
     std::vector<NibbleRowCode> codes;
-    if (format == GpuBasisFormat::Nibble4) {
-        codes = nibbleRowCodes(rt);
+    if (isNibbleFormat(format)) {
+        codes = nibbleRowCodes(rt, format == GpuBasisFormat::Nibble4Wide);
         planNibbleRows(rt, codes, g);
     }
     g.coefficients = extent2d(g.coefficientTexels, side, "coefficient texture");
@@ -248,7 +261,7 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
     // Basis: the runtime stream as is (Nibble4: its texel rows), texels in linear order over
     // width, height, layers.
     const size_t values = rt.basisElements();
-    if (format != GpuBasisFormat::Nibble4) g.basisTexelsUsed = values / valuesPerTexel;
+    if (!isNibbleFormat(format)) g.basisTexelsUsed = values / valuesPerTexel;
     const size_t used = std::max<size_t>(g.basisTexelsUsed, 1);
     const size_t width = std::min<size_t>(size_t(side), std::bit_ceil(used));
     const size_t textureRows = (used + width - 1) / width;
@@ -277,7 +290,7 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
     if (!withTexels) return g;
 
     const size_t total = g.basis.texels() * valuesPerTexel;
-    if (format == GpuBasisFormat::Nibble4) {
+    if (isNibbleFormat(format)) {
         fillNibbleTexels(rt, codes, g, total);
         return g;
     }
@@ -342,7 +355,7 @@ void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float>
     if (out.size() < coefficientFloats())
         throw Error(
             cat("gpu layout: coefficient buffer holds ", out.size(), " floats, needs ", coefficientFloats()));
-    if (format == GpuBasisFormat::Nibble4) {
+    if (isNibbleFormat(format)) {
         auto factor = [&](int32_t score, float scale) {
             return score == kNibbleMeanRow ? scale : score >= 0 ? scores[size_t(score)] * scale : 0.0f;
         };
@@ -352,6 +365,10 @@ void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float>
             float* c = &out[4 * t];
             if (n.hiScore == kNibbleSplitRow) {
                 c[0] = lo, c[1] = 16.0f * lo, c[2] = -128.0f * lo;
+            } else if (n.hiScore == kNibbleWideLowRow) {
+                c[0] = lo, c[1] = 16.0f * lo, c[2] = -32768.0f * lo;
+            } else if (n.hiScore == kNibbleWideHighRow) {
+                c[0] = 256.0f * lo, c[1] = 4096.0f * lo, c[2] = 0.0f;
             } else {
                 const float hi = factor(n.hiScore, n.hiScale);
                 c[0] = lo, c[1] = hi, c[2] = -8.0f * (lo + hi);
@@ -421,8 +438,11 @@ Snorm8Cost predictSnorm8Cost(const PackModel& model) {
 
 GpuBasisFormat chooseGpuBasisFormat(const PackModel& model, double maxAddedShare) {
     const Snorm8Cost c = predictSnorm8Cost(model);
-    // Nibble4 stores every row at least as exactly as Snorm8, in fewer bytes.
-    return c.addedError <= maxAddedShare * c.packError ? GpuBasisFormat::Nibble4 : GpuBasisFormat::Float16;
+    // Nibble4 stores every row at least as exactly as Snorm8, in fewer bytes. Where Snorm8's
+    // 8-bit rows would cost quality, a pack of coded integer rows still takes Nibble4Wide: its
+    // integer rows exact, the others (means) at 16 bits, never more bytes than fp16.
+    if (c.addedError <= maxAddedShare * c.packError) return GpuBasisFormat::Nibble4;
+    return model.quantizedBasis ? GpuBasisFormat::Nibble4Wide : GpuBasisFormat::Float16;
 }
 
 std::string_view gpuBasisFormatName(GpuBasisFormat format) {
@@ -433,6 +453,8 @@ std::string_view gpuBasisFormatName(GpuBasisFormat format) {
         return "snorm8";
     case GpuBasisFormat::Nibble4:
         return "nibble4";
+    case GpuBasisFormat::Nibble4Wide:
+        return "nibble4w";
     }
     return "unknown";
 }
@@ -448,6 +470,10 @@ bool parseGpuBasisFormat(std::string_view name, GpuBasisFormat& out) {
     }
     if (name == "nibble4") {
         out = GpuBasisFormat::Nibble4;
+        return true;
+    }
+    if (name == "nibble4w") {
+        out = GpuBasisFormat::Nibble4Wide;
         return true;
     }
     return false;

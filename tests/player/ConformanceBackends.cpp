@@ -110,7 +110,7 @@ ConformanceBackend glBackend(const char* name, gl::GlReconstructPath path,
     // Nibble4 stores integer-level rows exactly and the others (means, float bases) at 127
     // levels of max|row|, as Snorm8 would; measured worst: 1 on the golden and synthetic packs,
     // 2 on the six shared-volume 3 MB packs (docs/player.md).
-    if (format == GpuBasisFormat::Nibble4) b.rgba8Tolerance = 2;
+    if (isNibbleFormat(format)) b.rgba8Tolerance = 2;
     return b;
 }
 #endif
@@ -133,6 +133,8 @@ const std::vector<ConformanceBackend>& conformanceBackends() {
         b.push_back(glBackend("gl_compute", gl::GlReconstructPath::Compute));
         b.push_back(
             glBackend("gl_fragment_nibble4", gl::GlReconstructPath::Fragment, GpuBasisFormat::Nibble4));
+        b.push_back(
+            glBackend("gl_fragment_nibble4w", gl::GlReconstructPath::Fragment, GpuBasisFormat::Nibble4Wide));
 #endif
         return b;
     }();

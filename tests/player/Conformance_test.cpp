@@ -10,7 +10,8 @@
 //   fp32 runtime basis: float |d| <= 1e-4, RGBA8 |d| <= 1 (the sum's order differs; rounding
 //   at .5 may flip one code).
 //   GL: fp16 textures whatever the runtime storage, RGBA8 output only: RGBA8 |d| <= 2;
-//   GL with Nibble4 textures (gl_fragment_nibble4): RGBA8 |d| <= 2 (ConformanceBackends.cpp).
+//   GL with Nibble4 / Nibble4Wide textures (gl_fragment_nibble4, _nibble4w): RGBA8 |d| <= 2
+//   (ConformanceBackends.cpp).
 // The fp16 figures bound the basis and means rounded to 11 significant bits (relative error
 // 2^-11 on values of a few tenths, times a few scores of order 1).
 #include "ConformanceBackends.h"

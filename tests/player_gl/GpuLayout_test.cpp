@@ -27,7 +27,7 @@ float emulateShader(const GpuLayout& g, const std::vector<float>& coef, int x, i
     const uint32_t p = uint32_t((y - cy * g.cellSize) * width + (x - cx * g.cellSize));
     const uint32_t tileTexels = uint32_t(16 / g.texelChannels);
     float sum = 0.0f;
-    if (g.format == GpuBasisFormat::Nibble4) {
+    if (isNibbleFormat(g.format)) {
         // Texel rows of bytes; coefficients RGBA per texel row.
         for (uint32_t r = 0; r < t[2]; ++r) {
             const size_t linear = t[0] + ((p / tileTexels) * t[2] + r) * tileTexels + p % tileTexels;
@@ -117,6 +117,20 @@ TEST(GpuLayout, Nibble4KeepsIntegerLevelsExactly) {
             EXPECT_LE(nibble, 2e-2f) << levels << " levels";
         }
 }
+// Nibble4Wide: the rows that are not integer levels within +-127 (the means here) at 16 bits:
+// as exact as fp16 textures, its integer rows exact.
+TEST(GpuLayout, Nibble4WideIsAsExactAsFp16) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
+        for (int levels : {7, 127, 2047}) {
+            const float wide = worstError(mode, GpuBasisFormat::Nibble4Wide, 4096, levels);
+            const float half = worstError(mode, GpuBasisFormat::Float16, 4096, levels);
+            EXPECT_LE(wide, half * 1.5f + 2e-4f) << levels << " levels";
+            EXPECT_LT(wide, worstError(mode, GpuBasisFormat::Nibble4, 4096, levels)) << levels << " levels";
+            // Small textures: several layers, several coefficient texture rows.
+            EXPECT_LE(worstError(mode, GpuBasisFormat::Nibble4Wide, 64, levels), half * 1.5f + 2e-4f);
+        }
+}
+
 // 4-bit rows share bytes: with levels within +-7 the basis takes about half of Snorm8's bytes.
 TEST(GpuLayout, Nibble4PacksFourBitRowsTwoAByte) {
     PackModel model = syntheticPackModel(40, 40, 10, 8, ChannelMode::JointRgba, 4, 3);
@@ -129,6 +143,10 @@ TEST(GpuLayout, Nibble4PacksFourBitRowsTwoAByte) {
     EXPECT_EQ(n.basisTexelsUsed * 9, s.basisTexelsUsed * 5);
     EXPECT_EQ(n.coefficientFloats(), 4 * n.coefficientTexels);
     EXPECT_EQ(buildGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4).gpuBytes(), n.gpuBytes());
+    // Nibble4Wide: the mean row takes two texel rows.
+    const GpuLayout w = planGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4Wide);
+    EXPECT_EQ(w.coefficientTexels, 16u * 6u);
+    EXPECT_EQ(buildGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4Wide).gpuBytes(), w.gpuBytes());
 }
 
 TEST(GpuLayout, Snorm8HalvesTheBasis) {
@@ -146,8 +164,11 @@ TEST(GpuLayout, FormatNames) {
     EXPECT_TRUE(parseGpuBasisFormat("snorm8", f));
     EXPECT_EQ(f, GpuBasisFormat::Snorm8);
     EXPECT_EQ(gpuBasisFormatName(GpuBasisFormat::Float16), "fp16");
-    EXPECT_TRUE(parseGpuBasisFormat(gpuBasisFormatName(GpuBasisFormat::Nibble4), f));
-    EXPECT_EQ(f, GpuBasisFormat::Nibble4);
+    for (GpuBasisFormat g : {GpuBasisFormat::Float16, GpuBasisFormat::Snorm8, GpuBasisFormat::Nibble4,
+                             GpuBasisFormat::Nibble4Wide}) {
+        EXPECT_TRUE(parseGpuBasisFormat(gpuBasisFormatName(g), f));
+        EXPECT_EQ(f, g);
+    }
     EXPECT_FALSE(parseGpuBasisFormat("bc7", f));
 }
 

@@ -135,7 +135,8 @@ def main():
                 ("cpu", "pack=tiny.epk&test=test/spec.json&path=cpu", True),
                 ("gpu per-channel", "pack=tiny-per-channel.epk&test=test-pc/spec.json&path=gpu&format=fp16", True),
                 ("gpu-nibble4", "pack=tiny.epk&test=test/spec.json&path=gpu&format=nibble4", True),
-                ("gpu-nibble4 per-channel", "pack=tiny-per-channel.epk&test=test-pc/spec.json&path=gpu&format=nibble4", True),
+                ("gpu-nibble4w", "pack=tiny.epk&test=test/spec.json&path=gpu&format=nibble4w", True),
+                ("gpu-nibble4w per-channel", "pack=tiny-per-channel.epk&test=test-pc/spec.json&path=gpu&format=nibble4w", True),
                 ("gpu-snorm8", "pack=tiny.epk&test=test/spec.json&path=gpu&format=snorm8", False)):
             url = f"http://127.0.0.1:{port}/index.html?{query}"
             t0 = time.time()

@@ -42,7 +42,7 @@ GlReconstructor::GlReconstructor(const GpuLayout& g, GlslDialect dialect)
     : mWidth(g.imageWidth), mHeight(g.imageHeight), mGpuBytes(g.gpuBytes()), mRowCount(g.coefficientTexels),
       mCoefExtent(g.coefficients) {
     const bool half = g.format == GpuBasisFormat::Float16;
-    const bool nibble = g.format == GpuBasisFormat::Nibble4;
+    const bool nibble = isNibbleFormat(g.format);
     const size_t values = g.basis.texels() * size_t(g.texelChannels);
     const size_t held = half ? g.basisHalf.size() : nibble ? g.basisNibble.size() : g.basisSnorm.size();
     if (held != values)

@@ -26,7 +26,7 @@ export class GpuReconstructor {
     this.plan = plan;
     this.name = `gpu (WebGL2, ${plan.format})`;
     const perChannel = plan.texelChannels === 1;
-    const nibble = plan.format === 'nibble4';
+    const nibble = plan.format.startsWith('nibble4'); // nibble4, nibble4w
     const defines = [...(perChannel ? ['EP_PER_CHANNEL'] : []), ...(nibble ? ['EP_NIBBLE'] : [])];
     this.program = compileProgram(gl, sharedStage(source, 'EP_RECONSTRUCT_VS', defines),
                                   sharedStage(source, 'EP_RECONSTRUCT_FS', defines), `${kShaderUrl} (reconstruct)`);

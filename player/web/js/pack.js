@@ -81,9 +81,9 @@ export class Pack {
 
   get hasGpuLayout() { return this.mod._epw_has_gpu_layout() === 1; }
 
-  // The texture plan (GpuLayout): sizes and formats; format 'fp16', 'snorm8' or 'nibble4'.
+  // The texture plan (GpuLayout): sizes and formats; format 'fp16', 'snorm8', 'nibble4' or 'nibble4w'.
   buildGpuLayout(format, maxTextureSide) {
-    const code = { fp16: 0, snorm8: 1, nibble4: 2 }[format];
+    const code = { fp16: 0, snorm8: 1, nibble4: 2, nibble4w: 3 }[format];
     if (code === undefined) throw new PackError(`${this.name}: unknown GPU basis format '${format}'`);
     const ptr = this.mod._epw_gpu_build(this.handle, code, maxTextureSide);
     if (!ptr) throw new PackError(lastError(this.mod, this.name));
@@ -96,7 +96,7 @@ export class Pack {
     const g = this.gpu;
     const count = g.basis[0] * g.basis[1] * g.basis[2] * g.texelChannels;
     const ptr = this.mod._epw_gpu_basis(this.handle);
-    if (g.format === 'nibble4') return new Uint8Array(this.mod.HEAPU8.buffer, ptr, count);
+    if (g.format.startsWith('nibble4')) return new Uint8Array(this.mod.HEAPU8.buffer, ptr, count);
     return g.format === 'fp16' ? new Uint16Array(this.mod.HEAPU8.buffer, ptr, count)
                                : new Int8Array(this.mod.HEAPU8.buffer, ptr, count);
   }

@@ -2,7 +2,7 @@
 // ?pack=URL), orbits it and reconstructs the current direction on the GPU (the shared shader)
 // or, as the fallback, in WebAssembly. Query options:
 //   pack=URL  (default: the pack player-config.json names, as export-web writes it)
-//   az=DEG el=DEG zoom=Z  blend=nearest|bilinear  path=gpu|cpu  format=auto|fp16|snorm8|nibble4
+//   az=DEG el=DEG zoom=Z  blend=nearest|bilinear  path=gpu|cpu  format=auto|fp16|snorm8|nibble4|nibble4w
 //   test=URL  (tests/web: renders the cases a JSON spec lists, compares with reference images)
 //   bench=N   (renders N frames of an orbit back to back and reports the frame time)
 import { loadPlayerModule, Pack, BlendMode } from './pack.js';
@@ -61,7 +61,7 @@ class Player {
       this.fallbackReason = '';
       try {
         // format=auto (the default): the smallest basis format that keeps this pack's quality
-        // (chooseGpuBasisFormat in the player library); fp16 / snorm8 / nibble4 force one.
+        // (chooseGpuBasisFormat in the player library); fp16 / snorm8 / nibble4 / nibble4w force one.
         const asked = params.get('format') ?? 'auto';
         const format = asked === 'auto' ? (pack.info.recommendedFormat ?? 'fp16') : asked;
         return await GpuReconstructor.create(this.renderer, pack, format);

@@ -210,12 +210,13 @@ EMSCRIPTEN_KEEPALIVE int epw_has_gpu_layout() {
 }
 
 #if EPW_HAVE_GPU_LAYOUT
-// Builds the texture plan (format 0 fp16, 1 snorm8, 2 nibble4; maxTextureSide: the context's limit, at most
-// 4096 for phones' sake). Returns its description as JSON, or null on error.
+// Builds the texture plan (format 0 fp16, 1 snorm8, 2 nibble4, 3 nibble4w; maxTextureSide: the context's
+// limit, at most 4096 for phones' sake). Returns its description as JSON, or null on error.
 EMSCRIPTEN_KEEPALIVE const char* epw_gpu_build(int handle, int format, int maxTextureSide) {
     return guarded<const char*>(nullptr, [&] {
         Session& s = session(handle);
-        const GpuBasisFormat f = format == 2   ? GpuBasisFormat::Nibble4
+        const GpuBasisFormat f = format == 3   ? GpuBasisFormat::Nibble4Wide
+                                 : format == 2 ? GpuBasisFormat::Nibble4
                                  : format == 1 ? GpuBasisFormat::Snorm8
                                                : GpuBasisFormat::Float16;
         s.gpu = buildGpuLayout(s.pack.runtime(), f, maxTextureSide);
@@ -232,8 +233,7 @@ EMSCRIPTEN_KEEPALIVE const void* epw_gpu_basis(int handle) {
     return guarded<const void*>(nullptr, [&]() -> const void* {
         const Session& s = session(handle);
         if (!s.gpu) return nullptr;
-        if (s.gpu->format == GpuBasisFormat::Nibble4)
-            return static_cast<const void*>(s.gpu->basisNibble.data());
+        if (isNibbleFormat(s.gpu->format)) return static_cast<const void*>(s.gpu->basisNibble.data());
         return s.gpu->format == GpuBasisFormat::Float16 ? static_cast<const void*>(s.gpu->basisHalf.data())
                                                         : static_cast<const void*>(s.gpu->basisSnorm.data());
     });

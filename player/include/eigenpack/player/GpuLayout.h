@@ -50,19 +50,25 @@
 namespace eigenpack {
 
 enum class GpuBasisFormat : uint8_t {
-    Float16 = 0, // R16F / RGBA16F: 2 bytes a value, the runtime basis as is
-    Snorm8 = 1,  // R8_SNORM / RGBA8_SNORM, one float scale per row (max |row|): 1 byte a value.
-                 // Each value moves by at most max|row| / 254, means included; lossless (up to
-                 // the runtime basis' fp16 rounding) for rows of integer levels whose largest is
-                 // +-127 (PackModel::quantizedBasis, int8 rows). Measure before choosing it.
-    Nibble4 = 2, // RGBA8UI / R8UI holding 4-bit levels: two rows of levels within +-7 share a
-                 // byte (low and high nibble), a row needing more takes a whole byte (8-bit
-                 // levels, split into its two nibbles); the coefficient texture is RGBA32F, per
-                 // texel row (low-nibble factor, high-nibble factor, constant, 0). Rows the pack
-                 // coded as integer levels are stored exactly; other rows as Snorm8 stores them
-                 // (round(127 v / max|row|)). Never worse than Snorm8, and about half its bytes
-                 // on rate-distortion packs.
+    Float16 = 0,     // R16F / RGBA16F: 2 bytes a value, the runtime basis as is
+    Snorm8 = 1,      // R8_SNORM / RGBA8_SNORM, one float scale per row (max |row|): 1 byte a value.
+                     // Each value moves by at most max|row| / 254, means included; lossless (up to
+                     // the runtime basis' fp16 rounding) for rows of integer levels whose largest is
+                     // +-127 (PackModel::quantizedBasis, int8 rows). Measure before choosing it.
+    Nibble4 = 2,     // RGBA8UI / R8UI holding 4-bit levels: two rows of levels within +-7 share a
+                     // byte (low and high nibble), a row needing more takes a whole byte (8-bit
+                     // levels, split into its two nibbles); the coefficient texture is RGBA32F, per
+                     // texel row (low-nibble factor, high-nibble factor, constant, 0). Rows the pack
+                     // coded as integer levels are stored exactly; other rows as Snorm8 stores them
+                     // (round(127 v / max|row|)). Never worse than Snorm8, and about half its bytes
+                     // on rate-distortion packs.
+    Nibble4Wide = 3, // Nibble4 with 16-bit levels (two texel rows) for rows that are not
+                     // integer levels within +-127 (the coded means, wide basis rows): for packs
+                     // whose 8-bit rows would cost quality.
 };
+inline bool isNibbleFormat(GpuBasisFormat f) {
+    return f == GpuBasisFormat::Nibble4 || f == GpuBasisFormat::Nibble4Wide;
+}
 
 inline constexpr uint32_t kGpuNoBlock = 0xffffffffu;
 
@@ -109,7 +115,10 @@ struct GpuLayout {
         int32_t loScore = 0, hiScore = 0;
         float loScale = 0, hiScale = 0;
     };
-    static constexpr int32_t kNibbleMeanRow = -1, kNibbleNoRow = -2, kNibbleSplitRow = -3;
+    // kNibbleWideLowRow / kNibbleWideHighRow: the low / high byte of a 16-bit row (Nibble4Wide),
+    // level + 32768.
+    static constexpr int32_t kNibbleMeanRow = -1, kNibbleNoRow = -2, kNibbleSplitRow = -3,
+                             kNibbleWideLowRow = -4, kNibbleWideHighRow = -5;
     std::vector<NibbleRow> nibbleRows;
 
     // Block table (RGBA32UI, 4 words per block) and cell map (R32UI).
@@ -154,12 +163,13 @@ GpuLayout buildGpuLayout(const RuntimePack& runtime, GpuBasisFormat format, int 
 // memory estimates. gpuBytes() equals buildGpuLayout's.
 GpuLayout planGpuLayout(const RuntimePack& runtime, GpuBasisFormat format, int maxTextureSide = 4096);
 
-// The smallest basis format that keeps the pack's quality: Snorm8 when its predicted extra
+// The smallest basis format that keeps the pack's quality: Nibble4 when Snorm8's predicted extra
 // squared error -- per row a uniform error of (max|row| / 127)^2 / 12 per value (none for rows of
 // integer levels within +-127), weighted by the row's mean squared score (eigenvalue / views; 1
 // for the mean row) -- stays below `maxAddedShare` of the pack's own error (discarded energy plus
-// score quantisation, step^2 / 12 per score); Float16 otherwise. The default 0.05 bounds the
-// predicted PSNR loss at about 0.2 dB.
+// score quantisation, step^2 / 12 per score), as Nibble4 is never less exact than Snorm8;
+// otherwise Nibble4Wide for packs of integer basis rows (PackModel::quantizedBasis), Float16 for
+// the others. The default 0.05 bounds the predicted PSNR loss at about 0.2 dB.
 GpuBasisFormat chooseGpuBasisFormat(const PackModel& model, double maxAddedShare = 0.05);
 // The prediction behind it: SNORM8's extra squared error and the pack's own, summed over one
 // view's pixel channels (averaged over views).
@@ -169,8 +179,8 @@ struct Snorm8Cost {
 };
 Snorm8Cost predictSnorm8Cost(const PackModel& model);
 
-std::string_view gpuBasisFormatName(GpuBasisFormat format); // "fp16", "snorm8", "nibble4"
-// Parses "fp16" / "snorm8" / "nibble4"; returns false for anything else.
+std::string_view gpuBasisFormatName(GpuBasisFormat format); // "fp16", "snorm8", "nibble4", "nibble4w"
+// Parses "fp16" / "snorm8" / "nibble4" / "nibble4w"; returns false for anything else.
 bool parseGpuBasisFormat(std::string_view name, GpuBasisFormat& out);
 
 } // namespace eigenpack
