@@ -20,8 +20,8 @@ constexpr const char* kHelp =
     "  --azimuth A --elevation E --distance D   camera (degrees, world units)\n"
     "  --size WxH             framebuffer size (default 1280x720)\n"
     "  --blend bilinear|nearest   blending of the stored views (default bilinear)\n"
-    "  --format auto|fp16|snorm8  basis texture format (default auto: the smallest that keeps the\n"
-    "                         pack's quality, chooseGpuBasisFormat)\n"
+    "  --format auto|fp16|snorm8|nibble4|nibble4w   basis texture format (default auto: the\n"
+    "                         smallest that keeps the pack's quality, chooseGpuBasisFormat)\n"
     "  --path fragment|compute    reconstruction pass (compute needs GL 4.3)\n"
     "  --no-hud               no overlay\n";
 
@@ -91,7 +91,8 @@ std::optional<PlayerOptions> parsePlayerOptions(int argc, char** argv) {
             else if (parseGpuBasisFormat(v, f))
                 o.format = f;
             else
-                throw Error(cat("--format: expected auto, fp16 or snorm8, got ", std::string(v)));
+                throw Error(
+                    cat("--format: expected auto, fp16, snorm8, nibble4 or nibble4w, got ", std::string(v)));
         } else if (a == "--path") {
             const std::string_view v = value();
             if (v == "fragment")
