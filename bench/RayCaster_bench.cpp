@@ -93,6 +93,17 @@ int main(int argc, char** argv) {
                                  })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+    // The float -> int fix in empty-space skipping (docs/reliability.md): real CT data whose empty
+    // blocks reach the box faces, one thread so the ratio is the ray caster's own.
+    for (TfPreset preset : {TfPreset::CtSkin, TfPreset::CtBone}) {
+        std::string name = std::string("RayCaster/headsq512/") + toString(preset) + "/skip/1thread";
+        benchmark::RegisterBenchmark(name.c_str(),
+                                     [&headsq, preset](benchmark::State& st) {
+                                         renderView(st, headsq, TransferFunction::preset(preset), true, 1, 8);
+                                     })
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+    }
     benchmark::Initialize(&argc, argv);
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     benchmark::RunSpecifiedBenchmarks();

@@ -279,12 +279,13 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     // so a band is bit-identical to those rows of the full render.
     const int tilesX = (width + kTile - 1) / kTile, tilesY = (rowCount + kTile - 1) / kTile;
     const int tileCount = tilesX * tilesY;
-    std::vector<uint64_t> raysPer(size_t(threadCount), 0), samplesPer(size_t(threadCount), 0);
+    std::vector<uint64_t> raysPer(size_t(threadCount), 0), samplesPer(size_t(threadCount), 0),
+        lookupsPer(size_t(threadCount), 0);
     parallelFor(
         size_t(tileCount),
         [&](size_t tileIndex, int worker) {
             const int tile = int(tileIndex);
-            uint64_t rays = 0, samples = 0;
+            uint64_t rays = 0, samples = 0, lookups = 0;
             int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
             int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, rowCount);
             for (int y = y0; y < y1; ++y) {
@@ -299,19 +300,23 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
                     out[2] = s.b;
                     out[3] = s.a;
                     samples += s.samples;
+                    lookups += s.brickLookups;
                     rays += s.hit ? 1 : 0;
                 }
             }
             raysPer[size_t(worker)] += rays;
             samplesPer[size_t(worker)] += samples;
+            lookupsPer[size_t(worker)] += lookups;
         },
         threadCount);
     if (stats) {
         stats->rays = 0;
         stats->samples = 0;
+        stats->brickLookups = 0;
         for (int t = 0; t < threadCount; ++t) {
             stats->rays += raysPer[size_t(t)];
             stats->samples += samplesPer[size_t(t)];
+            stats->brickLookups += lookupsPer[size_t(t)];
         }
         stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }

@@ -540,3 +540,69 @@ TEST(RayCaster, HeadsqCtPresetsRenderAndSkipExactly) {
             ASSERT_TRUE(std::isfinite(v));
     }
 }
+
+// Regression (../shared/repro/ub_float_to_int_raw_*, found by UBSan): an empty block that reaches
+// the box faces made brickBlockExit return its 3e38 sentinel, and `int(next)` overflowed. The
+// images stay bit-identical to a render without skipping, and a ray looks up the occupancy at
+// most once per brick it enters plus a few (before the fix: once per sample in such a block).
+TEST(RayCaster, EmptyBlocksReachingTheBoxFacesSkipWithoutOverflow_Tol0) {
+    std::vector<std::filesystem::path> volumes = {
+        test::sourceDir() / "../shared/repro/ub_float_to_int_raw_u16_12x10x6/volume.json",
+        test::sourceDir() / "../shared/repro/ub_float_to_int_raw_f32_4x3x2/volume.json"};
+    for (const char* name : {"headsq_ct", "hydrogen"})
+        if (auto p = test::sharedVolume(name); !p.empty()) volumes.push_back(p);
+    int checked = 0;
+    for (const auto& path : volumes) {
+        if (!std::filesystem::exists(path)) continue;
+        ++checked;
+        Volume vol = loadVolume(path);
+        for (float threshold : {0.3f, 0.7f}) {
+            TransferFunction tf = thresholdTf(threshold, 0.8f);
+            RenderSettings on, off;
+            on.brickSize = off.brickSize = 4;
+            off.emptySpaceSkipping = false;
+            for (float az : {0.0f, 37.0f, 200.0f}) {
+                Camera cam = orbitCamera(az, 25, vol.boundingRadius(), Projection::Perspective);
+                RenderStats sOn, sOff;
+                ImageRGBA a = RayCaster(vol, tf, on).render(cam, 48, 40, &sOn);
+                ImageRGBA b = RayCaster(vol, tf, off).render(cam, 48, 40, &sOff);
+                EXPECT_TRUE(sameBytes(a, b)) << path << " max diff " << maxAbsDiff(a, b);
+                EXPECT_EQ(sOn.samples <= sOff.samples, true) << path;
+                uint64_t bricksAcross = 3;
+                for (int d : vol.dims)
+                    bricksAcross += uint64_t(d + 4) / 4;
+                EXPECT_LE(sOn.brickLookups, sOn.rays * bricksAcross)
+                    << path << " az " << az << ": " << sOn.brickLookups << " lookups for " << sOn.rays
+                    << " rays (" << sOff.samples << " samples without skipping)";
+            }
+        }
+    }
+    EXPECT_GE(checked, 2) << "../shared/repro is absent";
+}
+
+// The sharpest form of the same regression: a transfer function that hides everything makes every
+// brick empty, the first lookup's block reaches all box faces (the 3e38 sentinel), and each ray
+// must end after exactly one lookup (before the fix: one lookup per sample, the overflowing
+// conversion giving INT_MIN on x86).
+TEST(RayCaster, AllEmptyBricksTakeOneLookupPerRay_Tol0) {
+    std::vector<Volume> volumes = {blobVolume(24)};
+    for (const char* dir : {"ub_float_to_int_raw_u16_12x10x6", "ub_float_to_int_raw_f32_4x3x2"})
+        if (auto p = test::reproFile(std::string(dir) + "/volume.json"); !p.empty())
+            volumes.push_back(loadVolume(p));
+    const TransferFunction hidden = constantTf(0.5f, 0.5f, 0.5f, 0.0f, 1.0f / 32.0f);
+    for (const Volume& vol : volumes) {
+        for (float step : {0.5f, 0.2f}) {
+            RenderSettings s;
+            s.stepVoxels = step;
+            s.brickSize = 2;
+            RenderStats stats;
+            Camera cam = orbitCamera(33, 21, vol.boundingRadius(), Projection::Perspective);
+            ImageRGBA im = RayCaster(vol, hidden, s).render(cam, 32, 32, &stats);
+            EXPECT_GT(stats.rays, 0u);
+            EXPECT_EQ(stats.samples, 0u);
+            EXPECT_EQ(stats.brickLookups, stats.rays)
+                << vol.dims[0] << "x" << vol.dims[1] << "x" << vol.dims[2] << " step " << step;
+            EXPECT_EQ(meanChannel(im, 3), 0.0);
+        }
+    }
+}

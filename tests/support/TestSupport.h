@@ -12,6 +12,16 @@ namespace eigenpack::test {
 std::filesystem::path sourceDir();
 // ../shared/volumes/<name>/<name>.json, or an empty path when the shared data is absent.
 std::filesystem::path sharedVolume(const std::string& name);
+// ../shared/repro/<name> (inputs found by fuzzing, ../shared/repro/README.md), or an empty path
+// when it is absent.
+std::filesystem::path reproFile(const std::string& name);
+
+// Runs f in a forked child whose address space is capped at `limitBytes` (RLIMIT_AS) and returns
+// what happened there: "" when f returned, the message of an eigenpack::Error it threw,
+// "std::bad_alloc" / "exception: <what>" for others, "killed by signal N" when it crashed. Under
+// AddressSanitizer (which reserves terabytes of shadow memory) the cap is left off.
+std::string underMemoryLimit(size_t limitBytes, const std::function<void()>& f);
+
 // A fresh, empty temporary directory unique to the calling test.
 std::filesystem::path tempDir();
 

@@ -37,7 +37,9 @@ struct RenderSettings {
 struct RenderStats {
     uint64_t rays = 0;    // rays that hit the volume box
     uint64_t samples = 0; // trilinear samples taken (those in skipped bricks are not counted)
-    double seconds = 0;   // wall time of render() / renderRows()
+    uint64_t brickLookups =
+        0;              // occupancy lookups of empty-space skipping (one per brick a ray enters, or fewer)
+    double seconds = 0; // wall time of render() / renderRows()
 };
 
 class RayCaster {

@@ -61,6 +61,7 @@ struct MarchParams {
 struct RaySample {
     float r = 0, g = 0, b = 0, a = 0; // premultiplied
     uint32_t samples = 0;             // trilinear samples taken (skipped ones not counted)
+    uint32_t brickLookups = 0;        // empty-space-skipping occupancy lookups
     bool hit = false;                 // the ray crosses the volume box
 };
 
@@ -190,7 +191,7 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
     const float lightX = -ray.dir.x, lightY = -ray.dir.y,
                 lightZ = -ray.dir.z; // headlight, also the view vector
     float cr = 0, cg = 0, cb = 0, ca = 0;
-    uint32_t taken = 0;
+    uint32_t taken = 0, lookups = 0;
 
     // Sample i < count - 1 sits at base + dStep * i (voxel space); the last one is placed apart.
     const float t0 = tNear + jitter * mp.step;
@@ -216,15 +217,24 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
         const int ix = int(qx), iy = int(qy), iz = int(qz);
         if (mp.emptySpaceSkipping && i >= checkAt) {
             const int bc[3] = {bricks.brickOf[0][ix], bricks.brickOf[1][iy], bricks.brickOf[2][iz]};
+            ++lookups;
             const int distance = bricks.skip[(bc[2] * bricks.counts[1] + bc[1]) * bricks.counts[0] + bc[0]];
             // Empty: jump past the empty block around this brick. Occupied: no check is needed
             // again until the ray leaves this brick. Either way, the first sample index at or past
             // the exit, always moving forward.
             const float tExit = brickBlockExit(bricks, o, d, invD, bc, distance > 0 ? distance - 1 : 0);
+            // tExit may be brickBlockExit's 3e38 "no face" sentinel (the block reaches the box
+            // faces): compare in float first, so the conversion to int only sees (i, count).
             const float next = (tExit - tNear) * invStep - jitter;
-            int ni = int(next);
-            if (float(ni) < next) ++ni;
-            if (ni <= i) ni = i + 1;
+            int ni;
+            if (!(next < float(count)))
+                ni = count; // the ray leaves the box inside this block (also catches NaN)
+            else if (next <= float(i))
+                ni = i + 1;
+            else {
+                ni = int(next);
+                if (float(ni) < next) ++ni;
+            }
             if (distance > 0) {
                 i = ni - 1;
                 continue;
@@ -274,6 +284,7 @@ EP_HOST_DEVICE EP_INLINE RaySample marchRay(const VolumeView& v, const BrickView
     out.b = cb;
     out.a = ca;
     out.samples = taken;
+    out.brickLookups = lookups;
     return out;
 }
 
