@@ -151,8 +151,7 @@ Volume loadMetaImage(const fs::path& path, const VolumeLoadOptions& options) {
     if (lower(dataFile) != "local") {
         if (dataFile.empty() || lower(dataFile).starts_with("list") || splitWords(dataFile).size() != 1)
             throw Error(path, "unsupported ElementDataFile '" + dataFile + "' (only LOCAL or a single file)");
-        fs::path p(dataFile);
-        dataPath = p.is_absolute() ? p : path.parent_path() / p;
+        dataPath = resolveDataFile(path, dataFile, options, "ElementDataFile");
         detached = readFileBytes(dataPath, "data file named by " + path.filename().string());
         data = std::span<const std::byte>(detached);
     }

@@ -207,8 +207,7 @@ Volume loadNrrd(const fs::path& path, const VolumeLoadOptions& options) {
         if (df->empty() || lower(*df).starts_with("list") || splitWords(*df).size() != 1)
             throw Error(path,
                         "unsupported 'data file: " + *df + "' (only a single detached file is supported)");
-        fs::path p(*df);
-        dataPath = p.is_absolute() ? p : path.parent_path() / p;
+        dataPath = resolveDataFile(path, *df, options, "'data file'");
         detached = readFileBytes(dataPath, "data file named by " + path.filename().string());
         data = std::span<const std::byte>(detached);
     }

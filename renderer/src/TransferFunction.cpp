@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -49,7 +50,8 @@ float jsonFloat(const nlohmann::json& j, const char* what, size_t index) {
         msg.append(std::to_string(index)).append(": '").append(what).append("' must be a number");
         throw Error(msg);
     }
-    return j.get<float>();
+    const double d = j.get<double>(); // beyond float range the conversion would be undefined
+    return std::fabs(d) <= 3.0e38 ? float(d) : std::numeric_limits<float>::infinity();
 }
 
 } // namespace
@@ -124,7 +126,7 @@ TransferFunction TransferFunction::fromJson(const nlohmann::json& j) {
     if (j.contains("referenceStep")) {
         if (!j["referenceStep"].is_number())
             throw Error("transfer function JSON: 'referenceStep' must be a number");
-        refStep = j["referenceStep"].get<float>();
+        refStep = jsonFloat(j["referenceStep"], "referenceStep", 0);
     }
     if (!j.contains("points") || !j["points"].is_array())
         throw Error("transfer function JSON: missing 'points' array");

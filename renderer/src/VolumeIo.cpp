@@ -8,6 +8,7 @@
 #include <charconv>
 #include <climits>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -49,6 +50,35 @@ std::vector<std::byte> readFileBytes(const fs::path& path, const std::string& wh
     return bytes;
 }
 
+fs::path resolveDataFile(const fs::path& sidecar, const std::string& name, const VolumeLoadOptions& options,
+                         const std::string& key) {
+    const fs::path p(name);
+    const fs::path folder = sidecar.parent_path();
+    if (options.allowDataOutsideSidecar) return p.is_absolute() ? p : folder / p;
+    const std::string rule = " (data files must lie beside or below their sidecar; "
+                             "EIGENPACK_ALLOW_DATA_OUTSIDE_SIDECAR=1 lifts this)";
+    if (p.is_absolute() || p.has_root_name() || p.has_root_directory())
+        throw Error(sidecar, key + " '" + name + "' is an absolute path" + rule);
+    const fs::path normal = p.lexically_normal();
+    if (normal.empty() || *normal.begin() == ".." || normal == ".")
+        throw Error(sidecar, key + " '" + name + "' leaves the sidecar's folder" + rule);
+    const fs::path resolved = folder / normal;
+    // Symlinks: the real path must stay inside the real folder too (checked when the file exists;
+    // a missing file gets readFileBytes' "does not exist").
+    std::error_code ec;
+    if (fs::exists(resolved, ec)) {
+        const fs::path realFolder = fs::weakly_canonical(folder.empty() ? fs::path(".") : folder, ec);
+        const fs::path realFile = fs::weakly_canonical(resolved, ec);
+        if (!ec) {
+            const fs::path rel = realFile.lexically_relative(realFolder);
+            if (rel.empty() || *rel.begin() == "..")
+                throw Error(sidecar, key + " '" + name + "' resolves (through a symlink) to " +
+                                         realFile.string() + ", outside the sidecar's folder" + rule);
+        }
+    }
+    return resolved;
+}
+
 std::array<int, 3> checkDims(const std::array<long long, 3>& dims, const fs::path& file) {
     std::string text = std::to_string(dims[0]);
     text.append("x").append(std::to_string(dims[1])).append("x").append(std::to_string(dims[2]));
@@ -78,7 +108,20 @@ std::vector<std::byte> inflateExactly(std::span<const std::byte> compressed, siz
                                       const fs::path& file, const std::string& describe) {
     z_stream zs{};
     if (inflateInit2(&zs, windowBits) != Z_OK) throw Error(file, "cannot initialise zlib");
-    std::vector<std::byte> out(expected);
+    // The output grows as data arrives (never past `expected`): a header that claims 4 GiB over a
+    // 16-byte stream costs what the stream really inflates to, not what the header says.
+    std::vector<std::byte> out;
+    auto grow = [&](size_t atLeast) {
+        size_t target = std::max(atLeast, std::max(out.size() * 2, kInflateFirstChunk));
+        target = std::min(target, expected);
+        try {
+            out.resize(target);
+        } catch (const std::bad_alloc&) {
+            inflateEnd(&zs);
+            throw Error(file, "out of memory inflating the " + describe + " data: " + std::to_string(target) +
+                                  " bytes asked for (" + std::to_string(expected) + " expected in all)");
+        }
+    };
     // zlib counts in uInt: feed and drain in chunks so > 4 GiB streams work too.
     const size_t kChunk = size_t(1) << 30;
     size_t inPos = 0, outPos = 0;
@@ -94,7 +137,8 @@ std::vector<std::byte> inflateExactly(std::span<const std::byte> compressed, siz
         }
         bool inOverflow = false;
         if (outPos < expected) {
-            size_t n = std::min(kChunk, expected - outPos);
+            if (outPos == out.size()) grow(outPos + 1);
+            size_t n = std::min(kChunk, out.size() - outPos);
             zs.next_out = reinterpret_cast<Bytef*>(out.data() + outPos);
             zs.avail_out = uInt(n);
         } else {
@@ -313,6 +357,11 @@ bool parseDouble(std::string_view s, double& out) {
 
 using namespace volumeio;
 
+bool allowDataOutsideSidecarFromEnvironment() {
+    const char* v = std::getenv("EIGENPACK_ALLOW_DATA_OUTSIDE_SIDECAR");
+    return v && std::string_view(v) == "1";
+}
+
 Volume volumeFromValues(std::span<const float> values, std::array<int, 3> dims, std::array<float, 3> spacing,
                         VoxelType sourceType, const VolumeLoadOptions& options, std::string name) {
     return volumeFromOwnedValues(std::vector<float>(values.begin(), values.end()), dims, spacing, sourceType,
@@ -397,7 +446,7 @@ Volume loadRawJson(const fs::path& jsonPath, const VolumeLoadOptions& options) {
             wrongType("spacing", "an array of 3 positive numbers", jsonPath);
         for (int i = 0; i < 3; ++i) {
             const json& s = (*it)[size_t(i)];
-            if (!s.is_number() || !(s.get<double>() > 0) || !std::isfinite(s.get<double>()))
+            if (!s.is_number() || !(s.get<double>() > 0) || !(s.get<double>() <= 3.0e38))
                 wrongType("spacing", "an array of 3 positive numbers", jsonPath);
             spacing[size_t(i)] = float(s.get<double>());
         }
@@ -406,7 +455,7 @@ Volume loadRawJson(const fs::path& jsonPath, const VolumeLoadOptions& options) {
     const json& jr = requireKey(doc, "raw_file", jsonPath);
     if (!jr.is_string() || jr.get<std::string>().empty())
         wrongType("raw_file", "a non-empty string", jsonPath);
-    fs::path rawPath = jsonPath.parent_path() / fs::path(jr.get<std::string>());
+    fs::path rawPath = resolveDataFile(jsonPath, jr.get<std::string>(), options, "raw_file");
 
     std::vector<std::byte> bytes =
         readFileBytes(rawPath, "raw file named by " + jsonPath.filename().string());

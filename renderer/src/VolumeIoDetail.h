@@ -20,6 +20,12 @@ size_t voxelSize(VoxelType type);
 // role in the message ("volume file", "raw file named by x.json").
 std::vector<std::byte> readFileBytes(const std::filesystem::path& path, const std::string& what);
 
+// The data file `name` written in `sidecar`, resolved against the sidecar's folder; Error(sidecar)
+// unless it lies beside or below that folder (VolumeLoadOptions::allowDataOutsideSidecar).
+// `key` names the field in the message ("raw_file", "'data file'", "ElementDataFile").
+std::filesystem::path resolveDataFile(const std::filesystem::path& sidecar, const std::string& name,
+                                      const VolumeLoadOptions& options, const std::string& key);
+
 // Dims as read (64-bit so an overflowing header still reports sensibly): each in
 // [1, kMaxVolumeDim], product <= kMaxVolumeVoxels. Returns them as ints.
 std::array<int, 3> checkDims(const std::array<long long, 3>& dims, const std::filesystem::path& file);
@@ -29,7 +35,9 @@ void checkWindow(const VolumeLoadOptions& options, const std::filesystem::path& 
 
 // Inflates a gzip (windowBits 16 + MAX_WBITS) or zlib (MAX_WBITS) or either (32 + MAX_WBITS)
 // stream into exactly `expected` bytes; Error(file) on a bad or truncated stream or a size
-// other than `expected`.
+// other than `expected`. The output buffer starts at kInflateFirstChunk bytes and doubles as the
+// stream produces data, so memory follows the stream, not the header's claim.
+inline constexpr size_t kInflateFirstChunk = size_t(1) << 16;
 std::vector<std::byte> inflateExactly(std::span<const std::byte> compressed, size_t expected, int windowBits,
                                       const std::filesystem::path& file, const std::string& describe);
 

@@ -3,6 +3,7 @@
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/VolumeIo.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -735,4 +736,84 @@ TEST(MetaImageErrors, DataProblems) {
     expectErrorContaining([&] { loadMetaImage(f); }, {f.string(), "1 NaN/Inf value", "voxel 4 = (0,1,0)"});
     expectErrorContaining([&] { loadMetaImage(dir / "none.mhd"); },
                           {(dir / "none.mhd").string(), "does not exist"});
+}
+
+// Regressions (../shared/repro): a 96-byte NRRD and a 136-byte MetaImage whose headers claim
+// 1024^3 floats over a 16-byte stream (not a valid one). The inflate buffer grows with the stream,
+// so under a 1 GiB address-space cap they fail with the stream's error naming the file (before the
+// fix: a 4 GiB buffer was allocated and zeroed first, std::bad_alloc under the cap).
+TEST(VolumeIoErrors, CompressedDataClaimingGigabytesAllocatesOnlyWhatItInflates) {
+    int checked = 0;
+    for (const char* name : {"nrrd_gzip_claims_4GiB.nrrd", "mha_zlib_claims_4GiB.mha"}) {
+        const fs::path path = test::reproFile(name);
+        if (path.empty()) continue;
+        ++checked;
+        const std::string e = test::underMemoryLimit(size_t(1) << 30, [&] { loadVolume(path); });
+        EXPECT_NE(e.find(path.string() + ": bad "), std::string::npos) << name << ": " << e;
+        EXPECT_NE(e.find(" stream: "), std::string::npos) << name << ": " << e;
+    }
+    EXPECT_EQ(checked, 2) << "../shared/repro is absent";
+
+    // The same made here, and a stream that inflates past a small claim: both still exact.
+    const fs::path dir = test::tempDir();
+    const Bytes raw = encode(ramp(5 * 4 * 3, 1, 0), VoxelType::UInt16, false);
+    const Bytes gz = deflateBytes(raw, 31);
+    writeBytes(dir / "claims.nrrd",
+               concat(nrrdHeader(VoxelType::UInt16, {1024, 1024, 1024}, false, "gzip", "\n"), gz));
+    const std::string e = test::underMemoryLimit(size_t(1) << 30, [&] { loadVolume(dir / "claims.nrrd"); });
+    EXPECT_NE(e.find("gzip data inflates to 120 bytes, but 2147483648 bytes are expected"), std::string::npos)
+        << e;
+    writeBytes(dir / "small.nrrd", concat(nrrdHeader(VoxelType::UInt16, {5, 4, 2}, false, "gzip", "\n"), gz));
+    expectErrorContaining([&] { loadVolume(dir / "small.nrrd"); }, "small.nrrd",
+                          "inflates to more than the expected 80 bytes");
+    // A stream larger than the first chunk (64 KiB) grows the buffer and loads exactly.
+    const std::vector<float> values = ramp(64 * 64 * 40, 1, 3);
+    writeBytes(dir / "big.nrrd", concat(nrrdHeader(VoxelType::UInt16, {64, 64, 40}, false, "gzip", "\n"),
+                                        deflateBytes(encode(values, VoxelType::UInt16, false), 31)));
+    const Volume v = loadVolume(dir / "big.nrrd");
+    EXPECT_EQ(v.sourceRange[0], *std::min_element(values.begin(), values.end()));
+    EXPECT_EQ(v.sourceRange[1], *std::max_element(values.begin(), values.end()));
+}
+
+// The rule for a sidecar's data file (docs/reliability.md): beside or below the sidecar's folder,
+// unless VolumeLoadOptions::allowDataOutsideSidecar. Raw JSON, NRRD and MetaImage alike.
+TEST(VolumeIoErrors, DataFilesMustLieBesideOrBelowTheirSidecar) {
+    const fs::path dir = test::tempDir();
+    fs::create_directories(dir / "inner" / "deeper");
+    const Bytes raw = encode(ramp(2 * 3 * 4, 1, 0), VoxelType::UInt8, false);
+    writeBytes(dir / "outside.raw", raw);
+    writeBytes(dir / "inner" / "deeper" / "below.raw", raw);
+    fs::create_symlink(dir / "outside.raw", dir / "inner" / "link.raw");
+
+    auto rawJson = [&](const std::string& file) {
+        writeText(dir / "inner" / "v.json",
+                  nlohmann::json{{"dims", {2, 3, 4}}, {"type", "uint8"}, {"raw_file", file}}.dump());
+        return dir / "inner" / "v.json";
+    };
+    auto nrrd = [&](const std::string& file) {
+        writeText(dir / "inner" / "v.nhdr",
+                  nrrdHeader(VoxelType::UInt8, {2, 3, 4}, false, "raw", "data file: " + file + "\n"));
+        return dir / "inner" / "v.nhdr";
+    };
+    auto mhd = [&](const std::string& file) {
+        writeText(dir / "inner" / "v.mhd",
+                  metaHeader(VoxelType::UInt8, {2, 3, 4}, {1, 1, 1}, false, false, file));
+        return dir / "inner" / "v.mhd";
+    };
+    for (auto make :
+         {std::function<fs::path(const std::string&)>(rawJson), std::function(nrrd), std::function(mhd)}) {
+        EXPECT_EQ(loadVolume(make("deeper/below.raw")).voxelCount(), 24u);
+        EXPECT_EQ(loadVolume(make("./deeper/../deeper/below.raw")).voxelCount(), 24u);
+        const fs::path absolute = dir / "outside.raw";
+        expectErrorContaining([&] { loadVolume(make(absolute.string())); }, "is an absolute path",
+                              "data files must lie beside or below their sidecar");
+        expectErrorContaining([&] { loadVolume(make("../outside.raw")); }, "leaves the sidecar's folder");
+        expectErrorContaining([&] { loadVolume(make("deeper/../../outside.raw")); },
+                              "leaves the sidecar's folder");
+        expectErrorContaining([&] { loadVolume(make("link.raw")); }, "through a symlink");
+        VolumeLoadOptions allow;
+        allow.allowDataOutsideSidecar = true;
+        EXPECT_EQ(loadVolume(make(absolute.string()), allow).voxelCount(), 24u);
+        EXPECT_EQ(loadVolume(make("../outside.raw"), allow).voxelCount(), 24u);
+    }
 }

@@ -20,7 +20,16 @@ struct VolumeLoadOptions {
     // Raw value window; default: the source's full value range [min, max]
     // (a constant volume gets [v, v + 1]). An explicit window needs high > low.
     std::optional<ValueWindow> window;
+    // Where a sidecar's data file may live (raw_file, NRRD 'data file', MetaImage ElementDataFile):
+    // by default only beside or below the sidecar's folder -- a relative name without "..", whose
+    // real path (symlinks resolved) stays inside that folder -- so a shared project cannot make
+    // the tool read (and report the size of) any file on the machine. true lifts the rule
+    // (absolute names and ".." allowed); the CLI sets it from EIGENPACK_ALLOW_DATA_OUTSIDE_SIDECAR=1.
+    bool allowDataOutsideSidecar = false;
 };
+
+// EIGENPACK_ALLOW_DATA_OUTSIDE_SIDECAR=1 in the environment (the CLI's and the studio's switch).
+bool allowDataOutsideSidecarFromEnvironment();
 
 // Largest accepted volume: each dim <= kMaxVolumeDim, all together <= kMaxVolumeVoxels.
 constexpr long long kMaxVolumeDim = 65536;
