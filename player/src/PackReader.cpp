@@ -150,7 +150,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     model.scoresPerView = h.scoresPerView;
     model.quantizedBasis = encoding.int8Basis;
 
-    decodeViewSection(bytes, layout, sections, model);
+    decodeViewSection(bytes, layout, sections, model, sourceName);
     const BlockCursors cursors = decodeBlockSection(bytes, layout, encoding, sections, model, sourceName);
     finishValueSections(bytes, encoding, sections, cursors, model, sourceName);
     decodeScoreSection(bytes, layout, encoding, sections, model, sourceName);
@@ -159,14 +159,37 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
 }
 
 std::vector<std::byte> readPackBytes(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary | std::ios::ate);
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    if (fs::is_directory(status)) throw Error(path, "is a directory, not a pack file");
+    std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(path, "cannot open pack file");
-    const std::streamoff size = in.tellg();
-    if (size < 0) throw Error(path, "cannot determine the pack file's size");
-    std::vector<std::byte> bytes(static_cast<size_t>(size));
-    in.seekg(0);
-    if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size)))
-        throw Error(path, "reading the pack file failed");
+    std::vector<std::byte> bytes;
+    auto reserve = [&](uint64_t size) {
+        try {
+            bytes.resize(size_t(size));
+        } catch (const std::exception&) { // bad_alloc, length_error
+            throw Error(path, cat("out of memory reading the pack file: ", size, " bytes asked for"));
+        }
+    };
+    if (fs::is_regular_file(status)) {
+        const uint64_t size = fs::file_size(path, ec);
+        if (ec) throw Error(path, "cannot determine the pack file's size: " + ec.message());
+        reserve(size);
+        if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size)))
+            throw Error(path, "reading the pack file failed");
+        return bytes;
+    }
+    // A pipe or device (/dev/stdin): no size to trust; the buffer grows as data arrives.
+    size_t used = 0;
+    while (in) {
+        if (used == bytes.size()) reserve(std::max<uint64_t>(uint64_t(1) << 16, uint64_t(bytes.size()) * 2));
+        in.read(reinterpret_cast<char*>(bytes.data() + used), std::streamsize(bytes.size() - used));
+        used += size_t(in.gcount());
+    }
+    if (in.bad()) throw Error(path, "reading the pack file failed");
+    bytes.resize(used);
     return bytes;
 }
 

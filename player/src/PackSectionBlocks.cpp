@@ -92,6 +92,9 @@ RecordExtent checkBlockRecord(const PackBlockRecord& r, uint32_t b, const PackHe
                          !rangeInside(basisByteCursor, basisByteCount, basis.size))
         fail(sourceName, cat(at, "basis values [", basisCursor, ", +", basisCount, ") outside section BASE (",
                              basis.size, " bytes)"));
+    // The decoded-size bound, before this block's values are allocated (every term < 2^53).
+    checkDecodedSize(sections, sections.scoreCount + meanCursor + meanCount + basisCursor + basisCount,
+                     cat("the scores and the means and basis values of blocks 0..", b), sourceName);
     if (!rangeInside(eigenCursor, r.k, eigenTotal))
         fail(sourceName, cat(at, "eigenvalues [", eigenCursor, ", +", r.k, ") outside section EIGV (",
                              eigenTotal, " eigenvalues)"));
@@ -146,10 +149,12 @@ BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayo
         m.channelCount = r.channelCount;
         m.kind = kind;
         m.k = int(r.k);
-        if (codedMeans)
+        if (codedMeans) {
             m.mean.resize(size_t(meanCount)); // filled from the stream below
-        else
+        } else {
             m.mean = decodeFloats(meanBytes, meanCursor, meanCount, storage);
+            requireFinite<float>(m.mean, cat("section MEAN: block ", b, ": "), sourceName);
+        }
         if (codedBasis) {
             m.basis.resize(size_t(basisCount)); // filled from the stream below
             m.basisScale.resize(r.k);
@@ -168,12 +173,16 @@ BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayo
             }
         } else {
             m.basis = decodeFloats(basisBytes, basisCursor, basisCount, storage);
+            requireFinite<float>(m.basis, cat("section BASE: block ", b, ": "), sourceName);
         }
         m.discardedEnergy = loadEigen(eigenBytes + uint64_t(b) * 2 * eigenSize);
         m.totalEnergy = loadEigen(eigenBytes + uint64_t(b) * 2 * eigenSize + eigenSize);
         m.eigenvalues.resize(r.k);
         for (uint32_t i = 0; i < r.k; ++i)
             m.eigenvalues[i] = loadEigen(eigenBytes + eigenPairsBytes + (eigenCursor + i) * eigenSize);
+        const double energies[2] = {m.discardedEnergy, m.totalEnergy};
+        requireFinite<double>(energies, cat("section EIGV: block ", b, " energies: "), sourceName);
+        requireFinite<double>(m.eigenvalues, cat("section EIGV: block ", b, " eigenvalues: "), sourceName);
         model.scoreOffset[b] = r.scoreOffset;
         meanCursor += meanCount;
         basisCursor += basisCount;

@@ -31,6 +31,7 @@ void decodeScoreSection(std::span<const std::byte> bytes, const PackLayout& layo
         const std::byte* scoreBytes = bytes.data() + score.offset;
         for (size_t i = 0; i < model.scores.size(); ++i)
             model.scores[i] = loadLeF32(scoreBytes + 4 * i);
+        requireFinite<float>(model.scores, "section SCOR: ", sourceName);
     }
 }
 

@@ -4,7 +4,28 @@
 #include "eigenpack/player/ScoreDecoding.h"
 #include "eigenpack/player/StringCat.h"
 
+#include <cmath>
+
 namespace eigenpack::pack_sections {
+
+template <class T>
+void requireFinite(std::span<const T> values, const std::string& where, const std::string& sourceName) {
+    for (size_t i = 0; i < values.size(); ++i)
+        if (!std::isfinite(values[i]))
+            fail(sourceName, cat(where, "value ", i, " is ", std::isnan(values[i]) ? "NaN" : "infinite",
+                                 " (every stored number must be finite)"));
+}
+template void requireFinite<float>(std::span<const float>, const std::string&, const std::string&);
+template void requireFinite<double>(std::span<const double>, const std::string&, const std::string&);
+
+void checkDecodedSize(const PackSections& sections, uint64_t decoded, const std::string& what,
+                      const std::string& sourceName) {
+    if (decoded > sections.decodedBudget)
+        fail(sourceName,
+             cat(what, " decode to ", decoded, " values, more than ", kPackMaxDecodedValuesPerByte,
+                 " per byte of the ", sections.decodedBudget / kPackMaxDecodedValuesPerByte,
+                 "-byte pack allow (", sections.decodedBudget, "; docs/pack-format.md, decoded-size bound)"));
+}
 
 PackSections checkSectionSizes(const PackLayout& layout, const PackEncoding& encoding,
                                const std::string& sourceName) {
@@ -55,6 +76,17 @@ PackSections checkSectionSizes(const PackLayout& layout, const PackEncoding& enc
         fail(sourceName, cat("section EIGV: ", eigen.size, " bytes, expected ", eigenPairsBytes,
                              " bytes of energies plus ", eigenSize, " bytes per kept eigenvalue"));
     s.eigenTotal = (eigen.size - eigenPairsBytes) / eigenSize;
+
+    // The decoded-size bound, before anything is allocated: the image (one reconstructed view),
+    // then the scores (V x S < 2^64, checked above); the blocks' values are added record by record.
+    const uint64_t pixels = uint64_t(h.imageWidth) * h.imageHeight; // <= 2^32
+    if (pixels > kPackMaxPixelsPerByte * h.fileSize)
+        fail(sourceName, cat("header: the ", h.imageWidth, "x", h.imageHeight, " image has ", pixels,
+                             " pixels, more than ", kPackMaxPixelsPerByte, " per byte of the ", h.fileSize,
+                             "-byte pack allow (docs/pack-format.md, decoded-size bound)"));
+    s.decodedBudget = kPackMaxDecodedValuesPerByte * h.fileSize; // fileSize == the bytes in memory
+    checkDecodedSize(s, scoreCount, cat(h.viewCount, " views x ", h.scoresPerView, " scores per view"),
+                     sourceName);
     return s;
 }
 

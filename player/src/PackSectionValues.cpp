@@ -40,6 +40,7 @@ void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint
             for (size_t i = 0; i < n; ++i)
                 m.basis[size_t(j) * n + i] = float(values[at++]) * scale;
         }
+        requireFinite<float>(m.basis, cat("section BASE: block ", b, " (level x scale): "), sourceName);
     }
 }
 
@@ -58,9 +59,12 @@ void decodeCodedMeans(std::span<const std::byte> section, PackModel& model, uint
     std::vector<int32_t> values(static_cast<size_t>(valueCount));
     decodeRows(rows, lengths, values, kScoreMaxMagnitude, sourceName, "QMEA");
     size_t at = 0;
-    for (BlockModel& m : model.blocks)
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        BlockModel& m = model.blocks[b];
         for (float& v : m.mean)
             v = float(double(values[at++]) * double(step));
+        requireFinite<float>(m.mean, cat("section QMEA: block ", b, " (level x step): "), sourceName);
+    }
     model.meanStep = step;
 }
 

@@ -71,7 +71,20 @@ struct PackSections {
     uint64_t eigenSize = 0;       // bytes of one EIGV value (f64 before v3, f32 from v3)
     uint64_t eigenPairsBytes = 0; // the energies' bytes at the start of EIGV
     uint64_t eigenTotal = 0;      // kept eigenvalues EIGV holds
+    // The decoded-size bound (kPackMaxDecodedValuesPerByte x file bytes); the scores take
+    // scoreCount of it, the blocks' means and basis values must fit in the rest.
+    uint64_t decodedBudget = 0;
 };
+
+// Throws unless every value is finite: "<where>value i is NaN / Inf" (where ends in ": ").
+template <class T>
+void requireFinite(std::span<const T> values, const std::string& where, const std::string& sourceName);
+extern template void requireFinite<float>(std::span<const float>, const std::string&, const std::string&);
+extern template void requireFinite<double>(std::span<const double>, const std::string&, const std::string&);
+
+// Throws unless `decoded` values fit the pack's decoded-size bound; `what` says what they are.
+void checkDecodedSize(const PackSections& sections, uint64_t decoded, const std::string& what,
+                      const std::string& sourceName);
 
 // Running sums over the block records: values each section gives the blocks.
 struct BlockCursors {
@@ -82,7 +95,7 @@ PackEncoding checkPackHeader(const PackLayout& layout, const std::string& source
 PackSections checkSectionSizes(const PackLayout& layout, const PackEncoding& encoding,
                                const std::string& sourceName);
 void decodeViewSection(std::span<const std::byte> bytes, const PackLayout& layout,
-                       const PackSections& sections, PackModel& model);
+                       const PackSections& sections, PackModel& model, const std::string& sourceName);
 BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayout& layout,
                                 const PackEncoding& encoding, const PackSections& sections, PackModel& model,
                                 const std::string& sourceName);

@@ -3,6 +3,7 @@
 #include "eigenpack/player/Error.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <string>
 
 namespace eigenpack {
@@ -15,7 +16,18 @@ void reconstructView(const PackModel& model, int view, ImageRGBA& out) {
                         .append(std::to_string(model.viewCount()))
                         .append(")"));
     if (out.width != model.imageWidth || out.height != model.imageHeight) {
-        out = ImageRGBA(model.imageWidth, model.imageHeight);
+        try {
+            out = ImageRGBA(model.imageWidth, model.imageHeight);
+        } catch (const std::exception&) { // bad_alloc, length_error
+            throw Error(
+                std::string("reconstructView: out of memory for the ")
+                    .append(std::to_string(model.imageWidth))
+                    .append("x")
+                    .append(std::to_string(model.imageHeight))
+                    .append(" RGBA float image (")
+                    .append(std::to_string(uint64_t(model.imageWidth) * uint64_t(model.imageHeight) * 16))
+                    .append(" bytes asked for)"));
+        }
     } else {
         std::fill(out.rgba.begin(), out.rgba.end(), 0.0f);
     }

@@ -9,8 +9,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <gtest/gtest.h>
+#include <limits>
 #include <string_view>
+#include <sys/stat.h>
+#include <thread>
 
 using namespace eigenpack;
 using eigenpack::test::kFullRecords;
@@ -514,4 +518,110 @@ TEST(PackReader, ReadPackNamesTheFile) {
         EXPECT_NE(std::string(e.what()).find(corrupt.string() + ": section "), std::string::npos) << e.what();
         EXPECT_EQ(e.file(), corrupt);
     }
+}
+
+// Regressions from the fuzzing campaign (../shared/repro/README.md): CRC-valid packs whose header
+// asks for far more than their bytes can justify. Each must fail in parsePack, naming the file and
+// the decoded-size bound, before anything of that size is allocated.
+TEST(PackReader, ReproPacksThatAskForMoreThanTheirBytesAreRejected) {
+    int checked = 0;
+    for (const char* name : {"huge_image_noblocks.epk", "image_16k.epk", "qscr_amp_256MiB.epk",
+                             "qmea_amp_256MiB_writer_made.epk"}) {
+        const auto path = eigenpack::test::sourceDir() / "../shared/repro" / name;
+        if (!std::filesystem::exists(path)) continue;
+        ++checked;
+        try {
+            readPack(path);
+            ADD_FAILURE() << name << ": no error";
+        } catch (const Error& e) {
+            const std::string what = e.what();
+            EXPECT_NE(what.find(path.string() + ": "), std::string::npos) << what;
+            EXPECT_NE(what.find("per byte of the"), std::string::npos) << what;
+            EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+        }
+    }
+    EXPECT_EQ(checked, 4) << "../shared/repro is absent";
+}
+
+// The same bound on a pack made here: a valid model whose image grows while its bytes stay put
+// is rejected once width x height x 4 passes kPackMaxDecodedValuesPerByte x file bytes.
+TEST(PackReader, DecodedSizeIsBoundedByASmallMultipleOfTheFileSize) {
+    PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float32);
+    const std::vector<std::byte> good = serializePack(m, kFullRecords);
+    EXPECT_EQ(parseError(good), "");
+    // Every value the reader decodes, against the bound it promises.
+    const PackModel back = parsePack(good);
+    uint64_t decoded = back.scores.size();
+    for (const BlockModel& b : back.blocks)
+        decoded += b.mean.size() + b.basis.size();
+    EXPECT_LE(decoded, kPackMaxDecodedValuesPerByte * good.size());
+    EXPECT_LE(uint64_t(back.imageWidth) * back.imageHeight, kPackMaxPixelsPerByte * good.size());
+    // The header's image grows (2 x 2 grid cells of 4096 pixels) while the bytes stay put: the
+    // size bound fires before any block is looked at, naming the pack.
+    const std::string big = parseError(withHeader(good, [](PackHeader& h) {
+        h.imageWidth = h.imageHeight = 8192;
+        h.cellSize = 4096;
+        h.gridColumns = h.gridRows = 2;
+    }));
+    EXPECT_NE(big.find("test.epk: header: the 8192x8192 image has 67108864 pixels, more than"),
+              std::string::npos)
+        << big;
+    // Views x scores per view past the bound (the SCOR size check is what a float pack hits
+    // first; a quantised one reaches the bound): named too.
+    const std::string scores =
+        parseError(withHeader(good, [](PackHeader& h) { h.scoresPerView = 1u << 31; }));
+    EXPECT_NE(scores.find("test.epk: "), std::string::npos) << scores;
+}
+
+// fp32 means, basis, scores and eigenvalues holding NaN / Inf are refused, naming the section.
+TEST(PackReader, NonFiniteFloatsAreRejected) {
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    struct Case {
+        const char* expect;
+        void (*poison)(PackModel&, float);
+    };
+    const Case cases[] = {
+        {"section MEAN: block 1: value 0 is", [](PackModel& m, float v) { m.blocks[1].mean[0] = v; }},
+        {"section BASE: block 2: value 3 is", [](PackModel& m, float v) { m.blocks[2].basis[3] = v; }},
+        {"section SCOR: value 2 is", [](PackModel& m, float v) { m.scores[2] = v; }},
+        {"section EIGV: block 2 eigenvalues: value 0 is",
+         [](PackModel& m, float v) { m.blocks[2].eigenvalues[0] = v; }},
+        {"section EIGV: block 0 energies: value 1 is",
+         [](PackModel& m, float v) { m.blocks[0].totalEnergy = v; }},
+        {"section VIEW: view 1: direction", [](PackModel& m, float v) { m.viewAzEl[1][0] = v; }},
+    };
+    int written = 0;
+    for (const Case& c : cases) {
+        for (float v : {nan, inf, -inf}) {
+            PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float32);
+            c.poison(m, v);
+            std::vector<std::byte> bytes;
+            try {
+                bytes = serializePack(m, kFullRecords);
+            } catch (const Error&) {
+                continue; // a writer that refuses it is fine too; the reader is what is tested here
+            }
+            ++written;
+            const std::string e = parseError(bytes);
+            EXPECT_NE(e.find(c.expect), std::string::npos) << c.expect << " / " << v << ": " << e;
+        }
+    }
+    EXPECT_EQ(written, 18) << "the writer refused some: those cases went untested";
+}
+
+// Directories and pipes: one-line errors naming the path, no size taken from the directory entry.
+TEST(PackReader, ReadPackBytesRefusesDirectoriesAndReadsPipes) {
+    const auto dir = eigenpack::test::tempDir();
+    eigenpack::test::expectErrorContaining([&] { readPackBytes(dir); }, dir.string(), "is a directory");
+    const std::vector<std::byte> bytes =
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+    const auto fifo = dir / "pipe.epk";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    std::thread writer([&] {
+        std::ofstream out(fifo, std::ios::binary);
+        out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    });
+    const std::vector<std::byte> got = readPackBytes(fifo);
+    writer.join();
+    EXPECT_EQ(got, bytes);
 }

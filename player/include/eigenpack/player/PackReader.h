@@ -5,7 +5,8 @@
 // <what> names the part of the file at fault ("header: ...", "section table: ...",
 // "section BASE: checksum mismatch", "section BLCK: block 3: ..."). Every offset and size read
 // from the file is checked with overflow-safe arithmetic before it is used; the decoded model's
-// size is bounded by a small multiple of the file size.
+// size is bounded by a small multiple of the file size (kPackMaxDecodedValuesPerByte), checked
+// before anything is allocated for it; every float and double read must be finite.
 #pragma once
 
 #include "eigenpack/player/PackFormat.h"
@@ -18,6 +19,14 @@
 #include <vector>
 
 namespace eigenpack {
+
+// The decoded-size bound (docs/pack-format.md, "Decoded-size bound"): the values a pack decodes
+// to -- V x S scores and every block's means and basis values -- number at most
+// kPackMaxDecodedValuesPerByte per byte of the file, and its image at most kPackMaxPixelsPerByte
+// pixels per byte (what one reconstructed view takes). parsePack checks both before allocating.
+// Real packs decode to about 4 values and 0.02 pixels per byte (docs/reliability.md).
+inline constexpr uint64_t kPackMaxDecodedValuesPerByte = 64;
+inline constexpr uint64_t kPackMaxPixelsPerByte = 256;
 
 // The header and section table of a pack, after the checks that need nothing else: magic,
 // version, header CRC, file size, table CRC, section bounds/alignment/overlap, zero padding,
