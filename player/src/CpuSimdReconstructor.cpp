@@ -261,15 +261,28 @@ void writeRgba8(const RuntimeBlock& b, const float* values, uint8_t* out, int im
 
 } // namespace
 
+#if EP_X86_SIMD
+namespace {
+// F16C: clang before 15 has no __builtin_cpu_supports("f16c"); there, AVX2 stands for it (every
+// x86 CPU with AVX2 has F16C: Intel from Haswell, AMD from Piledriver).
+bool cpuHasF16c() {
+#if defined(__clang__) && __clang_major__ < 15
+    return __builtin_cpu_supports("avx2");
+#else
+    return __builtin_cpu_supports("f16c");
+#endif
+}
+} // namespace
+#endif
+
 bool cpuIsaSupported(CpuIsa isa) {
     switch (isa) {
 #if EP_X86_SIMD
     case CpuIsa::Avx512:
         return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") &&
-               __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+               __builtin_cpu_supports("fma") && cpuHasF16c();
     case CpuIsa::Avx2:
-        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-               __builtin_cpu_supports("f16c");
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && cpuHasF16c();
 #else
     case CpuIsa::Avx512:
     case CpuIsa::Avx2:
