@@ -1,11 +1,15 @@
 #include "eigenpack/core/ViewSet.h"
 
+#include "eigenpack/core/JsonInt.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/ViewBlend.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <string_view>
 
 namespace eigenpack {
 
@@ -16,6 +20,11 @@ void validate(const ViewSetSettings& s) {
         throw Error("view set: azimuth count must be 1..100000, got " + std::to_string(s.azimuthCount));
     if (s.elevationCount < 1 || s.elevationCount > 100000)
         throw Error("view set: elevation count must be 1..100000, got " + std::to_string(s.elevationCount));
+    const int64_t views = int64_t(s.azimuthCount) * s.elevationCount;
+    if (views > kMaxViewCount)
+        throw Error("view set: " + std::to_string(s.azimuthCount) + " x " + std::to_string(s.elevationCount) +
+                    " = " + std::to_string(views) + " views exceed the limit of " +
+                    std::to_string(kMaxViewCount));
     if (!(s.maxElevationDeg >= 0 && s.maxElevationDeg <= 90))
         throw Error("view set: max elevation must be in [0, 90] degrees");
     if (!(s.fovYDeg > 0 && s.fovYDeg < 179))
@@ -44,6 +53,10 @@ ViewSet::ViewSet(const ViewSetSettings& settings, const std::vector<std::array<f
     : mSettings(settings), mGrid(false) {
     validate(settings);
     if (azEl.empty()) throw Error("view set: no views");
+    if (azEl.size() > size_t(kMaxViewCount))
+        throw Error("view set: " + std::to_string(azEl.size()) + " views exceed the limit of " +
+                    std::to_string(kMaxViewCount));
+    mViews.reserve(azEl.size());
     for (auto [az, el] : azEl) {
         if (!std::isfinite(az) || !std::isfinite(el) || el < -90 || el > 90)
             throw Error("view set: invalid view direction (azimuth " + std::to_string(az) + ", elevation " +
@@ -95,12 +108,16 @@ ViewSetSettings viewSetSettingsFromJson(const nlohmann::json& j) {
     if (!j.is_object()) throw Error("view set: expected a JSON object");
     ViewSetSettings s;
     try {
-        s.azimuthCount = j.value("azimuth_count", s.azimuthCount);
-        s.elevationCount = j.value("elevation_count", s.elevationCount);
+        // Any int here; validate() gives the range its own message.
+        s.azimuthCount =
+            jsonIntOr<int>(j, "azimuth_count", s.azimuthCount, INT_MIN, INT_MAX, "azimuth_count");
+        s.elevationCount =
+            jsonIntOr<int>(j, "elevation_count", s.elevationCount, INT_MIN, INT_MAX, "elevation_count");
         s.hemisphere = j.value("hemisphere", s.hemisphere);
-        s.maxElevationDeg = j.value("max_elevation_deg", s.maxElevationDeg);
-        s.fovYDeg = j.value("fov_y_deg", s.fovYDeg);
-        s.boundingRadius = j.value("bounding_radius", s.boundingRadius);
+        s.maxElevationDeg =
+            jsonNumberOr<float>(j, "max_elevation_deg", s.maxElevationDeg, "max_elevation_deg");
+        s.fovYDeg = jsonNumberOr<float>(j, "fov_y_deg", s.fovYDeg, "fov_y_deg");
+        s.boundingRadius = jsonNumberOr<float>(j, "bounding_radius", s.boundingRadius, "bounding_radius");
         std::string p = j.value("projection", std::string("perspective"));
         if (p == "perspective")
             s.projection = Projection::Perspective;
@@ -109,6 +126,9 @@ ViewSetSettings viewSetSettingsFromJson(const nlohmann::json& j) {
         else
             throw Error("view set: unknown projection '" + p + "' (perspective or orthographic)");
     } catch (const nlohmann::json::exception& e) {
+        throw Error(std::string("view set: ") + e.what());
+    } catch (const Error& e) {
+        if (std::string_view(e.what()).starts_with("view set: ")) throw;
         throw Error(std::string("view set: ") + e.what());
     }
     validate(s);
@@ -131,8 +151,17 @@ ViewSet ViewSet::fromJson(const nlohmann::json& j) {
     if (j.value("grid", true)) return ViewSet(s);
     std::vector<std::array<float, 2>> azEl;
     try {
-        for (const auto& v : j.at("views"))
-            azEl.push_back({v.at(0).get<float>(), v.at(1).get<float>()});
+        const nlohmann::json& views = j.at("views");
+        if (views.is_array() && views.size() > size_t(kMaxViewCount))
+            throw Error("view set: " + std::to_string(views.size()) + " views exceed the limit of " +
+                        std::to_string(kMaxViewCount));
+        auto angle = [](const nlohmann::json& a) {
+            const double d = a.get<double>(); // a non-number throws json::type_error
+            // Out of float range is undefined in the conversion; ViewSet rejects the infinity.
+            return std::fabs(d) <= 3.0e38 ? float(d) : std::numeric_limits<float>::infinity();
+        };
+        for (const auto& v : views)
+            azEl.push_back({angle(v.at(0)), angle(v.at(1))});
     } catch (const nlohmann::json::exception& e) {
         throw Error(std::string("view set: bad 'views' list: ") + e.what());
     }

@@ -1,4 +1,5 @@
 #include "TestSupport.h"
+#include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/player/Error.h"
@@ -157,17 +158,30 @@ TEST(ImageSetIo, ManifestIsCompleteAndNoTemporaryFilesRemain) {
     EXPECT_TRUE(m.contains("created_by"));
 }
 
-TEST(ImageSetIo, AFailedSaveLeavesNoManifest) {
+// A save that fails (or is killed: tests/cli/kill_mid_write.sh) leaves the previous set complete:
+// the new one is staged beside the folder and swapped in only once whole.
+TEST(ImageSetIo, AFailedSaveLeavesThePreviousSetIntact) {
     fs::path dir = test::tempDir() / "set";
     ImageSet in = randomSet(ViewSet(smallGrid()), 16, 12, 3);
     saveImageSet(dir, in);
-    in.images[11].rgba[5] = std::nanf("");
-    EXPECT_THROW(saveImageSet(dir, in), Error);
-    // The old manifest is gone, so the half-replaced folder cannot be loaded as a complete set.
-    EXPECT_FALSE(fs::exists(dir / "manifest.json"));
-    expectErrorContaining([&] { loadImageSet(dir); }, "manifest.json", "missing image-set manifest");
-    for (const auto& e : fs::directory_iterator(dir))
-        EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    writeFileAtomic(dir / "notes.txt", std::string_view("kept"));
+    const ImageSet before = loadImageSet(dir);
+    ImageSet other = randomSet(ViewSet(smallGrid()), 16, 12, 4);
+    other.images[11].rgba[5] = std::nanf("");
+    EXPECT_THROW(saveImageSet(dir, other), Error);
+    const ImageSet after = loadImageSet(dir);
+    ASSERT_EQ(after.size(), before.size());
+    for (int i = 0; i < after.size(); ++i)
+        EXPECT_EQ(after.images[size_t(i)].rgba, before.images[size_t(i)].rgba) << "view " << i;
+    for (const auto& e : fs::directory_iterator(dir.parent_path()))
+        EXPECT_EQ(e.path().filename().string().find(".saving"), std::string::npos) << e.path();
+    // A save that succeeds replaces the set and keeps the folder's other files.
+    other.images[11].rgba[5] = 0.5f;
+    saveImageSet(dir, other);
+    EXPECT_NE(loadImageSet(dir).images[0].rgba, before.images[0].rgba);
+    EXPECT_TRUE(fs::exists(dir / "notes.txt"));
+    for (const auto& e : fs::directory_iterator(dir.parent_path()))
+        EXPECT_EQ(e.path().filename().string().find(".saving"), std::string::npos) << e.path();
 
     // Cancelling from the progress callback: same outcome, and the work stops early.
     in.images[11].rgba[5] = 0.5f;
@@ -456,4 +470,37 @@ TEST(ImageSetIo, ContactSheetRejectsBadArguments) {
     expectErrorContaining([&] { contactSheet(set, {0}, 0, 8); }, "contact sheet", "columns");
     expectErrorContaining([&] { contactSheet(set, {0}, 2, 0); }, "contact sheet", "thumbnail width");
     expectErrorContaining([&] { contactSheet(ImageSet{}, {}, 2, 8); }, "contact sheet", "empty");
+}
+
+// Regressions (../shared/repro/json): image-set manifests and layout files with floats where
+// integers are expected, or view grids of 10^10 views, fail naming the file (before: undefined
+// behaviour in get<int> / get<long>, or a 600 GB reservation and std::bad_alloc).
+TEST(ImageSetIo, ReproManifestsAndLayoutsWithBadIntegersNameTheFile) {
+    const fs::path dir = test::tempDir();
+    int checked = 0;
+    for (auto [name, expected] :
+         {std::pair{"manifest_width_1e20.manifest.json", "'width' must be an integer in"},
+          std::pair{"manifest_views_1e10.manifest.json", "views exceed the limit"}}) {
+        const fs::path repro = test::reproFile(std::string("json/") + name);
+        if (repro.empty()) continue;
+        ++checked;
+        const fs::path set = dir / name;
+        fs::create_directories(set);
+        fs::copy_file(repro, set / "manifest.json");
+        const std::string e = test::underMemoryLimit(size_t(2) << 30, [&] { loadImageSet(set); });
+        EXPECT_NE(e.find((set / "manifest.json").string() + ": "), std::string::npos) << name << ": " << e;
+        EXPECT_NE(e.find(expected), std::string::npos) << name << ": " << e;
+    }
+    for (auto [name, expected] :
+         {std::pair{"layout_first_index_1e30.layout.json", "'first_index' must be an integer in"},
+          std::pair{"layout_grid_views_1e10.layout.json", "views exceed the limit"}}) {
+        const fs::path layout = test::reproFile(std::string("json/") + name);
+        if (layout.empty()) continue;
+        ++checked;
+        const std::string e =
+            test::underMemoryLimit(size_t(2) << 30, [&] { importImageFolder(dir, layout); });
+        EXPECT_NE(e.find(layout.string() + ": "), std::string::npos) << name << ": " << e;
+        EXPECT_NE(e.find(expected), std::string::npos) << name << ": " << e;
+    }
+    EXPECT_EQ(checked, 4) << "../shared/repro is absent";
 }

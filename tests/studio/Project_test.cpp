@@ -4,6 +4,7 @@
 #include "eigenpack/player/Error.h"
 
 #include <fstream>
+#include <functional>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -133,4 +134,76 @@ TEST(Project, BadFilesNameTheFileAndTheProblem) {
     EXPECT_NE(errorOf(dir / "type.json").find("type.json"), std::string::npos);
 
     EXPECT_NE(errorOf(dir / "absent.json").find("absent.json"), std::string::npos);
+}
+
+// Regressions (../shared/repro/json): floats where integers are expected, and view grids far past
+// any bake, each give a one-line error naming the project file (before: undefined behaviour in the
+// float -> int conversion, "unsupported project version -2147483648", or std::bad_alloc).
+TEST(Project, ReproFilesWithBadIntegersAndHugeGridsNameTheProjectFile) {
+    const std::pair<const char*, const char*> cases[] = {
+        {"project_version_1e300.project.json", "'version' must be an integer, got 1e+300"},
+        {"project_image_width_1e20.project.json", "'image.width' must be an integer in"},
+        {"project_cell_size_-1e20.project.json", "'bake.cell_size' must be an integer in"},
+        {"project_phantom_size_2e89.project.json", "'volume.phantom.size' must be an integer in"},
+        {"project_azimuth_count_1e20.project.json", "'azimuth_count' must be an integer in"},
+        {"project_views_1e10.project.json", "100000 x 100000 = 10000000000 views exceed the limit"},
+    };
+    int checked = 0;
+    for (auto [name, expected] : cases) {
+        const auto path = test::reproFile(std::string("json/") + name);
+        if (path.empty()) continue;
+        ++checked;
+        const std::string e = test::underMemoryLimit(size_t(2) << 30, [&] { loadProject(path); });
+        EXPECT_NE(e.find(path.string() + ": "), std::string::npos) << name << ": " << e;
+        EXPECT_NE(e.find(expected), std::string::npos) << name << ": " << e;
+        EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+    }
+    EXPECT_EQ(checked, 6) << "../shared/repro is absent";
+}
+
+// The same checks on a project made here: integers only where integers belong, and the sizes a
+// project may ask for bounded (views, cells, pixels of all views).
+TEST(Project, IntegersAreTypeAndRangeCheckedAndSizesBounded) {
+    const nlohmann::json base = projectToJson(Project{});
+    auto errorOf = [&](const std::function<void(nlohmann::json&)>& edit) {
+        nlohmann::json j = base;
+        edit(j);
+        try {
+            projectFromJson(j, "p.project.json");
+        } catch (const Error& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    EXPECT_EQ(errorOf([](nlohmann::json&) {}), "");
+    EXPECT_NE(errorOf([](nlohmann::json& j) {
+                  j["image"]["width"] = 256.5;
+              }).find("'image.width' must be an integer"),
+              std::string::npos);
+    EXPECT_NE(errorOf([](nlohmann::json& j) {
+                  j["image"]["width"] = "256";
+              }).find("'image.width' must be an integer"),
+              std::string::npos);
+    EXPECT_NE(errorOf([](nlohmann::json& j) { j["version"] = 7; }).find("unsupported project version 7"),
+              std::string::npos);
+    EXPECT_NE(errorOf([](nlohmann::json& j) {
+                  j["version"] = 18446744073709551615ull;
+              }).find("unsupported project version 9223372036854775807"),
+              std::string::npos);
+    EXPECT_NE(errorOf([](nlohmann::json& j) {
+                  j["render"]["step_voxels"] = 1e300;
+              }).find("'render.step_voxels' must be a finite number"),
+              std::string::npos);
+    EXPECT_NE(errorOf([](nlohmann::json& j) {
+                  j["image"]["width"] = j["image"]["height"] = 16384;
+                  j["bake"]["cell_size"] = 4;
+              }).find("cells, more than the limit of 1048576"),
+              std::string::npos);
+    const std::string pixels = errorOf([](nlohmann::json& j) {
+        j["image"]["width"] = j["image"]["height"] = 16384;
+        j["bake"]["cell_size"] = 256;
+        j["view_set"]["azimuth_count"] = 1000;
+        j["view_set"]["elevation_count"] = 100;
+    });
+    EXPECT_NE(pixels.find("p.project.json: 100000 views of 16384x16384"), std::string::npos) << pixels;
 }

@@ -1,6 +1,7 @@
 #include "eigenpack/io/ImageSetIo.h"
 
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/JsonInt.h"
 #include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/player/Error.h"
@@ -8,13 +9,17 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <climits>
+#include <cmath>
 #include <cstdio>
+#include <fcntl.h>
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <system_error>
+#include <unistd.h>
 
 namespace eigenpack {
 namespace fs = std::filesystem;
@@ -176,6 +181,65 @@ T layoutValue(const json& j, const char* key, const fs::path& layoutFile, const 
     }
 }
 
+// An integer field, type and range checked before conversion (JsonInt.h).
+template <typename T>
+T layoutInt(const json& j, const char* key, T lo, T hi, const fs::path& layoutFile,
+            const std::string& where) {
+    if (!j.contains(key)) throw Error(layoutFile, where + ": missing '" + key + "'");
+    try {
+        return jsonInt<T>(j.at(key), lo, hi, key);
+    } catch (const Error& e) {
+        throw Error(layoutFile, where + ": " + e.what());
+    }
+}
+
+// A float field: a JSON number whose value fits a float (a double like 1e300 would not convert).
+float layoutFloat(const json& j, const char* key, const fs::path& layoutFile, const std::string& where) {
+    const double v = layoutValue<double>(j, key, layoutFile, where);
+    if (!std::isfinite(v) || std::fabs(v) > 3.0e38)
+        throw Error(layoutFile, where + ": '" + key + "' must be a finite number, got " + j.at(key).dump());
+    return float(v);
+}
+
+// Largest image side an image set or layout may claim (the pack format's own bound).
+constexpr int kMaxImageSetSide = 65536;
+
+// Replaces folder `dir` by the complete folder `staging` (same parent) in one atomic step:
+// renameat2(RENAME_EXCHANGE) where the file system has it, else two renames (a kill between them
+// leaves the old set complete in the backup folder). Files in the old folder that are not part of
+// an image set (not manifest.json, not view_NNNN.exr / .png) move over to the new one.
+void swapInFolder(const fs::path& staging, const fs::path& dir) {
+    std::error_code ec;
+    if (!fs::exists(dir, ec)) {
+        fs::rename(staging, dir, ec);
+        if (ec) throw Error(dir, "cannot move the new image set in place: " + ec.message());
+        return;
+    }
+    fs::path old = staging;
+    if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) != 0) {
+        old = staging.string() + ".old";
+        fs::remove_all(old, ec);
+        fs::rename(dir, old, ec);
+        if (ec) throw Error(dir, "cannot move the old image set aside: " + ec.message());
+        fs::rename(staging, dir, ec);
+        if (ec) {
+            fs::rename(old, dir);
+            throw Error(dir, "cannot move the new image set in place: " + ec.message());
+        }
+    }
+    // `old` now holds the previous folder: keep what was not the image set's.
+    for (const auto& entry : fs::directory_iterator(old, ec)) {
+        const std::string name = entry.path().filename().string();
+        const bool viewFile = name.size() > 9 && name.starts_with("view_") &&
+                              (name.ends_with(".exr") || name.ends_with(".png")) &&
+                              std::all_of(name.begin() + 5, name.end() - 4,
+                                          [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+        const bool setFile = name == kManifestName || viewFile;
+        if (!setFile && !fs::exists(dir / name)) fs::rename(entry.path(), dir / name, ec);
+    }
+    fs::remove_all(old, ec);
+}
+
 } // namespace
 
 void saveImageSet(const fs::path& dir, const ImageSet& set, const ImageSetWriteOptions& options,
@@ -195,39 +259,53 @@ void saveImageSet(const fs::path& dir, const ImageSet& set, const ImageSetWriteO
                                  sizeText(width, height));
     }
 
+    // Nothing lost (docs/reliability.md): the new set is written whole into a staging folder beside
+    // `dir`, manifest last, then swapped in with one atomic exchange of the two folders. Killed at
+    // any moment, `dir` holds either the previous set or the new one, never a mix or neither.
     std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (!fs::is_directory(dir)) throw Error(dir, "cannot create image-set folder: " + ec.message());
-    // The manifest marks a complete set: drop the old one before touching any image.
-    const fs::path manifestPath = dir / kManifestName;
-    fs::remove(manifestPath, ec);
-    if (ec) throw Error(manifestPath, "cannot remove the old manifest: " + ec.message());
+    const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+    fs::create_directories(parent, ec);
+    if (!fs::is_directory(parent))
+        throw Error(dir, "cannot create the image set's parent folder: " + ec.message());
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw Error(dir, "exists and is not a folder");
+    const fs::path staging =
+        parent / ("." + dir.filename().string() + ".saving-" + std::to_string(::getpid()));
+    fs::remove_all(staging, ec);
+    fs::create_directories(staging, ec);
+    if (!fs::is_directory(staging)) throw Error(staging, "cannot create the staging folder: " + ec.message());
+    try {
+        forEachParallel(
+            set.size(),
+            [&](int i) {
+                if (options.exr)
+                    writeExr(staging / viewFileName(i, "exr"), set.images[size_t(i)], Durability::NoSync);
+                if (options.png)
+                    writePng(staging / viewFileName(i, "png"), set.images[size_t(i)], Durability::NoSync);
+            },
+            progress);
 
-    forEachParallel(
-        set.size(),
-        [&](int i) {
-            if (options.exr)
-                writeExr(dir / viewFileName(i, "exr"), set.images[size_t(i)], Durability::NoSync);
-            if (options.png)
-                writePng(dir / viewFileName(i, "png"), set.images[size_t(i)], Durability::NoSync);
-        },
-        progress);
-
-    json views = json::array();
-    for (const View& v : set.viewSet.views()) {
-        json entry = {{"index", v.index}, {"azimuth_deg", v.azimuthDeg}, {"elevation_deg", v.elevationDeg}};
-        if (options.exr) entry["exr"] = viewFileName(v.index, "exr");
-        if (options.png) entry["png"] = viewFileName(v.index, "png");
-        views.push_back(std::move(entry));
+        json views = json::array();
+        for (const View& v : set.viewSet.views()) {
+            json entry = {
+                {"index", v.index}, {"azimuth_deg", v.azimuthDeg}, {"elevation_deg", v.elevationDeg}};
+            if (options.exr) entry["exr"] = viewFileName(v.index, "exr");
+            if (options.png) entry["png"] = viewFileName(v.index, "png");
+            views.push_back(std::move(entry));
+        }
+        json manifest = {{"format", kFormat},
+                         {"version", kVersion},
+                         {"width", width},
+                         {"height", height},
+                         {"view_set", set.viewSet.toJson()},
+                         {"views", std::move(views)},
+                         {"created_by", "Eigenpack Studio eigenpack_core_io"}};
+        // Sync: the images (NoSync) reach the disk before the manifest that names them.
+        writeFileAtomic(staging / kManifestName, manifest.dump(2) + "\n");
+        swapInFolder(staging, dir);
+    } catch (...) {
+        fs::remove_all(staging, ec);
+        throw;
     }
-    json manifest = {{"format", kFormat},
-                     {"version", kVersion},
-                     {"width", width},
-                     {"height", height},
-                     {"view_set", set.viewSet.toJson()},
-                     {"views", std::move(views)},
-                     {"created_by", "Eigenpack Studio eigenpack_core_io"}};
-    writeFileAtomic(manifestPath, manifest.dump(2) + "\n");
 }
 
 ImageSet loadImageSet(const fs::path& dir, const std::function<void(int, int)>& progress) {
@@ -244,13 +322,13 @@ ImageSet loadImageSet(const fs::path& dir, const std::function<void(int, int)>& 
                         (m.contains("format") ? m["format"].dump() : std::string("nothing")) + ")");
     if (!m.contains("version") || !m["version"].is_number_integer())
         throw Error(manifestPath, "image-set manifest has no integer \"version\"");
-    if (m["version"].get<long>() != kVersion)
+    if (m["version"] != json(kVersion))
         throw Error(manifestPath, "unsupported image-set version " + m["version"].dump() +
                                       " (this build reads version " + std::to_string(kVersion) + ")");
 
     const std::string where = "image-set manifest";
-    int width = layoutValue<int>(m, "width", manifestPath, where);
-    int height = layoutValue<int>(m, "height", manifestPath, where);
+    int width = layoutInt<int>(m, "width", 1, kMaxImageSetSide, manifestPath, where);
+    int height = layoutInt<int>(m, "height", 1, kMaxImageSetSide, manifestPath, where);
     if (width <= 0 || height <= 0)
         throw Error(manifestPath, "image size " + sizeText(width, height) + " is not positive");
     if (!m.contains("view_set")) throw Error(manifestPath, "image-set manifest has no \"view_set\"");
@@ -325,7 +403,7 @@ ImageSet importImageFolder(const fs::path& dir, const fs::path& layoutFile) {
         FilePattern pattern =
             parsePattern(layoutValue<std::string>(layout, "pattern", layoutFile, "layout"), layoutFile);
         long first = layout.contains("first_index")
-                         ? layoutValue<long>(layout, "first_index", layoutFile, "layout")
+                         ? layoutInt<long>(layout, "first_index", 0, 1000000000L, layoutFile, "layout")
                          : 0;
         if (first < 0) throw Error(layoutFile, "\"first_index\" must not be negative");
         const int n = set.viewSet.size();
@@ -363,8 +441,8 @@ ImageSet importImageFolder(const fs::path& dir, const fs::path& layoutFile) {
             if (!list[i].is_object()) throw Error(layoutFile, at + " must be an object");
             files.push_back(
                 fileInside(dir, layoutValue<std::string>(list[i], "file", layoutFile, at), layoutFile));
-            azEl.push_back({layoutValue<float>(list[i], "azimuth_deg", layoutFile, at),
-                            layoutValue<float>(list[i], "elevation_deg", layoutFile, at)});
+            azEl.push_back({layoutFloat(list[i], "azimuth_deg", layoutFile, at),
+                            layoutFloat(list[i], "elevation_deg", layoutFile, at)});
             if (!fs::exists(files.back(), ec))
                 throw Error(files.back(), "image for view " + std::to_string(i) + " not found (listed in " +
                                               layoutFile.string() + ")");

@@ -1,12 +1,15 @@
 #include "eigenpack/pipeline/Project.h"
 
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/JsonInt.h"
 #include "eigenpack/pipeline/SettingNames.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/Phantom.h"
 #include "eigenpack/renderer/VolumeIo.h"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -34,7 +37,7 @@ json renderToJson(const RenderSettings& r) {
 
 RenderSettings renderFromJson(const json& j) {
     RenderSettings r;
-    r.stepVoxels = j.value("step_voxels", r.stepVoxels);
+    r.stepVoxels = jsonNumberOr<float>(j, "step_voxels", r.stepVoxels, "render.step_voxels");
     r.emptySpaceSkipping = j.value("empty_space_skipping", r.emptySpaceSkipping);
     r.earlyTermination = j.value("early_termination", r.earlyTermination);
     r.jitter = j.value("jitter", r.jitter);
@@ -58,16 +61,17 @@ json bakeToJson(const BakeSettings& b) {
 
 BakeSettings bakeFromJson(const json& j) {
     BakeSettings b;
-    b.cellSize = j.value("cell_size", b.cellSize);
+    b.cellSize = jsonIntOr<int>(j, "cell_size", b.cellSize, INT_MIN, INT_MAX, "bake.cell_size");
     b.channelMode = parseName(j, "channel_mode", kChannelModeNames, b.channelMode);
     b.storage = parseName(j, "storage", kStorageNames, b.storage);
     b.dropAlpha = parseName(j, "alpha", kAlphaNames, b.dropAlpha);
     if (j.contains("budget")) {
         const json& bj = j.at("budget");
         b.budget.mode = parseName(bj, "mode", kBudgetModeNames, b.budget.mode);
-        b.budget.fixedK = bj.value("fixed_k", b.budget.fixedK);
+        b.budget.fixedK =
+            jsonIntOr<int>(bj, "fixed_k", b.budget.fixedK, INT_MIN, INT_MAX, "bake.budget.fixed_k");
         b.budget.explainedVariance = bj.value("explained_variance", b.budget.explainedVariance);
-        b.budget.maxK = bj.value("max_k", b.budget.maxK);
+        b.budget.maxK = jsonIntOr<int>(bj, "max_k", b.budget.maxK, INT_MIN, INT_MAX, "bake.budget.max_k");
     }
     if (b.cellSize < 1 || b.cellSize > 4096) throw Error("'bake.cell_size' must be 1..4096");
     if (b.budget.fixedK < 0 || b.budget.maxK < 1) throw Error("'bake.budget' k values must be positive");
@@ -97,7 +101,7 @@ RdBudgetSettings rdBudgetFromJson(const json& j) {
     r.bytes = j.value("bytes", r.bytes);
     r.targetPsnr = j.value("target_psnr_db", r.targetPsnr);
     r.scoreStep = j.value("score_step", r.scoreStep);
-    r.maxK = j.value("max_k", r.maxK);
+    r.maxK = jsonIntOr<int>(j, "max_k", r.maxK, INT_MIN, INT_MAX, "bake.rate_distortion.max_k");
     if (!(r.bytes > 0 && std::isfinite(r.bytes))) throw Error("'bake.rate_distortion.bytes' must be > 0");
     if (!std::isfinite(r.targetPsnr)) throw Error("'bake.rate_distortion.target_psnr_db' must be finite");
     if (!std::isfinite(r.scoreStep)) throw Error("'bake.rate_distortion.score_step' must be finite");
@@ -117,11 +121,29 @@ SeamSmoothing seamsFromJson(const json& j) {
         if (!mode) throw Error("'seams.mode' is '" + m + "'; expected off, band or whole");
         s.mode = *mode;
     }
-    s.kernel = j.value("kernel", s.kernel);
-    s.band = j.value("band", s.band);
+    s.kernel = jsonIntOr<int>(j, "kernel", s.kernel, INT_MIN, INT_MAX, "seams.kernel");
+    s.band = jsonIntOr<int>(j, "band", s.band, INT_MIN, INT_MAX, "seams.band");
     if (s.kernel != 3 && s.kernel != 5) throw Error("'seams.kernel' must be 3 or 5");
     if (s.band < 1) throw Error("'seams.band' must be at least 1");
     return s;
+}
+
+// What the project asks the bake for, bounded before anything is allocated for it: the views,
+// the cells of one image, and the pixels of all views together.
+void checkProjectSizes(const Project& p) {
+    const int64_t views = int64_t(p.viewSet.azimuthCount) * p.viewSet.elevationCount; // bounded by ViewSet
+    const int64_t cs = p.bake.cellSize;
+    const int64_t cells = ((p.imageWidth + cs - 1) / cs) * ((p.imageHeight + cs - 1) / cs);
+    if (cells > kMaxProjectCells)
+        throw Error("'image' " + std::to_string(p.imageWidth) + "x" + std::to_string(p.imageHeight) +
+                    " with 'bake.cell_size' " + std::to_string(cs) + " has " + std::to_string(cells) +
+                    " cells, more than the limit of " + std::to_string(kMaxProjectCells));
+    const int64_t pixels = views * p.imageWidth * p.imageHeight; // < 2^20 * 2^28
+    if (pixels > kMaxProjectPixels)
+        throw Error(std::to_string(views) + " views of " + std::to_string(p.imageWidth) + "x" +
+                    std::to_string(p.imageHeight) + " = " + std::to_string(pixels) +
+                    " pixels exceed the limit of " + std::to_string(kMaxProjectPixels) +
+                    " (fewer views in 'view_set' or a smaller 'image')");
 }
 
 } // namespace
@@ -175,7 +197,15 @@ Project projectFromJson(const json& j, const fs::path& file) {
         if (!j.is_object()) throw Error("not a JSON object");
         if (j.value("format", std::string()) != "eigenpack-project")
             throw Error("not an Eigenpack project ('format' must be \"eigenpack-project\")");
-        int version = j.at("version").get<int>();
+        if (!j.contains("version")) throw Error("missing 'version'");
+        if (!j.at("version").is_number_integer())
+            throw Error("'version' must be an integer, got " + j.at("version").dump());
+        // Any integer: an unsupported one gets the message below (-5, 7, 2^70 alike).
+        const int64_t version =
+            j.at("version").is_number_unsigned() &&
+                    j.at("version").get_ref<const json::number_unsigned_t&>() > uint64_t(INT64_MAX)
+                ? INT64_MAX
+                : j.at("version").get<int64_t>();
         if (version < 1 || version > kProjectVersion)
             throw Error("unsupported project version " + std::to_string(version) + " (this build reads 1.." +
                         std::to_string(kProjectVersion) + ")");
@@ -183,8 +213,10 @@ Project projectFromJson(const json& j, const fs::path& file) {
 
         const json& v = j.at("volume");
         if (v.contains("phantom")) {
-            p.volume.phantomSize = v.at("phantom").value("size", 64);
-            p.volume.phantomSupersample = v.at("phantom").value("supersample", 1);
+            p.volume.phantomSize =
+                jsonIntOr<int>(v.at("phantom"), "size", 64, INT_MIN, INT_MAX, "volume.phantom.size");
+            p.volume.phantomSupersample = jsonIntOr<int>(v.at("phantom"), "supersample", 1, INT_MIN, INT_MAX,
+                                                         "volume.phantom.supersample");
             if (p.volume.phantomSupersample < 1 || p.volume.phantomSupersample > 8)
                 throw Error("'volume.phantom.supersample' must be 1..8");
             if (p.volume.phantomSize < 8 || p.volume.phantomSize > 1024)
@@ -221,13 +253,16 @@ Project projectFromJson(const json& j, const fs::path& file) {
         }
         if (j.contains("view_set")) p.viewSet = viewSetSettingsFromJson(j.at("view_set"));
         if (j.contains("image")) {
-            p.imageWidth = j.at("image").value("width", p.imageWidth);
-            p.imageHeight = j.at("image").value("height", p.imageHeight);
-            p.zoom = j.at("image").value("zoom", p.zoom);
+            p.imageWidth =
+                jsonIntOr<int>(j.at("image"), "width", p.imageWidth, INT_MIN, INT_MAX, "image.width");
+            p.imageHeight =
+                jsonIntOr<int>(j.at("image"), "height", p.imageHeight, INT_MIN, INT_MAX, "image.height");
+            p.zoom = jsonNumberOr<float>(j.at("image"), "zoom", p.zoom, "image.zoom");
         }
         if (!(p.zoom >= 0.1f && p.zoom <= 10.0f)) throw Error("'image.zoom' must be in [0.1, 10]");
-        if (p.imageWidth < 1 || p.imageHeight < 1 || p.imageWidth > 16384 || p.imageHeight > 16384)
-            throw Error("'image' width and height must be 1..16384");
+        if (p.imageWidth < 1 || p.imageHeight < 1 || p.imageWidth > kMaxProjectImageSide ||
+            p.imageHeight > kMaxProjectImageSide)
+            throw Error("'image' width and height must be 1.." + std::to_string(kMaxProjectImageSide));
         if (j.contains("render")) p.render = renderFromJson(j.at("render"));
         if (j.contains("bake")) {
             p.bake = bakeFromJson(j.at("bake"));
@@ -235,6 +270,7 @@ Project projectFromJson(const json& j, const fs::path& file) {
                 p.rdBudget = rdBudgetFromJson(j.at("bake").at("rate_distortion"));
         }
         if (j.contains("seams")) p.seams = seamsFromJson(j.at("seams"));
+        checkProjectSizes(p);
     } catch (const json::exception& e) {
         throw Error(file, std::string("malformed project: ") + e.what());
     } catch (const Error& e) {
@@ -263,6 +299,7 @@ void saveProject(const fs::path& file, const Project& project) {
 Volume loadProjectVolume(const Project& project) {
     VolumeLoadOptions options;
     options.window = project.volume.window;
+    options.allowDataOutsideSidecar = allowDataOutsideSidecarFromEnvironment();
     Volume volume = project.volume.isPhantom()
                         ? sheppLoganPhantom(project.volume.phantomSize, project.volume.phantomSupersample)
                         : loadVolume(project.resolve(project.volume.path), options);

@@ -19,6 +19,10 @@ struct View {
     Camera camera;
 };
 
+// Most views a view set may hold (a grid's azimuths x elevations, or a list): far above any real
+// bake (the thesis default is 900), far below what would exhaust memory in the set alone.
+inline constexpr int kMaxViewCount = 1000000;
+
 struct ViewSetSettings {
     int azimuthCount = 100;
     int elevationCount = 9;

@@ -37,10 +37,11 @@ struct ImageSetWriteOptions {
 // only, never concurrently, and a last time with (total, total) on success. A callback may
 // throw to cancel: the workers stop after their current image and the exception propagates.
 
-// Creates `dir` (and parents) if needed, removes an old manifest.json first (so an interrupted
-// save is never mistaken for a complete one), writes the images over 2 threads, then the
-// manifest. Throws Error on an empty or inconsistent set (image count != view count, images of
-// different sizes), when both formats are switched off, or on a failed write.
+// Writes the images over 2 threads, then the manifest, into a staging folder beside `dir`
+// (.<name>.saving-<pid>), then swaps it in atomically: killed at any moment, `dir` holds the
+// previous set or the new one, complete (files of the old folder that are not the image set's
+// are kept). Creates the parents if needed. Throws Error on an empty or inconsistent set (image count != view
+// count, images of different sizes), when both formats are switched off, or on a failed write.
 void saveImageSet(const std::filesystem::path& dir, const ImageSet& set,
                   const ImageSetWriteOptions& options = {},
                   const std::function<void(int done, int total)>& progress = {});

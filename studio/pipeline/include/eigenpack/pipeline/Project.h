@@ -21,6 +21,13 @@ namespace eigenpack {
 // Bump when a project file written by this version cannot be read by the previous one.
 constexpr int kProjectVersion = 1;
 
+// Bounds on what a project may ask for (checked by projectFromJson, errors name the project file):
+// image sides, cells of one image (bake.cell_size over the image) and the pixels of all views
+// (view_set azimuths x elevations <= kMaxViewCount, ViewSet.h).
+constexpr int kMaxProjectImageSide = 16384;
+constexpr long long kMaxProjectCells = 1LL << 20;
+constexpr long long kMaxProjectPixels = 1LL << 34;
+
 struct VolumeSource {
     std::filesystem::path path; // a volume file (.json sidecar, .nrrd, .mhd/.mha); empty when phantom
     int phantomSize = 0;        // > 0: the built-in Shepp-Logan phantom at this size
