@@ -17,15 +17,8 @@ namespace eigenpack::cli {
 namespace fs = std::filesystem;
 
 LoadedPack loadPackFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path, "cannot open pack file");
-    in.seekg(0, std::ios::end);
-    std::streamoff size = in.tellg();
-    in.seekg(0);
     LoadedPack p;
-    p.bytes.resize(size_t(size));
-    in.read(reinterpret_cast<char*>(p.bytes.data()), size);
-    if (!in) throw Error(path, "cannot read pack file");
+    p.bytes = readPackBytes(path); // directories refused, pipes read, sizes named on failure
     p.model = parsePack(p.bytes, path.string());
     return p;
 }

@@ -479,7 +479,7 @@ TEST(ImageSetIo, ReproManifestsAndLayoutsWithBadIntegersNameTheFile) {
     const fs::path dir = test::tempDir();
     int checked = 0;
     for (auto [name, expected] :
-         {std::pair{"manifest_width_1e20.manifest.json", "'width' must be an integer in"},
+         {std::pair{"manifest_width_1e20.manifest.json", "'width' must be an integer, got 1e+20"},
           std::pair{"manifest_views_1e10.manifest.json", "views exceed the limit"}}) {
         const fs::path repro = test::reproFile(std::string("json/") + name);
         if (repro.empty()) continue;
@@ -492,7 +492,7 @@ TEST(ImageSetIo, ReproManifestsAndLayoutsWithBadIntegersNameTheFile) {
         EXPECT_NE(e.find(expected), std::string::npos) << name << ": " << e;
     }
     for (auto [name, expected] :
-         {std::pair{"layout_first_index_1e30.layout.json", "'first_index' must be an integer in"},
+         {std::pair{"layout_first_index_1e30.layout.json", "'first_index' must be an integer, got 1e+30"},
           std::pair{"layout_grid_views_1e10.layout.json", "views exceed the limit"}}) {
         const fs::path layout = test::reproFile(std::string("json/") + name);
         if (layout.empty()) continue;

@@ -142,10 +142,10 @@ TEST(Project, BadFilesNameTheFileAndTheProblem) {
 TEST(Project, ReproFilesWithBadIntegersAndHugeGridsNameTheProjectFile) {
     const std::pair<const char*, const char*> cases[] = {
         {"project_version_1e300.project.json", "'version' must be an integer, got 1e+300"},
-        {"project_image_width_1e20.project.json", "'image.width' must be an integer in"},
-        {"project_cell_size_-1e20.project.json", "'bake.cell_size' must be an integer in"},
-        {"project_phantom_size_2e89.project.json", "'volume.phantom.size' must be an integer in"},
-        {"project_azimuth_count_1e20.project.json", "'azimuth_count' must be an integer in"},
+        {"project_image_width_1e20.project.json", "'image.width' must be an integer, got 1e+20"},
+        {"project_cell_size_-1e20.project.json", "'bake.cell_size' must be an integer, got -1e+20"},
+        {"project_phantom_size_2e89.project.json", "'volume.phantom.size' must be an integer, got 2.2e+89"},
+        {"project_azimuth_count_1e20.project.json", "'azimuth_count' must be an integer, got 1e+20"},
         {"project_views_1e10.project.json", "100000 x 100000 = 10000000000 views exceed the limit"},
     };
     int checked = 0;

@@ -9,9 +9,12 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cerrno>
 #include <climits>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fcntl.h>
 #include <fstream>
 #include <mutex>
@@ -268,8 +271,15 @@ void saveImageSet(const fs::path& dir, const ImageSet& set, const ImageSetWriteO
     if (!fs::is_directory(parent))
         throw Error(dir, "cannot create the image set's parent folder: " + ec.message());
     if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw Error(dir, "exists and is not a folder");
-    const fs::path staging =
-        parent / ("." + dir.filename().string() + ".saving-" + std::to_string(::getpid()));
+    const std::string stagingPrefix = "." + dir.filename().string() + ".saving-";
+    // Staging folders of saves that were killed (their process is gone): leftovers, removed.
+    for (const auto& entry : fs::directory_iterator(parent, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (!name.starts_with(stagingPrefix)) continue;
+        const long pid = std::strtol(name.c_str() + stagingPrefix.size(), nullptr, 10);
+        if (pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH) fs::remove_all(entry.path(), ec);
+    }
+    const fs::path staging = parent / (stagingPrefix + std::to_string(::getpid()));
     fs::remove_all(staging, ec);
     fs::create_directories(staging, ec);
     if (!fs::is_directory(staging)) throw Error(staging, "cannot create the staging folder: " + ec.message());

@@ -6,10 +6,10 @@
 //   int w = jsonInt<int>(image, "width", 1, 16384, "image.width");            // required
 //   int n = jsonIntOr<int>(viewSet, "azimuth_count", 12, 1, 100000, "...");   // optional
 //
-// A JSON integer (signed or unsigned) in [lo, hi] is accepted; anything else -- a float, even 3.0,
-// a string, a bool, null, or an integer outside [lo, hi] -- throws eigenpack::Error
-// "'<name>' must be an integer in [lo, hi], got <the JSON text>". The error carries no file: the
-// readers that call these add it (they catch Error without a file and rethrow it with theirs).
+// A JSON integer (signed or unsigned) in [lo, hi] is accepted; anything else throws eigenpack::Error:
+// a float (even 3.0), a string, a bool or null "'<name>' must be an integer, got <the JSON text>",
+// an integer outside [lo, hi] "'<name>' must be an integer in [lo, hi], got ...". The error carries no file:
+// the readers that call these add it (they catch Error without a file and rethrow it with theirs).
 #pragma once
 
 #include "eigenpack/player/Error.h"
@@ -28,6 +28,7 @@ template <class T> T jsonInt(const nlohmann::json& value, T lo, T hi, const std:
     auto fail = [&]() -> T {
         std::string text = value.dump();
         if (text.size() > 40) text = text.substr(0, 37) + "...";
+        if (!value.is_number_integer()) throw Error("'" + name + "' must be an integer, got " + text);
         throw Error("'" + name + "' must be an integer in [" + std::to_string(lo) + ", " +
                     std::to_string(hi) + "], got " + text);
     };
