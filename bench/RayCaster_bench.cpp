@@ -1,7 +1,8 @@
 // CPU ray caster on `engine` at 512x512, one perspective orbit view (azimuth 30, elevation 20),
 // TF opacity 0 up to raw 80 rising to 0.6 at raw 255 per voxel (VTK's anchor, see
 // ../shared/guides/anchors.md), step 0.5 voxel, with and without empty-space skipping.
-// rays/s counts every primary ray (512 x 512 per frame); samples/s the trilinear samples taken.
+// rays/s counts every primary ray (512 x 512 per frame); samples/s the trilinear samples taken;
+// lookups/frame the empty-space-skipping occupancy lookups.
 //   ./build/bench/RayCaster_bench [--benchmark_repetitions=5]
 #include "eigenpack/renderer/RayCaster.h"
 #include "eigenpack/renderer/VolumeIo.h"
@@ -35,14 +36,16 @@ void renderView(benchmark::State& state, const Volume& volume, const TransferFun
     RayCaster rc(volume, tf, s);
     Camera cam = orbitCamera(30, 20, volume.boundingRadius(), Projection::Perspective);
     const int size = 512;
-    uint64_t rays = 0, samples = 0;
+    uint64_t rays = 0, samples = 0, lookups = 0;
     for (auto _ : state) {
         RenderStats st;
         ImageRGBA im = rc.render(cam, size, size, &st);
         benchmark::DoNotOptimize(im.rgba.data());
         rays += uint64_t(size) * size;
         samples += st.samples;
+        lookups += st.brickLookups;
     }
+    state.counters["lookups/frame"] = benchmark::Counter(double(lookups), benchmark::Counter::kAvgIterations);
     state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
     state.counters["samples/s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
     state.counters["samples/frame"] = benchmark::Counter(double(samples), benchmark::Counter::kAvgIterations);
