@@ -625,3 +625,41 @@ TEST(PackReader, ReadPackBytesRefusesDirectoriesAndReadsPipes) {
     writer.join();
     EXPECT_EQ(got, bytes);
 }
+
+// The means bound on its own (the QMEA repro is caught by its image first): one Constant block
+// of 128 x 128 RGBA whose coded means (nearly one level everywhere) take a few hundred bytes decodes to
+// 65536 values, more than kPackMaxDecodedValuesPerByte per byte, while its 16384 pixels are within
+// kPackMaxPixelsPerByte. The reader refuses it before sizing the block's means.
+TEST(PackReader, CodedMeansPastTheDecodedSizeBoundAreRejected) {
+    auto constantPack = [](int side) {
+        PackModel m;
+        m.imageWidth = m.imageHeight = m.cellSize = side;
+        m.channelMode = ChannelMode::JointRgba;
+        m.storage = StorageType::Float32;
+        m.meanStep = 1.0f / 255.0f;
+        m.viewAzEl = {{0, 0}};
+        BlockModel b;
+        b.cell = 0;
+        b.width = b.height = side;
+        b.channelCount = 4;
+        b.kind = BlockKind::Constant;
+        // Level 1 with a 2 every 200 values: about 0.05 bit a value (the writer refuses < 1/512).
+        b.mean.assign(size_t(side) * side * 4, 1.0f / 255.0f);
+        for (size_t i = 0; i < b.mean.size(); i += 200)
+            b.mean[i] = 2.0f / 255.0f;
+        m.blocks = {b};
+        m.scoreOffset = {0};
+        return serializePack(m);
+    };
+    const std::vector<std::byte> small = constantPack(16); // 1024 values: within the bound
+    EXPECT_EQ(parseError(small), "");
+    const std::vector<std::byte> big = constantPack(128);
+    ASSERT_GT(65536u, kPackMaxDecodedValuesPerByte * big.size())
+        << big.size() << " bytes: the test needs a denser pack";
+    ASSERT_LE(128u * 128u, kPackMaxPixelsPerByte * big.size());
+    const std::string e = parseError(big);
+    EXPECT_NE(
+        e.find("test.epk: the scores and the means and basis values of blocks 0..0 decode to 65536 values"),
+        std::string::npos)
+        << e;
+}
