@@ -138,8 +138,14 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
                 const float inv = s > 0 ? 127.0f / s : 0.0f;
                 const size_t at = rb.basisOffset + (t * rows + r) * kTileWidth;
                 for (int lane = 0; lane < kTileWidth; ++lane) {
+                    // Finite floats beyond half range are Inf in an fp16 runtime basis: the row's
+                    // scale is then Inf and Inf * 0 NaN, which must not reach the int8 conversion
+                    // (undefined; found by fuzz_pack_reconstruct). Inf rows give 0.
                     const float q = std::round(basisValue(rt, at + lane) * inv);
-                    g.basisSnorm[at + lane] = int8_t(std::clamp(q, -127.0f, 127.0f));
+                    g.basisSnorm[at + lane] = q >= 127.0f    ? int8_t(127)
+                                              : q <= -127.0f ? int8_t(-127)
+                                              : q == q       ? int8_t(q)
+                                                             : int8_t(0);
                 }
             }
     }

@@ -89,6 +89,25 @@ TEST(GpuLayout, Snorm8HalvesTheBasis) {
     EXPECT_EQ(h.rowCount, pack.scoresPerView() + 16u); // k rows + one mean row per block
 }
 
+// Regression (fuzz_pack_reconstruct): a basis value beyond half range becomes Inf in the fp16
+// runtime basis, its row's SNORM8 scale Inf, and Inf * (127 / Inf) NaN; the int8 conversion of
+// NaN is undefined (UBSan: "-nan is outside the range of representable values of type 'signed
+// char'"). Such rows now give 0 and every texel stays within [-127, 127].
+TEST(GpuLayout, Snorm8OfABasisBeyondHalfRangeIsDefined) {
+    PackModel model = syntheticPackModel(24, 16, 8, 3, ChannelMode::JointRgba, 4, 5);
+    model.storage = StorageType::Float32; // the file holds 1e6; the fp16 runtime basis makes it Inf
+    for (BlockModel& b : model.blocks)
+        if (b.kind == BlockKind::Pca && b.k > 0) {
+            b.basis[0] = 1.0e6f; // finite in fp32, Inf in fp16
+            break;
+        }
+    const PlayerPack pack = PlayerPack::fromBytes(serializePack(model), "synthetic");
+    const GpuLayout g = buildGpuLayout(pack.runtime(), GpuBasisFormat::Snorm8);
+    for (int8_t v : g.basisSnorm)
+        EXPECT_GE(v, -127);
+    EXPECT_FALSE(g.basisSnorm.empty());
+}
+
 TEST(GpuLayout, FormatNames) {
     GpuBasisFormat f{};
     EXPECT_TRUE(parseGpuBasisFormat("snorm8", f));
