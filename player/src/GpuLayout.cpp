@@ -63,7 +63,9 @@ std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt, bool wide) {
                 }
             }
             NibbleRowCode code{0.0f, 0};
-            if (peak > 0) {
+            // A row beyond fp16's range (Inf in an fp16 runtime basis) is stored as zeros, as
+            // Snorm8 stores it; NaN or Inf must not reach the integer conversion.
+            if (peak > 0 && std::isfinite(peak)) {
                 code = wide ? NibbleRowCode{peak / 32767.0f, 32767} : NibbleRowCode{peak / 127.0f, 127};
                 for (int levels = 1; levels <= 127; ++levels) {
                     const float scale = peak / float(levels);
@@ -145,8 +147,10 @@ void fillNibbleTexels(const RuntimePack& rt, const std::vector<NibbleRowCode>& c
                       size_t total) {
     g.basisNibble.assign(total, 0x88u); // padding: level 0 in both nibbles (never read)
     auto level = [&](const NibbleRowCode& c, float v) {
-        if (c.scale <= 0) return 0;
-        return int(std::clamp(std::round(v / c.scale), float(-c.maxLevel), float(c.maxLevel)));
+        if (!(c.scale > 0)) return 0;
+        const float l = std::round(v / c.scale);
+        if (!(l == l)) return 0;
+        return int(std::clamp(l, float(-c.maxLevel), float(c.maxLevel)));
     };
     uint32_t sourceRow = 0;
     for (size_t b = 0; b < rt.blocks.size(); ++b) {
@@ -312,8 +316,14 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
                 const float inv = s > 0 ? 127.0f / s : 0.0f;
                 const size_t at = rb.basisOffset + (t * rows + r) * kTileWidth;
                 for (int lane = 0; lane < kTileWidth; ++lane) {
+                    // Finite floats beyond half range are Inf in an fp16 runtime basis: the row's
+                    // scale is then Inf and Inf * 0 NaN, which must not reach the int8 conversion
+                    // (undefined; found by fuzz_pack_reconstruct). Inf rows give 0.
                     const float q = std::round(basisValue(rt, at + lane) * inv);
-                    g.basisSnorm[at + lane] = int8_t(std::clamp(q, -127.0f, 127.0f));
+                    g.basisSnorm[at + lane] = q >= 127.0f    ? int8_t(127)
+                                              : q <= -127.0f ? int8_t(-127)
+                                              : q == q       ? int8_t(q)
+                                                             : int8_t(0);
                 }
             }
     }
