@@ -21,6 +21,13 @@ endfunction()
 
 eigenpack_test_suite(core_tests core eigenpack_core)
 eigenpack_test_suite(renderer_tests renderer eigenpack_renderer)
+# The volume-format tests write their own .vdb and DICOM files with the libraries' writers.
+if(EIGENPACK_HAVE_OPENVDB)
+  target_link_libraries(renderer_tests PRIVATE OpenVDB::openvdb)
+endif()
+if(EIGENPACK_HAVE_GDCM)
+  target_link_libraries(renderer_tests PRIVATE GDCM::gdcm)
+endif()
 add_subdirectory(player_gl) # GPU player: texture plan (no GL) and, with the GUI, GL conformance
 if(TARGET eigenpack_opencl)
   eigenpack_test_suite(opencl_tests opencl eigenpack_opencl)

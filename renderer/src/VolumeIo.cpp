@@ -320,12 +320,20 @@ Volume volumeFromValues(std::span<const float> values, std::array<int, 3> dims, 
 }
 
 Volume loadVolume(const fs::path& path, const VolumeLoadOptions& options) {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) return loadDicomSeries(path, options);
     std::string ext = lower(path.extension().string());
     if (ext == ".json") return loadRawJson(path, options);
     if (ext == ".nrrd" || ext == ".nhdr") return loadNrrd(path, options);
     if (ext == ".mhd" || ext == ".mha") return loadMetaImage(path, options);
+    if (ext == ".vdb") return loadOpenVdb(path, options);
+    if (ext == ".nii" || (ext == ".gz" && lower(path.stem().extension().string()) == ".nii"))
+        return loadNifti(path, options);
+    if (ext == ".vti") return loadVti(path, options);
+    if (ext == ".dcm" || ext == ".ima") return loadDicomSeries(path, options);
     throw Error(path, "unknown volume file extension '" + path.extension().string() +
-                          "' (expected .json, .nrrd, .nhdr, .mhd or .mha)");
+                          "' (expected .json, .nrrd, .nhdr, .mhd, .mha, .vdb, .nii, .nii.gz, .vti, .dcm "
+                          "or a DICOM folder)");
 }
 
 namespace {

@@ -422,8 +422,8 @@ TEST(RawJsonErrors, WindowHighNotAboveLow) {
 }
 
 TEST(VolumeIoErrors, UnknownExtension) {
-    expectErrorContaining([] { loadVolume("volume.vti"); },
-                          {"volume.vti", "unknown volume file extension '.vti'"});
+    expectErrorContaining([] { loadVolume("volume.xyz"); },
+                          {"volume.xyz", "unknown volume file extension '.xyz'"});
 }
 
 // ---- shared CT volumes -----------------------------------------------------------------------

@@ -1,4 +1,6 @@
-// Volume files: raw + JSON sidecar, NRRD (.nrrd / .nhdr) and MetaImage (.mhd / .mha).
+// Volume files: raw + JSON sidecar, NRRD (.nrrd / .nhdr), MetaImage (.mhd / .mha), OpenVDB (.vdb),
+// NIfTI-1 / NIfTI-2 (.nii / .nii.gz), VTK XML ImageData (.vti) and DICOM series (a folder, or one
+// of its .dcm files). docs/volumes.md lists what each reader accepts.
 // Every loader returns a Volume normalised to [0, 1] through a value window:
 //   data = clamp((v - window.low) / (window.high - window.low), 0, 1)
 // sourceRange is the raw min / max; histogram has 256 bins of raw values over the window
@@ -20,13 +22,21 @@ struct VolumeLoadOptions {
     // Raw value window; default: the source's full value range [min, max]
     // (a constant volume gets [v, v + 1]). An explicit window needs high > low.
     std::optional<ValueWindow> window;
+    // The field to read where a file holds several: the OpenVDB grid's name (empty: "density",
+    // else the file's only float grid) or the .vti data array's name (empty: the active scalars).
+    // Project key volume.grid, CLI --grid NAME.
+    std::string grid;
+    // OpenVDB: the active voxels' bounding box is densified to float32; a box needing more bytes
+    // than this is refused (default 1 GiB = 268,435,456 voxels) before anything is allocated.
+    size_t maxDenseBytes = size_t(1) << 30;
 };
 
 // Largest accepted volume: each dim <= kMaxVolumeDim, all together <= kMaxVolumeVoxels.
 constexpr long long kMaxVolumeDim = 65536;
 constexpr long long kMaxVolumeVoxels = 1LL << 31;
 
-// Picks the loader by extension: .json (raw + JSON sidecar), .nrrd / .nhdr, .mhd / .mha.
+// Picks the loader by extension: .json (raw + JSON sidecar), .nrrd / .nhdr, .mhd / .mha, .vdb,
+// .nii / .nii.gz, .vti, .dcm; a folder is read as a DICOM series.
 Volume loadVolume(const std::filesystem::path& path, const VolumeLoadOptions& options = {});
 
 // Sidecar keys: dims [x, y, z] (required), type uint8|uint16|int16|float32 (required),
@@ -43,6 +53,34 @@ Volume loadNrrd(const std::filesystem::path& path, const VolumeLoadOptions& opti
 // MET_UCHAR / MET_USHORT / MET_SHORT / MET_FLOAT, DimSize, ElementSpacing, the byte-order
 // flags, CompressedData (zlib), HeaderSize.
 Volume loadMetaImage(const std::filesystem::path& path, const VolumeLoadOptions& options = {});
+
+// OpenVDB (.vdb): one float grid (options.grid), its active bounding box densified (the
+// background value fills inactive voxels; bounded by options.maxDenseBytes); spacing from the
+// grid's linear transform (voxel size). Index axes x, y, z stay the volume's axes.
+// Needs a build with OpenVDB (EIGENPACK_WITH_OPENVDB); otherwise throws.
+Volume loadOpenVdb(const std::filesystem::path& path, const VolumeLoadOptions& options = {});
+
+// NIfTI-1 / NIfTI-2 single files (.nii, .nii.gz; either byte order): data types uint8, int8,
+// int16, uint16, int32, uint32, int64, uint64, float32, float64; scl_slope / scl_inter applied;
+// 3D (or 4D with one volume). The sform (else the qform, else the identity) orients the voxels:
+// the volume comes out in the anatomical frame x = patient left, y = superior, z = anterior, so
+// a head stands upright in the views with the default volume.up "+y" and faces azimuth 0.
+Volume loadNifti(const std::filesystem::path& path, const VolumeLoadOptions& options = {});
+
+// VTK XML ImageData (.vti): one-component point (else cell) data, the array options.grid or the
+// active scalars or the first; formats ascii, binary (base64) and appended (raw or base64);
+// vtkZLibDataCompressor; header_type UInt32 / UInt64; byte_order LittleEndian / BigEndian;
+// types Int8..UInt64, Float32, Float64. An axis-aligned Direction is applied (axes permuted /
+// flipped to world x, y, z).
+Volume loadVti(const std::filesystem::path& path, const VolumeLoadOptions& options = {});
+
+// DICOM series (GDCM): `path` is a folder of slices (one series; other files are skipped) or one
+// slice, whose series is then read from its folder. Slices sorted by position along the slice
+// normal; spacing from PixelSpacing and the slice positions; rescale slope / intercept applied
+// per slice; oriented like NIfTI (x = left, y = superior, z = anterior). Errors: several series,
+// missing or duplicate slices, slices that differ in size or orientation, pixel data GDCM cannot
+// decode. Needs a build with GDCM (EIGENPACK_WITH_GDCM); otherwise throws.
+Volume loadDicomSeries(const std::filesystem::path& path, const VolumeLoadOptions& options = {});
 
 // Builds a Volume from raw typed values already in memory (x fastest, then y, then z), used
 // by the loaders and the phantom. Checks dims against values.size(), finiteness and the window.

@@ -1,0 +1,246 @@
+// DICOM series reader (GDCM, libgdcm-dev). A first pass reads only the headers of every file in
+// the folder (gdcm::Scanner stops before the pixel data), so the series, the slice order and the
+// volume's size are checked before anything large is allocated; a second pass decodes the slices
+// one at a time in position order.
+#include "VolumeIoDetail.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/VolumeIo.h"
+
+#ifdef EIGENPACK_WITH_GDCM
+#include "VolumeAxes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <gdcmImageReader.h>
+#include <gdcmPixelFormat.h>
+#include <gdcmScanner.h>
+#include <gdcmTransferSyntax.h>
+#include <map>
+#endif
+
+namespace eigenpack {
+namespace fs = std::filesystem;
+using namespace volumeio;
+
+#ifndef EIGENPACK_WITH_GDCM
+
+Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions&) {
+    throw Error(path, "this build has no DICOM support (install libgdcm-dev and rebuild)");
+}
+
+#else
+
+namespace {
+
+const gdcm::Tag kSeriesUid(0x0020, 0x000e), kPosition(0x0020, 0x0032), kOrientation(0x0020, 0x0037),
+    kRows(0x0028, 0x0010), kColumns(0x0028, 0x0011), kPixelSpacing(0x0028, 0x0030), kSamples(0x0028, 0x0002),
+    kFrames(0x0028, 0x0008);
+
+std::vector<double> numbers(const char* text) {
+    std::vector<double> out;
+    if (!text) return out;
+    std::string_view s(text);
+    size_t b = 0;
+    while (b <= s.size()) {
+        size_t e = s.find('\\', b);
+        if (e == std::string_view::npos) e = s.size();
+        double v;
+        if (parseDouble(trim(s.substr(b, e - b)), v)) out.push_back(v);
+        else out.push_back(std::nan(""));
+        b = e + 1;
+    }
+    return out;
+}
+
+struct Slice {
+    std::string file;
+    std::array<double, 3> position{};
+    double along = 0; // position along the slice normal
+};
+
+std::string shortName(const std::string& file) { return fs::path(file).filename().string(); }
+
+} // namespace
+
+Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
+    checkWindow(options, path);
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(path, "DICOM folder or file does not exist");
+    const bool isFolder = fs::is_directory(path, ec);
+    const fs::path folder = isFolder ? path : path.parent_path().empty() ? fs::path(".") : path.parent_path();
+
+    std::vector<std::string> files;
+    for (const auto& entry : fs::directory_iterator(folder, ec))
+        if (entry.is_regular_file(ec)) files.push_back(entry.path().string());
+    if (ec) throw Error(folder, "cannot list the DICOM folder: " + ec.message());
+    std::sort(files.begin(), files.end());
+
+    gdcm::Scanner scanner;
+    for (const gdcm::Tag& t : {kSeriesUid, kPosition, kOrientation, kRows, kColumns, kPixelSpacing, kSamples, kFrames})
+        scanner.AddTag(t);
+    if (!scanner.Scan(files)) throw Error(folder, "cannot scan the DICOM folder");
+
+    // Images: files GDCM read that have a position and a size. Others (DICOMDIR, notes) are skipped.
+    std::map<std::string, std::vector<std::string>> bySeries;
+    for (const std::string& f : files) {
+        if (!scanner.IsKey(f.c_str())) continue;
+        if (!scanner.GetValue(f.c_str(), kRows) || !scanner.GetValue(f.c_str(), kPosition)) continue;
+        const char* uid = scanner.GetValue(f.c_str(), kSeriesUid);
+        bySeries[uid ? std::string(trim(uid)) : std::string()].push_back(f);
+    }
+    const fs::path where = isFolder ? folder : path;
+    if (bySeries.empty())
+        throw Error(where, "no DICOM images (files with an image position and pixel data) in " + folder.string());
+    std::vector<std::string> series;
+    if (!isFolder) {
+        if (!scanner.IsKey(path.string().c_str()) || !scanner.GetValue(path.string().c_str(), kRows))
+            throw Error(path, "not a DICOM image file");
+        const char* uid = scanner.GetValue(path.string().c_str(), kSeriesUid);
+        series = bySeries[uid ? std::string(trim(uid)) : std::string()];
+    } else if (bySeries.size() > 1) {
+        std::string list;
+        for (const auto& [uid, members] : bySeries)
+            list += (list.empty() ? "" : "; ") + std::string(uid.empty() ? "(no UID)" : uid) + ": " +
+                    std::to_string(members.size()) + " slices";
+        throw Error(folder, "the folder mixes " + std::to_string(bySeries.size()) + " DICOM series (" + list +
+                                "); open one slice file to read its series, or give each series a folder");
+    } else {
+        series = bySeries.begin()->second;
+    }
+
+    // Size, orientation and spacing must agree across the series.
+    const std::string& first = series.front();
+    auto value = [&](const std::string& f, const gdcm::Tag& t) -> std::string {
+        const char* v = scanner.GetValue(f.c_str(), t);
+        return v ? std::string(trim(v)) : std::string();
+    };
+    long long rows = 0, cols = 0;
+    if (!parseInt(value(first, kRows), rows) || !parseInt(value(first, kColumns), cols))
+        throw Error(first, "DICOM Rows / Columns are not integers");
+    if (std::string s = value(first, kSamples); !s.empty() && s != "1")
+        throw Error(first, "DICOM SamplesPerPixel " + s + ": only grey-scale (1 sample) images are supported");
+    if (std::string s = value(first, kFrames); !s.empty() && s != "1")
+        throw Error(first, "multi-frame DICOM (" + s + " frames in one file) is not supported; a series of "
+                           "single-frame slices is");
+    std::vector<double> iop = numbers(scanner.GetValue(first.c_str(), kOrientation));
+    if (iop.empty()) iop = {1, 0, 0, 0, 1, 0};
+    if (iop.size() != 6 || !std::all_of(iop.begin(), iop.end(), [](double v) { return std::isfinite(v); }))
+        throw Error(first, "DICOM ImageOrientationPatient must hold 6 numbers");
+    std::vector<double> pixel = numbers(scanner.GetValue(first.c_str(), kPixelSpacing));
+    if (pixel.empty()) pixel = {1, 1};
+    if (pixel.size() != 2 || !(pixel[0] > 0) || !(pixel[1] > 0) || !std::isfinite(pixel[0]) || !std::isfinite(pixel[1]))
+        throw Error(first, "DICOM PixelSpacing must hold 2 positive numbers");
+    const std::array<double, 3> rowDir{iop[0], iop[1], iop[2]}, colDir{iop[3], iop[4], iop[5]};
+    const std::array<double, 3> normal{rowDir[1] * colDir[2] - rowDir[2] * colDir[1],
+                                       rowDir[2] * colDir[0] - rowDir[0] * colDir[2],
+                                       rowDir[0] * colDir[1] - rowDir[1] * colDir[0]};
+    std::vector<Slice> slices;
+    for (const std::string& f : series) {
+        if (value(f, kRows) != value(first, kRows) || value(f, kColumns) != value(first, kColumns))
+            throw Error(f, "DICOM slice is " + value(f, kColumns) + "x" + value(f, kRows) + ", but " +
+                               shortName(first) + " is " + value(first, kColumns) + "x" + value(first, kRows));
+        std::vector<double> o = numbers(scanner.GetValue(f.c_str(), kOrientation));
+        if (o.empty()) o = {1, 0, 0, 0, 1, 0};
+        for (size_t i = 0; i < 6; ++i)
+            if (o.size() != 6 || !(std::abs(o[i] - iop[i]) < 1e-4))
+                throw Error(f, "DICOM slice orientation differs from " + shortName(first) +
+                                   "'s (ImageOrientationPatient): not one series of parallel slices");
+        std::vector<double> p = numbers(scanner.GetValue(f.c_str(), kPosition));
+        if (p.size() != 3 || !std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+            throw Error(f, "DICOM ImagePositionPatient must hold 3 numbers");
+        Slice s{f, {p[0], p[1], p[2]}, p[0] * normal[0] + p[1] * normal[1] + p[2] * normal[2]};
+        slices.push_back(s);
+    }
+    std::sort(slices.begin(), slices.end(), [](const Slice& a, const Slice& b) { return a.along < b.along; });
+
+    // Gaps: equal spacing expected; a gap near twice the others means a slice is missing.
+    double sliceSpacing = 1;
+    if (slices.size() > 1) {
+        std::vector<double> gaps;
+        for (size_t i = 1; i < slices.size(); ++i)
+            gaps.push_back(slices[i].along - slices[i - 1].along);
+        std::vector<double> sorted = gaps;
+        std::nth_element(sorted.begin(), sorted.begin() + ptrdiff_t(sorted.size() / 2), sorted.end());
+        const double median = sorted[sorted.size() / 2];
+        for (size_t i = 0; i < gaps.size(); ++i) {
+            if (gaps[i] < 1e-6 * std::max(1.0, median) || !(median > 0))
+                throw Error(slices[i + 1].file, "two DICOM slices at the same position (" + shortName(slices[i].file) +
+                                                    " and " + shortName(slices[i + 1].file) + ")");
+            if (std::abs(gaps[i] - median) > 0.2 * median)
+                throw Error(folder, "DICOM series has uneven slice spacing: " + std::to_string(gaps[i]) +
+                                        " mm between " + shortName(slices[i].file) + " and " +
+                                        shortName(slices[i + 1].file) + ", " + std::to_string(median) +
+                                        " mm elsewhere" +
+                                        (gaps[i] > 1.5 * median ? " (missing slices?)" : ""));
+        }
+        sliceSpacing = median;
+    }
+    std::array<int, 3> dims = checkDims({cols, rows, (long long)slices.size()}, where);
+    const size_t perSlice = size_t(cols) * size_t(rows);
+
+    std::vector<float> values(perSlice * slices.size());
+    bool rescaled = false;
+    VoxelType sourceType = VoxelType::Float32;
+    std::vector<char> buffer;
+    for (size_t z = 0; z < slices.size(); ++z) {
+        const std::string& f = slices[z].file;
+        gdcm::ImageReader reader;
+        reader.SetFileName(f.c_str());
+        if (!reader.Read()) throw Error(f, "GDCM cannot read this DICOM slice");
+        const gdcm::Image& image = reader.GetImage();
+        const gdcm::PixelFormat& pf = image.GetPixelFormat();
+        if (image.GetDimension(0) != unsigned(cols) || image.GetDimension(1) != unsigned(rows))
+            throw Error(f, "DICOM pixel data size differs from its Rows / Columns");
+        if (pf.GetSamplesPerPixel() != 1)
+            throw Error(f, "DICOM image has " + std::to_string(pf.GetSamplesPerPixel()) +
+                               " samples per pixel: only grey-scale is supported");
+        const unsigned long length = image.GetBufferLength();
+        const size_t bytes = pf.GetPixelSize();
+        if (bytes == 0 || length != perSlice * bytes)
+            throw Error(f, "DICOM pixel data of " + std::to_string(length) + " bytes do not match " +
+                               std::to_string(cols) + "x" + std::to_string(rows) + " pixels of " +
+                               std::to_string(pf.GetBitsAllocated()) + " bits");
+        buffer.resize(length);
+        if (!image.GetBuffer(buffer.data()))
+            throw Error(f, std::string("cannot decode the DICOM pixel data (transfer syntax ") +
+                               reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString() +
+                               "): GDCM has no working codec for it here");
+        const auto* src = reinterpret_cast<const unsigned char*>(buffer.data());
+        float* dst = values.data() + z * perSlice;
+        const bool swap = false; // GDCM returns native byte order
+        switch (pf.GetScalarType()) {
+        case gdcm::PixelFormat::UINT8: decodeAs<uint8_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt8; break;
+        case gdcm::PixelFormat::INT8: decodeAs<int8_t>(src, perSlice, swap, dst); break;
+        case gdcm::PixelFormat::UINT16: decodeAs<uint16_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt16; break;
+        case gdcm::PixelFormat::INT16: decodeAs<int16_t>(src, perSlice, swap, dst), sourceType = VoxelType::Int16; break;
+        case gdcm::PixelFormat::UINT32: decodeAs<uint32_t>(src, perSlice, swap, dst); break;
+        case gdcm::PixelFormat::INT32: decodeAs<int32_t>(src, perSlice, swap, dst); break;
+        case gdcm::PixelFormat::FLOAT32: decodeAs<float>(src, perSlice, swap, dst); break;
+        case gdcm::PixelFormat::FLOAT64: decodeAs<double>(src, perSlice, swap, dst); break;
+        default:
+            throw Error(f, std::string("unsupported DICOM pixel format ") + pf.GetScalarTypeAsString());
+        }
+        const double slope = image.GetSlope(), intercept = image.GetIntercept();
+        if (std::isfinite(slope) && std::isfinite(intercept) && (slope != 1 || intercept != 0)) {
+            rescaled = true;
+            for (size_t i = 0; i < perSlice; ++i)
+                dst[i] = float(double(dst[i]) * slope + intercept);
+        }
+    }
+    buffer = {};
+    if (rescaled) sourceType = VoxelType::Float32;
+    requireFinite(values, dims, where);
+
+    // Voxel axes in LPS (DICOM patient space) -> RAS: negate x and y; then the anatomical frame.
+    std::array<float, 3> spacing{float(pixel[1]), float(pixel[0]), float(sliceSpacing)}; // columns, rows, slices
+    Mat3 axes{{{-rowDir[0], -rowDir[1], rowDir[2]}, {-colDir[0], -colDir[1], colDir[2]},
+               {-normal[0], -normal[1], normal[2]}}};
+    permuteAxes(values, dims, spacing, axesTowards(axes, kAnatomicalFromRas, where));
+    std::string name = isFolder ? fs::path(folder).filename().string() : path.stem().string();
+    if (name.empty() || name == ".") name = "dicom";
+    return volumeFromOwnedValues(std::move(values), dims, spacing, sourceType, options, name);
+}
+
+#endif
+
+} // namespace eigenpack

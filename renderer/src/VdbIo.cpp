@@ -1,0 +1,141 @@
+// OpenVDB reader (libopenvdb-dev): one float grid of a .vdb file, its active voxels' bounding
+// box densified. Houdini, Blender and EmberGen write smoke and fire as a float grid "density".
+#include "VolumeIoDetail.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/VolumeIo.h"
+
+#ifdef EIGENPACK_WITH_OPENVDB
+#include "VolumeAxes.h"
+
+#include <cmath>
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Dense.h>
+#endif
+
+namespace eigenpack {
+namespace fs = std::filesystem;
+using namespace volumeio;
+
+#ifndef EIGENPACK_WITH_OPENVDB
+
+Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions&) {
+    throw Error(path, "this build has no OpenVDB support (install libopenvdb-dev and rebuild)");
+}
+
+#else
+
+namespace {
+
+std::string mib(unsigned long long bytes) {
+    return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB";
+}
+
+std::string gridList(const openvdb::GridPtrVec& grids) {
+    std::string s;
+    for (const auto& g : grids) {
+        if (!s.empty()) s += ", ";
+        s += (g->getName().empty() ? std::string("(unnamed)") : g->getName()) + " (" + g->valueType() + ")";
+    }
+    return s.empty() ? "none" : s;
+}
+
+} // namespace
+
+Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
+    checkWindow(options, path);
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(path, "OpenVDB file does not exist");
+    if (fs::is_directory(path, ec)) throw Error(path, "OpenVDB file is a directory, not a file");
+    openvdb::initialize();
+
+    openvdb::FloatGrid::Ptr grid;
+    std::string name;
+    try {
+        openvdb::io::File file(path.string());
+        file.open(false); // no delayed loading: the file is read now, not memory-mapped
+        openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
+        const openvdb::GridBase* chosen = nullptr;
+        if (!options.grid.empty()) {
+            for (const auto& g : *meta)
+                if (g->getName() == options.grid) chosen = g.get();
+            if (!chosen)
+                throw Error(path, "no grid named '" + options.grid + "' (grids in the file: " + gridList(*meta) + ")");
+        } else {
+            for (const auto& g : *meta)
+                if (g->getName() == "density") chosen = g.get();
+            if (!chosen) {
+                const openvdb::GridBase* onlyFloat = nullptr;
+                int floats = 0;
+                for (const auto& g : *meta)
+                    if (g->valueType() == "float") onlyFloat = g.get(), ++floats;
+                if (floats == 1) chosen = onlyFloat;
+            }
+            if (!chosen)
+                throw Error(path, "no grid named 'density' and no single float grid to take instead; choose one "
+                                  "with --grid NAME / volume.grid (grids in the file: " + gridList(*meta) + ")");
+        }
+        name = chosen->getName();
+        if (chosen->valueType() != "float")
+            throw Error(path, "grid '" + name + "' holds " + chosen->valueType() +
+                                  " values; only float grids are read (grids in the file: " + gridList(*meta) + ")");
+        // The stored bounding box (file metadata) bounds the dense box before any voxel is read.
+        if (openvdb::Vec3IMetadata::ConstPtr lo = chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_min"),
+            hi = chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_max");
+            lo && hi) {
+            unsigned long long voxels = 1;
+            for (int a = 0; a < 3; ++a)
+                voxels *= (unsigned long long)std::max(0LL, (long long)hi->value()[a] - lo->value()[a] + 1);
+            if (voxels * sizeof(float) > options.maxDenseBytes)
+                throw Error(path, "grid '" + name + "' spans " + std::to_string(voxels) + " voxels (" +
+                                      mib(voxels * sizeof(float)) + " dense float32), beyond the bound of " +
+                                      mib(options.maxDenseBytes));
+        }
+        openvdb::GridBase::Ptr base = file.readGrid(name);
+        file.close();
+        grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+        if (!grid) throw Error(path, "grid '" + name + "' is not a float grid");
+    } catch (const Error&) {
+        throw;
+    } catch (const openvdb::Exception& e) {
+        throw Error(path, std::string("cannot read OpenVDB file: ") + e.what());
+    } catch (const std::exception& e) {
+        throw Error(path, std::string("cannot read OpenVDB file: ") + e.what());
+    }
+
+    if (!grid->transform().isLinear())
+        throw Error(path, "grid '" + name + "' has a non-linear (frustum) transform; only linear ones are supported");
+    const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
+    if (box.empty()) throw Error(path, "grid '" + name + "' has no active voxels");
+    const openvdb::Coord size = box.dim();
+    std::array<long long, 3> rawDims{size.x(), size.y(), size.z()};
+    const unsigned long long voxels = (unsigned long long)rawDims[0] * (unsigned long long)rawDims[1] *
+                                      (unsigned long long)rawDims[2];
+    if (voxels * sizeof(float) > options.maxDenseBytes)
+        throw Error(path, "grid '" + name + "' has an active box of " + std::to_string(rawDims[0]) + "x" +
+                              std::to_string(rawDims[1]) + "x" + std::to_string(rawDims[2]) + " voxels (" +
+                              mib(voxels * sizeof(float)) + " dense float32), beyond the bound of " +
+                              mib(options.maxDenseBytes));
+    std::array<int, 3> dims = checkDims(rawDims, path);
+
+    std::vector<float> values(static_cast<size_t>(voxels));
+    // LayoutXYZ: x fastest, as Volume stores it.
+    openvdb::tools::Dense<float, openvdb::tools::LayoutXYZ> dense(box, values.data());
+    openvdb::tools::copyToDense(*grid, dense);
+    requireFinite(values, dims, path);
+
+    const openvdb::Vec3d voxel = grid->voxelSize();
+    std::array<float, 3> spacing{};
+    for (int a = 0; a < 3; ++a) {
+        if (!std::isfinite(voxel[a]) || !(voxel[a] > 0))
+            throw Error(path, "grid '" + name + "' has a voxel size that is not positive");
+        spacing[size_t(a)] = float(voxel[a]);
+    }
+    VoxelType sourceType = VoxelType::Float32;
+    return volumeFromOwnedValues(std::move(values), dims, spacing, sourceType, options,
+                                 path.stem().string() + (name == "density" ? "" : ":" + name));
+}
+
+#endif
+
+} // namespace eigenpack
