@@ -14,7 +14,9 @@
 #include <gdcmImageReader.h>
 #include <gdcmPixelFormat.h>
 #include <gdcmScanner.h>
+#include <gdcmTrace.h>
 #include <gdcmTransferSyntax.h>
+#include <gdcmUIDs.h>
 #include <map>
 #endif
 
@@ -45,8 +47,10 @@ std::vector<double> numbers(const char* text) {
         size_t e = s.find('\\', b);
         if (e == std::string_view::npos) e = s.size();
         double v;
-        if (parseDouble(trim(s.substr(b, e - b)), v)) out.push_back(v);
-        else out.push_back(std::nan(""));
+        if (parseDouble(trim(s.substr(b, e - b)), v))
+            out.push_back(v);
+        else
+            out.push_back(std::nan(""));
         b = e + 1;
     }
     return out;
@@ -58,7 +62,9 @@ struct Slice {
     double along = 0; // position along the slice normal
 };
 
-std::string shortName(const std::string& file) { return fs::path(file).filename().string(); }
+std::string shortName(const std::string& file) {
+    return fs::path(file).filename().string();
+}
 
 } // namespace
 
@@ -66,6 +72,9 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     checkWindow(options, path);
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path, "DICOM folder or file does not exist");
+    // GDCM prints its warnings to stderr; the problems that matter come back as Error.
+    gdcm::Trace::WarningOff();
+    gdcm::Trace::DebugOff();
     const bool isFolder = fs::is_directory(path, ec);
     const fs::path folder = isFolder ? path : path.parent_path().empty() ? fs::path(".") : path.parent_path();
 
@@ -76,7 +85,8 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     std::sort(files.begin(), files.end());
 
     gdcm::Scanner scanner;
-    for (const gdcm::Tag& t : {kSeriesUid, kPosition, kOrientation, kRows, kColumns, kPixelSpacing, kSamples, kFrames})
+    for (const gdcm::Tag& t :
+         {kSeriesUid, kPosition, kOrientation, kRows, kColumns, kPixelSpacing, kSamples, kFrames})
         scanner.AddTag(t);
     if (!scanner.Scan(files)) throw Error(folder, "cannot scan the DICOM folder");
 
@@ -90,7 +100,8 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     }
     const fs::path where = isFolder ? folder : path;
     if (bySeries.empty())
-        throw Error(where, "no DICOM images (files with an image position and pixel data) in " + folder.string());
+        throw Error(where,
+                    "no DICOM images (files with an image position and pixel data) in " + folder.string());
     std::vector<std::string> series;
     if (!isFolder) {
         if (!scanner.IsKey(path.string().c_str()) || !scanner.GetValue(path.string().c_str(), kRows))
@@ -118,17 +129,20 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     if (!parseInt(value(first, kRows), rows) || !parseInt(value(first, kColumns), cols))
         throw Error(first, "DICOM Rows / Columns are not integers");
     if (std::string s = value(first, kSamples); !s.empty() && s != "1")
-        throw Error(first, "DICOM SamplesPerPixel " + s + ": only grey-scale (1 sample) images are supported");
+        throw Error(first,
+                    "DICOM SamplesPerPixel " + s + ": only grey-scale (1 sample) images are supported");
     if (std::string s = value(first, kFrames); !s.empty() && s != "1")
-        throw Error(first, "multi-frame DICOM (" + s + " frames in one file) is not supported; a series of "
-                           "single-frame slices is");
+        throw Error(first, "multi-frame DICOM (" + s +
+                               " frames in one file) is not supported; a series of "
+                               "single-frame slices is");
     std::vector<double> iop = numbers(scanner.GetValue(first.c_str(), kOrientation));
     if (iop.empty()) iop = {1, 0, 0, 0, 1, 0};
     if (iop.size() != 6 || !std::all_of(iop.begin(), iop.end(), [](double v) { return std::isfinite(v); }))
         throw Error(first, "DICOM ImageOrientationPatient must hold 6 numbers");
     std::vector<double> pixel = numbers(scanner.GetValue(first.c_str(), kPixelSpacing));
     if (pixel.empty()) pixel = {1, 1};
-    if (pixel.size() != 2 || !(pixel[0] > 0) || !(pixel[1] > 0) || !std::isfinite(pixel[0]) || !std::isfinite(pixel[1]))
+    if (pixel.size() != 2 || !(pixel[0] > 0) || !(pixel[1] > 0) || !std::isfinite(pixel[0]) ||
+        !std::isfinite(pixel[1]))
         throw Error(first, "DICOM PixelSpacing must hold 2 positive numbers");
     const std::array<double, 3> rowDir{iop[0], iop[1], iop[2]}, colDir{iop[3], iop[4], iop[5]};
     const std::array<double, 3> normal{rowDir[1] * colDir[2] - rowDir[2] * colDir[1],
@@ -138,7 +152,8 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     for (const std::string& f : series) {
         if (value(f, kRows) != value(first, kRows) || value(f, kColumns) != value(first, kColumns))
             throw Error(f, "DICOM slice is " + value(f, kColumns) + "x" + value(f, kRows) + ", but " +
-                               shortName(first) + " is " + value(first, kColumns) + "x" + value(first, kRows));
+                               shortName(first) + " is " + value(first, kColumns) + "x" +
+                               value(first, kRows));
         std::vector<double> o = numbers(scanner.GetValue(f.c_str(), kOrientation));
         if (o.empty()) o = {1, 0, 0, 0, 1, 0};
         for (size_t i = 0; i < 6; ++i)
@@ -164,8 +179,9 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
         const double median = sorted[sorted.size() / 2];
         for (size_t i = 0; i < gaps.size(); ++i) {
             if (gaps[i] < 1e-6 * std::max(1.0, median) || !(median > 0))
-                throw Error(slices[i + 1].file, "two DICOM slices at the same position (" + shortName(slices[i].file) +
-                                                    " and " + shortName(slices[i + 1].file) + ")");
+                throw Error(slices[i + 1].file, "two DICOM slices at the same position (" +
+                                                    shortName(slices[i].file) + " and " +
+                                                    shortName(slices[i + 1].file) + ")");
             if (std::abs(gaps[i] - median) > 0.2 * median)
                 throw Error(folder, "DICOM series has uneven slice spacing: " + std::to_string(gaps[i]) +
                                         " mm between " + shortName(slices[i].file) + " and " +
@@ -201,22 +217,43 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
                                std::to_string(cols) + "x" + std::to_string(rows) + " pixels of " +
                                std::to_string(pf.GetBitsAllocated()) + " bits");
         buffer.resize(length);
-        if (!image.GetBuffer(buffer.data()))
-            throw Error(f, std::string("cannot decode the DICOM pixel data (transfer syntax ") +
-                               reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString() +
-                               "): GDCM has no working codec for it here");
+        if (!image.GetBuffer(buffer.data())) {
+            const char* uid = reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString();
+            gdcm::UIDs names;
+            std::string syntax = uid ? uid : "?";
+            if (uid && names.SetFromUID(uid) && names.GetName())
+                syntax = std::string(names.GetName()) + ", " + uid;
+            throw Error(f, "cannot decode the DICOM pixel data (transfer syntax " + syntax +
+                               "): GDCM has no working codec for it here, or the data are corrupt");
+        }
         const auto* src = reinterpret_cast<const unsigned char*>(buffer.data());
         float* dst = values.data() + z * perSlice;
         const bool swap = false; // GDCM returns native byte order
         switch (pf.GetScalarType()) {
-        case gdcm::PixelFormat::UINT8: decodeAs<uint8_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt8; break;
-        case gdcm::PixelFormat::INT8: decodeAs<int8_t>(src, perSlice, swap, dst); break;
-        case gdcm::PixelFormat::UINT16: decodeAs<uint16_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt16; break;
-        case gdcm::PixelFormat::INT16: decodeAs<int16_t>(src, perSlice, swap, dst), sourceType = VoxelType::Int16; break;
-        case gdcm::PixelFormat::UINT32: decodeAs<uint32_t>(src, perSlice, swap, dst); break;
-        case gdcm::PixelFormat::INT32: decodeAs<int32_t>(src, perSlice, swap, dst); break;
-        case gdcm::PixelFormat::FLOAT32: decodeAs<float>(src, perSlice, swap, dst); break;
-        case gdcm::PixelFormat::FLOAT64: decodeAs<double>(src, perSlice, swap, dst); break;
+        case gdcm::PixelFormat::UINT8:
+            decodeAs<uint8_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt8;
+            break;
+        case gdcm::PixelFormat::INT8:
+            decodeAs<int8_t>(src, perSlice, swap, dst);
+            break;
+        case gdcm::PixelFormat::UINT16:
+            decodeAs<uint16_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt16;
+            break;
+        case gdcm::PixelFormat::INT16:
+            decodeAs<int16_t>(src, perSlice, swap, dst), sourceType = VoxelType::Int16;
+            break;
+        case gdcm::PixelFormat::UINT32:
+            decodeAs<uint32_t>(src, perSlice, swap, dst);
+            break;
+        case gdcm::PixelFormat::INT32:
+            decodeAs<int32_t>(src, perSlice, swap, dst);
+            break;
+        case gdcm::PixelFormat::FLOAT32:
+            decodeAs<float>(src, perSlice, swap, dst);
+            break;
+        case gdcm::PixelFormat::FLOAT64:
+            decodeAs<double>(src, perSlice, swap, dst);
+            break;
         default:
             throw Error(f, std::string("unsupported DICOM pixel format ") + pf.GetScalarTypeAsString());
         }
@@ -232,8 +269,10 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     requireFinite(values, dims, where);
 
     // Voxel axes in LPS (DICOM patient space) -> RAS: negate x and y; then the anatomical frame.
-    std::array<float, 3> spacing{float(pixel[1]), float(pixel[0]), float(sliceSpacing)}; // columns, rows, slices
-    Mat3 axes{{{-rowDir[0], -rowDir[1], rowDir[2]}, {-colDir[0], -colDir[1], colDir[2]},
+    std::array<float, 3> spacing{float(pixel[1]), float(pixel[0]),
+                                 float(sliceSpacing)}; // columns, rows, slices
+    Mat3 axes{{{-rowDir[0], -rowDir[1], rowDir[2]},
+               {-colDir[0], -colDir[1], colDir[2]},
                {-normal[0], -normal[1], normal[2]}}};
     permuteAxes(values, dims, spacing, axesTowards(axes, kAnatomicalFromRas, where));
     std::string name = isFolder ? fs::path(folder).filename().string() : path.stem().string();

@@ -70,25 +70,35 @@ struct NiftiType {
 };
 
 constexpr NiftiType kTypes[] = {
-    {2, "uint8", 1, VoxelType::UInt8},       {256, "int8", 1, VoxelType::Float32},
-    {4, "int16", 2, VoxelType::Int16},       {512, "uint16", 2, VoxelType::UInt16},
-    {8, "int32", 4, VoxelType::Float32},     {768, "uint32", 4, VoxelType::Float32},
-    {1024, "int64", 8, VoxelType::Float32},  {1280, "uint64", 8, VoxelType::Float32},
-    {16, "float32", 4, VoxelType::Float32},  {64, "float64", 8, VoxelType::Float32},
+    {2, "uint8", 1, VoxelType::UInt8},      {256, "int8", 1, VoxelType::Float32},
+    {4, "int16", 2, VoxelType::Int16},      {512, "uint16", 2, VoxelType::UInt16},
+    {8, "int32", 4, VoxelType::Float32},    {768, "uint32", 4, VoxelType::Float32},
+    {1024, "int64", 8, VoxelType::Float32}, {1280, "uint64", 8, VoxelType::Float32},
+    {16, "float32", 4, VoxelType::Float32}, {64, "float64", 8, VoxelType::Float32},
 };
 
 void convertAll(int code, const unsigned char* src, size_t n, bool swap, float* dst) {
     switch (code) {
-    case 2: return decodeAs<uint8_t>(src, n, false, dst);
-    case 256: return decodeAs<int8_t>(src, n, false, dst);
-    case 4: return decodeAs<int16_t>(src, n, swap, dst);
-    case 512: return decodeAs<uint16_t>(src, n, swap, dst);
-    case 8: return decodeAs<int32_t>(src, n, swap, dst);
-    case 768: return decodeAs<uint32_t>(src, n, swap, dst);
-    case 1024: return decodeAs<int64_t>(src, n, swap, dst);
-    case 1280: return decodeAs<uint64_t>(src, n, swap, dst);
-    case 16: return decodeAs<float>(src, n, swap, dst);
-    case 64: return decodeAs<double>(src, n, swap, dst);
+    case 2:
+        return decodeAs<uint8_t>(src, n, false, dst);
+    case 256:
+        return decodeAs<int8_t>(src, n, false, dst);
+    case 4:
+        return decodeAs<int16_t>(src, n, swap, dst);
+    case 512:
+        return decodeAs<uint16_t>(src, n, swap, dst);
+    case 8:
+        return decodeAs<int32_t>(src, n, swap, dst);
+    case 768:
+        return decodeAs<uint32_t>(src, n, swap, dst);
+    case 1024:
+        return decodeAs<int64_t>(src, n, swap, dst);
+    case 1280:
+        return decodeAs<uint64_t>(src, n, swap, dst);
+    case 16:
+        return decodeAs<float>(src, n, swap, dst);
+    case 64:
+        return decodeAs<double>(src, n, swap, dst);
     }
 }
 
@@ -131,9 +141,11 @@ Volume loadNifti(const fs::path& path, const VolumeLoadOptions& options) {
     if (sizeofHdr == 348 || swapped == 348) version = 1, swap = sizeofHdr != 348;
     if (sizeofHdr == 540 || swapped == 540) version = 2, swap = sizeofHdr != 540;
     if (version == 0)
-        throw Error(path, "not a NIfTI file: sizeof_hdr is " + std::to_string(sizeofHdr) + " (need 348 or 540)");
+        throw Error(path,
+                    "not a NIfTI file: sizeof_hdr is " + std::to_string(sizeofHdr) + " (need 348 or 540)");
     if (std::endian::native == std::endian::big) swap = !swap;
-    if (version == 2 && !readExactly(f.get(), hdr + kNifti1HeaderBytes, kNifti2HeaderBytes - kNifti1HeaderBytes))
+    if (version == 2 &&
+        !readExactly(f.get(), hdr + kNifti1HeaderBytes, kNifti2HeaderBytes - kNifti1HeaderBytes))
         throw Error(path, "truncated NIfTI-2 header: the file ends before 540 bytes");
     HeaderView h(hdr, swap);
 
@@ -150,7 +162,8 @@ Volume loadNifti(const fs::path& path, const VolumeLoadOptions& options) {
         if (std::memcmp(magic, "ni1\0", 4) == 0)
             throw Error(path, "NIfTI-1 header with a separate .img file (magic 'ni1') is not supported; "
                               "convert it to a single .nii");
-        if (std::memcmp(magic, "n+1\0", 4) != 0) throw Error(path, "not a NIfTI-1 file: bad magic (need 'n+1')");
+        if (std::memcmp(magic, "n+1\0", 4) != 0)
+            throw Error(path, "not a NIfTI-1 file: bad magic (need 'n+1')");
         for (int i = 0; i < 8; ++i) {
             dim[size_t(i)] = h.get<int16_t>(40 + 2 * size_t(i));
             pixdim[size_t(i)] = h.get<float>(76 + 4 * size_t(i));
@@ -169,7 +182,8 @@ Volume loadNifti(const fs::path& path, const VolumeLoadOptions& options) {
         if (std::memcmp(hdr + 4, "ni2\0", 4) == 0)
             throw Error(path, "NIfTI-2 header with a separate .img file (magic 'ni2') is not supported; "
                               "convert it to a single .nii");
-        if (std::memcmp(hdr + 4, "n+2\0", 4) != 0) throw Error(path, "not a NIfTI-2 file: bad magic (need 'n+2')");
+        if (std::memcmp(hdr + 4, "n+2\0", 4) != 0)
+            throw Error(path, "not a NIfTI-2 file: bad magic (need 'n+2')");
         for (int i = 0; i < 8; ++i) {
             dim[size_t(i)] = h.get<int64_t>(16 + 8 * size_t(i));
             pixdim[size_t(i)] = h.get<double>(104 + 8 * size_t(i));
@@ -195,7 +209,8 @@ Volume loadNifti(const fs::path& path, const VolumeLoadOptions& options) {
         rawDims[size_t(i - 1)] = dim[size_t(i)];
     for (int i = 4; i <= ndim; ++i)
         if (dim[size_t(i)] != 1)
-            throw Error(path, "NIfTI dimension " + std::to_string(i) + " has " + std::to_string(dim[size_t(i)]) +
+            throw Error(path, "NIfTI dimension " + std::to_string(i) + " has " +
+                                  std::to_string(dim[size_t(i)]) +
                                   " entries: only one 3D volume is supported (a time series or vector "
                                   "field is not)");
     std::array<int, 3> dims = checkDims(rawDims, path);
@@ -221,8 +236,8 @@ Volume loadNifti(const fs::path& path, const VolumeLoadOptions& options) {
                               std::to_string(offset) + " (" + dimsText(dims) + " " + type->name +
                               "), but the file has " + std::to_string(fileBytes) + " bytes");
     if (compressed && (offset + need) / kMaxDeflateRatio > fileBytes)
-        throw Error(path, "NIfTI header asks for " + std::to_string(need) + " bytes of " + dimsText(dims) + " " +
-                              type->name + " data, more than a " + std::to_string(fileBytes) +
+        throw Error(path, "NIfTI header asks for " + std::to_string(need) + " bytes of " + dimsText(dims) +
+                              " " + type->name + " data, more than a " + std::to_string(fileBytes) +
                               "-byte gzip file can hold");
 
     if (gzseek(f.get(), z_off_t(offset), SEEK_SET) != z_off_t(offset))

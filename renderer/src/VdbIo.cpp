@@ -60,7 +60,8 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
             for (const auto& g : *meta)
                 if (g->getName() == options.grid) chosen = g.get();
             if (!chosen)
-                throw Error(path, "no grid named '" + options.grid + "' (grids in the file: " + gridList(*meta) + ")");
+                throw Error(path, "no grid named '" + options.grid +
+                                      "' (grids in the file: " + gridList(*meta) + ")");
         } else {
             for (const auto& g : *meta)
                 if (g->getName() == "density") chosen = g.get();
@@ -72,15 +73,19 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
                 if (floats == 1) chosen = onlyFloat;
             }
             if (!chosen)
-                throw Error(path, "no grid named 'density' and no single float grid to take instead; choose one "
-                                  "with --grid NAME / volume.grid (grids in the file: " + gridList(*meta) + ")");
+                throw Error(path,
+                            "no grid named 'density' and no single float grid to take instead; choose one "
+                            "with --grid NAME / volume.grid (grids in the file: " +
+                                gridList(*meta) + ")");
         }
         name = chosen->getName();
         if (chosen->valueType() != "float")
-            throw Error(path, "grid '" + name + "' holds " + chosen->valueType() +
-                                  " values; only float grids are read (grids in the file: " + gridList(*meta) + ")");
+            throw Error(
+                path, "grid '" + name + "' holds " + chosen->valueType() +
+                          " values; only float grids are read (grids in the file: " + gridList(*meta) + ")");
         // The stored bounding box (file metadata) bounds the dense box before any voxel is read.
-        if (openvdb::Vec3IMetadata::ConstPtr lo = chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_min"),
+        if (openvdb::Vec3IMetadata::ConstPtr lo =
+                chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_min"),
             hi = chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_max");
             lo && hi) {
             unsigned long long voxels = 1;
@@ -104,13 +109,14 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
     }
 
     if (!grid->transform().isLinear())
-        throw Error(path, "grid '" + name + "' has a non-linear (frustum) transform; only linear ones are supported");
+        throw Error(path, "grid '" + name +
+                              "' has a non-linear (frustum) transform; only linear ones are supported");
     const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
     if (box.empty()) throw Error(path, "grid '" + name + "' has no active voxels");
     const openvdb::Coord size = box.dim();
     std::array<long long, 3> rawDims{size.x(), size.y(), size.z()};
-    const unsigned long long voxels = (unsigned long long)rawDims[0] * (unsigned long long)rawDims[1] *
-                                      (unsigned long long)rawDims[2];
+    const unsigned long long voxels =
+        (unsigned long long)rawDims[0] * (unsigned long long)rawDims[1] * (unsigned long long)rawDims[2];
     if (voxels * sizeof(float) > options.maxDenseBytes)
         throw Error(path, "grid '" + name + "' has an active box of " + std::to_string(rawDims[0]) + "x" +
                               std::to_string(rawDims[1]) + "x" + std::to_string(rawDims[2]) + " voxels (" +

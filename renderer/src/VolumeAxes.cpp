@@ -13,7 +13,8 @@ std::array<AxisSource, 3> axesTowards(const Mat3& dirs, const std::array<SignedA
         const auto& d = dirs[size_t(j)];
         double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         if (!std::isfinite(n) || !(n > 0))
-            throw Error(file, "orientation: voxel axis " + std::to_string(j) + " has a zero or non-finite direction");
+            throw Error(file, "orientation: voxel axis " + std::to_string(j) +
+                                  " has a zero or non-finite direction");
         for (int w = 0; w < 3; ++w)
             unit[size_t(j)][size_t(w)] = d[size_t(w)] / n;
     }

@@ -1,7 +1,7 @@
-// Shared by the NIfTI, VTI and DICOM readers: typed decoding, and reordering a volume's voxel axes to a world frame (NIfTI, DICOM, VTI): each voxel axis goes to
-// the world axis closest to its direction, flipped where it runs backwards, so the copy is the
-// same object in the target frame (no mirroring: a permutation of the physical box, not of
-// index labels). Private to eigenpack_renderer.
+// Shared by the NIfTI, VTI and DICOM readers: typed decoding, and reordering a volume's voxel axes to a world
+// frame (NIfTI, DICOM, VTI): each voxel axis goes to the world axis closest to its direction, flipped where
+// it runs backwards, so the copy is the same object in the target frame (no mirroring: a permutation of the
+// physical box, not of index labels). Private to eigenpack_renderer.
 #pragma once
 
 #include <array>

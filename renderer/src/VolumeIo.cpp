@@ -331,6 +331,12 @@ Volume loadVolume(const fs::path& path, const VolumeLoadOptions& options) {
         return loadNifti(path, options);
     if (ext == ".vti") return loadVti(path, options);
     if (ext == ".dcm" || ext == ".ima") return loadDicomSeries(path, options);
+    // DICOM slices often have no extension (IM0001): the "DICM" marker after the 128-byte preamble.
+    if (std::ifstream in(path, std::ios::binary); in) {
+        char head[132] = {};
+        if (in.read(head, sizeof(head)) && std::memcmp(head + 128, "DICM", 4) == 0)
+            return loadDicomSeries(path, options);
+    }
     throw Error(path, "unknown volume file extension '" + path.extension().string() +
                           "' (expected .json, .nrrd, .nhdr, .mhd, .mha, .vdb, .nii, .nii.gz, .vti, .dcm "
                           "or a DICOM folder)");

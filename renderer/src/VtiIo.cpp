@@ -85,7 +85,8 @@ std::vector<Element> scanElements(std::string_view text, const fs::path& file) {
                 ++i;
             if (i >= tag.size()) break;
             size_t eq = tag.find('=', i);
-            if (eq == std::string_view::npos) malformed(file, "attribute without a value in <" + e.name + ">");
+            if (eq == std::string_view::npos)
+                malformed(file, "attribute without a value in <" + e.name + ">");
             std::string key(trim(tag.substr(i, eq - i)));
             size_t q = eq + 1;
             while (q < tag.size() && std::isspace(static_cast<unsigned char>(tag[q])))
@@ -157,9 +158,9 @@ struct VtkType {
 };
 
 constexpr VtkType kTypes[] = {
-    {"Int8", 1, VoxelType::Float32},     {"UInt8", 1, VoxelType::UInt8},     {"Int16", 2, VoxelType::Int16},
-    {"UInt16", 2, VoxelType::UInt16},    {"Int32", 4, VoxelType::Float32},   {"UInt32", 4, VoxelType::Float32},
-    {"Int64", 8, VoxelType::Float32},    {"UInt64", 8, VoxelType::Float32},  {"Float32", 4, VoxelType::Float32},
+    {"Int8", 1, VoxelType::Float32},    {"UInt8", 1, VoxelType::UInt8},    {"Int16", 2, VoxelType::Int16},
+    {"UInt16", 2, VoxelType::UInt16},   {"Int32", 4, VoxelType::Float32},  {"UInt32", 4, VoxelType::Float32},
+    {"Int64", 8, VoxelType::Float32},   {"UInt64", 8, VoxelType::Float32}, {"Float32", 4, VoxelType::Float32},
     {"Float64", 8, VoxelType::Float32},
 };
 
@@ -183,7 +184,8 @@ class WordReader {
         : mBytes(bytes), mWord(wordBytes), mBig(bigEndian), mFile(file) {}
     unsigned long long at(size_t index) const {
         if ((index + 1) * mWord > mBytes.size())
-            malformed(mFile, "binary block header is cut short (" + std::to_string(mBytes.size()) + " bytes)");
+            malformed(mFile,
+                      "binary block header is cut short (" + std::to_string(mBytes.size()) + " bytes)");
         const unsigned char* p = mBytes.data() + index * mWord;
         unsigned long long v = 0;
         for (size_t k = 0; k < mWord; ++k) // most significant byte first
@@ -199,8 +201,8 @@ class WordReader {
 };
 
 // The data bytes of one binary block (header + payload, compressed or not), exactly `need` long.
-std::vector<unsigned char> blockBytes(std::span<const unsigned char> block, size_t headerBytes, bool bigEndian,
-                                      bool zlib, size_t need, const fs::path& file) {
+std::vector<unsigned char> blockBytes(std::span<const unsigned char> block, size_t headerBytes,
+                                      bool bigEndian, bool zlib, size_t need, const fs::path& file) {
     WordReader w(block, headerBytes, bigEndian, file);
     if (!zlib) {
         unsigned long long nbytes = w.at(0);
@@ -228,11 +230,11 @@ std::vector<unsigned char> blockBytes(std::span<const unsigned char> block, size
         compressedTotal += w.at(size_t(3 + b));
     if (compressedTotal > block.size() - pos)
         throw Error(file, "VTK compressed data array is cut short: its blocks need " +
-                              std::to_string(compressedTotal) + " bytes, " + std::to_string(block.size() - pos) +
-                              " are present");
+                              std::to_string(compressedTotal) + " bytes, " +
+                              std::to_string(block.size() - pos) + " are present");
     if (need / kMaxDeflateRatio > compressedTotal + 1)
-        malformed(file, "compressed blocks of " + std::to_string(compressedTotal) + " bytes cannot inflate to " +
-                            std::to_string(need));
+        malformed(file, "compressed blocks of " + std::to_string(compressedTotal) +
+                            " bytes cannot inflate to " + std::to_string(need));
     std::vector<unsigned char> out(need);
     size_t outPos = 0;
     for (unsigned long long b = 0; b < blocks; ++b) {
@@ -248,7 +250,8 @@ std::vector<unsigned char> blockBytes(std::span<const unsigned char> block, size
     return out;
 }
 
-std::vector<double> parseNumbers(const std::string& text, size_t count, const char* what, const fs::path& file) {
+std::vector<double> parseNumbers(const std::string& text, size_t count, const char* what,
+                                 const fs::path& file) {
     auto words = splitWords(text);
     std::vector<double> out;
     for (auto w : words) {
@@ -257,7 +260,8 @@ std::vector<double> parseNumbers(const std::string& text, size_t count, const ch
         out.push_back(v);
     }
     if (out.size() != count)
-        malformed(file, std::string(what) + " must give " + std::to_string(count) + " numbers, got '" + text + "'");
+        malformed(file,
+                  std::string(what) + " must give " + std::to_string(count) + " numbers, got '" + text + "'");
     return out;
 }
 
@@ -282,11 +286,13 @@ Volume loadVti(const fs::path& path, const VolumeLoadOptions& options) {
         if (e.name == "Piece") pieces.push_back(&e);
         if (e.name == "PointData" && !pointData) pointData = &e;
         if (e.name == "CellData" && !cellData) cellData = &e;
-        if (e.name == "DataArray" && (e.parent == "PointData" || e.parent == "CellData")) arrays.push_back(&e);
+        if (e.name == "DataArray" && (e.parent == "PointData" || e.parent == "CellData"))
+            arrays.push_back(&e);
     }
     if (!vtkFile) throw Error(path, "not a VTK XML file: no <VTKFile> element");
     if (const std::string* t = attr(*vtkFile, "type"); !t || *t != "ImageData")
-        throw Error(path, "VTK XML file of type '" + (t ? *t : std::string()) + "' is not supported (need ImageData)");
+        throw Error(path, "VTK XML file of type '" + (t ? *t : std::string()) +
+                              "' is not supported (need ImageData)");
     if (!image) malformed(path, "no <ImageData> element");
     if (pieces.size() != 1)
         throw Error(path, "VTK ImageData with " + std::to_string(pieces.size()) +
@@ -328,8 +334,8 @@ Volume loadVti(const fs::path& path, const VolumeLoadOptions& options) {
     if (const std::string* whole = attr(*image, "WholeExtent"); whole && trim(*whole) != trim(*extentText)) {
         auto a = splitWords(*whole), b = splitWords(*extentText);
         if (a != b)
-            throw Error(path, "VTK ImageData piece Extent '" + *extentText + "' is not the WholeExtent '" + *whole +
-                                  "' (pieces of a larger image are not supported)");
+            throw Error(path, "VTK ImageData piece Extent '" + *extentText + "' is not the WholeExtent '" +
+                                  *whole + "' (pieces of a larger image are not supported)");
     }
 
     // The array: options.grid by name, else the active scalars, else the first; point data first.
@@ -348,8 +354,8 @@ Volume loadVti(const fs::path& path, const VolumeLoadOptions& options) {
         for (const Element* a : arrays)
             if (const std::string* n = attr(*a, "Name"); n && *n == options.grid && !array) array = a;
         if (!array)
-            throw Error(path, "no data array named '" + options.grid + "' (arrays in the file: " +
-                                  (names.empty() ? "none" : names) + ")");
+            throw Error(path, "no data array named '" + options.grid +
+                                  "' (arrays in the file: " + (names.empty() ? "none" : names) + ")");
     } else {
         for (const char* parent : {"PointData", "CellData"}) {
             std::string active = activeName(std::string(parent) == "PointData" ? pointData : cellData);
@@ -405,23 +411,24 @@ Volume loadVti(const fs::path& path, const VolumeLoadOptions& options) {
             std::string_view tok = text.substr(b, i - b);
             double v;
             if (!parseDouble(tok, v))
-                malformed(path, "ascii data array '" + arrayName + "' holds '" + std::string(tok.substr(0, 40)) +
-                                    "', not a number");
+                malformed(path, "ascii data array '" + arrayName + "' holds '" +
+                                    std::string(tok.substr(0, 40)) + "', not a number");
             if (values.size() == n)
                 throw Error(path, "VTK ascii data array '" + arrayName + "' holds more than the " +
                                       std::to_string(n) + " values of " + dimsText(dims));
             values.push_back(float(v));
         }
         if (values.size() != n)
-            throw Error(path, "VTK ascii data array '" + arrayName + "' holds " + std::to_string(values.size()) +
-                                  " values, but " + dimsText(dims) + " needs " + std::to_string(n));
+            throw Error(path, "VTK ascii data array '" + arrayName + "' holds " +
+                                  std::to_string(values.size()) + " values, but " + dimsText(dims) +
+                                  " needs " + std::to_string(n));
     } else {
         std::vector<unsigned char> decoded;
         std::span<const unsigned char> block;
         if (format == "binary") {
             if (array->contentEnd < array->contentBegin) malformed(path, "unterminated <DataArray>");
-            decoded = decodeBase64(all.substr(array->contentBegin, array->contentEnd - array->contentBegin), false,
-                                   path);
+            decoded = decodeBase64(all.substr(array->contentBegin, array->contentEnd - array->contentBegin),
+                                   false, path);
             block = decoded;
         } else if (format == "appended") {
             if (appendedTag == std::string_view::npos)
@@ -429,7 +436,8 @@ Volume loadVti(const fs::path& path, const VolumeLoadOptions& options) {
             size_t tagEnd = all.find('>', appendedTag);
             if (tagEnd == std::string_view::npos) malformed(path, "unterminated <AppendedData>");
             std::vector<Element> app = scanElements(all.substr(appendedTag, tagEnd + 1 - appendedTag), path);
-            std::string encoding = app.empty() || !attr(app[0], "encoding") ? "raw" : *attr(app[0], "encoding");
+            std::string encoding =
+                app.empty() || !attr(app[0], "encoding") ? "raw" : *attr(app[0], "encoding");
             size_t underscore = all.find('_', tagEnd);
             if (underscore == std::string_view::npos) malformed(path, "<AppendedData> has no '_' marker");
             long long offset = 0;
@@ -440,12 +448,12 @@ Volume loadVti(const fs::path& path, const VolumeLoadOptions& options) {
             if (size_t(offset) > all.size() - start)
                 throw Error(path, "appended data array '" + arrayName + "' offset " + std::to_string(offset) +
                                       " lies past the end of the file");
-            auto rest = std::span<const unsigned char>(reinterpret_cast<const unsigned char*>(all.data()) + start,
-                                                       all.size() - start)
+            auto rest = std::span<const unsigned char>(
+                            reinterpret_cast<const unsigned char*>(all.data()) + start, all.size() - start)
                             .subspan(size_t(offset));
             if (encoding == "base64") {
-                decoded = decodeBase64(std::string_view(reinterpret_cast<const char*>(rest.data()), rest.size()),
-                                       true, path);
+                decoded = decodeBase64(
+                    std::string_view(reinterpret_cast<const char*>(rest.data()), rest.size()), true, path);
                 block = decoded;
             } else if (encoding == "raw") {
                 block = rest;
@@ -487,7 +495,8 @@ Volume loadVti(const fs::path& path, const VolumeLoadOptions& options) {
                     c = -c;
     }
     permuteAxes(values, dims, spacing, axesTowards(axes, {{{0, 1}, {1, 1}, {2, 1}}}, path));
-    return volumeFromOwnedValues(std::move(values), dims, spacing, type->sourceType, options, path.stem().string());
+    return volumeFromOwnedValues(std::move(values), dims, spacing, type->sourceType, options,
+                                 path.stem().string());
 }
 
 } // namespace eigenpack

@@ -39,8 +39,8 @@ struct NiftiSpec {
     Mat3 sform{}; // srow as [voxel axis][RAS]
     bool bigEndian = false;
     bool gz = false;
-    const char* magic = nullptr; // default n+1 / n+2
-    long long voxOffset = -1;    // default: right after the header (352 / 544)
+    const char* magic = nullptr;     // default n+1 / n+2
+    long long voxOffset = -1;        // default: right after the header (352 / 544)
     std::vector<unsigned char> data; // already encoded in the file's byte order
 };
 
@@ -114,7 +114,8 @@ fs::path writeNifti(const fs::path& path, const NiftiSpec& s) {
         gzwrite(f, h.data(), unsigned(h.size()));
         gzclose(f);
     } else {
-        std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(h.data()), std::streamsize(h.size()));
+        std::ofstream(path, std::ios::binary)
+            .write(reinterpret_cast<const char*>(h.data()), std::streamsize(h.size()));
     }
     return path;
 }
@@ -122,7 +123,9 @@ fs::path writeNifti(const fs::path& path, const NiftiSpec& s) {
 // The canonical volume in the reader's output frame (x = left, y = superior, z = anterior):
 // every voxel a distinct value, so any wrong permutation or flip shows.
 constexpr std::array<int, 3> kCanon{4, 5, 6};
-double canonValue(int x, int y, int z) { return 1 + x + 10 * y + 100 * z; }
+double canonValue(int x, int y, int z) {
+    return 1 + x + 10 * y + 100 * z;
+}
 
 // RAS directions of the canonical axes.
 constexpr std::array<std::array<double, 3>, 3> kCanonRas{{{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}}};
@@ -163,12 +166,14 @@ Mat3 storedAxes(const Storage& st, const std::array<double, 3>& spacing) {
 void toQuatern(Mat3 axes, NiftiSpec& s) {
     double r[3][3];
     for (int j = 0; j < 3; ++j) {
-        double n = std::sqrt(axes[size_t(j)][0] * axes[size_t(j)][0] + axes[size_t(j)][1] * axes[size_t(j)][1] +
-                             axes[size_t(j)][2] * axes[size_t(j)][2]);
+        double n =
+            std::sqrt(axes[size_t(j)][0] * axes[size_t(j)][0] + axes[size_t(j)][1] * axes[size_t(j)][1] +
+                      axes[size_t(j)][2] * axes[size_t(j)][2]);
         for (int w = 0; w < 3; ++w)
             r[w][j] = axes[size_t(j)][size_t(w)] / n;
     }
-    double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
+    double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) -
+                 r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
                  r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
     s.qfac = det < 0 ? -1 : 1;
     if (det < 0)
@@ -290,9 +295,9 @@ TEST(NiftiIo, DataTypesByteOrdersGzipAndScaling) {
         std::vector<unsigned char> (*enc)(const std::vector<double>&, bool);
         double scale; // values fit the type after this
     };
-    const Case cases[] = {{2, encode<uint8_t>, 0.4},   {256, encode<int8_t>, 0.2},  {4, encode<int16_t>, 1},
-                          {512, encode<uint16_t>, 1},  {8, encode<int32_t>, 1},     {768, encode<uint32_t>, 1},
-                          {1024, encode<int64_t>, 1},  {1280, encode<uint64_t>, 1}, {16, encode<float>, 1},
+    const Case cases[] = {{2, encode<uint8_t>, 0.4},  {256, encode<int8_t>, 0.2},  {4, encode<int16_t>, 1},
+                          {512, encode<uint16_t>, 1}, {8, encode<int32_t>, 1},     {768, encode<uint32_t>, 1},
+                          {1024, encode<int64_t>, 1}, {1280, encode<uint64_t>, 1}, {16, encode<float>, 1},
                           {64, encode<double>, 1}};
     int n = 0;
     for (const Case& c : cases)
@@ -359,11 +364,17 @@ TEST(NiftiIoErrors, EveryBadHeader) {
         {"negative", [](NiftiSpec& s) { s.dim[2] = -2; }, "dims must be positive"},
         {"offset", [](NiftiSpec& s) { s.voxOffset = 100; }, "vox_offset"},
         {"truncated", [](NiftiSpec& s) { s.data.resize(20); }, "file has"},
-        {"hostile", [](NiftiSpec& s) { s.version = 2, s.dim = {3, 2000, 2000, 500, 1, 1, 1, 1}; }, "file has"},
-        {"hostile-gz", [](NiftiSpec& s) { s.gz = true, s.version = 2, s.dim = {3, 2000, 2000, 500, 1, 1, 1, 1}; },
+        {"hostile", [](NiftiSpec& s) { s.version = 2, s.dim = {3, 2000, 2000, 500, 1, 1, 1, 1}; },
+         "file has"},
+        {"hostile-gz",
+         [](NiftiSpec& s) { s.gz = true, s.version = 2, s.dim = {3, 2000, 2000, 500, 1, 1, 1, 1}; },
          "more than a"},
         {"truncated-gz", [](NiftiSpec& s) { s.gz = true, s.data.resize(20); }, "truncated NIfTI file"},
-        {"nan", [](NiftiSpec& s) { s.data = encode<float>({0, 1, NAN, 3, 4, 5, 6, 7}, false); }, "NaN/Inf"},
+        {"nan",
+         [](NiftiSpec& s) {
+             s.data = encode<float>({0, 1, NAN, 3, 4, 5, 6, 7}, false);
+         },
+         "NaN/Inf"},
         {"pixdim", [](NiftiSpec& s) { s.sformCode = 1; }, "voxel size along axis 0"},
     };
     for (const Case& c : cases) {

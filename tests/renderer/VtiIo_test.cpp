@@ -31,8 +31,8 @@ struct VtiSpec {
     std::array<int, 3> dims{3, 4, 5};
     bool cells = false;
     std::string spacing = "1 2 3";
-    std::string direction; // empty: none
-    size_t blockSize = 16; // zlib block size in bytes (small: several blocks)
+    std::string direction;      // empty: none
+    size_t blockSize = 16;      // zlib block size in bytes (small: several blocks)
     bool separateBase64 = true; // VTK's way: header and data as two base64 runs
     std::string arrayName = "density";
     std::string extraArrays; // more DataArray elements inside PointData (ascii)
@@ -120,17 +120,21 @@ fs::path writeVti(const fs::path& path, const std::vector<double>& values, const
     std::array<int, 3> ext{};
     for (int a = 0; a < 3; ++a)
         ext[size_t(a)] = s.cells ? s.dims[size_t(a)] : s.dims[size_t(a)] - 1;
-    std::string extent = "0 " + std::to_string(ext[0]) + " 0 " + std::to_string(ext[1]) + " 0 " + std::to_string(ext[2]);
-    std::string xml = "<?xml version=\"1.0\"?>\n<!-- written by VtiIo_test -->\n<VTKFile type=\"" + s.vtkType +
-                      "\" version=\"1.0\" byte_order=\"" + (s.bigEndian ? "BigEndian" : "LittleEndian") +
-                      "\" header_type=\"" + (s.header64 ? "UInt64" : "UInt32") + "\"";
+    std::string extent =
+        "0 " + std::to_string(ext[0]) + " 0 " + std::to_string(ext[1]) + " 0 " + std::to_string(ext[2]);
+    std::string xml = "<?xml version=\"1.0\"?>\n<!-- written by VtiIo_test -->\n<VTKFile type=\"" +
+                      s.vtkType + "\" version=\"1.0\" byte_order=\"" +
+                      (s.bigEndian ? "BigEndian" : "LittleEndian") + "\" header_type=\"" +
+                      (s.header64 ? "UInt64" : "UInt32") + "\"";
     if (s.zlib) xml += " compressor=\"" + s.compressor + "\"";
     xml += ">\n  <ImageData WholeExtent=\"" + extent + "\" Origin=\"0 0 0\" Spacing=\"" + s.spacing + "\"";
     if (!s.direction.empty()) xml += " Direction=\"" + s.direction + "\"";
     xml += ">\n    <Piece Extent=\"" + extent + "\">\n";
     std::string section = s.cells ? "CellData" : "PointData";
     xml += "      <" + section + " Scalars=\"" + s.arrayName + "\">\n" + s.extraArrays;
-    std::string fmt = s.format == Format::Ascii ? "ascii" : s.format == Format::Binary ? "binary" : "appended";
+    std::string fmt = s.format == Format::Ascii    ? "ascii"
+                      : s.format == Format::Binary ? "binary"
+                                                   : "appended";
     xml += "        <DataArray type=\"" + s.type + "\" Name=\"" + s.arrayName + "\" NumberOfComponents=\"" +
            s.components + "\" format=\"" + fmt + "\"";
     std::string appended;
@@ -161,7 +165,8 @@ fs::path writeVti(const fs::path& path, const std::vector<double>& values, const
         xml += "  <AppendedData encoding=\"base64\">\n   _";
         tail = encoded();
     }
-    if (s.format == Format::AppendedRaw || s.format == Format::AppendedBase64) tail += "\n  </AppendedData>\n";
+    if (s.format == Format::AppendedRaw || s.format == Format::AppendedBase64)
+        tail += "\n  </AppendedData>\n";
     tail += "</VTKFile>\n";
     std::ofstream(path, std::ios::binary) << xml << tail;
     return path;
@@ -208,7 +213,8 @@ TEST(VtiIo, EveryFormatCompressionHeaderAndByteOrder) {
                     for (bool separate : {true, false}) {
                         if (f == Format::Ascii && (zlib || h64 || big || !separate)) continue;
                         VtiSpec s;
-                        s.format = f, s.zlib = zlib, s.header64 = h64, s.bigEndian = big, s.separateBase64 = separate;
+                        s.format = f, s.zlib = zlib, s.header64 = h64, s.bigEndian = big,
+                        s.separateBase64 = separate;
                         s.type = (n % 2) ? "Float64" : "Int16";
                         fs::path p = writeVti(dir / caseName(n++), ramp(s.dims), s);
                         SCOPED_TRACE(p.string());
@@ -222,7 +228,8 @@ TEST(VtiIo, EveryFormatCompressionHeaderAndByteOrder) {
 TEST(VtiIo, EveryDataType) {
     fs::path dir = test::tempDir();
     int n = 0;
-    for (const char* t : {"Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Float32", "Float64"})
+    for (const char* t :
+         {"Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Float32", "Float64"})
         for (bool big : {false, true}) {
             VtiSpec s;
             s.type = t, s.bigEndian = big, s.zlib = n % 3 == 0;
@@ -277,25 +284,34 @@ TEST(VtiIoErrors, EveryBadFile) {
     };
     const std::vector<Case> cases = {
         {"polydata", [](VtiSpec& s) { s.vtkType = "PolyData"; }, "(need ImageData)"},
-        {"lz4", [](VtiSpec& s) { s.zlib = true, s.compressor = "vtkLZ4DataCompressor"; }, "vtkLZ4DataCompressor"},
+        {"lz4", [](VtiSpec& s) { s.zlib = true, s.compressor = "vtkLZ4DataCompressor"; },
+         "vtkLZ4DataCompressor"},
         {"vector", [](VtiSpec& s) { s.components = "3"; }, "3 components"},
         {"type", [](VtiSpec& s) { s.type = "Bit"; }, "unsupported type 'Bit'"},
         {"nbytes", [](VtiSpec& s) { s.editBlock = [](Bytes& b) { b[0] = 7; }; }, "holds 7 bytes"},
         {"cut", [](VtiSpec& s) { s.editBlock = [](Bytes& b) { b.resize(b.size() / 2); }; }, "cut short"},
         {"cut-binary",
-         [](VtiSpec& s) { s.format = Format::Binary, s.editBlock = [](Bytes& b) { b.resize(b.size() - 6); }; },
+         [](VtiSpec& s) {
+             s.format = Format::Binary, s.editBlock = [](Bytes& b) { b.resize(b.size() - 6); };
+         },
          "cut short"},
         {"hostile-blocks",
          [](VtiSpec& s) {
-             s.zlib = true, s.editBlock = [](Bytes& b) { b[0] = 0xff, b[1] = 0xff, b[2] = 0xff, b[3] = 0x7f; };
+             s.zlib = true,
+             s.editBlock = [](Bytes& b) { b[0] = 0xff, b[1] = 0xff, b[2] = 0xff, b[3] = 0x7f; };
          },
          "compressed block count"},
         {"bad-zlib",
-         [](VtiSpec& s) { s.zlib = true, s.editBlock = [](Bytes& b) { b[b.size() - 3] ^= 0x55, b[b.size() - 9] ^= 0x55; }; },
+         [](VtiSpec& s) {
+             s.zlib = true, s.editBlock = [](Bytes& b) { b[b.size() - 3] ^= 0x55, b[b.size() - 9] ^= 0x55; };
+         },
          "zlib block"},
-        {"zlib-size", [](VtiSpec& s) { s.zlib = true, s.editBlock = [](Bytes& b) { b[4] = 8; }; }, "inflates to"},
+        {"zlib-size", [](VtiSpec& s) { s.zlib = true, s.editBlock = [](Bytes& b) { b[4] = 8; }; },
+         "inflates to"},
         {"base64",
-         [](VtiSpec& s) { s.format = Format::Binary, s.editBlock = [](Bytes& b) { b.resize(b.size() - 1); }; },
+         [](VtiSpec& s) {
+             s.format = Format::Binary, s.editBlock = [](Bytes& b) { b.resize(b.size() - 1); };
+         },
          "cut short"},
     };
     for (const Case& c : cases) {
@@ -311,35 +327,45 @@ TEST(VtiIoErrors, EveryBadFile) {
         std::ofstream(p, std::ios::binary) << text;
         return p;
     };
-    const std::string head = "<VTKFile type=\"ImageData\" byte_order=\"LittleEndian\"><ImageData WholeExtent=\"0 1 0 1 0 1\">"
-                             "<Piece Extent=\"0 1 0 1 0 1\"><PointData>";
-    fs::path p = write("few.vti", head + "<DataArray type=\"Float32\" Name=\"a\" format=\"ascii\">1 2 3 4 5 6 7</DataArray>"
-                                         "</PointData></Piece></ImageData></VTKFile>");
+    const std::string head =
+        "<VTKFile type=\"ImageData\" byte_order=\"LittleEndian\"><ImageData WholeExtent=\"0 1 0 1 0 1\">"
+        "<Piece Extent=\"0 1 0 1 0 1\"><PointData>";
+    fs::path p = write(
+        "few.vti", head + "<DataArray type=\"Float32\" Name=\"a\" format=\"ascii\">1 2 3 4 5 6 7</DataArray>"
+                          "</PointData></Piece></ImageData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "too short"});
-    p = write("count.vti", head + "<DataArray type=\"Float32\" Name=\"a\" format=\"ascii\">1 2 3 4 5 6 7 8 9</DataArray>"
-                                   "</PointData></Piece></ImageData></VTKFile>");
+    p = write("count.vti",
+              head + "<DataArray type=\"Float32\" Name=\"a\" format=\"ascii\">1 2 3 4 5 6 7 8 9</DataArray>"
+                     "</PointData></Piece></ImageData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "more than the 8 values"});
-    p = write("junk.vti", head + "<DataArray type=\"Float32\" Name=\"a\" format=\"ascii\">1 2 3 x 5 6 7 8</DataArray>"
-                                  "</PointData></Piece></ImageData></VTKFile>");
+    p = write("junk.vti",
+              head + "<DataArray type=\"Float32\" Name=\"a\" format=\"ascii\">1 2 3 x 5 6 7 8</DataArray>"
+                     "</PointData></Piece></ImageData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "'x', not a number"});
     p = write("b64.vti", head + "<DataArray type=\"Float32\" Name=\"a\" format=\"binary\">AAA*</DataArray>"
-                                 "</PointData></Piece></ImageData></VTKFile>");
+                                "</PointData></Piece></ImageData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "bad base64"});
     p = write("noarray.vti", head + "</PointData></Piece></ImageData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "no point or cell data"});
-    p = write("offset.vti", head + "<DataArray type=\"Float32\" Name=\"a\" format=\"appended\" offset=\"999\"/>"
-                                    "</PointData></Piece></ImageData><AppendedData encoding=\"raw\">_abc</AppendedData></VTKFile>");
+    p = write(
+        "offset.vti",
+        head +
+            "<DataArray type=\"Float32\" Name=\"a\" format=\"appended\" offset=\"999\"/>"
+            "</PointData></Piece></ImageData><AppendedData encoding=\"raw\">_abc</AppendedData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "past the end"});
     p = write("huge.vti", "<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 99999 0 99999 0 99999\">"
                           "<Piece Extent=\"0 99999 0 99999 0 99999\"><PointData><DataArray type=\"Float32\" "
                           "format=\"ascii\">1</DataArray></PointData></Piece></ImageData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "absurd"});
-    p = write("pieces.vti", "<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 1 0 1 0 1\"><Piece Extent=\"0 1 0 1 0 0\"/>"
-                            "<Piece Extent=\"0 1 0 1 1 1\"/></ImageData></VTKFile>");
+    p = write(
+        "pieces.vti",
+        "<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 1 0 1 0 1\"><Piece Extent=\"0 1 0 1 0 0\"/>"
+        "<Piece Extent=\"0 1 0 1 1 1\"/></ImageData></VTKFile>");
     expectErrorContaining([&] { loadVti(p); }, {p.string(), "2 pieces"});
     VolumeLoadOptions opt;
     opt.grid = "temperature";
     VtiSpec s;
     p = writeVti(dir / "name.vti", ramp(s.dims), s);
-    expectErrorContaining([&] { loadVti(p, opt); }, {p.string(), "no data array named 'temperature'", "density"});
+    expectErrorContaining([&] { loadVti(p, opt); },
+                          {p.string(), "no data array named 'temperature'", "density"});
 }
