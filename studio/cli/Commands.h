@@ -15,5 +15,6 @@ void addInfoCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
 void addExportWebCommand(CLI::App& app);
+void addImportCommand(CLI::App& app);
 
 } // namespace eigenpack::cli

@@ -5,6 +5,7 @@
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
+#include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCaster.h"
 
 #include <CLI/CLI.hpp>
@@ -24,10 +25,25 @@ struct RenderOptions {
     bool noPng = false;
     bool noExr = false;
     int sheetViews = 36;
+    std::string
+        volume; // replaces the project's volume (a file or DICOM folder, relative to the working folder)
+    std::string grid; // replaces volume.grid
+    std::string up;   // replaces volume.up
 };
 
 void runRender(const RenderOptions& o) {
     Project project = loadProject(o.project);
+    if (!o.volume.empty()) {
+        project.volume.path = fs::absolute(o.volume);
+        project.volume.phantomSize = 0;
+        project.volume.window.reset(); // the project's window belongs to its own volume
+    }
+    if (!o.grid.empty()) project.volume.grid = o.grid;
+    if (!o.up.empty()) {
+        auto axis = upAxisFromName(o.up);
+        if (!axis) throw Error("--up '" + o.up + "': expected +x, -x, +y, -y, +z or -z");
+        project.volume.up = *axis;
+    }
     Volume volume = loadProjectVolume(project);
     ViewSet viewSet = projectViewSet(project, volume);
     fs::path out = o.out.empty() ? fs::path("out") / project.name / "views" : fs::path(o.out);
@@ -93,6 +109,13 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_flag("--no-exr", options->noExr, "Skip the half-float EXR images (then PNG is the image set)");
     cmd->add_option("--sheet", options->sheetViews, "Views on the contact sheet (0: none)")
         ->capture_default_str();
+    cmd->add_option(
+        "--volume", options->volume,
+        "Render this volume instead of the project's (any format loadVolume reads, or a DICOM folder)");
+    cmd->add_option("--grid", options->grid,
+                    "OpenVDB grid / .vti array to read (default: density / active scalars)");
+    cmd->add_option("--up", options->up,
+                    "Volume axis that points up (+y, -z, ...; default: the project's volume.up)");
     cmd->callback([options] { runRender(*options); });
 }
 

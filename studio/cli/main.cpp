@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     eigenpack::cli::addReportCommand(app);
     eigenpack::cli::addBenchCommand(app);
     eigenpack::cli::addExportWebCommand(app);
+    eigenpack::cli::addImportCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -147,6 +147,7 @@ json projectToJson(const Project& p) {
                              {"supersample", p.volume.phantomSupersample}};
     else
         volume["path"] = p.volume.path.generic_string();
+    if (!p.volume.grid.empty()) volume["grid"] = p.volume.grid;
     if (p.volume.window) volume["window"] = {p.volume.window->low, p.volume.window->high};
     volume["up"] = toString(p.volume.up);
     json bake = bakeToJson(p.bake);
@@ -193,6 +194,11 @@ Project projectFromJson(const json& j, const fs::path& file) {
             p.volume.path = v.at("path").get<std::string>();
         } else {
             throw Error("'volume' needs a 'path' or a 'phantom'");
+        }
+        if (v.contains("grid")) {
+            if (!v.at("grid").is_string())
+                throw Error("'volume.grid' must be a string (a grid or array name)");
+            p.volume.grid = v.at("grid").get<std::string>();
         }
         if (v.contains("up")) {
             std::string up = v.at("up").get<std::string>();
@@ -263,6 +269,7 @@ void saveProject(const fs::path& file, const Project& project) {
 Volume loadProjectVolume(const Project& project) {
     VolumeLoadOptions options;
     options.window = project.volume.window;
+    options.grid = project.volume.grid;
     Volume volume = project.volume.isPhantom()
                         ? sheppLoganPhantom(project.volume.phantomSize, project.volume.phantomSupersample)
                         : loadVolume(project.resolve(project.volume.path), options);

@@ -22,7 +22,9 @@ namespace eigenpack {
 constexpr int kProjectVersion = 1;
 
 struct VolumeSource {
-    std::filesystem::path path; // a volume file (.json sidecar, .nrrd, .mhd/.mha); empty when phantom
+    std::filesystem::path path; // a volume file (loadVolume: .json sidecar, .nrrd, .mhd/.mha, .vdb, .nii,
+                                // .vti, DICOM folder); empty when phantom
+    std::string grid;           // JSON volume.grid: the OpenVDB grid / .vti array to read (empty: default)
     int phantomSize = 0;        // > 0: the built-in Shepp-Logan phantom at this size
     int phantomSupersample = 1; // samples per voxel side (anti-aliased edges)
     std::optional<ValueWindow> window;
