@@ -169,8 +169,9 @@ bool App::doSave(const fs::path& file) {
     }
 }
 
-bool App::openVolume(const fs::path& file) {
+bool App::openVolume(const fs::path& file, const std::string& grid) {
     VolumeSource s;
+    s.grid = grid;
     std::error_code ec;
     // Stored absolute: a path typed relative to the working folder means nothing next to the project.
     s.path = fs::absolute(file, ec).lexically_normal();
@@ -186,8 +187,20 @@ bool App::openVolume(const fs::path& file) {
 }
 
 void App::openImageFolder(const fs::path& dir) {
+    std::error_code ec;
+    if (fs::is_directory(dir, ec) && !fs::exists(dir / "manifest.json", ec)) {
+        projectPanel.askLayout(dir);
+        message = dir.string() + " has no manifest.json: choose how its images were taken (Volume panel)";
+        return;
+    }
     imageLoader.start(dir);
     message = "loading " + dir.string();
+}
+
+void App::openImageFolder(const fs::path& dir, const ImportLayout& layout) {
+    projectPanel.layoutDir.clear();
+    imageLoader.start(dir, layout);
+    message = "importing " + dir.string();
 }
 
 void App::performPending() {
@@ -487,6 +500,9 @@ nlohmann::json App::stateJson() {
     j["volume"] = {{"name", v.name},         {"dims", v.dims},
                    {"spacing", v.spacing},   {"type", toString(v.sourceType)},
                    {"range", v.sourceRange}, {"window", {v.window.low, v.window.high}}};
+    j["image_folder"] = {{"path", doc.imageFolderPath.string()},
+                         {"views", doc.imageFolder ? doc.imageFolder->size() : 0},
+                         {"asking_layout", projectPanel.layoutDir.string()}};
     j["busy"] = {{"analysis", analysis.busy()}, {"preview", preview.busy()}, {"bake", bake.busy()}};
     json e;
     const AnalysisStatus st = analysis.status();

@@ -72,9 +72,13 @@ struct App {
     void requestQuit();
     void doNew();
     bool doOpen(const std::filesystem::path& file);
-    bool doSave(const std::filesystem::path& file);         // empty: the document's own file
-    bool openVolume(const std::filesystem::path& file);     // false: message says why
-    void openImageFolder(const std::filesystem::path& dir); // loads in the background
+    bool doSave(const std::filesystem::path& file); // empty: the document's own file
+    // false: message says why. `grid`: the OpenVDB grid / .vti array (empty: the default).
+    bool openVolume(const std::filesystem::path& file, const std::string& grid = {});
+    // Loads in the background. A folder without manifest.json is not loaded: the project panel
+    // asks for its layout (turntable, grid or layout file) and calls the overload with it.
+    void openImageFolder(const std::filesystem::path& dir);
+    void openImageFolder(const std::filesystem::path& dir, const ImportLayout& layout);
     enum class Answer { Save, Discard, Cancel };
     void answerUnsaved(Answer a);
     void answerRecover(bool recover);

@@ -5,22 +5,24 @@
 
 namespace eigenpack::studio {
 
-void ImageFolderLoader::start(const std::filesystem::path& dir) {
+void ImageFolderLoader::start(const std::filesystem::path& dir, std::optional<ImportLayout> layout) {
     {
         std::lock_guard lock(mMutex);
         mResult.reset();
         mDone = mTotal = 0;
     }
-    mWorker.submit([this, dir](const std::atomic<bool>& cancel) {
+    mWorker.submit([this, dir, layout](const std::atomic<bool>& cancel) {
         Result r;
         r.dir = dir;
         try {
-            r.set = std::make_shared<const ImageSet>(loadImageSet(dir, [&](int done, int total) {
-                if (cancel) throw Error("image folder load cancelled"); // loadImageSet lets callbacks cancel
+            auto progress = [&](int done, int total) {
+                if (cancel) throw Error("image folder load cancelled"); // the loaders let callbacks cancel
                 std::lock_guard lock(mMutex);
                 mDone = done;
                 mTotal = total;
-            }));
+            };
+            r.set = std::make_shared<const ImageSet>(layout ? importImages(dir, *layout, progress)
+                                                            : loadImageSet(dir, progress));
         } catch (const std::exception& e) {
             if (cancel) return; // superseded by a newer load
             r.error = e.what();

@@ -1,9 +1,11 @@
 // Loads an image-set folder (loadImageSet) on a background worker, so opening 900 EXR views
 // does not freeze the UI. The UI thread starts a load, polls progress, and takes the result once.
+// A folder without manifest.json is imported with a layout (importImages, ImageFolderImport.h).
 #pragma once
 
 #include "BackgroundJobs.h"
 #include "eigenpack/core/ImageSet.h"
+#include "eigenpack/io/ImageFolderImport.h"
 
 #include <filesystem>
 #include <memory>
@@ -20,10 +22,11 @@ struct ImageFolderLoader {
         std::string error;                   // names the file (Error from loadImageSet)
     };
 
-    void start(const std::filesystem::path& dir); // replaces (cancels) a load in progress
-    std::optional<Result> take();                 // the finished load, once
-    bool busy();                                  // loading, or a result not taken yet
-    std::pair<int, int> progress();               // images done, total
+    // Replaces (cancels) a load in progress. With a layout: imports the folder's images.
+    void start(const std::filesystem::path& dir, std::optional<ImportLayout> layout = std::nullopt);
+    std::optional<Result> take();   // the finished load, once
+    bool busy();                    // loading, or a result not taken yet
+    std::pair<int, int> progress(); // images done, total
 
   private:
     std::mutex mMutex;

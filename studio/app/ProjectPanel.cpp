@@ -3,10 +3,16 @@
 #include "App.h"
 #include "eigenpack/player/Error.h"
 
+#include <algorithm>
 #include <imgui.h>
 #include <imgui_stdlib.h>
 
 namespace eigenpack::studio {
+
+namespace {
+constexpr const char* kVolumeFormats =
+    ".json (raw), .nrrd/.nhdr, .mhd/.mha, .vdb, .nii/.nii.gz, .vti, DICOM folder or .dcm";
+} // namespace
 
 void ProjectPanel::draw(App& app) {
     Document& doc = app.doc;
@@ -91,9 +97,28 @@ void ProjectPanel::draw(App& app) {
             }
             windowSynced = false;
         }
+        if (!doc.project.volume.isPhantom()) {
+            int up = int(doc.project.volume.up);
+            const char* axes[] = {"+y", "-y", "+z", "-z", "+x", "-x"}; // UpAxis order
+            if (ImGui::Combo("up axis", &up, axes, 6) && up != int(doc.project.volume.up)) {
+                VolumeSource s = doc.project.volume;
+                s.up = UpAxis(up);
+                try {
+                    setVolumeSource(doc, s);
+                } catch (const std::exception& e) {
+                    app.message = e.what();
+                }
+            }
+            if (!doc.project.volume.grid.empty())
+                ImGui::Text("grid / array %s", doc.project.volume.grid.c_str());
+        }
         ImGui::InputText("volume file", &volumeInput);
+        ImGui::InputText("grid / array", &gridInput);
+        ImGui::PushTextWrapPos(0.0f);
+        ImGui::TextDisabled("%s", kVolumeFormats);
+        ImGui::PopTextWrapPos();
         if (ImGui::Button("Open volume")) {
-            app.openVolume(volumeInput);
+            app.openVolume(volumeInput, gridInput);
             windowSynced = false;
         }
         ImGui::SameLine();
@@ -115,7 +140,40 @@ void ProjectPanel::draw(App& app) {
         } else if (ImGui::Button("Open image folder")) {
             app.openImageFolder(imageFolderInput);
         }
+        if (!layoutDir.empty()) drawLayoutQuestion(app);
     }
+}
+
+void ProjectPanel::drawLayoutQuestion(App& app) {
+    ImGui::Separator();
+    ImGui::TextWrapped(
+        "%s has no manifest.json. How were its images taken? (name order: shot 2 before shot 10)",
+        layoutDir.string().c_str());
+    int kind = int(layout.kind);
+    ImGui::RadioButton("turntable", &kind, int(ImportLayout::Kind::Turntable));
+    ImGui::SameLine();
+    ImGui::RadioButton("grid", &kind, int(ImportLayout::Kind::Grid));
+    ImGui::SameLine();
+    ImGui::RadioButton("layout file", &kind, int(ImportLayout::Kind::LayoutFile));
+    layout.kind = ImportLayout::Kind(kind);
+    if (layout.kind == ImportLayout::Kind::LayoutFile) {
+        ImGui::InputText("layout JSON", &layoutFileInput);
+        layout.layoutFile = layoutFileInput;
+    } else {
+        ImGui::InputInt("views around", &layout.azimuthCount);
+        if (layout.kind == ImportLayout::Kind::Grid) {
+            ImGui::InputInt("elevation rows", &layout.elevationCount);
+            ImGui::Checkbox("hemisphere", &layout.hemisphere);
+            ImGui::InputFloat("max elevation", &layout.maxElevationDeg, 0, 0, "%.1f deg");
+        }
+        ImGui::InputFloat("field of view", &layout.fovYDeg, 0, 0, "%.1f deg");
+        ImGui::Checkbox("turning the other way", &layout.reverse);
+        layout.azimuthCount = std::max(layout.azimuthCount, 1);
+        layout.elevationCount = std::max(layout.elevationCount, 1);
+    }
+    if (ImGui::Button("Import")) app.openImageFolder(layoutDir, layout);
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel import")) layoutDir.clear();
 }
 
 } // namespace eigenpack::studio

@@ -2,6 +2,9 @@
 // its info (dims, spacing, voxel type, value range, value window).
 #pragma once
 
+#include "eigenpack/io/ImageFolderImport.h"
+
+#include <filesystem>
 #include <string>
 
 namespace eigenpack::studio {
@@ -10,12 +13,24 @@ struct App;
 
 struct ProjectPanel {
     std::string pathInput;        // project file for open / save as
-    std::string volumeInput;      // volume file (.json sidecar, .nrrd, .mhd/.mha)
-    std::string imageFolderInput; // image-set folder (manifest.json)
+    std::string volumeInput;      // volume file (any loadVolume format) or DICOM folder
+    std::string gridInput;        // OpenVDB grid / .vti array (empty: density / active scalars)
+    std::string imageFolderInput; // image-set folder (manifest.json), or renders to import
+    // A folder without manifest.json waits here for its layout (App::openImageFolder).
+    std::filesystem::path layoutDir;
+    ImportLayout layout;
+    std::string layoutFileInput;
     double windowLow = 0, windowHigh = 1;
     bool windowSynced = false; // windowLow/High show the loaded volume's window
 
     void draw(App& app);
+    void askLayout(const std::filesystem::path& dir) {
+        layoutDir = dir;
+        imageFolderInput = dir.string();
+    }
+
+  private:
+    void drawLayoutQuestion(App& app);
 };
 
 } // namespace eigenpack::studio

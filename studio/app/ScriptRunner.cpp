@@ -199,8 +199,35 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
         if (!app.openVolume(rest)) throw Error(app.message);
     } else if (cmd == "open-images") {
         app.openImageFolder(rest);
+        // A folder without manifest.json: the panel now asks for its layout (import-images answers).
+        if (app.projectPanel.layoutDir == std::filesystem::path(rest)) return true;
         waiting = "images";
         waitPath = rest;
+        waitUntil = app.now + kDefaultTimeout;
+    } else if (cmd == "import-images") {
+        // import-images turntable N DIR | import-images grid AZxEL DIR: a folder without a manifest.
+        std::istringstream args(rest);
+        std::string kind, count;
+        args >> kind >> count;
+        std::string dir;
+        std::getline(args, dir);
+        dir = trim(dir);
+        ImportLayout layout;
+        if (kind == "turntable") {
+            layout.kind = ImportLayout::Kind::Turntable;
+            layout.azimuthCount = std::stoi(count);
+        } else if (kind == "grid") {
+            layout.kind = ImportLayout::Kind::Grid;
+            const size_t x = count.find('x');
+            if (x == std::string::npos) throw Error("import-images grid needs AZxEL, got '" + count + "'");
+            layout.azimuthCount = std::stoi(count.substr(0, x));
+            layout.elevationCount = std::stoi(count.substr(x + 1));
+        } else {
+            throw Error("import-images needs 'turntable N DIR' or 'grid AZxEL DIR'");
+        }
+        app.openImageFolder(dir, layout);
+        waiting = "images";
+        waitPath = dir;
         waitUntil = app.now + kDefaultTimeout;
     } else if (cmd == "new") {
         app.requestNew();

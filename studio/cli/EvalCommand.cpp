@@ -5,6 +5,7 @@
 #include "RuntimeFigures.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackInfo.h"
+#include "eigenpack/io/CodecBaselines.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/pipeline/EvaluatePack.h"
@@ -32,7 +33,32 @@ struct EvalOptions {
     std::string seams;
     int seamKernel = 3;
     bool playerBench = false;
+    bool codecs = false;
 };
+
+// ASTC 6x6 and BC1 on the same views: at their own rate (the views' size) and at the pack's
+// bytes (each view coded at the largest size that fits, upscaled back for the metrics).
+std::vector<ComparePoint> textureCodecs(const ImageSet& truth, uint64_t packBytes) {
+    std::vector<ComparePoint> out;
+    for (int block : {6, 0}) {
+        CodecBaselineSettings s;
+        s.astcBlocks = block > 0 ? std::vector<int>{block} : std::vector<int>{};
+        s.bc1 = block == 0;
+        s.jpegQualities.clear();
+        s.webpQualities.clear();
+        s.raw8 = false;
+        for (ComparePoint& p : codecBaselines(truth, s))
+            out.push_back(p);
+        const std::array<int, 2> size =
+            codedSizeForBytes(truth.width(), truth.height(), truth.size(), block, packBytes);
+        if (size[0] == 0) continue;
+        s.codedWidth = size[0];
+        s.codedHeight = size[1];
+        for (ComparePoint& p : codecBaselines(truth, s))
+            out.push_back(p);
+    }
+    return out;
+}
 
 double finiteOr(double v, double fallback) {
     return std::isfinite(v) ? v : fallback;
@@ -80,6 +106,8 @@ void runEval(const EvalOptions& o) {
     double msSmooth = 1000.0 * smoothSeconds / m.viewCount();
     std::vector<SectionBytes> sections = bytesBySection(p.bytes);
     const RuntimeFigures runtime = runtimeFigures(p.bytes, o.pack, o.playerBench);
+    std::vector<ComparePoint> codecs;
+    if (o.codecs) codecs = textureCodecs(truth, p.bytes.size());
     if (o.json) {
         nlohmann::json j;
         j["pack"] = o.pack;
@@ -106,6 +134,15 @@ void runEval(const EvalOptions& o) {
         for (const auto& sec : sections)
             b[sec.id] = sec.bytes;
         j["runtime"] = runtimeFiguresJson(runtime);
+        if (o.codecs) {
+            auto& c = j["codecs"] = nlohmann::json::array();
+            for (const ComparePoint& q : codecs)
+                c.push_back({{"method", q.method},
+                             {"params", q.params},
+                             {"bytes", q.bytes},
+                             {"psnr", finiteOr(q.psnrDb, 999)},
+                             {"ssim", q.ssim}});
+        }
         std::printf("%s\n", j.dump().c_str());
         return;
     }
@@ -128,6 +165,10 @@ void runEval(const EvalOptions& o) {
     if (!o.heatMap.empty())
         std::printf("  heat   error map of view %d -> %s\n", s.worstPsnrView, o.heatMap.c_str());
     std::fputs(runtimeFiguresText(runtime).c_str(), stdout);
+    for (const ComparePoint& q : codecs)
+        std::printf("  codec  %-4s %-26s %10s  PSNR %6.2f dB  SSIM %.4f%s\n", q.method.c_str(),
+                    q.params.c_str(), formatBytes(double(q.bytes)).c_str(), finiteOr(q.psnrDb, 999), q.ssim,
+                    q.bytes <= p.bytes.size() ? "  (within the pack's bytes)" : "");
 }
 
 } // namespace
@@ -144,6 +185,9 @@ void addEvalCommand(CLI::App& app) {
     addSeamOption(*cmd, o->seams, o->seamKernel);
     cmd->add_flag("--player-bench", o->playerBench,
                   "Also measure the desktop player's frame time on this machine (eigenpack-player --bench)");
+    cmd->add_flag("--codecs", o->codecs,
+                  "Also code the views with ASTC 6x6 and BC1: at the views' size and at the pack's bytes "
+                  "(each view downscaled to fit, upscaled back to be measured)");
     cmd->callback([o] { runEval(*o); });
 }
 

@@ -59,7 +59,8 @@ void runImport(const ImportOptions& o) {
         layout.kind = ImportLayout::Kind::Turntable;
         layout.azimuthCount = o.turntable;
     }
-    if (layout.kind != ImportLayout::Kind::LayoutFile && (layout.azimuthCount < 1 || layout.elevationCount < 1))
+    if (layout.kind != ImportLayout::Kind::LayoutFile &&
+        (layout.azimuthCount < 1 || layout.elevationCount < 1))
         throw Error("import: view counts must be at least 1");
 
     std::unique_ptr<Progress> bar;
@@ -75,37 +76,43 @@ void runImport(const ImportOptions& o) {
     saveImageSet(o.out, set, {}, step("write"));
     if (bar) bar->finish();
     const ViewSetSettings& s = set.viewSet.settings();
-    std::printf("imported %d views of %d x %d from %s\n", set.size(), set.width(), set.height(), o.dir.c_str());
+    std::printf("imported %d views of %d x %d from %s\n", set.size(), set.width(), set.height(),
+                o.dir.c_str());
     if (set.viewSet.isGrid())
         std::printf("         %d azimuth x %d elevation%s, elevations %s, fov %.0f deg\n", s.azimuthCount,
                     s.elevationCount, s.hemisphere ? " (hemisphere)" : "",
-                    s.elevationCount == 1 ? "0" : (std::to_string(int(s.hemisphere ? 0 : -s.maxElevationDeg)) +
-                                                   ".." + std::to_string(int(s.maxElevationDeg)) + " deg")
-                                                      .c_str(),
+                    s.elevationCount == 1 ? "0"
+                                          : (std::to_string(int(s.hemisphere ? 0 : -s.maxElevationDeg)) +
+                                             ".." + std::to_string(int(s.maxElevationDeg)) + " deg")
+                                                .c_str(),
                     double(s.fovYDeg));
-    std::printf("wrote    %s/manifest.json (+ EXR + PNG); next: eigenpack bake %s -o PACK.epk\n", o.out.c_str(),
-                o.out.c_str());
+    std::printf("wrote    %s/manifest.json (+ EXR + PNG); next: eigenpack bake %s -o PACK.epk\n",
+                o.out.c_str(), o.out.c_str());
 }
 
 } // namespace
 
 void addImportCommand(CLI::App& app) {
     auto o = std::make_shared<ImportOptions>();
-    CLI::App* cmd = app.add_subcommand("import", "Turn a folder of renders (.png / .exr) into an image set to bake");
+    CLI::App* cmd =
+        app.add_subcommand("import", "Turn a folder of renders (.png / .exr) into an image set to bake");
     cmd->add_option("dir", o->dir, "Folder of images (taken in natural name order unless --layout)")
         ->required()
         ->check(CLI::ExistingDirectory);
     cmd->add_option("-o,--out", o->out, "Image-set folder to write (manifest.json + images)")->required();
-    cmd->add_option("--layout", o->layout, "Layout JSON (docs/image-sets.md): a grid with a file pattern, or a view list")
+    cmd->add_option("--layout", o->layout,
+                    "Layout JSON (docs/image-sets.md): a grid with a file pattern, or a view list")
         ->check(CLI::ExistingFile);
     cmd->add_option("--grid", o->grid, "AZxEL: AZ views around at each of EL elevations, lowest row first");
     cmd->add_option("--turntable", o->turntable, "N views around at elevation 0");
-    cmd->add_flag("--hemisphere", o->hemisphere, "--grid rows span [0, max-elevation] instead of [-max, +max]");
+    cmd->add_flag("--hemisphere", o->hemisphere,
+                  "--grid rows span [0, max-elevation] instead of [-max, +max]");
     cmd->add_option("--max-elevation", o->maxElevation, "--grid: the highest row's elevation (degrees)")
         ->capture_default_str();
     cmd->add_option("--fov", o->fov, "The renders' vertical field of view (degrees)")->capture_default_str();
-    cmd->add_flag("--reverse", o->reverse,
-                  "The files turn the other way round (file k shows azimuth -k * 360/N: object turned, not camera)");
+    cmd->add_flag(
+        "--reverse", o->reverse,
+        "The files turn the other way round (file k shows azimuth -k * 360/N: object turned, not camera)");
     cmd->callback([o] { runImport(*o); });
 }
 

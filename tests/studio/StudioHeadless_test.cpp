@@ -436,3 +436,33 @@ TEST(StudioHeadless, EstimatePanelShowsThePlayersRuntimeFiguresAndMeasuredGlFps)
     EXPECT_DOUBLE_EQ(e["fps"].get<double>(), 1000.0 / m["gl_ms"].get<double>());
     EXPECT_GT(e["reference_fps"].get<double>(), 0.0);
 }
+
+TEST(StudioHeadless, ImageFolderWithoutManifestAsksForTheLayoutThenImports) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    const fs::path dir = test::tempDir();
+    const fs::path project = copyDefaultProject(dir);
+    const fs::path shots = dir / "shots";
+    fs::create_directories(shots);
+    for (int k = 0; k < 12; ++k) {
+        ImageRGBA img(16, 16);
+        for (float& v : img.rgba)
+            v = float(k + 1) / 16.0f;
+        std::string name = "turn ";
+        name += std::to_string(k + 1);
+        name += ".png";
+        writePng(shots / name, img);
+    }
+    const std::string script = "open-images " + shots.string() + "\ndump-state " +
+                               (dir / "asking.json").string() + "\nimport-images turntable 12 " +
+                               shots.string() + "\ndump-state " + (dir / "imported.json").string() +
+                               "\nquit\n";
+    ASSERT_EQ(runStudio(dir, project, script), 0) << logOf(dir);
+    const json asking = readJson(dir / "asking.json");
+    EXPECT_EQ(asking["image_folder"]["asking_layout"], shots.string());
+    EXPECT_EQ(asking["image_folder"]["views"], 0);
+    EXPECT_NE(asking["message"].get<std::string>().find("no manifest.json"), std::string::npos);
+    const json imported = readJson(dir / "imported.json");
+    EXPECT_EQ(imported["image_folder"]["path"], shots.string());
+    EXPECT_EQ(imported["image_folder"]["views"], 12);
+    EXPECT_EQ(imported["image_folder"]["asking_layout"], "");
+}

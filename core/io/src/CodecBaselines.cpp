@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <squish.h>
 #include <type_traits>
 #include <zstd.h>
@@ -80,13 +81,37 @@ void addView(Sums& s, int view, const ImageRGBA& ref, const ImageRGBA& test, uin
     s.bytes[size_t(view)] = bytes;
 }
 
+// The image a fixed-rate codec codes: the view, or its area-downscaled copy at w x h.
+ImageRGBA codedInput(const ImageRGBA& img, int w, int h) {
+    if (w == img.width && h == img.height) return img;
+    const cv::Mat src(img.height, img.width, CV_32FC4, const_cast<float*>(img.rgba.data()));
+    ImageRGBA out(w, h);
+    cv::Mat dst(h, w, CV_32FC4, out.rgba.data());
+    cv::resize(src, dst, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    return out;
+}
+
+// The decoded image back at the render's size (bilinear), for the metrics.
+ImageRGBA atFullSize(ImageRGBA decoded, int w, int h) {
+    if (w == decoded.width && h == decoded.height) return decoded;
+    const cv::Mat src(decoded.height, decoded.width, CV_32FC4, decoded.rgba.data());
+    ImageRGBA out(w, h);
+    cv::Mat dst(h, w, CV_32FC4, out.rgba.data());
+    cv::resize(src, dst, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+    return out;
+}
+
+std::string atSize(int w, int h, const ImageSet& set) {
+    return w == set.width() && h == set.height() ? std::string() : cat(" at ", w, "x", h);
+}
+
 // body(view, worker) for every view of the set on `threads` threads (parallelFor).
 template <class Body> void forEachView(const ImageSet& set, int threads, Body&& body) {
     parallelFor(
         size_t(set.size()), [&](size_t v, int worker) { body(int(v), worker); }, threads);
 }
 
-ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) {
+ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak, int w, int h) {
     astcenc_config config;
     if (astcenc_config_init(ASTCENC_PRF_LDR, unsigned(block), unsigned(block), 1, ASTCENC_PRE_MEDIUM, 0,
                             &config) != ASTCENC_SUCCESS)
@@ -95,14 +120,13 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) 
     for (auto& c : contexts)
         if (astcenc_context_alloc(&config, 1, &c) != ASTCENC_SUCCESS)
             throw Error("astcenc: context allocation failed");
-    const int w = set.width(), h = set.height();
     const size_t blocks = size_t((w + block - 1) / block) * size_t((h + block - 1) / block);
     const astcenc_swizzle swizzle{ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A};
     Sums sums(set.size());
     try {
         forEachView(set, threads, [&](int v, int worker) {
             astcenc_context* ctx = contexts[size_t(worker)];
-            std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
+            std::vector<uint8_t> in = rgba8(codedInput(set.images[size_t(v)], w, h), peak);
             void* slice = in.data();
             astcenc_image image{unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &slice};
             std::vector<uint8_t> coded(blocks * 16);
@@ -119,7 +143,8 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) 
                 throw Error(cat("astcenc: view ", v, ": ", astcenc_get_error_string(e)));
             ImageRGBA test;
             fromRgba8(decoded, test, w, h, peak);
-            addView(sums, v, set.images[size_t(v)], test, coded.size());
+            addView(sums, v, set.images[size_t(v)], atFullSize(std::move(test), set.width(), set.height()),
+                    coded.size());
         });
     } catch (...) {
         for (auto* c : contexts)
@@ -128,24 +153,24 @@ ComparePoint astcPoint(const ImageSet& set, int block, int threads, float peak) 
     }
     for (auto* c : contexts)
         astcenc_context_free(c);
-    return finish("astc", cat(block, "x", block, " medium"), sums);
+    return finish("astc", cat(block, "x", block, " medium", atSize(w, h, set)), sums);
 }
 
-ComparePoint bc1Point(const ImageSet& set, int threads, float peak) {
-    const int w = set.width(), h = set.height();
+ComparePoint bc1Point(const ImageSet& set, int threads, float peak, int w, int h) {
     const int flags = squish::kDxt1 | squish::kColourClusterFit;
     const size_t size = size_t(squish::GetStorageRequirements(w, h, flags));
     Sums sums(set.size());
     forEachView(set, threads, [&](int v, int) {
-        std::vector<uint8_t> in = rgba8(set.images[size_t(v)], peak);
+        std::vector<uint8_t> in = rgba8(codedInput(set.images[size_t(v)], w, h), peak);
         std::vector<uint8_t> coded(size), decoded(in.size());
         squish::CompressImage(in.data(), w, h, coded.data(), flags);
         squish::DecompressImage(decoded.data(), w, h, coded.data(), flags);
         ImageRGBA test;
         fromRgba8(decoded, test, w, h, peak);
-        addView(sums, v, set.images[size_t(v)], test, coded.size());
+        addView(sums, v, set.images[size_t(v)], atFullSize(std::move(test), set.width(), set.height()),
+                coded.size());
     });
-    return finish("bc1", "cluster fit", sums);
+    return finish("bc1", "cluster fit" + atSize(w, h, set), sums);
 }
 
 // The 8-bit input itself, uncompressed: the ceiling every codec here works under.
@@ -208,13 +233,15 @@ std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselin
     auto say = [&](const std::string& label) {
         if (progress) progress(label);
     };
+    const int cw = s.codedWidth > 0 ? s.codedWidth : set.width();
+    const int ch = s.codedHeight > 0 ? s.codedHeight : set.height();
     for (int b : s.astcBlocks) {
         say(cat("ASTC ", b, "x", b));
-        out.push_back(astcPoint(set, b, threads, peak));
+        out.push_back(astcPoint(set, b, threads, peak, cw, ch));
     }
     if (s.bc1) {
         say("BC1");
-        out.push_back(bc1Point(set, threads, peak));
+        out.push_back(bc1Point(set, threads, peak, cw, ch));
     }
     for (int q : s.jpegQualities) {
         say(cat("JPEG q", q));
@@ -228,6 +255,19 @@ std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselin
     for (ComparePoint& p : out)
         p.peak = peak;
     return out;
+}
+
+std::array<int, 2> codedSizeForBytes(int width, int height, int views, int block, uint64_t bytes) {
+    // BC1: 4x4 blocks of 8 bytes; ASTC: block x block of 16 bytes.
+    const int side = block > 0 ? block : 4;
+    const uint64_t perBlock = block > 0 ? 16 : 8;
+    std::array<int, 2> best{0, 0};
+    for (int w = 1; w <= width; ++w) {
+        const int h = std::max(1, int(std::lround(double(w) * height / width)));
+        const uint64_t blocks = uint64_t((w + side - 1) / side) * uint64_t((h + side - 1) / side);
+        if (blocks * perBlock * uint64_t(views) <= bytes) best = {w, h};
+    }
+    return best;
 }
 
 uint64_t zstdCompressedSize(std::span<const std::byte> bytes, int level) {

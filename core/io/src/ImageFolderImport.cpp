@@ -60,8 +60,9 @@ std::vector<fs::path> listImageFiles(const fs::path& dir) {
         if (e == ".png" || e == ".exr") files.push_back(entry.path());
     }
     if (ec) throw Error(dir, "cannot list the image folder: " + ec.message());
-    std::sort(files.begin(), files.end(),
-              [](const fs::path& a, const fs::path& b) { return naturalLess(a.filename().string(), b.filename().string()); });
+    std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
+        return naturalLess(a.filename().string(), b.filename().string());
+    });
     return files;
 }
 
@@ -85,8 +86,9 @@ ImageSet importImages(const fs::path& dir, const ImportLayout& layout,
                       const std::function<void(int done, int total)>& progress) {
     if (layout.kind == ImportLayout::Kind::LayoutFile) return importImageFolder(dir, layout.layoutFile);
     if (layout.azimuthCount < 1 || layout.elevationCount < 1)
-        throw Error(dir, "import: the view counts must be at least 1 (got " + std::to_string(layout.azimuthCount) +
-                             " x " + std::to_string(layout.elevationCount) + ")");
+        throw Error(dir, "import: the view counts must be at least 1 (got " +
+                             std::to_string(layout.azimuthCount) + " x " +
+                             std::to_string(layout.elevationCount) + ")");
     ImageSet set;
     try {
         set.viewSet = ViewSet(importViewSetSettings(layout));
@@ -99,7 +101,8 @@ ImageSet importImages(const fs::path& dir, const ImportLayout& layout,
     if (files.size() != n)
         throw Error(dir, "the folder has " + std::to_string(files.size()) + " images, but " +
                              std::to_string(layout.azimuthCount) + " x " +
-                             std::to_string(layout.kind == ImportLayout::Kind::Turntable ? 1 : layout.elevationCount) +
+                             std::to_string(
+                                 layout.kind == ImportLayout::Kind::Turntable ? 1 : layout.elevationCount) +
                              " = " + std::to_string(n) + " views need one each");
     if (layout.reverse) {
         // Within each row, file k shows azimuth -k * step: view a takes file (count - a) % count.
@@ -114,9 +117,9 @@ ImageSet importImages(const fs::path& dir, const ImportLayout& layout,
     for (size_t i = 0; i < n; ++i) {
         ImageRGBA img = readImage(files[i]);
         if (i > 0 && (img.width != set.images[0].width || img.height != set.images[0].height))
-            throw Error(files[i], "image is " + std::to_string(img.width) + " x " + std::to_string(img.height) +
-                                      ", but " + files[0].filename().string() + " is " +
-                                      std::to_string(set.images[0].width) + " x " +
+            throw Error(files[i], "image is " + std::to_string(img.width) + " x " +
+                                      std::to_string(img.height) + ", but " + files[0].filename().string() +
+                                      " is " + std::to_string(set.images[0].width) + " x " +
                                       std::to_string(set.images[0].height));
         set.images.push_back(std::move(img));
         if (progress) progress(int(i + 1), int(n));

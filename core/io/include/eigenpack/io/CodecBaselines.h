@@ -11,6 +11,7 @@
 
 #include "eigenpack/core/ImageSet.h"
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -37,7 +38,16 @@ struct CodecBaselineSettings {
     std::vector<int> webpQualities{50, 75, 92, 97};
     bool raw8 = true; // also the uncompressed 8-bit input (method "rgb8"): the codecs' ceiling
     int threads = 0;  // parallelFor's: 0 = hardware concurrency
+    // > 0: ASTC and BC1 code every view area-downscaled to codedWidth x codedHeight and the
+    // decoded image is upscaled back (bilinear) before it is measured against the full-size
+    // render: how a fixed-rate texture codec meets a byte budget (a smaller atlas). Params then
+    // end in " at WxH". 0: the views' own size.
+    int codedWidth = 0, codedHeight = 0;
 };
+
+// The largest coded size of the views' aspect whose ASTC (block x block) or BC1 (block 0) bytes
+// over `views` views stay within `bytes`; {0, 0} when even 1 block per view is too many.
+std::array<int, 2> codedSizeForBytes(int width, int height, int views, int block, uint64_t bytes);
 
 // Runs every configured codec over every view. progress(label) is called before each codec.
 // Throws Error when a codec fails (naming it and the view).
