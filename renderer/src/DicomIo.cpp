@@ -275,7 +275,7 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
                {-colDir[0], -colDir[1], colDir[2]},
                {-normal[0], -normal[1], normal[2]}}};
     permuteAxes(values, dims, spacing, axesTowards(axes, kAnatomicalFromRas, where));
-    std::string name = isFolder ? fs::path(folder).filename().string() : path.stem().string();
+    std::string name = fs::absolute(folder).lexically_normal().filename().string();
     if (name.empty() || name == ".") name = "dicom";
     return volumeFromOwnedValues(std::move(values), dims, spacing, sourceType, options, name);
 }

@@ -39,7 +39,9 @@ struct SliceSpec {
 };
 
 // Stored value of pixel (column c, row r) of slice k: distinct everywhere.
-int16_t stored(int c, int r, int k) { return int16_t(1 + c + 10 * r + 100 * k); }
+int16_t stored(int c, int r, int k) {
+    return int16_t(1 + c + 10 * r + 100 * k);
+}
 
 void writeSlice(const fs::path& path, const SliceSpec& s, int k) {
     gdcm::Trace::WarningOff();
@@ -61,7 +63,8 @@ void writeSlice(const fs::path& path, const SliceSpec& s, int k) {
     if (s.jpeg2000Garbage) {
         gdcm::SmartPointer<gdcm::SequenceOfFragments> frags = new gdcm::SequenceOfFragments;
         gdcm::Fragment frag;
-        const char garbage[16] = {'n', 'o', 't', ' ', 'a', ' ', 'j', 'p', '2', 'k', ' ', 's', 't', 'r', 'e', 'm'};
+        const char garbage[16] = {'n', 'o', 't', ' ', 'a', ' ', 'j', 'p',
+                                  '2', 'k', ' ', 's', 't', 'r', 'e', 'm'};
         frag.SetByteValue(garbage, sizeof(garbage));
         frags->AddFragment(frag);
         pixels.SetValue(*frags);
@@ -118,7 +121,8 @@ TEST(DicomIo, AxialSeriesSortedRescaledUpright) {
     for (int z = 0; z < 3; ++z)
         for (int y = 0; y < 5; ++y)
             for (int x = 0; x < 4; ++x)
-                ASSERT_NEAR(rawAt(v, x, y, z), 2.0 * stored(x, 2 - z, y) - 1024, 1e-2) << x << "," << y << "," << z;
+                ASSERT_NEAR(rawAt(v, x, y, z), 2.0 * stored(x, 2 - z, y) - 1024, 1e-2)
+                    << x << "," << y << "," << z;
     EXPECT_EQ(v.name, "ct");
     // One slice file reads its whole series.
     EXPECT_EQ(loadVolume(dir / "IM0").dims, v.dims);
@@ -142,15 +146,20 @@ TEST(DicomIo, SagittalSeries) {
 
 TEST(DicomIoErrors, MixedSeriesMissingSlicesUndecodableAndMore) {
     fs::path root = test::tempDir();
-    fs::path mixed = axialSeries(root / "mixed", 4, [](SliceSpec& s, int k) { s.series = k < 2 ? "1.2.3" : "1.2.4"; });
-    expectErrorContaining([&] { loadVolume(mixed); }, {mixed.string(), "mixes 2 DICOM series", "1.2.3: 2 slices"});
+    fs::path mixed =
+        axialSeries(root / "mixed", 4, [](SliceSpec& s, int k) { s.series = k < 2 ? "1.2.3" : "1.2.4"; });
+    expectErrorContaining([&] { loadVolume(mixed); },
+                          {mixed.string(), "mixes 2 DICOM series", "1.2.3: 2 slices"});
     // A slice file names its series: no error then.
     EXPECT_EQ(loadVolume(mixed / "IM3").dims[1], 2);
 
-    fs::path gap = axialSeries(root / "gap", 6, [](SliceSpec& s, int k) { s.position[2] = 2.0 * (k < 3 ? k : k + 1); });
-    expectErrorContaining([&] { loadVolume(gap); }, {gap.string(), "uneven slice spacing", "missing slices?"});
+    fs::path gap =
+        axialSeries(root / "gap", 6, [](SliceSpec& s, int k) { s.position[2] = 2.0 * (k < 3 ? k : k + 1); });
+    expectErrorContaining([&] { loadVolume(gap); },
+                          {gap.string(), "uneven slice spacing", "missing slices?"});
 
-    fs::path dup = axialSeries(root / "dup", 3, [](SliceSpec& s, int k) { s.position[2] = k == 2 ? 2 : 2.0 * k; });
+    fs::path dup =
+        axialSeries(root / "dup", 3, [](SliceSpec& s, int k) { s.position[2] = k == 2 ? 2 : 2.0 * k; });
     expectErrorContaining([&] { loadVolume(dup); }, {"same position"});
 
     fs::path jp2 = axialSeries(root / "jp2", 3, [](SliceSpec& s, int k) { s.jpeg2000Garbage = k == 1; });

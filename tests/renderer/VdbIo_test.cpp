@@ -35,7 +35,8 @@ openvdb::FloatGrid::Ptr smoke(const std::string& name, openvdb::Coord lo, openvd
     for (int z = 0; z < size.z(); ++z)
         for (int y = 0; y < size.y(); ++y)
             for (int x = 0; x < size.x(); ++x)
-                if (!(x == 1 && y == 1 && z == 1)) acc.setValue(lo + openvdb::Coord(x, y, z), float(1 + x + 10 * y + 100 * z));
+                if (!(x == 1 && y == 1 && z == 1))
+                    acc.setValue(lo + openvdb::Coord(x, y, z), float(1 + x + 10 * y + 100 * z));
     openvdb::math::Transform::Ptr t = openvdb::math::Transform::createLinearTransform(voxel);
     t->preScale(openvdb::Vec3d(1, 2, 0.5));
     g->setTransform(t);
@@ -71,7 +72,8 @@ TEST(VdbIo, DensityByDefaultActiveBoxAndSpacing) {
     for (int z = 0; z < 5; ++z)
         for (int y = 0; y < 3; ++y)
             for (int x = 0; x < 4; ++x)
-                ASSERT_NEAR(rawAt(v, x, y, z), (x == 1 && y == 1 && z == 1) ? 0.0 : 1 + x + 10 * y + 100 * z, 1e-3);
+                ASSERT_NEAR(rawAt(v, x, y, z), (x == 1 && y == 1 && z == 1) ? 0.0 : 1 + x + 10 * y + 100 * z,
+                            1e-3);
     EXPECT_EQ(v.sourceRange[0], 0); // the background voxel
     EXPECT_EQ(v.name, "smoke");
 
@@ -106,7 +108,8 @@ TEST(VdbIoErrors, MissingGridNonFloatGridBoxBeyondTheBound) {
     opt.maxDenseBytes = 20 * 20 * 20 * 4;
     EXPECT_EQ(loadVolume(f, opt).voxelCount(), 8000u);
 
-    fs::path two = writeVdb(dir / "two.vdb", {smoke("a", {0, 0, 0}, {2, 2, 2}, 1), smoke("b", {0, 0, 0}, {2, 2, 2}, 1)});
+    fs::path two =
+        writeVdb(dir / "two.vdb", {smoke("a", {0, 0, 0}, {2, 2, 2}, 1), smoke("b", {0, 0, 0}, {2, 2, 2}, 1)});
     expectErrorContaining([&] { loadVolume(two); }, {two.string(), "no grid named 'density'", "--grid"});
     openvdb::FloatGrid::Ptr none = openvdb::FloatGrid::create(0.0f);
     none->setName("density");
