@@ -106,7 +106,8 @@ TEST(ImageFolderImportErrors, CountSizeEmptyAndMissing) {
     fs::path dir = shots(root / "in", 12);
     ImportLayout t;
     t.azimuthCount = 10;
-    expectErrorContaining([&] { importImages(dir, t); }, {dir.string(), "has 12 images", "10 x 1 = 10 views"});
+    expectErrorContaining([&] { importImages(dir, t); },
+                          {dir.string(), "has 12 images", "10 x 1 = 10 views"});
     t.azimuthCount = 0;
     expectErrorContaining([&] { importImages(dir, t); }, {dir.string(), "at least 1"});
 
