@@ -51,7 +51,8 @@ std::vector<ComparePoint> textureCodecs(const ImageSet& truth, uint64_t packByte
             out.push_back(p);
         const std::array<int, 2> size =
             codedSizeForBytes(truth.width(), truth.height(), truth.size(), block, packBytes);
-        if (size[0] == 0) continue;
+        if (size[0] == 0 || (size[0] == truth.width() && size[1] == truth.height()))
+            continue; // none / the run above
         s.codedWidth = size[0];
         s.codedHeight = size[1];
         for (ComparePoint& p : codecBaselines(truth, s))
