@@ -226,8 +226,13 @@ std::vector<unsigned char> blockBytes(std::span<const unsigned char> block, size
                               std::to_string(need) + " are needed");
     size_t pos = size_t(3 + blocks) * headerBytes;
     unsigned long long compressedTotal = 0;
-    for (unsigned long long b = 0; b < blocks; ++b)
-        compressedTotal += w.at(size_t(3 + b));
+    for (unsigned long long b = 0; b < blocks; ++b) {
+        const unsigned long long c = w.at(size_t(3 + b));
+        if (c > block.size()) // also keeps the sum from wrapping
+            throw Error(file, "VTK compressed data array is cut short: block " + std::to_string(b) +
+                                  " claims " + std::to_string(c) + " bytes");
+        compressedTotal += c;
+    }
     if (compressedTotal > block.size() - pos)
         throw Error(file, "VTK compressed data array is cut short: its blocks need " +
                               std::to_string(compressedTotal) + " bytes, " +

@@ -301,6 +301,12 @@ TEST(VtiIoErrors, EveryBadFile) {
              s.editBlock = [](Bytes& b) { b[0] = 0xff, b[1] = 0xff, b[2] = 0xff, b[3] = 0x7f; };
          },
          "compressed block count"},
+        {"hostile-csize",
+         [](VtiSpec& s) {
+             s.zlib = true,
+             s.editBlock = [](Bytes& b) { b[12] = 0xff, b[13] = 0xff, b[14] = 0xff, b[15] = 0xff; };
+         },
+         "claims 4294967295 bytes"},
         {"bad-zlib",
          [](VtiSpec& s) {
              s.zlib = true, s.editBlock = [](Bytes& b) { b[b.size() - 3] ^= 0x55, b[b.size() - 9] ^= 0x55; };
