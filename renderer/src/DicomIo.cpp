@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <gdcmImageReader.h>
 #include <gdcmPixelFormat.h>
 #include <gdcmScanner.h>
@@ -66,6 +68,50 @@ std::string shortName(const std::string& file) {
     return fs::path(file).filename().string();
 }
 
+// Debian's GDCM keeps its assertions, and some corrupt file meta groups (0002) abort the process
+// inside gdcm::Reader. Files reach GDCM only when they have the "DICM" marker after the 128-byte
+// preamble and a meta group whose elements are well formed (explicit VR little endian, lengths
+// inside the file); anything else is not read as DICOM. `why` says what is wrong.
+bool plausibleDicomFile(const std::string& file, std::string& why) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return why = "cannot open", false;
+    std::vector<unsigned char> head(64 * 1024);
+    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    head.resize(size_t(in.gcount()));
+    if (head.size() < 132 || std::memcmp(head.data() + 128, "DICM", 4) != 0)
+        return why = "no DICM marker after the 128-byte preamble", false;
+    size_t pos = 132;
+    int elements = 0;
+    while (pos + 8 <= head.size()) {
+        const unsigned group = head[pos] | unsigned(head[pos + 1]) << 8;
+        if (group != 0x0002) break;
+        const char vr[2] = {char(head[pos + 4]), char(head[pos + 5])};
+        if (vr[0] < 'A' || vr[0] > 'Z' || vr[1] < 'A' || vr[1] > 'Z')
+            return why = "corrupt file meta information (a value representation that is not two letters)",
+                   false;
+        const std::string_view v(vr, 2);
+        const bool longForm = v == "OB" || v == "OW" || v == "OF" || v == "SQ" || v == "UT" || v == "UN" ||
+                              v == "OD" || v == "OL" || v == "OV" || v == "SV" || v == "UV" || v == "UC" ||
+                              v == "UR";
+        unsigned long long length = 0;
+        size_t header = 8;
+        if (longForm) {
+            if (pos + 12 > head.size()) return why = "corrupt file meta information (cut short)", false;
+            length = head[pos + 8] | unsigned(head[pos + 9]) << 8 | unsigned(head[pos + 10]) << 16 |
+                     (unsigned long long)head[pos + 11] << 24;
+            header = 12;
+        } else {
+            length = head[pos + 6] | unsigned(head[pos + 7]) << 8;
+        }
+        if (length == 0xffffffffULL || pos + header + length > head.size())
+            return why = "corrupt file meta information (an element runs past the header)", false;
+        pos += header + size_t(length);
+        ++elements;
+    }
+    if (elements == 0) return why = "no file meta information (group 0002)", false;
+    return true;
+}
+
 } // namespace
 
 Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
@@ -83,6 +129,9 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
         if (entry.is_regular_file(ec)) files.push_back(entry.path().string());
     if (ec) throw Error(folder, "cannot list the DICOM folder: " + ec.message());
     std::sort(files.begin(), files.end());
+    std::string why;
+    if (!isFolder && !plausibleDicomFile(path.string(), why)) throw Error(path, "not a DICOM file: " + why);
+    std::erase_if(files, [&](const std::string& f) { return !plausibleDicomFile(f, why); });
 
     gdcm::Scanner scanner;
     for (const gdcm::Tag& t :

@@ -178,6 +178,18 @@ TEST(DicomIoErrors, MixedSeriesMissingSlicesUndecodableAndMore) {
     std::ofstream(none / "notes.txt") << "hello";
     expectErrorContaining([&] { loadVolume(none); }, {none.string(), "no DICOM images"});
     expectErrorContaining([&] { loadVolume(none / "notes.dcm"); }, {"notes.dcm", "does not exist"});
+    std::ofstream(none / "fake.dcm") << "not DICOM";
+    expectErrorContaining([&] { loadVolume(none / "fake.dcm"); }, {"fake.dcm", "not a DICOM file", "DICM"});
+
+    // A slice whose file meta group is corrupt is not handed to GDCM (whose assertions would
+    // abort): it is skipped, and the series then misses a slice.
+    fs::path meta = axialSeries(root / "meta", 4);
+    {
+        std::fstream f(meta / "IM1", std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(132 + 4);
+        f.write("\x01\x02", 2); // the first element's VR
+    }
+    expectErrorContaining([&] { loadVolume(meta); }, {meta.string(), "uneven slice spacing"});
 }
 
 #endif
