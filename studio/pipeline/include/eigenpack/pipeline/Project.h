@@ -29,7 +29,9 @@ constexpr long long kMaxProjectCells = 1LL << 20;
 constexpr long long kMaxProjectPixels = 1LL << 34;
 
 struct VolumeSource {
-    std::filesystem::path path; // a volume file (.json sidecar, .nrrd, .mhd/.mha); empty when phantom
+    std::filesystem::path path; // a volume file (loadVolume: .json sidecar, .nrrd, .mhd/.mha, .vdb, .nii,
+                                // .vti, DICOM folder); empty when phantom
+    std::string grid;           // JSON volume.grid: the OpenVDB grid / .vti array to read (empty: default)
     int phantomSize = 0;        // > 0: the built-in Shepp-Logan phantom at this size
     int phantomSupersample = 1; // samples per voxel side (anti-aliased edges)
     std::optional<ValueWindow> window;
