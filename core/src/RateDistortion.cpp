@@ -21,6 +21,8 @@
 #include "eigenpack/player/PackFormat.h"
 
 #include <algorithm>
+#include <bit>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -78,28 +80,18 @@ std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps)
     return all;
 }
 
+namespace {
+std::vector<int> allocateSegments(const std::vector<RdSegment>& segments, size_t blocks, double budgetBytes);
+std::vector<int> allocateSegmentsForGain(const std::vector<RdSegment>& segments, size_t blocks,
+                                         double gainNeeded);
+} // namespace
+
 std::vector<int> allocateForBytes(const std::vector<std::vector<RdStep>>& steps, double budgetBytes) {
-    std::vector<int> k(steps.size(), 0);
-    double used = 0;
-    for (const RdSegment& s : rdSegments(steps)) {
-        if (k[size_t(s.block)] != s.kFrom) continue; // an earlier segment of this block did not fit
-        if (used + s.bytes <= budgetBytes) {
-            used += s.bytes;
-            k[size_t(s.block)] = s.kTo;
-        }
-    }
-    return k;
+    return allocateSegments(rdSegments(steps), steps.size(), budgetBytes);
 }
 
 std::vector<int> allocateForGain(const std::vector<std::vector<RdStep>>& steps, double gainNeeded) {
-    std::vector<int> k(steps.size(), 0);
-    double gained = 0;
-    for (const RdSegment& s : rdSegments(steps)) {
-        if (gained >= gainNeeded) break;
-        gained += s.gain;
-        k[size_t(s.block)] = s.kTo;
-    }
-    return k;
+    return allocateSegmentsForGain(rdSegments(steps), steps.size(), gainNeeded);
 }
 
 namespace {
@@ -226,6 +218,28 @@ struct ScoreCosts {
 // models are costed too and the smaller kept (as the writer does).
 constexpr uint64_t kAlwaysContextsScores = uint64_t(1) << 22;
 
+// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol).
+inline int symbolOf(int64_t q) {
+    const uint64_t z = q >= 0 ? uint64_t(q) * 2 : uint64_t(-q) * 2 - 1;
+    if (z < 16) return int(z);
+    const int e = 63 - std::countl_zero(z);
+    return 16 + (e - 4) * 4 + int((z >> (e - 2)) & 3u);
+}
+
+// One (slot, context, symbol) count of a score pass.
+struct SlotCount {
+    uint32_t slot = 0;
+    uint16_t key = 0; // ctx * kScoreSymbolCount + symbol
+    uint32_t count = 0;
+};
+
+// The score costs at `step` in one pass over the scores, run by run (a run is a block's slots:
+// the context of a score depends only on earlier scores of its block in the same view), in
+// parallel. Each run's pass gives its slots' sums and a histogram of (context, symbol); the
+// slot's class follows from its sum of squares alone, so the models are the runs' histograms
+// added by class, and a slot's bits are its histogram priced by its class's models. This is
+// what scoreModels + scoreSlotBits compute (the same models; bits summed in another order), in
+// one read of the scores instead of three, without a symbol per score in memory.
 ScoreCosts scoreCosts(const PackModel& full, float step) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
@@ -233,44 +247,155 @@ ScoreCosts scoreCosts(const PackModel& full, float step) {
     c.energy.assign(perView, 0.0);
     c.qError.assign(perView, 0.0);
     c.bits.assign(perView, 0.0);
-    if (step > 0) {
-        auto total = [](const CodedScores& m, const std::vector<double>& slotBits) {
-            double bytes = 0;
-            for (double b : slotBits)
-                bytes += b / 8.0;
-            for (const auto& f : m.classFreq)
-                bytes += 2 + 2.0 * double(f.size());
-            return bytes;
-        };
-        const CodedScores contextModels =
-            scoreModels(full.scores, views, perView, step, scoreBlockStarts(full));
-        c.bits = scoreSlotBits(contextModels, full.scores);
-        double bytes = total(contextModels, c.bits);
-        if (uint64_t(views) * perView < kAlwaysContextsScores) {
-            const CodedScores plain = scoreModels(full.scores, views, perView, step);
-            std::vector<double> plainBits = scoreSlotBits(plain, full.scores);
-            if (const double plainBytes = total(plain, plainBits); plainBytes < bytes) {
-                c.bits = std::move(plainBits);
-                bytes = plainBytes;
-            }
-        }
-        double streamBytes = 0;
-        for (double b : c.bits)
-            streamBytes += b / 8.0;
-        c.modelBytes = bytes - streamBytes;
-        c.means = meanCosts(full, meanStepFor(step, int(views)));
+    const std::vector<uint8_t> first = scoreBlockStarts(full);
+    std::vector<uint32_t> runStart;
+    for (uint32_t j = 0; j < perView; ++j)
+        if (j == 0 || first[j]) runStart.push_back(j);
+    const size_t runs = runStart.size();
+    runStart.push_back(perView);
+    uint32_t longest = 0;
+    for (size_t r = 0; r < runs; ++r)
+        longest = std::max(longest, runStart[r + 1] - runStart[r]);
+    const float* scores = full.scores.data();
+    if (step <= 0) {
+        parallelFor(runs, [&](size_t r, int) {
+            for (uint32_t v = 0; v < views; ++v)
+                for (uint32_t j = runStart[r]; j < runStart[r + 1]; ++j) {
+                    const double s = scores[size_t(v) * perView + j];
+                    c.energy[j] += s * s;
+                }
+        });
+        return c;
     }
-    for (uint32_t v = 0; v < views; ++v) {
-        const float* row = full.scores.data() + size_t(v) * perView;
-        for (uint32_t j = 0; j < perView; ++j) {
-            const double s = row[j];
-            c.energy[j] += s * s;
-            if (step > 0) {
-                const double e = s - double(quantizeScore(s, step)) * step;
-                c.qError[j] += e * e;
+
+    constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount;
+    const int threads = parallelThreads();
+    struct Scratch {
+        std::vector<uint32_t> hist;      // longest x kCtx x kSym
+        std::vector<int> maxSym;         // per local slot
+        std::vector<double> sumSq;       // per local slot
+        std::vector<uint64_t> ctxCounts; // kScoreMaxClasses x kCtx x kSym
+        int maxClass = 0;
+    };
+    std::vector<Scratch> scratch(static_cast<size_t>(threads));
+    for (Scratch& s : scratch) {
+        s.hist.assign(size_t(longest) * kCtx * kSym, 0);
+        s.maxSym.assign(longest, -1);
+        s.sumSq.assign(longest, 0.0);
+        s.ctxCounts.assign(size_t(kScoreMaxClasses) * kCtx * kSym, 0);
+    }
+    std::vector<uint8_t> slotClass(perView, 0);
+    std::vector<std::vector<SlotCount>> runCounts(runs);
+    const double dstep = step;
+    parallelFor(
+        runs,
+        [&](size_t r, int worker) {
+            Scratch& w = scratch[size_t(worker)];
+            const uint32_t j0 = runStart[r], n = runStart[r + 1] - j0;
+            std::fill_n(w.sumSq.begin(), n, 0.0);
+            std::fill_n(w.maxSym.begin(), n, -1);
+            double* energy = c.energy.data() + j0;
+            double* qError = c.qError.data() + j0;
+            for (uint32_t v = 0; v < views; ++v) {
+                const float* row = scores + size_t(v) * perView + j0;
+                int64_t a = 0, b = 0, d = 0;
+                for (uint32_t j = 0; j < n; ++j) {
+                    const double s = row[j];
+                    if (!std::isfinite(s))
+                        throw Error("rate-distortion: score " + std::to_string(size_t(v) * perView + j0 + j) +
+                                    " is not finite");
+                    // quantizeScore(s, step), sharing its division with the range check.
+                    const double x = s / dstep;
+                    if (std::fabs(x) > double(kScoreMaxMagnitude))
+                        throw Error("rate-distortion: a score is more than 2^30 steps of " +
+                                    std::to_string(step) + " (the step is too small)");
+                    const double mag = std::floor(std::fabs(x) + kScoreRoundingOffset);
+                    const int64_t q = int64_t(x < 0 ? -mag : mag);
+                    const int sym = symbolOf(q);
+                    const int ctx = j == 0 ? kCtx - 1 : int(std::min<int64_t>(a + b + d, kCtx - 2));
+                    ++w.hist[(size_t(j) * kCtx + size_t(ctx)) * kSym + size_t(sym)];
+                    w.maxSym[j] = std::max(w.maxSym[j], sym);
+                    w.sumSq[j] += double(q) * double(q);
+                    const double e = s - double(q) * dstep;
+                    qError[j] += e * e;
+                    energy[j] += s * s;
+                    d = b;
+                    b = a;
+                    a = std::min<int64_t>(q < 0 ? -q : q, kCtx);
+                }
             }
+            std::vector<SlotCount>& out = runCounts[r];
+            for (uint32_t j = 0; j < n; ++j) {
+                const int cls = scoreClassOf(std::sqrt(w.sumSq[j] / std::max<uint32_t>(1, views)));
+                slotClass[j0 + j] = uint8_t(cls);
+                w.maxClass = std::max(w.maxClass, cls);
+                for (int ctx = 0; ctx < kCtx; ++ctx) {
+                    uint32_t* h = w.hist.data() + (size_t(j) * kCtx + size_t(ctx)) * kSym;
+                    uint64_t* total = w.ctxCounts.data() + (size_t(cls) * kCtx + size_t(ctx)) * kSym;
+                    for (int sym = 0; sym <= w.maxSym[j]; ++sym)
+                        if (h[sym]) {
+                            out.push_back({j0 + j, uint16_t(ctx * kSym + sym), h[sym]});
+                            total[sym] += h[sym];
+                            h[sym] = 0;
+                        }
+                }
+            }
+        },
+        threads);
+
+    int classCount = 1;
+    for (const Scratch& s : scratch)
+        classCount = std::max(classCount, s.maxClass + 1);
+    if (perView == 0) classCount = 0;
+    // The models with contexts (class * kCtx + ctx) and without (class), as modelScores builds them.
+    std::vector<std::vector<uint64_t>> ctxCounts(size_t(classCount) * kCtx, std::vector<uint64_t>(kSym, 0));
+    std::vector<std::vector<uint64_t>> plainCounts(size_t(classCount), std::vector<uint64_t>(kSym, 0));
+    for (const Scratch& s : scratch)
+        for (int m = 0; m < classCount * kCtx; ++m)
+            for (int sym = 0; sym < kSym; ++sym) {
+                const uint64_t n = s.ctxCounts[size_t(m) * kSym + size_t(sym)];
+                ctxCounts[size_t(m)][size_t(sym)] += n;
+                plainCounts[size_t(m / kCtx)][size_t(sym)] += n;
+            }
+    scratch.clear();
+    auto tables = [](const std::vector<std::vector<uint64_t>>& counts, double& modelBytes) {
+        std::vector<double> table(counts.size() * kSym);
+        modelBytes = 0;
+        for (size_t m = 0; m < counts.size(); ++m) {
+            const std::vector<uint16_t> freq = scoreFrequencies(counts[m]);
+            modelBytes += 2 + 2.0 * double(freq.size());
+            for (int sym = 0; sym < kSym; ++sym)
+                table[m * kSym + size_t(sym)] = scoreSymbolBits(freq, sym);
+        }
+        return table;
+    };
+    double ctxModelBytes = 0, plainModelBytes = 0;
+    const std::vector<double> ctxTable = tables(ctxCounts, ctxModelBytes);
+    const std::vector<double> plainTable = tables(plainCounts, plainModelBytes);
+    const bool tryPlain = uint64_t(views) * perView < kAlwaysContextsScores;
+    std::vector<double> plainBits(tryPlain ? perView : 0, 0.0);
+    parallelFor(runs, [&](size_t r, int) {
+        for (const SlotCount& e : runCounts[r]) {
+            const size_t cls = slotClass[e.slot];
+            const size_t ctx = e.key / kSym, sym = e.key % kSym;
+            c.bits[e.slot] += double(e.count) * ctxTable[(cls * kCtx + ctx) * kSym + sym];
+            if (tryPlain) plainBits[e.slot] += double(e.count) * plainTable[cls * kSym + sym];
+        }
+    });
+    double streamBytes = 0;
+    for (double b : c.bits)
+        streamBytes += b / 8.0;
+    c.modelBytes = ctxModelBytes;
+    if (tryPlain) {
+        double plainStream = 0;
+        for (double b : plainBits)
+            plainStream += b / 8.0;
+        if (plainStream + plainModelBytes < streamBytes + ctxModelBytes) {
+            c.bits = std::move(plainBits);
+            c.modelBytes = plainModelBytes;
         }
     }
+    c.means = meanCosts(full, meanStepFor(step, int(views)));
     return c;
 }
 
@@ -387,84 +512,199 @@ std::vector<float> rdStepCandidates() {
     return steps;
 }
 
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// allocateForBytes over sorted segments.
+std::vector<int> allocateSegments(const std::vector<RdSegment>& segments, size_t blocks, double budgetBytes) {
+    std::vector<int> k(blocks, 0);
+    double used = 0;
+    for (const RdSegment& s : segments) {
+        if (k[size_t(s.block)] != s.kFrom) continue; // an earlier segment of this block did not fit
+        if (used + s.bytes <= budgetBytes) {
+            used += s.bytes;
+            k[size_t(s.block)] = s.kTo;
+        }
+    }
+    return k;
+}
+
+// allocateForGain over sorted segments.
+std::vector<int> allocateSegmentsForGain(const std::vector<RdSegment>& segments, size_t blocks,
+                                         double gainNeeded) {
+    std::vector<int> k(blocks, 0);
+    double gained = 0;
+    for (const RdSegment& s : segments) {
+        if (gained >= gainNeeded) break;
+        gained += s.gain;
+        k[size_t(s.block)] = s.kTo;
+    }
+    return k;
+}
+
+} // namespace
+
+// One candidate's problem and its hull segments, built once.
+struct RdPlanner::Cache {
+    mutable std::mutex mutex;
+    std::vector<std::unique_ptr<const RdProblem>> problems;              // per candidate
+    std::vector<std::unique_ptr<const std::vector<RdSegment>>> segments; // per candidate
+    std::vector<bool> stepCosted;                                        // per step
+};
+
 RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight, bool int8Basis)
-    : mFull(full) {
-    if (steps.empty()) steps = rdStepCandidates();
-    for (float step : steps)
+    : mFull(full), mSteps(steps.empty() ? rdStepCandidates() : std::move(steps)),
+      mCache(std::make_unique<Cache>()) {
+    for (size_t si = 0; si < mSteps.size(); ++si)
         for (bool int8 : {false, true}) {
+            const float step = mSteps[si];
             if (int8 && (!int8Basis || step <= 0)) continue;
             RdCostSettings cs;
             cs.scoreStep = step;
             cs.alphaWeight = alphaWeight;
             cs.quantizedBasis = int8;
             mCandidates.push_back(cs);
+            mStepOf.push_back(si);
         }
     for (const RdCostSettings& c : mCandidates)
         checkProblemInput(full, c);
-    // Every step's score costs, then every candidate's problem, are independent pure functions of
-    // (full, settings), computed on all cores into fixed slots: the planner does not depend on the
-    // thread count. A step's score costs serve both its basis candidates.
-    std::vector<ScoreCosts> costs(steps.size());
-    std::vector<size_t> costOf(mCandidates.size());
-    for (size_t i = 0; i < mCandidates.size(); ++i)
-        costOf[i] = size_t(std::find(steps.begin(), steps.end(), mCandidates[i].scoreStep) - steps.begin());
-    parallelFor(steps.size(), [&](size_t i, int) { costs[i] = scoreCosts(full, steps[i]); });
-    mProblems.resize(mCandidates.size());
-    parallelFor(mCandidates.size(),
-                [&](size_t i, int) { mProblems[i] = problemWith(full, mCandidates[i], costs[costOf[i]]); });
+    mCache->problems.resize(mCandidates.size());
+    mCache->segments.resize(mCandidates.size());
+    mCache->stepCosted.assign(mSteps.size(), false);
 }
 
-RdResult RdPlanner::pack(const RdOptions& o) const {
+RdPlanner::~RdPlanner() = default;
+
+int RdPlanner::stepsCosted() const {
+    std::lock_guard lock(mCache->mutex);
+    return int(std::count(mCache->stepCosted.begin(), mCache->stepCosted.end(), true));
+}
+
+double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, const RdPlanProgress& progress,
+                              int progressTotal) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::lock_guard lock(mCache->mutex);
+    Cache& cache = *mCache;
+    for (size_t si : steps) {
+        if (cache.stepCosted[si]) continue;
+        // The step's score costs (one pass over the scores, on all cores) serve both of its
+        // basis candidates, whose problems are then independent.
+        const ScoreCosts costs = scoreCosts(mFull, mSteps[si]);
+        std::vector<size_t> mine;
+        for (size_t i = 0; i < mCandidates.size(); ++i)
+            if (mStepOf[i] == si) mine.push_back(i);
+        parallelFor(mine.size(), [&](size_t m, int) {
+            const size_t i = mine[m];
+            auto problem = std::make_unique<const RdProblem>(problemWith(mFull, mCandidates[i], costs));
+            cache.segments[i] = std::make_unique<const std::vector<RdSegment>>(rdSegments(problem->steps));
+            cache.problems[i] = std::move(problem);
+        });
+        cache.stepCosted[si] = true;
+        if (count) ++*count;
+        if (progress)
+            progress(int(std::count(cache.stepCosted.begin(), cache.stepCosted.end(), true)), progressTotal);
+    }
+    return secondsSince(t0);
+}
+
+const RdProblem& RdPlanner::problem(size_t i) const {
+    ensureSteps({mStepOf.at(i)}, nullptr, {}, 0);
+    std::lock_guard lock(mCache->mutex);
+    return *mCache->problems[i];
+}
+
+RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) const {
     if (o.target == RdTargetKind::Bytes && !(o.bytes > 0))
         throw Error("rate-distortion: byte budget must be > 0");
     if (o.target == RdTargetKind::Psnr && !std::isfinite(o.psnrDb))
         throw Error("rate-distortion: target PSNR must be finite");
-    auto allocate = [&](const RdProblem& p, double budget) {
-        if (o.target == RdTargetKind::Bytes) return allocateForBytes(p.steps, budget - p.baseBytes);
+    RdResult r;
+    const size_t blocks = mFull.blocks.size();
+    auto allocate = [&](const RdProblem& p, const std::vector<RdSegment>& segments, double budget) {
+        if (o.target == RdTargetKind::Bytes) return allocateSegments(segments, blocks, budget - p.baseBytes);
         const double targetMse = std::pow(10.0, -o.psnrDb / 10.0);
-        return allocateForGain(p.steps, p.baseError - targetMse * p.rgbValues);
+        return allocateSegmentsForGain(segments, blocks, p.baseError - targetMse * p.rgbValues);
     };
+    // Is candidate a (prediction pa) better than b? Ties go to the lower index, so the result
+    // does not depend on the order candidates are tried in.
+    auto better = [&](const RdPrediction& pa, size_t a, const RdPrediction& pb, size_t b) {
+        if (o.target == RdTargetKind::Bytes) {
+            if (pa.psnr != pb.psnr) return pa.psnr > pb.psnr;
+            return a < b;
+        }
+        const bool reaches = pa.psnr >= o.psnrDb - 1e-9, bestReaches = pb.psnr >= o.psnrDb - 1e-9;
+        if (reaches != bestReaches) return reaches;
+        if (reaches ? pa.bytes != pb.bytes : pa.psnr != pb.psnr)
+            return reaches ? pa.bytes < pb.bytes : pa.psnr > pb.psnr;
+        return a < b;
+    };
+
     int bestIndex = -1;
     std::vector<int> bestK;
     RdPrediction bestPred;
-    for (size_t i = 0; i < mProblems.size(); ++i) {
-        const RdProblem& p = mProblems[i];
-        if (o.target == RdTargetKind::Bytes && p.baseBytes > o.bytes) continue;
-        std::vector<int> k = allocate(p, o.bytes);
-        const RdPrediction pred = rdPredict(p, k);
-        bool better = bestIndex < 0;
-        if (!better) {
-            if (o.target == RdTargetKind::Bytes) {
-                better = pred.psnr > bestPred.psnr;
-            } else {
-                const bool reaches = pred.psnr >= o.psnrDb - 1e-9,
-                           bestReaches = bestPred.psnr >= o.psnrDb - 1e-9;
-                better = reaches != bestReaches
-                             ? reaches
-                             : (reaches ? pred.bytes < bestPred.bytes : pred.psnr > bestPred.psnr);
+    std::vector<bool> tried(mSteps.size(), false);
+    const bool exhaustive = mSteps.size() <= kRdExhaustiveSteps;
+    std::vector<size_t> coarse; // every step, or every 4th and the last
+    for (size_t si = 0; si < mSteps.size(); si += exhaustive ? 1 : 4)
+        coarse.push_back(si);
+    if (coarse.back() != mSteps.size() - 1) coarse.push_back(mSteps.size() - 1);
+    // The steps the search costs at most (the progress total): the coarse ones and 2 + 2 refinements.
+    const int searchTotal = int(exhaustive ? mSteps.size() : std::min(mSteps.size(), coarse.size() + 4));
+    auto tryStep = [&](const std::vector<size_t>& steps) {
+        std::vector<size_t> fresh;
+        for (size_t si : steps)
+            if (si < mSteps.size() && !tried[si]) fresh.push_back(si);
+        if (fresh.empty()) return;
+        r.timings.costSeconds += ensureSteps(fresh, &r.timings.stepsCosted, progress, searchTotal);
+        const auto t0 = std::chrono::steady_clock::now();
+        std::lock_guard lock(mCache->mutex);
+        for (size_t si : fresh) {
+            tried[si] = true;
+            for (size_t i = 0; i < mCandidates.size(); ++i) {
+                if (mStepOf[i] != si) continue;
+                const RdProblem& p = *mCache->problems[i];
+                if (o.target == RdTargetKind::Bytes && p.baseBytes > o.bytes) continue;
+                std::vector<int> k = allocate(p, *mCache->segments[i], o.bytes);
+                const RdPrediction pred = rdPredict(p, k);
+                ++r.timings.candidatesSearched;
+                if (bestIndex < 0 || better(pred, i, bestPred, size_t(bestIndex))) {
+                    bestIndex = int(i);
+                    bestK = std::move(k);
+                    bestPred = pred;
+                }
             }
         }
-        if (better) {
-            bestIndex = int(i);
-            bestK = std::move(k);
-            bestPred = pred;
+        r.timings.searchSeconds += secondsSince(t0);
+    };
+    tryStep(coarse);
+    if (!exhaustive) {
+        for (size_t d : {size_t(2), size_t(1)}) {
+            if (bestIndex < 0) break;
+            const size_t c = mStepOf[size_t(bestIndex)];
+            tryStep({c >= d ? c - d : mSteps.size(), c + d});
         }
     }
     if (bestIndex < 0)
         throw Error("rate-distortion: a budget of " + std::to_string(uint64_t(o.bytes)) +
                     " bytes is below the pack with no components (means, records, tables)");
-    const RdProblem& problem = mProblems[size_t(bestIndex)];
+    const RdProblem& problem = *mCache->problems[size_t(bestIndex)];
+    const std::vector<RdSegment>& segments = *mCache->segments[size_t(bestIndex)];
     const float step = mCandidates[size_t(bestIndex)].scoreStep;
     const bool int8 = mCandidates[size_t(bestIndex)].quantizedBasis;
 
-    RdResult r;
+    const auto tCode = std::chrono::steady_clock::now();
     double budget = o.bytes;
     for (int attempt = 0;; ++attempt) {
         r.pack = truncatePack(mFull, bestK);
         quantizeScores(r.pack, step);
         quantizeMeans(r.pack, meanStepFor(step, r.pack.viewCount()));
         if (int8) quantizeBasis(r.pack, step);
-        r.bytes = serializePack(r.pack).size();
+        r.file = serializePack(r.pack);
+        r.bytes = r.file.size();
+        ++r.timings.codingAttempts;
         if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;
         if (attempt == 8)
             throw Error("rate-distortion: could not meet the byte budget of " +
@@ -472,8 +712,9 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
         // The coder spent more than predicted (its models differ from the full pack's): retry
         // with the excess taken off the budget.
         budget -= (double(r.bytes) - o.bytes) * 1.1 + 64;
-        bestK = allocate(problem, budget);
+        bestK = allocate(problem, segments, budget);
     }
+    r.timings.codingSeconds = secondsSince(tCode);
     r.k = bestK;
     r.scoreStep = step;
     r.quantizedBasis = int8;

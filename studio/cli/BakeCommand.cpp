@@ -4,6 +4,7 @@
 #include "CommandSupport.h"
 #include "Commands.h"
 #include "Progress.h"
+#include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/Budget.h"
 #include "eigenpack/core/PackInfo.h"
@@ -41,6 +42,10 @@ struct BakeOptions {
     int bandCells = 1;         // rows of cells per band with --render-stream
     bool scoreStepGiven = false, rdMaxKGiven = false;
 };
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 // Prints the streamed bake's stage times and memory.
 void printStreamStats(const StreamingBakeStats& st, int views, int w, int h) {
@@ -119,6 +124,7 @@ void runBake(const BakeOptions& o) {
     } else {
         set = imageSetFromInput(o.input, &inputSettings, nullptr, &name);
     }
+    const double loadSeconds = secondsSince(t0);
     const BakeRequest request = requestFrom(o, inputSettings);
     const BakeSettings& settings = request.bake;
     const int viewCount = project ? ViewSet(project->viewSet).size() : set.size();
@@ -160,12 +166,15 @@ void runBake(const BakeOptions& o) {
         printStreamStats(st, viewCount, width, height);
         bakeSeconds = st.bakeSeconds;
     } else {
-        baked = bakeProject(set, request, progress, [&] {
+        // The views go once the PCA is done: planning needs only the baked model.
+        baked = bakeProject(std::move(set), request, progress, [&] {
             for (auto& [stage, bar] : bars)
                 bar->finish();
-            bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tBake).count();
+            bakeSeconds = secondsSince(tBake);
         });
     }
+    for (auto& [stage, bar] : bars)
+        bar->finish();
     const double bakeCpuSeconds = double(std::clock() - cpuBake) / CLOCKS_PER_SEC;
     const PackModel& model = baked.pack;
     if (baked.rd) {
@@ -180,9 +189,24 @@ void runBake(const BakeOptions& o) {
 
     fs::path out = o.out;
     if (out.has_parent_path()) fs::create_directories(out.parent_path());
-    writePack(out, model);
-    std::vector<std::byte> bytes = serializePack(model);
-    double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The planner's last attempt is the file; serialise only when there was no planner.
+    const auto tWrite = std::chrono::steady_clock::now();
+    std::vector<std::byte> bytes = baked.rd ? std::move(baked.file) : serializePack(model);
+    writeFileAtomic(out, bytes);
+    const double writeSeconds = secondsSince(tWrite);
+    double total = secondsSince(t0);
+    if (baked.rd) {
+        // Stages of the budgeted bake (wall clock): the planner's share is costing the score
+        // steps, the search over them and the coding of the chosen pack.
+        const RdTimings& t = baked.timings;
+        std::printf("stages   %s %.2f s, PCA %.2f s, plan: costs %.2f s (%d score steps), search %.2f s "
+                    "(%d candidates), coding %.2f s (%d attempt%s), write %.2f s; total %.2f s = %.2fx "
+                    "(load + PCA)\n",
+                    project ? "render (in the PCA stage)" : "load", project ? 0.0 : loadSeconds, bakeSeconds,
+                    t.costSeconds, t.stepsCosted, t.searchSeconds, t.candidatesSearched, t.codingSeconds,
+                    t.codingAttempts, t.codingAttempts == 1 ? "" : "s", writeSeconds, total,
+                    total / std::max(1e-9, (project ? 0.0 : loadSeconds) + bakeSeconds));
+    }
 
     if (!o.kMap.empty()) writeKMap(o.kMap, model);
     double raw = double(viewCount) * width * height * 4 * 4;

@@ -37,8 +37,10 @@ std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd) {
     return rd.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{float(rd.scoreStep)};
 }
 
-BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd) {
-    RdResult r = planner.pack(rdOptions(rd));
+BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const BakeProgress& progress) {
+    RdPlanProgress plan;
+    if (progress.report) plan = [&](int done, int total) { progress.report("plan", done, total); };
+    RdResult r = planner.pack(rdOptions(rd), plan);
     BakedPack out;
     out.pack = std::move(r.pack);
     out.rd = true;
@@ -46,14 +48,16 @@ BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd) {
     out.quantizedBasis = r.quantizedBasis;
     out.predicted = r.predicted;
     out.bytes = r.bytes;
+    out.file = std::move(r.file);
+    out.timings = r.timings;
     return out;
 }
 
-BakedPack applyBudget(PackModel full, const BakeRequest& request) {
+BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress) {
     if (request.rd.active()) {
         const RdOptions options = rdOptions(request.rd);
         const RdPlanner planner(full, rdPlannerSteps(request.rd), options.alphaWeight, options.int8Basis);
-        return planBudget(planner, request.rd);
+        return planBudget(planner, request.rd, progress);
     }
     if (request.scoreStep > 0) quantizeScores(full, request.scoreStep);
     BakedPack out;
@@ -65,7 +69,15 @@ BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const B
                       const std::function<void()>& planning) {
     PackModel full = bakePack(views, fullBakeSettings(request), progress);
     if (planning) planning();
-    return applyBudget(std::move(full), request);
+    return applyBudget(std::move(full), request, progress);
+}
+
+BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakeProgress& progress,
+                      const std::function<void()>& planning) {
+    PackModel full = bakePack(views, fullBakeSettings(request), progress);
+    views = ImageSet{};
+    if (planning) planning();
+    return applyBudget(std::move(full), request, progress);
 }
 
 BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, const BakeRequest& request,
@@ -88,7 +100,7 @@ BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, cons
     PackModel full =
         bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), stream, progress, stats);
     if (render) *render = total;
-    return applyBudget(std::move(full), request);
+    return applyBudget(std::move(full), request, progress);
 }
 
 } // namespace eigenpack

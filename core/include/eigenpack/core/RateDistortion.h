@@ -21,6 +21,8 @@
 #include "eigenpack/player/PackModel.h"
 
 #include <cstddef>
+#include <functional>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -95,38 +97,79 @@ struct RdOptions {
     bool int8Basis = true; // also consider int8 basis rows (with quantised scores)
 };
 
+// Where a plan's time went (seconds, wall clock).
+struct RdTimings {
+    double costSeconds = 0;   // costing score steps this call needed (0 when the planner had them)
+    int stepsCosted = 0;      // score steps costed in this call
+    double searchSeconds = 0; // allocations and predictions of the candidates searched
+    int candidatesSearched = 0;
+    double codingSeconds = 0; // truncate, quantise, serialise (every attempt)
+    int codingAttempts = 0;   // serialisations until the byte budget was met
+};
+
 struct RdResult {
     PackModel pack;
     std::vector<int> k; // per block
     float scoreStep = 0;
     bool quantizedBasis = false;
     RdPrediction predicted;
-    uint64_t bytes = 0; // measured: serializePack(pack).size()
+    uint64_t bytes = 0;          // measured: serializePack(pack).size()
+    std::vector<std::byte> file; // serializePack(pack): the pack file, serialised once
+    RdTimings timings;
 };
 
 // The candidate score steps rateDistortionPack searches when RdOptions::scoreStep < 0:
 // 0.0005 x 2^(i/2), i = 0..24 (0.0005 ... 2.05, in units of a premultiplied value).
 std::vector<float> rdStepCandidates();
 
-// Costs for several steps computed once, for many targets (sweeps, the studio's live chart).
-// Holds a reference to `full`, which must outlive it.
+// Reports the score steps costed so far against the most a search may cost (`total`).
+using RdPlanProgress = std::function<void(int done, int total)>;
+
+// Costs computed lazily, once per score step, and kept for many targets (sweeps, the studio's
+// live chart, re-budgets): each candidate's problem and its sorted hull segments are built the
+// first time a search needs them and reused by every later pack() call, so a new target costs
+// an allocation over the cached hulls plus the coding of one pack. Holds a reference to `full`,
+// which must outlive it. Thread-safe (the cache is locked).
 class RdPlanner {
   public:
     // steps: 0 (float scores) and/or positive steps; empty = rdStepCandidates(). int8Basis: also
     // try int8 basis rows with every positive step (the better prediction wins).
     RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0,
               bool int8Basis = true);
-    // As rateDistortionPack, searching this planner's steps (options.scoreStep is ignored).
-    RdResult pack(const RdOptions& options) const;
-    size_t candidateCount() const { return mProblems.size(); }
-    const RdProblem& problem(size_t i) const { return mProblems[i]; }
+    ~RdPlanner();
+    RdPlanner(const RdPlanner&) = delete;
+    RdPlanner& operator=(const RdPlanner&) = delete;
+
+    // As rateDistortionPack, searching this planner's steps (options.scoreStep is ignored). More
+    // than kRdExhaustiveSteps steps are searched coarse to fine (every 4th step, then the best
+    // one's neighbours at distance 2, then 1: at most 11 of the 25 default steps), which finds
+    // the best step whenever the best prediction is unimodal in the step (checked on the
+    // shared projects, docs/bake-speed.md); fewer are all tried. progress (optional) is told
+    // about each score step costed.
+    RdResult pack(const RdOptions& options, const RdPlanProgress& progress = {}) const;
+    size_t candidateCount() const { return mCandidates.size(); }
+    // Costs candidate i's step when it is not yet cached.
+    const RdProblem& problem(size_t i) const;
     const RdCostSettings& candidate(size_t i) const { return mCandidates[i]; }
+    // How many of the score steps are costed (cached) now.
+    int stepsCosted() const;
 
   private:
+    struct Cache;
+    // Costs the given steps that are not cached yet (each step on all cores); returns the
+    // seconds spent and adds the steps costed to *count.
+    double ensureSteps(const std::vector<size_t>& steps, int* count, const RdPlanProgress& progress,
+                       int progressTotal) const;
+
     const PackModel& mFull;
+    std::vector<float> mSteps;
     std::vector<RdCostSettings> mCandidates;
-    std::vector<RdProblem> mProblems;
+    std::vector<size_t> mStepOf; // candidate -> index into mSteps
+    std::unique_ptr<Cache> mCache;
 };
+
+// Score-step counts up to this are searched exhaustively by RdPlanner::pack.
+inline constexpr size_t kRdExhaustiveSteps = 8;
 
 // The whole budget: costs, allocation, truncation, quantisation. Bytes targets are met by the
 // measured size (the allocation is retried with a smaller budget when the entropy coder spends

@@ -44,21 +44,28 @@ struct BakedPack {
     bool quantizedBasis = false; // rd: coded basis rows
     RdPrediction predicted;      // rd: predicted size and RGB PSNR of all views
     uint64_t bytes = 0;          // rd: serializePack(pack).size()
+    std::vector<std::byte> file; // rd: serializePack(pack), the pack file serialised once
+    RdTimings timings;           // rd: where the planner's time went
 };
 
 // The rate-distortion step alone: the planner's pack for rd's target (a planner built over a pack
 // baked with fullBakeSettings, with rdPlannerSteps(rd); the studio and compare keep one for many
 // targets). Throws Error when rd is Off or the target is impossible.
-BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd);
+// progress (optional) gets stage "plan": score steps costed of the most the search may cost.
+BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const BakeProgress& progress = {});
 
 // The budget step on a pack baked with fullBakeSettings(request): with rd active planBudget over
 // a planner built for it, else `full` itself with request.scoreStep applied.
-BakedPack applyBudget(PackModel full, const BakeRequest& request);
+BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress = {});
 
 // The whole bake of `views`: bakePack(views, fullBakeSettings(request), progress), then
 // applyBudget. planning (optional) is called between the two (costing every score step can take
 // as long as the PCA). Throws Error for bad settings, an impossible budget, or on cancel.
 BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress = {},
+                      const std::function<void()>& planning = {});
+// The same, releasing the views once the PCA is done (before planning): the budget needs only
+// the baked model, so the views' memory is not held beside the planner's.
+BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakeProgress& progress = {},
                       const std::function<void()>& planning = {});
 
 // The same bake with the project's views rendered band by band straight into the streaming bake
