@@ -29,13 +29,12 @@ struct Layout {
 
 // With contexts or without, whichever is smaller (contexts multiply the models, which small
 // packs do not pay back).
+// With contexts or without, whichever is smaller (contexts multiply the models, which small
+// packs do not pay back).
 std::vector<std::byte> codedScoreSection(const PackModel& model) {
-    const uint32_t views = uint32_t(model.viewAzEl.size());
-    std::vector<std::byte> plain =
-        serializeCodedScores(encodeScores(model.scores, views, model.scoresPerView, model.scoreStep));
-    std::vector<std::byte> withContexts = serializeCodedScores(
-        encodeScores(model.scores, views, model.scoresPerView, model.scoreStep, scoreBlockStarts(model)));
-    return withContexts.size() < plain.size() ? withContexts : plain;
+    return serializeCodedScores(encodeScoresSmallest(model.scores, uint32_t(model.viewAzEl.size()),
+                                                     model.scoresPerView, model.scoreStep,
+                                                     scoreBlockStarts(model)));
 }
 
 // Row j of block m as integer levels with its scale (basisScale, from quantizeBasis: levels up

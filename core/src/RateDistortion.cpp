@@ -233,20 +233,23 @@ struct SlotCount {
     uint32_t count = 0;
 };
 
-// The score costs at `step` in one pass over the scores, run by run (a run is a block's slots:
-// the context of a score depends only on earlier scores of its block in the same view), in
-// parallel. Each run's pass gives its slots' sums and a histogram of (context, symbol); the
-// slot's class follows from its sum of squares alone, so the models are the runs' histograms
-// added by class, and a slot's bits are its histogram priced by its class's models. This is
-// what scoreModels + scoreSlotBits compute (the same models; bits summed in another order), in
-// one read of the scores instead of three, without a symbol per score in memory.
-ScoreCosts scoreCosts(const PackModel& full, float step) {
+// The score costs of several steps in one pass over the scores, run by run (a run is a block's
+// slots: the context of a score depends only on earlier scores of its block in the same view), in
+// parallel over runs. A run is copied slot-major once and every step's pass runs over it. Each
+// slot's pass gives its sums and a histogram of (context, symbol); the slot's class follows
+// from its sum of squares alone, so the models are the histograms added by class, and a slot's
+// bits are its histogram priced by its class's models. This is what scoreModels + scoreSlotBits
+// compute (the same models; bits summed in another order), without a symbol per score in memory.
+std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<float>& steps) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
-    ScoreCosts c;
-    c.energy.assign(perView, 0.0);
-    c.qError.assign(perView, 0.0);
-    c.bits.assign(perView, 0.0);
+    const size_t stepCount = steps.size();
+    std::vector<ScoreCosts> costs(stepCount);
+    for (ScoreCosts& c : costs) {
+        c.energy.assign(perView, 0.0);
+        c.qError.assign(perView, 0.0);
+        c.bits.assign(perView, 0.0);
+    }
     const std::vector<uint8_t> first = scoreBlockStarts(full);
     std::vector<uint32_t> runStart;
     for (uint32_t j = 0; j < perView; ++j)
@@ -257,146 +260,186 @@ ScoreCosts scoreCosts(const PackModel& full, float step) {
     for (size_t r = 0; r < runs; ++r)
         longest = std::max(longest, runStart[r + 1] - runStart[r]);
     const float* scores = full.scores.data();
-    if (step <= 0) {
-        parallelFor(runs, [&](size_t r, int) {
-            for (uint32_t v = 0; v < views; ++v)
-                for (uint32_t j = runStart[r]; j < runStart[r + 1]; ++j) {
-                    const double s = scores[size_t(v) * perView + j];
-                    c.energy[j] += s * s;
-                }
-        });
-        return c;
-    }
 
     constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount;
+    constexpr int kLanes = 4; // interleaved histograms: repeated symbols do not wait on each other
     const int threads = parallelThreads();
     struct Scratch {
-        std::vector<uint32_t> hist;      // longest x kCtx x kSym
-        std::vector<int> maxSym;         // per local slot
-        std::vector<double> sumSq;       // per local slot
-        std::vector<uint64_t> ctxCounts; // kScoreMaxClasses x kCtx x kSym
-        int maxClass = 0;
+        std::vector<float> column;                    // the run's scores, slot-major: longest x views
+        std::vector<double> qd;                       // one slot's quantised scores (as doubles)
+        std::vector<uint32_t> state;                  // per view: the last three |q| (<= kCtx), a byte each
+        std::vector<uint32_t> hist;                   // kLanes x kCtx x kSym: one slot's counts
+        std::vector<std::vector<uint64_t>> ctxCounts; // per step: kScoreMaxClasses x kCtx x kSym
+        std::vector<int> maxClass;                    // per step
     };
     std::vector<Scratch> scratch(static_cast<size_t>(threads));
-    for (Scratch& s : scratch) {
-        s.hist.assign(size_t(longest) * kCtx * kSym, 0);
-        s.maxSym.assign(longest, -1);
-        s.sumSq.assign(longest, 0.0);
-        s.ctxCounts.assign(size_t(kScoreMaxClasses) * kCtx * kSym, 0);
+    for (Scratch& w : scratch) {
+        w.column.resize(size_t(longest) * views);
+        w.qd.resize(views);
+        w.state.resize(views);
+        w.hist.assign(size_t(kLanes) * kCtx * kSym, 0);
+        w.ctxCounts.assign(stepCount, std::vector<uint64_t>(size_t(kScoreMaxClasses) * kCtx * kSym, 0));
+        w.maxClass.assign(stepCount, 0);
     }
-    std::vector<uint8_t> slotClass(perView, 0);
-    std::vector<std::vector<SlotCount>> runCounts(runs);
-    const double dstep = step;
+    std::vector<std::vector<uint8_t>> slotClass(stepCount, std::vector<uint8_t>(perView, 0));
+    std::vector<std::vector<std::vector<SlotCount>>> runCounts(stepCount,
+                                                               std::vector<std::vector<SlotCount>>(runs));
     parallelFor(
         runs,
         [&](size_t r, int worker) {
             Scratch& w = scratch[size_t(worker)];
             const uint32_t j0 = runStart[r], n = runStart[r + 1] - j0;
-            std::fill_n(w.sumSq.begin(), n, 0.0);
-            std::fill_n(w.maxSym.begin(), n, -1);
-            double* energy = c.energy.data() + j0;
-            double* qError = c.qError.data() + j0;
+            // Slot-major copy of the run, so that each slot's passes below run over contiguous
+            // views (the quantiser vectorises).
             for (uint32_t v = 0; v < views; ++v) {
                 const float* row = scores + size_t(v) * perView + j0;
-                int64_t a = 0, b = 0, d = 0;
-                for (uint32_t j = 0; j < n; ++j) {
-                    const double s = row[j];
-                    if (!std::isfinite(s))
-                        throw Error("rate-distortion: score " + std::to_string(size_t(v) * perView + j0 + j) +
-                                    " is not finite");
-                    // quantizeScore(s, step), sharing its division with the range check.
-                    const double x = s / dstep;
-                    if (std::fabs(x) > double(kScoreMaxMagnitude))
-                        throw Error("rate-distortion: a score is more than 2^30 steps of " +
-                                    std::to_string(step) + " (the step is too small)");
-                    const double mag = std::floor(std::fabs(x) + kScoreRoundingOffset);
-                    const int64_t q = int64_t(x < 0 ? -mag : mag);
-                    const int sym = symbolOf(q);
-                    const int ctx = j == 0 ? kCtx - 1 : int(std::min<int64_t>(a + b + d, kCtx - 2));
-                    ++w.hist[(size_t(j) * kCtx + size_t(ctx)) * kSym + size_t(sym)];
-                    w.maxSym[j] = std::max(w.maxSym[j], sym);
-                    w.sumSq[j] += double(q) * double(q);
-                    const double e = s - double(q) * dstep;
-                    qError[j] += e * e;
-                    energy[j] += s * s;
-                    d = b;
-                    b = a;
-                    a = std::min<int64_t>(q < 0 ? -q : q, kCtx);
-                }
+                for (uint32_t j = 0; j < n; ++j)
+                    w.column[size_t(j) * views + v] = row[j];
             }
-            std::vector<SlotCount>& out = runCounts[r];
-            for (uint32_t j = 0; j < n; ++j) {
-                const int cls = scoreClassOf(std::sqrt(w.sumSq[j] / std::max<uint32_t>(1, views)));
-                slotClass[j0 + j] = uint8_t(cls);
-                w.maxClass = std::max(w.maxClass, cls);
-                for (int ctx = 0; ctx < kCtx; ++ctx) {
-                    uint32_t* h = w.hist.data() + (size_t(j) * kCtx + size_t(ctx)) * kSym;
-                    uint64_t* total = w.ctxCounts.data() + (size_t(cls) * kCtx + size_t(ctx)) * kSym;
-                    for (int sym = 0; sym <= w.maxSym[j]; ++sym)
-                        if (h[sym]) {
-                            out.push_back({j0 + j, uint16_t(ctx * kSym + sym), h[sym]});
-                            total[sym] += h[sym];
-                            h[sym] = 0;
+            for (size_t si = 0; si < stepCount; ++si) {
+                ScoreCosts& c = costs[si];
+                const double step = steps[si];
+                if (step <= 0) {
+                    for (uint32_t j = 0; j < n; ++j) {
+                        const float* col = w.column.data() + size_t(j) * views;
+                        double energy = 0;
+                        for (uint32_t v = 0; v < views; ++v)
+                            energy += double(col[v]) * double(col[v]);
+                        c.energy[j0 + j] = energy;
+                    }
+                    continue;
+                }
+                std::fill(w.state.begin(), w.state.end(), 0u);
+                std::vector<SlotCount>& out = runCounts[si][r];
+                for (uint32_t j = 0; j < n; ++j) {
+                    const float* col = w.column.data() + size_t(j) * views;
+                    double* qd = w.qd.data();
+                    // quantizeScore(s, step) for every view (no reduction: this loop vectorises).
+                    for (uint32_t v = 0; v < views; ++v) {
+                        const double x = double(col[v]) / step;
+                        const double mag = std::min(std::floor(std::fabs(x) + kScoreRoundingOffset),
+                                                    double(kScoreMaxMagnitude));
+                        qd[v] = std::copysign(mag, x);
+                    }
+                    // The squared rounding errors, energies and quantised energies, in view order.
+                    double qErr = 0, energy = 0, sumSq = 0, peak = 0;
+                    for (uint32_t v = 0; v < views; ++v) {
+                        const double sv = col[v];
+                        const double e = sv - qd[v] * step;
+                        qErr += e * e;
+                        energy += sv * sv;
+                        sumSq += qd[v] * qd[v];
+                        peak = std::max(peak, std::fabs(sv));
+                    }
+                    // |s| / step is monotonic in |s|: the largest score decides the range check;
+                    // a non-finite score makes the energy non-finite.
+                    if (!std::isfinite(energy) || !(peak / step <= double(kScoreMaxMagnitude)))
+                        throw Error("rate-distortion: a score is not finite or more than 2^30 steps of " +
+                                    std::to_string(step) + " (the step is too small)");
+                    c.qError[j0 + j] = qErr;
+                    c.energy[j0 + j] = energy;
+                    // Contexts (ContextTracker): the last three magnitudes of the block in this view.
+                    uint32_t* h = w.hist.data();
+                    int maxSym = 0;
+                    for (uint32_t v = 0; v < views; ++v) {
+                        const int32_t qv = int32_t(qd[v]);
+                        const uint32_t st = w.state[v];
+                        const uint32_t ctx =
+                            j == 0 ? uint32_t(kCtx - 1)
+                                   : std::min<uint32_t>((st & 255u) + ((st >> 8) & 255u) + (st >> 16),
+                                                        uint32_t(kCtx - 2));
+                        const int sym = symbolOf(qv);
+                        maxSym = std::max(maxSym, sym);
+                        ++h[(size_t(v % kLanes) * kCtx + ctx) * kSym + size_t(sym)];
+                        const uint32_t mag = uint32_t(std::min<int64_t>(qv < 0 ? -int64_t(qv) : qv, kCtx));
+                        w.state[v] = ((st << 8) & 0xffff00u) | mag;
+                    }
+                    const int cls = scoreClassOf(std::sqrt(sumSq / std::max<uint32_t>(1, views)));
+                    slotClass[si][j0 + j] = uint8_t(cls);
+                    w.maxClass[si] = std::max(w.maxClass[si], cls);
+                    uint64_t* counts = w.ctxCounts[si].data();
+                    for (int ctx = 0; ctx < kCtx; ++ctx) {
+                        uint64_t* total = counts + (size_t(cls) * kCtx + size_t(ctx)) * kSym;
+                        for (int sym = 0; sym <= maxSym; ++sym) {
+                            uint32_t count = 0;
+                            for (int lane = 0; lane < kLanes; ++lane) {
+                                uint32_t& hc = h[(size_t(lane) * kCtx + size_t(ctx)) * kSym + size_t(sym)];
+                                count += hc;
+                                hc = 0;
+                            }
+                            if (count) {
+                                out.push_back({j0 + j, uint16_t(ctx * kSym + sym), count});
+                                total[sym] += count;
+                            }
                         }
+                    }
                 }
             }
         },
         threads);
 
-    int classCount = 1;
-    for (const Scratch& s : scratch)
-        classCount = std::max(classCount, s.maxClass + 1);
-    if (perView == 0) classCount = 0;
-    // The models with contexts (class * kCtx + ctx) and without (class), as modelScores builds them.
-    std::vector<std::vector<uint64_t>> ctxCounts(size_t(classCount) * kCtx, std::vector<uint64_t>(kSym, 0));
-    std::vector<std::vector<uint64_t>> plainCounts(size_t(classCount), std::vector<uint64_t>(kSym, 0));
-    for (const Scratch& s : scratch)
-        for (int m = 0; m < classCount * kCtx; ++m)
-            for (int sym = 0; sym < kSym; ++sym) {
-                const uint64_t n = s.ctxCounts[size_t(m) * kSym + size_t(sym)];
-                ctxCounts[size_t(m)][size_t(sym)] += n;
-                plainCounts[size_t(m / kCtx)][size_t(sym)] += n;
-            }
-    scratch.clear();
-    auto tables = [](const std::vector<std::vector<uint64_t>>& counts, double& modelBytes) {
-        std::vector<double> table(counts.size() * kSym);
-        modelBytes = 0;
-        for (size_t m = 0; m < counts.size(); ++m) {
-            const std::vector<uint16_t> freq = scoreFrequencies(counts[m]);
-            modelBytes += 2 + 2.0 * double(freq.size());
-            for (int sym = 0; sym < kSym; ++sym)
-                table[m * kSym + size_t(sym)] = scoreSymbolBits(freq, sym);
-        }
-        return table;
-    };
-    double ctxModelBytes = 0, plainModelBytes = 0;
-    const std::vector<double> ctxTable = tables(ctxCounts, ctxModelBytes);
-    const std::vector<double> plainTable = tables(plainCounts, plainModelBytes);
     const bool tryPlain = uint64_t(views) * perView < kAlwaysContextsScores;
-    std::vector<double> plainBits(tryPlain ? perView : 0, 0.0);
-    parallelFor(runs, [&](size_t r, int) {
-        for (const SlotCount& e : runCounts[r]) {
-            const size_t cls = slotClass[e.slot];
-            const size_t ctx = e.key / kSym, sym = e.key % kSym;
-            c.bits[e.slot] += double(e.count) * ctxTable[(cls * kCtx + ctx) * kSym + sym];
-            if (tryPlain) plainBits[e.slot] += double(e.count) * plainTable[cls * kSym + sym];
+    for (size_t si = 0; si < stepCount; ++si) {
+        const float step = steps[si];
+        if (step <= 0) continue;
+        ScoreCosts& c = costs[si];
+        int classCount = 1;
+        for (const Scratch& w : scratch)
+            classCount = std::max(classCount, w.maxClass[si] + 1);
+        if (perView == 0) classCount = 0;
+        // The models with contexts (class * kCtx + ctx) and without (class), as modelScores builds them.
+        std::vector<std::vector<uint64_t>> ctxCounts(size_t(classCount) * kCtx,
+                                                     std::vector<uint64_t>(kSym, 0));
+        std::vector<std::vector<uint64_t>> plainCounts(size_t(classCount), std::vector<uint64_t>(kSym, 0));
+        for (const Scratch& w : scratch)
+            for (int m = 0; m < classCount * kCtx; ++m)
+                for (int sym = 0; sym < kSym; ++sym) {
+                    const uint64_t n = w.ctxCounts[si][size_t(m) * kSym + size_t(sym)];
+                    ctxCounts[size_t(m)][size_t(sym)] += n;
+                    plainCounts[size_t(m / kCtx)][size_t(sym)] += n;
+                }
+        auto tables = [](const std::vector<std::vector<uint64_t>>& counts, double& modelBytes) {
+            std::vector<double> table(counts.size() * kSym);
+            modelBytes = 0;
+            for (size_t m = 0; m < counts.size(); ++m) {
+                const std::vector<uint16_t> freq = scoreFrequencies(counts[m]);
+                modelBytes += 2 + 2.0 * double(freq.size());
+                for (int sym = 0; sym < kSym; ++sym)
+                    table[m * kSym + size_t(sym)] = scoreSymbolBits(freq, sym);
+            }
+            return table;
+        };
+        double ctxModelBytes = 0, plainModelBytes = 0;
+        const std::vector<double> ctxTable = tables(ctxCounts, ctxModelBytes);
+        const std::vector<double> plainTable = tables(plainCounts, plainModelBytes);
+        std::vector<double> plainBits(tryPlain ? perView : 0, 0.0);
+        const std::vector<uint8_t>& cls = slotClass[si];
+        parallelFor(runs, [&](size_t r, int) {
+            for (const SlotCount& e : runCounts[si][r]) {
+                const size_t k = cls[e.slot];
+                const size_t ctx = e.key / kSym, sym = e.key % kSym;
+                c.bits[e.slot] += double(e.count) * ctxTable[(k * kCtx + ctx) * kSym + sym];
+                if (tryPlain) plainBits[e.slot] += double(e.count) * plainTable[k * kSym + sym];
+            }
+        });
+        runCounts[si].clear();
+        runCounts[si].shrink_to_fit();
+        double streamBytes = 0;
+        for (double b : c.bits)
+            streamBytes += b / 8.0;
+        c.modelBytes = ctxModelBytes;
+        if (tryPlain) {
+            double plainStream = 0;
+            for (double b : plainBits)
+                plainStream += b / 8.0;
+            if (plainStream + plainModelBytes < streamBytes + ctxModelBytes) {
+                c.bits = std::move(plainBits);
+                c.modelBytes = plainModelBytes;
+            }
         }
-    });
-    double streamBytes = 0;
-    for (double b : c.bits)
-        streamBytes += b / 8.0;
-    c.modelBytes = ctxModelBytes;
-    if (tryPlain) {
-        double plainStream = 0;
-        for (double b : plainBits)
-            plainStream += b / 8.0;
-        if (plainStream + plainModelBytes < streamBytes + ctxModelBytes) {
-            c.bits = std::move(plainBits);
-            c.modelBytes = plainModelBytes;
-        }
+        c.means = meanCosts(full, meanStepFor(step, int(views)));
     }
-    c.means = meanCosts(full, meanStepFor(step, int(views)));
-    return c;
+    return costs;
 }
 
 RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, const ScoreCosts& sc) {
@@ -483,7 +526,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
 
 RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
     checkProblemInput(full, settings);
-    return problemWith(full, settings, scoreCosts(full, settings.scoreStep));
+    return problemWith(full, settings, scoreCosts(full, {settings.scoreStep}).front());
 }
 
 RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
@@ -588,22 +631,35 @@ double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, cons
     const auto t0 = std::chrono::steady_clock::now();
     std::lock_guard lock(mCache->mutex);
     Cache& cache = *mCache;
-    for (size_t si : steps) {
-        if (cache.stepCosted[si]) continue;
-        // The step's score costs (one pass over the scores, on all cores) serve both of its
-        // basis candidates, whose problems are then independent.
-        const ScoreCosts costs = scoreCosts(mFull, mSteps[si]);
-        std::vector<size_t> mine;
-        for (size_t i = 0; i < mCandidates.size(); ++i)
-            if (mStepOf[i] == si) mine.push_back(i);
+    // The steps not costed yet, costed together (one copy of each run serves them all), in
+    // batches small enough that their histograms stay a fraction of the scores.
+    std::vector<size_t> todo;
+    for (size_t si : steps)
+        if (!cache.stepCosted[si] && std::find(todo.begin(), todo.end(), si) == todo.end())
+            todo.push_back(si);
+    constexpr size_t kBatch = 4;
+    for (size_t at = 0; at < todo.size(); at += kBatch) {
+        const std::vector<size_t> batch(todo.begin() + ptrdiff_t(at),
+                                        todo.begin() + ptrdiff_t(std::min(todo.size(), at + kBatch)));
+        std::vector<float> batchSteps;
+        for (size_t si : batch)
+            batchSteps.push_back(mSteps[si]);
+        const std::vector<ScoreCosts> costs = scoreCosts(mFull, batchSteps);
+        // A step's score costs serve both of its basis candidates, whose problems are independent.
+        std::vector<std::pair<size_t, size_t>> mine; // (candidate, index into batch)
+        for (size_t b = 0; b < batch.size(); ++b)
+            for (size_t i = 0; i < mCandidates.size(); ++i)
+                if (mStepOf[i] == batch[b]) mine.emplace_back(i, b);
         parallelFor(mine.size(), [&](size_t m, int) {
-            const size_t i = mine[m];
-            auto problem = std::make_unique<const RdProblem>(problemWith(mFull, mCandidates[i], costs));
+            const auto [i, b] = mine[m];
+            auto problem = std::make_unique<const RdProblem>(problemWith(mFull, mCandidates[i], costs[b]));
             cache.segments[i] = std::make_unique<const std::vector<RdSegment>>(rdSegments(problem->steps));
             cache.problems[i] = std::move(problem);
         });
-        cache.stepCosted[si] = true;
-        if (count) ++*count;
+        for (size_t si : batch) {
+            cache.stepCosted[si] = true;
+            if (count) ++*count;
+        }
         if (progress)
             progress(int(std::count(cache.stepCosted.begin(), cache.stepCosted.end(), true)), progressTotal);
     }

@@ -1,9 +1,11 @@
 // Quantisation, models and rANS encoding of scores (ScoreCoding.h); the decoder is the player's
 // (ScoreDecoding.cpp), the shared stream core is RansCore.h.
 #include "RansEncoder.h"
+#include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/core/ScoreCoding.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace eigenpack {
@@ -82,13 +84,33 @@ double scoreSymbolBits(const std::vector<uint16_t>& freq, int symbol) {
 
 namespace {
 
+// scoreSymbol (the player's), inlined for the coder's inner loops.
+inline ScoreSymbol symbolFor(int64_t q) {
+    const uint64_t z = q >= 0 ? uint64_t(q) * 2 : uint64_t(-q) * 2 - 1;
+    ScoreSymbol s;
+    if (z < 16) {
+        s.symbol = int(z);
+        return s;
+    }
+    const int e = 63 - std::countl_zero(z); // 4..30
+    s.extraBits = e - 2;
+    s.symbol = 16 + (e - 4) * 4 + int((z >> s.extraBits) & 3u);
+    s.extra = uint32_t(z & ((uint64_t(1) << s.extraBits) - 1));
+    return s;
+}
+
+// The models only: the coder recomputes each symbol from its score (a symbol per score would be
+// 12 bytes a score in memory, more than the scores themselves). With contexts, `plain` (when
+// given) receives the models without them: the same classes, the counts added over contexts.
+// Views are modelled in parallel chunks; sums of squared integers and counts are exact, so the
+// models do not depend on the chunking.
 struct Modelled {
     CodedScores coded;
-    std::vector<ScoreSymbol> symbols;
+    double bits = 0, plainBits = 0; // what the models spend on the symbols (cost model), in bits
 };
 
 Modelled modelScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView, float step,
-                     std::span<const uint8_t> firstOfBlock) {
+                     std::span<const uint8_t> firstOfBlock, CodedScores* plain = nullptr) {
     if (!(step > 0) || !std::isfinite(step))
         throw Error(cat("score coding: step ", step, " must be > 0 and finite"));
     if (scores.size() != uint64_t(viewCount) * scoresPerView)
@@ -107,18 +129,32 @@ Modelled modelScores(std::span<const float> scores, uint32_t viewCount, uint32_t
         c.slotFirst.assign(firstOfBlock.begin(), firstOfBlock.end());
     }
 
+    const size_t chunks = std::min<size_t>(viewCount, size_t(4 * parallelThreads()));
+    auto chunkViews = [&](size_t i, uint32_t& v0, uint32_t& v1) {
+        v0 = uint32_t(uint64_t(viewCount) * i / chunks);
+        v1 = uint32_t(uint64_t(viewCount) * (i + 1) / chunks);
+    };
+    std::vector<std::vector<double>> chunkSumSq(chunks);
+    parallelFor(chunks, [&](size_t ci, int) {
+        uint32_t v0, v1;
+        chunkViews(ci, v0, v1);
+        std::vector<double>& sumSq = chunkSumSq[ci];
+        sumSq.assign(scoresPerView, 0.0);
+        for (size_t i = size_t(v0) * scoresPerView; i < size_t(v1) * scoresPerView; ++i) {
+            if (!std::isfinite(scores[i])) throw Error(cat("score coding: score ", i, " is not finite"));
+            const double v = double(scores[i]) / double(step);
+            if (std::fabs(v) > double(kScoreMaxMagnitude))
+                throw Error(cat("score coding: score ", scores[i], " is more than 2^30 steps of ", step,
+                                " (the step is too small)"));
+            const int64_t q = quantize(scores[i], step);
+            sumSq[i % scoresPerView] += double(q) * double(q);
+        }
+    });
     std::vector<double> sumSq(scoresPerView, 0.0);
-    m.symbols.resize(scores.size());
-    for (size_t i = 0; i < scores.size(); ++i) {
-        if (!std::isfinite(scores[i])) throw Error(cat("score coding: score ", i, " is not finite"));
-        const double v = double(scores[i]) / double(step);
-        if (std::fabs(v) > double(kScoreMaxMagnitude))
-            throw Error(cat("score coding: score ", scores[i], " is more than 2^30 steps of ", step,
-                            " (the step is too small)"));
-        const int64_t q = quantize(scores[i], step);
-        m.symbols[i] = scoreSymbol(q);
-        sumSq[i % scoresPerView] += double(q) * double(q);
-    }
+    for (const std::vector<double>& part : chunkSumSq)
+        for (uint32_t j = 0; j < scoresPerView; ++j)
+            sumSq[j] += part[j];
+    chunkSumSq.clear();
     c.slotClass.resize(scoresPerView);
     int classCount = 0;
     for (uint32_t j = 0; j < scoresPerView; ++j) {
@@ -126,19 +162,103 @@ Modelled modelScores(std::span<const float> scores, uint32_t viewCount, uint32_t
         classCount = std::max(classCount, int(c.slotClass[j]) + 1);
     }
     const size_t models = size_t(classCount) * c.contextCount;
+    std::vector<std::vector<uint64_t>> chunkCounts(chunks);
+    parallelFor(chunks, [&](size_t ci, int) {
+        uint32_t v0, v1;
+        chunkViews(ci, v0, v1);
+        std::vector<uint64_t>& counts = chunkCounts[ci];
+        counts.assign(models * kScoreSymbolCount, 0);
+        for (uint32_t v = v0; v < v1; ++v) {
+            ContextTracker ctx;
+            for (uint32_t j = 0; j < scoresPerView; ++j) {
+                const int64_t q = quantize(scores[size_t(v) * scoresPerView + j], step);
+                ++counts[modelOf(c, j, ctx) * kScoreSymbolCount + size_t(symbolFor(q).symbol)];
+                ctx.push(q);
+            }
+        }
+    });
     std::vector<std::vector<uint64_t>> counts(models, std::vector<uint64_t>(kScoreSymbolCount, 0));
-    for (uint32_t v = 0; v < viewCount; ++v) {
-        ContextTracker ctx;
-        for (uint32_t j = 0; j < scoresPerView; ++j) {
-            const size_t i = size_t(v) * scoresPerView + j;
-            ++counts[modelOf(c, j, ctx)][size_t(m.symbols[i].symbol)];
-            ctx.push(quantize(scores[i], step));
+    for (const std::vector<uint64_t>& part : chunkCounts)
+        for (size_t k = 0; k < models; ++k)
+            for (int sym = 0; sym < kScoreSymbolCount; ++sym)
+                counts[k][size_t(sym)] += part[k * kScoreSymbolCount + size_t(sym)];
+    c.classFreq.resize(models);
+    auto bitsOf = [](const std::vector<uint16_t>& freq, const std::vector<uint64_t>& n) {
+        double bits = 0;
+        for (int sym = 0; sym < kScoreSymbolCount; ++sym)
+            if (n[size_t(sym)]) bits += double(n[size_t(sym)]) * scoreSymbolBits(freq, sym);
+        return bits;
+    };
+    for (size_t k = 0; k < models; ++k) {
+        c.classFreq[k] = scoreFrequencies(counts[k]);
+        m.bits += bitsOf(c.classFreq[k], counts[k]);
+    }
+    if (plain) {
+        *plain = CodedScores{};
+        plain->step = step;
+        plain->viewCount = viewCount;
+        plain->scoresPerView = scoresPerView;
+        plain->slotClass = c.slotClass;
+        plain->classFreq.resize(size_t(classCount));
+        for (int k = 0; k < classCount; ++k) {
+            std::vector<uint64_t> sum(kScoreSymbolCount, 0);
+            for (uint32_t x = 0; x < c.contextCount; ++x)
+                for (int sym = 0; sym < kScoreSymbolCount; ++sym)
+                    sum[size_t(sym)] += counts[size_t(k) * c.contextCount + x][size_t(sym)];
+            plain->classFreq[size_t(k)] = scoreFrequencies(sum);
+            m.plainBits += bitsOf(plain->classFreq[size_t(k)], sum);
         }
     }
-    c.classFreq.resize(models);
-    for (size_t k = 0; k < models; ++k)
-        c.classFreq[k] = scoreFrequencies(counts[k]);
     return m;
+}
+
+// Codes every view of `scores` with c's models into c's streams and offsets. Each view is its
+// own rANS stream, so views are coded in parallel and joined in order.
+void codeViews(CodedScores& c, std::span<const float> scores) {
+    const uint32_t viewCount = c.viewCount, scoresPerView = c.scoresPerView;
+    const float step = c.step;
+    const std::vector<std::vector<uint32_t>> start = cumulativeStarts(c.classFreq);
+    std::vector<std::vector<std::byte>> streams(viewCount);
+    struct Scratch {
+        std::vector<size_t> model;
+        std::vector<ScoreSymbol> symbols;
+        Encoder enc;
+    };
+    std::vector<Scratch> scratch(static_cast<size_t>(parallelThreads()));
+    parallelFor(viewCount, [&](size_t v, int worker) {
+        Scratch& w = scratch[size_t(worker)];
+        w.model.resize(scoresPerView);
+        w.symbols.resize(scoresPerView);
+        Encoder& enc = w.enc;
+        enc.x = kRansLow;
+        enc.out.clear();
+        // Contexts run forwards; the coder backwards.
+        ContextTracker ctx;
+        for (uint32_t j = 0; j < scoresPerView; ++j) {
+            w.model[j] = modelOf(c, j, ctx);
+            const int64_t q = quantize(scores[v * scoresPerView + j], step);
+            w.symbols[j] = symbolFor(q);
+            ctx.push(q);
+        }
+        for (uint32_t j = scoresPerView; j-- > 0;)
+            enc.putSymbol(w.symbols[j], start[w.model[j]], c.classFreq[w.model[j]]);
+        enc.flush();
+        streams[v].assign(enc.out.rbegin(), enc.out.rend());
+    });
+    c.viewOffset.assign(size_t(viewCount) + 1, 0);
+    size_t total = 0;
+    for (const auto& st : streams)
+        total += st.size();
+    c.streams.clear();
+    c.streams.reserve(total);
+    for (uint32_t v = 0; v < viewCount; ++v) {
+        c.streams.insert(c.streams.end(), streams[v].begin(), streams[v].end());
+        c.viewOffset[size_t(v) + 1] = c.streams.size();
+    }
+    if (uint64_t(viewCount) * scoresPerView > kScoreMaxScoresPerByte * serializedCodedScoresSize(c))
+        throw Error(cat("score coding: ", uint64_t(viewCount) * scoresPerView,
+                        " scores compress below 1/512 bit each, past what a "
+                        "reader accepts; use a smaller step"));
 }
 
 } // namespace
@@ -171,34 +291,37 @@ std::vector<double> scoreSlotBits(const CodedScores& c, std::span<const float> s
 CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView,
                          float step, std::span<const uint8_t> firstOfBlock) {
     Modelled m = modelScores(scores, viewCount, scoresPerView, step, firstOfBlock);
-    CodedScores& c = m.coded;
-    const std::vector<ScoreSymbol>& symbols = m.symbols;
-    const std::vector<std::vector<uint32_t>> start = cumulativeStarts(c.classFreq);
-
-    c.viewOffset.assign(size_t(viewCount) + 1, 0);
-    std::vector<size_t> model(scoresPerView);
-    Encoder enc;
-    for (uint32_t v = 0; v < viewCount; ++v) {
-        enc.x = kRansLow;
-        enc.out.clear();
-        // Contexts run forwards; the coder backwards.
-        ContextTracker ctx;
-        for (uint32_t j = 0; j < scoresPerView; ++j) {
-            model[j] = modelOf(c, j, ctx);
-            ctx.push(quantize(scores[size_t(v) * scoresPerView + j], step));
-        }
-        for (uint32_t j = scoresPerView; j-- > 0;)
-            enc.putSymbol(symbols[size_t(v) * scoresPerView + j], start[model[j]], c.classFreq[model[j]]);
-        enc.flush();
-        std::reverse(enc.out.begin(), enc.out.end());
-        c.streams.insert(c.streams.end(), enc.out.begin(), enc.out.end());
-        c.viewOffset[size_t(v) + 1] = c.streams.size();
-    }
-    if (scores.size() > kScoreMaxScoresPerByte * serializedCodedScoresSize(c))
-        throw Error(cat("score coding: ", scores.size(),
-                        " scores compress below 1/512 bit each, past what a "
-                        "reader accepts; use a smaller step"));
+    codeViews(m.coded, scores);
     return std::move(m.coded);
+}
+
+CodedScores encodeScoresSmallest(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView,
+                                 float step, std::span<const uint8_t> firstOfBlock) {
+    CodedScores plain;
+    Modelled m = modelScores(scores, viewCount, scoresPerView, step, firstOfBlock, &plain);
+    CodedScores& withContexts = m.coded;
+    if (firstOfBlock.empty()) {
+        codeViews(withContexts, scores);
+        return std::move(withContexts);
+    }
+    // Modelled sizes decide when they are clearly apart (the coder is within a few bytes a view
+    // of its model); close calls are settled by coding both.
+    const double ctxBytes = double(modelsSize(withContexts.classFreq)) + m.bits / 8.0;
+    const double plainBytes = double(modelsSize(plain.classFreq)) + m.plainBits / 8.0;
+    const double margin = 0.01 * std::min(ctxBytes, plainBytes) + 16.0 * viewCount + 1024;
+    if (ctxBytes + margin < plainBytes) {
+        codeViews(withContexts, scores);
+        return std::move(withContexts);
+    }
+    if (plainBytes + margin < ctxBytes) {
+        codeViews(plain, scores);
+        return plain;
+    }
+    codeViews(withContexts, scores);
+    codeViews(plain, scores);
+    return serializedCodedScoresSize(withContexts) < serializedCodedScoresSize(plain)
+               ? std::move(withContexts)
+               : std::move(plain);
 }
 
 // Layout: f32 step, u32 (model count | contexts << 16; contexts 0 for none), per model (u16 n,

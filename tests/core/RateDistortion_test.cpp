@@ -2,10 +2,12 @@
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/player/Reconstructor.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <gtest/gtest.h>
@@ -343,5 +345,118 @@ TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
         std::vector<std::byte> bad = bytes;
         bad[size_t(i)] ^= std::byte{0x21};
         EXPECT_NE(errorOf(bad).find("rd.epk: section BASE"), std::string::npos) << i << ": " << errorOf(bad);
+    }
+}
+
+// The planner's one-pass step costs are the coder's models priced per slot: what scoreModels +
+// scoreSlotBits give (with contexts, or without when that is smaller), the energies and the
+// rounding errors of quantizeScore.
+TEST(RateDistortion, StepCostsAreTheCodersModelsPricedPerSlot) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float16);
+    const uint32_t views = uint32_t(full.viewCount()), perView = full.scoresPerView;
+    for (float step : {0.002f, 0.01f, 0.05f}) {
+        RdCostSettings cs;
+        cs.scoreStep = step;
+        const RdProblem p = rdProblem(full, cs);
+        auto bytesOf = [&](const CodedScores& m, const std::vector<double>& bits) {
+            double bytes = 0;
+            for (double b : bits)
+                bytes += b / 8;
+            for (const auto& f : m.classFreq)
+                bytes += 2 + 2.0 * double(f.size());
+            return bytes;
+        };
+        const CodedScores ctx = scoreModels(full.scores, views, perView, step, scoreBlockStarts(full));
+        const CodedScores plain = scoreModels(full.scores, views, perView, step);
+        std::vector<double> bits = scoreSlotBits(ctx, full.scores);
+        const std::vector<double> plainBits = scoreSlotBits(plain, full.scores);
+        if (bytesOf(plain, plainBits) < bytesOf(ctx, bits)) bits = plainBits;
+        int checked = 0;
+        for (size_t b = 0; b < full.blocks.size(); ++b) {
+            const BlockModel& m = full.blocks[b];
+            if (m.kind != BlockKind::Pca) continue;
+            for (int j = 0; j < m.k; ++j) {
+                const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
+                const double expected = 2.0 * m.valueCount() + kPackEigenValueSize + 1.0 + bits[slot] / 8.0;
+                EXPECT_NEAR(p.steps[b][size_t(j)].bytes, expected, 1e-9 * expected) << step << " " << b;
+                double energy = 0, qError = 0;
+                for (uint32_t v = 0; v < views; ++v) {
+                    const double s = full.scores[size_t(v) * perView + slot];
+                    const double e = s - double(quantizeScore(s, step)) * step;
+                    energy += s * s;
+                    qError += e * e;
+                }
+                double rgb = 0; // the row's share on RGB (joint RGBA rows: every 4th value is alpha)
+                for (int i = 0; i < m.valueCount(); ++i)
+                    if (i % 4 != 3)
+                        rgb += double(m.basis[size_t(j) * size_t(m.valueCount()) + size_t(i)]) *
+                               m.basis[size_t(j) * size_t(m.valueCount()) + size_t(i)];
+                EXPECT_NEAR(p.rgbGain[b][size_t(j)], rgb * (energy - qError), 1e-9 * energy + 1e-12);
+                ++checked;
+            }
+        }
+        EXPECT_GT(checked, 20);
+    }
+}
+
+// A planner keeps what it costed: the same target gives the same pack whatever was asked
+// before, and a second target costs no step already costed for the first.
+TEST(RateDistortion, PlannerReusesItsCostsAndAnswersLikeAFreshOne) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float16);
+    const double fullBytes = double(serializePack(full).size());
+    RdOptions a, b;
+    a.bytes = 0.3 * fullBytes;
+    b.bytes = 0.5 * fullBytes;
+    const RdPlanner warm(full);
+    const RdResult first = warm.pack(a);
+    EXPECT_GT(first.timings.stepsCosted, 0);
+    EXPECT_LE(first.timings.stepsCosted, 11); // coarse to fine over the 25 default steps
+    EXPECT_EQ(warm.stepsCosted(), first.timings.stepsCosted);
+    const RdResult second = warm.pack(b);
+    const RdResult fresh = RdPlanner(full).pack(b);
+    EXPECT_EQ(second.file, fresh.file);
+    EXPECT_EQ(second.file, serializePack(second.pack));
+    EXPECT_EQ(second.bytes, second.file.size());
+    EXPECT_LE(second.bytes, uint64_t(b.bytes));
+    EXPECT_LE(second.timings.stepsCosted, fresh.timings.stepsCosted);
+    EXPECT_GE(second.timings.codingAttempts, 1);
+}
+
+// The coarse-to-fine search finds what trying every step finds when the predictions are
+// unimodal in the step, and never a worse prediction than the coarse steps alone.
+TEST(RateDistortion, CoarseToFineSearchMatchesTheExhaustiveOne) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float16);
+    const double fullBytes = double(serializePack(full).size());
+    const std::vector<float> steps = rdStepCandidates();
+    for (double fraction : {0.2, 0.4, 0.7}) {
+        RdOptions o;
+        o.bytes = fraction * fullBytes;
+        const RdResult searched = RdPlanner(full).pack(o);
+        // Every step on its own (at most kRdExhaustiveSteps: tried exhaustively).
+        double best = -1e300;
+        std::vector<double> curve;
+        for (float step : steps) {
+            double psnr = -1e300;
+            try {
+                const RdPlanner one(full, {step});
+                const RdProblem& p0 = one.problem(0);
+                if (p0.baseBytes <= o.bytes) psnr = one.pack(o).predicted.psnr;
+            } catch (const Error&) {
+            }
+            curve.push_back(psnr);
+            best = std::max(best, psnr);
+        }
+        for (size_t i = 0; i < curve.size(); i += 4)
+            EXPECT_GE(searched.predicted.psnr, curve[i] - 1e-9) << fraction << " step " << i;
+        bool unimodal = true;
+        const size_t peak = size_t(std::max_element(curve.begin(), curve.end()) - curve.begin());
+        for (size_t i = 0; i + 1 < curve.size(); ++i)
+            if (i + 1 <= peak ? curve[i] > curve[i + 1] : curve[i] < curve[i + 1]) unimodal = false;
+        if (unimodal) {
+            EXPECT_NEAR(searched.predicted.psnr, best, 1e-9) << fraction;
+        }
     }
 }

@@ -320,3 +320,34 @@ TEST(ScoreCoding, ContextsRoundTripAndPayWhereBlocksShareTheirMagnitude) {
               }).find("3 block-start flags"),
               std::string::npos);
 }
+
+// The writer's choice: the smaller serialised section of encodeScores with and without
+// contexts, coded the same bytes (the two-model pass and the parallel coder change nothing).
+TEST(ScoreCoding, SmallestCodingIsTheSmallerOfBothCodings) {
+    std::mt19937 rng(11);
+    for (int trial = 0; trial < 6; ++trial) {
+        const uint32_t views = 40 + 17 * uint32_t(trial), perView = 24;
+        std::vector<uint8_t> first(perView, 0);
+        for (uint32_t j = 0; j < perView; j += 6)
+            first[j] = 1;
+        std::vector<float> scores(size_t(views) * perView);
+        std::normal_distribution<float> n(0.0f, 1.0f);
+        for (uint32_t v = 0; v < views; ++v) {
+            float shared = n(rng);
+            for (uint32_t j = 0; j < perView; ++j) {
+                if (first[j]) shared = n(rng);
+                // Trials alternate between scores whose blocks share their magnitude (contexts
+                // pay) and independent ones (the plain models are smaller).
+                scores[size_t(v) * perView + j] =
+                    (trial % 2 ? shared * 3.0f : n(rng)) / float(1 + j % 6) + 0.1f * n(rng);
+            }
+        }
+        const float step = 0.05f * float(1 + trial);
+        const std::vector<std::byte> plain = serializeCodedScores(encodeScores(scores, views, perView, step));
+        const std::vector<std::byte> withContexts =
+            serializeCodedScores(encodeScores(scores, views, perView, step, first));
+        const std::vector<std::byte> smallest =
+            serializeCodedScores(encodeScoresSmallest(scores, views, perView, step, first));
+        EXPECT_EQ(smallest, withContexts.size() < plain.size() ? withContexts : plain) << trial;
+    }
+}

@@ -33,6 +33,14 @@ CodedScores scoreModels(std::span<const float> scores, uint32_t viewCount, uint3
 CodedScores encodeScores(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView,
                          float step, std::span<const uint8_t> firstOfBlock = {});
 
+// The smaller of encodeScores with contexts (firstOfBlock) and without, as the pack writer stores
+// it (the serialised sizes compared; equal sizes keep the plain one): one modelling pass serves
+// both (the plain models are the context models added over contexts), and only the one whose
+// modelled size is clearly smaller is coded; both when they are within about 1 %. Views are coded
+// in parallel. Throws as encodeScores.
+CodedScores encodeScoresSmallest(std::span<const float> scores, uint32_t viewCount, uint32_t scoresPerView,
+                                 float step, std::span<const uint8_t> firstOfBlock);
+
 // Per score slot, the bits the models spend on it over all views (symbols and extra bits):
 // what the rate-distortion budget charges a component's scores.
 std::vector<double> scoreSlotBits(const CodedScores& models, std::span<const float> scores);
