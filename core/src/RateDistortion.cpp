@@ -666,6 +666,11 @@ double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, cons
     return secondsSince(t0);
 }
 
+bool RdPlanner::costed(size_t i) const {
+    std::lock_guard lock(mCache->mutex);
+    return mCache->stepCosted[mStepOf.at(i)];
+}
+
 const RdProblem& RdPlanner::problem(size_t i) const {
     ensureSteps({mStepOf.at(i)}, nullptr, {}, 0);
     std::lock_guard lock(mCache->mutex);

@@ -239,9 +239,15 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
         }
     }
     const RdOptions options = rdOptions(rd);
+    const auto t0 = std::chrono::steady_clock::now();
+    r->rdPlannerReused = planner != nullptr;
+    int stepsBefore = planner ? planner->stepsCosted() : 0;
     if (!planner) {
         setStage("rd plan", 0, 1);
         planner = std::make_shared<const RdPlanner>(*full, steps, options.alphaWeight, options.int8Basis);
+        BakeProgress plan;
+        plan.report = [this](const char*, int done, int total) { setStage("rd plan", done, total); };
+        planBudget(*planner, rd, plan); // the target's steps first: the ladder spans what it costed
         const std::vector<double> budgets = rdSweepBudgets(*planner, kSweepPoints);
         for (size_t i = 0; i < budgets.size(); ++i) {
             if (cancel) return false;
@@ -275,19 +281,22 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
     }
     setStage("estimate", 0, 1);
     BakedPack chosen = planBudget(*planner, rd); // the pack the Bake button writes
+    r->rdStepsCosted = planner->stepsCosted() - stepsBefore;
+    r->rdCodingSeconds = chosen.timings.codingSeconds;
     r->rd = true;
     r->rdScoreStep = chosen.scoreStep;
     r->rdQuantizedBasis = chosen.quantizedBasis;
     r->rdPredicted = chosen.predicted;
     r->model = std::make_shared<const PackModel>(std::move(chosen.pack));
     r->estimate = estimatePack(*r->model);
-    const std::vector<std::byte> bytes = serializePack(*r->model);
+    const std::vector<std::byte> bytes = std::move(chosen.file); // the planner serialised it
     r->estimate.packBytes = bytes.size();
     r->estimate.sections = bytesBySection(bytes); // the v2 sections (QSCR, int8 basis) as written
     r->curve = rdCurve;
     r->chartSweep = rdSweep;
     r->chartCurrent = {double(bytes.size()), chosen.predicted.psnr,
                        samplePsnr(*r->model, *images, r->sampleViews), rdTargetText(rd)};
+    r->budgetSeconds = secondsSince(t0);
     return true;
 }
 
@@ -368,6 +377,7 @@ bool measureSampleStage(const AnalysisInput& in, AnalysisResult& result, const s
 
 void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std::atomic<bool>& cancel) {
     try {
+        const auto tJob = std::chrono::steady_clock::now();
         BakeTiming measured;
         const int projectViews =
             in.imageFolder ? in.imageFolder->size() : projectViewSet(in.project, *in.volume).size();
@@ -385,8 +395,10 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         const int samples = std::min(n, std::max(1, in.sampleViews));
         for (int s = 0; s < samples; ++s)
             r->sampleViews.push_back(int((long long)s * n / samples));
+        const auto tBudget = std::chrono::steady_clock::now();
         const bool done = in.project.rdBudget.active() ? rdBudgetStage(in, keys, full, *r, cancel)
                                                        : blockBudgetStage(in, *full, *r, cancel);
+        if (!r->rd) r->budgetSeconds = secondsSince(tBudget);
         if (!done || cancel) return;
         r->kBaked = analysisK(in.project);
         r->analysedViews = images->size();
@@ -398,6 +410,7 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         to.views = projectViews;
         r->bakeEstimate = extrapolateBakeTime(measured, from, to);
         if (!measureSampleStage(in, *r, cancel)) return;
+        r->jobSeconds = secondsSince(tJob);
 
         std::lock_guard lock(mMutex);
         mResult = r;

@@ -77,6 +77,13 @@ struct AnalysisResult {
     double measuredRgbaPsnr = 0;  // from the mean RGBA MSE over the sample, no smoothing (vs predicted)
     double reconstructMs = 0;     // reconstructView (reference CPU) per frame, mean over the sample
     double smoothMs = 0;          // smoothSeams per frame (0 when off)
+    // Wall-clock seconds of this result's job: the budget stage (rd: planner.pack for the target,
+    // the sweep too when the planner was new) and the whole job (render / PCA skipped when cached,
+    // budget, sample measurements) -- what moving the budget costs.
+    double budgetSeconds = 0, jobSeconds = 0;
+    bool rdPlannerReused = false; // rd: the cached planner (its costs and hulls) answered
+    int rdStepsCosted = 0;        // rd: score steps costed by this job (0 when all were cached)
+    double rdCodingSeconds = 0;   // rd: coding the target's pack (truncate, quantise, serialise)
     BakeTiming measured;          // render / PCA time of the analysis itself
     BakeTiming bakeEstimate;      // extrapolated to the full project (Estimate.h)
 };

@@ -492,6 +492,7 @@ nlohmann::json App::stateJson() {
     const AnalysisStatus st = analysis.status();
     e["up_to_date"] = analysis.upToDate();
     e["error"] = st.error;
+    e["stage"] = {{"name", st.stage}, {"done", st.done}, {"total", st.total}}; // what the job runs now
     if (const auto r = analysis.result()) {
         e["pack_bytes"] = r->estimate.packBytes;
         json sections = json::object();
@@ -532,6 +533,8 @@ nlohmann::json App::stateJson() {
         e["measured_render_s"] = r->measured.renderSeconds;
         e["measured_pca_s"] = r->measured.pcaSeconds;
         e["bake_estimate_s"] = r->bakeEstimate.renderSeconds + r->bakeEstimate.pcaSeconds;
+        e["budget_s"] = r->budgetSeconds; // this result's budget stage (a re-budget: the whole answer)
+        e["job_s"] = r->jobSeconds;       // this result's whole job (cached stages skipped)
         json curve = json::array();
         for (const QualityPoint& q : r->curve)
             curve.push_back({{"bytes", q.packBytes},
@@ -545,6 +548,9 @@ nlohmann::json App::stateJson() {
             e["rd_quantized_basis"] = r->rdQuantizedBasis;
             e["rd_predicted_psnr_rgb"] = r->rdPredicted.psnr;
             e["rd_predicted_bytes"] = r->rdPredicted.bytes;
+            e["rd_planner_reused"] = r->rdPlannerReused;
+            e["rd_steps_costed"] = r->rdStepsCosted;
+            e["rd_coding_s"] = r->rdCodingSeconds;
         }
     }
     j["estimate"] = e;

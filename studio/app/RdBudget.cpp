@@ -10,7 +10,13 @@ namespace eigenpack::studio {
 std::vector<double> rdSweepBudgets(const RdPlanner& planner, int count) {
     if (count < 1 || planner.candidateCount() == 0) return {};
     double lo = 1e300, hi = 0;
+    // The candidates already costed (those the target's search needed), so that the ladder does
+    // not cost every score step; all of them when none is.
+    bool any = false;
+    for (size_t i = 0; i < planner.candidateCount(); ++i)
+        any = any || planner.costed(i);
     for (size_t i = 0; i < planner.candidateCount(); ++i) {
+        if (any && !planner.costed(i)) continue;
         const RdProblem& p = planner.problem(i);
         double total = p.baseBytes;
         for (const auto& block : p.steps)

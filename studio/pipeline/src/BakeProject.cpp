@@ -3,6 +3,11 @@
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCaster.h"
 
+#include <algorithm>
+#include <cstdint>
+#include <sys/mman.h>
+#include <unistd.h>
+
 namespace eigenpack {
 
 BakeRequest bakeRequest(const Project& project) {
@@ -72,9 +77,44 @@ BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const B
     return applyBudget(std::move(full), request, progress);
 }
 
+namespace {
+
+// Gives the whole memory pages of rows [0, rows) of `image` back to the system (they read as
+// zeros afterwards and are never read again). The vector itself stays valid.
+void releaseRows(ImageRGBA& image, int rows) {
+    static const uintptr_t page = uintptr_t(sysconf(_SC_PAGESIZE));
+    const uintptr_t begin = reinterpret_cast<uintptr_t>(image.rgba.data());
+    const uintptr_t end = begin + size_t(rows) * size_t(image.width) * 4 * sizeof(float);
+    const uintptr_t first = (begin + page - 1) / page * page, last = end / page * page;
+    if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_DONTNEED);
+}
+
+} // namespace
+
 BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakeProgress& progress,
                       const std::function<void()>& planning) {
-    PackModel full = bakePack(views, fullBakeSettings(request), progress);
+    // The streaming bake (the same pack, bit for bit) over bands cut from the owned views: once a
+    // band is copied out its rows are released, so the views shrink while the scores grow and the
+    // peak stays near the views alone, not views + scores.
+    PackModel full;
+    if (views.images.empty() || views.viewSet.size() != views.size()) {
+        full = bakePack(views, fullBakeSettings(request), progress); // its errors for a bad set
+    } else {
+        const int w = views.width(), h = views.height();
+        for (const ImageRGBA& img : views.images)
+            if (img.width != w || img.height != h || img.rgba.size() != size_t(w) * size_t(h) * 4)
+                return bakeProject(static_cast<const ImageSet&>(views), request, progress, planning);
+        BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+            for (size_t v = 0; v < views.images.size(); ++v) {
+                ImageRGBA& img = views.images[v];
+                band[v] = ImageRGBA(w, rowCount);
+                std::copy_n(img.rgba.begin() + ptrdiff_t(size_t(firstRow) * size_t(w) * 4),
+                            size_t(rowCount) * size_t(w) * 4, band[v].rgba.begin());
+                releaseRows(img, firstRow + rowCount);
+            }
+        };
+        full = bakePackStreamed(views.viewSet, w, h, source, fullBakeSettings(request), {}, progress);
+    }
     views = ImageSet{};
     if (planning) planning();
     return applyBudget(std::move(full), request, progress);

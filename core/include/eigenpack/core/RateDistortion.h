@@ -151,8 +151,9 @@ class RdPlanner {
     // Costs candidate i's step when it is not yet cached.
     const RdProblem& problem(size_t i) const;
     const RdCostSettings& candidate(size_t i) const { return mCandidates[i]; }
-    // How many of the score steps are costed (cached) now.
+    // How many of the score steps are costed (cached) now, and whether candidate i's is.
     int stepsCosted() const;
+    bool costed(size_t i) const;
 
   private:
     struct Cache;
