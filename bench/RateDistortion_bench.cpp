@@ -10,7 +10,9 @@
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/core/StreamingBake.h"
 
+#include <algorithm>
 #include <benchmark/benchmark.h>
 #include <cmath>
 #include <memory>
@@ -38,7 +40,8 @@ ImageSet blobSet(int size) {
             for (int x = 0; x < size; ++x) {
                 float px = float(x) / float(size), py = float(y) / float(size), a = 0, c[3] = {0, 0, 0};
                 for (const Blob& b : blobs) {
-                    float bx = b.cx + 0.15f * std::sin(az + b.phase), by = b.cy + 0.15f * std::sin(el + b.phase);
+                    float bx = b.cx + 0.15f * std::sin(az + b.phase),
+                          by = b.cy + 0.15f * std::sin(el + b.phase);
                     float w = std::exp(-((px - bx) * (px - bx) + (py - by) * (py - by)) / (b.r * b.r));
                     a += w;
                     for (int i = 0; i < 3; ++i)
@@ -84,11 +87,30 @@ RdOptions bytesTarget(double fraction) {
 }
 
 void BakePca(benchmark::State& state) {
+    full(); // the views and the full bake outside the timing
     for (auto _ : state) {
         PackModel m = bakePack(views(), settings());
         benchmark::DoNotOptimize(m.scores.data());
     }
     state.counters["scores"] = double(full().scores.size());
+}
+
+// The same PCA through the streaming bake over bands copied out of the in-memory views (what
+// `eigenpack bake IMAGEDIR` runs, without giving the rows back).
+void BakePcaStreamed(benchmark::State& state) {
+    const ImageSet& set = views();
+    const int w = set.width();
+    BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+        for (size_t v = 0; v < set.images.size(); ++v) {
+            band[v] = ImageRGBA(w, rowCount);
+            std::copy_n(set.images[v].rgba.begin() + ptrdiff_t(size_t(firstRow) * size_t(w) * 4),
+                        size_t(rowCount) * size_t(w) * 4, band[v].rgba.begin());
+        }
+    };
+    for (auto _ : state) {
+        PackModel m = bakePackStreamed(set.viewSet, w, set.height(), source, settings());
+        benchmark::DoNotOptimize(m.scores.data());
+    }
 }
 
 void PlanCostStep(benchmark::State& state) {
@@ -137,6 +159,7 @@ void Serialize(benchmark::State& state) {
 } // namespace
 
 BENCHMARK(BakePca)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BakePcaStreamed)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(PlanCostStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(PlanBudget)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(Rebudget)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(4);
