@@ -21,6 +21,8 @@
 #include "eigenpack/player/PackFormat.h"
 
 #include <algorithm>
+#include <bit>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -78,28 +80,18 @@ std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps)
     return all;
 }
 
+namespace {
+std::vector<int> allocateSegments(const std::vector<RdSegment>& segments, size_t blocks, double budgetBytes);
+std::vector<int> allocateSegmentsForGain(const std::vector<RdSegment>& segments, size_t blocks,
+                                         double gainNeeded);
+} // namespace
+
 std::vector<int> allocateForBytes(const std::vector<std::vector<RdStep>>& steps, double budgetBytes) {
-    std::vector<int> k(steps.size(), 0);
-    double used = 0;
-    for (const RdSegment& s : rdSegments(steps)) {
-        if (k[size_t(s.block)] != s.kFrom) continue; // an earlier segment of this block did not fit
-        if (used + s.bytes <= budgetBytes) {
-            used += s.bytes;
-            k[size_t(s.block)] = s.kTo;
-        }
-    }
-    return k;
+    return allocateSegments(rdSegments(steps), steps.size(), budgetBytes);
 }
 
 std::vector<int> allocateForGain(const std::vector<std::vector<RdStep>>& steps, double gainNeeded) {
-    std::vector<int> k(steps.size(), 0);
-    double gained = 0;
-    for (const RdSegment& s : rdSegments(steps)) {
-        if (gained >= gainNeeded) break;
-        gained += s.gain;
-        k[size_t(s.block)] = s.kTo;
-    }
-    return k;
+    return allocateSegmentsForGain(rdSegments(steps), steps.size(), gainNeeded);
 }
 
 namespace {
@@ -226,52 +218,228 @@ struct ScoreCosts {
 // models are costed too and the smaller kept (as the writer does).
 constexpr uint64_t kAlwaysContextsScores = uint64_t(1) << 22;
 
-ScoreCosts scoreCosts(const PackModel& full, float step) {
+// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol).
+inline int symbolOf(int64_t q) {
+    const uint64_t z = q >= 0 ? uint64_t(q) * 2 : uint64_t(-q) * 2 - 1;
+    if (z < 16) return int(z);
+    const int e = 63 - std::countl_zero(z);
+    return 16 + (e - 4) * 4 + int((z >> (e - 2)) & 3u);
+}
+
+// One (slot, context, symbol) count of a score pass.
+struct SlotCount {
+    uint32_t slot = 0;
+    uint16_t key = 0; // ctx * kScoreSymbolCount + symbol
+    uint32_t count = 0;
+};
+
+// The score costs of several steps in one pass over the scores, run by run (a run is a block's
+// slots: the context of a score depends only on earlier scores of its block in the same view), in
+// parallel over runs. A run is copied slot-major once and every step's pass runs over it. Each
+// slot's pass gives its sums and a histogram of (context, symbol); the slot's class follows
+// from its sum of squares alone, so the models are the histograms added by class, and a slot's
+// bits are its histogram priced by its class's models. This is what scoreModels + scoreSlotBits
+// compute (the same models; bits summed in another order), without a symbol per score in memory.
+std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<float>& steps) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
-    ScoreCosts c;
-    c.energy.assign(perView, 0.0);
-    c.qError.assign(perView, 0.0);
-    c.bits.assign(perView, 0.0);
-    if (step > 0) {
-        auto total = [](const CodedScores& m, const std::vector<double>& slotBits) {
-            double bytes = 0;
-            for (double b : slotBits)
-                bytes += b / 8.0;
-            for (const auto& f : m.classFreq)
-                bytes += 2 + 2.0 * double(f.size());
-            return bytes;
-        };
-        const CodedScores contextModels =
-            scoreModels(full.scores, views, perView, step, scoreBlockStarts(full));
-        c.bits = scoreSlotBits(contextModels, full.scores);
-        double bytes = total(contextModels, c.bits);
-        if (uint64_t(views) * perView < kAlwaysContextsScores) {
-            const CodedScores plain = scoreModels(full.scores, views, perView, step);
-            std::vector<double> plainBits = scoreSlotBits(plain, full.scores);
-            if (const double plainBytes = total(plain, plainBits); plainBytes < bytes) {
-                c.bits = std::move(plainBits);
-                bytes = plainBytes;
+    const size_t stepCount = steps.size();
+    std::vector<ScoreCosts> costs(stepCount);
+    for (ScoreCosts& c : costs) {
+        c.energy.assign(perView, 0.0);
+        c.qError.assign(perView, 0.0);
+        c.bits.assign(perView, 0.0);
+    }
+    const std::vector<uint8_t> first = scoreBlockStarts(full);
+    std::vector<uint32_t> runStart;
+    for (uint32_t j = 0; j < perView; ++j)
+        if (j == 0 || first[j]) runStart.push_back(j);
+    const size_t runs = runStart.size();
+    runStart.push_back(perView);
+    uint32_t longest = 0;
+    for (size_t r = 0; r < runs; ++r)
+        longest = std::max(longest, runStart[r + 1] - runStart[r]);
+    const float* scores = full.scores.data();
+
+    constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount;
+    constexpr int kLanes = 4; // interleaved histograms: repeated symbols do not wait on each other
+    const int threads = parallelThreads();
+    struct Scratch {
+        std::vector<float> column;                    // the run's scores, slot-major: longest x views
+        std::vector<double> qd;                       // one slot's quantised scores (as doubles)
+        std::vector<uint32_t> state;                  // per view: the last three |q| (<= kCtx), a byte each
+        std::vector<uint32_t> hist;                   // kLanes x kCtx x kSym: one slot's counts
+        std::vector<std::vector<uint64_t>> ctxCounts; // per step: kScoreMaxClasses x kCtx x kSym
+        std::vector<int> maxClass;                    // per step
+    };
+    std::vector<Scratch> scratch(static_cast<size_t>(threads));
+    for (Scratch& w : scratch) {
+        w.column.resize(size_t(longest) * views);
+        w.qd.resize(views);
+        w.state.resize(views);
+        w.hist.assign(size_t(kLanes) * kCtx * kSym, 0);
+        w.ctxCounts.assign(stepCount, std::vector<uint64_t>(size_t(kScoreMaxClasses) * kCtx * kSym, 0));
+        w.maxClass.assign(stepCount, 0);
+    }
+    std::vector<std::vector<uint8_t>> slotClass(stepCount, std::vector<uint8_t>(perView, 0));
+    std::vector<std::vector<std::vector<SlotCount>>> runCounts(stepCount,
+                                                               std::vector<std::vector<SlotCount>>(runs));
+    parallelFor(
+        runs,
+        [&](size_t r, int worker) {
+            Scratch& w = scratch[size_t(worker)];
+            const uint32_t j0 = runStart[r], n = runStart[r + 1] - j0;
+            // Slot-major copy of the run, so that each slot's passes below run over contiguous
+            // views (the quantiser vectorises).
+            for (uint32_t v = 0; v < views; ++v) {
+                const float* row = scores + size_t(v) * perView + j0;
+                for (uint32_t j = 0; j < n; ++j)
+                    w.column[size_t(j) * views + v] = row[j];
             }
-        }
+            for (size_t si = 0; si < stepCount; ++si) {
+                ScoreCosts& c = costs[si];
+                const double step = steps[si];
+                if (step <= 0) {
+                    for (uint32_t j = 0; j < n; ++j) {
+                        const float* col = w.column.data() + size_t(j) * views;
+                        double energy = 0;
+                        for (uint32_t v = 0; v < views; ++v)
+                            energy += double(col[v]) * double(col[v]);
+                        c.energy[j0 + j] = energy;
+                    }
+                    continue;
+                }
+                std::fill(w.state.begin(), w.state.end(), 0u);
+                std::vector<SlotCount>& out = runCounts[si][r];
+                for (uint32_t j = 0; j < n; ++j) {
+                    const float* col = w.column.data() + size_t(j) * views;
+                    double* qd = w.qd.data();
+                    // quantizeScore(s, step) for every view (no reduction: this loop vectorises).
+                    for (uint32_t v = 0; v < views; ++v) {
+                        const double x = double(col[v]) / step;
+                        const double mag = std::min(std::floor(std::fabs(x) + kScoreRoundingOffset),
+                                                    double(kScoreMaxMagnitude));
+                        qd[v] = std::copysign(mag, x);
+                    }
+                    // The squared rounding errors, energies and quantised energies, in view order.
+                    double qErr = 0, energy = 0, sumSq = 0, peak = 0;
+                    for (uint32_t v = 0; v < views; ++v) {
+                        const double sv = col[v];
+                        const double e = sv - qd[v] * step;
+                        qErr += e * e;
+                        energy += sv * sv;
+                        sumSq += qd[v] * qd[v];
+                        peak = std::max(peak, std::fabs(sv));
+                    }
+                    // |s| / step is monotonic in |s|: the largest score decides the range check;
+                    // a non-finite score makes the energy non-finite.
+                    if (!std::isfinite(energy) || !(peak / step <= double(kScoreMaxMagnitude)))
+                        throw Error("rate-distortion: a score is not finite or more than 2^30 steps of " +
+                                    std::to_string(step) + " (the step is too small)");
+                    c.qError[j0 + j] = qErr;
+                    c.energy[j0 + j] = energy;
+                    // Contexts (ContextTracker): the last three magnitudes of the block in this view.
+                    uint32_t* h = w.hist.data();
+                    int maxSym = 0;
+                    for (uint32_t v = 0; v < views; ++v) {
+                        const int32_t qv = int32_t(qd[v]);
+                        const uint32_t st = w.state[v];
+                        const uint32_t ctx =
+                            j == 0 ? uint32_t(kCtx - 1)
+                                   : std::min<uint32_t>((st & 255u) + ((st >> 8) & 255u) + (st >> 16),
+                                                        uint32_t(kCtx - 2));
+                        const int sym = symbolOf(qv);
+                        maxSym = std::max(maxSym, sym);
+                        ++h[(size_t(v % kLanes) * kCtx + ctx) * kSym + size_t(sym)];
+                        const uint32_t mag = uint32_t(std::min<int64_t>(qv < 0 ? -int64_t(qv) : qv, kCtx));
+                        w.state[v] = ((st << 8) & 0xffff00u) | mag;
+                    }
+                    const int cls = scoreClassOf(std::sqrt(sumSq / std::max<uint32_t>(1, views)));
+                    slotClass[si][j0 + j] = uint8_t(cls);
+                    w.maxClass[si] = std::max(w.maxClass[si], cls);
+                    uint64_t* counts = w.ctxCounts[si].data();
+                    for (int ctx = 0; ctx < kCtx; ++ctx) {
+                        uint64_t* total = counts + (size_t(cls) * kCtx + size_t(ctx)) * kSym;
+                        for (int sym = 0; sym <= maxSym; ++sym) {
+                            uint32_t count = 0;
+                            for (int lane = 0; lane < kLanes; ++lane) {
+                                uint32_t& hc = h[(size_t(lane) * kCtx + size_t(ctx)) * kSym + size_t(sym)];
+                                count += hc;
+                                hc = 0;
+                            }
+                            if (count) {
+                                out.push_back({j0 + j, uint16_t(ctx * kSym + sym), count});
+                                total[sym] += count;
+                            }
+                        }
+                    }
+                }
+            }
+        },
+        threads);
+
+    const bool tryPlain = uint64_t(views) * perView < kAlwaysContextsScores;
+    for (size_t si = 0; si < stepCount; ++si) {
+        const float step = steps[si];
+        if (step <= 0) continue;
+        ScoreCosts& c = costs[si];
+        int classCount = 1;
+        for (const Scratch& w : scratch)
+            classCount = std::max(classCount, w.maxClass[si] + 1);
+        if (perView == 0) classCount = 0;
+        // The models with contexts (class * kCtx + ctx) and without (class), as modelScores builds them.
+        std::vector<std::vector<uint64_t>> ctxCounts(size_t(classCount) * kCtx,
+                                                     std::vector<uint64_t>(kSym, 0));
+        std::vector<std::vector<uint64_t>> plainCounts(size_t(classCount), std::vector<uint64_t>(kSym, 0));
+        for (const Scratch& w : scratch)
+            for (int m = 0; m < classCount * kCtx; ++m)
+                for (int sym = 0; sym < kSym; ++sym) {
+                    const uint64_t n = w.ctxCounts[si][size_t(m) * kSym + size_t(sym)];
+                    ctxCounts[size_t(m)][size_t(sym)] += n;
+                    plainCounts[size_t(m / kCtx)][size_t(sym)] += n;
+                }
+        auto tables = [](const std::vector<std::vector<uint64_t>>& counts, double& modelBytes) {
+            std::vector<double> table(counts.size() * kSym);
+            modelBytes = 0;
+            for (size_t m = 0; m < counts.size(); ++m) {
+                const std::vector<uint16_t> freq = scoreFrequencies(counts[m]);
+                modelBytes += 2 + 2.0 * double(freq.size());
+                for (int sym = 0; sym < kSym; ++sym)
+                    table[m * kSym + size_t(sym)] = scoreSymbolBits(freq, sym);
+            }
+            return table;
+        };
+        double ctxModelBytes = 0, plainModelBytes = 0;
+        const std::vector<double> ctxTable = tables(ctxCounts, ctxModelBytes);
+        const std::vector<double> plainTable = tables(plainCounts, plainModelBytes);
+        std::vector<double> plainBits(tryPlain ? perView : 0, 0.0);
+        const std::vector<uint8_t>& cls = slotClass[si];
+        parallelFor(runs, [&](size_t r, int) {
+            for (const SlotCount& e : runCounts[si][r]) {
+                const size_t k = cls[e.slot];
+                const size_t ctx = e.key / kSym, sym = e.key % kSym;
+                c.bits[e.slot] += double(e.count) * ctxTable[(k * kCtx + ctx) * kSym + sym];
+                if (tryPlain) plainBits[e.slot] += double(e.count) * plainTable[k * kSym + sym];
+            }
+        });
+        runCounts[si].clear();
+        runCounts[si].shrink_to_fit();
         double streamBytes = 0;
         for (double b : c.bits)
             streamBytes += b / 8.0;
-        c.modelBytes = bytes - streamBytes;
-        c.means = meanCosts(full, meanStepFor(step, int(views)));
-    }
-    for (uint32_t v = 0; v < views; ++v) {
-        const float* row = full.scores.data() + size_t(v) * perView;
-        for (uint32_t j = 0; j < perView; ++j) {
-            const double s = row[j];
-            c.energy[j] += s * s;
-            if (step > 0) {
-                const double e = s - double(quantizeScore(s, step)) * step;
-                c.qError[j] += e * e;
+        c.modelBytes = ctxModelBytes;
+        if (tryPlain) {
+            double plainStream = 0;
+            for (double b : plainBits)
+                plainStream += b / 8.0;
+            if (plainStream + plainModelBytes < streamBytes + ctxModelBytes) {
+                c.bits = std::move(plainBits);
+                c.modelBytes = plainModelBytes;
             }
         }
+        c.means = meanCosts(full, meanStepFor(step, int(views)));
     }
-    return c;
+    return costs;
 }
 
 RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, const ScoreCosts& sc) {
@@ -358,7 +526,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
 
 RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
     checkProblemInput(full, settings);
-    return problemWith(full, settings, scoreCosts(full, settings.scoreStep));
+    return problemWith(full, settings, scoreCosts(full, {settings.scoreStep}).front());
 }
 
 RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
@@ -387,84 +555,217 @@ std::vector<float> rdStepCandidates() {
     return steps;
 }
 
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// allocateForBytes over sorted segments.
+std::vector<int> allocateSegments(const std::vector<RdSegment>& segments, size_t blocks, double budgetBytes) {
+    std::vector<int> k(blocks, 0);
+    double used = 0;
+    for (const RdSegment& s : segments) {
+        if (k[size_t(s.block)] != s.kFrom) continue; // an earlier segment of this block did not fit
+        if (used + s.bytes <= budgetBytes) {
+            used += s.bytes;
+            k[size_t(s.block)] = s.kTo;
+        }
+    }
+    return k;
+}
+
+// allocateForGain over sorted segments.
+std::vector<int> allocateSegmentsForGain(const std::vector<RdSegment>& segments, size_t blocks,
+                                         double gainNeeded) {
+    std::vector<int> k(blocks, 0);
+    double gained = 0;
+    for (const RdSegment& s : segments) {
+        if (gained >= gainNeeded) break;
+        gained += s.gain;
+        k[size_t(s.block)] = s.kTo;
+    }
+    return k;
+}
+
+} // namespace
+
+// One candidate's problem and its hull segments, built once.
+struct RdPlanner::Cache {
+    mutable std::mutex mutex;
+    std::vector<std::unique_ptr<const RdProblem>> problems;              // per candidate
+    std::vector<std::unique_ptr<const std::vector<RdSegment>>> segments; // per candidate
+    std::vector<bool> stepCosted;                                        // per step
+};
+
 RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight, bool int8Basis)
-    : mFull(full) {
-    if (steps.empty()) steps = rdStepCandidates();
-    for (float step : steps)
+    : mFull(full), mSteps(steps.empty() ? rdStepCandidates() : std::move(steps)),
+      mCache(std::make_unique<Cache>()) {
+    for (size_t si = 0; si < mSteps.size(); ++si)
         for (bool int8 : {false, true}) {
+            const float step = mSteps[si];
             if (int8 && (!int8Basis || step <= 0)) continue;
             RdCostSettings cs;
             cs.scoreStep = step;
             cs.alphaWeight = alphaWeight;
             cs.quantizedBasis = int8;
             mCandidates.push_back(cs);
+            mStepOf.push_back(si);
         }
     for (const RdCostSettings& c : mCandidates)
         checkProblemInput(full, c);
-    // Every step's score costs, then every candidate's problem, are independent pure functions of
-    // (full, settings), computed on all cores into fixed slots: the planner does not depend on the
-    // thread count. A step's score costs serve both its basis candidates.
-    std::vector<ScoreCosts> costs(steps.size());
-    std::vector<size_t> costOf(mCandidates.size());
-    for (size_t i = 0; i < mCandidates.size(); ++i)
-        costOf[i] = size_t(std::find(steps.begin(), steps.end(), mCandidates[i].scoreStep) - steps.begin());
-    parallelFor(steps.size(), [&](size_t i, int) { costs[i] = scoreCosts(full, steps[i]); });
-    mProblems.resize(mCandidates.size());
-    parallelFor(mCandidates.size(),
-                [&](size_t i, int) { mProblems[i] = problemWith(full, mCandidates[i], costs[costOf[i]]); });
+    mCache->problems.resize(mCandidates.size());
+    mCache->segments.resize(mCandidates.size());
+    mCache->stepCosted.assign(mSteps.size(), false);
 }
 
-RdResult RdPlanner::pack(const RdOptions& o) const {
+RdPlanner::~RdPlanner() = default;
+
+int RdPlanner::stepsCosted() const {
+    std::lock_guard lock(mCache->mutex);
+    return int(std::count(mCache->stepCosted.begin(), mCache->stepCosted.end(), true));
+}
+
+double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, const RdPlanProgress& progress,
+                              int progressTotal) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::lock_guard lock(mCache->mutex);
+    Cache& cache = *mCache;
+    // The steps not costed yet, costed together (one copy of each run serves them all), in
+    // batches small enough that their histograms stay a fraction of the scores.
+    std::vector<size_t> todo;
+    for (size_t si : steps)
+        if (!cache.stepCosted[si] && std::find(todo.begin(), todo.end(), si) == todo.end())
+            todo.push_back(si);
+    constexpr size_t kBatch = 4;
+    for (size_t at = 0; at < todo.size(); at += kBatch) {
+        const std::vector<size_t> batch(todo.begin() + ptrdiff_t(at),
+                                        todo.begin() + ptrdiff_t(std::min(todo.size(), at + kBatch)));
+        std::vector<float> batchSteps;
+        for (size_t si : batch)
+            batchSteps.push_back(mSteps[si]);
+        const std::vector<ScoreCosts> costs = scoreCosts(mFull, batchSteps);
+        // A step's score costs serve both of its basis candidates, whose problems are independent.
+        std::vector<std::pair<size_t, size_t>> mine; // (candidate, index into batch)
+        for (size_t b = 0; b < batch.size(); ++b)
+            for (size_t i = 0; i < mCandidates.size(); ++i)
+                if (mStepOf[i] == batch[b]) mine.emplace_back(i, b);
+        parallelFor(mine.size(), [&](size_t m, int) {
+            const auto [i, b] = mine[m];
+            auto problem = std::make_unique<const RdProblem>(problemWith(mFull, mCandidates[i], costs[b]));
+            cache.segments[i] = std::make_unique<const std::vector<RdSegment>>(rdSegments(problem->steps));
+            cache.problems[i] = std::move(problem);
+        });
+        for (size_t si : batch) {
+            cache.stepCosted[si] = true;
+            if (count) ++*count;
+        }
+        if (progress)
+            progress(int(std::count(cache.stepCosted.begin(), cache.stepCosted.end(), true)), progressTotal);
+    }
+    return secondsSince(t0);
+}
+
+bool RdPlanner::costed(size_t i) const {
+    std::lock_guard lock(mCache->mutex);
+    return mCache->stepCosted[mStepOf.at(i)];
+}
+
+const RdProblem& RdPlanner::problem(size_t i) const {
+    ensureSteps({mStepOf.at(i)}, nullptr, {}, 0);
+    std::lock_guard lock(mCache->mutex);
+    return *mCache->problems[i];
+}
+
+RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) const {
     if (o.target == RdTargetKind::Bytes && !(o.bytes > 0))
         throw Error("rate-distortion: byte budget must be > 0");
     if (o.target == RdTargetKind::Psnr && !std::isfinite(o.psnrDb))
         throw Error("rate-distortion: target PSNR must be finite");
-    auto allocate = [&](const RdProblem& p, double budget) {
-        if (o.target == RdTargetKind::Bytes) return allocateForBytes(p.steps, budget - p.baseBytes);
+    RdResult r;
+    const size_t blocks = mFull.blocks.size();
+    auto allocate = [&](const RdProblem& p, const std::vector<RdSegment>& segments, double budget) {
+        if (o.target == RdTargetKind::Bytes) return allocateSegments(segments, blocks, budget - p.baseBytes);
         const double targetMse = std::pow(10.0, -o.psnrDb / 10.0);
-        return allocateForGain(p.steps, p.baseError - targetMse * p.rgbValues);
+        return allocateSegmentsForGain(segments, blocks, p.baseError - targetMse * p.rgbValues);
     };
+    // Is candidate a (prediction pa) better than b? Ties go to the lower index, so the result
+    // does not depend on the order candidates are tried in.
+    auto better = [&](const RdPrediction& pa, size_t a, const RdPrediction& pb, size_t b) {
+        if (o.target == RdTargetKind::Bytes) {
+            if (pa.psnr != pb.psnr) return pa.psnr > pb.psnr;
+            return a < b;
+        }
+        const bool reaches = pa.psnr >= o.psnrDb - 1e-9, bestReaches = pb.psnr >= o.psnrDb - 1e-9;
+        if (reaches != bestReaches) return reaches;
+        if (reaches ? pa.bytes != pb.bytes : pa.psnr != pb.psnr)
+            return reaches ? pa.bytes < pb.bytes : pa.psnr > pb.psnr;
+        return a < b;
+    };
+
     int bestIndex = -1;
     std::vector<int> bestK;
     RdPrediction bestPred;
-    for (size_t i = 0; i < mProblems.size(); ++i) {
-        const RdProblem& p = mProblems[i];
-        if (o.target == RdTargetKind::Bytes && p.baseBytes > o.bytes) continue;
-        std::vector<int> k = allocate(p, o.bytes);
-        const RdPrediction pred = rdPredict(p, k);
-        bool better = bestIndex < 0;
-        if (!better) {
-            if (o.target == RdTargetKind::Bytes) {
-                better = pred.psnr > bestPred.psnr;
-            } else {
-                const bool reaches = pred.psnr >= o.psnrDb - 1e-9,
-                           bestReaches = bestPred.psnr >= o.psnrDb - 1e-9;
-                better = reaches != bestReaches
-                             ? reaches
-                             : (reaches ? pred.bytes < bestPred.bytes : pred.psnr > bestPred.psnr);
+    std::vector<bool> tried(mSteps.size(), false);
+    const bool exhaustive = mSteps.size() <= kRdExhaustiveSteps;
+    std::vector<size_t> coarse; // every step, or every 4th and the last
+    for (size_t si = 0; si < mSteps.size(); si += exhaustive ? 1 : 4)
+        coarse.push_back(si);
+    if (coarse.back() != mSteps.size() - 1) coarse.push_back(mSteps.size() - 1);
+    // The steps the search costs at most (the progress total): the coarse ones and 2 + 2 refinements.
+    const int searchTotal = int(exhaustive ? mSteps.size() : std::min(mSteps.size(), coarse.size() + 4));
+    auto tryStep = [&](const std::vector<size_t>& steps) {
+        std::vector<size_t> fresh;
+        for (size_t si : steps)
+            if (si < mSteps.size() && !tried[si]) fresh.push_back(si);
+        if (fresh.empty()) return;
+        r.timings.costSeconds += ensureSteps(fresh, &r.timings.stepsCosted, progress, searchTotal);
+        const auto t0 = std::chrono::steady_clock::now();
+        std::lock_guard lock(mCache->mutex);
+        for (size_t si : fresh) {
+            tried[si] = true;
+            for (size_t i = 0; i < mCandidates.size(); ++i) {
+                if (mStepOf[i] != si) continue;
+                const RdProblem& p = *mCache->problems[i];
+                if (o.target == RdTargetKind::Bytes && p.baseBytes > o.bytes) continue;
+                std::vector<int> k = allocate(p, *mCache->segments[i], o.bytes);
+                const RdPrediction pred = rdPredict(p, k);
+                ++r.timings.candidatesSearched;
+                if (bestIndex < 0 || better(pred, i, bestPred, size_t(bestIndex))) {
+                    bestIndex = int(i);
+                    bestK = std::move(k);
+                    bestPred = pred;
+                }
             }
         }
-        if (better) {
-            bestIndex = int(i);
-            bestK = std::move(k);
-            bestPred = pred;
+        r.timings.searchSeconds += secondsSince(t0);
+    };
+    tryStep(coarse);
+    if (!exhaustive) {
+        for (size_t d : {size_t(2), size_t(1)}) {
+            if (bestIndex < 0) break;
+            const size_t c = mStepOf[size_t(bestIndex)];
+            tryStep({c >= d ? c - d : mSteps.size(), c + d});
         }
     }
     if (bestIndex < 0)
         throw Error("rate-distortion: a budget of " + std::to_string(uint64_t(o.bytes)) +
                     " bytes is below the pack with no components (means, records, tables)");
-    const RdProblem& problem = mProblems[size_t(bestIndex)];
+    const RdProblem& problem = *mCache->problems[size_t(bestIndex)];
+    const std::vector<RdSegment>& segments = *mCache->segments[size_t(bestIndex)];
     const float step = mCandidates[size_t(bestIndex)].scoreStep;
     const bool int8 = mCandidates[size_t(bestIndex)].quantizedBasis;
 
-    RdResult r;
+    const auto tCode = std::chrono::steady_clock::now();
     double budget = o.bytes;
     for (int attempt = 0;; ++attempt) {
         r.pack = truncatePack(mFull, bestK);
         quantizeScores(r.pack, step);
         quantizeMeans(r.pack, meanStepFor(step, r.pack.viewCount()));
         if (int8) quantizeBasis(r.pack, step);
-        r.bytes = serializePack(r.pack).size();
+        r.file = serializePack(r.pack);
+        r.bytes = r.file.size();
+        ++r.timings.codingAttempts;
         if (o.target != RdTargetKind::Bytes || double(r.bytes) <= o.bytes) break;
         if (attempt == 8)
             throw Error("rate-distortion: could not meet the byte budget of " +
@@ -472,8 +773,9 @@ RdResult RdPlanner::pack(const RdOptions& o) const {
         // The coder spent more than predicted (its models differ from the full pack's): retry
         // with the excess taken off the budget.
         budget -= (double(r.bytes) - o.bytes) * 1.1 + 64;
-        bestK = allocate(problem, budget);
+        bestK = allocate(problem, segments, budget);
     }
+    r.timings.codingSeconds = secondsSince(tCode);
     r.k = bestK;
     r.scoreStep = step;
     r.quantizedBasis = int8;
