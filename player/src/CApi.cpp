@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <exception>
 #include <memory>
 #include <new>
@@ -84,6 +85,17 @@ eigenpack::CpuSimdReconstructor& reconstructor(eigenpack_player& p) {
     return *p.reconstructor;
 }
 
+// A C caller may pass any int where the API takes an enum: read it as an int (loading a value
+// outside the enumerators through the enum type is undefined in C++; UBSan: "load of value 99,
+// which is not a valid value for type 'eigenpack_status'").
+// Takes the parameter's address: copying it by value would be such a load already.
+template <class Enum> int enumValue(const Enum* e) {
+    static_assert(sizeof(Enum) == sizeof(int));
+    int value = 0;
+    std::memcpy(&value, e, sizeof value);
+    return value;
+}
+
 } // namespace
 
 extern "C" {
@@ -97,7 +109,7 @@ const char* eigenpack_player_version_string(void) {
 }
 
 const char* eigenpack_status_name(eigenpack_status status) {
-    switch (status) {
+    switch (enumValue(&status)) {
     case EIGENPACK_OK:
         return "ok";
     case EIGENPACK_ERROR_INVALID_ARGUMENT:
@@ -200,12 +212,15 @@ eigenpack_status eigenpack_player_blend_scores(eigenpack_player* player, float a
     return guard("eigenpack_player_blend_scores", [&] {
         require(player != nullptr, "player is NULL");
         require(scores != nullptr, "scores is NULL");
-        require(mode == EIGENPACK_BLEND_NEAREST || mode == EIGENPACK_BLEND_BILINEAR, "unknown blend mode");
+        const int modeValue = enumValue(&mode);
+        require(modeValue == EIGENPACK_BLEND_NEAREST || modeValue == EIGENPACK_BLEND_BILINEAR,
+                "unknown blend mode");
         require(std::isfinite(azimuth_deg) && std::isfinite(elevation_deg), "the direction is not finite");
         requireCount(score_count, player->pack.scoresPerView(), "the score buffer");
-        const eigenpack::SurroundingViews around = player->pack.surrounding(
-            azimuth_deg, elevation_deg,
-            mode == EIGENPACK_BLEND_NEAREST ? eigenpack::BlendMode::Nearest : eigenpack::BlendMode::Bilinear);
+        const eigenpack::SurroundingViews around =
+            player->pack.surrounding(azimuth_deg, elevation_deg,
+                                     modeValue == EIGENPACK_BLEND_NEAREST ? eigenpack::BlendMode::Nearest
+                                                                          : eigenpack::BlendMode::Bilinear);
         player->pack.blendScores(around, std::span<float>(scores, score_count));
         if (used) {
             eigenpack_blend b{};

@@ -89,7 +89,7 @@ TEST(PackWriter, LayoutIsAlignedContiguousAndSizedByTheModel) {
 TEST(PackWriter, BlockRecordsHoldRunningOffsets) {
     const PackModel model = makeTestModel(ChannelMode::PerChannel, StorageType::Float16);
     const std::vector<std::byte> bytes = serializePack(model, kFullRecords);
-    const PackSectionEntry& blck = *readPackLayout(bytes).find(kSectionBlock);
+    const PackSectionEntry blck = *readPackLayout(bytes).find(kSectionBlock);
     uint64_t mean = 0, basis = 0, eigen = 0;
     for (size_t b = 0; b < model.blocks.size(); ++b) {
         const BlockModel& m = model.blocks[b];
