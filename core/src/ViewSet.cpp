@@ -148,7 +148,13 @@ nlohmann::json ViewSet::toJson() const {
 
 ViewSet ViewSet::fromJson(const nlohmann::json& j) {
     ViewSetSettings s = viewSetSettingsFromJson(j);
-    if (j.value("grid", true)) return ViewSet(s);
+    bool grid = true;
+    if (auto it = j.find("grid"); it != j.end()) {
+        // value("grid", true) threw json::type_error past every reader's catch (fuzz_imageset_manifest).
+        if (!it->is_boolean()) throw Error("view set: 'grid' must be true or false, got " + it->dump());
+        grid = it->get<bool>();
+    }
+    if (grid) return ViewSet(s);
     std::vector<std::array<float, 2>> azEl;
     try {
         const nlohmann::json& views = j.at("views");

@@ -76,3 +76,25 @@ TEST(ViewSet, ImpossibleSettingsAreRejected) {
     EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"projection", "fisheye"}}), Error);
     EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"azimuth_count", "many"}}), Error);
 }
+
+// Regression (fuzz_imageset_manifest): a non-boolean "grid" threw nlohmann's type_error out of
+// fromJson, past loadImageSet's catch of Error (std::terminate in the fuzzer, "error: [json...]"
+// without the file in the CLI). Wrong types anywhere in a view set are eigenpack::Error.
+TEST(ViewSet, WrongTypesInJsonAreErrors) {
+    const nlohmann::json good = ViewSet(ViewSetSettings{}).toJson();
+    for (auto [key, value] : {std::pair<const char*, nlohmann::json>{"grid", "type"},
+                              {"grid", 1},
+                              {"hemisphere", "no"},
+                              {"projection", 3},
+                              {"azimuth_count", 4.5},
+                              {"fov_y_deg", "wide"},
+                              {"max_elevation_deg", 1e300}}) {
+        nlohmann::json j = good;
+        j[key] = value;
+        EXPECT_THROW(ViewSet::fromJson(j), Error) << key << " = " << value.dump();
+    }
+    nlohmann::json list = good;
+    list["grid"] = false;
+    list["views"] = nlohmann::json::array({nlohmann::json::array({"a", 0})});
+    EXPECT_THROW(ViewSet::fromJson(list), Error);
+}
