@@ -121,7 +121,8 @@ ScoreDecoder::ScoreDecoder(const CodedScores& coded, std::string sourceName)
             if (f[s] == 0) continue;
             if (start + f[s] > kScoreProbScale) break;
             mEntry[table * kEntriesPerModel + s] = (start << 16) | f[s];
-            std::fill_n(mSymbolOf.begin() + std::ptrdiff_t(table * kScoreProbScale + start), f[s], uint8_t(s));
+            std::fill_n(mSymbolOf.begin() + std::ptrdiff_t(table * kScoreProbScale + start), f[s],
+                        uint8_t(s));
             start += f[s];
         }
         if (start != kScoreProbScale)

@@ -9,6 +9,7 @@
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
+#include "eigenpack/player/GpuLayout.h"
 #include "eigenpack/renderer/RayCaster.h"
 
 #include <cstdlib>
@@ -400,7 +401,8 @@ TEST(StudioHeadless, EstimatePanelShowsThePlayersRuntimeFiguresAndMeasuredGlFps)
     const json& rt = e["runtime"];
     ASSERT_TRUE(rt["valid"].get<bool>()) << rt.dump(2);
     const std::string format = rt["gpu_format"].get<std::string>();
-    EXPECT_TRUE(format == "fp16" || format == "snorm8") << format;
+    GpuBasisFormat parsed{};
+    EXPECT_TRUE(parseGpuBasisFormat(format, parsed)) << format;
     const double file = rt["file_bytes"].get<double>(), gpu = rt["gpu_bytes"].get<double>(),
                  cpu = rt["cpu_bytes"].get<double>();
     EXPECT_EQ(rt["file_bytes"].get<uint64_t>(), e["pack_bytes"].get<uint64_t>())

@@ -92,9 +92,9 @@ class ScoreDecoder {
     static constexpr size_t kEntriesPerModel = 128; // >= kScoreSymbolCount
     const CodedScores& mCoded;
     std::string mSource;
-    std::vector<uint32_t> mTableOf; // per model: its table (0: the empty models' shared one)
-    std::vector<uint8_t> mSymbolOf; // per table 4096 entries: slot (12 bits) -> symbol
-    std::vector<uint32_t> mEntry;   // per table kEntriesPerModel entries: start << 16 | freq
+    std::vector<uint32_t> mTableOf;   // per model: its table (0: the empty models' shared one)
+    std::vector<uint8_t> mSymbolOf;   // per table 4096 entries: slot (12 bits) -> symbol
+    std::vector<uint32_t> mEntry;     // per table kEntriesPerModel entries: start << 16 | freq
     std::vector<uint16_t> mSlotModel; // per slot: its model (contexts: class * 8 | first-flag)
 };
 
