@@ -513,7 +513,8 @@ void CompareRun::writeOutputs() {
         s.y.push_back(p.psnrDb);
     }
     std::vector<PlotSeries> series, ssimSeries;
-    for (auto& [m, s] : byMethod) {
+    for (auto& entry : byMethod) {
+        PlotSeries& s = entry.second; // not a structured binding: clang 14 cannot capture one
         std::vector<size_t> order(s.x.size());
         for (size_t i = 0; i < order.size(); ++i)
             order[i] = i;

@@ -138,7 +138,10 @@ fs::path writeVti(const fs::path& path, const std::vector<double>& values, const
     xml += "        <DataArray type=\"" + s.type + "\" Name=\"" + s.arrayName + "\" NumberOfComponents=\"" +
            s.components + "\" format=\"" + fmt + "\"";
     std::string appended;
-    auto [header, payload] = binaryBlock(encodeValues(values, s.type, s.bigEndian), s);
+    // Not a structured binding: clang 14 (the sanitizer build) cannot capture one in a lambda.
+    const auto parts = binaryBlock(encodeValues(values, s.type, s.bigEndian), s);
+    const Bytes& header = parts.first;
+    const Bytes& payload = parts.second;
     Bytes block = header;
     block.insert(block.end(), payload.begin(), payload.end());
     if (s.editBlock) s.editBlock(block);
