@@ -55,7 +55,7 @@ endif()
 # The GPU player: GL reconstruction library, desktop player, minimal example (GLFW + OpenGL).
 if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY)
   add_subdirectory(player/gl)
-  add_subdirectory(player/examples)
+  add_subdirectory(studio/examples)
 endif()
 # The web player (WebAssembly + WebGL2; on when emcc is found). After studio/, so the CLI's
 # export-web learns where the built page is.
