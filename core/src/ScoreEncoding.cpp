@@ -84,21 +84,6 @@ double scoreSymbolBits(const std::vector<uint16_t>& freq, int symbol) {
 
 namespace {
 
-// scoreSymbol (the player's), inlined for the coder's inner loops.
-inline ScoreSymbol symbolFor(int64_t q) {
-    const uint64_t z = q >= 0 ? uint64_t(q) * 2 : uint64_t(-q) * 2 - 1;
-    ScoreSymbol s;
-    if (z < 16) {
-        s.symbol = int(z);
-        return s;
-    }
-    const int e = 63 - std::countl_zero(z); // 4..30
-    s.extraBits = e - 2;
-    s.symbol = 16 + (e - 4) * 4 + int((z >> s.extraBits) & 3u);
-    s.extra = uint32_t(z & ((uint64_t(1) << s.extraBits) - 1));
-    return s;
-}
-
 // The models only: the coder recomputes each symbol from its score (a symbol per score would be
 // 12 bytes a score in memory, more than the scores themselves). With contexts, `plain` (when
 // given) receives the models without them: the same classes, the counts added over contexts.
@@ -172,7 +157,7 @@ Modelled modelScores(std::span<const float> scores, uint32_t viewCount, uint32_t
             ContextTracker ctx;
             for (uint32_t j = 0; j < scoresPerView; ++j) {
                 const int64_t q = quantize(scores[size_t(v) * scoresPerView + j], step);
-                ++counts[modelOf(c, j, ctx) * kScoreSymbolCount + size_t(symbolFor(q).symbol)];
+                ++counts[modelOf(c, j, ctx) * kScoreSymbolCount + size_t(scoreSymbol(q).symbol)];
                 ctx.push(q);
             }
         }
@@ -237,7 +222,7 @@ void codeViews(CodedScores& c, std::span<const float> scores) {
         for (uint32_t j = 0; j < scoresPerView; ++j) {
             w.model[j] = modelOf(c, j, ctx);
             const int64_t q = quantize(scores[v * scoresPerView + j], step);
-            w.symbols[j] = symbolFor(q);
+            w.symbols[j] = scoreSymbol(q);
             ctx.push(q);
         }
         for (uint32_t j = scoresPerView; j-- > 0;)

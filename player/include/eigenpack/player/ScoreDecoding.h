@@ -25,6 +25,7 @@
 // Standard library only (part of the player). Errors throw eigenpack::Error.
 #pragma once
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -50,7 +51,20 @@ struct ScoreSymbol {
     int extraBits = 0;  // raw low bits that follow
     uint32_t extra = 0; // their value
 };
-ScoreSymbol scoreSymbol(int64_t q);
+// Inline: the encoder's inner loops (core ScoreEncoding.cpp) call it once a score.
+inline ScoreSymbol scoreSymbol(int64_t q) {
+    const uint64_t z = q >= 0 ? uint64_t(q) * 2 : uint64_t(-q) * 2 - 1;
+    ScoreSymbol s;
+    if (z < 16) {
+        s.symbol = int(z);
+        return s;
+    }
+    const int e = 63 - std::countl_zero(z); // 4..30
+    s.extraBits = e - 2;
+    s.symbol = 16 + (e - 4) * 4 + int((z >> s.extraBits) & 3u);
+    s.extra = uint32_t(z & ((uint64_t(1) << s.extraBits) - 1));
+    return s;
+}
 // The zigzag value's range [first, first + 2^extraBits) of a symbol.
 uint64_t scoreSymbolBase(int symbol, int& extraBits);
 
