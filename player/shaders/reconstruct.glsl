@@ -5,8 +5,8 @@
 //   the version line   "#version 330 core" | "#version 300 es" | "#version 430 core" (compute)
 //   one stage define   EP_RECONSTRUCT_VS, EP_RECONSTRUCT_FS, EP_RECONSTRUCT_CS,
 //                      EP_QUAD_VS, EP_QUAD_FS, EP_GROUND_VS, EP_GROUND_FS, EP_GRID_VS, EP_GRID_FS
-//   EP_PER_CHANNEL     when the pack is per-channel (R16F / R8_SNORM / R8UI basis); joint RGBA otherwise
-//   EP_NIBBLE          when the basis is Nibble4 (RGBA8UI / R8UI bytes, RGBA32F coefficients a texel row)
+//   EP_PER_CHANNEL     when the pack is per-channel (R16F / R8_SNORM / R16UI basis); joint RGBA otherwise
+//   EP_NIBBLE          when the basis is Nibble4 (RGBA16UI / R16UI bit fields, RGBA32F coefficients)
 // Nothing else differs between the platforms.
 //
 // Texture layout and the meaning of every uniform: player/include/eigenpack/player/GpuLayout.h.
@@ -28,8 +28,8 @@ precision highp usampler2D;
 #ifdef GL_ES
 precision highp usampler2DArray;
 #endif
-uniform highp usampler2DArray uBasis; // RGBA8UI / R8UI: two 4-bit levels or one 8-bit level a byte
-uniform highp sampler2D uCoefficients; // RGBA32F, (low, high, constant, 0) a texel row
+uniform highp usampler2DArray uBasis; // RGBA16UI / R16UI: 16-bit words of bit fields (GpuLayout.h)
+uniform highp sampler2D uCoefficients; // RGBA32F: per block its constant (x), then (factor, field) pairs
 #else
 uniform highp sampler2DArray uBasis;  // RGBA16F / R16F / RGBA8_SNORM / R8_SNORM, texelFetch only
 uniform highp sampler2D uCoefficients; // R32F, one float a basis row (the per-view upload)
@@ -70,34 +70,48 @@ vec4 reconstructPixel(ivec2 px) {
     vec4 value = vec4(0.0);
     for (int c = 0; c < 4; ++c) {
         uvec4 block = blockEntry(c, cell);
+#ifdef EP_NIBBLE
+        int rows = int(block.z & 0xffffu), pairs = int(block.z >> 16u);
+#else
         int rows = int(block.z);
+#endif
         int at = int(block.x) + (p >> 4) * rows * 16 + (p & 15);
         int coef = int(block.y);
-        float sum = 0.0;
 #ifdef EP_NIBBLE
-        for (int r = 0; r < rows; ++r) {
-            uint b = basisTexel(at + r * 16).r;
-            vec4 k = coefficient4(coef + r);
-            sum += k.x * float(b & 15u) + k.y * float(b >> 4u) + k.z;
+        float sum = coefficient4(coef).x; // the block's constant (texel 0: zero, no block)
+        for (int i = 1; i <= pairs; ++i) {
+            vec4 k = coefficient4(coef + i);
+            uvec2 m = uvec2(k.yw);
+            uint w = basisTexel(at + int(m.x >> 10u) * 16).r;
+            uvec2 f = (uvec2(w) >> (m & 31u)) & ((uvec2(1u) << ((m >> 5u) & 31u)) - 1u);
+            sum += k.x * float(f.x) + k.z * float(f.y);
         }
 #else
+        float sum = 0.0;
         for (int r = 0; r < rows; ++r) sum += coefficient(coef + r) * basisTexel(at + r * 16).r;
 #endif
         value[c] = sum;
     }
 #else
     uvec4 block = blockEntry(0, cell);
+#ifdef EP_NIBBLE
+    int rows = int(block.z & 0xffffu), pairs = int(block.z >> 16u);
+#else
     int rows = int(block.z);
+#endif
     int at = int(block.x) + (p >> 2) * rows * 4 + (p & 3);
     int coef = int(block.y);
-    vec4 value = vec4(0.0);
 #ifdef EP_NIBBLE
-    for (int r = 0; r < rows; ++r) {
-        uvec4 b = basisTexel(at + r * 4);
-        vec4 k = coefficient4(coef + r);
-        value += k.x * vec4(b & 15u) + k.y * vec4(b >> 4u) + k.z;
+    vec4 value = vec4(coefficient4(coef).x); // the block's constant (texel 0: zero, no block)
+    for (int i = 1; i <= pairs; ++i) {
+        vec4 k = coefficient4(coef + i);
+        uvec2 m = uvec2(k.yw);
+        uvec4 w = basisTexel(at + int(m.x >> 10u) * 4);
+        uvec2 shift = m & 31u, mask = (uvec2(1u) << ((m >> 5u) & 31u)) - 1u;
+        value += k.x * vec4((w >> shift.x) & mask.x) + k.z * vec4((w >> shift.y) & mask.y);
     }
 #else
+    vec4 value = vec4(0.0);
     for (int r = 0; r < rows; ++r) value += coefficient(coef + r) * basisTexel(at + r * 4);
 #endif
 #endif

@@ -19,16 +19,21 @@ int floorPow2(int v) {
     return int(std::bit_floor(unsigned(std::max(v, 1))));
 }
 
-// Smallest power-of-two width (<= maxSide) and trimmed height for `count` texels in one
-// 2D texture.
+// A power-of-two width (<= maxSide) and trimmed height for `count` texels in one 2D texture:
+// the fewest texels in all (the padding is the last row's tail), the squarest of those.
 GpuTextureExtent extent2d(size_t count, int maxSide, const char* what) {
-    GpuTextureExtent e;
-    const size_t w = std::min<size_t>(size_t(maxSide), std::bit_ceil(std::max<size_t>(count, 1)));
-    const size_t h = (std::max<size_t>(count, 1) + w - 1) / w;
-    if (h > size_t(maxSide))
+    const size_t n = std::max<size_t>(count, 1), side = size_t(maxSide);
+    if (n > side * side)
         throw Error(cat("gpu layout: the ", what, " needs more than ", maxSide, "^2 texels"));
-    e.width = int(w);
-    e.height = int(h);
+    size_t bestW = 0, bestTexels = 0;
+    for (size_t w = std::bit_ceil((n + side - 1) / side); w <= std::min(side, std::bit_ceil(n)); w *= 2) {
+        const size_t h = (n + w - 1) / w, texels = w * h;
+        if (bestW == 0 || texels < bestTexels || (texels == bestTexels && w <= h))
+            bestW = w, bestTexels = texels;
+    }
+    GpuTextureExtent e;
+    e.width = int(bestW);
+    e.height = int((n + bestW - 1) / bestW);
     return e;
 }
 
@@ -37,15 +42,21 @@ float basisValue(const RuntimePack& rt, size_t i) {
 }
 
 // Nibble4: how each basis row (every block's rows in order, the mean row first) is stored: as
-// levels of `scale` within +-maxLevel; maxLevel <= 7 fits a nibble.
+// integer levels of `scale` within [low, high], in a field of `bits` bits (0: an all-zero row).
 struct NibbleRowCode {
     float scale = 0;
-    int maxLevel = 0;
+    int low = 0, high = 0;
+    int bits = 0;
 };
+
+// The fewest bits that hold high - low + 1 levels.
+int bitsFor(int low, int high) {
+    return high > low ? std::bit_width(unsigned(high - low)) : 0;
+}
 
 // Per row: the fewest levels that represent it exactly (up to the runtime basis' fp16 rounding:
 // a row the pack coded as integer levels of some scale, k * scale, comes back as them), else 127
-// levels of max|row| / 127 as Snorm8 would store it.
+// levels of max|row| / 127 as Snorm8 would store it (wide: 32767 levels, 16 bits).
 std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt, bool wide) {
     std::vector<NibbleRowCode> codes;
     std::vector<float> row;
@@ -62,25 +73,30 @@ std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt, bool wide) {
                     peak = std::max(peak, std::abs(v));
                 }
             }
-            NibbleRowCode code{0.0f, 0};
+            NibbleRowCode code;
             // A row beyond fp16's range (Inf in an fp16 runtime basis) is stored as zeros, as
             // Snorm8 stores it; NaN or Inf must not reach the integer conversion.
             if (peak > 0 && std::isfinite(peak)) {
-                code = wide ? NibbleRowCode{peak / 32767.0f, 32767} : NibbleRowCode{peak / 127.0f, 127};
+                const int most = wide ? 32767 : 127;
+                code = {peak / float(most), -most, most, bitsFor(-most, most)};
                 for (int levels = 1; levels <= 127; ++levels) {
                     const float scale = peak / float(levels);
                     // fp16 keeps 11 significant bits: a level L comes back within L / 2^11.
                     const float tolerance = 0.02f + float(levels) / 1024.0f;
                     bool exact = true;
+                    int low = 0, high = 0;
                     for (float v : row) {
                         const float l = v / scale;
-                        if (std::abs(l - std::round(l)) > tolerance) {
+                        const float nearest = std::round(l);
+                        if (std::abs(l - nearest) > tolerance) {
                             exact = false;
                             break;
                         }
+                        low = std::min(low, int(nearest));
+                        high = std::max(high, int(nearest));
                     }
                     if (exact) {
-                        code = {scale, levels};
+                        code = {scale, low, high, bitsFor(low, high)};
                         break;
                     }
                 }
@@ -91,113 +107,114 @@ std::vector<NibbleRowCode> nibbleRowCodes(const RuntimePack& rt, bool wide) {
     return codes;
 }
 
-// Nibble4's texel rows: per block its 8-bit rows, then its 4-bit rows in pairs; rewrites the block
-// table's basis texel, coefficient offset and row count to texel rows.
-void planNibbleRows(const RuntimePack& rt, const std::vector<NibbleRowCode>& codes, GpuLayout& g) {
+// Where planNibbleRows put a row: block-relative texel row and bit shift (rows of 0 bits: none).
+struct NibblePlace {
+    uint32_t texRow = 0;
+    int shift = 0;
+};
+
+constexpr int kNibbleWordBits = 16;
+
+// Nibble4's texel rows: per block its rows' fields packed first-fit by decreasing width into
+// 16-bit words, then listed two a coefficient texel by texel row; rewrites the block table's
+// basis texel, coefficient offset (the block's constant texel; texel 0 stays zero) and rows
+// (texel rows | coefficient texels << 16). Returns each row's place, for fillNibbleTexels.
+std::vector<NibblePlace> planNibbleRows(const RuntimePack& rt, const std::vector<NibbleRowCode>& codes,
+                                        GpuLayout& g) {
     const uint32_t tileTexels = uint32_t(kTileWidth / g.texelChannels);
+    std::vector<NibblePlace> places(codes.size());
     size_t texelCursor = 0;
-    uint32_t texRowCursor = 0, sourceRow = 0;
-    g.nibbleRows.clear();
+    uint32_t coefCursor = 1, sourceRow = 0; // coefficient texel 0: zero, for cells without a block
+    g.nibbleFields.clear();
+    g.nibbleFieldStart.assign(rt.blocks.size() + 1, 0);
     g.maxRows = 0;
+    std::vector<uint32_t> order;
+    std::vector<int> used;                                  // bits used per texel row
+    std::vector<std::vector<GpuLayout::NibbleField>> byRow; // per texel row, its fields
     for (size_t b = 0; b < rt.blocks.size(); ++b) {
         const RuntimeBlock& rb = rt.blocks[b];
         const uint32_t rows = uint32_t(rb.rows());
-        auto scoreOf = [&](uint32_t r) {
-            return r == 0 ? GpuLayout::kNibbleMeanRow : int32_t(rb.scoreOffset + r - 1);
-        };
-        std::vector<uint32_t> small;
-        const uint32_t first = uint32_t(g.nibbleRows.size());
-        for (uint32_t r = 0; r < rows; ++r) {
+        order.clear();
+        for (uint32_t r = 0; r < rows; ++r)
+            if (codes[sourceRow + r].bits > 0) order.push_back(r);
+        std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) {
+            return codes[sourceRow + x].bits > codes[sourceRow + y].bits;
+        });
+        used.clear();
+        byRow.clear();
+        for (uint32_t r : order) {
             const NibbleRowCode& c = codes[sourceRow + r];
-            if (c.maxLevel <= 7) {
-                small.push_back(r);
-            } else if (c.maxLevel <= 127) {
-                g.nibbleRows.push_back({scoreOf(r), GpuLayout::kNibbleSplitRow, c.scale, 0.0f});
-            } else {
-                g.nibbleRows.push_back({scoreOf(r), GpuLayout::kNibbleWideLowRow, c.scale, 0.0f});
-                g.nibbleRows.push_back({scoreOf(r), GpuLayout::kNibbleWideHighRow, c.scale, 0.0f});
+            size_t t = 0;
+            while (t < used.size() && used[t] + c.bits > kNibbleWordBits)
+                ++t;
+            if (t == used.size()) {
+                used.push_back(0);
+                byRow.emplace_back();
             }
+            NibblePlace& place = places[sourceRow + r];
+            place.texRow = uint32_t(t);
+            place.shift = used[t];
+            used[t] += c.bits;
+            const int32_t score = r == 0 ? GpuLayout::kNibbleMeanRow : int32_t(rb.scoreOffset + r - 1);
+            byRow[t].push_back(
+                {score, c.scale, int16_t(c.low), uint16_t(place.shift | (c.bits << 5) | (int(t) << 10))});
         }
-        for (size_t i = 0; i < small.size(); i += 2) {
-            GpuLayout::NibbleRow n{scoreOf(small[i]), GpuLayout::kNibbleNoRow,
-                                   codes[sourceRow + small[i]].scale, 0.0f};
-            if (i + 1 < small.size()) {
-                n.hiScore = scoreOf(small[i + 1]);
-                n.hiScale = codes[sourceRow + small[i + 1]].scale;
-            }
-            g.nibbleRows.push_back(n);
+        g.nibbleFieldStart[b] = uint32_t(g.nibbleFields.size());
+        for (size_t t = 0; t < byRow.size(); ++t) {
+            g.nibbleFields.insert(g.nibbleFields.end(), byRow[t].begin(), byRow[t].end());
+            if (byRow[t].size() % 2) // width 0: adds nothing
+                g.nibbleFields.push_back({GpuLayout::kNibbleNoRow, 0.0f, 0, uint16_t(t << 10)});
         }
-        const uint32_t texRows = uint32_t(g.nibbleRows.size()) - first;
+        const uint32_t texRows = uint32_t(byRow.size());
+        const uint32_t pairs = (uint32_t(g.nibbleFields.size()) - g.nibbleFieldStart[b]) / 2;
+        if (texRows > 1023 || pairs > 65535)
+            throw Error(cat("gpu layout: block ", b, " has too many rows for Nibble4"));
         uint32_t* t = &g.blockTexels[b * 4];
         t[0] = uint32_t(texelCursor);
-        t[1] = texRowCursor;
-        t[2] = texRows;
+        t[1] = texRows > 0 ? coefCursor : 0;
+        t[2] = texRows | (pairs << 16);
         texelCursor += size_t(rb.tiles) * texRows * tileTexels;
-        texRowCursor += texRows;
+        if (texRows > 0) coefCursor += 1 + pairs;
         sourceRow += rows;
-        g.maxRows = std::max(g.maxRows, int(texRows));
+        g.maxRows = std::max(g.maxRows, int(pairs));
     }
+    g.nibbleFieldStart[rt.blocks.size()] = uint32_t(g.nibbleFields.size());
     g.basisTexelsUsed = texelCursor;
-    g.coefficientTexels = texRowCursor;
+    g.coefficientTexels = coefCursor;
     g.coefficientChannels = 4;
+    return places;
 }
 
-// Nibble4's bytes: the addressing of planNibbleRows, values quantised to their row's levels.
-void fillNibbleTexels(const RuntimePack& rt, const std::vector<NibbleRowCode>& codes, GpuLayout& g,
-                      size_t total) {
-    g.basisNibble.assign(total, 0x88u); // padding: level 0 in both nibbles (never read)
+// Nibble4's words: planNibbleRows' places, values quantised to their row's levels.
+void fillNibbleTexels(const RuntimePack& rt, const std::vector<NibbleRowCode>& codes,
+                      const std::vector<NibblePlace>& places, GpuLayout& g, size_t total) {
+    g.basisWords.assign(total, 0u); // padding bits: never read
     auto level = [&](const NibbleRowCode& c, float v) {
         if (!(c.scale > 0)) return 0;
         const float l = std::round(v / c.scale);
         if (!(l == l)) return 0;
-        return int(std::clamp(l, float(-c.maxLevel), float(c.maxLevel)));
+        return int(std::clamp(l, float(c.low), float(c.high)));
     };
     uint32_t sourceRow = 0;
     for (size_t b = 0; b < rt.blocks.size(); ++b) {
         const RuntimeBlock& rb = rt.blocks[b];
         const uint32_t rows = uint32_t(rb.rows());
         const uint32_t* t = &g.blockTexels[b * 4];
-        const uint32_t texRows = t[2];
-        // The same order as planNibbleRows: 8-bit rows, then 4-bit pairs.
-        // Source rows (second -1: none; -2: 8-bit; -3 / -4: low / high byte of a 16-bit row).
-        std::vector<std::array<int, 2>> texRowSources;
-        std::vector<uint32_t> small;
+        const uint32_t texRows = t[2] & 0xffffu;
         for (uint32_t r = 0; r < rows; ++r) {
-            const int maxLevel = codes[sourceRow + r].maxLevel;
-            if (maxLevel <= 7) {
-                small.push_back(r);
-            } else if (maxLevel <= 127) {
-                texRowSources.push_back({int(r), -2});
-            } else {
-                texRowSources.push_back({int(r), -3});
-                texRowSources.push_back({int(r), -4});
-            }
-        }
-        for (size_t i = 0; i < small.size(); i += 2)
-            texRowSources.push_back({int(small[i]), i + 1 < small.size() ? int(small[i + 1]) : -1});
-        for (size_t tile = 0; tile < rb.tiles; ++tile)
-            for (uint32_t tr = 0; tr < texRows; ++tr) {
-                const auto [lo, hi] = texRowSources[tr];
-                uint8_t* out = &g.basisNibble[size_t(t[0]) * size_t(g.texelChannels) +
-                                              (tile * texRows + tr) * kTileWidth];
-                auto value = [&](int r, int lane) {
-                    return basisValue(rt,
-                                      rb.basisOffset + (tile * rows + size_t(r)) * kTileWidth + size_t(lane));
-                };
+            const NibbleRowCode& c = codes[sourceRow + r];
+            if (c.bits == 0) continue;
+            const NibblePlace& place = places[sourceRow + r];
+            for (size_t tile = 0; tile < rb.tiles; ++tile) {
+                uint16_t* out = &g.basisWords[size_t(t[0]) * size_t(g.texelChannels) +
+                                              (tile * texRows + place.texRow) * kTileWidth];
                 for (int lane = 0; lane < kTileWidth; ++lane) {
-                    if (hi == -2) {
-                        out[lane] = uint8_t(level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 128);
-                    } else if (hi == -3 || hi == -4) {
-                        const int u = level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 32768;
-                        out[lane] = uint8_t(hi == -3 ? u & 255 : u >> 8);
-                    } else {
-                        const int a = level(codes[sourceRow + uint32_t(lo)], value(lo, lane)) + 8;
-                        const int h =
-                            hi < 0 ? 8 : level(codes[sourceRow + uint32_t(hi)], value(hi, lane)) + 8;
-                        out[lane] = uint8_t(a | (h << 4));
-                    }
+                    const float v =
+                        basisValue(rt, rb.basisOffset + (tile * rows + r) * kTileWidth + size_t(lane));
+                    out[lane] = uint16_t(out[lane] | (unsigned(level(c, v) - c.low) << place.shift));
                 }
             }
+        }
         sourceRow += rows;
     }
 }
@@ -256,9 +273,10 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
     g.rowCount = rowCursor;
     g.coefficientTexels = g.rowCount;
     std::vector<NibbleRowCode> codes;
+    std::vector<NibblePlace> places;
     if (isNibbleFormat(format)) {
         codes = nibbleRowCodes(rt, format == GpuBasisFormat::Nibble4Wide);
-        planNibbleRows(rt, codes, g);
+        places = planNibbleRows(rt, codes, g);
     }
     g.coefficients = extent2d(g.coefficientTexels, side, "coefficient texture");
 
@@ -295,7 +313,7 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
 
     const size_t total = g.basis.texels() * valuesPerTexel;
     if (isNibbleFormat(format)) {
-        fillNibbleTexels(rt, codes, g, total);
+        fillNibbleTexels(rt, codes, places, g, total);
         return g;
     }
     if (format == GpuBasisFormat::Float16) {
@@ -333,7 +351,7 @@ GpuLayout makeLayout(const RuntimePack& rt, GpuBasisFormat format, int maxTextur
 } // namespace
 
 size_t GpuLayout::bytesPerBasisTexel() const {
-    return size_t(texelChannels) * (format == GpuBasisFormat::Float16 ? 2 : 1);
+    return size_t(texelChannels) * (format == GpuBasisFormat::Snorm8 ? 1 : 2);
 }
 
 size_t GpuLayout::gpuBytes() const {
@@ -346,8 +364,9 @@ size_t GpuLayout::bytesPerFrame() const {
 }
 
 size_t GpuLayout::cpuBytes() const {
-    return basisHalf.capacity() * sizeof(uint16_t) + basisSnorm.capacity() + basisNibble.capacity() +
-           rowScale.capacity() * sizeof(float) + nibbleRows.capacity() * sizeof(NibbleRow) +
+    return basisHalf.capacity() * sizeof(uint16_t) + basisSnorm.capacity() +
+           basisWords.capacity() * sizeof(uint16_t) + rowScale.capacity() * sizeof(float) +
+           nibbleFields.capacity() * sizeof(NibbleField) + nibbleFieldStart.capacity() * sizeof(uint32_t) +
            blockTexels.capacity() * sizeof(uint32_t) + cellBlocks.capacity() * sizeof(uint32_t);
 }
 
@@ -355,7 +374,7 @@ void GpuLayout::releaseBasisTexels() {
     // swap, not `= {}`: assigning an empty list keeps the capacity.
     std::vector<uint16_t>().swap(basisHalf);
     std::vector<int8_t>().swap(basisSnorm);
-    std::vector<uint8_t>().swap(basisNibble);
+    std::vector<uint16_t>().swap(basisWords);
 }
 
 void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float> out) const {
@@ -366,24 +385,22 @@ void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float>
         throw Error(
             cat("gpu layout: coefficient buffer holds ", out.size(), " floats, needs ", coefficientFloats()));
     if (isNibbleFormat(format)) {
-        auto factor = [&](int32_t score, float scale) {
-            return score == kNibbleMeanRow ? scale : score >= 0 ? scores[size_t(score)] * scale : 0.0f;
-        };
-        for (size_t t = 0; t < nibbleRows.size(); ++t) {
-            const NibbleRow& n = nibbleRows[t];
-            const float lo = factor(n.loScore, n.loScale);
-            float* c = &out[4 * t];
-            if (n.hiScore == kNibbleSplitRow) {
-                c[0] = lo, c[1] = 16.0f * lo, c[2] = -128.0f * lo;
-            } else if (n.hiScore == kNibbleWideLowRow) {
-                c[0] = lo, c[1] = 16.0f * lo, c[2] = -32768.0f * lo;
-            } else if (n.hiScore == kNibbleWideHighRow) {
-                c[0] = 256.0f * lo, c[1] = 4096.0f * lo, c[2] = 0.0f;
-            } else {
-                const float hi = factor(n.hiScore, n.hiScale);
-                c[0] = lo, c[1] = hi, c[2] = -8.0f * (lo + hi);
+        std::fill_n(out.begin(), coefficientFloats(), 0.0f);
+        const size_t blocks = nibbleFieldStart.empty() ? 0 : nibbleFieldStart.size() - 1;
+        for (size_t b = 0; b < blocks; ++b) {
+            const uint32_t constant = blockTexels[b * 4 + 1];
+            float k = 0.0f;
+            float* c = &out[4 * size_t(constant) + 4];
+            for (uint32_t i = nibbleFieldStart[b]; i < nibbleFieldStart[b + 1]; ++i, c += 2) {
+                const NibbleField& f = nibbleFields[i];
+                const float s = f.score == kNibbleMeanRow ? f.scale
+                                : f.score >= 0            ? scores[size_t(f.score)] * f.scale
+                                                          : 0.0f;
+                c[0] = s;
+                c[1] = float(f.field);
+                k += s * float(f.low);
             }
-            c[3] = 0.0f;
+            if (nibbleFieldStart[b + 1] > nibbleFieldStart[b]) out[4 * size_t(constant)] = k;
         }
         return;
     }

@@ -6,6 +6,7 @@
 #include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace eigenpack {
 
@@ -36,7 +37,22 @@ PlayerPack PlayerPack::fromBytes(std::span<const std::byte> bytes, const std::st
         p.mFloatScores.shrink_to_fit();
     }
     p.mCacheView.fill(-1);
-    p.mCacheScores.resize(size_t(kCachedViews) * p.mRuntime.scoresPerView);
+    // Coded scores are integer levels times the step: cached as int16 when every level fits
+    // (parsePack has decoded them all; real packs stay far below 2^15).
+    bool levels16 = p.mCoded != nullptr;
+    if (levels16) {
+        const double step = p.mCoded->step;
+        for (float v : model.scores)
+            if (std::abs(double(v) / step) > 32767.0) {
+                levels16 = false;
+                break;
+            }
+    }
+    const size_t cached = size_t(kCachedViews) * p.mRuntime.scoresPerView;
+    if (levels16)
+        p.mCacheLevels.resize(cached);
+    else
+        p.mCacheScores.resize(cached);
     return p;
 }
 
@@ -69,21 +85,28 @@ SurroundingViews PlayerPack::surrounding(float azimuthDeg, float elevationDeg, B
     return surroundingScattered(mViewAzEl, azimuthDeg, elevationDeg);
 }
 
-const float* PlayerPack::cachedScores(int view) const {
+int PlayerPack::cacheSlot(int view) const {
     int slot = 0;
     for (int i = 0; i < kCachedViews; ++i) {
         if (mCacheView[size_t(i)] == view) {
             mCacheUse[size_t(i)] = ++mCacheClock;
-            return mCacheScores.data() + size_t(i) * mRuntime.scoresPerView;
+            return i;
         }
         if (mCacheUse[size_t(i)] < mCacheUse[size_t(slot)]) slot = i;
     }
-    float* s = mCacheScores.data() + size_t(slot) * mRuntime.scoresPerView;
+    const size_t n = mRuntime.scoresPerView, at = size_t(slot) * n;
     mCacheView[size_t(slot)] = -1; // stays free if decoding throws
-    decodeScores(view, std::span<float>(s, mRuntime.scoresPerView));
+    if (!mCacheLevels.empty()) {
+        if (view < 0 || view >= viewCount())
+            throw Error(std::filesystem::path(mSource),
+                        cat("view ", view, " out of range (", viewCount(), " views)"));
+        mDecoder->decodeViewLevels(uint32_t(view), std::span<int16_t>(mCacheLevels.data() + at, n));
+    } else {
+        decodeScores(view, std::span<float>(mCacheScores.data() + at, n));
+    }
     mCacheView[size_t(slot)] = view;
     mCacheUse[size_t(slot)] = ++mCacheClock;
-    return s;
+    return slot;
 }
 
 void PlayerPack::blendScores(const SurroundingViews& around, std::span<float> out) const {
@@ -93,11 +116,22 @@ void PlayerPack::blendScores(const SurroundingViews& around, std::span<float> ou
         throw Error(std::filesystem::path(mSource),
                     cat("score buffer holds ", out.size(), " scores, not ", mRuntime.scoresPerView));
     std::fill(out.begin(), out.end(), 0.0f);
+    const size_t n = out.size();
     for (int i = 0; i < around.count; ++i) {
-        const float* scores = cachedScores(around.index[size_t(i)]);
+        const size_t at = size_t(cacheSlot(around.index[size_t(i)])) * n;
         const float w = around.weight[size_t(i)];
-        for (size_t j = 0; j < out.size(); ++j)
-            out[j] += w * scores[j];
+        if (!mCacheLevels.empty()) {
+            // (w * step) * q: for w = 1 exactly decodeScores' float(q * step), both being one
+            // rounding of the same product.
+            const float ws = w * mCoded->step;
+            const int16_t* q = mCacheLevels.data() + at;
+            for (size_t j = 0; j < n; ++j)
+                out[j] += ws * float(q[j]);
+        } else {
+            const float* scores = mCacheScores.data() + at;
+            for (size_t j = 0; j < n; ++j)
+                out[j] += w * scores[j];
+        }
     }
 }
 
@@ -111,7 +145,7 @@ void PlayerPack::releaseBasis() {
 size_t PlayerPack::cpuBytes() const {
     size_t n = mRuntime.basisBytes() + mRuntime.blocks.size() * sizeof(RuntimeBlock) +
                mViewAzEl.size() * sizeof(mViewAzEl[0]) + mFloatScores.size() * sizeof(float) +
-               mCacheScores.size() * sizeof(float);
+               mCacheScores.size() * sizeof(float) + mCacheLevels.size() * sizeof(int16_t);
     if (mCoded) {
         n += mCoded->streams.size() + mCoded->viewOffset.size() * sizeof(uint64_t) +
              mCoded->slotClass.size() + mCoded->slotFirst.size();

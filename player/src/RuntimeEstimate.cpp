@@ -25,8 +25,12 @@ RuntimeEstimate estimateRuntime(const PlayerPack& pack, GpuBasisFormat format) {
     e.fileBytes = pack.fileBytes();
     e.gpuBytes = plan.gpuBytes();
     // After upload the player drops the CPU basis (PlayerPack::releaseBasis) and the basis texels
-    // (GpuLayout::releaseBasisTexels); what stays is the rest of both.
-    e.cpuBytes = pack.cpuBytes() - pack.runtime().basisBytes() + plan.cpuBytes();
+    // (GpuLayout::releaseBasisTexels); what stays is the rest of both, and the two per-view
+    // buffers a player holds (one view's blended scores and the coefficients it uploads), as
+    // eigenpack-player's and the web player's figures count them.
+    e.cpuBytes = pack.cpuBytes() - pack.runtime().basisBytes() + plan.cpuBytes() +
+                 size_t(pack.scoresPerView()) * sizeof(float) +
+                 size_t(plan.coefficientFloats()) * sizeof(float);
     e.bytesPerFrame = plan.bytesPerFrame();
     for (const DeviceClass& d : deviceClasses()) {
         const double ms = modelledFrameMs(d, e.bytesPerFrame);

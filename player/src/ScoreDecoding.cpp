@@ -108,8 +108,10 @@ ScoreDecoder::ScoreDecoder(const CodedScores& coded, std::string sourceName)
     uint32_t tables = 1;
     for (size_t k = 0; k < models; ++k)
         if (!coded.classFreq[k].empty()) mTableOf[k] = tables++;
-    mSymbolOf.assign(size_t(tables) * kScoreProbScale, 0);
+    mSymbolOf.assign(size_t(tables) * kBucketsPerModel, 0);
+    // Table 0 (empty models): every symbol starts at the scale, so decodeView never steps past it.
     mEntry.assign(size_t(tables) * kEntriesPerModel, 0);
+    std::fill_n(mEntry.begin(), kEntriesPerModel, kScoreProbScale << 16);
     for (size_t k = 0; k < models; ++k) {
         const std::vector<uint16_t>& f = coded.classFreq[k];
         if (f.empty()) continue;
@@ -117,16 +119,21 @@ ScoreDecoder::ScoreDecoder(const CodedScores& coded, std::string sourceName)
             fail(mSource, cat("class ", k, ": ", f.size(), " symbols (at most ", kEntriesPerModel, ")"));
         const size_t table = mTableOf[k];
         uint32_t start = 0;
+        uint32_t* const e = &mEntry[table * kEntriesPerModel];
+        uint8_t* const bucket = &mSymbolOf[table * kBucketsPerModel];
         for (size_t s = 0; s < f.size(); ++s) {
-            if (f[s] == 0) continue;
             if (start + f[s] > kScoreProbScale) break;
-            mEntry[table * kEntriesPerModel + s] = (start << 16) | f[s];
-            std::fill_n(mSymbolOf.begin() + std::ptrdiff_t(table * kScoreProbScale + start), f[s],
-                        uint8_t(s));
+            e[s] = (start << 16) | f[s];
+            // Buckets whose first slot is this symbol's.
+            for (uint32_t b = (start + (1u << kBucketShift) - 1) >> kBucketShift;
+                 f[s] > 0 && (b << kBucketShift) < start + f[s]; ++b)
+                bucket[b] = uint8_t(s);
             start += f[s];
         }
         if (start != kScoreProbScale)
             fail(mSource, cat("class ", k, ": frequencies do not sum to the scale"));
+        for (size_t s = f.size(); s < kEntriesPerModel; ++s)
+            e[s] = kScoreProbScale << 16;
     }
     if (coded.contextCount > 1 && coded.slotFirst.size() != coded.slotClass.size())
         fail(mSource, "contexts without block-start flags");
@@ -152,11 +159,11 @@ size_t ScoreDecoder::tableBytes() const {
            mTableOf.size() * sizeof(uint32_t);
 }
 
-void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
+template <class Emit> void ScoreDecoder::decode(uint32_t view, size_t outSize, Emit emit) const {
     const CodedScores& c = mCoded;
     if (view >= c.viewCount) fail(mSource, cat("view ", view, " out of range (", c.viewCount, " views)"));
-    if (out.size() != c.scoresPerView)
-        fail(mSource, cat("decode buffer holds ", out.size(), " scores, not ", c.scoresPerView));
+    if (outSize != c.scoresPerView)
+        fail(mSource, cat("decode buffer holds ", outSize, " scores, not ", c.scoresPerView));
     // viewOffset ascends by >= 4 (parseCodedScores): the initial state is in range. The loop is
     // RansReader::value and ContextTracker (RansCore.h) with the state in registers and the
     // tables flat; the encoder (core ScoreEncoding.cpp) is the other half of the same format.
@@ -170,7 +177,6 @@ void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
     const uint32_t* const tableOf = mTableOf.data();
     const uint16_t* const slotModel = mSlotModel.data();
     const bool contexts = c.contextCount > 1;
-    const double step = c.step;
     uint32_t a = 0, b = 0, m3 = 0; // magnitudes of the last three components of the block
     bool seen = false;
     // One value needs at most 2 renormalisation bytes for its symbol and 2 per 8 extra bits (at
@@ -207,8 +213,11 @@ void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
         }
         const uint32_t slot = x & (kScoreProbScale - 1);
         const size_t table = tableOf[model];
-        const uint32_t symbol = symbolOf[table * kScoreProbScale + slot];
-        const uint32_t e = entry[table * kEntriesPerModel + symbol];
+        const uint32_t* const te = entry + table * kEntriesPerModel;
+        uint32_t symbol = symbolOf[table * kBucketsPerModel + (slot >> kBucketShift)];
+        uint32_t e = te[symbol];
+        while ((e >> 16) + (e & 0xffffu) <= slot) // a later symbol starts inside the bucket
+            e = te[++symbol];
         const uint32_t freq = e & 0xffffu;
         if (freq == 0)
             fail(mSource, cat("view ", view, ": score slot ", j, " needs model ", model, ", which is empty"));
@@ -234,9 +243,22 @@ void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
         b = a;
         a = uint32_t(std::min<uint64_t>((z + 1) >> 1, kScoreContextCount));
         seen = true;
-        out[j] = float(double(q) * step);
+        emit(j, q);
     }
     if (p != end || x != kRansLow) fail(mSource, cat("view ", view, ": stream does not decode to its end"));
+}
+
+void ScoreDecoder::decodeView(uint32_t view, std::span<float> out) const {
+    const double step = mCoded.step;
+    decode(view, out.size(), [&](uint32_t j, int64_t q) { out[j] = float(double(q) * step); });
+}
+
+void ScoreDecoder::decodeViewLevels(uint32_t view, std::span<int16_t> out) const {
+    decode(view, out.size(), [&](uint32_t j, int64_t q) {
+        if (q < -32768 || q > 32767)
+            fail(mSource, cat("view ", view, ": score ", j, " is beyond 16-bit levels"));
+        out[j] = int16_t(q);
+    });
 }
 
 } // namespace eigenpack

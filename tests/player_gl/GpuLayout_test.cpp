@@ -28,14 +28,19 @@ float emulateShader(const GpuLayout& g, const std::vector<float>& coef, int x, i
     const uint32_t tileTexels = uint32_t(16 / g.texelChannels);
     float sum = 0.0f;
     if (isNibbleFormat(g.format)) {
-        // Texel rows of bytes; coefficients RGBA per texel row.
-        for (uint32_t r = 0; r < t[2]; ++r) {
-            const size_t linear = t[0] + ((p / tileTexels) * t[2] + r) * tileTexels + p % tileTexels;
-            const uint8_t byte =
-                g.basisNibble[linear * size_t(g.texelChannels) + (g.texelChannels == 4 ? size_t(c) : 0)];
-            const float* k = &coef[4 * (t[1] + r)];
-            sum += k[0] * float(byte & 15u) + k[1] * float(byte >> 4) + k[2];
-        }
+        // The block's constant, then (factor, field) pairs over its texel rows of 16-bit words.
+        const uint32_t texRows = t[2] & 0xffffu, pairs = t[2] >> 16;
+        sum = coef[4 * t[1]];
+        for (uint32_t i = 1; i <= pairs; ++i)
+            for (int half = 0; half < 2; ++half) {
+                const float factor = coef[4 * (t[1] + i) + 2 * size_t(half)];
+                const auto m = uint32_t(coef[4 * (t[1] + i) + 2 * size_t(half) + 1]);
+                const size_t linear =
+                    t[0] + ((p / tileTexels) * texRows + (m >> 10)) * tileTexels + p % tileTexels;
+                const uint16_t word =
+                    g.basisWords[linear * size_t(g.texelChannels) + (g.texelChannels == 4 ? size_t(c) : 0)];
+                sum += factor * float((word >> (m & 31u)) & ((1u << ((m >> 5) & 31u)) - 1u));
+            }
         return sum;
     }
     for (uint32_t r = 0; r < t[2]; ++r) {
@@ -59,7 +64,7 @@ float worstError(ChannelMode mode, GpuBasisFormat format, int maxSide, int basis
     EXPECT_LE(g.basis.width, std::max(64, maxSide));
     EXPECT_LE(g.basis.height, std::max(64, maxSide));
     EXPECT_EQ(g.basisBytes(),
-              g.basis.texels() * size_t(g.texelChannels) * (format == GpuBasisFormat::Float16 ? 2 : 1));
+              g.basis.texels() * size_t(g.texelChannels) * (format == GpuBasisFormat::Snorm8 ? 1 : 2));
     EXPECT_EQ(g.coefficientBytes(), g.coefficients.texels() * 4 * size_t(g.coefficientChannels));
     EXPECT_GE(g.coefficients.texels(), g.coefficientTexels);
     EXPECT_GE(g.basis.texels(), g.basisTexelsUsed);
@@ -131,22 +136,79 @@ TEST(GpuLayout, Nibble4WideIsAsExactAsFp16) {
         }
 }
 
-// 4-bit rows share bytes: with levels within +-7 the basis takes about half of Snorm8's bytes.
-TEST(GpuLayout, Nibble4PacksFourBitRowsTwoAByte) {
+// Rows take the bits their levels need: with levels within +-7 (4 bits) four rows share a 16-bit
+// word, the basis about half of Snorm8's bytes; within +-1 (2 bits) eight rows.
+TEST(GpuLayout, Nibble4PacksRowsByTheirWidth) {
     PackModel model = syntheticPackModel(40, 40, 10, 8, ChannelMode::JointRgba, 4, 3);
     quantizeBasis(model, 0.0f, 7);
     const PlayerPack pack = PlayerPack::fromBytes(serializePack(model), "synthetic");
     const GpuLayout s = planGpuLayout(pack.runtime(), GpuBasisFormat::Snorm8);
     const GpuLayout n = planGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4);
-    // Per block: k = 8 rows of 4-bit levels in 4 texel rows, the mean row in one.
-    EXPECT_EQ(n.coefficientTexels, 16u * 5u);
-    EXPECT_EQ(n.basisTexelsUsed * 9, s.basisTexelsUsed * 5);
+    // Per block: k = 8 rows of at most 4 bits and the mean row (8 bits): at most 40 bits, three
+    // words; one (factor, field) pair a row, at most 5 coefficient texels and the constant.
+    for (size_t b = 0; b < 16; ++b) {
+        EXPECT_LE(n.blockTexels[b * 4 + 2] & 0xffffu, 3u) << b;
+        EXPECT_LE(n.blockTexels[b * 4 + 2] >> 16, 5u) << b;
+    }
+    EXPECT_LE(n.coefficientTexels, 1u + 16u * 6u);
+    auto used = [](const GpuLayout& l) { return l.basisTexelsUsed * l.bytesPerBasisTexel(); };
+    EXPECT_LE(used(n) * 9, used(s) * 6); // 3 words of 2 bytes against 9 bytes
     EXPECT_EQ(n.coefficientFloats(), 4 * n.coefficientTexels);
     EXPECT_EQ(buildGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4).gpuBytes(), n.gpuBytes());
-    // Nibble4Wide: the mean row takes two texel rows.
+    // Nibble4Wide: the mean row takes a whole word.
     const GpuLayout w = planGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4Wide);
-    EXPECT_EQ(w.coefficientTexels, 16u * 6u);
+    for (size_t b = 0; b < 16; ++b)
+        EXPECT_LE(w.blockTexels[b * 4 + 2] & 0xffffu, 3u) << b;
     EXPECT_EQ(buildGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4Wide).gpuBytes(), w.gpuBytes());
+
+    PackModel ternary = syntheticPackModel(40, 40, 10, 8, ChannelMode::JointRgba, 4, 3);
+    quantizeBasis(ternary, 0.0f, 1);
+    const PlayerPack tp = PlayerPack::fromBytes(serializePack(ternary), "synthetic");
+    const GpuLayout t = planGpuLayout(tp.runtime(), GpuBasisFormat::Nibble4);
+    // k = 8 rows of levels within -1..1 (at most 2 bits) and the mean row: two words at most.
+    for (size_t b = 0; b < 16; ++b)
+        EXPECT_LE(t.blockTexels[b * 4 + 2] & 0xffffu, 2u) << b;
+    EXPECT_LE(used(t) * 9, used(s) * 4);
+}
+
+// Rows of mixed widths (levels within +-1, +-7, +-31 and 8-bit) in one block reconstruct as the
+// float reference does, whatever bytes they share.
+TEST(GpuLayout, Nibble4MixedWidthsAreExact) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        PackModel model = syntheticPackModel(37, 29, 8, 7, mode, 6, 7);
+        // Component j of every block quantised to its own level count: 1, 7, 31, 127, 1, 3, 2.
+        const int levels[] = {1, 7, 31, 127, 1, 3, 2};
+        for (BlockModel& block : model.blocks) {
+            const size_t values = size_t(block.valueCount());
+            for (int j = 0; j < block.k && j < 7; ++j) {
+                float peak = 0;
+                for (size_t i = 0; i < values; ++i)
+                    peak = std::max(peak, std::abs(block.basis[size_t(j) * values + i]));
+                if (peak == 0) continue;
+                const float step = peak / float(levels[j]);
+                for (size_t i = 0; i < values; ++i) {
+                    float& v = block.basis[size_t(j) * values + i];
+                    v = std::round(v / step) * step;
+                }
+            }
+        }
+        const PlayerPack pack = PlayerPack::fromBytes(serializePack(model), "synthetic");
+        const GpuLayout g = buildGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4);
+        const GpuLayout s = planGpuLayout(pack.runtime(), GpuBasisFormat::Snorm8);
+        // Rows of 1, 2 and 3 groups share bytes: fewer texel rows than one a row.
+        EXPECT_LT(g.basisTexelsUsed, s.basisTexelsUsed);
+        std::vector<float> scores(pack.scoresPerView());
+        pack.decodeScores(2, scores);
+        const std::vector<float> coef = g.coefficientsFor(scores);
+        const ImageRGBA ref = reconstructView(model, 2);
+        float worst = 0.0f;
+        for (int y = 0; y < model.imageHeight; ++y)
+            for (int x = 0; x < model.imageWidth; ++x)
+                for (int c = 0; c < 4; ++c)
+                    worst = std::max(worst, std::abs(emulateShader(g, coef, x, y, c) - ref.pixel(x, y)[c]));
+        // The means' 8-bit levels and the fp16 runtime basis are the only rounding.
+        EXPECT_LE(worst, 2e-2f) << int(mode);
+    }
 }
 
 TEST(GpuLayout, Snorm8HalvesTheBasis) {

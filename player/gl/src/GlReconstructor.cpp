@@ -44,7 +44,7 @@ GlReconstructor::GlReconstructor(const GpuLayout& g, GlslDialect dialect)
     const bool half = g.format == GpuBasisFormat::Float16;
     const bool nibble = isNibbleFormat(g.format);
     const size_t values = g.basis.texels() * size_t(g.texelChannels);
-    const size_t held = half ? g.basisHalf.size() : nibble ? g.basisNibble.size() : g.basisSnorm.size();
+    const size_t held = half ? g.basisHalf.size() : nibble ? g.basisWords.size() : g.basisSnorm.size();
     if (held != values)
         throw Error("GL reconstructor: the GPU layout holds no basis texels (planGpuLayout, or released)");
     const bool joint = g.texelChannels == 4;
@@ -57,10 +57,10 @@ GlReconstructor::GlReconstructor(const GpuLayout& g, GlslDialect dialect)
     const void* texels =
         half ? static_cast<const void*>(g.basisHalf.data()) : static_cast<const void*>(g.basisSnorm.data());
     if (nibble) {
-        internal = joint ? GL_RGBA8UI : GL_R8UI;
+        internal = joint ? GL_RGBA16UI : GL_R16UI;
         format = joint ? GL_RGBA_INTEGER : GL_RED_INTEGER;
-        type = GL_UNSIGNED_BYTE;
-        texels = g.basisNibble.data();
+        type = GL_UNSIGNED_SHORT;
+        texels = g.basisWords.data();
     }
     glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GLint(internal), g.basis.width, g.basis.height, g.basis.layers, 0,
                  format, type, texels);

@@ -31,16 +31,16 @@ export class GpuReconstructor {
     this.program = compileProgram(gl, sharedStage(source, 'EP_RECONSTRUCT_VS', defines),
                                   sharedStage(source, 'EP_RECONSTRUCT_FS', defines), `${kShaderUrl} (reconstruct)`);
 
-    // Basis: a 2D array of RGBA16F / R16F, RGBA8_SNORM / R8_SNORM or (Nibble4) RGBA8UI / R8UI texels.
+    // Basis: a 2D array of RGBA16F / R16F, RGBA8_SNORM / R8_SNORM or (Nibble4) RGBA16UI / R16UI texels.
     const [bw, bh, layers] = plan.basis;
     const fp16 = plan.format === 'fp16';
     let internal = fp16 ? (perChannel ? gl.R16F : gl.RGBA16F) : (perChannel ? gl.R8_SNORM : gl.RGBA8_SNORM);
     let pixelFormat = perChannel ? gl.RED : gl.RGBA;
     let type = fp16 ? gl.HALF_FLOAT : gl.BYTE;
     if (nibble) {
-      internal = perChannel ? gl.R8UI : gl.RGBA8UI;
+      internal = perChannel ? gl.R16UI : gl.RGBA16UI;
       pixelFormat = perChannel ? gl.RED_INTEGER : gl.RGBA_INTEGER;
-      type = gl.UNSIGNED_BYTE;
+      type = gl.UNSIGNED_SHORT;
     }
     this.basis = this.texture(gl.TEXTURE_2D_ARRAY);
     gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, internal, bw, bh, layers);

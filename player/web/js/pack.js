@@ -96,9 +96,9 @@ export class Pack {
     const g = this.gpu;
     const count = g.basis[0] * g.basis[1] * g.basis[2] * g.texelChannels;
     const ptr = this.mod._epw_gpu_basis(this.handle);
-    if (g.format.startsWith('nibble4')) return new Uint8Array(this.mod.HEAPU8.buffer, ptr, count);
-    return g.format === 'fp16' ? new Uint16Array(this.mod.HEAPU8.buffer, ptr, count)
-                               : new Int8Array(this.mod.HEAPU8.buffer, ptr, count);
+    // fp16 bits and Nibble4's words are 16 bits a value, SNORM8 levels one byte.
+    if (g.format === 'snorm8') return new Int8Array(this.mod.HEAPU8.buffer, ptr, count);
+    return new Uint16Array(this.mod.HEAPU8.buffer, ptr, count);
   }
   gpuBlockTable() {
     const [w, h] = this.gpu.blockTable;

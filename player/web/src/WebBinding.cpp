@@ -227,13 +227,13 @@ EMSCRIPTEN_KEEPALIVE const char* epw_gpu_build(int handle, int format, int maxTe
 }
 
 // The texel data to upload (null when not built or released): basis (fp16 bits, int8 levels or
-// Nibble4 bytes,
+// Nibble4 16-bit words,
 // basis.texels() * texelChannels), block table (4 words a texel), cell map (1 word a texel).
 EMSCRIPTEN_KEEPALIVE const void* epw_gpu_basis(int handle) {
     return guarded<const void*>(nullptr, [&]() -> const void* {
         const Session& s = session(handle);
         if (!s.gpu) return nullptr;
-        if (isNibbleFormat(s.gpu->format)) return static_cast<const void*>(s.gpu->basisNibble.data());
+        if (isNibbleFormat(s.gpu->format)) return static_cast<const void*>(s.gpu->basisWords.data());
         return s.gpu->format == GpuBasisFormat::Float16 ? static_cast<const void*>(s.gpu->basisHalf.data())
                                                         : static_cast<const void*>(s.gpu->basisSnorm.data());
     });
@@ -260,7 +260,8 @@ EMSCRIPTEN_KEEPALIVE void epw_gpu_release_basis(int handle) {
 EMSCRIPTEN_KEEPALIVE double epw_cpu_bytes(int handle) {
     return guarded(0.0, [&] {
         Session& s = session(handle);
-        return double(s.pack.cpuBytes() + (s.gpu ? s.gpu->cpuBytes() : 0));
+        return double(s.pack.cpuBytes() + (s.gpu ? s.gpu->cpuBytes() : 0) +
+                      s.scores.capacity() * sizeof(float) + s.coefficients.capacity() * sizeof(float));
     });
 }
 // The coefficients texture's contents for the current scores (coefficients.texels() times

@@ -15,10 +15,12 @@
 //      L = block.basisTexel + ((p / T) * rows + r) * T + p % T,  T = 16 / texelChannels
 //    Rows are packed densely: the layer height is trimmed so the padding is under one texture
 //    row per layer.
-//    Nibble4 (RGBA8UI / R8UI): the same addressing over a block's *texel rows* instead of its
-//    rows (its 8-bit rows first, then its 4-bit rows in pairs); a byte holds level + 128 of an
-//    8-bit row, or level + 8 of two 4-bit rows (low nibble: the first). The block table's
-//    coefficientOffset and rows count texel rows; see nibbleRows.
+//    Nibble4 (RGBA16UI / R16UI; the name is historical): the same addressing over a block's
+//    *texel rows* of 16-bit words instead of its rows; each row is a bit field of its exact
+//    width (the fewest bits that hold its levels' range, 1..8; Nibble4Wide up to 16; all-zero
+//    rows take none) holding level - lowest level, and a block's fields are packed first-fit
+//    by decreasing width into its words. The block table's coefficientOffset is the block's
+//    constant texel and its rows word is texel rows | coefficient texels << 16; see nibbleFields.
 //  - coefficients: R32F 2D, one float per basis row of every block (`rowCount`), the factor the
 //    shader multiplies that row by: rowScale * (1 for the mean row, else the row's score). It
 //    is the only per-view upload (fillCoefficients). Float16: rowScale is 1. Snorm8: each row
@@ -33,9 +35,10 @@
 //  - output: the RGBA8 image the reconstruction pass writes (imageWidth x imageHeight),
 //    premultiplied, then drawn as a camera-facing quad.
 // The reconstruction, per pixel and channel: value = sum_r coefficient[row r] * basis[row r];
-// Nibble4: value = sum_t c.x * (byte_t & 15) + c.y * (byte_t >> 4) + c.z over texel rows t, with
-// c = (lo factor, hi factor, constant) = (s_a, s_b, -8 (s_a + s_b)) for a pair of 4-bit rows a, b
-// or (s, 16 s, -128 s) for an 8-bit row (s: the row's coefficient times its level scale).
+// Nibble4: value = K + sum over the block's coefficient texels (f_a, m_a, f_b, m_b) of
+// f_a * field(m_a) + f_b * field(m_b), field(m) = (word[texel row m >> 10] >> (m & 31)) &
+// (2^((m >> 5) & 31) - 1): f is a row's coefficient times its level scale, and the block constant
+// K = sum of f * (lowest level) over its rows.
 #pragma once
 
 #include "eigenpack/player/PackModel.h"
@@ -55,14 +58,15 @@ enum class GpuBasisFormat : uint8_t {
                      // Each value moves by at most max|row| / 254, means included; lossless (up to
                      // the runtime basis' fp16 rounding) for rows of integer levels whose largest is
                      // +-127 (PackModel::quantizedBasis, int8 rows). Measure before choosing it.
-    Nibble4 = 2,     // RGBA8UI / R8UI holding 4-bit levels: two rows of levels within +-7 share a
-                     // byte (low and high nibble), a row needing more takes a whole byte (8-bit
-                     // levels, split into its two nibbles); the coefficient texture is RGBA32F, per
-                     // texel row (low-nibble factor, high-nibble factor, constant, 0). Rows the pack
+    Nibble4 = 2,     // RGBA16UI / R16UI words of bit fields: every row as integer levels in a
+                     // field of its exact width (a row of levels -3..4 takes 3 bits), rows sharing
+                     // words; the coefficient texture is RGBA32F, two (factor, field) pairs a texel
+                     // plus one constant texel a block. Rows the pack
                      // coded as integer levels are stored exactly; other rows as Snorm8 stores them
-                     // (round(127 v / max|row|)). Never worse than Snorm8, and about half its bytes
-                     // on rate-distortion packs.
-    Nibble4Wide = 3, // Nibble4 with 16-bit levels (two texel rows) for rows that are not
+                     // (round(127 v / max|row|), 8 bits). Never worse than Snorm8, and under half
+                     // its bytes on rate-distortion packs. (Named for its first version's 4-bit
+                     // nibbles.)
+    Nibble4Wide = 3, // Nibble4 with 16-bit levels (a whole word) for rows that are not
                      // integer levels within +-127 (the coded means, wide basis rows): for packs
                      // whose 8-bit rows would cost quality.
 };
@@ -96,30 +100,31 @@ struct GpuLayout {
     size_t basisTexelsUsed = 0;       // texels holding values (the rest is padding)
     std::vector<uint16_t> basisHalf;  // Float16: basis.texels() * texelChannels fp16 bits
     std::vector<int8_t> basisSnorm;   // Snorm8: basis.texels() * texelChannels levels, -127..127
-    std::vector<uint8_t> basisNibble; // Nibble4: basis.texels() * texelChannels bytes
+    std::vector<uint16_t> basisWords; // Nibble4: basis.texels() * texelChannels 16-bit words
 
     // Coefficients (the per-view upload): rowCount floats in a coefficients.width x .height
     // R32F texture (the tail of the last texture row is padding, never read).
-    // Nibble4 has coefficientChannels 4 and one coefficient texel per texel row (a byte row of
-    // the basis: two rows of 4-bit levels, or one of 8-bit levels); the others 1, one per row.
+    // Nibble4 has coefficientChannels 4: texel 0 is zero (cells without a block), then per block
+    // one texel holding its constant (x) and its fields' (factor, field) pairs, two a texel;
+    // the others 1, one per row.
     uint32_t rowCount = 0;          // basis rows of all blocks (k + 1 each)
-    uint32_t coefficientTexels = 0; // rowCount, or Nibble4's texel rows
+    uint32_t coefficientTexels = 0; // rowCount, or Nibble4's texels (zero, constants, fields)
     int coefficientChannels = 1;    // R32F 1, RGBA32F 4
     uint32_t coefficientFloats() const { return coefficientTexels * uint32_t(coefficientChannels); }
     GpuTextureExtent coefficients;
     std::vector<float> rowScale; // Snorm8: rowCount scales; Float16: empty (all 1)
-    // Nibble4: per texel row, the rows in its low and high nibbles as (score index, or
-    // kNibbleMeanRow for a block's mean row, or kNibbleNoRow) and their level scales; hiScore
-    // kNibbleSplitRow marks an 8-bit row (its low and high nibbles are one row's level + 128).
-    struct NibbleRow {
-        int32_t loScore = 0, hiScore = 0;
-        float loScale = 0, hiScale = 0;
+    // Nibble4: the bit fields in coefficient order, block by block (two a coefficient texel,
+    // both in one texel row; a texel row with an odd count ends with a padding field of width
+    // 0). field: the shader's m, shift | width << 5 | texel row << 10.
+    struct NibbleField {
+        int32_t score = 0; // score index, kNibbleMeanRow for the block's mean row, kNibbleNoRow
+        float scale = 0;   // the level's value
+        int16_t low = 0;   // the lowest level: the field holds level - low
+        uint16_t field = 0;
     };
-    // kNibbleWideLowRow / kNibbleWideHighRow: the low / high byte of a 16-bit row (Nibble4Wide),
-    // level + 32768.
-    static constexpr int32_t kNibbleMeanRow = -1, kNibbleNoRow = -2, kNibbleSplitRow = -3,
-                             kNibbleWideLowRow = -4, kNibbleWideHighRow = -5;
-    std::vector<NibbleRow> nibbleRows;
+    static constexpr int32_t kNibbleMeanRow = -1, kNibbleNoRow = -2;
+    std::vector<NibbleField> nibbleFields;
+    std::vector<uint32_t> nibbleFieldStart; // per block, its first field; blocks + 1 entries
 
     // Block table (RGBA32UI, 4 words per block) and cell map (R32UI).
     GpuTextureExtent blockTable;

@@ -82,12 +82,15 @@ class PlayerPack {
     std::vector<float> mFloatScores;        // float32 packs only
     std::unique_ptr<CodedScores> mCoded;    // coded packs only
     std::unique_ptr<ScoreDecoder> mDecoder; // refers to *mCoded
-    // blendScores' decoded views: view index (-1 free) and last use, scores in mCacheScores.
+    // blendScores' decoded views: view index (-1 free) and last use; their integer levels in
+    // mCacheLevels (coded packs whose levels fit 16 bits: half the bytes, exact), else their
+    // scores in mCacheScores; kCachedViews * scoresPerView each.
     mutable std::array<int, kCachedViews> mCacheView{};
     mutable std::array<uint64_t, kCachedViews> mCacheUse{};
-    mutable std::vector<float> mCacheScores; // kCachedViews * scoresPerView
+    mutable std::vector<float> mCacheScores;
+    mutable std::vector<int16_t> mCacheLevels;
     mutable uint64_t mCacheClock = 0;
-    const float* cachedScores(int view) const;
+    int cacheSlot(int view) const; // the view's slot, decoding it first when it is not cached
     bool mBasisReleased = false;
     GpuBasisFormat mRecommendedFormat = GpuBasisFormat::Float16;
 };

@@ -88,7 +88,7 @@ struct CodedScores {
 CodedScores parseCodedScores(std::span<const std::byte> bytes, uint32_t viewCount, uint32_t scoresPerView,
                              const std::string& sourceName);
 
-// Decodes views; owns its lookup tables (built once, ~4.5 KB per model) and refers to `coded`,
+// Decodes views; owns its lookup tables (built once, ~1 KB per model) and refers to `coded`,
 // which must outlive it. decodeView checks the
 // stream (no read past its end, every byte used, final state as the encoder's initial one) and
 // throws Error(sourceName, "section QSCR: view V: ...").
@@ -97,6 +97,9 @@ class ScoreDecoder {
     ScoreDecoder(const CodedScores& coded, std::string sourceName = "pack");
     // Writes scoresPerView dequantised scores of `view` to out.
     void decodeView(uint32_t view, std::span<float> out) const;
+    // The same view's integer levels q (score = q * step); throws Error if one is beyond int16
+    // (PlayerPack checks the pack's largest level first).
+    void decodeViewLevels(uint32_t view, std::span<int16_t> out) const;
     const CodedScores& coded() const { return mCoded; }
 
     // Bytes of the decoding tables (for the players' memory figures).
@@ -104,12 +107,21 @@ class ScoreDecoder {
 
   private:
     static constexpr size_t kEntriesPerModel = 128; // >= kScoreSymbolCount
+    // Slots are looked up in buckets of 2^kBucketShift: a bucket gives the symbol of its first
+    // slot, and decodeView steps over the (rare) symbol starts inside the bucket. 0.5 KB a table
+    // instead of 4 KB for a slot-per-entry table: the players' memory holds a few hundred tables.
+    static constexpr int kBucketShift = 3;
+    static constexpr size_t kBucketsPerModel = kScoreProbScale >> kBucketShift;
     const CodedScores& mCoded;
     std::string mSource;
-    std::vector<uint32_t> mTableOf;   // per model: its table (0: the empty models' shared one)
-    std::vector<uint8_t> mSymbolOf;   // per table 4096 entries: slot (12 bits) -> symbol
-    std::vector<uint32_t> mEntry;     // per table kEntriesPerModel entries: start << 16 | freq
+    std::vector<uint32_t> mTableOf; // per model: its table (0: the empty models' shared one)
+    std::vector<uint8_t> mSymbolOf; // per table kBucketsPerModel entries: bucket -> first symbol
+    // per table kEntriesPerModel entries: start << 16 | freq; a symbol of frequency 0 starts where
+    // the next one does (the empty table: at 4096), so start + freq <= slot means "a later symbol".
+    std::vector<uint32_t> mEntry;
     std::vector<uint16_t> mSlotModel; // per slot: its model (contexts: class * 8 | first-flag)
+    // The decoding loop; emit(j, q) stores slot j's level.
+    template <class Emit> void decode(uint32_t view, size_t outSize, Emit emit) const;
 };
 
 // Integer rows coded as ONE rANS stream, for data a reader decodes once at load rather than per
