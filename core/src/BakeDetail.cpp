@@ -193,6 +193,10 @@ PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeS
     pack.storage = s.storage;
     for (const View& v : viewSet.views())
         pack.viewAzEl.push_back({v.azimuthDeg, v.elevationDeg});
+    if (viewSet.fromSettings() && viewSet.layout() != ViewLayout::AzimuthElevation) {
+        pack.viewLayout = viewSet.layout();
+        pack.viewLayoutSide = uint32_t(viewSet.settings().octahedralSize);
+    }
     pack.blocks = blockLayout(grid, s.channelMode);
     return pack;
 }

@@ -29,16 +29,21 @@ std::vector<SectionBytes> estimateSectionBytes(const PackModel& model) {
         bases * elementSize,
         uint64_t(model.scores.size()) * 4,
         uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize};
+    // The optional VSET (octahedral view sets) comes last.
+    const size_t sections = kPackSections.size() + (model.viewLayout != ViewLayout::AzimuthElevation ? 1 : 0);
     std::vector<SectionBytes> out;
     out.push_back({"header", kPackHeaderSize});
-    out.push_back({"section table", uint64_t(kPackSections.size()) * kPackSectionEntrySize});
-    uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
+    out.push_back({"section table", uint64_t(sections) * kPackSectionEntrySize});
+    uint64_t end = kPackHeaderSize + sections * kPackSectionEntrySize;
     uint64_t used = end;
-    for (size_t i = 0; i < kPackSections.size(); ++i) {
-        const uint32_t id = i == 1 && compact ? kSectionCompactBlock : kPackSections[i];
-        out.push_back({packFourCcName(id), sizes[i]});
-        end = packAlignUp(end) + sizes[i];
-        used += sizes[i];
+    for (size_t i = 0; i < sections; ++i) {
+        const uint32_t id = i == kPackSections.size() ? kSectionViewSet
+                            : i == 1 && compact       ? kSectionCompactBlock
+                                                      : kPackSections[i];
+        const uint64_t size = i == kPackSections.size() ? kPackViewSetSize : sizes[i];
+        out.push_back({packFourCcName(id), size});
+        end = packAlignUp(end) + size;
+        used += size;
     }
     out.push_back({"padding", packAlignUp(end) - used});
     return out;

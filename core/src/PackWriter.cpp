@@ -20,12 +20,18 @@ namespace eigenpack {
 
 namespace {
 
-// Section sizes in bytes, in kPackSections order, and where each starts.
+// Section sizes in bytes, in kPackSections order then the optional VSET, and where each starts.
 struct Layout {
-    std::array<uint64_t, kPackSections.size()> size{};
-    std::array<uint64_t, kPackSections.size()> offset{};
+    std::array<uint64_t, kPackSections.size() + 1> size{};
+    std::array<uint64_t, kPackSections.size() + 1> offset{};
+    size_t count = kPackSections.size(); // + 1 with VSET
     uint64_t fileSize = 0;
 };
+constexpr size_t kViewSetSlot = kPackSections.size();
+
+bool writesViewSet(const PackModel& model) {
+    return model.viewLayout != ViewLayout::AzimuthElevation;
+}
 
 // With contexts or without, whichever is smaller (contexts multiply the models, which small
 // packs do not pay back).
@@ -143,9 +149,11 @@ Layout computeLayout(const PackModel& model, bool compact, uint64_t qscrSize, ui
               model.meanStep > 0 ? qmeaSize : means * elementSize,
               basisBytes,
               model.scoreStep > 0 ? qscrSize : uint64_t(model.scores.size()) * 4,
-              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize};
-    uint64_t end = kPackHeaderSize + kPackSections.size() * kPackSectionEntrySize;
-    for (size_t i = 0; i < kPackSections.size(); ++i) {
+              uint64_t(model.blocks.size()) * kPackEigenPairSize + eigenvalues * kPackEigenValueSize,
+              kPackViewSetSize};
+    l.count = kPackSections.size() + (writesViewSet(model) ? 1 : 0);
+    uint64_t end = kPackHeaderSize + l.count * kPackSectionEntrySize;
+    for (size_t i = 0; i < l.count; ++i) {
         l.offset[i] = packAlignUp(end);
         end = l.offset[i] + l.size[i];
     }
@@ -209,7 +217,10 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
         model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
     const bool compact = options.compactBlocks && packUsesCompactBlocks(model);
     const Layout l = computeLayout(model, compact, qscr.size(), codedBase.size(), qmea.size());
-    auto sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
+    std::array<uint32_t, kPackSections.size() + 1> sectionIds{};
+    std::copy_n((quantized ? kPackSectionsQuantized : kPackSections).begin(), kPackSections.size(),
+                sectionIds.begin());
+    sectionIds[kViewSetSlot] = kSectionViewSet;
     if (model.meanStep > 0) sectionIds[2] = kSectionQuantizedMean;
     if (compact) sectionIds[1] = kSectionCompactBlock;
     const uint64_t elementSize = model.storage == StorageType::Float16 ? 2 : 4;
@@ -220,6 +231,11 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     for (size_t v = 0; v < model.viewAzEl.size(); ++v) {
         storeLeF32(view + 8 * v, model.viewAzEl[v][0]);
         storeLeF32(view + 8 * v + 4, model.viewAzEl[v][1]);
+    }
+
+    if (l.count > kViewSetSlot) {
+        storeLe32(base + l.offset[kViewSetSlot], uint32_t(model.viewLayout));
+        storeLe32(base + l.offset[kViewSetSlot] + 4, model.viewLayoutSide);
     }
 
     std::byte* records = base + l.offset[1];
@@ -288,7 +304,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     }
 
     std::byte* table = base + kPackHeaderSize;
-    for (size_t i = 0; i < kPackSections.size(); ++i) {
+    for (size_t i = 0; i < l.count; ++i) {
         PackSectionEntry e;
         e.id = sectionIds[i];
         e.offset = l.offset[i];
@@ -299,7 +315,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
 
     PackHeader h;
     h.fileSize = l.fileSize;
-    h.sectionCount = uint32_t(kPackSections.size());
+    h.sectionCount = uint32_t(l.count);
     h.imageWidth = uint32_t(model.imageWidth);
     h.imageHeight = uint32_t(model.imageHeight);
     h.cellSize = uint32_t(model.cellSize);
@@ -314,7 +330,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.basisStorage = !codedBase.empty()     ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
                      : model.quantizedBasis ? kBasisStorageInt8Rows
                                             : kBasisStorageAsStorage;
-    h.tableCrc = crc32(std::span<const std::byte>(table, kPackSections.size() * kPackSectionEntrySize));
+    h.tableCrc = crc32(std::span<const std::byte>(table, l.count * kPackSectionEntrySize));
     encodePackHeader(base, h);
     return out;
 }

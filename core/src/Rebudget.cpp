@@ -21,6 +21,8 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
     out.quantizedBasis = full.quantizedBasis;
     out.meanStep = full.meanStep;
     out.viewAzEl = full.viewAzEl;
+    out.viewLayout = full.viewLayout;
+    out.viewLayoutSide = full.viewLayoutSide;
     out.blocks.reserve(full.blocks.size());
     out.scoreOffset.resize(full.blocks.size());
     uint32_t offset = 0;

@@ -16,6 +16,14 @@ namespace eigenpack {
 namespace {
 
 void validate(const ViewSetSettings& s) {
+    if (s.layout != ViewLayout::AzimuthElevation && s.layout != ViewLayout::Octahedral &&
+        s.layout != ViewLayout::HemiOctahedral)
+        throw Error("view set: unknown layout " + std::to_string(int(s.layout)));
+    if (s.layout != ViewLayout::AzimuthElevation &&
+        (s.octahedralSize < minOctahedralSide(s.layout) || s.octahedralSize > kMaxOctahedralSide))
+        throw Error(std::string("view set: ") + viewLayoutName(s.layout) + " size must be " +
+                    std::to_string(minOctahedralSide(s.layout)) + ".." + std::to_string(kMaxOctahedralSide) +
+                    ", got " + std::to_string(s.octahedralSize));
     if (s.azimuthCount < 1 || s.azimuthCount > 100000)
         throw Error("view set: azimuth count must be 1..100000, got " + std::to_string(s.azimuthCount));
     if (s.elevationCount < 1 || s.elevationCount > 100000)
@@ -41,6 +49,14 @@ View makeView(const ViewSetSettings& s, int index, float az, float el) {
 
 ViewSet::ViewSet(const ViewSetSettings& settings) : mSettings(settings), mGrid(true) {
     validate(settings);
+    if (settings.layout != ViewLayout::AzimuthElevation) {
+        const std::vector<std::array<float, 2>> azEl =
+            octahedralViewDirections(settings.layout, settings.octahedralSize);
+        mViews.reserve(azEl.size());
+        for (auto [az, el] : azEl)
+            mViews.push_back(makeView(settings, int(mViews.size()), az, el));
+        return;
+    }
     std::vector<float> elevations = elevationsDeg();
     mViews.reserve(size_t(settings.azimuthCount) * elevations.size());
     for (size_t e = 0; e < elevations.size(); ++e)
@@ -65,6 +81,7 @@ ViewSet::ViewSet(const ViewSetSettings& settings, const std::vector<std::array<f
     }
     mSettings.azimuthCount = int(mViews.size());
     mSettings.elevationCount = 1;
+    mSettings.layout = ViewLayout::AzimuthElevation; // a list (a subset of an octahedral set too)
 }
 
 std::vector<float> ViewSet::elevationsDeg() const {
@@ -91,17 +108,52 @@ SurroundingViews ViewSet::surrounding(float azimuthDeg, float elevationDeg) cons
             azEl.push_back({v.azimuthDeg, v.elevationDeg});
         return surroundingScattered(azEl, azimuthDeg, elevationDeg);
     }
-    return surroundingOnGrid(ViewGrid{mSettings.azimuthCount, elevationsDeg()}, azimuthDeg, elevationDeg);
+    if (mSettings.layout != ViewLayout::AzimuthElevation)
+        return surroundingOnOctahedron(mSettings.layout, mSettings.octahedralSize, azimuthDeg, elevationDeg);
+    ViewGrid grid;
+    grid.azimuthCount = mSettings.azimuthCount;
+    grid.elevationsDeg = elevationsDeg();
+    return surroundingOnGrid(grid, azimuthDeg, elevationDeg);
+}
+
+const char* viewLayoutName(ViewLayout layout) {
+    switch (layout) {
+    case ViewLayout::Octahedral:
+        return "octahedral";
+    case ViewLayout::HemiOctahedral:
+        return "hemi-octahedral";
+    case ViewLayout::AzimuthElevation:
+        break;
+    }
+    return "azimuth-elevation";
+}
+
+int64_t viewSetViewCount(const ViewSetSettings& s) {
+    if (s.layout != ViewLayout::AzimuthElevation) return int64_t(s.octahedralSize) * s.octahedralSize;
+    return int64_t(s.azimuthCount) * s.elevationCount;
+}
+
+std::string describeViewSet(const ViewSetSettings& s) {
+    if (s.layout != ViewLayout::AzimuthElevation)
+        return std::string(viewLayoutName(s.layout)) + " " + std::to_string(s.octahedralSize) + " x " +
+               std::to_string(s.octahedralSize);
+    return std::to_string(s.azimuthCount) + " azimuth x " + std::to_string(s.elevationCount) + " elevation";
 }
 
 nlohmann::json toJson(const ViewSetSettings& s) {
-    return {{"azimuth_count", s.azimuthCount},
-            {"elevation_count", s.elevationCount},
-            {"hemisphere", s.hemisphere},
-            {"max_elevation_deg", s.maxElevationDeg},
-            {"projection", s.projection == Projection::Perspective ? "perspective" : "orthographic"},
-            {"fov_y_deg", s.fovYDeg},
-            {"bounding_radius", s.boundingRadius}};
+    nlohmann::json j = {
+        {"azimuth_count", s.azimuthCount},
+        {"elevation_count", s.elevationCount},
+        {"hemisphere", s.hemisphere},
+        {"max_elevation_deg", s.maxElevationDeg},
+        {"projection", s.projection == Projection::Perspective ? "perspective" : "orthographic"},
+        {"fov_y_deg", s.fovYDeg},
+        {"bounding_radius", s.boundingRadius}};
+    if (s.layout != ViewLayout::AzimuthElevation) {
+        j["layout"] = viewLayoutName(s.layout);
+        j["octahedral_size"] = s.octahedralSize;
+    }
+    return j;
 }
 
 ViewSetSettings viewSetSettingsFromJson(const nlohmann::json& j) {
@@ -118,6 +170,18 @@ ViewSetSettings viewSetSettingsFromJson(const nlohmann::json& j) {
             jsonNumberOr<float>(j, "max_elevation_deg", s.maxElevationDeg, "max_elevation_deg");
         s.fovYDeg = jsonNumberOr<float>(j, "fov_y_deg", s.fovYDeg, "fov_y_deg");
         s.boundingRadius = jsonNumberOr<float>(j, "bounding_radius", s.boundingRadius, "bounding_radius");
+        const std::string layout = j.value("layout", std::string("azimuth-elevation"));
+        if (layout == "azimuth-elevation")
+            s.layout = ViewLayout::AzimuthElevation;
+        else if (layout == "octahedral")
+            s.layout = ViewLayout::Octahedral;
+        else if (layout == "hemi-octahedral")
+            s.layout = ViewLayout::HemiOctahedral;
+        else
+            throw Error("view set: unknown layout '" + layout +
+                        "' (azimuth-elevation, octahedral or hemi-octahedral)");
+        s.octahedralSize =
+            jsonIntOr<int>(j, "octahedral_size", s.octahedralSize, INT_MIN, INT_MAX, "octahedral_size");
         std::string p = j.value("projection", std::string("perspective"));
         if (p == "perspective")
             s.projection = Projection::Perspective;

@@ -212,6 +212,7 @@ void validatePackModel(const PackModel& model, const std::string& sourceName) {
         fail(sourceName, cat("header: grid ", columns, "x", rows, " has too many cells"));
     if (model.viewAzEl.size() > uint64_t(INT_MAX))
         fail(sourceName, cat("section VIEW: too many views (", model.viewAzEl.size(), ")"));
+    pack_sections::checkViewLayout(model, sourceName);
     if (model.blocks.size() > std::numeric_limits<uint32_t>::max())
         fail(sourceName, cat("section BLCK: too many blocks (", model.blocks.size(), ")"));
     if (model.scoreOffset.size() != model.blocks.size())

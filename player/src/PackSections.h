@@ -6,7 +6,7 @@
 // several faults gets, is part of the reader's behaviour):
 //   checkPackHeader     header fields, and CBLK / QMEA against the version   PackSectionHeader.cpp
 //   checkSectionSizes   each section's size against the header's counts       PackSectionSizes.cpp
-//   decodeViewSection   VIEW                                                  PackSectionView.cpp
+//   decodeViewSection   VIEW, and VSET when there is one                      PackSectionView.cpp
 //   decodeBlockSection  BLCK / CBLK records, with MEAN / BASE / EIGV values   PackSectionBlocks.cpp
 //   finishValueSections QMEA or MEAN's total, coded BASE or its total, EIGV   PackSectionValues.cpp
 //   decodeScoreSection  SCOR or QSCR                                          PackSectionScores.cpp
@@ -96,6 +96,9 @@ PackSections checkSectionSizes(const PackLayout& layout, const PackEncoding& enc
                                const std::string& sourceName);
 void decodeViewSection(std::span<const std::byte> bytes, const PackLayout& layout,
                        const PackSections& sections, PackModel& model, const std::string& sourceName);
+// The model's view layout against its directions (validatePackModel): an octahedral layout must
+// come with exactly its grid's directions.
+void checkViewLayout(const PackModel& model, const std::string& sourceName);
 BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayout& layout,
                                 const PackEncoding& encoding, const PackSections& sections, PackModel& model,
                                 const std::string& sourceName);

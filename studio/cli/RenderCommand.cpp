@@ -51,9 +51,8 @@ void runRender(const RenderOptions& o) {
     std::printf("project  %s (%s)\n", project.name.c_str(), o.project.c_str());
     std::printf("volume   %s  %d x %d x %d  %s\n", volume.name.c_str(), volume.dims[0], volume.dims[1],
                 volume.dims[2], toString(volume.sourceType));
-    std::printf("views    %d (%d azimuth x %d elevation) at %d x %d\n", viewSet.size(),
-                project.viewSet.azimuthCount, project.viewSet.elevationCount, project.imageWidth,
-                project.imageHeight);
+    std::printf("views    %d (%s) at %d x %d\n", viewSet.size(), describeViewSet(project.viewSet).c_str(),
+                project.imageWidth, project.imageHeight);
     std::fflush(stdout);
 
     double rays = double(project.imageWidth) * project.imageHeight;

@@ -432,8 +432,7 @@ ImageSet importImageFolder(const fs::path& dir, const fs::path& layoutFile) {
         if (matching != n)
             throw Error(layoutFile, "folder " + dir.string() + " has " + std::to_string(matching) +
                                         " images matching the pattern but the grid has " + std::to_string(n) +
-                                        " views (" + std::to_string(set.viewSet.settings().azimuthCount) +
-                                        " x " + std::to_string(set.viewSet.settings().elevationCount) + ")");
+                                        " views (" + describeViewSet(set.viewSet.settings()) + ")");
     } else {
         const json& list = layout["views"];
         if (!list.is_array() || list.empty()) throw Error(layoutFile, "\"views\" must be a non-empty list");

@@ -131,7 +131,7 @@ SeamSmoothing seamsFromJson(const json& j) {
 // What the project asks the bake for, bounded before anything is allocated for it: the views,
 // the cells of one image, and the pixels of all views together.
 void checkProjectSizes(const Project& p) {
-    const int64_t views = int64_t(p.viewSet.azimuthCount) * p.viewSet.elevationCount; // bounded by ViewSet
+    const int64_t views = viewSetViewCount(p.viewSet); // bounded by ViewSet
     const int64_t cs = p.bake.cellSize;
     const int64_t cells = ((p.imageWidth + cs - 1) / cs) * ((p.imageHeight + cs - 1) / cs);
     if (cells > kMaxProjectCells)

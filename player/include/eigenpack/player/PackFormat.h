@@ -91,6 +91,12 @@ inline constexpr uint32_t kSectionQuantizedMean =
     packFourCc("QMEA"); // v3: quantised, coded means (instead of MEAN)
 inline constexpr uint32_t kSectionCompactBlock =
     packFourCc("CBLK"); // v3: compact block records (instead of BLCK)
+// Optional (readers without it skip it; no version bump): the view set's layout when it is
+// octahedral or hemi-octahedral. 8 bytes: u32 layout (1 octahedral, 2 hemi-octahedral:
+// ViewLayout), u32 side N; VIEW then holds the N x N grid's directions, row-major. The writer
+// emits it after the required sections, only for those layouts.
+inline constexpr uint32_t kSectionViewSet = packFourCc("VSET");
+inline constexpr uint64_t kPackViewSetSize = 8;
 // The order the writer emits them in (readers require all six, in any order): v1 / float scores,
 // and v2 with quantised scores; from v3 CBLK may stand in BLCK's place and QMEA in MEAN's.
 inline constexpr std::array<uint32_t, 6> kPackSections = {kSectionView,  kSectionBlock, kSectionMean,

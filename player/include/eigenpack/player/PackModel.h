@@ -23,6 +23,10 @@ enum class BlockKind : uint8_t {
     Pca = 2,      // mean + k eigen-images + k scores per view
 };
 
+// How the views' directions are laid out (ViewBlend.h describes the octahedral maps): written as
+// the optional section VSET for the octahedral layouts, absent (AzimuthElevation) otherwise.
+enum class ViewLayout : uint8_t { AzimuthElevation = 0, Octahedral = 1, HemiOctahedral = 2 };
+
 struct BlockModel {
     int cell = 0;         // cell index, row-major over the grid
     int x = 0, y = 0;     // top-left pixel of the cell
@@ -55,6 +59,11 @@ struct PackModel {
     ChannelMode channelMode = ChannelMode::JointRgba;
     StorageType storage = StorageType::Float32;
     std::vector<std::array<float, 2>> viewAzEl; // (azimuth, elevation) degrees per view
+    // Octahedral / HemiOctahedral: viewAzEl are the N x N grid's directions (octahedralViewDirections,
+    // ViewBlend.h) and viewLayoutSide is N; the pack says so in section VSET. AzimuthElevation
+    // (side 0): no VSET, the directions are whatever they are (a grid or a list).
+    ViewLayout viewLayout = ViewLayout::AzimuthElevation;
+    uint32_t viewLayoutSide = 0;
     std::vector<BlockModel> blocks;
     // Scores, view-major so one view's scores are contiguous (what a player uploads per frame):
     // scores[view * scoresPerView + scoreOffset[block] + i] for component i < blocks[block].k.
