@@ -56,9 +56,16 @@ double measuredPsnr(const ImageSet& set, const PackModel& model) {
 } // namespace
 
 TEST(StudioRdBudgetProject, OldProjectsReadAsOffAndTheBudgetRoundTrips) {
-    const Project old = loadProject(test::sourceDir() / "projects/default/project.json");
+    // The default project bakes with the rate-distortion budget (what ./run shows): 2 MB.
+    const Project defaults = loadProject(test::sourceDir() / "projects/default/project.json");
+    EXPECT_EQ(defaults.rdBudget.mode, RdBudgetMode::Bytes);
+    EXPECT_EQ(defaults.rdBudget.bytes, 2e6);
+    EXPECT_TRUE(projectToJson(defaults)["bake"].contains("rate_distortion"));
+    // A project without the section reads as off and is written as before (no new section).
+    json oldJson = projectToJson(defaults);
+    oldJson["bake"].erase("rate_distortion");
+    const Project old = projectFromJson(oldJson, "old.json");
     EXPECT_EQ(old.rdBudget.mode, RdBudgetMode::Off);
-    // A project that never used it is written as before (no new section).
     EXPECT_FALSE(projectToJson(old)["bake"].contains("rate_distortion"));
 
     for (RdBudgetMode mode : {RdBudgetMode::Bytes, RdBudgetMode::TargetPsnr}) {
