@@ -127,11 +127,12 @@ void PreviewPanel::drawImage(App& app, float side, bool interactive) {
     const float radius = app.doc.volume->boundingRadius() * 1.02f;
     const float t = std::tan(degToRad(cam.fovYDeg) * 0.5f);
     const Vec3 toEye = normalize(cam.eye - cam.target);
-    for (const View& v : mViewSet.views()) {
+    // Where a stored view's direction lands in the preview (nothing behind the camera).
+    auto place = [&](const View& v, ImVec2& pt) {
         const Vec3 dir = normalize(v.camera.eye - v.camera.target);
         const Vec3 q = dir * radius - cam.eye;
         const float z = dot(q, fr.forward);
-        if (z <= 1e-4f) continue;
+        if (z <= 1e-4f) return false;
         float u, w;
         if (cam.projection == Projection::Orthographic) {
             u = dot(q, fr.right) / cam.orthoHalfHeight;
@@ -140,12 +141,29 @@ void PreviewPanel::drawImage(App& app, float side, bool interactive) {
             u = dot(q, fr.right) / (z * t);
             w = dot(q, fr.up) / (z * t);
         }
-        const ImVec2 pt(origin.x + (u * 0.5f + 0.5f) * side, origin.y + (0.5f - w * 0.5f) * side);
+        pt = ImVec2(origin.x + (u * 0.5f + 0.5f) * side, origin.y + (0.5f - w * 0.5f) * side);
+        return true;
+    };
+    for (const View& v : mViewSet.views()) {
+        ImVec2 pt;
+        if (!place(v, pt)) continue;
+        const Vec3 dir = normalize(v.camera.eye - v.camera.target);
         const bool front = dot(dir, toEye) > 0;
         if (v.index == app.selectedView) shown = &v;
         draw->AddCircleFilled(pt, front ? 2.0f : 1.2f,
                               front ? IM_COL32(90, 200, 255, 200) : IM_COL32(90, 140, 200, 70));
         if (v.index == app.selectedView) draw->AddCircle(pt, 6.0f, IM_COL32(255, 80, 60, 255), 12, 2.0f);
+    }
+    // The stored views the player blends for the preview's direction (the octahedral grid's
+    // triangle, the azimuth x elevation grid's four corners), ring size by weight.
+    if (!stored) {
+        const SurroundingViews around = mViewSet.surrounding(azimuthDeg, elevationDeg);
+        for (int k = 0; k < around.count; ++k) {
+            ImVec2 pt;
+            if (around.index[size_t(k)] < 0 || !place(mViewSet[around.index[size_t(k)]], pt)) continue;
+            draw->AddCircle(pt, 3.0f + 7.0f * around.weight[size_t(k)], IM_COL32(255, 220, 60, 230), 16,
+                            1.5f);
+        }
     }
     (void)shown;
 }

@@ -12,13 +12,29 @@ void ViewSetPanel::draw(App& app) {
     bool changed = false;
     if (ImGui::CollapsingHeader("View set and cell grid", ImGuiTreeNodeFlags_DefaultOpen)) {
         ImGui::PushItemWidth(150);
-        changed |= ImGui::InputInt("azimuths", &p.viewSet.azimuthCount);
-        changed |= ImGui::InputInt("elevations", &p.viewSet.elevationCount);
-        changed |= ImGui::Checkbox("hemisphere", &p.viewSet.hemisphere);
-        ImGui::SameLine();
-        changed |= ImGui::SliderFloat("max elev", &p.viewSet.maxElevationDeg, 0, 90, "%.0f deg");
+        int layout = int(p.viewSet.layout);
+        if (ImGui::Combo("layout", &layout, "azimuth x elevation\0octahedral (sphere)\0hemi-octahedral\0")) {
+            p.viewSet.layout = ViewLayout(layout);
+            changed = true;
+        }
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip(
+                "Octahedral: an N x N grid over the octahedral map of the sphere, as game impostor\n"
+                "bakers lay it out (Amplify Impostors, ImpostorBaker, SideFX Labs); a direction\n"
+                "blends the three views of its grid triangle. Hemi-octahedral: the upper half.");
+        if (p.viewSet.layout == ViewLayout::AzimuthElevation) {
+            changed |= ImGui::InputInt("azimuths", &p.viewSet.azimuthCount);
+            changed |= ImGui::InputInt("elevations", &p.viewSet.elevationCount);
+            changed |= ImGui::Checkbox("hemisphere", &p.viewSet.hemisphere);
+            ImGui::SameLine();
+            changed |= ImGui::SliderFloat("max elev", &p.viewSet.maxElevationDeg, 0, 90, "%.0f deg");
+        } else {
+            changed |= ImGui::InputInt("grid N (N x N views)", &p.viewSet.octahedralSize);
+        }
         p.viewSet.azimuthCount = std::clamp(p.viewSet.azimuthCount, 1, 3600);
         p.viewSet.elevationCount = std::clamp(p.viewSet.elevationCount, 1, 181);
+        p.viewSet.octahedralSize =
+            std::clamp(p.viewSet.octahedralSize, minOctahedralSide(p.viewSet.layout), 300);
         int size[2] = {p.imageWidth, p.imageHeight};
         if (ImGui::InputInt2("image w x h", size)) {
             p.imageWidth = std::clamp(size[0], 8, 4096);
@@ -29,9 +45,10 @@ void ViewSetPanel::draw(App& app) {
             p.bake.cellSize = std::clamp(p.bake.cellSize, 1, std::min(p.imageWidth, p.imageHeight));
             changed = true;
         }
-        ImGui::Text("grid %d x %d cells, %d views", (p.imageWidth + p.bake.cellSize - 1) / p.bake.cellSize,
-                    (p.imageHeight + p.bake.cellSize - 1) / p.bake.cellSize,
-                    p.viewSet.azimuthCount * p.viewSet.elevationCount);
+        ImGui::Text("grid %d x %d cells, %d views (%s)",
+                    (p.imageWidth + p.bake.cellSize - 1) / p.bake.cellSize,
+                    (p.imageHeight + p.bake.cellSize - 1) / p.bake.cellSize, int(viewSetViewCount(p.viewSet)),
+                    describeViewSet(p.viewSet).c_str());
 
         int channel = int(p.bake.channelMode);
         if (ImGui::Combo("channels", &channel, "joint RGBA\0per channel\0")) {

@@ -1,5 +1,6 @@
-// View set and cell grid panel: view counts, hemisphere, image size, cell size, channel mode,
-// budget (fixed k / explained variance), storage, seam smoothing, analysis sampling.
+// View set and cell grid panel: layout (azimuth x elevation, octahedral, hemi-octahedral), view counts,
+// hemisphere, image size, cell size, channel mode, budget (fixed k / explained variance), storage, seam
+// smoothing, analysis sampling.
 #pragma once
 
 namespace eigenpack::studio {

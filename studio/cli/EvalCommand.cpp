@@ -1,16 +1,23 @@
 // eigenpack eval PACK --views DIR: reconstruct every view and compare it with the ground truth.
+// --novel N --project FILE: also N held-out directions between the stored views, rendered by the
+// ray caster, against the player's blend of the surrounding views (any view-set layout).
 #include "CommandSupport.h"
 #include "Commands.h"
 #include "Progress.h"
 #include "RuntimeFigures.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackInfo.h"
+#include "eigenpack/core/ViewSet.h"
 #include "eigenpack/io/CodecBaselines.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/io/ImageSetIo.h"
 #include "eigenpack/pipeline/EvaluatePack.h"
+#include "eigenpack/pipeline/Project.h"
 #include "eigenpack/player/Error.h"
+#include "eigenpack/player/NovelView.h"
+#include "eigenpack/player/PlayerPack.h"
 #include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/renderer/RayCaster.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -34,7 +41,86 @@ struct EvalOptions {
     int seamKernel = 3;
     bool playerBench = false;
     bool codecs = false;
+    int novel = 0;                // held-out directions (0: none)
+    std::string project;          // renders them (default: --views when it is a project file)
+    float novelMaxElevation = 90; // |elevation| of the held-out directions at most this
 };
+
+// Novel-view error: held-out directions, the pack's blend against exact renders.
+struct NovelFigures {
+    int directions = 0;
+    double psnr = 0; // the player's blend of the surrounding views' scores (set PSNR)
+    double ssimMean = 0;
+    double psnrNearest = 0;    // the pack's nearest stored view
+    double psnrTruthBlend = 0; // the same weights over the exact stored renders: the layout's own error
+};
+
+// N directions spread evenly over the band |elevation| <= maxElevation (a Fibonacci lattice,
+// uniform in area): the same directions for every view set, none of them a grid's.
+std::vector<std::array<float, 2>> heldOutDirections(int n, float maxElevationDeg) {
+    std::vector<std::array<float, 2>> out;
+    const double golden = 3.14159265358979 * (3.0 - std::sqrt(5.0));
+    const double zMax = std::sin(double(maxElevationDeg) * 3.14159265358979 / 180.0);
+    for (int i = 0; i < n; ++i) {
+        const double z = zMax * (1.0 - (2.0 * i + 1.0) / n);
+        const double az = std::fmod(golden * i * 180.0 / 3.14159265358979, 360.0);
+        out.push_back({float(az), float(std::asin(z) * 180.0 / 3.14159265358979)});
+    }
+    return out;
+}
+
+NovelFigures novelViews(const EvalOptions& o, const std::vector<std::byte>& bytes, const PackModel& m,
+                        const ImageSet& truth) {
+    const std::string projectFile = !o.project.empty() ? o.project : o.views;
+    if (fs::is_directory(projectFile))
+        throw Error(fs::path(projectFile),
+                    "--novel renders held-out directions: give the project (--project FILE)");
+    const Project project = loadProject(projectFile);
+    const Volume volume = loadProjectVolume(project);
+    const ViewSetSettings vs = projectViewSet(project, volume).settings();
+    if (project.imageWidth != m.imageWidth || project.imageHeight != m.imageHeight)
+        throw Error(fs::path(projectFile), "renders " + std::to_string(project.imageWidth) + " x " +
+                                               std::to_string(project.imageHeight) + ", the pack is " +
+                                               std::to_string(m.imageWidth) + " x " +
+                                               std::to_string(m.imageHeight));
+    const RayCaster caster(volume, project.transferFunction, project.render);
+    const PlayerPack player = PlayerPack::fromBytes(bytes, o.pack, StorageType::Float32);
+    std::vector<float> scores(player.scoresPerView());
+    std::vector<double> mseBlend, mseNearest, mseTruth;
+    double ssimSum = 0;
+    const auto directions = heldOutDirections(o.novel, o.novelMaxElevation);
+    Progress progress("novel", int(directions.size()));
+    ImageRGBA blended, nearest;
+    for (const auto& [az, el] : directions) {
+        const ImageRGBA exact = caster.render(
+            orbitCamera(az, el, vs.boundingRadius, vs.projection, vs.fovYDeg), m.imageWidth, m.imageHeight);
+        const SurroundingViews around = player.surrounding(az, el, BlendMode::Bilinear);
+        player.blendScores(around, scores);
+        reconstructFromScores(m, scores, blended);
+        int best = 0;
+        ImageRGBA truthBlend(m.imageWidth, m.imageHeight);
+        for (int k = 0; k < around.count; ++k) {
+            if (around.weight[size_t(k)] > around.weight[size_t(best)]) best = k;
+            const ImageRGBA& t = truth.images[size_t(around.index[size_t(k)])];
+            for (size_t i = 0; i < t.rgba.size(); ++i)
+                truthBlend.rgba[i] += around.weight[size_t(k)] * t.rgba[i];
+        }
+        reconstructView(m, around.index[size_t(best)], nearest);
+        mseBlend.push_back(mse(exact, blended));
+        mseNearest.push_back(mse(exact, nearest));
+        mseTruth.push_back(mse(exact, truthBlend));
+        ssimSum += ssim(exact, blended);
+        progress.update(int(mseBlend.size()));
+    }
+    progress.finish();
+    NovelFigures f;
+    f.directions = int(directions.size());
+    f.psnr = setPsnr(mseBlend);
+    f.psnrNearest = setPsnr(mseNearest);
+    f.psnrTruthBlend = setPsnr(mseTruth);
+    f.ssimMean = directions.empty() ? 0 : ssimSum / double(directions.size());
+    return f;
+}
 
 // ASTC 6x6 and BC1 on the same views: at their own rate (the views' size) and at the pack's
 // bytes (each view coded at the largest size that fits, upscaled back for the metrics).
@@ -109,10 +195,13 @@ void runEval(const EvalOptions& o) {
     const RuntimeFigures runtime = runtimeFigures(p.bytes, o.pack, o.playerBench);
     std::vector<ComparePoint> codecs;
     if (o.codecs) codecs = textureCodecs(truth, p.bytes.size());
+    NovelFigures novel;
+    if (o.novel > 0) novel = novelViews(o, p.bytes, m, truth);
     if (o.json) {
         nlohmann::json j;
         j["pack"] = o.pack;
         j["views"] = m.viewCount();
+        j["view_layout"] = viewLayoutName(m.viewLayout);
         j["width"] = m.imageWidth;
         j["height"] = m.imageHeight;
         // JSON has no infinity: a lossless pack reports PSNR as null.
@@ -144,6 +233,13 @@ void runEval(const EvalOptions& o) {
                              {"psnr", finiteOr(q.psnrDb, 999)},
                              {"ssim", q.ssim}});
         }
+        if (o.novel > 0)
+            j["novel"] = {{"directions", novel.directions},
+                          {"max_elevation_deg", o.novelMaxElevation},
+                          {"psnr", num(novel.psnr)},
+                          {"ssim_mean", novel.ssimMean},
+                          {"psnr_nearest", num(novel.psnrNearest)},
+                          {"psnr_truth_blend", num(novel.psnrTruthBlend)}};
         std::printf("%s\n", j.dump().c_str());
         return;
     }
@@ -166,6 +262,12 @@ void runEval(const EvalOptions& o) {
     if (!o.heatMap.empty())
         std::printf("  heat   error map of view %d -> %s\n", s.worstPsnrView, o.heatMap.c_str());
     std::fputs(runtimeFiguresText(runtime).c_str(), stdout);
+    if (o.novel > 0)
+        std::printf(
+            "  novel  %d held-out directions (|elevation| <= %.0f deg): blend PSNR %6.2f dB  SSIM %.4f; "
+            "nearest stored view %6.2f dB; the same blend of the exact renders %6.2f dB\n",
+            novel.directions, double(o.novelMaxElevation), finiteOr(novel.psnr, 999), novel.ssimMean,
+            finiteOr(novel.psnrNearest, 999), finiteOr(novel.psnrTruthBlend, 999));
     for (const ComparePoint& q : codecs)
         std::printf("  codec  %-4s %-26s %10s  PSNR %6.2f dB  SSIM %.4f%s\n", q.method.c_str(),
                     q.params.c_str(), formatBytes(double(q.bytes)).c_str(), finiteOr(q.psnrDb, 999), q.ssim,
@@ -189,6 +291,16 @@ void addEvalCommand(CLI::App& app) {
     cmd->add_flag("--codecs", o->codecs,
                   "Also code the views with ASTC 6x6 and BC1: at the views' size and at the pack's bytes "
                   "(each view downscaled to fit, upscaled back to be measured)");
+    cmd->add_option("--novel", o->novel,
+                    "Also N held-out directions between the stored views: exact renders (ray caster) against "
+                    "the player's blend of the surrounding views")
+        ->check(CLI::Range(0, 100000));
+    cmd->add_option("--project", o->project,
+                    "The project that renders the --novel directions (default: --views)")
+        ->check(CLI::ExistingFile);
+    cmd->add_option("--novel-max-elevation", o->novelMaxElevation,
+                    "Held-out directions within this |elevation| (degrees, default 90: the whole sphere)")
+        ->check(CLI::Range(0.0f, 90.0f));
     cmd->callback([o] { runEval(*o); });
 }
 

@@ -39,7 +39,8 @@ std::array<double, 3> dirOf(float az, float el) {
 
 double chord(float az0, float el0, float az1, float el1) {
     const auto a = dirOf(az0, el0), b = dirOf(az1, el1);
-    return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                     (a[2] - b[2]) * (a[2] - b[2]));
 }
 
 // The weights keyed by the stored views' directions (rounded), so the two mirrored copies of a
@@ -49,12 +50,14 @@ std::map<std::array<long, 3>, double> weightsByDirection(const ViewSet& vs, cons
     for (int k = 0; k < s.count; ++k) {
         const View& v = vs[s.index[size_t(k)]];
         const auto d = dirOf(v.azimuthDeg, v.elevationDeg);
-        out[{std::lround(d[0] * 1e4), std::lround(d[1] * 1e4), std::lround(d[2] * 1e4)}] += s.weight[size_t(k)];
+        out[{std::lround(d[0] * 1e4), std::lround(d[1] * 1e4), std::lround(d[2] * 1e4)}] +=
+            s.weight[size_t(k)];
     }
     return out;
 }
 
-double l1Distance(const std::map<std::array<long, 3>, double>& a, const std::map<std::array<long, 3>, double>& b) {
+double l1Distance(const std::map<std::array<long, 3>, double>& a,
+                  const std::map<std::array<long, 3>, double>& b) {
     double d = 0;
     for (const auto& [key, w] : a) {
         auto it = b.find(key);
@@ -105,7 +108,8 @@ TEST(OctahedralViews, BorderPointsOfTheFullOctahedronComeInMirroredPairs) {
     const int n = 7;
     const ViewSet vs = octahedralSet(ViewLayout::Octahedral, n);
     auto same = [&](int a, int b) {
-        const auto da = dirOf(vs[a].azimuthDeg, vs[a].elevationDeg), db = dirOf(vs[b].azimuthDeg, vs[b].elevationDeg);
+        const auto da = dirOf(vs[a].azimuthDeg, vs[a].elevationDeg),
+                   db = dirOf(vs[b].azimuthDeg, vs[b].elevationDeg);
         return std::fabs(da[0] - db[0]) + std::fabs(da[1] - db[1]) + std::fabs(da[2] - db[2]) < 1e-5;
     };
     for (int c = 0; c < n; ++c) {
@@ -164,8 +168,10 @@ TEST(OctahedralViews, WeightsAreBarycentricOverThreeNeighbouringViews) {
             if (s.count > 1) {
                 int cMin = side, cMax = -1, rMin = side, rMax = -1;
                 for (int k = 0; k < s.count; ++k) {
-                    cMin = std::min(cMin, s.index[size_t(k)] % side), cMax = std::max(cMax, s.index[size_t(k)] % side);
-                    rMin = std::min(rMin, s.index[size_t(k)] / side), rMax = std::max(rMax, s.index[size_t(k)] / side);
+                    cMin = std::min(cMin, s.index[size_t(k)] % side),
+                    cMax = std::max(cMax, s.index[size_t(k)] % side);
+                    rMin = std::min(rMin, s.index[size_t(k)] / side),
+                    rMax = std::max(rMax, s.index[size_t(k)] / side);
                 }
                 EXPECT_LE(cMax - cMin, 1);
                 EXPECT_LE(rMax - rMin, 1);
@@ -209,7 +215,7 @@ TEST(OctahedralViews, BlendIsContinuousAcrossEdgesAndTheFold) {
             std::map<std::array<long, 3>, double> previous;
             for (int i = 0; i <= int(2 * 3.14159265 / stepRad / 50); ++i) {
                 const double t = double(i) * stepRad * 50; // sample every 50 steps ...
-                for (int j = 0; j < 2; ++j) {            // ... as a pair one step apart
+                for (int j = 0; j < 2; ++j) {              // ... as a pair one step apart
                     const double tt = t + j * stepRad;
                     const double x = std::cos(tt) * p[0] + std::sin(tt) * q[0];
                     const double y = std::cos(tt) * p[1] + std::sin(tt) * q[1];
@@ -251,9 +257,12 @@ TEST(OctahedralViews, SettingsRoundTripThroughJsonAndBadOnesAreRejected) {
     EXPECT_FALSE(toJson(ViewSetSettings{}).contains("layout"));
 
     EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"layout", "icosahedral"}}), Error);
-    EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"layout", "octahedral"}, {"octahedral_size", 2}}), Error);
-    EXPECT_NO_THROW(viewSetSettingsFromJson(nlohmann::json{{"layout", "hemi-octahedral"}, {"octahedral_size", 2}}));
-    EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"layout", "octahedral"}, {"octahedral_size", 1001}}), Error);
+    EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"layout", "octahedral"}, {"octahedral_size", 2}}),
+                 Error);
+    EXPECT_NO_THROW(
+        viewSetSettingsFromJson(nlohmann::json{{"layout", "hemi-octahedral"}, {"octahedral_size", 2}}));
+    EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"layout", "octahedral"}, {"octahedral_size", 1001}}),
+                 Error);
     EXPECT_THROW(viewSetSettingsFromJson(nlohmann::json{{"layout", 3}}), Error);
 }
 
@@ -387,7 +396,8 @@ TEST(OctahedralViews, ThePackRefusesALayoutItsDirectionsDoNotHave) {
         serializePack(model);
         FAIL() << "the writer validates the model";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("not the hemi-octahedral grid's"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("not the hemi-octahedral grid's"), std::string::npos)
+            << e.what();
     }
     model.viewLayout = ViewLayout::Octahedral;
     model.viewLayoutSide = 5;

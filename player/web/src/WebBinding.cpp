@@ -88,8 +88,12 @@ std::string describe(const PlayerPack& p) {
       << ",\"cpuBytes\":" << p.cpuBytes() << ",\"scoresCoded\":" << (p.scoresCoded() ? "true" : "false")
       << ",\"recommendedFormat\":\"" << gpuBasisFormatName(p.recommendedGpuFormat()) << "\""
       << ",\"grid\":";
-    if (p.grid())
-        o << "{\"azimuthCount\":" << p.grid()->azimuthCount
+    if (p.grid() && p.grid()->layout != ViewLayout::AzimuthElevation)
+        o << "{\"layout\":\""
+          << (p.grid()->layout == ViewLayout::Octahedral ? "octahedral" : "hemi-octahedral")
+          << "\",\"side\":" << p.grid()->side << "}";
+    else if (p.grid())
+        o << "{\"layout\":\"azimuth-elevation\",\"azimuthCount\":" << p.grid()->azimuthCount
           << ",\"elevationCount\":" << p.grid()->elevationsDeg.size() << "}";
     else
         o << "null";

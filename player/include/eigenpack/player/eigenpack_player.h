@@ -58,8 +58,9 @@ typedef enum eigenpack_channel_mode {
 
 typedef enum eigenpack_blend_mode {
     EIGENPACK_BLEND_NEAREST = 0, /* the closest stored view, weight 1 */
-    EIGENPACK_BLEND_BILINEAR = 1 /* bilinear in azimuth x elevation on a view grid; for scattered
-                                    sets the four nearest by inverse angular distance */
+    EIGENPACK_BLEND_BILINEAR = 1 /* bilinear in azimuth x elevation on a view grid; on an octahedral
+                                    grid the three views of the grid triangle, barycentric; for
+                                    scattered sets the four nearest by inverse angular distance */
 } eigenpack_blend_mode;
 
 typedef struct eigenpack_open_options {
