@@ -1,5 +1,6 @@
 #include "eigenpack/core/PackInfo.h"
 
+#include "eigenpack/core/ViewSet.h"
 #include "eigenpack/player/PackReader.h"
 
 #include <algorithm>
@@ -87,6 +88,13 @@ std::string packInfoText(const PackModel& model, std::span<const std::byte> pack
     s.append(", channels ").append(channelModeName(model.channelMode));
     s.append(", storage ").append(storageName(model.storage)).append(" (scores fp32)\n");
     s.append(std::to_string(model.viewCount())).append(" views, ");
+    if (model.viewLayout != ViewLayout::AzimuthElevation) // section VSET
+        s.append(viewLayoutName(model.viewLayout))
+            .append(" ")
+            .append(std::to_string(model.viewLayoutSide))
+            .append("x")
+            .append(std::to_string(model.viewLayoutSide))
+            .append(", ");
     s.append(std::to_string(model.blocks.size())).append(" blocks, ");
     s.append(std::to_string(model.scoresPerView)).append(" scores per view\n");
     s.append("bytes by section:\n");
@@ -123,6 +131,10 @@ std::string packInfoJson(const PackModel& model, std::span<const std::byte> pack
     j["storage"] = storageName(model.storage);
     j["score_storage"] = "fp32";
     j["view_count"] = model.viewCount();
+    if (model.viewLayout != ViewLayout::AzimuthElevation) { // section VSET
+        j["view_layout"] = viewLayoutName(model.viewLayout);
+        j["view_layout_side"] = model.viewLayoutSide;
+    }
     j["block_count"] = model.blocks.size();
     j["scores_per_view"] = model.scoresPerView;
     nlohmann::ordered_json bytes = nlohmann::ordered_json::object();

@@ -77,6 +77,11 @@ void setValue(App& app, const std::string& key, const std::string& value) {
         p.viewSet.elevationCount = std::stoi(value);
     else if (key == "view_set.hemisphere")
         p.viewSet.hemisphere = parseBool(value);
+    else if (key == "view_set.layout") {
+        // the project JSON's names: azimuth-elevation, octahedral, hemi-octahedral
+        p.viewSet.layout = viewSetSettingsFromJson(nlohmann::json{{"layout", value}}).layout;
+    } else if (key == "view_set.octahedral_size")
+        p.viewSet.octahedralSize = std::stoi(value);
     else if (key == "image.width")
         p.imageWidth = std::stoi(value);
     else if (key == "image.height")
