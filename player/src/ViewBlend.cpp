@@ -145,7 +145,8 @@ SurroundingViews surroundingOnOctahedron(ViewLayout layout, int side, float azim
     // its grid point: snap that close so it comes back alone, weight exactly 1.
     const double snap = 1e-5 * cells;
     auto gridCoordinate = [&](double t, int& cell, double& f) {
-        double g = std::clamp((t + 1.0) * 0.5 * cells, 0.0, cells);
+        double g = (t + 1.0) * 0.5 * cells;
+        g = g > 0 ? std::min(g, cells) : 0.0; // NaN (a NaN direction) too
         if (std::fabs(g - std::round(g)) < snap) g = std::round(g);
         cell = std::min(int(std::floor(g)), side - 2);
         f = std::clamp(g - double(cell), 0.0, 1.0);

@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <gtest/gtest.h>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -447,4 +448,16 @@ TEST(OctahedralViews, ThePackRefusesALayoutItsDirectionsDoNotHave) {
     plain.viewLayout = ViewLayout::AzimuthElevation;
     plain.viewLayoutSide = 0;
     EXPECT_FALSE(readPackLayout(serializePack(plain), "plain.epk").find(kSectionViewSet));
+}
+
+TEST(OctahedralViews, ANonFiniteDirectionStillGivesAValidView) {
+    const ViewSet vs = octahedralSet(ViewLayout::Octahedral, 6);
+    for (float bad : {std::nanf(""), std::numeric_limits<float>::infinity()}) {
+        const SurroundingViews s = vs.surrounding(bad, 10.0f);
+        ASSERT_GE(s.count, 1);
+        for (int k = 0; k < s.count; ++k) {
+            EXPECT_GE(s.index[size_t(k)], 0);
+            EXPECT_LT(s.index[size_t(k)], vs.size());
+        }
+    }
 }
