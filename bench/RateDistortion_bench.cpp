@@ -6,7 +6,9 @@
 // cores). PlanBudget: a fresh planner's whole budget at 1/8 of the full pack's bytes -- the
 // steps the search costs, the search and the coding (what `eigenpack bake --bytes` runs after
 // the PCA). Rebudget: a planner that has planned once, asked for another byte budget (the
-// studio's budget slider). Serialize: the chosen pack's file. Compare the times in one run.
+// studio's budget slider, before this branch: the coded pack). RebudgetPlan: what the studio now
+// answers a re-budget with (the plan and its uncoded pack; the coding follows in the
+// background). Serialize: the chosen pack's file. Compare the times in one run.
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
@@ -14,6 +16,7 @@
 
 #include <algorithm>
 #include <benchmark/benchmark.h>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -148,6 +151,34 @@ void Rebudget(benchmark::State& state) {
     state.counters["steps_costed"] = planner.stepsCosted();
 }
 
+// The studio's re-budget answer (Analysis.cpp): the plan over the cached hulls and its pack
+// (truncated, quantised; not coded), beside the coded pack it estimates. estimate_error: the
+// plan's bytes against the coded bytes of the same allocation, relative.
+void RebudgetPlan(benchmark::State& state) {
+    const RdPlanner planner(full());
+    planner.pack(bytesTarget(1.0 / 8));
+    int i = 0;
+    double plan = 0, model = 0, worst = 0;
+    for (auto _ : state) {
+        const RdOptions o = bytesTarget(++i % 2 ? 1.0 / 7 : 1.0 / 9);
+        const auto t0 = std::chrono::steady_clock::now();
+        const RdPlan p = planner.plan(o);
+        const auto t1 = std::chrono::steady_clock::now();
+        PackModel m = planner.planModel(p);
+        const auto t2 = std::chrono::steady_clock::now();
+        plan += std::chrono::duration<double>(t1 - t0).count();
+        model += std::chrono::duration<double>(t2 - t1).count();
+        state.PauseTiming();
+        const double coded = double(serializePack(m).size());
+        worst = std::max(worst, std::abs(p.predicted.bytes - coded) / coded);
+        state.ResumeTiming();
+        benchmark::DoNotOptimize(m.scores.data());
+    }
+    state.counters["plan_s"] = plan / double(state.iterations());
+    state.counters["model_s"] = model / double(state.iterations());
+    state.counters["estimate_error"] = worst;
+}
+
 void Serialize(benchmark::State& state) {
     const RdResult r = RdPlanner(full()).pack(bytesTarget(1.0 / 8));
     for (auto _ : state) {
@@ -163,5 +194,6 @@ BENCHMARK(BakePcaStreamed)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterat
 BENCHMARK(PlanCostStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(PlanBudget)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(Rebudget)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(4);
+BENCHMARK(RebudgetPlan)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(4);
 BENCHMARK(Serialize)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_MAIN();

@@ -677,17 +677,27 @@ const RdProblem& RdPlanner::problem(size_t i) const {
     return *mCache->problems[i];
 }
 
-RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) const {
+namespace {
+
+// allocateForBytes / allocateForGain of a plan's target over a candidate's sorted segments.
+std::vector<int> allocateTarget(const RdOptions& o, const RdProblem& p,
+                                const std::vector<RdSegment>& segments, size_t blocks, double budget) {
+    if (o.target == RdTargetKind::Bytes) return allocateSegments(segments, blocks, budget - p.baseBytes);
+    const double targetMse = std::pow(10.0, -o.psnrDb / 10.0);
+    return allocateSegmentsForGain(segments, blocks, p.baseError - targetMse * p.rgbValues);
+}
+
+} // namespace
+
+RdPlan RdPlanner::plan(const RdOptions& o, const RdPlanProgress& progress) const {
     if (o.target == RdTargetKind::Bytes && !(o.bytes > 0))
         throw Error("rate-distortion: byte budget must be > 0");
     if (o.target == RdTargetKind::Psnr && !std::isfinite(o.psnrDb))
         throw Error("rate-distortion: target PSNR must be finite");
-    RdResult r;
+    RdPlan r;
     const size_t blocks = mFull.blocks.size();
     auto allocate = [&](const RdProblem& p, const std::vector<RdSegment>& segments, double budget) {
-        if (o.target == RdTargetKind::Bytes) return allocateSegments(segments, blocks, budget - p.baseBytes);
-        const double targetMse = std::pow(10.0, -o.psnrDb / 10.0);
-        return allocateSegmentsForGain(segments, blocks, p.baseError - targetMse * p.rgbValues);
+        return allocateTarget(o, p, segments, blocks, budget);
     };
     // Is candidate a (prediction pa) better than b? Ties go to the lower index, so the result
     // does not depend on the order candidates are tried in.
@@ -751,18 +761,37 @@ RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) con
     if (bestIndex < 0)
         throw Error("rate-distortion: a budget of " + std::to_string(uint64_t(o.bytes)) +
                     " bytes is below the pack with no components (means, records, tables)");
-    const RdProblem& problem = *mCache->problems[size_t(bestIndex)];
-    const std::vector<RdSegment>& segments = *mCache->segments[size_t(bestIndex)];
-    const float step = mCandidates[size_t(bestIndex)].scoreStep;
-    const bool int8 = mCandidates[size_t(bestIndex)].quantizedBasis;
+    r.candidate = size_t(bestIndex);
+    r.k = std::move(bestK);
+    r.scoreStep = mCandidates[r.candidate].scoreStep;
+    r.quantizedBasis = mCandidates[r.candidate].quantizedBasis;
+    r.predicted = bestPred;
+    return r;
+}
 
+PackModel RdPlanner::planModel(const RdPlan& plan) const {
+    PackModel pack = truncatePack(mFull, plan.k, plan.scoreStep); // quantizeScores in the same pass
+    quantizeMeans(pack, meanStepFor(plan.scoreStep, pack.viewCount()));
+    if (plan.quantizedBasis) quantizeBasis(pack, plan.scoreStep);
+    return pack;
+}
+
+RdResult RdPlanner::code(const RdPlan& plan, const RdOptions& o) const {
+    if (plan.candidate >= mCandidates.size() || plan.k.size() != mFull.blocks.size())
+        throw Error("rate-distortion: the plan is not one of this planner's");
+    const RdProblem& problem = this->problem(plan.candidate);
+    const std::vector<RdSegment>* segments = nullptr;
+    {
+        std::lock_guard lock(mCache->mutex);
+        segments = mCache->segments[plan.candidate].get();
+    }
+    RdResult r;
+    r.timings = plan.timings;
+    std::vector<int> k = plan.k;
     const auto tCode = std::chrono::steady_clock::now();
     double budget = o.bytes;
     for (int attempt = 0;; ++attempt) {
-        r.pack = truncatePack(mFull, bestK);
-        quantizeScores(r.pack, step);
-        quantizeMeans(r.pack, meanStepFor(step, r.pack.viewCount()));
-        if (int8) quantizeBasis(r.pack, step);
+        r.pack = planModel(RdPlan{plan.candidate, k, plan.scoreStep, plan.quantizedBasis, {}, {}});
         r.file = serializePack(r.pack);
         r.bytes = r.file.size();
         ++r.timings.codingAttempts;
@@ -773,14 +802,18 @@ RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) con
         // The coder spent more than predicted (its models differ from the full pack's): retry
         // with the excess taken off the budget.
         budget -= (double(r.bytes) - o.bytes) * 1.1 + 64;
-        bestK = allocate(problem, segments, budget);
+        k = allocateTarget(o, problem, *segments, mFull.blocks.size(), budget);
     }
     r.timings.codingSeconds = secondsSince(tCode);
-    r.k = bestK;
-    r.scoreStep = step;
-    r.quantizedBasis = int8;
-    r.predicted = rdPredict(problem, bestK);
+    r.k = std::move(k);
+    r.scoreStep = plan.scoreStep;
+    r.quantizedBasis = plan.quantizedBasis;
+    r.predicted = rdPredict(problem, r.k);
     return r;
+}
+
+RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) const {
+    return code(plan(o, progress), o);
 }
 
 RdResult rateDistortionPack(const PackModel& full, const RdOptions& o) {

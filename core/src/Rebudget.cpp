@@ -1,23 +1,60 @@
 #include "eigenpack/core/Rebudget.h"
 
+#include "eigenpack/core/ParallelFor.h"
+#include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/player/Error.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <string>
+#include <sys/mman.h>
 
 namespace eigenpack {
 
+namespace {
+
+// quantizeScore(s, step) * step as quantizeScores stores it (ScoreEncoding.cpp), inlined so the
+// copy loop vectorises: the same double operations, and +0 for a zero level as int64_t gives.
+inline float quantizedValue(float s, double step) {
+    const double v = double(s) / step;
+    const double m = std::floor(std::fabs(v) + kScoreRoundingOffset);
+    const double q = (v < 0 ? -m : m) + 0.0;
+    return float(q * step);
+}
+
+// Transparent huge pages for the whole 2 MB pages of [data, data + bytes) (Linux; a hint only).
+void adviseHugePages(void* data, size_t bytes) {
+#ifdef MADV_HUGEPAGE
+    constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+    const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) / kHuge * kHuge;
+    const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) / kHuge * kHuge;
+    if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+    (void)data;
+    (void)bytes;
+#endif
+}
+
+} // namespace
+
 PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
+    return truncatePack(full, k, 0.0f);
+}
+
+PackModel truncatePack(const PackModel& full, const std::vector<int>& k, float scoreStep) {
     if (k.size() != full.blocks.size())
         throw Error("truncatePack: " + std::to_string(k.size()) + " k values for " +
                     std::to_string(full.blocks.size()) + " blocks");
+    if (scoreStep != 0 && (!(scoreStep > 0) || !std::isfinite(scoreStep)))
+        throw Error("score quantisation: step must be > 0 and finite");
     PackModel out;
     out.imageWidth = full.imageWidth;
     out.imageHeight = full.imageHeight;
     out.cellSize = full.cellSize;
     out.channelMode = full.channelMode;
     out.storage = full.storage;
-    out.scoreStep = full.scoreStep;
+    out.scoreStep = scoreStep > 0 ? scoreStep : full.scoreStep;
     out.quantizedBasis = full.quantizedBasis;
     out.meanStep = full.meanStep;
     out.viewAzEl = full.viewAzEl;
@@ -42,13 +79,27 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k) {
         out.blocks.push_back(std::move(dst));
     }
     out.scoresPerView = offset;
-    out.scores.resize(size_t(offset) * size_t(full.viewCount()));
-    for (int v = 0; v < full.viewCount(); ++v) {
-        const float* src = full.scores.data() + size_t(v) * full.scoresPerView;
-        float* dst = out.scores.data() + size_t(v) * out.scoresPerView;
-        for (size_t b = 0; b < out.blocks.size(); ++b)
-            std::copy_n(src + full.scoreOffset[b], out.blocks[b].k, dst + out.scoreOffset[b]);
-    }
+    const size_t count = size_t(offset) * size_t(full.viewCount());
+    // A fresh allocation's first touch faults page by page, which on a loaded machine (or a VM)
+    // costs more than the copy itself: ask for huge pages before the zero fill touches them.
+    out.scores.reserve(count);
+    adviseHugePages(out.scores.data(), count * sizeof(float));
+    out.scores.resize(count);
+    const double step = double(scoreStep);
+    parallelFor(size_t(full.viewCount()), [&](size_t v, int) {
+        const float* src = full.scores.data() + v * full.scoresPerView;
+        float* dst = out.scores.data() + v * out.scoresPerView;
+        for (size_t b = 0; b < out.blocks.size(); ++b) {
+            const float* from = src + full.scoreOffset[b];
+            float* to = dst + out.scoreOffset[b];
+            const int n = out.blocks[b].k;
+            if (step > 0)
+                for (int j = 0; j < n; ++j)
+                    to[j] = quantizedValue(from[j], step);
+            else
+                std::copy_n(from, n, to);
+        }
+    });
     return out;
 }
 

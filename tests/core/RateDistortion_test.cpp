@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <functional>
 #include <gtest/gtest.h>
 #include <random>
@@ -459,4 +461,116 @@ TEST(RateDistortion, CoarseToFineSearchMatchesTheExhaustiveOne) {
             EXPECT_NEAR(searched.predicted.psnr, best, 1e-9) << fraction;
         }
     }
+}
+
+namespace {
+
+// 200 views (40 az x 5 el) of 40 x 40 moving coloured blobs: enough scores (200 x 64 cells x
+// up to 48) that the coder's models are paid back as in a real set.
+ImageSet blobSet() {
+    ImageSet set;
+    set.viewSet = ViewSet(ViewSetSettings{.azimuthCount = 40, .elevationCount = 5});
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    struct Blob {
+        float cx, cy, r, phase, colour[3];
+    };
+    std::vector<Blob> blobs(8);
+    for (Blob& b : blobs)
+        b = {u(rng), u(rng), 0.08f + 0.15f * u(rng), 6.28f * u(rng), {u(rng), u(rng), u(rng)}};
+    constexpr int kSize = 40;
+    for (const View& v : set.viewSet.views()) {
+        const float az = v.azimuthDeg * 0.0174533f, el = v.elevationDeg * 0.0174533f;
+        ImageRGBA img(kSize, kSize);
+        for (int y = 0; y < kSize; ++y)
+            for (int x = 0; x < kSize; ++x) {
+                const float px = float(x) / kSize, py = float(y) / kSize;
+                float a = 0, c[3] = {0, 0, 0};
+                for (const Blob& b : blobs) {
+                    const float bx = b.cx + 0.15f * std::sin(az + b.phase),
+                                by = b.cy + 0.15f * std::sin(el + b.phase);
+                    const float w = std::exp(-((px - bx) * (px - bx) + (py - by) * (py - by)) / (b.r * b.r));
+                    a += w;
+                    for (int i = 0; i < 3; ++i)
+                        c[i] += w * b.colour[i] * (0.6f + 0.4f * std::sin(3 * az + float(i) + b.phase));
+                }
+                const float alpha = std::min(1.0f, a), scale = a > 0 ? alpha / a : 0;
+                float* p = img.pixel(x, y);
+                for (int i = 0; i < 3; ++i)
+                    p[i] = c[i] * scale;
+                p[3] = alpha;
+            }
+        set.images.push_back(std::move(img));
+    }
+    return set;
+}
+
+} // namespace
+
+// What the studio shows before coding (the plan's bytes) is honest: within 3 % of the coded
+// pack of the same allocation, for bytes and PSNR targets across the range; the same target
+// gives the same plan (before and after any coding), and coding the plan is pack().
+TEST(RateDistortion, PlanEstimateIsWithinThreePercentOfThePack) {
+    const ImageSet set = blobSet();
+    BakeSettings s;
+    s.cellSize = 5;
+    s.dropAlpha = true;
+    s.budget.mode = BudgetMode::FixedK;
+    s.budget.fixedK = 48;
+    s.budget.maxK = 48;
+    const PackModel full = bakePack(set, s);
+    const double fullBytes = double(serializePack(full).size());
+    const RdPlanner planner(full);
+    double worst = 0;
+    for (double fraction : {0.05, 0.1, 0.2, 0.4, 0.7}) {
+        RdOptions o;
+        o.bytes = fraction * fullBytes;
+        const RdPlan plan = planner.plan(o);
+        const double coded = double(serializePack(planner.planModel(plan)).size());
+        const double error = std::abs(plan.predicted.bytes - coded) / coded;
+        worst = std::max(worst, error);
+        EXPECT_LE(error, 0.03) << "bytes target " << fraction << ": estimate " << plan.predicted.bytes
+                               << ", coded " << coded;
+        const RdResult exact = planner.code(plan, o);
+        EXPECT_LE(double(exact.bytes), o.bytes);
+        EXPECT_EQ(exact.file, serializePack(exact.pack));
+        const RdPlan again = planner.plan(o);
+        EXPECT_EQ(again.candidate, plan.candidate);
+        EXPECT_EQ(again.k, plan.k);
+        EXPECT_EQ(again.predicted.bytes, plan.predicted.bytes);
+        EXPECT_EQ(RdPlanner(full).pack(o).file, exact.file) << "code(plan(o)) is pack(o)";
+    }
+    for (double psnr : {30.0, 38.0, 46.0}) {
+        RdOptions o;
+        o.target = RdTargetKind::Psnr;
+        o.psnrDb = psnr;
+        const RdPlan plan = planner.plan(o);
+        const double coded = double(serializePack(planner.planModel(plan)).size());
+        const double error = std::abs(plan.predicted.bytes - coded) / coded;
+        worst = std::max(worst, error);
+        EXPECT_LE(error, 0.03) << "PSNR target " << psnr;
+    }
+    std::printf("worst estimate error %.3f %%\n", 100.0 * worst);
+}
+
+// The one-pass truncation with quantised scores is the two steps, bit for bit (zero levels +0).
+TEST(RateDistortion, TruncateWithAStepIsTruncateThenQuantise) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float16);
+    std::vector<int> k;
+    for (size_t b = 0; b < full.blocks.size(); ++b)
+        k.push_back(full.blocks[b].k * int(b % 3) / 2);
+    for (float step : {0.0005f, 0.01f, 0.3f}) {
+        PackModel twoSteps = truncatePack(full, k);
+        quantizeScores(twoSteps, step);
+        const PackModel onePass = truncatePack(full, k, step);
+        ASSERT_EQ(onePass.scores.size(), twoSteps.scores.size());
+        EXPECT_EQ(
+            std::memcmp(onePass.scores.data(), twoSteps.scores.data(), onePass.scores.size() * sizeof(float)),
+            0)
+            << step;
+        EXPECT_EQ(onePass.scoreStep, twoSteps.scoreStep);
+        EXPECT_EQ(serializePack(onePass), serializePack(twoSteps)) << step;
+    }
+    EXPECT_THROW(truncatePack(full, k, -1.0f), Error);
 }

@@ -118,6 +118,20 @@ struct RdResult {
     RdTimings timings;
 };
 
+// The planner's answer before any coding (RdPlanner::plan): the chosen candidate, k per block
+// and the hull's prediction. A pure function of the planner's costs and the target, so the same
+// target always gives the same plan. predicted.bytes prices the kept scores with the full pack's
+// models; the coded pack (RdPlanner::code) differs from it by the change of models under
+// truncation (RateDistortion_test bounds it: RateDistortion.PlanEstimateIsWithinTwoPercentOfThePack).
+struct RdPlan {
+    size_t candidate = 0;
+    std::vector<int> k; // per block
+    float scoreStep = 0;
+    bool quantizedBasis = false;
+    RdPrediction predicted;
+    RdTimings timings; // costs and search only (codingSeconds 0)
+};
+
 // The candidate score steps rateDistortionPack searches when RdOptions::scoreStep < 0:
 // 0.0005 x 2^(i/2), i = 0..24 (0.0005 ... 2.05, in units of a premultiplied value).
 std::vector<float> rdStepCandidates();
@@ -147,6 +161,16 @@ class RdPlanner {
     // shared projects, docs/bake-speed.md); fewer are all tried. progress (optional) is told
     // about each score step costed.
     RdResult pack(const RdOptions& options, const RdPlanProgress& progress = {}) const;
+    // The search of pack() alone: costs (when not cached), allocation, prediction; no coding. A
+    // re-budget on a planner that has its steps costed is an allocation over cached hulls
+    // (milliseconds). Throws Error as pack() for a budget below every k = 0 pack.
+    RdPlan plan(const RdOptions& options, const RdPlanProgress& progress = {}) const;
+    // The plan's pack without serialising it: truncated, scores / means (/ basis) quantised as
+    // the writer will code them (what reconstructs the plan's views).
+    PackModel planModel(const RdPlan& plan) const;
+    // The coding of pack(): the plan's pack serialised, and for a bytes target re-allocated with
+    // a smaller budget until the measured size fits (pack() == code(plan(options), options)).
+    RdResult code(const RdPlan& plan, const RdOptions& options) const;
     size_t candidateCount() const { return mCandidates.size(); }
     // Costs candidate i's step when it is not yet cached.
     const RdProblem& problem(size_t i) const;

@@ -15,6 +15,11 @@ namespace eigenpack {
 // kept (call quantizeScores after a step change).
 PackModel truncatePack(const PackModel& full, const std::vector<int>& k);
 
+// truncatePack followed by quantizeScores(pack, scoreStep), in one pass over the kept scores
+// (parallel over views): bit-identical to the two calls, without a second pass. scoreStep 0
+// keeps float scores. Throws Error as both.
+PackModel truncatePack(const PackModel& full, const std::vector<int>& k, float scoreStep);
+
 // truncatePack with each Pca block cut to chooseK(...) of `budget` (never more than it has).
 PackModel rebudget(const PackModel& full, const BudgetSettings& budget);
 
