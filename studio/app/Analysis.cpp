@@ -245,31 +245,33 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
     if (!planner) {
         setStage("rd plan", 0, 1);
         planner = std::make_shared<const RdPlanner>(*full, steps, options.alphaWeight, options.int8Basis);
-        BakeProgress plan;
-        plan.report = [this](const char*, int done, int total) { setStage("rd plan", done, total); };
-        planBudget(*planner, rd, plan); // the target's steps first: the ladder spans what it costed
+        // The target's steps first: the ladder spans what it costed.
+        planner->plan(options, [this](int done, int total) { setStage("rd plan", done, total); });
         const std::vector<double> budgets = rdSweepBudgets(*planner, kSweepPoints);
+        // The ladder's points are plans, not coded packs: bytes are the plans' estimates (within
+        // a few per cent of the coded packs', RateDistortion_test), PSNR measured on the sample
+        // views of each plan's pack.
         for (size_t i = 0; i < budgets.size(); ++i) {
             if (cancel) return false;
             setStage("rd sweep", int(i), int(budgets.size()));
-            RdBudgetSettings point = rd;
-            point.mode = RdBudgetMode::Bytes;
+            RdOptions point = options;
+            point.target = RdTargetKind::Bytes;
             point.bytes = budgets[i];
-            BakedPack p;
+            RdPlan p;
             try {
-                p = planBudget(*planner, point);
+                p = planner->plan(point);
             } catch (const Error&) {
-                continue; // a budget the coder cannot meet (the smallest ones): not a point
+                continue; // a budget below every k = 0 pack: not a point
             }
             QualityPoint q;
             q.budget = in.project.bake.budget;
-            q.packBytes = p.bytes;
+            q.packBytes = uint64_t(std::llround(p.predicted.bytes));
             q.predictedPsnr = p.predicted.psnr;
             rdCurve.push_back(q);
             char label[48];
             std::snprintf(label, sizeof label, "<= %.2f MB", budgets[i] / 1e6);
-            rdSweep.push_back(
-                {double(p.bytes), p.predicted.psnr, samplePsnr(p.pack, *images, r->sampleViews), label});
+            rdSweep.push_back({p.predicted.bytes, p.predicted.psnr,
+                               samplePsnr(planner->planModel(p), *images, r->sampleViews), label});
         }
         if (cancel) return false;
         std::lock_guard lock(mMutex);
@@ -280,21 +282,26 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
         mRdSweep = rdSweep;
     }
     setStage("estimate", 0, 1);
-    BakedPack chosen = planBudget(*planner, rd); // the pack the Bake button writes
+    // The answer: the target's plan over the cached hulls and its pack (truncated and quantised,
+    // not coded); rdCodingStage codes it after the answer is shown.
+    r->rdPlan = planner->plan(options);
+    r->rdPlanner = planner;
     r->rdStepsCosted = planner->stepsCosted() - stepsBefore;
-    r->rdCodingSeconds = chosen.timings.codingSeconds;
     r->rd = true;
-    r->rdScoreStep = chosen.scoreStep;
-    r->rdQuantizedBasis = chosen.quantizedBasis;
-    r->rdPredicted = chosen.predicted;
-    r->model = std::make_shared<const PackModel>(std::move(chosen.pack));
-    r->estimate = estimatePack(*r->model);
-    const std::vector<std::byte> bytes = std::move(chosen.file); // the planner serialised it
-    r->estimate.packBytes = bytes.size();
-    r->estimate.sections = bytesBySection(bytes); // the v2 sections (QSCR, int8 basis) as written
+    r->rdScoreStep = r->rdPlan.scoreStep;
+    r->rdQuantizedBasis = r->rdPlan.quantizedBasis;
+    r->rdPredicted = r->rdPlan.predicted;
+    r->rdEstimatedBytes = r->rdPlan.predicted.bytes;
+    r->model = std::make_shared<const PackModel>(planner->planModel(r->rdPlan));
+    const uint64_t estimated = uint64_t(std::llround(r->rdEstimatedBytes));
+    r->estimate.packBytes = estimated;
+    r->estimate.sections = {{"estimate (coding)", estimated}};
+    r->estimate.predictedMse = predictedMse(*r->model);
+    r->estimate.predictedPsnr = psnrFromMse(r->estimate.predictedMse);
+    r->estimate.k = packKStats(*r->model);
     r->curve = rdCurve;
     r->chartSweep = rdSweep;
-    r->chartCurrent = {double(bytes.size()), chosen.predicted.psnr,
+    r->chartCurrent = {r->rdEstimatedBytes, r->rdPredicted.psnr,
                        samplePsnr(*r->model, *images, r->sampleViews), rdTargetText(rd)};
     r->budgetSeconds = secondsSince(t0);
     return true;
@@ -375,6 +382,32 @@ bool measureSampleStage(const AnalysisInput& in, AnalysisResult& result, const s
 
 } // namespace
 
+std::shared_ptr<AnalysisResult> Analysis::rdCodingStage(const AnalysisInput& in, const AnalysisResult& answer,
+                                                        const std::atomic<bool>& cancel) {
+    const RdResult coded = answer.rdPlanner->code(answer.rdPlan, rdOptions(in.project.rdBudget));
+    if (cancel) return nullptr;
+    auto r = std::make_shared<AnalysisResult>(answer);
+    r->rdExact = true;
+    r->rdCodingSeconds = coded.timings.codingSeconds;
+    r->file = std::make_shared<const std::vector<std::byte>>(coded.file);
+    r->estimate.packBytes = coded.bytes;
+    r->estimate.sections = bytesBySection(coded.file); // the v2 sections (QSCR, int8 basis) as written
+    r->chartCurrent.bytes = double(coded.bytes);
+    if (coded.k != answer.rdPlan.k) {
+        // The coder spent more than the plan estimated: a smaller allocation was coded, so the
+        // figures are those of the pack the Bake button writes.
+        r->rdPredicted = coded.predicted;
+        r->model = std::make_shared<const PackModel>(coded.pack);
+        r->estimate.predictedMse = predictedMse(*r->model);
+        r->estimate.predictedPsnr = psnrFromMse(r->estimate.predictedMse);
+        r->estimate.k = packKStats(*r->model);
+        r->chartCurrent.predictedPsnr = coded.predicted.psnr;
+        r->chartCurrent.measuredPsnr = samplePsnr(*r->model, *r->images, r->sampleViews);
+        if (!measureSampleStage(in, *r, cancel)) return nullptr;
+    }
+    return r;
+}
+
 void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std::atomic<bool>& cancel) {
     try {
         const auto tJob = std::chrono::steady_clock::now();
@@ -410,12 +443,23 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         to.views = projectViews;
         r->bakeEstimate = extrapolateBakeTime(measured, from, to);
         if (!measureSampleStage(in, *r, cancel)) return;
-        r->jobSeconds = secondsSince(tJob);
-
+        r->answerSeconds = secondsSince(tJob);
+        r->jobSeconds = r->answerSeconds;
+        {
+            std::lock_guard lock(mMutex);
+            mResult = r;
+            mStatus.stage = r->rd ? "rd coding" : "";
+            mStatus.done = 0;
+            mStatus.total = 1;
+            mStatus.error.clear();
+        }
+        if (!r->rd) return;
+        std::shared_ptr<AnalysisResult> coded = rdCodingStage(in, *r, cancel);
+        if (!coded || cancel) return;
+        coded->jobSeconds = secondsSince(tJob);
         std::lock_guard lock(mMutex);
-        mResult = r;
+        mResult = coded;
         mStatus.stage.clear();
-        mStatus.error.clear();
     } catch (const std::exception& e) {
         std::lock_guard lock(mMutex);
         mStatus.stage.clear();

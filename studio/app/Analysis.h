@@ -13,7 +13,10 @@
 // With the project's rate-distortion budget on (Project.h RdBudgetSettings), the bake uses
 // exactly rd.maxK components (as `eigenpack bake` does), an RdPlanner over it is built once and
 // cached, and each target is planner.pack(): the model shown is then the v2 pack the bake writes
-// (byte-exact with stride 1), and the curve is a sweep of byte budgets.
+// (byte-exact with stride 1), and the curve is a sweep of byte budgets. A target's answer comes
+// in two steps of one job: first the planner's plan (an allocation over the cached hulls, no
+// coding: the bytes are the plan's estimate, rdExact false), published as soon as the sample is
+// measured, then the same result with the pack coded (exact bytes and sections, rdExact true).
 #pragma once
 
 #include "BackgroundJobs.h"
@@ -81,6 +84,15 @@ struct AnalysisResult {
     // the sweep too when the planner was new) and the whole job (render / PCA skipped when cached,
     // budget, sample measurements) -- what moving the budget costs.
     double budgetSeconds = 0, jobSeconds = 0;
+    // The job until its first answer was published (rd: the plan's estimate, before the coding).
+    double answerSeconds = 0;
+    // rd: the pack coded (estimate.packBytes / sections are the file's) or still the plan's
+    // estimate (rdEstimatedBytes, sections one "estimate" row); file is the coded pack.
+    bool rdExact = false;
+    double rdEstimatedBytes = 0;
+    std::shared_ptr<const std::vector<std::byte>> file;
+    std::shared_ptr<const RdPlanner> rdPlanner; // rd: the planner that made rdPlan (for the coding)
+    RdPlan rdPlan;
     bool rdPlannerReused = false; // rd: the cached planner (its costs and hulls) answered
     int rdStepsCosted = 0;        // rd: score steps costed by this job (0 when all were cached)
     double rdCodingSeconds = 0;   // rd: coding the target's pack (truncate, quantise, serialise)
@@ -117,6 +129,10 @@ class Analysis {
     bool rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
                        const std::shared_ptr<const PackModel>& full, AnalysisResult& result,
                        const std::atomic<bool>& cancel);
+    // [stage 5, rd] the answer's pack coded: a copy of `answer` with the exact bytes (and, when
+    // the coder needed a smaller allocation, its pack re-measured). Null when cancelled.
+    std::shared_ptr<AnalysisResult> rdCodingStage(const AnalysisInput& in, const AnalysisResult& answer,
+                                                  const std::atomic<bool>& cancel);
     void setStage(const char* stage, int done, int total);
 
     std::mutex mMutex; // guards everything below that the job touches

@@ -566,8 +566,11 @@ nlohmann::json App::stateJson() {
             e["rd_predicted_bytes"] = r->rdPredicted.bytes;
             e["rd_planner_reused"] = r->rdPlannerReused;
             e["rd_steps_costed"] = r->rdStepsCosted;
-            e["rd_coding_s"] = r->rdCodingSeconds;
+            e["rd_coding_s"] = r->rdCodingSeconds;         // coding the answer's pack, after the answer
+            e["rd_exact"] = r->rdExact;                    // the pack is coded: pack_bytes are the file's
+            e["rd_estimated_bytes"] = r->rdEstimatedBytes; // the plan's estimate the answer showed
         }
+        e["answer_s"] = r->answerSeconds; // the job until its first answer (rd: before the coding)
     }
     j["estimate"] = e;
     {

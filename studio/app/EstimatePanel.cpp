@@ -138,8 +138,14 @@ const StudioRuntimeFigures& EstimatePanel::runtimeFigures(App& app) {
     mRuntimeFor = r;
     mRuntime = StudioRuntimeFigures{};
     if (!r || !r->model) return mRuntime;
+    if (r->rd && !r->file) {
+        // The answer before its pack is coded (Analysis.h): the figures come with the coded pack.
+        mRuntime.error = "the pack is being coded";
+        return mRuntime;
+    }
     try {
-        const std::vector<std::byte> bytes = serializePack(*r->model);
+        // The analysis's coded pack when it has one (rate-distortion), else the model serialised.
+        const std::vector<std::byte> bytes = r->file ? *r->file : serializePack(*r->model);
         const PlayerPack pack = PlayerPack::fromBytes(bytes, "analysis pack");
         const GpuBasisFormat format = pack.recommendedGpuFormat();
         mRuntime.estimate = estimateRuntime(pack, format);
