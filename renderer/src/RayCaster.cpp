@@ -211,6 +211,47 @@ double RayCaster::emptyBrickFraction() const {
     return double(n) / double(mBrickSkip.size());
 }
 
+RayCaster::SharedViews RayCaster::sharedViews() const {
+    SharedViews out;
+    VolumeView& vv = out.volume;
+    vv.data = mPadded.data();
+    Vec3 ext = mVolume.worldExtent();
+    const float extent[3] = {ext.x, ext.y, ext.z};
+    for (int k = 0; k < 3; ++k) {
+        vv.dims[k] = mVolume.dims[k];
+        vv.boxMin[k] = -0.5f * extent[k];
+        vv.toVoxel[k] = float(mVolume.dims[k]) / extent[k];
+    }
+    vv.strideY = mVolume.dims[0] + 2;
+    vv.strideZ = (mVolume.dims[0] + 2) * (mVolume.dims[1] + 2);
+
+    BrickView& bv = out.bricks;
+    bv.skip = mBrickSkip.data();
+    for (int k = 0; k < 3; ++k) {
+        bv.counts[k] = mBrickCounts[k];
+        bv.brickOf[k] = mBrickOf[k].data();
+    }
+    bv.size = mSettings.brickSize;
+
+    TfLut& lut = out.lut;
+    lut.rgba = mLut.data();
+    lut.size = kLutSize;
+    lut.scale = float(kLutSize - 1);
+
+    MarchParams& mp = out.march;
+    mp.step = mStep;
+    mp.emptySpaceSkipping = mSettings.emptySpaceSkipping;
+    mp.earlyTermination = mSettings.earlyTermination;
+    mp.terminationAlpha = mSettings.terminationAlpha;
+    mp.shading = mSettings.shading;
+    mp.ambient = mSettings.ambient;
+    mp.diffuse = mSettings.diffuse;
+    mp.specular = mSettings.specular;
+    mp.shininess = mSettings.shininess;
+
+    return out;
+}
+
 ImageRGBA RayCaster::render(const Camera& camera, int width, int height, RenderStats* stats) const {
     return renderRows(camera, width, height, 0, height, stats);
 }
@@ -229,41 +270,11 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     auto start = std::chrono::steady_clock::now();
     ImageRGBA image(width, rowCount);
 
-    VolumeView vv;
-    vv.data = mPadded.data();
-    Vec3 ext = mVolume.worldExtent();
-    const float extent[3] = {ext.x, ext.y, ext.z};
-    for (int k = 0; k < 3; ++k) {
-        vv.dims[k] = mVolume.dims[k];
-        vv.boxMin[k] = -0.5f * extent[k];
-        vv.toVoxel[k] = float(mVolume.dims[k]) / extent[k];
-    }
-    vv.strideY = mVolume.dims[0] + 2;
-    vv.strideZ = (mVolume.dims[0] + 2) * (mVolume.dims[1] + 2);
-
-    BrickView bv;
-    bv.skip = mBrickSkip.data();
-    for (int k = 0; k < 3; ++k) {
-        bv.counts[k] = mBrickCounts[k];
-        bv.brickOf[k] = mBrickOf[k].data();
-    }
-    bv.size = mSettings.brickSize;
-
-    TfLut lut;
-    lut.rgba = mLut.data();
-    lut.size = kLutSize;
-    lut.scale = float(kLutSize - 1);
-
-    MarchParams mp;
-    mp.step = mStep;
-    mp.emptySpaceSkipping = mSettings.emptySpaceSkipping;
-    mp.earlyTermination = mSettings.earlyTermination;
-    mp.terminationAlpha = mSettings.terminationAlpha;
-    mp.shading = mSettings.shading;
-    mp.ambient = mSettings.ambient;
-    mp.diffuse = mSettings.diffuse;
-    mp.specular = mSettings.specular;
-    mp.shininess = mSettings.shininess;
+    const SharedViews views = sharedViews();
+    const VolumeView& vv = views.volume;
+    const BrickView& bv = views.bricks;
+    const TfLut& lut = views.lut;
+    const MarchParams& mp = views.march;
 
     const CameraFrame frame = cameraFrame(camera);
     const bool jitter = mSettings.jitter;

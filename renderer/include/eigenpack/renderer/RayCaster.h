@@ -9,6 +9,7 @@
 
 #include "eigenpack/core/Camera.h"
 #include "eigenpack/player/Image.h"
+#include "eigenpack/renderer/RayCasterShared.h"
 #include "eigenpack/renderer/TransferFunction.h"
 #include "eigenpack/renderer/Volume.h"
 
@@ -70,6 +71,23 @@ class RayCaster {
     float stepWorld() const { return mStep; }
     // Fraction of bricks the current transfer function marks empty (0..1).
     double emptyBrickFraction() const;
+
+    // The per-ray views of this caster's tables (RayCasterShared.h) that renderRows marches
+    // through, pointing into its buffers: valid while the caster lives and keeps its transfer
+    // function. A device caster (renderer/cuda) copies the buffers below and repoints them.
+    struct SharedViews {
+        VolumeView volume;
+        BrickView bricks;
+        TfLut lut;
+        MarchParams march;
+    };
+    SharedViews sharedViews() const;
+    // Element counts of the buffers the views point into: volume.data (padded voxels),
+    // bricks.skip, bricks.brickOf[axis], lut.rgba (floats).
+    size_t paddedVoxelCount() const { return mPadded.size(); }
+    size_t brickCount() const { return mBrickSkip.size(); }
+    size_t brickOfCount(int axis) const { return mBrickOf[axis].size(); }
+    size_t lutFloatCount() const { return mLut.size(); }
 
   private:
     void buildLut();
