@@ -51,6 +51,11 @@ add_subdirectory(core)
 add_subdirectory(renderer)
 if(NOT EIGENPACK_CORE_ONLY)
   add_subdirectory(studio)
+elseif(EIGENPACK_WITH_CUDA)
+  add_subdirectory(studio/pipeline) # core + renderer only: the GPU ray caster's bench bakes projects
+endif()
+if(EIGENPACK_WITH_CUDA)
+  add_subdirectory(renderer/cuda) # the ray caster on the GPU (after the pipeline: its bench bakes)
 endif()
 # The GPU player: GL reconstruction library, desktop player, minimal example (GLFW + OpenGL).
 if(EIGENPACK_WITH_GUI AND NOT EIGENPACK_CORE_ONLY)

@@ -1,0 +1,236 @@
+// The GPU ray caster's benchmark and the bake with the views rendered on the device (plain
+// executable: the GPU machine builds core + renderer + pipeline only). One JSON object per line.
+//   raycast_cuda_bench render [--phantom N | --volume FILE] [--views V] [--width W] [--height H]
+//                             [--tf PRESET] [--shading 0|1] [--cpu-views C]
+//       V views (an orbit of 100 azimuths x rows of elevations, as the projects' view sets) at
+//       W x H rendered on the device in batches, images left on the device (kernel time) and
+//       copied back (the bake's path); C of them on the CPU caster (all cores) for the ratio.
+//   raycast_cuda_bench bake PROJECT [--volume FILE] [--device cuda|cpu] [--bytes N] [-o PACK]
+//       The project's bake as `eigenpack bake PROJECT --render-stream` runs it (the streaming
+//       bake: bands of rows of all views straight into the PCA, render and PCA overlapped), the
+//       bands rendered by the CUDA caster (cuda) or the CPU caster (cpu), then the budget and
+//       the pack written. --volume replaces the project's volume path (the GPU machine has no
+//       ../shared). Prints the stage times.
+#include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/StreamingBake.h"
+#include "eigenpack/cuda/CudaRayCaster.h"
+#include "eigenpack/pipeline/BakeProject.h"
+#include "eigenpack/pipeline/Project.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/renderer/Phantom.h"
+#include "eigenpack/renderer/RayCaster.h"
+#include "eigenpack/renderer/VolumeIo.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace eigenpack;
+
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// --name value pairs after the positional arguments.
+std::map<std::string, std::string> options(int argc, char** argv, int first) {
+    std::map<std::string, std::string> o;
+    for (int i = first; i < argc; ++i) {
+        if (std::strncmp(argv[i], "-", 1) != 0 || i + 1 >= argc)
+            throw Error(std::string("raycast_cuda_bench: unexpected argument ") + argv[i]);
+        o[argv[i]] = argv[i + 1];
+        ++i;
+    }
+    return o;
+}
+
+std::string get(const std::map<std::string, std::string>& o, const std::string& key,
+                const std::string& fallback) {
+    auto it = o.find(key);
+    return it == o.end() ? fallback : it->second;
+}
+
+int renderBench(const std::map<std::string, std::string>& o) {
+    const int views = std::stoi(get(o, "--views", "900")), width = std::stoi(get(o, "--width", "720")),
+              height = std::stoi(get(o, "--height", "720")), cpuViews = std::stoi(get(o, "--cpu-views", "8"));
+    const std::string volumeFile = get(o, "--volume", "");
+    const int phantom = std::stoi(get(o, "--phantom", "256"));
+    const auto tLoad = std::chrono::steady_clock::now();
+    const Volume volume = volumeFile.empty() ? sheppLoganPhantom(phantom, 1) : loadVolume(volumeFile);
+    const double loadSeconds = secondsSince(tLoad);
+    const auto preset = tfPresetFromName(get(o, "--tf", "ct-bone"));
+    if (!preset) throw Error("raycast_cuda_bench: unknown --tf");
+    RenderSettings settings;
+    settings.shading = get(o, "--shading", "1") == "1";
+    const RayCaster cpu(volume, TransferFunction::preset(*preset), settings);
+    // The projects' view sets: 100 azimuths per elevation row, rows from -80 to 80 degrees.
+    std::vector<Camera> cams;
+    const int rows = std::max(1, (views + 99) / 100);
+    for (int i = 0; i < views; ++i) {
+        const int row = i / 100, az = i % 100;
+        const float el = rows == 1 ? 0.0f : -80.0f + 160.0f * float(row) / float(rows - 1);
+        cams.push_back(
+            orbitCamera(3.6f * float(az), el, volume.boundingRadius() / 1.4f, Projection::Perspective));
+    }
+    const auto tSetup = std::chrono::steady_clock::now();
+    CudaRayCaster gpu(cpu);
+    const double setupSeconds = secondsSince(tSetup);
+    gpu.renderRowsOnDevice(std::span<const Camera>(cams.data(), std::min<size_t>(cams.size(), 4)), width,
+                           height, 0,
+                           height); // warm-up: module load, first allocation
+    CudaRenderStats device;
+    const auto tDevice = std::chrono::steady_clock::now();
+    gpu.renderRowsOnDevice(cams, width, height, 0, height, &device);
+    const double deviceWall = secondsSince(tDevice);
+    // Copied back band by band as the bake takes them (10-row bands of all views).
+    CudaRenderStats banded;
+    std::vector<ImageRGBA> band;
+    const auto tBands = std::chrono::steady_clock::now();
+    for (int y = 0; y < height; y += 10)
+        gpu.renderRows(cams, width, height, y, std::min(10, height - y), band, &banded);
+    const double bandsWall = secondsSince(tBands);
+    // The CPU caster on all cores for a few of the same views.
+    RenderStats cpuStats;
+    double cpuSeconds = 0;
+    const int cpuCount = std::min(cpuViews, views);
+    for (int i = 0; i < cpuCount; ++i) {
+        RenderStats s;
+        cpu.render(cams[size_t(i) * size_t(views) / size_t(std::max(1, cpuCount))], width, height, &s);
+        cpuSeconds += s.seconds;
+        cpuStats.samples += s.samples;
+    }
+    nlohmann::ordered_json j;
+    j["bench"] = "raycast";
+    j["device"] = CudaRayCaster::deviceName();
+    j["volume"] = volumeFile.empty() ? "shepp_logan " + std::to_string(phantom) + "^3" : volumeFile;
+    j["dims"] = {volume.dims[0], volume.dims[1], volume.dims[2]};
+    j["views"] = views;
+    j["width"] = width;
+    j["height"] = height;
+    j["shading"] = settings.shading;
+    j["empty_brick_fraction"] = cpu.emptyBrickFraction();
+    j["load_s"] = loadSeconds;
+    j["upload_s"] = setupSeconds;
+    j["gpu_kernel_s"] = device.kernelSeconds;
+    j["gpu_wall_s"] = deviceWall;
+    j["gpu_launches"] = device.launches;
+    j["gpu_rays"] = device.rays;
+    j["gpu_samples"] = device.samples;
+    j["gpu_gsamples_per_s"] = double(device.samples) / device.kernelSeconds / 1e9;
+    j["gpu_bands_wall_s"] = bandsWall;
+    j["gpu_bands_kernel_s"] = banded.kernelSeconds;
+    j["gpu_bands_copy_s"] = banded.copySeconds;
+    j["cpu_threads"] = std::thread::hardware_concurrency();
+    j["cpu_views"] = cpuCount;
+    j["cpu_s"] = cpuSeconds;
+    j["cpu_s_per_view"] = cpuCount ? cpuSeconds / cpuCount : 0.0;
+    j["cpu_s_all_views_extrapolated"] = cpuCount ? cpuSeconds / cpuCount * views : 0.0;
+    j["gpu_speedup_kernel_vs_cpu"] = cpuCount ? (cpuSeconds / cpuCount * views) / device.kernelSeconds : 0.0;
+    std::printf("%s\n", j.dump().c_str());
+    return 0;
+}
+
+int bakeBench(const std::string& projectFile, const std::map<std::string, std::string>& o) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Project project = loadProject(projectFile);
+    const std::string volumeFile = get(o, "--volume", "");
+    if (!volumeFile.empty()) project.volume.path = std::filesystem::absolute(volumeFile);
+    const std::string device = get(o, "--device", "cuda");
+    if (device != "cuda" && device != "cpu") throw Error("raycast_cuda_bench: --device is cuda or cpu");
+    BakeRequest request = bakeRequest(project);
+    const double bytes = std::stod(get(o, "--bytes", "0"));
+    if (bytes > 0) {
+        request.rd.mode = RdBudgetMode::Bytes;
+        request.rd.bytes = bytes;
+    }
+    const Volume volume = loadProjectVolume(project);
+    const double loadSeconds = secondsSince(t0);
+    const ViewSet viewSet = projectViewSet(project, volume);
+    const RayCaster caster(volume, project.transferFunction, project.render);
+    const int w = project.imageWidth, h = project.imageHeight;
+    std::vector<Camera> cams;
+    for (int v = 0; v < viewSet.size(); ++v)
+        cams.push_back(viewSet[v].camera);
+    std::unique_ptr<CudaRayCaster> gpu;
+    if (device == "cuda") gpu = std::make_unique<CudaRayCaster>(caster);
+    CudaRenderStats gs;
+    RenderStats cs;
+    // The source runs on the streaming bake's producer thread, one band of all views at a time.
+    BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& images) {
+        if (gpu) {
+            gpu->renderRows(cams, w, h, firstRow, rowCount, images, &gs);
+            return;
+        }
+        for (int v = 0; v < viewSet.size(); ++v) {
+            RenderStats s;
+            images[size_t(v)] = caster.renderRows(cams[size_t(v)], w, h, firstRow, rowCount, &s);
+            cs.samples += s.samples;
+            cs.seconds += s.seconds;
+        }
+    };
+    StreamingBakeStats st;
+    const auto tPca = std::chrono::steady_clock::now();
+    PackModel full = bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), {}, {}, &st);
+    const double streamSeconds = secondsSince(tPca);
+    const auto tPlan = std::chrono::steady_clock::now();
+    BakedPack baked = applyBudget(std::move(full), request);
+    const double planSeconds = secondsSince(tPlan);
+    const auto tWrite = std::chrono::steady_clock::now();
+    const std::vector<std::byte> file = baked.rd ? std::move(baked.file) : serializePack(baked.pack);
+    const std::string out = get(o, "-o", "");
+    if (!out.empty()) writeFileAtomic(out, file);
+    const double writeSeconds = secondsSince(tWrite);
+    nlohmann::ordered_json j;
+    j["bench"] = "bake";
+    j["project"] = project.name;
+    j["render_device"] = device == "cuda" ? CudaRayCaster::deviceName() : "cpu";
+    j["cpu_threads"] = std::thread::hardware_concurrency();
+    j["views"] = viewSet.size();
+    j["width"] = w;
+    j["height"] = h;
+    j["cell"] = project.bake.cellSize;
+    j["rd"] = baked.rd;
+    j["load_s"] = loadSeconds;
+    j["render_pca_s"] = streamSeconds; // the streaming bake: render (producer) and PCA overlapped
+    j["render_s"] = st.produceSeconds;
+    j["render_kernel_s"] = gs.kernelSeconds;
+    j["render_copy_s"] = gs.copySeconds;
+    j["pca_s"] = st.bakeSeconds;
+    j["pca_wait_s"] = st.waitSeconds;
+    j["plan_s"] = planSeconds;
+    j["write_s"] = writeSeconds;
+    j["total_s"] = secondsSince(t0);
+    j["pack_bytes"] = file.size();
+    j["bands"] = st.bands;
+    std::printf("%s\n", j.dump().c_str());
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    try {
+        if (argc >= 2 && std::strcmp(argv[1], "render") == 0) {
+            if (CudaRayCaster::deviceCount() == 0) {
+                std::printf("{\"bench\":\"raycast\",\"skipped\":\"no CUDA device\"}\n");
+                return 77;
+            }
+            return renderBench(options(argc, argv, 2));
+        }
+        if (argc >= 3 && std::strcmp(argv[1], "bake") == 0) return bakeBench(argv[2], options(argc, argv, 3));
+        std::fprintf(stderr, "usage: raycast_cuda_bench render [options] | bake PROJECT [options]\n");
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "raycast_cuda_bench: %s\n", e.what());
+        return 1;
+    }
+}

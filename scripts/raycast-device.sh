@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# On the GPU machine, from the repository root (issue 15, the CUDA ray caster): builds the
+# core-only CUDA configuration with the GPU ray caster, runs its test against the CPU caster,
+# times 900 views at 720^2 of a 256^3 volume (Shepp-Logan phantom) and of the engine volume,
+# bakes projects/engine-720 with the views rendered on the GPU, then the same bake with the CPU
+# caster on the machine's CPUs. Everything goes to ${OUT:-raycast-device-out}/ (log.txt is the
+# whole run). Needs .gpu-deps/ (scripts/make-raycast-device-deps, carried). Finishes in < 9 min:
+# every step has a timeout, the CPU bake gets what is left.
+set -uo pipefail
+out=${OUT:-raycast-device-out}
+mkdir -p "$out"
+exec > >(tee "$out/log.txt") 2>&1
+set -x
+start=$SECONDS
+left() { echo $((510 - (SECONDS - start))); } # seconds left of a 8.5-minute plan
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader
+nproc
+extra=()
+if [ -d .gpu-deps ]; then
+  extra+=(-DCMAKE_PREFIX_PATH="$PWD/.gpu-deps")
+  if [ ! -f /usr/include/zlib.h ]; then
+    zlib=$(ls /usr/lib/x86_64-linux-gnu/libz.so* /lib/x86_64-linux-gnu/libz.so* 2>/dev/null | head -1)
+    extra+=(-DZLIB_INCLUDE_DIR="$PWD/.gpu-deps/include" -DZLIB_LIBRARY="$zlib")
+  fi
+fi
+generator=()
+command -v ninja >/dev/null && generator=(-G Ninja)
+timeout 120 cmake -S . -B build-gpu "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DEIGENPACK_CORE_ONLY=ON \
+  -DEIGENPACK_WITH_CUDA=ON -DEIGENPACK_BUILD_TESTS=OFF -DEIGENPACK_BUILD_BENCH=OFF -DEIGENPACK_WITH_OPENCL=OFF \
+  -DEIGENPACK_WITH_GUI=OFF -DCMAKE_CUDA_ARCHITECTURES=90 "${extra[@]}" > "$out/build.txt" 2>&1 \
+  || { tail -40 "$out/build.txt"; exit 1; }
+timeout 300 cmake --build build-gpu -j"$(nproc)" --target raycast_cuda_tests raycast_cuda_bench >> "$out/build.txt" 2>&1 \
+  || { tail -60 "$out/build.txt"; exit 1; }
+bin=build-gpu/renderer/cuda
+timeout 120 "$bin/raycast_cuda_tests" > "$out/raycast_cuda_test.txt" 2>&1
+test_rc=$?
+cat "$out/raycast_cuda_test.txt"
+# 900 views at 720^2 (100 azimuths x 9 elevations), shaded, ct-bone: the 256^3 phantom, then engine.
+timeout 90 "$bin/raycast_cuda_bench" render --phantom 256 --views 900 --width 720 --height 720 --tf ct-bone \
+  --shading 1 --cpu-views 4 | tee "$out/render_bench.jsonl"
+timeout 60 "$bin/raycast_cuda_bench" render --volume .gpu-deps/volumes/engine/engine.json --views 900 --width 720 \
+  --height 720 --tf ct-bone --shading 1 --cpu-views 4 | tee -a "$out/render_bench.jsonl"
+# The whole bake of projects/engine-720, views rendered on the GPU (PCA on the CPUs), then the CPU path.
+timeout 200 "$bin/raycast_cuda_bench" bake projects/engine-720/project.json \
+  --volume .gpu-deps/volumes/engine/engine.json --device cuda -o /tmp/engine-720-gpu.epk | tee "$out/bake.jsonl"
+cpu_limit=$(left)
+echo "CPU bake limit: ${cpu_limit} s"
+if [ "$cpu_limit" -gt 30 ]; then
+  timeout "$cpu_limit" "$bin/raycast_cuda_bench" bake projects/engine-720/project.json \
+    --volume .gpu-deps/volumes/engine/engine.json --device cpu -o /tmp/engine-720-cpu.epk | tee -a "$out/bake.jsonl" \
+    || echo "{\"bench\":\"bake\",\"render_device\":\"cpu\",\"timed_out_after_s\":${cpu_limit}}" | tee -a "$out/bake.jsonl"
+fi
+echo "total ${SECONDS} s, test rc ${test_rc}"
+exit "$test_rc"
