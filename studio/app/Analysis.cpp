@@ -301,8 +301,12 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
     r->estimate.k = packKStats(*r->model);
     r->curve = rdCurve;
     r->chartSweep = rdSweep;
+    // Without seam smoothing the sample stage measures this same PSNR (run() copies it there):
+    // the sample views are reconstructed once, not twice.
+    const bool measuredLater = in.project.seams.mode == SeamMode::Off;
     r->chartCurrent = {r->rdEstimatedBytes, r->rdPredicted.psnr,
-                       samplePsnr(*r->model, *images, r->sampleViews), rdTargetText(rd)};
+                       measuredLater ? 0.0 : samplePsnr(*r->model, *images, r->sampleViews),
+                       rdTargetText(rd)};
     r->budgetSeconds = secondsSince(t0);
     return true;
 }
@@ -402,8 +406,10 @@ std::shared_ptr<AnalysisResult> Analysis::rdCodingStage(const AnalysisInput& in,
         r->estimate.predictedPsnr = psnrFromMse(r->estimate.predictedMse);
         r->estimate.k = packKStats(*r->model);
         r->chartCurrent.predictedPsnr = coded.predicted.psnr;
-        r->chartCurrent.measuredPsnr = samplePsnr(*r->model, *r->images, r->sampleViews);
         if (!measureSampleStage(in, *r, cancel)) return nullptr;
+        r->chartCurrent.measuredPsnr = in.project.seams.mode == SeamMode::Off
+                                           ? r->measuredPsnr
+                                           : samplePsnr(*r->model, *r->images, r->sampleViews);
     }
     return r;
 }
@@ -443,6 +449,7 @@ void Analysis::run(const AnalysisInput& in, const AnalysisKeys& keys, const std:
         to.views = projectViews;
         r->bakeEstimate = extrapolateBakeTime(measured, from, to);
         if (!measureSampleStage(in, *r, cancel)) return;
+        if (r->rd && in.project.seams.mode == SeamMode::Off) r->chartCurrent.measuredPsnr = r->measuredPsnr;
         r->answerSeconds = secondsSince(tJob);
         r->jobSeconds = r->answerSeconds;
         {
