@@ -209,7 +209,7 @@ void CudaRayCaster::renderRowsOnDevice(std::span<const Camera> cameras, int widt
                                        int rowCount, CudaRenderStats* stats) {
     Impl& m = *mImpl;
     m.checkSizes(cameras.size(), width, height, firstRow, rowCount);
-    const int batch = m.batchFor(width, rowCount);
+    const int batch = int(std::min<size_t>(size_t(m.batchFor(width, rowCount)), cameras.size()));
     const size_t pixels = size_t(width) * size_t(rowCount);
     m.ensureImages(pixels * size_t(batch));
     if (!m.cameras) {
@@ -226,7 +226,7 @@ void CudaRayCaster::renderRows(std::span<const Camera> cameras, int width, int h
                                int rowCount, std::vector<ImageRGBA>& images, CudaRenderStats* stats) {
     Impl& m = *mImpl;
     m.checkSizes(cameras.size(), width, height, firstRow, rowCount);
-    const int batch = m.batchFor(width, rowCount);
+    const int batch = int(std::min<size_t>(size_t(m.batchFor(width, rowCount)), cameras.size()));
     const size_t pixels = size_t(width) * size_t(rowCount);
     m.ensureImages(pixels * size_t(batch));
     if (!m.cameras) {
