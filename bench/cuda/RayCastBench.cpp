@@ -84,9 +84,9 @@ int renderBench(const std::map<std::string, std::string>& o) {
     const auto tSetup = std::chrono::steady_clock::now();
     CudaRayCaster gpu(cpu);
     const double setupSeconds = secondsSince(tSetup);
-    gpu.renderRowsOnDevice(std::span<const Camera>(cams.data(), std::min<size_t>(cams.size(), 4)), width,
-                           height, 0,
-                           height); // warm-up: module load, first allocation
+    const std::vector<Camera> warmUp(cams.begin(),
+                                     cams.begin() + ptrdiff_t(std::min<size_t>(cams.size(), 4)));
+    gpu.renderRowsOnDevice(warmUp, width, height, 0, height); // warm-up: module load, first allocation
     CudaRenderStats device;
     const auto tDevice = std::chrono::steady_clock::now();
     gpu.renderRowsOnDevice(cams, width, height, 0, height, &device);

@@ -6,7 +6,7 @@ file(GLOB EIGENPACK_RENDERER_CUDA_SOURCES CONFIGURE_DEPENDS src/*.cu)
 add_library(eigenpack_renderer_cuda ${EIGENPACK_RENDERER_CUDA_SOURCES})
 target_include_directories(eigenpack_renderer_cuda PUBLIC include)
 target_link_libraries(eigenpack_renderer_cuda PUBLIC eigenpack_renderer PRIVATE CUDA::cudart)
-set_target_properties(eigenpack_renderer_cuda PROPERTIES CUDA_STANDARD 20 CUDA_STANDARD_REQUIRED ON)
+set_target_properties(eigenpack_renderer_cuda PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
 # --fmad=false: the CPU build contracts no multiply-adds (-std=c++20 is ISO mode: -ffp-contract=off),
 # so the kernel rounds every product and sum as the CPU does. Relaxed constexpr: Math.h's
 # degToRad is a plain constexpr function.

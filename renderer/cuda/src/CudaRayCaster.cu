@@ -205,8 +205,8 @@ std::string CudaRayCaster::deviceName() {
     return prop.name;
 }
 
-void CudaRayCaster::renderRowsOnDevice(std::span<const Camera> cameras, int width, int height, int firstRow,
-                                       int rowCount, CudaRenderStats* stats) {
+void CudaRayCaster::renderRowsOnDevice(const std::vector<Camera>& cameras, int width, int height,
+                                       int firstRow, int rowCount, CudaRenderStats* stats) {
     Impl& m = *mImpl;
     m.checkSizes(cameras.size(), width, height, firstRow, rowCount);
     const int batch = int(std::min<size_t>(size_t(m.batchFor(width, rowCount)), cameras.size()));
@@ -222,7 +222,7 @@ void CudaRayCaster::renderRowsOnDevice(std::span<const Camera> cameras, int widt
     }
 }
 
-void CudaRayCaster::renderRows(std::span<const Camera> cameras, int width, int height, int firstRow,
+void CudaRayCaster::renderRows(const std::vector<Camera>& cameras, int width, int height, int firstRow,
                                int rowCount, std::vector<ImageRGBA>& images, CudaRenderStats* stats) {
     Impl& m = *mImpl;
     m.checkSizes(cameras.size(), width, height, firstRow, rowCount);

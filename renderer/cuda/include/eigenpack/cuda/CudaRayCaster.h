@@ -6,7 +6,8 @@
 // Images match the CPU caster's within the tolerance tests/cuda/RayCasterCuda_test.cpp states
 // (the device's powf / tanf round differently by an ulp or so, which can move a sample to the
 // next LUT entry or an early-terminated ray by one sample). No CUDA types in this header: plain
-// C++ callers (the bench, the bake) include it.
+// C++ callers (the bench, the bake) include it; C++17, as nvcc builds it (CMake < 3.26 knows no
+// CUDA 20 dialect).
 #pragma once
 
 #include "eigenpack/core/Camera.h"
@@ -15,7 +16,6 @@
 
 #include <cstdint>
 #include <memory>
-#include <span>
 #include <string>
 #include <vector>
 
@@ -43,10 +43,10 @@ class CudaRayCaster {
     // Rows [firstRow, firstRow + rowCount) of every camera's width x height render, as
     // RayCaster::renderRows gives them (images[i] becomes a width x rowCount image, premultiplied
     // RGBA). Jitter as the caster's settings say. Throws Error on bad sizes or a failed call.
-    void renderRows(std::span<const Camera> cameras, int width, int height, int firstRow, int rowCount,
+    void renderRows(const std::vector<Camera>& cameras, int width, int height, int firstRow, int rowCount,
                     std::vector<ImageRGBA>& images, CudaRenderStats* stats = nullptr);
     // The same, leaving the images on the device (timing the kernel alone; nothing copied back).
-    void renderRowsOnDevice(std::span<const Camera> cameras, int width, int height, int firstRow,
+    void renderRowsOnDevice(const std::vector<Camera>& cameras, int width, int height, int firstRow,
                             int rowCount, CudaRenderStats* stats = nullptr);
 
     // CUDA devices the driver reports (0 without a driver or device: never throws).
