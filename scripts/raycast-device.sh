@@ -36,12 +36,14 @@ timeout 120 "$bin/raycast_cuda_tests" > "$out/raycast_cuda_test.txt" 2>&1
 test_rc=$?
 cat "$out/raycast_cuda_test.txt"
 # 900 views at 720^2 (100 azimuths x 9 elevations), shaded, ct-bone: the 256^3 phantom, then engine.
-timeout 90 "$bin/raycast_cuda_bench" render --phantom 256 --views 900 --width 720 --height 720 --tf ct-bone \
+timeout 150 "$bin/raycast_cuda_bench" render --phantom 256 --views 900 --width 720 --height 720 --tf ct-bone \
   --shading 1 --cpu-views 4 | tee "$out/render_bench.jsonl"
-timeout 60 "$bin/raycast_cuda_bench" render --volume .gpu-deps/volumes/engine/engine.json --views 900 --width 720 \
+timeout 100 "$bin/raycast_cuda_bench" render --volume .gpu-deps/volumes/engine/engine.json --views 900 --width 720 \
   --height 720 --tf ct-bone --shading 1 --cpu-views 4 | tee -a "$out/render_bench.jsonl"
-# The whole bake of projects/engine-720, views rendered on the GPU (PCA on the CPUs), then the CPU path.
-timeout 200 "$bin/raycast_cuda_bench" bake projects/engine-720/project.json \
+# The whole bake of projects/engine-720, views rendered on the GPU (PCA on the CPUs), then the CPU
+# path with what is left (its progress lines on stderr, in log.txt, give its pace if cut).
+gpu_limit=$(( $(left) > 200 ? 200 : $(left) ))
+timeout "$gpu_limit" "$bin/raycast_cuda_bench" bake projects/engine-720/project.json \
   --volume .gpu-deps/volumes/engine/engine.json --device cuda -o /tmp/engine-720-gpu.epk | tee "$out/bake.jsonl"
 cpu_limit=$(left)
 echo "CPU bake limit: ${cpu_limit} s"

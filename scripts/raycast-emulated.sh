@@ -19,8 +19,10 @@ libs=(-Wl,--start-group build/studio/pipeline/libeigenpack_pipeline.a build/rend
       build/core/libeigenpack_core.a build/player/libeigenpack_player.a -Wl,--end-group
       -lgdcmMSFF -lgdcmDSED -lgdcmDICT -lgdcmCommon -lopenvdb -ltbb -lz -lpthread)
 g++ "${flags[@]}" "$out/CudaRayCasterEmulated.cpp" tests/cuda/RayCasterCuda_test.cpp "${libs[@]}" -o "$out/test"
+"$out/bench" render --volume ../shared/volumes/engine/engine.json --views 20 --width 48 --height 48 --cpu-views 2
 g++ "${flags[@]}" "$out/CudaRayCasterEmulated.cpp" bench/cuda/RayCastBench.cpp "${libs[@]}" -o "$out/bench"
 "$out/test"
+"$out/bench" render --volume ../shared/volumes/engine/engine.json --views 20 --width 48 --height 48 --cpu-views 2
 # A 36-view, 64^2 bake of engine: the emulated "GPU" bands must give the CPU path's pack, byte for byte.
 python3 - "$out" <<'PY'
 import json, os, sys

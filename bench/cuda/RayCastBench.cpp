@@ -91,6 +91,18 @@ int renderBench(const std::map<std::string, std::string>& o) {
     const auto tDevice = std::chrono::steady_clock::now();
     gpu.renderRowsOnDevice(cams, width, height, 0, height, &device);
     const double deviceWall = secondsSince(tDevice);
+    {
+        nlohmann::ordered_json first;
+        first["bench"] = "raycast-device";
+        first["device"] = CudaRayCaster::deviceName();
+        first["views"] = views;
+        first["width"] = width;
+        first["height"] = height;
+        first["gpu_kernel_s"] = device.kernelSeconds;
+        first["gpu_wall_s"] = deviceWall;
+        std::printf("%s\n", first.dump().c_str()); // before the slower parts, in case a timeout cuts them
+        std::fflush(stdout);
+    }
     // Copied back band by band as the bake takes them (10-row bands of all views).
     CudaRenderStats banded;
     std::vector<ImageRGBA> band;
@@ -179,7 +191,16 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
     };
     StreamingBakeStats st;
     const auto tPca = std::chrono::steady_clock::now();
-    PackModel full = bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), {}, {}, &st);
+    // Progress on stderr (blocks baked, seconds): a run cut by a timeout still tells its pace.
+    BakeProgress progress;
+    int lastTenth = -1;
+    progress.report = [&](const char* stage, int done, int total) {
+        const int tenth = total > 0 ? done * 10 / total : 10;
+        if (tenth == lastTenth) return;
+        lastTenth = tenth;
+        std::fprintf(stderr, "%s %s %d/%d at %.1f s\n", device.c_str(), stage, done, total, secondsSince(t0));
+    };
+    PackModel full = bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), {}, progress, &st);
     const double streamSeconds = secondsSince(tPca);
     const auto tPlan = std::chrono::steady_clock::now();
     BakedPack baked = applyBudget(std::move(full), request);
