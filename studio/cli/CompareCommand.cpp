@@ -460,6 +460,13 @@ void CompareRun::novelViewStudy() {
             row("exact render of the nearest stored view", mseNearestTruth, ssimNearestTruth) +
             row("bilinear blend of the 4 surrounding exact renders", mseBlendTruth, ssimBlendTruth);
         std::printf("%s", novelTable.c_str());
+    } else if (o.novelViews > 0 && !projectPath.empty() && set.viewSet.fromSettings() &&
+               set.viewSet.layout() != ViewLayout::AzimuthElevation) {
+        // The study's directions lie between azimuth x elevation rings; eval measures any layout.
+        novelTable = "Not measured here for a " + std::string(viewLayoutName(set.viewSet.layout())) +
+                     " view set: `eigenpack eval PACK --novel N --project PROJECT` measures held-out "
+                     "directions for any layout.\n";
+        std::printf("novel    skipped: %s", novelTable.c_str());
     }
 }
 

@@ -1,5 +1,6 @@
 // The runtime estimate is the allocation: its GPU bytes are the texture plan's that the players
-// upload, and its CPU bytes are what a PlayerPack and its GpuLayout keep after the upload.
+// upload, and its CPU bytes are what a PlayerPack and its GpuLayout keep after the upload, plus
+// the player's two per-view buffers.
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/player/RuntimeEstimate.h"
@@ -25,7 +26,11 @@ void expectEstimateIsAllocation(ChannelMode mode, GpuBasisFormat format) {
     EXPECT_EQ(e.bytesPerFrame, layout.bytesPerFrame());
     layout.releaseBasisTexels();
     pack.releaseBasis();
-    EXPECT_EQ(e.cpuBytes, pack.cpuBytes() + layout.cpuBytes());
+    // A player's two per-view buffers (eigenpack-player's and the web binding's): one view's
+    // blended scores and the coefficients it uploads.
+    const std::vector<float> scores(pack.scoresPerView()), coefficients(layout.coefficientFloats());
+    EXPECT_EQ(e.cpuBytes, pack.cpuBytes() + layout.cpuBytes() + scores.capacity() * sizeof(float) +
+                              coefficients.capacity() * sizeof(float));
 
     ASSERT_EQ(e.modelled.size(), deviceClasses().size());
     for (size_t i = 1; i < e.modelled.size(); ++i) // classes are listed fastest first
@@ -37,6 +42,8 @@ TEST(RuntimeEstimate, GpuAndCpuBytesAreWhatThePlayerAllocates) {
     expectEstimateIsAllocation(ChannelMode::JointRgba, GpuBasisFormat::Float16);
     expectEstimateIsAllocation(ChannelMode::JointRgba, GpuBasisFormat::Snorm8);
     expectEstimateIsAllocation(ChannelMode::PerChannel, GpuBasisFormat::Float16);
+    expectEstimateIsAllocation(ChannelMode::JointRgba, GpuBasisFormat::Nibble4);
+    expectEstimateIsAllocation(ChannelMode::PerChannel, GpuBasisFormat::Nibble4Wide);
 }
 
 TEST(RuntimeEstimate, FrameTimeGrowsWithBytesRead) {
