@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Nothing lost (docs/reliability.md): `bake` (a pack) and `render` (an image set) are killed with
-# SIGKILL at random moments while they overwrite an earlier output; afterwards the output is, byte
-# for byte, either the earlier one or the complete new one -- never a mix, a truncation or nothing.
+# Nothing lost (docs/reliability.md): `bake` (a pack), `render` (an image set) and `import` (an
+# image set from a folder of PNGs) are killed with SIGKILL at random moments while they overwrite
+# an earlier output; afterwards the output is, byte for byte, either the earlier one or the
+# complete new one -- never a mix, a truncation or nothing. The temporary files and staging
+# folders the killed writes leave are removed by the next completed write of the same output.
 # KILL_TRIES (default 10) kills per command; the moments are spread over one measured run.
 set -euo pipefail
 source "$(dirname "$0")/lib/common.bash" "$@"
@@ -75,11 +77,33 @@ kill_test bake "$tmp/p.epk" "$eigenpack" bake "$tmp/a.json" -o "$tmp/p.epk" -- \
   "$eigenpack" bake "$tmp/b.json" -o "$tmp/p.epk"
 kill_test render "$tmp/views" "$eigenpack" render "$tmp/a.json" -o "$tmp/views" --sheet 0 -- \
   "$eigenpack" render "$tmp/b.json" -o "$tmp/views" --sheet 0
-# Killed saves leave staging folders (.views.saving-PID) and temporary files (p.epk.tmpPID); the
-# next save of the set removes the staging folders of processes that are gone.
+# `import` writes its image set like `render`: two folders of PNGs (24 views of 32 x 32, 72 of
+# 64 x 64) imported over each other.
+tiny_project "$tmp/c.json" 24 24 64 64 '{ "cell_size": 8 }'
+"$eigenpack" render "$tmp/a.json" -o "$tmp/rendered_a" --sheet 0 --no-exr > /dev/null 2>&1
+"$eigenpack" render "$tmp/c.json" -o "$tmp/rendered_c" --sheet 0 --no-exr > /dev/null 2>&1
+mkdir "$tmp/shots_a" "$tmp/shots_c"
+cp "$tmp"/rendered_a/view_*.png "$tmp/shots_a/"
+cp "$tmp"/rendered_c/view_*.png "$tmp/shots_c/"
+kill_test import "$tmp/set" "$eigenpack" import "$tmp/shots_a" -o "$tmp/set" --grid 8x3 -- \
+  "$eigenpack" import "$tmp/shots_c" -o "$tmp/set" --grid 24x3
+# Killed saves leave staging folders (.views.saving-PID) and temporary files
+# (.p.epk.tmpPID_N_R); the next completed save of the same output removes those of processes that
+# are gone.
 "$eigenpack" render "$tmp/a.json" -o "$tmp/views" --sheet 0 > /dev/null 2>&1
-left=$(find "$tmp" -maxdepth 1 -name '.views.saving-*' | wc -l)
+"$eigenpack" import "$tmp/shots_a" -o "$tmp/set" --grid 8x3 > /dev/null 2>&1
+left=$(find "$tmp" -maxdepth 1 \( -name '.views.saving-*' -o -name '.set.saving-*' \) | wc -l)
 [ "$left" -eq 0 ] || { echo "FAIL: $left staging folders left after a completed save"; exit 1; }
+# What the killed bakes left, plus one planted for sure: a temporary named after a finished process.
+true &
+dead=$!
+wait "$dead"
+echo partial > "$tmp/.p.epk.tmp${dead}_0_0"
+before=$(find "$tmp" -maxdepth 1 -name '.p.epk.tmp*' | wc -l)
+"$eigenpack" bake "$tmp/a.json" -o "$tmp/p.epk" > /dev/null 2>&1
+left=$(find "$tmp" -maxdepth 1 -name '.p.epk.tmp*' | wc -l)
+[ "$left" -eq 0 ] || { echo "FAIL: $left temporary files of killed bakes left after a completed bake"; exit 1; }
+echo "ok cleanup: $before temporary files of killed bakes before the next bake, none after"
 # The pack still reads, and so does the image set (baking it loads every image).
 "$eigenpack" info "$tmp/p.epk" > /dev/null
 "$eigenpack" bake "$tmp/views" -o "$tmp/check.epk" > /dev/null 2>&1

@@ -1,5 +1,8 @@
 // Atomic file writes: write to a temporary file beside the target, fsync, rename.
-// A crash leaves either the old file or the new one, never a torn one.
+// A crash leaves either the old file or the new one, never a torn one. The temporary is
+// ".<name>.tmp<pid>_<n>_<r>", locked (flock) while it is written; a Sync write, once it has
+// replaced the target, removes the temporaries of that target whose writer was killed (pid gone
+// and lock free), so killed writes do not accumulate (docs/reliability.md, "Nothing lost").
 #pragma once
 
 #include <cstddef>
