@@ -14,7 +14,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 namespace eigenpack {
 
@@ -163,7 +165,117 @@ void storeValues(std::byte* p, const std::vector<float>& values, StorageType sto
     }
 }
 
+// A number for a message, as printf's %g writes it (1e+300, 70000, nan).
+std::string shortNumber(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v);
+    return text;
+}
+
+// checkPackReadable, first half: every number as the reader will decode it is finite.
+void checkStoredValuesFinite(const PackModel& model) {
+    constexpr double kFloatMax = std::numeric_limits<float>::max();
+    // Stored as float32 from a double (energies, eigenvalues): beyond float range is Inf (and UB).
+    auto fitsFloat = [](double v) { return std::fabs(v) <= kFloatMax; };
+    // As MEAN / BASE store it: fp16 overflows to Inf past 65504.
+    auto storable = [&](float v) {
+        return std::isfinite(v) &&
+               (model.storage != StorageType::Float16 || std::isfinite(halfToFloat(floatToHalf(v))));
+    };
+    // Coded: the reader decodes float(level x step), level = round(v / step). A level beyond
+    // kScoreMaxMagnitude is the coders' own error (they name it), so it passes here.
+    auto codable = [](float v, double step) {
+        if (!std::isfinite(v)) return false;
+        const double q = std::nearbyint(double(v) / step);
+        return !(std::fabs(q) <= double(kScoreMaxMagnitude)) || std::isfinite(float(q * step));
+    };
+    auto refuse = [](const std::string& what, double v) {
+        throw Error(
+            cat("pack writer: ", what, " is ", shortNumber(v),
+                ", which the reader refuses (every stored number must be finite; docs/pack-format.md)"));
+    };
+    // A positive step is written (QSCR, QMEA) even where no value uses it.
+    if (model.meanStep > 0 && !std::isfinite(model.meanStep)) refuse("the mean step", model.meanStep);
+    if (model.scoreStep > 0 && !std::isfinite(model.scoreStep)) refuse("the score step", model.scoreStep);
+    for (size_t v = 0; v < model.viewAzEl.size(); ++v)
+        for (float a : model.viewAzEl[v])
+            if (!std::isfinite(a)) refuse(cat("view ", v, "'s direction"), a);
+    for (size_t i = 0; i < model.scores.size(); ++i)
+        if (model.scoreStep > 0 ? !codable(model.scores[i], model.scoreStep)
+                                : !std::isfinite(model.scores[i]))
+            refuse(cat("score ", i,
+                       model.scoreStep > 0 ? cat(" (step ", shortNumber(model.scoreStep), ")") : ""),
+                   model.scores[i]);
+    const char* const asHalf = model.storage == StorageType::Float16 ? " (as fp16)" : "";
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        const BlockModel& m = model.blocks[b];
+        const std::string at = cat("block ", b, ": ");
+        for (size_t i = 0; i < m.mean.size(); ++i)
+            if (model.meanStep > 0 ? !codable(m.mean[i], model.meanStep) : !storable(m.mean[i]))
+                refuse(cat(at, "mean value ", i,
+                           model.meanStep > 0 ? cat(" (step ", shortNumber(model.meanStep), ")") : asHalf),
+                       m.mean[i]);
+        const size_t n = size_t(m.valueCount());
+        if (!model.quantizedBasis) {
+            for (size_t i = 0; i < m.basis.size(); ++i)
+                if (!storable(m.basis[i])) refuse(cat(at, "basis value ", i, asHalf), m.basis[i]);
+        } else if (n > 0) {
+            // Quantised rows: the scale as rowLevels makes it, then float(level) x scale as decoded.
+            for (int j = 0; j < m.k && size_t(j + 1) * n <= m.basis.size(); ++j) {
+                const float* w = m.basis.data() + size_t(j) * n;
+                for (size_t i = 0; i < n; ++i)
+                    if (!std::isfinite(w[i])) refuse(cat(at, "basis value ", size_t(j) * n + i), w[i]);
+                float scale = 0;
+                if (m.basisScale.size() == size_t(m.k)) {
+                    scale = m.basisScale[size_t(j)];
+                } else {
+                    for (size_t i = 0; i < n; ++i)
+                        scale = std::max(scale, std::fabs(w[i]));
+                    scale /= 127.0f;
+                }
+                if (!(scale >= 0) || !std::isfinite(scale))
+                    refuse(cat(at, "basis row ", j, "'s scale"), scale);
+                for (size_t i = 0; i < n; ++i)
+                    if (!std::isfinite(float(basisLevel(w[i], scale)) * scale))
+                        refuse(cat(at, "basis value ", size_t(j) * n + i, " (row scale ", shortNumber(scale),
+                                   ")"),
+                               w[i]);
+            }
+        }
+        if (!fitsFloat(m.discardedEnergy)) refuse(cat(at, "discarded energy"), m.discardedEnergy);
+        if (!fitsFloat(m.totalEnergy)) refuse(cat(at, "total energy"), m.totalEnergy);
+        for (size_t i = 0; i < m.eigenvalues.size(); ++i)
+            if (!fitsFloat(m.eigenvalues[i])) refuse(cat(at, "eigenvalue ", i), m.eigenvalues[i]);
+    }
+}
+
+// checkPackReadable, second half: the decoded-size bound of PackReader.h, counted as the reader
+// counts it (V x S scores, a non-Empty block's values as means, k x values basis values).
+void checkDecodedSizeBound(const PackModel& model, uint64_t fileSize) {
+    const uint64_t pixels = uint64_t(model.imageWidth) * uint64_t(model.imageHeight);
+    if (!packPixelsWithinBound(pixels, fileSize))
+        throw Error(
+            cat("pack writer: the ", model.imageWidth, "x", model.imageHeight, " image has ", pixels,
+                " pixels, more than ", kPackMaxPixelsPerByte, " per byte of the ", fileSize,
+                "-byte pack allow: the reader would refuse it (docs/pack-format.md, decoded-size bound)"));
+    uint64_t values = uint64_t(model.viewAzEl.size()) * model.scoresPerView;
+    for (const BlockModel& m : model.blocks) {
+        const uint64_t n = uint64_t(m.valueCount());
+        values += (m.kind == BlockKind::Empty ? 0 : n) + uint64_t(m.k) * n;
+    }
+    if (!packDecodedValuesWithinBound(values, fileSize))
+        throw Error(
+            cat("pack writer: the scores, means and basis values number ", values, ", more than ",
+                kPackMaxDecodedValuesPerByte, " per byte of the ", fileSize,
+                "-byte pack allow: the reader would refuse it (docs/pack-format.md, decoded-size bound)"));
+}
+
 } // namespace
+
+void checkPackReadable(const PackModel& model, uint64_t fileSize) {
+    checkStoredValuesFinite(model);
+    checkDecodedSizeBound(model, fileSize);
+}
 
 bool packUsesCompactBlocks(const PackModel& model) {
     if (model.cellSize < 1 || model.imageWidth < 1 || model.imageHeight < 1) return false;
@@ -201,6 +313,7 @@ std::vector<std::byte> serializePack(const PackModel& model) {
 
 std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOptions& options) {
     validatePackModel(model, "pack model");
+    if (options.checkReadable) checkStoredValuesFinite(model); // before the coders see the values
     const bool quantized = model.scoreStep > 0;
     const std::vector<std::byte> qscr = quantized ? codedScoreSection(model) : std::vector<std::byte>{};
     const CodedBasis coded = chosenCodedBasis(model);
@@ -209,6 +322,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
         model.meanStep > 0 ? codedMeanSection(model) : std::vector<std::byte>{};
     const bool compact = options.compactBlocks && packUsesCompactBlocks(model);
     const Layout l = computeLayout(model, compact, qscr.size(), codedBase.size(), qmea.size());
+    if (options.checkReadable) checkDecodedSizeBound(model, l.fileSize); // before the output exists
     auto sectionIds = quantized ? kPackSectionsQuantized : kPackSections;
     if (model.meanStep > 0) sectionIds[2] = kSectionQuantizedMean;
     if (compact) sectionIds[1] = kSectionCompactBlock;

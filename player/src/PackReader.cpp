@@ -158,7 +158,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     return model;
 }
 
-std::vector<std::byte> readPackBytes(const std::filesystem::path& path) {
+std::vector<std::byte> readPackBytes(const std::filesystem::path& path, uint64_t maxStreamBytes) {
     namespace fs = std::filesystem;
     std::error_code ec;
     const fs::file_status status = fs::status(path, ec);
@@ -181,14 +181,25 @@ std::vector<std::byte> readPackBytes(const std::filesystem::path& path) {
             throw Error(path, "reading the pack file failed");
         return bytes;
     }
-    // A pipe or device (/dev/stdin): no size to trust; the buffer grows as data arrives.
+    // A pipe or device (/dev/stdin): no size to trust; the buffer grows as data arrives, up to
+    // maxStreamBytes (one byte more tells a longer stream).
     size_t used = 0;
+    auto capped = [&] {
+        return Error(path,
+                     cat("read from a pipe or device: more than ", maxStreamBytes,
+                         " bytes, the stream cap (docs/pack-format.md); read larger packs from a file"));
+    };
     while (in) {
-        if (used == bytes.size()) reserve(std::max<uint64_t>(uint64_t(1) << 16, uint64_t(bytes.size()) * 2));
+        if (used == bytes.size()) {
+            if (used > maxStreamBytes) throw capped();
+            reserve(std::min<uint64_t>(maxStreamBytes + 1,
+                                       std::max<uint64_t>(uint64_t(1) << 16, uint64_t(bytes.size()) * 2)));
+        }
         in.read(reinterpret_cast<char*>(bytes.data() + used), std::streamsize(bytes.size() - used));
         used += size_t(in.gcount());
     }
     if (in.bad()) throw Error(path, "reading the pack file failed");
+    if (used > maxStreamBytes) throw capped();
     bytes.resize(used);
     return bytes;
 }

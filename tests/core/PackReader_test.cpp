@@ -8,6 +8,7 @@
 #include "eigenpack/player/PackReader.h"
 
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <fstream>
 #include <gtest/gtest.h>
@@ -18,6 +19,7 @@
 
 using namespace eigenpack;
 using eigenpack::test::kFullRecords;
+using eigenpack::test::kUncheckedFullRecords;
 using eigenpack::test::makeTestModel;
 
 namespace {
@@ -597,9 +599,9 @@ TEST(PackReader, NonFiniteFloatsAreRejected) {
             c.poison(m, v);
             std::vector<std::byte> bytes;
             try {
-                bytes = serializePack(m, kFullRecords);
+                bytes = serializePack(m, kUncheckedFullRecords); // the writer itself refuses them
             } catch (const Error&) {
-                continue; // a writer that refuses it is fine too; the reader is what is tested here
+                continue;
             }
             ++written;
             const std::string e = parseError(bytes);
@@ -626,6 +628,39 @@ TEST(PackReader, ReadPackBytesRefusesDirectoriesAndReadsPipes) {
     EXPECT_EQ(got, bytes);
 }
 
+// A pipe has no size to check first: at most maxStreamBytes (kPackMaxStreamBytes, 1 GiB, by
+// default) are read, so an endless stream (/dev/zero, a runaway producer) is an error naming the
+// path, not all of memory. A pack of exactly the cap still reads.
+TEST(PackReader, ReadPackBytesCapsWhatAPipeMayDeliver) {
+    EXPECT_EQ(kPackMaxStreamBytes, uint64_t(1) << 30);
+    const auto dir = eigenpack::test::tempDir();
+    const std::vector<std::byte> bytes =
+        serializePack(makeTestModel(ChannelMode::JointRgba, StorageType::Float32));
+    std::signal(SIGPIPE, SIG_IGN); // the writer of a refused stream sees EPIPE, not a signal
+    int n = 0;
+    auto throughPipe = [&](const std::vector<std::byte>& data, uint64_t cap) {
+        const auto fifo = dir / ("pipe" + std::to_string(n++) + ".epk");
+        EXPECT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+        std::thread writer([&] {
+            std::ofstream out(fifo, std::ios::binary);
+            out.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size()));
+        });
+        struct Join {
+            std::thread& t;
+            ~Join() { t.join(); }
+        } join{writer};
+        return readPackBytes(fifo, cap);
+    };
+    EXPECT_EQ(throughPipe(bytes, bytes.size()), bytes);
+    eigenpack::test::expectErrorContaining([&] { throughPipe(bytes, bytes.size() - 1); }, "pipe1.epk",
+                                           "more than " + std::to_string(bytes.size() - 1) +
+                                               " bytes, the stream cap");
+    // 8 MiB of zeros against a 1 MiB cap: refused once the cap is passed.
+    const std::vector<std::byte> endless(size_t(8) << 20, std::byte{0});
+    eigenpack::test::expectErrorContaining([&] { throughPipe(endless, uint64_t(1) << 20); }, "pipe2.epk",
+                                           "more than 1048576 bytes, the stream cap");
+}
+
 // The means bound on its own (the QMEA repro is caught by its image first): one Constant block
 // of 128 x 128 RGBA whose coded means (nearly one level everywhere) take a few hundred bytes decodes to
 // 65536 values, more than kPackMaxDecodedValuesPerByte per byte, while its 16384 pixels are within
@@ -649,7 +684,7 @@ TEST(PackReader, CodedMeansPastTheDecodedSizeBoundAreRejected) {
             b.mean[i] = 2.0f / 255.0f;
         m.blocks = {b};
         m.scoreOffset = {0};
-        return serializePack(m);
+        return serializePack(m, {.checkReadable = false}); // the writer itself refuses the large one
     };
     const std::vector<std::byte> small = constantPack(16); // 1024 values: within the bound
     EXPECT_EQ(parseError(small), "");

@@ -15,6 +15,8 @@ namespace eigenpack::test {
 // Full 64-byte block records (BLCK) even where the writer would write compact ones: for the
 // tests of the record checks and of files as v1 / v2 writers laid them out.
 inline const PackWriteOptions kFullRecords{.compactBlocks = false};
+// ... and without the writer's reader-bounds check: for tests of what the reader refuses.
+inline const PackWriteOptions kUncheckedFullRecords{.compactBlocks = false, .checkReadable = false};
 
 // Rows of `basis` (k rows of n values) made orthonormal by Gram-Schmidt.
 inline void orthonormalise(std::vector<float>& basis, int k, int n) {

@@ -22,8 +22,19 @@ struct PackWriteOptions {
     // Compact block records (CBLK) where the model allows them (packUsesCompactBlocks); false
     // writes full 64-byte BLCK records always (tools and tests of the record checks).
     bool compactBlocks = true;
+    // The reader's bounds (checkPackReadable): true refuses, before anything is written, a model
+    // whose pack the reader would refuse. false only for tests of the reader's own refusals.
+    bool checkReadable = true;
 };
 std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOptions& options);
+
+// The writer never writes what the reader refuses (docs/reliability.md): throws Error("pack writer:
+// ...") naming the value or the bound when a pack of `fileSize` bytes made from `model` would break
+// one of the reader's rules that validatePackModel does not check -- the decoded-size bound
+// (PackReader.h: image pixels and decoded values per file byte) and finite numbers as stored (fp16
+// overflow, level x step and level x scale of coded values, energies and eigenvalues as float32).
+// serializePack calls it; fileSize is packFileSize(model).
+void checkPackReadable(const PackModel& model, uint64_t fileSize);
 
 // serializePack, written atomically (writeFileAtomic). Errors name the path.
 void writePack(const std::filesystem::path& path, const PackModel& model);

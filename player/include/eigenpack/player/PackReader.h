@@ -27,6 +27,14 @@ namespace eigenpack {
 // Real packs decode to about 4 values and 0.02 pixels per byte (docs/reliability.md).
 inline constexpr uint64_t kPackMaxDecodedValuesPerByte = 64;
 inline constexpr uint64_t kPackMaxPixelsPerByte = 256;
+// The same two bounds as predicates, for the writer (PackWriter refuses what the reader would):
+// `fileBytes` is the whole pack's size (< 2^56 in practice: no overflow).
+constexpr bool packPixelsWithinBound(uint64_t pixels, uint64_t fileBytes) {
+    return pixels <= kPackMaxPixelsPerByte * fileBytes;
+}
+constexpr bool packDecodedValuesWithinBound(uint64_t values, uint64_t fileBytes) {
+    return values <= kPackMaxDecodedValuesPerByte * fileBytes;
+}
 
 // The header and section table of a pack, after the checks that need nothing else: magic,
 // version, header CRC, file size, table CRC, section bounds/alignment/overlap, zero padding,
@@ -45,8 +53,14 @@ PackLayout readPackLayout(std::span<const std::byte> bytes, const std::string& s
 // file's storage type (so serializePack(parsePack(b)) == b).
 PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceName = "pack");
 
-// A pack file's bytes, unparsed; errors carry the file name.
-std::vector<std::byte> readPackBytes(const std::filesystem::path& path);
+// A pack read from a pipe or device (/dev/stdin) has no size to check in advance: at most this
+// many bytes are read (docs/pack-format.md); regular files are sized by the file system.
+inline constexpr uint64_t kPackMaxStreamBytes = uint64_t(1) << 30;
+
+// A pack file's bytes, unparsed; errors carry the file name. A stream longer than maxStreamBytes
+// is an Error ("more than N bytes, the stream cap").
+std::vector<std::byte> readPackBytes(const std::filesystem::path& path,
+                                     uint64_t maxStreamBytes = kPackMaxStreamBytes);
 
 // Reads and parses a pack file; errors carry the file name.
 PackModel readPack(const std::filesystem::path& path);
