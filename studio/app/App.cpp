@@ -468,7 +468,7 @@ void App::autosaveTick() {
     if (!doc.dirty || doc.project.file.empty() || modal == Modal::RecoverAutosave) return;
     if (doc.revision == autosavedRevision || now - lastAutosave < options.autosaveSeconds) return;
     try {
-        writeAutosave(doc.project);
+        writeAutosave(doc.project, killDuringAutosave);
         ++autosaveWrites;
     } catch (const std::exception& e) {
         message = e.what();

@@ -7,6 +7,7 @@
 #pragma once
 
 #include "Analysis.h"
+#include "Autosave.h"
 #include "BakePanel.h"
 #include "ComparePanel.h"
 #include "Document.h"
@@ -111,6 +112,7 @@ struct App {
     double lastAutosave = 0;
     uint64_t autosavedRevision = 0;
     int autosaveWrites = 0;
+    AutosaveKill killDuringAutosave = AutosaveKill::None; // script `kill-during-autosave`
     std::filesystem::path pendingScreenshot;
 
     ProjectPanel projectPanel;

@@ -3,6 +3,8 @@
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/player/Error.h"
 
+#include <csignal>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -16,8 +18,20 @@ fs::path autosavePath(const fs::path& projectFile) {
     return p;
 }
 
-void writeAutosave(const Project& project) {
-    writeFileAtomic(autosavePath(project.file), projectToJson(project).dump(2));
+void writeAutosave(const Project& project, AutosaveKill kill) {
+    const std::string text = projectToJson(project).dump(2);
+    if (kill == AutosaveKill::None) {
+        writeFileAtomic(autosavePath(project.file), text);
+        return;
+    }
+    writeFileAtomicVia(autosavePath(project.file), [&](const fs::path& tmp) {
+        {
+            std::ofstream out(tmp, std::ios::binary);
+            out << (kill == AutosaveKill::MidWrite ? text.substr(0, text.size() / 2) : text);
+        }
+        std::fflush(nullptr);
+        std::raise(SIGKILL); // no destructors, no clean-up: what a crash mid-save leaves
+    });
 }
 
 bool autosaveIsNewer(const fs::path& projectFile) {

@@ -155,8 +155,9 @@ void ScriptRunner::step(App& app) {
             done = app.now >= waitUntil;
         else if (waiting == "bake")
             done = !app.bake.busy();
-        else if (waiting == "autosave")
-            done = app.autosaveWrites > waitFrames;
+        else if (waiting == "autosave") // a new autosave, or the last one already holds every edit
+            done = app.autosaveWrites > waitFrames ||
+                   (app.autosaveWrites > 0 && app.doc.dirty && app.autosavedRevision == app.doc.revision);
         else if (waiting == "images") {
             done = !app.imageLoader.busy();
             if (done && app.doc.imageFolderPath != waitPath) {
@@ -306,6 +307,13 @@ bool ScriptRunner::runLine(App& app, const std::string& line) {
     } else if (cmd == "kill-self") {
         std::fflush(nullptr);
         std::raise(SIGKILL); // no destructors, no clean-up: what a crash or `kill -9` leaves
+    } else if (cmd == "kill-during-autosave") {
+        if (rest == "mid-write")
+            app.killDuringAutosave = AutosaveKill::MidWrite;
+        else if (rest == "before-rename")
+            app.killDuringAutosave = AutosaveKill::BeforeRename;
+        else
+            throw Error("kill-during-autosave takes mid-write or before-rename, got '" + rest + "'");
     } else if (cmd == "reset-frame-stats") {
         app.frames = FrameStats{};
     } else if (cmd == "quit") {

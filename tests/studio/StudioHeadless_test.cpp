@@ -204,6 +204,57 @@ TEST(StudioHeadless, KilledStudioOffersItsAutosaveOnTheNextOpen) {
     EXPECT_EQ(recovered["project_file"], project.string());
 }
 
+// Nothing lost (docs/reliability.md), for kills *during* an autosave: the studio is SIGKILLed
+// inside its second autosave -- with half the new text in the temporary file, and with all of it
+// there but not yet renamed. Both times the first autosave survives whole and is offered on the
+// next open; the temporary left behind is removed by the next autosave.
+TEST(StudioHeadless, StudioKilledDuringAnAutosaveKeepsThePreviousOne) {
+    if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
+    for (const std::string stage : {"mid-write", "before-rename"}) {
+        SCOPED_TRACE(stage);
+        const fs::path dir = test::tempDir();
+        const fs::path project = copyDefaultProject(dir);
+        const fs::path autosave = dir / "project.json.autosave";
+        auto temporaries = [&] {
+            int n = 0;
+            for (const auto& e : fs::directory_iterator(dir))
+                n += e.path().filename().string().starts_with(".project.json.autosave.tmp");
+            return n;
+        };
+        const std::string first = "set autosave_seconds 0.5\n"
+                                  "set cell_size 14\n"
+                                  "wait-autosave 30\n" // autosave 1: cell size 14, complete
+                                  "kill-during-autosave " +
+                                  stage +
+                                  "\n"
+                                  "set cell_size 16\n"
+                                  "wait-autosave 30\n"; // autosave 2 kills the studio
+        EXPECT_NE(runStudio(dir, project, first), 0) << "the studio should have died of SIGKILL";
+        ASSERT_TRUE(fs::exists(autosave)) << logOf(dir);
+        EXPECT_EQ(readJson(autosave)["bake"]["cell_size"], 14) << "the first autosave, whole";
+        EXPECT_EQ(temporaries(), 1) << "the killed save left its temporary file";
+        EXPECT_EQ(loadProject(project).bake.cellSize, 10) << "the project file itself must be untouched";
+
+        const std::string second = "wait-frames 2\n"
+                                   "dump-state " +
+                                   (dir / "offered.json").string() +
+                                   "\n"
+                                   "set autosave_seconds 0.5\n"
+                                   "recover-autosave\n"
+                                   "set cell_size 18\n"
+                                   "wait-autosave 30\n"
+                                   "dump-state " +
+                                   (dir / "recovered.json").string() +
+                                   "\n"
+                                   "quit\n";
+        ASSERT_EQ(runStudio(dir, project, second), 0) << logOf(dir);
+        EXPECT_EQ(readJson(dir / "offered.json")["modal"], "recover-autosave");
+        EXPECT_EQ(readJson(dir / "recovered.json")["project"]["bake"]["cell_size"], 18);
+        EXPECT_EQ(readJson(autosave)["bake"]["cell_size"], 18);
+        EXPECT_EQ(temporaries(), 0) << "the next autosave removes what the killed one left";
+    }
+}
+
 TEST(StudioHeadless, BadScriptCommandFailsNamingIt) {
     if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
     const fs::path dir = test::tempDir();
