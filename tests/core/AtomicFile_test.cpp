@@ -38,8 +38,7 @@ std::vector<fs::path> temporariesOf(const fs::path& target) {
 }
 
 // Runs `body` in a child process and returns how it ended (waitpid status).
-template <class F>
-int inChild(F body) {
+template <class F> int inChild(F body) {
     const pid_t pid = ::fork();
     if (pid == 0) {
         body();
@@ -65,7 +64,9 @@ std::string named(const std::string& head, long pid, const std::string& tail = "
     return s;
 }
 
-void touch(const fs::path& p, const std::string& text = "partial") { std::ofstream(p) << text; }
+void touch(const fs::path& p, const std::string& text = "partial") {
+    std::ofstream(p) << text;
+}
 
 } // namespace
 
@@ -111,8 +112,9 @@ TEST(AtomicFile, TemporariesOfLiveOrLockedWritersAndOtherFilesStay) {
     const fs::path locked = dir / named(".p.epk.tmp", deadPid(), "_0_2");
     // Names that are not this target's temporaries, or not in the temporary form.
     const pid_t dead = deadPid();
-    const std::vector<fs::path> others = {dir / named(".q.epk.tmp", dead, "_0_3"), dir / named(".p.epk.tmp", dead),
-                                          dir / ".p.epk.tmpnotapid_0_4", dir / "p.epk.tmp1_0_5"};
+    const std::vector<fs::path> others = {dir / named(".q.epk.tmp", dead, "_0_3"),
+                                          dir / named(".p.epk.tmp", dead), dir / ".p.epk.tmpnotapid_0_4",
+                                          dir / "p.epk.tmp1_0_5"};
     const fs::path stale = dir / named(".p.epk.tmp", dead, "_0_6");
     for (const fs::path& p : others)
         touch(p);

@@ -116,9 +116,10 @@ TEST(PackWriterBounds, CodedMeansPastTheDecodedSizeBoundAreTheWritersError) {
     ASSERT_TRUE(packPixelsWithinBound(128ull * 128, unchecked.size())) << "only the values bound is hit";
     EXPECT_NE(readError(unchecked).find("decoded-size bound"), std::string::npos) << readError(unchecked);
     const std::string e = writeError(m);
-    EXPECT_NE(e.find("pack writer: the scores, means and basis values number 65536, more than 64 per byte of the " +
-                     std::to_string(unchecked.size()) + "-byte pack allow"),
-              std::string::npos)
+    EXPECT_NE(
+        e.find("pack writer: the scores, means and basis values number 65536, more than 64 per byte of the " +
+               std::to_string(unchecked.size()) + "-byte pack allow"),
+        std::string::npos)
         << e;
     EXPECT_NE(e.find("decoded-size bound"), std::string::npos) << e;
     // writePack leaves no file behind.
@@ -211,7 +212,8 @@ TEST(PackWriterBounds, NumbersTheReaderRefusesAreTheWritersError) {
         PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float32);
         c.poison(m);
         const std::string e = writeError(m);
-        EXPECT_NE(e.find(std::string("pack writer: ") + c.expect), std::string::npos) << c.expect << ": " << e;
+        EXPECT_NE(e.find(std::string("pack writer: ") + c.expect), std::string::npos)
+            << c.expect << ": " << e;
         EXPECT_NE(e.find("the reader refuses"), std::string::npos) << e;
         // The same model written without the check: a pack the reader refuses (or the coders do).
         std::vector<std::byte> bytes;
@@ -276,7 +278,8 @@ TEST(PackWriterBounds, EveryPackTheWriterAcceptsReadsBack) {
                 b.firstChannel = mode == ChannelMode::JointRgba ? 0 : c;
                 b.channelCount = mode == ChannelMode::JointRgba ? 4 : 1;
                 const int n = b.valueCount();
-                b.kind = constantImage ? (pick(constantOneIn) ? BlockKind::Empty : BlockKind::Constant) : BlockKind(pick(3));
+                b.kind = constantImage ? (pick(constantOneIn) ? BlockKind::Empty : BlockKind::Constant)
+                                       : BlockKind(pick(3));
                 b.k = b.kind == BlockKind::Pca ? (large ? 1 : std::min(n, pick(4))) : 0;
                 if (b.kind != BlockKind::Empty)
                     for (int i = 0; i < n; ++i)
@@ -314,7 +317,8 @@ TEST(PackWriterBounds, EveryPackTheWriterAcceptsReadsBack) {
             if (where == 0 && !places.empty()) *places[size_t(pick(int(places.size())))] = h;
             if (where == 1) m.scoreStep = std::fabs(h);
             if (where == 2) m.meanStep = std::fabs(h);
-            if (where == 3 && !m.blocks.empty()) m.blocks[size_t(pick(int(m.blocks.size())))].totalEnergy = double(h) * 1e10;
+            if (where == 3 && !m.blocks.empty())
+                m.blocks[size_t(pick(int(m.blocks.size())))].totalEnergy = double(h) * 1e10;
             if (where == 4 && !places.empty()) *places[size_t(pick(int(places.size())))] = h;
             if (where == 5) {
                 m.quantizedBasis = true;
@@ -345,8 +349,10 @@ TEST(PackWriterBounds, EveryPackTheWriterAcceptsReadsBack) {
     EXPECT_GT(accepted, 300) << refused << " refused";
     EXPECT_GT(refused, 50) << accepted << " accepted";
     EXPECT_GT(refusedByBound, 5) << "the generator must reach the decoded-size bounds";
-    EXPECT_GE(refusedByBoth, refused * 9 / 10) << refusedByBoth << " of " << refused << " refused by the reader too";
-    std::printf("PackWriterBounds: %d accepted, %d refused (%d past the decoded-size bounds; %d refused by the "
-                "reader too)\n",
-                accepted, refused, refusedByBound, refusedByBoth);
+    EXPECT_GE(refusedByBoth, refused * 9 / 10)
+        << refusedByBoth << " of " << refused << " refused by the reader too";
+    std::printf(
+        "PackWriterBounds: %d accepted, %d refused (%d past the decoded-size bounds; %d refused by the "
+        "reader too)\n",
+        accepted, refused, refusedByBound, refusedByBoth);
 }
