@@ -53,6 +53,21 @@ bool holdsNonFinite(const PackModel& m) {
     return false;
 }
 
+// Whether a model to be written holds a non-finite number anywhere (values, steps, scales, energies).
+bool modelHoldsNonFinite(const PackModel& m) {
+    if (holdsNonFinite(m) || !std::isfinite(m.meanStep) || !std::isfinite(m.scoreStep)) return true;
+    for (const auto& v : m.viewAzEl)
+        if (!std::isfinite(v[0]) || !std::isfinite(v[1])) return true;
+    for (const BlockModel& b : m.blocks) {
+        if (!std::isfinite(b.totalEnergy) || !std::isfinite(b.discardedEnergy)) return true;
+        for (float x : b.basisScale)
+            if (!std::isfinite(x)) return true;
+        for (double x : b.eigenvalues)
+            if (!std::isfinite(x)) return true;
+    }
+    return false;
+}
+
 // The reader refuses the bytes, or decodes them to a number the format forbids (a reader gap:
 // QSCR's level x step and int8 rows' level x scale are not checked for overflow yet).
 bool readerRefusesOrDecodesNonFinite(const std::vector<std::byte>& bytes) {
@@ -332,6 +347,12 @@ TEST(PackWriterBounds, EveryPackTheWriterAcceptsReadsBack) {
         } catch (const Error& e) {
             ++refused;
             refusedByBound += std::string(e.what()).find("decoded-size bound") != std::string::npos;
+            // A non-finite number is forbidden by the format as such; the unchecked writer's coders
+            // must not see one (converting NaN levels to int is undefined: UBSan stops there).
+            if (modelHoldsNonFinite(m)) {
+                ++refusedByBoth;
+                continue;
+            }
             try {
                 if (readerRefusesOrDecodesNonFinite(serializePack(m, kUnchecked))) ++refusedByBoth;
             } catch (const Error&) {
