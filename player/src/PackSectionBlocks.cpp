@@ -171,6 +171,7 @@ BlockCursors decodeBlockSection(std::span<const std::byte> bytes, const PackLayo
                 for (uint64_t i = 0; i < values; ++i)
                     m.basis[size_t(j * values + i)] = float(int8_t(uint8_t(row[4 + i]))) * scale;
             }
+            requireFinite<float>(m.basis, cat("section BASE: block ", b, " (level x scale): "), sourceName);
         } else {
             m.basis = decodeFloats(basisBytes, basisCursor, basisCount, storage);
             requireFinite<float>(m.basis, cat("section BASE: block ", b, ": "), sourceName);

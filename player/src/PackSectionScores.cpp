@@ -26,6 +26,7 @@ void decodeScoreSection(std::span<const std::byte> bytes, const PackLayout& layo
         for (uint32_t v = 0; v < h.viewCount; ++v)
             decoder.decodeView(
                 v, std::span<float>(model.scores.data() + size_t(v) * h.scoresPerView, h.scoresPerView));
+        requireFinite<float>(model.scores, "section QSCR (level x step): ", sourceName);
     } else {
         model.scores.resize(size_t(scoreCount));
         const std::byte* scoreBytes = bytes.data() + score.offset;
