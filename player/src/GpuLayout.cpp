@@ -114,6 +114,16 @@ struct NibblePlace {
 };
 
 constexpr int kNibbleWordBits = 16;
+// NibbleField::field packs shift (4 bits), width - 1 (4 bits) and the texel row (8 bits); the
+// padding field (width 0) has this bit pattern in its low byte.
+constexpr uint16_t kNibblePaddingField = 0x00ffu;
+
+// The shader's field word: shift | width << 5 | texel row << 10 (exact as a float).
+uint32_t shaderField(uint16_t f) {
+    const uint32_t texRow = uint32_t(f) >> 8;
+    if ((f & 0xffu) == kNibblePaddingField) return texRow << 10; // width 0: reads nothing
+    return (uint32_t(f) & 15u) | ((((uint32_t(f) >> 4) & 15u) + 1u) << 5) | (texRow << 10);
+}
 
 // Nibble4's texel rows: per block its rows' fields packed first-fit by decreasing width into
 // 16-bit words, then listed two a coefficient texel by texel row; rewrites the block table's
@@ -156,18 +166,19 @@ std::vector<NibblePlace> planNibbleRows(const RuntimePack& rt, const std::vector
             place.shift = used[t];
             used[t] += c.bits;
             const int32_t score = r == 0 ? GpuLayout::kNibbleMeanRow : int32_t(rb.scoreOffset + r - 1);
-            byRow[t].push_back(
-                {score, c.scale, int16_t(c.low), uint16_t(place.shift | (c.bits << 5) | (int(t) << 10))});
+            byRow[t].push_back({score, c.scale, int16_t(c.low),
+                                uint16_t(place.shift | ((c.bits - 1) << 4) | (int(t) << 8))});
         }
         g.nibbleFieldStart[b] = uint32_t(g.nibbleFields.size());
         for (size_t t = 0; t < byRow.size(); ++t) {
             g.nibbleFields.insert(g.nibbleFields.end(), byRow[t].begin(), byRow[t].end());
             if (byRow[t].size() % 2) // width 0: adds nothing
-                g.nibbleFields.push_back({GpuLayout::kNibbleNoRow, 0.0f, 0, uint16_t(t << 10)});
+                g.nibbleFields.push_back(
+                    {GpuLayout::kNibbleNoRow, 0.0f, 0, uint16_t(kNibblePaddingField | (t << 8))});
         }
         const uint32_t texRows = uint32_t(byRow.size());
         const uint32_t pairs = (uint32_t(g.nibbleFields.size()) - g.nibbleFieldStart[b]) / 2;
-        if (texRows > 1023 || pairs > 65535)
+        if (texRows > 256 || pairs > 65535)
             throw Error(cat("gpu layout: block ", b, " has too many rows for Nibble4"));
         uint32_t* t = &g.blockTexels[b * 4];
         t[0] = uint32_t(texelCursor);
@@ -397,7 +408,7 @@ void GpuLayout::fillCoefficients(std::span<const float> scores, std::span<float>
                                 : f.score >= 0            ? scores[size_t(f.score)] * f.scale
                                                           : 0.0f;
                 c[0] = s;
-                c[1] = float(f.field);
+                c[1] = float(shaderField(f.field));
                 k += s * float(f.low);
             }
             if (nibbleFieldStart[b + 1] > nibbleFieldStart[b]) out[4 * size_t(constant)] = k;

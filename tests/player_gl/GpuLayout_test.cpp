@@ -211,6 +211,30 @@ TEST(GpuLayout, Nibble4MixedWidthsAreExact) {
     }
 }
 
+// Many wide rows: a float (not quantised) pack forced to Nibble4Wide takes a 16-bit word a row, so
+// a block of k = 70 has 71 texel rows -- past what a 6-bit texel-row field would address.
+TEST(GpuLayout, Nibble4WideAddressesManyTexelRows) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        PackModel model = syntheticPackModel(24, 16, 12, 70, mode, 4, 9);
+        const PlayerPack pack = PlayerPack::fromBytes(serializePack(model), "synthetic");
+        const GpuLayout g = buildGpuLayout(pack.runtime(), GpuBasisFormat::Nibble4Wide);
+        uint32_t most = 0;
+        for (size_t b = 0; b < g.blockTexels.size() / 4; ++b)
+            most = std::max(most, g.blockTexels[b * 4 + 2] & 0xffffu);
+        EXPECT_GE(most, 64u);
+        std::vector<float> scores(pack.scoresPerView());
+        pack.decodeScores(1, scores);
+        const std::vector<float> coef = g.coefficientsFor(scores);
+        const ImageRGBA ref = reconstructView(model, 1);
+        float worst = 0.0f;
+        for (int y = 0; y < model.imageHeight; ++y)
+            for (int x = 0; x < model.imageWidth; ++x)
+                for (int c = 0; c < 4; ++c)
+                    worst = std::max(worst, std::abs(emulateShader(g, coef, x, y, c) - ref.pixel(x, y)[c]));
+        EXPECT_LE(worst, 5e-3f) << int(mode);
+    }
+}
+
 TEST(GpuLayout, Snorm8HalvesTheBasis) {
     PackModel model = syntheticPackModel(40, 40, 10, 4, ChannelMode::JointRgba, 4, 3);
     const PlayerPack pack = PlayerPack::fromBytes(serializePack(model), "synthetic");

@@ -115,7 +115,9 @@ struct GpuLayout {
     std::vector<float> rowScale; // Snorm8: rowCount scales; Float16: empty (all 1)
     // Nibble4: the bit fields in coefficient order, block by block (two a coefficient texel,
     // both in one texel row; a texel row with an odd count ends with a padding field of width
-    // 0). field: the shader's m, shift | width << 5 | texel row << 10.
+    // 0). field: shift | (width - 1) << 4 | texel row << 8 (0xff in the low byte: the padding
+    // field); fillCoefficients writes the shader's m = shift | width << 5 | texel row << 10.
+    // A block has at most 256 texel rows.
     struct NibbleField {
         int32_t score = 0; // score index, kNibbleMeanRow for the block's mean row, kNibbleNoRow
         float scale = 0;   // the level's value
