@@ -45,19 +45,21 @@ std::vector<std::byte> codedScoreSection(const PackModel& model) {
                                                      scoreBlockStarts(model)));
 }
 
+// Row j's level scale: basisScale, or max |row| / 127 when the model has none.
+float rowScaleOf(const BlockModel& m, int j, const float* w, size_t n) {
+    if (m.basisScale.size() == size_t(m.k)) return m.basisScale[size_t(j)];
+    float scale = 0;
+    for (size_t i = 0; i < n; ++i)
+        scale = std::max(scale, std::fabs(w[i]));
+    return scale / 127.0f;
+}
+
 // Row j of block m as integer levels with its scale (basisScale, from quantizeBasis: levels up
 // to kBasisWideMaxMagnitude; or max |row| / 127 when the model has none).
 float rowLevels(const BlockModel& m, int j, int32_t* out) {
     const size_t n = size_t(m.valueCount());
     const float* w = m.basis.data() + size_t(j) * n;
-    float scale = 0;
-    if (m.basisScale.size() == size_t(m.k)) {
-        scale = m.basisScale[size_t(j)];
-    } else {
-        for (size_t i = 0; i < n; ++i)
-            scale = std::max(scale, std::fabs(w[i]));
-        scale /= 127.0f;
-    }
+    const float scale = rowScaleOf(m, j, w, n);
     for (size_t i = 0; i < n; ++i)
         out[i] = basisLevel(w[i], scale);
     return scale;
@@ -233,14 +235,7 @@ void checkStoredValuesFinite(const PackModel& model) {
                 const float* w = m.basis.data() + size_t(j) * n;
                 for (size_t i = 0; i < n; ++i)
                     if (!std::isfinite(w[i])) refuse(cat(at, "basis value ", size_t(j) * n + i), w[i]);
-                float scale = 0;
-                if (m.basisScale.size() == size_t(m.k)) {
-                    scale = m.basisScale[size_t(j)];
-                } else {
-                    for (size_t i = 0; i < n; ++i)
-                        scale = std::max(scale, std::fabs(w[i]));
-                    scale /= 127.0f;
-                }
+                const float scale = rowScaleOf(m, j, w, n);
                 if (!(scale >= 0) || !std::isfinite(scale))
                     refuse(cat(at, "basis row ", j, "'s scale"), scale);
                 for (size_t i = 0; i < n; ++i)
