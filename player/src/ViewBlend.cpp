@@ -273,18 +273,7 @@ SurroundingViews surroundingOnGrid(const ViewGrid& grid, float azimuthDeg, float
         te = std::clamp(ef - float(e0), 0.0f, 1.0f);
     }
 
-    auto add = [&](int e, int a, float w) {
-        if (w <= 0) return;
-        const int idx = e * nAz + a;
-        for (int i = 0; i < r.count; ++i)
-            if (r.index[size_t(i)] == idx) {
-                r.weight[size_t(i)] += w;
-                return;
-            }
-        r.index[size_t(r.count)] = idx;
-        r.weight[size_t(r.count)] = w;
-        ++r.count;
-    };
+    auto add = [&](int e, int a, float w) { addWeight(r, e * nAz + a, w); };
     add(e0, a0, (1 - ta) * (1 - te));
     add(e0, a1, ta * (1 - te));
     add(e1, a0, (1 - ta) * te);

@@ -81,12 +81,14 @@ TEST(StudioHeadless, CellSizeChangeGivesTheEstimateCoreComputesAndAPicture) {
     if (!kHaveStudio) GTEST_SKIP() << "no eigenpack-studio or xvfb-run in this build";
     const fs::path dir = test::tempDir();
     const fs::path project = copyDefaultProject(dir);
-    const std::string script = "wait-idle\n"
+    // The whole default project is analysed twice (every view: the figures are compared with
+    // core's full bake), which takes minutes on a loaded 2-core machine: wait up to 15 minutes.
+    const std::string script = "wait-idle 900\n"
                                "dump-state " +
                                (dir / "before.json").string() +
                                "\n"
                                "set cell_size 20\n"
-                               "wait-idle\n"
+                               "wait-idle 900\n"
                                "panel estimates\n"
                                "wait-frames 3\n"
                                "dump-state " +
