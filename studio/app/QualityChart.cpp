@@ -90,6 +90,7 @@ std::vector<ComparePoint> parseCompareCsv(const std::string& text, const std::fi
     std::string line;
     int lineNo = 0;
     std::vector<ComparePoint> out;
+    size_t columns = 5;
     auto fail = [&](const std::string& what) {
         throw Error(file, "line " + std::to_string(lineNo) + ": " + what);
     };
@@ -97,9 +98,15 @@ std::vector<ComparePoint> parseCompareCsv(const std::string& text, const std::fi
         ++lineNo;
         if (!line.empty() && line.back() == '\r') line.pop_back();
         if (lineNo == 1) {
-            if (line != "method,params,bytes,psnr_db,ssim")
-                fail("not a compare.csv header (expected 'method,params,bytes,psnr_db,ssim', got '" + line +
-                     "')");
+            // Older files have the first five columns only.
+            if (line == "method,params,bytes,psnr_db,ssim")
+                columns = 5;
+            else if (line == "method,params,bytes,psnr_db,ssim,player_bytes,access_frames")
+                columns = 7;
+            else
+                fail("not a compare.csv header (expected 'method,params,bytes,psnr_db,ssim[,player_bytes,"
+                     "access_frames]', got '" +
+                     line + "')");
             continue;
         }
         if (line.empty()) continue;
@@ -107,7 +114,9 @@ std::vector<ComparePoint> parseCompareCsv(const std::string& text, const std::fi
         std::stringstream fields(line);
         for (std::string s; std::getline(fields, s, ',');)
             f.push_back(s);
-        if (f.size() != 5) fail("expected 5 comma-separated fields, got " + std::to_string(f.size()));
+        if (f.size() != columns)
+            fail("expected " + std::to_string(columns) + " comma-separated fields, got " +
+                 std::to_string(f.size()));
         ComparePoint p;
         p.method = f[0];
         p.params = f[1];
@@ -120,8 +129,14 @@ std::vector<ComparePoint> parseCompareCsv(const std::string& text, const std::fi
             if (f[3] != "inf" && used != f[3].size()) throw std::invalid_argument("psnr");
             p.ssim = std::stod(f[4], &used);
             if (used != f[4].size()) throw std::invalid_argument("ssim");
+            if (columns == 7) {
+                p.playerBytes = std::stoull(f[5], &used);
+                if (used != f[5].size()) throw std::invalid_argument("player_bytes");
+                p.accessFrames = std::stoi(f[6], &used);
+                if (used != f[6].size()) throw std::invalid_argument("access_frames");
+            }
         } catch (const std::logic_error&) {
-            fail("bad number in '" + line + "' (bytes, psnr_db, ssim)");
+            fail("bad number in '" + line + "' (bytes, psnr_db, ssim, player_bytes, access_frames)");
         }
         if (p.bytes == 0) fail("bytes must be > 0");
         out.push_back(p);

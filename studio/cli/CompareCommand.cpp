@@ -1,10 +1,12 @@
-// eigenpack report INPUT -o DIR --compare: the pack's compression steps against ASTC, BC1, JPEG
-// and WebP on the same view set; seams; novel views. Writes compare.csv (method,params,bytes,
-// psnr_db,ssim), compare.md (tables, targets, notes) and compare_psnr.svg / compare_ssim.svg.
+// eigenpack report INPUT -o DIR --compare: the pack's compression steps against ASTC, BC1, JPEG,
+// WebP and video codecs (AV1, HEVC, VP9 through ffmpeg) on the same view set; seams; novel views.
+// Writes compare.csv (method,params,bytes,psnr_db,ssim,player_bytes,access_frames), compare.md
+// (tables, targets, notes) and compare_psnr.svg / compare_ssim.svg.
 #include "CompareCommand.h"
 
 #include "CommandSupport.h"
 #include "Progress.h"
+#include "RuntimeFigures.h"
 #include "SvgPlot.h"
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/Bake.h"
@@ -19,6 +21,7 @@
 #include "eigenpack/core/Smoothing.h"
 #include "eigenpack/io/CodecBaselines.h"
 #include "eigenpack/io/ImageIo.h"
+#include "eigenpack/io/VideoBaselines.h"
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/EvaluatePack.h"
 #include "eigenpack/pipeline/Project.h"
@@ -53,12 +56,34 @@ double seconds(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+void printPoint(const ComparePoint& p) {
+    std::printf(
+        "  %-12s %-38s %10s  %7.2f dB  SSIM %.4f  player %s%s\n", p.method.c_str(), p.params.c_str(),
+        formatBytes(double(p.bytes)).c_str(), p.psnrDb, p.ssim, formatBytes(double(p.playerBytes)).c_str(),
+        p.accessFrames > 1 ? (", access <= " + std::to_string(p.accessFrames) + " frames").c_str() : "");
+    std::fflush(stdout);
+}
+
+bool isVideo(const std::string& method) {
+    for (const char* v : {"av1", "hevc", "vp9"})
+        if (method.rfind(v, 0) == 0) return true;
+    return false;
+}
+
 ComparePoint measurePack(const ImageSet& set, const PackModel& model, std::string method, std::string params,
                          const SeamSmoothing* seams = nullptr, const DeblockSettings* deblock = nullptr) {
     ComparePoint p;
     p.method = std::move(method);
     p.params = std::move(params);
-    p.bytes = serializePack(model).size();
+    const std::vector<std::byte> bytes = serializePack(model);
+    p.bytes = bytes.size();
+    // What the GL / WebGL player holds for it: GPU textures + CPU-side coded scores and tables.
+    try {
+        const RuntimeEstimate e = runtimeFigures(bytes, "pack", false).estimate;
+        p.playerBytes = uint64_t(e.gpuBytes + e.cpuBytes);
+    } catch (const Error& e) {
+        std::printf("  (no player estimate for %s %s: %s)\n", p.method.c_str(), p.params.c_str(), e.what());
+    }
     EvaluateOptions eo;
     eo.seams = seams;
     eo.deblock = deblock;
@@ -66,9 +91,7 @@ ComparePoint measurePack(const ImageSet& set, const PackModel& model, std::strin
     const SetMetrics m = evaluatePack(model, set, eo);
     p.psnrDb = m.psnrOverall;
     p.ssim = m.ssimMean;
-    std::printf("  %-10s %-34s %10s  %7.2f dB  SSIM %.4f\n", p.method.c_str(), p.params.c_str(),
-                formatBytes(double(p.bytes)).c_str(), p.psnrDb, p.ssim);
-    std::fflush(stdout);
+    printPoint(p);
     return p;
 }
 
@@ -145,6 +168,7 @@ struct CompareRun {
                     set.height());
     }
     void codecStudy();
+    void videoStudy();
     void thesisStudy();
     void rateDistortionStudy();
     void chooseFocus();
@@ -164,13 +188,58 @@ void CompareRun::codecStudy() {
             std::fflush(stdout);
         });
         for (const auto& p : c)
-            std::printf("  %-10s %-34s %10s  %7.2f dB  SSIM %.4f\n", p.method.c_str(), p.params.c_str(),
-                        formatBytes(double(p.bytes)).c_str(), p.psnrDb, p.ssim);
+            printPoint(p);
         points.insert(points.end(), c.begin(), c.end());
         notes +=
             "Codec input: 8-bit linear RGB, code 255 = " + fmt("%.3f", c.empty() ? 1.0 : c.front().peak) +
             " (the set's largest RGB value, at least 1); codecs took " + fmt("%.0f", seconds(t0)) + " s.\n";
     }
+}
+
+// Video codecs through ffmpeg: each elevation ring one sequence, all-intra and with GOPs.
+void CompareRun::videoStudy() {
+    if (!o.video) return;
+    VideoBaselineSettings vs;
+    vs.codecs.clear();
+    for (const std::string& n : o.videoCodecs)
+        vs.codecs.push_back(videoCodecFromName(n));
+    vs.gops = o.videoGops;
+    vs.av1Crf = o.av1Crf;
+    vs.av1AomCrf = o.av1AomCrf;
+    vs.hevcCrf = o.hevcCrf;
+    vs.vp9Crf = o.vp9Crf;
+    vs.svtPreset = o.svtPreset;
+    vs.aomCpuUsed = o.aomCpuUsed;
+    vs.x265Preset = o.x265Preset;
+    vs.vp9CpuUsed = o.vp9CpuUsed;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<std::vector<int>> seqs = videoSequences(set);
+    std::string skipped;
+    std::vector<ComparePoint> v = videoBaselines(set, vs, [&](const std::string& label) {
+        const bool missing = label.find("skipped") != std::string::npos;
+        std::printf(missing ? "  video %s\n" : "  video %s ...\n", label.c_str());
+        std::fflush(stdout);
+        if (missing) skipped += " " + label + ".";
+    });
+    for (const auto& p : v)
+        printPoint(p);
+    points.insert(points.end(), v.begin(), v.end());
+    std::string gops;
+    for (int g : o.videoGops)
+        if (g > 1) {
+            const RandomAccess ra = videoRandomAccess(seqs, g);
+            gops +=
+                " GOP " + std::to_string(g) + ": a key frame every " + std::to_string(g) +
+                " views, no B-frames (SVT-AV1: its hierarchical mini-GOP inside each closed GOP), worst " +
+                std::to_string(ra.worst) + " frames decoded to show one view, mean " + fmt("%.1f", ra.mean) +
+                " for IPPP;";
+        }
+    notes +=
+        "Video: " + std::to_string(seqs.size()) + (set.viewSet.isGrid() ? " elevation rings" : " sequences") +
+        " of " + std::to_string(seqs.empty() ? 0 : seqs.front().size()) +
+        " views each coded as one sequence through ffmpeg (the codecs' 8-bit input as rgb24); all-intra: "
+        "1 frame decoded per view;" +
+        gops + " bytes = elementary bitstreams; took " + fmt("%.0f", seconds(t0)) + " s." + skipped + "\n";
 }
 
 // (a), (b1) the thesis' settings and joint fp16 at the same fixed k.
@@ -474,15 +543,21 @@ void CompareRun::novelViewStudy() {
 void CompareRun::writeOutputs() {
     // Outputs.
     writeFileAtomic(out / "compare.csv", compareCsv(points));
-    std::string table = "| method | params | bytes | PSNR (dB) | SSIM |\n|---|---|---|---|---|\n";
+    std::string table =
+        "| method | params | bytes | PSNR (dB) | SSIM | player bytes | frames decoded per view "
+        "|\n|---|---|---|---|---|---|---|\n";
     for (const auto& p : points)
         table += "| " + p.method + " | " + p.params + " | " + formatBytes(double(p.bytes)) + " | " +
-                 fmt("%.2f", p.psnrDb) + " | " + fmt("%.4f", p.ssim) + " |\n";
+                 fmt("%.2f", p.psnrDb) + " | " + fmt("%.4f", p.ssim) + " | " +
+                 (p.playerBytes ? formatBytes(double(p.playerBytes)) : std::string("-")) + " | " +
+                 (p.accessFrames > 1 ? "<= " + std::to_string(p.accessFrames) : std::string("1")) + " |\n";
     // Targets.
     std::string targets = "| codec point | its bytes | its PSNR | best v2 pack of no more bytes | difference "
                           "|\n|---|---|---|---|---|\n";
     for (const auto& p : points) {
-        if (p.method != "astc" && p.method != "bc1" && p.method != "webp" && p.method != "jpg") continue;
+        if (p.method != "astc" && p.method != "bc1" && p.method != "webp" && p.method != "jpg" &&
+            !isVideo(p.method))
+            continue;
         const ComparePoint* best = bestWithin(points, "rd-v2", p.bytes);
         targets +=
             "| " + p.method + " " + p.params + " | " + formatBytes(double(p.bytes)) + " | " +
@@ -505,8 +580,10 @@ void CompareRun::writeOutputs() {
         ". PSNR on RGB over all views (10 log10 of 1 / mean MSE), SSIM = mean Gaussian-11 SSIM on "
         "luminance. Pack bytes are whole pack files; codec bytes are their payloads.\n\n" +
         notes + "\n## All points\n\n" + table + "\n## Targets\n\n" + targets +
-        "\n## Rate-distortion budgets (predicted vs measured)\n\n" + rdTable + "\n## Score coding\n\n" +
-        codingNote + "\n## Seams (on " + focusName + ")\n\n" + seamTable +
+        (o.packs
+             ? "\n## Rate-distortion budgets (predicted vs measured)\n\n" + rdTable +
+                   "\n## Score coding\n\n" + codingNote + "\n## Seams (on " + focusName + ")\n\n" + seamTable
+             : std::string()) +
         (novelTable.empty() ? "" : "\n## Novel views (" + focusName + ")\n\n" + novelTable) +
         "\nTotal time " + fmt("%.0f", seconds(tStart)) + " s.\n";
     writeFileAtomic(out / "compare.md", md);
@@ -575,6 +652,25 @@ void addCompareOptions(CLI::App& cmd, CompareOptions& o) {
         ->capture_default_str();
     cmd.add_option("--project", o.project, "Project that rendered an image-folder input (for novel views)");
     cmd.add_flag("!--no-codecs", o.codecs, "Skip the ASTC / BC1 / JPEG / WebP baselines");
+    cmd.add_flag(
+        "!--no-packs", o.packs,
+        "Only the baselines: no bake, no pack points, seams, score coding or novel views (--compare)");
+    cmd.add_flag("!--no-video", o.video, "Skip the video baselines (ffmpeg: AV1, HEVC, VP9)");
+    cmd.add_option("--video", o.videoCodecs,
+                   "Video codecs: av1 (SVT-AV1, 4:2:0), av1-aom (libaom, 4:4:4), hevc, vp9")
+        ->capture_default_str();
+    cmd.add_option("--video-gop", o.videoGops,
+                   "Video modes: 1 = all-intra, g > 1 = a key frame every g views of a ring")
+        ->capture_default_str();
+    cmd.add_option("--video-av1-crf", o.av1Crf, "SVT-AV1 CRF points (default 20 30 40 50)");
+    cmd.add_option("--video-av1-aom-crf", o.av1AomCrf, "libaom AV1 CRF points (default 20 30 40 50)");
+    cmd.add_option("--video-hevc-crf", o.hevcCrf, "x265 CRF points (default 12 20 28 36)");
+    cmd.add_option("--video-vp9-crf", o.vp9Crf, "libvpx VP9 CRF points (default 20 32 44 56)");
+    cmd.add_option("--video-svt-preset", o.svtPreset, "SVT-AV1 preset (0 slowest ... 13)")
+        ->capture_default_str();
+    cmd.add_option("--video-aom-cpu-used", o.aomCpuUsed, "libaom cpu-used (0 ... 8)")->capture_default_str();
+    cmd.add_option("--video-x265-preset", o.x265Preset, "x265 preset")->capture_default_str();
+    cmd.add_option("--video-vp9-cpu-used", o.vp9CpuUsed, "libvpx cpu-used (0 ... 8)")->capture_default_str();
     cmd.add_option("--compare-alpha", o.alpha,
                    "drop: every pack stores RGB only, as the codecs do; keep: RGBA packs (alpha costs bytes "
                    "the codecs do not spend)")
@@ -585,12 +681,17 @@ void addCompareOptions(CLI::App& cmd, CompareOptions& o) {
 void runCompare(const CompareOptions& o) {
     CompareRun run(o);
     run.codecStudy();
-    run.thesisStudy();
-    run.rateDistortionStudy();
-    run.chooseFocus();
-    run.seamStudy();
-    run.scoreCodingStudy();
-    run.novelViewStudy();
+    run.videoStudy();
+    if (o.packs) {
+        run.thesisStudy();
+        run.rateDistortionStudy();
+        run.chooseFocus();
+        run.seamStudy();
+        run.scoreCodingStudy();
+        run.novelViewStudy();
+    } else {
+        run.notes += "Packs: not measured (`--no-packs`).\n";
+    }
     run.writeOutputs();
 }
 

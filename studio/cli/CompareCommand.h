@@ -1,5 +1,6 @@
 // `eigenpack report --compare`: quality against bytes of the pack's compression steps beside GPU
-// texture compression and per-view image codecs, on the same view set (docs/compression.md).
+// texture compression, per-view image codecs and video codecs, on the same view set
+// (docs/compression.md, docs/compression-video.md).
 #pragma once
 
 #include <string>
@@ -21,7 +22,15 @@ struct CompareOptions {
     std::vector<int> thesisK{4, 7, 13, 19};
     std::vector<double> extraBudgetsMb{0.5, 1, 2, 3, 4};
     int novelViews = 24; // 0: skip
-    bool codecs = true;
+    bool codecs = true;  // ASTC, BC1, JPEG, WebP, rgb8
+    bool packs = true;   // false: only the baselines (no bake, no pack studies)
+    // Video baselines (VideoBaselines.h) through ffmpeg when it is on PATH.
+    bool video = true;
+    std::vector<std::string> videoCodecs{"av1", "hevc", "vp9"};
+    std::vector<int> videoGops{1, 10};
+    std::vector<int> av1Crf, av1AomCrf, hevcCrf, vp9Crf; // empty: defaultVideoCrf
+    int svtPreset = 8, aomCpuUsed = 6, vp9CpuUsed = 4;
+    std::string x265Preset = "medium";
     // The packs store RGB only (BakeSettings::dropAlpha), as the codecs do (they get alpha 255);
     // "keep" bakes RGBA packs, which then carry alpha the codecs do not.
     std::string alpha = "drop";

@@ -61,6 +61,10 @@ TEST(CodecBaselines, BytesFollowTheFormatsAndQualityFollowsTheRate) {
     EXPECT_LT(p[6].bytes, p[7].bytes);
     EXPECT_LT(p[6].psnrDb, p[7].psnrDb);
     for (const auto& q : p) {
+        // Player memory: texture codecs as stored, the others one RGBA8 texture + their bytes.
+        const bool texture = q.method == "astc" || q.method == "bc1";
+        EXPECT_EQ(q.playerBytes, texture ? q.bytes : q.bytes + 32 * 32 * 4) << q.method;
+        EXPECT_EQ(q.accessFrames, 1) << q.method;
         EXPECT_GT(q.psnrDb, 20.0) << q.method << " " << q.params;
         EXPECT_LT(q.psnrDb, 60.0) << "8-bit input caps PSNR near 59 dB";
         EXPECT_GT(q.ssim, 0.5);
@@ -103,10 +107,10 @@ TEST(CodecBaselines, MeasureViewsCsvAndZstd) {
         two);
     EXPECT_NEAR(m.psnrOverall, 40.0, 1e-3);
 
-    const std::string csv =
-        compareCsv({{"astc", "8x8 medium", 1234, 40.5, 0.97}, {"pack", "v2", 99, 41.25, 0.98}});
-    EXPECT_EQ(csv, "method,params,bytes,psnr_db,ssim\nastc,8x8 "
-                   "medium,1234,40.5000,0.970000\npack,v2,99,41.2500,0.980000\n");
+    const std::string csv = compareCsv({{"astc", "8x8 medium", 1234, 40.5, 0.97, 0, 1234},
+                                        {"hevc-gop10", "crf 20", 99, 41.25, 0.98, 0, 4195, 10}});
+    EXPECT_EQ(csv, "method,params,bytes,psnr_db,ssim,player_bytes,access_frames\nastc,8x8 "
+                   "medium,1234,40.5000,0.970000,1234,1\nhevc-gop10,crf 20,99,41.2500,0.980000,4195,10\n");
 
     std::vector<std::byte> zeros(100000, std::byte{0}), noise(100000);
     std::mt19937 rng(1);

@@ -233,8 +233,10 @@ TEST(StudioQualityChart, ScalesCodecBytesToTheWholeSetAndMarksTheCurrentSetting)
 }
 
 TEST(StudioQualityChart, ReadsCompareCsvAndNamesABadLine) {
-    const std::vector<ComparePoint> points = {{"astc", "8x8 medium", 14745600, 37.9991, 0.991186},
-                                              {"rd-v2", "<= 2 MB step 0.36", 2000000, 30.5, 0.9089}};
+    const std::vector<ComparePoint> points = {
+        {"astc", "8x8 medium", 14745600, 37.9991, 0.991186, 0, 14745600},
+        {"rd-v2", "<= 2 MB step 0.36", 2000000, 30.5, 0.9089, 0, 3100000},
+        {"av1-gop10", "crf 30", 900000, 38.2, 0.97, 0, 1162144, 10}};
     const std::vector<ComparePoint> back = parseCompareCsv(compareCsv(points), "compare.csv");
     ASSERT_EQ(back.size(), points.size());
     for (size_t i = 0; i < points.size(); ++i) {
@@ -243,6 +245,8 @@ TEST(StudioQualityChart, ReadsCompareCsvAndNamesABadLine) {
         EXPECT_EQ(back[i].bytes, points[i].bytes);
         EXPECT_NEAR(back[i].psnrDb, points[i].psnrDb, 1e-4);
         EXPECT_NEAR(back[i].ssim, points[i].ssim, 1e-6);
+        EXPECT_EQ(back[i].playerBytes, points[i].playerBytes);
+        EXPECT_EQ(back[i].accessFrames, points[i].accessFrames);
     }
     // The report's own file parses.
     EXPECT_GT(loadCompareCsv(test::sourceDir() / "docs/compression/engine_compare.csv").size(), 10u);
@@ -263,6 +267,10 @@ TEST(StudioQualityChart, ReadsCompareCsvAndNamesABadLine) {
     EXPECT_NE(m.find("bad number"), std::string::npos) << m;
     m = message("method,params,bytes,psnr_db,ssim\nastc,4x4,10\n");
     EXPECT_NE(m.find("5 comma-separated"), std::string::npos) << m;
+    m = message("method,params,bytes,psnr_db,ssim,player_bytes,access_frames\nastc,4x4,10,40,0.9,10,1\n"
+                "av1-gop10,crf 30,10,40,0.9,1000\n");
+    EXPECT_NE(m.find("line 3"), std::string::npos) << m;
+    EXPECT_NE(m.find("7 comma-separated"), std::string::npos) << m;
     m = message("");
     EXPECT_NE(m.find("empty"), std::string::npos) << m;
     try {

@@ -27,10 +27,10 @@ int threadCount(int requested) {
 // 8-bit code of a value in [0, peak] (peak >= 1: the set's largest RGB value, so shaded
 // highlights above 1 are not clipped away from the codecs).
 uint8_t toByte(float v, float peak) {
-    return uint8_t(std::clamp(std::lround(double(v) / peak * 255.0), 0L, 255L));
+    return codecByte(v, peak);
 }
 float fromByte(uint8_t b, float peak) {
-    return float(b) * peak / 255.0f;
+    return codecValue(b, peak);
 }
 
 // RGBA8 (alpha 255) of a view's premultiplied RGB.
@@ -225,10 +225,7 @@ std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselin
                                          const std::function<void(const std::string&)>& progress) {
     if (set.size() == 0) throw Error("codec baselines: empty image set");
     const int threads = threadCount(s.threads);
-    float peak = 1.0f;
-    for (const ImageRGBA& img : set.images)
-        for (size_t i = 0; i < img.rgba.size(); ++i)
-            if (i % 4 != 3 && std::isfinite(img.rgba[i])) peak = std::max(peak, img.rgba[i]);
+    const float peak = codecPeak(set);
     std::vector<ComparePoint> out;
     auto say = [&](const std::string& label) {
         if (progress) progress(label);
@@ -252,9 +249,22 @@ std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselin
         out.push_back(imagePoint(set, ".webp", cv::IMWRITE_WEBP_QUALITY, q, threads, peak));
     }
     if (s.raw8) out.push_back(rawPoint(set, threads, peak));
-    for (ComparePoint& p : out)
+    // Player memory: a texture codec's blocks are what the GPU holds; an image codec (and the raw
+    // input) keeps its coded views in CPU memory and decodes the one shown into one RGBA8 texture.
+    const uint64_t texture = uint64_t(set.width()) * uint64_t(set.height()) * 4;
+    for (ComparePoint& p : out) {
         p.peak = peak;
+        p.playerBytes = p.method == "astc" || p.method == "bc1" ? p.bytes : p.bytes + texture;
+    }
     return out;
+}
+
+float codecPeak(const ImageSet& set) {
+    float peak = 1.0f;
+    for (const ImageRGBA& img : set.images)
+        for (size_t i = 0; i < img.rgba.size(); ++i)
+            if (i % 4 != 3 && std::isfinite(img.rgba[i])) peak = std::max(peak, img.rgba[i]);
+    return peak;
 }
 
 std::array<int, 2> codedSizeForBytes(int width, int height, int views, int block, uint64_t bytes) {
@@ -278,11 +288,12 @@ uint64_t zstdCompressedSize(std::span<const std::byte> bytes, int level) {
 }
 
 std::string compareCsv(const std::vector<ComparePoint>& points) {
-    std::string csv = "method,params,bytes,psnr_db,ssim\n";
+    std::string csv = "method,params,bytes,psnr_db,ssim,player_bytes,access_frames\n";
     for (const ComparePoint& p : points) {
         char line[256];
-        std::snprintf(line, sizeof line, ",%llu,%.4f,%.6f\n", static_cast<unsigned long long>(p.bytes),
-                      p.psnrDb, p.ssim);
+        std::snprintf(line, sizeof line, ",%llu,%.4f,%.6f,%llu,%d\n",
+                      static_cast<unsigned long long>(p.bytes), p.psnrDb, p.ssim,
+                      static_cast<unsigned long long>(p.playerBytes), p.accessFrames);
         csv.append(p.method).append(",").append(p.params).append(line);
     }
     return csv;

@@ -11,7 +11,9 @@
 
 #include "eigenpack/core/ImageSet.h"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -29,7 +31,25 @@ struct ComparePoint {
     double psnrDb = 0; // the set PSNR (Metrics.h setPsnr): RGB over all views, peak 1
     double ssim = 0;   // mean over views, Gaussian11 on luminance (Metrics.h)
     float peak = 0;    // codecs: the value 8-bit code 255 stood for (0 for packs)
+    // Memory a player holds to show any view, GPU-resident + CPU-resident bytes
+    // (docs/compression-video.md): a pack's runtime estimate (RuntimeEstimate gpuBytes + cpuBytes);
+    // ASTC / BC1 their blocks as stored; JPEG / WebP / video / rgb8 one decoded RGBA8 texture
+    // (W x H x 4) + the coded bytes kept in CPU memory. 0: not known.
+    uint64_t playerBytes = 0;
+    // Frames decoded to show one view, worst case: 1 for packs and per-view codecs, up to the
+    // GOP for video (VideoBaselines.h).
+    int accessFrames = 1;
 };
+
+// The 8-bit scale every codec gets: peak = max(1, the set's largest finite RGB value); a value v
+// is coded as round(255 v / peak), clamped to [0, 255], and code b stands for b peak / 255.
+float codecPeak(const ImageSet& set);
+inline uint8_t codecByte(float v, float peak) {
+    return uint8_t(std::clamp(std::lround(double(v) / double(peak) * 255.0), 0L, 255L));
+}
+inline float codecValue(uint8_t b, float peak) {
+    return float(b) * peak / 255.0f;
+}
 
 struct CodecBaselineSettings {
     std::vector<int> astcBlocks{4, 6, 8, 12}; // square ASTC block sides (LDR, medium preset)
@@ -57,7 +77,8 @@ std::vector<ComparePoint> codecBaselines(const ImageSet& set, const CodecBaselin
 // zstd-compressed size of `bytes` at `level` (for comparing our rANS score coding with zstd).
 uint64_t zstdCompressedSize(std::span<const std::byte> bytes, int level);
 
-// Comparison points as CSV: header "method,params,bytes,psnr_db,ssim", one line per point.
+// Comparison points as CSV: header "method,params,bytes,psnr_db,ssim,player_bytes,access_frames",
+// one line per point (readers of the older five columns: QualityChart's parseCompareCsv takes both).
 std::string compareCsv(const std::vector<ComparePoint>& points);
 
 } // namespace eigenpack
