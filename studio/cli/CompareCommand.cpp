@@ -628,9 +628,8 @@ void CompareRun::writeOutputs() {
     writeSvgPlot(out / "compare_ssim.svg",
                  {"SSIM against total bytes (" + where + ")", "bytes (all views)", "mean SSIM", true},
                  ssimSeries);
-    std::printf("\n%s\n%s\nwrote    %s/{compare.csv, compare.md, compare_psnr.svg, compare_ssim.svg, "
-                "seams_zoom.png}\n",
-                table.c_str(), targets.c_str(), out.string().c_str());
+    std::printf("\n%s\n%s\nwrote    %s/{compare.csv, compare.md, compare_psnr.svg, compare_ssim.svg%s}\n",
+                table.c_str(), targets.c_str(), out.string().c_str(), o.packs ? ", seams_zoom.png" : "");
 }
 
 } // namespace
