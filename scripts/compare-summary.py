@@ -140,7 +140,8 @@ def video_main(argv):
             # Player memory: the pack point nearest in bytes that has one, scaled to `target`.
             known = [p for c in curves for p in c if p["player_bytes"]]
             near = min(known, key=lambda p: abs(math.log(p["bytes"] / target))) if known else None
-            return best, near["player_bytes"] / near["bytes"] if near else 0
+            close = near and abs(math.log(near["bytes"] / target)) < math.log(1.5)
+            return best, near["player_bytes"] / near["bytes"] if close else 0
         webp = [p for p in base if p["method"] == "webp"]
         methods = []
         for p in video:
