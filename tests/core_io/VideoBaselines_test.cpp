@@ -157,11 +157,10 @@ TEST_P(VideoCodecTest, EveryViewOfARingComesBackIntraOrInGops) {
     EXPECT_LT(gop.bytes, intra.bytes) << "predicted frames cost less than key frames";
 }
 
-TEST_P(VideoCodecTest, FailureNamesTheCodecAndTheRing) {
-    const VideoCodec codec = GetParam();
-    const auto& usable = probe().usable;
-    if (std::find(usable.begin(), usable.end(), codec) == usable.end())
-        GTEST_SKIP() << videoCodecName(codec) << " not available: " << missingText();
+// One codec is enough for the message (each ffmpeg start costs a few tenths of a second).
+TEST(VideoBaselines, FailureNamesTheCodecAndTheRing) {
+    if (probe().usable.empty()) GTEST_SKIP() << "no video codec available: " << missingText();
+    const VideoCodec codec = probe().usable.back();
     VideoBaselineSettings s;
     s.codecs = {codec};
     s.gops = {1};
