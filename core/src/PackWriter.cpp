@@ -5,6 +5,7 @@
 #include "eigenpack/core/PackWriter.h"
 
 #include "eigenpack/core/AtomicFile.h"
+#include "eigenpack/core/BasisTransform.h"
 #include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Half.h"
@@ -103,10 +104,51 @@ uint64_t int8RowBytes(const PackModel& model) {
     return bytes;
 }
 
+// BASE of a transform-coded pack (basisStorage 6): every row's f32 step in block order, then
+// serializeTransformRows of the levels, which the writer recovers from the rows (the forward
+// transform, rounded) and checks: the reader's inverse of them must give back the row exactly.
+std::vector<std::byte> transformBasisSection(const PackModel& model) {
+    if (!basisTransformFits(model))
+        throw Error(cat("pack writer: transform-coded basis rows need cells of at most ",
+                        kBasisTransformMaxSide, " pixels a side"));
+    std::vector<float> steps;
+    std::vector<uint32_t> lengths, planes;
+    std::vector<int32_t> levels;
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        const BlockModel& m = model.blocks[b];
+        if (m.k == 0) continue;
+        if (m.basisScale.size() != size_t(m.k))
+            throw Error(cat("pack writer: block ", b, ": a transform-coded basis needs a step per row"));
+        const BasisTransformer t = basisTransformerOf(m);
+        const size_t n = t.valueCount();
+        for (int j = 0; j < m.k; ++j) {
+            const size_t at = levels.size();
+            levels.resize(at + n);
+            const float step = m.basisScale[size_t(j)];
+            if (!transformRowLevels(t, std::span<const float>(m.basis.data() + size_t(j) * n, n), step,
+                                    std::span<int32_t>(levels.data() + at, n)))
+                throw Error(
+                    cat("pack writer: block ", b, " row ", j,
+                        " is not a transform-coded row at its step (transformQuantizeBasis makes them)"));
+            steps.push_back(step);
+            lengths.push_back(uint32_t(n));
+            planes.push_back(uint32_t(t.planeSize()));
+        }
+    }
+    if (levels.empty()) return {};
+    const std::vector<std::byte> rows = serializeTransformRows(encodeTransformRows(levels, lengths, planes));
+    std::vector<std::byte> out(4 * steps.size());
+    for (size_t i = 0; i < steps.size(); ++i)
+        storeLeF32(out.data() + 4 * i, steps[i]);
+    out.insert(out.end(), rows.begin(), rows.end());
+    return out;
+}
+
 // The coded BASE when the model's basis is quantised and coding it is smaller than plain int8
-// rows, or the levels do not fit int8 (wide); empty bytes otherwise.
+// rows, or the levels do not fit int8 (wide), or the rows are transform-coded; empty bytes otherwise.
 CodedBasis chosenCodedBasis(const PackModel& model) {
     if (!model.quantizedBasis) return {};
+    if (model.transformedBasis) return {transformBasisSection(model), true};
     CodedBasis coded = codedBasisSection(model);
     if (coded.bytes.empty() || (!coded.wide && coded.bytes.size() >= int8RowBytes(model))) return {};
     return coded;
@@ -436,7 +478,9 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.channelMode = uint8_t(model.channelMode);
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
-    h.basisStorage = !codedBase.empty()     ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
+    h.basisStorage = model.transformedBasis && model.quantizedBasis && !codedBase.empty()
+                         ? kBasisStorageTransformCoded
+                     : !codedBase.empty()   ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
                      : model.quantizedBasis ? kBasisStorageInt8Rows
                                             : kBasisStorageAsStorage;
     h.tableCrc = crc32(std::span<const std::byte>(table, l.count * kPackSectionEntrySize));

@@ -54,6 +54,7 @@ void quantizeBasis(PackModel& model, float scoreStep, int32_t maxLevel) {
         }
     }
     model.quantizedBasis = true;
+    model.transformedBasis = false;
 }
 
 } // namespace eigenpack

@@ -13,6 +13,7 @@
 // (sum of w_ji^2 over RGB values i) turns it into RGB error.
 #include "eigenpack/core/RateDistortion.h"
 
+#include "eigenpack/core/BasisTransform.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/core/Rebudget.h"
@@ -24,9 +25,11 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace eigenpack {
@@ -189,6 +192,59 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep) {
             bits += t[size_t(scoreSymbol(v).symbol)];
         c.bits[b].push_back(bits);
     });
+    return c;
+}
+
+// Transform-coded rows (basisStorage 6): per Pca block and component its step, coded bits and
+// squared coefficient rounding error (= the row's squared error: the transform is orthonormal),
+// split into RGB and alpha (joint RGBA: the Hadamard spreads every coefficient's error over the
+// four channels equally, so 3/4 and 1/4); plus the models' bytes.
+struct TransformRowCosts {
+    std::vector<std::vector<double>> bits, rgbError, alphaError;
+    double modelBytes = 0;
+};
+
+TransformRowCosts transformRowCosts(const PackModel& full, float scoreStep) {
+    TransformRowCosts c;
+    c.bits.resize(full.blocks.size());
+    c.rgbError.resize(full.blocks.size());
+    c.alphaError.resize(full.blocks.size());
+    std::vector<int32_t> levels;
+    std::vector<uint32_t> lengths, planes;
+    std::vector<std::pair<size_t, int>> rowOf; // (block, component) per row
+    for (size_t b = 0; b < full.blocks.size(); ++b) {
+        const BlockModel& m = full.blocks[b];
+        if (m.kind != BlockKind::Pca || m.k == 0) continue;
+        const BasisTransformer t = basisTransformerOf(m);
+        const size_t n = t.valueCount();
+        std::vector<double> coeffs(n);
+        for (int j = 0; j < m.k; ++j) {
+            forwardBasisTransform(t, std::span<const float>(m.basis.data() + size_t(j) * n, n), coeffs);
+            const float step = transformRowStep(
+                coeffs, j < int(m.eigenvalues.size()) ? m.eigenvalues[size_t(j)] : 0.0, scoreStep);
+            double error = 0;
+            for (double v : coeffs) {
+                const int32_t q = transformLevel(v, step);
+                levels.push_back(q);
+                const double e = v - double(q) * double(step);
+                error += e * e;
+            }
+            const double rgbShare = m.channelCount == 4 ? 0.75 : (m.firstChannel < 3 ? 1.0 : 0.0);
+            c.rgbError[b].push_back(rgbShare * error);
+            c.alphaError[b].push_back((1.0 - rgbShare) * error);
+            lengths.push_back(uint32_t(n));
+            planes.push_back(uint32_t(t.planeSize()));
+            rowOf.emplace_back(b, j);
+        }
+    }
+    c.modelBytes = 4;
+    if (lengths.empty()) return c;
+    const CodedRows models = encodeTransformRows(levels, lengths, planes, true);
+    for (const auto& f : models.classFreq)
+        c.modelBytes += 2 + 2.0 * double(f.size());
+    const std::vector<double> bits = transformRowBits(models, levels, lengths, planes);
+    for (size_t r = 0; r < rowOf.size(); ++r)
+        c.bits[rowOf[r].first].push_back(bits[r]);
     return c;
 }
 
@@ -468,8 +524,13 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         p.baseRgbError += double(views) * mc.rgbError;
     }
     const bool compactBlocks = packUsesCompactBlocks(full);
+    const bool transformed = settings.quantizedBasis && settings.transformBasis;
     Int8RowCosts rows;
-    if (settings.quantizedBasis) {
+    TransformRowCosts trows;
+    if (transformed) {
+        trows = transformRowCosts(full, settings.scoreStep);
+        p.baseBytes += trows.modelBytes;
+    } else if (settings.quantizedBasis) {
         rows = int8RowCosts(full, settings.scoreStep);
         p.baseBytes += rows.modelBytes;
     }
@@ -500,7 +561,10 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
             const double obj = rgb + settings.alphaWeight * alpha;
             // int8 rows: the rounding error e_i of each basis value adds s e_i to every view.
             double basisRgb = 0, basisAlpha = 0;
-            if (settings.quantizedBasis) {
+            if (transformed) {
+                basisRgb = trows.rgbError[b][size_t(j)];
+                basisAlpha = trows.alphaError[b][size_t(j)];
+            } else if (settings.quantizedBasis) {
                 const double scale = rows.scale[b][size_t(j)];
                 for (int i = 0; i < n && scale > 0; ++i) {
                     const double e = double(w[i]) - basisLevel(w[i], scale) * scale;
@@ -510,7 +574,11 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
             }
             RdStep s;
             // int8: the row's scale, class byte and coded values (kBasisStorageInt8Coded).
-            s.bytes = (settings.quantizedBasis ? 5.0 + rows.bits[b][size_t(j)] / 8.0 : elem * n) +
+            // Transform-coded: the step, class byte and coded levels (kBasisStorageTransformCoded).
+            const double rowBits = transformed               ? trows.bits[b][size_t(j)]
+                                   : settings.quantizedBasis ? rows.bits[b][size_t(j)]
+                                                             : 0.0;
+            s.bytes = (settings.quantizedBasis ? 5.0 + rowBits / 8.0 : elem * n) +
                       double(kPackEigenValueSize) + (quantized ? 1.0 + bits[slot] / 8.0 : 4.0 * views);
             s.gain = obj * kept - energy[slot] * (basisRgb + settings.alphaWeight * basisAlpha);
             p.steps[b].push_back(s);
@@ -598,7 +666,14 @@ struct RdPlanner::Cache {
     std::vector<bool> stepCosted;                                        // per step
 };
 
-RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight, bool int8Basis)
+bool rdTransformBasisDefault() {
+    const char* v = std::getenv("EIGENPACK_BASIS_TRANSFORM");
+    if (v && *v) return std::string_view(v) != "0";
+    return kRdTransformBasisDefault;
+}
+
+RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alphaWeight, bool int8Basis,
+                     bool transformBasis)
     : mFull(full), mSteps(steps.empty() ? rdStepCandidates() : std::move(steps)),
       mCache(std::make_unique<Cache>()) {
     for (size_t si = 0; si < mSteps.size(); ++si)
@@ -609,6 +684,7 @@ RdPlanner::RdPlanner(const PackModel& full, std::vector<float> steps, double alp
             cs.scoreStep = step;
             cs.alphaWeight = alphaWeight;
             cs.quantizedBasis = int8;
+            cs.transformBasis = int8 && transformBasis && basisTransformFits(full);
             mCandidates.push_back(cs);
             mStepOf.push_back(si);
         }
@@ -772,7 +848,12 @@ RdPlan RdPlanner::plan(const RdOptions& o, const RdPlanProgress& progress) const
 PackModel RdPlanner::planModel(const RdPlan& plan) const {
     PackModel pack = truncatePack(mFull, plan.k, plan.scoreStep); // quantizeScores in the same pass
     quantizeMeans(pack, meanStepFor(plan.scoreStep, pack.viewCount()));
-    if (plan.quantizedBasis) quantizeBasis(pack, plan.scoreStep);
+    if (plan.quantizedBasis) {
+        if (plan.candidate < mCandidates.size() && mCandidates[plan.candidate].transformBasis)
+            transformQuantizeBasis(pack, plan.scoreStep);
+        else
+            quantizeBasis(pack, plan.scoreStep);
+    }
     return pack;
 }
 
@@ -818,7 +899,7 @@ RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) con
 
 RdResult rateDistortionPack(const PackModel& full, const RdOptions& o) {
     std::vector<float> steps = o.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{o.scoreStep};
-    return RdPlanner(full, std::move(steps), o.alphaWeight, o.int8Basis).pack(o);
+    return RdPlanner(full, std::move(steps), o.alphaWeight, o.int8Basis, o.transformBasis).pack(o);
 }
 
 } // namespace eigenpack

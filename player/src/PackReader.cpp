@@ -149,6 +149,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     model.storage = encoding.storage;
     model.scoresPerView = h.scoresPerView;
     model.quantizedBasis = encoding.int8Basis;
+    model.transformedBasis = encoding.transformBasis;
 
     decodeViewSection(bytes, layout, sections, model, sourceName);
     const BlockCursors cursors = decodeBlockSection(bytes, layout, encoding, sections, model, sourceName);

@@ -30,20 +30,25 @@ PackEncoding checkPackHeader(const PackLayout& layout, const std::string& source
     if (h.scoreStorage != kScoreStorageFloat32 && !(quantized && h.version >= 2))
         fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ",
                              h.version, " (0 float32; 2 quantised, from version 2)"));
+    const bool transformBasis = e.transformBasis = h.basisStorage == kBasisStorageTransformCoded;
     const bool wideBasis = e.wideBasis = h.basisStorage == kBasisStorageWideCoded;
-    const bool codedBasis = e.codedBasis = h.basisStorage == kBasisStorageInt8Coded || wideBasis;
+    const bool codedBasis = e.codedBasis =
+        h.basisStorage == kBasisStorageInt8Coded || wideBasis || transformBasis;
     const bool int8Basis = e.int8Basis = h.basisStorage == kBasisStorageInt8Rows || codedBasis;
     if (h.basisStorage != kBasisStorageAsStorage && !(int8Basis && h.version >= (codedBasis ? 3u : 2u)))
         fail(sourceName,
              cat("header: basis storage ", h.basisStorage, " is not supported in version ", h.version,
-                 " (0 as the storage type; 3 int8 rows, from version 2; 4 coded int8 rows and 5 coded "
-                 "rows of levels up to 2047, from version 3)"));
+                 " (0 as the storage type; 3 int8 rows, from version 2; 4 coded int8 rows, 5 coded "
+                 "rows of levels up to 2047 and 6 transform-coded rows, from version 3)"));
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
         fail(sourceName, cat("header: image size ", h.imageWidth, "x", h.imageHeight, " outside [1, ",
                              kPackMaxImageSide, "]"));
     if (h.cellSize < 1 || h.cellSize > kPackMaxCellSize)
         fail(sourceName, cat("header: cell size ", h.cellSize, " outside [1, ", kPackMaxCellSize, "]"));
+    if (transformBasis && h.cellSize > uint32_t(kBasisTransformMaxSide))
+        fail(sourceName, cat("header: cell size ", h.cellSize, " is beyond transform-coded rows' ",
+                             kBasisTransformMaxSide, " (basis storage 6)"));
     const uint32_t columns = (h.imageWidth + h.cellSize - 1) / h.cellSize;
     const uint32_t rows = (h.imageHeight + h.cellSize - 1) / h.cellSize;
     if (h.gridColumns != columns || h.gridRows != rows)

@@ -5,6 +5,7 @@
 #include "eigenpack/player/ScoreDecoding.h"
 #include "eigenpack/player/StringCat.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -41,6 +42,49 @@ void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint
                 m.basis[size_t(j) * n + i] = float(values[at++]) * scale;
         }
         requireFinite<float>(m.basis, cat("section BASE: block ", b, " (level x scale): "), sourceName);
+    }
+}
+
+// BASE with basisStorage 6: Σk f32 steps, then transform-coded rows (decodeTransformRows), each
+// row's levels turned into its basis values by its block's BasisTransformer.
+void decodeTransformBasis(std::span<const std::byte> section, PackModel& model, uint64_t valueCount,
+                          const std::string& sourceName) {
+    std::vector<uint32_t> lengths, planes;
+    for (const BlockModel& m : model.blocks) {
+        if (m.k > 0 && (m.width > kBasisTransformMaxSide || m.height > kBasisTransformMaxSide ||
+                        m.channelCount < 1 || m.channelCount > 4))
+            fail(sourceName, cat("section BASE: a ", m.width, "x", m.height, " block of ", m.channelCount,
+                                 " channels cannot be transform-coded"));
+        lengths.insert(lengths.end(), size_t(m.k), uint32_t(m.valueCount()));
+        planes.insert(planes.end(), size_t(m.k), uint32_t(m.width * m.height));
+    }
+    if (4 * uint64_t(lengths.size()) > section.size())
+        fail(sourceName, cat("section BASE: ", section.size(), " bytes cannot hold the steps of ",
+                             lengths.size(), " basis rows"));
+    std::vector<int32_t> levels(static_cast<size_t>(valueCount));
+    decodeTransformRows(section.subspan(4 * lengths.size()), lengths, planes, levels, sourceName);
+    size_t row = 0, at = 0;
+    std::vector<BasisTransformer> shapes; // the few cell shapes (interior, right, bottom, corner)
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        BlockModel& m = model.blocks[b];
+        if (m.k == 0) continue;
+        auto it = std::find_if(shapes.begin(), shapes.end(), [&](const BasisTransformer& t) {
+            return t.width() == m.width && t.height() == m.height && t.channels() == m.channelCount;
+        });
+        if (it == shapes.end())
+            it = shapes.insert(shapes.end(), BasisTransformer(m.width, m.height, m.channelCount));
+        const size_t n = size_t(m.valueCount());
+        for (int j = 0; j < m.k; ++j, ++row) {
+            const float step = loadLeF32(section.data() + 4 * row);
+            if (!(step >= 0) || !std::isfinite(step))
+                fail(sourceName,
+                     cat("section BASE: block ", b, " row ", j, ": step ", step, " is not >= 0 and finite"));
+            m.basisScale[size_t(j)] = step;
+            it->inverse(std::span<const int32_t>(levels.data() + at, n), step,
+                        std::span<float>(m.basis.data() + size_t(j) * n, n));
+            at += n;
+        }
+        requireFinite<float>(m.basis, cat("section BASE: block ", b, " (inverse transform): "), sourceName);
     }
 }
 
@@ -84,7 +128,10 @@ void finishValueSections(std::span<const std::byte> bytes, const PackEncoding& e
                          sourceName);
     else if (meanCursor != meanTotal)
         fail(sourceName, cat("section MEAN: ", meanTotal, " values, but the blocks use ", meanCursor));
-    if (codedBasis) {
+    if (encoding.transformBasis) {
+        decodeTransformBasis(bytes.subspan(size_t(basis.offset), size_t(basis.size)), model, basisCursor,
+                             sourceName);
+    } else if (codedBasis) {
         decodeCodedBasis(bytes.subspan(size_t(basis.offset), size_t(basis.size)), model, basisCursor,
                          wideBasis ? kBasisWideMaxMagnitude : kBasisInt8MaxMagnitude, sourceName);
     } else if (basisByteCursor != basis.size) {

@@ -1,6 +1,12 @@
-// Decoding of coded integer rows (basisStorage 4 and 5, QMEA): read once at load (ScoreDecoding.h).
+// Decoding of coded integer rows (basisStorage 4 and 5, QMEA) and of transform-coded basis rows
+// (basisStorage 6, BasisTransformer in PackFormat.h): read once at load (ScoreDecoding.h).
+#include "PackSections.h"
 #include "eigenpack/player/RansCore.h"
 #include "eigenpack/player/ScoreDecoding.h"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
 
 namespace eigenpack {
 
@@ -78,6 +84,161 @@ void decodeRows(const CodedRows& r, std::span<const uint32_t> rowLength, std::sp
         }
     }
     if (!in.finished()) failIn(sourceName, section, "coded rows: stream does not decode to its end");
+}
+
+namespace {
+
+// Cn[x][u] = round(2^20 c_u cos(pi (2x + 1) u / 2n)), entry [x * n + u].
+std::vector<int64_t> cosineMatrix(int n) {
+    std::vector<int64_t> m(size_t(n) * size_t(n));
+    const double unit = std::ldexp(1.0, kBasisTransformFixedBits);
+    for (int x = 0; x < n; ++x)
+        for (int u = 0; u < n; ++u) {
+            const double c = std::sqrt((u == 0 ? 1.0 : 2.0) / n);
+            m[size_t(x) * size_t(n) + size_t(u)] = int64_t(
+                std::nearbyint(unit * c * std::cos(std::numbers::pi * double(2 * x + 1) * u / (2.0 * n))));
+        }
+    return m;
+}
+
+} // namespace
+
+BasisTransformer::BasisTransformer(int width, int height, int channels)
+    : mWidth(width), mHeight(height), mChannels(channels) {
+    if (width < 1 || height < 1 || width > kBasisTransformMaxSide || height > kBasisTransformMaxSide ||
+        channels < 1 || channels > 4)
+        throw std::invalid_argument("basis transform: unsupported cell shape");
+    for (int d = 0; d <= width + height - 2; ++d)
+        for (int v = std::max(0, d - width + 1); v <= std::min(d, height - 1); ++v)
+            mScan.push_back(uint32_t(v * width + (d - v)));
+    mCw = cosineMatrix(width);
+    mCh = cosineMatrix(height);
+}
+
+void BasisTransformer::inverse(std::span<const int32_t> levels, float scale, std::span<float> out) const {
+    const size_t w = size_t(mWidth), h = size_t(mHeight), plane = planeSize();
+    const bool hadamard = mChannels == 4;
+    std::vector<int64_t> q(plane), t(plane), a(plane * size_t(mChannels));
+    for (int p = 0; p < mChannels; ++p) {
+        std::fill(q.begin(), q.end(), 0);
+        bool any = false;
+        for (size_t s = 0; s < plane; ++s) {
+            q[mScan[s]] = levels[size_t(p) * plane + s];
+            any = any || q[mScan[s]] != 0;
+        }
+        int64_t* ap = a.data() + size_t(p) * plane;
+        if (!any) {
+            std::fill(ap, ap + plane, 0);
+            continue;
+        }
+        // t[v][x] = sum_u Cw[x][u] q[v][u]
+        std::fill(t.begin(), t.end(), 0);
+        for (size_t v = 0; v < h; ++v)
+            for (size_t u = 0; u < w; ++u) {
+                const int64_t c = q[v * w + u];
+                if (c == 0) continue;
+                for (size_t x = 0; x < w; ++x)
+                    t[v * w + x] += mCw[x * w + u] * c;
+            }
+        // a[y][x] = sum_v Ch[y][v] t[v][x]
+        std::fill(ap, ap + plane, 0);
+        for (size_t v = 0; v < h; ++v)
+            for (size_t y = 0; y < h; ++y) {
+                const int64_t c = mCh[y * h + v];
+                for (size_t x = 0; x < w; ++x)
+                    ap[y * w + x] += c * t[v * w + x];
+            }
+    }
+    const double unit = double(scale) * std::ldexp(1.0, -(2 * kBasisTransformFixedBits + (hadamard ? 1 : 0)));
+    const size_t ch = size_t(mChannels);
+    for (size_t i = 0; i < plane; ++i)
+        for (size_t c = 0; c < ch; ++c) {
+            int64_t v = 0;
+            if (hadamard) {
+                for (size_t p = 0; p < 4; ++p)
+                    v += (std::popcount(c & p) & 1) ? -a[p * plane + i] : a[p * plane + i];
+            } else {
+                v = a[c * plane + i];
+            }
+            out[i * ch + c] = float(double(v) * unit);
+        }
+}
+
+void decodeTransformRows(std::span<const std::byte> bytes, std::span<const uint32_t> rowLength,
+                         std::span<const uint32_t> planeLength, std::span<int32_t> out,
+                         const std::string& sourceName) {
+    const std::string section = "BASE";
+    struct Entry {
+        uint16_t start = 0, freq = 0;
+    };
+    size_t at = 0;
+    auto need = [&](uint64_t n, const char* what) {
+        if (n > bytes.size() - at)
+            failIn(sourceName, section,
+                   cat("transform rows truncated in ", what, " (", bytes.size(), " bytes)"));
+    };
+    need(4, "the model count");
+    const uint32_t modelCount = loadLe32(bytes.data());
+    at = 4;
+    if (modelCount % kBasisTransformContexts != 0 ||
+        modelCount > uint32_t(kBasisTransformMaxClasses * kBasisTransformContexts))
+        failIn(sourceName, section,
+               cat(modelCount, " models (a multiple of ", kBasisTransformContexts, ", at most ",
+                   kBasisTransformMaxClasses * kBasisTransformContexts, ")"));
+    const Models models = loadModels(bytes, at, modelCount, [&](const std::string& what) {
+        failIn(sourceName, section, "transform rows: " + what);
+    });
+    const size_t rowCount = rowLength.size();
+    need(rowCount, "the row classes");
+    std::vector<uint8_t> rowClass(rowCount);
+    const uint32_t classCount = modelCount / kBasisTransformContexts;
+    for (size_t i = 0; i < rowCount; ++i) {
+        rowClass[i] = uint8_t(bytes[at + i]);
+        if (rowClass[i] >= classCount)
+            failIn(sourceName, section, cat("row ", i, " uses class ", rowClass[i], " of ", classCount));
+    }
+    at += rowCount;
+    need(4, "the stream");
+    const std::span<const std::byte> stream = bytes.subspan(at);
+    uint64_t total = 0;
+    for (uint32_t n : rowLength)
+        total += n;
+    if (total != out.size() || planeLength.size() != rowCount)
+        failIn(sourceName, section, cat("transform rows: ", total, " values for ", out.size()));
+    if (total > kScoreMaxScoresPerByte * stream.size())
+        failIn(sourceName, section, cat(total, " values cannot be coded in ", stream.size(), " bytes"));
+    std::vector<std::vector<uint8_t>> lookup(models.size());
+    std::vector<std::vector<Entry>> entries(models.size());
+    for (size_t k = 0; k < models.size(); ++k)
+        if (!models[k].empty() && !buildDecodeTables(models[k], lookup[k], entries[k]))
+            failIn(sourceName, section, cat("model ", k, ": frequencies do not sum to ", kScoreProbScale));
+    RansReader in(stream.data(), stream.data() + stream.size());
+    size_t pos = 0;
+    for (size_t r = 0; r < rowCount; ++r) {
+        const size_t base = size_t(rowClass[r]) * kBasisTransformContexts;
+        const uint32_t plane = planeLength[r];
+        if (plane == 0 || rowLength[r] % plane != 0)
+            failIn(sourceName, section, cat("transform rows: row ", r, " is not whole planes"));
+        for (uint32_t p = 0; p < rowLength[r] / plane; ++p) {
+            int32_t prev = 0, before = 0;
+            for (uint32_t s = 0; s < plane; ++s) {
+                const size_t k = base + size_t(basisTransformContext(prev, before, s));
+                if (lookup[k].empty())
+                    failIn(sourceName, section, cat("row ", r, " uses model ", k, ", which is empty"));
+                int64_t q = 0;
+                if (!in.value(lookup[k], entries[k], q))
+                    failIn(sourceName, section, cat("transform rows: stream ends early in row ", r));
+                if (q > kBasisWideMaxMagnitude || -q > kBasisWideMaxMagnitude)
+                    failIn(sourceName, section,
+                           cat("row ", r, ": level ", q, " outside [-", kBasisWideMaxMagnitude, ", ",
+                               kBasisWideMaxMagnitude, "]"));
+                out[pos++] = int32_t(q);
+                before = prev;
+                prev = int32_t(q);
+            }
+        }
+    }
+    if (!in.finished()) failIn(sourceName, section, "transform rows: stream does not decode to its end");
 }
 
 } // namespace eigenpack

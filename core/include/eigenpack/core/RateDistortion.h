@@ -61,7 +61,17 @@ struct RdCostSettings {
     // Basis rows as int8 x scale (quantizeBasis) instead of the pack's storage type: n + 4 bytes a
     // row, and the rounding error of the row (times the component's energy) taken off its gain.
     bool quantizedBasis = false;
+    // With quantizedBasis: the rows transform-coded (transformQuantizeBasis, basisStorage 6):
+    // their coded levels' bytes and the coefficients' rounding error.
+    bool transformBasis = false;
 };
+
+// Whether the planner transform-codes its quantised basis rows (basisStorage 6,
+// docs/spatial-coding.md) when none is asked for: kRdTransformBasisDefault, or the environment
+// variable EIGENPACK_BASIS_TRANSFORM ("0" off, anything else on) when set, so a bake or
+// comparison can be measured both ways.
+inline constexpr bool kRdTransformBasisDefault = true;
+bool rdTransformBasisDefault();
 
 // The costs and gains of every component of `full`'s Pca blocks, plus what does not depend on k.
 struct RdProblem {
@@ -94,7 +104,8 @@ struct RdOptions {
     // best prediction (smallest error for Bytes, fewest bytes for Psnr).
     float scoreStep = -1;
     double alphaWeight = 0;
-    bool int8Basis = true; // also consider int8 basis rows (with quantised scores)
+    bool int8Basis = true;                           // also consider int8 basis rows (with quantised scores)
+    bool transformBasis = rdTransformBasisDefault(); // those rows transform-coded (where cells fit)
 };
 
 // Where a plan's time went (seconds, wall clock).
@@ -149,7 +160,7 @@ class RdPlanner {
     // steps: 0 (float scores) and/or positive steps; empty = rdStepCandidates(). int8Basis: also
     // try int8 basis rows with every positive step (the better prediction wins).
     RdPlanner(const PackModel& full, std::vector<float> steps = {}, double alphaWeight = 0,
-              bool int8Basis = true);
+              bool int8Basis = true, bool transformBasis = rdTransformBasisDefault());
     ~RdPlanner();
     RdPlanner(const RdPlanner&) = delete;
     RdPlanner& operator=(const RdPlanner&) = delete;

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace eigenpack {
 
@@ -50,6 +51,27 @@ inline constexpr uint8_t kBasisStorageInt8Coded = 4;
 inline constexpr uint8_t kBasisStorageWideCoded = 5;
 inline constexpr int32_t kBasisInt8MaxMagnitude = 127;
 inline constexpr int32_t kBasisWideMaxMagnitude = 2047;
+// 6 (v3, added 2026-12-23): transform-coded rows. Each basis row is coded as the integer levels
+// of its 2-D DCT-II over the cell (per channel; joint RGBA rows first through a 4-point Hadamard
+// across the channels), levels up to kBasisWideMaxMagnitude times one float32 step per row,
+// rANS-coded with contexts (BasisTransformer below, docs/pack-format.md). Cells of at most
+// kBasisTransformMaxSide pixels a side.
+inline constexpr uint8_t kBasisStorageTransformCoded = 6;
+inline constexpr int32_t kBasisTransformMaxSide = 64;
+// The coefficient models: kBasisTransformContexts per row class, at most kBasisTransformMaxClasses classes.
+inline constexpr int kBasisTransformContexts = 8;
+inline constexpr int kBasisTransformMaxClasses = 32;
+// Fractional bits of the decoder's integer cosine matrices.
+inline constexpr int kBasisTransformFixedBits = 20;
+// The context of a coefficient at scan index s of its plane from the two levels before it in the
+// same plane (0 where there are none): 7 for the first (DC) coefficient, else a bucket of
+// 2 |previous| + |beforePrevious|: 0, 1, 2, 3-4, 5-8, 9-16, > 16 -> 0..6.
+inline int basisTransformContext(int32_t previous, int32_t beforePrevious, uint32_t s) {
+    if (s == 0) return kBasisTransformContexts - 1;
+    const int64_t a = 2 * int64_t(previous < 0 ? -int64_t(previous) : previous) +
+                      (beforePrevious < 0 ? -int64_t(beforePrevious) : beforePrevious);
+    return a <= 2 ? int(a) : a <= 4 ? 3 : a <= 8 ? 4 : a <= 16 ? 5 : 6;
+}
 // A basis value's integer level at a row scale (0 for scale 0), rounded and clamped to
 // ±kBasisWideMaxMagnitude; the stored value is level * scale.
 inline int32_t basisLevel(double value, double scale) {
@@ -386,5 +408,39 @@ inline constexpr uint64_t packEigenValueSize(uint32_t version) {
 }
 inline constexpr uint64_t kPackEigenValueSize = 4; // what the writer writes (kPackFormatVersion)
 inline constexpr uint64_t kPackEigenPairSize = 2 * kPackEigenValueSize;
+
+// Transform-coded basis rows (basisStorage 6) of one cell shape: width x height pixels of
+// `channels` interleaved channels (1, or 4 for joint RGBA). A row's levels are `channels` planes
+// of width x height coefficients each, every plane in scan order (scan()). Plane p, coefficient
+// (u, v) (u horizontal frequency < width, v vertical < height) is the DCT-II coefficient of the
+// row's channel p (joint RGBA: of Hadamard plane p, (1/2) sum_c (-1)^popcount(c & p) channel c).
+// The decoder is exact integer arithmetic, so every machine gets the same floats:
+//   t[v][x] = sum_u Cw[x][u] q[v][u],  a[y][x] = sum_v Ch[y][v] t[v][x]    (int64)
+//   joint RGBA: a_c = sum_p (-1)^popcount(c & p) a_p;  value = float(double(a) * (scale * 2^-s))
+// with Cn[x][u] = round(2^20 c_u cos(pi (2x + 1) u / 2n)), c_0 = sqrt(1/n), c_u = sqrt(2/n), and
+// s = 40 (41 with the Hadamard's 1/2). Built in the player (RowDecoding.cpp).
+class BasisTransformer {
+  public:
+    // Throws std::invalid_argument unless 1 <= width, height <= kBasisTransformMaxSide and
+    // channels is 1..4.
+    BasisTransformer(int width, int height, int channels);
+    int width() const { return mWidth; }
+    int height() const { return mHeight; }
+    int channels() const { return mChannels; }
+    size_t planeSize() const { return size_t(mWidth) * size_t(mHeight); }
+    size_t valueCount() const { return planeSize() * size_t(mChannels); }
+    // Scan index -> position v * width + u in a plane: anti-diagonals d = u + v in increasing
+    // order, v increasing along each.
+    const std::vector<uint32_t>& scan() const { return mScan; }
+    // The cosine matrix of side n (width or height), entry [x * n + u].
+    const std::vector<int64_t>& matrix(bool vertical) const { return vertical ? mCh : mCw; }
+    // levels: valueCount() levels (|level| <= kBasisWideMaxMagnitude), out: valueCount() values.
+    void inverse(std::span<const int32_t> levels, float scale, std::span<float> out) const;
+
+  private:
+    int mWidth, mHeight, mChannels;
+    std::vector<uint32_t> mScan;
+    std::vector<int64_t> mCw, mCh;
+};
 
 } // namespace eigenpack

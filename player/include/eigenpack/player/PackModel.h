@@ -79,6 +79,10 @@ struct PackModel {
     // (basisStorage 5, v3); set it with quantizeBasis (RateDistortion.h) so the model's floats
     // are exactly what a reader gives back.
     bool quantizedBasis = false;
+    // With quantizedBasis (basisStorage 6): every row is the inverse transform of integer levels
+    // (BasisTransformer, PackFormat.h) at the row's basisScale, the levels' step; set it with
+    // transformQuantizeBasis (BasisTransform.h) so the floats are exactly what a reader decodes.
+    bool transformedBasis = false;
     // 0: MEAN in `storage`. > 0: every mean value is a multiple q * meanStep, stored as coded
     // integers (format v3, section QMEA instead of MEAN); set it with quantizeMeans.
     float meanStep = 0;

@@ -1,0 +1,65 @@
+// Transform coding of basis rows (pack basisStorage 6, docs/pack-format.md and
+// docs/spatial-coding.md): each cell's eigen-image row goes through an orthonormal 2-D DCT per
+// channel (joint RGBA: after a 4-point Hadamard across the channels), its coefficients are rounded
+// to levels of one step per row, and the levels are rANS-coded with contexts. The player decodes
+// them at load (BasisTransformer::inverse, exact integer arithmetic) into the same runtime basis
+// as every other basis storage. The transform is orthonormal, so a coefficient rounding error e
+// costs e^2 x eigenvalue exactly as a basis value's does: the rate-distortion budget's step rule
+// (basisRowScale) carries over to coefficients unchanged.
+#pragma once
+
+#include "eigenpack/player/PackFormat.h"
+#include "eigenpack/player/PackModel.h"
+#include "eigenpack/player/ScoreDecoding.h" // CodedRows
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace eigenpack {
+
+// Whether every block of the model fits the transform (cells of at most kBasisTransformMaxSide
+// pixels a side, 1 to 4 channels).
+bool basisTransformFits(const PackModel& model);
+
+// The transformer of block m's shape.
+BasisTransformer basisTransformerOf(const BlockModel& m);
+
+// The exact (double) orthonormal transform of one row (t.valueCount() values, pixels row-major,
+// channels interleaved) into coefficients in t's layout (planes, each in scan order).
+void forwardBasisTransform(const BasisTransformer& t, std::span<const float> row, std::span<double> coeffs);
+
+// A row's coefficient step: max |coefficient| / kBasisWideMaxMagnitude, coarsened to
+// scoreStep / sqrt(eigenvalue) when that is larger (basisRowScale's rule).
+float transformRowStep(std::span<const double> coeffs, double eigenvalue, float scoreStep);
+
+// A coefficient's level at a step: rounding with the zero bin widened by kScoreRoundingOffset, as
+// scores are quantised, clamped to +-kBasisWideMaxMagnitude (0 for step 0).
+int32_t transformLevel(double coefficient, float step);
+
+// Transform-quantises every Pca row of the model: levels at transformRowStep, the row replaced by
+// BasisTransformer::inverse of them (what a reader decodes), basisScale = the steps; sets
+// quantizedBasis and transformedBasis. Throws Error when !basisTransformFits(model).
+void transformQuantizeBasis(PackModel& model, float scoreStep);
+
+// The levels of a transform-coded row (the writer's side: forward transform of the row / step,
+// rounded); false when the row is not exactly BasisTransformer::inverse of them.
+bool transformRowLevels(const BasisTransformer& t, std::span<const float> row, float step,
+                        std::span<int32_t> levels);
+
+// The class of a row of levels (one model set per class): floor(2 log2(1 + rms)), at most
+// kBasisTransformMaxClasses - 1.
+int transformRowClass(std::span<const int32_t> levels);
+
+// Coding (RowEncoding.cpp). Rows of levels (rowLength[r] each, in planes of planeLength[r]) as one
+// rANS stream, coefficient models per (row class, context): classFreq holds classes x
+// kBasisTransformContexts models. modelsOnly: the models and classes, no stream (cost estimates).
+CodedRows encodeTransformRows(std::span<const int32_t> levels, std::span<const uint32_t> rowLength,
+                              std::span<const uint32_t> planeLength, bool modelsOnly = false);
+// Bits the models of encodeTransformRows spend on each row (symbols and extra bits).
+std::vector<double> transformRowBits(const CodedRows& models, std::span<const int32_t> levels,
+                                     std::span<const uint32_t> rowLength, std::span<const uint32_t> planeLength);
+// The section bytes after the steps: u32 model count, the models, the row classes, the stream.
+std::vector<std::byte> serializeTransformRows(const CodedRows& rows);
+
+} // namespace eigenpack
