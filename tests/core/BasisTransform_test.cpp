@@ -1,0 +1,345 @@
+// Transform-coded basis rows (basisStorage 6, BasisTransform.h): the coded levels round trip
+// bit-exactly, the reader decodes exactly the writer's own dequantised basis, fine steps reach the
+// float reconstruction, damage to the section is a one-line error naming the file.
+#include "../../player/src/PackSections.h" // decodeTransformRows (the reader's internal decoder)
+#include "PackTestModels.h"
+#include "eigenpack/core/BasisTransform.h"
+#include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/Quantize.h"
+#include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/player/Error.h"
+#include "eigenpack/player/PackReader.h"
+#include "eigenpack/player/Reconstructor.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <gtest/gtest.h>
+#include <numbers>
+#include <random>
+
+using namespace eigenpack;
+using eigenpack::test::makeTestModel;
+using eigenpack::test::orthonormalise;
+
+namespace {
+
+// The file with section `id`'s payload replaced (sections re-placed, CRCs and header rewritten),
+// so the decoder itself, not the checksum, meets the damage.
+std::vector<std::byte> withSection(const std::vector<std::byte>& bytes, uint32_t id,
+                                   const std::vector<std::byte>& payload) {
+    const PackLayout layout = readPackLayout(bytes, "in");
+    std::vector<std::vector<std::byte>> payloads;
+    for (const PackSectionEntry& e : layout.sections)
+        payloads.push_back(e.id == id ? payload
+                                      : std::vector<std::byte>(bytes.begin() + std::ptrdiff_t(e.offset),
+                                                               bytes.begin() + std::ptrdiff_t(e.offset + e.size)));
+    const size_t tableBytes = layout.sections.size() * kPackSectionEntrySize;
+    std::vector<uint64_t> offsets;
+    uint64_t end = kPackHeaderSize + tableBytes;
+    for (const auto& p : payloads) {
+        offsets.push_back(packAlignUp(end));
+        end = offsets.back() + p.size();
+    }
+    std::vector<std::byte> out(size_t(packAlignUp(end)), std::byte{0});
+    for (size_t i = 0; i < payloads.size(); ++i) {
+        std::copy(payloads[i].begin(), payloads[i].end(), out.begin() + std::ptrdiff_t(offsets[i]));
+        PackSectionEntry e = layout.sections[i];
+        e.offset = offsets[i];
+        e.size = payloads[i].size();
+        e.crc = crc32(payloads[i]);
+        encodePackSectionEntry(out.data() + kPackHeaderSize + i * kPackSectionEntrySize, e);
+    }
+    PackHeader h = layout.header;
+    h.fileSize = out.size();
+    h.tableCrc = crc32(std::span<const std::byte>(out.data() + kPackHeaderSize, tableBytes));
+    encodePackHeader(out.data(), h);
+    return out;
+}
+
+std::vector<std::byte> sectionOf(const std::vector<std::byte>& bytes, uint32_t id) {
+    const PackSectionEntry e = *readPackLayout(bytes, "in").find(id);
+    return {bytes.begin() + std::ptrdiff_t(e.offset), bytes.begin() + std::ptrdiff_t(e.offset + e.size)};
+}
+
+std::string parseError(const std::vector<std::byte>& bytes) {
+    try {
+        parsePack(bytes, "spatial.epk");
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "no error";
+}
+
+// A model of smooth eigen-images (low-frequency cosines over each cell, orthonormalised): what
+// real bases look like, unlike makeTestModel's white noise.
+PackModel smoothModel(ChannelMode mode, unsigned seed) {
+    PackModel m = makeTestModel(mode, StorageType::Float32, seed, 12);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> phase(0.0, 2.0 * std::numbers::pi), freq(0.2, 1.2);
+    for (BlockModel& b : m.blocks) {
+        const int n = b.valueCount();
+        for (int j = 0; j < b.k; ++j) {
+            const double fx = freq(rng), fy = freq(rng), p = phase(rng);
+            for (int y = 0; y < b.height; ++y)
+                for (int x = 0; x < b.width; ++x)
+                    for (int c = 0; c < b.channelCount; ++c)
+                        b.basis[size_t(j) * size_t(n) + size_t((y * b.width + x) * b.channelCount + c)] =
+                            float(std::cos(fx * x + fy * y + p + 0.1 * c) + 0.01 * (j + 1) * c);
+        }
+        orthonormalise(b.basis, b.k, n);
+    }
+    return m;
+}
+
+} // namespace
+
+TEST(BasisTransform, InverseOfTheForwardTransformGivesTheRowBack) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+    for (auto [w, h, ch] : {std::tuple{4, 4, 4}, {10, 10, 4}, {6, 10, 4}, {1, 1, 4}, {7, 3, 1}, {64, 64, 1}}) {
+        const BasisTransformer t(w, h, ch);
+        ASSERT_EQ(t.scan().size(), size_t(w * h));
+        std::vector<bool> seen(size_t(w * h), false);
+        for (uint32_t p : t.scan())
+            seen[p] = true;
+        EXPECT_EQ(std::count(seen.begin(), seen.end(), true), w * h) << "the scan visits every coefficient";
+        std::vector<float> row(t.valueCount()), back(t.valueCount());
+        for (float& v : row)
+            v = unit(rng);
+        std::vector<double> c(t.valueCount());
+        forwardBasisTransform(t, row, c);
+        // Orthonormal: the energy is kept.
+        double e0 = 0, e1 = 0;
+        for (size_t i = 0; i < row.size(); ++i) {
+            e0 += double(row[i]) * row[i];
+            e1 += c[i] * c[i];
+        }
+        EXPECT_NEAR(e1, e0, 1e-9 * e0) << w << "x" << h << "x" << ch;
+        // Levels at a fine step come back within the step (plus the integer matrices' rounding).
+        const float step = 1e-3f;
+        std::vector<int32_t> q(t.valueCount());
+        for (size_t i = 0; i < q.size(); ++i)
+            q[i] = int32_t(std::nearbyint(c[i] / step));
+        t.inverse(q, step, back);
+        double err = 0;
+        for (size_t i = 0; i < row.size(); ++i)
+            err += double(back[i] - row[i]) * (back[i] - row[i]);
+        EXPECT_LE(err, double(row.size()) * step * step / 4 * 1.05) << w << "x" << h << "x" << ch;
+        // The writer recovers exactly these levels from the decoded row.
+        std::vector<int32_t> recovered(q.size());
+        ASSERT_TRUE(transformRowLevels(t, back, step, recovered));
+        EXPECT_EQ(recovered, q);
+    }
+    EXPECT_THROW(BasisTransformer(65, 4, 4), std::invalid_argument);
+    EXPECT_THROW(BasisTransformer(4, 4, 0), std::invalid_argument);
+}
+
+TEST(BasisTransform, CodedLevelsRoundTripBitExactly) {
+    std::mt19937 rng(5);
+    std::vector<int32_t> levels;
+    std::vector<uint32_t> lengths, planes;
+    // Rows of many shapes and magnitudes: zeros, small, geometric decay, the extreme levels.
+    for (int r = 0; r < 60; ++r) {
+        const int w = 1 + r % 10, h = 1 + (r / 3) % 7, ch = r % 2 ? 4 : 1;
+        const uint32_t n = uint32_t(w * h * ch);
+        const double scale = r % 5 == 0 ? 0.0 : std::pow(3.0, r % 8);
+        std::normal_distribution<double> g(0.0, 1.0);
+        for (uint32_t i = 0; i < n; ++i) {
+            const double decay = scale / (1.0 + double(i % uint32_t(w * h)));
+            levels.push_back(int32_t(std::clamp(std::nearbyint(g(rng) * decay), -2047.0, 2047.0)));
+        }
+        if (r == 7) levels.back() = kBasisWideMaxMagnitude;
+        if (r == 9) levels.back() = -kBasisWideMaxMagnitude;
+        lengths.push_back(n);
+        planes.push_back(uint32_t(w * h));
+    }
+    const CodedRows coded = encodeTransformRows(levels, lengths, planes);
+    const std::vector<std::byte> bytes = serializeTransformRows(coded);
+    std::vector<int32_t> back(levels.size(), 12345);
+    decodeTransformRows(bytes, lengths, planes, back, "rows.epk");
+    EXPECT_EQ(back, levels);
+    // The cost model prices the same stream: its bits are within a few bytes of the stream's.
+    double bits = 0;
+    for (double b : transformRowBits(coded, levels, lengths, planes))
+        bits += b;
+    EXPECT_NEAR(bits / 8.0, double(coded.stream.size()), 8.0 + 0.01 * double(coded.stream.size()));
+    // Truncated or cut short: one line naming the file and the section.
+    for (size_t cut : {size_t(2), bytes.size() / 2, bytes.size() - 1}) {
+        const std::vector<std::byte> shorter(bytes.begin(), bytes.begin() + std::ptrdiff_t(cut));
+        try {
+            decodeTransformRows(shorter, lengths, planes, back, "rows.epk");
+            ADD_FAILURE() << "no error at " << cut;
+        } catch (const Error& e) {
+            const std::string what = e.what();
+            EXPECT_EQ(what.rfind("rows.epk: section BASE: ", 0), 0u) << what;
+            EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+        }
+    }
+    EXPECT_THROW(encodeTransformRows(std::vector<int32_t>{2048}, std::vector<uint32_t>{1},
+                                     std::vector<uint32_t>{1}),
+                 Error);
+}
+
+TEST(BasisTransform, ReaderDecodesExactlyTheWritersDequantisedBasis) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
+        PackModel m = smoothModel(mode, 11);
+        quantizeScores(m, 0.02f);
+        transformQuantizeBasis(m, 0.02f);
+        ASSERT_TRUE(m.quantizedBasis && m.transformedBasis);
+        const std::vector<std::byte> bytes = serializePack(m);
+        const PackLayout layout = readPackLayout(bytes, "spatial.epk");
+        EXPECT_EQ(layout.header.basisStorage, kBasisStorageTransformCoded);
+        EXPECT_EQ(layout.header.version, kPackFormatVersion);
+        const PackModel back = parsePack(bytes, "spatial.epk");
+        EXPECT_TRUE(back.transformedBasis);
+        for (size_t b = 0; b < m.blocks.size(); ++b) {
+            ASSERT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b; // float ==, every value
+            ASSERT_EQ(back.blocks[b].basisScale, m.blocks[b].basisScale) << b;
+        }
+        EXPECT_EQ(serializePack(back), bytes);
+        EXPECT_EQ(packFileSize(m), bytes.size());
+    }
+}
+
+TEST(BasisTransform, FineStepsReachTheFloatReconstruction) {
+    const PackModel full = smoothModel(ChannelMode::JointRgba, 13);
+    double previous = 0;
+    // Step at the level limit (no score step), then ever coarser score steps: the error grows
+    // with the step and is tiny at the finest.
+    for (float scoreStep : {0.0f, 0.001f, 0.01f, 0.1f}) {
+        PackModel m = full;
+        transformQuantizeBasis(m, scoreStep);
+        double err = 0, energy = 0;
+        for (int v = 0; v < m.viewCount(); ++v) {
+            const ImageRGBA a = reconstructView(full, v), b = reconstructView(m, v);
+            for (size_t i = 0; i < a.rgba.size(); ++i) {
+                err += std::pow(double(a.rgba[i]) - b.rgba[i], 2);
+                energy += std::pow(double(a.rgba[i]), 2);
+            }
+        }
+        if (scoreStep == 0.0f) EXPECT_LT(err, 1e-8 * energy);
+        if (scoreStep > 0.0f) EXPECT_GE(err, previous * 0.9999) << scoreStep;
+        previous = err;
+    }
+}
+
+TEST(BasisTransform, SmoothRowsCodeSmallerThanCodedPixelRows) {
+    PackModel pixels = smoothModel(ChannelMode::JointRgba, 17);
+    quantizeScores(pixels, 0.01f);
+    PackModel spatial = pixels;
+    quantizeBasis(pixels, 0.01f);
+    transformQuantizeBasis(spatial, 0.01f);
+    const auto basisBytes = [](const PackModel& m) {
+        return readPackLayout(serializePack(m), "x").find(kSectionBasis)->size;
+    };
+    EXPECT_LT(basisBytes(spatial), basisBytes(pixels));
+}
+
+TEST(BasisTransform, DamagedSectionsAreOneLineErrorsNamingTheFile) {
+    PackModel m = smoothModel(ChannelMode::JointRgba, 19);
+    quantizeScores(m, 0.02f);
+    transformQuantizeBasis(m, 0.02f);
+    const std::vector<std::byte> bytes = serializePack(m);
+    const std::vector<std::byte> base = sectionOf(bytes, kSectionBasis);
+    auto expectBase = [](const std::vector<std::byte>& file, const std::string& what) {
+        const std::string e = parseError(file);
+        EXPECT_EQ(e.rfind("spatial.epk: section BASE: ", 0), 0u) << what << ": " << e;
+        EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+    };
+    for (size_t cut : {size_t(0), size_t(3), base.size() / 3, base.size() - 1})
+        expectBase(withSection(bytes, kSectionBasis,
+                               std::vector<std::byte>(base.begin(), base.begin() + std::ptrdiff_t(cut))),
+                   "truncated");
+    std::vector<std::byte> longer = base;
+    longer.push_back(std::byte{0x5a});
+    expectBase(withSection(bytes, kSectionBasis, longer), "a byte too many");
+    // A NaN step.
+    std::vector<std::byte> nanStep = base;
+    storeLeF32(nanStep.data(), std::numeric_limits<float>::quiet_NaN());
+    expectBase(withSection(bytes, kSectionBasis, nanStep), "NaN step");
+    // A step so large that the decoded values overflow to Inf.
+    std::vector<std::byte> hugeStep = base;
+    for (size_t r = 0; r < 4; ++r)
+        storeLeF32(hugeStep.data() + 4 * r, 3e38f);
+    expectBase(withSection(bytes, kSectionBasis, hugeStep), "Inf values");
+    // Flipped bits anywhere (checksums made to match): an error naming BASE, or a pack that
+    // still decodes (a stream may decode to other valid levels), never anything else.
+    for (size_t i = 0; i < base.size(); i += 5) {
+        std::vector<std::byte> bad = base;
+        bad[i] ^= std::byte{0x24};
+        const std::string e = parseError(withSection(bytes, kSectionBasis, bad));
+        if (e != "no error") EXPECT_EQ(e.rfind("spatial.epk: section BASE: ", 0), 0u) << i << ": " << e;
+    }
+    // Not beyond 64-pixel cells, not before version 3.
+    auto relabel = [&](uint32_t version) {
+        std::vector<std::byte> out = bytes;
+        PackHeader h = decodePackHeader(out.data());
+        h.version = version;
+        encodePackHeader(out.data(), h);
+        return out;
+    };
+    EXPECT_NE(parseError(relabel(2)).find("basis storage 6 is not supported in version 2"), std::string::npos)
+        << parseError(relabel(2));
+}
+
+TEST(BasisTransform, WriterRefusesRowsThatAreNotTransformCoded) {
+    PackModel m = smoothModel(ChannelMode::JointRgba, 23);
+    quantizeScores(m, 0.02f);
+    transformQuantizeBasis(m, 0.02f);
+    m.blocks[2].basis[1] += 1e-3f;
+    try {
+        serializePack(m);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("pack writer: block 2 row 0 is not a transform-coded row"),
+                  std::string::npos)
+            << e.what();
+    }
+    PackModel big = m;
+    big.cellSize = 65;
+    EXPECT_THROW(transformQuantizeBasis(big, 0.02f), Error) << "cells beyond 64 pixels";
+}
+
+TEST(BasisTransform, PlannerPricesTransformRowsAndTheyDecodeBack) {
+    PackModel full = smoothModel(ChannelMode::JointRgba, 29);
+    RdOptions o;
+    o.target = RdTargetKind::Psnr;
+    o.psnrDb = 40;
+    o.scoreStep = 0.02f;
+    o.transformBasis = true;
+    const RdResult r = rateDistortionPack(full, o);
+    ASSERT_TRUE(r.quantizedBasis);
+    EXPECT_TRUE(r.pack.transformedBasis);
+    const std::vector<std::byte> bytes = serializePack(r.pack);
+    EXPECT_EQ(readPackLayout(bytes, "rd.epk").header.basisStorage, kBasisStorageTransformCoded);
+    EXPECT_NEAR(r.predicted.bytes, double(r.bytes), 0.05 * double(r.bytes));
+    const PackModel back = parsePack(bytes, "rd.epk");
+    for (size_t b = 0; b < back.blocks.size(); ++b)
+        EXPECT_EQ(back.blocks[b].basis, r.pack.blocks[b].basis) << b;
+    o.transformBasis = false;
+    const RdResult plain = rateDistortionPack(full, o);
+    EXPECT_FALSE(plain.pack.transformedBasis);
+    EXPECT_NE(readPackLayout(serializePack(plain.pack), "rd.epk").header.basisStorage,
+              kBasisStorageTransformCoded);
+}
+
+// tests/data/spatial-v3.epk: a small transform-coded pack, a seed of the pack fuzzers
+// (scripts/fuzz-seeds takes every tests/data/*.epk). It must be what today's writer writes for
+// the model below; regenerate it with
+//   EIGENPACK_UPDATE_SPATIAL_SEED=1 build/tests/core_tests --gtest_filter='BasisTransform.SeedPack*'
+TEST(BasisTransform, SeedPackIsTheWritersTransformCodedPack) {
+    PackModel m = smoothModel(ChannelMode::JointRgba, 31);
+    quantizeScores(m, 0.02f);
+    quantizeMeans(m, meanStepFor(0.02f, m.viewCount()));
+    transformQuantizeBasis(m, 0.02f);
+    const std::vector<std::byte> bytes = serializePack(m);
+    const std::filesystem::path path = std::filesystem::path(EIGENPACK_SOURCE_DIR) / "tests/data/spatial-v3.epk";
+    if (std::getenv("EIGENPACK_UPDATE_SPATIAL_SEED")) writePack(path, m);
+    const std::vector<std::byte> stored = readPackBytes(path);
+    EXPECT_EQ(readPackLayout(stored, path.string()).header.basisStorage, kBasisStorageTransformCoded);
+    EXPECT_EQ(stored, bytes) << "regenerate " << path << " (see the comment above)";
+    const PackModel back = parsePack(stored, path.string());
+    for (size_t b = 0; b < m.blocks.size(); ++b)
+        EXPECT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
+}
