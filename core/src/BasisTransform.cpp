@@ -28,6 +28,7 @@ std::vector<double> exactCosines(int n) {
 } // namespace
 
 bool basisTransformFits(const PackModel& model) {
+    if (model.cellSize > kBasisTransformMaxSide) return false; // the reader checks the header's
     for (const BlockModel& m : model.blocks)
         if (m.kind == BlockKind::Pca && (m.width < 1 || m.height < 1 || m.width > kBasisTransformMaxSide ||
                                          m.height > kBasisTransformMaxSide || m.channelCount < 1 ||

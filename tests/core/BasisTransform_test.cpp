@@ -7,6 +7,7 @@
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/Quantize.h"
 #include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/player/Reconstructor.h"
@@ -92,6 +93,27 @@ PackModel smoothModel(ChannelMode mode, unsigned seed) {
     return m;
 }
 
+// A larger model of smooth rows (80 x 80 pixels in 10-pixel cells, k = 6): enough rows that the
+// coders' models are a small part of the section, as in a real pack.
+PackModel largeSmoothModel(unsigned seed) {
+    PackModel m = syntheticPackModel(80, 80, 10, 6, ChannelMode::JointRgba, 16, seed);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> phase(0.0, 2.0 * std::numbers::pi), freq(0.05, 0.6);
+    for (BlockModel& b : m.blocks) {
+        const int n = b.valueCount();
+        for (int j = 0; j < b.k; ++j) {
+            const double fx = freq(rng), fy = freq(rng), p = phase(rng);
+            for (int i = 0; i < n; ++i) {
+                const int pixel = i / 4, x = pixel % b.width, y = pixel / b.width;
+                b.basis[size_t(j) * size_t(n) + size_t(i)] =
+                    float(std::cos(fx * (j + 1) * x + fy * (j + 1) * y + p) * (1.0 + 0.2 * (i % 4)));
+            }
+        }
+        orthonormalise(b.basis, b.k, n);
+    }
+    return m;
+}
+
 } // namespace
 
 TEST(BasisTransform, InverseOfTheForwardTransformGivesTheRowBack) {
@@ -117,7 +139,10 @@ TEST(BasisTransform, InverseOfTheForwardTransformGivesTheRowBack) {
         }
         EXPECT_NEAR(e1, e0, 1e-9 * e0) << w << "x" << h << "x" << ch;
         // Levels at a fine step come back within the step (plus the integer matrices' rounding).
-        const float step = 1e-3f;
+        double peak = 0;
+        for (double v : c)
+            peak = std::max(peak, std::fabs(v));
+        const float step = float(peak / 2000.0); // every level within the limit of 2047
         std::vector<int32_t> q(t.valueCount());
         for (size_t i = 0; i < q.size(); ++i)
             q[i] = int32_t(std::nearbyint(c[i] / step));
@@ -218,14 +243,17 @@ TEST(BasisTransform, FineStepsReachTheFloatReconstruction) {
                 energy += std::pow(double(a.rgba[i]), 2);
             }
         }
-        if (scoreStep == 0.0f) EXPECT_LT(err, 1e-8 * energy);
-        if (scoreStep > 0.0f) EXPECT_GE(err, previous * 0.9999) << scoreStep;
+        if (scoreStep == 0.0f) {
+            EXPECT_LT(err, 1e-6 * energy); // 11 significant bits per row
+        } else {
+            EXPECT_GE(err, previous * 0.9999) << scoreStep;
+        }
         previous = err;
     }
 }
 
 TEST(BasisTransform, SmoothRowsCodeSmallerThanCodedPixelRows) {
-    PackModel pixels = smoothModel(ChannelMode::JointRgba, 17);
+    PackModel pixels = largeSmoothModel(17);
     quantizeScores(pixels, 0.01f);
     PackModel spatial = pixels;
     quantizeBasis(pixels, 0.01f);
@@ -244,7 +272,9 @@ TEST(BasisTransform, DamagedSectionsAreOneLineErrorsNamingTheFile) {
     const std::vector<std::byte> base = sectionOf(bytes, kSectionBasis);
     auto expectBase = [](const std::vector<std::byte>& file, const std::string& what) {
         const std::string e = parseError(file);
-        EXPECT_EQ(e.rfind("spatial.epk: section BASE: ", 0), 0u) << what << ": " << e;
+        // section BASE, or the records' check of BASE's size (CBLK: ... outside section BASE)
+        EXPECT_EQ(e.rfind("spatial.epk: section ", 0), 0u) << what << ": " << e;
+        EXPECT_NE(e.find("BASE"), std::string::npos) << what << ": " << e;
         EXPECT_EQ(e.find('\n'), std::string::npos) << e;
     };
     for (size_t cut : {size_t(0), size_t(3), base.size() / 3, base.size() - 1})
@@ -269,7 +299,9 @@ TEST(BasisTransform, DamagedSectionsAreOneLineErrorsNamingTheFile) {
         std::vector<std::byte> bad = base;
         bad[i] ^= std::byte{0x24};
         const std::string e = parseError(withSection(bytes, kSectionBasis, bad));
-        if (e != "no error") EXPECT_EQ(e.rfind("spatial.epk: section BASE: ", 0), 0u) << i << ": " << e;
+        if (e != "no error") {
+            EXPECT_EQ(e.rfind("spatial.epk: section BASE: ", 0), 0u) << i << ": " << e;
+        }
     }
     // Not beyond 64-pixel cells, not before version 3.
     auto relabel = [&](uint32_t version) {
@@ -302,10 +334,10 @@ TEST(BasisTransform, WriterRefusesRowsThatAreNotTransformCoded) {
 }
 
 TEST(BasisTransform, PlannerPricesTransformRowsAndTheyDecodeBack) {
-    PackModel full = smoothModel(ChannelMode::JointRgba, 29);
+    PackModel full = largeSmoothModel(29);
     RdOptions o;
-    o.target = RdTargetKind::Psnr;
-    o.psnrDb = 40;
+    o.target = RdTargetKind::Bytes;
+    o.bytes = 0.5 * double(serializePack(full).size());
     o.scoreStep = 0.02f;
     o.transformBasis = true;
     const RdResult r = rateDistortionPack(full, o);

@@ -280,6 +280,7 @@ TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
     o.target = RdTargetKind::Psnr;
     o.psnrDb = 40;
     o.scoreStep = 0.02f;
+    o.transformBasis = false; // the pixel-level rows (transform-coded rows: BasisTransform_test)
     const RdResult r = rateDistortionPack(full, o);
     ASSERT_TRUE(r.quantizedBasis);
     const std::vector<std::byte> bytes = serializePack(r.pack);

@@ -18,8 +18,8 @@
 
 namespace eigenpack {
 
-// Whether every block of the model fits the transform (cells of at most kBasisTransformMaxSide
-// pixels a side, 1 to 4 channels).
+// Whether every block of the model fits the transform (a cell size of at most
+// kBasisTransformMaxSide pixels, Pca blocks of 1 to 4 channels).
 bool basisTransformFits(const PackModel& model);
 
 // The transformer of block m's shape.
