@@ -1,9 +1,13 @@
 // Load-time decoding of a pack's basis (docs/spatial-coding.md): parsePack of a 720x720 pack in
-// 10-pixel cells (5184 joint-RGBA cells, k = 24 components each, random orthonormal rows: every
-// coefficient non-zero, the decoder's worst case), its rows coded as basisStorage 5 (coded pixel
-// levels) and as basisStorage 6 (transform-coded), so both are measured in one run. The issue's
-// target: transform-coded rows load in <= 1 s for a 720^2 pack on this machine.
-// EIGENPACK_BENCH_PACK=file.epk also times parsePack of that file.
+// 10-pixel cells (5184 joint-RGBA cells) with its rows coded as basisStorage 5 (coded pixel
+// levels) and as basisStorage 6 (transform-coded), so both are measured in one run; the
+// difference is the transform's decoding. The target: <= 1 s for a 720^2 pack here.
+//   BM_LoadTiled720: EIGENPACK_BENCH_PACK=baked.epk (a real bake, e.g. a rate-distortion pack of
+//     the engine): its interior cells tiled over 720 x 720 (same k, rows, means and scores per
+//     cell; its first 16 views, so that the basis dominates the load), the basis quantised both
+//     ways at the pack's score step: real coefficient statistics.
+//   BM_LoadSynthetic720: k = 24 random orthonormal rows per cell, step 0.01: every coefficient
+//     non-zero, the decoder's worst case.
 //   ./build/bench/BasisDecode_bench
 #include "eigenpack/core/BasisTransform.h"
 #include "eigenpack/core/PackWriter.h"
@@ -18,25 +22,57 @@ using namespace eigenpack;
 
 namespace {
 
-const std::vector<std::byte>& packBytes(bool transform) {
-    static std::vector<std::byte> bytes[2];
-    std::vector<std::byte>& b = bytes[transform ? 1 : 0];
-    if (b.empty()) {
-        PackModel m = syntheticPackModel(720, 720, 10, 24, ChannelMode::JointRgba, 64);
-        const float step = 0.01f;
-        quantizeScores(m, step);
-        if (transform)
-            transformQuantizeBasis(m, step);
-        else
-            quantizeBasis(m, step);
-        b = serializePack(m);
+// The source pack's interior (full-size, joint) cells tiled over side x side pixels (side a
+// multiple of the cell size: no clipped cells).
+PackModel tiled(const PackModel& src, int side) {
+    PackModel m;
+    m.imageWidth = m.imageHeight = side;
+    m.cellSize = src.cellSize;
+    m.channelMode = src.channelMode;
+    m.storage = src.storage;
+    // 16 views: the scores' decoding (V x S values) stays a small part of the load, which is
+    // then the basis' (and the means') decoding.
+    m.viewAzEl.assign(src.viewAzEl.begin(), src.viewAzEl.begin() + std::min<ptrdiff_t>(16, src.viewCount()));
+    m.scoreStep = src.scoreStep;
+    m.meanStep = src.meanStep;
+    std::vector<size_t> interior;
+    for (size_t b = 0; b < src.blocks.size(); ++b)
+        if (src.blocks[b].width == src.cellSize && src.blocks[b].height == src.cellSize &&
+            src.blocks[b].channelCount == 4)
+            interior.push_back(b);
+    const int columns = m.gridColumns(), cells = columns * m.gridRows();
+    std::vector<size_t> from;
+    uint32_t scoreCursor = 0;
+    for (int cell = 0; cell < cells; ++cell) {
+        const size_t sb = interior[size_t(cell) % interior.size()];
+        BlockModel b = src.blocks[sb];
+        b.cell = cell;
+        b.x = (cell % columns) * m.cellSize;
+        b.y = (cell / columns) * m.cellSize;
+        m.scoreOffset.push_back(scoreCursor);
+        scoreCursor += uint32_t(b.k);
+        from.push_back(sb);
+        m.blocks.push_back(std::move(b));
     }
-    return b;
+    m.scoresPerView = scoreCursor;
+    m.scores.resize(size_t(m.viewCount()) * scoreCursor);
+    for (int v = 0; v < m.viewCount(); ++v)
+        for (size_t b = 0; b < m.blocks.size(); ++b)
+            for (int j = 0; j < m.blocks[b].k; ++j)
+                m.scores[size_t(v) * scoreCursor + m.scoreOffset[b] + size_t(j)] =
+                    src.scores[size_t(v) * src.scoresPerView + src.scoreOffset[from[b]] + size_t(j)];
+    return m;
 }
 
-void BM_LoadPack720(benchmark::State& state) {
-    const bool transform = state.range(0) != 0;
-    const std::vector<std::byte>& bytes = packBytes(transform);
+std::vector<std::byte> coded(PackModel m, bool transform, float step) {
+    if (transform)
+        transformQuantizeBasis(m, step);
+    else
+        quantizeBasis(m, step);
+    return serializePack(m);
+}
+
+void timeLoad(benchmark::State& state, const std::vector<std::byte>& bytes, bool transform) {
     for (auto _ : state) {
         PackModel m = parsePack(bytes, "bench.epk");
         benchmark::DoNotOptimize(m.blocks.data());
@@ -44,22 +80,34 @@ void BM_LoadPack720(benchmark::State& state) {
     state.SetLabel(transform ? "basisStorage 6 (transform)" : "basisStorage 5 (pixel levels)");
     state.counters["pack MB"] = double(bytes.size()) / 1e6;
 }
-BENCHMARK(BM_LoadPack720)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-void BM_LoadPackFile(benchmark::State& state) {
+void BM_LoadTiled720(benchmark::State& state) {
     const char* path = std::getenv("EIGENPACK_BENCH_PACK");
     if (!path) {
-        state.SkipWithError("set EIGENPACK_BENCH_PACK=file.epk");
+        state.SkipWithError("set EIGENPACK_BENCH_PACK=baked.epk");
         return;
     }
-    const std::vector<std::byte> bytes = readPackBytes(path);
-    for (auto _ : state) {
-        PackModel m = parsePack(bytes, path);
-        benchmark::DoNotOptimize(m.blocks.data());
+    const bool transform = state.range(0) != 0;
+    static std::vector<std::byte> bytes[2];
+    if (bytes[transform].empty()) {
+        const PackModel src = parsePack(readPackBytes(path), path);
+        bytes[transform] = coded(tiled(src, 72 * src.cellSize), transform, src.scoreStep);
     }
-    state.counters["pack MB"] = double(bytes.size()) / 1e6;
+    timeLoad(state, bytes[transform], transform);
 }
-BENCHMARK(BM_LoadPackFile)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_LoadTiled720)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_LoadSynthetic720(benchmark::State& state) {
+    const bool transform = state.range(0) != 0;
+    static std::vector<std::byte> bytes[2];
+    if (bytes[transform].empty()) {
+        PackModel m = syntheticPackModel(720, 720, 10, 24, ChannelMode::JointRgba, 64);
+        quantizeScores(m, 0.01f);
+        bytes[transform] = coded(std::move(m), transform, 0.01f);
+    }
+    timeLoad(state, bytes[transform], transform);
+}
+BENCHMARK(BM_LoadSynthetic720)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 } // namespace
 

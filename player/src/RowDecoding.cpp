@@ -113,55 +113,73 @@ BasisTransformer::BasisTransformer(int width, int height, int channels)
             mScan.push_back(uint32_t(v * width + (d - v)));
     mCw = cosineMatrix(width);
     mCh = cosineMatrix(height);
+    mCwT.resize(mCw.size());
+    for (int x = 0; x < width; ++x)
+        for (int u = 0; u < width; ++u)
+            mCwT[size_t(u) * size_t(width) + size_t(x)] = mCw[size_t(x) * size_t(width) + size_t(u)];
 }
 
 void BasisTransformer::inverse(std::span<const int32_t> levels, float scale, std::span<float> out) const {
-    const size_t w = size_t(mWidth), h = size_t(mHeight), plane = planeSize();
+    const size_t w = size_t(mWidth), h = size_t(mHeight), plane = planeSize(), ch = size_t(mChannels);
     const bool hadamard = mChannels == 4;
-    std::vector<int64_t> q(plane), t(plane), a(plane * size_t(mChannels));
-    for (int p = 0; p < mChannels; ++p) {
+    // Scratch kept per thread: a load decodes many rows of one shape.
+    thread_local std::vector<int64_t> q, t, a;
+    thread_local std::vector<uint8_t> rowUsed;
+    q.assign(plane, 0);
+    t.resize(plane);
+    a.assign(plane * ch, 0);
+    rowUsed.resize(h);
+    for (size_t p = 0; p < ch; ++p) {
         std::fill(q.begin(), q.end(), 0);
         bool any = false;
         for (size_t s = 0; s < plane; ++s) {
-            q[mScan[s]] = levels[size_t(p) * plane + s];
-            any = any || q[mScan[s]] != 0;
+            const int32_t v = levels[p * plane + s];
+            q[mScan[s]] = v;
+            any = any || v != 0;
         }
-        int64_t* ap = a.data() + size_t(p) * plane;
-        if (!any) {
-            std::fill(ap, ap + plane, 0);
-            continue;
-        }
-        // t[v][x] = sum_u Cw[x][u] q[v][u]
-        std::fill(t.begin(), t.end(), 0);
-        for (size_t v = 0; v < h; ++v)
+        if (!any) continue; // a[p] stays 0
+        int64_t* ap = a.data() + p * plane;
+        // t[v][x] = sum_u Cw[x][u] q[v][u]; rows v of q that are all zero give zero rows of t.
+        for (size_t v = 0; v < h; ++v) {
+            int64_t* tv = t.data() + v * w;
+            std::fill(tv, tv + w, 0);
+            rowUsed[v] = 0;
             for (size_t u = 0; u < w; ++u) {
                 const int64_t c = q[v * w + u];
                 if (c == 0) continue;
+                rowUsed[v] = 1;
+                const int64_t* cu = mCwT.data() + u * w; // Cw[x][u] over x
                 for (size_t x = 0; x < w; ++x)
-                    t[v * w + x] += mCw[x * w + u] * c;
+                    tv[x] += cu[x] * c;
             }
+        }
         // a[y][x] = sum_v Ch[y][v] t[v][x]
-        std::fill(ap, ap + plane, 0);
-        for (size_t v = 0; v < h; ++v)
+        for (size_t v = 0; v < h; ++v) {
+            if (!rowUsed[v]) continue;
+            const int64_t* tv = t.data() + v * w;
             for (size_t y = 0; y < h; ++y) {
                 const int64_t c = mCh[y * h + v];
+                int64_t* ay = ap + y * w;
                 for (size_t x = 0; x < w; ++x)
-                    ap[y * w + x] += c * t[v * w + x];
+                    ay[x] += c * tv[x];
             }
+        }
     }
     const double unit = double(scale) * std::ldexp(1.0, -(2 * kBasisTransformFixedBits + (hadamard ? 1 : 0)));
-    const size_t ch = size_t(mChannels);
-    for (size_t i = 0; i < plane; ++i)
-        for (size_t c = 0; c < ch; ++c) {
-            int64_t v = 0;
-            if (hadamard) {
-                for (size_t p = 0; p < 4; ++p)
-                    v += (std::popcount(c & p) & 1) ? -a[p * plane + i] : a[p * plane + i];
-            } else {
-                v = a[c * plane + i];
-            }
-            out[i * ch + c] = float(double(v) * unit);
+    if (hadamard) {
+        const int64_t *a0 = a.data(), *a1 = a0 + plane, *a2 = a1 + plane, *a3 = a2 + plane;
+        for (size_t i = 0; i < plane; ++i) {
+            // (-1)^popcount(c & p): rows of the 4-point Sylvester Hadamard matrix
+            out[i * 4 + 0] = float(double(a0[i] + a1[i] + a2[i] + a3[i]) * unit);
+            out[i * 4 + 1] = float(double(a0[i] - a1[i] + a2[i] - a3[i]) * unit);
+            out[i * 4 + 2] = float(double(a0[i] + a1[i] - a2[i] - a3[i]) * unit);
+            out[i * 4 + 3] = float(double(a0[i] - a1[i] - a2[i] + a3[i]) * unit);
         }
+    } else {
+        for (size_t i = 0; i < plane; ++i)
+            for (size_t c = 0; c < ch; ++c)
+                out[i * ch + c] = float(double(a[c * plane + i]) * unit);
+    }
 }
 
 void decodeTransformRows(std::span<const std::byte> bytes, std::span<const uint32_t> rowLength,

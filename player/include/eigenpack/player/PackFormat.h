@@ -441,6 +441,7 @@ class BasisTransformer {
     int mWidth, mHeight, mChannels;
     std::vector<uint32_t> mScan;
     std::vector<int64_t> mCw, mCh;
+    std::vector<int64_t> mCwT; // Cw transposed, [u * width + x]
 };
 
 } // namespace eigenpack
