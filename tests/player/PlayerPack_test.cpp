@@ -14,7 +14,8 @@ using namespace eigenpack::test;
 namespace {
 
 TEST(PlayerPack, DecodedViewsEqualTheReadersScores) {
-    for (const char* file : {"golden-v1.epk", "golden-v2.epk", "golden-v3.epk"}) {
+    // spatial-v3.epk: transform-coded basis rows (basisStorage 6, BasisTransform_test writes it)
+    for (const char* file : {"golden-v1.epk", "golden-v2.epk", "golden-v3.epk", "spatial-v3.epk"}) {
         SCOPED_TRACE(file);
         const std::vector<std::byte> bytes = readBytes(goldenDataDir() / file);
         const PackModel model = parsePack(bytes, file);
