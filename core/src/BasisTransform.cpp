@@ -20,8 +20,9 @@ std::vector<double> exactCosines(int n) {
     std::vector<double> m(size_t(n) * size_t(n));
     for (int x = 0; x < n; ++x)
         for (int u = 0; u < n; ++u)
-            m[size_t(x) * size_t(n) + size_t(u)] = std::sqrt((u == 0 ? 1.0 : 2.0) / n) *
-                                                    std::cos(std::numbers::pi * double(2 * x + 1) * u / (2.0 * n));
+            m[size_t(x) * size_t(n) + size_t(u)] =
+                std::sqrt((u == 0 ? 1.0 : 2.0) / n) *
+                std::cos(std::numbers::pi * double(2 * x + 1) * u / (2.0 * n));
     return m;
 }
 
@@ -30,9 +31,9 @@ std::vector<double> exactCosines(int n) {
 bool basisTransformFits(const PackModel& model) {
     if (model.cellSize > kBasisTransformMaxSide) return false; // the reader checks the header's
     for (const BlockModel& m : model.blocks)
-        if (m.kind == BlockKind::Pca && (m.width < 1 || m.height < 1 || m.width > kBasisTransformMaxSide ||
-                                         m.height > kBasisTransformMaxSide || m.channelCount < 1 ||
-                                         m.channelCount > 4))
+        if (m.kind == BlockKind::Pca &&
+            (m.width < 1 || m.height < 1 || m.width > kBasisTransformMaxSide ||
+             m.height > kBasisTransformMaxSide || m.channelCount < 1 || m.channelCount > 4))
             return false;
     return true;
 }
@@ -92,7 +93,8 @@ float transformRowStep(std::span<const double> coeffs, double eigenvalue, float 
     for (double c : coeffs)
         peak = std::max(peak, std::fabs(c));
     float step = float(peak / double(kBasisWideMaxMagnitude));
-    if (scoreStep > 0 && eigenvalue > 0) step = std::max(step, float(double(scoreStep) / std::sqrt(eigenvalue)));
+    if (scoreStep > 0 && eigenvalue > 0)
+        step = std::max(step, float(double(scoreStep) / std::sqrt(eigenvalue)));
     // float rounding of the peak's step could put the peak's level a hair past the limit
     return step;
 }

@@ -32,9 +32,10 @@ std::vector<std::byte> withSection(const std::vector<std::byte>& bytes, uint32_t
     const PackLayout layout = readPackLayout(bytes, "in");
     std::vector<std::vector<std::byte>> payloads;
     for (const PackSectionEntry& e : layout.sections)
-        payloads.push_back(e.id == id ? payload
-                                      : std::vector<std::byte>(bytes.begin() + std::ptrdiff_t(e.offset),
-                                                               bytes.begin() + std::ptrdiff_t(e.offset + e.size)));
+        payloads.push_back(e.id == id
+                               ? payload
+                               : std::vector<std::byte>(bytes.begin() + std::ptrdiff_t(e.offset),
+                                                        bytes.begin() + std::ptrdiff_t(e.offset + e.size)));
     const size_t tableBytes = layout.sections.size() * kPackSectionEntrySize;
     std::vector<uint64_t> offsets;
     uint64_t end = kPackHeaderSize + tableBytes;
@@ -119,7 +120,8 @@ PackModel largeSmoothModel(unsigned seed) {
 TEST(BasisTransform, InverseOfTheForwardTransformGivesTheRowBack) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
-    for (auto [w, h, ch] : {std::tuple{4, 4, 4}, {10, 10, 4}, {6, 10, 4}, {1, 1, 4}, {7, 3, 1}, {64, 64, 1}}) {
+    for (auto [w, h, ch] :
+         {std::tuple{4, 4, 4}, {10, 10, 4}, {6, 10, 4}, {1, 1, 4}, {7, 3, 1}, {64, 64, 1}}) {
         const BasisTransformer t(w, h, ch);
         ASSERT_EQ(t.scan().size(), size_t(w * h));
         std::vector<bool> seen(size_t(w * h), false);
@@ -201,9 +203,9 @@ TEST(BasisTransform, CodedLevelsRoundTripBitExactly) {
             EXPECT_EQ(what.find('\n'), std::string::npos) << what;
         }
     }
-    EXPECT_THROW(encodeTransformRows(std::vector<int32_t>{2048}, std::vector<uint32_t>{1},
-                                     std::vector<uint32_t>{1}),
-                 Error);
+    EXPECT_THROW(
+        encodeTransformRows(std::vector<int32_t>{2048}, std::vector<uint32_t>{1}, std::vector<uint32_t>{1}),
+        Error);
 }
 
 TEST(BasisTransform, ReaderDecodesExactlyTheWritersDequantisedBasis) {
@@ -366,7 +368,8 @@ TEST(BasisTransform, SeedPackIsTheWritersTransformCodedPack) {
     quantizeMeans(m, meanStepFor(0.02f, m.viewCount()));
     transformQuantizeBasis(m, 0.02f);
     const std::vector<std::byte> bytes = serializePack(m);
-    const std::filesystem::path path = std::filesystem::path(EIGENPACK_SOURCE_DIR) / "tests/data/spatial-v3.epk";
+    const std::filesystem::path path =
+        std::filesystem::path(EIGENPACK_SOURCE_DIR) / "tests/data/spatial-v3.epk";
     if (std::getenv("EIGENPACK_UPDATE_SPATIAL_SEED")) writePack(path, m);
     const std::vector<std::byte> stored = readPackBytes(path);
     EXPECT_EQ(readPackLayout(stored, path.string()).header.basisStorage, kBasisStorageTransformCoded);

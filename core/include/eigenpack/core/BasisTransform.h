@@ -58,7 +58,8 @@ CodedRows encodeTransformRows(std::span<const int32_t> levels, std::span<const u
                               std::span<const uint32_t> planeLength, bool modelsOnly = false);
 // Bits the models of encodeTransformRows spend on each row (symbols and extra bits).
 std::vector<double> transformRowBits(const CodedRows& models, std::span<const int32_t> levels,
-                                     std::span<const uint32_t> rowLength, std::span<const uint32_t> planeLength);
+                                     std::span<const uint32_t> rowLength,
+                                     std::span<const uint32_t> planeLength);
 // The section bytes after the steps: u32 model count, the models, the row classes, the stream.
 std::vector<std::byte> serializeTransformRows(const CodedRows& rows);
 
