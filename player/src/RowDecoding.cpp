@@ -5,7 +5,6 @@
 #include "eigenpack/player/ScoreDecoding.h"
 
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 
 namespace eigenpack {
@@ -88,6 +87,10 @@ void decodeRows(const CodedRows& r, std::span<const uint32_t> rowLength, std::sp
 
 namespace {
 
+// pi as the nearest double (std::numbers::pi's value; <numbers> is outside the player's
+// documented include closure, docs/player.md).
+constexpr double kPi = 3.141592653589793;
+
 // Cn[x][u] = round(2^20 c_u cos(pi (2x + 1) u / 2n)), entry [x * n + u].
 std::vector<int64_t> cosineMatrix(int n) {
     std::vector<int64_t> m(size_t(n) * size_t(n));
@@ -95,8 +98,8 @@ std::vector<int64_t> cosineMatrix(int n) {
     for (int x = 0; x < n; ++x)
         for (int u = 0; u < n; ++u) {
             const double c = std::sqrt((u == 0 ? 1.0 : 2.0) / n);
-            m[size_t(x) * size_t(n) + size_t(u)] = int64_t(
-                std::nearbyint(unit * c * std::cos(std::numbers::pi * double(2 * x + 1) * u / (2.0 * n))));
+            m[size_t(x) * size_t(n) + size_t(u)] =
+                int64_t(std::nearbyint(unit * c * std::cos(kPi * double(2 * x + 1) * u / (2.0 * n))));
         }
     return m;
 }
