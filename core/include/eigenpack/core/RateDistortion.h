@@ -69,8 +69,10 @@ struct RdCostSettings {
 // Whether the planner transform-codes its quantised basis rows (basisStorage 6,
 // docs/spatial-coding.md) when none is asked for: kRdTransformBasisDefault, or the environment
 // variable EIGENPACK_BASIS_TRANSFORM ("0" off, anything else on) when set, so a bake or
-// comparison can be measured both ways.
-inline constexpr bool kRdTransformBasisDefault = true;
+// comparison can be measured both ways. Off by default: transform-coded rows give +0.5 to +4.5 dB
+// at equal file bytes, but the players' Nibble4 textures hold them at 8 or 16 bits a value, so a
+// pack's GPU memory and bytes read a frame grow 1.7-2.6x (docs/spatial-coding.md, "What it costs").
+inline constexpr bool kRdTransformBasisDefault = false;
 bool rdTransformBasisDefault();
 
 // The costs and gains of every component of `full`'s Pca blocks, plus what does not depend on k.
