@@ -91,7 +91,8 @@ namespace {
 // documented include closure, docs/player.md).
 constexpr double kPi = 3.141592653589793;
 
-// Cn[x][u] = round(2^20 c_u cos(pi (2x + 1) u / 2n)), entry [x * n + u].
+// Cn[x][u] = round(2^20 c_u cos(pi (2x + 1) u / 2n)), entry [x * n + u]. llround, not nearbyint:
+// the tables must not depend on the caller's floating-point rounding mode.
 std::vector<int64_t> cosineMatrix(int n) {
     std::vector<int64_t> m(size_t(n) * size_t(n));
     const double unit = std::ldexp(1.0, kBasisTransformFixedBits);
@@ -99,7 +100,7 @@ std::vector<int64_t> cosineMatrix(int n) {
         for (int u = 0; u < n; ++u) {
             const double c = std::sqrt((u == 0 ? 1.0 : 2.0) / n);
             m[size_t(x) * size_t(n) + size_t(u)] =
-                int64_t(std::nearbyint(unit * c * std::cos(kPi * double(2 * x + 1) * u / (2.0 * n))));
+                int64_t(std::llround(unit * c * std::cos(kPi * double(2 * x + 1) * u / (2.0 * n))));
         }
     return m;
 }
@@ -110,7 +111,8 @@ BasisTransformer::BasisTransformer(int width, int height, int channels)
     : mWidth(width), mHeight(height), mChannels(channels) {
     if (width < 1 || height < 1 || width > kBasisTransformMaxSide || height > kBasisTransformMaxSide ||
         channels < 1 || channels > 4)
-        throw std::invalid_argument("basis transform: unsupported cell shape");
+        throw Error("basis transform: unsupported cell shape " + std::to_string(width) + "x" +
+                    std::to_string(height) + " with " + std::to_string(channels) + " channels");
     for (int d = 0; d <= width + height - 2; ++d)
         for (int v = std::max(0, d - width + 1); v <= std::min(d, height - 1); ++v)
             mScan.push_back(uint32_t(v * width + (d - v)));
@@ -124,6 +126,10 @@ BasisTransformer::BasisTransformer(int width, int height, int channels)
 
 void BasisTransformer::inverse(std::span<const int32_t> levels, float scale, std::span<float> out) const {
     const size_t w = size_t(mWidth), h = size_t(mHeight), plane = planeSize(), ch = size_t(mChannels);
+    if (levels.size() != valueCount() || out.size() != valueCount())
+        throw Error("basis transform: " + std::to_string(levels.size()) + " levels and " +
+                    std::to_string(out.size()) + " outputs for a row of " + std::to_string(valueCount()) +
+                    " values");
     const bool hadamard = mChannels == 4;
     // Scratch kept per thread: a load decodes many rows of one shape.
     thread_local std::vector<int64_t> q, t, a;

@@ -158,8 +158,16 @@ TEST(BasisTransform, InverseOfTheForwardTransformGivesTheRowBack) {
         ASSERT_TRUE(transformRowLevels(t, back, step, recovered));
         EXPECT_EQ(recovered, q);
     }
-    EXPECT_THROW(BasisTransformer(65, 4, 4), std::invalid_argument);
-    EXPECT_THROW(BasisTransformer(4, 4, 0), std::invalid_argument);
+    EXPECT_THROW(BasisTransformer(65, 4, 4), Error);
+    EXPECT_THROW(BasisTransformer(4, 4, 0), Error);
+    // Spans of the wrong length are refused, not read or written past their ends.
+    const BasisTransformer t(4, 4, 4);
+    std::vector<int32_t> levels(t.valueCount() - 1, 0);
+    std::vector<float> out(t.valueCount());
+    EXPECT_THROW(t.inverse(levels, 1.0f, out), Error);
+    levels.resize(t.valueCount());
+    out.resize(t.valueCount() + 1);
+    EXPECT_THROW(t.inverse(levels, 1.0f, out), Error);
 }
 
 TEST(BasisTransform, CodedLevelsRoundTripBitExactly) {
