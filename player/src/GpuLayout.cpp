@@ -463,8 +463,12 @@ Snorm8Cost predictSnorm8Cost(const PackModel& model) {
         for (int j = 0; j < b.k; ++j) {
             const double meanSquareScore =
                 j < int(b.eigenvalues.size()) ? b.eigenvalues[size_t(j)] / views : 0.0;
+            // Transform-coded rows (basisStorage 6) keep their coefficients' step in basisScale:
+            // their decoded values are not on that grid, so they are costed as float rows.
             const float levelScale =
-                model.quantizedBasis && j < int(b.basisScale.size()) ? b.basisScale[size_t(j)] : 0.0f;
+                model.quantizedBasis && !model.transformedBasis && j < int(b.basisScale.size())
+                    ? b.basisScale[size_t(j)]
+                    : 0.0f;
             c.addedError += rowError(b.basis.data() + size_t(j) * n, levelScale) * meanSquareScore;
         }
         c.packError += b.discardedEnergy / views;

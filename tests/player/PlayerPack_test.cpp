@@ -2,6 +2,7 @@
 // order of directions (evicting and re-decoding views), a blend equals the weighted sum of freshly
 // decoded views, and a decoded view equals what the full reader decodes.
 #include "GoldenPacks.h"
+#include "eigenpack/player/GpuLayout.h"
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/player/PlayerPack.h"
 
@@ -71,3 +72,16 @@ TEST(PlayerPack, ReleasingTheBasisKeepsDecoding) {
 }
 
 } // namespace
+
+// predictSnorm8Cost (the player's choice between SNORM8 and fp16 textures): a transform-coded
+// row's basisScale is its coefficients' step, not a grid its decoded values lie on, so its rows are
+// costed as float rows, never as exact int8 levels.
+TEST(PlayerPack, TransformCodedRowsAreCostedAsFloatRowsForSnorm8) {
+    const PackModel m = readPack(goldenDataDir() / "spatial-v3.epk");
+    ASSERT_TRUE(m.quantizedBasis && m.transformedBasis);
+    PackModel asFloat = m;
+    asFloat.quantizedBasis = false;
+    const Snorm8Cost c = predictSnorm8Cost(m);
+    EXPECT_GT(c.addedError, 0.0);
+    EXPECT_EQ(c.addedError, predictSnorm8Cost(asFloat).addedError);
+}
