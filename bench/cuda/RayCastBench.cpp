@@ -5,15 +5,19 @@
 //       V views (an orbit of 100 azimuths x rows of elevations, as the projects' view sets) at
 //       W x H rendered on the device in batches, images left on the device (kernel time) and
 //       copied back (the bake's path); C of them on the CPU caster (all cores) for the ratio.
-//   raycast_cuda_bench bake PROJECT [--volume FILE] [--device cuda|cpu] [--bytes N] [-o PACK]
-//       The project's bake as `eigenpack bake PROJECT --render-stream` runs it (the streaming
-//       bake: bands of rows of all views straight into the PCA, render and PCA overlapped), the
-//       bands rendered by the CUDA caster (cuda) or the CPU caster (cpu), then the budget and
-//       the pack written. --volume replaces the project's volume path (the GPU machine has no
-//       ../shared). Prints the stage times.
+//   raycast_cuda_bench bake PROJECT [--volume FILE] [--device gpu|cuda|cpu] [--bytes N] [-o PACK]
+//       The project's bake, then the budget and the pack written. gpu: the whole bake on the
+//       device (bakeProjectOnGpu: the CUDA caster renders each band into the GPU bake, which
+//       gathers, classifies and solves the blocks there; only per-block results reach the host).
+//       cuda / cpu: the streaming bake of `eigenpack bake PROJECT --render-stream` (bands of rows
+//       of all views copied to the host into the CPU PCA, render and PCA overlapped), the bands
+//       rendered by the CUDA caster or the CPU caster. --volume replaces the project's volume path
+//       (the GPU machine has no ../shared). Prints the stage times and the float pack's error
+//       against the rendered views (sum of the discarded energies: exact for a PCA pack).
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/StreamingBake.h"
+#include "eigenpack/cuda/BakeProjectCuda.h"
 #include "eigenpack/cuda/CudaRayCaster.h"
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
@@ -23,6 +27,7 @@
 #include "eigenpack/renderer/VolumeIo.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -157,7 +162,8 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
     const std::string volumeFile = get(o, "--volume", "");
     if (!volumeFile.empty()) project.volume.path = std::filesystem::absolute(volumeFile);
     const std::string device = get(o, "--device", "cuda");
-    if (device != "cuda" && device != "cpu") throw Error("raycast_cuda_bench: --device is cuda or cpu");
+    if (device != "gpu" && device != "cuda" && device != "cpu")
+        throw Error("raycast_cuda_bench: --device is gpu, cuda or cpu");
     BakeRequest request = bakeRequest(project);
     const double bytes = std::stod(get(o, "--bytes", "0"));
     if (bytes > 0) {
@@ -174,6 +180,7 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
         cams.push_back(viewSet[v].camera);
     std::unique_ptr<CudaRayCaster> gpu;
     if (device == "cuda") gpu = std::make_unique<CudaRayCaster>(caster);
+    GpuBakeStats gb;
     CudaRenderStats gs;
     RenderStats cs;
     // The source runs on the streaming bake's producer thread, one band of all views at a time.
@@ -200,8 +207,22 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
         lastTenth = tenth;
         std::fprintf(stderr, "%s %s %d/%d at %.1f s\n", device.c_str(), stage, done, total, secondsSince(t0));
     };
-    PackModel full = bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), {}, progress, &st);
+    PackModel full;
+    if (device == "gpu") {
+        BakeRequest noBudget = request; // the planner timed apart, as below
+        noBudget.rd = {};
+        noBudget.bake = fullBakeSettings(request);
+        full = bakeProjectOnGpu(project, volume, noBudget, {}, progress, &gb, &gs).pack;
+    } else {
+        full = bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), {}, progress, &st);
+    }
     const double streamSeconds = secondsSince(tPca);
+    double discarded = 0, total = 0;
+    for (const BlockModel& b : full.blocks) {
+        discarded += b.discardedEnergy;
+        total += b.totalEnergy;
+    }
+    const double values = double(full.viewCount()) * w * h * 4;
     const auto tPlan = std::chrono::steady_clock::now();
     BakedPack baked = applyBudget(std::move(full), request);
     const double planSeconds = secondsSince(tPlan);
@@ -213,7 +234,8 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
     nlohmann::ordered_json j;
     j["bench"] = "bake";
     j["project"] = project.name;
-    j["render_device"] = device == "cuda" ? CudaRayCaster::deviceName() : "cpu";
+    j["device"] = device;
+    j["render_device"] = device != "cpu" ? CudaRayCaster::deviceName() : "cpu";
     j["cpu_threads"] = std::thread::hardware_concurrency();
     j["views"] = viewSet.size();
     j["width"] = w;
@@ -221,17 +243,32 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
     j["cell"] = project.bake.cellSize;
     j["rd"] = baked.rd;
     j["load_s"] = loadSeconds;
-    j["render_pca_s"] = streamSeconds; // the streaming bake: render (producer) and PCA overlapped
-    j["render_s"] = st.produceSeconds;
+    j["render_pca_s"] = streamSeconds; // render and PCA (overlapped in the streaming bake)
+    j["render_s"] = device == "gpu" ? gb.produceSeconds : st.produceSeconds;
     j["render_kernel_s"] = gs.kernelSeconds;
     j["render_copy_s"] = gs.copySeconds;
-    j["pca_s"] = st.bakeSeconds;
-    j["pca_wait_s"] = st.waitSeconds;
+    if (device == "gpu") {
+        j["gather_s"] = gb.gatherSeconds;
+        j["pca_s"] = gb.pcaSeconds;
+        j["host_blocks_s"] = gb.hostSeconds;
+        j["gpu_blocks"] = gb.gpuBlocks;
+        j["cpu_blocks"] = gb.cpuBlocks;
+        j["device_band_bytes"] = gb.deviceBandBytes;
+        j["downloaded_bytes"] = gb.downloadedBytes;
+        j["max_relative_residual"] = gb.maxRelativeResidual;
+    } else {
+        j["pca_s"] = st.bakeSeconds;
+        j["pca_wait_s"] = st.waitSeconds;
+    }
+    // Before the budget: the baked components' error against the rendered views.
+    j["full_retained_energy"] = total > 0 ? 1.0 - discarded / total : 1.0;
+    j["full_psnr_db"] = discarded > 0 ? 10.0 * std::log10(values / discarded) : 999.0;
     j["plan_s"] = planSeconds;
     j["write_s"] = writeSeconds;
     j["total_s"] = secondsSince(t0);
     j["pack_bytes"] = file.size();
-    j["bands"] = st.bands;
+    j["bands"] = device == "gpu" ? gb.bands : st.bands;
+    if (baked.rd) j["predicted_psnr_db"] = baked.predicted.psnr;
     std::printf("%s\n", j.dump().c_str());
     return 0;
 }

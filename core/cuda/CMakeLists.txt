@@ -1,9 +1,10 @@
 # eigenpack_cuda: CUDA reconstruction + GPU PCA (optional). The test and the benchmark are plain
 # executables so the GPU machine (core only, perhaps no GoogleTest / Google Benchmark) can build them.
-file(GLOB EIGENPACK_CUDA_SOURCES CONFIGURE_DEPENDS src/*.cu)
+# The streaming GPU bake (CudaBake) shares the CPU bake's private per-block code (core/src/BakeDetail.h).
+file(GLOB EIGENPACK_CUDA_SOURCES CONFIGURE_DEPENDS src/*.cu src/*.cpp)
 add_library(eigenpack_cuda ${EIGENPACK_CUDA_SOURCES})
-target_include_directories(eigenpack_cuda PUBLIC include)
-target_link_libraries(eigenpack_cuda PUBLIC eigenpack_core PRIVATE CUDA::cudart CUDA::cublas CUDA::cusolver)
+target_include_directories(eigenpack_cuda PUBLIC include PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+target_link_libraries(eigenpack_cuda PUBLIC eigenpack_core PRIVATE CUDA::cudart CUDA::cublas)
 set_target_properties(eigenpack_cuda PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
 target_compile_options(eigenpack_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wall,-Wextra>)
 if(EIGENPACK_WERROR)

@@ -66,19 +66,31 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
     at.channelCount = block.channelCount;
     buffer.resize(size_t(views) * size_t(values));
     gatherBlock(set, at, buffer);
+    const bool alphaOnly = s.dropAlpha && at.firstChannel == 3 && at.channelCount == 1;
+    const bool transparent = !alphaOnly && isTransparent(set, at, s.budget.transparentAlpha);
+    return bakeGatheredBlock(buffer, views, transparent, s, block);
+}
+
+} // namespace
+
+std::vector<float> bakeGatheredBlock(std::vector<float>& buffer, int views, bool transparent,
+                                     const BakeSettings& s, BlockModel& block) {
+    const int values = block.valueCount();
+    if (buffer.size() != size_t(views) * size_t(values))
+        throw Error("bake: internal error, a gathered block of the wrong size");
     Eigen::Map<const RowMatrixXf> data(buffer.data(), views, values);
     const BudgetSettings& budget = s.budget;
-    if (s.dropAlpha && at.firstChannel + at.channelCount == 4) {
-        if (at.channelCount == 1) { // a per-channel alpha block: nothing to store
+    if (s.dropAlpha && block.firstChannel + block.channelCount == 4) {
+        if (block.channelCount == 1) { // a per-channel alpha block: nothing to store
             block.kind = BlockKind::Empty;
             block.totalEnergy = block.discardedEnergy = 0;
             return {};
         }
-        for (size_t i = size_t(at.channelCount - 1); i < buffer.size(); i += size_t(at.channelCount))
+        for (size_t i = size_t(block.channelCount - 1); i < buffer.size(); i += size_t(block.channelCount))
             buffer[i] = 0.0f;
     }
 
-    if (isTransparent(set, at, budget.transparentAlpha)) {
+    if (transparent) {
         block.kind = BlockKind::Empty;
         block.totalEnergy = data.cast<double>().squaredNorm();
         block.discardedEnergy = block.totalEnergy;
@@ -133,8 +145,6 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
     Eigen::Map<RowMatrixXf>(scores.data(), views, k) = pca.scores.leftCols(k);
     return scores;
 }
-
-} // namespace
 
 std::string describeView(const ViewSet& viewSet, int v) {
     std::string s = "view ";

@@ -41,6 +41,15 @@ void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettin
                     int begin, int end, std::vector<std::vector<float>>& blockScores, int threads,
                     const BakeProgress& progress, BlockCounter& counter);
 
+// One block's bake from its values gathered over all views (`buffer`: views x values in
+// gatherBlock's layout; its alpha values are zeroed here when the settings drop alpha) and
+// whether the block is transparent in every view (all alpha below budget.transparentAlpha, over
+// the pixel's alpha whichever channels the block holds; false for a dropped alpha block). Fills
+// `block` (kind, k, mean, basis, eigenvalues, energies) and returns its scores, views x k.
+// bakeBlockRange runs it after gathering; the GPU bake runs it for blocks it does not solve.
+std::vector<float> bakeGatheredBlock(std::vector<float>& buffer, int views, bool transparent,
+                                     const BakeSettings& settings, BlockModel& block);
+
 // Fills pack.scoreOffset, scoresPerView and scores (view-major) from the per-block scores.
 void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& blockScores);
 

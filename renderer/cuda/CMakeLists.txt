@@ -1,7 +1,7 @@
 # eigenpack_renderer_cuda: the ray caster's per-ray code (RayCasterShared.h) as a CUDA kernel
 # (optional, EIGENPACK_WITH_CUDA). Its test and its bench are plain executables so the GPU
-# machine's core-only build (no GoogleTest / Google Benchmark) builds them; the bench also bakes
-# a project with the views rendered on the device (it needs eigenpack_pipeline).
+# machine's core-only build (no GoogleTest / Google Benchmark) builds them. The bench that bakes
+# projects on the device lives with the GPU bake (studio/pipeline/cuda).
 file(GLOB EIGENPACK_RENDERER_CUDA_SOURCES CONFIGURE_DEPENDS src/*.cu)
 add_library(eigenpack_renderer_cuda ${EIGENPACK_RENDERER_CUDA_SOURCES})
 target_include_directories(eigenpack_renderer_cuda PUBLIC include)
@@ -19,11 +19,6 @@ endif()
 add_executable(raycast_cuda_tests ${PROJECT_SOURCE_DIR}/tests/cuda/RayCasterCuda_test.cpp)
 target_link_libraries(raycast_cuda_tests PRIVATE eigenpack_renderer_cuda)
 eigenpack_warnings(raycast_cuda_tests)
-if(TARGET eigenpack_pipeline)
-  add_executable(raycast_cuda_bench ${PROJECT_SOURCE_DIR}/bench/cuda/RayCastBench.cpp)
-  target_link_libraries(raycast_cuda_bench PRIVATE eigenpack_renderer_cuda eigenpack_pipeline)
-  eigenpack_warnings(raycast_cuda_bench)
-endif()
 if(EIGENPACK_BUILD_TESTS)
   enable_testing()
   add_test(NAME raycast_cuda_tests COMMAND raycast_cuda_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

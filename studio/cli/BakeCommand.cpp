@@ -1,6 +1,8 @@
 // eigenpack bake PROJECT|IMAGEDIR -o PACK: cell PCA over a view set, written as a pack.
 // With --render-stream (PROJECT only) the views are rendered band by band straight into the
 // streaming bake (StreamingBake.h): render and PCA overlap, two bands of rows are held at most.
+// With --device cuda as well (a CUDA build) the whole bake runs on the GPU (BakeProjectCuda.h):
+// the CUDA ray caster renders each band into the GPU bake; only per-block results reach the host.
 #include "CommandSupport.h"
 #include "Commands.h"
 #include "Progress.h"
@@ -13,6 +15,9 @@
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/player/Error.h"
+#ifdef EIGENPACK_HAVE_CUDA_BAKE
+#include "eigenpack/cuda/BakeProjectCuda.h"
+#endif
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -34,12 +39,13 @@ struct BakeOptions {
     std::string kMap;
     std::string settingsFrom;
     BakeOverrides overrides;
-    double bytes = 0;          // > 0: global rate-distortion budget in pack bytes
-    double targetPsnr = 0;     // > 0: fewest bytes reaching this predicted PSNR (RGB)
-    double scoreStep = -1;     // < 0: auto (searched when budgeting, float otherwise); 0 float; > 0 quantise
-    int rdMaxK = 48;           // components baked per block before the budget picks k
-    bool renderStream = false; // render the project band by band into the streaming bake
-    int bandCells = 1;         // rows of cells per band with --render-stream
+    double bytes = 0;           // > 0: global rate-distortion budget in pack bytes
+    double targetPsnr = 0;      // > 0: fewest bytes reaching this predicted PSNR (RGB)
+    double scoreStep = -1;      // < 0: auto (searched when budgeting, float otherwise); 0 float; > 0 quantise
+    int rdMaxK = 48;            // components baked per block before the budget picks k
+    bool renderStream = false;  // render the project band by band into the streaming bake
+    int bandCells = 1;          // rows of cells per band with --render-stream
+    std::string device = "cpu"; // --render-stream: cpu, or cuda (the whole bake on the GPU)
     bool scoreStepGiven = false, rdMaxKGiven = false;
 };
 
@@ -109,6 +115,16 @@ void runBake(const BakeOptions& o) {
     if (o.bytes > 0 && o.targetPsnr > 0) throw Error("--bytes and --target-psnr exclude each other");
     if (o.rdMaxK < 1) throw Error("--rd-max-k must be at least 1");
     if (o.bandCells < 1) throw Error("--band-cells must be at least 1");
+    if (o.device != "cpu" && o.device != "cuda")
+        throw Error("--device must be cpu or cuda, got '" + o.device + "'");
+    if (o.device == "cuda" && !o.renderStream)
+        throw Error("--device cuda bakes on the GPU as it renders: add --render-stream (and give a project)");
+#ifndef EIGENPACK_HAVE_CUDA_BAKE
+    if (o.device == "cuda")
+        throw Error(
+            "--device cuda: this build has no CUDA (configure with -DEIGENPACK_WITH_CUDA=ON on a machine "
+            "with the CUDA toolkit)");
+#endif
     if (o.renderStream && fs::is_directory(o.input))
         throw Error(fs::path(o.input),
                     "--render-stream renders a project: give its project file, not an image folder");
@@ -155,7 +171,34 @@ void runBake(const BakeOptions& o) {
     const std::clock_t cpuBake = std::clock(); // process CPU time, all threads: fairer on a shared machine
     double bakeSeconds = 0;
     BakedPack baked;
-    if (project) {
+#ifdef EIGENPACK_HAVE_CUDA_BAKE
+    if (project && o.device == "cuda") {
+        const Volume volume = loadProjectVolume(*project);
+        GpuBakeSettings gpu;
+        gpu.bandCellRows = o.bandCells;
+        GpuBakeStats st;
+        CudaRenderStats rs;
+        const auto tGpu = std::chrono::steady_clock::now();
+        BakeRequest noBudget = request; // the budget after, timed as the CPU path's
+        noBudget.rd = {};
+        noBudget.scoreStep = 0;
+        noBudget.bake = fullBakeSettings(request);
+        PackModel full = bakeProjectOnGpu(*project, volume, noBudget, gpu, progress, &st, &rs).pack;
+        bakeSeconds = secondsSince(tGpu);
+        for (auto& [stage, bar] : bars)
+            bar->finish();
+        std::printf(
+            "gpu      %s, %d bands of %d rows: render %.2f s (kernel %.2f s), gather %.2f s, PCA %.2f s, "
+            "host %.2f s; %d blocks on the GPU, %d on the CPU; %s band on the device, %s of results "
+            "downloaded (the float views: %s)\n",
+            CudaRayCaster::deviceName().c_str(), st.bands, st.bandRows, st.produceSeconds, rs.kernelSeconds,
+            st.gatherSeconds, st.pcaSeconds, st.hostSeconds, st.gpuBlocks, st.cpuBlocks,
+            formatBytes(double(st.deviceBandBytes)).c_str(), formatBytes(double(st.downloadedBytes)).c_str(),
+            formatBytes(double(viewCount) * width * height * 16).c_str());
+        baked = applyBudget(std::move(full), request, progress);
+    } else
+#endif
+        if (project) {
         const Volume volume = loadProjectVolume(*project);
         StreamingBakeSettings stream;
         stream.bandCellRows = o.bandCells;
@@ -253,6 +296,11 @@ void addBakeCommand(CLI::App& app) {
         "Render the project band by band straight into the bake (no image set on disk or in memory; "
         "render and PCA overlap, at most two bands of rows held; the same pack as baking the project)");
     cmd->add_option("--band-cells", options->bandCells, "Rows of cells per band with --render-stream")
+        ->capture_default_str();
+    cmd->add_option(
+           "--device", options->device,
+           "With --render-stream: cpu, or cuda to render and bake on the GPU (a CUDA build; the views "
+           "never reach the host)")
         ->capture_default_str();
     cmd->callback([options, step, maxK] {
         options->scoreStepGiven = step->count() > 0;

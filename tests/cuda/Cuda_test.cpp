@@ -190,10 +190,10 @@ void testPca() {
 
     try {
         GpuPcaSettings bad;
-        bad.k = 30;
+        bad.k = kGpuPcaMaxBlock - 4;
         bad.guard = 8;
         gpuBlockPca(data.data(), blocks, views, values, bad);
-        expect(false, "k + guard > 32 did not throw");
+        expect(false, "k + guard > kGpuPcaMaxBlock did not throw");
     } catch (const Error& e) {
         expect(std::string(e.what()).find("k + guard") != std::string::npos,
                std::string("message: ") + e.what());

@@ -1,15 +1,16 @@
 // Batched top-k PCA on the GPU (see CudaPca.h). Per block the data is the column-major
 // values x views matrix A (= the row-major views x values block), centred in place; the
 // values-side Gram G = A A^T; subspace iteration Q <- orth(G Q) with Cholesky-QR2 in double;
-// Rayleigh-Ritz T = Q^T G Q, eig(T) = W diag(theta) W^T; basis Q W, scores A^T Q W.
+// Rayleigh-Ritz T = Q^T G Q, eig(T) = W diag(theta) W^T (on the host, RitzHost.h); basis Q W,
+// scores A^T Q W.
 #include "CudaCheck.h"
+#include "RitzHost.h"
 #include "eigenpack/cuda/CudaPca.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cublas_v2.h>
-#include <cusolverDn.h>
 #include <string>
 
 namespace eigenpack {
@@ -20,7 +21,7 @@ using cuda::DeviceBuffer;
 
 namespace {
 
-constexpr int kMaxBlock = 32;
+constexpr int kMaxBlock = kGpuPcaMaxBlock;
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) {
@@ -144,20 +145,12 @@ __global__ void residualKernel(const float* gv, const float* v, const float* w, 
 
 struct Handles {
     cublasHandle_t blas = nullptr;
-    cusolverDnHandle_t solver = nullptr;
-    syevjInfo_t syevj = nullptr;
-    Handles() {
-        checkCode(cublasCreate(&blas), "cublasCreate");
-        checkCode(cusolverDnCreate(&solver), "cusolverDnCreate");
-        checkCode(cusolverDnCreateSyevjInfo(&syevj), "cusolverDnCreateSyevjInfo");
-        checkCode(cusolverDnXsyevjSetTolerance(syevj, 1e-7), "cusolverDnXsyevjSetTolerance");
-        checkCode(cusolverDnXsyevjSetMaxSweeps(syevj, 50), "cusolverDnXsyevjSetMaxSweeps");
-    }
+    Handles() { checkCode(cublasCreate(&blas), "cublasCreate"); }
     ~Handles() {
-        if (syevj) cusolverDnDestroySyevjInfo(syevj);
-        if (solver) cusolverDnDestroy(solver);
         if (blas) cublasDestroy(blas);
     }
+    Handles(const Handles&) = delete;
+    Handles& operator=(const Handles&) = delete;
 };
 
 // C_i = op(A_i) op(B_i), column-major, for every block i.
@@ -175,8 +168,9 @@ void validate(int blocks, int views, int values, const GpuPcaSettings& s) {
     if (blocks < 1 || views < 2 || values < 1)
         throw Error("gpu pca: need at least one block, two views and one value");
     if (s.k < 1 || s.guard < 0 || b > kMaxBlock || b > values || s.iterations < 1)
-        throw Error("gpu pca: need 1 <= k, k + guard <= min(32, values) and at least one iteration, got k " +
-                    std::to_string(s.k) + " guard " + std::to_string(s.guard));
+        throw Error("gpu pca: need 1 <= k, k + guard <= min(" + std::to_string(kMaxBlock) +
+                    ", values) and at least one iteration, got k " + std::to_string(s.k) + " guard " +
+                    std::to_string(s.guard) + " for " + std::to_string(values) + " values");
 }
 
 // Adds 0.5 + noise * hash to every value (the synthetic data's mean and full-rank floor).
@@ -198,8 +192,7 @@ __global__ void scaleColumnsKernel(float* w, int rows, int cols, size_t n) {
 }
 
 // The pipeline on device data (centred in place, so destroyed).
-GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int views, int values,
-                         const GpuPcaSettings& s) {
+GpuPcaResult pcaOnDevice(Handles& h, float* a, int blocks, int views, int values, const GpuPcaSettings& s) {
     const int b = s.k + s.guard;
     GpuPcaResult r;
     r.blocks = blocks;
@@ -210,13 +203,13 @@ GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int vie
     auto t = Clock::now();
     DeviceBuffer<float> mean(size_t(blocks) * values);
     DeviceBuffer<double> total{size_t(blocks)};
-    centreKernel<<<blocks, 256>>>(a.ptr, mean.ptr, total.ptr, views, values);
+    centreKernel<<<blocks, 256>>>(a, mean.ptr, total.ptr, views, values);
     check(cudaGetLastError(), "centre kernel");
     const long long gramStride = (long long)values * values, qStride = (long long)values * b;
     DeviceBuffer<float> gram(size_t(blocks) * size_t(gramStride));
     // G = A A^T with A values x views column-major (lda = values).
-    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_T, values, values, views, a.ptr, values, (long long)blockData,
-                a.ptr, values, (long long)blockData, gram.ptr, values, gramStride, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_T, values, values, views, a, values, (long long)blockData, a,
+                values, (long long)blockData, gram.ptr, values, gramStride, blocks);
     check(cudaDeviceSynchronize(), "cudaDeviceSynchronize");
     r.gramSeconds = since(t);
 
@@ -239,22 +232,21 @@ GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int vie
     DeviceBuffer<float> tmat(size_t(blocks) * b * b), w(size_t(blocks) * b);
     gemmBatched(h.blas, CUBLAS_OP_T, CUBLAS_OP_N, b, b, values, q.ptr, values, qStride, y.ptr, values,
                 qStride, tmat.ptr, b, (long long)b * b, blocks);
-    int lwork = 0;
-    checkCode(cusolverDnSsyevjBatched_bufferSize(h.solver, CUSOLVER_EIG_MODE_VECTOR, CUBLAS_FILL_MODE_LOWER,
-                                                 b, tmat.ptr, b, w.ptr, &lwork, h.syevj, blocks),
-              "cusolverDnSsyevjBatched_bufferSize");
-    DeviceBuffer<float> work(size_t(std::max(lwork, 1)));
-    DeviceBuffer<int> info{size_t(blocks)};
-    checkCode(cusolverDnSsyevjBatched(h.solver, CUSOLVER_EIG_MODE_VECTOR, CUBLAS_FILL_MODE_LOWER, b, tmat.ptr,
-                                      b, w.ptr, work.ptr, lwork, info.ptr, h.syevj, blocks),
-              "cusolverDnSsyevjBatched");
+    {
+        // The b x b problems are small: solved on the host in double, eigenvectors over T.
+        std::vector<float> ht(tmat.count), hw(w.count);
+        tmat.download(ht.data(), ht.size());
+        detail::ritzOnHost(ht.data(), blocks, b, hw.data());
+        tmat.upload(ht.data(), ht.size());
+        w.upload(hw.data(), hw.size());
+    }
     DeviceBuffer<float> v(size_t(blocks) * size_t(qStride));
     gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, b, q.ptr, values, qStride, tmat.ptr, b,
                 (long long)b * b, v.ptr, values, qStride, blocks);
     // Scores A^T v (views x b) and the residual check G v - theta v.
     DeviceBuffer<float> scores(size_t(blocks) * size_t(views) * b);
-    gemmBatched(h.blas, CUBLAS_OP_T, CUBLAS_OP_N, views, b, values, a.ptr, values, (long long)blockData,
-                v.ptr, values, qStride, scores.ptr, views, (long long)views * b, blocks);
+    gemmBatched(h.blas, CUBLAS_OP_T, CUBLAS_OP_N, views, b, values, a, values, (long long)blockData, v.ptr,
+                values, qStride, scores.ptr, views, (long long)views * b, blocks);
     gemmBatched(h.blas, CUBLAS_OP_N, CUBLAS_OP_N, values, b, values, gram.ptr, values, gramStride, v.ptr,
                 values, qStride, y.ptr, values, qStride, blocks);
     DeviceBuffer<float> residual{size_t(blocks)};
@@ -265,19 +257,15 @@ GpuPcaResult pcaOnDevice(Handles& h, DeviceBuffer<float>& a, int blocks, int vie
 
     t = Clock::now();
     std::vector<float> hv(v.count), hw(w.count), hs(scores.count), hr(residual.count);
-    std::vector<int> hinfo(info.count);
     v.download(hv.data(), hv.size());
     w.download(hw.data(), hw.size());
     scores.download(hs.data(), hs.size());
     residual.download(hr.data(), hr.size());
-    info.download(hinfo.data(), hinfo.size());
     r.mean.resize(mean.count);
     mean.download(r.mean.data(), r.mean.size());
     r.totalEnergy.resize(total.count);
     total.download(r.totalEnergy.data(), r.totalEnergy.size());
     r.downloadSeconds = since(t);
-    for (int i = 0; i < blocks; ++i)
-        if (hinfo[size_t(i)] < 0) throw Error("gpu pca: syevjBatched rejected block " + std::to_string(i));
 
     // Descending order, and the CPU's sign rule: each basis row's largest-magnitude entry positive.
     r.basis.resize(size_t(blocks) * s.k * values);
@@ -314,7 +302,7 @@ GpuPcaResult gpuBlockPca(const float* data, int blocks, int views, int values, c
     a.upload(data, a.count);
     check(cudaDeviceSynchronize(), "cudaDeviceSynchronize");
     const double upload = since(t);
-    GpuPcaResult r = pcaOnDevice(h, a, blocks, views, values, s);
+    GpuPcaResult r = pcaOnDevice(h, a.ptr, blocks, views, values, s);
     r.uploadSeconds = upload;
     return r;
 }
@@ -337,9 +325,30 @@ GpuPcaResult gpuSyntheticBlockPca(int blocks, int views, int values, int rank, c
     offsetKernel<<<1024, 256>>>(a.ptr, a.count, 1e-3f);
     check(cudaDeviceSynchronize(), "cudaDeviceSynchronize");
     const double made = since(t);
-    GpuPcaResult r = pcaOnDevice(h, a, blocks, views, values, s);
+    GpuPcaResult r = pcaOnDevice(h, a.ptr, blocks, views, values, s);
     r.uploadSeconds = made;
     return r;
+}
+
+struct GpuPcaContext::Impl {
+    Handles handles;
+};
+
+GpuPcaContext::GpuPcaContext() {
+    int devices = 0;
+    if (cudaGetDeviceCount(&devices) != cudaSuccess || devices == 0) {
+        cudaGetLastError();
+        throw Error("gpu pca: no CUDA device");
+    }
+    mImpl = std::make_unique<Impl>();
+}
+
+GpuPcaContext::~GpuPcaContext() = default;
+
+GpuPcaResult GpuPcaContext::run(float* deviceData, int blocks, int views, int values,
+                                const GpuPcaSettings& s) {
+    validate(blocks, views, values, s);
+    return pcaOnDevice(mImpl->handles, deviceData, blocks, views, values, s);
 }
 
 } // namespace eigenpack

@@ -112,7 +112,7 @@ struct CudaRayCaster::Impl {
 
     // Renders cameras [first, first + count) into `images`; adds to stats.
     void launch(const Camera* hostCameras, int count, int width, int height, int firstRow, int rowCount,
-                CudaRenderStats* stats) {
+                CudaRenderStats* stats, float4* out = nullptr) {
         std::vector<CameraFrame> hostFrames(static_cast<size_t>(count));
         for (int i = 0; i < count; ++i)
             hostFrames[size_t(i)] = cameraFrame(hostCameras[i]); // on the host, as the CPU caster does
@@ -127,8 +127,8 @@ struct CudaRayCaster::Impl {
                         unsigned((rowCount + kBlockY - 1) / kBlockY), unsigned(count));
         check(cudaEventRecord(start), "cudaEventRecord");
         marchKernel<<<grid, block>>>(views.volume, views.bricks, views.lut, views.march, cameras, frames,
-                                     width, height, firstRow, rowCount, jitter ? 1 : 0, seed, images,
-                                     counters);
+                                     width, height, firstRow, rowCount, jitter ? 1 : 0, seed,
+                                     out ? out : images, counters);
         check(cudaGetLastError(), "marchKernel launch");
         check(cudaEventRecord(stop), "cudaEventRecord");
         check(cudaEventSynchronize(stop), "marchKernel");
@@ -219,6 +219,26 @@ void CudaRayCaster::renderRowsOnDevice(const std::vector<Camera>& cameras, int w
     for (size_t first = 0; first < cameras.size(); first += size_t(batch)) {
         const int count = int(std::min(cameras.size() - first, size_t(batch)));
         m.launch(cameras.data() + first, count, width, height, firstRow, rowCount, stats);
+    }
+}
+
+void CudaRayCaster::renderRowsInto(const std::vector<Camera>& cameras, int width, int height, int firstRow,
+                                   int rowCount, float* deviceRgba, CudaRenderStats* stats) {
+    Impl& m = *mImpl;
+    m.checkSizes(cameras.size(), width, height, firstRow, rowCount);
+    if (!deviceRgba) throw Error("cuda ray caster: no device buffer to render into");
+    if (!m.cameras) {
+        check(cudaMalloc(reinterpret_cast<void**>(&m.cameras), 65535 * sizeof(Camera)), "cudaMalloc");
+        check(cudaMalloc(reinterpret_cast<void**>(&m.frames), 65535 * sizeof(CameraFrame)), "cudaMalloc");
+    }
+    const size_t pixels = size_t(width) * size_t(rowCount);
+    // The caller's buffer holds every view: batches only bound a launch's grid (z <= 65535).
+    const int batch = int(std::min<size_t>(m.batchViews > 0 ? size_t(m.batchViews) : 65535, cameras.size()));
+    float4* out = reinterpret_cast<float4*>(deviceRgba);
+    for (size_t first = 0; first < cameras.size(); first += size_t(batch)) {
+        const int count = int(std::min(cameras.size() - first, size_t(batch)));
+        m.launch(cameras.data() + first, count, width, height, firstRow, rowCount, stats,
+                 out + first * pixels);
     }
 }
 

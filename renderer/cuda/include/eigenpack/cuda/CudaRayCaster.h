@@ -49,6 +49,11 @@ class CudaRayCaster {
     void renderRowsOnDevice(const std::vector<Camera>& cameras, int width, int height, int firstRow,
                             int rowCount, CudaRenderStats* stats = nullptr);
 
+    // The same, into the caller's device memory: deviceRgba holds cameras.size() x rowCount x
+    // width x 4 floats (view-major, rows top first, premultiplied RGBA; the GPU bake's band).
+    void renderRowsInto(const std::vector<Camera>& cameras, int width, int height, int firstRow, int rowCount,
+                        float* deviceRgba, CudaRenderStats* stats = nullptr);
+
     // CUDA devices the driver reports (0 without a driver or device: never throws).
     static int deviceCount();
     static std::string deviceName();
