@@ -12,17 +12,8 @@ mkdir -p "$out"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/gpu.txt"
 # A machine without Eigen / nlohmann_json / zlib headers can use a carried copy in .gpu-deps/
 # (include/, share/ as under /usr; scripts/make-gpu-deps fills it); nothing else is taken from it.
-extra=()
-if [ -d .gpu-deps ]; then
-  extra+=(-DCMAKE_PREFIX_PATH="$PWD/.gpu-deps")
-  if [ ! -f /usr/include/zlib.h ]; then
-    zlib=$(ls /usr/lib/x86_64-linux-gnu/libz.so* /lib/x86_64-linux-gnu/libz.so* 2>/dev/null | head -1)
-    extra+=(-DZLIB_INCLUDE_DIR="$PWD/.gpu-deps/include" -DZLIB_LIBRARY="$zlib")
-  fi
-fi
-generator=()
-command -v ninja >/dev/null && generator=(-G Ninja)
-cmake -S . -B build-gpu "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DEIGENPACK_CORE_ONLY=ON -DEIGENPACK_WITH_CUDA=ON \
+mapfile -t extra < <(scripts/gpu-cmake-args) # .gpu-deps/ (carried headers) and Ninja when there
+cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DEIGENPACK_CORE_ONLY=ON -DEIGENPACK_WITH_CUDA=ON \
   -DEIGENPACK_BUILD_TESTS=OFF -DEIGENPACK_BUILD_BENCH=OFF -DEIGENPACK_WITH_OPENCL=OFF -DEIGENPACK_WITH_GUI=OFF \
   -DCMAKE_CUDA_ARCHITECTURES=90 "${extra[@]}" > "$out/configure.txt" 2>&1 || { tail -30 "$out/configure.txt"; exit 1; }
 cmake --build build-gpu -j"$(nproc)" --target cuda_tests cuda_bench > "$out/build.txt" 2>&1 || { tail -40 "$out/build.txt"; exit 1; }

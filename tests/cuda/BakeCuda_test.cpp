@@ -20,6 +20,7 @@
 // view and pixel; cancel throws "bake cancelled".
 #include "eigenpack/core/StreamingBake.h"
 #include "eigenpack/cuda/CudaBake.h"
+#include "eigenpack/cuda/CudaPca.h"
 #include "eigenpack/cuda/CudaRayCaster.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Reconstructor.h"
@@ -174,6 +175,30 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
     expect(st.gpuBlocks + st.cpuBlocks > 0 && st.downloadedBytes > 0, label + ": no blocks solved");
 }
 
+// A FixedK over kGpuPcaMaxBlock: every block is baked on the host by the CPU bake's code from its
+// values gathered on the device, so the pack equals the CPU bake's bit for bit.
+void cpuFallbackIsExact(const Scene& scene) {
+    BakeSettings s;
+    s.cellSize = 10;
+    s.budget.mode = BudgetMode::FixedK;
+    s.budget.fixedK = kGpuPcaMaxBlock + 6;
+    const PackModel cpu = bakePackStreamed(scene.viewSet, kW, kH, hostSource(scene), s);
+    GpuBakeStats st;
+    const PackModel gpu = gpuBakePackStreamed(scene.viewSet, kW, kH, deviceSource(scene), s, {}, {}, &st);
+    bool same = cpu.blocks.size() == gpu.blocks.size() && cpu.scores == gpu.scores &&
+                cpu.scoreOffset == gpu.scoreOffset && cpu.scoresPerView == gpu.scoresPerView;
+    for (size_t b = 0; same && b < cpu.blocks.size(); ++b) {
+        const BlockModel &c = cpu.blocks[b], &g = gpu.blocks[b];
+        same = c.kind == g.kind && c.k == g.k && c.mean == g.mean && c.basis == g.basis &&
+               c.eigenvalues == g.eigenvalues && c.totalEnergy == g.totalEnergy &&
+               c.discardedEnergy == g.discardedEnergy;
+    }
+    std::printf("fixed k %d: %d blocks on the CPU from device-gathered values, %d on the GPU; bit-identical: %s\n",
+                s.budget.fixedK, st.cpuBlocks, st.gpuBlocks, same ? "yes" : "no");
+    expect(same, "CPU fallback: the pack differs from the CPU bake's");
+    expect(st.cpuBlocks > 0, "CPU fallback: no block went to the CPU");
+}
+
 void wholeGpuPath(const Scene& scene) {
     BakeSettings s;
     s.cellSize = 8;
@@ -254,6 +279,7 @@ int main() {
         s.budget.mode = BudgetMode::FixedK;
         s.budget.fixedK = 20;
         compareBakes(scene, s, "joint RGBA, 2 px, fixed k 20 (every component)");
+        cpuFallbackIsExact(scene);
         wholeGpuPath(scene);
         errors(scene);
     } catch (const std::exception& e) {
