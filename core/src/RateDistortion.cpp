@@ -274,20 +274,64 @@ struct ScoreCosts {
 // models are costed too and the smaller kept (as the writer does).
 constexpr uint64_t kAlwaysContextsScores = uint64_t(1) << 22;
 
-// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol).
-inline int symbolOf(int64_t q) {
-    const uint64_t z = q >= 0 ? uint64_t(q) * 2 : uint64_t(-q) * 2 - 1;
-    if (z < 16) return int(z);
-    const int e = 63 - std::countl_zero(z);
-    return 16 + (e - 4) * 4 + int((z >> (e - 2)) & 3u);
+// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol), for
+// |q| <= kScoreMaxMagnitude, without branches so that the context loop vectorises.
+inline uint32_t symbolOf(int32_t q) {
+    const uint32_t z = q >= 0 ? uint32_t(q) * 2u : uint32_t(-int64_t(q)) * 2u - 1u; // < 2^31
+    const uint32_t e = std::max(31u - uint32_t(std::countl_zero(z | 1u)), 4u);    // floor(log2 z) when z >= 16
+    const uint32_t bucket = 16u + (e - 4u) * 4u + ((z >> (e - 2u)) & 3u);
+    return z < 16u ? z : bucket;
 }
 
-// One (slot, context, symbol) count of a score pass.
-struct SlotCount {
-    uint32_t slot = 0;
-    uint16_t key = 0; // ctx * kScoreSymbolCount + symbol
-    uint32_t count = 0;
-};
+// A slot's (context, symbol) counts wait for the models in one 32-bit record each: the key
+// ctx * kScoreSymbolCount + symbol in the low bits, the count above; a count too large for its
+// field (4 M views) is the field's all-ones value and the next word.
+constexpr int kRecordKeyBits = 10;
+constexpr uint32_t kRecordKeyMask = (uint32_t(1) << kRecordKeyBits) - 1;
+constexpr uint32_t kRecordCountEscape = (uint32_t(1) << (32 - kRecordKeyBits)) - 1;
+static_assert(kScoreContextCount * kScoreSymbolCount <= (1 << kRecordKeyBits));
+
+inline void appendRecord(std::vector<uint32_t>& out, uint32_t key, uint32_t count) {
+    if (count < kRecordCountEscape) {
+        out.push_back(count << kRecordKeyBits | key);
+    } else {
+        out.push_back(kRecordCountEscape << kRecordKeyBits | key);
+        out.push_back(count);
+    }
+}
+
+// One slot's sums at S steps in one loop over the views, so that the steps' sequential sums
+// (each in view order, as a scalar loop adds them) overlap instead of waiting on each other.
+template <int S>
+void slotSums(const float* col, const double* qd, uint32_t views, const double* step, double* qErr,
+              double* sumSq) {
+    double e2[S], q2[S];
+    for (int s = 0; s < S; ++s)
+        e2[s] = q2[s] = 0;
+    for (uint32_t v = 0; v < views; ++v) {
+        const double sv = col[v];
+        for (int s = 0; s < S; ++s) {
+            const double q = qd[size_t(s) * views + v];
+            const double e = sv - q * step[s];
+            e2[s] += e * e;
+            q2[s] += q * q;
+        }
+    }
+    for (int s = 0; s < S; ++s) {
+        qErr[s] = e2[s];
+        sumSq[s] = q2[s];
+    }
+}
+
+void slotSums(int s, const float* col, const double* qd, uint32_t views, const double* step, double* qErr,
+              double* sumSq) {
+    switch (s) {
+    case 1: return slotSums<1>(col, qd, views, step, qErr, sumSq);
+    case 2: return slotSums<2>(col, qd, views, step, qErr, sumSq);
+    case 3: return slotSums<3>(col, qd, views, step, qErr, sumSq);
+    default: return slotSums<4>(col, qd, views, step, qErr, sumSq);
+    }
+}
 
 // The score costs of several steps in one pass over the scores, run by run (a run is a block's
 // slots: the context of a score depends only on earlier scores of its block in the same view), in
@@ -296,6 +340,11 @@ struct SlotCount {
 // from its sum of squares alone, so the models are the histograms added by class, and a slot's
 // bits are its histogram priced by its class's models. This is what scoreModels + scoreSlotBits
 // compute (the same models; bits summed in another order), without a symbol per score in memory.
+//
+// Per slot and step the work is a few vector loops over the views (quantiser, keys) and one
+// scalar loop of histogram increments; the histogram is read back only over the contexts the
+// slot used and the symbols up to its largest, so a slot costs about its views, not the
+// histogram's kScoreContextCount x kScoreSymbolCount entries.
 std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<float>& steps) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
@@ -306,6 +355,9 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         c.qError.assign(perView, 0.0);
         c.bits.assign(perView, 0.0);
     }
+    std::vector<size_t> quantised; // the steps > 0
+    for (size_t si = 0; si < stepCount; ++si)
+        if (steps[si] > 0) quantised.push_back(si);
     const std::vector<uint8_t> first = scoreBlockStarts(full);
     std::vector<uint32_t> runStart;
     for (uint32_t j = 0; j < perView; ++j)
@@ -317,33 +369,49 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         longest = std::max(longest, runStart[r + 1] - runStart[r]);
     const float* scores = full.scores.data();
 
-    constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount;
-    constexpr int kLanes = 4; // interleaved histograms: repeated symbols do not wait on each other
+    constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount, kKeys = kCtx * kSym;
+    constexpr int kLanes = 4; // interleaved histograms: repeated keys do not wait on each other
+    constexpr size_t kFused = 4; // steps summed in one loop
     const int threads = parallelThreads();
+    const size_t qs = quantised.size();
     struct Scratch {
         std::vector<float> column;                    // the run's scores, slot-major: longest x views
-        std::vector<double> qd;                       // one slot's quantised scores (as doubles)
-        std::vector<uint32_t> state;                  // per view: the last three |q| (<= kCtx), a byte each
-        std::vector<uint32_t> hist;                   // kLanes x kCtx x kSym: one slot's counts
+        std::vector<double> qd;                       // per quantised step: one slot's levels (as doubles)
+        std::vector<uint32_t> state;                  // per quantised step and view: the last three |q| (<= kCtx)
+        std::vector<uint16_t> keys;                   // per view: one slot's ctx * kSym + symbol at one step
+        std::vector<uint32_t> hist;                   // kLanes x kKeys: one slot's counts
         std::vector<std::vector<uint64_t>> ctxCounts; // per step: kScoreMaxClasses x kCtx x kSym
         std::vector<int> maxClass;                    // per step
+        std::vector<std::vector<uint32_t>> records;   // per step: the records of this worker's runs
     };
     std::vector<Scratch> scratch(static_cast<size_t>(threads));
     for (Scratch& w : scratch) {
         w.column.resize(size_t(longest) * views);
-        w.qd.resize(views);
-        w.state.resize(views);
-        w.hist.assign(size_t(kLanes) * kCtx * kSym, 0);
-        w.ctxCounts.assign(stepCount, std::vector<uint64_t>(size_t(kScoreMaxClasses) * kCtx * kSym, 0));
+        w.qd.resize(qs * views);
+        w.state.resize(qs * views);
+        w.keys.resize(views);
+        w.hist.assign(size_t(kLanes) * kKeys, 0);
+        w.ctxCounts.assign(stepCount, std::vector<uint64_t>(size_t(kScoreMaxClasses) * kKeys, 0));
         w.maxClass.assign(stepCount, 0);
+        w.records.resize(stepCount);
     }
     std::vector<std::vector<uint8_t>> slotClass(stepCount, std::vector<uint8_t>(perView, 0));
-    std::vector<std::vector<std::vector<SlotCount>>> runCounts(stepCount,
-                                                               std::vector<std::vector<SlotCount>>(runs));
+    // Where each run's records are (worker, first word) and each slot's word count, per step.
+    struct RunRecords {
+        int worker = 0;
+        size_t begin = 0;
+    };
+    std::vector<std::vector<RunRecords>> runRecords(stepCount, std::vector<RunRecords>(runs));
+    std::vector<std::vector<uint16_t>> slotWords(stepCount, std::vector<uint16_t>(perView, 0));
+    std::vector<double> stepOf(qs);
+    for (size_t s = 0; s < qs; ++s)
+        stepOf[s] = steps[quantised[s]];
+    const uint32_t viewCount = views;
     parallelFor(
         runs,
         [&](size_t r, int worker) {
             Scratch& w = scratch[size_t(worker)];
+            const uint32_t views = viewCount; // a local: the stores below cannot alias it
             const uint32_t j0 = runStart[r], n = runStart[r + 1] - j0;
             // Slot-major copy of the run, so that each slot's passes below run over contiguous
             // views (the quantiser vectorises).
@@ -352,82 +420,103 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
                 for (uint32_t j = 0; j < n; ++j)
                     w.column[size_t(j) * views + v] = row[j];
             }
-            for (size_t si = 0; si < stepCount; ++si) {
-                ScoreCosts& c = costs[si];
-                const double step = steps[si];
-                if (step <= 0) {
-                    for (uint32_t j = 0; j < n; ++j) {
-                        const float* col = w.column.data() + size_t(j) * views;
-                        double energy = 0;
-                        for (uint32_t v = 0; v < views; ++v)
-                            energy += double(col[v]) * double(col[v]);
-                        c.energy[j0 + j] = energy;
-                    }
-                    continue;
+            std::fill(w.state.begin(), w.state.end(), 0u);
+            for (size_t s = 0; s < qs; ++s)
+                runRecords[quantised[s]][r] = {worker, w.records[quantised[s]].size()};
+            for (uint32_t j = 0; j < n; ++j) {
+                const float* col = w.column.data() + size_t(j) * views;
+                // The energy and the peak do not depend on the step.
+                double energy = 0, peak = 0;
+                for (uint32_t v = 0; v < views; ++v) {
+                    const double sv = col[v];
+                    energy += sv * sv;
+                    peak = std::max(peak, std::fabs(sv));
                 }
-                std::fill(w.state.begin(), w.state.end(), 0u);
-                std::vector<SlotCount>& out = runCounts[si][r];
-                for (uint32_t j = 0; j < n; ++j) {
-                    const float* col = w.column.data() + size_t(j) * views;
-                    double* qd = w.qd.data();
-                    // quantizeScore(s, step) for every view (no reduction: this loop vectorises).
+                for (size_t si = 0; si < stepCount; ++si)
+                    costs[si].energy[j0 + j] = energy;
+                if (qs == 0) continue;
+                // quantizeScore(s, step) for every view and step. floor(y) is written as the nearest
+                // integer t less one where t > y (the same value for every y, NaN and infinities
+                // included): GCC vectorises nearbyint but not floor without -fno-trapping-math.
+                for (size_t s = 0; s < qs; ++s) {
+                    const double step = stepOf[s];
+                    double* qd = w.qd.data() + s * views;
                     for (uint32_t v = 0; v < views; ++v) {
                         const double x = double(col[v]) / step;
-                        const double mag = std::min(std::floor(std::fabs(x) + kScoreRoundingOffset),
-                                                    double(kScoreMaxMagnitude));
+                        const double y = std::fabs(x) + kScoreRoundingOffset;
+                        const double t = std::nearbyint(y);
+                        const double mag = std::min(t > y ? t - 1.0 : t, double(kScoreMaxMagnitude));
                         qd[v] = std::copysign(mag, x);
                     }
-                    // The squared rounding errors, energies and quantised energies, in view order.
-                    double qErr = 0, energy = 0, sumSq = 0, peak = 0;
-                    for (uint32_t v = 0; v < views; ++v) {
-                        const double sv = col[v];
-                        const double e = sv - qd[v] * step;
-                        qErr += e * e;
-                        energy += sv * sv;
-                        sumSq += qd[v] * qd[v];
-                        peak = std::max(peak, std::fabs(sv));
-                    }
-                    // |s| / step is monotonic in |s|: the largest score decides the range check;
-                    // a non-finite score makes the energy non-finite.
-                    if (!std::isfinite(energy) || !(peak / step <= double(kScoreMaxMagnitude)))
-                        throw Error("rate-distortion: a score is not finite or more than 2^30 steps of " +
-                                    std::to_string(step) + " (the step is too small)");
-                    c.qError[j0 + j] = qErr;
-                    c.energy[j0 + j] = energy;
-                    // Contexts (ContextTracker): the last three magnitudes of the block in this view.
-                    uint32_t* h = w.hist.data();
-                    int maxSym = 0;
-                    for (uint32_t v = 0; v < views; ++v) {
-                        const int32_t qv = int32_t(qd[v]);
-                        const uint32_t st = w.state[v];
-                        const uint32_t ctx =
-                            j == 0 ? uint32_t(kCtx - 1)
-                                   : std::min<uint32_t>((st & 255u) + ((st >> 8) & 255u) + (st >> 16),
-                                                        uint32_t(kCtx - 2));
-                        const int sym = symbolOf(qv);
-                        maxSym = std::max(maxSym, sym);
-                        ++h[(size_t(v % kLanes) * kCtx + ctx) * kSym + size_t(sym)];
-                        const uint32_t mag = uint32_t(std::min<int64_t>(qv < 0 ? -int64_t(qv) : qv, kCtx));
-                        w.state[v] = ((st << 8) & 0xffff00u) | mag;
-                    }
-                    const int cls = scoreClassOf(std::sqrt(sumSq / std::max<uint32_t>(1, views)));
-                    slotClass[si][j0 + j] = uint8_t(cls);
-                    w.maxClass[si] = std::max(w.maxClass[si], cls);
-                    uint64_t* counts = w.ctxCounts[si].data();
-                    for (int ctx = 0; ctx < kCtx; ++ctx) {
-                        uint64_t* total = counts + (size_t(cls) * kCtx + size_t(ctx)) * kSym;
-                        for (int sym = 0; sym <= maxSym; ++sym) {
-                            uint32_t count = 0;
-                            for (int lane = 0; lane < kLanes; ++lane) {
-                                uint32_t& hc = h[(size_t(lane) * kCtx + size_t(ctx)) * kSym + size_t(sym)];
-                                count += hc;
-                                hc = 0;
-                            }
-                            if (count) {
-                                out.push_back({j0 + j, uint16_t(ctx * kSym + sym), count});
-                                total[sym] += count;
-                            }
+                }
+                // The squared rounding errors and quantised energies, in view order.
+                double qErr[kFused], sumSq[kFused];
+                for (size_t s0 = 0; s0 < qs; s0 += kFused) {
+                    const int fused = int(std::min(kFused, qs - s0));
+                    slotSums(fused, col, w.qd.data() + s0 * views, views, stepOf.data() + s0, qErr, sumSq);
+                    for (int f = 0; f < fused; ++f) {
+                        const size_t s = s0 + size_t(f), si = quantised[s];
+                        const double step = stepOf[s];
+                        // |s| / step is monotonic in |s|: the largest score decides the range check;
+                        // a non-finite score makes the energy non-finite.
+                        if (!std::isfinite(energy) || !(peak / step <= double(kScoreMaxMagnitude)))
+                            throw Error("rate-distortion: a score is not finite or more than 2^30 steps of " +
+                                        std::to_string(step) + " (the step is too small)");
+                        costs[si].qError[j0 + j] = qErr[f];
+                        const int cls = scoreClassOf(std::sqrt(sumSq[f] / std::max<uint32_t>(1, views)));
+                        slotClass[si][j0 + j] = uint8_t(cls);
+                        w.maxClass[si] = std::max(w.maxClass[si], cls);
+                        // Contexts (ContextTracker): the last three magnitudes of the block in this view.
+                        const double* qd = w.qd.data() + s * views;
+                        uint32_t* state = w.state.data() + s * views;
+                        uint16_t* keys = w.keys.data();
+                        uint32_t maxSym = 0, ctxSeen = 0;
+                        for (uint32_t v = 0; v < views; ++v) {
+                            const int32_t qv = int32_t(qd[v]);
+                            const uint32_t st = state[v];
+                            const uint32_t ctx =
+                                j == 0 ? uint32_t(kCtx - 1)
+                                       : std::min<uint32_t>((st & 255u) + ((st >> 8) & 255u) + (st >> 16),
+                                                            uint32_t(kCtx - 2));
+                            const uint32_t sym = symbolOf(qv);
+                            maxSym = std::max(maxSym, sym);
+                            ctxSeen |= 1u << ctx;
+                            keys[v] = uint16_t(ctx * kSym + sym);
+                            const uint32_t mag = std::min<uint32_t>(uint32_t(qv < 0 ? -qv : qv), uint32_t(kCtx));
+                            state[v] = ((st << 8) & 0xffff00u) | mag;
                         }
+                        uint32_t* h = w.hist.data();
+                        uint32_t v = 0;
+                        for (; v + kLanes <= views; v += kLanes) {
+                            ++h[keys[v]];
+                            ++h[kKeys + keys[v + 1]];
+                            ++h[2 * kKeys + keys[v + 2]];
+                            ++h[3 * kKeys + keys[v + 3]];
+                        }
+                        for (; v < views; ++v)
+                            ++h[keys[v]];
+                        // The counts of the contexts used, up to the largest symbol, in (ctx, symbol)
+                        // order; the histogram is left zero.
+                        std::vector<uint32_t>& out = w.records[si];
+                        const size_t before = out.size();
+                        uint64_t* counts = w.ctxCounts[si].data() + size_t(cls) * kKeys;
+                        uint32_t sum[kSym];
+                        const size_t symbols = size_t(maxSym) + 1;
+                        for (uint32_t seen = ctxSeen; seen; seen &= seen - 1) {
+                            const uint32_t ctx = uint32_t(std::countr_zero(seen));
+                            uint32_t* h0 = h + size_t(ctx) * kSym;
+                            for (size_t sym = 0; sym < symbols; ++sym) {
+                                sum[sym] = h0[sym] + h0[kKeys + sym] + h0[2 * kKeys + sym] + h0[3 * kKeys + sym];
+                                h0[sym] = h0[kKeys + sym] = h0[2 * kKeys + sym] = h0[3 * kKeys + sym] = 0;
+                            }
+                            uint64_t* total = counts + size_t(ctx) * kSym;
+                            for (size_t sym = 0; sym < symbols; ++sym)
+                                if (sum[sym]) {
+                                    appendRecord(out, ctx * kSym + uint32_t(sym), sum[sym]);
+                                    total[sym] += sum[sym];
+                                }
+                        }
+                        slotWords[si][j0 + j] = uint16_t(out.size() - before);
                     }
                 }
             }
@@ -470,16 +559,29 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         const std::vector<double> plainTable = tables(plainCounts, plainModelBytes);
         std::vector<double> plainBits(tryPlain ? perView : 0, 0.0);
         const std::vector<uint8_t>& cls = slotClass[si];
+        // Each slot's records priced by its class's models, in the order they were counted.
         parallelFor(runs, [&](size_t r, int) {
-            for (const SlotCount& e : runCounts[si][r]) {
-                const size_t k = cls[e.slot];
-                const size_t ctx = e.key / kSym, sym = e.key % kSym;
-                c.bits[e.slot] += double(e.count) * ctxTable[(k * kCtx + ctx) * kSym + sym];
-                if (tryPlain) plainBits[e.slot] += double(e.count) * plainTable[k * kSym + sym];
+            const RunRecords where = runRecords[si][r];
+            const uint32_t* rec = scratch[size_t(where.worker)].records[si].data() + where.begin;
+            for (uint32_t slot = runStart[r]; slot < runStart[r + 1]; ++slot) {
+                const size_t k = cls[slot];
+                const uint32_t* end = rec + slotWords[si][slot];
+                double bits = 0, plain = 0;
+                while (rec < end) {
+                    const uint32_t key = *rec & kRecordKeyMask;
+                    uint32_t count = *rec++ >> kRecordKeyBits;
+                    if (count == kRecordCountEscape) count = *rec++;
+                    bits += double(count) * ctxTable[k * kKeys + key];
+                    if (tryPlain) plain += double(count) * plainTable[k * kSym + key % kSym];
+                }
+                c.bits[slot] = bits;
+                if (tryPlain) plainBits[slot] = plain;
             }
         });
-        runCounts[si].clear();
-        runCounts[si].shrink_to_fit();
+        for (Scratch& w : scratch) {
+            w.records[si].clear();
+            w.records[si].shrink_to_fit();
+        }
         double streamBytes = 0;
         for (double b : c.bits)
             streamBytes += b / 8.0;
