@@ -278,7 +278,7 @@ constexpr uint64_t kAlwaysContextsScores = uint64_t(1) << 22;
 // |q| <= kScoreMaxMagnitude, without branches so that the context loop vectorises.
 inline uint32_t symbolOf(int32_t q) {
     const uint32_t z = q >= 0 ? uint32_t(q) * 2u : uint32_t(-int64_t(q)) * 2u - 1u; // < 2^31
-    const uint32_t e = std::max(31u - uint32_t(std::countl_zero(z | 1u)), 4u);    // floor(log2 z) when z >= 16
+    const uint32_t e = std::max(31u - uint32_t(std::countl_zero(z | 1u)), 4u); // floor(log2 z) when z >= 16
     const uint32_t bucket = 16u + (e - 4u) * 4u + ((z >> (e - 2u)) & 3u);
     return z < 16u ? z : bucket;
 }
@@ -326,10 +326,14 @@ void slotSums(const float* col, const double* qd, uint32_t views, const double* 
 void slotSums(int s, const float* col, const double* qd, uint32_t views, const double* step, double* qErr,
               double* sumSq) {
     switch (s) {
-    case 1: return slotSums<1>(col, qd, views, step, qErr, sumSq);
-    case 2: return slotSums<2>(col, qd, views, step, qErr, sumSq);
-    case 3: return slotSums<3>(col, qd, views, step, qErr, sumSq);
-    default: return slotSums<4>(col, qd, views, step, qErr, sumSq);
+    case 1:
+        return slotSums<1>(col, qd, views, step, qErr, sumSq);
+    case 2:
+        return slotSums<2>(col, qd, views, step, qErr, sumSq);
+    case 3:
+        return slotSums<3>(col, qd, views, step, qErr, sumSq);
+    default:
+        return slotSums<4>(col, qd, views, step, qErr, sumSq);
     }
 }
 
@@ -370,16 +374,16 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
     const float* scores = full.scores.data();
 
     constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount, kKeys = kCtx * kSym;
-    constexpr int kLanes = 4; // interleaved histograms: repeated keys do not wait on each other
+    constexpr int kLanes = 4;    // interleaved histograms: repeated keys do not wait on each other
     constexpr size_t kFused = 4; // steps summed in one loop
     const int threads = parallelThreads();
     const size_t qs = quantised.size();
     struct Scratch {
-        std::vector<float> column;                    // the run's scores, slot-major: longest x views
-        std::vector<double> qd;                       // per quantised step: one slot's levels (as doubles)
-        std::vector<uint32_t> state;                  // per quantised step and view: the last three |q| (<= kCtx)
-        std::vector<uint16_t> keys;                   // per view: one slot's ctx * kSym + symbol at one step
-        std::vector<uint32_t> hist;                   // kLanes x kKeys: one slot's counts
+        std::vector<float> column;   // the run's scores, slot-major: longest x views
+        std::vector<double> qd;      // per quantised step: one slot's levels (as doubles)
+        std::vector<uint32_t> state; // per quantised step and view: the last three |q| (<= kCtx)
+        std::vector<uint16_t> keys;  // per view: one slot's ctx * kSym + symbol at one step
+        std::vector<uint32_t> hist;  // kLanes x kKeys: one slot's counts
         std::vector<std::vector<uint64_t>> ctxCounts; // per step: kScoreMaxClasses x kCtx x kSym
         std::vector<int> maxClass;                    // per step
         std::vector<std::vector<uint32_t>> records;   // per step: the records of this worker's runs
@@ -482,7 +486,8 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
                             maxSym = std::max(maxSym, sym);
                             ctxSeen |= 1u << ctx;
                             keys[v] = uint16_t(ctx * kSym + sym);
-                            const uint32_t mag = std::min<uint32_t>(uint32_t(qv < 0 ? -qv : qv), uint32_t(kCtx));
+                            const uint32_t mag =
+                                std::min<uint32_t>(uint32_t(qv < 0 ? -qv : qv), uint32_t(kCtx));
                             state[v] = ((st << 8) & 0xffff00u) | mag;
                         }
                         uint32_t* h = w.hist.data();
@@ -506,7 +511,8 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
                             const uint32_t ctx = uint32_t(std::countr_zero(seen));
                             uint32_t* h0 = h + size_t(ctx) * kSym;
                             for (size_t sym = 0; sym < symbols; ++sym) {
-                                sum[sym] = h0[sym] + h0[kKeys + sym] + h0[2 * kKeys + sym] + h0[3 * kKeys + sym];
+                                sum[sym] =
+                                    h0[sym] + h0[kKeys + sym] + h0[2 * kKeys + sym] + h0[3 * kKeys + sym];
                                 h0[sym] = h0[kKeys + sym] = h0[2 * kKeys + sym] = h0[3 * kKeys + sym] = 0;
                             }
                             uint64_t* total = counts + size_t(ctx) * kSym;
