@@ -30,6 +30,7 @@
 #include <mutex>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace eigenpack {
@@ -40,6 +41,63 @@ namespace {
 // segments have infinite slope of their gain's sign.
 bool slopeAtMost(double dcA, double dgA, double dcB, double dgB) {
     return dgA * dcB <= dgB * dcA;
+}
+
+} // namespace
+
+namespace {
+
+// Sorts segments listed in (block, kFrom) order by slope, descending, ties by block then kFrom.
+// A slope is gain / bytes with gain > 0 and bytes >= 0 (+inf for zero bytes), a non-negative
+// double, and the bit patterns of non-negative doubles are ordered as the doubles: the sort is a
+// stable radix sort of the complemented bits (stable, so ties keep the (block, kFrom) order).
+// With a NaN slope (infinite bytes and gain: not from a real pack) the comparison sort decides.
+void sortBySlope(std::vector<RdSegment>& all) {
+    const size_t n = all.size();
+    auto slope = [](const RdSegment& s) {
+        return s.bytes > 0 ? s.gain / s.bytes : std::numeric_limits<double>::infinity();
+    };
+    std::vector<uint64_t> key(n), keyOut(n);
+    bool nan = false;
+    for (size_t i = 0; i < n; ++i) {
+        const double v = slope(all[i]);
+        nan |= std::isnan(v);
+        key[i] = ~std::bit_cast<uint64_t>(v);
+    }
+    if (nan || n > std::numeric_limits<uint32_t>::max()) {
+        std::stable_sort(all.begin(), all.end(), [&](const RdSegment& a, const RdSegment& b) {
+            const double sa = slope(a), sb = slope(b);
+            if (sa != sb) return sa > sb;
+            return a.block != b.block ? a.block < b.block : a.kFrom < b.kFrom;
+        });
+        return;
+    }
+    std::vector<uint32_t> index(n), indexOut(n);
+    for (size_t i = 0; i < n; ++i)
+        index[i] = uint32_t(i);
+    constexpr int kDigitBits = 11;
+    constexpr size_t kDigits = size_t(1) << kDigitBits;
+    std::vector<size_t> start(kDigits);
+    for (int shift = 0; shift < 64; shift += kDigitBits) {
+        std::fill(start.begin(), start.end(), 0);
+        for (size_t i = 0; i < n; ++i)
+            ++start[(key[i] >> shift) & (kDigits - 1)];
+        if (std::find(start.begin(), start.end(), n) != start.end()) continue; // one digit: in order
+        size_t at = 0;
+        for (size_t& s : start)
+            at += std::exchange(s, at);
+        for (size_t i = 0; i < n; ++i) {
+            const size_t to = start[(key[i] >> shift) & (kDigits - 1)]++;
+            keyOut[to] = key[i];
+            indexOut[to] = index[i];
+        }
+        key.swap(keyOut);
+        index.swap(indexOut);
+    }
+    std::vector<RdSegment> sorted(n);
+    for (size_t i = 0; i < n; ++i)
+        sorted[i] = all[index[i]];
+    all.swap(sorted);
 }
 
 } // namespace
@@ -72,14 +130,7 @@ std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps)
             all.push_back({int(b), int(a), int(m), c[m] - c[a], dg});
         }
     }
-    auto slope = [](const RdSegment& s) {
-        return s.bytes > 0 ? s.gain / s.bytes : std::numeric_limits<double>::infinity();
-    };
-    std::stable_sort(all.begin(), all.end(), [&](const RdSegment& a, const RdSegment& b) {
-        const double sa = slope(a), sb = slope(b);
-        if (sa != sb) return sa > sb;
-        return a.block != b.block ? a.block < b.block : a.kFrom < b.kFrom;
-    });
+    sortBySlope(all);
     return all;
 }
 
@@ -99,33 +150,24 @@ std::vector<int> allocateForGain(const std::vector<std::vector<RdStep>>& steps, 
 
 namespace {
 
-// Per Pca block and component: its int8 row's scale (basisRowScale) and what encodeRows spends on
+// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol), for
+// |q| <= kScoreMaxMagnitude, without branches so that the context loop vectorises.
+inline uint32_t symbolOf(int32_t q) {
+    const uint32_t z = q >= 0 ? uint32_t(q) * 2u : uint32_t(-int64_t(q)) * 2u - 1u; // < 2^31
+    const uint32_t e = std::max(31u - uint32_t(std::countl_zero(z | 1u)), 4u); // floor(log2 z) when z >= 16
+    const uint32_t bucket = 16u + (e - 4u) * 4u + ((z >> (e - 2u)) & 3u);
+    return z < 16u ? z : bucket;
+}
+
+// Per Pca block and component: its int8 row's scale (basisRowScale), what encodeRows spends on
 // its values in bits, with class models over all of full's rows (as the writer builds them over
-// the rows it keeps); plus the models' bytes.
+// the rows it keeps), and the row's squared rounding error on RGB and on alpha (the error e_i of
+// each basis value adds s e_i to every view); plus the models' bytes.
 struct Int8RowCosts {
     std::vector<std::vector<float>> scale;
-    std::vector<std::vector<double>> bits;
+    std::vector<std::vector<double>> bits, rgbError, alphaError;
     double modelBytes = 0;
 };
-
-template <class Visit> // visit(block, component, row values as int8 integers, scale)
-void forEachInt8Row(const PackModel& full, float scoreStep, Visit visit) {
-    std::vector<int32_t> q;
-    for (size_t b = 0; b < full.blocks.size(); ++b) {
-        const BlockModel& m = full.blocks[b];
-        if (m.kind != BlockKind::Pca) continue;
-        const size_t n = size_t(m.valueCount());
-        q.resize(n);
-        for (int j = 0; j < m.k; ++j) {
-            const float* w = m.basis.data() + size_t(j) * n;
-            const float scale =
-                basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
-            for (size_t i = 0; i < n; ++i)
-                q[i] = basisLevel(w[i], scale);
-            visit(b, j, std::span<const int32_t>(q), scale);
-        }
-    }
-}
 
 // QMEA's bytes for full's means at `step` (rows as the writer codes them) and the squared rounding
 // error of one view, on RGB and on alpha.
@@ -161,37 +203,134 @@ MeanCosts meanCosts(const PackModel& full, float step) {
     return c;
 }
 
-Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep) {
+// Buffers a worker keeps from one candidate's problem to the next: fresh pages are slow to fault
+// in (a third of this pass's time on the development machine).
+struct ProblemScratch {
+    std::vector<uint8_t> symbols; // int8RowCosts: a symbol per basis value
+};
+
+// One pass computes every row's levels (a division each), class, symbol counts and rounding
+// error, and keeps the symbols (a byte per basis value) for the pricing once the models are known.
+Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch& scratch) {
     Int8RowCosts c;
-    c.scale.resize(full.blocks.size());
-    c.bits.resize(full.blocks.size());
-    std::vector<std::vector<uint64_t>> counts(kScoreMaxClasses, std::vector<uint64_t>(kScoreSymbolCount, 0));
-    std::vector<std::vector<int>> rowClass(full.blocks.size());
-    forEachInt8Row(full, scoreStep, [&](size_t b, int, std::span<const int32_t> q, float scale) {
-        double sumSq = 0;
-        for (int32_t v : q)
-            sumSq += double(v) * v;
-        const int k = scoreClassOf(std::sqrt(sumSq / double(std::max<size_t>(1, q.size()))));
-        rowClass[b].push_back(k);
-        c.scale[b].push_back(scale);
-        for (int32_t v : q)
-            ++counts[size_t(k)][size_t(scoreSymbol(v).symbol)];
-    });
+    const size_t blocks = full.blocks.size();
+    c.scale.resize(blocks);
+    c.bits.resize(blocks);
+    c.rgbError.resize(blocks);
+    c.alphaError.resize(blocks);
+    constexpr int kSym = kScoreSymbolCount, kLanes = 4;
+    // Per class, kLanes interleaved symbol counts: repeated symbols do not wait on each other.
+    std::vector<uint64_t> counts(size_t(kScoreMaxClasses) * kLanes * kSym, 0);
+    std::vector<std::vector<uint8_t>> rowClass(blocks);
+    size_t values = 0;
+    for (const BlockModel& m : full.blocks)
+        if (m.kind == BlockKind::Pca) values += size_t(m.k) * size_t(m.valueCount());
+    // Levels are at most kBasisWideMaxMagnitude, so symbols fit a byte.
+    if (scratch.symbols.size() < values) scratch.symbols.resize(values);
+    const uint8_t* symbolData = scratch.symbols.data();
+    uint8_t* symbolOut = scratch.symbols.data();
+    std::vector<int32_t> q;
+    size_t at = 0;
+    for (size_t b = 0; b < blocks; ++b) {
+        const BlockModel& m = full.blocks[b];
+        if (m.kind != BlockKind::Pca) continue;
+        const size_t n = size_t(m.valueCount());
+        const bool joint = m.channelCount == 4;
+        q.resize(n);
+        int32_t* level = q.data();
+        c.scale[b].reserve(size_t(m.k));
+        c.rgbError[b].reserve(size_t(m.k));
+        c.alphaError[b].reserve(size_t(m.k));
+        rowClass[b].reserve(size_t(m.k));
+        for (int j = 0; j < m.k; ++j) {
+            const float* w = m.basis.data() + size_t(j) * n;
+            const float scale =
+                basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
+            for (size_t i = 0; i < n; ++i)
+                level[i] = basisLevel(w[i], scale);
+            // |level| <= 2047: the squares' sum is exact in int64 and in double (< 2^53 for any
+            // row that fits in memory), so the sum in any order is the sum in value order.
+            int64_t sumSq = 0;
+            for (size_t i = 0; i < n; ++i)
+                sumSq += int64_t(level[i]) * level[i];
+            const int k = scoreClassOf(std::sqrt(double(sumSq) / double(std::max<size_t>(1, n))));
+            rowClass[b].push_back(uint8_t(k));
+            c.scale[b].push_back(scale);
+            uint8_t* sym = symbolOut + at;
+            for (size_t i = 0; i < n; ++i)
+                sym[i] = uint8_t(symbolOf(level[i]));
+            uint64_t* h = counts.data() + size_t(k) * kLanes * kSym;
+            size_t i = 0;
+            for (; i + kLanes <= n; i += kLanes) {
+                ++h[sym[i]];
+                ++h[kSym + sym[i + 1]];
+                ++h[2 * kSym + sym[i + 2]];
+                ++h[3 * kSym + sym[i + 3]];
+            }
+            for (; i < n; ++i)
+                ++h[sym[i]];
+            const double rowScale = scale;
+            double basisRgb = 0, basisAlpha = 0;
+            for (size_t i = 0; i < n && rowScale > 0; ++i) {
+                const double e = double(w[i]) - level[i] * rowScale;
+                const int channel = joint ? int(i % 4) : m.firstChannel;
+                (channel < 3 ? basisRgb : basisAlpha) += e * e;
+            }
+            c.rgbError[b].push_back(basisRgb);
+            c.alphaError[b].push_back(basisAlpha);
+            at += n;
+        }
+    }
     std::vector<std::vector<double>> table(kScoreMaxClasses);
     c.modelBytes = 4;
-    for (size_t k = 0; k < counts.size(); ++k) {
-        const std::vector<uint16_t> freq = scoreFrequencies(counts[k]);
+    for (size_t k = 0; k < size_t(kScoreMaxClasses); ++k) {
+        std::vector<uint64_t> classCounts(kSym, 0);
+        for (int lane = 0; lane < kLanes; ++lane)
+            for (int sym = 0; sym < kSym; ++sym)
+                classCounts[size_t(sym)] += counts[(k * kLanes + size_t(lane)) * kSym + size_t(sym)];
+        const std::vector<uint16_t> freq = scoreFrequencies(classCounts);
         c.modelBytes += 2 + 2.0 * double(freq.size());
-        for (int sym = 0; sym < kScoreSymbolCount; ++sym)
+        for (int sym = 0; sym < kSym; ++sym)
             table[k].push_back(scoreSymbolBits(freq, sym));
     }
-    forEachInt8Row(full, scoreStep, [&](size_t b, int j, std::span<const int32_t> q, float) {
-        const auto& t = table[size_t(rowClass[b][size_t(j)])];
-        double bits = 0;
-        for (int32_t v : q)
-            bits += t[size_t(scoreSymbol(v).symbol)];
-        c.bits[b].push_back(bits);
-    });
+    // Each row's bits in value order; four rows of a block at a time, so that their sums overlap.
+    at = 0;
+    for (size_t b = 0; b < blocks; ++b) {
+        const BlockModel& m = full.blocks[b];
+        if (m.kind != BlockKind::Pca) continue;
+        const size_t n = size_t(m.valueCount());
+        const size_t rows = size_t(m.k);
+        c.bits[b].resize(rows);
+        size_t j = 0;
+        for (; j + 4 <= rows; j += 4) {
+            const double* t0 = table[rowClass[b][j]].data();
+            const double* t1 = table[rowClass[b][j + 1]].data();
+            const double* t2 = table[rowClass[b][j + 2]].data();
+            const double* t3 = table[rowClass[b][j + 3]].data();
+            const uint8_t* s0 = symbolData + at + j * n;
+            const uint8_t *s1 = s0 + n, *s2 = s1 + n, *s3 = s2 + n;
+            double b0 = 0, b1 = 0, b2 = 0, b3 = 0;
+            for (size_t i = 0; i < n; ++i) {
+                b0 += t0[s0[i]];
+                b1 += t1[s1[i]];
+                b2 += t2[s2[i]];
+                b3 += t3[s3[i]];
+            }
+            c.bits[b][j] = b0;
+            c.bits[b][j + 1] = b1;
+            c.bits[b][j + 2] = b2;
+            c.bits[b][j + 3] = b3;
+        }
+        for (; j < rows; ++j) {
+            const double* t = table[rowClass[b][j]].data();
+            const uint8_t* sym = symbolData + at + j * n;
+            double bits = 0;
+            for (size_t i = 0; i < n; ++i)
+                bits += t[sym[i]];
+            c.bits[b][j] = bits;
+        }
+        at += rows * n;
+    }
     return c;
 }
 
@@ -273,15 +412,6 @@ struct ScoreCosts {
 // Above this many scores the context models' tables are always paid back; below, the plain
 // models are costed too and the smaller kept (as the writer does).
 constexpr uint64_t kAlwaysContextsScores = uint64_t(1) << 22;
-
-// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol), for
-// |q| <= kScoreMaxMagnitude, without branches so that the context loop vectorises.
-inline uint32_t symbolOf(int32_t q) {
-    const uint32_t z = q >= 0 ? uint32_t(q) * 2u : uint32_t(-int64_t(q)) * 2u - 1u; // < 2^31
-    const uint32_t e = std::max(31u - uint32_t(std::countl_zero(z | 1u)), 4u); // floor(log2 z) when z >= 16
-    const uint32_t bucket = 16u + (e - 4u) * 4u + ((z >> (e - 2u)) & 3u);
-    return z < 16u ? z : bucket;
-}
 
 // A slot's (context, symbol) counts wait for the models in one 32-bit record each: the key
 // ctx * kScoreSymbolCount + symbol in the low bits, the count above; a count too large for its
@@ -606,7 +736,43 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
     return costs;
 }
 
-RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, const ScoreCosts& sc) {
+// Per score slot: its basis row's squared values summed on RGB and on alpha (the share of a score's
+// error that lands on each). The same for every candidate: computed once per pack.
+struct RowShares {
+    std::vector<double> rgb, alpha;
+};
+
+RowShares rowShares(const PackModel& full) {
+    RowShares r;
+    const uint32_t perView = full.scoresPerView;
+    r.rgb.assign(perView, 0.0);
+    r.alpha.assign(perView, 0.0);
+    for (size_t b = 0; b < full.blocks.size(); ++b) {
+        const BlockModel& m = full.blocks[b];
+        const int n = m.valueCount();
+        // A block that does not match its k is refused by problemWith.
+        if (m.kind != BlockKind::Pca || m.basis.size() != size_t(m.k) * size_t(n) ||
+            b >= full.scoreOffset.size() || full.scoreOffset[b] + uint64_t(m.k) > perView)
+            continue;
+        const bool joint = m.channelCount == 4;
+        for (int j = 0; j < m.k; ++j) {
+            double rgb = 0, alpha = 0;
+            const float* w = m.basis.data() + size_t(j) * size_t(n);
+            for (int i = 0; i < n; ++i) {
+                const double w2 = double(w[i]) * w[i];
+                const int channel = joint ? i % 4 : m.firstChannel;
+                (channel < 3 ? rgb : alpha) += w2;
+            }
+            const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
+            r.rgb[slot] = rgb;
+            r.alpha[slot] = alpha;
+        }
+    }
+    return r;
+}
+
+RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, const ScoreCosts& sc,
+                      const RowShares& shares, ProblemScratch& scratch) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
     const double elem = full.storage == StorageType::Float16 ? 2.0 : 4.0;
@@ -639,7 +805,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         trows = transformRowCosts(full, settings.scoreStep);
         p.baseBytes += trows.modelBytes;
     } else if (settings.quantizedBasis) {
-        rows = int8RowCosts(full, settings.scoreStep);
+        rows = int8RowCosts(full, settings.scoreStep, scratch);
         p.baseBytes += rows.modelBytes;
     }
     for (size_t b = 0; b < full.blocks.size(); ++b) {
@@ -657,28 +823,18 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         if (m.basis.size() != size_t(m.k) * size_t(n) || full.scoreOffset[b] + uint64_t(m.k) > perView)
             throw Error("rate-distortion: block " + std::to_string(b) + " does not match its k");
         for (int j = 0; j < m.k; ++j) {
-            double rgb = 0, alpha = 0;
-            const float* w = m.basis.data() + size_t(j) * size_t(n);
-            for (int i = 0; i < n; ++i) {
-                const double w2 = double(w[i]) * w[i];
-                const int channel = joint ? i % 4 : m.firstChannel;
-                (channel < 3 ? rgb : alpha) += w2;
-            }
             const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
+            const double rgb = shares.rgb[slot], alpha = shares.alpha[slot];
             const double kept = energy[slot] - qError[slot]; // error removed by keeping it
             const double obj = rgb + settings.alphaWeight * alpha;
-            // int8 rows: the rounding error e_i of each basis value adds s e_i to every view.
+            // Quantised rows: the rounding error e_i of each basis value adds s e_i to every view.
             double basisRgb = 0, basisAlpha = 0;
             if (transformed) {
                 basisRgb = trows.rgbError[b][size_t(j)];
                 basisAlpha = trows.alphaError[b][size_t(j)];
             } else if (settings.quantizedBasis) {
-                const double scale = rows.scale[b][size_t(j)];
-                for (int i = 0; i < n && scale > 0; ++i) {
-                    const double e = double(w[i]) - basisLevel(w[i], scale) * scale;
-                    const int channel = joint ? i % 4 : m.firstChannel;
-                    (channel < 3 ? basisRgb : basisAlpha) += e * e;
-                }
+                basisRgb = rows.rgbError[b][size_t(j)];
+                basisAlpha = rows.alphaError[b][size_t(j)];
             }
             RdStep s;
             // int8: the row's scale, class byte and coded values (kBasisStorageInt8Coded).
@@ -702,7 +858,9 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
 
 RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
     checkProblemInput(full, settings);
-    return problemWith(full, settings, scoreCosts(full, {settings.scoreStep}).front());
+    ProblemScratch scratch;
+    return problemWith(full, settings, scoreCosts(full, {settings.scoreStep}).front(), rowShares(full),
+                       scratch);
 }
 
 RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
@@ -772,6 +930,7 @@ struct RdPlanner::Cache {
     std::vector<std::unique_ptr<const RdProblem>> problems;              // per candidate
     std::vector<std::unique_ptr<const std::vector<RdSegment>>> segments; // per candidate
     std::vector<bool> stepCosted;                                        // per step
+    std::unique_ptr<const RowShares> shares;                             // once the first step is costed
 };
 
 bool rdTransformBasisDefault() {
@@ -821,7 +980,9 @@ double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, cons
     for (size_t si : steps)
         if (!cache.stepCosted[si] && std::find(todo.begin(), todo.end(), si) == todo.end())
             todo.push_back(si);
+    if (!todo.empty() && !cache.shares) cache.shares = std::make_unique<const RowShares>(rowShares(mFull));
     constexpr size_t kBatch = 4;
+    std::vector<ProblemScratch> scratch(static_cast<size_t>(parallelThreads()));
     for (size_t at = 0; at < todo.size(); at += kBatch) {
         const std::vector<size_t> batch(todo.begin() + ptrdiff_t(at),
                                         todo.begin() + ptrdiff_t(std::min(todo.size(), at + kBatch)));
@@ -834,9 +995,10 @@ double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, cons
         for (size_t b = 0; b < batch.size(); ++b)
             for (size_t i = 0; i < mCandidates.size(); ++i)
                 if (mStepOf[i] == batch[b]) mine.emplace_back(i, b);
-        parallelFor(mine.size(), [&](size_t m, int) {
+        parallelFor(mine.size(), [&](size_t m, int worker) {
             const auto [i, b] = mine[m];
-            auto problem = std::make_unique<const RdProblem>(problemWith(mFull, mCandidates[i], costs[b]));
+            auto problem = std::make_unique<const RdProblem>(
+                problemWith(mFull, mCandidates[i], costs[b], *cache.shares, scratch[size_t(worker)]));
             cache.segments[i] = std::make_unique<const std::vector<RdSegment>>(rdSegments(problem->steps));
             cache.problems[i] = std::move(problem);
         });
