@@ -13,6 +13,7 @@
 // (sum of w_ji^2 over RGB values i) turns it into RGB error.
 #include "eigenpack/core/RateDistortion.h"
 
+#include "HugePages.h"
 #include "eigenpack/core/BasisTransform.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/ParallelFor.h"
@@ -57,7 +58,7 @@ void sortBySlope(std::vector<RdSegment>& all) {
     auto slope = [](const RdSegment& s) {
         return s.bytes > 0 ? s.gain / s.bytes : std::numeric_limits<double>::infinity();
     };
-    std::vector<uint64_t> key(n), keyOut(n);
+    std::vector<uint64_t, HugePageAllocator<uint64_t>> key(n), keyOut(n);
     bool nan = false;
     for (size_t i = 0; i < n; ++i) {
         const double v = slope(all[i]);
@@ -72,7 +73,7 @@ void sortBySlope(std::vector<RdSegment>& all) {
         });
         return;
     }
-    std::vector<uint32_t> index(n), indexOut(n);
+    std::vector<uint32_t, HugePageAllocator<uint32_t>> index(n), indexOut(n);
     for (size_t i = 0; i < n; ++i)
         index[i] = uint32_t(i);
     constexpr int kDigitBits = 11;
@@ -206,7 +207,7 @@ MeanCosts meanCosts(const PackModel& full, float step) {
 // Buffers a worker keeps from one candidate's problem to the next: fresh pages are slow to fault
 // in (a third of this pass's time on the development machine).
 struct ProblemScratch {
-    std::vector<uint8_t> symbols; // int8RowCosts: a symbol per basis value
+    std::vector<uint8_t, HugePageAllocator<uint8_t>> symbols; // int8RowCosts: a symbol per basis value
 };
 
 // One pass computes every row's levels (a division each), class, symbol counts and rounding
@@ -404,7 +405,7 @@ void checkProblemInput(const PackModel& full, const RdCostSettings& settings) {
 // plus the bytes of the score models. Depends on the step only, so the planner shares it
 // between the float and int8 basis candidates of a step.
 struct ScoreCosts {
-    std::vector<double> energy, qError, bits;
+    std::vector<double, HugePageAllocator<double>> energy, qError, bits;
     double modelBytes = 0;
     MeanCosts means; // QMEA at meanStepFor(step) (step > 0)
 };
@@ -421,7 +422,9 @@ constexpr uint32_t kRecordKeyMask = (uint32_t(1) << kRecordKeyBits) - 1;
 constexpr uint32_t kRecordCountEscape = (uint32_t(1) << (32 - kRecordKeyBits)) - 1;
 static_assert(kScoreContextCount * kScoreSymbolCount <= (1 << kRecordKeyBits));
 
-inline void appendRecord(std::vector<uint32_t>& out, uint32_t key, uint32_t count) {
+using Records = std::vector<uint32_t, HugePageAllocator<uint32_t>>;
+
+inline void appendRecord(Records& out, uint32_t key, uint32_t count) {
     if (count < kRecordCountEscape) {
         out.push_back(count << kRecordKeyBits | key);
     } else {
@@ -516,7 +519,7 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         std::vector<uint32_t> hist;  // kLanes x kKeys: one slot's counts
         std::vector<std::vector<uint64_t>> ctxCounts; // per step: kScoreMaxClasses x kCtx x kSym
         std::vector<int> maxClass;                    // per step
-        std::vector<std::vector<uint32_t>> records;   // per step: the records of this worker's runs
+        std::vector<Records> records;                 // per step: the records of this worker's runs
     };
     std::vector<Scratch> scratch(static_cast<size_t>(threads));
     for (Scratch& w : scratch) {
@@ -632,7 +635,7 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
                             ++h[keys[v]];
                         // The counts of the contexts used, up to the largest symbol, in (ctx, symbol)
                         // order; the histogram is left zero.
-                        std::vector<uint32_t>& out = w.records[si];
+                        Records& out = w.records[si];
                         const size_t before = out.size();
                         uint64_t* counts = w.ctxCounts[si].data() + size_t(cls) * kKeys;
                         uint32_t sum[kSym];
@@ -693,7 +696,7 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         double ctxModelBytes = 0, plainModelBytes = 0;
         const std::vector<double> ctxTable = tables(ctxCounts, ctxModelBytes);
         const std::vector<double> plainTable = tables(plainCounts, plainModelBytes);
-        std::vector<double> plainBits(tryPlain ? perView : 0, 0.0);
+        std::vector<double, HugePageAllocator<double>> plainBits(tryPlain ? perView : 0, 0.0);
         const std::vector<uint8_t>& cls = slotClass[si];
         // Each slot's records priced by its class's models, in the order they were counted.
         parallelFor(runs, [&](size_t r, int) {
@@ -777,9 +780,9 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
     const uint32_t perView = full.scoresPerView;
     const double elem = full.storage == StorageType::Float16 ? 2.0 : 4.0;
     const bool quantized = settings.scoreStep > 0;
-    const std::vector<double>& energy = sc.energy;
-    const std::vector<double>& qError = sc.qError;
-    const std::vector<double>& bits = sc.bits;
+    const auto& energy = sc.energy;
+    const auto& qError = sc.qError;
+    const auto& bits = sc.bits;
 
     RdProblem p;
     p.steps.resize(full.blocks.size());

@@ -1,5 +1,6 @@
 #include "eigenpack/core/Rebudget.h"
 
+#include "HugePages.h"
 #include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/core/ScoreCoding.h"
 #include "eigenpack/player/Error.h"
@@ -8,7 +9,6 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
-#include <sys/mman.h>
 
 namespace eigenpack {
 
@@ -21,19 +21,6 @@ inline float quantizedValue(float s, double step) {
     const double m = std::floor(std::fabs(v) + kScoreRoundingOffset);
     const double q = (v < 0 ? -m : m) + 0.0;
     return float(q * step);
-}
-
-// Transparent huge pages for the whole 2 MB pages of [data, data + bytes) (Linux; a hint only).
-void adviseHugePages(void* data, size_t bytes) {
-#ifdef MADV_HUGEPAGE
-    constexpr uintptr_t kHuge = uintptr_t(2) << 20;
-    const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) / kHuge * kHuge;
-    const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) / kHuge * kHuge;
-    if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-    (void)data;
-    (void)bytes;
-#endif
 }
 
 } // namespace
