@@ -26,22 +26,17 @@ inline void adviseHugePages(void* data, size_t bytes) {
 
 // std::allocator that advises huge pages for allocations of 4 MB and more (a std::vector's
 // storage is advised before its elements are constructed).
-template <class T>
-struct HugePageAllocator {
+template <class T> struct HugePageAllocator {
     using value_type = T;
     HugePageAllocator() = default;
-    template <class U>
-    HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+    template <class U> HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
     T* allocate(size_t n) {
         T* p = std::allocator<T>().allocate(n);
         if (n * sizeof(T) >= (size_t(4) << 20)) adviseHugePages(p, n * sizeof(T));
         return p;
     }
     void deallocate(T* p, size_t n) noexcept { std::allocator<T>().deallocate(p, n); }
-    template <class U>
-    bool operator==(const HugePageAllocator<U>&) const noexcept {
-        return true;
-    }
+    template <class U> bool operator==(const HugePageAllocator<U>&) const noexcept { return true; }
 };
 
 } // namespace eigenpack

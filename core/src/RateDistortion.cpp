@@ -95,9 +95,11 @@ void sortBySlope(std::vector<RdSegment>& all) {
         key.swap(keyOut);
         index.swap(indexOut);
     }
-    std::vector<RdSegment> sorted(n);
+    std::vector<RdSegment> sorted;
+    sorted.reserve(n);
+    adviseHugePages(sorted.data(), n * sizeof(RdSegment));
     for (size_t i = 0; i < n; ++i)
-        sorted[i] = all[index[i]];
+        sorted.push_back(all[index[i]]);
     all.swap(sorted);
 }
 
@@ -105,6 +107,11 @@ void sortBySlope(std::vector<RdSegment>& all) {
 
 std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps) {
     std::vector<RdSegment> all;
+    size_t most = 0; // segments are at most the components
+    for (const auto& s : steps)
+        most += s.size();
+    all.reserve(most);
+    adviseHugePages(all.data(), most * sizeof(RdSegment));
     for (size_t b = 0; b < steps.size(); ++b) {
         const auto& s = steps[b];
         std::vector<double> c(s.size() + 1, 0.0), g(s.size() + 1, 0.0);
@@ -825,6 +832,8 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         if (m.kind != BlockKind::Pca) continue;
         if (m.basis.size() != size_t(m.k) * size_t(n) || full.scoreOffset[b] + uint64_t(m.k) > perView)
             throw Error("rate-distortion: block " + std::to_string(b) + " does not match its k");
+        p.steps[b].reserve(size_t(m.k));
+        p.rgbGain[b].reserve(size_t(m.k));
         for (int j = 0; j < m.k; ++j) {
             const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
             const double rgb = shares.rgb[slot], alpha = shares.alpha[slot];
