@@ -4,14 +4,21 @@
 #include "eigenpack/player/Error.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace eigenpack {
 
 float basisRowScale(std::span<const float> row, double eigenvalue, float scoreStep, int32_t maxLevel) {
-    float peak = 0;
-    for (float w : row)
-        peak = std::max(peak, std::fabs(w));
+    // max |w|, NaNs ignored (as std::max(peak, |w|) from 0 ignores them), taken on the bits:
+    // non-negative floats order as their bit patterns, and the integer maximum vectorises.
+    uint32_t peakBits = 0;
+    for (float w : row) {
+        const uint32_t bits = std::bit_cast<uint32_t>(w) & 0x7fffffffu;
+        peakBits = std::max(peakBits, bits <= 0x7f800000u ? bits : 0u);
+    }
+    const float peak = std::bit_cast<float>(peakBits);
     float scale = peak / float(std::clamp(maxLevel, 1, kBasisWideMaxMagnitude));
     if (scoreStep > 0 && eigenvalue > 0)
         scale = std::max(scale, float(double(scoreStep) / std::sqrt(eigenvalue)));

@@ -217,6 +217,34 @@ struct ProblemScratch {
     std::vector<uint8_t, HugePageAllocator<uint8_t>> symbols; // int8RowCosts: a symbol per basis value
 };
 
+// Rows j .. j + R - 1 of m (levels: the block's rows' levels): their squared rounding errors on
+// RGB and on alpha, each summed in value order (0 for a row whose scale is not > 0).
+template <int R>
+void rowErrors(const BlockModel& m, size_t n, size_t j, const int32_t* levels, const float* scales,
+               double* rgb, double* alpha) {
+    const bool joint = m.channelCount == 4;
+    const float* w[R];
+    const int32_t* level[R];
+    double scale[R], basisRgb[R], basisAlpha[R];
+    for (int r = 0; r < R; ++r) {
+        w[r] = m.basis.data() + (j + size_t(r)) * n;
+        level[r] = levels + (j + size_t(r)) * n;
+        scale[r] = scales[j + size_t(r)];
+        basisRgb[r] = basisAlpha[r] = 0;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        const int channel = joint ? int(i % 4) : m.firstChannel;
+        for (int r = 0; r < R; ++r) {
+            const double e = double(w[r][i]) - level[r][i] * scale[r];
+            (channel < 3 ? basisRgb[r] : basisAlpha[r]) += e * e;
+        }
+    }
+    for (int r = 0; r < R; ++r) {
+        rgb[j + size_t(r)] = scale[r] > 0 ? basisRgb[r] : 0.0;
+        alpha[j + size_t(r)] = scale[r] > 0 ? basisAlpha[r] : 0.0;
+    }
+}
+
 // One pass computes every row's levels (a division each), class, symbol counts and rounding
 // error, and keeps the symbols (a byte per basis value) for the pricing once the models are known.
 Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch& scratch) {
@@ -237,21 +265,19 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
     if (scratch.symbols.size() < values) scratch.symbols.resize(values);
     const uint8_t* symbolData = scratch.symbols.data();
     uint8_t* symbolOut = scratch.symbols.data();
-    std::vector<int32_t> q;
+    std::vector<int32_t> levels;
     size_t at = 0;
     for (size_t b = 0; b < blocks; ++b) {
         const BlockModel& m = full.blocks[b];
         if (m.kind != BlockKind::Pca) continue;
         const size_t n = size_t(m.valueCount());
-        const bool joint = m.channelCount == 4;
-        q.resize(n);
-        int32_t* level = q.data();
-        c.scale[b].reserve(size_t(m.k));
-        c.rgbError[b].reserve(size_t(m.k));
-        c.alphaError[b].reserve(size_t(m.k));
-        rowClass[b].reserve(size_t(m.k));
+        const size_t rows = size_t(m.k);
+        levels.resize(rows * n);
+        c.scale[b].reserve(rows);
+        rowClass[b].reserve(rows);
         for (int j = 0; j < m.k; ++j) {
             const float* w = m.basis.data() + size_t(j) * n;
+            int32_t* level = levels.data() + size_t(j) * n;
             const float scale =
                 basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
             for (size_t i = 0; i < n; ++i)
@@ -277,17 +303,18 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
             }
             for (; i < n; ++i)
                 ++h[sym[i]];
-            const double rowScale = scale;
-            double basisRgb = 0, basisAlpha = 0;
-            for (size_t i = 0; i < n && rowScale > 0; ++i) {
-                const double e = double(w[i]) - level[i] * rowScale;
-                const int channel = joint ? int(i % 4) : m.firstChannel;
-                (channel < 3 ? basisRgb : basisAlpha) += e * e;
-            }
-            c.rgbError[b].push_back(basisRgb);
-            c.alphaError[b].push_back(basisAlpha);
             at += n;
         }
+        // The rows' rounding errors, four rows at a time (their sums overlap).
+        c.rgbError[b].resize(rows);
+        c.alphaError[b].resize(rows);
+        size_t j = 0;
+        for (; j + 4 <= rows; j += 4)
+            rowErrors<4>(m, n, j, levels.data(), c.scale[b].data(), c.rgbError[b].data(),
+                         c.alphaError[b].data());
+        for (; j < rows; ++j)
+            rowErrors<1>(m, n, j, levels.data(), c.scale[b].data(), c.rgbError[b].data(),
+                         c.alphaError[b].data());
     }
     std::vector<std::vector<double>> table(kScoreMaxClasses);
     c.modelBytes = 4;
