@@ -7,6 +7,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace eigenpack {
 
@@ -14,9 +15,13 @@ float basisRowScale(std::span<const float> row, double eigenvalue, float scoreSt
     // max |w|, NaNs ignored (as std::max(peak, |w|) from 0 ignores them), taken on the bits:
     // non-negative floats order as their bit patterns, and the integer maximum vectorises.
     uint32_t peakBits = 0;
-    for (float w : row) {
-        const uint32_t bits = std::bit_cast<uint32_t>(w) & 0x7fffffffu;
-        peakBits = std::max(peakBits, bits <= 0x7f800000u ? bits : 0u);
+    const float* w = row.data();
+    for (size_t i = 0, n = row.size(); i < n; ++i) {
+        uint32_t bits;
+        std::memcpy(&bits, w + i, sizeof bits);
+        bits &= 0x7fffffffu;
+        bits &= -uint32_t(bits <= 0x7f800000u); // a NaN counts as 0
+        peakBits = std::max(peakBits, bits);
     }
     const float peak = std::bit_cast<float>(peakBits);
     float scale = peak / float(std::clamp(maxLevel, 1, kBasisWideMaxMagnitude));

@@ -13,6 +13,8 @@
 #include <cstring>
 #include <functional>
 #include <gtest/gtest.h>
+#include <iterator>
+#include <limits>
 #include <random>
 
 using namespace eigenpack;
@@ -271,6 +273,37 @@ TEST(RateDistortion, Int8RowScaleFollowsTheScoreStepAndTheEigenvalue) {
     EXPECT_EQ(basisRowScale(row, 0.0, 0.1f), 0.5f / 2047.0f);     // no energy: the level limit
     EXPECT_EQ(basisRowScale(row, 1e8, 0.1f, 127), 0.5f / 127.0f); // int8 rows
     EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f, 127), 0.05f);
+}
+
+// The row's peak is max |w| from 0 with NaNs ignored, as std::max(peak, |w|) takes it, for rows
+// of every length (the vector loop and its tail) and with zeros of both signs, subnormals,
+// infinities and NaNs anywhere.
+TEST(RateDistortion, RowScalePeakIsTheLargestMagnitudeIgnoringNaN) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+    const float special[] = {0.0f,
+                             -0.0f,
+                             1e-40f,
+                             -1e-40f,
+                             std::numeric_limits<float>::infinity(),
+                             -std::numeric_limits<float>::infinity(),
+                             std::numeric_limits<float>::quiet_NaN(),
+                             -std::numeric_limits<float>::quiet_NaN()};
+    int checked = 0;
+    for (size_t n = 0; n < 70; ++n)
+        for (int trial = 0; trial < 20; ++trial) {
+            std::vector<float> row(n);
+            for (float& w : row)
+                w = rng() % 5 == 0 ? special[rng() % std::size(special)] : u(rng) * float(trial);
+            float peak = 0;
+            for (float w : row)
+                peak = std::max(peak, std::fabs(w));
+            const float scale = basisRowScale(row, 0.0, 0.0f, 1);
+            EXPECT_EQ(std::memcmp(&scale, &peak, sizeof peak), 0)
+                << n << " " << trial << ": " << scale << " " << peak;
+            ++checked;
+        }
+    EXPECT_EQ(checked, 1400);
 }
 
 TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
