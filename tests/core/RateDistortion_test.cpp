@@ -3,6 +3,7 @@
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/core/ScoreCoding.h"
+#include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/player/Reconstructor.h"
@@ -434,6 +435,24 @@ TEST(RateDistortion, StepCostsAreTheCodersModelsPricedPerSlot) {
         }
         EXPECT_GT(checked, 20);
     }
+}
+
+// A slot's count of one (context, symbol) that does not fit the cost pass's 22-bit record field
+// (more than 4 M views) is carried whole: the slot's bits are still the coder's.
+TEST(RateDistortion, StepCostsCountMoreThanFourMillionViewsOfOneSymbol) {
+    constexpr int kViews = (1 << 22) + 200000;
+    PackModel full = syntheticPackModel(4, 4, 4, 1, ChannelMode::JointRgba, kViews);
+    ASSERT_EQ(full.scoresPerView, 1u);
+    for (int v = 0; v < kViews; ++v) // level 0 in 99 views of 100, +-1 in the others
+        full.scores[size_t(v)] = v % 100 == 0 ? (v % 200 == 0 ? 1.0f : -1.0f) : 0.1f;
+    RdCostSettings cs;
+    cs.scoreStep = 1.0f;
+    const RdProblem p = rdProblem(full, cs);
+    const CodedScores ctx = scoreModels(full.scores, kViews, 1, cs.scoreStep, scoreBlockStarts(full));
+    const double bits = scoreSlotBits(ctx, full.scores)[0];
+    EXPECT_GT(bits, 0.0);
+    const double expected = 2.0 * full.blocks[0].valueCount() + kPackEigenValueSize + 1.0 + bits / 8.0;
+    EXPECT_NEAR(p.steps[0][0].bytes, expected, 1e-9 * expected);
 }
 
 // A planner keeps what it costed: the same target gives the same pack whatever was asked
