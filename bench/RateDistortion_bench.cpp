@@ -3,7 +3,8 @@
 // case at a quarter of the pixels (docs/bake-speed.md has the 256^2 runs of `eigenpack bake`).
 //   ./build/bench/RateDistortion_bench
 // BakePca: the PCA stage (bakePack with k = 48). PlanCostStep: one score step costed (all
-// cores). PlanBudget: a fresh planner's whole budget at 1/8 of the full pack's bytes -- the
+// cores). PlanCostBatch: four score steps costed in one batch, as the budget's coarse search
+// costs them. PlanBudget: a fresh planner's whole budget at 1/8 of the full pack's bytes -- the
 // steps the search costs, the search and the coding (what `eigenpack bake --bytes` runs after
 // the PCA). Rebudget: a planner that has planned once, asked for another byte budget (the
 // studio's budget slider, before this branch: the coded pack). RebudgetPlan: what the studio now
@@ -124,6 +125,24 @@ void PlanCostStep(benchmark::State& state) {
     }
 }
 
+// The costing pass as a budget runs it: a batch of four score steps (every 4th of the default
+// ladder's first 16, the coarse search's first batch) costed in one pass, with their eight
+// candidates' problems and hulls. costs_s: RdTimings::costSeconds of the last iteration.
+void PlanCostBatch(benchmark::State& state) {
+    full();
+    const std::vector<float> ladder = rdStepCandidates();
+    const std::vector<float> steps = {ladder[0], ladder[4], ladder[8], ladder[12]};
+    RdTimings t;
+    for (auto _ : state) {
+        const RdPlanner planner(full(), steps);
+        const RdPlan p = planner.plan(bytesTarget(1.0 / 8));
+        t = p.timings;
+        benchmark::DoNotOptimize(p.k.data());
+    }
+    state.counters["costs_s"] = t.costSeconds;
+    state.counters["steps"] = t.stepsCosted;
+}
+
 void PlanBudget(benchmark::State& state) {
     const RdOptions o = bytesTarget(1.0 / 8);
     RdTimings t;
@@ -192,6 +211,7 @@ void Serialize(benchmark::State& state) {
 BENCHMARK(BakePca)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(BakePcaStreamed)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(PlanCostStep)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(PlanCostBatch)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(PlanBudget)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(Rebudget)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(4);
 BENCHMARK(RebudgetPlan)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(4);
