@@ -13,6 +13,7 @@
 // (sum of w_ji^2 over RGB values i) turns it into RGB error.
 #include "eigenpack/core/RateDistortion.h"
 
+#include "HugePages.h"
 #include "eigenpack/core/BasisTransform.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/ParallelFor.h"
@@ -30,6 +31,7 @@
 #include <mutex>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace eigenpack {
@@ -44,8 +46,72 @@ bool slopeAtMost(double dcA, double dgA, double dcB, double dgB) {
 
 } // namespace
 
+namespace {
+
+// Sorts segments listed in (block, kFrom) order by slope, descending, ties by block then kFrom.
+// A slope is gain / bytes with gain > 0 and bytes >= 0 (+inf for zero bytes), a non-negative
+// double, and the bit patterns of non-negative doubles are ordered as the doubles: the sort is a
+// stable radix sort of the complemented bits (stable, so ties keep the (block, kFrom) order).
+// With a NaN slope (infinite bytes and gain: not from a real pack) the comparison sort decides.
+void sortBySlope(std::vector<RdSegment>& all) {
+    const size_t n = all.size();
+    auto slope = [](const RdSegment& s) {
+        return s.bytes > 0 ? s.gain / s.bytes : std::numeric_limits<double>::infinity();
+    };
+    std::vector<uint64_t, HugePageAllocator<uint64_t>> key(n), keyOut(n);
+    bool nan = false;
+    for (size_t i = 0; i < n; ++i) {
+        const double v = slope(all[i]);
+        nan |= std::isnan(v);
+        key[i] = ~std::bit_cast<uint64_t>(v);
+    }
+    if (nan || n > std::numeric_limits<uint32_t>::max()) {
+        std::stable_sort(all.begin(), all.end(), [&](const RdSegment& a, const RdSegment& b) {
+            const double sa = slope(a), sb = slope(b);
+            if (sa != sb) return sa > sb;
+            return a.block != b.block ? a.block < b.block : a.kFrom < b.kFrom;
+        });
+        return;
+    }
+    std::vector<uint32_t, HugePageAllocator<uint32_t>> index(n), indexOut(n);
+    for (size_t i = 0; i < n; ++i)
+        index[i] = uint32_t(i);
+    constexpr int kDigitBits = 11;
+    constexpr size_t kDigits = size_t(1) << kDigitBits;
+    std::vector<size_t> start(kDigits);
+    for (int shift = 0; shift < 64; shift += kDigitBits) {
+        std::fill(start.begin(), start.end(), 0);
+        for (size_t i = 0; i < n; ++i)
+            ++start[(key[i] >> shift) & (kDigits - 1)];
+        if (std::find(start.begin(), start.end(), n) != start.end()) continue; // one digit: in order
+        size_t at = 0;
+        for (size_t& s : start)
+            at += std::exchange(s, at);
+        for (size_t i = 0; i < n; ++i) {
+            const size_t to = start[(key[i] >> shift) & (kDigits - 1)]++;
+            keyOut[to] = key[i];
+            indexOut[to] = index[i];
+        }
+        key.swap(keyOut);
+        index.swap(indexOut);
+    }
+    std::vector<RdSegment> sorted;
+    sorted.reserve(n);
+    adviseHugePages(sorted.data(), n * sizeof(RdSegment));
+    for (size_t i = 0; i < n; ++i)
+        sorted.push_back(all[index[i]]);
+    all.swap(sorted);
+}
+
+} // namespace
+
 std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps) {
     std::vector<RdSegment> all;
+    size_t most = 0; // segments are at most the components
+    for (const auto& s : steps)
+        most += s.size();
+    all.reserve(most);
+    adviseHugePages(all.data(), most * sizeof(RdSegment));
     for (size_t b = 0; b < steps.size(); ++b) {
         const auto& s = steps[b];
         std::vector<double> c(s.size() + 1, 0.0), g(s.size() + 1, 0.0);
@@ -72,14 +138,7 @@ std::vector<RdSegment> rdSegments(const std::vector<std::vector<RdStep>>& steps)
             all.push_back({int(b), int(a), int(m), c[m] - c[a], dg});
         }
     }
-    auto slope = [](const RdSegment& s) {
-        return s.bytes > 0 ? s.gain / s.bytes : std::numeric_limits<double>::infinity();
-    };
-    std::stable_sort(all.begin(), all.end(), [&](const RdSegment& a, const RdSegment& b) {
-        const double sa = slope(a), sb = slope(b);
-        if (sa != sb) return sa > sb;
-        return a.block != b.block ? a.block < b.block : a.kFrom < b.kFrom;
-    });
+    sortBySlope(all);
     return all;
 }
 
@@ -99,33 +158,24 @@ std::vector<int> allocateForGain(const std::vector<std::vector<RdStep>>& steps, 
 
 namespace {
 
-// Per Pca block and component: its int8 row's scale (basisRowScale) and what encodeRows spends on
+// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol), for
+// |q| <= kScoreMaxMagnitude, without branches so that the context loop vectorises.
+inline uint32_t symbolOf(int32_t q) {
+    const uint32_t z = q >= 0 ? uint32_t(q) * 2u : uint32_t(-int64_t(q)) * 2u - 1u; // < 2^31
+    const uint32_t e = std::max(31u - uint32_t(std::countl_zero(z | 1u)), 4u); // floor(log2 z) when z >= 16
+    const uint32_t bucket = 16u + (e - 4u) * 4u + ((z >> (e - 2u)) & 3u);
+    return z < 16u ? z : bucket;
+}
+
+// Per Pca block and component: its int8 row's scale (basisRowScale), what encodeRows spends on
 // its values in bits, with class models over all of full's rows (as the writer builds them over
-// the rows it keeps); plus the models' bytes.
+// the rows it keeps), and the row's squared rounding error on RGB and on alpha (the error e_i of
+// each basis value adds s e_i to every view); plus the models' bytes.
 struct Int8RowCosts {
     std::vector<std::vector<float>> scale;
-    std::vector<std::vector<double>> bits;
+    std::vector<std::vector<double>> bits, rgbError, alphaError;
     double modelBytes = 0;
 };
-
-template <class Visit> // visit(block, component, row values as int8 integers, scale)
-void forEachInt8Row(const PackModel& full, float scoreStep, Visit visit) {
-    std::vector<int32_t> q;
-    for (size_t b = 0; b < full.blocks.size(); ++b) {
-        const BlockModel& m = full.blocks[b];
-        if (m.kind != BlockKind::Pca) continue;
-        const size_t n = size_t(m.valueCount());
-        q.resize(n);
-        for (int j = 0; j < m.k; ++j) {
-            const float* w = m.basis.data() + size_t(j) * n;
-            const float scale =
-                basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
-            for (size_t i = 0; i < n; ++i)
-                q[i] = basisLevel(w[i], scale);
-            visit(b, j, std::span<const int32_t>(q), scale);
-        }
-    }
-}
 
 // QMEA's bytes for full's means at `step` (rows as the writer codes them) and the squared rounding
 // error of one view, on RGB and on alpha.
@@ -161,37 +211,161 @@ MeanCosts meanCosts(const PackModel& full, float step) {
     return c;
 }
 
-Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep) {
+// Buffers a worker keeps from one candidate's problem to the next: fresh pages are slow to fault
+// in (a third of this pass's time on the development machine).
+struct ProblemScratch {
+    std::vector<uint8_t, HugePageAllocator<uint8_t>> symbols; // int8RowCosts: a symbol per basis value
+};
+
+// Rows j .. j + R - 1 of m (levels: the block's rows' levels): their squared rounding errors on
+// RGB and on alpha, each summed in value order (0 for a row whose scale is not > 0).
+template <int R>
+void rowErrors(const BlockModel& m, size_t n, size_t j, const int32_t* levels, const float* scales,
+               double* rgb, double* alpha) {
+    const bool joint = m.channelCount == 4;
+    const float* w[R];
+    const int32_t* level[R];
+    double scale[R], basisRgb[R], basisAlpha[R];
+    for (int r = 0; r < R; ++r) {
+        w[r] = m.basis.data() + (j + size_t(r)) * n;
+        level[r] = levels + (j + size_t(r)) * n;
+        scale[r] = scales[j + size_t(r)];
+        basisRgb[r] = basisAlpha[r] = 0;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        const int channel = joint ? int(i % 4) : m.firstChannel;
+        for (int r = 0; r < R; ++r) {
+            const double e = double(w[r][i]) - level[r][i] * scale[r];
+            (channel < 3 ? basisRgb[r] : basisAlpha[r]) += e * e;
+        }
+    }
+    for (int r = 0; r < R; ++r) {
+        rgb[j + size_t(r)] = scale[r] > 0 ? basisRgb[r] : 0.0;
+        alpha[j + size_t(r)] = scale[r] > 0 ? basisAlpha[r] : 0.0;
+    }
+}
+
+// One pass computes every row's levels (a division each), class, symbol counts and rounding
+// error, and keeps the symbols (a byte per basis value) for the pricing once the models are known.
+Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch& scratch) {
     Int8RowCosts c;
-    c.scale.resize(full.blocks.size());
-    c.bits.resize(full.blocks.size());
-    std::vector<std::vector<uint64_t>> counts(kScoreMaxClasses, std::vector<uint64_t>(kScoreSymbolCount, 0));
-    std::vector<std::vector<int>> rowClass(full.blocks.size());
-    forEachInt8Row(full, scoreStep, [&](size_t b, int, std::span<const int32_t> q, float scale) {
-        double sumSq = 0;
-        for (int32_t v : q)
-            sumSq += double(v) * v;
-        const int k = scoreClassOf(std::sqrt(sumSq / double(std::max<size_t>(1, q.size()))));
-        rowClass[b].push_back(k);
-        c.scale[b].push_back(scale);
-        for (int32_t v : q)
-            ++counts[size_t(k)][size_t(scoreSymbol(v).symbol)];
-    });
+    const size_t blocks = full.blocks.size();
+    c.scale.resize(blocks);
+    c.bits.resize(blocks);
+    c.rgbError.resize(blocks);
+    c.alphaError.resize(blocks);
+    constexpr int kSym = kScoreSymbolCount, kLanes = 4;
+    // Per class, kLanes interleaved symbol counts: repeated symbols do not wait on each other.
+    std::vector<uint64_t> counts(size_t(kScoreMaxClasses) * kLanes * kSym, 0);
+    std::vector<std::vector<uint8_t>> rowClass(blocks);
+    size_t values = 0;
+    for (const BlockModel& m : full.blocks)
+        if (m.kind == BlockKind::Pca) values += size_t(m.k) * size_t(m.valueCount());
+    // Levels are at most kBasisWideMaxMagnitude, so symbols fit a byte.
+    if (scratch.symbols.size() < values) scratch.symbols.resize(values);
+    const uint8_t* symbolData = scratch.symbols.data();
+    uint8_t* symbolOut = scratch.symbols.data();
+    std::vector<int32_t> levels;
+    size_t at = 0;
+    for (size_t b = 0; b < blocks; ++b) {
+        const BlockModel& m = full.blocks[b];
+        if (m.kind != BlockKind::Pca) continue;
+        const size_t n = size_t(m.valueCount());
+        const size_t rows = size_t(m.k);
+        levels.resize(rows * n);
+        c.scale[b].reserve(rows);
+        rowClass[b].reserve(rows);
+        for (int j = 0; j < m.k; ++j) {
+            const float* w = m.basis.data() + size_t(j) * n;
+            int32_t* level = levels.data() + size_t(j) * n;
+            const float scale =
+                basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
+            for (size_t i = 0; i < n; ++i)
+                level[i] = basisLevel(w[i], scale);
+            // |level| <= 2047: the squares' sum is exact in int64 and in double (< 2^53 for any
+            // row that fits in memory), so the sum in any order is the sum in value order.
+            int64_t sumSq = 0;
+            for (size_t i = 0; i < n; ++i)
+                sumSq += int64_t(level[i]) * level[i];
+            const int k = scoreClassOf(std::sqrt(double(sumSq) / double(std::max<size_t>(1, n))));
+            rowClass[b].push_back(uint8_t(k));
+            c.scale[b].push_back(scale);
+            uint8_t* sym = symbolOut + at;
+            for (size_t i = 0; i < n; ++i)
+                sym[i] = uint8_t(symbolOf(level[i]));
+            uint64_t* h = counts.data() + size_t(k) * kLanes * kSym;
+            size_t i = 0;
+            for (; i + kLanes <= n; i += kLanes) {
+                ++h[sym[i]];
+                ++h[kSym + sym[i + 1]];
+                ++h[2 * kSym + sym[i + 2]];
+                ++h[3 * kSym + sym[i + 3]];
+            }
+            for (; i < n; ++i)
+                ++h[sym[i]];
+            at += n;
+        }
+        // The rows' rounding errors, four rows at a time (their sums overlap).
+        c.rgbError[b].resize(rows);
+        c.alphaError[b].resize(rows);
+        size_t j = 0;
+        for (; j + 4 <= rows; j += 4)
+            rowErrors<4>(m, n, j, levels.data(), c.scale[b].data(), c.rgbError[b].data(),
+                         c.alphaError[b].data());
+        for (; j < rows; ++j)
+            rowErrors<1>(m, n, j, levels.data(), c.scale[b].data(), c.rgbError[b].data(),
+                         c.alphaError[b].data());
+    }
     std::vector<std::vector<double>> table(kScoreMaxClasses);
     c.modelBytes = 4;
-    for (size_t k = 0; k < counts.size(); ++k) {
-        const std::vector<uint16_t> freq = scoreFrequencies(counts[k]);
+    for (size_t k = 0; k < size_t(kScoreMaxClasses); ++k) {
+        std::vector<uint64_t> classCounts(kSym, 0);
+        for (int lane = 0; lane < kLanes; ++lane)
+            for (int sym = 0; sym < kSym; ++sym)
+                classCounts[size_t(sym)] += counts[(k * kLanes + size_t(lane)) * kSym + size_t(sym)];
+        const std::vector<uint16_t> freq = scoreFrequencies(classCounts);
         c.modelBytes += 2 + 2.0 * double(freq.size());
-        for (int sym = 0; sym < kScoreSymbolCount; ++sym)
+        for (int sym = 0; sym < kSym; ++sym)
             table[k].push_back(scoreSymbolBits(freq, sym));
     }
-    forEachInt8Row(full, scoreStep, [&](size_t b, int j, std::span<const int32_t> q, float) {
-        const auto& t = table[size_t(rowClass[b][size_t(j)])];
-        double bits = 0;
-        for (int32_t v : q)
-            bits += t[size_t(scoreSymbol(v).symbol)];
-        c.bits[b].push_back(bits);
-    });
+    // Each row's bits in value order; four rows of a block at a time, so that their sums overlap.
+    at = 0;
+    for (size_t b = 0; b < blocks; ++b) {
+        const BlockModel& m = full.blocks[b];
+        if (m.kind != BlockKind::Pca) continue;
+        const size_t n = size_t(m.valueCount());
+        const size_t rows = size_t(m.k);
+        c.bits[b].resize(rows);
+        size_t j = 0;
+        for (; j + 4 <= rows; j += 4) {
+            const double* t0 = table[rowClass[b][j]].data();
+            const double* t1 = table[rowClass[b][j + 1]].data();
+            const double* t2 = table[rowClass[b][j + 2]].data();
+            const double* t3 = table[rowClass[b][j + 3]].data();
+            const uint8_t* s0 = symbolData + at + j * n;
+            const uint8_t *s1 = s0 + n, *s2 = s1 + n, *s3 = s2 + n;
+            double b0 = 0, b1 = 0, b2 = 0, b3 = 0;
+            for (size_t i = 0; i < n; ++i) {
+                b0 += t0[s0[i]];
+                b1 += t1[s1[i]];
+                b2 += t2[s2[i]];
+                b3 += t3[s3[i]];
+            }
+            c.bits[b][j] = b0;
+            c.bits[b][j + 1] = b1;
+            c.bits[b][j + 2] = b2;
+            c.bits[b][j + 3] = b3;
+        }
+        for (; j < rows; ++j) {
+            const double* t = table[rowClass[b][j]].data();
+            const uint8_t* sym = symbolData + at + j * n;
+            double bits = 0;
+            for (size_t i = 0; i < n; ++i)
+                bits += t[sym[i]];
+            c.bits[b][j] = bits;
+        }
+        at += rows * n;
+    }
     return c;
 }
 
@@ -265,7 +439,7 @@ void checkProblemInput(const PackModel& full, const RdCostSettings& settings) {
 // plus the bytes of the score models. Depends on the step only, so the planner shares it
 // between the float and int8 basis candidates of a step.
 struct ScoreCosts {
-    std::vector<double> energy, qError, bits;
+    std::vector<double, HugePageAllocator<double>> energy, qError, bits;
     double modelBytes = 0;
     MeanCosts means; // QMEA at meanStepFor(step) (step > 0)
 };
@@ -274,20 +448,61 @@ struct ScoreCosts {
 // models are costed too and the smaller kept (as the writer does).
 constexpr uint64_t kAlwaysContextsScores = uint64_t(1) << 22;
 
-// scoreSymbol(q).symbol without the extra bits (the cost pass needs only the symbol).
-inline int symbolOf(int64_t q) {
-    const uint64_t z = q >= 0 ? uint64_t(q) * 2 : uint64_t(-q) * 2 - 1;
-    if (z < 16) return int(z);
-    const int e = 63 - std::countl_zero(z);
-    return 16 + (e - 4) * 4 + int((z >> (e - 2)) & 3u);
+// A slot's (context, symbol) counts wait for the models in one 32-bit record each: the key
+// ctx * kScoreSymbolCount + symbol in the low bits, the count above; a count too large for its
+// field (4 M views) is the field's all-ones value and the next word.
+constexpr int kRecordKeyBits = 10;
+constexpr uint32_t kRecordKeyMask = (uint32_t(1) << kRecordKeyBits) - 1;
+constexpr uint32_t kRecordCountEscape = (uint32_t(1) << (32 - kRecordKeyBits)) - 1;
+static_assert(kScoreContextCount * kScoreSymbolCount <= (1 << kRecordKeyBits));
+
+using Records = std::vector<uint32_t, HugePageAllocator<uint32_t>>;
+
+inline void appendRecord(Records& out, uint32_t key, uint32_t count) {
+    if (count < kRecordCountEscape) {
+        out.push_back(count << kRecordKeyBits | key);
+    } else {
+        out.push_back(kRecordCountEscape << kRecordKeyBits | key);
+        out.push_back(count);
+    }
 }
 
-// One (slot, context, symbol) count of a score pass.
-struct SlotCount {
-    uint32_t slot = 0;
-    uint16_t key = 0; // ctx * kScoreSymbolCount + symbol
-    uint32_t count = 0;
-};
+// One slot's sums at S steps in one loop over the views, so that the steps' sequential sums
+// (each in view order, as a scalar loop adds them) overlap instead of waiting on each other.
+template <int S>
+void slotSums(const float* col, const double* qd, uint32_t views, const double* step, double* qErr,
+              double* sumSq) {
+    double e2[S], q2[S];
+    for (int s = 0; s < S; ++s)
+        e2[s] = q2[s] = 0;
+    for (uint32_t v = 0; v < views; ++v) {
+        const double sv = col[v];
+        for (int s = 0; s < S; ++s) {
+            const double q = qd[size_t(s) * views + v];
+            const double e = sv - q * step[s];
+            e2[s] += e * e;
+            q2[s] += q * q;
+        }
+    }
+    for (int s = 0; s < S; ++s) {
+        qErr[s] = e2[s];
+        sumSq[s] = q2[s];
+    }
+}
+
+void slotSums(int s, const float* col, const double* qd, uint32_t views, const double* step, double* qErr,
+              double* sumSq) {
+    switch (s) {
+    case 1:
+        return slotSums<1>(col, qd, views, step, qErr, sumSq);
+    case 2:
+        return slotSums<2>(col, qd, views, step, qErr, sumSq);
+    case 3:
+        return slotSums<3>(col, qd, views, step, qErr, sumSq);
+    default:
+        return slotSums<4>(col, qd, views, step, qErr, sumSq);
+    }
+}
 
 // The score costs of several steps in one pass over the scores, run by run (a run is a block's
 // slots: the context of a score depends only on earlier scores of its block in the same view), in
@@ -296,6 +511,11 @@ struct SlotCount {
 // from its sum of squares alone, so the models are the histograms added by class, and a slot's
 // bits are its histogram priced by its class's models. This is what scoreModels + scoreSlotBits
 // compute (the same models; bits summed in another order), without a symbol per score in memory.
+//
+// Per slot and step the work is a few vector loops over the views (quantiser, keys) and one
+// scalar loop of histogram increments; the histogram is read back only over the contexts the
+// slot used and the symbols up to its largest, so a slot costs about its views, not the
+// histogram's kScoreContextCount x kScoreSymbolCount entries.
 std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<float>& steps) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
@@ -306,6 +526,9 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         c.qError.assign(perView, 0.0);
         c.bits.assign(perView, 0.0);
     }
+    std::vector<size_t> quantised; // the steps > 0
+    for (size_t si = 0; si < stepCount; ++si)
+        if (steps[si] > 0) quantised.push_back(si);
     const std::vector<uint8_t> first = scoreBlockStarts(full);
     std::vector<uint32_t> runStart;
     for (uint32_t j = 0; j < perView; ++j)
@@ -317,33 +540,49 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         longest = std::max(longest, runStart[r + 1] - runStart[r]);
     const float* scores = full.scores.data();
 
-    constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount;
-    constexpr int kLanes = 4; // interleaved histograms: repeated symbols do not wait on each other
+    constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount, kKeys = kCtx * kSym;
+    constexpr int kLanes = 4;    // interleaved histograms: repeated keys do not wait on each other
+    constexpr size_t kFused = 4; // steps summed in one loop
     const int threads = parallelThreads();
+    const size_t qs = quantised.size();
     struct Scratch {
-        std::vector<float> column;                    // the run's scores, slot-major: longest x views
-        std::vector<double> qd;                       // one slot's quantised scores (as doubles)
-        std::vector<uint32_t> state;                  // per view: the last three |q| (<= kCtx), a byte each
-        std::vector<uint32_t> hist;                   // kLanes x kCtx x kSym: one slot's counts
+        std::vector<float> column;   // the run's scores, slot-major: longest x views
+        std::vector<double> qd;      // per quantised step: one slot's levels (as doubles)
+        std::vector<uint32_t> state; // per quantised step and view: the last three |q| (<= kCtx)
+        std::vector<uint16_t> keys;  // per view: one slot's ctx * kSym + symbol at one step
+        std::vector<uint32_t> hist;  // kLanes x kKeys: one slot's counts
         std::vector<std::vector<uint64_t>> ctxCounts; // per step: kScoreMaxClasses x kCtx x kSym
         std::vector<int> maxClass;                    // per step
+        std::vector<Records> records;                 // per step: the records of this worker's runs
     };
     std::vector<Scratch> scratch(static_cast<size_t>(threads));
     for (Scratch& w : scratch) {
         w.column.resize(size_t(longest) * views);
-        w.qd.resize(views);
-        w.state.resize(views);
-        w.hist.assign(size_t(kLanes) * kCtx * kSym, 0);
-        w.ctxCounts.assign(stepCount, std::vector<uint64_t>(size_t(kScoreMaxClasses) * kCtx * kSym, 0));
+        w.qd.resize(qs * views);
+        w.state.resize(qs * views);
+        w.keys.resize(views);
+        w.hist.assign(size_t(kLanes) * kKeys, 0);
+        w.ctxCounts.assign(stepCount, std::vector<uint64_t>(size_t(kScoreMaxClasses) * kKeys, 0));
         w.maxClass.assign(stepCount, 0);
+        w.records.resize(stepCount);
     }
     std::vector<std::vector<uint8_t>> slotClass(stepCount, std::vector<uint8_t>(perView, 0));
-    std::vector<std::vector<std::vector<SlotCount>>> runCounts(stepCount,
-                                                               std::vector<std::vector<SlotCount>>(runs));
+    // Where each run's records are (worker, first word) and each slot's word count, per step.
+    struct RunRecords {
+        int worker = 0;
+        size_t begin = 0;
+    };
+    std::vector<std::vector<RunRecords>> runRecords(stepCount, std::vector<RunRecords>(runs));
+    std::vector<std::vector<uint16_t>> slotWords(stepCount, std::vector<uint16_t>(perView, 0));
+    std::vector<double> stepOf(qs);
+    for (size_t s = 0; s < qs; ++s)
+        stepOf[s] = steps[quantised[s]];
+    const uint32_t viewCount = views;
     parallelFor(
         runs,
         [&](size_t r, int worker) {
             Scratch& w = scratch[size_t(worker)];
+            const uint32_t views = viewCount; // a local: the stores below cannot alias it
             const uint32_t j0 = runStart[r], n = runStart[r + 1] - j0;
             // Slot-major copy of the run, so that each slot's passes below run over contiguous
             // views (the quantiser vectorises).
@@ -352,82 +591,105 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
                 for (uint32_t j = 0; j < n; ++j)
                     w.column[size_t(j) * views + v] = row[j];
             }
-            for (size_t si = 0; si < stepCount; ++si) {
-                ScoreCosts& c = costs[si];
-                const double step = steps[si];
-                if (step <= 0) {
-                    for (uint32_t j = 0; j < n; ++j) {
-                        const float* col = w.column.data() + size_t(j) * views;
-                        double energy = 0;
-                        for (uint32_t v = 0; v < views; ++v)
-                            energy += double(col[v]) * double(col[v]);
-                        c.energy[j0 + j] = energy;
-                    }
-                    continue;
+            std::fill(w.state.begin(), w.state.end(), 0u);
+            for (size_t s = 0; s < qs; ++s)
+                runRecords[quantised[s]][r] = {worker, w.records[quantised[s]].size()};
+            for (uint32_t j = 0; j < n; ++j) {
+                const float* col = w.column.data() + size_t(j) * views;
+                // The energy and the peak do not depend on the step.
+                double energy = 0, peak = 0;
+                for (uint32_t v = 0; v < views; ++v) {
+                    const double sv = col[v];
+                    energy += sv * sv;
+                    peak = std::max(peak, std::fabs(sv));
                 }
-                std::fill(w.state.begin(), w.state.end(), 0u);
-                std::vector<SlotCount>& out = runCounts[si][r];
-                for (uint32_t j = 0; j < n; ++j) {
-                    const float* col = w.column.data() + size_t(j) * views;
-                    double* qd = w.qd.data();
-                    // quantizeScore(s, step) for every view (no reduction: this loop vectorises).
+                for (size_t si = 0; si < stepCount; ++si)
+                    costs[si].energy[j0 + j] = energy;
+                if (qs == 0) continue;
+                // quantizeScore(s, step) for every view and step. floor(y) is written as the nearest
+                // integer t less one where t > y (the same value for every y, NaN and infinities
+                // included): GCC vectorises nearbyint but not floor without -fno-trapping-math.
+                for (size_t s = 0; s < qs; ++s) {
+                    const double step = stepOf[s];
+                    double* qd = w.qd.data() + s * views;
                     for (uint32_t v = 0; v < views; ++v) {
                         const double x = double(col[v]) / step;
-                        const double mag = std::min(std::floor(std::fabs(x) + kScoreRoundingOffset),
-                                                    double(kScoreMaxMagnitude));
+                        const double y = std::fabs(x) + kScoreRoundingOffset;
+                        const double t = std::nearbyint(y);
+                        const double mag = std::min(t > y ? t - 1.0 : t, double(kScoreMaxMagnitude));
                         qd[v] = std::copysign(mag, x);
                     }
-                    // The squared rounding errors, energies and quantised energies, in view order.
-                    double qErr = 0, energy = 0, sumSq = 0, peak = 0;
-                    for (uint32_t v = 0; v < views; ++v) {
-                        const double sv = col[v];
-                        const double e = sv - qd[v] * step;
-                        qErr += e * e;
-                        energy += sv * sv;
-                        sumSq += qd[v] * qd[v];
-                        peak = std::max(peak, std::fabs(sv));
-                    }
-                    // |s| / step is monotonic in |s|: the largest score decides the range check;
-                    // a non-finite score makes the energy non-finite.
-                    if (!std::isfinite(energy) || !(peak / step <= double(kScoreMaxMagnitude)))
-                        throw Error("rate-distortion: a score is not finite or more than 2^30 steps of " +
-                                    std::to_string(step) + " (the step is too small)");
-                    c.qError[j0 + j] = qErr;
-                    c.energy[j0 + j] = energy;
-                    // Contexts (ContextTracker): the last three magnitudes of the block in this view.
-                    uint32_t* h = w.hist.data();
-                    int maxSym = 0;
-                    for (uint32_t v = 0; v < views; ++v) {
-                        const int32_t qv = int32_t(qd[v]);
-                        const uint32_t st = w.state[v];
-                        const uint32_t ctx =
-                            j == 0 ? uint32_t(kCtx - 1)
-                                   : std::min<uint32_t>((st & 255u) + ((st >> 8) & 255u) + (st >> 16),
-                                                        uint32_t(kCtx - 2));
-                        const int sym = symbolOf(qv);
-                        maxSym = std::max(maxSym, sym);
-                        ++h[(size_t(v % kLanes) * kCtx + ctx) * kSym + size_t(sym)];
-                        const uint32_t mag = uint32_t(std::min<int64_t>(qv < 0 ? -int64_t(qv) : qv, kCtx));
-                        w.state[v] = ((st << 8) & 0xffff00u) | mag;
-                    }
-                    const int cls = scoreClassOf(std::sqrt(sumSq / std::max<uint32_t>(1, views)));
-                    slotClass[si][j0 + j] = uint8_t(cls);
-                    w.maxClass[si] = std::max(w.maxClass[si], cls);
-                    uint64_t* counts = w.ctxCounts[si].data();
-                    for (int ctx = 0; ctx < kCtx; ++ctx) {
-                        uint64_t* total = counts + (size_t(cls) * kCtx + size_t(ctx)) * kSym;
-                        for (int sym = 0; sym <= maxSym; ++sym) {
-                            uint32_t count = 0;
-                            for (int lane = 0; lane < kLanes; ++lane) {
-                                uint32_t& hc = h[(size_t(lane) * kCtx + size_t(ctx)) * kSym + size_t(sym)];
-                                count += hc;
-                                hc = 0;
-                            }
-                            if (count) {
-                                out.push_back({j0 + j, uint16_t(ctx * kSym + sym), count});
-                                total[sym] += count;
-                            }
+                }
+                // The squared rounding errors and quantised energies, in view order.
+                double qErr[kFused], sumSq[kFused];
+                for (size_t s0 = 0; s0 < qs; s0 += kFused) {
+                    const int fused = int(std::min(kFused, qs - s0));
+                    slotSums(fused, col, w.qd.data() + s0 * views, views, stepOf.data() + s0, qErr, sumSq);
+                    for (int f = 0; f < fused; ++f) {
+                        const size_t s = s0 + size_t(f), si = quantised[s];
+                        const double step = stepOf[s];
+                        // |s| / step is monotonic in |s|: the largest score decides the range check;
+                        // a non-finite score makes the energy non-finite.
+                        if (!std::isfinite(energy) || !(peak / step <= double(kScoreMaxMagnitude)))
+                            throw Error("rate-distortion: a score is not finite or more than 2^30 steps of " +
+                                        std::to_string(step) + " (the step is too small)");
+                        costs[si].qError[j0 + j] = qErr[f];
+                        const int cls = scoreClassOf(std::sqrt(sumSq[f] / std::max<uint32_t>(1, views)));
+                        slotClass[si][j0 + j] = uint8_t(cls);
+                        w.maxClass[si] = std::max(w.maxClass[si], cls);
+                        // Contexts (ContextTracker): the last three magnitudes of the block in this view.
+                        const double* qd = w.qd.data() + s * views;
+                        uint32_t* state = w.state.data() + s * views;
+                        uint16_t* keys = w.keys.data();
+                        uint32_t maxSym = 0, ctxSeen = 0;
+                        for (uint32_t v = 0; v < views; ++v) {
+                            const int32_t qv = int32_t(qd[v]);
+                            const uint32_t st = state[v];
+                            const uint32_t ctx =
+                                j == 0 ? uint32_t(kCtx - 1)
+                                       : std::min<uint32_t>((st & 255u) + ((st >> 8) & 255u) + (st >> 16),
+                                                            uint32_t(kCtx - 2));
+                            const uint32_t sym = symbolOf(qv);
+                            maxSym = std::max(maxSym, sym);
+                            ctxSeen |= 1u << ctx;
+                            keys[v] = uint16_t(ctx * kSym + sym);
+                            const uint32_t mag =
+                                std::min<uint32_t>(uint32_t(qv < 0 ? -qv : qv), uint32_t(kCtx));
+                            state[v] = ((st << 8) & 0xffff00u) | mag;
                         }
+                        uint32_t* h = w.hist.data();
+                        uint32_t v = 0;
+                        for (; v + kLanes <= views; v += kLanes) {
+                            ++h[keys[v]];
+                            ++h[kKeys + keys[v + 1]];
+                            ++h[2 * kKeys + keys[v + 2]];
+                            ++h[3 * kKeys + keys[v + 3]];
+                        }
+                        for (; v < views; ++v)
+                            ++h[keys[v]];
+                        // The counts of the contexts used, up to the largest symbol, in (ctx, symbol)
+                        // order; the histogram is left zero.
+                        Records& out = w.records[si];
+                        const size_t before = out.size();
+                        uint64_t* counts = w.ctxCounts[si].data() + size_t(cls) * kKeys;
+                        uint32_t sum[kSym];
+                        const size_t symbols = size_t(maxSym) + 1;
+                        for (uint32_t seen = ctxSeen; seen; seen &= seen - 1) {
+                            const uint32_t ctx = uint32_t(std::countr_zero(seen));
+                            uint32_t* h0 = h + size_t(ctx) * kSym;
+                            for (size_t sym = 0; sym < symbols; ++sym) {
+                                sum[sym] =
+                                    h0[sym] + h0[kKeys + sym] + h0[2 * kKeys + sym] + h0[3 * kKeys + sym];
+                                h0[sym] = h0[kKeys + sym] = h0[2 * kKeys + sym] = h0[3 * kKeys + sym] = 0;
+                            }
+                            uint64_t* total = counts + size_t(ctx) * kSym;
+                            for (size_t sym = 0; sym < symbols; ++sym)
+                                if (sum[sym]) {
+                                    appendRecord(out, ctx * kSym + uint32_t(sym), sum[sym]);
+                                    total[sym] += sum[sym];
+                                }
+                        }
+                        slotWords[si][j0 + j] = uint16_t(out.size() - before);
                     }
                 }
             }
@@ -468,18 +730,31 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
         double ctxModelBytes = 0, plainModelBytes = 0;
         const std::vector<double> ctxTable = tables(ctxCounts, ctxModelBytes);
         const std::vector<double> plainTable = tables(plainCounts, plainModelBytes);
-        std::vector<double> plainBits(tryPlain ? perView : 0, 0.0);
+        std::vector<double, HugePageAllocator<double>> plainBits(tryPlain ? perView : 0, 0.0);
         const std::vector<uint8_t>& cls = slotClass[si];
+        // Each slot's records priced by its class's models, in the order they were counted.
         parallelFor(runs, [&](size_t r, int) {
-            for (const SlotCount& e : runCounts[si][r]) {
-                const size_t k = cls[e.slot];
-                const size_t ctx = e.key / kSym, sym = e.key % kSym;
-                c.bits[e.slot] += double(e.count) * ctxTable[(k * kCtx + ctx) * kSym + sym];
-                if (tryPlain) plainBits[e.slot] += double(e.count) * plainTable[k * kSym + sym];
+            const RunRecords where = runRecords[si][r];
+            const uint32_t* rec = scratch[size_t(where.worker)].records[si].data() + where.begin;
+            for (uint32_t slot = runStart[r]; slot < runStart[r + 1]; ++slot) {
+                const size_t k = cls[slot];
+                const uint32_t* end = rec + slotWords[si][slot];
+                double bits = 0, plain = 0;
+                while (rec < end) {
+                    const uint32_t key = *rec & kRecordKeyMask;
+                    uint32_t count = *rec++ >> kRecordKeyBits;
+                    if (count == kRecordCountEscape) count = *rec++;
+                    bits += double(count) * ctxTable[k * kKeys + key];
+                    if (tryPlain) plain += double(count) * plainTable[k * kSym + key % kSym];
+                }
+                c.bits[slot] = bits;
+                if (tryPlain) plainBits[slot] = plain;
             }
         });
-        runCounts[si].clear();
-        runCounts[si].shrink_to_fit();
+        for (Scratch& w : scratch) {
+            w.records[si].clear();
+            w.records[si].shrink_to_fit();
+        }
         double streamBytes = 0;
         for (double b : c.bits)
             streamBytes += b / 8.0;
@@ -498,14 +773,50 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
     return costs;
 }
 
-RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, const ScoreCosts& sc) {
+// Per score slot: its basis row's squared values summed on RGB and on alpha (the share of a score's
+// error that lands on each). The same for every candidate: computed once per pack.
+struct RowShares {
+    std::vector<double> rgb, alpha;
+};
+
+RowShares rowShares(const PackModel& full) {
+    RowShares r;
+    const uint32_t perView = full.scoresPerView;
+    r.rgb.assign(perView, 0.0);
+    r.alpha.assign(perView, 0.0);
+    for (size_t b = 0; b < full.blocks.size(); ++b) {
+        const BlockModel& m = full.blocks[b];
+        const int n = m.valueCount();
+        // A block that does not match its k is refused by problemWith.
+        if (m.kind != BlockKind::Pca || m.basis.size() != size_t(m.k) * size_t(n) ||
+            b >= full.scoreOffset.size() || full.scoreOffset[b] + uint64_t(m.k) > perView)
+            continue;
+        const bool joint = m.channelCount == 4;
+        for (int j = 0; j < m.k; ++j) {
+            double rgb = 0, alpha = 0;
+            const float* w = m.basis.data() + size_t(j) * size_t(n);
+            for (int i = 0; i < n; ++i) {
+                const double w2 = double(w[i]) * w[i];
+                const int channel = joint ? i % 4 : m.firstChannel;
+                (channel < 3 ? rgb : alpha) += w2;
+            }
+            const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
+            r.rgb[slot] = rgb;
+            r.alpha[slot] = alpha;
+        }
+    }
+    return r;
+}
+
+RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, const ScoreCosts& sc,
+                      const RowShares& shares, ProblemScratch& scratch) {
     const uint32_t views = uint32_t(full.viewCount());
     const uint32_t perView = full.scoresPerView;
     const double elem = full.storage == StorageType::Float16 ? 2.0 : 4.0;
     const bool quantized = settings.scoreStep > 0;
-    const std::vector<double>& energy = sc.energy;
-    const std::vector<double>& qError = sc.qError;
-    const std::vector<double>& bits = sc.bits;
+    const auto& energy = sc.energy;
+    const auto& qError = sc.qError;
+    const auto& bits = sc.bits;
 
     RdProblem p;
     p.steps.resize(full.blocks.size());
@@ -531,7 +842,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         trows = transformRowCosts(full, settings.scoreStep);
         p.baseBytes += trows.modelBytes;
     } else if (settings.quantizedBasis) {
-        rows = int8RowCosts(full, settings.scoreStep);
+        rows = int8RowCosts(full, settings.scoreStep, scratch);
         p.baseBytes += rows.modelBytes;
     }
     for (size_t b = 0; b < full.blocks.size(); ++b) {
@@ -548,29 +859,21 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
         if (m.kind != BlockKind::Pca) continue;
         if (m.basis.size() != size_t(m.k) * size_t(n) || full.scoreOffset[b] + uint64_t(m.k) > perView)
             throw Error("rate-distortion: block " + std::to_string(b) + " does not match its k");
+        p.steps[b].reserve(size_t(m.k));
+        p.rgbGain[b].reserve(size_t(m.k));
         for (int j = 0; j < m.k; ++j) {
-            double rgb = 0, alpha = 0;
-            const float* w = m.basis.data() + size_t(j) * size_t(n);
-            for (int i = 0; i < n; ++i) {
-                const double w2 = double(w[i]) * w[i];
-                const int channel = joint ? i % 4 : m.firstChannel;
-                (channel < 3 ? rgb : alpha) += w2;
-            }
             const uint32_t slot = full.scoreOffset[b] + uint32_t(j);
+            const double rgb = shares.rgb[slot], alpha = shares.alpha[slot];
             const double kept = energy[slot] - qError[slot]; // error removed by keeping it
             const double obj = rgb + settings.alphaWeight * alpha;
-            // int8 rows: the rounding error e_i of each basis value adds s e_i to every view.
+            // Quantised rows: the rounding error e_i of each basis value adds s e_i to every view.
             double basisRgb = 0, basisAlpha = 0;
             if (transformed) {
                 basisRgb = trows.rgbError[b][size_t(j)];
                 basisAlpha = trows.alphaError[b][size_t(j)];
             } else if (settings.quantizedBasis) {
-                const double scale = rows.scale[b][size_t(j)];
-                for (int i = 0; i < n && scale > 0; ++i) {
-                    const double e = double(w[i]) - basisLevel(w[i], scale) * scale;
-                    const int channel = joint ? i % 4 : m.firstChannel;
-                    (channel < 3 ? basisRgb : basisAlpha) += e * e;
-                }
+                basisRgb = rows.rgbError[b][size_t(j)];
+                basisAlpha = rows.alphaError[b][size_t(j)];
             }
             RdStep s;
             // int8: the row's scale, class byte and coded values (kBasisStorageInt8Coded).
@@ -594,7 +897,9 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
 
 RdProblem rdProblem(const PackModel& full, const RdCostSettings& settings) {
     checkProblemInput(full, settings);
-    return problemWith(full, settings, scoreCosts(full, {settings.scoreStep}).front());
+    ProblemScratch scratch;
+    return problemWith(full, settings, scoreCosts(full, {settings.scoreStep}).front(), rowShares(full),
+                       scratch);
 }
 
 RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
@@ -664,6 +969,7 @@ struct RdPlanner::Cache {
     std::vector<std::unique_ptr<const RdProblem>> problems;              // per candidate
     std::vector<std::unique_ptr<const std::vector<RdSegment>>> segments; // per candidate
     std::vector<bool> stepCosted;                                        // per step
+    std::unique_ptr<const RowShares> shares;                             // once the first step is costed
 };
 
 bool rdTransformBasisDefault() {
@@ -713,7 +1019,9 @@ double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, cons
     for (size_t si : steps)
         if (!cache.stepCosted[si] && std::find(todo.begin(), todo.end(), si) == todo.end())
             todo.push_back(si);
+    if (!todo.empty() && !cache.shares) cache.shares = std::make_unique<const RowShares>(rowShares(mFull));
     constexpr size_t kBatch = 4;
+    std::vector<ProblemScratch> scratch(static_cast<size_t>(parallelThreads()));
     for (size_t at = 0; at < todo.size(); at += kBatch) {
         const std::vector<size_t> batch(todo.begin() + ptrdiff_t(at),
                                         todo.begin() + ptrdiff_t(std::min(todo.size(), at + kBatch)));
@@ -726,9 +1034,10 @@ double RdPlanner::ensureSteps(const std::vector<size_t>& steps, int* count, cons
         for (size_t b = 0; b < batch.size(); ++b)
             for (size_t i = 0; i < mCandidates.size(); ++i)
                 if (mStepOf[i] == batch[b]) mine.emplace_back(i, b);
-        parallelFor(mine.size(), [&](size_t m, int) {
+        parallelFor(mine.size(), [&](size_t m, int worker) {
             const auto [i, b] = mine[m];
-            auto problem = std::make_unique<const RdProblem>(problemWith(mFull, mCandidates[i], costs[b]));
+            auto problem = std::make_unique<const RdProblem>(
+                problemWith(mFull, mCandidates[i], costs[b], *cache.shares, scratch[size_t(worker)]));
             cache.segments[i] = std::make_unique<const std::vector<RdSegment>>(rdSegments(problem->steps));
             cache.problems[i] = std::move(problem);
         });

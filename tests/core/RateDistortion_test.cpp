@@ -3,6 +3,7 @@
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/core/ScoreCoding.h"
+#include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/player/Reconstructor.h"
@@ -13,6 +14,8 @@
 #include <cstring>
 #include <functional>
 #include <gtest/gtest.h>
+#include <iterator>
+#include <limits>
 #include <random>
 
 using namespace eigenpack;
@@ -273,6 +276,37 @@ TEST(RateDistortion, Int8RowScaleFollowsTheScoreStepAndTheEigenvalue) {
     EXPECT_FLOAT_EQ(basisRowScale(row, 4.0, 0.1f, 127), 0.05f);
 }
 
+// The row's peak is max |w| from 0 with NaNs ignored, as std::max(peak, |w|) takes it, for rows
+// of every length (the vector loop and its tail) and with zeros of both signs, subnormals,
+// infinities and NaNs anywhere.
+TEST(RateDistortion, RowScalePeakIsTheLargestMagnitudeIgnoringNaN) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+    const float special[] = {0.0f,
+                             -0.0f,
+                             1e-40f,
+                             -1e-40f,
+                             std::numeric_limits<float>::infinity(),
+                             -std::numeric_limits<float>::infinity(),
+                             std::numeric_limits<float>::quiet_NaN(),
+                             -std::numeric_limits<float>::quiet_NaN()};
+    int checked = 0;
+    for (size_t n = 0; n < 70; ++n)
+        for (int trial = 0; trial < 20; ++trial) {
+            std::vector<float> row(n);
+            for (float& w : row)
+                w = rng() % 5 == 0 ? special[rng() % std::size(special)] : u(rng) * float(trial);
+            float peak = 0;
+            for (float w : row)
+                peak = std::max(peak, std::fabs(w));
+            const float scale = basisRowScale(row, 0.0, 0.0f, 1);
+            EXPECT_EQ(std::memcmp(&scale, &peak, sizeof peak), 0)
+                << n << " " << trial << ": " << scale << " " << peak;
+            ++checked;
+        }
+    EXPECT_EQ(checked, 1400);
+}
+
 TEST(RateDistortion, Int8BasisIsCodedWhenSmallerAndRoundTripsBitExactly) {
     const ImageSet set = syntheticSet();
     const PackModel full = bakeFull(set, StorageType::Float16);
@@ -401,6 +435,24 @@ TEST(RateDistortion, StepCostsAreTheCodersModelsPricedPerSlot) {
         }
         EXPECT_GT(checked, 20);
     }
+}
+
+// A slot's count of one (context, symbol) that does not fit the cost pass's 22-bit record field
+// (more than 4 M views) is carried whole: the slot's bits are still the coder's.
+TEST(RateDistortion, StepCostsCountMoreThanFourMillionViewsOfOneSymbol) {
+    constexpr int kViews = (1 << 22) + 200000;
+    PackModel full = syntheticPackModel(4, 4, 4, 1, ChannelMode::JointRgba, kViews);
+    ASSERT_EQ(full.scoresPerView, 1u);
+    for (int v = 0; v < kViews; ++v) // level 0 in 99 views of 100, +-1 in the others
+        full.scores[size_t(v)] = v % 100 == 0 ? (v % 200 == 0 ? 1.0f : -1.0f) : 0.1f;
+    RdCostSettings cs;
+    cs.scoreStep = 1.0f;
+    const RdProblem p = rdProblem(full, cs);
+    const CodedScores ctx = scoreModels(full.scores, kViews, 1, cs.scoreStep, scoreBlockStarts(full));
+    const double bits = scoreSlotBits(ctx, full.scores)[0];
+    EXPECT_GT(bits, 0.0);
+    const double expected = 2.0 * full.blocks[0].valueCount() + kPackEigenValueSize + 1.0 + bits / 8.0;
+    EXPECT_NEAR(p.steps[0][0].bytes, expected, 1e-9 * expected);
 }
 
 // A planner keeps what it costed: the same target gives the same pack whatever was asked
