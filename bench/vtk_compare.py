@@ -3,19 +3,42 @@
 (issue 15 item 6; a benchmark script, not in CI; needs Debian's python3-vtk9, run with Debian's
 /usr/bin/python3 and under Xvfb).
 
-engine (256 x 256 x 128, uint8) at 512 x 512, perspective, 36 views orbiting 10 degrees apart at
-20 degrees elevation, composite, shading off, trilinear, sample distance 0.5 voxel (auto-adjust
-off), opacity 0 up to raw 80 rising to 0.6 at 255 per voxel (../shared/guides/anchors.md), two
-threads. Then build/bench/RayCaster_bench (the same transfer function, step 0.5 voxel, shading
-off, all cores) in the same run; prints both medians and the ratio as JSON.
+  xvfb-run -a -s "-screen 0 1280x800x24" /usr/bin/python3 bench/vtk_compare.py [--bench PATH] [--rounds N]
 
-  xvfb-run -a -s "-screen 0 1280x800x24" /usr/bin/python3 bench/vtk_compare.py
+Settings, the same on both sides: engine (256 x 256 x 128, uint8) at 512 x 512, perspective, view
+angle 30 degrees, composite (emission-absorption), shading off, trilinear, sample distance 0.5 voxel
+(VTK's auto-adjust off, image sample distance 1: one ray per pixel), opacity 0 up to raw 80 rising
+to 0.6 at 255 per voxel (VTK's unit distance 1 voxel = our referenceStep), colour black - (0.9, 0.6,
+0.3) at 80 - white, two threads (ours: all cores = 2 here).
+
+Equal views. VTK's camera is ResetCamera (the bounding sphere of the point bounds just fills the
+view angle), Elevation(20), OrthogonalizeViewUp, then 36 x Azimuth(10): the azimuth turns about the
+tilted view-up, so the 36 views lie on a great circle through 20 degrees elevation at azimuth 0 (0 at
+90, -20 at 180). Until this session ours was timed on ONE view (azimuth 30 on the circle of latitude
+20, our own framing: 5 % margin, so the volume covered ~10 % fewer pixels); now this script records
+VTK's camera of every timed view, maps it into our world (VTK's point i of an axis at i; our voxel
+centre i at (i + 0.5 - dims / 2) / 256, the same affine map for all axes), writes the 36 cameras to
+a file and times build/bench/RayCaster_bench's `RayCaster/engine512/vtkOrbit/skip/allCores` on
+exactly those views (`--cameras=FILE`; without it the bench computes the same orbit itself). Both
+sides report the median over the 36 views (ours over every view of every repetition). Our box
+is half a voxel larger per side than VTK's point bounds (our edge voxels are cells, clamped); the
+difference is in empty space, which both skip.
+
+Equal work, checked: the pixels of the volume (8-bit RGB over black not zero) in VTK's 36 images
+(read back untimed, after the timed pass) and in ours, and view 0's mean / max |difference| of the
+8-bit images (ours dumped by `--dump-view`). VTK's per-frame time is the whole Render() (ray cast +
+compositing into the window on Mesa); the mapper's own GetTimeToDraw() is reported too.
+
+Output: one JSON line per round (VTK pass, then ours, `--rounds` times, default 1) with both
+medians, the ratio and the load average.
 """
+import argparse
 import json
 import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -24,15 +47,16 @@ from vtk.util import numpy_support
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VOLUME = os.path.join(ROOT, "..", "shared", "volumes", "engine", "engine.raw")
+DIMS = (256, 256, 128)
 SIZE, VIEWS, THREADS = 512, 36, 2
 
 
-def vtk_frames():
+def build_pipeline():
     raw = np.fromfile(VOLUME, dtype=np.uint8)
-    if raw.size != 256 * 256 * 128:
+    if raw.size != DIMS[0] * DIMS[1] * DIMS[2]:
         sys.exit(f"vtk_compare: {VOLUME}: {raw.size} voxels, expected 256 x 256 x 128")
     image = vtk.vtkImageData()
-    image.SetDimensions(256, 256, 128)
+    image.SetDimensions(*DIMS)
     image.SetSpacing(1, 1, 1)
     image.GetPointData().SetScalars(numpy_support.numpy_to_vtk(raw, deep=True, array_type=vtk.VTK_UNSIGNED_CHAR))
     opacity = vtk.vtkPiecewiseFunction()
@@ -53,49 +77,138 @@ def vtk_frames():
     mapper.SetInputData(image)
     mapper.SetSampleDistance(0.5)
     mapper.AutoAdjustSampleDistancesOff()
+    mapper.SetImageSampleDistance(1.0)
     mapper.SetNumberOfThreads(THREADS)
     volume = vtk.vtkVolume()
     volume.SetMapper(mapper)
     volume.SetProperty(prop)
     renderer = vtk.vtkRenderer()
+    renderer.SetBackground(0, 0, 0)
     renderer.AddVolume(volume)
     window = vtk.vtkRenderWindow()
     window.SetOffScreenRendering(1)
     window.SetSize(SIZE, SIZE)
     window.AddRenderer(renderer)
+    return window, renderer, mapper
+
+
+def to_ours(p):
+    """A VTK world point (point i of an axis at i) in our world units."""
+    return [(p[k] + 0.5 - DIMS[k] / 2.0) / 256.0 for k in range(3)]
+
+
+def start_orbit(renderer):
     camera = renderer.GetActiveCamera()
+    camera.SetPosition(0, 0, 1)
+    camera.SetFocalPoint(0, 0, 0)
+    camera.SetViewUp(0, 1, 0)
     camera.SetViewAngle(30)
     renderer.ResetCamera()
     camera.Elevation(20)
     camera.OrthogonalizeViewUp()
+    return camera
+
+
+def vtk_pass(window, renderer, mapper):
+    """Times the 36 views; returns (Render() ms, mapper ms, VTK cameras)."""
+    camera = start_orbit(renderer)
     window.Render()  # warm-up: the mapper's tables
-    times = []
+    times, mapper_times, cameras = [], [], []
     for _ in range(VIEWS):
         camera.Azimuth(10)
         t0 = time.perf_counter()
         window.Render()
         times.append(time.perf_counter() - t0)
-    return times
+        mapper_times.append(mapper.GetTimeToDraw())
+        cameras.append((camera.GetPosition(), camera.GetFocalPoint(), camera.GetViewUp(), camera.GetViewAngle()))
+    return [1000.0 * t for t in times], [1000.0 * t for t in mapper_times], cameras
 
 
-def ours():
-    bench = os.path.join(ROOT, "build", "bench", "RayCaster_bench")
-    out = subprocess.run([bench, "--benchmark_filter=engine512/skip/allCores", "--benchmark_repetitions=5",
-                          "--benchmark_report_aggregates_only=true", "--benchmark_format=json"],
+def vtk_images(window, renderer, cameras_vtk):
+    """Renders the views again (untimed) and reads them back: 8-bit RGB, top row first."""
+    camera = renderer.GetActiveCamera()
+    images = []
+    for position, focal, up, _ in cameras_vtk:
+        camera.SetPosition(*position)
+        camera.SetFocalPoint(*focal)
+        camera.SetViewUp(*up)
+        window.Render()
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(window)
+        grab.SetInputBufferTypeToRGB()
+        grab.ReadFrontBufferOff()
+        grab.Update()
+        out = grab.GetOutput()
+        w, h, _ = out.GetDimensions()
+        a = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, -1)[::-1, :, :3]
+        images.append(a.copy())
+    return images
+
+
+def read_ppm(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    parts = data.split(maxsplit=4)
+    if parts[0] != b"P6":
+        sys.exit(f"vtk_compare: {path}: not a binary PPM")
+    w, h = int(parts[1]), int(parts[2])
+    return np.frombuffer(parts[4][:w * h * 3], dtype=np.uint8).reshape(h, w, 3)
+
+
+def ours(bench, cameras_path, dump_path):
+    out = subprocess.run([bench, "--benchmark_filter=engine512/vtkOrbit/skip/allCores", "--benchmark_repetitions=3",
+                          "--benchmark_format=json", f"--cameras={cameras_path}", f"--dump-view={dump_path}"],
                          check=True, capture_output=True, text=True).stdout
-    rows = json.loads(out)["benchmarks"]
-    median = [r for r in rows if r.get("aggregate_name") == "median"][0]
-    return median["real_time"] / 1000.0 if median["time_unit"] == "us" else median["real_time"]
+    rows = [r for r in json.loads(out)["benchmarks"] if r.get("run_type") == "iteration"]
+    if not rows:
+        sys.exit(f"vtk_compare: {bench}: no vtkOrbit rows in its output")
+    # frameMsMedian is per repetition (36 views each); take the median of the repetitions' medians.
+    return {"ms_median": statistics.median(r["frameMsMedian"] for r in rows),
+            "samples_per_frame": rows[0]["samples/frame"], "covered_pixels": rows[0]["coveredPixels/frame"],
+            "box_rays": rows[0]["boxRays/frame"]}
+
+
+def covered(image):
+    return int(np.count_nonzero(image.max(axis=2)))
 
 
 def main():
-    load = os.getloadavg()[0]
-    vtk_ms = 1000.0 * statistics.median(vtk_frames())
-    ours_ms = ours()
-    print(json.dumps({"bench": "vtk-compare", "vtk": vtk.vtkVersion.GetVTKVersion(), "size": SIZE,
-                      "vtk_threads": THREADS, "vtk_ms_per_frame_median": round(vtk_ms, 2),
-                      "ours_ms_per_frame_median": round(ours_ms, 2), "speedup": round(vtk_ms / ours_ms, 2),
-                      "load_average": load}))
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--bench", default=os.path.join(ROOT, "build", "bench", "RayCaster_bench"))
+    parser.add_argument("--rounds", type=int, default=1)
+    args = parser.parse_args()
+    window, renderer, mapper = build_pipeline()
+    with tempfile.TemporaryDirectory() as tmp:
+        cameras_path = os.path.join(tmp, "cameras.txt")
+        dump_path = os.path.join(tmp, "ours0.ppm")
+        for _ in range(args.rounds):
+            load = os.getloadavg()[0]
+            vtk_ms, vtk_mapper_ms, cameras = vtk_pass(window, renderer, mapper)
+            with open(cameras_path, "w") as f:
+                for position, focal, up, angle in cameras:
+                    f.write(" ".join(f"{x:.9g}" for x in to_ours(position) + to_ours(focal) + list(up) + [angle]) +
+                            "\n")
+            mine = ours(args.bench, cameras_path, dump_path)
+            vtk_med = statistics.median(vtk_ms)
+            print(json.dumps({
+                "bench": "vtk-compare", "vtk": vtk.vtkVersion.GetVTKVersion(), "size": SIZE, "views": VIEWS,
+                "threads": THREADS, "vtk_ms_per_frame_median": round(vtk_med, 2),
+                "vtk_mapper_ms_median": round(statistics.median(vtk_mapper_ms), 2),
+                "ours_ms_per_frame_median": round(mine["ms_median"], 2),
+                "speedup": round(vtk_med / mine["ms_median"], 2),
+                "speedup_mapper_only": round(statistics.median(vtk_mapper_ms) / mine["ms_median"], 2),
+                "ours_samples_per_frame": round(mine["samples_per_frame"]),
+                "ours_covered_pixels": round(mine["covered_pixels"]), "ours_box_rays": round(mine["box_rays"]),
+                "load_average_before": load, "load_average_after": os.getloadavg()[0]}), flush=True)
+        # Coverage and image check (untimed), once, on the last round's views.
+        images = vtk_images(window, renderer, cameras)
+        mine0 = read_ppm(dump_path).astype(np.int16)
+        diff = np.abs(images[0].astype(np.int16) - mine0)
+        print(json.dumps({
+            "bench": "vtk-compare-coverage", "vtk_covered_pixels_mean": round(statistics.mean(covered(i) for i in images)),
+            "vtk_covered_pixels_view0": covered(images[0]), "ours_covered_pixels_view0": covered(mine0.astype(np.uint8)),
+            "view0_mean_abs_diff_8bit": round(float(diff.mean()), 3), "view0_max_abs_diff_8bit": int(diff.max()),
+            "view0_pixels_diff_gt_16": int(np.count_nonzero(diff.max(axis=2) > 16))}), flush=True)
 
 
 if __name__ == "__main__":
