@@ -13,4 +13,7 @@ if(EIGENPACK_HAVE_GDCM)
   target_link_libraries(eigenpack_renderer PRIVATE GDCM::gdcm)
   target_compile_definitions(eigenpack_renderer PUBLIC EIGENPACK_WITH_GDCM=1)
 endif()
+# The ray caster fuses exactly the multiply-adds RayCasterShared.h writes out (epFma), nothing the
+# compiler would choose: its scalar reference and its vectorised loop then round alike, bit for bit.
+set_source_files_properties(src/RayCaster.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 eigenpack_warnings(eigenpack_renderer)

@@ -1,5 +1,6 @@
 #include "eigenpack/renderer/RayCaster.h"
 
+#include "RayMarchCpu.h"
 #include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCasterShared.h"
@@ -60,6 +61,22 @@ void validateReferenceStep(const TransferFunction& tf) {
                     std::to_string(tf.referenceStep));
 }
 
+// N when every value of `v` is k / N for an integer k in [0, N] exactly as the volume loaders
+// write it (float((raw - low) / (high - low)) for integer raw values and an integer window of
+// N = high - low <= 65535 steps), else 0.
+int quantisationLevels(const Volume& v) {
+    if (v.sourceType == VoxelType::Float32) return 0;
+    const double low = v.window.low, high = v.window.high;
+    if (low != std::floor(low) || high != std::floor(high) || !(high > low) || high - low > 65535.0) return 0;
+    const int n = int(high - low);
+    const double scale = 1.0 / (high - low);
+    for (float value : v.data) {
+        const double k = std::nearbyint(double(value) * double(n));
+        if (!(k >= 0.0 && k <= double(n)) || float(k * scale) != value) return 0;
+    }
+    return n;
+}
+
 } // namespace
 
 RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const RenderSettings& settings)
@@ -84,7 +101,8 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     // Padded copy (see VolumeView): one replicated edge voxel on each side of every axis. Values
     // are clamped to [0, 1] (NaN -> 0) here so the inner loop can index the LUT without clamping.
     const size_t px = size_t(nx) + 2, py = size_t(ny) + 2, pz = size_t(nz) + 2;
-    mPadded.resize(px * py * pz);
+    mPaddedCount = px * py * pz;
+    mPadded.resize(mPaddedCount);
     for (size_t z = 0; z < pz; ++z) {
         size_t sz = size_t(std::clamp(int(z) - 1, 0, nz - 1));
         for (size_t y = 0; y < py; ++y) {
@@ -132,6 +150,29 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     }
     buildLut();
     buildOccupancy();
+    // A quantised volume keeps its integer levels instead of the floats (VolumeView).
+    if (const int n = quantisationLevels(mVolume); n > 0) {
+        mLevelScale = float(1.0 / double(n));
+        auto level = [&](size_t i) { return std::nearbyint(double(mPadded[i]) * double(n)); };
+        if (n <= 255) {
+            mQuads.assign(mPadded.size() * 4, 0);
+            for (size_t z = 0; z + 1 < pz; ++z)
+                for (size_t y = 0; y + 1 < py; ++y)
+                    for (size_t x = 0; x < px; ++x) {
+                        const size_t i = (z * py + y) * px + x;
+                        uint8_t* q = mQuads.data() + 4 * i;
+                        q[0] = uint8_t(level(i));
+                        q[1] = uint8_t(level(i + px));
+                        q[2] = uint8_t(level(i + px * py));
+                        q[3] = uint8_t(level(i + px * py + px));
+                    }
+        } else {
+            mLevels.resize(mPadded.size());
+            for (size_t i = 0; i < mPadded.size(); ++i)
+                mLevels[i] = uint16_t(level(i));
+        }
+        mPadded = std::vector<float>();
+    }
 }
 
 void RayCaster::setTransferFunction(const TransferFunction& tf) {
@@ -154,6 +195,18 @@ void RayCaster::buildLut() {
         mLut[size_t(i) * 4 + 2] = p.b * alpha;
         mLut[size_t(i) * 4 + 3] = alpha;
     }
+    // The entries of non-zero opacity, when they are one run (TfLut::visibleFirst).
+    mVisibleFirst = mVisibleLast = -1;
+    int runs = 0;
+    for (int i = 0; i < kLutSize; ++i) {
+        const bool visible = mLut[size_t(i) * 4 + 3] > 0.0f;
+        if (visible && (i == 0 || !(mLut[size_t(i - 1) * 4 + 3] > 0.0f))) {
+            ++runs;
+            mVisibleFirst = i;
+        }
+        if (visible) mVisibleLast = i;
+    }
+    if (runs != 1) mVisibleFirst = mVisibleLast = -1;
 }
 
 void RayCaster::buildOccupancy() {
@@ -214,7 +267,10 @@ double RayCaster::emptyBrickFraction() const {
 RayCaster::SharedViews RayCaster::sharedViews() const {
     SharedViews out;
     VolumeView& vv = out.volume;
-    vv.data = mPadded.data();
+    vv.data = mPadded.empty() ? nullptr : mPadded.data();
+    vv.levels = mLevels.empty() ? nullptr : mLevels.data();
+    vv.quads = mQuads.empty() ? nullptr : mQuads.data();
+    vv.levelScale = mLevelScale;
     Vec3 ext = mVolume.worldExtent();
     const float extent[3] = {ext.x, ext.y, ext.z};
     for (int k = 0; k < 3; ++k) {
@@ -237,6 +293,8 @@ RayCaster::SharedViews RayCaster::sharedViews() const {
     lut.rgba = mLut.data();
     lut.size = kLutSize;
     lut.scale = float(kLutSize - 1);
+    lut.visibleFirst = mVisibleFirst;
+    lut.visibleLast = mVisibleLast;
 
     MarchParams& mp = out.march;
     mp.step = mStep;
@@ -277,8 +335,10 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     const MarchParams& mp = views.march;
 
     const CameraFrame frame = cameraFrame(camera);
+    const float tanHalfFov = cameraTanHalfFov(camera);
     const bool jitter = mSettings.jitter;
     const uint32_t seed = mSettings.jitterSeed;
+    const bool reference = mSettings.referenceMarch;
 
     const int threadCount = parallelThreads(mSettings.threads);
     // Square tiles are handed out in order by parallelFor: neighbouring rays walk neighbouring
@@ -303,9 +363,10 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
                 float* out = image.pixel(x0, y);
                 const int row = firstRow + y;
                 for (int x = x0; x < x1; ++x, out += 4) {
-                    Ray ray = cameraRay(camera, frame, x, row, width, height);
+                    Ray ray = cameraRayTan(camera, frame, tanHalfFov, x, row, width, height);
                     float j = jitter ? pixelJitter(uint32_t(x), uint32_t(row), seed) : 0.5f;
-                    RaySample s = marchRay(vv, bv, lut, mp, ray, j);
+                    RaySample s = reference ? marchRay(vv, bv, lut, mp, ray, j)
+                                            : detail::marchRayCpu(vv, bv, lut, mp, ray, j);
                     out[0] = s.r;
                     out[1] = s.g;
                     out[2] = s.b;

@@ -1,3 +1,4 @@
+#include "../data/golden/GoldenRenderScene.h"
 #include "TestSupport.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCaster.h"
@@ -6,9 +7,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <fstream>
 #include <gtest/gtest.h>
 #include <string>
+#include <vector>
 
 using namespace eigenpack;
 
@@ -111,6 +115,18 @@ float chordLength(const Ray& r, Vec3 e) {
         t1 = std::min(t1, std::max(a, b));
     }
     return std::max(t1 - t0, 0.0f);
+}
+
+// The volume as an integer file of N levels loads it: values rounded to k / N (in double, as the
+// loaders compute them), typed as 8- or 16-bit data under the window [0, N].
+Volume quantisedVolume(const Volume& floats, int levels) {
+    Volume v = floats;
+    for (float& x : v.data)
+        x = float(std::nearbyint(double(x) * levels) * (1.0 / double(levels)));
+    v.sourceType = levels <= 255 ? VoxelType::UInt8 : VoxelType::UInt16;
+    v.window = {0.0, double(levels)};
+    v.sourceRange = {0.0, double(levels)};
+    return v;
 }
 
 } // namespace
@@ -604,5 +620,137 @@ TEST(RayCaster, AllEmptyBricksTakeOneLookupPerRay_Tol0) {
                 << vol.dims[0] << "x" << vol.dims[1] << "x" << vol.dims[2] << " step " << step;
             EXPECT_EQ(meanChannel(im, 3), 0.0);
         }
+    }
+}
+
+// The CPU's reorganised march (renderer/src/RayMarchCpu.h: a brick walk, 16 samples per vector
+// step) against the reference marchRay (what the CUDA caster runs): the same image bit for bit,
+// for floats, 16-bit levels and 8-bit quads, every projection, jitter, shading, brick sizes, steps,
+// with early termination off and skipping off; the same rays, and samples within 10 % (the walk
+// takes a few more samples of zero opacity near brick faces).
+TEST(RayCaster, CpuMarchEqualsTheReferenceMarch_Bitwise) {
+    const Volume floats = blobVolume(40);
+    const Volume volumes[3] = {floats, quantisedVolume(floats, 4095), quantisedVolume(floats, 255)};
+    const TransferFunction tf = thresholdTf(0.3f, 0.6f, 1.0f / 40.0f);
+    struct Case {
+        const char* name;
+        RenderSettings settings;
+        Projection projection;
+    };
+    std::vector<Case> cases;
+    auto add = [&cases](const char* name, Projection p, auto change) {
+        RenderSettings s;
+        change(s);
+        cases.push_back({name, s, p});
+    };
+    add("default", Projection::Perspective, [](RenderSettings&) {});
+    add("ortho jitter", Projection::Orthographic, [](RenderSettings& s) { s.jitter = true; });
+    add("shading", Projection::Perspective, [](RenderSettings& s) { s.shading = true; });
+    add("brick 1", Projection::Perspective, [](RenderSettings& s) { s.brickSize = 1; });
+    add("brick 3 step 0.3", Projection::Orthographic, [](RenderSettings& s) {
+        s.brickSize = 3;
+        s.stepVoxels = 0.3f;
+    });
+    add("step 1.7 no termination", Projection::Perspective, [](RenderSettings& s) {
+        s.stepVoxels = 1.7f;
+        s.earlyTermination = false;
+    });
+    add("termination 0.5", Projection::Perspective, [](RenderSettings& s) { s.terminationAlpha = 0.5f; });
+    add("no skipping", Projection::Perspective, [](RenderSettings& s) { s.emptySpaceSkipping = false; });
+    for (int vi = 0; vi < 3; ++vi)
+        for (const Case& c : cases)
+            for (float az : {30.0f, 161.0f, 270.0f}) {
+                RenderSettings ref = c.settings;
+                ref.referenceMarch = true;
+                const Camera cam =
+                    orbitCamera(az, az > 100 ? -40.0f : 25.0f, floats.boundingRadius(), c.projection);
+                RenderStats sFast, sRef;
+                const ImageRGBA fast = RayCaster(volumes[vi], tf, c.settings).render(cam, 56, 48, &sFast);
+                const ImageRGBA slow = RayCaster(volumes[vi], tf, ref).render(cam, 56, 48, &sRef);
+                const std::string what = std::string(c.name) + ", volume " + std::to_string(vi) +
+                                         ", azimuth " + std::to_string(int(az));
+                EXPECT_TRUE(sameBytes(fast, slow)) << what << ": max diff " << maxAbsDiff(fast, slow);
+                EXPECT_EQ(sFast.rays, sRef.rays) << what;
+                EXPECT_NEAR(double(sFast.samples), double(sRef.samples), 0.1 * double(sRef.samples) + 2.0)
+                    << what;
+                EXPECT_GT(meanChannel(fast, 3), 0.005) << what;
+            }
+}
+
+// An 8- or 16-bit volume is held as its integer levels (VolumeView::quads / levels: a quarter or
+// half of the bytes); it renders like the same values held as floats up to rounding: every value
+// within (1 - terminationAlpha) + 2^-10 (rounding may move a ray's termination by one sample), the
+// mean difference below 1e-5; and skipping stays bit-identical on levels too.
+TEST(RayCaster, QuantisedVolumesRenderLikeTheirFloats_Tol) {
+    const Volume floats = blobVolume(40);
+    const TransferFunction tf = thresholdTf(0.3f, 0.6f, 1.0f / 40.0f);
+    for (int levels : {255, 4095}) {
+        const Volume q = quantisedVolume(floats, levels);
+        Volume asFloats = q;
+        asFloats.sourceType = VoxelType::Float32;
+        RenderSettings s;
+        s.shading = levels == 4095;
+        const RayCaster onLevels(q, tf, s), onFloats(asFloats, tf, s);
+        const VolumeView views[2] = {onLevels.sharedViews().volume, onFloats.sharedViews().volume};
+        EXPECT_TRUE(levels == 255 ? views[0].quads != nullptr : views[0].levels != nullptr) << levels;
+        EXPECT_TRUE(views[0].data == nullptr && views[1].data != nullptr && views[1].levels == nullptr &&
+                    views[1].quads == nullptr)
+            << levels;
+        EXPECT_FLOAT_EQ(views[0].levelScale, float(1.0 / levels));
+        for (float az : {10.0f, 135.0f}) {
+            const Camera cam = orbitCamera(az, 30, floats.boundingRadius(), Projection::Perspective);
+            const ImageRGBA a = onLevels.render(cam, 64, 64), b = onFloats.render(cam, 64, 64);
+            double mean = 0;
+            for (size_t i = 0; i < a.rgba.size(); ++i)
+                mean += std::fabs(double(a.rgba[i]) - double(b.rgba[i]));
+            mean /= double(a.rgba.size());
+            EXPECT_LE(maxAbsDiff(a, b), 1.0f - s.terminationAlpha + 1.0f / 1024.0f) << levels;
+            EXPECT_LT(mean, 1e-5) << levels;
+            EXPECT_GT(meanChannel(a, 3), 0.01);
+            RenderSettings off = s;
+            off.emptySpaceSkipping = false;
+            EXPECT_TRUE(sameBytes(a, RayCaster(q, tf, off).render(cam, 64, 64))) << levels;
+        }
+    }
+    // Not quantised: a value off the k / N grid, or a window that is not whole numbers.
+    Volume offGrid = quantisedVolume(floats, 255);
+    offGrid.data[123] = 0.5f;
+    EXPECT_NE(RayCaster(offGrid, tf, RenderSettings{}).sharedViews().volume.data, nullptr);
+    Volume fractional = quantisedVolume(floats, 255);
+    fractional.window = {0.5, 255.5};
+    EXPECT_NE(RayCaster(fractional, tf, RenderSettings{}).sharedViews().volume.data, nullptr);
+}
+
+// Against the old path: tests/data/golden-render.u16 holds three views rendered by the ray caster
+// of bec9278 (before the vectorised march, the quantised volumes and the fused multiply-adds
+// written out; tests/data/make-golden-render.sh). Today's images may differ by rounding only:
+// every value within (1 - terminationAlpha) + 2^-10 (a ray's termination may move by one sample),
+// 99.9 % within 2^-10, the mean below 1e-5 (the golden file's own rounding is 2^-17).
+TEST(RayCaster, MatchesTheGoldenRenderOfTheOldPath_Tol) {
+    std::ifstream in(EIGENPACK_SOURCE_DIR "/tests/data/golden-render.u16", std::ios::binary);
+    ASSERT_TRUE(in) << "tests/data/golden-render.u16 missing";
+    const size_t perView = size_t(golden::kImageSize) * golden::kImageSize * 4;
+    std::vector<uint16_t> gold(perView * golden::kViews);
+    in.read(reinterpret_cast<char*>(gold.data()), std::streamsize(gold.size() * sizeof(uint16_t)));
+    ASSERT_EQ(size_t(in.gcount()), gold.size() * sizeof(uint16_t));
+    const Volume floats = golden::renderSceneVolume(false), bytes = golden::renderSceneVolume(true);
+    for (int view = 0; view < golden::kViews; ++view) {
+        const golden::RenderSceneView sv = golden::renderSceneView(view, floats);
+        const ImageRGBA im = RayCaster(sv.quantised ? bytes : floats, golden::renderSceneTf(), sv.settings)
+                                 .render(sv.camera, golden::kImageSize, golden::kImageSize);
+        double maxDiff = 0, mean = 0;
+        size_t far = 0;
+        for (size_t i = 0; i < perView; ++i) {
+            const double d =
+                std::fabs(double(im.rgba[i]) - double(gold[size_t(view) * perView + i]) / 65535.0);
+            maxDiff = std::max(maxDiff, d);
+            mean += d;
+            far += d > 1.0 / 1024.0 ? 1 : 0;
+        }
+        mean /= double(perView);
+        EXPECT_LE(maxDiff, 1.0 - sv.settings.terminationAlpha + 1.0 / 1024.0) << "view " << view;
+        EXPECT_LE(double(far), 0.001 * double(perView)) << "view " << view;
+        EXPECT_LT(mean, 1e-5) << "view " << view;
+        EXPECT_GT(meanChannel(im, 3), 0.005) << "view " << view;
     }
 }

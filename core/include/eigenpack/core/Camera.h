@@ -39,8 +39,14 @@ EP_HOST_DEVICE EP_INLINE CameraFrame cameraFrame(const Camera& c) {
 
 // The ray through the centre of pixel (px, py) of a width x height image; py = 0 is the top row.
 // (sx, sy) in [0,1) offsets inside the pixel; 0.5 is the centre.
-EP_HOST_DEVICE EP_INLINE Ray cameraRay(const Camera& c, const CameraFrame& fr, int px, int py, int width,
-                                       int height, float sx = 0.5f, float sy = 0.5f) {
+// tan(fovYDeg / 2), the one transcendental of cameraRay: image loops compute it once (cameraRayTan).
+EP_HOST_DEVICE EP_INLINE float cameraTanHalfFov(const Camera& c) {
+    return std::tan(degToRad(c.fovYDeg) * 0.5f);
+}
+
+// cameraRay with tanHalfFov = cameraTanHalfFov(c) given: the same ray, bit for bit.
+EP_HOST_DEVICE EP_INLINE Ray cameraRayTan(const Camera& c, const CameraFrame& fr, float tanHalfFov, int px,
+                                          int py, int width, int height, float sx = 0.5f, float sy = 0.5f) {
     float aspect = float(width) / float(height);
     float u = (2.0f * (float(px) + sx) / float(width) - 1.0f) * aspect; // right
     float v = 1.0f - 2.0f * (float(py) + sy) / float(height);           // up
@@ -48,9 +54,15 @@ EP_HOST_DEVICE EP_INLINE Ray cameraRay(const Camera& c, const CameraFrame& fr, i
         Vec3 o = c.eye + fr.right * (u * c.orthoHalfHeight) + fr.up * (v * c.orthoHalfHeight);
         return {o, fr.forward};
     }
-    float t = std::tan(degToRad(c.fovYDeg) * 0.5f);
+    const float t = tanHalfFov;
     Vec3 d = normalize(fr.forward + fr.right * (u * t) + fr.up * (v * t));
     return {c.eye, d};
+}
+
+EP_HOST_DEVICE EP_INLINE Ray cameraRay(const Camera& c, const CameraFrame& fr, int px, int py, int width,
+                                       int height, float sx = 0.5f, float sy = 0.5f) {
+    return cameraRayTan(c, fr, c.projection == Projection::Orthographic ? 0.0f : cameraTanHalfFov(c), px, py,
+                        width, height, sx, sy);
 }
 
 // A camera on a sphere around the origin that frames a bounding sphere of `radius`.

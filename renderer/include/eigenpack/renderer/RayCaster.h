@@ -33,6 +33,10 @@ struct RenderSettings {
     float shininess = 32.0f;
     int brickSize = 8; // min-max brick side in voxels; 1 .. 1024
     int threads = 0;   // 0 = all cores
+    // March every ray with RayCasterShared.h's marchRay (the reference, what the CUDA caster
+    // runs) instead of the CPU's reorganised loop: the same image and counts bit for bit, slower.
+    // For tests.
+    bool referenceMarch = false;
 };
 
 struct RenderStats {
@@ -82,9 +86,10 @@ class RayCaster {
         MarchParams march;
     };
     SharedViews sharedViews() const;
-    // Element counts of the buffers the views point into: volume.data (padded voxels),
-    // bricks.skip, bricks.brickOf[axis], lut.rgba (floats).
-    size_t paddedVoxelCount() const { return mPadded.size(); }
+    // Element counts of the buffers the views point into: padded voxels (of volume.data,
+    // volume.levels, or volume.quads at 4 bytes each, whichever is set), bricks.skip,
+    // bricks.brickOf[axis], lut.rgba (floats).
+    size_t paddedVoxelCount() const { return mPaddedCount; }
     size_t brickCount() const { return mBrickSkip.size(); }
     size_t brickOfCount(int axis) const { return mBrickOf[axis].size(); }
     size_t lutFloatCount() const { return mLut.size(); }
@@ -98,9 +103,16 @@ class RayCaster {
     RenderSettings mSettings;
     float mStep = 0;
     int mBrickCounts[3] = {0, 0, 0};
-    std::vector<float> mPadded;   // volume with one replicated edge voxel per side (VolumeView)
-    std::vector<int> mBrickOf[3]; // per axis: padded trilinear corner -> brick coordinate
-    std::vector<float> mLut;      // kLutSize * 4, premultiplied per-step colour + opacity
+    // The volume with one replicated edge voxel per side, one of three ways (VolumeView): floats,
+    // or the integer levels of a quantised volume, 16-bit or as 8-bit quads.
+    size_t mPaddedCount = 0;
+    std::vector<float> mPadded;
+    std::vector<uint16_t> mLevels;
+    std::vector<uint8_t> mQuads;
+    float mLevelScale = 0;
+    std::vector<int> mBrickOf[3];              // per axis: padded trilinear corner -> brick coordinate
+    std::vector<float> mLut;                   // kLutSize * 4, premultiplied per-step colour + opacity
+    int mVisibleFirst = -1, mVisibleLast = -1; // TfLut::visibleFirst / visibleLast
     std::vector<float> mBrickMin, mBrickMax;
     std::vector<uint8_t> mBrickSkip; // chessboard distance to the nearest non-empty brick (BrickView)
 };
