@@ -13,13 +13,12 @@ sed -e 's/marchKernel<<<grid, block>>>(/EMU_LAUNCH(marchKernel, grid, block, /' 
     -e 's/if (((threadIdx.y \* kBlockX + threadIdx.x) & 31u) == 0) {/if (true) {/' \
     renderer/cuda/src/CudaRayCaster.cu > "$out/CudaRayCasterEmulated.cpp"
 grep -q EMU_LAUNCH "$out/CudaRayCasterEmulated.cpp" || { echo "raycast-emulated: the kernel launch was not found" >&2; exit 1; }
-flags=(-std=c++20 -O2 -march=native -D__CUDACC__ -include tests/cuda/emulation/cuda_runtime.h -Itests/cuda/emulation
+flags=(-std=c++20 -O2 -march=native -ffp-contract=off -D__CUDACC__ -include tests/cuda/emulation/cuda_runtime.h -Itests/cuda/emulation
        -Irenderer/cuda/include -Irenderer/include -Icore/include -Iplayer/include -Istudio/pipeline/include)
 libs=(-Wl,--start-group build/studio/pipeline/libeigenpack_pipeline.a build/renderer/libeigenpack_renderer.a
       build/core/libeigenpack_core.a build/player/libeigenpack_player.a -Wl,--end-group
       -lgdcmMSFF -lgdcmDSED -lgdcmDICT -lgdcmCommon -lopenvdb -ltbb -lz -lpthread)
 g++ "${flags[@]}" "$out/CudaRayCasterEmulated.cpp" tests/cuda/RayCasterCuda_test.cpp "${libs[@]}" -o "$out/test"
-"$out/bench" render --volume ../shared/volumes/engine/engine.json --views 20 --width 48 --height 48 --cpu-views 2
 g++ "${flags[@]}" "$out/CudaRayCasterEmulated.cpp" bench/cuda/RayCastBench.cpp "${libs[@]}" -o "$out/bench"
 "$out/test"
 "$out/bench" render --volume ../shared/volumes/engine/engine.json --views 20 --width 48 --height 48 --cpu-views 2

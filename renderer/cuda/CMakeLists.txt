@@ -7,9 +7,10 @@ add_library(eigenpack_renderer_cuda ${EIGENPACK_RENDERER_CUDA_SOURCES})
 target_include_directories(eigenpack_renderer_cuda PUBLIC include)
 target_link_libraries(eigenpack_renderer_cuda PUBLIC eigenpack_renderer PRIVATE CUDA::cudart)
 set_target_properties(eigenpack_renderer_cuda PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
-# --fmad=false: the CPU build contracts no multiply-adds (-std=c++20 is ISO mode: -ffp-contract=off),
-# so the kernel rounds every product and sum as the CPU does. Relaxed constexpr: Math.h's
-# degToRad is a plain constexpr function.
+# --fmad=false: the CPU ray caster fuses no multiply-adds but those RayCasterShared.h writes out
+# (epFma, fmaf: fused on the device too; RayCaster.cpp is compiled with -ffp-contract=off), so the
+# kernel rounds every product and sum as the CPU does. Relaxed constexpr: Math.h's degToRad is a
+# plain constexpr function.
 target_compile_options(eigenpack_renderer_cuda PRIVATE
   $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false --expt-relaxed-constexpr -Xcompiler=-Wall,-Wextra>)
 if(EIGENPACK_WERROR)

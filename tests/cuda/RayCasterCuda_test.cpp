@@ -7,7 +7,8 @@
 //   - at least 99.9 % of the values within 1/1024 of the CPU's;
 //   - every value within 0.1 (a ray's colour can move by one LUT entry or, with early
 //     termination, by the one sample the CPU took or skipped past alpha 0.995);
-//   - samples taken within 0.5 % of the CPU's count, rays that hit the box equal.
+//   - samples taken within 0.5 % of the CPU's count (the CPU marching with the same marchRay:
+//     RenderSettings::referenceMarch), rays that hit the box equal.
 // Exact invariants, as on the CPU: empty-space skipping on or off gives bit-identical GPU
 // images, a band of rows is bit-identical to those rows of the whole render, and batches of
 // any size give the same images.
@@ -74,7 +75,11 @@ bool identical(const std::vector<ImageRGBA>& a, const std::vector<ImageRGBA>& b)
 void gpuMatchesCpu(const Volume& volume, const TransferFunction& tf, const RenderSettings& settings,
                    Projection projection, const std::string& label) {
     constexpr int kW = 160, kH = 120;
-    const RayCaster cpu(volume, tf, settings);
+    // The CPU marches with marchRay, the code the kernel runs (its own vectorised loop gives the
+    // same images bit for bit, tests/renderer/RayCaster_test.cpp, from a few more samples).
+    RenderSettings reference = settings;
+    reference.referenceMarch = true;
+    const RayCaster cpu(volume, tf, reference);
     CudaRayCaster gpu(cpu, 3); // batches of 3: 7 views take three launches
     const std::vector<Camera> cams = cameras(volume, projection);
     std::vector<ImageRGBA> want;
