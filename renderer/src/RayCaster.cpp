@@ -155,17 +155,10 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
         mLevelScale = float(1.0 / double(n));
         auto level = [&](size_t i) { return std::nearbyint(double(mPadded[i]) * double(n)); };
         if (n <= 255) {
-            mQuads.assign(mPadded.size() * 4, 0);
-            for (size_t z = 0; z + 1 < pz; ++z)
-                for (size_t y = 0; y + 1 < py; ++y)
-                    for (size_t x = 0; x < px; ++x) {
-                        const size_t i = (z * py + y) * px + x;
-                        uint8_t* q = mQuads.data() + 4 * i;
-                        q[0] = uint8_t(level(i));
-                        q[1] = uint8_t(level(i + px));
-                        q[2] = uint8_t(level(i + px * py));
-                        q[3] = uint8_t(level(i + px * py + px));
-                    }
+            // 4 more bytes: the vector loop reads a cell's two x neighbours as one 32-bit word.
+            mLevels8.assign(mPadded.size() + 4, 0);
+            for (size_t i = 0; i < mPadded.size(); ++i)
+                mLevels8[i] = uint8_t(level(i));
         } else {
             mLevels.resize(mPadded.size());
             for (size_t i = 0; i < mPadded.size(); ++i)
@@ -269,7 +262,7 @@ RayCaster::SharedViews RayCaster::sharedViews() const {
     VolumeView& vv = out.volume;
     vv.data = mPadded.empty() ? nullptr : mPadded.data();
     vv.levels = mLevels.empty() ? nullptr : mLevels.data();
-    vv.quads = mQuads.empty() ? nullptr : mQuads.data();
+    vv.levels8 = mLevels8.empty() ? nullptr : mLevels8.data();
     vv.levelScale = mLevelScale;
     Vec3 ext = mVolume.worldExtent();
     const float extent[3] = {ext.x, ext.y, ext.z};
@@ -359,11 +352,15 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
             uint64_t rays = 0, samples = 0, lookups = 0;
             int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
             int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, rowCount);
+            float us[kTile];
+            for (int x = x0; x < x1; ++x)
+                us[x - x0] = cameraU(x, width, height);
             for (int y = y0; y < y1; ++y) {
                 float* out = image.pixel(x0, y);
                 const int row = firstRow + y;
+                const float v = cameraV(row, height);
                 for (int x = x0; x < x1; ++x, out += 4) {
-                    Ray ray = cameraRayTan(camera, frame, tanHalfFov, x, row, width, height);
+                    Ray ray = cameraRayUV(camera, frame, tanHalfFov, us[x - x0], v);
                     float j = jitter ? pixelJitter(uint32_t(x), uint32_t(row), seed) : 0.5f;
                     RaySample s = reference ? marchRay(vv, bv, lut, mp, ray, j)
                                             : detail::marchRayCpu(vv, bv, lut, mp, ray, j);

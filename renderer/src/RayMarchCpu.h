@@ -3,16 +3,21 @@
 // marchRay looks up the brick of a sample, samples up to the brick's exit, looks up the next one,
 // and so on: a few samples between lookups, and each lookup waits on the one before (sample
 // position -> brick -> exit -> next sample index), about 100 cycles. Here a lookup at a sample's
-// position decides every jump through empty space exactly as marchRay's do; from an occupied
-// brick the ray then walks the brick grid incrementally (3D DDA: the next brick is a neighbour
-// across the nearest face), a few cycles a brick, until it enters an empty brick, and all samples
-// up to there are taken in one loop. Near the end of such a run the next sample's own lookup
-// decides again, so a sample is skipped only by a lookup at a sample position inside empty space,
-// as in marchRay; the walk may only take a few more samples (of zero opacity) near brick faces
-// than marchRay does. Samples of zero opacity add exactly nothing, so the image is the same.
-// With AVX-512 the run takes 16 consecutive samples at once (gathered corners, the trilinear
-// weights and the LUT opacity as vectors, the same fused multiply-adds as the scalar code), and
-// only samples of non-zero opacity are composited, in order, by the shared scalar code.
+// position starts a walk of the brick grid (3D DDA: the next brick is the neighbour across the
+// nearest face), a few cycles a brick:
+//   - occupied bricks: every sample is taken, in spans of up to 64 samples;
+//   - empty bricks next to occupied ones (skip distance 1): the samples at least 0.01 voxels
+//     inside along the face's axis are skipped (positions and face crossings round by far less,
+//     so such a sample's own brick is that brick), those nearer a face are taken;
+//   - bricks far from anything (distance > 1): the samples before them are taken, the ray jumps
+//     past the empty block around them (as marchRay's lookups do) and looks up again at the first
+//     sample past it.
+// A skipped sample lies in an empty brick, so it has zero opacity; the walk takes a few more
+// samples than marchRay near brick faces, of zero opacity too, and samples of zero opacity add
+// exactly nothing: the image is marchRay's. With AVX-512 a span takes 16 consecutive samples at
+// once (gathered corners, the trilinear weights and the LUT index as vectors, the same fused
+// multiply-adds as the scalar code), and only samples of non-zero opacity are composited, in
+// order, by the shared scalar code.
 #pragma once
 
 #include "eigenpack/renderer/RayCasterShared.h"
@@ -55,11 +60,56 @@ inline __m512 lerpCorners16(__m512 c000, __m512 c100, __m512 c010, __m512 c110, 
     return _mm512_fmadd_ps(_mm512_sub_ps(c1, c0), fz, c0);
 }
 
+// The trilinear value of 16 samples (lanes in m) whose cells' lower corners are at padded index
+// `at`, as trilinear() computes it: integer levels read a cell row's two x neighbours as one
+// 32-bit word (4 gathers), floats every corner (8 gathers).
+inline __m512 trilinear16(const VolumeView& v, __mmask16 m, __m512i at, __m512 fx, __m512 fy, __m512 fz) {
+    const int sy = v.strideY, sz = v.strideZ;
+    const __m512i none = _mm512_setzero_si512();
+    if (v.levels8 || v.levels) {
+        const bool bytes = v.levels8 != nullptr;
+        const uint8_t* base = bytes ? v.levels8 : reinterpret_cast<const uint8_t*>(v.levels);
+        const int size = bytes ? 1 : 2; // bytes per level
+        __m512i row[4];
+        const int offset[4] = {0, sy, sz, sz + sy};
+        for (int r = 0; r < 4; ++r)
+            row[r] = bytes ? _mm512_mask_i32gather_epi32(none, m, at, base + offset[r] * size, 1)
+                           : _mm512_mask_i32gather_epi32(none, m, at, base + offset[r] * size, 2);
+        const __m512i low = _mm512_set1_epi32(bytes ? 0xFF : 0xFFFF);
+        const unsigned shift = bytes ? 8 : 16;
+        __m512 c[8]; // (x, x + 1) of rows (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1)
+        for (int r = 0; r < 4; ++r) {
+            c[2 * r] = _mm512_cvtepi32_ps(_mm512_and_si512(row[r], low));
+            c[2 * r + 1] = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(row[r], shift), low));
+        }
+        return _mm512_mul_ps(lerpCorners16(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], fx, fy, fz),
+                             _mm512_set1_ps(v.levelScale));
+    }
+    const __m512 zero = _mm512_setzero_ps();
+    const float* d = v.data;
+    return lerpCorners16(_mm512_mask_i32gather_ps(zero, m, at, d, 4),
+                         _mm512_mask_i32gather_ps(zero, m, at, d + 1, 4),
+                         _mm512_mask_i32gather_ps(zero, m, at, d + sy, 4),
+                         _mm512_mask_i32gather_ps(zero, m, at, d + sy + 1, 4),
+                         _mm512_mask_i32gather_ps(zero, m, at, d + sz, 4),
+                         _mm512_mask_i32gather_ps(zero, m, at, d + sz + 1, 4),
+                         _mm512_mask_i32gather_ps(zero, m, at, d + sz + sy, 4),
+                         _mm512_mask_i32gather_ps(zero, m, at, d + sz + sy + 1, 4), fx, fy, fz);
+}
+
 // marchRunScalar, 16 samples per step. Lane k of step i is sample i + k: its position, corners,
 // weights and LUT index are computed by the same operations as the scalar code's, in the same
 // order, so every value is the same float.
 inline int marchRunAvx512(const VolumeView& v, const TfLut& lut, const MarchParams& mp, const RaySetup& s,
-                          int i0, int i1, float acc[4]) {
+                          int i0, int i1, float accOut[4]) {
+    // The colour in locals: stores through accOut could alias the tables, so the compiler would
+    // keep it in memory, a store-to-load round trip on every composited sample.
+    float acc[4] = {accOut[0], accOut[1], accOut[2], accOut[3]};
+    auto finish = [&](int stop) {
+        for (int k = 0; k < 4; ++k)
+            accOut[k] = acc[k];
+        return stop;
+    };
     const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
     const __m512 baseX = _mm512_set1_ps(s.base[0]), baseY = _mm512_set1_ps(s.base[1]),
                  baseZ = _mm512_set1_ps(s.base[2]);
@@ -69,122 +119,59 @@ inline int marchRunAvx512(const VolumeView& v, const TfLut& lut, const MarchPara
     const __m512 scale = _mm512_set1_ps(lut.scale), half = _mm512_set1_ps(0.5f), zero = _mm512_setzero_ps();
     const __m512i visibleFirst = _mm512_set1_epi32(lut.visibleFirst),
                   visibleLast = _mm512_set1_epi32(lut.visibleLast);
-    const float* c = v.data;
-    const uint16_t* levels = v.levels;
-    const uint8_t* quads = v.quads;
-#if defined(__AVX512VBMI__)
-    // Byte 16 c + s of plane h = byte 4 h + c of sample s's quad pair (bytes 8 s .. 8 s + 7 of g0:g1).
-    alignas(64) uint8_t planes[2][64];
-    for (int h = 0; h < 2; ++h)
-        for (int c = 0; c < 4; ++c)
-            for (int smp = 0; smp < 16; ++smp)
-                planes[h][16 * c + smp] = uint8_t(8 * smp + 4 * h + c);
-    const __m512i quadPlanes0 = _mm512_load_si512(planes[0]), quadPlanes1 = _mm512_load_si512(planes[1]);
-#endif
-    const __m512 levelScale = _mm512_set1_ps(v.levelScale);
-    const int sy = v.strideY, sz = v.strideZ;
-    for (int i = i0; i < i1; i += 16) {
-        const int n = i1 - i;
-        const __mmask16 m = n >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << n) - 1u);
-        const __m512 fi = _mm512_cvtepi32_ps(_mm512_add_epi32(_mm512_set1_epi32(i), lane));
-        const __m512 qx = _mm512_fmadd_ps(stepX, fi, baseX), qy = _mm512_fmadd_ps(stepY, fi, baseY),
-                     qz = _mm512_fmadd_ps(stepZ, fi, baseZ);
-        const __m512i ix = _mm512_cvttps_epi32(qx), iy = _mm512_cvttps_epi32(qy),
-                      iz = _mm512_cvttps_epi32(qz);
-        const __m512 fx = _mm512_sub_ps(qx, _mm512_cvtepi32_ps(ix)),
-                     fy = _mm512_sub_ps(qy, _mm512_cvtepi32_ps(iy)),
-                     fz = _mm512_sub_ps(qz, _mm512_cvtepi32_ps(iz));
-        const __m512i at = _mm512_add_epi32(
-            _mm512_add_epi32(_mm512_mullo_epi32(iz, strideZ), _mm512_mullo_epi32(iy, strideY)), ix);
-        __m512 value;
-        if (quads) {
-            // One 64-bit gather reads a cell's 8 corners (8-bit quads): two for 16 samples.
-            const __m512i g0 = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m),
-                                                           _mm512_castsi512_si256(at), quads, 4);
-            const __m512i g1 = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m >> 8),
-                                                           _mm512_extracti64x4_epi64(at, 1), quads, 4);
-            __m512 corner[8]; // c000 c010 c001 c011 c100 c110 c101 c111: the bytes of a quad pair
-#if defined(__AVX512VBMI__)
-            // Bytes to planes: 128-bit lane k of p[h] holds corner 4 h + k of the 16 samples.
-            const __m512i p0 = _mm512_permutex2var_epi8(g0, quadPlanes0, g1);
-            const __m512i p1 = _mm512_permutex2var_epi8(g0, quadPlanes1, g1);
-            corner[0] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_castsi512_si128(p0)));
-            corner[1] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32(p0, 1)));
-            corner[2] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32(p0, 2)));
-            corner[3] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32(p0, 3)));
-            corner[4] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_castsi512_si128(p1)));
-            corner[5] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32(p1, 1)));
-            corner[6] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32(p1, 2)));
-            corner[7] = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm512_extracti32x4_epi32(p1, 3)));
-#else
-            const __m512i byte = _mm512_set1_epi64(0xFF);
-            for (int k = 0; k < 8; ++k) {
-                const __m256i lo =
-                    _mm512_cvtepi64_epi32(_mm512_and_si512(_mm512_srli_epi64(g0, unsigned(8 * k)), byte));
-                const __m256i hi =
-                    _mm512_cvtepi64_epi32(_mm512_and_si512(_mm512_srli_epi64(g1, unsigned(8 * k)), byte));
-                corner[k] = _mm512_cvtepi32_ps(_mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1));
+    // Up to kBatch chunks are evaluated before any is composited: the evaluation has no branches
+    // on the data, so the gathers of several chunks are in flight together.
+    constexpr int kBatch = 4;
+    alignas(64) int entries[kBatch][16];
+    alignas(64) float px[kBatch][16], py[kBatch][16], pz[kBatch][16];
+    __mmask16 visibleOf[kBatch];
+    for (int batch = i0; batch < i1; batch += 16 * kBatch) {
+        const int chunks = std::min(kBatch, (i1 - batch + 15) / 16);
+        for (int b = 0; b < chunks; ++b) {
+            const int i = batch + 16 * b;
+            const int n = i1 - i;
+            const __mmask16 m = n >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << n) - 1u);
+            const __m512 fi = _mm512_cvtepi32_ps(_mm512_add_epi32(_mm512_set1_epi32(i), lane));
+            const __m512 qx = _mm512_fmadd_ps(stepX, fi, baseX), qy = _mm512_fmadd_ps(stepY, fi, baseY),
+                         qz = _mm512_fmadd_ps(stepZ, fi, baseZ);
+            const __m512i ix = _mm512_cvttps_epi32(qx), iy = _mm512_cvttps_epi32(qy),
+                          iz = _mm512_cvttps_epi32(qz);
+            const __m512 fx = _mm512_sub_ps(qx, _mm512_cvtepi32_ps(ix)),
+                         fy = _mm512_sub_ps(qy, _mm512_cvtepi32_ps(iy)),
+                         fz = _mm512_sub_ps(qz, _mm512_cvtepi32_ps(iz));
+            const __m512i at = _mm512_add_epi32(
+                _mm512_add_epi32(_mm512_mullo_epi32(iz, strideZ), _mm512_mullo_epi32(iy, strideY)), ix);
+            const __m512 value = trilinear16(v, m, at, fx, fy, fz);
+            const __m512i entry = _mm512_cvttps_epi32(_mm512_fmadd_ps(value, scale, half));
+            // Composited: !(opacity <= 0), as the scalar loop's `continue` reads; where the LUT's
+            // non-zero opacities are one run of entries, a range test says the same.
+            __mmask16 visible;
+            if (lut.visibleFirst >= 0) {
+                visible = _mm512_mask_cmp_epi32_mask(m, entry, visibleFirst, _MM_CMPINT_NLT) &
+                          _mm512_cmp_epi32_mask(entry, visibleLast, _MM_CMPINT_LE);
+            } else {
+                const __m512 alpha =
+                    _mm512_mask_i32gather_ps(zero, m, _mm512_slli_epi32(entry, 2), lut.rgba + 3, 4);
+                visible = _mm512_mask_cmp_ps_mask(m, alpha, zero, _CMP_NLE_UQ);
             }
-#endif
-            value = _mm512_mul_ps(lerpCorners16(corner[0], corner[4], corner[1], corner[5], corner[2],
-                                                corner[6], corner[3], corner[7], fx, fy, fz),
-                                  levelScale);
-        } else if (levels) {
-            // One 32-bit gather reads a row's two x neighbours (levels are 16-bit): 4 rows, 8 corners.
-            const __m512i low = _mm512_set1_epi32(0xFFFF);
-            const __m512i r00 = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, at, levels, 2);
-            const __m512i r10 = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, at, levels + sy, 2);
-            const __m512i r01 = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, at, levels + sz, 2);
-            const __m512i r11 =
-                _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, at, levels + sz + sy, 2);
-            const __m512 c000 = _mm512_cvtepi32_ps(_mm512_and_si512(r00, low));
-            const __m512 c100 = _mm512_cvtepi32_ps(_mm512_srli_epi32(r00, 16));
-            const __m512 c010 = _mm512_cvtepi32_ps(_mm512_and_si512(r10, low));
-            const __m512 c110 = _mm512_cvtepi32_ps(_mm512_srli_epi32(r10, 16));
-            const __m512 c001 = _mm512_cvtepi32_ps(_mm512_and_si512(r01, low));
-            const __m512 c101 = _mm512_cvtepi32_ps(_mm512_srli_epi32(r01, 16));
-            const __m512 c011 = _mm512_cvtepi32_ps(_mm512_and_si512(r11, low));
-            const __m512 c111 = _mm512_cvtepi32_ps(_mm512_srli_epi32(r11, 16));
-            value = _mm512_mul_ps(lerpCorners16(c000, c100, c010, c110, c001, c101, c011, c111, fx, fy, fz),
-                                  levelScale);
-        } else {
-            const __m512 c000 = _mm512_mask_i32gather_ps(zero, m, at, c, 4);
-            const __m512 c100 = _mm512_mask_i32gather_ps(zero, m, at, c + 1, 4);
-            const __m512 c010 = _mm512_mask_i32gather_ps(zero, m, at, c + sy, 4);
-            const __m512 c110 = _mm512_mask_i32gather_ps(zero, m, at, c + sy + 1, 4);
-            const __m512 c001 = _mm512_mask_i32gather_ps(zero, m, at, c + sz, 4);
-            const __m512 c101 = _mm512_mask_i32gather_ps(zero, m, at, c + sz + 1, 4);
-            const __m512 c011 = _mm512_mask_i32gather_ps(zero, m, at, c + sz + sy, 4);
-            const __m512 c111 = _mm512_mask_i32gather_ps(zero, m, at, c + sz + sy + 1, 4);
-            value = lerpCorners16(c000, c100, c010, c110, c001, c101, c011, c111, fx, fy, fz);
+            visibleOf[b] = visible;
+            _mm512_store_si512(entries[b], entry);
+            if (mp.shading) { // for the gradient
+                _mm512_store_ps(px[b], qx);
+                _mm512_store_ps(py[b], qy);
+                _mm512_store_ps(pz[b], qz);
+            }
         }
-        const __m512i entry = _mm512_cvttps_epi32(_mm512_fmadd_ps(value, scale, half));
-        // Composited: !(opacity <= 0), as the scalar loop's `continue` reads; where the LUT's
-        // non-zero opacities are one run of entries, a range test says the same.
-        __mmask16 visible;
-        if (lut.visibleFirst >= 0) {
-            visible = _mm512_mask_cmp_epi32_mask(m, entry, visibleFirst, _MM_CMPINT_NLT) &
-                      _mm512_cmp_epi32_mask(entry, visibleLast, _MM_CMPINT_LE);
-        } else {
-            const __m512 alpha =
-                _mm512_mask_i32gather_ps(zero, m, _mm512_slli_epi32(entry, 2), lut.rgba + 3, 4);
-            visible = _mm512_mask_cmp_ps_mask(m, alpha, zero, _CMP_NLE_UQ);
+        for (int b = 0; b < chunks; ++b) {
+            for (__mmask16 visible = visibleOf[b]; visible; visible = __mmask16(visible & (visible - 1))) {
+                const int k = __builtin_ctz(unsigned(visible));
+                const float* e = lut.rgba + 4 * entries[b][k];
+                if (compositeSample(v, mp, s, e, false, px[b][k], py[b][k], pz[b][k], acc))
+                    return finish(batch + 16 * b + k);
+            }
         }
-        if (!visible) continue;
-        alignas(64) int entries[16];
-        alignas(64) float px[16], py[16], pz[16];
-        _mm512_store_si512(entries, entry);
-        _mm512_store_ps(px, qx); // for the gradient when shading
-        _mm512_store_ps(py, qy);
-        _mm512_store_ps(pz, qz);
-        do {
-            const int k = __builtin_ctz(unsigned(visible));
-            visible = __mmask16(visible & (visible - 1));
-            const float* e = lut.rgba + 4 * entries[k];
-            if (compositeSample(v, mp, s, e, false, px[k], py[k], pz[k], acc)) return i + k;
-        } while (visible);
     }
-    return -1;
+    return finish(-1);
 }
 #endif
 
@@ -291,7 +278,7 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
         // ray (large for faces the ray grazes).
         float margin[3];
         for (int k = 0; k < 3; ++k)
-            margin[k] = s.dStep[k] != 0.0f ? 0.01f / std::fabs(s.dStep[k]) : 0.0f;
+            margin[k] = 0.01f * std::fabs(s.invD[k]) * s.invStep; // 0.01 / |dStep[k]|
         const int size = bricks.size;
         const int stride[3] = {1, bricks.counts[0], bricks.counts[0] * bricks.counts[1]};
         // n: a world t in steps, the sample index whose position it is.
@@ -329,8 +316,10 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
                     done = true;
                     break;
                 }
-                const int a =
-                    tFace[0] <= tFace[1] ? (tFace[0] <= tFace[2] ? 0 : 2) : (tFace[1] <= tFace[2] ? 1 : 2);
+                // The nearest face (ties: the lower axis), as selects rather than branches.
+                const float t01 = epMin(tFace[0], tFace[1]);
+                int a = tFace[1] < tFace[0] ? 1 : 0;
+                a = tFace[2] < t01 ? 2 : a;
                 const float tExit = tFace[a];
                 const float exit = tExit >= kNoFace ? float(count) : stepsAt(tExit);
                 if (distance > 0) {

@@ -625,7 +625,7 @@ TEST(RayCaster, AllEmptyBricksTakeOneLookupPerRay_Tol0) {
 
 // The CPU's reorganised march (renderer/src/RayMarchCpu.h: a brick walk, 16 samples per vector
 // step) against the reference marchRay (what the CUDA caster runs): the same image bit for bit,
-// for floats, 16-bit levels and 8-bit quads, every projection, jitter, shading, brick sizes, steps,
+// for floats, 16-bit and 8-bit levels, every projection, jitter, shading, brick sizes, steps,
 // with early termination off and skipping off; the same rays, and samples within 10 % (the walk
 // takes a few more samples of zero opacity near brick faces).
 TEST(RayCaster, CpuMarchEqualsTheReferenceMarch_Bitwise) {
@@ -677,7 +677,7 @@ TEST(RayCaster, CpuMarchEqualsTheReferenceMarch_Bitwise) {
             }
 }
 
-// An 8- or 16-bit volume is held as its integer levels (VolumeView::quads / levels: a quarter or
+// An 8- or 16-bit volume is held as its integer levels (VolumeView::levels8 / levels: a quarter or
 // half of the bytes); it renders like the same values held as floats up to rounding: every value
 // within (1 - terminationAlpha) + 2^-10 (rounding may move a ray's termination by one sample), the
 // mean difference below 1e-5; and skipping stays bit-identical on levels too.
@@ -692,9 +692,9 @@ TEST(RayCaster, QuantisedVolumesRenderLikeTheirFloats_Tol) {
         s.shading = levels == 4095;
         const RayCaster onLevels(q, tf, s), onFloats(asFloats, tf, s);
         const VolumeView views[2] = {onLevels.sharedViews().volume, onFloats.sharedViews().volume};
-        EXPECT_TRUE(levels == 255 ? views[0].quads != nullptr : views[0].levels != nullptr) << levels;
+        EXPECT_TRUE(levels == 255 ? views[0].levels8 != nullptr : views[0].levels != nullptr) << levels;
         EXPECT_TRUE(views[0].data == nullptr && views[1].data != nullptr && views[1].levels == nullptr &&
-                    views[1].quads == nullptr)
+                    views[1].levels8 == nullptr)
             << levels;
         EXPECT_FLOAT_EQ(views[0].levelScale, float(1.0 / levels));
         for (float az : {10.0f, 135.0f}) {

@@ -72,10 +72,10 @@ __global__ void marchKernel(VolumeView volume, BrickView bricks, TfLut lut, Marc
 
 struct CudaRayCaster::Impl {
     RayCaster::SharedViews views; // pointers repointed at the device copies
-    // The volume as the CPU caster holds it (VolumeView): one of floats, 16-bit levels, 8-bit quads.
+    // The volume as the CPU caster holds it (VolumeView): one of floats, 16-bit or 8-bit levels.
     float* volume = nullptr;
     uint16_t* levels = nullptr;
-    uint8_t* quads = nullptr;
+    uint8_t* levels8 = nullptr;
     uint8_t* skip = nullptr;
     int* brickOf[3] = {nullptr, nullptr, nullptr};
     float* lut = nullptr;
@@ -93,7 +93,7 @@ struct CudaRayCaster::Impl {
     ~Impl() {
         cudaFree(volume);
         cudaFree(levels);
-        cudaFree(quads);
+        cudaFree(levels8);
         cudaFree(skip);
         for (int* p : brickOf)
             cudaFree(p);
@@ -177,14 +177,14 @@ CudaRayCaster::CudaRayCaster(const RayCaster& caster, int batchViews) : mImpl(st
     const size_t voxels = caster.paddedVoxelCount();
     if (m.views.volume.data) m.volume = deviceCopy(m.views.volume.data, voxels);
     if (m.views.volume.levels) m.levels = deviceCopy(m.views.volume.levels, voxels);
-    if (m.views.volume.quads) m.quads = deviceCopy(m.views.volume.quads, 4 * voxels);
+    if (m.views.volume.levels8) m.levels8 = deviceCopy(m.views.volume.levels8, voxels);
     m.skip = deviceCopy(m.views.bricks.skip, caster.brickCount());
     for (int k = 0; k < 3; ++k)
         m.brickOf[k] = deviceCopy(m.views.bricks.brickOf[k], caster.brickOfCount(k));
     m.lut = deviceCopy(m.views.lut.rgba, caster.lutFloatCount());
     m.views.volume.data = m.volume;
     m.views.volume.levels = m.levels;
-    m.views.volume.quads = m.quads;
+    m.views.volume.levels8 = m.levels8;
     m.views.bricks.skip = m.skip;
     for (int k = 0; k < 3; ++k)
         m.views.bricks.brickOf[k] = m.brickOf[k];

@@ -37,19 +37,25 @@ EP_HOST_DEVICE EP_INLINE CameraFrame cameraFrame(const Camera& c) {
     return {f, r, cross(r, f)};
 }
 
-// The ray through the centre of pixel (px, py) of a width x height image; py = 0 is the top row.
-// (sx, sy) in [0,1) offsets inside the pixel; 0.5 is the centre.
-// tan(fovYDeg / 2), the one transcendental of cameraRay: image loops compute it once (cameraRayTan).
+// tan(fovYDeg / 2), the one transcendental of cameraRay (see cameraRayUV).
 EP_HOST_DEVICE EP_INLINE float cameraTanHalfFov(const Camera& c) {
     return std::tan(degToRad(c.fovYDeg) * 0.5f);
 }
 
-// cameraRay with tanHalfFov = cameraTanHalfFov(c) given: the same ray, bit for bit.
-EP_HOST_DEVICE EP_INLINE Ray cameraRayTan(const Camera& c, const CameraFrame& fr, float tanHalfFov, int px,
-                                          int py, int width, int height, float sx = 0.5f, float sy = 0.5f) {
+// The image-plane coordinates of cameraRay: u (right) of column px, v (up) of row py.
+EP_HOST_DEVICE EP_INLINE float cameraU(int px, int width, int height, float sx = 0.5f) {
     float aspect = float(width) / float(height);
-    float u = (2.0f * (float(px) + sx) / float(width) - 1.0f) * aspect; // right
-    float v = 1.0f - 2.0f * (float(py) + sy) / float(height);           // up
+    return (2.0f * (float(px) + sx) / float(width) - 1.0f) * aspect;
+}
+EP_HOST_DEVICE EP_INLINE float cameraV(int py, int height, float sy = 0.5f) {
+    return 1.0f - 2.0f * (float(py) + sy) / float(height);
+}
+
+// The ray through image-plane point (u, v) (cameraU, cameraV) with tanHalfFov = cameraTanHalfFov(c)
+// (unused for orthographic cameras): image loops compute the transcendental once and u / v once per
+// column / row. The same ray as cameraRay, bit for bit.
+EP_HOST_DEVICE EP_INLINE Ray cameraRayUV(const Camera& c, const CameraFrame& fr, float tanHalfFov, float u,
+                                         float v) {
     if (c.projection == Projection::Orthographic) {
         Vec3 o = c.eye + fr.right * (u * c.orthoHalfHeight) + fr.up * (v * c.orthoHalfHeight);
         return {o, fr.forward};
@@ -59,10 +65,12 @@ EP_HOST_DEVICE EP_INLINE Ray cameraRayTan(const Camera& c, const CameraFrame& fr
     return {c.eye, d};
 }
 
+// The ray through the centre of pixel (px, py) of a width x height image; py = 0 is the top row.
+// (sx, sy) in [0,1) offsets inside the pixel; 0.5 is the centre.
 EP_HOST_DEVICE EP_INLINE Ray cameraRay(const Camera& c, const CameraFrame& fr, int px, int py, int width,
                                        int height, float sx = 0.5f, float sy = 0.5f) {
-    return cameraRayTan(c, fr, c.projection == Projection::Orthographic ? 0.0f : cameraTanHalfFov(c), px, py,
-                        width, height, sx, sy);
+    return cameraRayUV(c, fr, c.projection == Projection::Orthographic ? 0.0f : cameraTanHalfFov(c),
+                       cameraU(px, width, height, sx), cameraV(py, height, sy));
 }
 
 // A camera on a sphere around the origin that frames a bounding sphere of `radius`.

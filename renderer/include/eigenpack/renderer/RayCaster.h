@@ -87,7 +87,7 @@ class RayCaster {
     };
     SharedViews sharedViews() const;
     // Element counts of the buffers the views point into: padded voxels (of volume.data,
-    // volume.levels, or volume.quads at 4 bytes each, whichever is set), bricks.skip,
+    // volume.levels or volume.levels8, whichever is set), bricks.skip,
     // bricks.brickOf[axis], lut.rgba (floats).
     size_t paddedVoxelCount() const { return mPaddedCount; }
     size_t brickCount() const { return mBrickSkip.size(); }
@@ -104,11 +104,11 @@ class RayCaster {
     float mStep = 0;
     int mBrickCounts[3] = {0, 0, 0};
     // The volume with one replicated edge voxel per side, one of three ways (VolumeView): floats,
-    // or the integer levels of a quantised volume, 16-bit or as 8-bit quads.
+    // or the integer levels of a quantised volume, 16- or 8-bit.
     size_t mPaddedCount = 0;
     std::vector<float> mPadded;
     std::vector<uint16_t> mLevels;
-    std::vector<uint8_t> mQuads;
+    std::vector<uint8_t> mLevels8; // paddedVoxelCount + 4 (VolumeView::levels8)
     float mLevelScale = 0;
     std::vector<int> mBrickOf[3];              // per axis: padded trilinear corner -> brick coordinate
     std::vector<float> mLut;                   // kLutSize * 4, premultiplied per-step colour + opacity

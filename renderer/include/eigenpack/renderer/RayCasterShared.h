@@ -32,15 +32,12 @@ namespace eigenpack {
 struct VolumeView {
     const float* data = nullptr;      // padded voxel (0, 0, 0); x fastest, values clamped to [0, 1]
     const uint16_t* levels = nullptr; // N <= 65535: the levels, laid out as `data`
-    // N <= 255: 4 bytes per padded voxel I = (x, y, z), the levels of (x, y, z), (x, y + 1, z),
-    // (x, y, z + 1), (x, y + 1, z + 1): a trilinear cell's 8 corners are the 8 bytes at 4 I (the
-    // last rows in y and z hold zeros).
-    const uint8_t* quads = nullptr;
-    float levelScale = 0;         // 1 / N for levels and quads
-    int dims[3] = {0, 0, 0};      // unpadded voxel counts
-    int strideY = 0, strideZ = 0; // padded: dims[0] + 2, (dims[0] + 2) * (dims[1] + 2)
-    float boxMin[3] = {0, 0, 0};  // world-space corner of the box
-    float toVoxel[3] = {1, 1, 1}; // voxel-space units per world unit, per axis
+    const uint8_t* levels8 = nullptr; // N <= 255: the same as bytes (4 readable bytes past the end)
+    float levelScale = 0;             // 1 / N for levels and levels8
+    int dims[3] = {0, 0, 0};          // unpadded voxel counts
+    int strideY = 0, strideZ = 0;     // padded: dims[0] + 2, (dims[0] + 2) * (dims[1] + 2)
+    float boxMin[3] = {0, 0, 0};      // world-space corner of the box
+    float toVoxel[3] = {1, 1, 1};     // voxel-space units per world unit, per axis
 };
 
 // Min-max brick occupancy: a brick covers the sample-space cells whose lower corner lies in
@@ -115,9 +112,10 @@ EP_HOST_DEVICE EP_INLINE float pixelJitter(uint32_t x, uint32_t y, uint32_t seed
     return float(h >> 8) * (1.0f / 16777216.0f);
 }
 
-// Slab test of a voxel-space ray against [0, dims]; returns false when it misses.
-EP_HOST_DEVICE EP_INLINE bool clipToBox(const VolumeView& v, const float o[3], const float d[3], float& tNear,
-                                        float& tFar) {
+// Slab test of a voxel-space ray against [0, dims]; returns false when it misses. invD is 1 / d
+// per axis (0 where d is 0).
+EP_HOST_DEVICE EP_INLINE bool clipToBox(const VolumeView& v, const float o[3], const float d[3],
+                                        const float invD[3], float& tNear, float& tFar) {
     tNear = 0.0f;
     tFar = 3.0e38f;
     for (int k = 0; k < 3; ++k) {
@@ -126,7 +124,7 @@ EP_HOST_DEVICE EP_INLINE bool clipToBox(const VolumeView& v, const float o[3], c
             if (o[k] < 0.0f || o[k] > hi) return false;
             continue;
         }
-        float inv = 1.0f / d[k];
+        const float inv = invD[k];
         float t0 = (0.0f - o[k]) * inv, t1 = (hi - o[k]) * inv;
         if (t0 > t1) {
             float s = t0;
@@ -156,10 +154,10 @@ EP_HOST_DEVICE EP_INLINE float lerpCorners(float c000, float c100, float c010, f
 EP_HOST_DEVICE EP_INLINE float trilinear(const VolumeView& v, int ix, int iy, int iz, float fx, float fy,
                                          float fz) {
     const int sy = v.strideY, sz = v.strideZ, at = iz * sz + iy * sy + ix;
-    if (v.quads) {
-        const uint8_t* c = v.quads + 4 * at;
-        return lerpCorners(float(c[0]), float(c[4]), float(c[1]), float(c[5]), float(c[2]), float(c[6]),
-                           float(c[3]), float(c[7]), fx, fy, fz) *
+    if (v.levels8) {
+        const uint8_t* c = v.levels8 + at;
+        return lerpCorners(float(c[0]), float(c[1]), float(c[sy]), float(c[sy + 1]), float(c[sz]),
+                           float(c[sz + 1]), float(c[sz + sy]), float(c[sz + sy + 1]), fx, fy, fz) *
                v.levelScale;
     }
     if (v.levels) {
@@ -236,12 +234,12 @@ EP_HOST_DEVICE EP_INLINE bool setupRay(const VolumeView& v, const MarchParams& m
     s.d[0] = ray.dir.x * v.toVoxel[0];
     s.d[1] = ray.dir.y * v.toVoxel[1];
     s.d[2] = ray.dir.z * v.toVoxel[2];
-    if (!clipToBox(v, s.o, s.d, s.tNear, s.tFar)) return false;
+    for (int k = 0; k < 3; ++k)
+        s.invD[k] = s.d[k] != 0.0f ? 1.0f / s.d[k] : 0.0f;
+    if (!clipToBox(v, s.o, s.d, s.invD, s.tNear, s.tFar)) return false;
     const float segments = (s.tFar - s.tNear) / mp.step;
     s.count = int(segments) + (segments > float(int(segments)) ? 1 : 0);
     s.lastFraction = segments - float(s.count - 1);
-    for (int k = 0; k < 3; ++k)
-        s.invD[k] = s.d[k] != 0.0f ? 1.0f / s.d[k] : 0.0f;
     s.invStep = 1.0f / mp.step;
     s.jitter = jitter;
     const float t0 = s.tNear + jitter * mp.step;
