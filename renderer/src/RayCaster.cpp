@@ -77,6 +77,57 @@ int quantisationLevels(const Volume& v) {
     return n;
 }
 
+// The pixels whose rays can meet the volume box, inclusive, in whole-image coordinates: the
+// bounding rectangle of the box's 8 corners projected into the image (the projection of a box
+// is the convex hull of its corners'), widened by 2 pixels (a pixel's ray passes through its
+// centre; the projection rounds far less). The whole image when a corner is not in front of a
+// perspective camera. Rays outside miss the box: their pixels stay transparent, as marched.
+struct PixelRect {
+    int x0, y0, x1, y1;
+};
+
+PixelRect boxPixels(const Camera& c, const CameraFrame& fr, float tanHalfFov, Vec3 extent, int width,
+                    int height) {
+    const PixelRect all{0, 0, width - 1, height - 1};
+    const double aspect = double(width) / double(height);
+    double xMin = 1e30, xMax = -1e30, yMin = 1e30, yMax = -1e30;
+    for (int corner = 0; corner < 8; ++corner) {
+        const double p[3] = {(corner & 1 ? 0.5 : -0.5) * double(extent.x),
+                             (corner & 2 ? 0.5 : -0.5) * double(extent.y),
+                             (corner & 4 ? 0.5 : -0.5) * double(extent.z)};
+        const double rel[3] = {p[0] - double(c.eye.x), p[1] - double(c.eye.y), p[2] - double(c.eye.z)};
+        auto along = [&rel](Vec3 axis) {
+            return rel[0] * double(axis.x) + rel[1] * double(axis.y) + rel[2] * double(axis.z);
+        };
+        double u = along(fr.right), v = along(fr.up);
+        if (c.projection == Projection::Perspective) {
+            const double z = along(fr.forward);
+            if (!(z > 1e-6)) return all;
+            u /= z * double(tanHalfFov);
+            v /= z * double(tanHalfFov);
+        } else {
+            u /= double(c.orthoHalfHeight);
+            v /= double(c.orthoHalfHeight);
+        }
+        // cameraU / cameraV inverted: u = (2 (px + 0.5) / width - 1) aspect, v = 1 - 2 (py + 0.5) / height.
+        const double px = (u / aspect + 1.0) * 0.5 * double(width) - 0.5,
+                     py = (1.0 - v) * 0.5 * double(height) - 0.5;
+        if (!std::isfinite(px) || !std::isfinite(py)) return all;
+        xMin = std::min(xMin, px);
+        xMax = std::max(xMax, px);
+        yMin = std::min(yMin, py);
+        yMax = std::max(yMax, py);
+    }
+    auto clampTo = [](double value, int hi) { return int(std::clamp(value, -1.0, double(hi) + 1.0)); };
+    PixelRect r{clampTo(std::floor(xMin) - 2.0, width), clampTo(std::floor(yMin) - 2.0, height),
+                clampTo(std::ceil(xMax) + 2.0, width), clampTo(std::ceil(yMax) + 2.0, height)};
+    r.x0 = std::max(r.x0, 0);
+    r.y0 = std::max(r.y0, 0);
+    r.x1 = std::min(r.x1, width - 1);
+    r.y1 = std::min(r.y1, height - 1);
+    return r;
+}
+
 } // namespace
 
 RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const RenderSettings& settings)
@@ -332,6 +383,7 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     const bool jitter = mSettings.jitter;
     const uint32_t seed = mSettings.jitterSeed;
     const bool reference = mSettings.referenceMarch;
+    const PixelRect box = boxPixels(camera, frame, tanHalfFov, mVolume.worldExtent(), width, height);
 
     const int threadCount = parallelThreads(mSettings.threads);
     // Square tiles are handed out in order by parallelFor: neighbouring rays walk neighbouring
@@ -352,6 +404,12 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
             uint64_t rays = 0, samples = 0, lookups = 0;
             int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
             int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, rowCount);
+            // Only the pixels whose rays can meet the box (the image starts transparent).
+            x0 = std::max(x0, box.x0);
+            x1 = std::min(x1, box.x1 + 1);
+            y0 = std::max(y0, box.y0 - firstRow);
+            y1 = std::min(y1, box.y1 + 1 - firstRow);
+            if (x0 >= x1 || y0 >= y1) return;
             float us[kTile];
             for (int x = x0; x < x1; ++x)
                 us[x - x0] = cameraU(x, width, height);
