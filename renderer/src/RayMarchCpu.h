@@ -309,8 +309,11 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
             // Samples [span, ...) are still to take; this brick's own lookup skips sample i.
             const int start = i;
             int span = distance > 0 ? i + 1 : i;
-            float enter = -kNoFace; // n where the ray entered this brick (before sample i here)
-            float enterMargin = 0;  // margin[] of the face it entered through
+            float tEnter = -kNoFace; // where the ray entered this brick (before sample i here)
+            // Occupied bricks are taken in spans of up to kSpan samples: tSpan ends the current one.
+            auto spanLimit = [&](int from) { return s.tNear + (float(from + kSpan) + s.jitter) * mp.step; };
+            float tSpan = spanLimit(span);
+            float enterMargin = 0; // margin[] of the face it entered through
             while (true) {
                 if (span >= count) { // nothing left to take
                     done = true;
@@ -321,8 +324,9 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
                 int a = tFace[1] < tFace[0] ? 1 : 0;
                 a = tFace[2] < t01 ? 2 : a;
                 const float tExit = tFace[a];
-                const float exit = tExit >= kNoFace ? float(count) : stepsAt(tExit);
                 if (distance > 0) {
+                    const float enter = stepsAt(tEnter),
+                                exit = tExit >= kNoFace ? float(count) : stepsAt(tExit);
                     // Empty: take the samples before it, skip those well inside (the last one,
                     // placed apart, by its own lookup).
                     const int takeEnd = std::max(span, firstIndexAtOrAbove(enter + enterMargin, last));
@@ -337,12 +341,14 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
                         if (takeEnd > span) done = marchSpan(v, lut, mp, s, span, takeEnd, acc, taken);
                         if (done) break;
                         span = skipEnd;
+                        tSpan = spanLimit(span);
                     }
-                } else if (exit - float(span) >= float(kSpan) && tExit < kNoFace) {
-                    const int end = firstIndexAtOrAbove(exit, count);
+                } else if (tExit >= tSpan && tExit < kNoFace) {
+                    const int end = firstIndexAtOrAbove(stepsAt(tExit), count);
                     if (end > span) done = marchSpan(v, lut, mp, s, span, end, acc, taken);
                     if (done) break;
                     span = std::max(span, end);
+                    tSpan = spanLimit(span);
                 }
                 if (tExit >= kNoFace) { // the ray leaves the box in this brick
                     marchSpan(v, lut, mp, s, span, count, acc, taken);
@@ -350,7 +356,7 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
                     break;
                 }
                 // Into the next brick.
-                enter = exit;
+                tEnter = tExit;
                 enterMargin = margin[a];
                 linear += linearStep[a];
                 face[a] += faceStep[a];
@@ -363,7 +369,7 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
                     // around it (all of it empty), and look up again where the ray lands.
                     // (At least up to the walk's first sample: the march always moves on.)
                     const int takeEnd =
-                        std::max({span, firstIndexAtOrAbove(enter + enterMargin, last), start + 1});
+                        std::max({span, firstIndexAtOrAbove(stepsAt(tEnter) + enterMargin, last), start + 1});
                     if (takeEnd > span) done = marchSpan(v, lut, mp, s, span, takeEnd, acc, taken);
                     if (done) break;
                     int exitAxis = 0;
