@@ -1,5 +1,6 @@
 #include "eigenpack/renderer/RayCaster.h"
 
+#include "RayMarchCpu.h"
 #include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCasterShared.h"
@@ -60,6 +61,73 @@ void validateReferenceStep(const TransferFunction& tf) {
                     std::to_string(tf.referenceStep));
 }
 
+// N when every value of `v` is k / N for an integer k in [0, N] exactly as the volume loaders
+// write it (float((raw - low) / (high - low)) for integer raw values and an integer window of
+// N = high - low <= 65535 steps), else 0.
+int quantisationLevels(const Volume& v) {
+    if (v.sourceType == VoxelType::Float32) return 0;
+    const double low = v.window.low, high = v.window.high;
+    if (low != std::floor(low) || high != std::floor(high) || !(high > low) || high - low > 65535.0) return 0;
+    const int n = int(high - low);
+    const double scale = 1.0 / (high - low);
+    for (float value : v.data) {
+        const double k = std::nearbyint(double(value) * double(n));
+        if (!(k >= 0.0 && k <= double(n)) || float(k * scale) != value) return 0;
+    }
+    return n;
+}
+
+// The pixels whose rays can meet the volume box, inclusive, in whole-image coordinates: the
+// bounding rectangle of the box's 8 corners projected into the image (the projection of a box
+// is the convex hull of its corners'), widened by 2 pixels (a pixel's ray passes through its
+// centre; the projection rounds far less). The whole image when a corner is not in front of a
+// perspective camera. Rays outside miss the box: their pixels stay transparent, as marched.
+struct PixelRect {
+    int x0, y0, x1, y1;
+};
+
+PixelRect boxPixels(const Camera& c, const CameraFrame& fr, float tanHalfFov, Vec3 extent, int width,
+                    int height) {
+    const PixelRect all{0, 0, width - 1, height - 1};
+    const double aspect = double(width) / double(height);
+    double xMin = 1e30, xMax = -1e30, yMin = 1e30, yMax = -1e30;
+    for (int corner = 0; corner < 8; ++corner) {
+        const double p[3] = {(corner & 1 ? 0.5 : -0.5) * double(extent.x),
+                             (corner & 2 ? 0.5 : -0.5) * double(extent.y),
+                             (corner & 4 ? 0.5 : -0.5) * double(extent.z)};
+        const double rel[3] = {p[0] - double(c.eye.x), p[1] - double(c.eye.y), p[2] - double(c.eye.z)};
+        auto along = [&rel](Vec3 axis) {
+            return rel[0] * double(axis.x) + rel[1] * double(axis.y) + rel[2] * double(axis.z);
+        };
+        double u = along(fr.right), v = along(fr.up);
+        if (c.projection == Projection::Perspective) {
+            const double z = along(fr.forward);
+            if (!(z > 1e-6)) return all;
+            u /= z * double(tanHalfFov);
+            v /= z * double(tanHalfFov);
+        } else {
+            u /= double(c.orthoHalfHeight);
+            v /= double(c.orthoHalfHeight);
+        }
+        // cameraU / cameraV inverted: u = (2 (px + 0.5) / width - 1) aspect, v = 1 - 2 (py + 0.5) / height.
+        const double px = (u / aspect + 1.0) * 0.5 * double(width) - 0.5,
+                     py = (1.0 - v) * 0.5 * double(height) - 0.5;
+        if (!std::isfinite(px) || !std::isfinite(py)) return all;
+        xMin = std::min(xMin, px);
+        xMax = std::max(xMax, px);
+        yMin = std::min(yMin, py);
+        yMax = std::max(yMax, py);
+    }
+    auto clampTo = [](double value, int hi) { return int(std::clamp(value, -1.0, double(hi) + 1.0)); };
+    PixelRect r{clampTo(std::floor(xMin) - 2.0, width), clampTo(std::floor(yMin) - 2.0, height),
+                clampTo(std::ceil(xMax) + 2.0, width), clampTo(std::ceil(yMax) + 2.0, height)};
+    r.x0 = std::max(r.x0, 0);
+    r.y0 = std::max(r.y0, 0);
+    r.x1 = std::min(r.x1, width - 1);
+    r.y1 = std::min(r.y1, height - 1);
+    return r;
+}
+
 } // namespace
 
 RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const RenderSettings& settings)
@@ -84,7 +152,8 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     // Padded copy (see VolumeView): one replicated edge voxel on each side of every axis. Values
     // are clamped to [0, 1] (NaN -> 0) here so the inner loop can index the LUT without clamping.
     const size_t px = size_t(nx) + 2, py = size_t(ny) + 2, pz = size_t(nz) + 2;
-    mPadded.resize(px * py * pz);
+    mPaddedCount = px * py * pz;
+    mPadded.resize(mPaddedCount);
     for (size_t z = 0; z < pz; ++z) {
         size_t sz = size_t(std::clamp(int(z) - 1, 0, nz - 1));
         for (size_t y = 0; y < py; ++y) {
@@ -132,6 +201,22 @@ RayCaster::RayCaster(const Volume& volume, const TransferFunction& tf, const Ren
     }
     buildLut();
     buildOccupancy();
+    // A quantised volume keeps its integer levels instead of the floats (VolumeView).
+    if (const int n = quantisationLevels(mVolume); n > 0) {
+        mLevelScale = float(1.0 / double(n));
+        auto level = [&](size_t i) { return std::nearbyint(double(mPadded[i]) * double(n)); };
+        if (n <= 255) {
+            // 4 more bytes: the vector loop reads a cell's two x neighbours as one 32-bit word.
+            mLevels8.assign(mPadded.size() + 4, 0);
+            for (size_t i = 0; i < mPadded.size(); ++i)
+                mLevels8[i] = uint8_t(level(i));
+        } else {
+            mLevels.resize(mPadded.size());
+            for (size_t i = 0; i < mPadded.size(); ++i)
+                mLevels[i] = uint16_t(level(i));
+        }
+        mPadded = std::vector<float>();
+    }
 }
 
 void RayCaster::setTransferFunction(const TransferFunction& tf) {
@@ -154,6 +239,18 @@ void RayCaster::buildLut() {
         mLut[size_t(i) * 4 + 2] = p.b * alpha;
         mLut[size_t(i) * 4 + 3] = alpha;
     }
+    // The entries of non-zero opacity, when they are one run (TfLut::visibleFirst).
+    mVisibleFirst = mVisibleLast = -1;
+    int runs = 0;
+    for (int i = 0; i < kLutSize; ++i) {
+        const bool visible = mLut[size_t(i) * 4 + 3] > 0.0f;
+        if (visible && (i == 0 || !(mLut[size_t(i - 1) * 4 + 3] > 0.0f))) {
+            ++runs;
+            mVisibleFirst = i;
+        }
+        if (visible) mVisibleLast = i;
+    }
+    if (runs != 1) mVisibleFirst = mVisibleLast = -1;
 }
 
 void RayCaster::buildOccupancy() {
@@ -214,7 +311,10 @@ double RayCaster::emptyBrickFraction() const {
 RayCaster::SharedViews RayCaster::sharedViews() const {
     SharedViews out;
     VolumeView& vv = out.volume;
-    vv.data = mPadded.data();
+    vv.data = mPadded.empty() ? nullptr : mPadded.data();
+    vv.levels = mLevels.empty() ? nullptr : mLevels.data();
+    vv.levels8 = mLevels8.empty() ? nullptr : mLevels8.data();
+    vv.levelScale = mLevelScale;
     Vec3 ext = mVolume.worldExtent();
     const float extent[3] = {ext.x, ext.y, ext.z};
     for (int k = 0; k < 3; ++k) {
@@ -237,6 +337,8 @@ RayCaster::SharedViews RayCaster::sharedViews() const {
     lut.rgba = mLut.data();
     lut.size = kLutSize;
     lut.scale = float(kLutSize - 1);
+    lut.visibleFirst = mVisibleFirst;
+    lut.visibleLast = mVisibleLast;
 
     MarchParams& mp = out.march;
     mp.step = mStep;
@@ -277,8 +379,11 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     const MarchParams& mp = views.march;
 
     const CameraFrame frame = cameraFrame(camera);
+    const float tanHalfFov = cameraTanHalfFov(camera);
     const bool jitter = mSettings.jitter;
     const uint32_t seed = mSettings.jitterSeed;
+    const bool reference = mSettings.referenceMarch;
+    const PixelRect box = boxPixels(camera, frame, tanHalfFov, mVolume.worldExtent(), width, height);
 
     const int threadCount = parallelThreads(mSettings.threads);
     // Square tiles are handed out in order by parallelFor: neighbouring rays walk neighbouring
@@ -299,13 +404,24 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
             uint64_t rays = 0, samples = 0, lookups = 0;
             int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
             int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, rowCount);
+            // Only the pixels whose rays can meet the box (the image starts transparent).
+            x0 = std::max(x0, box.x0);
+            x1 = std::min(x1, box.x1 + 1);
+            y0 = std::max(y0, box.y0 - firstRow);
+            y1 = std::min(y1, box.y1 + 1 - firstRow);
+            if (x0 >= x1 || y0 >= y1) return;
+            float us[kTile];
+            for (int x = x0; x < x1; ++x)
+                us[x - x0] = cameraU(x, width, height);
             for (int y = y0; y < y1; ++y) {
                 float* out = image.pixel(x0, y);
                 const int row = firstRow + y;
+                const float v = cameraV(row, height);
                 for (int x = x0; x < x1; ++x, out += 4) {
-                    Ray ray = cameraRay(camera, frame, x, row, width, height);
+                    Ray ray = cameraRayUV(camera, frame, tanHalfFov, us[x - x0], v);
                     float j = jitter ? pixelJitter(uint32_t(x), uint32_t(row), seed) : 0.5f;
-                    RaySample s = marchRay(vv, bv, lut, mp, ray, j);
+                    RaySample s = reference ? marchRay(vv, bv, lut, mp, ray, j)
+                                            : detail::marchRayCpu(vv, bv, lut, mp, ray, j);
                     out[0] = s.r;
                     out[1] = s.g;
                     out[2] = s.b;
