@@ -8,7 +8,8 @@
 //   - every block's kind equal, except where the CPU's variance lies within 1e-3 of the
 //     constant threshold (none in these cases);
 //   - FixedK: k equal (or lower where the CPU's extra eigenvalues are <= 1e-5 of the largest:
-//     float noise the GPU counts beyond the rank); ExplainedVariance: k within one of the CPU's on >= 97 % of the Pca blocks;
+//     float noise the GPU counts beyond the rank); ExplainedVariance: k within one of the CPU's on >= 97 % of
+//     the Pca blocks;
 //   - total energies within 1e-5 relative, means within 1e-5;
 //   - kept eigenvalues within 1e-4 of the block's largest, and for components whose eigenvalue
 //     is separated from its neighbours by >= 1 % of the largest, the basis rows' dot >= 1 - 1e-3;
@@ -110,7 +111,8 @@ double reconstructionError(const PackModel& pack, const ImageSet& views) {
 void compareBakes(const Scene& scene, const BakeSettings& settings, const std::string& label) {
     const PackModel cpu = bakePackStreamed(scene.viewSet, kW, kH, hostSource(scene), settings);
     GpuBakeStats st;
-    const PackModel gpu = gpuBakePackStreamed(scene.viewSet, kW, kH, deviceSource(scene), settings, {}, {}, &st);
+    const PackModel gpu =
+        gpuBakePackStreamed(scene.viewSet, kW, kH, deviceSource(scene), settings, {}, {}, &st);
     expect(cpu.blocks.size() == gpu.blocks.size(), label + ": block counts differ");
     if (cpu.blocks.size() != gpu.blocks.size()) return;
     int kindDiff = 0, kDiff = 0, kFar = 0, pca = 0;
@@ -140,8 +142,10 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
         const int values = c.valueCount();
         const double top = c.eigenvalues[0];
         for (int j = 0; j < k; ++j) {
-            valueDiff = std::max(valueDiff, std::abs(c.eigenvalues[size_t(j)] - g.eigenvalues[size_t(j)]) / top);
-            const double gapBelow = j + 1 < c.k ? c.eigenvalues[size_t(j)] - c.eigenvalues[size_t(j + 1)] : top;
+            valueDiff =
+                std::max(valueDiff, std::abs(c.eigenvalues[size_t(j)] - g.eigenvalues[size_t(j)]) / top);
+            const double gapBelow =
+                j + 1 < c.k ? c.eigenvalues[size_t(j)] - c.eigenvalues[size_t(j + 1)] : top;
             const double gapAbove = j > 0 ? c.eigenvalues[size_t(j - 1)] - c.eigenvalues[size_t(j)] : top;
             if (std::min(gapBelow, gapAbove) < 0.01 * top) continue;
             double dot = 0;
@@ -153,11 +157,12 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
     }
     const double cpuError = reconstructionError(cpu, scene.views);
     const double gpuError = reconstructionError(gpu, scene.views);
-    std::printf("%s: %zu blocks (%d pca, %d on the GPU, %d on the CPU), kinds differ %d, k differs %d; energy "
-                "%.2e, mean %.2e, eigenvalues %.2e, 1 - dot %.2e; error GPU %.6g (discarded %.6g), CPU %.6g; "
-                "residual %.2e\n",
-                label.c_str(), cpu.blocks.size(), pca, st.gpuBlocks, st.cpuBlocks, kindDiff, kDiff, energy,
-                meanDiff, valueDiff, vectorDiff, gpuError, discarded, cpuError, st.maxRelativeResidual);
+    std::printf(
+        "%s: %zu blocks (%d pca, %d on the GPU, %d on the CPU), kinds differ %d, k differs %d; energy "
+        "%.2e, mean %.2e, eigenvalues %.2e, 1 - dot %.2e; error GPU %.6g (discarded %.6g), CPU %.6g; "
+        "residual %.2e\n",
+        label.c_str(), cpu.blocks.size(), pca, st.gpuBlocks, st.cpuBlocks, kindDiff, kDiff, energy, meanDiff,
+        valueDiff, vectorDiff, gpuError, discarded, cpuError, st.maxRelativeResidual);
     expect(kindDiff == 0, label + ": block kinds differ");
     if (settings.budget.mode == BudgetMode::FixedK)
         expect(kDiff == 0, label + ": k differs");
@@ -167,9 +172,9 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
     expect(meanDiff <= 1e-5, label + ": means differ by " + std::to_string(meanDiff));
     expect(valueDiff <= 1e-4, label + ": eigenvalues differ by " + std::to_string(valueDiff));
     expect(vectorDiff <= 1e-3, label + ": basis rows differ, 1 - dot = " + std::to_string(vectorDiff));
-    expect(std::abs(gpuError - discarded) <= 1e-3 * total,
-           label + ": GPU error " + std::to_string(gpuError) + " is not its discarded energy " +
-               std::to_string(discarded));
+    expect(std::abs(gpuError - discarded) <= 1e-3 * total, label + ": GPU error " + std::to_string(gpuError) +
+                                                               " is not its discarded energy " +
+                                                               std::to_string(discarded));
     expect(std::abs(gpuError - cpuError) <= 0.01 * cpuError + 1e-9 * total,
            label + ": GPU error " + std::to_string(gpuError) + " vs CPU " + std::to_string(cpuError));
     expect(st.gpuBlocks + st.cpuBlocks > 0 && st.downloadedBytes > 0, label + ": no blocks solved");
@@ -193,8 +198,9 @@ void cpuFallbackIsExact(const Scene& scene) {
                c.eigenvalues == g.eigenvalues && c.totalEnergy == g.totalEnergy &&
                c.discardedEnergy == g.discardedEnergy;
     }
-    std::printf("fixed k %d: %d blocks on the CPU from device-gathered values, %d on the GPU; bit-identical: %s\n",
-                s.budget.fixedK, st.cpuBlocks, st.gpuBlocks, same ? "yes" : "no");
+    std::printf(
+        "fixed k %d: %d blocks on the CPU from device-gathered values, %d on the GPU; bit-identical: %s\n",
+        s.budget.fixedK, st.cpuBlocks, st.gpuBlocks, same ? "yes" : "no");
     expect(same, "CPU fallback: the pack differs from the CPU bake's");
     expect(st.cpuBlocks > 0, "CPU fallback: no block went to the CPU");
 }
@@ -210,7 +216,8 @@ void wholeGpuPath(const Scene& scene) {
     };
     const PackModel gpu = gpuBakePackStreamed(scene.viewSet, kW, kH, render, s);
     const PackModel cpu = bakePackStreamed(scene.viewSet, kW, kH, hostSource(scene), s);
-    const double gpuError = reconstructionError(gpu, scene.views), cpuError = reconstructionError(cpu, scene.views);
+    const double gpuError = reconstructionError(gpu, scene.views),
+                 cpuError = reconstructionError(cpu, scene.views);
     std::printf("CUDA caster into the GPU bake: error against the CPU views %.6g, CPU bake %.6g\n", gpuError,
                 cpuError);
     expect(std::abs(gpuError - cpuError) <= 0.01 * cpuError,

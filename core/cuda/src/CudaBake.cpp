@@ -71,11 +71,13 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
     if (s.threads < 0)
         throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
     if (gpu.bandCellRows < 1)
-        throw Error("bake: a band must hold at least one row of cells, got " + std::to_string(gpu.bandCellRows));
+        throw Error("bake: a band must hold at least one row of cells, got " +
+                    std::to_string(gpu.bandCellRows));
     if (gpu.guard < 0 || gpu.iterations < 1)
         throw Error("gpu bake: need guard >= 0 and at least one iteration");
     if (viewSet.size() < 1) throw Error("bake: the view set has no views");
-    if (viewSet.size() > 65535) throw Error("gpu bake: at most 65535 views, got " + std::to_string(viewSet.size()));
+    if (viewSet.size() > 65535)
+        throw Error("gpu bake: at most 65535 views, got " + std::to_string(viewSet.size()));
     if (!source) throw Error("bake: no band source");
     const CellGrid grid = makeCellGrid(width, height, s.cellSize);
     const int bandRows = int(std::min<long long>(height, (long long)gpu.bandCellRows * grid.cellSize));
@@ -127,18 +129,21 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
             const int kc = std::max(1, std::min({kWanted, values, capK}));
             const int guard = std::min(gpu.guard, std::min(values, kGpuPcaMaxBlock) - kc);
             // The device solves the group when it can give every component asked for.
-            const bool onDevice = views >= 2 && (s.budget.mode != BudgetMode::FixedK || kc >= std::min(kWanted, values));
-            const size_t chunk = std::max<size_t>(1, kGramBytes / (size_t(values) * size_t(values) * sizeof(float)));
+            const bool onDevice =
+                views >= 2 && (s.budget.mode != BudgetMode::FixedK || kc >= std::min(kWanted, values));
+            const size_t chunk =
+                std::max<size_t>(1, kGramBytes / (size_t(values) * size_t(values) * sizeof(float)));
             for (size_t c0 = 0; c0 < members.size(); c0 += chunk) {
                 const std::vector<int> part(members.begin() + ptrdiff_t(c0),
-                                            members.begin() + ptrdiff_t(std::min(members.size(), c0 + chunk)));
+                                            members.begin() +
+                                                ptrdiff_t(std::min(members.size(), c0 + chunk)));
                 const int n = int(part.size());
                 t = Clock::now();
                 std::vector<detail::GatherBlock> geometry(static_cast<size_t>(n));
                 for (int j = 0; j < n; ++j) {
                     const BlockModel& blk = pack.blocks[size_t(part[size_t(j)])];
-                    geometry[size_t(j)] = {blk.x, blk.y - firstRow, blk.width, blk.height, blk.firstChannel,
-                                           blk.channelCount};
+                    geometry[size_t(j)] = {blk.x,      blk.y - firstRow, blk.width,
+                                           blk.height, blk.firstChannel, blk.channelCount};
                 }
                 DeviceBuffer<detail::GatherBlock> dGeometry(static_cast<size_t>(n));
                 dGeometry.upload(geometry.data(), geometry.size());
@@ -168,11 +173,11 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
                         size_t(n),
                         [&](size_t j, int) {
                             const int b = part[j];
-                            std::vector<float> buffer(values_.begin() + ptrdiff_t(j * size_t(views) * size_t(values)),
-                                                      values_.begin() +
-                                                          ptrdiff_t((j + 1) * size_t(views) * size_t(values)));
-                            blockScores[size_t(b)] = detail::bakeGatheredBlock(buffer, views, opaque[j] == 0, s,
-                                                                               pack.blocks[size_t(b)]);
+                            std::vector<float> buffer(
+                                values_.begin() + ptrdiff_t(j * size_t(views) * size_t(values)),
+                                values_.begin() + ptrdiff_t((j + 1) * size_t(views) * size_t(values)));
+                            blockScores[size_t(b)] = detail::bakeGatheredBlock(buffer, views, opaque[j] == 0,
+                                                                               s, pack.blocks[size_t(b)]);
                         },
                         threads);
                     st.cpuBlocks += n;
@@ -188,9 +193,10 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
                 const GpuPcaResult r = context.run(gathered.ptr, n, views, values, ps);
                 st.pcaSeconds += since(t);
                 st.maxRelativeResidual = std::max(st.maxRelativeResidual, r.maxRelativeResidual);
-                st.downloadedBytes += (r.mean.size() + r.basis.size() + r.eigenvalues.size() + r.scores.size()) *
-                                          sizeof(float) +
-                                      r.totalEnergy.size() * sizeof(double);
+                st.downloadedBytes +=
+                    (r.mean.size() + r.basis.size() + r.eigenvalues.size() + r.scores.size()) *
+                        sizeof(float) +
+                    r.totalEnergy.size() * sizeof(double);
                 st.gpuBlocks += n;
 
                 t = Clock::now();
@@ -240,7 +246,8 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
                     out.resize(size_t(views) * size_t(k));
                     const float* sc = r.scores.data() + size_t(j) * size_t(views) * size_t(kc);
                     for (int v = 0; v < views; ++v)
-                        std::copy_n(sc + size_t(v) * size_t(kc), k, out.begin() + ptrdiff_t(size_t(v) * size_t(k)));
+                        std::copy_n(sc + size_t(v) * size_t(kc), k,
+                                    out.begin() + ptrdiff_t(size_t(v) * size_t(k)));
                 }
                 st.hostSeconds += since(t);
             }

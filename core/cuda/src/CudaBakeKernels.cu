@@ -68,15 +68,15 @@ __global__ void sumKernel(const double* partial, int views, int count, double* s
 
 } // namespace
 
-void gatherBand(const float* band, int views, int width, int rows, const GatherBlock* blocks, int count, int values,
-                bool dropAlpha, float transparentAlpha, float* out, int* opaque, double* squaredNorm,
-                int* nonFinite, double* partial) {
+void gatherBand(const float* band, int views, int width, int rows, const GatherBlock* blocks, int count,
+                int values, bool dropAlpha, float transparentAlpha, float* out, int* opaque,
+                double* squaredNorm, int* nonFinite, double* partial) {
     if (count < 1) return;
     cuda::check(cudaMemset(opaque, 0, size_t(count) * sizeof(int)), "cudaMemset");
     cuda::check(cudaMemset(nonFinite, 0, size_t(count) * sizeof(int)), "cudaMemset");
-    gatherKernel<<<dim3(unsigned(count), unsigned(views), 1), kThreads>>>(band, views, width, rows, blocks, values,
-                                                                         dropAlpha ? 1 : 0, transparentAlpha, out,
-                                                                         opaque, nonFinite, partial);
+    gatherKernel<<<dim3(unsigned(count), unsigned(views), 1), kThreads>>>(
+        band, views, width, rows, blocks, values, dropAlpha ? 1 : 0, transparentAlpha, out, opaque, nonFinite,
+        partial);
     cuda::check(cudaGetLastError(), "gather kernel");
     sumKernel<<<unsigned((count + 127) / 128), 128>>>(partial, views, count, squaredNorm);
     cuda::check(cudaGetLastError(), "sum kernel");

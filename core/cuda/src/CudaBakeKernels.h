@@ -19,8 +19,8 @@ struct GatherBlock {
 // gathered values' squares (double, summed in view order: deterministic), nonFinite = the count
 // of non-finite gathered values or alphas. `partial` is device scratch of count x views doubles.
 // Synchronises; throws Error on a failed launch.
-void gatherBand(const float* band, int views, int width, int rows, const GatherBlock* blocks, int count, int values,
-                bool dropAlpha, float transparentAlpha, float* out, int* opaque, double* squaredNorm,
-                int* nonFinite, double* partial);
+void gatherBand(const float* band, int views, int width, int rows, const GatherBlock* blocks, int count,
+                int values, bool dropAlpha, float transparentAlpha, float* out, int* opaque,
+                double* squaredNorm, int* nonFinite, double* partial);
 
 } // namespace eigenpack::detail

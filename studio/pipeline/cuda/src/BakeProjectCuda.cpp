@@ -19,7 +19,8 @@ BakedPack bakeProjectOnGpu(const Project& project, const Volume& volume, const B
     const DeviceBandSource source = [&](int firstRow, int rowCount, float* deviceRgba) {
         device.renderRowsInto(cameras, w, h, firstRow, rowCount, deviceRgba, &rs);
     };
-    PackModel full = gpuBakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), gpu, progress, stats);
+    PackModel full =
+        gpuBakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), gpu, progress, stats);
     if (render) *render = rs;
     return applyBudget(std::move(full), request, progress);
 }

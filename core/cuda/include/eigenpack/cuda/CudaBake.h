@@ -38,15 +38,15 @@ struct GpuBakeSettings {
 
 struct GpuBakeStats {
     int bands = 0, bandRows = 0;
-    int gpuBlocks = 0;          // blocks solved on the device
-    int cpuBlocks = 0;          // blocks baked on the host from their downloaded values
-    double produceSeconds = 0;  // inside the source (rendering), summed over bands
-    double gatherSeconds = 0;   // gathering and classifying on the device
-    double pcaSeconds = 0;      // the device PCA (with its result download)
-    double hostSeconds = 0;     // filling the blocks on the host (and any CPU blocks)
-    double wallSeconds = 0;     // the whole call
-    size_t deviceBandBytes = 0; // one band of all views on the device
-    size_t downloadedBytes = 0; // device-to-host bytes of per-block results (and CPU blocks' values)
+    int gpuBlocks = 0;              // blocks solved on the device
+    int cpuBlocks = 0;              // blocks baked on the host from their downloaded values
+    double produceSeconds = 0;      // inside the source (rendering), summed over bands
+    double gatherSeconds = 0;       // gathering and classifying on the device
+    double pcaSeconds = 0;          // the device PCA (with its result download)
+    double hostSeconds = 0;         // filling the blocks on the host (and any CPU blocks)
+    double wallSeconds = 0;         // the whole call
+    size_t deviceBandBytes = 0;     // one band of all views on the device
+    size_t downloadedBytes = 0;     // device-to-host bytes of per-block results (and CPU blocks' values)
     double maxRelativeResidual = 0; // max over bands of the PCA's |G v - theta v| / theta_max
 };
 
