@@ -6,9 +6,10 @@
 // position starts a walk of the brick grid (3D DDA: the next brick is the neighbour across the
 // nearest face), a few cycles a brick:
 //   - occupied bricks: every sample is taken, in spans of up to 64 samples;
-//   - empty bricks next to occupied ones (skip distance 1): the samples at least 0.01 voxels
-//     inside along the face's axis are skipped (positions and face crossings round by far less,
-//     so such a sample's own brick is that brick), those nearer a face are taken;
+//   - empty bricks next to occupied ones (skip distance 1): the samples at least 0.01 voxels (more
+//     for large volumes or far cameras) inside along the face's axis are skipped (positions and
+//     face crossings round by far less, so such a sample's own brick is that brick), those nearer
+//     a face are taken;
 //   - bricks far from anything (distance > 1): the samples before them are taken, the ray jumps
 //     past the empty block around them (as marchRay's lookups do) and looks up again at the first
 //     sample past it.
@@ -271,14 +272,19 @@ inline RaySample marchRayCpu(const VolumeView& v, const BrickView& bricks, const
         // Samples a walk gathers before they are taken (bounds the walk's lead over an early termination).
         constexpr int kSpan = 64;
         constexpr float kNoFace = 3.0e38f;
-        // The walk skips only samples at least 0.01 voxels inside an empty brick along the axis
-        // of each face (the rounding of sample positions and face crossings stays below 2e-3
-        // voxels for volumes up to 1024^3 seen from a few box lengths), so a skipped sample's own
-        // brick is that brick. margin[k]: that distance from a face on axis k in steps along the
-        // ray (large for faces the ray grazes).
+        // The walk skips only samples at least `gap` voxels inside an empty brick along the axis
+        // of each face, so a skipped sample's own brick is that brick: sample positions and face
+        // crossings round by a few float ulps of the coordinates involved (below 1e-3 voxels up to
+        // 2048 voxels from the box corner), and the gap is 0.01 voxels per 1024 voxels of the
+        // largest of them. margin[k]: the gap from a face on axis k in steps along the ray (large
+        // for faces the ray grazes).
+        float reach = 0.0f;
+        for (int k = 0; k < 3; ++k)
+            reach = epMax(reach, std::fabs(s.o[k]) + float(v.dims[k]));
+        const float gap = 0.01f * epMax(1.0f, reach * (1.0f / 1024.0f));
         float margin[3];
         for (int k = 0; k < 3; ++k)
-            margin[k] = 0.01f * std::fabs(s.invD[k]) * s.invStep; // 0.01 / |dStep[k]|
+            margin[k] = gap * std::fabs(s.invD[k]) * s.invStep; // gap / |dStep[k]|
         const int size = bricks.size;
         const int stride[3] = {1, bricks.counts[0], bricks.counts[0] * bricks.counts[1]};
         // n: a world t in steps, the sample index whose position it is.
