@@ -14,20 +14,23 @@ to 0.6 at 255 per voxel (VTK's unit distance 1 voxel = our referenceStep), colou
 Equal views. VTK's camera is ResetCamera (the bounding sphere of the point bounds just fills the
 view angle), Elevation(20), OrthogonalizeViewUp, then 36 x Azimuth(10): the azimuth turns about the
 tilted view-up, so the 36 views lie on a great circle through 20 degrees elevation at azimuth 0 (0 at
-90, -20 at 180). Until this session ours was timed on ONE view (azimuth 30 on the circle of latitude
-20, our own framing: 5 % margin, so the volume covered ~10 % fewer pixels); now this script records
+90, -20 at 180). Before commit d07d5b7 ours was timed on ONE view (azimuth 30 on the circle of
+latitude 20, our own framing: 5 % margin, so the volume covered ~10 % fewer pixels); this script records
 VTK's camera of every timed view, maps it into our world (VTK's point i of an axis at i; our voxel
 centre i at (i + 0.5 - dims / 2) / 256, the same affine map for all axes), writes the 36 cameras to
 a file and times build/bench/RayCaster_bench's `RayCaster/engine512/vtkOrbit/skip/allCores` on
 exactly those views (`--cameras=FILE`; without it the bench computes the same orbit itself). Both
-sides report the median over the 36 views (ours over every view of every repetition). Our box
+sides report the median over the 36 views (ours: the median of 3 repetitions' medians). Our box
 is half a voxel larger per side than VTK's point bounds (our edge voxels are cells, clamped); the
 difference is in empty space, which both skip.
 
 Equal work, checked: the pixels of the volume (8-bit RGB over black not zero) in VTK's 36 images
 (read back untimed, after the timed pass) and in ours, and view 0's mean / max |difference| of the
-8-bit images (ours dumped by `--dump-view`). VTK's per-frame time is the whole Render() (ray cast +
-compositing into the window on Mesa); the mapper's own GetTimeToDraw() is reported too.
+8-bit images (ours dumped by `--dump-view`): on 2026-12-24, 50,581 pixels per VTK view against
+49,759 of ours, view 0 differing by 0.31 per 8-bit channel on average. VTK's per-frame time is the
+whole Render() (ray cast + compositing into the window on Mesa); the mapper's own GetTimeToDraw() is
+reported too (speedup_mapper_only, the stricter ratio). Figures: docs/benchmarks.md, "CPU ray caster
+against VTK (issue 15)".
 
 Output: one JSON line per round (VTK pass, then ours, `--rounds` times, default 1) with both
 medians, the ratio and the load average.
