@@ -1,7 +1,10 @@
 // CPU ray caster: emission-absorption, front-to-back, trilinear, with min-max brick empty-space
 // skipping, early ray termination, optional jitter and optional headlight Blinn-Phong shading.
-// The per-ray code lives in RayCasterShared.h (host/device); this class owns the lookup table, the
-// padded volume copy and the brick tables, and spreads 16x16 pixel tiles over std::threads.
+// The per-ray code lives in RayCasterShared.h (host/device: marchRay, what the CUDA caster runs);
+// the CPU marches with a reorganised loop over the same helpers (renderer/src/RayMarchCpu.h: a
+// brick walk, 16 samples per AVX-512 step) that gives marchRay's image bit for bit. This class owns
+// the lookup table, the padded volume copy (floats, or the integer levels of 8- / 16-bit data) and
+// the brick tables, and spreads 16x16 pixel tiles over std::threads.
 // Output is bit-identical for any thread count and with skipping on or off.
 // Units: world units (longest volume side = 1, box centred at the origin, see Volume.h).
 // Opacity: see TransferFunction.h (power-law correction to the sample spacing).
