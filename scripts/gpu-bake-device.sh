@@ -6,7 +6,7 @@
 # (views rendered into the GPU bake, never copied to the host), cuda: the GPU caster's bands
 # copied into the CPU PCA, cpu: the CPU caster and the CPU PCA -- first with the project's
 # fixed k, then with a byte budget (k_max 48 and the planner). Everything goes to
-# ${OUT:-gpu-bake-out}/ (log.txt is the whole run). Needs .gpu-deps/ with the engine volume
+# ${OUT:-gpu-bake-out}/ (log.txt is the whole run); GPU_BAKE_TESTS_ONLY=1 stops after the tests. Needs .gpu-deps/ with the engine volume
 # (scripts/make-raycast-device-deps), carried. GPU_BAKE_PLAN_S (default 540) bounds the run.
 set -uo pipefail
 out=${OUT:-gpu-bake-out}
@@ -34,6 +34,10 @@ tail -3 "$out/raycast_cuda_test.txt"
 timeout 120 build-gpu/core/cuda/cuda_tests > "$out/cuda_test.txt" 2>&1
 cuda_rc=$?
 tail -3 "$out/cuda_test.txt"
+if [ -n "${GPU_BAKE_TESTS_ONLY:-}" ]; then # a short call: the three tests, no bakes
+  echo "total ${SECONDS} s, GPU bake test rc ${bake_rc}, ray-caster test rc ${ray_rc}, cuda_tests rc ${cuda_rc}"
+  exit 0
+fi
 bench=build-gpu/studio/pipeline/cuda/raycast_cuda_bench
 volume=.gpu-deps/volumes/engine/engine.json
 bytes=${GPU_BAKE_BYTES:-18000000}
