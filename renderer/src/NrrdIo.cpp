@@ -213,7 +213,8 @@ Volume loadNrrd(const fs::path& path, const VolumeLoadOptions& options) {
     }
     for (long long l = 0; l < lineSkip; ++l) {
         const char* b = reinterpret_cast<const char*>(data.data());
-        const void* nl = std::memchr(b, '\n', data.size());
+        // An empty detached file has no data pointer: memchr must not see it (undefined behaviour).
+        const void* nl = data.empty() ? nullptr : std::memchr(b, '\n', data.size());
         if (!nl)
             throw Error(dataPath,
                         "'line skip: " + std::to_string(lineSkip) + "' skips past the end of the data");

@@ -248,7 +248,7 @@ std::vector<unsigned char> blockBytes(std::span<const unsigned char> block, size
         auto in = std::as_bytes(block.subspan(pos, csize));
         std::vector<std::byte> inflated =
             inflateExactly(in, usize, MAX_WBITS, file, "zlib block " + std::to_string(b));
-        std::memcpy(out.data() + outPos, inflated.data(), usize);
+        if (usize > 0) std::memcpy(out.data() + outPos, inflated.data(), usize); // no null source
         outPos += usize;
         pos += csize;
     }

@@ -640,6 +640,12 @@ TEST(NrrdErrors, DataProblems) {
     fs::path h = dir / "d.nhdr";
     writeText(h, nrrdHeader(VoxelType::UInt16, dims, false, "raw", "data file: missing.raw\n"));
     expectErrorContaining([&] { loadNrrd(h); }, {(dir / "missing.raw").string(), "does not exist", "d.nhdr"});
+    // An empty detached file with a line skip (the campaign's fuzz_volume_nrrd finding: memchr on
+    // the empty file's null data pointer, undefined behaviour the sanitizer suite catches).
+    writeBytes(dir / "empty.raw", Bytes{});
+    writeText(h, nrrdHeader(VoxelType::UInt16, dims, false, "raw", "line skip: 1\ndata file: empty.raw\n"));
+    expectErrorContaining([&] { loadNrrd(h); },
+                          {(dir / "empty.raw").string(), "'line skip: 1' skips past the end"});
     // Gzip: garbage, truncated, too long, too short.
     Bytes raw = encode(ramp(32, 100.0f, 0.0f), VoxelType::UInt16, false);
     Bytes gz = deflateBytes(raw, 16 + MAX_WBITS);
