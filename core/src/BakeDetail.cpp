@@ -211,6 +211,29 @@ PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeS
     return pack;
 }
 
+StreamingBands streamingBands(const ViewSet& viewSet, int width, int height, const BakeSettings& s,
+                              int bandCellRows, bool haveSource) {
+    validateBudget(s.budget);
+    if (s.threads < 0)
+        throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
+    if (bandCellRows < 1)
+        throw Error("bake: a band must hold at least one row of cells, got " + std::to_string(bandCellRows));
+    if (viewSet.size() < 1) throw Error("bake: the view set has no views");
+    if (!haveSource) throw Error("bake: no band source");
+    StreamingBands b;
+    b.grid = makeCellGrid(width, height, s.cellSize);
+    b.bandRows = int(std::min<long long>(height, (long long)bandCellRows * b.grid.cellSize));
+    b.bandCount = (height + b.bandRows - 1) / b.bandRows;
+    return b;
+}
+
+int bandBlockEnd(const PackModel& pack, int begin, int bandEndRow) {
+    int end = begin;
+    while (end < int(pack.blocks.size()) && pack.blocks[size_t(end)].y < bandEndRow)
+        ++end;
+    return end;
+}
+
 int bakeThreads(const BakeSettings& s) {
     return parallelThreads(s.threads);
 }

@@ -25,6 +25,21 @@ void validateViewImage(const std::string& context, const ViewSet& viewSet, int v
 // Everything of the pack but the per-block results: sizes, settings, views, block layout.
 PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeSettings& settings);
 
+// The streaming bakes' (StreamingBake.cpp, core/cuda CudaBake.cpp) shared checks and band
+// layout: throws Error on bad settings (validateBudget, threads < 0, bandCellRows < 1), an empty
+// view set or a missing source; bands are bandCellRows rows of cells (the last one clipped).
+struct StreamingBands {
+    CellGrid grid;
+    int bandRows = 0;
+    int bandCount = 0;
+};
+StreamingBands streamingBands(const ViewSet& viewSet, int width, int height, const BakeSettings& settings,
+                              int bandCellRows, bool haveSource);
+
+// The end of a band's blocks, from its first block `begin`: the layout is cell-major, cells
+// row-major, so the blocks above pixel row `bandEndRow` are contiguous.
+int bandBlockEnd(const PackModel& pack, int begin, int bandEndRow);
+
 // The shared progress of one bake: blocks done of total, reported as stage "pca".
 struct BlockCounter {
     int done = 0;

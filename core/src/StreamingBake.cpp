@@ -44,17 +44,10 @@ PackModel bakePackStreamed(const ViewSet& viewSet, int width, int height, const 
                            const BakeSettings& s, const StreamingBakeSettings& stream,
                            const BakeProgress& progress, StreamingBakeStats* stats) {
     const auto start = Clock::now();
-    validateBudget(s.budget);
-    if (s.threads < 0)
-        throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
-    if (stream.bandCellRows < 1)
-        throw Error("bake: a band must hold at least one row of cells, got " +
-                    std::to_string(stream.bandCellRows));
-    if (viewSet.size() < 1) throw Error("bake: the view set has no views");
-    if (!source) throw Error("bake: no band source");
-    const CellGrid grid = makeCellGrid(width, height, s.cellSize);
-    const int bandRows = int(std::min<long long>(height, (long long)stream.bandCellRows * grid.cellSize));
-    const int bandCount = (height + bandRows - 1) / bandRows;
+    const detail::StreamingBands layout =
+        detail::streamingBands(viewSet, width, height, s, stream.bandCellRows, bool(source));
+    const CellGrid& grid = layout.grid;
+    const int bandRows = layout.bandRows, bandCount = layout.bandCount;
     const int views = viewSet.size();
 
     PackModel pack = detail::packSkeleton(viewSet, grid, s);
@@ -108,9 +101,7 @@ PackModel bakePackStreamed(const ViewSet& viewSet, int width, int height, const 
 
         // The band's blocks are contiguous: the layout is cell-major, cells row-major.
         const int begin = nextBlock;
-        int end = begin;
-        while (end < blockCount && pack.blocks[size_t(end)].y < band.firstRow + band.rowCount)
-            ++end;
+        const int end = detail::bandBlockEnd(pack, begin, band.firstRow + band.rowCount);
         nextBlock = end;
         const auto tBake = Clock::now();
         // On a throw here `pending`'s destructor waits for the band in production: no thread outlives the

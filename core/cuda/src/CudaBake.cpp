@@ -67,21 +67,14 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
                               const BakeSettings& s, const GpuBakeSettings& gpu, const BakeProgress& progress,
                               GpuBakeStats* stats) {
     const auto start = Clock::now();
-    validateBudget(s.budget);
-    if (s.threads < 0)
-        throw Error("bake: thread count must not be negative, got " + std::to_string(s.threads));
-    if (gpu.bandCellRows < 1)
-        throw Error("bake: a band must hold at least one row of cells, got " +
-                    std::to_string(gpu.bandCellRows));
     if (gpu.guard < 0 || gpu.iterations < 1)
         throw Error("gpu bake: need guard >= 0 and at least one iteration");
-    if (viewSet.size() < 1) throw Error("bake: the view set has no views");
     if (viewSet.size() > 65535)
         throw Error("gpu bake: at most 65535 views, got " + std::to_string(viewSet.size()));
-    if (!source) throw Error("bake: no band source");
-    const CellGrid grid = makeCellGrid(width, height, s.cellSize);
-    const int bandRows = int(std::min<long long>(height, (long long)gpu.bandCellRows * grid.cellSize));
-    const int bandCount = (height + bandRows - 1) / bandRows;
+    const detail::StreamingBands layout =
+        detail::streamingBands(viewSet, width, height, s, gpu.bandCellRows, bool(source));
+    const CellGrid& grid = layout.grid;
+    const int bandRows = layout.bandRows, bandCount = layout.bandCount;
     const int views = viewSet.size();
     GpuPcaContext context; // throws without a device
 
@@ -107,9 +100,7 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
         st.produceSeconds += since(t);
 
         const int begin = nextBlock;
-        int end = begin;
-        while (end < blockCount && pack.blocks[size_t(end)].y < firstRow + rowCount)
-            ++end;
+        const int end = detail::bandBlockEnd(pack, begin, firstRow + rowCount);
         nextBlock = end;
         // Per value count, the band's blocks (a dropped alpha block holds nothing: done here).
         std::map<int, std::vector<int>> groups;
