@@ -19,6 +19,7 @@
 // Then the whole path: the CUDA caster rendering into the bake (images within the caster test's
 // tolerance, so only the error figure is compared: within 1 %); a non-finite value names the
 // view and pixel; cancel throws "bake cancelled".
+#include "PlainTest.h"
 #include "eigenpack/core/StreamingBake.h"
 #include "eigenpack/cuda/CudaBake.h"
 #include "eigenpack/cuda/CudaPca.h"
@@ -40,14 +41,8 @@ using namespace eigenpack;
 
 namespace {
 
-int failures = 0;
-
-void expect(bool ok, const std::string& what) {
-    if (!ok) {
-        ++failures;
-        std::printf("FAIL: %s\n", what.c_str());
-    }
-}
+using test::expect;
+using test::failures;
 
 constexpr int kW = 64, kH = 46; // not multiples of the cells: edge blocks of other sizes
 

@@ -1,6 +1,7 @@
 // CUDA backend tests as a plain executable (the GPU machine may lack GoogleTest): exit 0 on
 // success, 1 on any failure, 77 (CTest's SKIP_RETURN_CODE) when there is no CUDA device.
 #include "../core/PackTestModels.h"
+#include "PlainTest.h"
 #include "eigenpack/core/CellPca.h"
 #include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/cuda/CudaPca.h"
@@ -18,14 +19,8 @@ using eigenpack::test::makeTestModel;
 
 namespace {
 
-int failures = 0;
-
-void expect(bool ok, const std::string& what) {
-    if (!ok) {
-        ++failures;
-        std::printf("FAIL: %s\n", what.c_str());
-    }
-}
+using test::expect;
+using test::failures;
 
 // CUDA against the CPU reconstructor: float within (k + 2) * 2^-23 of the value scale, RGBA8
 // within one code value.

@@ -12,6 +12,7 @@
 // Exact invariants, as on the CPU: empty-space skipping on or off gives bit-identical GPU
 // images, a band of rows is bit-identical to those rows of the whole render, and batches of
 // any size give the same images.
+#include "PlainTest.h"
 #include "eigenpack/cuda/CudaRayCaster.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/Phantom.h"
@@ -27,14 +28,8 @@ using namespace eigenpack;
 
 namespace {
 
-int failures = 0;
-
-void expect(bool ok, const std::string& what) {
-    if (!ok) {
-        ++failures;
-        std::printf("FAIL: %s\n", what.c_str());
-    }
-}
+using test::expect;
+using test::failures;
 
 std::vector<Camera> cameras(const Volume& volume, Projection projection) {
     std::vector<Camera> out;
