@@ -17,7 +17,9 @@
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/StreamingBake.h"
+#ifdef EIGENPACK_HAVE_GPU_BAKE // the CMake target's; not in scripts/raycast-emulated.sh's build
 #include "eigenpack/cuda/BakeProjectCuda.h"
+#endif
 #include "eigenpack/cuda/CudaRayCaster.h"
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
@@ -180,7 +182,17 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
         cams.push_back(viewSet[v].camera);
     std::unique_ptr<CudaRayCaster> gpu;
     if (device == "cuda") gpu = std::make_unique<CudaRayCaster>(caster);
+#ifdef EIGENPACK_HAVE_GPU_BAKE
     GpuBakeStats gb;
+#else
+    if (device == "gpu") throw Error("raycast_cuda_bench: built without the GPU bake (--device gpu)");
+    struct {
+        int bands = 0, gpuBlocks = 0, cpuBlocks = 0;
+        double produceSeconds = 0, gatherSeconds = 0, pcaSeconds = 0, hostSeconds = 0,
+               maxRelativeResidual = 0;
+        size_t deviceBandBytes = 0, downloadedBytes = 0;
+    } gb;
+#endif
     CudaRenderStats gs;
     RenderStats cs;
     // The source runs on the streaming bake's producer thread, one band of all views at a time.
@@ -208,12 +220,15 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
         std::fprintf(stderr, "%s %s %d/%d at %.1f s\n", device.c_str(), stage, done, total, secondsSince(t0));
     };
     PackModel full;
+#ifdef EIGENPACK_HAVE_GPU_BAKE
     if (device == "gpu") {
         BakeRequest noBudget = request; // the planner timed apart, as below
         noBudget.rd = {};
         noBudget.bake = fullBakeSettings(request);
         full = bakeProjectOnGpu(project, volume, noBudget, {}, progress, &gb, &gs).pack;
-    } else {
+    } else
+#endif
+    {
         full = bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), {}, progress, &st);
     }
     const double streamSeconds = secondsSince(tPca);

@@ -150,6 +150,13 @@ struct CudaRayCaster::Impl {
         }
     }
 
+    // The device's camera and frame arrays, allocated on first use for the most one launch takes.
+    void ensureCameras() {
+        if (cameras) return;
+        check(cudaMalloc(reinterpret_cast<void**>(&cameras), 65535 * sizeof(Camera)), "cudaMalloc");
+        check(cudaMalloc(reinterpret_cast<void**>(&frames), 65535 * sizeof(CameraFrame)), "cudaMalloc");
+    }
+
     void checkSizes(size_t views, int width, int height, int firstRow, int rowCount) const {
         if (width <= 0 || height <= 0)
             throw Error("cuda ray caster: image size must be positive, got " + std::to_string(width) + "x" +
@@ -222,10 +229,7 @@ void CudaRayCaster::renderRowsOnDevice(const std::vector<Camera>& cameras, int w
     const int batch = int(std::min<size_t>(size_t(m.batchFor(width, rowCount)), cameras.size()));
     const size_t pixels = size_t(width) * size_t(rowCount);
     m.ensureImages(pixels * size_t(batch));
-    if (!m.cameras) {
-        check(cudaMalloc(reinterpret_cast<void**>(&m.cameras), 65535 * sizeof(Camera)), "cudaMalloc");
-        check(cudaMalloc(reinterpret_cast<void**>(&m.frames), 65535 * sizeof(CameraFrame)), "cudaMalloc");
-    }
+    m.ensureCameras();
     for (size_t first = 0; first < cameras.size(); first += size_t(batch)) {
         const int count = int(std::min(cameras.size() - first, size_t(batch)));
         m.launch(cameras.data() + first, count, width, height, firstRow, rowCount, stats);
@@ -237,10 +241,7 @@ void CudaRayCaster::renderRowsInto(const std::vector<Camera>& cameras, int width
     Impl& m = *mImpl;
     m.checkSizes(cameras.size(), width, height, firstRow, rowCount);
     if (!deviceRgba) throw Error("cuda ray caster: no device buffer to render into");
-    if (!m.cameras) {
-        check(cudaMalloc(reinterpret_cast<void**>(&m.cameras), 65535 * sizeof(Camera)), "cudaMalloc");
-        check(cudaMalloc(reinterpret_cast<void**>(&m.frames), 65535 * sizeof(CameraFrame)), "cudaMalloc");
-    }
+    m.ensureCameras();
     const size_t pixels = size_t(width) * size_t(rowCount);
     // The caller's buffer holds every view: batches only bound a launch's grid (z <= 65535).
     const int batch = int(std::min<size_t>(m.batchViews > 0 ? size_t(m.batchViews) : 65535, cameras.size()));
@@ -259,10 +260,7 @@ void CudaRayCaster::renderRows(const std::vector<Camera>& cameras, int width, in
     const int batch = int(std::min<size_t>(size_t(m.batchFor(width, rowCount)), cameras.size()));
     const size_t pixels = size_t(width) * size_t(rowCount);
     m.ensureImages(pixels * size_t(batch));
-    if (!m.cameras) {
-        check(cudaMalloc(reinterpret_cast<void**>(&m.cameras), 65535 * sizeof(Camera)), "cudaMalloc");
-        check(cudaMalloc(reinterpret_cast<void**>(&m.frames), 65535 * sizeof(CameraFrame)), "cudaMalloc");
-    }
+    m.ensureCameras();
     images.resize(cameras.size());
     for (size_t first = 0; first < cameras.size(); first += size_t(batch)) {
         const int count = int(std::min(cameras.size() - first, size_t(batch)));

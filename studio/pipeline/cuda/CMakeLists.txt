@@ -8,6 +8,7 @@ eigenpack_warnings(eigenpack_pipeline_cuda)
 
 add_executable(raycast_cuda_bench ${PROJECT_SOURCE_DIR}/bench/cuda/RayCastBench.cpp)
 target_link_libraries(raycast_cuda_bench PRIVATE eigenpack_pipeline_cuda)
+target_compile_definitions(raycast_cuda_bench PRIVATE EIGENPACK_HAVE_GPU_BAKE)
 eigenpack_warnings(raycast_cuda_bench)
 
 add_executable(bake_cuda_tests ${PROJECT_SOURCE_DIR}/tests/cuda/BakeCuda_test.cpp)
