@@ -283,7 +283,10 @@ Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dim
             fail("value window must have finite high > low, got low " + std::to_string(window.low) +
                  ", high " + std::to_string(window.high));
     } else {
-        window = {double(lo), hi > lo ? double(hi) : double(lo) + 1.0};
+        // A constant volume gets a unit-wide window; at magnitudes where lo + 1 == lo (float values
+        // beyond 2^53) the width grows with |lo| so that the scale below stays finite.
+        window = {double(lo),
+                  hi > lo ? double(hi) : double(lo) + std::max(1.0, std::abs(double(lo)) * 0x1p-20)};
     }
 
     Volume vol;
@@ -297,7 +300,11 @@ Volume volumeFromOwnedValues(std::vector<float>&& values, std::array<int, 3> dim
     const double low = window.low, scale = 1.0 / (window.high - window.low);
     uint64_t* hist = vol.histogram.data();
     for (float& v : values) {
-        double t = std::clamp((double(v) - low) * scale, 0.0, 1.0);
+        // NaN-safe: a window narrower than a double can resolve makes the scale infinite, and
+        // 0 * inf at the window's low end is NaN (the campaign's fuzz_volume_nrrd and
+        // fuzz_volume_metaimage finding: int(NaN) below is undefined); such values map to 0.
+        double t = (double(v) - low) * scale;
+        t = t > 0 ? std::min(t, 1.0) : 0.0;
         hist[std::min(int(t * 256.0), 255)]++;
         v = float(t);
     }

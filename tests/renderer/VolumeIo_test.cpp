@@ -10,6 +10,7 @@
 #include <fstream>
 #include <functional>
 #include <gtest/gtest.h>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <string>
@@ -676,6 +677,47 @@ TEST(NrrdErrors, DataProblems) {
     VolumeLoadOptions opt;
     opt.window = ValueWindow{1, 0};
     expectErrorContaining([&] { loadNrrd(f, opt); }, {f.string(), "high > low"});
+}
+
+// A constant volume of a huge magnitude and a window narrower than a double resolves (the
+// campaign's fuzz_volume_nrrd / fuzz_volume_metaimage finding: 0 * inf = NaN converted to int in
+// the normalisation, undefined behaviour; in a plain build a NaN voxel and a histogram write far
+// out of bounds). Every voxel must come out finite in [0, 1] and the histogram must count them all.
+TEST(NrrdErrors, ExtremeValuesNormaliseToFiniteLevels) {
+    fs::path dir = test::tempDir();
+    fs::path f = dir / "huge.nrrd";
+    auto expectSane = [](const Volume& v) {
+        uint64_t counted = 0;
+        for (uint64_t c : v.histogram)
+            counted += c;
+        EXPECT_EQ(counted, v.data.size());
+        for (float x : v.data) {
+            EXPECT_TRUE(std::isfinite(x));
+            EXPECT_GE(x, 0.0f);
+            EXPECT_LE(x, 1.0f);
+        }
+    };
+    for (float value :
+         {1.7e28f, -3.0e38f, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()}) {
+        const std::array<int, 3> one{1, 1, 1};
+        writeBytes(f, concat(nrrdHeader(VoxelType::Float32, one, false, "raw", "") + "\n",
+                             encode({value}, VoxelType::Float32, false)));
+        Volume v = loadNrrd(f);
+        expectSane(v);
+        EXPECT_EQ(v.data[0], 0.0f) << value;
+        EXPECT_TRUE(std::isfinite(v.window.high - v.window.low)) << value;
+        EXPECT_GT(v.window.high, v.window.low) << value;
+    }
+    // A denormal-wide window: its scale overflows to infinity; the low end maps to 0, above it 1.
+    const std::array<int, 3> dims{2, 1, 1};
+    writeBytes(f, concat(nrrdHeader(VoxelType::Float32, dims, false, "raw", "") + "\n",
+                         encode({0.0f, 0.5f}, VoxelType::Float32, false)));
+    VolumeLoadOptions opt;
+    opt.window = ValueWindow{0.0, 5e-324};
+    Volume v = loadNrrd(f, opt);
+    expectSane(v);
+    EXPECT_EQ(v.data[0], 0.0f);
+    EXPECT_EQ(v.data[1], 1.0f);
 }
 
 // ---- MetaImage errors ------------------------------------------------------------------------
