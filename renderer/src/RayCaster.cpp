@@ -1,6 +1,7 @@
 #include "eigenpack/renderer/RayCaster.h"
 
 #include "RayMarchCpu.h"
+#include "RayMarchPaths.h"
 #include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCasterShared.h"
@@ -449,5 +450,68 @@ ImageRGBA RayCaster::renderRows(const Camera& camera, int width, int height, int
     }
     return image;
 }
+
+namespace detail {
+
+bool marchPathCompiled(MarchPath path) {
+    switch (path) {
+    case MarchPath::Scalar:
+        return true;
+#if defined(__AVX2__) && defined(__FMA__)
+    case MarchPath::Avx2:
+        return true;
+#endif
+#if defined(__AVX512F__)
+    case MarchPath::Avx512:
+        return true;
+#endif
+    default:
+        return false;
+    }
+}
+
+MarchPath marchPathUsed() {
+#if defined(__AVX512F__)
+    return MarchPath::Avx512;
+#elif defined(__AVX2__) && defined(__FMA__)
+    return MarchPath::Avx2;
+#else
+    return MarchPath::Scalar;
+#endif
+}
+
+const char* marchPathName(MarchPath path) {
+    switch (path) {
+    case MarchPath::Scalar:
+        return "scalar";
+    case MarchPath::Avx2:
+        return "avx2";
+    case MarchPath::Avx512:
+        return "avx512";
+    }
+    return "?";
+}
+
+int marchRunOn(MarchPath path, const VolumeView& v, const TfLut& lut, const MarchParams& mp,
+               const RaySetup& s, int i0, int i1, float acc[4]) {
+    switch (path) {
+    case MarchPath::Scalar:
+        return marchRunScalar(v, lut, mp, s, i0, i1, acc);
+#if defined(__AVX2__) && defined(__FMA__)
+    case MarchPath::Avx2:
+        return marchRunAvx2(v, lut, mp, s, i0, i1, acc);
+#endif
+#if defined(__AVX512F__)
+    case MarchPath::Avx512:
+        return marchRunAvx512(v, lut, mp, s, i0, i1, acc);
+#endif
+    default:
+        break;
+    }
+    throw Error(std::string("ray caster: the ") + marchPathName(path) +
+                " march is not compiled in this build");
+}
+
+} // namespace detail
 
 } // namespace eigenpack

@@ -17,8 +17,9 @@
 // samples than marchRay near brick faces, of zero opacity too, and samples of zero opacity add
 // exactly nothing: the image is marchRay's. With AVX-512 a span takes 16 consecutive samples at
 // once (gathered corners, the trilinear weights and the LUT index as vectors, the same fused
-// multiply-adds as the scalar code), and only samples of non-zero opacity are composited, in
-// order, by the shared scalar code.
+// multiply-adds as the scalar code), with AVX2 + FMA 8 (CPUs without AVX-512: most laptops), and
+// only samples of non-zero opacity are composited, in order, by the shared scalar code.
+// RayMarchPaths.h names the paths for tests (RayCaster_test.cpp compares each with the scalar loop).
 #pragma once
 
 #include "eigenpack/renderer/RayCasterShared.h"
@@ -26,7 +27,7 @@
 #include <algorithm>
 #include <cmath>
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #include <immintrin.h>
 #endif
 
@@ -176,10 +177,135 @@ inline int marchRunAvx512(const VolumeView& v, const TfLut& lut, const MarchPara
 }
 #endif
 
+#if defined(__AVX2__) && defined(__FMA__)
+// lerpCorners (RayCasterShared.h) on 8 lanes.
+inline __m256 lerpCorners8(__m256 c000, __m256 c100, __m256 c010, __m256 c110, __m256 c001, __m256 c101,
+                           __m256 c011, __m256 c111, __m256 fx, __m256 fy, __m256 fz) {
+    const __m256 c00 = _mm256_fmadd_ps(_mm256_sub_ps(c100, c000), fx, c000);
+    const __m256 c10 = _mm256_fmadd_ps(_mm256_sub_ps(c110, c010), fx, c010);
+    const __m256 c01 = _mm256_fmadd_ps(_mm256_sub_ps(c101, c001), fx, c001);
+    const __m256 c11 = _mm256_fmadd_ps(_mm256_sub_ps(c111, c011), fx, c011);
+    const __m256 c0 = _mm256_fmadd_ps(_mm256_sub_ps(c10, c00), fy, c00);
+    const __m256 c1 = _mm256_fmadd_ps(_mm256_sub_ps(c11, c01), fy, c01);
+    return _mm256_fmadd_ps(_mm256_sub_ps(c1, c0), fz, c0);
+}
+
+// trilinear16 on 8 lanes (m: all ones in the lanes to sample; the others gather nothing, so they
+// may lie outside the volume).
+inline __m256 trilinear8(const VolumeView& v, __m256i m, __m256i at, __m256 fx, __m256 fy, __m256 fz) {
+    const int sy = v.strideY, sz = v.strideZ;
+    if (v.levels8 || v.levels) {
+        const bool bytes = v.levels8 != nullptr;
+        const uint8_t* base = bytes ? v.levels8 : reinterpret_cast<const uint8_t*>(v.levels);
+        const int size = bytes ? 1 : 2; // bytes per level
+        const __m256i none = _mm256_setzero_si256();
+        __m256i row[4];
+        const int offset[4] = {0, sy, sz, sz + sy};
+        for (int r = 0; r < 4; ++r) {
+            const int* at0 = reinterpret_cast<const int*>(base + offset[r] * size);
+            row[r] = bytes ? _mm256_mask_i32gather_epi32(none, at0, at, m, 1)
+                           : _mm256_mask_i32gather_epi32(none, at0, at, m, 2);
+        }
+        const __m256i low = _mm256_set1_epi32(bytes ? 0xFF : 0xFFFF);
+        const int shift = bytes ? 8 : 16;
+        __m256 c[8]; // (x, x + 1) of rows (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1)
+        for (int r = 0; r < 4; ++r) {
+            c[2 * r] = _mm256_cvtepi32_ps(_mm256_and_si256(row[r], low));
+            c[2 * r + 1] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(row[r], shift), low));
+        }
+        return _mm256_mul_ps(lerpCorners8(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], fx, fy, fz),
+                             _mm256_set1_ps(v.levelScale));
+    }
+    const __m256 zero = _mm256_setzero_ps(), mf = _mm256_castsi256_ps(m);
+    const float* d = v.data;
+    return lerpCorners8(_mm256_mask_i32gather_ps(zero, d, at, mf, 4),
+                        _mm256_mask_i32gather_ps(zero, d + 1, at, mf, 4),
+                        _mm256_mask_i32gather_ps(zero, d + sy, at, mf, 4),
+                        _mm256_mask_i32gather_ps(zero, d + sy + 1, at, mf, 4),
+                        _mm256_mask_i32gather_ps(zero, d + sz, at, mf, 4),
+                        _mm256_mask_i32gather_ps(zero, d + sz + 1, at, mf, 4),
+                        _mm256_mask_i32gather_ps(zero, d + sz + sy, at, mf, 4),
+                        _mm256_mask_i32gather_ps(zero, d + sz + sy + 1, at, mf, 4), fx, fy, fz);
+}
+
+// marchRunAvx512 on 8 lanes (AVX2 + FMA, for CPUs without AVX-512): lane k of step i is sample
+// i + k, computed by the scalar code's operations in its order, so every value is the same float.
+inline int marchRunAvx2(const VolumeView& v, const TfLut& lut, const MarchParams& mp, const RaySetup& s,
+                        int i0, int i1, float accOut[4]) {
+    float acc[4] = {accOut[0], accOut[1], accOut[2], accOut[3]}; // in locals: see marchRunAvx512
+    auto finish = [&](int stop) {
+        for (int k = 0; k < 4; ++k)
+            accOut[k] = acc[k];
+        return stop;
+    };
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256 baseX = _mm256_set1_ps(s.base[0]), baseY = _mm256_set1_ps(s.base[1]),
+                 baseZ = _mm256_set1_ps(s.base[2]);
+    const __m256 stepX = _mm256_set1_ps(s.dStep[0]), stepY = _mm256_set1_ps(s.dStep[1]),
+                 stepZ = _mm256_set1_ps(s.dStep[2]);
+    const __m256i strideY = _mm256_set1_epi32(v.strideY), strideZ = _mm256_set1_epi32(v.strideZ);
+    const __m256 scale = _mm256_set1_ps(lut.scale), half = _mm256_set1_ps(0.5f), zero = _mm256_setzero_ps();
+    const __m256i beforeFirst = _mm256_set1_epi32(lut.visibleFirst - 1),
+                  visibleLast = _mm256_set1_epi32(lut.visibleLast);
+    constexpr int kBatch = 2; // chunks evaluated before any is composited (16 samples: fastest here)
+    alignas(32) int entries[kBatch][8];
+    alignas(32) float px[kBatch][8], py[kBatch][8], pz[kBatch][8];
+    unsigned visibleOf[kBatch];
+    for (int batch = i0; batch < i1; batch += 8 * kBatch) {
+        const int chunks = std::min(kBatch, (i1 - batch + 7) / 8);
+        for (int b = 0; b < chunks; ++b) {
+            const int i = batch + 8 * b;
+            const __m256i m = _mm256_cmpgt_epi32(_mm256_set1_epi32(i1 - i), lane); // lanes k < n
+            const __m256 fi = _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(i), lane));
+            const __m256 qx = _mm256_fmadd_ps(stepX, fi, baseX), qy = _mm256_fmadd_ps(stepY, fi, baseY),
+                         qz = _mm256_fmadd_ps(stepZ, fi, baseZ);
+            const __m256i ix = _mm256_cvttps_epi32(qx), iy = _mm256_cvttps_epi32(qy),
+                          iz = _mm256_cvttps_epi32(qz);
+            const __m256 fx = _mm256_sub_ps(qx, _mm256_cvtepi32_ps(ix)),
+                         fy = _mm256_sub_ps(qy, _mm256_cvtepi32_ps(iy)),
+                         fz = _mm256_sub_ps(qz, _mm256_cvtepi32_ps(iz));
+            const __m256i at = _mm256_add_epi32(
+                _mm256_add_epi32(_mm256_mullo_epi32(iz, strideZ), _mm256_mullo_epi32(iy, strideY)), ix);
+            const __m256 value = trilinear8(v, m, at, fx, fy, fz);
+            const __m256i entry = _mm256_cvttps_epi32(_mm256_fmadd_ps(value, scale, half));
+            // Composited: !(opacity <= 0), or the range test (see marchRunAvx512).
+            __m256i visible;
+            if (lut.visibleFirst >= 0) {
+                const __m256i outside = _mm256_or_si256(_mm256_cmpgt_epi32(beforeFirst, entry),
+                                                        _mm256_cmpgt_epi32(entry, visibleLast));
+                visible = _mm256_andnot_si256(outside, m);
+            } else {
+                const __m256 alpha = _mm256_mask_i32gather_ps(zero, lut.rgba + 3, _mm256_slli_epi32(entry, 2),
+                                                              _mm256_castsi256_ps(m), 4);
+                visible = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(alpha, zero, _CMP_NLE_UQ)), m);
+            }
+            visibleOf[b] = unsigned(_mm256_movemask_ps(_mm256_castsi256_ps(visible)));
+            _mm256_store_si256(reinterpret_cast<__m256i*>(entries[b]), entry);
+            if (mp.shading) { // for the gradient
+                _mm256_store_ps(px[b], qx);
+                _mm256_store_ps(py[b], qy);
+                _mm256_store_ps(pz[b], qz);
+            }
+        }
+        for (int b = 0; b < chunks; ++b) {
+            for (unsigned visible = visibleOf[b]; visible; visible &= visible - 1) {
+                const int k = __builtin_ctz(visible);
+                const float* e = lut.rgba + 4 * entries[b][k];
+                if (compositeSample(v, mp, s, e, false, px[b][k], py[b][k], pz[b][k], acc))
+                    return finish(batch + 8 * b + k);
+            }
+        }
+    }
+    return finish(-1);
+}
+#endif
+
 inline int marchRun(const VolumeView& v, const TfLut& lut, const MarchParams& mp, const RaySetup& s, int i0,
                     int i1, float acc[4]) {
 #if defined(__AVX512F__)
     return marchRunAvx512(v, lut, mp, s, i0, i1, acc);
+#elif defined(__AVX2__) && defined(__FMA__)
+    return marchRunAvx2(v, lut, mp, s, i0, i1, acc);
 #else
     return marchRunScalar(v, lut, mp, s, i0, i1, acc);
 #endif

@@ -1,3 +1,4 @@
+#include "../../renderer/src/RayMarchPaths.h"
 #include "../data/golden/GoldenRenderScene.h"
 #include "TestSupport.h"
 #include "eigenpack/player/Error.h"
@@ -675,6 +676,109 @@ TEST(RayCaster, CpuMarchEqualsTheReferenceMarch_Bitwise) {
                     << what;
                 EXPECT_GT(meanChannel(fast, 3), 0.005) << what;
             }
+}
+
+// The vector span samplers of the CPU march (renderer/src/RayMarchCpu.h: AVX2 + FMA and AVX-512,
+// each where this build compiled it, so a -march=native build on an AVX-512 CPU tests both)
+// against the scalar loop on the same rays: the colour bit for bit and the same terminating
+// sample. The caster's LUT of 4096 entries hides most rounding differences (a value that rounds
+// differently rarely changes its entry; the image test above passes with the trilinear weights
+// applied by a multiply and an add instead of the FMA); here a LUT of 2^20 entries whose
+// neighbours differ in colour and opacity turns almost any different float into another colour.
+TEST(RayCaster, VectorSpansEqualTheScalarSpans_Bitwise) {
+    using detail::MarchPath;
+    std::vector<MarchPath> paths;
+    for (MarchPath p : {MarchPath::Avx2, MarchPath::Avx512})
+        if (detail::marchPathCompiled(p)) paths.push_back(p);
+    EXPECT_TRUE(detail::marchPathCompiled(detail::marchPathUsed()));
+    if (paths.empty()) GTEST_SKIP() << "this build compiled the scalar march only";
+    constexpr int kEntries = 1 << 20;
+    // Opacity 0 below value 0.02 (and, with gaps, in every third run of 64 entries: not one run, so
+    // the vector code gathers the opacities instead of its range test), else 0.002 - 0.006.
+    auto makeLut = [](bool gaps, std::vector<float>& rgba) {
+        rgba.assign(size_t(kEntries) * 4, 0.0f);
+        for (int i = kEntries / 50; i < kEntries; ++i) {
+            if (gaps && (i >> 6) % 3 == 0) continue;
+            float* e = &rgba[size_t(i) * 4];
+            e[3] = 0.002f + 0.004f * pixelJitter(uint32_t(i), 0, 4);
+            for (int c = 0; c < 3; ++c)
+                e[c] = e[3] * pixelJitter(uint32_t(i), 0, uint32_t(c + 1));
+        }
+        TfLut lut;
+        lut.rgba = rgba.data();
+        lut.size = kEntries;
+        lut.scale = float(kEntries - 1);
+        lut.visibleFirst = gaps ? -1 : kEntries / 50;
+        lut.visibleLast = gaps ? -1 : kEntries - 1;
+        return lut;
+    };
+    std::vector<float> rampRgba, gapsRgba;
+    const TfLut ramp = makeLut(false, rampRgba), gapped = makeLut(true, gapsRgba);
+    const Volume floats = blobVolume(40);
+    const Volume volumes[3] = {floats, quantisedVolume(floats, 4095), quantisedVolume(floats, 255)};
+    struct Case {
+        const char* name;
+        const TfLut* lut;
+        bool shading;
+        float terminationAlpha; // 1: never reached by these opacities
+    };
+    const Case cases[3] = {{"ramp", &ramp, false, 1.0f},
+                           {"gaps, shading, termination 0.05", &gapped, true, 0.05f},
+                           {"ramp, termination 0.02", &ramp, false, 0.02f}};
+    constexpr int kSize = 40;
+    for (int vi = 0; vi < 3; ++vi) {
+        const RayCaster caster(volumes[vi], thresholdTf(0.3f, 0.6f), RenderSettings{});
+        const RayCaster::SharedViews views = caster.sharedViews();
+        for (const Case& c : cases) {
+            MarchParams mp = views.march;
+            mp.shading = c.shading;
+            mp.terminationAlpha = c.terminationAlpha;
+            for (MarchPath path : paths) {
+                const std::string what = std::string(detail::marchPathName(path)) + ", " + c.name +
+                                         ", volume " + std::to_string(vi);
+                int rays = 0, lit = 0, stopped = 0, mismatches = 0;
+                std::string first;
+                for (float az : {30.0f, 161.0f, 270.0f}) {
+                    const Camera cam =
+                        orbitCamera(az, az > 100 ? -40.0f : 25.0f, floats.boundingRadius(),
+                                    az > 200 ? Projection::Orthographic : Projection::Perspective);
+                    const CameraFrame frame = cameraFrame(cam);
+                    for (int y = 0; y < kSize; ++y)
+                        for (int x = 0; x < kSize; ++x) {
+                            RaySetup s;
+                            const float jitter = pixelJitter(uint32_t(x), uint32_t(y), 9);
+                            if (!setupRay(views.volume, mp, cameraRay(cam, frame, x, y, kSize, kSize), jitter,
+                                          s))
+                                continue;
+                            float want[4] = {0, 0, 0, 0}, got[4] = {0, 0, 0, 0};
+                            const int end = s.count - 1;
+                            const int stopWant = detail::marchRunOn(MarchPath::Scalar, views.volume, *c.lut,
+                                                                    mp, s, 0, end, want);
+                            const int stopGot =
+                                detail::marchRunOn(path, views.volume, *c.lut, mp, s, 0, end, got);
+                            ++rays;
+                            lit += want[3] > 0.0f ? 1 : 0;
+                            stopped += stopWant >= 0 ? 1 : 0;
+                            if (stopGot != stopWant || std::memcmp(want, got, sizeof want) != 0) {
+                                if (mismatches++ == 0)
+                                    first = "azimuth " + std::to_string(int(az)) + " pixel (" +
+                                            std::to_string(x) + ", " + std::to_string(y) + "): alpha " +
+                                            std::to_string(got[3]) + " vs " + std::to_string(want[3]) +
+                                            ", stop " + std::to_string(stopGot) + " vs " +
+                                            std::to_string(stopWant);
+                            }
+                        }
+                }
+                EXPECT_EQ(mismatches, 0) << what << " (of " << rays << " rays), the first at " << first;
+                // Enough work to see a difference: most rays composite samples; the terminating
+                // cases stop many of them.
+                EXPECT_GT(lit, rays / 10) << what;
+                if (c.terminationAlpha < 1.0f) {
+                    EXPECT_GT(stopped, lit / 4) << what;
+                }
+            }
+        }
+    }
 }
 
 // An 8- or 16-bit volume is held as its integer levels (VolumeView::levels8 / levels: a quarter or
