@@ -10,6 +10,9 @@
 //   [--cameras=FILE]   the vtkOrbit views from FILE instead: one camera per line,
 //                      "eye.xyz target.xyz up.xyz fovYDeg" in our world units (vtk_compare.py writes it)
 //   [--dump-view=FILE] writes view 0 of the vtkOrbit case as an 8-bit binary PPM (RGB over black)
+// The context names the march's span path this build compiled ("march": scalar, avx2 or avx512;
+// renderer/src/RayMarchPaths.h): -march=native picks it, -mno-avx512f gives the AVX2 one.
+#include "../renderer/src/RayMarchPaths.h"
 #include "eigenpack/renderer/RayCaster.h"
 #include "eigenpack/renderer/VolumeIo.h"
 
@@ -276,6 +279,7 @@ int main(int argc, char** argv) {
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
     }
+    benchmark::AddCustomContext("march", detail::marchPathName(detail::marchPathUsed()));
     benchmark::Initialize(&argc, argv);
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     benchmark::RunSpecifiedBenchmarks();

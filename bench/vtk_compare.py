@@ -3,7 +3,7 @@
 (issue 15 item 6; a benchmark script, not in CI; needs Debian's python3-vtk9, run with Debian's
 /usr/bin/python3 and under Xvfb).
 
-  xvfb-run -a -s "-screen 0 1280x800x24" /usr/bin/python3 bench/vtk_compare.py [--bench PATH] [--rounds N]
+  xvfb-run -a -s "-screen 0 1280x800x24" /usr/bin/python3 bench/vtk_compare.py [--bench [NAME=]PATH ...] [--rounds N]
 
 Settings, the same on both sides: engine (256 x 256 x 128, uint8) at 512 x 512, perspective, view
 angle 30 degrees, composite (emission-absorption), shading off, trilinear, sample distance 0.5 voxel
@@ -32,8 +32,12 @@ whole Render() (ray cast + compositing into the window on Mesa); the mapper's ow
 reported too (speedup_mapper_only, the stricter ratio). Figures: docs/benchmarks.md, "CPU ray caster
 against VTK (issue 15)".
 
-Output: one JSON line per round (VTK pass, then ours, `--rounds` times, default 1) with both
-medians, the ratio and the load average.
+Output: one JSON line per round and bench (a VTK pass, then that bench; `--rounds` times, default 1)
+with both medians, the ratio, the bench's span path ("march": scalar / avx2 / avx512) and the load
+average; with several rounds or benches a summary line per bench (medians over the rounds).
+Several `--bench` compare builds in one run, e.g. the default -march=native build (AVX-512 here)
+against one configured with -DCMAKE_CXX_FLAGS=-mno-avx512f (the AVX2 + FMA path of CPUs without
+AVX-512): each bench follows its own VTK pass, the order rotating from round to round.
 """
 import argparse
 import json
@@ -162,13 +166,22 @@ def ours(bench, cameras_path, dump_path):
     out = subprocess.run([bench, "--benchmark_filter=engine512/vtkOrbit/skip/allCores", "--benchmark_repetitions=3",
                           "--benchmark_format=json", f"--cameras={cameras_path}", f"--dump-view={dump_path}"],
                          check=True, capture_output=True, text=True).stdout
-    rows = [r for r in json.loads(out)["benchmarks"] if r.get("run_type") == "iteration"]
+    report = json.loads(out)
+    rows = [r for r in report["benchmarks"] if r.get("run_type") == "iteration"]
     if not rows:
         sys.exit(f"vtk_compare: {bench}: no vtkOrbit rows in its output")
     # frameMsMedian is per repetition (36 views each); take the median of the repetitions' medians.
     return {"ms_median": statistics.median(r["frameMsMedian"] for r in rows),
             "samples_per_frame": rows[0]["samples/frame"], "covered_pixels": rows[0]["coveredPixels/frame"],
-            "box_rays": rows[0]["boxRays/frame"]}
+            "box_rays": rows[0]["boxRays/frame"],
+            # The span path the binary compiled (older benches do not say).
+            "march": report["context"].get("march", "unknown")}
+
+
+def parse_bench(arg):
+    """--bench [NAME=]PATH: NAME labels the output (default: the path)."""
+    name, sep, path = arg.partition("=")
+    return (name, path) if sep else (arg, arg)
 
 
 def covered(image):
@@ -177,41 +190,71 @@ def covered(image):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--bench", default=os.path.join(ROOT, "build", "bench", "RayCaster_bench"))
+    parser.add_argument("--bench", action="append", metavar="[NAME=]PATH",
+                        help="a RayCaster_bench to time (repeat to compare builds in one run; default "
+                        "build/bench/RayCaster_bench)")
     parser.add_argument("--rounds", type=int, default=1)
     args = parser.parse_args()
+    benches = [parse_bench(b) for b in (args.bench or [os.path.join(ROOT, "build", "bench", "RayCaster_bench")])]
+    for _, path in benches:
+        if not os.access(path, os.X_OK):
+            sys.exit(f"vtk_compare: {path}: no such executable (build the RayCaster_bench target)")
     window, renderer, mapper = build_pipeline()
+    results = {name: [] for name, _ in benches}
     with tempfile.TemporaryDirectory() as tmp:
         cameras_path = os.path.join(tmp, "cameras.txt")
-        dump_path = os.path.join(tmp, "ours0.ppm")
-        for _ in range(args.rounds):
-            load = os.getloadavg()[0]
-            vtk_ms, vtk_mapper_ms, cameras = vtk_pass(window, renderer, mapper)
-            with open(cameras_path, "w") as f:
-                for position, focal, up, angle in cameras:
-                    f.write(" ".join(f"{x:.9g}" for x in to_ours(position) + to_ours(focal) + list(up) + [angle]) +
-                            "\n")
-            mine = ours(args.bench, cameras_path, dump_path)
-            vtk_med = statistics.median(vtk_ms)
-            print(json.dumps({
-                "bench": "vtk-compare", "vtk": vtk.vtkVersion.GetVTKVersion(), "size": SIZE, "views": VIEWS,
-                "threads": THREADS, "vtk_ms_per_frame_median": round(vtk_med, 2),
-                "vtk_mapper_ms_median": round(statistics.median(vtk_mapper_ms), 2),
-                "ours_ms_per_frame_median": round(mine["ms_median"], 2),
-                "speedup": round(vtk_med / mine["ms_median"], 2),
-                "speedup_mapper_only": round(statistics.median(vtk_mapper_ms) / mine["ms_median"], 2),
-                "ours_samples_per_frame": round(mine["samples_per_frame"]),
-                "ours_covered_pixels": round(mine["covered_pixels"]), "ours_box_rays": round(mine["box_rays"]),
-                "load_average_before": load, "load_average_after": os.getloadavg()[0]}), flush=True)
-        # Coverage and image check (untimed), once, on the last round's views.
+        dumps = {name: os.path.join(tmp, f"ours{i}.ppm") for i, (name, _) in enumerate(benches)}
+        for round_index in range(args.rounds):
+            # Each bench right after its own VTK pass, the order rotating from round to round, so a
+            # change of load moves both sides of a ratio and no build always runs first.
+            shift = round_index % len(benches)
+            for name, path in benches[shift:] + benches[:shift]:
+                load = os.getloadavg()[0]
+                vtk_ms, vtk_mapper_ms, cameras = vtk_pass(window, renderer, mapper)
+                with open(cameras_path, "w") as f:
+                    for position, focal, up, angle in cameras:
+                        f.write(" ".join(f"{x:.9g}" for x in to_ours(position) + to_ours(focal) + list(up) +
+                                         [angle]) + "\n")
+                mine = ours(path, cameras_path, dumps[name])
+                vtk_med = statistics.median(vtk_ms)
+                row = {
+                    "bench": "vtk-compare", "ours": name, "march": mine["march"], "round": round_index + 1,
+                    "vtk": vtk.vtkVersion.GetVTKVersion(), "size": SIZE, "views": VIEWS, "threads": THREADS,
+                    "vtk_ms_per_frame_median": round(vtk_med, 2),
+                    "vtk_mapper_ms_median": round(statistics.median(vtk_mapper_ms), 2),
+                    "ours_ms_per_frame_median": round(mine["ms_median"], 2),
+                    "speedup": round(vtk_med / mine["ms_median"], 2),
+                    "speedup_mapper_only": round(statistics.median(vtk_mapper_ms) / mine["ms_median"], 2),
+                    "ours_samples_per_frame": round(mine["samples_per_frame"]),
+                    "ours_covered_pixels": round(mine["covered_pixels"]), "ours_box_rays": round(mine["box_rays"]),
+                    "load_average_before": load, "load_average_after": os.getloadavg()[0]}
+                results[name].append(row)
+                print(json.dumps(row), flush=True)
+        if args.rounds > 1 or len(benches) > 1:
+            for name, _ in benches:
+                rows = results[name]
+                print(json.dumps({
+                    "bench": "vtk-compare-summary", "ours": name, "march": rows[0]["march"], "rounds": len(rows),
+                    "ours_ms_per_frame_median": round(statistics.median(r["ours_ms_per_frame_median"] for r in rows), 2),
+                    "vtk_ms_per_frame_median": round(statistics.median(r["vtk_ms_per_frame_median"] for r in rows), 2),
+                    "speedup_median": round(statistics.median(r["speedup"] for r in rows), 2),
+                    "speedup_min": min(r["speedup"] for r in rows),
+                    "speedup_mapper_only_median": round(statistics.median(r["speedup_mapper_only"] for r in rows),
+                                                        2)}), flush=True)
+        # Coverage and image check (untimed), once, on the last VTK pass's views (the same cameras
+        # every pass); each bench's view 0, and whether it is byte for byte the first bench's.
         images = vtk_images(window, renderer, cameras)
-        mine0 = read_ppm(dump_path).astype(np.int16)
-        diff = np.abs(images[0].astype(np.int16) - mine0)
-        print(json.dumps({
-            "bench": "vtk-compare-coverage", "vtk_covered_pixels_mean": round(statistics.mean(covered(i) for i in images)),
-            "vtk_covered_pixels_view0": covered(images[0]), "ours_covered_pixels_view0": covered(mine0.astype(np.uint8)),
-            "view0_mean_abs_diff_8bit": round(float(diff.mean()), 3), "view0_max_abs_diff_8bit": int(diff.max()),
-            "view0_pixels_diff_gt_16": int(np.count_nonzero(diff.max(axis=2) > 16))}), flush=True)
+        first = read_ppm(dumps[benches[0][0]])
+        for name, _ in benches:
+            mine0 = read_ppm(dumps[name])
+            diff = np.abs(images[0].astype(np.int16) - mine0.astype(np.int16))
+            print(json.dumps({
+                "bench": "vtk-compare-coverage", "ours": name,
+                "vtk_covered_pixels_mean": round(statistics.mean(covered(i) for i in images)),
+                "vtk_covered_pixels_view0": covered(images[0]), "ours_covered_pixels_view0": covered(mine0),
+                "view0_mean_abs_diff_8bit": round(float(diff.mean()), 3), "view0_max_abs_diff_8bit": int(diff.max()),
+                "view0_pixels_diff_gt_16": int(np.count_nonzero(diff.max(axis=2) > 16)),
+                "view0_same_bytes_as_first_bench": bool(np.array_equal(mine0, first))}), flush=True)
 
 
 if __name__ == "__main__":
