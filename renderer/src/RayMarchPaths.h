@@ -23,7 +23,7 @@ const char* marchPathName(MarchPath path);
 // Samples [i0, i1) of ray s (all before the last sample, none in an empty brick) on `path`,
 // composited into acc: the index of the sample that terminated the ray, or -1. Throws
 // eigenpack::Error for a path this build did not compile.
-int marchRunOn(MarchPath path, const VolumeView& v, const TfLut& lut, const MarchParams& mp, const RaySetup& s,
-               int i0, int i1, float acc[4]);
+int marchRunOn(MarchPath path, const VolumeView& v, const TfLut& lut, const MarchParams& mp,
+               const RaySetup& s, int i0, int i1, float acc[4]);
 
 } // namespace eigenpack::detail
