@@ -6,6 +6,7 @@
 #include "CommandSupport.h"
 #include "Commands.h"
 #include "Progress.h"
+#include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/Budget.h"
@@ -23,6 +24,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <map>
 #include <memory>
@@ -46,6 +48,7 @@ struct BakeOptions {
     bool renderStream = false;  // render the project band by band into the streaming bake
     int bandCells = 1;          // rows of cells per band with --render-stream
     std::string device = "cpu"; // --render-stream: cpu, or cuda (the whole bake on the GPU)
+    double alphaWeight = kAlphaSeparateWeight; // --alpha separate: the planner's weight of alpha
     bool scoreStepGiven = false, rdMaxKGiven = false;
 };
 
@@ -125,6 +128,10 @@ void runBake(const BakeOptions& o) {
             "--device cuda: this build has no CUDA (configure with -DEIGENPACK_WITH_CUDA=ON on a machine "
             "with the CUDA toolkit)");
 #endif
+    const bool alphaSeparate = o.overrides.alpha == "separate";
+    if (alphaSeparate && o.renderStream)
+        throw Error("--alpha separate bakes from the views in memory: leave out --render-stream");
+    if (!(o.alphaWeight >= 0)) throw Error("--alpha-weight must be >= 0");
     if (o.renderStream && fs::is_directory(o.input))
         throw Error(fs::path(o.input),
                     "--render-stream renders a project: give its project file, not an image folder");
@@ -150,7 +157,9 @@ void runBake(const BakeOptions& o) {
     std::printf("bake     %s: %d views of %d x %d%s, %d px cells, %s, %s, %s\n", name.c_str(), viewCount,
                 width, height, project ? " (rendered in bands)" : "", settings.cellSize,
                 settings.channelMode == ChannelMode::JointRgba
-                    ? (settings.dropAlpha ? "joint RGB (alpha dropped)" : "joint RGBA")
+                    ? (alphaSeparate        ? "joint RGBA, alpha separate"
+                       : settings.dropAlpha ? "joint RGB (alpha dropped)"
+                                            : "joint RGBA")
                     : (settings.dropAlpha ? "per channel, RGB (alpha dropped)" : "per channel"),
                 settings.budget.mode == BudgetMode::FixedK
                     ? ("fixed k = " + std::to_string(settings.budget.fixedK)).c_str()
@@ -208,6 +217,25 @@ void runBake(const BakeOptions& o) {
             bar->finish();
         printStreamStats(st, viewCount, width, height);
         bakeSeconds = st.bakeSeconds;
+    } else if (alphaSeparate) {
+        // RGB components and alpha-only components (AlphaSplit.h), planned with alpha's weight.
+        const AlphaRows rows =
+            std::getenv("EIGENPACK_ALPHA_ZERO_ROWS") ? AlphaRows::Zero : AlphaRows::Regressed;
+        PackModel full =
+            std::getenv("EIGENPACK_ALPHA_WEIGHTED")
+                ? bakePackAlphaWeighted(set, fullBakeSettings(request), o.alphaWeight, progress)
+                : bakePackAlphaSeparate(set, fullBakeSettings(request), o.alphaWeight, rows, progress);
+        set = ImageSet{};
+        for (auto& [stage, bar] : bars)
+            bar->finish();
+        bakeSeconds = secondsSince(tBake);
+        if (request.rd.active()) {
+            const RdOptions options = rdOptions(request.rd);
+            const RdPlanner planner(full, rdPlannerSteps(request.rd), o.alphaWeight, options.int8Basis);
+            baked = planBudget(planner, request.rd, progress);
+        } else {
+            baked = applyBudget(std::move(full), request, progress);
+        }
     } else {
         // The views go once the PCA is done: planning needs only the baked model.
         baked = bakeProject(std::move(set), request, progress, [&] {
@@ -301,6 +329,10 @@ void addBakeCommand(CLI::App& app) {
            "--device", options->device,
            "With --render-stream: cpu, or cuda to render and bake on the GPU (a CUDA build; the views "
            "never reach the host)")
+        ->capture_default_str();
+    cmd->add_option("--alpha-weight", options->alphaWeight,
+                    "With --alpha separate: the budget's weight of alpha's squared error beside one RGB "
+                    "value's (1: composited over grey 0.58; 3: over white; 0: alpha only as the mean)")
         ->capture_default_str();
     cmd->callback([options, step, maxK] {
         options->scoreStepGiven = step->count() > 0;

@@ -30,8 +30,12 @@ void addBakeOverrideOptions(CLI::App& cmd, BakeOverrides& o) {
     cmd.add_option("--max-k", o.maxK, "Upper bound on k per cell");
     cmd.add_option("--channels", o.channelMode, "joint-rgba (default) or per-channel")
         ->check(CLI::IsMember(settingNames(kChannelModeNames)));
-    cmd.add_option("--alpha", o.alpha, "keep (default) or drop: bake RGB only, alpha reconstructs as 0")
-        ->check(CLI::IsMember(settingNames(kAlphaNames)));
+    std::vector<std::string> alphaNames = settingNames(kAlphaNames);
+    alphaNames.push_back("separate");
+    cmd.add_option("--alpha", o.alpha,
+                   "keep (default), drop (bake RGB only, alpha reconstructs as 0) or separate (alpha "
+                   "components apart from RGB's, the budget weighs alpha by --alpha-weight)")
+        ->check(CLI::IsMember(alphaNames));
     cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")
         ->check(CLI::IsMember(settingNames(kStorageNames)));
 }
@@ -49,7 +53,10 @@ BakeSettings applyOverrides(BakeSettings s, const BakeOverrides& o) {
     }
     if (o.maxK) s.budget.maxK = *o.maxK;
     if (!o.channelMode.empty()) s.channelMode = parseSetting(kChannelModeNames, o.channelMode, "--channels");
-    if (!o.alpha.empty()) s.dropAlpha = parseSetting(kAlphaNames, o.alpha, "--alpha");
+    if (o.alpha == "separate")
+        s.dropAlpha = false; // the RGB part drops it, AlphaSplit.h adds its own components
+    else if (!o.alpha.empty())
+        s.dropAlpha = parseSetting(kAlphaNames, o.alpha, "--alpha");
     if (!o.storage.empty()) s.storage = parseSetting(kStorageNames, o.storage, "--storage");
     if (s.cellSize < 1) throw Error("--cell must be at least 1");
     if (s.budget.fixedK < 0) throw Error("--k must not be negative");

@@ -28,7 +28,7 @@ struct BakeOverrides {
     std::optional<double> explainedVariance;
     std::optional<int> maxK;
     std::string channelMode; // joint-rgba | per-channel
-    std::string alpha;       // keep | drop
+    std::string alpha;       // keep | drop | separate (BakeCommand: AlphaSplit.h; applyOverrides keeps alpha)
     std::string storage;     // fp16 | fp32
 };
 void addBakeOverrideOptions(CLI::App& cmd, BakeOverrides& o);

@@ -5,6 +5,7 @@
 #include "Commands.h"
 #include "Progress.h"
 #include "RuntimeFigures.h"
+#include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackInfo.h"
 #include "eigenpack/core/ViewSet.h"
@@ -182,6 +183,7 @@ void runEval(const EvalOptions& o) {
     eo.progress = [&](int done, int) { progress.update(done); };
     const SetMetrics s = evaluatePack(m, truth, eo);
     progress.finish();
+    const AlphaMetrics alpha = measureAlpha(m, truth); // reconstructions without seam smoothing
 
     if (!o.heatMap.empty()) {
         reconstructView(m, s.worstPsnrView, image);
@@ -215,6 +217,11 @@ void runEval(const EvalOptions& o) {
         j["ssim_uniform7_mean"] = s.ssimUniform7Mean;
         j["ssim_uniform7_worst"] = s.ssimUniform7Worst;
         j["worst_psnr_view"] = s.worstPsnrView;
+        j["alpha"] = {{"psnr", num(alpha.psnr)},
+                      {"max_error", alpha.maxError},
+                      {"coverage_agreement", alpha.coverageAgreement},
+                      {"silhouette_agreement", alpha.silhouetteAgreement},
+                      {"psnr_over_white", num(alpha.psnrOverWhite)}};
         j["worst_ssim_view"] = s.worstSsimView;
         j["pack_bytes"] = p.bytes.size();
         j["ms_per_frame"] = msPerFrame;
@@ -252,6 +259,11 @@ void runEval(const EvalOptions& o) {
                 s.ssimWorst, s.worstSsimView);
     std::printf("  SSIM7  mean %.4f      worst %.4f              [scikit-image default, 7x7 uniform]\n",
                 s.ssimUniform7Mean, s.ssimUniform7Worst);
+    std::printf(
+        "  alpha  PSNR %6.2f dB   max error %.4f   coverage (alpha >= 0.5) agrees at %.4f%% of pixels, "
+        "%.3f%% of the silhouette's   RGB over white %6.2f dB\n",
+        finiteOr(alpha.psnr, 999), alpha.maxError, 100.0 * alpha.coverageAgreement,
+        100.0 * alpha.silhouetteAgreement, finiteOr(alpha.psnrOverWhite, 999));
     std::printf("  pack   %s:", formatBytes(double(p.bytes.size())).c_str());
     for (const auto& sec : sections)
         std::printf("  %s %s", sec.id.c_str(), formatBytes(double(sec.bytes)).c_str());
