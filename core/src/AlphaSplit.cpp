@@ -8,8 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <mutex>
 #include <numeric>
 #include <string>
@@ -21,14 +19,14 @@ namespace {
 // One block's alpha model: its mean, the alpha row of each RGB component (regressed, or 0), and
 // the PCA of what those leave: rows (pixels), eigenvalues and scores (views x rows, row-major).
 struct AlphaPart {
-    std::vector<float> mean;        // pixels
-    std::vector<float> rgbAlphaRow; // kRgb x pixels: alpha values of the RGB components' rows
+    std::vector<float> mean;            // pixels
+    std::vector<float> rgbAlphaRow;     // kRgb x pixels: alpha values of the RGB components' rows
     std::vector<double> rgbAlphaEnergy; // kRgb: alpha scatter each RGB component explains
-    std::vector<float> basis;       // rows x pixels
+    std::vector<float> basis;           // rows x pixels
     std::vector<double> eigenvalues;
-    std::vector<float> scores;      // views x rows
-    double totalEnergy = 0;         // alpha scatter about the mean
-    double squaredNorm = 0;         // sum of alpha^2 (the energy of an Empty block)
+    std::vector<float> scores; // views x rows
+    double totalEnergy = 0;    // alpha scatter about the mean
+    double squaredNorm = 0;    // sum of alpha^2 (the energy of an Empty block)
     int rows = 0;
 };
 
@@ -114,8 +112,8 @@ AlphaPart alphaPart(const ImageSet& images, const BlockModel& b, const float* rg
 
 } // namespace
 
-PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, double alphaWeight, int alphaMaxK,
-                               AlphaRows alphaRows, int threads) {
+PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, double alphaWeight,
+                               int alphaMaxK, AlphaRows alphaRows, int threads) {
     if (!(alphaWeight >= 0)) throw Error("separate alpha: the alpha weight must be >= 0");
     if (rgb.channelMode != ChannelMode::JointRgba)
         throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
@@ -206,23 +204,6 @@ PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, dou
         offset[b] = perView;
         perView += uint32_t(dst.k);
     }
-    if (std::getenv("EIGENPACK_ALPHA_DEBUG")) {
-        double rgbE = 0, aE = 0, aReg = 0, aReg8 = 0;
-        int alphaRankZero = 0, nonEmpty = 0;
-        for (size_t b = 0; b < blocks; ++b) {
-            if (rgb.blocks[b].kind == BlockKind::Empty) continue;
-            ++nonEmpty;
-            rgbE += rgb.blocks[b].totalEnergy;
-            aE += parts[b].totalEnergy;
-            for (size_t j = 0; j < parts[b].rgbAlphaEnergy.size(); ++j) {
-                aReg += parts[b].rgbAlphaEnergy[j];
-                if (j < 4) aReg8 += parts[b].rgbAlphaEnergy[j];
-            }
-            alphaRankZero += parts[b].rows == 0;
-        }
-        std::fprintf(stderr, "alpha debug: %d non-empty blocks, %d with no alpha variance; scatter RGB %.4g, alpha %.4g, explained by RGB scores %.4g (first 4: %.4g)\n",
-                     nonEmpty, alphaRankZero, rgbE, aE, aReg, aReg8);
-    }
     out.scoreOffset = offset;
     out.scoresPerView = perView;
     out.scores.assign(size_t(views) * size_t(perView), 0.0f);
@@ -249,7 +230,8 @@ PackModel bakePackAlphaSeparate(const ImageSet& images, const BakeSettings& sett
     BakeSettings rgbSettings = settings;
     rgbSettings.dropAlpha = true;
     const PackModel rgb = bakePack(images, rgbSettings, progress);
-    const int kMax = settings.budget.mode == BudgetMode::FixedK ? settings.budget.fixedK : settings.budget.maxK;
+    const int kMax =
+        settings.budget.mode == BudgetMode::FixedK ? settings.budget.fixedK : settings.budget.maxK;
     if (progress.cancel && progress.cancel->load()) throw Error("bake cancelled");
     return mergeAlphaComponents(rgb, images, alphaWeight, std::max(1, kMax), alphaRows, settings.threads);
 }
@@ -321,7 +303,8 @@ AlphaMetrics measureAlpha(const PackModel& pack, const ImageSet& truth, int thre
                 s.sq += e * e;
                 s.maxError = std::max(s.maxError, std::abs(e));
                 for (int c = 0; c < 3; ++c) {
-                    const double w = (double(r[c]) + 1.0 - double(r[3])) - (double(t[c]) + 1.0 - double(t[3]));
+                    const double w =
+                        (double(r[c]) + 1.0 - double(r[3])) - (double(t[c]) + 1.0 - double(t[3]));
                     s.white += w * w;
                 }
                 const bool inT = t[3] >= 0.5f, inR = r[3] >= 0.5f;

@@ -24,7 +24,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <ctime>
 #include <map>
 #include <memory>
@@ -218,13 +217,12 @@ void runBake(const BakeOptions& o) {
         printStreamStats(st, viewCount, width, height);
         bakeSeconds = st.bakeSeconds;
     } else if (alphaSeparate) {
-        // RGB components and alpha-only components (AlphaSplit.h), planned with alpha's weight.
-        const AlphaRows rows =
-            std::getenv("EIGENPACK_ALPHA_ZERO_ROWS") ? AlphaRows::Zero : AlphaRows::Regressed;
+        // Joint PCA in the planner's metric (alpha scaled by sqrt(weight)); weight 0: the RGB-only
+        // PCA with alpha regressed on its scores (AlphaSplit.h). Planned with the same weight.
         PackModel full =
-            std::getenv("EIGENPACK_ALPHA_WEIGHTED")
+            o.alphaWeight > 0
                 ? bakePackAlphaWeighted(set, fullBakeSettings(request), o.alphaWeight, progress)
-                : bakePackAlphaSeparate(set, fullBakeSettings(request), o.alphaWeight, rows, progress);
+                : bakePackAlphaSeparate(set, fullBakeSettings(request), 0.0, AlphaRows::Regressed, progress);
         set = ImageSet{};
         for (auto& [stage, bar] : bars)
             bar->finish();
@@ -330,9 +328,11 @@ void addBakeCommand(CLI::App& app) {
            "With --render-stream: cpu, or cuda to render and bake on the GPU (a CUDA build; the views "
            "never reach the host)")
         ->capture_default_str();
-    cmd->add_option("--alpha-weight", options->alphaWeight,
-                    "With --alpha separate: the budget's weight of alpha's squared error beside one RGB "
-                    "value's (1: composited over grey 0.58; 3: over white; 0: alpha only as the mean)")
+    cmd->add_option(
+           "--alpha-weight", options->alphaWeight,
+           "With --alpha separate: the PCA's and the budget's weight of alpha's squared error beside "
+           "one RGB value's (3 g^2 for a background of grey g: 0 black, alpha regressed on the RGB "
+           "components at no score bytes; 0.03 grey 0.1; 3 white; 1 is --alpha keep's PCA)")
         ->capture_default_str();
     cmd->callback([options, step, maxK] {
         options->scoreStepGiven = step->count() > 0;

@@ -1,6 +1,5 @@
-#include "eigenpack/core/AlphaSplit.h"
-
 #include "BakeTestSupport.h"
+#include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/player/Error.h"
@@ -119,8 +118,9 @@ TEST(AlphaSplit, RegressedRowsExplainAlphaTheirEigenvaluesPrice) {
         for (int j = 0; j < m.k; ++j) {
             double rgbSq = 0;
             for (int i = 0; i < n; ++i)
-                if (i % 4 != 3) rgbSq += double(m.basis[size_t(j) * size_t(n) + size_t(i)]) *
-                                         double(m.basis[size_t(j) * size_t(n) + size_t(i)]);
+                if (i % 4 != 3)
+                    rgbSq += double(m.basis[size_t(j) * size_t(n) + size_t(i)]) *
+                             double(m.basis[size_t(j) * size_t(n) + size_t(i)]);
             if (rgbSq == 0) break;
             k[b] = j + 1;
         }
@@ -190,7 +190,8 @@ TEST(AlphaSplit, PlannedPackReadsBackAsTheModel) {
     const PackModel full = bakePackAlphaSeparate(set, s, 1.0);
     RdOptions o;
     o.target = RdTargetKind::Bytes;
-    o.bytes = double(serializePack(truncatePack(full, std::vector<int>(full.blocks.size(), 0))).size()) + 3000;
+    o.bytes =
+        double(serializePack(truncatePack(full, std::vector<int>(full.blocks.size(), 0))).size()) + 3000;
     o.alphaWeight = 1.0;
     const RdResult r = rateDistortionPack(full, o);
     const PackModel read = parsePack(r.file);

@@ -1,12 +1,16 @@
-// Alpha modelled apart from RGB (`eigenpack bake --alpha separate`, issue 16 item 5): every joint
-// RGBA block gets RGB components (alpha values 0) from the RGB-only bake and alpha-only
-// components (RGB values 0) from a PCA of the block's alpha alone; the mean keeps RGBA. The pack
-// is an ordinary joint RGBA pack (same format, same runtime layout: every reader, backend and
-// player reconstructs it as is), but no component mixes alpha into RGB, so the budget spends on
-// alpha only what alpha's own error (times the planner's alpha weight) is worth.
-//
-// Most cells' alpha is 0 in every view (Empty), 1 in every view (no alpha component at all) or
-// close to binary coverage, so a block needs few alpha components.
+// Alpha that costs little (`eigenpack bake --alpha separate [--alpha-weight W]`, issue 16 item 5).
+// Today's joint RGBA bake gives alpha the weight of an RGB value in the PCA but 0 in the planner:
+// the components and their scores carry alpha's scatter (on the shared volumes about half of
+// RGB's), so at equal bytes the scores are coarser and the RGB error larger (engine, 7 MB:
+// -3.4 dB against the RGB-only pack). Here the PCA uses the planner's own metric, RGB error plus
+// W times alpha error: alpha is scaled by sqrt(W) for the PCA (bakePackAlphaWeighted), so each
+// component's eigenvalue is exactly what the planner, given the same W, gains by keeping it. With
+// W = 0 (bakePackAlphaSeparate, AlphaRows::Regressed) the components are the RGB-only bake's and
+// each row's alpha values are the least-squares fit of alpha on the component's scores: alpha
+// then costs only its row values and its mean, no score. The pack is an ordinary joint RGBA pack
+// (same format and runtime layout: every reader, backend and player reconstructs it as is); its
+// rows are orthonormal on RGB but not unit vectors (the alpha part), which nothing relies on.
+// docs/compression.md ("Alpha separate") has the measurements.
 #pragma once
 
 #include "eigenpack/core/Bake.h"
@@ -15,12 +19,12 @@
 
 namespace eigenpack {
 
-// The planner's weight of alpha's squared error beside one RGB value's for separate alpha. An
-// alpha error e over a background of grey g moves each of the three composited channels by
-// g e, so its squared error counts 3 g^2 e^2 against the RGB MSE: 1 is a background of grey
-// 0.58, between black (0: alpha is invisible) and white (3). docs/compression.md ("Alpha
-// separate") has the measured choice.
-inline constexpr double kAlphaSeparateWeight = 1.0;
+// The default weight of alpha's squared error beside one RGB value's with separate alpha. An
+// alpha error e composited over a background of grey g moves each of the three channels by g e,
+// so it counts 3 g^2 e^2 against the RGB MSE: W = 3 g^2 (0: a black background, where alpha is
+// invisible, as the RGB PSNR of every comparison measures; 0.03: grey 0.1; 3: white). 0 is the
+// only weight measured within 1 dB of the RGB-only packs at every rate (docs/compression.md).
+inline constexpr double kAlphaSeparateWeight = 0.0;
 
 // What the RGB components' rows hold on alpha.
 enum class AlphaRows {
@@ -37,22 +41,24 @@ enum class AlphaRows {
 // The merged pack of `rgb` (bakePack with dropAlpha, joint RGBA) and the alpha PCA of `images`
 // over the same blocks (Empty blocks stay Empty). Per block at most alphaMaxK alpha components
 // (0: as many as the rank), every one of positive eigenvalue. A block's components are ordered by
-// weighted eigenvalue (RGB: lambda, alpha: alphaWeight lambda), descending, ties RGB first, so a
-// budget's truncation to k keeps the k worth most to the planner with that weight. The basis rows
-// are orthonormal (RGB and alpha rows are disjoint in support), scores are the projections of
-// the centred values, eigenvalues, totalEnergy and discardedEnergy are the sums of both parts:
+// weighted gain (RGB: lambda plus alphaWeight times the alpha scatter its regressed row explains,
+// alpha: alphaWeight lambda), descending, ties RGB first, so a budget's truncation to k keeps the
+// k worth most to the planner with that weight. Scores are the projections of the centred
+// values; eigenvalues are the scores' scatter; totalEnergy and discardedEnergy the sums of both parts:
 // with every component kept the pack reconstructs the views' alpha to the bake's rounding.
 // Throws Error for a per-channel or mismatched `rgb`, a set whose size differs, or
 // alphaWeight < 0.
 PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, double alphaWeight,
-                               int alphaMaxK = 0, AlphaRows alphaRows = AlphaRows::Regressed, int threads = 0);
+                               int alphaMaxK = 0, AlphaRows alphaRows = AlphaRows::Regressed,
+                               int threads = 0);
 
 // The whole full bake with separate alpha: bakePack(images, settings with dropAlpha) and
 // mergeAlphaComponents with settings' k bound (fixedK for FixedK, maxK otherwise) for alpha too.
 // settings.dropAlpha must be false; settings.channelMode JointRgba. Alpha components are kept
 // as FixedK keeps them (min(k bound, rank)) whatever the budget mode: the planner chooses.
 PackModel bakePackAlphaSeparate(const ImageSet& images, const BakeSettings& settings, double alphaWeight,
-                                AlphaRows alphaRows = AlphaRows::Regressed, const BakeProgress& progress = {});
+                                AlphaRows alphaRows = AlphaRows::Regressed,
+                                const BakeProgress& progress = {});
 
 // Joint RGBA PCA in the planner's metric: alpha scaled by sqrt(alphaWeight) for the PCA (and the
 // Empty threshold with it), the rows' and means' alpha scaled back after, so a component's RGB
