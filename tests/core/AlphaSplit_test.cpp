@@ -2,9 +2,11 @@
 #include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/player/CpuSimdReconstructor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackReader.h"
 #include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/player/RuntimePack.h"
 
 #include <gtest/gtest.h>
 
@@ -195,14 +197,24 @@ TEST(AlphaSplit, PlannedPackReadsBackAsTheModel) {
     o.alphaWeight = 1.0;
     const RdResult r = rateDistortionPack(full, o);
     const PackModel read = parsePack(r.file);
-    ImageRGBA a, b;
+    // The runtime layout (fp32 basis) and the SIMD backend: the reference's values.
+    const RuntimePack runtime = buildRuntimePack(read, StorageType::Float32);
+    CpuSimdReconstructor simd(runtime, 1);
+    ImageRGBA a, b, c;
+    int alphaValues = 0;
     for (int v = 0; v < set.size(); v += 7) {
         reconstructView(r.pack, v, a);
         reconstructView(read, v, b);
+        simd.reconstruct(v, c);
         ASSERT_EQ(a.rgba.size(), b.rgba.size());
-        for (size_t i = 0; i < a.rgba.size(); ++i)
+        ASSERT_EQ(a.rgba.size(), c.rgba.size());
+        for (size_t i = 0; i < a.rgba.size(); ++i) {
             ASSERT_NEAR(a.rgba[i], b.rgba[i], 2e-3) << v << " " << i;
+            ASSERT_NEAR(b.rgba[i], c.rgba[i], 1e-5) << v << " " << i;
+            alphaValues += i % 4 == 3 && c.rgba[i] > 0.3f;
+        }
     }
+    EXPECT_GT(alphaValues, 0); // alpha is reconstructed, not dropped
 }
 
 TEST(AlphaSplit, RefusesPerChannelAndMismatchedViews) {
