@@ -47,6 +47,8 @@ BlockPca leadingComponents(const BlockPcaSolver& solver, const BudgetSettings& b
     }
 }
 
+} // namespace
+
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // One block's share of the bake: fills the block in place and returns its scores, views x k
@@ -70,8 +72,6 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
     const bool transparent = !alphaOnly && isTransparent(set, at, s.budget.transparentAlpha);
     return bakeGatheredBlock(buffer, views, transparent, s, block);
 }
-
-} // namespace
 
 std::vector<float> bakeGatheredBlock(std::vector<float>& buffer, int views, bool transparent,
                                      const BakeSettings& s, BlockModel& block) {
@@ -288,3 +288,83 @@ void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& bloc
 }
 
 } // namespace eigenpack::detail
+
+namespace eigenpack {
+
+void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackModel& pack,
+                  const std::vector<int>& blocks, const std::vector<int>& k, const BakeProgress& progress) {
+    if (blocks.size() != k.size()) throw Error("regrow: one k per block needed");
+    if (images.size() != int(pack.viewAzEl.size()) || images.width() != int(pack.imageWidth) ||
+        images.height() != int(pack.imageHeight))
+        throw Error("regrow: the images are not the pack's views");
+    const int blockCount = int(pack.blocks.size());
+    for (size_t i = 0; i < blocks.size(); ++i) {
+        if (blocks[i] < 0 || blocks[i] >= blockCount)
+            throw Error("regrow: block " + std::to_string(blocks[i]) + " outside the pack");
+        if (k[i] < 1) throw Error("regrow: k must be at least 1, got " + std::to_string(k[i]));
+    }
+    if (blocks.empty()) return;
+    auto cancelled = [&] { return progress.cancel && progress.cancel->load(); };
+    std::vector<std::vector<float>> grown(blocks.size());
+    std::vector<BlockModel> models(blocks.size());
+    std::vector<std::vector<float>> buffers(size_t(parallelThreads(settings.threads)));
+    std::mutex lock;
+    int done = 0;
+    try {
+        parallelFor(
+            blocks.size(),
+            [&](size_t i, int worker) {
+                if (cancelled()) throw Error("bake cancelled");
+                BakeSettings s = settings;
+                s.budget.mode = BudgetMode::FixedK;
+                s.budget.fixedK = k[i];
+                s.budget.maxK = std::max(s.budget.maxK, k[i]);
+                models[i] = pack.blocks[size_t(blocks[i])];
+                grown[i] = detail::bakeBlock(images, 0, s, models[i], buffers[size_t(worker)]);
+                std::lock_guard guard(lock);
+                ++done;
+                if (progress.report) progress.report("grow", done, int(blocks.size()));
+            },
+            settings.threads);
+    } catch (...) {
+        if (cancelled()) throw Error("bake cancelled");
+        throw;
+    }
+    if (cancelled()) throw Error("bake cancelled");
+
+    // The scores re-packed view-major with the grown blocks' new counts.
+    std::vector<int> grownAt(size_t(blockCount), -1);
+    for (size_t i = 0; i < blocks.size(); ++i)
+        grownAt[size_t(blocks[i])] = int(i);
+    std::vector<uint32_t> offset(static_cast<size_t>(blockCount));
+    uint64_t perView = 0;
+    for (int b = 0; b < blockCount; ++b) {
+        offset[size_t(b)] = uint32_t(perView);
+        const int g = grownAt[size_t(b)];
+        perView += uint64_t(g < 0 ? pack.blocks[size_t(b)].k : models[size_t(g)].k);
+    }
+    if (perView > UINT32_MAX) throw Error("bake: more than 2^32 scores per view");
+    const size_t views = pack.viewAzEl.size();
+    std::vector<float> scores(views * perView);
+    parallelFor(views, [&](size_t v, int) {
+        const float* src = pack.scores.data() + v * pack.scoresPerView;
+        float* dst = scores.data() + v * perView;
+        for (int b = 0; b < blockCount; ++b) {
+            const int g = grownAt[size_t(b)];
+            if (g < 0) {
+                std::copy_n(src + pack.scoreOffset[size_t(b)], pack.blocks[size_t(b)].k,
+                            dst + offset[size_t(b)]);
+            } else {
+                const size_t n = size_t(models[size_t(g)].k);
+                std::copy_n(grown[size_t(g)].begin() + ptrdiff_t(v * n), n, dst + offset[size_t(b)]);
+            }
+        }
+    });
+    for (size_t i = 0; i < blocks.size(); ++i)
+        pack.blocks[size_t(blocks[i])] = std::move(models[i]);
+    pack.scoreOffset = std::move(offset);
+    pack.scoresPerView = uint32_t(perView);
+    pack.scores = std::move(scores);
+}
+
+} // namespace eigenpack

@@ -65,6 +65,11 @@ void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettin
 std::vector<float> bakeGatheredBlock(std::vector<float>& buffer, int views, bool transparent,
                                      const BakeSettings& settings, BlockModel& block);
 
+// One block gathered from `source` (whose images hold the view rows from sourceFirstRow on)
+// and baked (bakeGatheredBlock); `buffer` is scratch. What bakeBlockRange and regrowBlocks run.
+std::vector<float> bakeBlock(const ImageSet& source, int sourceFirstRow, const BakeSettings& settings,
+                             BlockModel& block, std::vector<float>& buffer);
+
 // Fills pack.scoreOffset, scoresPerView and scores (view-major) from the per-block scores.
 void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& blockScores);
 

@@ -1206,6 +1206,81 @@ RdResult RdPlanner::pack(const RdOptions& o, const RdPlanProgress& progress) con
     return code(plan(o, progress), o);
 }
 
+double rdPlanSlope(const RdPlanner& planner, const RdPlan& plan) {
+    const RdProblem& problem = planner.problem(plan.candidate);
+    if (plan.k.size() != problem.steps.size())
+        throw Error("rate-distortion: the plan is not one of this planner's");
+    double slope = std::numeric_limits<double>::infinity();
+    bool any = false;
+    for (const RdSegment& s : rdSegments(problem.steps)) {
+        if (s.kTo > plan.k[size_t(s.block)] || !(s.bytes > 0)) continue;
+        slope = std::min(slope, s.gain / s.bytes);
+        any = true;
+    }
+    return any ? slope : 0.0;
+}
+
+std::vector<int> rdCappedBlocks(const RdPlanner& planner, const RdPlan& plan, int maxK) {
+    const PackModel& full = planner.model();
+    const RdProblem& problem = planner.problem(plan.candidate);
+    const double slope = rdPlanSlope(planner, plan);
+    const int views = full.viewCount();
+    std::vector<int> capped;
+    for (size_t b = 0; b < full.blocks.size(); ++b) {
+        const BlockModel& m = full.blocks[b];
+        if (m.kind != BlockKind::Pca || plan.k[b] != m.k || m.k >= maxK) continue;
+        if (m.k >= std::min(m.valueCount(), views)) continue; // the rank bound
+        // Rounding leaves a hair of "discarded" energy in a block whose rank was reached.
+        if (!(m.discardedEnergy > kRdGrowthTolerance * m.totalEnergy)) continue;
+        double cheapest = std::numeric_limits<double>::infinity();
+        for (const RdStep& st : problem.steps[b])
+            if (st.bytes > 0) cheapest = std::min(cheapest, st.bytes);
+        if (!std::isfinite(cheapest) || m.discardedEnergy >= slope * cheapest) capped.push_back(int(b));
+    }
+    return capped;
+}
+
+RdGrownPlan rdPlanGrowing(const ImageSet& images, const BakeSettings& bake, PackModel& full,
+                          const std::vector<float>& steps, double alphaWeight, bool int8Basis,
+                          bool transformBasis, const RdOptions& options, const RdGrowth& growth,
+                          const RdPlanProgress& progress) {
+    RdGrownPlan out;
+    auto replan = [&] {
+        const auto t0 = std::chrono::steady_clock::now();
+        out.planner = std::make_unique<RdPlanner>(full, steps, alphaWeight, int8Basis, transformBasis);
+        out.plan = out.planner->plan(options, progress);
+        return secondsSince(t0);
+    };
+    replan();
+    if (!growth.enabled) return out;
+    const int bound = growth.maxK > 0 ? growth.maxK : std::numeric_limits<int>::max();
+    const int views = full.viewCount();
+    for (;;) {
+        const std::vector<int> capped = rdCappedBlocks(*out.planner, out.plan, bound);
+        out.stats.cappedLeft = int(capped.size());
+        if (capped.empty() || out.stats.rounds >= growth.maxRounds) break;
+        std::vector<int> k(capped.size());
+        int before = 0;
+        for (size_t i = 0; i < capped.size(); ++i) {
+            const BlockModel& m = full.blocks[size_t(capped[i])];
+            before += m.k;
+            k[i] = std::min({2 * m.k, bound, m.valueCount(), views});
+        }
+        out.planner.reset(); // it references `full`, which the re-bake changes
+        const auto t0 = std::chrono::steady_clock::now();
+        regrowBlocks(images, bake, full, capped, k);
+        out.stats.bakeSeconds += secondsSince(t0);
+        int after = 0;
+        for (int b : capped)
+            after += full.blocks[size_t(b)].k;
+        ++out.stats.rounds;
+        out.stats.blocksGrown += int(capped.size());
+        out.stats.componentsAdded += after - before;
+        out.stats.planSeconds += replan();
+    }
+    return out;
+}
+
 RdResult rateDistortionPack(const PackModel& full, const RdOptions& o) {
     std::vector<float> steps = o.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{o.scoreStep};
     return RdPlanner(full, std::move(steps), o.alphaWeight, o.int8Basis, o.transformBasis).pack(o);

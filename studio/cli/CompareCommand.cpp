@@ -35,6 +35,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -154,6 +155,8 @@ struct CompareRun {
     std::vector<ComparePoint> points;
     std::string notes;
     PackModel rdFull;                    // the rate-distortion source bake
+    BakeSettings rdBake;                 // its settings (the re-bakes of capped cells use them)
+    PackModel grownFloat, grownQ;        // rdFull grown for the largest budget (float, quantised)
     std::unique_ptr<RdPlanner> qPlanner; // quantised-score planner over rdFull (references it)
     RdResult focus;                      // one representative v2 pack
     std::string focusName, rdTable, seamTable, codingNote, novelTable;
@@ -299,6 +302,7 @@ void CompareRun::rateDistortionStudy() {
     std::printf("bake     rate-distortion source (%d px, %s, k up to %d, fp16)\n", o.cell, joint, o.maxK);
     std::fflush(stdout);
     auto tBake = std::chrono::steady_clock::now();
+    rdBake = rb;
     BakeRequest source;
     source.bake = rb;
     rdFull = bakeProject(set, source).pack;
@@ -317,14 +321,51 @@ void CompareRun::rateDistortionStudy() {
 
     rdTable = "| scores | budget | step | predicted PSNR | measured PSNR | bytes | mean k "
               "|\n|---|---|---|---|---|---|---|\n";
-    auto runBudgets = [&](const RdPlanner& planner, const std::string& method, const char* label) {
+    // Budgets whose plan keeps every baked component of a cell where the next would still pay are
+    // planned over rdFull grown for the largest budget (rdPlanGrowing): its re-baked cells hold the
+    // components any smaller budget's capped cells want. Other budgets: rdFull's plan as is.
+    const uint64_t topBudget = budgets.empty() ? 0 : *budgets.rbegin();
+    int grownBudgets = 0;
+    std::string growthNote;
+    auto grow = [&](PackModel& grown, const std::vector<float>& steps, const char* label) {
+        std::unique_ptr<RdPlanner> planner;
+        if (!o.growth || topBudget == 0) return planner;
+        grown = full;
+        RdOptions top;
+        top.bytes = double(topBudget);
+        RdGrowth g;
+        g.maxK = o.growMaxK;
+        const auto t0 = std::chrono::steady_clock::now();
+        RdGrownPlan r;
+        try {
+            r = rdPlanGrowing(set, rdBake, grown, steps, 0, true, rdTransformBasisDefault(), top, g);
+        } catch (const Error&) {
+            return planner;
+        }
+        const KStats gs = kStatistics(grown);
+        growthNote += std::string(label) + " scores: " + std::to_string(r.stats.rounds) + " re-bakes of " +
+                      std::to_string(r.stats.blocksGrown) + " cells (+" +
+                      std::to_string(r.stats.componentsAdded) + " components, k up to " +
+                      std::to_string(gs.maxK) + ", " + std::to_string(r.stats.cappedLeft) +
+                      " still capped) for " + formatBytes(double(topBudget)) + " in " +
+                      fmt("%.0f", seconds(t0)) + " s; ";
+        if (r.stats.rounds > 0) planner = std::move(r.planner);
+        return planner;
+    };
+    auto runBudgets = [&](const RdPlanner& planner, const RdPlanner* grown, const std::string& method,
+                          const char* label) {
         for (uint64_t budget : budgets) {
-            RdBudgetSettings rd;
-            rd.mode = RdBudgetMode::Bytes;
-            rd.bytes = double(budget);
-            BakedPack r;
+            RdOptions options;
+            options.bytes = double(budget);
+            RdResult r;
             try {
-                r = planBudget(planner, rd);
+                RdPlan plan = planner.plan(options);
+                if (grown && !rdCappedBlocks(planner, plan, o.growMaxK > 0 ? o.growMaxK : INT_MAX).empty()) {
+                    r = grown->pack(options);
+                    ++grownBudgets;
+                } else {
+                    r = planner.code(plan, options);
+                }
             } catch (const Error&) {
                 continue; // below the k = 0 pack
             }
@@ -343,11 +384,24 @@ void CompareRun::rateDistortionStudy() {
     {
         std::printf("rd       float32 scores\n");
         const RdPlanner planner(full, {0.0f});
-        runBudgets(planner, "rd-float", "float");
+        const std::unique_ptr<RdPlanner> grown = grow(grownFloat, {0.0f}, "float");
+        runBudgets(planner, grown.get(), "rd-float", "float");
     }
     std::printf("rd       quantised, rANS-coded scores, coded basis and means (pack v3)\n");
     qPlanner = std::make_unique<RdPlanner>(full);
-    runBudgets(*qPlanner, "rd-v2", "v2");
+    {
+        const std::unique_ptr<RdPlanner> grown = grow(grownQ, {}, "v2");
+        runBudgets(*qPlanner, grown.get(), "rd-v2", "v2");
+    }
+    grownFloat = PackModel{};
+    grownQ = PackModel{};
+    if (o.growth)
+        notes += "Components beyond k_max " + std::to_string(o.maxK) + ": " + growthNote +
+                 std::to_string(grownBudgets) +
+                 " budgets planned over the grown bake (the others' plans keep no cell whole where more "
+                 "would pay).\n";
+    else
+        notes += "Components capped at k_max " + std::to_string(o.maxK) + " (`--compare-no-growth`).\n";
 }
 
 // The pack the seam, score-coding and novel-view studies look at.
@@ -639,6 +693,13 @@ void addCompareOptions(CLI::App& cmd, CompareOptions& o) {
         ->capture_default_str();
     cmd.add_option("--compare-max-k", o.maxK,
                    "Components baked per cell before the budget chooses (--compare)")
+        ->capture_default_str();
+    cmd.add_flag(
+        "!--compare-no-growth", o.growth,
+        "Cap the rate-distortion packs at --compare-max-k components per cell (default: a budget "
+        "whose plan keeps every component of a cell where the next still pays re-bakes that cell with more)");
+    cmd.add_option("--compare-grow-max-k", o.growMaxK,
+                   "Components per cell at most when a budget's plan grows the bake (0: the cell's rank)")
         ->capture_default_str();
     cmd.add_option("--thesis-cell", o.thesisCell, "Cell size of the thesis-settings packs (--compare)")
         ->capture_default_str();

@@ -18,6 +18,10 @@ struct CompareOptions {
     std::string project; // for novel views when input is a folder (the project that rendered it)
     int cell = 5;        // cell size of the rate-distortion packs
     int maxK = 48;       // components baked per cell before the budget chooses
+    // Cells a budget's plan keeps whole while their next component still pays are re-baked with
+    // more components (rdPlanGrowing), up to growMaxK (0: the cell's rank); false: capped at maxK.
+    bool growth = true;
+    int growMaxK = 0;
     int thesisCell = 10;
     std::vector<int> thesisK{4, 7, 13, 19};
     std::vector<double> extraBudgetsMb{0.5, 1, 2, 3, 4};

@@ -627,3 +627,120 @@ TEST(RateDistortion, TruncateWithAStepIsTruncateThenQuantise) {
     }
     EXPECT_THROW(truncatePack(full, k, -1.0f), Error);
 }
+
+namespace {
+
+PackModel bakeCapped(const ImageSet& set, int kMax, BakeSettings* settings = nullptr) {
+    BakeSettings s;
+    s.cellSize = 4;
+    s.storage = StorageType::Float32;
+    s.budget.mode = BudgetMode::FixedK;
+    s.budget.fixedK = kMax;
+    s.budget.maxK = kMax;
+    s.threads = 1;
+    if (settings) *settings = s;
+    return bakePack(set, s);
+}
+
+} // namespace
+
+TEST(RateDistortionGrowth, RegrownBlocksAreTheBakeWithThatK) {
+    const ImageSet set = syntheticSet();
+    BakeSettings s;
+    PackModel grown = bakeCapped(set, 3, &s);
+    const PackModel wide = bakeCapped(set, 12), narrow = bakeCapped(set, 3);
+    const std::vector<int> blocks{0, 3, 5};
+    regrowBlocks(set, s, grown, blocks, {12, 12, 12});
+    for (size_t b = 0; b < grown.blocks.size(); ++b) {
+        const BlockModel& g = grown.blocks[b];
+        const bool regrown = std::find(blocks.begin(), blocks.end(), int(b)) != blocks.end();
+        const BlockModel& ref = regrown ? wide.blocks[b] : narrow.blocks[b];
+        ASSERT_EQ(g.k, ref.k) << b;
+        EXPECT_EQ(g.eigenvalues, ref.eigenvalues) << b;
+        EXPECT_EQ(g.basis, ref.basis) << b;
+        EXPECT_EQ(g.discardedEnergy, ref.discardedEnergy) << b;
+        for (int v = 0; v < set.size(); ++v)
+            for (int j = 0; j < g.k; ++j)
+                ASSERT_EQ(grown.scores[size_t(v) * grown.scoresPerView + grown.scoreOffset[b] + size_t(j)],
+                          (regrown ? wide : narrow)
+                              .scores[size_t(v) * (regrown ? wide : narrow).scoresPerView +
+                                      (regrown ? wide : narrow).scoreOffset[b] + size_t(j)])
+                    << b << " " << v << " " << j;
+    }
+    EXPECT_THROW(regrowBlocks(set, s, grown, {int(grown.blocks.size())}, {4}), Error);
+    EXPECT_THROW(regrowBlocks(set, s, grown, {0}, {0}), Error);
+    EXPECT_THROW(regrowBlocks(set, s, grown, {0, 1}, {4}), Error);
+}
+
+TEST(RateDistortionGrowth, ABudgetAboveTheCapGetsTheNextEigenpairsAndLessError) {
+    const ImageSet set = syntheticSet();
+    BakeSettings s;
+    const PackModel capped = bakeCapped(set, 3, &s);
+    const PackModel uncapped = bakeCapped(set, 64); // full rank (29 for 30 views)
+    const RdPlanner cappedPlanner(capped, {0.0f});
+    const RdPlanner fullPlanner(uncapped, {0.0f});
+    RdOptions o;
+    o.bytes = 0.7 * double(serializePack(uncapped).size());
+    const RdPlan cappedPlan = cappedPlanner.plan(o);
+    ASSERT_FALSE(rdCappedBlocks(cappedPlanner, cappedPlan, 1000).empty());
+    EXPECT_TRUE(rdCappedBlocks(fullPlanner, fullPlanner.plan(o), 1000).empty()); // the rank is reached
+
+    PackModel grown = capped;
+    const RdGrownPlan g = rdPlanGrowing(set, s, grown, {0.0f}, 0, true, false, o);
+    EXPECT_GE(g.stats.rounds, 1);
+    EXPECT_GT(g.stats.componentsAdded, 0);
+    EXPECT_EQ(g.stats.cappedLeft, 0);
+    EXPECT_TRUE(rdCappedBlocks(*g.planner, g.plan, 1000).empty());
+    EXPECT_LT(g.plan.predicted.rgbSquaredError, 0.5 * cappedPlan.predicted.rgbSquaredError);
+    // As good as the plan over a bake of every component (growth only where the plan asks).
+    const RdPlan fullPlan = fullPlanner.plan(o);
+    EXPECT_LE(g.plan.predicted.rgbSquaredError, fullPlan.predicted.rgbSquaredError * 1.01 + 1e-12);
+
+    // The added components are the next eigenpairs: each block's spectrum is a prefix of the
+    // full-rank bake's, and what it drops is the rest of it.
+    for (size_t b = 0; b < grown.blocks.size(); ++b) {
+        const BlockModel& m = grown.blocks[b];
+        const BlockModel& ref = uncapped.blocks[b];
+        ASSERT_LE(m.k, ref.k) << b;
+        double rest = 0;
+        for (int j = 0; j < ref.k; ++j) {
+            if (j < m.k)
+                EXPECT_NEAR(m.eigenvalues[size_t(j)], ref.eigenvalues[size_t(j)], 1e-9 * ref.totalEnergy)
+                    << b;
+            else
+                rest += ref.eigenvalues[size_t(j)];
+        }
+        EXPECT_NEAR(m.discardedEnergy, rest + ref.discardedEnergy, 1e-9 * ref.totalEnergy + 1e-12) << b;
+    }
+    // Float scores: the coded pack's measured error is the discarded eigenvalues the plan predicts
+    // (up to the planner's estimate of the discarded tail's RGB share, 3/4 of a joint block's).
+    const RdResult r = g.planner->code(g.plan, o);
+    EXPECT_LE(r.bytes, uint64_t(o.bytes));
+    const double measured = measuredRgbSquaredError(set, r.pack);
+    EXPECT_NEAR(r.predicted.rgbSquaredError, measured, 0.15 * measured);
+    EXPECT_LT(measured, measuredRgbSquaredError(set, cappedPlanner.code(cappedPlan, o).pack));
+}
+
+TEST(RateDistortionGrowth, APlanBelowTheCapIsTheSameBytesAndGrowsNothing) {
+    const ImageSet set = syntheticSet();
+    BakeSettings s;
+    const PackModel capped = bakeCapped(set, 12, &s);
+    for (float step : {0.0f, 0.004f}) {
+        const RdPlanner planner(capped, {step});
+        RdOptions o;
+        o.bytes = 0.25 * double(serializePack(capped).size());
+        const RdPlan plan = planner.plan(o);
+        ASSERT_TRUE(rdCappedBlocks(planner, plan, 1000).empty()) << step;
+        PackModel grown = capped;
+        const RdGrownPlan g = rdPlanGrowing(set, s, grown, {step}, 0, true, false, o);
+        EXPECT_EQ(g.stats.rounds, 0);
+        EXPECT_EQ(g.planner->code(g.plan, o).file, planner.code(plan, o).file) << step;
+        // Growth off: never re-bakes, even where capped.
+        RdGrowth off;
+        off.enabled = false;
+        PackModel small = bakeCapped(set, 2);
+        o.bytes = 0.9 * double(serializePack(capped).size());
+        EXPECT_EQ(rdPlanGrowing(set, s, small, {step}, 0, true, false, o, off).stats.rounds, 0);
+        EXPECT_EQ(small.blocks[0].k, 2);
+    }
+}

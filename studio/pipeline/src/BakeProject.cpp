@@ -42,10 +42,9 @@ std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd) {
     return rd.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{float(rd.scoreStep)};
 }
 
-BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const BakeProgress& progress) {
-    RdPlanProgress plan;
-    if (progress.report) plan = [&](int done, int total) { progress.report("plan", done, total); };
-    RdResult r = planner.pack(rdOptions(rd), plan);
+namespace {
+
+BakedPack bakedFrom(RdResult&& r) {
     BakedPack out;
     out.pack = std::move(r.pack);
     out.rd = true;
@@ -56,6 +55,18 @@ BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const
     out.file = std::move(r.file);
     out.timings = r.timings;
     return out;
+}
+
+RdPlanProgress planProgress(const BakeProgress& progress) {
+    RdPlanProgress plan;
+    if (progress.report) plan = [&progress](int done, int total) { progress.report("plan", done, total); };
+    return plan;
+}
+
+} // namespace
+
+BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const BakeProgress& progress) {
+    return bakedFrom(planner.pack(rdOptions(rd), planProgress(progress)));
 }
 
 BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress) {
@@ -72,9 +83,18 @@ BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProg
 
 BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress,
                       const std::function<void()>& planning) {
-    PackModel full = bakePack(views, fullBakeSettings(request), progress);
+    const BakeSettings settings = fullBakeSettings(request);
+    PackModel full = bakePack(views, settings, progress);
     if (planning) planning();
-    return applyBudget(std::move(full), request, progress);
+    if (!request.rd.active() || !request.growth.enabled)
+        return applyBudget(std::move(full), request, progress);
+    const RdOptions options = rdOptions(request.rd);
+    RdGrownPlan grown = rdPlanGrowing(views, settings, full, rdPlannerSteps(request.rd), options.alphaWeight,
+                                      options.int8Basis, options.transformBasis, options, request.growth,
+                                      planProgress(progress));
+    BakedPack out = bakedFrom(grown.planner->code(grown.plan, options));
+    out.growth = grown.stats;
+    return out;
 }
 
 namespace {
@@ -96,6 +116,11 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
     // The streaming bake (the same pack, bit for bit) over bands cut from the owned views: once a
     // band is copied out its rows are released, so the views shrink while the scores grow and the
     // peak stays near the views alone, not views + scores.
+    if (request.rd.active() && request.growth.enabled) { // the re-bakes need the views after the plan
+        BakedPack out = bakeProject(static_cast<const ImageSet&>(views), request, progress, planning);
+        views = ImageSet{};
+        return out;
+    }
     PackModel full;
     if (views.images.empty() || views.viewSet.size() != views.size()) {
         full = bakePack(views, fullBakeSettings(request), progress); // its errors for a bad set

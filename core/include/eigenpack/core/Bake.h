@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <functional>
+#include <vector>
 
 namespace eigenpack {
 
@@ -47,5 +48,15 @@ struct BakeProgress {
 // bit-identical whatever the thread count. Throws Error on bad settings, mismatched image
 // sizes or view counts, non-finite values (naming the view) and cancellation.
 PackModel bakePack(const ImageSet& images, const BakeSettings& settings, const BakeProgress& progress = {});
+
+// Re-bakes blocks `blocks` of `pack` (bakePack(images, settings)) with up to k[i] components each
+// (FixedK k[i], fewer where the rank is lower), in parallel, and re-packs the scores: what the
+// rate-distortion planner calls when it wants more components than were baked
+// (rdPlanGrowing). Each block is the bake of its pixels with that k, so the result is the same
+// bits as bakePack with FixedK k[i] gives for that block. Throws Error for a bad block index, a
+// k < 1, sizes unlike the pack's or on cancel (progress stage "grow").
+void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackModel& pack,
+                  const std::vector<int>& blocks, const std::vector<int>& k,
+                  const BakeProgress& progress = {});
 
 } // namespace eigenpack

@@ -16,6 +16,7 @@
 // peak 1 (Metrics.h psnr). Pure numerics: no files.
 #pragma once
 
+#include "eigenpack/core/Bake.h"     // regrowBlocks (rdPlanGrowing)
 #include "eigenpack/core/Quantize.h" // the quantisers the budget applies
 #include "eigenpack/core/Rebudget.h" // truncatePack
 #include "eigenpack/player/PackModel.h"
@@ -185,6 +186,7 @@ class RdPlanner {
     // a smaller budget until the measured size fits (pack() == code(plan(options), options)).
     RdResult code(const RdPlan& plan, const RdOptions& options) const;
     size_t candidateCount() const { return mCandidates.size(); }
+    const PackModel& model() const { return mFull; } // the pack it plans over
     // Costs candidate i's step when it is not yet cached.
     const RdProblem& problem(size_t i) const;
     const RdCostSettings& candidate(size_t i) const { return mCandidates[i]; }
@@ -208,6 +210,53 @@ class RdPlanner {
 
 // Score-step counts up to this are searched exhaustively by RdPlanner::pack.
 inline constexpr size_t kRdExhaustiveSteps = 8;
+
+// The plan's slope: the least gain per byte among the hull segments it takes (0 when it takes
+// none); a component pays in this plan when its gain per byte is above it.
+double rdPlanSlope(const RdPlanner& planner, const RdPlan& plan);
+
+// Blocks the plan keeps whole (plan.k == the baked k) where the bake stopped short of the block's
+// rank (discarded energy left, k below `maxK` and the value count) and the next component may
+// still pay: an upper bound on its gain per byte -- the discarded energy (the next eigenvalue is
+// at most that) over the cheapest component the block has -- is at least rdPlanSlope. Ascending.
+std::vector<int> rdCappedBlocks(const RdPlanner& planner, const RdPlan& plan, int maxK);
+
+// Discarded energy at or below this fraction of a block's total is rounding: its rank was reached.
+inline constexpr double kRdGrowthTolerance = 1e-9;
+
+// Growing the bake where the planner asks for more components (rdPlanGrowing).
+struct RdGrowth {
+    bool enabled = true;
+    int maxK = 0;      // components per block at most; 0: bounded by the block's values and views only
+    int maxRounds = 8; // re-bake / re-plan rounds at most
+};
+
+struct RdGrowthStats {
+    int rounds = 0;          // re-bakes (0: the first plan was not capped anywhere)
+    int blocksGrown = 0;     // over all rounds (a block grown twice counts twice)
+    int componentsAdded = 0; // components the re-bakes added
+    int cappedLeft = 0;      // blocks still capped when it stopped (at maxK, maxRounds or no gain)
+    double bakeSeconds = 0;  // the re-bakes
+    double planSeconds = 0;  // the re-plans (costing included)
+};
+
+// A planner over `full` and its plan for `options`.
+struct RdGrownPlan {
+    std::unique_ptr<RdPlanner> planner; // over `full` as grown
+    RdPlan plan;
+    RdGrowthStats stats;
+};
+
+// The planner gets the components it asks for: plans `options` over `full` (bakePack(images,
+// bake) with FixedK, the bake's k_max), then while the plan has capped blocks (rdCappedBlocks)
+// re-bakes them with twice their components (regrowBlocks, up to growth.maxK and each block's
+// rank) and re-plans the whole pack. `full` is grown in place; the planner holds a reference to
+// it. When the first plan is not capped anywhere that plan is returned as is, so the pack is the
+// same bytes as without growth. The planner's arguments are RdPlanner's.
+RdGrownPlan rdPlanGrowing(const ImageSet& images, const BakeSettings& bake, PackModel& full,
+                          const std::vector<float>& steps, double alphaWeight, bool int8Basis,
+                          bool transformBasis, const RdOptions& options, const RdGrowth& growth = {},
+                          const RdPlanProgress& progress = {});
 
 // The whole budget: costs, allocation, truncation, quantisation. Bytes targets are met by the
 // measured size (the allocation is retried with a smaller budget when the entropy coder spends

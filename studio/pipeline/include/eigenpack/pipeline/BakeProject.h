@@ -23,6 +23,10 @@ struct BakeRequest {
     RdBudgetSettings rd; // a global rate-distortion budget (Project.h); Off: none
     // rd Off only: > 0 rounds the scores to multiples of this step (`eigenpack bake --score-step`).
     float scoreStep = 0;
+    // rd active: where the plan keeps every baked component of a block and the next one may still
+    // pay, those blocks are re-baked with more components and the pack re-planned (rdPlanGrowing),
+    // when the views are at hand (bakeProject; not applyBudget, bakeProjectStreamed).
+    RdGrowth growth;
 };
 
 // The project's own request: its bake settings and its rate-distortion budget.
@@ -45,7 +49,8 @@ struct BakedPack {
     RdPrediction predicted;      // rd: predicted size and RGB PSNR of all views
     uint64_t bytes = 0;          // rd: serializePack(pack).size()
     std::vector<std::byte> file; // rd: serializePack(pack), the pack file serialised once
-    RdTimings timings;           // rd: where the planner's time went
+    RdTimings timings;           // rd: where the planner's time went (its last plan)
+    RdGrowthStats growth;        // rd: the re-bakes of capped blocks (rounds 0: none)
 };
 
 // The rate-distortion step alone: the planner's pack for rd's target (a planner built over a pack
@@ -59,12 +64,14 @@ BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const
 BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress = {});
 
 // The whole bake of `views`: bakePack(views, fullBakeSettings(request), progress), then
-// applyBudget. planning (optional) is called between the two (costing every score step can take
-// as long as the PCA). Throws Error for bad settings, an impossible budget, or on cancel.
+// applyBudget, with rd active growing the blocks its plan caps (request.growth). planning (optional) is
+// called between the two (costing every score step can take as long as the PCA). Throws Error for bad
+// settings, an impossible budget, or on cancel.
 BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress = {},
                       const std::function<void()>& planning = {});
 // The same, releasing the views once the PCA is done (before planning): the budget needs only
-// the baked model, so the views' memory is not held beside the planner's.
+// the baked model, so the views' memory is not held beside the planner's. With rd active and
+// request.growth enabled the views are kept until the plan is final (the re-bakes read them).
 BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakeProgress& progress = {},
                       const std::function<void()>& planning = {});
 
