@@ -1244,6 +1244,16 @@ RdGrownPlan rdPlanGrowing(const ImageSet& images, const BakeSettings& bake, Pack
                           const std::vector<float>& steps, double alphaWeight, bool int8Basis,
                           bool transformBasis, const RdOptions& options, const RdGrowth& growth,
                           const RdPlanProgress& progress) {
+    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
+        regrowBlocks(images, bake, pack, blocks, k);
+    };
+    return rdPlanGrowing(regrow, full, steps, alphaWeight, int8Basis, transformBasis, options, growth,
+                         progress);
+}
+
+RdGrownPlan rdPlanGrowing(const RdRegrow& regrow, PackModel& full, const std::vector<float>& steps,
+                          double alphaWeight, bool int8Basis, bool transformBasis, const RdOptions& options,
+                          const RdGrowth& growth, const RdPlanProgress& progress) {
     RdGrownPlan out;
     auto replan = [&] {
         const auto t0 = std::chrono::steady_clock::now();
@@ -1268,7 +1278,7 @@ RdGrownPlan rdPlanGrowing(const ImageSet& images, const BakeSettings& bake, Pack
         }
         out.planner.reset(); // it references `full`, which the re-bake changes
         const auto t0 = std::chrono::steady_clock::now();
-        regrowBlocks(images, bake, full, capped, k);
+        regrow(full, capped, k);
         out.stats.bakeSeconds += secondsSince(t0);
         int after = 0;
         for (int b : capped)

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
+#include <memory>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -81,6 +83,22 @@ BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProg
     return out;
 }
 
+namespace {
+
+// rd's plan over `full` with the blocks it caps re-baked by `regrow` (rdPlanGrowing), coded.
+BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest& request,
+                      const BakeProgress& progress) {
+    const RdOptions options = rdOptions(request.rd);
+    RdGrownPlan grown =
+        rdPlanGrowing(regrow, full, rdPlannerSteps(request.rd), options.alphaWeight, options.int8Basis,
+                      options.transformBasis, options, request.growth, planProgress(progress));
+    BakedPack out = bakedFrom(grown.planner->code(grown.plan, options));
+    out.growth = grown.stats;
+    return out;
+}
+
+} // namespace
+
 BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress,
                       const std::function<void()>& planning) {
     const BakeSettings settings = fullBakeSettings(request);
@@ -88,13 +106,10 @@ BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const B
     if (planning) planning();
     if (!request.rd.active() || !request.growth.enabled)
         return applyBudget(std::move(full), request, progress);
-    const RdOptions options = rdOptions(request.rd);
-    RdGrownPlan grown = rdPlanGrowing(views, settings, full, rdPlannerSteps(request.rd), options.alphaWeight,
-                                      options.int8Basis, options.transformBasis, options, request.growth,
-                                      planProgress(progress));
-    BakedPack out = bakedFrom(grown.planner->code(grown.plan, options));
-    out.growth = grown.stats;
-    return out;
+    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
+        regrowBlocks(views, settings, pack, blocks, k, progress);
+    };
+    return planGrowing(regrow, full, request, progress);
 }
 
 namespace {
@@ -116,11 +131,10 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
     // The streaming bake (the same pack, bit for bit) over bands cut from the owned views: once a
     // band is copied out its rows are released, so the views shrink while the scores grow and the
     // peak stays near the views alone, not views + scores.
-    if (request.rd.active() && request.growth.enabled) { // the re-bakes need the views after the plan
-        BakedPack out = bakeProject(static_cast<const ImageSet&>(views), request, progress, planning);
-        views = ImageSet{};
-        return out;
-    }
+    // Growing capped blocks after the plan needs the views again: they wait in an unlinked
+    // temporary file (the page cache, not this process, holds them) instead of beside the planner.
+    const bool grow = request.rd.active() && request.growth.enabled;
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> spill(nullptr, &std::fclose);
     PackModel full;
     if (views.images.empty() || views.viewSet.size() != views.size()) {
         full = bakePack(views, fullBakeSettings(request), progress); // its errors for a bad set
@@ -129,6 +143,13 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
         for (const ImageRGBA& img : views.images)
             if (img.width != w || img.height != h || img.rgba.size() != size_t(w) * size_t(h) * 4)
                 return bakeProject(static_cast<const ImageSet&>(views), request, progress, planning);
+        if (grow) {
+            spill.reset(std::tmpfile());
+            for (const ImageRGBA& img : views.images)
+                if (!spill || std::fwrite(img.rgba.data(), sizeof(float), img.rgba.size(), spill.get()) !=
+                                  img.rgba.size())
+                    return bakeProject(static_cast<const ImageSet&>(views), request, progress, planning);
+        }
         BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
             for (size_t v = 0; v < views.images.size(); ++v) {
                 ImageRGBA& img = views.images[v];
@@ -140,9 +161,23 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
         };
         full = bakePackStreamed(views.viewSet, w, h, source, fullBakeSettings(request), {}, progress);
     }
+    const ViewSet viewSet = views.viewSet;
+    const int w = views.width(), h = views.height();
     views = ImageSet{};
     if (planning) planning();
-    return applyBudget(std::move(full), request, progress);
+    if (!grow || !spill) return applyBudget(std::move(full), request, progress);
+    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
+        ImageSet set; // read back for the re-bake only, released before the re-plan
+        set.viewSet = viewSet;
+        std::rewind(spill.get());
+        for (int v = 0; v < viewSet.size(); ++v) {
+            ImageRGBA& img = set.images.emplace_back(w, h);
+            if (std::fread(img.rgba.data(), sizeof(float), img.rgba.size(), spill.get()) != img.rgba.size())
+                throw Error("bake: could not read back the views for the re-bake of capped cells");
+        }
+        regrowBlocks(set, fullBakeSettings(request), pack, blocks, k, progress);
+    };
+    return planGrowing(regrow, full, request, progress);
 }
 
 BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, const BakeRequest& request,

@@ -258,6 +258,15 @@ RdGrownPlan rdPlanGrowing(const ImageSet& images, const BakeSettings& bake, Pack
                           bool transformBasis, const RdOptions& options, const RdGrowth& growth = {},
                           const RdPlanProgress& progress = {});
 
+// The same with the re-bake left to `regrow` (it must grow `blocks` of `full` to at most k[i]
+// components each, as regrowBlocks does), for callers that keep the views elsewhere than in
+// memory while planning (bakeProject spills them to a file). No planner is alive while it runs.
+using RdRegrow =
+    std::function<void(PackModel& full, const std::vector<int>& blocks, const std::vector<int>& k)>;
+RdGrownPlan rdPlanGrowing(const RdRegrow& regrow, PackModel& full, const std::vector<float>& steps,
+                          double alphaWeight, bool int8Basis, bool transformBasis, const RdOptions& options,
+                          const RdGrowth& growth = {}, const RdPlanProgress& progress = {});
+
 // The whole budget: costs, allocation, truncation, quantisation. Bytes targets are met by the
 // measured size (the allocation is retried with a smaller budget when the entropy coder spends
 // more than predicted). Throws Error for an impossible target (a budget below the k = 0 pack, a
