@@ -293,10 +293,28 @@ namespace eigenpack {
 
 void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackModel& pack,
                   const std::vector<int>& blocks, const std::vector<int>& k, const BakeProgress& progress) {
-    if (blocks.size() != k.size()) throw Error("regrow: one k per block needed");
     if (images.size() != int(pack.viewAzEl.size()) || images.width() != int(pack.imageWidth) ||
         images.height() != int(pack.imageHeight))
         throw Error("regrow: the images are not the pack's views");
+    for (const ImageRGBA& img : images.images)
+        if (img.width != images.width() || img.height != images.height())
+            throw Error("regrow: the images are not the pack's views");
+    const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+        const size_t w = size_t(images.width());
+        for (size_t v = 0; v < images.images.size(); ++v) {
+            band[v] = ImageRGBA(int(w), rowCount);
+            std::copy_n(images.images[v].rgba.begin() + ptrdiff_t(size_t(firstRow) * w * 4),
+                        size_t(rowCount) * w * 4, band[v].rgba.begin());
+        }
+    };
+    regrowBlocks(rows, images.viewSet, settings, pack, blocks, k, progress);
+}
+
+void regrowBlocks(const RegrowRows& rows, const ViewSet& viewSet, const BakeSettings& settings,
+                  PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k,
+                  const BakeProgress& progress) {
+    if (blocks.size() != k.size()) throw Error("regrow: one k per block needed");
+    if (viewSet.size() != int(pack.viewAzEl.size())) throw Error("regrow: the views are not the pack's");
     const int blockCount = int(pack.blocks.size());
     for (size_t i = 0; i < blocks.size(); ++i) {
         if (blocks[i] < 0 || blocks[i] >= blockCount)
@@ -310,25 +328,51 @@ void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackMode
     std::vector<std::vector<float>> buffers(size_t(parallelThreads(settings.threads)));
     std::mutex lock;
     int done = 0;
-    try {
-        parallelFor(
-            blocks.size(),
-            [&](size_t i, int worker) {
-                if (cancelled()) throw Error("bake cancelled");
-                BakeSettings s = settings;
-                s.budget.mode = BudgetMode::FixedK;
-                s.budget.fixedK = k[i];
-                s.budget.maxK = std::max(s.budget.maxK, k[i]);
-                models[i] = pack.blocks[size_t(blocks[i])];
-                grown[i] = detail::bakeBlock(images, 0, s, models[i], buffers[size_t(worker)]);
-                std::lock_guard guard(lock);
-                ++done;
-                if (progress.report) progress.report("grow", done, int(blocks.size()));
-            },
-            settings.threads);
-    } catch (...) {
-        if (cancelled()) throw Error("bake cancelled");
-        throw;
+    // One row of cells at a time: only the rows of grown blocks are read, a cell's height each.
+    std::vector<size_t> order(blocks.size());
+    for (size_t i = 0; i < order.size(); ++i)
+        order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+        return pack.blocks[size_t(blocks[a])].y < pack.blocks[size_t(blocks[b])].y;
+    });
+    ImageSet band;
+    band.viewSet = viewSet;
+    for (size_t at = 0; at < order.size();) {
+        const BlockModel& first = pack.blocks[size_t(blocks[order[at]])];
+        size_t end = at;
+        int rowCount = 0;
+        while (end < order.size() && pack.blocks[size_t(blocks[order[end]])].y == first.y) {
+            rowCount = std::max(rowCount, pack.blocks[size_t(blocks[order[end]])].height);
+            ++end;
+        }
+        band.images.assign(size_t(viewSet.size()), ImageRGBA());
+        rows(first.y, rowCount, band.images);
+        for (const ImageRGBA& img : band.images)
+            if (img.width != int(pack.imageWidth) || img.height != rowCount ||
+                img.rgba.size() != img.pixelCount() * 4)
+                throw Error("regrow: a band of rows of the wrong size");
+        try {
+            parallelFor(
+                end - at,
+                [&](size_t n, int worker) {
+                    if (cancelled()) throw Error("bake cancelled");
+                    const size_t i = order[at + n];
+                    BakeSettings s = settings;
+                    s.budget.mode = BudgetMode::FixedK;
+                    s.budget.fixedK = k[i];
+                    s.budget.maxK = std::max(s.budget.maxK, k[i]);
+                    models[i] = pack.blocks[size_t(blocks[i])];
+                    grown[i] = detail::bakeBlock(band, first.y, s, models[i], buffers[size_t(worker)]);
+                    std::lock_guard guard(lock);
+                    ++done;
+                    if (progress.report) progress.report("grow", done, int(blocks.size()));
+                },
+                settings.threads);
+        } catch (...) {
+            if (cancelled()) throw Error("bake cancelled");
+            throw;
+        }
+        at = end;
     }
     if (cancelled()) throw Error("bake cancelled");
 

@@ -167,15 +167,18 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
     if (planning) planning();
     if (!grow || !spill) return applyBudget(std::move(full), request, progress);
     const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
-        ImageSet set; // read back for the re-bake only, released before the re-plan
-        set.viewSet = viewSet;
-        std::rewind(spill.get());
-        for (int v = 0; v < viewSet.size(); ++v) {
-            ImageRGBA& img = set.images.emplace_back(w, h);
-            if (std::fread(img.rgba.data(), sizeof(float), img.rgba.size(), spill.get()) != img.rgba.size())
-                throw Error("bake: could not read back the views for the re-bake of capped cells");
-        }
-        regrowBlocks(set, fullBakeSettings(request), pack, blocks, k, progress);
+        const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+            const long viewFloats = long(w) * long(h) * 4;
+            for (size_t v = 0; v < band.size(); ++v) {
+                band[v] = ImageRGBA(w, rowCount);
+                const long at = (long(v) * viewFloats + long(firstRow) * long(w) * 4) * long(sizeof(float));
+                if (std::fseek(spill.get(), at, SEEK_SET) != 0 ||
+                    std::fread(band[v].rgba.data(), sizeof(float), band[v].rgba.size(), spill.get()) !=
+                        band[v].rgba.size())
+                    throw Error("bake: could not read back the views for the re-bake of capped cells");
+            }
+        };
+        regrowBlocks(rows, viewSet, fullBakeSettings(request), pack, blocks, k, progress);
     };
     return planGrowing(regrow, full, request, progress);
 }

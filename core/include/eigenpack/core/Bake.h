@@ -59,4 +59,13 @@ void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackMode
                   const std::vector<int>& blocks, const std::vector<int>& k,
                   const BakeProgress& progress = {});
 
+// The same reading the views a band of rows at a time: rows(firstRow, rowCount, band) fills band
+// (one image per view of viewSet, pack width x rowCount) with those rows of every view. Only the
+// rows of the grown blocks are asked for, one row of cells at a time, so a caller can keep the
+// views on disk (bakeProject does while it plans).
+using RegrowRows = std::function<void(int firstRow, int rowCount, std::vector<ImageRGBA>& band)>;
+void regrowBlocks(const RegrowRows& rows, const ViewSet& viewSet, const BakeSettings& settings,
+                  PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k,
+                  const BakeProgress& progress = {});
+
 } // namespace eigenpack
