@@ -203,7 +203,18 @@ BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, cons
     PackModel full =
         bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), stream, progress, stats);
     if (render) *render = total;
-    return applyBudget(std::move(full), request, progress);
+    if (!request.rd.active() || !request.growth.enabled)
+        return applyBudget(std::move(full), request, progress);
+    // Cells the plan caps are re-baked from their rows rendered again (the same pixels: a row's
+    // render does not depend on the band it is rendered in).
+    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
+        const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+            for (int v = 0; v < viewSet.size(); ++v)
+                band[size_t(v)] = caster.renderRows(viewSet[v].camera, w, h, firstRow, rowCount);
+        };
+        regrowBlocks(rows, viewSet, fullBakeSettings(request), pack, blocks, k, progress);
+    };
+    return planGrowing(regrow, full, request, progress);
 }
 
 } // namespace eigenpack
