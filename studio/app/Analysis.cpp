@@ -18,6 +18,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 namespace eigenpack::studio {
@@ -285,6 +287,25 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
     // The answer: the target's plan over the cached hulls and its pack (truncated and quantised,
     // not coded); rdCodingStage codes it after the answer is shown.
     r->rdPlan = planner->plan(options);
+    // As bakeProject: where the target's plan keeps every baked component of a cell while the
+    // next may still pay, those cells are re-baked with more (rdPlanGrowing) over a copy of the
+    // bake, so the answer is the pack `eigenpack bake` writes. Not cached: a capped target grows
+    // again; the ladder above stays the capped bake's.
+    if (rd.active() && !rdCappedBlocks(*planner, r->rdPlan, std::numeric_limits<int>::max()).empty()) {
+        setStage("rd grow", 0, 1);
+        struct Grown {
+            PackModel pack;
+            std::unique_ptr<RdPlanner> planner;
+        };
+        auto grown = std::make_shared<Grown>();
+        grown->pack = *full;
+        RdGrownPlan g =
+            rdPlanGrowing(*images, fullBakeSettings(bakeRequest(in.project)), grown->pack, steps,
+                          options.alphaWeight, options.int8Basis, options.transformBasis, options);
+        grown->planner = std::move(g.planner);
+        planner = std::shared_ptr<const RdPlanner>(grown, grown->planner.get());
+        r->rdPlan = std::move(g.plan);
+    }
     r->rdPlanner = planner;
     r->rdStepsCosted = planner->stepsCosted() - stepsBefore;
     r->rd = true;
