@@ -47,6 +47,8 @@ BlockPca leadingComponents(const BlockPcaSolver& solver, const BudgetSettings& b
     }
 }
 
+} // namespace
+
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // One block's share of the bake: fills the block in place and returns its scores, views x k
@@ -70,8 +72,6 @@ std::vector<float> bakeBlock(const ImageSet& set, int sourceFirstRow, const Bake
     const bool transparent = !alphaOnly && isTransparent(set, at, s.budget.transparentAlpha);
     return bakeGatheredBlock(buffer, views, transparent, s, block);
 }
-
-} // namespace
 
 std::vector<float> bakeGatheredBlock(std::vector<float>& buffer, int views, bool transparent,
                                      const BakeSettings& s, BlockModel& block) {
@@ -288,3 +288,127 @@ void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& bloc
 }
 
 } // namespace eigenpack::detail
+
+namespace eigenpack {
+
+void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackModel& pack,
+                  const std::vector<int>& blocks, const std::vector<int>& k, const BakeProgress& progress) {
+    if (images.size() != int(pack.viewAzEl.size()) || images.width() != int(pack.imageWidth) ||
+        images.height() != int(pack.imageHeight))
+        throw Error("regrow: the images are not the pack's views");
+    for (const ImageRGBA& img : images.images)
+        if (img.width != images.width() || img.height != images.height())
+            throw Error("regrow: the images are not the pack's views");
+    const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+        const size_t w = size_t(images.width());
+        for (size_t v = 0; v < images.images.size(); ++v) {
+            band[v] = ImageRGBA(int(w), rowCount);
+            std::copy_n(images.images[v].rgba.begin() + ptrdiff_t(size_t(firstRow) * w * 4),
+                        size_t(rowCount) * w * 4, band[v].rgba.begin());
+        }
+    };
+    regrowBlocks(rows, images.viewSet, settings, pack, blocks, k, progress);
+}
+
+void regrowBlocks(const RegrowRows& rows, const ViewSet& viewSet, const BakeSettings& settings,
+                  PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k,
+                  const BakeProgress& progress) {
+    if (blocks.size() != k.size()) throw Error("regrow: one k per block needed");
+    if (viewSet.size() != int(pack.viewAzEl.size())) throw Error("regrow: the views are not the pack's");
+    const int blockCount = int(pack.blocks.size());
+    for (size_t i = 0; i < blocks.size(); ++i) {
+        if (blocks[i] < 0 || blocks[i] >= blockCount)
+            throw Error("regrow: block " + std::to_string(blocks[i]) + " outside the pack");
+        if (k[i] < 1) throw Error("regrow: k must be at least 1, got " + std::to_string(k[i]));
+    }
+    if (blocks.empty()) return;
+    auto cancelled = [&] { return progress.cancel && progress.cancel->load(); };
+    std::vector<std::vector<float>> grown(blocks.size());
+    std::vector<BlockModel> models(blocks.size());
+    std::vector<std::vector<float>> buffers(size_t(parallelThreads(settings.threads)));
+    std::mutex lock;
+    int done = 0;
+    // One row of cells at a time: only the rows of grown blocks are read, a cell's height each.
+    std::vector<size_t> order(blocks.size());
+    for (size_t i = 0; i < order.size(); ++i)
+        order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+        return pack.blocks[size_t(blocks[a])].y < pack.blocks[size_t(blocks[b])].y;
+    });
+    ImageSet band;
+    band.viewSet = viewSet;
+    for (size_t at = 0; at < order.size();) {
+        const BlockModel& first = pack.blocks[size_t(blocks[order[at]])];
+        size_t end = at;
+        int rowCount = 0;
+        while (end < order.size() && pack.blocks[size_t(blocks[order[end]])].y == first.y) {
+            rowCount = std::max(rowCount, pack.blocks[size_t(blocks[order[end]])].height);
+            ++end;
+        }
+        band.images.assign(size_t(viewSet.size()), ImageRGBA());
+        rows(first.y, rowCount, band.images);
+        for (const ImageRGBA& img : band.images)
+            if (img.width != int(pack.imageWidth) || img.height != rowCount ||
+                img.rgba.size() != img.pixelCount() * 4)
+                throw Error("regrow: a band of rows of the wrong size");
+        try {
+            parallelFor(
+                end - at,
+                [&](size_t n, int worker) {
+                    if (cancelled()) throw Error("bake cancelled");
+                    const size_t i = order[at + n];
+                    BakeSettings s = settings;
+                    s.budget.mode = BudgetMode::FixedK;
+                    s.budget.fixedK = k[i];
+                    s.budget.maxK = std::max(s.budget.maxK, k[i]);
+                    models[i] = pack.blocks[size_t(blocks[i])];
+                    grown[i] = detail::bakeBlock(band, first.y, s, models[i], buffers[size_t(worker)]);
+                    std::lock_guard guard(lock);
+                    ++done;
+                    if (progress.report) progress.report("grow", done, int(blocks.size()));
+                },
+                settings.threads);
+        } catch (...) {
+            if (cancelled()) throw Error("bake cancelled");
+            throw;
+        }
+        at = end;
+    }
+    if (cancelled()) throw Error("bake cancelled");
+
+    // The scores re-packed view-major with the grown blocks' new counts.
+    std::vector<int> grownAt(size_t(blockCount), -1);
+    for (size_t i = 0; i < blocks.size(); ++i)
+        grownAt[size_t(blocks[i])] = int(i);
+    std::vector<uint32_t> offset(static_cast<size_t>(blockCount));
+    uint64_t perView = 0;
+    for (int b = 0; b < blockCount; ++b) {
+        offset[size_t(b)] = uint32_t(perView);
+        const int g = grownAt[size_t(b)];
+        perView += uint64_t(g < 0 ? pack.blocks[size_t(b)].k : models[size_t(g)].k);
+    }
+    if (perView > UINT32_MAX) throw Error("bake: more than 2^32 scores per view");
+    const size_t views = pack.viewAzEl.size();
+    std::vector<float> scores(views * perView);
+    parallelFor(views, [&](size_t v, int) {
+        const float* src = pack.scores.data() + v * pack.scoresPerView;
+        float* dst = scores.data() + v * perView;
+        for (int b = 0; b < blockCount; ++b) {
+            const int g = grownAt[size_t(b)];
+            if (g < 0) {
+                std::copy_n(src + pack.scoreOffset[size_t(b)], pack.blocks[size_t(b)].k,
+                            dst + offset[size_t(b)]);
+            } else {
+                const size_t n = size_t(models[size_t(g)].k);
+                std::copy_n(grown[size_t(g)].begin() + ptrdiff_t(v * n), n, dst + offset[size_t(b)]);
+            }
+        }
+    });
+    for (size_t i = 0; i < blocks.size(); ++i)
+        pack.blocks[size_t(blocks[i])] = std::move(models[i]);
+    pack.scoreOffset = std::move(offset);
+    pack.scoresPerView = uint32_t(perView);
+    pack.scores = std::move(scores);
+}
+
+} // namespace eigenpack

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
+#include <memory>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -42,10 +44,9 @@ std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd) {
     return rd.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{float(rd.scoreStep)};
 }
 
-BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const BakeProgress& progress) {
-    RdPlanProgress plan;
-    if (progress.report) plan = [&](int done, int total) { progress.report("plan", done, total); };
-    RdResult r = planner.pack(rdOptions(rd), plan);
+namespace {
+
+BakedPack bakedFrom(RdResult&& r) {
     BakedPack out;
     out.pack = std::move(r.pack);
     out.rd = true;
@@ -56,6 +57,18 @@ BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const
     out.file = std::move(r.file);
     out.timings = r.timings;
     return out;
+}
+
+RdPlanProgress planProgress(const BakeProgress& progress) {
+    RdPlanProgress plan;
+    if (progress.report) plan = [&progress](int done, int total) { progress.report("plan", done, total); };
+    return plan;
+}
+
+} // namespace
+
+BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const BakeProgress& progress) {
+    return bakedFrom(planner.pack(rdOptions(rd), planProgress(progress)));
 }
 
 BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress) {
@@ -70,11 +83,33 @@ BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProg
     return out;
 }
 
+namespace {
+
+// rd's plan over `full` with the blocks it caps re-baked by `regrow` (rdPlanGrowing), coded.
+BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest& request,
+                      const BakeProgress& progress) {
+    const RdOptions options = rdOptions(request.rd);
+    RdGrownPlan grown =
+        rdPlanGrowing(regrow, full, rdPlannerSteps(request.rd), options.alphaWeight, options.int8Basis,
+                      options.transformBasis, options, request.growth, planProgress(progress));
+    BakedPack out = bakedFrom(grown.planner->code(grown.plan, options));
+    out.growth = grown.stats;
+    return out;
+}
+
+} // namespace
+
 BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress,
                       const std::function<void()>& planning) {
-    PackModel full = bakePack(views, fullBakeSettings(request), progress);
+    const BakeSettings settings = fullBakeSettings(request);
+    PackModel full = bakePack(views, settings, progress);
     if (planning) planning();
-    return applyBudget(std::move(full), request, progress);
+    if (!request.rd.active() || !request.growth.enabled)
+        return applyBudget(std::move(full), request, progress);
+    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
+        regrowBlocks(views, settings, pack, blocks, k, progress);
+    };
+    return planGrowing(regrow, full, request, progress);
 }
 
 namespace {
@@ -96,6 +131,10 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
     // The streaming bake (the same pack, bit for bit) over bands cut from the owned views: once a
     // band is copied out its rows are released, so the views shrink while the scores grow and the
     // peak stays near the views alone, not views + scores.
+    // Growing capped blocks after the plan needs the views again: they wait in an unlinked
+    // temporary file (the page cache, not this process, holds them) instead of beside the planner.
+    const bool grow = request.rd.active() && request.growth.enabled;
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> spill(nullptr, &std::fclose);
     PackModel full;
     if (views.images.empty() || views.viewSet.size() != views.size()) {
         full = bakePack(views, fullBakeSettings(request), progress); // its errors for a bad set
@@ -104,6 +143,13 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
         for (const ImageRGBA& img : views.images)
             if (img.width != w || img.height != h || img.rgba.size() != size_t(w) * size_t(h) * 4)
                 return bakeProject(static_cast<const ImageSet&>(views), request, progress, planning);
+        if (grow) {
+            spill.reset(std::tmpfile());
+            for (const ImageRGBA& img : views.images)
+                if (!spill || std::fwrite(img.rgba.data(), sizeof(float), img.rgba.size(), spill.get()) !=
+                                  img.rgba.size())
+                    return bakeProject(static_cast<const ImageSet&>(views), request, progress, planning);
+        }
         BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
             for (size_t v = 0; v < views.images.size(); ++v) {
                 ImageRGBA& img = views.images[v];
@@ -115,9 +161,26 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
         };
         full = bakePackStreamed(views.viewSet, w, h, source, fullBakeSettings(request), {}, progress);
     }
+    const ViewSet viewSet = views.viewSet;
+    const int w = views.width(), h = views.height();
     views = ImageSet{};
     if (planning) planning();
-    return applyBudget(std::move(full), request, progress);
+    if (!grow || !spill) return applyBudget(std::move(full), request, progress);
+    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
+        const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+            const long viewFloats = long(w) * long(h) * 4;
+            for (size_t v = 0; v < band.size(); ++v) {
+                band[v] = ImageRGBA(w, rowCount);
+                const long at = (long(v) * viewFloats + long(firstRow) * long(w) * 4) * long(sizeof(float));
+                if (std::fseek(spill.get(), at, SEEK_SET) != 0 ||
+                    std::fread(band[v].rgba.data(), sizeof(float), band[v].rgba.size(), spill.get()) !=
+                        band[v].rgba.size())
+                    throw Error("bake: could not read back the views for the re-bake of capped cells");
+            }
+        };
+        regrowBlocks(rows, viewSet, fullBakeSettings(request), pack, blocks, k, progress);
+    };
+    return planGrowing(regrow, full, request, progress);
 }
 
 BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, const BakeRequest& request,
@@ -140,7 +203,18 @@ BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, cons
     PackModel full =
         bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), stream, progress, stats);
     if (render) *render = total;
-    return applyBudget(std::move(full), request, progress);
+    if (!request.rd.active() || !request.growth.enabled)
+        return applyBudget(std::move(full), request, progress);
+    // Cells the plan caps are re-baked from their rows rendered again (the same pixels: a row's
+    // render does not depend on the band it is rendered in).
+    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
+        const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+            for (int v = 0; v < viewSet.size(); ++v)
+                band[size_t(v)] = caster.renderRows(viewSet[v].camera, w, h, firstRow, rowCount);
+        };
+        regrowBlocks(rows, viewSet, fullBakeSettings(request), pack, blocks, k, progress);
+    };
+    return planGrowing(regrow, full, request, progress);
 }
 
 } // namespace eigenpack

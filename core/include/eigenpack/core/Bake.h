@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <functional>
+#include <vector>
 
 namespace eigenpack {
 
@@ -47,5 +48,24 @@ struct BakeProgress {
 // bit-identical whatever the thread count. Throws Error on bad settings, mismatched image
 // sizes or view counts, non-finite values (naming the view) and cancellation.
 PackModel bakePack(const ImageSet& images, const BakeSettings& settings, const BakeProgress& progress = {});
+
+// Re-bakes blocks `blocks` of `pack` (bakePack(images, settings)) with up to k[i] components each
+// (FixedK k[i], fewer where the rank is lower), in parallel, and re-packs the scores: what the
+// rate-distortion planner calls when it wants more components than were baked
+// (rdPlanGrowing). Each block is the bake of its pixels with that k, so the result is the same
+// bits as bakePack with FixedK k[i] gives for that block. Throws Error for a bad block index, a
+// k < 1, sizes unlike the pack's or on cancel (progress stage "grow").
+void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackModel& pack,
+                  const std::vector<int>& blocks, const std::vector<int>& k,
+                  const BakeProgress& progress = {});
+
+// The same reading the views a band of rows at a time: rows(firstRow, rowCount, band) fills band
+// (one image per view of viewSet, pack width x rowCount) with those rows of every view. Only the
+// rows of the grown blocks are asked for, one row of cells at a time, so a caller can keep the
+// views on disk (bakeProject does while it plans).
+using RegrowRows = std::function<void(int firstRow, int rowCount, std::vector<ImageRGBA>& band)>;
+void regrowBlocks(const RegrowRows& rows, const ViewSet& viewSet, const BakeSettings& settings,
+                  PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k,
+                  const BakeProgress& progress = {});
 
 } // namespace eigenpack
