@@ -8,6 +8,7 @@
 #include "Progress.h"
 #include "RuntimeFigures.h"
 #include "SvgPlot.h"
+#include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/AtomicFile.h"
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/Budget.h"
@@ -164,7 +165,9 @@ struct CompareRun {
     explicit CompareRun(const CompareOptions& options) : o(options) {
         set = imageSetFromInput(o.input, &base, nullptr, &name);
         base.dropAlpha = o.alpha == "drop";
-        joint = base.dropAlpha ? "joint RGB" : "joint RGBA";
+        joint = base.dropAlpha          ? "joint RGB"
+                : o.alpha == "separate" ? "RGB + alpha fit (separate)"
+                                        : "joint RGBA";
         out = o.out;
         fs::create_directories(out);
         std::printf("compare  %s: %d views of %d x %d\n", name.c_str(), set.size(), set.width(),
@@ -251,6 +254,12 @@ void CompareRun::thesisStudy() {
         base.dropAlpha
             ? "Packs: RGB only (alpha dropped, `--compare-alpha drop`), the information the codecs store; "
               "thesis packs: one PCA per colour channel R, G, B.\n"
+        : o.alpha == "separate"
+            ? "Packs: RGBA with alpha modelled apart (`--compare-alpha separate`, AlphaSplit.h, weight 0: "
+              "the "
+              "RGB-only components, alpha fitted on their scores) in the rate-distortion packs; the thesis "
+              "and "
+              "joint-fp16 packs store RGBA jointly. The codecs store no alpha.\n"
             : "Packs: RGBA (`--compare-alpha keep`): they also store alpha, which the codecs do not.\n";
 
     // (a) the thesis' settings: one PCA per colour channel, the same k in every cell, fp32.
@@ -303,9 +312,16 @@ void CompareRun::rateDistortionStudy() {
     std::fflush(stdout);
     auto tBake = std::chrono::steady_clock::now();
     rdBake = rb;
-    BakeRequest source;
-    source.bake = rb;
-    rdFull = bakeProject(set, source).pack;
+    // Separate alpha: the RGB-only components with alpha fitted on their scores; capped cells do not
+    // grow (a re-bake of a cell is the joint bake's, not this model's).
+    const bool separateAlpha = o.alpha == "separate";
+    if (separateAlpha) {
+        rdFull = bakePackAlphaSeparate(set, rb, kAlphaSeparateWeight);
+    } else {
+        BakeRequest source;
+        source.bake = rb;
+        rdFull = bakeProject(set, source).pack;
+    }
     const PackModel& full = rdFull;
     const KStats ks = kStatistics(full);
     notes += "Rate-distortion source: " + std::to_string(ks.blocks) + " blocks of " + std::to_string(o.cell) +
@@ -329,7 +345,7 @@ void CompareRun::rateDistortionStudy() {
     std::string growthNote;
     auto grow = [&](PackModel& grown, const std::vector<float>& steps, const char* label) {
         std::unique_ptr<RdPlanner> planner;
-        if (!o.growth || topBudget == 0) return planner;
+        if (!o.growth || separateAlpha || topBudget == 0) return planner;
         grown = full;
         RdOptions top;
         top.bytes = double(topBudget);
@@ -733,8 +749,10 @@ void addCompareOptions(CLI::App& cmd, CompareOptions& o) {
     cmd.add_option("--video-vp9-cpu-used", o.vp9CpuUsed, "libvpx cpu-used (0 ... 8)")->capture_default_str();
     cmd.add_option("--compare-alpha", o.alpha,
                    "drop: every pack stores RGB only, as the codecs do; keep: RGBA packs (alpha costs bytes "
-                   "the codecs do not spend)")
-        ->check(CLI::IsMember({"keep", "drop"}))
+                   "the codecs do not spend); separate: RGBA rate-distortion packs with alpha modelled apart "
+                   "(bake --alpha "
+                   "separate)")
+        ->check(CLI::IsMember({"keep", "drop", "separate"}))
         ->capture_default_str();
 }
 

@@ -36,7 +36,8 @@ struct CompareOptions {
     int svtPreset = 8, aomCpuUsed = 6, vp9CpuUsed = 4;
     std::string x265Preset = "medium";
     // The packs store RGB only (BakeSettings::dropAlpha), as the codecs do (they get alpha 255);
-    // "keep" bakes RGBA packs, which then carry alpha the codecs do not.
+    // "keep" bakes RGBA packs, which then carry alpha the codecs do not; "separate" RGBA
+    // rate-distortion packs with alpha modelled apart (AlphaSplit.h).
     std::string alpha = "drop";
 };
 
