@@ -90,6 +90,7 @@ AlphaPart alphaPart(const ImageSet& images, const BlockModel& b, const float* rg
                         sv * double(part.rgbAlphaRow[size_t(j) * size_t(pixels) + size_t(i)]);
             }
         }
+    if (kMax < 0) return part; // no alpha components: the residual is discarded
     buffer.resize(centred.size());
     for (size_t i = 0; i < centred.size(); ++i)
         buffer[i] = float(centred[i]);
@@ -199,7 +200,16 @@ PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, dou
             }
             kept += dst.eigenvalues.back();
         }
-        dst.totalEnergy = src.totalEnergy + a.totalEnergy;
+        // Without alpha components (alphaMaxK < 0, weight 0) the alpha the regressed rows leave
+        // is not modelled and weighs nothing: it is not counted as discarded energy either, which
+        // the planner would take for RGB error (its prediction) and for a block still worth growing.
+        double alphaTotal = a.totalEnergy;
+        if (alphaMaxK < 0) {
+            alphaTotal = 0;
+            for (int j = 0; j < kRgb; ++j)
+                alphaTotal += a.rgbAlphaEnergy[size_t(j)];
+        }
+        dst.totalEnergy = src.totalEnergy + alphaTotal;
         dst.discardedEnergy = std::max(0.0, dst.totalEnergy - kept);
         offset[b] = perView;
         perView += uint32_t(dst.k);
@@ -234,6 +244,20 @@ PackModel bakePackAlphaSeparate(const ImageSet& images, const BakeSettings& sett
         settings.budget.mode == BudgetMode::FixedK ? settings.budget.fixedK : settings.budget.maxK;
     if (progress.cancel && progress.cancel->load()) throw Error("bake cancelled");
     return mergeAlphaComponents(rgb, images, alphaWeight, std::max(1, kMax), alphaRows, settings.threads);
+}
+
+RdRegrow alphaSeparateRegrow(const ImageSet& images, const BakeSettings& settings, PackModel& rgb,
+                             double alphaWeight, const BakeProgress& progress) {
+    BakeSettings rgbSettings = settings;
+    rgbSettings.dropAlpha = true;
+    const int kMax =
+        settings.budget.mode == BudgetMode::FixedK ? settings.budget.fixedK : settings.budget.maxK;
+    return [&images, &rgb, rgbSettings, kMax, alphaWeight,
+            progress](PackModel& full, const std::vector<int>& blocks, const std::vector<int>& k) {
+        regrowBlocks(images, rgbSettings, rgb, blocks, k, progress);
+        full = mergeAlphaComponents(rgb, images, alphaWeight, alphaWeight > 0 ? std::max(1, kMax) : -1,
+                                    AlphaRows::Regressed, rgbSettings.threads);
+    };
 }
 
 PackModel bakePackAlphaWeighted(ImageSet& images, const BakeSettings& settings, double alphaWeight,

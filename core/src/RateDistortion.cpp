@@ -1265,15 +1265,20 @@ RdGrownPlan rdPlanGrowing(const RdRegrow& regrow, PackModel& full, const std::ve
     if (!growth.enabled) return out;
     const int bound = growth.maxK > 0 ? growth.maxK : std::numeric_limits<int>::max();
     const int views = full.viewCount();
+    // Blocks a re-bake could not grow (e.g. a separate-alpha pack's at the RGB rank, whose alpha
+    // residual still counts as discarded energy) are not asked again.
+    std::vector<char> stuck(full.blocks.size(), 0);
     for (;;) {
-        const std::vector<int> capped = rdCappedBlocks(*out.planner, out.plan, bound);
+        std::vector<int> capped = rdCappedBlocks(*out.planner, out.plan, bound);
+        std::erase_if(capped, [&](int b) { return stuck[size_t(b)] != 0; });
         out.stats.cappedLeft = int(capped.size());
         if (capped.empty() || out.stats.rounds >= growth.maxRounds) break;
-        std::vector<int> k(capped.size());
+        std::vector<int> k(capped.size()), kBefore(capped.size());
         int before = 0;
         for (size_t i = 0; i < capped.size(); ++i) {
             const BlockModel& m = full.blocks[size_t(capped[i])];
             before += m.k;
+            kBefore[i] = m.k;
             k[i] = std::min({2 * m.k, bound, m.valueCount(), views});
         }
         out.planner.reset(); // it references `full`, which the re-bake changes
@@ -1281,8 +1286,11 @@ RdGrownPlan rdPlanGrowing(const RdRegrow& regrow, PackModel& full, const std::ve
         regrow(full, capped, k);
         out.stats.bakeSeconds += secondsSince(t0);
         int after = 0;
-        for (int b : capped)
-            after += full.blocks[size_t(b)].k;
+        for (size_t i = 0; i < capped.size(); ++i) {
+            const int grownK = full.blocks[size_t(capped[i])].k;
+            after += grownK;
+            if (grownK <= kBefore[i]) stuck[size_t(capped[i])] = 1; // no component added
+        }
         ++out.stats.rounds;
         out.stats.blocksGrown += int(capped.size());
         out.stats.componentsAdded += after - before;

@@ -219,15 +219,30 @@ void runBake(const BakeOptions& o) {
     } else if (alphaSeparate) {
         // Joint PCA in the planner's metric (alpha scaled by sqrt(weight)); weight 0: the RGB-only
         // PCA with alpha regressed on its scores (AlphaSplit.h). Planned with the same weight.
-        PackModel full =
-            o.alphaWeight > 0
-                ? bakePackAlphaWeighted(set, fullBakeSettings(request), o.alphaWeight, progress)
-                : bakePackAlphaSeparate(set, fullBakeSettings(request), 0.0, AlphaRows::Regressed, progress);
-        set = ImageSet{};
+        // With weight 0 and a budget, blocks the plan caps grow as bakeProject's do: re-baked
+        // RGB-only, alpha fitted again (alphaSeparateRegrow); the views stay until planned.
+        const bool grow = request.rd.active() && request.growth.enabled && !(o.alphaWeight > 0);
+        PackModel rgb;
+        PackModel full;
+        if (o.alphaWeight > 0) {
+            full = bakePackAlphaWeighted(set, fullBakeSettings(request), o.alphaWeight, progress);
+        } else if (grow) {
+            BakeSettings rgbSettings = fullBakeSettings(request);
+            rgbSettings.dropAlpha = true;
+            rgb = bakePack(set, rgbSettings, progress);
+            // No alpha components at weight 0 (the planner keeps none; AlphaSplit.h).
+            full = mergeAlphaComponents(rgb, set, 0.0, -1, AlphaRows::Regressed, rgbSettings.threads);
+        } else {
+            full = bakePackAlphaSeparate(set, fullBakeSettings(request), 0.0, AlphaRows::Regressed, progress);
+        }
+        if (!grow) set = ImageSet{};
         for (auto& [stage, bar] : bars)
             bar->finish();
         bakeSeconds = secondsSince(tBake);
-        if (request.rd.active()) {
+        if (grow) {
+            baked = planGrowing(alphaSeparateRegrow(set, fullBakeSettings(request), rgb, 0.0, progress), full,
+                                request, progress);
+        } else if (request.rd.active()) {
             const RdOptions options = rdOptions(request.rd);
             const RdPlanner planner(full, rdPlannerSteps(request.rd), o.alphaWeight, options.int8Basis);
             baked = planBudget(planner, request.rd, progress);
@@ -254,6 +269,12 @@ void runBake(const BakeOptions& o) {
                     baked.scoreStep > 0 ? std::to_string(baked.scoreStep).c_str() : "float32",
                     baked.predicted.psnr, formatBytes(baked.predicted.bytes).c_str(),
                     formatBytes(double(baked.bytes)).c_str());
+        if (baked.growth.rounds > 0)
+            std::printf("grow     %d re-bake%s of %d capped cells (+%d components, %d still capped): %.1f s "
+                        "re-baking, %.1f s re-planning\n",
+                        baked.growth.rounds, baked.growth.rounds == 1 ? "" : "s", baked.growth.blocksGrown,
+                        baked.growth.componentsAdded, baked.growth.cappedLeft, baked.growth.bakeSeconds,
+                        baked.growth.planSeconds);
     }
 
     fs::path out = o.out;

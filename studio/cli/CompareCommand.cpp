@@ -156,6 +156,7 @@ struct CompareRun {
     std::vector<ComparePoint> points;
     std::string notes;
     PackModel rdFull;                    // the rate-distortion source bake
+    PackModel rdRgb;                     // separate alpha: the RGB-only bake rdFull was merged from
     BakeSettings rdBake;                 // its settings (the re-bakes of capped cells use them)
     PackModel grownFloat, grownQ;        // rdFull grown for the largest budget (float, quantised)
     std::unique_ptr<RdPlanner> qPlanner; // quantised-score planner over rdFull (references it)
@@ -312,11 +313,17 @@ void CompareRun::rateDistortionStudy() {
     std::fflush(stdout);
     auto tBake = std::chrono::steady_clock::now();
     rdBake = rb;
-    // Separate alpha: the RGB-only components with alpha fitted on their scores; capped cells do not
-    // grow (a re-bake of a cell is the joint bake's, not this model's).
+    // Separate alpha: the RGB-only components with alpha fitted on their scores; capped cells grow
+    // RGB-only with alpha fitted again (alphaSeparateRegrow).
     const bool separateAlpha = o.alpha == "separate";
     if (separateAlpha) {
-        rdFull = bakePackAlphaSeparate(set, rb, kAlphaSeparateWeight);
+        BakeSettings rgbSettings = rb;
+        rgbSettings.dropAlpha = true;
+        rdRgb = bakePack(set, rgbSettings);
+        // No alpha components at weight 0 (the planner keeps none; AlphaSplit.h).
+        rdFull =
+            mergeAlphaComponents(rdRgb, set, kAlphaSeparateWeight, kAlphaSeparateWeight > 0 ? o.maxK : -1,
+                                 AlphaRows::Regressed, rb.threads);
     } else {
         BakeRequest source;
         source.bake = rb;
@@ -345,7 +352,7 @@ void CompareRun::rateDistortionStudy() {
     std::string growthNote;
     auto grow = [&](PackModel& grown, const std::vector<float>& steps, const char* label) {
         std::unique_ptr<RdPlanner> planner;
-        if (!o.growth || separateAlpha || topBudget == 0) return planner;
+        if (!o.growth || topBudget == 0) return planner;
         grown = full;
         RdOptions top;
         top.bytes = double(topBudget);
@@ -354,7 +361,13 @@ void CompareRun::rateDistortionStudy() {
         const auto t0 = std::chrono::steady_clock::now();
         RdGrownPlan r;
         try {
-            r = rdPlanGrowing(set, rdBake, grown, steps, 0, true, rdTransformBasisDefault(), top, g);
+            if (separateAlpha) {
+                PackModel rgb = rdRgb;
+                r = rdPlanGrowing(alphaSeparateRegrow(set, rdBake, rgb, kAlphaSeparateWeight), grown, steps,
+                                  kAlphaSeparateWeight, true, rdTransformBasisDefault(), top, g);
+            } else {
+                r = rdPlanGrowing(set, rdBake, grown, steps, 0, true, rdTransformBasisDefault(), top, g);
+            }
         } catch (const Error&) {
             return planner;
         }
@@ -410,6 +423,7 @@ void CompareRun::rateDistortionStudy() {
         runBudgets(*qPlanner, grown.get(), "rd-v2", "v2");
     }
     grownFloat = PackModel{};
+    rdRgb = PackModel{};
     grownQ = PackModel{};
     if (o.growth)
         notes += "Components beyond k_max " + std::to_string(o.maxK) + ": " + growthNote +

@@ -52,6 +52,40 @@ TEST(AlphaSplit, EveryComponentKeptReconstructsTheViews) {
     }
 }
 
+// Growth (rdPlanGrowing) of a separate-alpha pack: regrown blocks are the RGB-only bake's with the
+// larger k and alpha is fitted again, so the grown pack is bit for bit the merge of an RGB-only bake
+// with that k.
+TEST(AlphaSplit, RegrowEqualsTheMergeOfTheLargerRgbBake) {
+    const ImageSet set = test::syntheticBakeSet();
+    BakeSettings s = fullSettings();
+    s.budget.fixedK = s.budget.maxK = 2;
+    BakeSettings drop = s;
+    drop.dropAlpha = true;
+    PackModel rgb = bakePack(set, drop);
+    // Weight 0: no alpha components (-1), as the budgeted bakes merge.
+    PackModel full = mergeAlphaComponents(rgb, set, 0.0, -1, AlphaRows::Regressed, 2);
+    for (size_t b = 0; b < rgb.blocks.size(); ++b)
+        EXPECT_EQ(full.blocks[b].k, rgb.blocks[b].k);
+    std::vector<int> blocks, k;
+    for (size_t b = 0; b < rgb.blocks.size(); ++b)
+        if (rgb.blocks[b].kind == BlockKind::Pca) {
+            blocks.push_back(int(b));
+            k.push_back(5);
+        }
+    ASSERT_FALSE(blocks.empty());
+    const PackModel before = full;
+    alphaSeparateRegrow(set, s, rgb)(full, blocks, k);
+    BakeSettings drop5 = drop;
+    drop5.budget.fixedK = drop5.budget.maxK = 5;
+    const PackModel expected =
+        mergeAlphaComponents(bakePack(set, drop5), set, 0.0, -1, AlphaRows::Regressed, 2);
+    test::expectIdentical(full, expected);
+    int grownComponents = 0;
+    for (size_t b = 0; b < full.blocks.size(); ++b)
+        grownComponents += full.blocks[b].k - before.blocks[b].k;
+    EXPECT_GT(grownComponents, 0);
+}
+
 TEST(AlphaSplit, RgbIsTheRgbOnlyBakesAndZeroRowsAreDisjoint) {
     const ImageSet set = test::syntheticBakeSet();
     BakeSettings s = fullSettings();

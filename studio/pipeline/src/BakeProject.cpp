@@ -83,9 +83,6 @@ BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProg
     return out;
 }
 
-namespace {
-
-// rd's plan over `full` with the blocks it caps re-baked by `regrow` (rdPlanGrowing), coded.
 BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest& request,
                       const BakeProgress& progress) {
     const RdOptions options = rdOptions(request.rd);
@@ -96,8 +93,6 @@ BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest
     out.growth = grown.stats;
     return out;
 }
-
-} // namespace
 
 BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress,
                       const std::function<void()>& planning) {

@@ -15,6 +15,7 @@
 
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/ImageSet.h"
+#include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/player/PackModel.h"
 
 namespace eigenpack {
@@ -40,9 +41,12 @@ enum class AlphaRows {
 
 // The merged pack of `rgb` (bakePack with dropAlpha, joint RGBA) and the alpha PCA of `images`
 // over the same blocks (Empty blocks stay Empty). Per block at most alphaMaxK alpha components
-// (0: as many as the rank), every one of positive eigenvalue. A block's components are ordered by
-// weighted gain (RGB: lambda plus alphaWeight times the alpha scatter its regressed row explains,
-// alpha: alphaWeight lambda), descending, ties RGB first, so a budget's truncation to k keeps the
+// (0: as many as the rank; < 0: none, the alpha the regressed rows leave is discarded: with weight
+// 0 the planner never keeps an alpha component, and one left last in a block would hide that the
+// plan keeps every RGB component from rdCappedBlocks; that alpha is not counted in totalEnergy or
+// discardedEnergy either), every one of positive eigenvalue. A block's components
+// are ordered by weighted gain (RGB: lambda plus alphaWeight times the alpha scatter its regressed row
+// explains, alpha: alphaWeight lambda), descending, ties RGB first, so a budget's truncation to k keeps the
 // k worth most to the planner with that weight. Scores are the projections of the centred
 // values; eigenvalues are the scores' scatter; totalEnergy and discardedEnergy the sums of both parts:
 // with every component kept the pack reconstructs the views' alpha to the bake's rounding.
@@ -59,6 +63,16 @@ PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, dou
 PackModel bakePackAlphaSeparate(const ImageSet& images, const BakeSettings& settings, double alphaWeight,
                                 AlphaRows alphaRows = AlphaRows::Regressed,
                                 const BakeProgress& progress = {});
+
+// The re-bake rdPlanGrowing needs to grow a separate-alpha pack (weight alphaWeight, AlphaRows
+// Regressed): the blocks of `rgb` (the RGB-only bake the pack was merged from, settings with
+// dropAlpha) are regrown as regrowBlocks does, then the pack is merged again from `rgb` with
+// bakePackAlphaSeparate's alpha bound for a weight > 0 and no alpha components for weight 0. `images` and
+// `rgb` must outlive the function; `settings` are the separate bake's (alpha kept). The regrown RGB
+// components are exactly the RGB-only bake's with that k, so the grown pack is what bakePackAlphaSeparate
+// gives with those k.
+RdRegrow alphaSeparateRegrow(const ImageSet& images, const BakeSettings& settings, PackModel& rgb,
+                             double alphaWeight = 0, const BakeProgress& progress = {});
 
 // Joint RGBA PCA in the planner's metric: alpha scaled by sqrt(alphaWeight) for the PCA (and the
 // Empty threshold with it), the rows' and means' alpha scaled back after, so a component's RGB

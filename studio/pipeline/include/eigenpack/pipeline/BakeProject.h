@@ -59,6 +59,12 @@ struct BakedPack {
 // progress (optional) gets stage "plan": score steps costed of the most the search may cost.
 BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const BakeProgress& progress = {});
 
+// request.rd's plan over `full` (baked with fullBakeSettings(request)) with the blocks it caps
+// re-baked by `regrow` (rdPlanGrowing, request.growth), coded: what bakeProject does with growth,
+// for bakes whose re-bake is not bakePack's (separate alpha: alphaSeparateRegrow).
+BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest& request,
+                      const BakeProgress& progress = {});
+
 // The budget step on a pack baked with fullBakeSettings(request): with rd active planBudget over
 // a planner built for it, else `full` itself with request.scoreStep applied.
 BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress = {});
