@@ -89,13 +89,15 @@ DeviceBandSource deviceSource(const Scene& scene) {
     };
 }
 
-// Squared reconstruction error of `pack` over all views.
-double reconstructionError(const PackModel& pack, const ImageSet& views) {
+// Squared reconstruction error of `pack` over all views (RGB only when the bake dropped alpha: its
+// discarded energy holds none of the alpha it never stored).
+double reconstructionError(const PackModel& pack, const ImageSet& views, bool dropAlpha = false) {
     double e = 0;
     ImageRGBA out;
     for (int v = 0; v < views.size(); ++v) {
         reconstructView(pack, v, out);
         for (size_t i = 0; i < out.rgba.size(); ++i) {
+            if (dropAlpha && i % 4 == 3) continue;
             const double d = double(out.rgba[i]) - double(views.images[size_t(v)].rgba[i]);
             e += d * d;
         }
@@ -139,6 +141,11 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
         for (int j = 0; j < k; ++j) {
             valueDiff =
                 std::max(valueDiff, std::abs(c.eigenvalues[size_t(j)] - g.eigenvalues[size_t(j)]) / top);
+            // The last kept component's gap to the first one left out is unknown (the pack does not
+            // store it): a close pair there rotates freely, so that row is not compared unless
+            // every component was kept. Rows are compared up to sign (a component and its scores
+            // may flip together).
+            if (j + 1 == c.k && c.k < std::min(values, scene.views.size())) continue;
             const double gapBelow =
                 j + 1 < c.k ? c.eigenvalues[size_t(j)] - c.eigenvalues[size_t(j + 1)] : top;
             const double gapAbove = j > 0 ? c.eigenvalues[size_t(j - 1)] - c.eigenvalues[size_t(j)] : top;
@@ -147,11 +154,11 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
             for (int i = 0; i < values; ++i)
                 dot += double(c.basis[size_t(j) * size_t(values) + size_t(i)]) *
                        double(g.basis[size_t(j) * size_t(values) + size_t(i)]);
-            vectorDiff = std::max(vectorDiff, 1.0 - dot);
+            vectorDiff = std::max(vectorDiff, 1.0 - std::abs(dot));
         }
     }
-    const double cpuError = reconstructionError(cpu, scene.views);
-    const double gpuError = reconstructionError(gpu, scene.views);
+    const double cpuError = reconstructionError(cpu, scene.views, settings.dropAlpha);
+    const double gpuError = reconstructionError(gpu, scene.views, settings.dropAlpha);
     std::printf(
         "%s: %zu blocks (%d pca, %d on the GPU, %d on the CPU), kinds differ %d, k differs %d; energy "
         "%.2e, mean %.2e, eigenvalues %.2e, 1 - dot %.2e; error GPU %.6g (discarded %.6g), CPU %.6g; "
@@ -280,7 +287,9 @@ int main() {
         s.cellSize = 2; // 16 values: fixed k 20 asks more than a block holds
         s.budget.mode = BudgetMode::FixedK;
         s.budget.fixedK = 20;
-        compareBakes(scene, s, "joint RGBA, 2 px, fixed k 20 (every component)");
+        compareBakes(scene, s, "joint RGBA, 2 px, fixed k 20 (every component: the CPU's code)");
+        s.budget.fixedK = 12; // small blocks on the device: 12 of 16 components, 4 guard vectors
+        compareBakes(scene, s, "joint RGBA, 2 px, fixed k 12");
         cpuFallbackIsExact(scene);
         wholeGpuPath(scene);
         errors(scene);

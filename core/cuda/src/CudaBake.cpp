@@ -119,9 +119,12 @@ PackModel gpuBakePackStreamed(const ViewSet& viewSet, int width, int height, con
             const int capK = kGpuPcaMaxBlock - (s.budget.mode == BudgetMode::FixedK ? 0 : gpu.guard);
             const int kc = std::max(1, std::min({kWanted, values, capK}));
             const int guard = std::min(gpu.guard, std::min(values, kGpuPcaMaxBlock) - kc);
-            // The device solves the group when it can give every component asked for.
-            const bool onDevice =
-                views >= 2 && (s.budget.mode != BudgetMode::FixedK || kc >= std::min(kWanted, values));
+            // The device solves the group when it can give every component asked for, and not when
+            // FixedK asks for every component of the block: the CPU's exact rank cut-off then
+            // reconstructs the views exactly, the device's (1e-6 of the largest eigenvalue) would
+            // drop the smallest ones (on the device: error 0.0085 against 7.7e-10 for 2 px cells).
+            const bool onDevice = views >= 2 && (s.budget.mode != BudgetMode::FixedK ||
+                                                 (kc >= std::min(kWanted, values) && kc < values));
             const size_t chunk =
                 std::max<size_t>(1, kGramBytes / (size_t(values) * size_t(values) * sizeof(float)));
             for (size_t c0 = 0; c0 < members.size(); c0 += chunk) {
