@@ -114,6 +114,7 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
     if (cpu.blocks.size() != gpu.blocks.size()) return;
     int kindDiff = 0, kDiff = 0, kFar = 0, pca = 0;
     double energy = 0, meanDiff = 0, valueDiff = 0, vectorDiff = 0, total = 0, discarded = 0;
+    double noiseEnergy = 0; // the CPU's eigenvalues the GPU's rank cut-off dropped as noise
     for (size_t b = 0; b < cpu.blocks.size(); ++b) {
         const BlockModel &c = cpu.blocks[b], &g = gpu.blocks[b];
         total += c.totalEnergy;
@@ -134,6 +135,9 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
         for (int j = g.k; j < c.k; ++j)
             noiseOnly = noiseOnly && c.eigenvalues[size_t(j)] <= 1e-5 * c.eigenvalues[0];
         if (c.k != g.k && !noiseOnly) ++kDiff;
+        if (noiseOnly)
+            for (int j = g.k; j < c.k; ++j)
+                noiseEnergy += c.eigenvalues[size_t(j)];
         if (std::abs(c.k - g.k) > 1) ++kFar;
         const int k = std::min(c.k, g.k);
         const int values = c.valueCount();
@@ -177,7 +181,9 @@ void compareBakes(const Scene& scene, const BakeSettings& settings, const std::s
     expect(std::abs(gpuError - discarded) <= 1e-3 * total, label + ": GPU error " + std::to_string(gpuError) +
                                                                " is not its discarded energy " +
                                                                std::to_string(discarded));
-    expect(std::abs(gpuError - cpuError) <= 0.01 * cpuError + 1e-9 * total,
+    // The GPU's error may exceed the CPU's by the energy of the components it cut as noise (2 px
+    // blocks at fixed k 12: the CPU exact to 7.7e-10, the GPU 0.0085 below its cut-off).
+    expect(std::abs(gpuError - cpuError) <= 0.01 * cpuError + 1.01 * noiseEnergy + 1e-9 * total,
            label + ": GPU error " + std::to_string(gpuError) + " vs CPU " + std::to_string(cpuError));
     expect(st.gpuBlocks + st.cpuBlocks > 0 && st.downloadedBytes > 0, label + ": no blocks solved");
 }
