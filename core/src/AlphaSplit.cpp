@@ -232,31 +232,42 @@ PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, dou
     return out;
 }
 
-PackModel bakePackAlphaSeparate(const ImageSet& images, const BakeSettings& settings, double alphaWeight,
-                                AlphaRows alphaRows, const BakeProgress& progress) {
+namespace {
+
+// The RGB-only bake's settings of a separate-alpha bake (dropAlpha), after its checks.
+BakeSettings separateRgbSettings(const BakeSettings& settings) {
     if (settings.dropAlpha) throw Error("separate alpha: the settings drop alpha");
     if (settings.channelMode != ChannelMode::JointRgba)
         throw Error("separate alpha: needs joint RGBA (per-channel bakes model alpha apart already)");
     BakeSettings rgbSettings = settings;
     rgbSettings.dropAlpha = true;
-    const PackModel rgb = bakePack(images, rgbSettings, progress);
+    return rgbSettings;
+}
+
+} // namespace
+
+PackModel bakePackAlphaSeparate(const ImageSet& images, const BakeSettings& settings, double alphaWeight,
+                                AlphaRows alphaRows, const BakeProgress& progress) {
+    const PackModel rgb = bakePack(images, separateRgbSettings(settings), progress);
     const int kMax =
         settings.budget.mode == BudgetMode::FixedK ? settings.budget.fixedK : settings.budget.maxK;
     if (progress.cancel && progress.cancel->load()) throw Error("bake cancelled");
     return mergeAlphaComponents(rgb, images, alphaWeight, std::max(1, kMax), alphaRows, settings.threads);
 }
 
+PackModel bakePackAlphaSeparateToGrow(const ImageSet& images, const BakeSettings& settings, PackModel& rgb,
+                                      const BakeProgress& progress) {
+    rgb = bakePack(images, separateRgbSettings(settings), progress);
+    if (progress.cancel && progress.cancel->load()) throw Error("bake cancelled");
+    return mergeAlphaComponents(rgb, images, 0.0, -1, AlphaRows::Regressed, settings.threads);
+}
+
 RdRegrow alphaSeparateRegrow(const ImageSet& images, const BakeSettings& settings, PackModel& rgb,
-                             double alphaWeight, const BakeProgress& progress) {
-    BakeSettings rgbSettings = settings;
-    rgbSettings.dropAlpha = true;
-    const int kMax =
-        settings.budget.mode == BudgetMode::FixedK ? settings.budget.fixedK : settings.budget.maxK;
-    return [&images, &rgb, rgbSettings, kMax, alphaWeight,
+                             const BakeProgress& progress) {
+    return [&images, &rgb, rgbSettings = separateRgbSettings(settings),
             progress](PackModel& full, const std::vector<int>& blocks, const std::vector<int>& k) {
         regrowBlocks(images, rgbSettings, rgb, blocks, k, progress);
-        full = mergeAlphaComponents(rgb, images, alphaWeight, alphaWeight > 0 ? std::max(1, kMax) : -1,
-                                    AlphaRows::Regressed, rgbSettings.threads);
+        full = mergeAlphaComponents(rgb, images, 0.0, -1, AlphaRows::Regressed, rgbSettings.threads);
     };
 }
 

@@ -227,11 +227,7 @@ void runBake(const BakeOptions& o) {
         if (o.alphaWeight > 0) {
             full = bakePackAlphaWeighted(set, fullBakeSettings(request), o.alphaWeight, progress);
         } else if (grow) {
-            BakeSettings rgbSettings = fullBakeSettings(request);
-            rgbSettings.dropAlpha = true;
-            rgb = bakePack(set, rgbSettings, progress);
-            // No alpha components at weight 0 (the planner keeps none; AlphaSplit.h).
-            full = mergeAlphaComponents(rgb, set, 0.0, -1, AlphaRows::Regressed, rgbSettings.threads);
+            full = bakePackAlphaSeparateToGrow(set, fullBakeSettings(request), rgb, progress);
         } else {
             full = bakePackAlphaSeparate(set, fullBakeSettings(request), 0.0, AlphaRows::Regressed, progress);
         }
@@ -240,7 +236,7 @@ void runBake(const BakeOptions& o) {
             bar->finish();
         bakeSeconds = secondsSince(tBake);
         if (grow) {
-            baked = planGrowing(alphaSeparateRegrow(set, fullBakeSettings(request), rgb, 0.0, progress), full,
+            baked = planGrowing(alphaSeparateRegrow(set, fullBakeSettings(request), rgb, progress), full,
                                 request, progress);
         } else if (request.rd.active()) {
             const RdOptions options = rdOptions(request.rd);

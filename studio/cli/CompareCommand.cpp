@@ -317,13 +317,7 @@ void CompareRun::rateDistortionStudy() {
     // RGB-only with alpha fitted again (alphaSeparateRegrow).
     const bool separateAlpha = o.alpha == "separate";
     if (separateAlpha) {
-        BakeSettings rgbSettings = rb;
-        rgbSettings.dropAlpha = true;
-        rdRgb = bakePack(set, rgbSettings);
-        // No alpha components at weight 0 (the planner keeps none; AlphaSplit.h).
-        rdFull =
-            mergeAlphaComponents(rdRgb, set, kAlphaSeparateWeight, kAlphaSeparateWeight > 0 ? o.maxK : -1,
-                                 AlphaRows::Regressed, rb.threads);
+        rdFull = bakePackAlphaSeparateToGrow(set, rb, rdRgb);
     } else {
         BakeRequest source;
         source.bake = rb;
@@ -361,10 +355,10 @@ void CompareRun::rateDistortionStudy() {
         const auto t0 = std::chrono::steady_clock::now();
         RdGrownPlan r;
         try {
-            if (separateAlpha) {
+            if (separateAlpha) { // regrows a copy of its RGB-only bake; alpha weight 0, as planned
                 PackModel rgb = rdRgb;
-                r = rdPlanGrowing(alphaSeparateRegrow(set, rdBake, rgb, kAlphaSeparateWeight), grown, steps,
-                                  kAlphaSeparateWeight, true, rdTransformBasisDefault(), top, g);
+                r = rdPlanGrowing(alphaSeparateRegrow(set, rdBake, rgb), grown, steps, 0, true,
+                                  rdTransformBasisDefault(), top, g);
             } else {
                 r = rdPlanGrowing(set, rdBake, grown, steps, 0, true, rdTransformBasisDefault(), top, g);
             }

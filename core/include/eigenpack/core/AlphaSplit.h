@@ -64,15 +64,19 @@ PackModel bakePackAlphaSeparate(const ImageSet& images, const BakeSettings& sett
                                 AlphaRows alphaRows = AlphaRows::Regressed,
                                 const BakeProgress& progress = {});
 
-// The re-bake rdPlanGrowing needs to grow a separate-alpha pack (weight alphaWeight, AlphaRows
-// Regressed): the blocks of `rgb` (the RGB-only bake the pack was merged from, settings with
-// dropAlpha) are regrown as regrowBlocks does, then the pack is merged again from `rgb` with
-// bakePackAlphaSeparate's alpha bound for a weight > 0 and no alpha components for weight 0. `images` and
-// `rgb` must outlive the function; `settings` are the separate bake's (alpha kept). The regrown RGB
-// components are exactly the RGB-only bake's with that k, so the grown pack is what bakePackAlphaSeparate
-// gives with those k.
+// The separate-alpha bake a budget plans and grows (weight 0, AlphaRows Regressed): the RGB-only
+// bake, kept in `rgb` for alphaSeparateRegrow, merged with no alpha components (the planner keeps
+// none at weight 0). Same checks as bakePackAlphaSeparate.
+PackModel bakePackAlphaSeparateToGrow(const ImageSet& images, const BakeSettings& settings, PackModel& rgb,
+                                      const BakeProgress& progress = {});
+
+// The re-bake rdPlanGrowing needs to grow bakePackAlphaSeparateToGrow's pack: the blocks of `rgb`
+// are regrown as regrowBlocks does, then the pack is merged again from `rgb` the same way.
+// `images` and `rgb` must outlive the function; `settings` are the separate bake's (alpha kept).
+// The regrown RGB components are exactly the RGB-only bake's with that k, so the grown pack is
+// what bakePackAlphaSeparateToGrow gives with those k.
 RdRegrow alphaSeparateRegrow(const ImageSet& images, const BakeSettings& settings, PackModel& rgb,
-                             double alphaWeight = 0, const BakeProgress& progress = {});
+                             const BakeProgress& progress = {});
 
 // Joint RGBA PCA in the planner's metric: alpha scaled by sqrt(alphaWeight) for the PCA (and the
 // Empty threshold with it), the rows' and means' alpha scaled back after, so a component's RGB
