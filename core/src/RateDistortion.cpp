@@ -247,6 +247,22 @@ void rowErrors(const BlockModel& m, size_t n, size_t j, const int32_t* levels, c
 
 // One pass computes every row's levels (a division each), class, symbol counts and rounding
 // error, and keeps the symbols (a byte per basis value) for the pricing once the models are known.
+// Counts keys[0, n) into kCountLanes interleaved histograms of `stride` bins each (lane j at
+// h + j * stride; key i in lane i % kCountLanes), so repeated keys do not wait on each other.
+constexpr int kCountLanes = 4;
+template <class Count, class Key>
+inline void countInLanes(Count* h, size_t stride, const Key* keys, size_t n) {
+    size_t i = 0;
+    for (; i + kCountLanes <= n; i += kCountLanes) {
+        ++h[keys[i]];
+        ++h[stride + keys[i + 1]];
+        ++h[2 * stride + keys[i + 2]];
+        ++h[3 * stride + keys[i + 3]];
+    }
+    for (; i < n; ++i)
+        ++h[keys[i]];
+}
+
 Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch& scratch) {
     Int8RowCosts c;
     const size_t blocks = full.blocks.size();
@@ -254,7 +270,7 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
     c.bits.resize(blocks);
     c.rgbError.resize(blocks);
     c.alphaError.resize(blocks);
-    constexpr int kSym = kScoreSymbolCount, kLanes = 4;
+    constexpr int kSym = kScoreSymbolCount, kLanes = kCountLanes;
     // Per class, kLanes interleaved symbol counts: repeated symbols do not wait on each other.
     std::vector<uint64_t> counts(size_t(kScoreMaxClasses) * kLanes * kSym, 0);
     std::vector<std::vector<uint8_t>> rowClass(blocks);
@@ -293,16 +309,7 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
             uint8_t* sym = symbolOut + at;
             for (size_t i = 0; i < n; ++i)
                 sym[i] = uint8_t(symbolOf(level[i]));
-            uint64_t* h = counts.data() + size_t(k) * kLanes * kSym;
-            size_t i = 0;
-            for (; i + kLanes <= n; i += kLanes) {
-                ++h[sym[i]];
-                ++h[kSym + sym[i + 1]];
-                ++h[2 * kSym + sym[i + 2]];
-                ++h[3 * kSym + sym[i + 3]];
-            }
-            for (; i < n; ++i)
-                ++h[sym[i]];
+            countInLanes(counts.data() + size_t(k) * kLanes * kSym, kSym, sym, n);
             at += n;
         }
         // The rows' rounding errors, four rows at a time (their sums overlap).
@@ -541,8 +548,8 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
     const float* scores = full.scores.data();
 
     constexpr int kCtx = kScoreContextCount, kSym = kScoreSymbolCount, kKeys = kCtx * kSym;
-    constexpr int kLanes = 4;    // interleaved histograms: repeated keys do not wait on each other
-    constexpr size_t kFused = 4; // steps summed in one loop
+    constexpr int kLanes = kCountLanes; // interleaved histograms (countInLanes)
+    constexpr size_t kFused = 4;        // steps summed in one loop
     const int threads = parallelThreads();
     const size_t qs = quantised.size();
     struct Scratch {
@@ -658,15 +665,7 @@ std::vector<ScoreCosts> scoreCosts(const PackModel& full, const std::vector<floa
                             state[v] = ((st << 8) & 0xffff00u) | mag;
                         }
                         uint32_t* h = w.hist.data();
-                        uint32_t v = 0;
-                        for (; v + kLanes <= views; v += kLanes) {
-                            ++h[keys[v]];
-                            ++h[kKeys + keys[v + 1]];
-                            ++h[2 * kKeys + keys[v + 2]];
-                            ++h[3 * kKeys + keys[v + 3]];
-                        }
-                        for (; v < views; ++v)
-                            ++h[keys[v]];
+                        countInLanes(h, kKeys, keys, size_t(views));
                         // The counts of the contexts used, up to the largest symbol, in (ctx, symbol)
                         // order; the histogram is left zero.
                         Records& out = w.records[si];
