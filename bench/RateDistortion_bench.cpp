@@ -125,13 +125,13 @@ void PlanCostStep(benchmark::State& state) {
     }
 }
 
-// The costing pass as a budget runs it: a batch of four score steps (every 4th of the default
-// ladder's first 16, the coarse search's first batch) costed in one pass, with their eight
+// The costing pass as a budget runs it: a batch of four score steps (every 8th of the default
+// ladder's first 32, the coarse search's first batch) costed in one pass, with their eight
 // candidates' problems and hulls. costs_s: RdTimings::costSeconds of the last iteration.
 void PlanCostBatch(benchmark::State& state) {
     full();
     const std::vector<float> ladder = rdStepCandidates();
-    const std::vector<float> steps = {ladder[0], ladder[4], ladder[8], ladder[12]};
+    const std::vector<float> steps = {ladder[0], ladder[8], ladder[16], ladder[24]};
     const RdOptions o = bytesTarget(1.0 / 8); // its full pack's size outside the timing
     RdTimings t;
     for (auto _ : state) {

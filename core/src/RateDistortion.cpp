@@ -922,8 +922,8 @@ RdPrediction rdPredict(const RdProblem& problem, const std::vector<int>& k) {
 
 std::vector<float> rdStepCandidates() {
     std::vector<float> steps;
-    for (int i = 0; i <= 24; ++i)
-        steps.push_back(float(0.0005 * std::pow(2.0, i / 2.0)));
+    for (int i = 0; i <= 12 * kRdStepsPerOctave; ++i)
+        steps.push_back(float(0.0005 * std::pow(2.0, double(i) / kRdStepsPerOctave)));
     return steps;
 }
 
@@ -1102,12 +1102,19 @@ RdPlan RdPlanner::plan(const RdOptions& o, const RdPlanProgress& progress) const
     RdPrediction bestPred;
     std::vector<bool> tried(mSteps.size(), false);
     const bool exhaustive = mSteps.size() <= kRdExhaustiveSteps;
-    std::vector<size_t> coarse; // every step, or every 4th and the last
-    for (size_t si = 0; si < mSteps.size(); si += exhaustive ? 1 : 4)
+    // Every step, or every kCoarse-th and the last, then the best one's neighbours at half the
+    // distance, down to 1.
+    constexpr size_t kCoarse = 2 * size_t(kRdStepsPerOctave);
+    std::vector<size_t> coarse;
+    for (size_t si = 0; si < mSteps.size(); si += exhaustive ? 1 : kCoarse)
         coarse.push_back(si);
     if (coarse.back() != mSteps.size() - 1) coarse.push_back(mSteps.size() - 1);
-    // The steps the search costs at most (the progress total): the coarse ones and 2 + 2 refinements.
-    const int searchTotal = int(exhaustive ? mSteps.size() : std::min(mSteps.size(), coarse.size() + 4));
+    std::vector<size_t> distances;
+    for (size_t d = kCoarse / 2; d >= 1 && !exhaustive; d /= 2)
+        distances.push_back(d);
+    // The steps the search costs at most (the progress total): the coarse ones and two per refinement.
+    const int searchTotal =
+        int(exhaustive ? mSteps.size() : std::min(mSteps.size(), coarse.size() + 2 * distances.size()));
     auto tryStep = [&](const std::vector<size_t>& steps) {
         std::vector<size_t> fresh;
         for (size_t si : steps)
@@ -1136,7 +1143,7 @@ RdPlan RdPlanner::plan(const RdOptions& o, const RdPlanProgress& progress) const
     };
     tryStep(coarse);
     if (!exhaustive) {
-        for (size_t d : {size_t(2), size_t(1)}) {
+        for (size_t d : distances) {
             if (bestIndex < 0) break;
             const size_t c = mStepOf[size_t(bestIndex)];
             tryStep({c >= d ? c - d : mSteps.size(), c + d});

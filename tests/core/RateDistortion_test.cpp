@@ -467,7 +467,7 @@ TEST(RateDistortion, PlannerReusesItsCostsAndAnswersLikeAFreshOne) {
     const RdPlanner warm(full);
     const RdResult first = warm.pack(a);
     EXPECT_GT(first.timings.stepsCosted, 0);
-    EXPECT_LE(first.timings.stepsCosted, 11); // coarse to fine over the 25 default steps
+    EXPECT_LE(first.timings.stepsCosted, 13); // coarse to fine over the 49 default steps
     EXPECT_EQ(warm.stepsCosted(), first.timings.stepsCosted);
     const RdResult second = warm.pack(b);
     const RdResult fresh = RdPlanner(full).pack(b);
@@ -504,7 +504,7 @@ TEST(RateDistortion, CoarseToFineSearchMatchesTheExhaustiveOne) {
             curve.push_back(psnr);
             best = std::max(best, psnr);
         }
-        for (size_t i = 0; i < curve.size(); i += 4)
+        for (size_t i = 0; i < curve.size(); i += 2 * kRdStepsPerOctave)
             EXPECT_GE(searched.predicted.psnr, curve[i] - 1e-9) << fraction << " step " << i;
         bool unimodal = true;
         const size_t peak = size_t(std::max_element(curve.begin(), curve.end()) - curve.begin());
