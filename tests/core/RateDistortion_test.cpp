@@ -455,6 +455,49 @@ TEST(RateDistortion, StepCostsCountMoreThanFourMillionViewsOfOneSymbol) {
     EXPECT_NEAR(p.steps[0][0].bytes, expected, 1e-9 * expected);
 }
 
+// The ladder has quarter-octave steps: the search's prediction is never worse than the best
+// half-octave step's (the old ladder's) where those predictions are unimodal in the step, and
+// some budget is better served by a quarter-octave step.
+TEST(RateDistortion, QuarterOctaveStepsNeverPredictWorseThanHalfOctaveOnes) {
+    const ImageSet set = syntheticSet();
+    const PackModel full = bakeFull(set, StorageType::Float16);
+    const double fullBytes = double(serializePack(full).size());
+    const std::vector<float> ladder = rdStepCandidates();
+    ASSERT_EQ(ladder.size(), size_t(12 * kRdStepsPerOctave + 1));
+    const RdPlanner every(full); // each candidate's problem, costed on demand
+    int finer = 0;
+    for (double fraction : {0.15, 0.3, 0.5, 0.8}) {
+        RdOptions o;
+        o.bytes = fraction * fullBytes;
+        const RdPlan plan = RdPlanner(full).plan(o);
+        EXPECT_LE(plan.predicted.bytes, o.bytes) << fraction;
+        std::vector<double> half; // the best prediction of each half-octave step
+        for (size_t si = 0; si < ladder.size(); si += 2) {
+            double best = -1e300;
+            for (size_t i = 0; i < every.candidateCount(); ++i) {
+                if (every.candidate(i).scoreStep != ladder[si]) continue;
+                const RdProblem& p = every.problem(i);
+                if (p.baseBytes > o.bytes) continue;
+                best = std::max(best, rdPredict(p, allocateForBytes(p.steps, o.bytes - p.baseBytes)).psnr);
+            }
+            half.push_back(best);
+        }
+        const size_t peak = size_t(std::max_element(half.begin(), half.end()) - half.begin());
+        bool unimodal = true;
+        for (size_t i = 0; i + 1 < half.size(); ++i)
+            if (i + 1 <= peak ? half[i] > half[i + 1] : half[i] < half[i + 1]) unimodal = false;
+        if (!unimodal) continue;
+        EXPECT_GE(plan.predicted.psnr, half[peak] - 1e-9) << fraction;
+        const size_t at = size_t(std::find(ladder.begin(), ladder.end(), plan.scoreStep) - ladder.begin());
+        ASSERT_LT(at, ladder.size()) << fraction;
+        if (at % 2 == 1) {
+            ++finer;
+            EXPECT_GT(plan.predicted.psnr, half[peak]) << fraction;
+        }
+    }
+    EXPECT_GT(finer, 0);
+}
+
 // A planner keeps what it costed: the same target gives the same pack whatever was asked
 // before, and a second target costs no step already costed for the first.
 TEST(RateDistortion, PlannerReusesItsCostsAndAnswersLikeAFreshOne) {
