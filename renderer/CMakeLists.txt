@@ -8,6 +8,13 @@ target_link_libraries(eigenpack_renderer PUBLIC eigenpack_core PRIVATE ZLIB::ZLI
 if(EIGENPACK_HAVE_OPENVDB)
   target_link_libraries(eigenpack_renderer PRIVATE OpenVDB::openvdb)
   target_compile_definitions(eigenpack_renderer PUBLIC EIGENPACK_WITH_OPENVDB=1)
+  # Sanitized clang builds: the TBB headers OpenVDB includes break UBSan's alignment check on every
+  # read (cmake/sanitize-ignore-tbb.txt); the sources that include OpenVDB exempt those headers.
+  if(EIGENPACK_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    set(EIGENPACK_OPENVDB_SANITIZE_OPTIONS "-fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/cmake/sanitize-ignore-tbb.txt"
+        CACHE INTERNAL "")
+    set_source_files_properties(src/VdbIo.cpp PROPERTIES COMPILE_OPTIONS "${EIGENPACK_OPENVDB_SANITIZE_OPTIONS}")
+  endif()
 endif()
 if(EIGENPACK_HAVE_GDCM)
   target_link_libraries(eigenpack_renderer PRIVATE GDCM::gdcm)

@@ -54,11 +54,23 @@ inline std::pair<std::string_view, std::string_view> splitAt(const uint8_t* data
     return {all.substr(0, at), all.substr(at + separator.size())};
 }
 
+// EIGENPACK_FUZZ_VERBOSE=1: expectErrorsOnly prints each input's outcome ("loaded" or the
+// error) to stderr -- to check seeds and regression inputs: `EIGENPACK_FUZZ_VERBOSE=1 fuzz_x FILE...`.
+inline bool verbose() {
+    static const bool on = [] {
+        const char* v = std::getenv("EIGENPACK_FUZZ_VERBOSE");
+        return v && *v && std::string_view(v) != "0";
+    }();
+    return on;
+}
+
 // Runs f; swallows eigenpack::Error (expected), lets everything else through to libFuzzer.
 template <class F> void expectErrorsOnly(F&& f) {
     try {
         f();
-    } catch (const eigenpack::Error&) {
+        if (verbose()) std::fprintf(stderr, "fuzz: loaded\n");
+    } catch (const eigenpack::Error& e) {
+        if (verbose()) std::fprintf(stderr, "fuzz: error: %s\n", e.what());
     }
 }
 
