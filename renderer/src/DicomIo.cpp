@@ -68,47 +68,254 @@ std::string shortName(const std::string& file) {
     return fs::path(file).filename().string();
 }
 
-// Debian's GDCM keeps its assertions, and some corrupt file meta groups (0002) abort the process
-// inside gdcm::Reader. Files reach GDCM only when they have the "DICM" marker after the 128-byte
-// preamble and a meta group whose elements are well formed (explicit VR little endian, lengths
-// inside the file); anything else is not read as DICOM. `why` says what is wrong.
+// The bytes of a file, read where asked (the pre-screen below skips values by seeking).
+struct FileBytes {
+    std::ifstream in;
+    unsigned long long size = 0;
+    // n <= 12 bytes at pos into out; false past the end.
+    bool read(unsigned long long pos, size_t n, unsigned char* out) {
+        if (pos > size || n > size - pos) return false;
+        in.clear();
+        in.seekg(std::streamoff(pos));
+        in.read(reinterpret_cast<char*>(out), std::streamsize(n));
+        return in.gcount() == std::streamsize(n);
+    }
+};
+
+enum class Encoding { ExplicitLittle, ImplicitLittle, ExplicitBig };
+
+unsigned word16(const unsigned char* p, bool big) {
+    return big ? unsigned(p[0]) << 8 | p[1] : p[0] | unsigned(p[1]) << 8;
+}
+unsigned long long word32(const unsigned char* p, bool big) {
+    return big ? (unsigned long long)p[0] << 24 | unsigned(p[1]) << 16 | unsigned(p[2]) << 8 | p[3]
+               : p[0] | unsigned(p[1]) << 8 | unsigned(p[2]) << 16 | (unsigned long long)p[3] << 24;
+}
+
+bool longFormVr(std::string_view v) {
+    return v == "OB" || v == "OW" || v == "OF" || v == "SQ" || v == "UT" || v == "UN" || v == "OD" ||
+           v == "OL" || v == "OV" || v == "SV" || v == "UV" || v == "UC" || v == "UR";
+}
+bool knownVr(std::string_view v) {
+    static constexpr std::string_view kVrs[] = {
+        "AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO", "LT", "PN", "SH", "SL", "SS", "ST",
+        "TM", "UI", "UL", "US", "OB", "OW", "OF", "SQ", "UT", "UN", "OD", "OL", "OV", "SV", "UV", "UC", "UR"};
+    return std::find(std::begin(kVrs), std::end(kVrs), v) != std::end(kVrs);
+}
+
+constexpr unsigned long long kUndefined = 0xffffffffULL;
+
+// The VR (and, for US, the length: one value) that the attributes GDCM's image reader reads
+// through gdcm::Attribute must have: it asserts on another VR.
+bool attributeFits(unsigned group, unsigned element, std::string_view vr, unsigned long long length) {
+    struct Expected {
+        unsigned group, element;
+        const char* vr;
+    };
+    static constexpr Expected kExpected[] = {
+        {0x0008, 0x0016, "UI"}, {0x0008, 0x0060, "CS"}, {0x0018, 0x0050, "DS"}, {0x0018, 0x0088, "DS"},
+        {0x0020, 0x0032, "DS"}, {0x0020, 0x0037, "DS"}, {0x0028, 0x0002, "US"}, {0x0028, 0x0004, "CS"},
+        {0x0028, 0x0006, "US"}, {0x0028, 0x0008, "IS"}, {0x0028, 0x0010, "US"}, {0x0028, 0x0011, "US"},
+        {0x0028, 0x0030, "DS"}, {0x0028, 0x0034, "IS"}, {0x0028, 0x0100, "US"}, {0x0028, 0x0101, "US"},
+        {0x0028, 0x0102, "US"}, {0x0028, 0x0103, "US"}, {0x0028, 0x1050, "DS"}, {0x0028, 0x1051, "DS"},
+        {0x0028, 0x1052, "DS"}, {0x0028, 0x1053, "DS"}, {0x0028, 0x1054, "LO"}};
+    for (const Expected& e : kExpected)
+        if (e.group == group && e.element == element) return vr == e.vr && (vr != "US" || length == 2);
+    return true;
+}
+
+// The top-level image attributes the pixel data's length must agree with (native pixel data:
+// GDCM's raw codec asserts on a length that does not match Rows x Columns x ...).
+struct ImageInfo {
+    bool native = false; // an uncompressed transfer syntax
+    unsigned long long rows = 0, columns = 0, bits = 0, samples = 1, frames = 1, stored = 0, highBit = 0;
+};
+
+bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end, Encoding enc, int depth,
+                  bool untilItemEnd, std::string& why, ImageInfo* image = nullptr);
+
+// The items of a sequence (or the fragments of encapsulated pixel data: `fragments`) from pos:
+// to `end` for a defined length, else to the sequence delimiter.
+bool walkItems(FileBytes& f, unsigned long long& pos, unsigned long long end, bool defined, Encoding enc,
+               int depth, bool fragments, std::string& why) {
+    const bool big = enc == Encoding::ExplicitBig;
+    unsigned char b[8];
+    while (defined ? pos < end : true) {
+        if (!f.read(pos, 8, b)) return why = "a sequence runs past the end of the file", false;
+        const unsigned group = word16(b, big), element = word16(b + 2, big);
+        const unsigned long long length = word32(b + 4, big);
+        pos += 8;
+        if (group == 0xfffe && element == 0xe0dd && !defined) return true; // sequence delimiter
+        if (group != 0xfffe || element != 0xe000)
+            return why = "a sequence holds something that is not an item", false;
+        if (length == kUndefined) {
+            if (fragments) return why = "a pixel data fragment of undefined length", false;
+            if (!walkElements(f, pos, f.size, enc, depth + 1, true, why)) return false;
+        } else {
+            if (length > f.size - pos || (defined && length > end - pos))
+                return why = "an item runs past the end of its sequence or the file", false;
+            unsigned long long inner = pos;
+            if (!fragments && !walkElements(f, inner, pos + length, enc, depth + 1, false, why)) return false;
+            pos += length;
+        }
+    }
+    return pos == end || (why = "an item runs past the end of its sequence", false);
+}
+
+// The data elements from pos to `end` (or, untilItemEnd, to an item delimiter): every length inside
+// the file, every explicit VR a DICOM one, sequences and items nested properly (at most 16 deep).
+bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end, Encoding enc, int depth,
+                  bool untilItemEnd, std::string& why, ImageInfo* image) {
+    if (depth > 16) return why = "sequences nested more than 16 deep", false;
+    const bool big = enc == Encoding::ExplicitBig;
+    unsigned char b[12];
+    while (pos < end) {
+        if (!f.read(pos, 8, b)) return why = "a data element is cut short by the end of the file", false;
+        const unsigned group = word16(b, big), element = word16(b + 2, big);
+        if (group == 0xfffe || group == 0xfeff) {
+            if (untilItemEnd && group == 0xfffe && element == 0xe00d) return pos += 8, true;
+            return why = "an item or delimiter tag outside a sequence", false;
+        }
+        unsigned long long length = 0;
+        std::string_view vr;
+        size_t header = 8;
+        if (enc == Encoding::ImplicitLittle) {
+            length = word32(b + 4, false);
+        } else {
+            vr = std::string_view(reinterpret_cast<const char*>(b + 4), 2);
+            if (!knownVr(vr))
+                return why = "a data element whose value representation is not a DICOM one", false;
+            if (longFormVr(vr)) {
+                if (!f.read(pos, 12, b))
+                    return why = "a data element is cut short by the end of the file", false;
+                length = word32(b + 8, big);
+                header = 12;
+            } else {
+                length = word16(b + 6, big);
+            }
+        }
+        if (!vr.empty() && !attributeFits(group, element, vr, length))
+            return why = "an image attribute with the wrong value representation or size", false;
+        pos += header;
+        if (length == kUndefined) {
+            if (enc != Encoding::ImplicitLittle && vr != "SQ" && vr != "UN" && vr != "OB" && vr != "OW")
+                return why = "a data element of undefined length that is not a sequence", false;
+            // Undefined-length UN is a sequence in implicit VR (CP-246); OB / OW: encapsulated pixel data.
+            const bool fragments = vr == "OB" || vr == "OW";
+            if (!walkItems(f, pos, f.size, false, vr == "UN" ? Encoding::ImplicitLittle : enc, depth,
+                           fragments, why))
+                return false;
+            continue;
+        }
+        if (length > end - pos || length > f.size - pos)
+            return why = "a data element runs past the end of the file", false;
+        if (image && group == 0x0028) {
+            unsigned char v[12] = {};
+            const size_t n = size_t(std::min<unsigned long long>(length, sizeof(v)));
+            if (!f.read(pos, n, v)) return why = "a data element runs past the end of the file", false;
+            const unsigned long long us = length == 2 ? word16(v, big) : 0;
+            if (element == 0x0010) image->rows = us;
+            if (element == 0x0011) image->columns = us;
+            if (element == 0x0100) image->bits = us;
+            if (element == 0x0002) image->samples = us;
+            if (element == 0x0101) image->stored = us;
+            if (element == 0x0102) image->highBit = us;
+            long long frames = 1;
+            if (element == 0x0008 &&
+                parseInt(trim(std::string_view(reinterpret_cast<const char*>(v), n)), frames) && frames > 0)
+                image->frames = (unsigned long long)frames;
+        }
+        if (image && group == 0x7fe0 && element == 0x0010 &&
+            (image->bits == 0 || image->bits % 8 != 0 || image->bits > 64 || image->stored > image->bits ||
+             image->highBit >= image->bits))
+            return why = "BitsAllocated " + std::to_string(image->bits) + ", BitsStored " +
+                         std::to_string(image->stored) + ", HighBit " + std::to_string(image->highBit) +
+                         ": need whole bytes of at most 64 bits holding the stored bits",
+                   false;
+        if (image && image->native && group == 0x7fe0 && element == 0x0010) {
+            const unsigned long long expected =
+                image->rows * image->columns * image->samples * image->frames * (image->bits / 8);
+            if (length != expected && length != expected + (expected & 1))
+                return why = "the pixel data hold " + std::to_string(length) + " bytes, not the " +
+                             std::to_string(expected) + " its Rows, Columns and BitsAllocated need",
+                       false;
+        }
+        if (vr == "SQ") {
+            unsigned long long inner = pos;
+            if (!walkItems(f, inner, pos + length, true, enc, depth, false, why)) return false;
+        }
+        pos += length;
+    }
+    if (untilItemEnd) return why = "an item of undefined length without its delimiter", false;
+    return true;
+}
+
+// Debian's GDCM keeps its assertions, and corrupt files abort the process inside gdcm::Reader:
+// some corrupt file meta groups (0002), and a data set cut short or otherwise malformed (the
+// reader's fallback for an explicit VR parse error seeks in a stream already at its end and
+// asserts). Files reach GDCM only when they have the "DICM" marker after the 128-byte preamble,
+// a well-formed meta group (explicit VR little endian, lengths inside the file) naming the
+// transfer syntax, and -- for the syntaxes whose data set is not deflated -- a data set whose
+// elements, sequences and items are well formed to the end of the file. Anything else is not
+// read as DICOM. `why` says what is wrong.
 bool plausibleDicomFile(const std::string& file, std::string& why) {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) return why = "cannot open", false;
-    std::vector<unsigned char> head(64 * 1024);
-    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
-    head.resize(size_t(in.gcount()));
+    FileBytes f;
+    f.in.open(file, std::ios::binary);
+    if (!f.in) return why = "cannot open", false;
+    f.in.seekg(0, std::ios::end);
+    f.size = (unsigned long long)std::max<std::streamoff>(0, f.in.tellg());
+    std::vector<unsigned char> head(size_t(std::min<unsigned long long>(f.size, 64 * 1024)));
+    f.in.seekg(0);
+    f.in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    head.resize(size_t(f.in.gcount()));
     if (head.size() < 132 || std::memcmp(head.data() + 128, "DICM", 4) != 0)
         return why = "no DICM marker after the 128-byte preamble", false;
     size_t pos = 132;
     int elements = 0;
-    while (pos + 8 <= head.size()) {
+    std::string syntax;
+    unsigned long long metaEnd = 0; // from the group length (0002,0000), where present
+    while (true) {
+        if (pos + 8 > head.size()) return why = "corrupt file meta information (cut short)", false;
         const unsigned group = head[pos] | unsigned(head[pos + 1]) << 8;
         if (group != 0x0002) break;
-        const char vr[2] = {char(head[pos + 4]), char(head[pos + 5])};
-        if (vr[0] < 'A' || vr[0] > 'Z' || vr[1] < 'A' || vr[1] > 'Z')
-            return why = "corrupt file meta information (a value representation that is not two letters)",
+        const unsigned element = head[pos + 2] | unsigned(head[pos + 3]) << 8;
+        const std::string_view v(reinterpret_cast<const char*>(&head[pos + 4]), 2);
+        if (!knownVr(v))
+            return why = "corrupt file meta information (a value representation that is not a DICOM one)",
                    false;
-        const std::string_view v(vr, 2);
-        const bool longForm = v == "OB" || v == "OW" || v == "OF" || v == "SQ" || v == "UT" || v == "UN" ||
-                              v == "OD" || v == "OL" || v == "OV" || v == "SV" || v == "UV" || v == "UC" ||
-                              v == "UR";
         unsigned long long length = 0;
         size_t header = 8;
-        if (longForm) {
+        if (longFormVr(v)) {
             if (pos + 12 > head.size()) return why = "corrupt file meta information (cut short)", false;
-            length = head[pos + 8] | unsigned(head[pos + 9]) << 8 | unsigned(head[pos + 10]) << 16 |
-                     (unsigned long long)head[pos + 11] << 24;
+            length = word32(&head[pos + 8], false);
             header = 12;
         } else {
-            length = head[pos + 6] | unsigned(head[pos + 7]) << 8;
+            length = word16(&head[pos + 6], false);
         }
-        if (length == 0xffffffffULL || pos + header + length > head.size())
+        if (length == kUndefined || pos + header + length > head.size())
             return why = "corrupt file meta information (an element runs past the header)", false;
+        if (element == 0x0000 && length == 4) metaEnd = pos + 12 + word32(&head[pos + 8], false);
+        if (element == 0x0010)
+            syntax = std::string(
+                trim(std::string_view(reinterpret_cast<const char*>(&head[pos + header]), size_t(length))));
         pos += header + size_t(length);
         ++elements;
     }
     if (elements == 0) return why = "no file meta information (group 0002)", false;
+    if (metaEnd != 0 && metaEnd != pos)
+        return why = "corrupt file meta information (its group length does not match its elements)", false;
+    while (!syntax.empty() && syntax.back() == '\0')
+        syntax.pop_back();
+    if (syntax.empty()) return why = "no transfer syntax (0002,0010) in the file meta information", false;
+    if (syntax == "1.2.840.10008.1.2.1.99") return true; // deflated: GDCM inflates and reads it
+    const Encoding enc = syntax == "1.2.840.10008.1.2"     ? Encoding::ImplicitLittle
+                         : syntax == "1.2.840.10008.1.2.2" ? Encoding::ExplicitBig
+                                                           : Encoding::ExplicitLittle;
+    unsigned long long at = pos;
+    ImageInfo image;
+    image.native = enc != Encoding::ExplicitLittle || syntax == "1.2.840.10008.1.2.1";
+    if (!walkElements(f, at, f.size, enc, 0, false, why, &image))
+        return why = "malformed data set: " + why, false;
     return true;
 }
 

@@ -5,6 +5,8 @@
 
 #include <fstream>
 #include <gtest/gtest.h>
+#include <iterator>
+#include <string>
 
 #ifdef EIGENPACK_WITH_GDCM
 #include <gdcmAttribute.h>
@@ -190,6 +192,32 @@ TEST(DicomIoErrors, MixedSeriesMissingSlicesUndecodableAndMore) {
         f.write("\x01\x02", 2); // the first element's VR
     }
     expectErrorContaining([&] { loadVolume(meta); }, {meta.string(), "uneven slice spacing"});
+}
+
+// A slice cut short anywhere is an error, never handed to GDCM where that aborts the process: a
+// data element running past the end of the file sends gdcm::Reader into a fallback that asserts
+// (fuzz_volume_dicom's first finding, tests/fuzz/regressions/fuzz_volume_dicom/).
+TEST(DicomIoErrors, SliceCutShortAnywhereIsAnError) {
+    fs::path dir = test::tempDir() / "cut";
+    fs::create_directories(dir);
+    SliceSpec spec;
+    writeSlice(dir / "whole.dcm", spec, 0);
+    std::ifstream in(dir / "whole.dcm", std::ios::binary);
+    const std::string whole((std::istreambuf_iterator<char>(in)), {});
+    in.close();
+    ASSERT_GT(whole.size(), 300u);
+    fs::remove(dir / "whole.dcm");
+    const fs::path cut = dir / "IM0";
+    for (size_t n = 0; n < whole.size(); ++n) {
+        std::ofstream(cut, std::ios::binary | std::ios::trunc).write(whole.data(), std::streamsize(n));
+        expectErrorContaining([&] { loadVolume(cut); }, {"IM0"});
+    }
+    // Inside the data set (after the 132-byte preamble and marker, the meta group): named as such.
+    std::ofstream(cut, std::ios::binary | std::ios::trunc)
+        .write(whole.data(), std::streamsize(whole.size() - 5));
+    expectErrorContaining([&] { loadVolume(cut); }, {"IM0", "not a DICOM file", "malformed data set"});
+    std::ofstream(cut, std::ios::binary | std::ios::trunc) << whole;
+    EXPECT_EQ(loadVolume(cut).dims[0], spec.cols);
 }
 
 #endif
