@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <gdcmImageReader.h>
@@ -84,6 +85,12 @@ struct FileBytes {
 
 enum class Encoding { ExplicitLittle, ImplicitLittle, ExplicitBig };
 
+std::string hex4(unsigned v) {
+    char s[8];
+    std::snprintf(s, sizeof s, "%04x", v & 0xffffu);
+    return s;
+}
+
 unsigned word16(const unsigned char* p, bool big) {
     return big ? unsigned(p[0]) << 8 | p[1] : p[0] | unsigned(p[1]) << 8;
 }
@@ -128,16 +135,45 @@ bool attributeFits(unsigned group, unsigned element, std::string_view vr, unsign
 // GDCM's raw codec asserts on a length that does not match Rows x Columns x ...).
 struct ImageInfo {
     bool native = false; // an uncompressed transfer syntax
+    bool rle = false;    // RLE Lossless (1.2.840.10008.1.2.5)
     unsigned long long rows = 0, columns = 0, bits = 0, samples = 1, frames = 1, stored = 0, highBit = 0;
 };
 
 bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end, Encoding enc, int depth,
                   bool untilItemEnd, std::string& why, ImageInfo* image = nullptr);
 
+// An RLE Lossless frame's 64-byte header (PS3.5 G.3.1): 1 to 15 segments, one per byte of a
+// sample, starting at offset 64, in increasing order inside the fragment. GDCM's RLE decoder
+// reads the offsets unchecked (a garbage segment count read far outside the fragment).
+bool rleFrameFits(FileBytes& f, unsigned long long pos, unsigned long long length, const ImageInfo& image,
+                  std::string& why) {
+    unsigned char h[64];
+    if (length < 64 || !f.read(pos, 12, h) || !f.read(pos + 12, 12, h + 12) ||
+        !f.read(pos + 24, 12, h + 24) || !f.read(pos + 36, 12, h + 36) || !f.read(pos + 48, 12, h + 48) ||
+        !f.read(pos + 60, 4, h + 60))
+        return why = "an RLE frame shorter than its 64-byte header", false;
+    const unsigned long long segments = word32(h, false);
+    const unsigned long long expected = image.samples * (image.bits / 8);
+    if (segments < 1 || segments > 15 || (expected != 0 && segments != expected))
+        return why = "an RLE frame of " + std::to_string(segments) + " segments (its samples need " +
+                     std::to_string(expected) + ", at most 15)",
+               false;
+    unsigned long long previous = 0;
+    for (unsigned long long s = 0; s < segments; ++s) {
+        const unsigned long long offset = word32(h + 4 + 4 * s, false);
+        if ((s == 0 && offset != 64) || (s > 0 && offset <= previous) || offset >= length)
+            return why = "an RLE frame whose segment offsets are not increasing inside it", false;
+        previous = offset;
+    }
+    return true;
+}
+
 // The items of a sequence (or the fragments of encapsulated pixel data: `fragments`) from pos:
-// to `end` for a defined length, else to the sequence delimiter.
+// to `end` for a defined length, else to the sequence delimiter. `rle`: the pixel data are RLE
+// frames, one a fragment after the basic offset table.
 bool walkItems(FileBytes& f, unsigned long long& pos, unsigned long long end, bool defined, Encoding enc,
-               int depth, bool fragments, std::string& why) {
+               int depth, bool fragments, std::string& why, const ImageInfo* rle = nullptr) {
+    bool offsetTable = true; // the first fragment
     const bool big = enc == Encoding::ExplicitBig;
     unsigned char b[8];
     while (defined ? pos < end : true) {
@@ -145,7 +181,11 @@ bool walkItems(FileBytes& f, unsigned long long& pos, unsigned long long end, bo
         const unsigned group = word16(b, big), element = word16(b + 2, big);
         const unsigned long long length = word32(b + 4, big);
         pos += 8;
-        if (group == 0xfffe && element == 0xe0dd && !defined) return true; // sequence delimiter
+        if (group == 0xfffe && element == 0xe0dd && !defined) { // sequence delimiter
+            // GDCM reads a delimiter's length as a fragment's and allocates it.
+            if (length != 0) return why = "a sequence delimiter with a length", false;
+            return true;
+        }
         if (group != 0xfffe || element != 0xe000)
             return why = "a sequence holds something that is not an item", false;
         if (length == kUndefined) {
@@ -156,6 +196,8 @@ bool walkItems(FileBytes& f, unsigned long long& pos, unsigned long long end, bo
                 return why = "an item runs past the end of its sequence or the file", false;
             unsigned long long inner = pos;
             if (!fragments && !walkElements(f, inner, pos + length, enc, depth + 1, false, why)) return false;
+            if (fragments && rle && !offsetTable && !rleFrameFits(f, pos, length, *rle, why)) return false;
+            offsetTable = false;
             pos += length;
         }
     }
@@ -169,11 +211,21 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
     if (depth > 16) return why = "sequences nested more than 16 deep", false;
     const bool big = enc == Encoding::ExplicitBig;
     unsigned char b[12];
+    long long previousTag = -1; // data elements in ascending tag order (PS3.5 7.1)
     while (pos < end) {
         if (!f.read(pos, 8, b)) return why = "a data element is cut short by the end of the file", false;
         const unsigned group = word16(b, big), element = word16(b + 2, big);
+        if (group != 0xfffe && group != 0xfeff) {
+            // GDCM keeps one of a repeated element, which need not be the one checked here.
+            const long long tag = (long long)group << 16 | element;
+            if (tag <= previousTag) return why = "data elements out of tag order or repeated", false;
+            previousTag = tag;
+        }
         if (group == 0xfffe || group == 0xfeff) {
-            if (untilItemEnd && group == 0xfffe && element == 0xe00d) return pos += 8, true;
+            if (untilItemEnd && group == 0xfffe && element == 0xe00d) {
+                if (word32(b + 4, big) != 0) return why = "an item delimiter with a length", false;
+                return pos += 8, true;
+            }
             return why = "an item or delimiter tag outside a sequence", false;
         }
         unsigned long long length = 0;
@@ -198,12 +250,14 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
             return why = "an image attribute with the wrong value representation or size", false;
         pos += header;
         if (length == kUndefined) {
-            if (enc != Encoding::ImplicitLittle && vr != "SQ" && vr != "UN" && vr != "OB" && vr != "OW")
-                return why = "a data element of undefined length that is not a sequence", false;
-            // Undefined-length UN is a sequence in implicit VR (CP-246); OB / OW: encapsulated pixel data.
-            const bool fragments = vr == "OB" || vr == "OW";
+            // Undefined-length UN is a sequence in implicit VR (CP-246); OB / OW only as encapsulated
+            // pixel data (GDCM asserts that any other undefined-length element is UN).
+            const bool fragments = (vr == "OB" || vr == "OW") && group == 0x7fe0 && element == 0x0010;
+            if (enc != Encoding::ImplicitLittle && vr != "SQ" && vr != "UN" && !fragments)
+                return why = "a data element of undefined length that is neither a sequence nor pixel data",
+                       false;
             if (!walkItems(f, pos, f.size, false, vr == "UN" ? Encoding::ImplicitLittle : enc, depth,
-                           fragments, why))
+                           fragments, why, fragments && image && image->rle ? image : nullptr))
                 return false;
             continue;
         }
@@ -283,6 +337,16 @@ bool plausibleDicomFile(const std::string& file, std::string& why) {
         if (!knownVr(v))
             return why = "corrupt file meta information (a value representation that is not a DICOM one)",
                    false;
+        // The meta group's elements have fixed VRs (PS3.10 7.1); GDCM asserts on a sequence there.
+        static constexpr std::pair<unsigned, std::string_view> kMetaVr[] = {
+            {0x0000, "UL"}, {0x0001, "OB"}, {0x0002, "UI"}, {0x0003, "UI"}, {0x0010, "UI"}, {0x0012, "UI"},
+            {0x0013, "SH"}, {0x0016, "AE"}, {0x0017, "AE"}, {0x0018, "AE"}, {0x0100, "UI"}, {0x0102, "OB"}};
+        for (const auto& [tag, metaVr] : kMetaVr)
+            if (tag == element && v != metaVr)
+                return why = "corrupt file meta information (element (0002," + hex4(element) + ") is " +
+                             std::string(v) + ", not " + std::string(metaVr) + ")",
+                       false;
+        if (v == "SQ") return why = "corrupt file meta information (a sequence in the meta group)", false;
         unsigned long long length = 0;
         size_t header = 8;
         if (longFormVr(v)) {
@@ -314,6 +378,7 @@ bool plausibleDicomFile(const std::string& file, std::string& why) {
     unsigned long long at = pos;
     ImageInfo image;
     image.native = enc != Encoding::ExplicitLittle || syntax == "1.2.840.10008.1.2.1";
+    image.rle = syntax == "1.2.840.10008.1.2.5";
     if (!walkElements(f, at, f.size, enc, 0, false, why, &image))
         return why = "malformed data set: " + why, false;
     return true;
