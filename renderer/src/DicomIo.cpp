@@ -137,6 +137,7 @@ struct ImageInfo {
     bool native = false; // an uncompressed transfer syntax
     bool rle = false;    // RLE Lossless (1.2.840.10008.1.2.5)
     unsigned long long rows = 0, columns = 0, bits = 0, samples = 1, frames = 1, stored = 0, highBit = 0;
+    unsigned long long representation = 0; // PixelRepresentation: 0 unsigned, 1 two's complement
 };
 
 bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end, Encoding enc, int depth,
@@ -274,6 +275,7 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
             if (element == 0x0002) image->samples = us;
             if (element == 0x0101) image->stored = us;
             if (element == 0x0102) image->highBit = us;
+            if (element == 0x0103) image->representation = us;
             long long frames = 1;
             if (element == 0x0008 &&
                 parseInt(trim(std::string_view(reinterpret_cast<const char*>(v), n)), frames) && frames > 0)
@@ -281,11 +283,15 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
         }
         if (image && group == 0x7fe0 && element == 0x0010 &&
             (image->bits == 0 || image->bits % 8 != 0 || image->bits > 64 || image->stored > image->bits ||
-             image->highBit >= image->bits))
+             image->highBit >= image->bits || (image->stored != 0 && image->highBit + 1 != image->stored)))
             return why = "BitsAllocated " + std::to_string(image->bits) + ", BitsStored " +
                          std::to_string(image->stored) + ", HighBit " + std::to_string(image->highBit) +
-                         ": need whole bytes of at most 64 bits holding the stored bits",
+                         ": need whole bytes of at most 64 bits holding the stored bits, HighBit one less "
+                         "than BitsStored (PS3.3 C.7.6.3.1)",
                    false;
+        // GDCM's raw codec asserts on a representation other than these two.
+        if (image && group == 0x7fe0 && element == 0x0010 && image->representation > 1)
+            return why = "PixelRepresentation " + std::to_string(image->representation) + " (0 or 1)", false;
         if (image && image->native && group == 0x7fe0 && element == 0x0010) {
             const unsigned long long expected =
                 image->rows * image->columns * image->samples * image->frames * (image->bits / 8);

@@ -220,4 +220,35 @@ TEST(DicomIoErrors, SliceCutShortAnywhereIsAnError) {
     EXPECT_EQ(loadVolume(cut).dims[0], spec.cols);
 }
 
+// Every input the DICOM fuzzer found crashing the process inside GDCM (an assertion, or the
+// RLE decoder's out-of-bounds read) is in tests/fuzz/regressions/fuzz_volume_dicom/; read as the
+// harness reads them (one slice, or two split by "--SLICE--" read as a folder), each loads or is
+// an Error naming the file. Without the reader's checks this binary aborts here. (The sanitizer
+// build's short fuzz pass skips fuzz_volume_dicom while a finding is open: this replays them.)
+TEST(DicomIoErrors, FuzzRegressionsAreErrorsNotCrashes) {
+    const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
+    ASSERT_TRUE(fs::is_directory(dir)) << dir;
+    int inputs = 0, refused = 0;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+        std::ifstream in(e.path(), std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+        const fs::path folder = test::tempDir() / ("regression-" + std::to_string(inputs++));
+        fs::create_directories(folder);
+        const std::string marker = "\n--SLICE--\n";
+        const size_t cut = bytes.find(marker);
+        std::ofstream(folder / "a.dcm", std::ios::binary) << bytes.substr(0, cut);
+        if (cut != std::string::npos)
+            std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
+        try {
+            (void)loadDicomSeries(cut == std::string::npos ? folder / "a.dcm" : folder);
+        } catch (const Error& err) {
+            ++refused;
+            EXPECT_NE(std::string(err.what()).find(folder.string()), std::string::npos)
+                << e.path() << ": " << err.what();
+        }
+    }
+    EXPECT_GE(inputs, 10);
+    EXPECT_GE(refused, inputs - 2); // at most the two that load after their fix
+}
+
 #endif
