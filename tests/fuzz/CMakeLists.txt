@@ -30,6 +30,7 @@ if(EIGENPACK_HAVE_GDCM)
 endif()
 if(EIGENPACK_HAVE_OPENVDB OR EIGENPACK_HAVE_GDCM)
   add_executable(write_volume_seeds write_volume_seeds.cpp)
+  target_include_directories(write_volume_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support) # VdbTestGrid.h
   if(EIGENPACK_HAVE_OPENVDB)
     target_link_libraries(write_volume_seeds PRIVATE OpenVDB::openvdb)
     target_compile_definitions(write_volume_seeds PRIVATE EIGENPACK_WITH_OPENVDB=1)

@@ -10,6 +10,8 @@
 #include <vector>
 
 #ifdef EIGENPACK_WITH_OPENVDB
+#include "VdbTestGrid.h"
+
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #endif
@@ -31,24 +33,6 @@ std::string readAll(const fs::path& p) {
 
 #ifdef EIGENPACK_WITH_OPENVDB
 
-// Active voxels in [lo, lo + size), value 1 + x + 10 y + 100 z, one voxel left inactive.
-openvdb::FloatGrid::Ptr floatGrid(const std::string& name, openvdb::Coord lo, openvdb::Coord size,
-                                  double voxel) {
-    openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
-    g->setName(name);
-    g->setGridClass(openvdb::GRID_FOG_VOLUME);
-    auto acc = g->getAccessor();
-    for (int z = 0; z < size.z(); ++z)
-        for (int y = 0; y < size.y(); ++y)
-            for (int x = 0; x < size.x(); ++x)
-                if (!(x == 1 && y == 1 && z == 1))
-                    acc.setValue(lo + openvdb::Coord(x, y, z), float(1 + x + 10 * y + 100 * z));
-    openvdb::math::Transform::Ptr t = openvdb::math::Transform::createLinearTransform(voxel);
-    t->preScale(openvdb::Vec3d(1, 2, 0.5));
-    g->setTransform(t);
-    return g;
-}
-
 void writeVdb(const fs::path& path, const openvdb::GridPtrVec& grids, uint32_t compression) {
     openvdb::io::File f(path.string());
     f.setCompression(compression);
@@ -59,23 +43,24 @@ void writeVdb(const fs::path& path, const openvdb::GridPtrVec& grids, uint32_t c
 void vdbSeeds(const fs::path& dir) {
     openvdb::initialize();
     fs::create_directories(dir);
-    writeVdb(dir / "density.vdb", {floatGrid("density", {0, 0, 0}, {4, 3, 2}, 0.5)},
+    writeVdb(dir / "density.vdb", {eigenpack::test::smokeGrid("density", {0, 0, 0}, {4, 3, 2}, 0.5)},
              openvdb::io::COMPRESS_ACTIVE_MASK);
     // Across leaf nodes (negative and positive coordinates). (COMPRESS_NONE / ZIP alone store the
     // internal nodes' 32^3 tile values: 300 KB.)
-    writeVdb(dir / "density_offset.vdb", {floatGrid("density", {-3, 5, 7}, {4, 3, 2}, 0.25)},
+    writeVdb(dir / "density_offset.vdb", {eigenpack::test::smokeGrid("density", {-3, 5, 7}, {4, 3, 2}, 0.25)},
              openvdb::io::COMPRESS_ACTIVE_MASK);
-    writeVdb(dir / "density_zip.vdb", {floatGrid("density", {0, 0, 0}, {3, 3, 3}, 1)},
+    writeVdb(dir / "density_zip.vdb", {eigenpack::test::smokeGrid("density", {0, 0, 0}, {3, 3, 3}, 1)},
              openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
     // Two leaf nodes (x 6..9 crosses 8), saved as half floats.
-    openvdb::FloatGrid::Ptr half = floatGrid("density", {6, 0, 0}, {4, 2, 2}, 1);
+    openvdb::FloatGrid::Ptr half = eigenpack::test::smokeGrid("density", {6, 0, 0}, {4, 2, 2}, 1);
     half->setSaveFloatAsHalf(true);
     writeVdb(dir / "density_half.vdb", {half}, openvdb::io::COMPRESS_ACTIVE_MASK);
     // No "density": the single float grid is taken; beside it a vector grid.
     openvdb::Vec3SGrid::Ptr vel = openvdb::Vec3SGrid::create();
     vel->setName("vel");
     vel->tree().setValue(openvdb::Coord(0, 0, 0), openvdb::Vec3s(1, 0, 0));
-    writeVdb(dir / "temperature_vel.vdb", {floatGrid("temperature", {0, 0, 0}, {2, 2, 2}, 1), vel},
+    writeVdb(dir / "temperature_vel.vdb",
+             {eigenpack::test::smokeGrid("temperature", {0, 0, 0}, {2, 2, 2}, 1), vel},
              openvdb::io::COMPRESS_ACTIVE_MASK);
 }
 

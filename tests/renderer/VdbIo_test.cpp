@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #ifdef EIGENPACK_WITH_OPENVDB
+#include "VdbTestGrid.h"
+
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #endif
@@ -24,24 +26,6 @@ TEST(VdbIo, BuiltWithout) {
 #else
 
 namespace {
-
-// A smoke-like grid: active voxels in the box [lo, lo + size), value 1 + x + 10 y + 100 z of the
-// box-relative index, one voxel left inactive (it reads as the background).
-openvdb::FloatGrid::Ptr smoke(const std::string& name, openvdb::Coord lo, openvdb::Coord size, double voxel) {
-    openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
-    g->setName(name);
-    g->setGridClass(openvdb::GRID_FOG_VOLUME);
-    auto acc = g->getAccessor();
-    for (int z = 0; z < size.z(); ++z)
-        for (int y = 0; y < size.y(); ++y)
-            for (int x = 0; x < size.x(); ++x)
-                if (!(x == 1 && y == 1 && z == 1))
-                    acc.setValue(lo + openvdb::Coord(x, y, z), float(1 + x + 10 * y + 100 * z));
-    openvdb::math::Transform::Ptr t = openvdb::math::Transform::createLinearTransform(voxel);
-    t->preScale(openvdb::Vec3d(1, 2, 0.5));
-    g->setTransform(t);
-    return g;
-}
 
 fs::path writeVdb(const fs::path& path, const openvdb::GridPtrVec& grids) {
     openvdb::initialize();
@@ -62,8 +46,8 @@ TEST(VdbIo, DensityByDefaultActiveBoxAndSpacing) {
     openvdb::Vec3SGrid::Ptr vel = openvdb::Vec3SGrid::create();
     vel->setName("vel");
     vel->tree().setValue(openvdb::Coord(0, 0, 0), openvdb::Vec3s(1, 0, 0));
-    fs::path f = writeVdb(dir / "smoke.vdb", {smoke("temperature", {0, 0, 0}, {2, 2, 2}, 1), vel,
-                                              smoke("density", {-3, 5, 7}, {4, 3, 5}, 0.25)});
+    fs::path f = writeVdb(dir / "smoke.vdb", {test::smokeGrid("temperature", {0, 0, 0}, {2, 2, 2}, 1), vel,
+                                              test::smokeGrid("density", {-3, 5, 7}, {4, 3, 5}, 0.25)});
     Volume v = loadVolume(f);
     ASSERT_EQ(v.dims, (std::array<int, 3>{4, 3, 5}));
     EXPECT_FLOAT_EQ(v.spacing[0], 0.25f);
@@ -86,7 +70,7 @@ TEST(VdbIo, DensityByDefaultActiveBoxAndSpacing) {
 
 TEST(VdbIo, TheOnlyFloatGridWithoutDensity) {
     fs::path dir = test::tempDir();
-    fs::path f = writeVdb(dir / "fire.vdb", {smoke("heat", {0, 0, 0}, {3, 2, 2}, 1)});
+    fs::path f = writeVdb(dir / "fire.vdb", {test::smokeGrid("heat", {0, 0, 0}, {3, 2, 2}, 1)});
     EXPECT_EQ(loadOpenVdb(f).dims, (std::array<int, 3>{3, 2, 2}));
 }
 
@@ -95,7 +79,7 @@ TEST(VdbIoErrors, MissingGridNonFloatGridBoxBeyondTheBound) {
     openvdb::Vec3SGrid::Ptr vel = openvdb::Vec3SGrid::create();
     vel->setName("vel");
     vel->tree().setValue(openvdb::Coord(0, 0, 0), openvdb::Vec3s(1, 0, 0));
-    fs::path f = writeVdb(dir / "smoke.vdb", {smoke("density", {0, 0, 0}, {20, 20, 20}, 1), vel});
+    fs::path f = writeVdb(dir / "smoke.vdb", {test::smokeGrid("density", {0, 0, 0}, {20, 20, 20}, 1), vel});
     VolumeLoadOptions opt;
     opt.grid = "flames";
     expectErrorContaining([&] { loadVolume(f, opt); },
@@ -108,8 +92,8 @@ TEST(VdbIoErrors, MissingGridNonFloatGridBoxBeyondTheBound) {
     opt.maxDenseBytes = 20 * 20 * 20 * 4;
     EXPECT_EQ(loadVolume(f, opt).voxelCount(), 8000u);
 
-    fs::path two =
-        writeVdb(dir / "two.vdb", {smoke("a", {0, 0, 0}, {2, 2, 2}, 1), smoke("b", {0, 0, 0}, {2, 2, 2}, 1)});
+    fs::path two = writeVdb(dir / "two.vdb", {test::smokeGrid("a", {0, 0, 0}, {2, 2, 2}, 1),
+                                              test::smokeGrid("b", {0, 0, 0}, {2, 2, 2}, 1)});
     expectErrorContaining([&] { loadVolume(two); }, {two.string(), "no grid named 'density'", "--grid"});
     openvdb::FloatGrid::Ptr none = openvdb::FloatGrid::create(0.0f);
     none->setName("density");
