@@ -73,7 +73,7 @@ std::string shortName(const std::string& file) {
 struct FileBytes {
     std::ifstream in;
     unsigned long long size = 0;
-    // n <= 12 bytes at pos into out; false past the end.
+    // n bytes at pos into out; false past the end.
     bool read(unsigned long long pos, size_t n, unsigned char* out) {
         if (pos > size || n > size - pos) return false;
         in.clear();
@@ -149,9 +149,7 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
 bool rleFrameFits(FileBytes& f, unsigned long long pos, unsigned long long length, const ImageInfo& image,
                   std::string& why) {
     unsigned char h[64];
-    if (length < 64 || !f.read(pos, 12, h) || !f.read(pos + 12, 12, h + 12) ||
-        !f.read(pos + 24, 12, h + 24) || !f.read(pos + 36, 12, h + 36) || !f.read(pos + 48, 12, h + 48) ||
-        !f.read(pos + 60, 4, h + 60))
+    if (length < 64 || !f.read(pos, sizeof h, h))
         return why = "an RLE frame shorter than its 64-byte header", false;
     const unsigned long long segments = word32(h, false);
     const unsigned long long expected = image.samples * (image.bits / 8);
