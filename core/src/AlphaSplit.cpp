@@ -5,12 +5,15 @@
 #include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/Reconstructor.h"
+#include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 #include <numeric>
 #include <string>
+#include <string_view>
 
 namespace eigenpack {
 
@@ -113,6 +116,14 @@ AlphaPart alphaPart(const ImageSet& images, const BlockModel& b, const float* rg
 
 } // namespace
 
+uint32_t alphaSeparateRowFactor() {
+    const char* v = std::getenv("EIGENPACK_ALPHA_ROW_FACTOR");
+    if (!v || !*v) return kAlphaSeparateRowFactor;
+    const std::string_view s(v);
+    if (s == "1" || s == "2" || s == "4" || s == "8") return uint32_t(s[0] - '0');
+    throw Error(cat("EIGENPACK_ALPHA_ROW_FACTOR must be 1, 2, 4 or 8, got '", s, "'"));
+}
+
 PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, double alphaWeight,
                                int alphaMaxK, AlphaRows alphaRows, int threads) {
     if (!(alphaWeight >= 0)) throw Error("separate alpha: the alpha weight must be >= 0");
@@ -146,6 +157,8 @@ PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, dou
     out.scoreStep = 0;
     out.quantizedBasis = out.transformedBasis = false;
     out.meanStep = 0;
+    out.basisAlphaFactor =
+        alphaWeight == 0 && alphaRows == AlphaRows::Regressed ? alphaSeparateRowFactor() : 1;
     std::vector<uint32_t> offset(blocks, 0);
     uint32_t perView = 0;
     // For each block, its components in merged order: index < k RGB, >= k alpha (index - k).

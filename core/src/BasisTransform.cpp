@@ -130,6 +130,7 @@ void transformQuantizeBasis(PackModel& model, float scoreStep) {
     }
     model.quantizedBasis = true;
     model.transformedBasis = true;
+    model.basisAlphaFactor = 1; // transform-coded rows have no coarse alpha (basisStorage 6)
 }
 
 bool transformRowLevels(const BasisTransformer& t, std::span<const float> row, float step,

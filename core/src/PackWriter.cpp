@@ -66,33 +66,65 @@ float rowLevels(const BlockModel& m, int j, int32_t* out) {
     return scale;
 }
 
-// A coded BASE section and whether a level exceeds 127 (basisStorage 5, else 4).
+// A coded BASE section, whether a level exceeds 127 (basisStorage 5, else 4) and whether its
+// joint RGBA rows' alpha is coarse (basisStorage 7).
 struct CodedBasis {
     std::vector<std::byte> bytes;
     bool wide = false;
+    bool alphaCoarse = false;
 };
 
+// The alpha factor BASE is coded with: the model's basisAlphaFactor where a joint RGBA block has
+// rows, else 1.
+uint32_t codedAlphaFactor(const PackModel& model) {
+    if (model.basisAlphaFactor <= 1) return 1;
+    for (const BlockModel& m : model.blocks)
+        if (m.channelCount == 4 && m.k > 0) return model.basisAlphaFactor;
+    return 1;
+}
+
 // BASE of a quantised pack as coded rows: every row's f32 scale in block order, then
-// serializeCodedRows of the levels.
+// serializeCodedRows of the levels; with an alpha factor F > 1 (basisStorage 7) first a u32 F,
+// and the joint RGBA rows' alpha levels stored divided by F.
 CodedBasis codedBasisSection(const PackModel& model) {
     std::vector<float> scales;
     std::vector<uint32_t> lengths;
     std::vector<int32_t> values;
     CodedBasis out;
-    for (const BlockModel& m : model.blocks)
+    const uint32_t alphaFactor = codedAlphaFactor(model);
+    if (alphaFactor > 1 && !basisAlphaFactorValid(alphaFactor))
+        throw Error(cat("pack writer: alpha factor ", alphaFactor, " is not 1, 2, 4 or 8"));
+    for (size_t b = 0; b < model.blocks.size(); ++b) {
+        const BlockModel& m = model.blocks[b];
         for (int j = 0; j < m.k; ++j) {
             const size_t at = values.size();
             values.resize(at + size_t(m.valueCount()));
-            scales.push_back(rowLevels(m, j, values.data() + at));
+            const float scale = rowLevels(m, j, values.data() + at);
+            scales.push_back(scale);
             lengths.push_back(uint32_t(m.valueCount()));
+            if (alphaFactor > 1 && m.channelCount == 4) {
+                const float* w = m.basis.data() + size_t(j) * size_t(m.valueCount());
+                for (size_t i = 3; i < size_t(m.valueCount()); i += 4) {
+                    const int32_t level = basisAlphaLevel(w[i], scale, alphaFactor);
+                    if (float(level) * scale != w[i])
+                        throw Error(cat("pack writer: block ", b, " row ", j, ": alpha value ", w[i],
+                                        " is not a multiple of ", alphaFactor,
+                                        " levels of its row (quantizeBasis makes them)"));
+                    values[at + i] = level / int32_t(alphaFactor);
+                }
+            }
             for (size_t i = at; i < values.size(); ++i)
                 out.wide = out.wide || std::abs(values[i]) > kBasisInt8MaxMagnitude;
         }
+    }
     if (values.empty()) return {};
     const std::vector<std::byte> rows = serializeCodedRows(encodeRows(values, lengths));
-    out.bytes.resize(4 * scales.size());
+    out.alphaCoarse = alphaFactor > 1;
+    const size_t head = out.alphaCoarse ? 4 : 0;
+    out.bytes.resize(head + 4 * scales.size());
+    if (out.alphaCoarse) storeLe32(out.bytes.data(), alphaFactor);
     for (size_t i = 0; i < scales.size(); ++i)
-        storeLeF32(out.bytes.data() + 4 * i, scales[i]);
+        storeLeF32(out.bytes.data() + head + 4 * i, scales[i]);
     out.bytes.insert(out.bytes.end(), rows.begin(), rows.end());
     return out;
 }
@@ -150,7 +182,9 @@ CodedBasis chosenCodedBasis(const PackModel& model) {
     if (!model.quantizedBasis) return {};
     if (model.transformedBasis) return {transformBasisSection(model), true};
     CodedBasis coded = codedBasisSection(model);
-    if (coded.bytes.empty() || (!coded.wide && coded.bytes.size() >= int8RowBytes(model))) return {};
+    if (coded.bytes.empty() ||
+        (!coded.wide && !coded.alphaCoarse && coded.bytes.size() >= int8RowBytes(model)))
+        return {};
     return coded;
 }
 
@@ -480,6 +514,7 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
     h.basisStorage = model.transformedBasis && model.quantizedBasis && !codedBase.empty()
                          ? kBasisStorageTransformCoded
+                     : coded.alphaCoarse    ? kBasisStorageAlphaCoarse
                      : !codedBase.empty()   ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
                      : model.quantizedBasis ? kBasisStorageInt8Rows
                                             : kBasisStorageAsStorage;

@@ -2,6 +2,7 @@
 
 #include "eigenpack/core/ScoreCoding.h" // quantizeScoresInPlace
 #include "eigenpack/player/Error.h"
+#include "eigenpack/player/StringCat.h"
 
 #include <algorithm>
 #include <bit>
@@ -53,8 +54,12 @@ void quantizeMeans(PackModel& model, float step) {
 }
 
 void quantizeBasis(PackModel& model, float scoreStep, int32_t maxLevel) {
+    if (model.basisAlphaFactor != 1 && !basisAlphaFactorValid(model.basisAlphaFactor))
+        throw Error(cat("basis quantisation: alpha factor ", model.basisAlphaFactor, " is not 1, 2, 4 or 8"));
     for (BlockModel& b : model.blocks) {
         const size_t n = size_t(b.valueCount());
+        // Joint RGBA rows: alpha F times coarser (basisAlphaLevel); the scale is the row's as before.
+        const uint32_t alphaFactor = b.channelCount == 4 ? model.basisAlphaFactor : 1;
         b.basisScale.assign(size_t(b.k), 0.0f);
         for (int j = 0; j < b.k; ++j) {
             float* w = b.basis.data() + size_t(j) * n;
@@ -62,7 +67,9 @@ void quantizeBasis(PackModel& model, float scoreStep, int32_t maxLevel) {
             const float scale = basisRowScale(std::span<const float>(w, n), eigenvalue, scoreStep, maxLevel);
             b.basisScale[size_t(j)] = scale;
             for (size_t i = 0; i < n; ++i)
-                w[i] = float(basisLevel(w[i], scale)) * scale;
+                w[i] =
+                    float(i % 4 == 3 ? basisAlphaLevel(w[i], scale, alphaFactor) : basisLevel(w[i], scale)) *
+                    scale;
         }
     }
     model.quantizedBasis = true;

@@ -288,6 +288,9 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
         if (m.kind != BlockKind::Pca) continue;
         const size_t n = size_t(m.valueCount());
         const size_t rows = size_t(m.k);
+        // Joint RGBA rows with an alpha factor F (basisStorage 7): alpha levels are coded divided
+        // by F (basisAlphaLevel), and their rounding error is that of the F times coarser step.
+        const int32_t alphaFactor = m.channelCount == 4 ? int32_t(std::max(1u, full.basisAlphaFactor)) : 1;
         levels.resize(rows * n);
         c.scale[b].reserve(rows);
         rowClass[b].reserve(rows);
@@ -298,6 +301,9 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
                 basisRowScale(std::span<const float>(w, n), m.eigenvalues[size_t(j)], scoreStep);
             for (size_t i = 0; i < n; ++i)
                 level[i] = basisLevel(w[i], scale);
+            if (alphaFactor > 1)
+                for (size_t i = 3; i < n; i += 4)
+                    level[i] = basisAlphaLevel(w[i], scale, uint32_t(alphaFactor)) / alphaFactor;
             // |level| <= 2047: the squares' sum is exact in int64 and in double (< 2^53 for any
             // row that fits in memory), so the sum in any order is the sum in value order.
             int64_t sumSq = 0;
@@ -311,6 +317,9 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
                 sym[i] = uint8_t(symbolOf(level[i]));
             countInLanes(counts.data() + size_t(k) * kLanes * kSym, kSym, sym, n);
             at += n;
+            if (alphaFactor > 1) // back to the decoded levels for the rounding errors
+                for (size_t i = 3; i < n; i += 4)
+                    level[i] *= alphaFactor;
         }
         // The rows' rounding errors, four rows at a time (their sums overlap).
         c.rgbError[b].resize(rows);

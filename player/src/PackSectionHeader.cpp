@@ -31,7 +31,8 @@ PackEncoding checkPackHeader(const PackLayout& layout, const std::string& source
         fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ",
                              h.version, " (0 float32; 2 quantised, from version 2)"));
     const bool transformBasis = e.transformBasis = h.basisStorage == kBasisStorageTransformCoded;
-    const bool wideBasis = e.wideBasis = h.basisStorage == kBasisStorageWideCoded;
+    const bool alphaCoarse = e.alphaCoarseBasis = h.basisStorage == kBasisStorageAlphaCoarse;
+    const bool wideBasis = e.wideBasis = h.basisStorage == kBasisStorageWideCoded || alphaCoarse;
     const bool codedBasis = e.codedBasis =
         h.basisStorage == kBasisStorageInt8Coded || wideBasis || transformBasis;
     const bool int8Basis = e.int8Basis = h.basisStorage == kBasisStorageInt8Rows || codedBasis;
@@ -39,7 +40,8 @@ PackEncoding checkPackHeader(const PackLayout& layout, const std::string& source
         fail(sourceName,
              cat("header: basis storage ", h.basisStorage, " is not supported in version ", h.version,
                  " (0 as the storage type; 3 int8 rows, from version 2; 4 coded int8 rows, 5 coded "
-                 "rows of levels up to 2047 and 6 transform-coded rows, from version 3)"));
+                 "rows of levels up to 2047, 6 transform-coded rows and 7 coded rows with coarse alpha, "
+                 "from version 3)"));
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
         fail(sourceName, cat("header: image size ", h.imageWidth, "x", h.imageHeight, " outside [1, ",

@@ -15,9 +15,20 @@ namespace {
 
 // BASE with basisStorage 4 (5): Σk f32 scales, then coded rows of levels up to maxLevel, 127
 // (2047) (ScoreCoding.h), into the blocks' basis and basisScale (already sized by the records;
-// valueCount values in all).
+// valueCount values in all). basisStorage 7 (alphaCoarse): a u32 alpha factor F first, then
+// basisStorage 5's layout; a joint RGBA row's alpha level a (|a| <= 2047 / F) is the value
+// float(F * a) * scale.
 void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint64_t valueCount,
-                      int32_t maxLevel, const std::string& sourceName) {
+                      int32_t maxLevel, bool alphaCoarse, const std::string& sourceName) {
+    uint32_t alphaFactor = 1;
+    if (alphaCoarse) {
+        if (section.size() < 4) fail(sourceName, "section BASE: truncated before its alpha factor");
+        alphaFactor = loadLe32(section.data());
+        if (!basisAlphaFactorValid(alphaFactor))
+            fail(sourceName, cat("section BASE: alpha factor ", alphaFactor, " is not 2, 4 or 8"));
+        section = section.subspan(4);
+    }
+    model.basisAlphaFactor = alphaFactor;
     std::vector<uint32_t> lengths;
     for (const BlockModel& m : model.blocks)
         lengths.insert(lengths.end(), size_t(m.k), uint32_t(m.valueCount()));
@@ -38,6 +49,17 @@ void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint
                 fail(sourceName, cat("section BASE: block ", b, " row ", j, ": scale ", scale,
                                      " is not >= 0 and finite"));
             m.basisScale[size_t(j)] = scale;
+            if (alphaFactor > 1 && m.channelCount == 4) {
+                const int32_t alphaMax = basisAlphaMaxLevel(alphaFactor);
+                for (size_t i = 3; i < n; i += 4) {
+                    int32_t& a = values[at + i];
+                    if (a > alphaMax || a < -alphaMax)
+                        fail(sourceName,
+                             cat("section BASE: block ", b, " row ", j, ": alpha level ", a, " outside [-",
+                                 alphaMax, ", ", alphaMax, "] (factor ", alphaFactor, ")"));
+                    a *= int32_t(alphaFactor);
+                }
+            }
             for (size_t i = 0; i < n; ++i)
                 m.basis[size_t(j) * n + i] = float(values[at++]) * scale;
         }
@@ -133,7 +155,8 @@ void finishValueSections(std::span<const std::byte> bytes, const PackEncoding& e
                              sourceName);
     } else if (codedBasis) {
         decodeCodedBasis(bytes.subspan(size_t(basis.offset), size_t(basis.size)), model, basisCursor,
-                         wideBasis ? kBasisWideMaxMagnitude : kBasisInt8MaxMagnitude, sourceName);
+                         wideBasis ? kBasisWideMaxMagnitude : kBasisInt8MaxMagnitude,
+                         encoding.alphaCoarseBasis, sourceName);
     } else if (basisByteCursor != basis.size) {
         fail(sourceName, cat("section BASE: ", basis.size, " bytes, but the blocks use ", basisByteCursor));
     }

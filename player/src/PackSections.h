@@ -58,13 +58,14 @@ const char* kindName(BlockKind kind);
 
 // How the header says the sections are stored (checkPackHeader).
 struct PackEncoding {
-    bool quantized = false;      // QSCR instead of SCOR
-    bool wideBasis = false;      // basisStorage 5: coded rows of levels up to 2047
-    bool transformBasis = false; // basisStorage 6: transform-coded rows
-    bool codedBasis = false;     // basisStorage 4, 5 or 6
-    bool int8Basis = false;      // basisStorage 3, 4 or 5: rows of levels times a scale
-    bool compactBlocks = false;  // CBLK instead of BLCK
-    bool codedMeans = false;     // QMEA instead of MEAN
+    bool quantized = false;        // QSCR instead of SCOR
+    bool wideBasis = false;        // basisStorage 5 or 7: coded rows of levels up to 2047
+    bool alphaCoarseBasis = false; // basisStorage 7: basisStorage 5 with coarse alpha values
+    bool transformBasis = false;   // basisStorage 6: transform-coded rows
+    bool codedBasis = false;       // basisStorage 4, 5, 6 or 7
+    bool int8Basis = false;        // basisStorage 3, 4, 5 or 7: rows of levels times a scale
+    bool compactBlocks = false;    // CBLK instead of BLCK
+    bool codedMeans = false;       // QMEA instead of MEAN
     bool perChannel = false;
     StorageType storage = StorageType::Float32;
     uint64_t elementSize = 4; // bytes of one MEAN / BASE value in `storage`

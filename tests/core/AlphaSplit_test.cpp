@@ -251,6 +251,71 @@ TEST(AlphaSplit, PlannedPackReadsBackAsTheModel) {
     EXPECT_GT(alphaValues, 0); // alpha is reconstructed, not dropped
 }
 
+// Separate alpha at weight 0 codes its rows' alpha values coarser (basisAlphaFactor,
+// basisStorage 7): a plan's RGB is bit for bit the same as with fine alpha rows, BASE is smaller,
+// the planner prices the coarse rows (its estimate within 3 % of the file), and alpha moves by
+// no more than the coarser rounding allows.
+TEST(AlphaSplit, CoarseAlphaRowsChangeOnlyAlphaAndCostLess) {
+    const ImageSet set = test::syntheticBakeSet();
+    BakeSettings s = fullSettings();
+    s.budget.fixedK = s.budget.maxK = 12;
+    const PackModel coarseFull = bakePackAlphaSeparate(set, s, 0.0);
+    ASSERT_EQ(coarseFull.basisAlphaFactor, alphaSeparateRowFactor());
+    ASSERT_GT(coarseFull.basisAlphaFactor, 1u);
+    EXPECT_EQ(bakePackAlphaSeparate(set, s, 0.5).basisAlphaFactor, 1u); // alpha in the objective
+    PackModel fineFull = coarseFull;
+    fineFull.basisAlphaFactor = 1;
+    const RdPlanner coarsePlanner(coarseFull), finePlanner(fineFull);
+    RdOptions o;
+    o.target = RdTargetKind::Psnr;
+    o.psnrDb = 45;
+    o.transformBasis = false;
+    const RdPlan plan = finePlanner.plan(o);
+    ASSERT_TRUE(plan.quantizedBasis);
+    const PackModel fine = finePlanner.planModel(plan);
+    const PackModel coarse = coarsePlanner.planModel(plan); // the same k and step, alpha coarser
+    const std::vector<std::byte> fineFile = serializePack(fine), coarseFile = serializePack(coarse);
+    EXPECT_EQ(readPackLayout(coarseFile, "c").header.basisStorage, kBasisStorageAlphaCoarse);
+    EXPECT_LT(readPackLayout(coarseFile, "c").find(kSectionBasis)->size,
+              readPackLayout(fineFile, "f").find(kSectionBasis)->size);
+    const PackModel read = parsePack(coarseFile);
+    ImageRGBA f, c;
+    double worstAlpha = 0;
+    for (int v = 0; v < set.size(); ++v) {
+        reconstructView(fine, v, f);
+        reconstructView(read, v, c);
+        ASSERT_EQ(f.rgba.size(), c.rgba.size());
+        for (size_t p = 0; p < f.rgba.size() / 4; ++p) {
+            for (size_t ch = 0; ch < 3; ++ch)
+                ASSERT_EQ(c.rgba[p * 4 + ch], f.rgba[p * 4 + ch]) << v << " " << p;
+            worstAlpha = std::max(worstAlpha, double(std::abs(c.rgba[p * 4 + 3] - f.rgba[p * 4 + 3])));
+        }
+    }
+    // A pixel's alpha moves by at most sum_j |score_j| (F / 2 + 1/2) scale_j (each stored level
+    // rounded at F x scale, against the fine level's half step).
+    double bound = 0;
+    const double half = 0.5 * (double(coarse.basisAlphaFactor) + 1.0);
+    for (int v = 0; v < set.size(); ++v)
+        for (size_t b = 0; b < coarse.blocks.size(); ++b) {
+            double sum = 0;
+            for (int j = 0; j < coarse.blocks[b].k; ++j)
+                sum += std::abs(double(coarse.scores[size_t(v) * coarse.scoresPerView +
+                                                     coarse.scoreOffset[b] + size_t(j)])) *
+                       half * double(coarse.blocks[b].basisScale[size_t(j)]);
+            bound = std::max(bound, sum);
+        }
+    EXPECT_GT(worstAlpha, 0.0);
+    EXPECT_LE(worstAlpha, bound * 1.001 + 1e-6);
+    // The planner prices the coarse rows: its plans' estimates stay within 3 % of the files.
+    for (double psnr : {35.0, 45.0}) {
+        o.psnrDb = psnr;
+        const RdPlan p = coarsePlanner.plan(o);
+        const double coded = double(serializePack(coarsePlanner.planModel(p)).size());
+        EXPECT_LE(std::abs(p.predicted.bytes - coded) / coded, 0.03) << psnr;
+        EXPECT_LE(p.predicted.bytes, finePlanner.plan(o).predicted.bytes) << psnr;
+    }
+}
+
 TEST(AlphaSplit, RefusesPerChannelAndMismatchedViews) {
     const ImageSet set = test::syntheticBakeSet();
     BakeSettings s = fullSettings();

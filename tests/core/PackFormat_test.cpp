@@ -212,6 +212,95 @@ TEST(PackFormatV2, WideCodedBasisRowsRoundTripBitExactlyAndNeedVersion3) {
     }
 }
 
+// basisStorage 7: joint RGBA rows whose alpha values are coded F times coarser. The RGB values
+// and the scales are exactly factor 1's, the alpha levels multiples of F, the section smaller,
+// and the file reads back bit for bit; the reader checks the factor and the stored alpha levels.
+TEST(PackFormatV2, CoarseAlphaRowsRoundTripBitExactlyAndChangeOnlyAlpha) {
+    PackModel fine = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 11, 10);
+    quantizeScores(fine, 0.02f);
+    PackModel coarse = fine;
+    quantizeBasis(fine);
+    coarse.basisAlphaFactor = 4;
+    quantizeBasis(coarse);
+    size_t alphaValues = 0, alphaMoved = 0;
+    for (size_t b = 0; b < fine.blocks.size(); ++b) {
+        const BlockModel &f = fine.blocks[b], &c = coarse.blocks[b];
+        ASSERT_EQ(c.basisScale, f.basisScale) << b;
+        const size_t n = size_t(f.valueCount());
+        for (int j = 0; j < f.k; ++j) {
+            const float scale = f.basisScale[size_t(j)];
+            for (size_t i = 0; i < n; ++i) {
+                const float fv = f.basis[size_t(j) * n + i], cv = c.basis[size_t(j) * n + i];
+                if (i % 4 != 3) {
+                    ASSERT_EQ(cv, fv) << b << " " << j << " " << i;
+                    continue;
+                }
+                const int32_t level = int32_t(std::nearbyint(double(cv) / double(scale))); // up to 2048
+                ASSERT_EQ(float(level) * scale, cv);
+                ASSERT_EQ(level % 4, 0) << b << " " << j << " " << i;
+                ASSERT_LE(std::fabs(double(cv) - double(fv)), 2.5 * double(scale))
+                    << b << " " << j << " " << i;
+                ++alphaValues;
+                alphaMoved += cv != fv;
+            }
+        }
+    }
+    EXPECT_GT(alphaValues, 0u);
+    EXPECT_GT(alphaMoved, alphaValues / 2); // most alpha values are on the coarser grid only
+    const std::vector<std::byte> fineBytes = serializePack(fine, kFullRecords);
+    const std::vector<std::byte> bytes = serializePack(coarse, kFullRecords);
+    const PackLayout layout = readPackLayout(bytes, "alpha.epk");
+    EXPECT_EQ(layout.header.basisStorage, kBasisStorageAlphaCoarse);
+    EXPECT_EQ(readPackLayout(fineBytes, "fine.epk").header.basisStorage, kBasisStorageWideCoded);
+    EXPECT_LT(layout.find(kSectionBasis)->size,
+              readPackLayout(fineBytes, "fine.epk").find(kSectionBasis)->size);
+    const PackModel back = parsePack(bytes, "alpha.epk");
+    EXPECT_EQ(back.basisAlphaFactor, 4u);
+    for (size_t b = 0; b < coarse.blocks.size(); ++b) {
+        ASSERT_EQ(back.blocks[b].basis, coarse.blocks[b].basis) << b;
+        ASSERT_EQ(back.blocks[b].basisScale, coarse.blocks[b].basisScale) << b;
+    }
+    EXPECT_EQ(serializePack(back, kFullRecords), bytes);
+    EXPECT_EQ(packFileSize(coarse, kFullRecords), bytes.size());
+    EXPECT_EQ(parsePack(fineBytes, "fine.epk").basisAlphaFactor, 1u);
+
+    const auto v2 = withHeader(bytes, [](PackHeader& h) { h.version = 2; });
+    EXPECT_NE(parseError(v2).find("basis storage 7 is not supported in version 2"), std::string::npos)
+        << parseError(v2);
+    // The factor and the stored alpha levels are checked (CRCs made right again, so the checks
+    // behind them are what answers).
+    auto withBase = [](std::vector<std::byte> file, uint32_t factor) {
+        storeLe32(file.data() + readPackLayout(file, "x").find(kSectionBasis)->offset, factor);
+        eigenpack::test::resealPack(file);
+        return file;
+    };
+    EXPECT_NE(parseError(withBase(bytes, 3)).find("section BASE: alpha factor 3 is not 2, 4 or 8"),
+              std::string::npos)
+        << parseError(withBase(bytes, 3));
+    EXPECT_EQ(parseError(withBase(bytes, 4)), "no error");
+    // Factor 2's stored alpha levels go up to 1024; read as factor 8 (limit 256) they are refused.
+    PackModel two = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 11, 10);
+    quantizeScores(two, 0.02f);
+    two.basisAlphaFactor = 2;
+    quantizeBasis(two);
+    const std::string eight = parseError(withBase(serializePack(two, kFullRecords), 8));
+    EXPECT_NE(eight.find("alpha level"), std::string::npos) << eight;
+    EXPECT_NE(eight.find("outside [-256, 256] (factor 8)"), std::string::npos) << eight;
+    // Per-channel blocks have no joint rows: the factor does not apply and the file is basisStorage 5.
+    PackModel perChannel = makeTestModel(ChannelMode::PerChannel, StorageType::Float16, 11, 10);
+    quantizeScores(perChannel, 0.02f);
+    perChannel.basisAlphaFactor = 4;
+    quantizeBasis(perChannel);
+    const std::vector<std::byte> pc = serializePack(perChannel, kFullRecords);
+    EXPECT_NE(readPackLayout(pc, "pc.epk").header.basisStorage, kBasisStorageAlphaCoarse);
+    const PackSectionEntry e = *layout.find(kSectionBasis);
+    for (uint64_t i = e.offset; i < e.offset + e.size; i += 5) {
+        std::vector<std::byte> bad = bytes;
+        bad[size_t(i)] ^= std::byte{0x10};
+        EXPECT_NE(parseError(bad).find("section BASE"), std::string::npos) << i << ": " << parseError(bad);
+    }
+}
+
 TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
     PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 9, 12);
     quantizeScores(m, 0.02f);

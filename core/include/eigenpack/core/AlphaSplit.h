@@ -18,6 +18,8 @@
 #include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/player/PackModel.h"
 
+#include <cstdint>
+
 namespace eigenpack {
 
 // The default weight of alpha's squared error beside one RGB value's with separate alpha. An
@@ -26,6 +28,14 @@ namespace eigenpack {
 // invisible, as the RGB PSNR of every comparison measures; 0.03: grey 0.1; 3: white). 0 is the
 // only weight measured within 1 dB of the RGB-only packs at every rate (docs/compression.md).
 inline constexpr double kAlphaSeparateWeight = 0.0;
+
+// How much coarser than its RGB values a joint row's alpha values are coded with separate alpha
+// at weight 0 (PackModel::basisAlphaFactor, pack basisStorage 7): alpha is then only as exact
+// as the RGB scores explain it, far less than the rows' rounding, so finer alpha values buy
+// nothing (docs/compression.md, "Coarse alpha rows"). alphaSeparateRowFactor() is this, or the
+// environment variable EIGENPACK_ALPHA_ROW_FACTOR (1, 2, 4 or 8) when set, for measurements.
+inline constexpr uint32_t kAlphaSeparateRowFactor = 4;
+uint32_t alphaSeparateRowFactor();
 
 // What the RGB components' rows hold on alpha.
 enum class AlphaRows {
@@ -50,6 +60,7 @@ enum class AlphaRows {
 // k worth most to the planner with that weight. Scores are the projections of the centred
 // values; eigenvalues are the scores' scatter; totalEnergy and discardedEnergy the sums of both parts:
 // with every component kept the pack reconstructs the views' alpha to the bake's rounding.
+// With alphaWeight 0 and Regressed rows the pack's basisAlphaFactor is alphaSeparateRowFactor().
 // Throws Error for a per-channel or mismatched `rgb`, a set whose size differs, or
 // alphaWeight < 0.
 PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, double alphaWeight,

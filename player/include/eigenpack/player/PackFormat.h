@@ -79,6 +79,31 @@ inline int32_t basisLevel(double value, double scale) {
     const double q = std::nearbyint(value / scale);
     return int32_t(std::clamp(q, -double(kBasisWideMaxMagnitude), double(kBasisWideMaxMagnitude)));
 }
+// 7 (v3, added 2026-12-24): coarse alpha rows. basisStorage 5's rows, where the alpha values of
+// every joint RGBA row (value i of a 4-channel block's row with i % 4 == 3) are coded F times
+// coarser than the row's RGB values: the stored level a gives the value float(F * a) * scale, so
+// a reader's basis is still integer levels (up to 2048) times the row's scale. F (2, 4 or 8) is
+// one u32 at the section's start, and |a| <= basisAlphaMaxLevel(F) = 2048 / F (a value at the
+// row's peak, 2047 levels, rounds to 2048 / F without clamping). Alpha modelled apart (core/AlphaSplit.h) is
+// only as exact as the RGB scores explain it, far coarser than the RGB rows' rounding, so its row values need
+// not be as fine (docs/compression.md, "Coarse alpha rows").
+inline constexpr uint8_t kBasisStorageAlphaCoarse = 7;
+inline bool basisAlphaFactorValid(uint32_t f) {
+    return f == 2 || f == 4 || f == 8;
+}
+// The largest stored alpha level at factor f > 1.
+inline int32_t basisAlphaMaxLevel(uint32_t f) {
+    return (kBasisWideMaxMagnitude + 1) / int32_t(f < 1 ? 1 : f);
+}
+// An alpha basis value's level at factor f (1: basisLevel): f times its stored level, the
+// stored level rounded at f * scale and clamped to ±basisAlphaMaxLevel(f).
+inline int32_t basisAlphaLevel(double value, double scale, uint32_t f) {
+    if (f <= 1) return basisLevel(value, scale);
+    if (!(scale > 0)) return 0;
+    const double limit = double(basisAlphaMaxLevel(f));
+    const double q = std::nearbyint(value / (scale * double(f)));
+    return int32_t(f) * int32_t(std::clamp(q, -limit, limit));
+}
 
 inline constexpr uint64_t kPackAlignment = 64;  // every section offset is a multiple of this
 inline constexpr uint64_t kPackHeaderSize = 64; // bytes [0, 64)

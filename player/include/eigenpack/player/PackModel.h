@@ -79,6 +79,11 @@ struct PackModel {
     // (basisStorage 5, v3); set it with quantizeBasis (RateDistortion.h) so the model's floats
     // are exactly what a reader gives back.
     bool quantizedBasis = false;
+    // With quantizedBasis and not transformedBasis: the alpha values of every joint RGBA row are
+    // levels that are multiples of this factor (basisStorage 7: 2, 4 or 8; 1 everywhere else),
+    // i.e. rounded F times coarser than the row's RGB values (basisAlphaLevel, PackFormat.h).
+    // quantizeBasis reads it; core/AlphaSplit.h sets it on the full model of separate alpha.
+    uint32_t basisAlphaFactor = 1;
     // With quantizedBasis (basisStorage 6): every row is the inverse transform of integer levels
     // (BasisTransformer, PackFormat.h) at the row's basisScale, the levels' step; set it with
     // transformQuantizeBasis (BasisTransform.h) so the floats are exactly what a reader decodes.
