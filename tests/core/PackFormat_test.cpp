@@ -6,6 +6,8 @@
 #include "eigenpack/player/PackReader.h"
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <gtest/gtest.h>
 #include <tuple>
 
@@ -299,6 +301,29 @@ TEST(PackFormatV2, CoarseAlphaRowsRoundTripBitExactlyAndChangeOnlyAlpha) {
         bad[size_t(i)] ^= std::byte{0x10};
         EXPECT_NE(parseError(bad).find("section BASE"), std::string::npos) << i << ": " << parseError(bad);
     }
+}
+
+// tests/data/alpha-coarse-v3.epk: a small basisStorage 7 pack, a seed of the pack fuzzers
+// (scripts/fuzz-seeds takes every tests/data/*.epk). It must be what today's writer writes for
+// the model below; regenerate it with
+//   EIGENPACK_UPDATE_ALPHA_SEED=1 build/tests/core_tests --gtest_filter='PackFormatV2.CoarseAlphaSeed*'
+TEST(PackFormatV2, CoarseAlphaSeedPackIsTheWritersPack) {
+    PackModel m = makeTestModel(ChannelMode::JointRgba, StorageType::Float16, 5, 6);
+    quantizeScores(m, 0.02f);
+    quantizeMeans(m, meanStepFor(0.02f, m.viewCount()));
+    m.basisAlphaFactor = 4;
+    quantizeBasis(m, 0.02f);
+    const std::vector<std::byte> bytes = serializePack(m);
+    const std::filesystem::path path =
+        std::filesystem::path(EIGENPACK_SOURCE_DIR) / "tests/data/alpha-coarse-v3.epk";
+    if (std::getenv("EIGENPACK_UPDATE_ALPHA_SEED")) writePack(path, m);
+    const std::vector<std::byte> stored = readPackBytes(path);
+    EXPECT_EQ(readPackLayout(stored, path.string()).header.basisStorage, kBasisStorageAlphaCoarse);
+    EXPECT_EQ(stored, bytes) << "regenerate " << path << " (see the comment above)";
+    const PackModel back = parsePack(stored, path.string());
+    EXPECT_EQ(back.basisAlphaFactor, 4u);
+    for (size_t b = 0; b < m.blocks.size(); ++b)
+        EXPECT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
 }
 
 TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {

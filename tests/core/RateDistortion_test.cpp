@@ -455,10 +455,10 @@ TEST(RateDistortion, StepCostsCountMoreThanFourMillionViewsOfOneSymbol) {
     EXPECT_NEAR(p.steps[0][0].bytes, expected, 1e-9 * expected);
 }
 
-// The ladder has quarter-octave steps: the search's prediction is never worse than the best
-// half-octave step's (the old ladder's) where those predictions are unimodal in the step, and
-// some budget is better served by a quarter-octave step.
-TEST(RateDistortion, QuarterOctaveStepsNeverPredictWorseThanHalfOctaveOnes) {
+// The ladder has steps finer than a half octave (kRdStepsPerOctave a octave): the search's
+// prediction is never worse than the best half-octave step's (the first ladder's) where those
+// predictions are unimodal in the step, and some budget is better served by a finer step.
+TEST(RateDistortion, FinerStepsNeverPredictWorseThanHalfOctaveOnes) {
     const ImageSet set = syntheticSet();
     const PackModel full = bakeFull(set, StorageType::Float16);
     const double fullBytes = double(serializePack(full).size());
@@ -472,7 +472,9 @@ TEST(RateDistortion, QuarterOctaveStepsNeverPredictWorseThanHalfOctaveOnes) {
         const RdPlan plan = RdPlanner(full).plan(o);
         EXPECT_LE(plan.predicted.bytes, o.bytes) << fraction;
         std::vector<double> half; // the best prediction of each half-octave step
-        for (size_t si = 0; si < ladder.size(); si += 2) {
+        constexpr size_t kHalf = size_t(kRdStepsPerOctave / 2); // ladder indices per half octave
+        static_assert(kRdStepsPerOctave % 2 == 0 && kRdStepsPerOctave > 2);
+        for (size_t si = 0; si < ladder.size(); si += kHalf) {
             double best = -1e300;
             for (size_t i = 0; i < every.candidateCount(); ++i) {
                 if (every.candidate(i).scoreStep != ladder[si]) continue;
@@ -490,7 +492,7 @@ TEST(RateDistortion, QuarterOctaveStepsNeverPredictWorseThanHalfOctaveOnes) {
         EXPECT_GE(plan.predicted.psnr, half[peak] - 1e-9) << fraction;
         const size_t at = size_t(std::find(ladder.begin(), ladder.end(), plan.scoreStep) - ladder.begin());
         ASSERT_LT(at, ladder.size()) << fraction;
-        if (at % 2 == 1) {
+        if (at % kHalf != 0) {
             ++finer;
             EXPECT_GT(plan.predicted.psnr, half[peak]) << fraction;
         }
@@ -510,7 +512,7 @@ TEST(RateDistortion, PlannerReusesItsCostsAndAnswersLikeAFreshOne) {
     const RdPlanner warm(full);
     const RdResult first = warm.pack(a);
     EXPECT_GT(first.timings.stepsCosted, 0);
-    EXPECT_LE(first.timings.stepsCosted, 13); // coarse to fine over the 49 default steps
+    EXPECT_LE(first.timings.stepsCosted, 15); // coarse to fine over the 97 default steps
     EXPECT_EQ(warm.stepsCosted(), first.timings.stepsCosted);
     const RdResult second = warm.pack(b);
     const RdResult fresh = RdPlanner(full).pack(b);

@@ -146,13 +146,14 @@ struct RdPlan {
     RdTimings timings; // costs and search only (codingSeconds 0)
 };
 
-// Score steps per octave in rdStepCandidates. 4 (was 2 until 2026-12-24): where a plan keeps
-// every component a half-octave step either leaves up to a sixth of the budget unspent or drops
-// components, and at 60 dB one half-octave is worth about 3 dB (docs/compression.md).
-inline constexpr int kRdStepsPerOctave = 4;
+// Score steps per octave in rdStepCandidates. 8 (2 until 2026-12-24, then 4): where a plan keeps
+// every component a coarser ladder's next step either leaves part of the budget unspent or drops
+// components, and at 60 dB one half-octave is worth about 3 dB (docs/compression.md, "A finer
+// score-step ladder"). The coarse-to-fine search costs two more steps per halving of the distance.
+inline constexpr int kRdStepsPerOctave = 8;
 
 // The candidate score steps rateDistortionPack searches when RdOptions::scoreStep < 0:
-// 0.0005 x 2^(i/4), i = 0..48 (0.0005 ... 2.05, in units of a premultiplied value): twelve
+// 0.0005 x 2^(i/8), i = 0..96 (0.0005 ... 2.05, in units of a premultiplied value): twelve
 // octaves, kRdStepsPerOctave steps each.
 std::vector<float> rdStepCandidates();
 
@@ -175,9 +176,9 @@ class RdPlanner {
     RdPlanner& operator=(const RdPlanner&) = delete;
 
     // As rateDistortionPack, searching this planner's steps (options.scoreStep is ignored). More
-    // than kRdExhaustiveSteps steps are searched coarse to fine (every 8th step -- two octaves
-    // of the default ladder -- then the best one's neighbours at distance 4, 2 and 1: at most 13
-    // of the 49 default steps), which finds
+    // than kRdExhaustiveSteps steps are searched coarse to fine (every 16th step -- two octaves
+    // of the default ladder -- then the best one's neighbours at distance 8, 4, 2 and 1: at most
+    // 15 of the 97 default steps), which finds
     // the best step whenever the best prediction is unimodal in the step (checked on the
     // shared projects, docs/bake-speed.md); fewer are all tried. progress (optional) is told
     // about each score step costed.
