@@ -5,10 +5,12 @@
 #include "eigenpack/renderer/VolumeIo.h"
 
 #ifdef EIGENPACK_WITH_OPENVDB
+#include "VdbPrecheck.h"
 #include "VolumeAxes.h"
 
 #include <cmath>
 #include <openvdb/io/File.h>
+#include <openvdb/io/GridDescriptor.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
 #endif
@@ -40,6 +42,30 @@ std::string gridList(const openvdb::GridPtrVec& grids) {
     return s.empty() ? "none" : s;
 }
 
+// File::readGrid(name) reads the tree of the last descriptor whose unique name is `name` (or of
+// its instance parent), which need not be the grid whose metadata was chosen: that tree must be
+// a float tree checkVdbStructure walked.
+void requireCheckedTree(const std::vector<VdbGridEntry>& entries, const std::string& name, const fs::path& path) {
+    auto find = [&](const std::string& unique) -> const VdbGridEntry* {
+        const VdbGridEntry* found = nullptr;
+        for (const VdbGridEntry& e : entries)
+            if (e.uniqueName == unique) found = &e;
+        return found;
+    };
+    const VdbGridEntry* e = find(openvdb::io::GridDescriptor::stringAsUniqueName(name));
+    if (!e) return; // OpenVDB reports the missing grid
+    if (!e->instanceParent.empty()) {
+        const VdbGridEntry* parent = find(e->instanceParent);
+        if (!parent || !parent->instanceParent.empty())
+            throw Error(path, "grid '" + name + "' shares the tree of '" +
+                                  openvdb::io::GridDescriptor::nameAsString(e->instanceParent) +
+                                  "', which is missing or itself an instance");
+        e = parent;
+    }
+    if (!e->floatTreeChecked)
+        throw Error(path, "grid '" + name + "' is stored as a " + e->type + " tree; only float grids are read");
+}
+
 } // namespace
 
 Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
@@ -47,6 +73,8 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path, "OpenVDB file does not exist");
     if (fs::is_directory(path, ec)) throw Error(path, "OpenVDB file is a directory, not a file");
+    // Every size OpenVDB will read is checked against the file first: it allocates them unchecked.
+    const std::vector<VdbGridEntry> entries = checkVdbStructure(path);
     openvdb::initialize();
 
     openvdb::FloatGrid::Ptr grid;
@@ -96,6 +124,7 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
                                       mib(voxels * sizeof(float)) + " dense float32), beyond the bound of " +
                                       mib(options.maxDenseBytes));
         }
+        requireCheckedTree(entries, name, path);
         openvdb::GridBase::Ptr base = file.readGrid(name);
         file.close();
         grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
