@@ -9,6 +9,7 @@
 #include "VolumeAxes.h"
 
 #include <cmath>
+#include <limits>
 #include <openvdb/io/File.h>
 #include <openvdb/io/GridDescriptor.h>
 #include <openvdb/openvdb.h>
@@ -30,7 +31,28 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions&) {
 namespace {
 
 std::string mib(unsigned long long bytes) {
+    bytes = std::min(bytes, std::numeric_limits<unsigned long long>::max() >> 1);
     return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB";
+}
+// The size of `voxels` dense float32 values (voxels may be saturated).
+std::string denseMib(unsigned long long voxels) {
+    return mib(std::min(voxels, std::numeric_limits<unsigned long long>::max() / 8) * sizeof(float));
+}
+
+// Dims of the inclusive box [lo, hi] (0 where empty), in 64 bits; their product saturates.
+std::array<long long, 3> boxDims(const std::array<long long, 3>& lo, const std::array<long long, 3>& hi) {
+    std::array<long long, 3> d{};
+    for (size_t a = 0; a < 3; ++a) d[a] = std::max(0LL, hi[a] - lo[a] + 1);
+    return d;
+}
+unsigned long long boxVoxels(const std::array<long long, 3>& dims) {
+    unsigned long long v = 1;
+    for (long long d : dims) {
+        if (d != 0 && v > std::numeric_limits<unsigned long long>::max() / (unsigned long long)d)
+            return std::numeric_limits<unsigned long long>::max();
+        v *= (unsigned long long)d;
+    }
+    return v;
 }
 
 std::string gridList(const openvdb::GridPtrVec& grids) {
@@ -116,12 +138,12 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
                 chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_min"),
             hi = chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_max");
             lo && hi) {
-            unsigned long long voxels = 1;
-            for (int a = 0; a < 3; ++a)
-                voxels *= (unsigned long long)std::max(0LL, (long long)hi->value()[a] - lo->value()[a] + 1);
-            if (voxels * sizeof(float) > options.maxDenseBytes)
+            const unsigned long long voxels =
+                boxVoxels(boxDims({lo->value()[0], lo->value()[1], lo->value()[2]},
+                                  {hi->value()[0], hi->value()[1], hi->value()[2]}));
+            if (voxels > options.maxDenseBytes / sizeof(float))
                 throw Error(path, "grid '" + name + "' spans " + std::to_string(voxels) + " voxels (" +
-                                      mib(voxels * sizeof(float)) + " dense float32), beyond the bound of " +
+                                      denseMib(voxels) + " dense float32), beyond the bound of " +
                                       mib(options.maxDenseBytes));
         }
         requireCheckedTree(entries, name, path);
@@ -142,14 +164,14 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
                               "' has a non-linear (frustum) transform; only linear ones are supported");
     const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
     if (box.empty()) throw Error(path, "grid '" + name + "' has no active voxels");
-    const openvdb::Coord size = box.dim();
-    std::array<long long, 3> rawDims{size.x(), size.y(), size.z()};
-    const unsigned long long voxels =
-        (unsigned long long)rawDims[0] * (unsigned long long)rawDims[1] * (unsigned long long)rawDims[2];
-    if (voxels * sizeof(float) > options.maxDenseBytes)
+    // In 64 bits: a box spanning most of the int32 range overflows openvdb::CoordBBox::dim().
+    const std::array<long long, 3> rawDims =
+        boxDims({box.min().x(), box.min().y(), box.min().z()}, {box.max().x(), box.max().y(), box.max().z()});
+    const unsigned long long voxels = boxVoxels(rawDims);
+    if (voxels > options.maxDenseBytes / sizeof(float))
         throw Error(path, "grid '" + name + "' has an active box of " + std::to_string(rawDims[0]) + "x" +
                               std::to_string(rawDims[1]) + "x" + std::to_string(rawDims[2]) + " voxels (" +
-                              mib(voxels * sizeof(float)) + " dense float32), beyond the bound of " +
+                              denseMib(voxels) + " dense float32), beyond the bound of " +
                               mib(options.maxDenseBytes));
     std::array<int, 3> dims = checkDims(rawDims, path);
 

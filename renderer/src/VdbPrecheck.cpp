@@ -292,7 +292,20 @@ void checkFloatTree(Reader& r, const std::string& where, TreeWalk& t, uint64_t b
     const uint32_t children = r.u32(topo, "a child count");
     if (tiles > r.left() / 17)
         r.fail(topo, num(tiles) + " root tiles, but only " + num(r.left()) + " bytes are left (17 a tile)");
-    r.skip(uint64_t(tiles) * 17, topo, "root tiles");
+    // Root tiles and children span 4096^3 voxels from an origin that is a multiple of 4096
+    // (RootNode::coordToKey): OpenVDB adds up to 4095 to it, which overflows int32 elsewhere.
+    auto requireAligned = [&](const unsigned char* o, const std::string& what) {
+        for (int a = 0; a < 3; ++a)
+            if (le32(o + 4 * a) & 4095u)
+                r.fail(topo, what + " at (" + std::to_string(int32_t(le32(o))) + ", " +
+                                 std::to_string(int32_t(le32(o + 4))) + ", " + std::to_string(int32_t(le32(o + 8))) +
+                                 "), not a multiple of 4096");
+    };
+    for (uint32_t i = 0; i < tiles; ++i) {
+        unsigned char tile[17];
+        r.bytes(tile, 17, topo, "a root tile");
+        requireAligned(tile, "root tile " + num(i));
+    }
     // A child of the root: its origin, two 4096-byte masks and a value-compression flag at least.
     if (children > r.left() / 8205)
         r.fail(topo, num(children) + " root children, but only " + num(r.left()) +
@@ -301,12 +314,13 @@ void checkFloatTree(Reader& r, const std::string& where, TreeWalk& t, uint64_t b
     for (uint32_t c = 0; c < children; ++c) {
         unsigned char o[12];
         r.bytes(o, 12, topo, "a child origin");
+        requireAligned(o, "root child " + num(c));
         const std::array<int32_t, 3> origin{int32_t(le32(o)), int32_t(le32(o + 4)), int32_t(le32(o + 8))};
         // RootNode keeps its children in a map by origin and reads their buffers in that order;
         // a repeated origin would replace (and leak) the child read before.
         if (c > 0 && !(previous < origin))
-            r.fail(topo, "root child " + num(c) + " at (" + num(uint32_t(origin[0])) + ", " +
-                             num(uint32_t(origin[1])) + ", " + num(uint32_t(origin[2])) +
+            r.fail(topo, "root child " + num(c) + " at (" + std::to_string(origin[0]) + ", " +
+                             std::to_string(origin[1]) + ", " + std::to_string(origin[2]) +
                              ") does not follow the one before it in order");
         previous = origin;
         checkNodeTopology(r, topo + " root child " + num(c), t, 5);
