@@ -42,7 +42,8 @@ std::string denseMib(unsigned long long voxels) {
 // Dims of the inclusive box [lo, hi] (0 where empty), in 64 bits; their product saturates.
 std::array<long long, 3> boxDims(const std::array<long long, 3>& lo, const std::array<long long, 3>& hi) {
     std::array<long long, 3> d{};
-    for (size_t a = 0; a < 3; ++a) d[a] = std::max(0LL, hi[a] - lo[a] + 1);
+    for (size_t a = 0; a < 3; ++a)
+        d[a] = std::max(0LL, hi[a] - lo[a] + 1);
     return d;
 }
 unsigned long long boxVoxels(const std::array<long long, 3>& dims) {
@@ -67,7 +68,8 @@ std::string gridList(const openvdb::GridPtrVec& grids) {
 // File::readGrid(name) reads the tree of the last descriptor whose unique name is `name` (or of
 // its instance parent), which need not be the grid whose metadata was chosen: that tree must be
 // a float tree checkVdbStructure walked.
-void requireCheckedTree(const std::vector<VdbGridEntry>& entries, const std::string& name, const fs::path& path) {
+void requireCheckedTree(const std::vector<VdbGridEntry>& entries, const std::string& name,
+                        const fs::path& path) {
     auto find = [&](const std::string& unique) -> const VdbGridEntry* {
         const VdbGridEntry* found = nullptr;
         for (const VdbGridEntry& e : entries)
@@ -85,7 +87,8 @@ void requireCheckedTree(const std::vector<VdbGridEntry>& entries, const std::str
         e = parent;
     }
     if (!e->floatTreeChecked)
-        throw Error(path, "grid '" + name + "' is stored as a " + e->type + " tree; only float grids are read");
+        throw Error(path,
+                    "grid '" + name + "' is stored as a " + e->type + " tree; only float grids are read");
 }
 
 } // namespace

@@ -123,8 +123,8 @@ class Reader {
 // from the wrong place.
 std::optional<uint32_t> fixedMetadataSize(const std::string& type) {
     static constexpr std::pair<const char*, uint32_t> kSizes[] = {
-        {"bool", 1},   {"int32", 4},  {"int64", 8},  {"float", 4},  {"double", 8},  {"vec2i", 8},
-        {"vec2s", 8},  {"vec2d", 16}, {"vec3i", 12}, {"vec3s", 12}, {"vec3d", 24},  {"vec4i", 16},
+        {"bool", 1},   {"int32", 4},  {"int64", 8},  {"float", 4},  {"double", 8}, {"vec2i", 8},
+        {"vec2s", 8},  {"vec2d", 16}, {"vec3i", 12}, {"vec3s", 12}, {"vec3d", 24}, {"vec4i", 16},
         {"vec4s", 16}, {"vec4d", 32}, {"mat4s", 64}, {"mat4d", 128}};
     for (const auto& [name, size] : kSizes)
         if (type == name) return size;
@@ -134,7 +134,8 @@ std::optional<uint32_t> fixedMetadataSize(const std::string& type) {
 // A blosc block's 16-byte header holds its decompressed size (bytes 4-7) and its own length
 // (12-15); blosc trusts both, so they must be the block's and what the reader expects.
 // `padded`: the points compressor (DelayedLoadMetadata) pads arrays under 128 bytes to 128.
-void checkBloscHeader(Reader& r, const std::string& where, uint64_t blockBytes, uint64_t expected, bool padded) {
+void checkBloscHeader(Reader& r, const std::string& where, uint64_t blockBytes, uint64_t expected,
+                      bool padded) {
     if (blockBytes < 16)
         r.fail(where, "a " + num(blockBytes) + "-byte blosc block, shorter than blosc's 16-byte header");
     unsigned char h[16];
@@ -185,7 +186,8 @@ void checkMetaMap(Reader& r, const std::string& where) {
     const uint32_t count = r.u32(where, "an entry count");
     // An entry holds at least its name length, its type name length and its value size.
     if (count > r.left() / 12)
-        r.fail(where, num(count) + " entries, but only " + num(r.left()) + " bytes are left (12 at least an entry)");
+        r.fail(where,
+               num(count) + " entries, but only " + num(r.left()) + " bytes are left (12 at least an entry)");
     for (uint32_t i = 0; i < count; ++i) {
         std::string at = where + " entry " + num(i);
         const std::string name = r.string(at, kKeep);
@@ -224,8 +226,8 @@ void checkTransform(Reader& r, const std::string& where, bool inFrustum = false)
 
 struct TreeWalk {
     uint32_t compression = 0;
-    bool half = false;                     // values stored as 16-bit halves
-    std::vector<uint16_t> leafActive;      // active values of each leaf, in the order read
+    bool half = false;                // values stored as 16-bit halves
+    std::vector<uint16_t> leafActive; // active values of each leaf, in the order read
     uint64_t nodes = 0;
 };
 
@@ -236,7 +238,8 @@ void checkData(Reader& r, const std::string& where, uint64_t bytes, uint32_t com
     if (n <= 0) {
         const uint64_t raw = uint64_t(0) - uint64_t(n);
         if (raw != bytes)
-            r.fail(where, "an uncompressed block of " + num(raw) + " bytes where " + num(bytes) + " are expected");
+            r.fail(where,
+                   "an uncompressed block of " + num(raw) + " bytes where " + num(bytes) + " are expected");
         return r.skip(raw, where, "an uncompressed block");
     }
     if (uint64_t(n) > r.left())
@@ -279,7 +282,8 @@ void checkNodeTopology(Reader& r, const std::string& where, TreeWalk& t, int log
     const std::vector<uint32_t> children = readMask(r, where, size, "a node child mask");
     const size_t active = readMask(r, where, size, "a node value mask").size();
     checkValues(r, where, t, size, uint32_t(active));
-    for (size_t i = 0; i < children.size(); ++i) checkNodeTopology(r, where, t, log2dim == 5 ? 4 : 3);
+    for (size_t i = 0; i < children.size(); ++i)
+        checkNodeTopology(r, where, t, log2dim == 5 ? 4 : 3);
 }
 
 // Tree<RootNode<InternalNode<InternalNode<LeafNode<float, 3>, 4>, 5>>>: topology up to the
@@ -298,8 +302,8 @@ void checkFloatTree(Reader& r, const std::string& where, TreeWalk& t, uint64_t b
         for (int a = 0; a < 3; ++a)
             if (le32(o + 4 * a) & 4095u)
                 r.fail(topo, what + " at (" + std::to_string(int32_t(le32(o))) + ", " +
-                                 std::to_string(int32_t(le32(o + 4))) + ", " + std::to_string(int32_t(le32(o + 8))) +
-                                 "), not a multiple of 4096");
+                                 std::to_string(int32_t(le32(o + 4))) + ", " +
+                                 std::to_string(int32_t(le32(o + 8))) + "), not a multiple of 4096");
     };
     for (uint32_t i = 0; i < tiles; ++i) {
         unsigned char tile[17];
@@ -351,7 +355,8 @@ std::vector<VdbGridEntry> checkVdbStructure(const fs::path& path) {
     Reader r(path);
     unsigned char head[8] = {};
     static constexpr unsigned char kMagic[8] = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
-    if (r.size() < 8) r.fail("header", "not an OpenVDB file (" + num(r.size()) + " bytes, no VDB magic number)");
+    if (r.size() < 8)
+        r.fail("header", "not an OpenVDB file (" + num(r.size()) + " bytes, no VDB magic number)");
     r.bytes(head, 8, "header", "a magic number");
     if (std::memcmp(head, kMagic, 8) != 0) r.fail("header", "not an OpenVDB file (no VDB magic number)");
     const uint32_t version = r.u32("header", "a file version");
@@ -383,14 +388,16 @@ std::vector<VdbGridEntry> checkVdbStructure(const fs::path& path) {
         const int64_t gridPos = r.i64(at + " descriptor", "a grid offset");
         const int64_t blockPos = r.i64(at + " descriptor", "a block offset");
         const int64_t endPos = r.i64(at + " descriptor", "an end offset");
-        if (!(int64_t(r.pos()) <= gridPos && gridPos <= blockPos && blockPos <= endPos &&
-              uint64_t(endPos) <= r.size()))
+        // An instance has no tree and (as OpenVDB writes it) a block offset of 0.
+        const bool instance = !e.instanceParent.empty();
+        const bool blockOk = (instance && blockPos == 0) || (gridPos <= blockPos && blockPos <= endPos);
+        if (!(int64_t(r.pos()) <= gridPos && gridPos <= endPos && blockOk && uint64_t(endPos) <= r.size()))
             r.fail(at + " descriptor", "grid, block and end offsets " + std::to_string(gridPos) + ", " +
                                            std::to_string(blockPos) + ", " + std::to_string(endPos) +
                                            " are not in order between the descriptor's end (" + num(r.pos()) +
                                            ") and the file's (" + num(r.size()) + ")");
         r.seek(uint64_t(gridPos));
-        r.setLimit(uint64_t(blockPos));
+        r.setLimit(uint64_t(instance ? endPos : blockPos));
         TreeWalk tree;
         tree.compression = r.u32(at, "compression flags");
         checkMetaMap(r, at + " metadata");
@@ -398,7 +405,7 @@ std::vector<VdbGridEntry> checkVdbStructure(const fs::path& path) {
         const std::string halfSuffix = "_HalfFloat";
         tree.half = e.type.size() > halfSuffix.size() && e.type.ends_with(halfSuffix);
         const std::string base = tree.half ? e.type.substr(0, e.type.size() - halfSuffix.size()) : e.type;
-        if (base == "Tree_float_5_4_3" && e.instanceParent.empty()) {
+        if (base == "Tree_float_5_4_3" && !instance) {
             checkFloatTree(r, at, tree, uint64_t(blockPos), uint64_t(endPos));
             e.floatTreeChecked = true;
         }

@@ -17,9 +17,9 @@ namespace eigenpack::volumeio {
 
 // One grid descriptor as the file holds it.
 struct VdbGridEntry {
-    std::string uniqueName;     // the descriptor's name ("density", or "density\x1e1" for a repeat)
-    std::string type;           // "Tree_float_5_4_3", "_HalfFloat" appended when stored as half
-    std::string instanceParent; // the unique name of the grid whose tree this one shares, or ""
+    std::string uniqueName;        // the descriptor's name ("density", or "density\x1e1" for a repeat)
+    std::string type;              // "Tree_float_5_4_3", "_HalfFloat" appended when stored as half
+    std::string instanceParent;    // the unique name of the grid whose tree this one shares, or ""
     bool floatTreeChecked = false; // a float tree whose topology and buffers were walked
 };
 
