@@ -171,9 +171,10 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
     constexpr int kMaxIndex = 1 << 30;
     for (int a = 0; a < 3; ++a)
         if (box.min()[a] < -kMaxIndex || box.max()[a] >= kMaxIndex)
-            throw Error(path, "grid '" + name + "' has active voxels at index (" + std::to_string(box.min()[a]) +
-                                  " to " + std::to_string(box.max()[a]) + " on axis " + std::string(1, "xyz"[a]) +
-                                  "), beyond the +-2^30 this reader takes");
+            throw Error(path, "grid '" + name + "' has active voxels at index " +
+                                  std::to_string(box.min()[a]) + " to " + std::to_string(box.max()[a]) +
+                                  " on axis " + std::string(1, "xyz"[a]) +
+                                  ", beyond the +-2^30 this reader takes");
     // In 64 bits: a box spanning most of the int32 range overflows openvdb::CoordBBox::dim().
     const std::array<long long, 3> rawDims =
         boxDims({box.min().x(), box.min().y(), box.min().z()}, {box.max().x(), box.max().y(), box.max().z()});

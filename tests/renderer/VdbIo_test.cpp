@@ -260,6 +260,19 @@ TEST(VdbIoErrors, LengthsCountsAndOffsetsBeyondTheFile) {
                          std::to_string(end - block - 73) + " bytes are left"});
 }
 
+// Voxels beyond +-2^30 in index space: OpenVDB's dense copy would overflow int32 splitting the
+// box; just inside, the grid loads.
+TEST(VdbIoErrors, ActiveVoxelsBeyondTwoToTheThirty) {
+    fs::path dir = test::tempDir();
+    fs::path far = writeVdb(dir / "far.vdb", {test::smokeGrid("density", {0, 1 << 30, 0}, {2, 2, 2}, 1)});
+    expectErrorContaining(
+        [&] { loadOpenVdb(far); },
+        {far.string(), "active voxels at index 1073741824 to 1073741825 on axis y", "beyond the +-2^30"});
+    fs::path near = writeVdb(dir / "near.vdb",
+                             {test::smokeGrid("density", {0, (1 << 30) - 2, -(1 << 30)}, {2, 2, 2}, 1)});
+    EXPECT_EQ(loadOpenVdb(near).dims, (std::array<int, 3>{2, 2, 2}));
+}
+
 // A file cut anywhere is an error naming it (OpenVDB 10 leaks the node it was reading when a
 // truncated tree makes it throw: the check stops such files first).
 TEST(VdbIoErrors, TruncatedAnywhereIsAnError) {
