@@ -8,6 +8,15 @@ target_link_libraries(eigenpack_renderer PUBLIC eigenpack_core PRIVATE ZLIB::ZLI
 if(EIGENPACK_HAVE_OPENVDB)
   target_link_libraries(eigenpack_renderer PRIVATE OpenVDB::openvdb)
   target_compile_definitions(eigenpack_renderer PUBLIC EIGENPACK_WITH_OPENVDB=1)
+  # Blosc (libblosc-dev, a dependency of libopenvdb-dev): VdbPrecheck.cpp decodes a .vdb tree's
+  # blosc blocks before OpenVDB does (OpenVDB 10 leaks a node when decoding one throws).
+  find_path(EIGENPACK_BLOSC_INCLUDE_DIR blosc.h)
+  find_library(EIGENPACK_BLOSC_LIBRARY blosc)
+  if(EIGENPACK_BLOSC_INCLUDE_DIR AND EIGENPACK_BLOSC_LIBRARY)
+    target_include_directories(eigenpack_renderer SYSTEM PRIVATE ${EIGENPACK_BLOSC_INCLUDE_DIR})
+    target_link_libraries(eigenpack_renderer PRIVATE ${EIGENPACK_BLOSC_LIBRARY})
+    target_compile_definitions(eigenpack_renderer PRIVATE EIGENPACK_WITH_BLOSC=1)
+  endif()
   # Sanitized clang builds: the TBB headers OpenVDB includes break UBSan's alignment check on every
   # read (cmake/sanitize-ignore-tbb.txt); the sources that include OpenVDB exempt those headers.
   if(EIGENPACK_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -14,6 +14,7 @@
 // grid's block / end offset) before it is made, so nothing here allocates more than the file.
 #include "VdbPrecheck.h"
 
+#include "VolumeIoDetail.h"
 #include "eigenpack/player/Error.h"
 
 #include <algorithm>
@@ -23,6 +24,11 @@
 #include <cstring>
 #include <fstream>
 #include <optional>
+#include <zlib.h>
+
+#ifdef EIGENPACK_WITH_BLOSC
+#include <blosc.h>
+#endif
 
 namespace eigenpack::volumeio {
 namespace fs = std::filesystem;
@@ -58,6 +64,7 @@ class Reader {
     [[noreturn]] void fail(const std::string& where, const std::string& what) const {
         throw Error(mPath, where + ": " + what);
     }
+    const fs::path& path() const { return mPath; }
     uint64_t pos() const { return mPos; }
     uint64_t size() const { return mSize; }
     uint64_t left() const { return mLimit - mPos; }
@@ -227,12 +234,32 @@ void checkTransform(Reader& r, const std::string& where, bool inFrustum = false)
 struct TreeWalk {
     uint32_t compression = 0;
     bool half = false;                // values stored as 16-bit halves
+    bool decode = false;              // decode compressed blocks (in the topology)
     std::vector<uint16_t> leafActive; // active values of each leaf, in the order read
-    uint64_t nodes = 0;
 };
 
+// Decodes the compressed block of n bytes at the current position, which must give `bytes`.
+// Only the topology's blocks: when decoding one throws, RootNode::readTopology (OpenVDB 10) leaks
+// the child node it is reading; a leaf buffer that fails to decode leaks nothing.
+void decodeBlock(Reader& r, const std::string& where, uint64_t n, uint64_t bytes, uint32_t compression) {
+    if (bytes == 0) return;
+    std::vector<std::byte> block(n);
+    r.peek(block.data(), block.size(), where, "a compressed block");
+    if (compression & kBlosc) {
+#ifdef EIGENPACK_WITH_BLOSC
+        // As io::bloscFromStream: the block must decode to exactly `bytes`.
+        std::vector<std::byte> out(bytes);
+        const int got = blosc_decompress_ctx(block.data(), out.data(), out.size(), 1);
+        if (got < 0 || uint64_t(got) != bytes)
+            r.fail(where, "a blosc block that does not decode to the " + num(bytes) + " bytes expected");
+#endif
+    } else {
+        (void)inflateExactly(block, bytes, MAX_WBITS, r.path(), where + ": zip");
+    }
+}
+
 // io::readData: `bytes` raw, or (zip / blosc) an int64 block size, negative for a raw block.
-void checkData(Reader& r, const std::string& where, uint64_t bytes, uint32_t compression) {
+void checkData(Reader& r, const std::string& where, uint64_t bytes, uint32_t compression, bool decode) {
     if (!(compression & (kZip | kBlosc))) return r.skip(bytes, where, "values");
     const int64_t n = r.i64(where, "a compressed block size");
     if (n <= 0) {
@@ -246,6 +273,7 @@ void checkData(Reader& r, const std::string& where, uint64_t bytes, uint32_t com
         r.fail(where, "a " + num(uint64_t(n)) + "-byte compressed block, but only " + num(r.left()) +
                           " bytes are left");
     if (compression & kBlosc) checkBloscHeader(r, where, uint64_t(n), bytes, false);
+    if (decode) decodeBlock(r, where, uint64_t(n), bytes, compression);
     r.skip(uint64_t(n), where, "a compressed block");
 }
 
@@ -257,7 +285,7 @@ void checkValues(Reader& r, const std::string& where, const TreeWalk& t, uint32_
     if (flag >= 3 && flag <= 5) r.skip(count / 8, where, "a selection mask");
     const uint32_t stored = (t.compression & kActiveMask) && flag != 6 ? active : count;
     if (t.half && stored == 0) return; // HalfReader reads nothing for no values
-    checkData(r, where, uint64_t(stored) * (t.half ? 2 : 4), t.compression);
+    checkData(r, where, uint64_t(stored) * (t.half ? 2 : 4), t.compression, t.decode);
 }
 
 // A node mask of 2^(3 log2dim) bits; returns the positions of its set bits.
@@ -272,7 +300,6 @@ std::vector<uint32_t> readMask(Reader& r, const std::string& where, uint32_t bit
 
 // InternalNode<ChildT, log2dim>::readTopology, down to LeafNode<float, 3>::readTopology.
 void checkNodeTopology(Reader& r, const std::string& where, TreeWalk& t, int log2dim) {
-    ++t.nodes;
     const uint32_t size = 1u << (3 * log2dim);
     if (log2dim == 3) {
         const size_t active = readMask(r, where, size, "a leaf value mask").size();
@@ -290,6 +317,7 @@ void checkNodeTopology(Reader& r, const std::string& where, TreeWalk& t, int log
 // block offset, then one buffer per leaf up to the end offset.
 void checkFloatTree(Reader& r, const std::string& where, TreeWalk& t, uint64_t blockPos, uint64_t endPos) {
     const std::string topo = where + " topology";
+    t.decode = true;
     r.skip(4, topo, "a buffer count");
     r.skip(4, topo, "a background value");
     const uint32_t tiles = r.u32(topo, "a tile count");
@@ -331,6 +359,7 @@ void checkFloatTree(Reader& r, const std::string& where, TreeWalk& t, uint64_t b
     }
     r.seek(blockPos);
     r.setLimit(endPos);
+    t.decode = false;
     for (size_t i = 0; i < t.leafActive.size(); ++i) {
         const std::string at = where + " leaf buffer " + num(i);
         const size_t active = readMask(r, at, 512, "a leaf value mask").size();
