@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cctype>
 #include <cstdint>
 #include <cstring>
@@ -82,12 +83,17 @@ class Reader {
         mPos += n;
     }
     // n bytes at the current position, without moving past them.
+    // Served from a window of the file: the walk reads a few bytes per leaf, and a seek on the
+    // stream per read would cost as much as OpenVDB's whole read.
     void peek(void* out, size_t n, const std::string& where, const std::string& what) {
         need(n, where, what);
-        mIn.clear();
-        mIn.seekg(std::streamoff(mPos));
-        mIn.read(static_cast<char*>(out), std::streamsize(n));
-        if (mIn.gcount() != std::streamsize(n)) fail(where, "the file could not be read");
+        if (mPos < mWindowStart || mPos + n > mWindowStart + mWindow.size()) {
+            if (n > kWindow) return readDirect(out, n, where);
+            mWindowStart = mPos;
+            mWindow.resize(size_t(std::min<uint64_t>(kWindow, mSize - mPos)));
+            readDirect(mWindow.data(), mWindow.size(), where);
+        }
+        std::memcpy(out, mWindow.data() + (mPos - mWindowStart), n);
     }
     void bytes(void* out, size_t n, const std::string& where, const std::string& what) {
         peek(out, n, where, what);
@@ -120,8 +126,18 @@ class Reader {
     }
 
   private:
+    static constexpr size_t kWindow = size_t(1) << 16;
+    void readDirect(void* out, size_t n, const std::string& where) {
+        mIn.clear();
+        mIn.seekg(std::streamoff(mPos));
+        mIn.read(static_cast<char*>(out), std::streamsize(n));
+        if (mIn.gcount() != std::streamsize(n)) fail(where, "the file could not be read");
+    }
+
     fs::path mPath;
     std::ifstream mIn;
+    std::vector<unsigned char> mWindow;
+    uint64_t mWindowStart = 0;
     uint64_t mSize = 0, mLimit = 0, mPos = 0;
 };
 
@@ -288,13 +304,13 @@ void checkValues(Reader& r, const std::string& where, const TreeWalk& t, uint32_
     checkData(r, where, uint64_t(stored) * (t.half ? 2 : 4), t.compression, t.decode);
 }
 
-// A node mask of 2^(3 log2dim) bits; returns the positions of its set bits.
-std::vector<uint32_t> readMask(Reader& r, const std::string& where, uint32_t bits, const std::string& what) {
-    std::vector<unsigned char> bytes(bits / 8);
-    r.bytes(bytes.data(), bytes.size(), where, what);
-    std::vector<uint32_t> on;
-    for (uint32_t i = 0; i < bits; ++i)
-        if (bytes[i >> 3] >> (i & 7) & 1) on.push_back(i);
+// A node mask of `bits` bits; returns how many are set.
+uint32_t readMask(Reader& r, const std::string& where, uint32_t bits, const std::string& what) {
+    uint64_t words[512]; // 32768 bits at most (InternalNode<_, 5>)
+    r.bytes(words, bits / 8, where, what);
+    uint32_t on = 0;
+    for (uint32_t i = 0; i < bits / 64; ++i)
+        on += uint32_t(std::popcount(words[i]));
     return on;
 }
 
@@ -302,14 +318,14 @@ std::vector<uint32_t> readMask(Reader& r, const std::string& where, uint32_t bit
 void checkNodeTopology(Reader& r, const std::string& where, TreeWalk& t, int log2dim) {
     const uint32_t size = 1u << (3 * log2dim);
     if (log2dim == 3) {
-        const size_t active = readMask(r, where, size, "a leaf value mask").size();
+        const uint32_t active = readMask(r, where, size, "a leaf value mask");
         t.leafActive.push_back(uint16_t(active));
         return;
     }
-    const std::vector<uint32_t> children = readMask(r, where, size, "a node child mask");
-    const size_t active = readMask(r, where, size, "a node value mask").size();
-    checkValues(r, where, t, size, uint32_t(active));
-    for (size_t i = 0; i < children.size(); ++i)
+    const uint32_t children = readMask(r, where, size, "a node child mask");
+    const uint32_t active = readMask(r, where, size, "a node value mask");
+    checkValues(r, where, t, size, active);
+    for (uint32_t i = 0; i < children; ++i)
         checkNodeTopology(r, where, t, log2dim == 5 ? 4 : 3);
 }
 
@@ -362,11 +378,11 @@ void checkFloatTree(Reader& r, const std::string& where, TreeWalk& t, uint64_t b
     t.decode = false;
     for (size_t i = 0; i < t.leafActive.size(); ++i) {
         const std::string at = where + " leaf buffer " + num(i);
-        const size_t active = readMask(r, at, 512, "a leaf value mask").size();
+        const uint32_t active = readMask(r, at, 512, "a leaf value mask");
         if (active != t.leafActive[i])
             r.fail(at, "a value mask of " + num(active) + " active values where the topology has " +
                            num(t.leafActive[i]));
-        checkValues(r, at, t, 512, uint32_t(active));
+        checkValues(r, at, t, 512, active);
     }
 }
 
