@@ -87,8 +87,8 @@ void requireCheckedTree(const std::vector<VdbGridEntry>& entries, const std::str
         e = parent;
     }
     if (!e->floatTreeChecked)
-        throw Error(path,
-                    "grid '" + name + "' is stored as a " + e->type + " tree; only float grids are read");
+        throw Error(path, "grid '" + name + "' is stored as a " + printable(e->type) +
+                              " tree; only float grids are read");
 }
 
 } // namespace

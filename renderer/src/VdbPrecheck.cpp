@@ -214,12 +214,12 @@ void checkMetaMap(Reader& r, const std::string& where) {
     for (uint32_t i = 0; i < count; ++i) {
         std::string at = where + " entry " + num(i);
         const std::string name = r.string(at, kKeep);
-        at += " ('" + name + "')";
+        at += " ('" + printable(name) + "')";
         const std::string type = r.string(at, kKeep);
         const uint32_t valueBytes = r.u32(at, "a value size");
         if (valueBytes > r.left())
-            r.fail(at, "a " + num(valueBytes) + "-byte " + type + " value, but only " + num(r.left()) +
-                           " bytes are left");
+            r.fail(at, "a " + num(valueBytes) + "-byte " + printable(type) + " value, but only " +
+                           num(r.left()) + " bytes are left");
         if (const std::optional<uint32_t> fixed = fixedMetadataSize(type); fixed && valueBytes != *fixed)
             r.fail(at, "a " + type + " value of " + num(valueBytes) + " bytes (a " + type + " takes " +
                            num(*fixed) + ")");
@@ -244,7 +244,7 @@ void checkTransform(Reader& r, const std::string& where, bool inFrustum = false)
     }
     for (const auto& [name, bytes] : kMaps)
         if (type == name) return r.skip(bytes, where, "a " + type);
-    r.fail(where, "an unknown transform map type '" + type + "'");
+    r.fail(where, "an unknown transform map type '" + printable(type) + "'");
 }
 
 struct TreeWalk {
@@ -396,6 +396,13 @@ bool isUuid(const unsigned char* s) {
 
 } // namespace
 
+std::string printable(const std::string& s) {
+    std::string out = s.substr(0, 64);
+    for (char& c : out)
+        if (c < 0x20 || c > 0x7e) c = '?';
+    return out;
+}
+
 std::vector<VdbGridEntry> checkVdbStructure(const fs::path& path) {
     Reader r(path);
     unsigned char head[8] = {};
@@ -427,7 +434,7 @@ std::vector<VdbGridEntry> checkVdbStructure(const fs::path& path) {
         std::string at = "grid " + num(uint64_t(g));
         VdbGridEntry e;
         e.uniqueName = r.string(at + " descriptor");
-        at += " ('" + e.uniqueName.substr(0, std::min<size_t>(e.uniqueName.find('\x1e'), 64)) + "')";
+        at += " ('" + printable(e.uniqueName.substr(0, e.uniqueName.find('\x1e'))) + "')";
         e.type = r.string(at + " descriptor");
         e.instanceParent = r.string(at + " descriptor");
         const int64_t gridPos = r.i64(at + " descriptor", "a grid offset");

@@ -28,4 +28,8 @@ struct VdbGridEntry {
 // grid offsets). Returns the descriptors in file order for every file OpenVDB's io::File writes.
 std::vector<VdbGridEntry> checkVdbStructure(const std::filesystem::path& path);
 
+// A name from the file as a message shows it: one line, at most 64 characters, '?' for bytes
+// that are not printable ASCII.
+std::string printable(const std::string& s);
+
 } // namespace eigenpack::volumeio
