@@ -373,7 +373,11 @@ void checkFloatTree(Reader& r, const std::string& where, TreeWalk& t, uint64_t b
         previous = origin;
         checkNodeTopology(r, topo + " root child " + num(c), t, 5);
     }
-    r.seek(blockPos);
+    // OpenVDB reads the buffers where the topology ends (Archive::readGrid does not seek to the
+    // block offset): the two must agree for this walk to be OpenVDB's.
+    if (r.pos() != blockPos)
+        r.fail(topo,
+               "the topology ends at byte " + num(r.pos()) + ", but the block offset is " + num(blockPos));
     r.setLimit(endPos);
     t.decode = false;
     for (size_t i = 0; i < t.leafActive.size(); ++i) {

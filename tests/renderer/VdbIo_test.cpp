@@ -246,6 +246,14 @@ TEST(VdbIoErrors, LengthsCountsAndOffsetsBeyondTheFile) {
     f = corrupt("block.vdb",
                 [&](std::string& b) { putAt<int64_t>(b, l.blockPos, getAt<int64_t>(b, l.gridPos) - 1); });
     expectErrorContaining([&] { loadOpenVdb(f); }, {f.string(), "are not in order"});
+    // A block offset that is not where the topology ends (OpenVDB reads the buffers from there,
+    // whatever the offset says).
+    const int64_t blockAt = getAt<int64_t>(good, l.blockPos);
+    f = corrupt("blockshift.vdb", [&](std::string& b) { putAt<int64_t>(b, l.blockPos, blockAt + 8); });
+    expectErrorContaining([&] { loadOpenVdb(f); },
+                          {f.string(), "grid 0 ('density') topology: the topology ends at byte " +
+                                           std::to_string(blockAt) + ", but the block offset is " +
+                                           std::to_string(blockAt + 8)});
     // The first leaf buffer's zip block size (a 64-byte value mask and a compression flag
     // before it): OpenVDB allocates it before reading.
     const size_t block = size_t(getAt<int64_t>(good, l.blockPos));
