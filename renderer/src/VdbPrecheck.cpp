@@ -205,7 +205,11 @@ void checkDelayedLoad(Reader& r, const std::string& where, uint32_t valueBytes) 
     r.setLimit(outer);
 }
 
-void checkMetaMap(Reader& r, const std::string& where) {
+// Returns whether the grid's values are stored as halves: OpenVDB takes that from the metadata
+// entry "is_saved_as_half_float" (GridBase::saveFloatAsHalf, read after MetaMap::readMeta has
+// replaced the grid's metadata), not from the "_HalfFloat" suffix of the descriptor's type.
+bool checkMetaMap(Reader& r, const std::string& where, bool ofGrid) {
+    bool half = false;
     const uint32_t count = r.u32(where, "an entry count");
     // An entry holds at least its name length, its type name length and its value size.
     if (count > r.left() / 12)
@@ -225,8 +229,16 @@ void checkMetaMap(Reader& r, const std::string& where) {
                            num(*fixed) + ")");
         const uint64_t end = r.pos() + valueBytes;
         if (type == "__delayedload") checkDelayedLoad(r, at, valueBytes);
+        if (ofGrid && name == "is_saved_as_half_float") {
+            // OpenVDB converts any type to a bool here; the writer stores a bool.
+            if (type != "bool") r.fail(at, "a " + printable(type) + " where a bool is expected");
+            const uint8_t value = r.u8(at, "a bool");
+            if (value > 1) r.fail(at, "a bool of value " + num(value));
+            half = value == 1;
+        }
         r.seek(end);
     }
+    return half;
 }
 
 // math::Transform: a map type name, then the map (its doubles; a frustum adds a second map).
@@ -249,7 +261,7 @@ void checkTransform(Reader& r, const std::string& where, bool inFrustum = false)
 
 struct TreeWalk {
     uint32_t compression = 0;
-    bool half = false;                // values stored as 16-bit halves
+    bool half = false;                // values stored as 16-bit halves (the grid's metadata says)
     bool decode = false;              // decode compressed blocks (in the topology)
     std::vector<uint16_t> leafActive; // active values of each leaf, in the order read
 };
@@ -426,7 +438,7 @@ std::vector<VdbGridEntry> checkVdbStructure(const fs::path& path) {
     unsigned char uuid[36];
     r.bytes(uuid, 36, "header", "a UUID");
     if (!isUuid(uuid)) r.fail("header", "a UUID that is not 36 hex digits and dashes");
-    checkMetaMap(r, "file metadata");
+    (void)checkMetaMap(r, "file metadata", false);
 
     const int64_t grids = int32_t(r.u32("grid descriptors", "a grid count"));
     // A descriptor: three string lengths and three offsets at least.
@@ -456,11 +468,11 @@ std::vector<VdbGridEntry> checkVdbStructure(const fs::path& path) {
         r.setLimit(uint64_t(instance ? endPos : blockPos));
         TreeWalk tree;
         tree.compression = r.u32(at, "compression flags");
-        checkMetaMap(r, at + " metadata");
+        tree.half = checkMetaMap(r, at + " metadata", true);
         checkTransform(r, at + " transform");
         const std::string halfSuffix = "_HalfFloat";
-        tree.half = e.type.size() > halfSuffix.size() && e.type.ends_with(halfSuffix);
-        const std::string base = tree.half ? e.type.substr(0, e.type.size() - halfSuffix.size()) : e.type;
+        const bool suffix = e.type.size() > halfSuffix.size() && e.type.ends_with(halfSuffix);
+        const std::string base = suffix ? e.type.substr(0, e.type.size() - halfSuffix.size()) : e.type;
         if (base == "Tree_float_5_4_3" && !instance) {
             checkFloatTree(r, at, tree, uint64_t(blockPos), uint64_t(endPos));
             e.floatTreeChecked = true;
