@@ -5,10 +5,13 @@
 #include "eigenpack/renderer/VolumeIo.h"
 
 #ifdef EIGENPACK_WITH_OPENVDB
+#include "VdbPrecheck.h"
 #include "VolumeAxes.h"
 
 #include <cmath>
+#include <limits>
 #include <openvdb/io/File.h>
+#include <openvdb/io/GridDescriptor.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
 #endif
@@ -28,7 +31,29 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions&) {
 namespace {
 
 std::string mib(unsigned long long bytes) {
+    bytes = std::min(bytes, std::numeric_limits<unsigned long long>::max() >> 1);
     return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB";
+}
+// The size of `voxels` dense float32 values (voxels may be saturated).
+std::string denseMib(unsigned long long voxels) {
+    return mib(std::min(voxels, std::numeric_limits<unsigned long long>::max() / 8) * sizeof(float));
+}
+
+// Dims of the inclusive box [lo, hi] (0 where empty), in 64 bits; their product saturates.
+std::array<long long, 3> boxDims(const std::array<long long, 3>& lo, const std::array<long long, 3>& hi) {
+    std::array<long long, 3> d{};
+    for (size_t a = 0; a < 3; ++a)
+        d[a] = std::max(0LL, hi[a] - lo[a] + 1);
+    return d;
+}
+unsigned long long boxVoxels(const std::array<long long, 3>& dims) {
+    unsigned long long v = 1;
+    for (long long d : dims) {
+        if (d != 0 && v > std::numeric_limits<unsigned long long>::max() / (unsigned long long)d)
+            return std::numeric_limits<unsigned long long>::max();
+        v *= (unsigned long long)d;
+    }
+    return v;
 }
 
 std::string gridList(const openvdb::GridPtrVec& grids) {
@@ -40,6 +65,32 @@ std::string gridList(const openvdb::GridPtrVec& grids) {
     return s.empty() ? "none" : s;
 }
 
+// File::readGrid(name) reads the tree of the last descriptor whose unique name is `name` (or of
+// its instance parent), which need not be the grid whose metadata was chosen: that tree must be
+// a float tree checkVdbStructure walked.
+void requireCheckedTree(const std::vector<VdbGridEntry>& entries, const std::string& name,
+                        const fs::path& path) {
+    auto find = [&](const std::string& unique) -> const VdbGridEntry* {
+        const VdbGridEntry* found = nullptr;
+        for (const VdbGridEntry& e : entries)
+            if (e.uniqueName == unique) found = &e;
+        return found;
+    };
+    const VdbGridEntry* e = find(openvdb::io::GridDescriptor::stringAsUniqueName(name));
+    if (!e) return; // OpenVDB reports the missing grid
+    if (!e->instanceParent.empty()) {
+        const VdbGridEntry* parent = find(e->instanceParent);
+        if (!parent || !parent->instanceParent.empty())
+            throw Error(path, "grid '" + name + "' shares the tree of '" +
+                                  openvdb::io::GridDescriptor::nameAsString(e->instanceParent) +
+                                  "', which is missing or itself an instance");
+        e = parent;
+    }
+    if (!e->floatTreeChecked)
+        throw Error(path, "grid '" + name + "' is stored as a " + printable(e->type) +
+                              " tree; only float grids are read");
+}
+
 } // namespace
 
 Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
@@ -47,6 +98,8 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path, "OpenVDB file does not exist");
     if (fs::is_directory(path, ec)) throw Error(path, "OpenVDB file is a directory, not a file");
+    // Every size OpenVDB will read is checked against the file first: it allocates them unchecked.
+    const std::vector<VdbGridEntry> entries = checkVdbStructure(path);
     openvdb::initialize();
 
     openvdb::FloatGrid::Ptr grid;
@@ -88,14 +141,15 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
                 chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_min"),
             hi = chosen->getMetadata<openvdb::Vec3IMetadata>("file_bbox_max");
             lo && hi) {
-            unsigned long long voxels = 1;
-            for (int a = 0; a < 3; ++a)
-                voxels *= (unsigned long long)std::max(0LL, (long long)hi->value()[a] - lo->value()[a] + 1);
-            if (voxels * sizeof(float) > options.maxDenseBytes)
+            const unsigned long long voxels =
+                boxVoxels(boxDims({lo->value()[0], lo->value()[1], lo->value()[2]},
+                                  {hi->value()[0], hi->value()[1], hi->value()[2]}));
+            if (voxels > options.maxDenseBytes / sizeof(float))
                 throw Error(path, "grid '" + name + "' spans " + std::to_string(voxels) + " voxels (" +
-                                      mib(voxels * sizeof(float)) + " dense float32), beyond the bound of " +
+                                      denseMib(voxels) + " dense float32), beyond the bound of " +
                                       mib(options.maxDenseBytes));
         }
+        requireCheckedTree(entries, name, path);
         openvdb::GridBase::Ptr base = file.readGrid(name);
         file.close();
         grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
@@ -113,14 +167,22 @@ Volume loadOpenVdb(const fs::path& path, const VolumeLoadOptions& options) {
                               "' has a non-linear (frustum) transform; only linear ones are supported");
     const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
     if (box.empty()) throw Error(path, "grid '" + name + "' has no active voxels");
-    const openvdb::Coord size = box.dim();
-    std::array<long long, 3> rawDims{size.x(), size.y(), size.z()};
-    const unsigned long long voxels =
-        (unsigned long long)rawDims[0] * (unsigned long long)rawDims[1] * (unsigned long long)rawDims[2];
-    if (voxels * sizeof(float) > options.maxDenseBytes)
+    // copyToDense splits the box at (min + max) / 2 in int32: beyond +-2^30 that overflows.
+    constexpr int kMaxIndex = 1 << 30;
+    for (int a = 0; a < 3; ++a)
+        if (box.min()[a] < -kMaxIndex || box.max()[a] >= kMaxIndex)
+            throw Error(path, "grid '" + name + "' has active voxels at index " +
+                                  std::to_string(box.min()[a]) + " to " + std::to_string(box.max()[a]) +
+                                  " on axis " + std::string(1, "xyz"[a]) +
+                                  ", beyond the +-2^30 this reader takes");
+    // In 64 bits: a box spanning most of the int32 range overflows openvdb::CoordBBox::dim().
+    const std::array<long long, 3> rawDims =
+        boxDims({box.min().x(), box.min().y(), box.min().z()}, {box.max().x(), box.max().y(), box.max().z()});
+    const unsigned long long voxels = boxVoxels(rawDims);
+    if (voxels > options.maxDenseBytes / sizeof(float))
         throw Error(path, "grid '" + name + "' has an active box of " + std::to_string(rawDims[0]) + "x" +
                               std::to_string(rawDims[1]) + "x" + std::to_string(rawDims[2]) + " voxels (" +
-                              mib(voxels * sizeof(float)) + " dense float32), beyond the bound of " +
+                              denseMib(voxels) + " dense float32), beyond the bound of " +
                               mib(options.maxDenseBytes));
     std::array<int, 3> dims = checkDims(rawDims, path);
 
