@@ -16,6 +16,9 @@ if(EIGENPACK_HAVE_OPENVDB)
     target_include_directories(eigenpack_renderer SYSTEM PRIVATE ${EIGENPACK_BLOSC_INCLUDE_DIR})
     target_link_libraries(eigenpack_renderer PRIVATE ${EIGENPACK_BLOSC_LIBRARY})
     target_compile_definitions(eigenpack_renderer PRIVATE EIGENPACK_WITH_BLOSC=1)
+  else()
+    message(WARNING "OpenVDB without blosc.h / libblosc: the .vdb structural check cannot decode "
+                    "blosc blocks (install libblosc-dev)")
   endif()
   # Sanitized clang builds: the TBB headers OpenVDB includes break UBSan's alignment check on every
   # read (cmake/sanitize-ignore-tbb.txt); the sources that include OpenVDB exempt those headers.

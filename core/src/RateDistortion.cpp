@@ -852,6 +852,7 @@ RdProblem problemWith(const PackModel& full, const RdCostSettings& settings, con
     } else if (settings.quantizedBasis) {
         rows = int8RowCosts(full, settings.scoreStep, scratch);
         p.baseBytes += rows.modelBytes;
+        if (full.basisAlphaFactor > 1) p.baseBytes += 4; // basisStorage 7's factor
     }
     for (size_t b = 0; b < full.blocks.size(); ++b) {
         const BlockModel& m = full.blocks[b];

@@ -16,7 +16,7 @@ namespace {
 // BASE with basisStorage 4 (5): Σk f32 scales, then coded rows of levels up to maxLevel, 127
 // (2047) (ScoreCoding.h), into the blocks' basis and basisScale (already sized by the records;
 // valueCount values in all). basisStorage 7 (alphaCoarse): a u32 alpha factor F first, then
-// basisStorage 5's layout; a joint RGBA row's alpha level a (|a| <= 2047 / F) is the value
+// basisStorage 5's layout; a joint RGBA row's alpha level a (|a| <= 2048 / F) is the value
 // float(F * a) * scale.
 void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint64_t valueCount,
                       int32_t maxLevel, bool alphaCoarse, const std::string& sourceName) {

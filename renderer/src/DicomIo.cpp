@@ -21,6 +21,7 @@
 #include <gdcmTransferSyntax.h>
 #include <gdcmUIDs.h>
 #include <map>
+#include <vector>
 #endif
 
 namespace eigenpack {
@@ -145,9 +146,19 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
 
 // An RLE Lossless frame's 64-byte header (PS3.5 G.3.1): 1 to 15 segments, one per byte of a
 // sample, starting at offset 64, in increasing order inside the fragment. GDCM's RLE decoder
-// reads the offsets unchecked (a garbage segment count read far outside the fragment).
+// reads the offsets unchecked (a garbage segment count read far outside the fragment), and it
+// asserts on a frame of 0 bytes, on samples other than 1 or 3 and BitsAllocated other than 8, 16
+// or 32, and on a segment whose runs decode past its Rows x Columns bytes (PS3.5 G.3.2): each
+// segment is decoded here first (byte counts only).
 bool rleFrameFits(FileBytes& f, unsigned long long pos, unsigned long long length, const ImageInfo& image,
                   std::string& why) {
+    if (image.rows == 0 || image.columns == 0 || (image.samples != 1 && image.samples != 3) ||
+        (image.bits != 8 && image.bits != 16 && image.bits != 32))
+        return why = "an RLE image of " + std::to_string(image.rows) + " x " + std::to_string(image.columns) +
+                     " pixels, " + std::to_string(image.samples) + " samples of " +
+                     std::to_string(image.bits) +
+                     " bits (RLE Lossless needs pixels, 1 or 3 samples, 8, 16 or 32 bits)",
+               false;
     unsigned char h[64];
     if (length < 64 || !f.read(pos, sizeof h, h))
         return why = "an RLE frame shorter than its 64-byte header", false;
@@ -163,6 +174,30 @@ bool rleFrameFits(FileBytes& f, unsigned long long pos, unsigned long long lengt
         if ((s == 0 && offset != 64) || (s > 0 && offset <= previous) || offset >= length)
             return why = "an RLE frame whose segment offsets are not increasing inside it", false;
         previous = offset;
+    }
+    // Each segment's runs must give exactly Rows x Columns bytes from the fragment (as GDCM reads
+    // them: from the segment's offset on, until that many bytes are out).
+    std::vector<unsigned char> frame(static_cast<size_t>(length));
+    if (!f.read(pos, frame.size(), frame.data()))
+        return why = "an RLE frame runs past the end of the file", false;
+    const unsigned long long need = image.rows * image.columns;
+    for (unsigned long long s = 0; s < segments; ++s) {
+        unsigned long long at = word32(h + 4 + 4 * s, false), out = 0;
+        while (out < need && at < length) {
+            const int control = int(static_cast<signed char>(frame[size_t(at++)]));
+            if (control >= 0) { // control + 1 literal bytes
+                out += unsigned(control) + 1;
+                at += unsigned(control) + 1;
+            } else if (control >= -127) { // the next byte, 1 - control times
+                out += unsigned(1 - control);
+                at += 1;
+            } // -128: no operation
+        }
+        if (out != need) // a last run past the fragment's end GDCM tolerates (an encoder's off-by-one)
+            return why = "RLE segment " + std::to_string(s + 1) + " decodes to " +
+                         (out < need ? "fewer" : "more") +
+                         " than its Rows x Columns = " + std::to_string(need) + " bytes",
+                   false;
     }
     return true;
 }
@@ -248,6 +283,19 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
         if (!vr.empty() && !attributeFits(group, element, vr, length))
             return why = "an image attribute with the wrong value representation or size", false;
         pos += header;
+        // The pixel format, for native and encapsulated (undefined-length) pixel data alike: the
+        // image attributes (group 0028) come before it in tag order.
+        if (image && group == 0x7fe0 && element == 0x0010 &&
+            (image->bits == 0 || image->bits % 8 != 0 || image->bits > 64 || image->stored > image->bits ||
+             image->highBit >= image->bits || (image->stored != 0 && image->highBit + 1 != image->stored)))
+            return why = "BitsAllocated " + std::to_string(image->bits) + ", BitsStored " +
+                         std::to_string(image->stored) + ", HighBit " + std::to_string(image->highBit) +
+                         ": need whole bytes of at most 64 bits holding the stored bits, HighBit one less "
+                         "than BitsStored (PS3.3 C.7.6.3.1)",
+                   false;
+        // GDCM's codecs assert on a representation other than these two.
+        if (image && group == 0x7fe0 && element == 0x0010 && image->representation > 1)
+            return why = "PixelRepresentation " + std::to_string(image->representation) + " (0 or 1)", false;
         if (length == kUndefined) {
             // Undefined-length UN is a sequence in implicit VR (CP-246); OB / OW only as encapsulated
             // pixel data (GDCM asserts that any other undefined-length element is UN).
@@ -279,17 +327,6 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
                 parseInt(trim(std::string_view(reinterpret_cast<const char*>(v), n)), frames) && frames > 0)
                 image->frames = (unsigned long long)frames;
         }
-        if (image && group == 0x7fe0 && element == 0x0010 &&
-            (image->bits == 0 || image->bits % 8 != 0 || image->bits > 64 || image->stored > image->bits ||
-             image->highBit >= image->bits || (image->stored != 0 && image->highBit + 1 != image->stored)))
-            return why = "BitsAllocated " + std::to_string(image->bits) + ", BitsStored " +
-                         std::to_string(image->stored) + ", HighBit " + std::to_string(image->highBit) +
-                         ": need whole bytes of at most 64 bits holding the stored bits, HighBit one less "
-                         "than BitsStored (PS3.3 C.7.6.3.1)",
-                   false;
-        // GDCM's raw codec asserts on a representation other than these two.
-        if (image && group == 0x7fe0 && element == 0x0010 && image->representation > 1)
-            return why = "PixelRepresentation " + std::to_string(image->representation) + " (0 or 1)", false;
         if (image && image->native && group == 0x7fe0 && element == 0x0010) {
             const unsigned long long expected =
                 image->rows * image->columns * image->samples * image->frames * (image->bits / 8);

@@ -65,30 +65,42 @@ std::string gridList(const openvdb::GridPtrVec& grids) {
     return s.empty() ? "none" : s;
 }
 
-// File::readGrid(name) reads the tree of the last descriptor whose unique name is `name` (or of
-// its instance parent), which need not be the grid whose metadata was chosen: that tree must be
-// a float tree checkVdbStructure walked.
+// File::readGrid(name) finds its descriptor by the grid name without the unique suffix
+// (GridDescriptor::stripSuffix: the first of several in file order unless the name says "[N]"),
+// then reads its tree or that of its instance parent (found the same way). Whichever of those
+// descriptors OpenVDB takes, its tree must be a float tree checkVdbStructure walked: every
+// descriptor of that grid name, and every descriptor of each one's parent's, is checked.
 void requireCheckedTree(const std::vector<VdbGridEntry>& entries, const std::string& name,
                         const fs::path& path) {
-    auto find = [&](const std::string& unique) -> const VdbGridEntry* {
-        const VdbGridEntry* found = nullptr;
+    using openvdb::io::GridDescriptor;
+    auto matching = [&](const std::string& unique) {
+        std::vector<const VdbGridEntry*> found;
+        const std::string stem = GridDescriptor::stripSuffix(unique);
         for (const VdbGridEntry& e : entries)
-            if (e.uniqueName == unique) found = &e;
+            if (GridDescriptor::stripSuffix(e.uniqueName) == stem) found.push_back(&e);
         return found;
     };
-    const VdbGridEntry* e = find(openvdb::io::GridDescriptor::stringAsUniqueName(name));
-    if (!e) return; // OpenVDB reports the missing grid
-    if (!e->instanceParent.empty()) {
-        const VdbGridEntry* parent = find(e->instanceParent);
-        if (!parent || !parent->instanceParent.empty())
-            throw Error(path, "grid '" + name + "' shares the tree of '" +
-                                  openvdb::io::GridDescriptor::nameAsString(e->instanceParent) +
-                                  "', which is missing or itself an instance");
-        e = parent;
+    const std::vector<const VdbGridEntry*> grids = matching(GridDescriptor::stringAsUniqueName(name));
+    if (grids.empty()) throw Error(path, "no grid descriptor named '" + printable(name) + "'");
+    for (const VdbGridEntry* g : grids) {
+        std::vector<const VdbGridEntry*> trees{g};
+        if (!g->instanceParent.empty()) {
+            trees = matching(g->instanceParent);
+            if (trees.empty())
+                throw Error(path, "grid '" + printable(name) + "' shares the tree of '" +
+                                      printable(GridDescriptor::nameAsString(g->instanceParent)) +
+                                      "', which is missing");
+        }
+        for (const VdbGridEntry* t : trees) {
+            if (!t->instanceParent.empty())
+                throw Error(path, "grid '" + printable(name) + "' shares the tree of '" +
+                                      printable(GridDescriptor::nameAsString(t->uniqueName)) +
+                                      "', which is itself an instance");
+            if (!t->floatTreeChecked)
+                throw Error(path, "grid '" + printable(name) + "' is stored as a " + printable(t->type) +
+                                      " tree; only float grids are read");
+        }
     }
-    if (!e->floatTreeChecked)
-        throw Error(path, "grid '" + name + "' is stored as a " + printable(e->type) +
-                              " tree; only float grids are read");
 }
 
 } // namespace
