@@ -159,6 +159,22 @@ TEST(VdbIoErrors, MissingGridNonFloatGridBoxBeyondTheBound) {
     expectErrorContaining([&] { loadVolume(dir / "missing.vdb"); }, {"missing.vdb", "does not exist"});
 }
 
+// OpenVDB's readGrid(name) takes the first descriptor of that grid name (unique suffixes
+// stripped): with a vec3s grid named "density" before the float one, the tree OpenVDB would read
+// is the vec3s one, which the structural check never walked, so the load is refused.
+TEST(VdbIoErrors, ADuplicateGridNameIsRefusedWhenAnyOfItsTreesIsNotFloat) {
+    fs::path dir = test::tempDir();
+    openvdb::Vec3SGrid::Ptr vel = openvdb::Vec3SGrid::create();
+    vel->setName("density");
+    vel->tree().setValue(openvdb::Coord(0, 0, 0), openvdb::Vec3s(1, 0, 0));
+    fs::path f = writeVdb(dir / "dup.vdb", {vel, test::smokeGrid("density", {0, 0, 0}, {4, 4, 4}, 1)});
+    expectErrorContaining([&] { loadVolume(f); }, {f.string(), "grid 'density' is stored as a", "vec3s"});
+    // Two float grids of one name: every tree was walked, the file loads.
+    fs::path floats = writeVdb(dir / "floats.vdb", {test::smokeGrid("density", {0, 0, 0}, {4, 4, 4}, 1),
+                                                    test::smokeGrid("density", {0, 0, 0}, {2, 2, 2}, 1)});
+    EXPECT_GT(loadVolume(floats).voxelCount(), 0u);
+}
+
 // Files OpenVDB writes pass the structural check whatever their compression, half floats,
 // instancing (a grid sharing another's tree) and transform.
 TEST(VdbIo, EveryCompressionHalfFloatsInstancesAndTransformsPassTheCheck) {
