@@ -1,4 +1,5 @@
 // Format v2 (quantised, rANS-coded scores) and reading v1 files.
+#include "PackReseal.h"
 #include "PackTestModels.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"

@@ -1,3 +1,4 @@
+#include "PackReseal.h"
 #include "PackTestModels.h"
 #include "TestSupport.h"
 #include "eigenpack/core/AtomicFile.h"

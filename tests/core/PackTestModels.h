@@ -97,24 +97,4 @@ inline PackModel makeTestModel(ChannelMode mode, StorageType storage, unsigned s
     return m;
 }
 
-// Recomputes every CRC (sections inside the file, table, header) after a test edited fields,
-// so the structural checks behind the CRCs can be reached.
-inline void resealPack(std::vector<std::byte>& bytes) {
-    PackHeader h = decodePackHeader(bytes.data());
-    const uint64_t tableEnd = kPackHeaderSize + uint64_t(h.sectionCount) * kPackSectionEntrySize;
-    if (tableEnd <= bytes.size()) {
-        for (uint32_t i = 0; i < h.sectionCount; ++i) {
-            std::byte* entryBytes = bytes.data() + kPackHeaderSize + i * kPackSectionEntrySize;
-            PackSectionEntry e = decodePackSectionEntry(entryBytes);
-            if (e.offset <= bytes.size() && e.size <= bytes.size() - e.offset) {
-                e.crc = crc32(std::span<const std::byte>(bytes.data() + e.offset, size_t(e.size)));
-                encodePackSectionEntry(entryBytes, e);
-            }
-        }
-        h.tableCrc = crc32(
-            std::span<const std::byte>(bytes.data() + kPackHeaderSize, size_t(tableEnd - kPackHeaderSize)));
-    }
-    encodePackHeader(bytes.data(), h);
-}
-
 } // namespace eigenpack::test

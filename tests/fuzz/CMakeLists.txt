@@ -5,7 +5,7 @@ set(EIGENPACK_FUZZ_TARGETS "")
 function(eigenpack_fuzzer name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/support) # PackReseal.h
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   eigenpack_warnings(${name})
   set(EIGENPACK_FUZZ_TARGETS ${EIGENPACK_FUZZ_TARGETS} ${name} PARENT_SCOPE)

@@ -17,7 +17,7 @@ using namespace eigenpack;
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::vector<std::byte> bytes(reinterpret_cast<const std::byte*>(data),
                                  reinterpret_cast<const std::byte*>(data) + size);
-    fuzz::resealPack(bytes);
+    test::resealPack(bytes, test::ResealFileSize::FromBytes);
     PackModel model;
     try {
         model = parsePack(bytes, "fuzz.epk");

@@ -8,7 +8,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::vector<std::byte> bytes(reinterpret_cast<const std::byte*>(data),
                                  reinterpret_cast<const std::byte*>(data) + size);
-    eigenpack::fuzz::resealPack(bytes);
+    eigenpack::test::resealPack(bytes, eigenpack::test::ResealFileSize::FromBytes);
     eigenpack::fuzz::expectErrorsOnly([&] { eigenpack::parsePack(bytes, "fuzz.epk"); });
     return 0;
 }

@@ -13,7 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const uint8_t flags = data[0];
     std::vector<std::byte> bytes(reinterpret_cast<const std::byte*>(data + 1),
                                  reinterpret_cast<const std::byte*>(data + 1) + (size - 1));
-    if (!(flags & 2)) eigenpack::fuzz::resealPack(bytes);
+    if (!(flags & 2)) eigenpack::test::resealPack(bytes, eigenpack::test::ResealFileSize::FromBytes);
     eigenpack_open_options options{1, flags & 1};
     eigenpack_player* player = nullptr;
     if (eigenpack_player_open_memory(bytes.data(), bytes.size(), "fuzz.epk", &options, &player) !=

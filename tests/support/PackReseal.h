@@ -1,6 +1,8 @@
-// Recomputes a pack's CRCs (every section inside the file, the table, the header) and its file
-// size field, so mutated bytes get past the integrity checks and reach the section decoders
-// (fuzz_pack_sealed). Also used by the seed generator's checks.
+// Recomputes a pack's CRCs (every section inside the file, the table, the header) after its bytes
+// were edited, so the structural checks behind the CRCs can be reached: the unit tests of the
+// reader (their edits keep the header's file size, which the reader checks too) and the fuzz
+// harnesses (fuzz_pack_sealed and others: mutated bytes reach the section decoders; they also set
+// the file size to the bytes').
 #pragma once
 
 #include "eigenpack/player/PackFormat.h"
@@ -9,12 +11,14 @@
 #include <span>
 #include <vector>
 
-namespace eigenpack::fuzz {
+namespace eigenpack::test {
 
-inline void resealPack(std::vector<std::byte>& bytes) {
+enum class ResealFileSize { Keep, FromBytes };
+
+inline void resealPack(std::vector<std::byte>& bytes, ResealFileSize fileSize = ResealFileSize::Keep) {
     if (bytes.size() < kPackHeaderSize) return;
     PackHeader h = decodePackHeader(bytes.data());
-    h.fileSize = bytes.size();
+    if (fileSize == ResealFileSize::FromBytes) h.fileSize = bytes.size();
     const uint64_t tableEnd = kPackHeaderSize + uint64_t(h.sectionCount) * kPackSectionEntrySize;
     if (tableEnd <= bytes.size()) {
         for (uint32_t i = 0; i < h.sectionCount; ++i) {
@@ -31,4 +35,4 @@ inline void resealPack(std::vector<std::byte>& bytes) {
     encodePackHeader(bytes.data(), h);
 }
 
-} // namespace eigenpack::fuzz
+} // namespace eigenpack::test
