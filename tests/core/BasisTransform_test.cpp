@@ -3,6 +3,7 @@
 // float reconstruction, damage to the section is a one-line error naming the file.
 #include "../../player/src/PackSections.h" // decodeTransformRows (the reader's internal decoder)
 #include "PackTestModels.h"
+#include "SeedPack.h"
 #include "eigenpack/core/BasisTransform.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/Quantize.h"
@@ -375,14 +376,6 @@ TEST(BasisTransform, SeedPackIsTheWritersTransformCodedPack) {
     quantizeScores(m, 0.02f);
     quantizeMeans(m, meanStepFor(0.02f, m.viewCount()));
     transformQuantizeBasis(m, 0.02f);
-    const std::vector<std::byte> bytes = serializePack(m);
-    const std::filesystem::path path =
-        std::filesystem::path(EIGENPACK_SOURCE_DIR) / "tests/data/spatial-v3.epk";
-    if (std::getenv("EIGENPACK_UPDATE_SPATIAL_SEED")) writePack(path, m);
-    const std::vector<std::byte> stored = readPackBytes(path);
-    EXPECT_EQ(readPackLayout(stored, path.string()).header.basisStorage, kBasisStorageTransformCoded);
-    EXPECT_EQ(stored, bytes) << "regenerate " << path << " (see the comment above)";
-    const PackModel back = parsePack(stored, path.string());
-    for (size_t b = 0; b < m.blocks.size(); ++b)
-        EXPECT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
+    eigenpack::test::expectSeedPackIsWritersPack(m, "spatial-v3.epk", "EIGENPACK_UPDATE_SPATIAL_SEED",
+                                                 kBasisStorageTransformCoded);
 }

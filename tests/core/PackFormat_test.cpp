@@ -1,6 +1,7 @@
 // Format v2 (quantised, rANS-coded scores) and reading v1 files.
 #include "PackReseal.h"
 #include "PackTestModels.h"
+#include "SeedPack.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/player/Error.h"
@@ -314,17 +315,9 @@ TEST(PackFormatV2, CoarseAlphaSeedPackIsTheWritersPack) {
     quantizeMeans(m, meanStepFor(0.02f, m.viewCount()));
     m.basisAlphaFactor = 4;
     quantizeBasis(m, 0.02f);
-    const std::vector<std::byte> bytes = serializePack(m);
-    const std::filesystem::path path =
-        std::filesystem::path(EIGENPACK_SOURCE_DIR) / "tests/data/alpha-coarse-v3.epk";
-    if (std::getenv("EIGENPACK_UPDATE_ALPHA_SEED")) writePack(path, m);
-    const std::vector<std::byte> stored = readPackBytes(path);
-    EXPECT_EQ(readPackLayout(stored, path.string()).header.basisStorage, kBasisStorageAlphaCoarse);
-    EXPECT_EQ(stored, bytes) << "regenerate " << path << " (see the comment above)";
-    const PackModel back = parsePack(stored, path.string());
+    const PackModel back = eigenpack::test::expectSeedPackIsWritersPack(
+        m, "alpha-coarse-v3.epk", "EIGENPACK_UPDATE_ALPHA_SEED", kBasisStorageAlphaCoarse);
     EXPECT_EQ(back.basisAlphaFactor, 4u);
-    for (size_t b = 0; b < m.blocks.size(); ++b)
-        EXPECT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
 }
 
 TEST(PackFormatV2, CodedMeansRoundTripBitExactlyAndNeedVersion3) {
