@@ -33,9 +33,11 @@ struct AlphaPart {
     int rows = 0;
 };
 
-// rgbScores(v, j) = the RGB component j's score in view v.
-AlphaPart alphaPart(const ImageSet& images, const BlockModel& b, const float* rgbScores, size_t rgbStride,
-                    bool regress, int kMax, std::vector<double>& centred, std::vector<float>& buffer) {
+// rgbScores(v, j) = the RGB component j's score in view v. `images` holds rows [firstRow,
+// firstRow + height) of every view, the block's among them.
+AlphaPart alphaPart(const ImageSet& images, int firstRow, const BlockModel& b, const float* rgbScores,
+                    size_t rgbStride, bool regress, int kMax, std::vector<double>& centred,
+                    std::vector<float>& buffer) {
     const int views = images.size();
     const int pixels = b.width * b.height;
     const int kRgb = b.kind == BlockKind::Pca ? b.k : 0;
@@ -44,7 +46,7 @@ AlphaPart alphaPart(const ImageSet& images, const BlockModel& b, const float* rg
     std::vector<double> mean(size_t(pixels), 0.0);
     for (int v = 0; v < views; ++v)
         for (int y = 0; y < b.height; ++y) {
-            const float* row = images.images[size_t(v)].pixel(b.x, b.y + y);
+            const float* row = images.images[size_t(v)].pixel(b.x, b.y - firstRow + y);
             for (int x = 0; x < b.width; ++x) {
                 const double a = double(row[x * 4 + 3]);
                 centred[size_t(v) * size_t(pixels) + size_t(y * b.width + x)] = a;
@@ -116,6 +118,100 @@ AlphaPart alphaPart(const ImageSet& images, const BlockModel& b, const float* rg
 
 } // namespace
 
+void fitSeparateAlpha(BlockModel& block, const ImageSet& band, int firstRow, const float* scores,
+                      size_t stride) {
+    if (block.channelCount != 4 || block.firstChannel != 0)
+        throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
+    if (block.y < firstRow || block.y + block.height > firstRow + band.height() || block.x < 0 ||
+        block.x + block.width > band.width())
+        throw Error("separate alpha: internal error, a block outside the band of rows given");
+    std::vector<double> centred;
+    std::vector<float> buffer;
+    const AlphaPart a = alphaPart(band, firstRow, block, scores, stride, true, -1, centred, buffer);
+    // As mergeAlphaComponents(rgb, images, 0, -1, AlphaRows::Regressed) builds the block: the same
+    // values in the same order, so the two give the same bits.
+    if (block.kind == BlockKind::Empty) {
+        block.totalEnergy = block.discardedEnergy = block.totalEnergy + a.squaredNorm;
+        return;
+    }
+    const int pixels = block.width * block.height;
+    const int n = block.valueCount();
+    const int kRgb = block.kind == BlockKind::Pca ? block.k : 0;
+    for (int i = 0; i < pixels; ++i)
+        block.mean[size_t(i) * 4 + 3] = a.mean[size_t(i)];
+    double kept = 0, alphaTotal = 0;
+    for (int j = 0; j < kRgb; ++j) {
+        float* row = block.basis.data() + size_t(j) * size_t(n);
+        for (int i = 0; i < pixels; ++i)
+            row[i * 4 + 3] = a.rgbAlphaRow[size_t(j) * size_t(pixels) + size_t(i)];
+        kept += a.rgbAlphaEnergy[size_t(j)];
+        kept += block.eigenvalues[size_t(j)];
+    }
+    for (int j = 0; j < kRgb; ++j)
+        alphaTotal += a.rgbAlphaEnergy[size_t(j)];
+    if (kRgb == 0) block.kind = BlockKind::Constant;
+    block.basisScale.clear();
+    block.totalEnergy = block.totalEnergy + alphaTotal;
+    block.discardedEnergy = std::max(0.0, block.totalEnergy - kept);
+}
+
+void fitSeparateAlpha(PackModel& pack, const ImageSet& images, int threads) {
+    if (pack.channelMode != ChannelMode::JointRgba)
+        throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
+    if (images.size() != pack.viewCount() || images.width() != pack.imageWidth ||
+        images.height() != pack.imageHeight)
+        throw Error("separate alpha: the views are not the pack's (count or size)");
+    parallelFor(
+        pack.blocks.size(),
+        [&](size_t b, int) {
+            fitSeparateAlpha(pack.blocks[b], images, 0, pack.scores.data() + pack.scoreOffset[b],
+                             pack.scoresPerView);
+        },
+        parallelThreads(threads));
+    pack.basisAlphaFactor = alphaSeparateRowFactor();
+}
+
+void fitSeparateAlpha(PackModel& pack, const std::vector<int>& blocks, const RegrowRows& rows, int threads) {
+    if (pack.channelMode != ChannelMode::JointRgba)
+        throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
+    // One band per row of cells that holds a listed block, read once.
+    std::vector<int> sorted = blocks;
+    for (int b : sorted)
+        if (b < 0 || size_t(b) >= pack.blocks.size())
+            throw Error("separate alpha: block " + std::to_string(b) + " outside the pack");
+    std::sort(sorted.begin(), sorted.end(), [&](int p, int q) {
+        return std::pair(pack.blocks[size_t(p)].y, p) < std::pair(pack.blocks[size_t(q)].y, q);
+    });
+    sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+    const int workers = parallelThreads(threads);
+    ImageSet band;
+    for (size_t first = 0; first < sorted.size();) {
+        const BlockModel& head = pack.blocks[size_t(sorted[first])];
+        size_t last = first;
+        while (last < sorted.size() && pack.blocks[size_t(sorted[last])].y == head.y)
+            ++last;
+        int rowsNeeded = 0;
+        for (size_t i = first; i < last; ++i)
+            rowsNeeded = std::max(rowsNeeded, pack.blocks[size_t(sorted[i])].height);
+        band.images.assign(size_t(pack.viewCount()), ImageRGBA{});
+        rows(head.y, rowsNeeded, band.images);
+        for (const ImageRGBA& img : band.images)
+            if (img.width != pack.imageWidth || img.height != rowsNeeded ||
+                img.rgba.size() != size_t(img.width) * size_t(img.height) * 4)
+                throw Error("separate alpha: the rows read back are not the pack's");
+        parallelFor(
+            last - first,
+            [&](size_t i, int) {
+                const int b = sorted[first + i];
+                fitSeparateAlpha(pack.blocks[size_t(b)], band, head.y,
+                                 pack.scores.data() + pack.scoreOffset[size_t(b)], pack.scoresPerView);
+            },
+            workers);
+        first = last;
+    }
+    pack.basisAlphaFactor = alphaSeparateRowFactor();
+}
+
 uint32_t alphaSeparateRowFactor() {
     const char* v = std::getenv("EIGENPACK_ALPHA_ROW_FACTOR");
     if (!v || !*v) return kAlphaSeparateRowFactor;
@@ -147,7 +243,7 @@ PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, dou
             const BlockModel& m = rgb.blocks[b];
             if (m.channelCount != 4 || m.firstChannel != 0)
                 throw Error("separate alpha: block " + std::to_string(b) + " is not joint RGBA");
-            parts[b] = alphaPart(images, m, rgb.scores.data() + rgb.scoreOffset[b], rgb.scoresPerView,
+            parts[b] = alphaPart(images, 0, m, rgb.scores.data() + rgb.scoreOffset[b], rgb.scoresPerView,
                                  alphaRows == AlphaRows::Regressed, alphaMaxK, centred[size_t(worker)],
                                  buffers[size_t(worker)]);
         },

@@ -195,6 +195,7 @@ void validateViewImage(const std::string& context, const ViewSet& viewSet, int v
 }
 
 PackModel packSkeleton(const ViewSet& viewSet, const CellGrid& grid, const BakeSettings& s) {
+    rejectSeparateAlpha(s);
     PackModel pack;
     pack.imageWidth = grid.imageWidth;
     pack.imageHeight = grid.imageHeight;
@@ -266,6 +267,13 @@ void bakeBlockRange(const ImageSet& source, int sourceFirstRow, const BakeSettin
     if (cancelled()) throw Error("bake cancelled");
 }
 
+void rejectSeparateAlpha(const BakeSettings& settings) {
+    if (settings.separateAlpha)
+        throw Error(
+            "bake: separate alpha is the RGB-only bake plus the alpha fit (bakeProject, AlphaSplit.h), "
+            "not a setting of this bake");
+}
+
 void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& blockScores) {
     const int blockCount = int(pack.blocks.size());
     pack.scoreOffset.resize(size_t(blockCount));
@@ -313,6 +321,7 @@ void regrowBlocks(const ImageSet& images, const BakeSettings& settings, PackMode
 void regrowBlocks(const RegrowRows& rows, const ViewSet& viewSet, const BakeSettings& settings,
                   PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k,
                   const BakeProgress& progress) {
+    detail::rejectSeparateAlpha(settings);
     if (blocks.size() != k.size()) throw Error("regrow: one k per block needed");
     if (viewSet.size() != int(pack.viewAzEl.size())) throw Error("regrow: the views are not the pack's");
     const int blockCount = int(pack.blocks.size());

@@ -73,6 +73,10 @@ std::vector<float> bakeBlock(const ImageSet& source, int sourceFirstRow, const B
 // Fills pack.scoreOffset, scoresPerView and scores (view-major) from the per-block scores.
 void assembleScores(PackModel& pack, const std::vector<std::vector<float>>& blockScores);
 
+// Throws Error when settings.separateAlpha is set: the bakes of this file bake RGB-only or joint
+// RGBA blocks; separate alpha is the RGB-only bake plus AlphaSplit.h's fit (bakeProject).
+void rejectSeparateAlpha(const BakeSettings& settings);
+
 // settings.threads resolved: 0 -> hardware concurrency, at least 1.
 int bakeThreads(const BakeSettings& settings);
 

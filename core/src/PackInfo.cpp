@@ -14,6 +14,12 @@ namespace {
 const char* channelModeName(ChannelMode mode) {
     return mode == ChannelMode::PerChannel ? "per_channel" : "joint_rgba";
 }
+// How the basis rows are stored: "float" (in `storage`), "levels" (coded integer levels,
+// basisStorage 3/4/5/7) or "transform" (DCT-coded levels, basisStorage 6).
+const char* basisCodingName(const PackModel& model) {
+    return !model.quantizedBasis ? "float" : model.transformedBasis ? "transform" : "levels";
+}
+
 const char* storageName(StorageType storage) {
     return storage == StorageType::Float16 ? "fp16" : "fp32";
 }
@@ -86,7 +92,19 @@ std::string packInfoText(const PackModel& model, std::span<const std::byte> pack
     s.append(", cell ").append(std::to_string(model.cellSize)).append(", grid ");
     s.append(std::to_string(model.gridColumns())).append("x").append(std::to_string(model.gridRows()));
     s.append(", channels ").append(channelModeName(model.channelMode));
-    s.append(", storage ").append(storageName(model.storage)).append(" (scores fp32)\n");
+    s.append(", storage ").append(storageName(model.storage));
+    if (model.scoreStep > 0) {
+        char step[32];
+        std::snprintf(step, sizeof step, "%.4g", double(model.scoreStep));
+        s.append(" (scores quantised, step ").append(step).append("; basis ");
+        s.append(!model.quantizedBasis        ? storageName(model.storage)
+                 : model.transformedBasis     ? "DCT-coded levels"
+                 : model.basisAlphaFactor > 1 ? "coded levels, alpha coarser"
+                                              : "coded levels");
+        s.append(")\n");
+    } else {
+        s.append(" (scores fp32)\n");
+    }
     s.append(std::to_string(model.viewCount())).append(" views, ");
     if (model.viewLayout != ViewLayout::AzimuthElevation) // section VSET
         s.append(viewLayoutName(model.viewLayout))
@@ -129,7 +147,10 @@ std::string packInfoJson(const PackModel& model, std::span<const std::byte> pack
     j["grid_rows"] = model.gridRows();
     j["channel_mode"] = channelModeName(model.channelMode);
     j["storage"] = storageName(model.storage);
-    j["score_storage"] = "fp32";
+    j["score_storage"] = model.scoreStep > 0 ? "quantized" : "fp32";
+    if (model.scoreStep > 0) j["score_step"] = model.scoreStep;
+    j["basis_coding"] = basisCodingName(model);
+    if (model.basisAlphaFactor > 1) j["basis_alpha_factor"] = model.basisAlphaFactor;
     j["view_count"] = model.viewCount();
     if (model.viewLayout != ViewLayout::AzimuthElevation) { // section VSET
         j["view_layout"] = viewLayoutName(model.viewLayout);

@@ -53,6 +53,7 @@ PackModel bakePackStreamed(const ViewSet& viewSet, int width, int height, const 
     PackModel pack = detail::packSkeleton(viewSet, grid, s);
     const int blockCount = int(pack.blocks.size());
     std::vector<std::vector<float>> blockScores(static_cast<size_t>(blockCount));
+    std::vector<int> blockK(stream.bandBaked ? size_t(blockCount) : 0);
     detail::BlockCounter counter{0, blockCount};
     auto cancelled = [&] { return progress.cancel && progress.cancel->load(); };
 
@@ -108,6 +109,14 @@ PackModel bakePackStreamed(const ViewSet& viewSet, int width, int height, const 
         // call.
         detail::bakeBlockRange(band.images, band.firstRow, s, pack, begin, end, blockScores, threads,
                                progress, counter);
+        if (stream.bandBaked) {
+            for (int b = begin; b < end; ++b) // k is the scores' layout: fixed once baked
+                blockK[size_t(b)] = pack.blocks[size_t(b)].k;
+            stream.bandBaked(band.images, band.firstRow, pack, begin, end, blockScores);
+            for (int b = begin; b < end; ++b)
+                if (pack.blocks[size_t(b)].k != blockK[size_t(b)])
+                    throw Error("bake: internal error, a band hook changed a block's k");
+        }
         st.bakeSeconds += secondsSince(tBake);
     }
     if (nextBlock != blockCount) throw Error("bake: internal error, blocks left outside every band");

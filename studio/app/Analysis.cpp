@@ -228,7 +228,8 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
     const int samples = int(result.sampleViews.size());
     const std::vector<float> steps = rdPlannerSteps(rd);
     nlohmann::json stepsJson = steps;
-    const std::string plannerKey = keys.bake + stepsJson.dump() + std::to_string(samples);
+    const std::string plannerKey = keys.bake + stepsJson.dump() + std::to_string(samples) +
+                                   (rd.transformBasis ? " transform" : " levels");
     std::shared_ptr<const RdPlanner> planner;
     std::vector<QualityPoint> rdCurve;
     std::vector<QualityChartInput::Sweep> rdSweep;
@@ -246,7 +247,8 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
     int stepsBefore = planner ? planner->stepsCosted() : 0;
     if (!planner) {
         setStage("rd plan", 0, 1);
-        planner = std::make_shared<const RdPlanner>(*full, steps, options.alphaWeight, options.int8Basis);
+        planner = std::make_shared<const RdPlanner>(*full, steps, options.alphaWeight, options.int8Basis,
+                                                    options.transformBasis);
         // The target's steps first: the ladder spans what it costed.
         planner->plan(options, [this](int done, int total) { setStage("rd plan", done, total); });
         const std::vector<double> budgets = rdSweepBudgets(*planner, kSweepPoints);
@@ -300,7 +302,7 @@ bool Analysis::rdBudgetStage(const AnalysisInput& in, const AnalysisKeys& keys,
         auto grown = std::make_shared<Grown>();
         grown->pack = *full;
         RdGrownPlan g =
-            rdPlanGrowing(*images, fullBakeSettings(bakeRequest(in.project)), grown->pack, steps,
+            rdPlanGrowing(bakeRegrow(*images, bakeRequest(in.project)), grown->pack, steps,
                           options.alphaWeight, options.int8Basis, options.transformBasis, options);
         grown->planner = std::move(g.planner);
         planner = std::shared_ptr<const RdPlanner>(grown, grown->planner.get());

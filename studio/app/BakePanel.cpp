@@ -208,7 +208,10 @@ void BakePanel::draw(App& app) {
             ImGui::Text("pack %s (%llu bytes), predicted PSNR (%s) %.2f dB",
                         formatBytes(double(s.summary.packBytes), buf, sizeof buf),
                         static_cast<unsigned long long>(s.summary.packBytes),
-                        p.bake.dropAlpha ? "RGB + alpha 0" : "RGBA", s.summary.predictedPsnr);
+                        p.bake.dropAlpha       ? "RGB + alpha 0"
+                        : p.bake.separateAlpha ? "RGB + fitted alpha"
+                                               : "RGBA",
+                        s.summary.predictedPsnr);
             ImGui::Text("measured over all views: PSNR (RGB) %.2f dB, SSIM %.4f", s.summary.measuredPsnr,
                         s.summary.measuredSsim);
         }

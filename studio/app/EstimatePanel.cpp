@@ -293,6 +293,8 @@ void EstimatePanel::drawCurve(App& app, float width, float height) {
                   r->rd ? "predicted PSNR (RGB) against pack bytes, byte budgets"
                   : app.doc.project.bake.dropAlpha
                       ? "predicted PSNR (RGB + alpha 0) against pack bytes, budget sweep"
+                  : app.doc.project.bake.separateAlpha
+                      ? "predicted PSNR (RGB, alpha fitted) against pack bytes, budget sweep"
                       : "predicted PSNR (RGBA) against pack bytes, budget sweep");
 }
 
@@ -307,6 +309,9 @@ void EstimatePanel::draw(App& app) {
         ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "showing the previous settings' estimate");
     char buf[48];
     const bool dropAlpha = app.doc.project.bake.dropAlpha;
+    const char* predictedOf = dropAlpha                            ? "RGB + alpha 0"
+                              : app.doc.project.bake.separateAlpha ? "RGB + fitted alpha"
+                                                                   : "RGBA";
     const float leftWidth = 420;
     ImGui::BeginChild("estimate-numbers", ImVec2(leftWidth, 0));
     ImGui::Text("Pack: %s  (%llu bytes)", formatBytes(double(r->estimate.packBytes), buf, sizeof buf),
@@ -361,8 +366,7 @@ void EstimatePanel::draw(App& app) {
                     r->chartCurrent.measuredPsnr);
     } else {
         // With alpha dropped the bake models RGB and an alpha of 0, and so does this prediction.
-        ImGui::Text("Predicted PSNR (%s, all views): %.2f dB", dropAlpha ? "RGB + alpha 0" : "RGBA",
-                    r->estimate.predictedPsnr);
+        ImGui::Text("Predicted PSNR (%s, all views): %.2f dB", predictedOf, r->estimate.predictedPsnr);
     }
     ImGui::Text("Measured  PSNR (RGBA, %zu views%s): %.2f dB", r->sampleViews.size(),
                 dropAlpha ? ", alpha dropped: it reconstructs as 0" : "", r->measuredRgbaPsnr);

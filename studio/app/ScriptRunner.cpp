@@ -42,7 +42,7 @@ void setValue(App& app, const std::string& key, const std::string& value) {
     else if (key == "channel_mode")
         p.bake.channelMode = parseSetting(kChannelModeNames, value, key);
     else if (key == "alpha")
-        p.bake.dropAlpha = parseSetting(kAlphaNames, value, key);
+        setAlphaMode(p.bake, parseSetting(kAlphaNames, value, key));
     else if (key == "storage")
         p.bake.storage = parseSetting(kStorageNames, value, key);
     else if (key == "budget.mode") {
@@ -62,7 +62,11 @@ void setValue(App& app, const std::string& key, const std::string& value) {
         p.rdBudget.targetPsnr = std::stod(value);
     else if (key == "budget.score_step")
         p.rdBudget.scoreStep = value == "auto" ? -1.0 : std::stod(value);
-    else if (key == "budget.rd_max_k") {
+    else if (key == "budget.basis_coding") {
+        if (value != "levels" && value != "transform")
+            throw Error("budget.basis_coding must be levels or transform, got '" + value + "'");
+        p.rdBudget.transformBasis = value == "transform";
+    } else if (key == "budget.rd_max_k") {
         p.rdBudget.maxK = std::stoi(value);
         if (p.rdBudget.maxK < 1) throw Error("budget.rd_max_k must be at least 1");
     } else if (key == "budget.fixed_k")

@@ -55,11 +55,26 @@ void ViewSetPanel::draw(App& app) {
             p.bake.channelMode = ChannelMode(channel);
             changed = true;
         }
-        if (ImGui::Checkbox("drop alpha (RGB only)", &p.bake.dropAlpha)) changed = true;
+        int alpha = int(alphaMode(p.bake));
+        const bool joint = p.bake.channelMode == ChannelMode::JointRgba;
+        if (ImGui::Combo("alpha", &alpha,
+                         joint ? "keep (in the PCA)\0drop (RGB only)\0separate (fitted)\0"
+                               : "keep (in the PCA)\0drop (RGB only)\0")) {
+            setAlphaMode(p.bake, AlphaMode(alpha));
+            changed = true;
+        }
+        if (!joint && p.bake.separateAlpha) { // separate needs joint RGBA blocks
+            setAlphaMode(p.bake, AlphaMode::Keep);
+            changed = true;
+        }
         if (ImGui::IsItemHovered())
             ImGui::SetTooltip(
-                "The pack stores no alpha (it reconstructs as 0): for opaque presentation over black.\n"
-                "Transparent cells still cost nothing.");
+                "keep: alpha is a fourth value of every component (costs RGB quality at equal bytes).\n"
+                "drop: the pack stores no alpha (it reconstructs as 0): opaque presentation over black.\n"
+                "separate: the RGB-only components, each with alpha fitted on its scores: alpha costs no\n"
+                "score bytes (within 1 dB of RGB-only at equal bytes); alpha is as exact as RGB explains "
+                "it.\n"
+                "Transparent cells cost nothing in every mode.");
         int storage = int(p.bake.storage);
         if (ImGui::Combo("storage", &storage, "fp32\0fp16\0")) {
             p.bake.storage = StorageType(storage);
@@ -108,6 +123,16 @@ void ViewSetPanel::draw(App& app) {
                 rd.maxK = std::clamp(rd.maxK, 1, 128);
                 changed = true;
             }
+            int coding = rd.transformBasis ? 1 : 0;
+            if (ImGui::Combo("basis coding", &coding, "pixel levels\0transform (DCT)\0")) {
+                rd.transformBasis = coding == 1;
+                changed = true;
+            }
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip(
+                    "pixel levels: the least GPU memory in the players (games).\n"
+                    "transform: each cell's eigen-images DCT-coded: the smallest file at the same\n"
+                    "quality (downloads, web), about twice the players' GPU memory.");
         } else if (b.mode == BudgetMode::FixedK) {
             if (ImGui::SliderInt("k", &b.fixedK, 1, 64)) changed = true;
         } else {

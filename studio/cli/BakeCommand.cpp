@@ -49,6 +49,7 @@ struct BakeOptions {
     std::string device = "cpu"; // --render-stream: cpu, or cuda (the whole bake on the GPU)
     double alphaWeight = kAlphaSeparateWeight; // --alpha separate: the planner's weight of alpha
     bool scoreStepGiven = false, rdMaxKGiven = false;
+    std::string basisCoding; // --basis-coding levels|transform; empty: the project's (or the default)
 };
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
@@ -95,6 +96,13 @@ BakeRequest requestFrom(const BakeOptions& o, BakeSettings settings) {
         }
     }
     if (!rd.active() && o.scoreStep > 0) request.scoreStep = float(o.scoreStep);
+    // The basis coding: the flag, else the project's (also under --bytes / --target-psnr).
+    if (!o.basisCoding.empty()) {
+        rd.transformBasis = o.basisCoding == "transform";
+    } else if (!o.settingsFrom.empty() || !fs::is_directory(o.input)) {
+        rd.transformBasis =
+            loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom).rdBudget.transformBasis;
+    }
     return request;
 }
 
@@ -127,9 +135,6 @@ void runBake(const BakeOptions& o) {
             "--device cuda: this build has no CUDA (configure with -DEIGENPACK_WITH_CUDA=ON on a machine "
             "with the CUDA toolkit)");
 #endif
-    const bool alphaSeparate = o.overrides.alpha == "separate";
-    if (alphaSeparate && o.renderStream)
-        throw Error("--alpha separate bakes from the views in memory: leave out --render-stream");
     if (!(o.alphaWeight >= 0)) throw Error("--alpha-weight must be >= 0");
     if (o.renderStream && fs::is_directory(o.input))
         throw Error(fs::path(o.input),
@@ -149,6 +154,17 @@ void runBake(const BakeOptions& o) {
     const double loadSeconds = secondsSince(t0);
     const BakeRequest request = requestFrom(o, inputSettings);
     const BakeSettings& settings = request.bake;
+    // Separate alpha at weight 0 is the pipeline's (bakeProject, AlphaSplit.h fitSeparateAlpha);
+    // a weight above 0 is a PCA in the planner's metric over the views in memory.
+    const bool alphaSeparate = settings.separateAlpha;
+    const bool alphaWeighted = alphaSeparate && o.alphaWeight > 0;
+    if (o.alphaWeight > 0 && !alphaSeparate) throw Error("--alpha-weight needs --alpha separate");
+    if (alphaWeighted && o.renderStream)
+        throw Error("--alpha separate with --alpha-weight > 0 bakes from the views in memory: leave out "
+                    "--render-stream");
+    if (alphaSeparate && o.device == "cuda")
+        throw Error("--device cuda: the GPU bake has no separate alpha yet: bake with --device cpu, or "
+                    "--alpha keep / drop");
     const int viewCount = project ? ViewSet(project->viewSet).size() : set.size();
     const int width = project ? project->imageWidth : set.width();
     const int height = project ? project->imageHeight : set.height();
@@ -216,29 +232,17 @@ void runBake(const BakeOptions& o) {
             bar->finish();
         printStreamStats(st, viewCount, width, height);
         bakeSeconds = st.bakeSeconds;
-    } else if (alphaSeparate) {
-        // Joint PCA in the planner's metric (alpha scaled by sqrt(weight)); weight 0: the RGB-only
-        // PCA with alpha regressed on its scores (AlphaSplit.h). Planned with the same weight.
-        // With weight 0 and a budget, blocks the plan caps grow as bakeProject's do: re-baked
-        // RGB-only, alpha fitted again (alphaSeparateRegrow); the views stay until planned.
-        const bool grow = request.rd.active() && request.growth.enabled && !(o.alphaWeight > 0);
-        PackModel rgb;
-        PackModel full;
-        if (o.alphaWeight > 0) {
-            full = bakePackAlphaWeighted(set, fullBakeSettings(request), o.alphaWeight, progress);
-        } else if (grow) {
-            full = bakePackAlphaSeparateToGrow(set, fullBakeSettings(request), rgb, progress);
-        } else {
-            full = bakePackAlphaSeparate(set, fullBakeSettings(request), 0.0, AlphaRows::Regressed, progress);
-        }
-        if (!grow) set = ImageSet{};
+    } else if (alphaWeighted) {
+        // Joint PCA in the planner's metric (alpha scaled by sqrt(weight)), planned with the same
+        // weight (AlphaSplit.h bakePackAlphaWeighted; no growth).
+        BakeSettings weighted = fullBakeSettings(request);
+        setAlphaMode(weighted, AlphaMode::Keep);
+        PackModel full = bakePackAlphaWeighted(set, weighted, o.alphaWeight, progress);
+        set = ImageSet{};
         for (auto& [stage, bar] : bars)
             bar->finish();
         bakeSeconds = secondsSince(tBake);
-        if (grow) {
-            baked = planGrowing(alphaSeparateRegrow(set, fullBakeSettings(request), rgb, progress), full,
-                                request, progress);
-        } else if (request.rd.active()) {
+        if (request.rd.active()) {
             const RdOptions options = rdOptions(request.rd);
             const RdPlanner planner(full, rdPlannerSteps(request.rd), o.alphaWeight, options.int8Basis);
             baked = planBudget(planner, request.rd, progress);
@@ -334,6 +338,11 @@ void addBakeCommand(CLI::App& app) {
     CLI::Option* maxK =
         cmd->add_option("--rd-max-k", options->rdMaxK, "Components baked per cell before a budget chooses k")
             ->capture_default_str();
+    cmd->add_option("--basis-coding", options->basisCoding,
+                    "With a budget: levels (coded pixel values: the least GPU memory) or transform (each "
+                    "cell's eigen-images DCT-coded: the smallest file, about twice the players' GPU memory; "
+                    "docs/spatial-coding.md). Default: the project's bake.rate_distortion.basis_coding")
+        ->check(CLI::IsMember({"levels", "transform"}));
     cmd->add_flag(
         "--render-stream", options->renderStream,
         "Render the project band by band straight into the bake (no image set on disk or in memory; "

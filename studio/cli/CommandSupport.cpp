@@ -30,12 +30,11 @@ void addBakeOverrideOptions(CLI::App& cmd, BakeOverrides& o) {
     cmd.add_option("--max-k", o.maxK, "Upper bound on k per cell");
     cmd.add_option("--channels", o.channelMode, "joint-rgba (default) or per-channel")
         ->check(CLI::IsMember(settingNames(kChannelModeNames)));
-    std::vector<std::string> alphaNames = settingNames(kAlphaNames);
-    alphaNames.push_back("separate");
     cmd.add_option("--alpha", o.alpha,
-                   "keep (default), drop (bake RGB only, alpha reconstructs as 0) or separate (alpha "
-                   "components apart from RGB's, the budget weighs alpha by --alpha-weight)")
-        ->check(CLI::IsMember(alphaNames));
+                   "keep (the default of a project without bake.alpha), drop (bake RGB only, alpha "
+                   "reconstructs as 0) or separate (the RGB-only components with alpha fitted on their "
+                   "scores: alpha costs no score bytes; with --alpha-weight > 0 a PCA that weighs alpha)")
+        ->check(CLI::IsMember(settingNames(kAlphaNames)));
     cmd.add_option("--storage", o.storage, "fp16 (default) or fp32")
         ->check(CLI::IsMember(settingNames(kStorageNames)));
 }
@@ -53,12 +52,12 @@ BakeSettings applyOverrides(BakeSettings s, const BakeOverrides& o) {
     }
     if (o.maxK) s.budget.maxK = *o.maxK;
     if (!o.channelMode.empty()) s.channelMode = parseSetting(kChannelModeNames, o.channelMode, "--channels");
-    if (o.alpha == "separate")
-        s.dropAlpha = false; // the RGB part drops it, AlphaSplit.h adds its own components
-    else if (!o.alpha.empty())
-        s.dropAlpha = parseSetting(kAlphaNames, o.alpha, "--alpha");
+    if (!o.alpha.empty()) setAlphaMode(s, parseSetting(kAlphaNames, o.alpha, "--alpha"));
     if (!o.storage.empty()) s.storage = parseSetting(kStorageNames, o.storage, "--storage");
     if (s.cellSize < 1) throw Error("--cell must be at least 1");
+    if (s.separateAlpha && s.channelMode != ChannelMode::JointRgba)
+        throw Error(
+            "--alpha separate needs joint-rgba channels (per-channel packs model alpha apart already)");
     if (s.budget.fixedK < 0) throw Error("--k must not be negative");
     if (!(s.budget.explainedVariance > 0 && s.budget.explainedVariance <= 1))
         throw Error("--variance must be in (0, 1]");

@@ -71,6 +71,7 @@ TEST(PackInfo, JsonHoldsHeaderSectionsAndStats) {
     EXPECT_EQ(j.at("channel_mode"), "joint_rgba");
     EXPECT_EQ(j.at("storage"), "fp16");
     EXPECT_EQ(j.at("score_storage"), "fp32");
+    EXPECT_EQ(j.at("basis_coding"), model.quantizedBasis ? "levels" : "float");
     EXPECT_EQ(j.at("view_count"), model.viewCount());
     EXPECT_EQ(j.at("block_count"), model.blocks.size());
     EXPECT_EQ(j.at("scores_per_view"), model.scoresPerView);

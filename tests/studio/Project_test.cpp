@@ -207,3 +207,44 @@ TEST(Project, IntegersAreTypeAndRangeCheckedAndSizesBounded) {
     });
     EXPECT_NE(pixels.find("p.project.json: 100000 views of 16384x16384"), std::string::npos) << pixels;
 }
+
+TEST(Project, AlphaModesRoundTripAndSeparateNeedsJointChannels) {
+    const fs::path dir = test::tempDir();
+    for (AlphaMode mode : {AlphaMode::Keep, AlphaMode::Drop, AlphaMode::Separate}) {
+        Project p;
+        setAlphaMode(p.bake, mode);
+        saveProject(dir / "alpha.json", p);
+        const Project q = loadProject(dir / "alpha.json");
+        EXPECT_EQ(alphaMode(q.bake), mode);
+        EXPECT_EQ(projectToJson(q), projectToJson(p));
+    }
+    nlohmann::json j = projectToJson(Project{});
+    EXPECT_EQ(j["bake"]["alpha"], "keep");
+    j["bake"]["alpha"] = "separate";
+    j["bake"]["channel_mode"] = "per-channel";
+    writeText(dir / "per-channel.json", j.dump());
+    const std::string e = errorOf(dir / "per-channel.json");
+    EXPECT_NE(e.find("per-channel.json"), std::string::npos) << e;
+    EXPECT_NE(e.find("'bake.alpha' separate needs 'bake.channel_mode' joint-rgba"), std::string::npos) << e;
+    j["bake"]["channel_mode"] = "joint-rgba";
+    j["bake"]["alpha"] = "apart";
+    writeText(dir / "bad-name.json", j.dump());
+    EXPECT_NE(errorOf(dir / "bad-name.json").find("apart"), std::string::npos);
+}
+
+TEST(Project, BasisCodingRoundTripsAndABadNameIsAnError) {
+    const fs::path dir = test::tempDir();
+    for (bool transform : {false, true}) {
+        Project p;
+        p.rdBudget.mode = RdBudgetMode::Bytes;
+        p.rdBudget.transformBasis = transform;
+        saveProject(dir / "coding.json", p);
+        EXPECT_EQ(loadProject(dir / "coding.json").rdBudget.transformBasis, transform);
+    }
+    nlohmann::json j = projectToJson(Project{});
+    j["bake"]["rate_distortion"] = {{"mode", "bytes"}, {"basis_coding", "wavelet"}};
+    writeText(dir / "bad-coding.json", j.dump());
+    const std::string e = errorOf(dir / "bad-coding.json");
+    EXPECT_NE(e.find("bad-coding.json"), std::string::npos) << e;
+    EXPECT_NE(e.find("'bake.rate_distortion.basis_coding' is 'wavelet'"), std::string::npos) << e;
+}

@@ -1,5 +1,7 @@
 #include "eigenpack/pipeline/BakeProject.h"
 
+#include "eigenpack/core/AlphaSplit.h"
+#include "eigenpack/core/ParallelFor.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/RayCaster.h"
 
@@ -37,11 +39,79 @@ RdOptions rdOptions(const RdBudgetSettings& rd) {
     o.bytes = rd.bytes;
     o.psnrDb = rd.targetPsnr;
     o.scoreStep = float(rd.scoreStep);
+    o.transformBasis = rd.transformBasis;
     return o;
 }
 
 std::vector<float> rdPlannerSteps(const RdBudgetSettings& rd) {
     return rd.scoreStep < 0 ? rdStepCandidates() : std::vector<float>{float(rd.scoreStep)};
+}
+
+namespace {
+
+// What bakePack / the streaming bake / regrowBlocks run for `request`: fullBakeSettings, or for
+// separate alpha its RGB-only part (the alpha fit comes after, AlphaSplit.h).
+BakeSettings bakeItself(const BakeRequest& request) {
+    BakeSettings s = fullBakeSettings(request);
+    if (!s.separateAlpha) return s;
+    if (s.dropAlpha) throw Error("bake: alpha cannot be both dropped and separate");
+    if (s.channelMode != ChannelMode::JointRgba)
+        throw Error(
+            "bake: separate alpha needs joint-rgba channels (per-channel packs model alpha apart already)");
+    setAlphaMode(s, AlphaMode::Drop);
+    return s;
+}
+
+// A streaming bake that fits separate alpha into each band's blocks once they are baked.
+StreamingBakeSettings withAlphaFit(StreamingBakeSettings stream, const BakeRequest& request) {
+    if (!request.bake.separateAlpha) return stream;
+    const int threads = request.bake.threads;
+    stream.bandBaked = [threads](const ImageSet& band, int firstRow, PackModel& pack, int begin, int end,
+                                 const std::vector<std::vector<float>>& blockScores) {
+        parallelFor(
+            size_t(end - begin),
+            [&](size_t i, int) {
+                const size_t b = size_t(begin) + i;
+                fitSeparateAlpha(pack.blocks[b], band, firstRow, blockScores[b].data(),
+                                 size_t(pack.blocks[b].k));
+            },
+            parallelThreads(threads));
+    };
+    return stream;
+}
+
+// The re-bake of capped blocks from their views' rows (RegrowRows), alpha fitted again for
+// separate alpha.
+RdRegrow regrowFromRows(const RegrowRows& rows, const ViewSet& viewSet, const BakeRequest& request,
+                        const BakeProgress& progress) {
+    return [rows, viewSet, request, progress](PackModel& pack, const std::vector<int>& blocks,
+                                              const std::vector<int>& k) {
+        regrowBlocks(rows, viewSet, bakeItself(request), pack, blocks, k, progress);
+        if (request.bake.separateAlpha) fitSeparateAlpha(pack, blocks, rows, request.bake.threads);
+    };
+}
+
+} // namespace
+
+RdRegrow bakeRegrow(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress) {
+    if (!request.bake.separateAlpha) {
+        const BakeSettings settings = bakeItself(request);
+        return [&views, settings, progress](PackModel& pack, const std::vector<int>& blocks,
+                                            const std::vector<int>& k) {
+            regrowBlocks(views, settings, pack, blocks, k, progress);
+        };
+    }
+    const int w = views.width();
+    const RegrowRows rows = [&views, w](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+        if (band.size() != views.images.size())
+            throw Error("bake: internal error, a band of the wrong view count");
+        for (size_t v = 0; v < band.size(); ++v) {
+            band[v] = ImageRGBA(w, rowCount);
+            std::copy_n(views.images[v].rgba.begin() + ptrdiff_t(size_t(firstRow) * size_t(w) * 4),
+                        size_t(rowCount) * size_t(w) * 4, band[v].rgba.begin());
+        }
+    };
+    return regrowFromRows(rows, views.viewSet, request, progress);
 }
 
 namespace {
@@ -74,7 +144,8 @@ BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const
 BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress) {
     if (request.rd.active()) {
         const RdOptions options = rdOptions(request.rd);
-        const RdPlanner planner(full, rdPlannerSteps(request.rd), options.alphaWeight, options.int8Basis);
+        const RdPlanner planner(full, rdPlannerSteps(request.rd), options.alphaWeight, options.int8Basis,
+                                options.transformBasis);
         return planBudget(planner, request.rd, progress);
     }
     if (request.scoreStep > 0) quantizeScores(full, request.scoreStep);
@@ -96,15 +167,15 @@ BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest
 
 BakedPack bakeProject(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress,
                       const std::function<void()>& planning) {
-    const BakeSettings settings = fullBakeSettings(request);
-    PackModel full = bakePack(views, settings, progress);
+    PackModel full = bakePack(views, bakeItself(request), progress);
+    if (request.bake.separateAlpha) {
+        if (progress.cancel && progress.cancel->load()) throw Error("bake cancelled");
+        fitSeparateAlpha(full, views, request.bake.threads);
+    }
     if (planning) planning();
     if (!request.rd.active() || !request.growth.enabled)
         return applyBudget(std::move(full), request, progress);
-    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
-        regrowBlocks(views, settings, pack, blocks, k, progress);
-    };
-    return planGrowing(regrow, full, request, progress);
+    return planGrowing(bakeRegrow(views, request, progress), full, request, progress);
 }
 
 namespace {
@@ -132,7 +203,7 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
     std::unique_ptr<std::FILE, int (*)(std::FILE*)> spill(nullptr, &std::fclose);
     PackModel full;
     if (views.images.empty() || views.viewSet.size() != views.size()) {
-        full = bakePack(views, fullBakeSettings(request), progress); // its errors for a bad set
+        return bakeProject(static_cast<const ImageSet&>(views), request, progress, planning); // its errors
     } else {
         const int w = views.width(), h = views.height();
         for (const ImageRGBA& img : views.images)
@@ -154,28 +225,27 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
                 releaseRows(img, firstRow + rowCount);
             }
         };
-        full = bakePackStreamed(views.viewSet, w, h, source, fullBakeSettings(request), {}, progress);
+        full = bakePackStreamed(views.viewSet, w, h, source, bakeItself(request), withAlphaFit({}, request),
+                                progress);
+        if (request.bake.separateAlpha) full.basisAlphaFactor = alphaSeparateRowFactor();
     }
     const ViewSet viewSet = views.viewSet;
     const int w = views.width(), h = views.height();
     views = ImageSet{};
     if (planning) planning();
     if (!grow || !spill) return applyBudget(std::move(full), request, progress);
-    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
-        const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
-            const long viewFloats = long(w) * long(h) * 4;
-            for (size_t v = 0; v < band.size(); ++v) {
-                band[v] = ImageRGBA(w, rowCount);
-                const long at = (long(v) * viewFloats + long(firstRow) * long(w) * 4) * long(sizeof(float));
-                if (std::fseek(spill.get(), at, SEEK_SET) != 0 ||
-                    std::fread(band[v].rgba.data(), sizeof(float), band[v].rgba.size(), spill.get()) !=
-                        band[v].rgba.size())
-                    throw Error("bake: could not read back the views for the re-bake of capped cells");
-            }
-        };
-        regrowBlocks(rows, viewSet, fullBakeSettings(request), pack, blocks, k, progress);
+    const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+        const long viewFloats = long(w) * long(h) * 4;
+        for (size_t v = 0; v < band.size(); ++v) {
+            band[v] = ImageRGBA(w, rowCount);
+            const long at = (long(v) * viewFloats + long(firstRow) * long(w) * 4) * long(sizeof(float));
+            if (std::fseek(spill.get(), at, SEEK_SET) != 0 ||
+                std::fread(band[v].rgba.data(), sizeof(float), band[v].rgba.size(), spill.get()) !=
+                    band[v].rgba.size())
+                throw Error("bake: could not read back the views for the re-bake of capped cells");
+        }
     };
-    return planGrowing(regrow, full, request, progress);
+    return planGrowing(regrowFromRows(rows, viewSet, request, progress), full, request, progress);
 }
 
 BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, const BakeRequest& request,
@@ -195,21 +265,19 @@ BakedPack bakeProjectStreamed(const Project& project, const Volume& volume, cons
             total.seconds += s.seconds;
         }
     };
-    PackModel full =
-        bakePackStreamed(viewSet, w, h, source, fullBakeSettings(request), stream, progress, stats);
+    PackModel full = bakePackStreamed(viewSet, w, h, source, bakeItself(request),
+                                      withAlphaFit(stream, request), progress, stats);
+    if (request.bake.separateAlpha) full.basisAlphaFactor = alphaSeparateRowFactor();
     if (render) *render = total;
     if (!request.rd.active() || !request.growth.enabled)
         return applyBudget(std::move(full), request, progress);
     // Cells the plan caps are re-baked from their rows rendered again (the same pixels: a row's
     // render does not depend on the band it is rendered in).
-    const RdRegrow regrow = [&](PackModel& pack, const std::vector<int>& blocks, const std::vector<int>& k) {
-        const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
-            for (int v = 0; v < viewSet.size(); ++v)
-                band[size_t(v)] = caster.renderRows(viewSet[v].camera, w, h, firstRow, rowCount);
-        };
-        regrowBlocks(rows, viewSet, fullBakeSettings(request), pack, blocks, k, progress);
+    const RegrowRows rows = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+        for (int v = 0; v < viewSet.size(); ++v)
+            band[size_t(v)] = caster.renderRows(viewSet[v].camera, w, h, firstRow, rowCount);
     };
-    return planGrowing(regrow, full, request, progress);
+    return planGrowing(regrowFromRows(rows, viewSet, request, progress), full, request, progress);
 }
 
 } // namespace eigenpack

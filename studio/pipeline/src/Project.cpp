@@ -51,7 +51,7 @@ json bakeToJson(const BakeSettings& b) {
     return {{"cell_size", b.cellSize},
             {"channel_mode", settingName(kChannelModeNames, b.channelMode)},
             {"storage", settingName(kStorageNames, b.storage)},
-            {"alpha", settingName(kAlphaNames, b.dropAlpha)},
+            {"alpha", settingName(kAlphaNames, alphaMode(b))},
             {"budget",
              {{"mode", settingName(kBudgetModeNames, b.budget.mode)},
               {"fixed_k", b.budget.fixedK},
@@ -64,7 +64,7 @@ BakeSettings bakeFromJson(const json& j) {
     b.cellSize = jsonIntOr<int>(j, "cell_size", b.cellSize, INT_MIN, INT_MAX, "bake.cell_size");
     b.channelMode = parseName(j, "channel_mode", kChannelModeNames, b.channelMode);
     b.storage = parseName(j, "storage", kStorageNames, b.storage);
-    b.dropAlpha = parseName(j, "alpha", kAlphaNames, b.dropAlpha);
+    setAlphaMode(b, parseName(j, "alpha", kAlphaNames, alphaMode(b)));
     if (j.contains("budget")) {
         const json& bj = j.at("budget");
         b.budget.mode = parseName(bj, "mode", kBudgetModeNames, b.budget.mode);
@@ -74,6 +74,10 @@ BakeSettings bakeFromJson(const json& j) {
         b.budget.maxK = jsonIntOr<int>(bj, "max_k", b.budget.maxK, INT_MIN, INT_MAX, "bake.budget.max_k");
     }
     if (b.cellSize < 1 || b.cellSize > 4096) throw Error("'bake.cell_size' must be 1..4096");
+    if (b.separateAlpha && b.channelMode != ChannelMode::JointRgba)
+        throw Error(
+            "'bake.alpha' separate needs 'bake.channel_mode' joint-rgba (per-channel packs model alpha apart "
+            "already)");
     if (b.budget.fixedK < 0 || b.budget.maxK < 1) throw Error("'bake.budget' k values must be positive");
     if (!(b.budget.explainedVariance > 0 && b.budget.explainedVariance <= 1))
         throw Error("'bake.budget.explained_variance' must be in (0, 1]");
@@ -85,7 +89,8 @@ json rdBudgetToJson(const RdBudgetSettings& r) {
             {"bytes", r.bytes},
             {"target_psnr_db", r.targetPsnr},
             {"score_step", r.scoreStep},
-            {"max_k", r.maxK}};
+            {"max_k", r.maxK},
+            {"basis_coding", r.transformBasis ? "transform" : "levels"}};
 }
 
 RdBudgetSettings rdBudgetFromJson(const json& j) {
@@ -102,6 +107,14 @@ RdBudgetSettings rdBudgetFromJson(const json& j) {
     r.targetPsnr = j.value("target_psnr_db", r.targetPsnr);
     r.scoreStep = j.value("score_step", r.scoreStep);
     r.maxK = jsonIntOr<int>(j, "max_k", r.maxK, INT_MIN, INT_MAX, "bake.rate_distortion.max_k");
+    if (j.contains("basis_coding")) {
+        const json& c = j.at("basis_coding");
+        const std::string name = c.is_string() ? c.get<std::string>() : c.dump();
+        if (name != "levels" && name != "transform")
+            throw Error("'bake.rate_distortion.basis_coding' is '" + name +
+                        "'; expected levels or transform");
+        r.transformBasis = name == "transform";
+    }
     if (!(r.bytes > 0 && std::isfinite(r.bytes))) throw Error("'bake.rate_distortion.bytes' must be > 0");
     if (!std::isfinite(r.targetPsnr)) throw Error("'bake.rate_distortion.target_psnr_db' must be finite");
     if (!std::isfinite(r.scoreStep)) throw Error("'bake.rate_distortion.score_step' must be finite");
@@ -177,7 +190,7 @@ json projectToJson(const Project& p) {
     const RdBudgetSettings d;
     const RdBudgetSettings& r = p.rdBudget;
     if (r.active() || r.bytes != d.bytes || r.targetPsnr != d.targetPsnr || r.scoreStep != d.scoreStep ||
-        r.maxK != d.maxK)
+        r.maxK != d.maxK || r.transformBasis != d.transformBasis)
         bake["rate_distortion"] = rdBudgetToJson(r);
     return {{"format", "eigenpack-project"},
             {"version", kProjectVersion},

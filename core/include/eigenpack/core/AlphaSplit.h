@@ -89,6 +89,26 @@ PackModel bakePackAlphaSeparateToGrow(const ImageSet& images, const BakeSettings
 RdRegrow alphaSeparateRegrow(const ImageSet& images, const BakeSettings& settings, PackModel& rgb,
                              const BakeProgress& progress = {});
 
+// Separate alpha in place: the form the pipeline's bakes use (bakeProject, studio/pipeline
+// BakeProject.h; weight 0, AlphaRows::Regressed, no alpha components). `block`, baked RGB-only
+// (dropAlpha) from the same pixels, gets as its rows' alpha values the least-squares fit of its
+// centred alpha on each component's scores, its alpha mean, and its energies with the alpha those
+// rows explain (what they leave is not modelled and not counted, as with mergeAlphaComponents'
+// alphaMaxK < 0); k, the scores and the RGB values do not change, so a streamed bake can fit a
+// band's blocks as it goes. `band` holds rows [firstRow, firstRow + band height) of every view,
+// the block's among them; scores[v * stride + j] is component j's score in view v. The same bits
+// as mergeAlphaComponents(rgb, images, 0, -1, AlphaRows::Regressed) gives the block.
+void fitSeparateAlpha(BlockModel& block, const ImageSet& band, int firstRow, const float* scores,
+                      size_t stride);
+// Every block of `pack` (bakePack of `images` with dropAlpha, joint RGBA), in parallel, and
+// pack.basisAlphaFactor = alphaSeparateRowFactor(): mergeAlphaComponents(pack, images, 0, -1,
+// AlphaRows::Regressed) in place.
+void fitSeparateAlpha(PackModel& pack, const ImageSet& images, int threads = 0);
+// Blocks `blocks` of `pack` only (after regrowBlocks re-baked them RGB-only), their views' rows
+// read with `rows` one row of cells at a time (Bake.h RegrowRows), and basisAlphaFactor as above.
+void fitSeparateAlpha(PackModel& pack, const std::vector<int>& blocks, const RegrowRows& rows,
+                      int threads = 0);
+
 // Joint RGBA PCA in the planner's metric: alpha scaled by sqrt(alphaWeight) for the PCA (and the
 // Empty threshold with it), the rows' and means' alpha scaled back after, so a component's RGB
 // gain plus alphaWeight times its alpha gain is its eigenvalue. `images` is restored exactly.

@@ -21,8 +21,23 @@ struct BakeSettings {
     // over black) and for comparisons with codecs that store RGB only; per-channel alpha blocks
     // become Empty.
     bool dropAlpha = false;
+    // Joint RGBA only, with dropAlpha false: alpha modelled apart (core/AlphaSplit.h, weight 0):
+    // the components are the RGB-only bake's and each row's alpha values the least-squares fit of
+    // the cell's alpha on that component's scores, so alpha costs no score. bakePack itself
+    // refuses it (it is bakeProject's, studio/pipeline BakeProject.h, and AlphaSplit.h's).
+    bool separateAlpha = false;
     int threads = 0; // 0: std::thread::hardware_concurrency()
 };
+
+// The three ways a bake treats alpha (the project's "bake.alpha": keep, drop, separate).
+enum class AlphaMode { Keep, Drop, Separate };
+inline AlphaMode alphaMode(const BakeSettings& s) {
+    return s.dropAlpha ? AlphaMode::Drop : s.separateAlpha ? AlphaMode::Separate : AlphaMode::Keep;
+}
+inline void setAlphaMode(BakeSettings& s, AlphaMode mode) {
+    s.dropAlpha = mode == AlphaMode::Drop;
+    s.separateAlpha = mode == AlphaMode::Separate;
+}
 
 // report is called from worker threads, one call at a time (under a lock), with stage "pca"
 // and blocks done / total. Setting *cancel makes bakePack throw Error("bake cancelled").

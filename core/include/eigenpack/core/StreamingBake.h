@@ -5,6 +5,7 @@
 #pragma once
 
 #include "eigenpack/core/Bake.h"
+#include "eigenpack/core/ImageSet.h"
 #include "eigenpack/core/ViewSet.h"
 #include "eigenpack/player/Image.h"
 #include "eigenpack/player/PackModel.h"
@@ -22,9 +23,17 @@ namespace eigenpack {
 // It may throw; the error is passed on unchanged.
 using BandSource = std::function<void(int firstRow, int rowCount, std::vector<ImageRGBA>& views)>;
 
+// Called on the baking thread once the blocks of a band are baked: the band (rows [firstRow,
+// firstRow + band height) of every view), blocks [begin, end) of `pack` (baked: kind, k, mean,
+// basis, energies) and their scores (blockScores[b], views x k, view-major). It may change those
+// blocks' values but not their k. Separate alpha fits alpha here (AlphaSplit.h, bakeProject).
+using BandBaked = std::function<void(const ImageSet& band, int firstRow, PackModel& pack, int begin, int end,
+                                     const std::vector<std::vector<float>>& blockScores)>;
+
 struct StreamingBakeSettings {
     int bandCellRows =
         1; // rows of cells per band: a band is bandCellRows * cellSize pixel rows (the last one clipped)
+    BandBaked bandBaked = nullptr; // optional
 };
 
 struct StreamingBakeStats {

@@ -65,11 +65,18 @@ BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const
 BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest& request,
                       const BakeProgress& progress = {});
 
+// The re-bake rdPlanGrowing needs to grow packs bakeProject(views, request) baked: regrowBlocks
+// with the request's settings, and for separate alpha (request.bake.separateAlpha) the RGB-only
+// re-bake with alpha fitted again (AlphaSplit.h fitSeparateAlpha). `views` must outlive it.
+RdRegrow bakeRegrow(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress = {});
+
 // The budget step on a pack baked with fullBakeSettings(request): with rd active planBudget over
 // a planner built for it, else `full` itself with request.scoreStep applied.
 BakedPack applyBudget(PackModel full, const BakeRequest& request, const BakeProgress& progress = {});
 
-// The whole bake of `views`: bakePack(views, fullBakeSettings(request), progress), then
+// The whole bake of `views`: bakePack(views, fullBakeSettings(request), progress) -- with separate
+// alpha (request.bake.separateAlpha) the RGB-only bake with alpha fitted on its scores,
+// AlphaSplit.h fitSeparateAlpha, the same pack as mergeAlphaComponents(rgb, views, 0, -1) --, then
 // applyBudget, with rd active growing the blocks its plan caps (request.growth). planning (optional) is
 // called between the two (costing every score step can take as long as the PCA). Throws Error for bad
 // settings, an impossible budget, or on cancel.

@@ -4,6 +4,7 @@
 
 #include "eigenpack/core/Bake.h"
 #include "eigenpack/core/ImageSet.h"
+#include "eigenpack/core/RateDistortion.h"
 #include "eigenpack/core/Smoothing.h"
 #include "eigenpack/core/ViewSet.h"
 #include "eigenpack/renderer/Orientation.h"
@@ -53,6 +54,11 @@ struct RdBudgetSettings {
     double targetPsnr = 40; // TargetPsnr: predicted PSNR (RGB, dB, peak 1) to reach with fewest bytes
     double scoreStep = -1;  // < 0: searched (rdStepCandidates); 0: float32 scores (v1); > 0: this step
     int maxK = 48;          // components baked per block before the budget picks k
+    // The coded basis rows: false pixel levels (basisStorage 4/5/7: the least GPU memory), true
+    // their 2-D DCT (basisStorage 6: the smallest file at the same quality, about twice the GPU
+    // memory, docs/spatial-coding.md). JSON "basis_coding": "levels" | "transform"; the default is
+    // rdTransformBasisDefault() (EIGENPACK_BASIS_TRANSFORM, for measurements).
+    bool transformBasis = rdTransformBasisDefault();
 
     bool active() const { return mode != RdBudgetMode::Off; }
 };

@@ -27,8 +27,9 @@ inline constexpr SettingName<StorageType> kStorageNames[] = {{"fp16", StorageTyp
                                                              {"fp32", StorageType::Float32}};
 inline constexpr SettingName<BudgetMode> kBudgetModeNames[] = {
     {"fixed-k", BudgetMode::FixedK}, {"explained-variance", BudgetMode::ExplainedVariance}};
-// BakeSettings::dropAlpha.
-inline constexpr SettingName<bool> kAlphaNames[] = {{"keep", false}, {"drop", true}};
+// BakeSettings::dropAlpha / separateAlpha (alphaMode, core/Bake.h).
+inline constexpr SettingName<AlphaMode> kAlphaNames[] = {
+    {"keep", AlphaMode::Keep}, {"drop", AlphaMode::Drop}, {"separate", AlphaMode::Separate}};
 inline constexpr SettingName<RdBudgetMode> kRdBudgetModeNames[] = {
     {"off", RdBudgetMode::Off}, {"bytes", RdBudgetMode::Bytes}, {"target-psnr", RdBudgetMode::TargetPsnr}};
 
