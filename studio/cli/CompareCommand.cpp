@@ -165,7 +165,8 @@ struct CompareRun {
 
     explicit CompareRun(const CompareOptions& options) : o(options) {
         set = imageSetFromInput(o.input, &base, nullptr, &name);
-        base.dropAlpha = o.alpha == "drop";
+        // --compare-alpha decides (separate is this study's own bake below), not the project's bake.alpha.
+        setAlphaMode(base, o.alpha == "drop" ? AlphaMode::Drop : AlphaMode::Keep);
         joint = base.dropAlpha          ? "joint RGB"
                 : o.alpha == "separate" ? "RGB + alpha fit (separate)"
                                         : "joint RGBA";

@@ -362,6 +362,11 @@ void runReport(const ReportOptions& o) {
     std::optional<CudaSweep> cuda; // read first: a bad file fails before the long sweep
     if (!o.cudaFps.empty()) cuda = readCudaSweep(o.cudaFps);
     ImageSet set = imageSetFromInput(o.input, &base, nullptr, &name);
+    if (base.separateAlpha) { // the sweep bakes cells with bakePack: keep, as a project without bake.alpha
+        std::printf(
+            "report   the project's bake.alpha separate is not swept: the sweep keeps alpha in the PCA\n");
+        setAlphaMode(base, AlphaMode::Keep);
+    }
     fs::path out = o.out;
     fs::create_directories(out);
 

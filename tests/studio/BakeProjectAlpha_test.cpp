@@ -89,7 +89,8 @@ TEST(BakeProjectAlpha, FixedKKeepsTheRgbOnlyPacksRgbAndFitsAlpha) {
     setAlphaMode(drop.bake, AlphaMode::Drop);
     const PackModel rgb = bakeProject(set, bakeRequest(drop)).pack;
     // The pack is the merge without alpha components, bit for bit, in memory and streamed.
-    EXPECT_EQ(serializePack(separate), serializePack(mergeAlphaComponents(rgb, set, 0.0, -1, AlphaRows::Regressed)));
+    EXPECT_EQ(serializePack(separate),
+              serializePack(mergeAlphaComponents(rgb, set, 0.0, -1, AlphaRows::Regressed)));
     EXPECT_EQ(serializePack(streamed), serializePack(separate));
     // Same k and scores as the RGB-only pack, so RGB reconstructs to the same values; alpha is
     // the fit, far closer to the views' than the RGB-only pack's alpha of 0.
