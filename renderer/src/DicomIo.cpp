@@ -1,17 +1,23 @@
 // DICOM series reader (GDCM, libgdcm-dev). A first pass reads only the headers of every file in
 // the folder (gdcm::Scanner stops before the pixel data), so the series, the slice order and the
 // volume's size are checked before anything large is allocated; a second pass decodes the slices
-// one at a time in position order.
+// one at a time in position order. Both passes call into GDCM, so both run in a forked child
+// process (the [SECTION] below, ChildProcess.h): a crash inside GDCM is an Error naming the file.
 #include "VolumeIoDetail.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/VolumeIo.h"
 
 #ifdef EIGENPACK_WITH_GDCM
+#include "ChildProcess.h"
+#include "DicomIoDetail.h"
 #include "VolumeAxes.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <gdcmImageReader.h>
@@ -21,6 +27,9 @@
 #include <gdcmTransferSyntax.h>
 #include <gdcmUIDs.h>
 #include <map>
+#include <memory>
+#include <optional>
+#include <unistd.h>
 #include <vector>
 #endif
 
@@ -425,7 +434,408 @@ bool plausibleDicomFile(const std::string& file, std::string& why) {
     return true;
 }
 
+// [SECTION] GDCM's part of the load, in a child process or in this one
+//
+// Everything that calls into GDCM -- the header scan of every file and the decode of every slice --
+// runs in a forked child (ChildProcess.h) unless EIGENPACK_DICOM_IN_PROCESS=1: the structural check
+// above refuses the corrupt files fuzzing found, but GDCM has more assertions (and decoders) than
+// a check can mirror, and a crash there would take the studio or the CLI with it. The child sends
+// its results through a pipe in the records below; the parent reads only what it expects (the
+// scan: 8 values of at most kMaxScanValue bytes per file; the decode: Rows x Columns pixels of at
+// most 8 bytes per slice, or a message of at most kMaxProblem bytes), so a child that dies or lies
+// gives an Error naming the file, never an allocation the input cannot justify. Both paths run the
+// same functions (scanFile, decodeSlice, storeSlice): the volumes are the same bit for bit.
+
+// The attributes the first pass reads of every file (gdcm::Scanner stops before the pixel data).
+const gdcm::Tag kScanTags[] = {kSeriesUid, kPosition,     kOrientation, kRows,
+                               kColumns,   kPixelSpacing, kSamples,     kFrames};
+constexpr size_t kScanTagCount = std::size(kScanTags);
+// None of these attributes is legitimately this long (a UID is at most 64 bytes, 6 DS values 101);
+// longer values are cut here, in both paths.
+constexpr size_t kMaxScanValue = 1024;
+constexpr uint32_t kNoValue = 0xffffffffu;
+constexpr size_t kMaxProblem = 4096;
+constexpr int kChildTimeoutMs = 60000; // no byte from the child for this long, per file or slice
+
+struct ScannedFile {
+    bool read = false; // GDCM read its header
+    std::array<std::optional<std::string>, kScanTagCount> values;
+    const char* get(const gdcm::Tag& t) const {
+        for (size_t i = 0; i < kScanTagCount; ++i)
+            if (kScanTags[i] == t) return values[i] ? values[i]->c_str() : nullptr;
+        return nullptr;
+    }
+};
+
+// One file's header through GDCM; false when the scanner refuses to run.
+bool scanFile(const std::string& file, ScannedFile& out) {
+    gdcm::Scanner scanner;
+    for (const gdcm::Tag& t : kScanTags)
+        scanner.AddTag(t);
+    if (!scanner.Scan(std::vector<std::string>{file})) return false;
+    out.read = scanner.IsKey(file.c_str());
+    for (size_t i = 0; i < kScanTagCount; ++i)
+        if (const char* v = out.read ? scanner.GetValue(file.c_str(), kScanTags[i]) : nullptr)
+            out.values[i] = std::string(v, strnlen(v, kMaxScanValue));
+    return true;
+}
+
+enum class PixelType : uint32_t { UInt8, Int8, UInt16, Int16, UInt32, Int32, Float32, Float64, Count };
+constexpr size_t kPixelBytes[] = {1, 1, 2, 2, 4, 4, 4, 8};
+
+struct DecodedSlice {
+    std::string problem; // non-empty: the slice is refused, Error(file, problem)
+    PixelType type = PixelType::UInt8;
+    double slope = 1, intercept = 0;
+    std::vector<char> pixels; // Rows x Columns x kPixelBytes[type] bytes, native byte order
+};
+
+// One slice through GDCM: read, checked against the series' size, decoded.
+void decodeSlice(const std::string& f, long long cols, long long rows, DecodedSlice& out) {
+    out.problem.clear();
+    const size_t perSlice = size_t(cols) * size_t(rows);
+    gdcm::ImageReader reader;
+    reader.SetFileName(f.c_str());
+    if (!reader.Read()) return void(out.problem = "GDCM cannot read this DICOM slice");
+    const gdcm::Image& image = reader.GetImage();
+    const gdcm::PixelFormat& pf = image.GetPixelFormat();
+    if (image.GetDimension(0) != unsigned(cols) || image.GetDimension(1) != unsigned(rows))
+        return void(out.problem = "DICOM pixel data size differs from its Rows / Columns");
+    if (pf.GetSamplesPerPixel() != 1)
+        return void(out.problem = "DICOM image has " + std::to_string(pf.GetSamplesPerPixel()) +
+                                  " samples per pixel: only grey-scale is supported");
+    const unsigned long length = image.GetBufferLength();
+    const size_t bytes = pf.GetPixelSize();
+    if (bytes == 0 || length != perSlice * bytes)
+        return void(out.problem = "DICOM pixel data of " + std::to_string(length) + " bytes do not match " +
+                                  std::to_string(cols) + "x" + std::to_string(rows) + " pixels of " +
+                                  std::to_string(pf.GetBitsAllocated()) + " bits");
+    switch (pf.GetScalarType()) {
+    case gdcm::PixelFormat::UINT8:
+        out.type = PixelType::UInt8;
+        break;
+    case gdcm::PixelFormat::INT8:
+        out.type = PixelType::Int8;
+        break;
+    case gdcm::PixelFormat::UINT16:
+        out.type = PixelType::UInt16;
+        break;
+    case gdcm::PixelFormat::INT16:
+        out.type = PixelType::Int16;
+        break;
+    case gdcm::PixelFormat::UINT32:
+        out.type = PixelType::UInt32;
+        break;
+    case gdcm::PixelFormat::INT32:
+        out.type = PixelType::Int32;
+        break;
+    case gdcm::PixelFormat::FLOAT32:
+        out.type = PixelType::Float32;
+        break;
+    case gdcm::PixelFormat::FLOAT64:
+        out.type = PixelType::Float64;
+        break;
+    default:
+        return void(out.problem =
+                        std::string("unsupported DICOM pixel format ") + pf.GetScalarTypeAsString());
+    }
+    if (kPixelBytes[size_t(out.type)] != bytes)
+        return void(out.problem = std::string("unsupported DICOM pixel format ") +
+                                  pf.GetScalarTypeAsString() + " in " + std::to_string(bytes) + " bytes");
+    out.pixels.resize(length);
+    if (!image.GetBuffer(out.pixels.data())) {
+        const char* uid = reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString();
+        gdcm::UIDs names;
+        std::string syntax = uid ? uid : "?";
+        if (uid && names.SetFromUID(uid) && names.GetName())
+            syntax = std::string(names.GetName()) + ", " + uid;
+        return void(out.problem = "cannot decode the DICOM pixel data (transfer syntax " + syntax +
+                                  "): GDCM has no working codec for it here, or the data are corrupt");
+    }
+    out.slope = image.GetSlope();
+    out.intercept = image.GetIntercept();
+}
+
+// A decoded slice into its place in the volume (floats), rescaled.
+void storeSlice(const DecodedSlice& s, size_t perSlice, float* dst, VoxelType& sourceType, bool& rescaled) {
+    const auto* src = reinterpret_cast<const unsigned char*>(s.pixels.data());
+    const bool swap = false; // GDCM returns native byte order
+    switch (s.type) {
+    case PixelType::UInt8:
+        decodeAs<uint8_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt8;
+        break;
+    case PixelType::Int8:
+        decodeAs<int8_t>(src, perSlice, swap, dst);
+        break;
+    case PixelType::UInt16:
+        decodeAs<uint16_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt16;
+        break;
+    case PixelType::Int16:
+        decodeAs<int16_t>(src, perSlice, swap, dst), sourceType = VoxelType::Int16;
+        break;
+    case PixelType::UInt32:
+        decodeAs<uint32_t>(src, perSlice, swap, dst);
+        break;
+    case PixelType::Int32:
+        decodeAs<int32_t>(src, perSlice, swap, dst);
+        break;
+    case PixelType::Float32:
+        decodeAs<float>(src, perSlice, swap, dst);
+        break;
+    case PixelType::Float64:
+        decodeAs<double>(src, perSlice, swap, dst);
+        break;
+    case PixelType::Count:
+        break;
+    }
+    if (std::isfinite(s.slope) && std::isfinite(s.intercept) && (s.slope != 1 || s.intercept != 0)) {
+        rescaled = true;
+        for (size_t i = 0; i < perSlice; ++i)
+            dst[i] = float(double(dst[i]) * s.slope + s.intercept);
+    }
+}
+
+// The decode child's record of one slice, followed by problemBytes of message or by the pixels.
+struct SliceRecord {
+    uint32_t problemBytes = 0;
+    uint32_t type = 0; // a PixelType
+    double slope = 1, intercept = 0;
+};
+
+// Test hooks (DicomIoDetail.h).
+std::atomic<int> gDecodeMode{int(dicomio::testing::Decode::FromEnvironment)};
+std::atomic<int> gFaultKind{int(dicomio::testing::ChildFault::None)};
+std::atomic<bool> gFaultInScan{false};
+std::atomic<size_t> gFaultIndex{0};
+std::atomic<int> gTimeoutMs{0};
+
+bool decodeInProcess() {
+    using dicomio::testing::Decode;
+    const auto mode = Decode(gDecodeMode.load());
+    if (mode != Decode::FromEnvironment) return mode == Decode::InProcess;
+    static const bool fromEnvironment = [] {
+        const char* v = std::getenv("EIGENPACK_DICOM_IN_PROCESS");
+        return v && *v && std::string_view(v) != "0";
+    }();
+    return fromEnvironment;
+}
+
+int childTimeoutMs() {
+    const int t = gTimeoutMs.load();
+    return t > 0 ? t : kChildTimeoutMs;
+}
+
+// In the child, before item `index` of the scan or the decode: the test's fault, if any. Faults
+// that write (CutShort, Oversized) return true when they have replaced the item's record.
+bool injectFault(bool scan, size_t index, int fd) {
+    using dicomio::testing::ChildFault;
+    const auto kind = ChildFault(gFaultKind.load());
+    if (kind == ChildFault::None || gFaultInScan.load() != scan || gFaultIndex.load() != index) return false;
+    switch (kind) {
+    case ChildFault::Abort: // as a failed assertion does
+        std::fprintf(stderr, "test: DicomIo.cpp: injectFault: Assertion `fault' failed.\n");
+        std::abort();
+    case ChildFault::Segfault:
+        std::raise(SIGSEGV);
+        break;
+    case ChildFault::ExitNonZero:
+        _exit(3);
+    case ChildFault::Hang:
+        for (;;)
+            pause();
+    case ChildFault::CutShort: {
+        const char half[3] = {2, 0, 0}; // a record's first bytes
+        detail::writeAll(fd, half, sizeof half);
+        _exit(0);
+    }
+    case ChildFault::Oversized: {
+        // A record claiming 4 GiB - 2: a value (scan) or a message (decode).
+        const unsigned char status = 2;
+        const uint32_t huge = 0xfffffffeu;
+        const SliceRecord record{huge, 0, 1, 0};
+        if (scan) detail::writeAll(fd, &status, 1), detail::writeAll(fd, &huge, sizeof huge);
+        if (!scan) detail::writeAll(fd, &record, sizeof record);
+        return true;
+    }
+    case ChildFault::None:
+        break;
+    }
+    return false;
+}
+
+// "the DICOM decoder (GDCM) crashed on this slice (signal 6, SIGABRT; it printed "...")"
+std::string childFailure(const detail::ChildProcess::Exit& e, const std::string& during) {
+    std::string text = "the DICOM decoder (GDCM) " + std::string(e.signaled ? "crashed " : "failed ") +
+                       during + " (" + detail::ChildProcess::describe(e);
+    if (!e.lastLine.empty()) text += "; it printed \"" + e.lastLine + "\"";
+    return text + ")";
+}
+
+std::string seconds(int ms) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", ms / 1000.0);
+    return text;
+}
+
+// What the parent says when the child stops answering about `file`: it died, timed out or sent
+// something other than what was asked.
+[[noreturn]] void childGone(detail::ChildProcess& child, detail::ChildProcess::ReadResult r,
+                            const std::string& file, const std::string& during) {
+    if (r == detail::ChildProcess::ReadResult::TimedOut) {
+        child.wait(true);
+        throw Error(file, "the DICOM decoder (GDCM) made no progress for " + seconds(childTimeoutMs()) +
+                              " s " + during + " (stopped)");
+    }
+    const detail::ChildProcess::Exit e = child.wait();
+    if (e.signaled || e.code != 0) throw Error(file, childFailure(e, during));
+    throw Error(file, "the DICOM decoder process ended " + during + " without its result (" +
+                          detail::ChildProcess::describe(e) + ")");
+}
+
+void checkChildEnd(detail::ChildProcess& child, const fs::path& where, const std::string& after) {
+    const detail::ChildProcess::Exit e = child.wait();
+    if (e.signaled || e.code != 0) throw Error(where, childFailure(e, after));
+}
+
+std::unique_ptr<detail::ChildProcess> startChild(const std::function<void(int)>& work,
+                                                 const fs::path& where) {
+    try {
+        return std::make_unique<detail::ChildProcess>(work);
+    } catch (const std::runtime_error& e) {
+        throw Error(where, std::string("cannot start the DICOM decoder process: ") + e.what());
+    }
+}
+
+// The first pass over `files`; Error(folder) when GDCM's scanner refuses to run.
+std::vector<ScannedFile> scanHeaders(const std::vector<std::string>& files, const fs::path& folder) {
+    std::vector<ScannedFile> out(files.size());
+    if (decodeInProcess()) {
+        for (size_t i = 0; i < files.size(); ++i)
+            if (!scanFile(files[i], out[i])) throw Error(folder, "cannot scan the DICOM folder");
+        return out;
+    }
+    // Record per file: a status byte (0 the scanner refused, 1 not read, 2 read), then per tag a
+    // 32-bit length (kNoValue: absent) and the value's bytes.
+    auto child = startChild(
+        [&](int fd) {
+            for (size_t i = 0; i < files.size(); ++i) {
+                if (injectFault(true, i, fd)) continue;
+                ScannedFile s;
+                const unsigned char status = !scanFile(files[i], s) ? 0 : s.read ? 2 : 1;
+                if (!detail::writeAll(fd, &status, 1)) return;
+                for (const std::optional<std::string>& v : s.values) {
+                    const uint32_t n = v ? uint32_t(v->size()) : kNoValue;
+                    if (!detail::writeAll(fd, &n, sizeof n) || (v && !detail::writeAll(fd, v->data(), n)))
+                        return;
+                }
+                if (status == 0) return;
+            }
+        },
+        folder);
+    const std::string during = "while reading this file's header";
+    for (size_t i = 0; i < files.size(); ++i) {
+        unsigned char status = 0;
+        if (auto r = child->read(&status, 1, childTimeoutMs()); r != detail::ChildProcess::ReadResult::Ok)
+            childGone(*child, r, files[i], during);
+        if (status > 2) throw Error(files[i], "the DICOM decoder process sent a malformed header record");
+        for (std::optional<std::string>& v : out[i].values) {
+            uint32_t n = 0;
+            if (auto r = child->read(&n, sizeof n, childTimeoutMs());
+                r != detail::ChildProcess::ReadResult::Ok)
+                childGone(*child, r, files[i], during);
+            if (n == kNoValue) continue;
+            if (n > kMaxScanValue)
+                throw Error(files[i], "the DICOM decoder process sent a header value of " +
+                                          std::to_string(n) + " bytes (at most " +
+                                          std::to_string(kMaxScanValue) + ")");
+            v.emplace(size_t(n), '\0');
+            if (auto r = child->read(v->data(), n, childTimeoutMs());
+                r != detail::ChildProcess::ReadResult::Ok)
+                childGone(*child, r, files[i], during);
+        }
+        if (status == 0) throw Error(folder, "cannot scan the DICOM folder");
+        out[i].read = status == 2;
+    }
+    checkChildEnd(*child, folder, "after reading the headers");
+    return out;
+}
+
+// The second pass: every slice decoded, in position order, into values (perSlice floats each).
+void decodeSlices(const std::vector<std::string>& files, long long cols, long long rows,
+                  std::vector<float>& values, VoxelType& sourceType, bool& rescaled, const fs::path& where) {
+    const size_t perSlice = size_t(cols) * size_t(rows);
+    DecodedSlice s;
+    if (decodeInProcess()) {
+        for (size_t z = 0; z < files.size(); ++z) {
+            decodeSlice(files[z], cols, rows, s);
+            if (!s.problem.empty()) throw Error(files[z], s.problem);
+            storeSlice(s, perSlice, values.data() + z * perSlice, sourceType, rescaled);
+        }
+        return;
+    }
+    // Record per slice: a SliceRecord, then the message (problemBytes > 0) or the pixels.
+    auto child = startChild(
+        [&](int fd) {
+            DecodedSlice d;
+            for (size_t z = 0; z < files.size(); ++z) {
+                if (injectFault(false, z, fd)) return;
+                decodeSlice(files[z], cols, rows, d);
+                if (d.problem.size() > kMaxProblem) d.problem.resize(kMaxProblem);
+                const SliceRecord r{uint32_t(d.problem.size()), uint32_t(d.type), d.slope, d.intercept};
+                if (!detail::writeAll(fd, &r, sizeof r)) return;
+                if (!d.problem.empty()) return void(detail::writeAll(fd, d.problem.data(), d.problem.size()));
+                if (!detail::writeAll(fd, d.pixels.data(), d.pixels.size())) return;
+            }
+        },
+        where);
+    const std::string during = "on this slice";
+    for (size_t z = 0; z < files.size(); ++z) {
+        const std::string& f = files[z];
+        SliceRecord r;
+        if (auto got = child->read(&r, sizeof r, childTimeoutMs());
+            got != detail::ChildProcess::ReadResult::Ok)
+            childGone(*child, got, f, during);
+        if (r.problemBytes > 0) {
+            if (r.problemBytes > kMaxProblem)
+                throw Error(f, "the DICOM decoder process sent a message of " +
+                                   std::to_string(r.problemBytes) + " bytes (at most " +
+                                   std::to_string(kMaxProblem) + ")");
+            std::string problem(r.problemBytes, '\0');
+            if (auto got = child->read(problem.data(), problem.size(), childTimeoutMs());
+                got != detail::ChildProcess::ReadResult::Ok)
+                childGone(*child, got, f, during);
+            throw Error(f, problem);
+        }
+        if (r.type >= uint32_t(PixelType::Count))
+            throw Error(f, "the DICOM decoder process sent a malformed slice record");
+        s.type = PixelType(r.type);
+        s.slope = r.slope;
+        s.intercept = r.intercept;
+        s.pixels.resize(perSlice *
+                        kPixelBytes[r.type]); // what Rows x Columns justify, at most 8 bytes a pixel
+        if (auto got = child->read(s.pixels.data(), s.pixels.size(), childTimeoutMs());
+            got != detail::ChildProcess::ReadResult::Ok)
+            childGone(*child, got, f, during);
+        storeSlice(s, perSlice, values.data() + z * perSlice, sourceType, rescaled);
+    }
+    checkChildEnd(*child, where, "after decoding the slices");
+}
+
 } // namespace
+
+namespace dicomio::testing {
+void setDecode(Decode decode) {
+    gDecodeMode = int(decode);
+}
+void setChildFault(ChildFault fault, bool inScan, size_t index) {
+    gFaultInScan = inScan;
+    gFaultIndex = index;
+    gFaultKind = int(fault);
+}
+void setChildTimeoutMs(int ms) {
+    gTimeoutMs = ms;
+}
+} // namespace dicomio::testing
 
 Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     checkWindow(options, path);
@@ -446,18 +856,28 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     if (!isFolder && !plausibleDicomFile(path.string(), why)) throw Error(path, "not a DICOM file: " + why);
     std::erase_if(files, [&](const std::string& f) { return !plausibleDicomFile(f, why); });
 
-    gdcm::Scanner scanner;
-    for (const gdcm::Tag& t :
-         {kSeriesUid, kPosition, kOrientation, kRows, kColumns, kPixelSpacing, kSamples, kFrames})
-        scanner.AddTag(t);
-    if (!scanner.Scan(files)) throw Error(folder, "cannot scan the DICOM folder");
+    std::map<std::string, ScannedFile> scanned;
+    {
+        std::vector<ScannedFile> headers = scanHeaders(files, folder);
+        for (size_t i = 0; i < files.size(); ++i)
+            scanned.emplace(files[i], std::move(headers[i]));
+    }
+    // What gdcm::Scanner's IsKey / GetValue answered when it ran here.
+    auto isKey = [&](const std::string& f) {
+        auto it = scanned.find(f);
+        return it != scanned.end() && it->second.read;
+    };
+    auto get = [&](const std::string& f, const gdcm::Tag& t) -> const char* {
+        auto it = scanned.find(f);
+        return it == scanned.end() ? nullptr : it->second.get(t);
+    };
 
     // Images: files GDCM read that have a position and a size. Others (DICOMDIR, notes) are skipped.
     std::map<std::string, std::vector<std::string>> bySeries;
     for (const std::string& f : files) {
-        if (!scanner.IsKey(f.c_str())) continue;
-        if (!scanner.GetValue(f.c_str(), kRows) || !scanner.GetValue(f.c_str(), kPosition)) continue;
-        const char* uid = scanner.GetValue(f.c_str(), kSeriesUid);
+        if (!isKey(f)) continue;
+        if (!get(f, kRows) || !get(f, kPosition)) continue;
+        const char* uid = get(f, kSeriesUid);
         bySeries[uid ? std::string(trim(uid)) : std::string()].push_back(f);
     }
     const fs::path where = isFolder ? folder : path;
@@ -466,9 +886,8 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
                     "no DICOM images (files with an image position and pixel data) in " + folder.string());
     std::vector<std::string> series;
     if (!isFolder) {
-        if (!scanner.IsKey(path.string().c_str()) || !scanner.GetValue(path.string().c_str(), kRows))
-            throw Error(path, "not a DICOM image file");
-        const char* uid = scanner.GetValue(path.string().c_str(), kSeriesUid);
+        if (!isKey(path.string()) || !get(path.string(), kRows)) throw Error(path, "not a DICOM image file");
+        const char* uid = get(path.string(), kSeriesUid);
         series = bySeries[uid ? std::string(trim(uid)) : std::string()];
     } else if (bySeries.size() > 1) {
         std::string list;
@@ -484,7 +903,7 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     // Size, orientation and spacing must agree across the series.
     const std::string& first = series.front();
     auto value = [&](const std::string& f, const gdcm::Tag& t) -> std::string {
-        const char* v = scanner.GetValue(f.c_str(), t);
+        const char* v = get(f, t);
         return v ? std::string(trim(v)) : std::string();
     };
     long long rows = 0, cols = 0;
@@ -497,11 +916,11 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
         throw Error(first, "multi-frame DICOM (" + s +
                                " frames in one file) is not supported; a series of "
                                "single-frame slices is");
-    std::vector<double> iop = numbers(scanner.GetValue(first.c_str(), kOrientation));
+    std::vector<double> iop = numbers(get(first, kOrientation));
     if (iop.empty()) iop = {1, 0, 0, 0, 1, 0};
     if (iop.size() != 6 || !std::all_of(iop.begin(), iop.end(), [](double v) { return std::isfinite(v); }))
         throw Error(first, "DICOM ImageOrientationPatient must hold 6 numbers");
-    std::vector<double> pixel = numbers(scanner.GetValue(first.c_str(), kPixelSpacing));
+    std::vector<double> pixel = numbers(get(first, kPixelSpacing));
     if (pixel.empty()) pixel = {1, 1};
     if (pixel.size() != 2 || !(pixel[0] > 0) || !(pixel[1] > 0) || !std::isfinite(pixel[0]) ||
         !std::isfinite(pixel[1]))
@@ -516,13 +935,13 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
             throw Error(f, "DICOM slice is " + value(f, kColumns) + "x" + value(f, kRows) + ", but " +
                                shortName(first) + " is " + value(first, kColumns) + "x" +
                                value(first, kRows));
-        std::vector<double> o = numbers(scanner.GetValue(f.c_str(), kOrientation));
+        std::vector<double> o = numbers(get(f, kOrientation));
         if (o.empty()) o = {1, 0, 0, 0, 1, 0};
         for (size_t i = 0; i < 6; ++i)
             if (o.size() != 6 || !(std::abs(o[i] - iop[i]) < 1e-4))
                 throw Error(f, "DICOM slice orientation differs from " + shortName(first) +
                                    "'s (ImageOrientationPatient): not one series of parallel slices");
-        std::vector<double> p = numbers(scanner.GetValue(f.c_str(), kPosition));
+        std::vector<double> p = numbers(get(f, kPosition));
         if (p.size() != 3 || !std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
             throw Error(f, "DICOM ImagePositionPatient must hold 3 numbers");
         Slice s{f, {p[0], p[1], p[2]}, p[0] * normal[0] + p[1] * normal[1] + p[2] * normal[2]};
@@ -559,74 +978,10 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     std::vector<float> values(perSlice * slices.size());
     bool rescaled = false;
     VoxelType sourceType = VoxelType::Float32;
-    std::vector<char> buffer;
-    for (size_t z = 0; z < slices.size(); ++z) {
-        const std::string& f = slices[z].file;
-        gdcm::ImageReader reader;
-        reader.SetFileName(f.c_str());
-        if (!reader.Read()) throw Error(f, "GDCM cannot read this DICOM slice");
-        const gdcm::Image& image = reader.GetImage();
-        const gdcm::PixelFormat& pf = image.GetPixelFormat();
-        if (image.GetDimension(0) != unsigned(cols) || image.GetDimension(1) != unsigned(rows))
-            throw Error(f, "DICOM pixel data size differs from its Rows / Columns");
-        if (pf.GetSamplesPerPixel() != 1)
-            throw Error(f, "DICOM image has " + std::to_string(pf.GetSamplesPerPixel()) +
-                               " samples per pixel: only grey-scale is supported");
-        const unsigned long length = image.GetBufferLength();
-        const size_t bytes = pf.GetPixelSize();
-        if (bytes == 0 || length != perSlice * bytes)
-            throw Error(f, "DICOM pixel data of " + std::to_string(length) + " bytes do not match " +
-                               std::to_string(cols) + "x" + std::to_string(rows) + " pixels of " +
-                               std::to_string(pf.GetBitsAllocated()) + " bits");
-        buffer.resize(length);
-        if (!image.GetBuffer(buffer.data())) {
-            const char* uid = reader.GetFile().GetHeader().GetDataSetTransferSyntax().GetString();
-            gdcm::UIDs names;
-            std::string syntax = uid ? uid : "?";
-            if (uid && names.SetFromUID(uid) && names.GetName())
-                syntax = std::string(names.GetName()) + ", " + uid;
-            throw Error(f, "cannot decode the DICOM pixel data (transfer syntax " + syntax +
-                               "): GDCM has no working codec for it here, or the data are corrupt");
-        }
-        const auto* src = reinterpret_cast<const unsigned char*>(buffer.data());
-        float* dst = values.data() + z * perSlice;
-        const bool swap = false; // GDCM returns native byte order
-        switch (pf.GetScalarType()) {
-        case gdcm::PixelFormat::UINT8:
-            decodeAs<uint8_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt8;
-            break;
-        case gdcm::PixelFormat::INT8:
-            decodeAs<int8_t>(src, perSlice, swap, dst);
-            break;
-        case gdcm::PixelFormat::UINT16:
-            decodeAs<uint16_t>(src, perSlice, swap, dst), sourceType = VoxelType::UInt16;
-            break;
-        case gdcm::PixelFormat::INT16:
-            decodeAs<int16_t>(src, perSlice, swap, dst), sourceType = VoxelType::Int16;
-            break;
-        case gdcm::PixelFormat::UINT32:
-            decodeAs<uint32_t>(src, perSlice, swap, dst);
-            break;
-        case gdcm::PixelFormat::INT32:
-            decodeAs<int32_t>(src, perSlice, swap, dst);
-            break;
-        case gdcm::PixelFormat::FLOAT32:
-            decodeAs<float>(src, perSlice, swap, dst);
-            break;
-        case gdcm::PixelFormat::FLOAT64:
-            decodeAs<double>(src, perSlice, swap, dst);
-            break;
-        default:
-            throw Error(f, std::string("unsupported DICOM pixel format ") + pf.GetScalarTypeAsString());
-        }
-        const double slope = image.GetSlope(), intercept = image.GetIntercept();
-        if (std::isfinite(slope) && std::isfinite(intercept) && (slope != 1 || intercept != 0)) {
-            rescaled = true;
-            for (size_t i = 0; i < perSlice; ++i)
-                dst[i] = float(double(dst[i]) * slope + intercept);
-        }
-    }
-    buffer = {};
+    std::vector<std::string> ordered;
+    for (const Slice& sl : slices)
+        ordered.push_back(sl.file);
+    decodeSlices(ordered, cols, rows, values, sourceType, rescaled, where);
     if (rescaled) sourceType = VoxelType::Float32;
     requireFinite(values, dims, where);
 

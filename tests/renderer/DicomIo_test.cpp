@@ -3,13 +3,18 @@
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/VolumeIo.h"
 
+#include <cstring>
 #include <fstream>
 #include <gtest/gtest.h>
 #include <iterator>
+#include <optional>
 #include <string>
 
 #ifdef EIGENPACK_WITH_GDCM
+#include "../../renderer/src/DicomIoDetail.h"
+
 #include <gdcmAttribute.h>
+#include <gdcmImageChangeTransferSyntax.h>
 #include <gdcmImageWriter.h>
 #include <gdcmSequenceOfFragments.h>
 #include <gdcmTrace.h>
@@ -38,6 +43,8 @@ struct SliceSpec {
     double slope = 1, intercept = 0;
     std::string series = "1.2.3.4.5";
     bool jpeg2000Garbage = false;
+    gdcm::PixelFormat::ScalarType type = gdcm::PixelFormat::INT16; // of the stored values
+    gdcm::TransferSyntax::TSType syntax = gdcm::TransferSyntax::ExplicitVRLittleEndian;
 };
 
 // Stored value of pixel (column c, row r) of slice k: distinct everywhere.
@@ -52,7 +59,7 @@ void writeSlice(const fs::path& path, const SliceSpec& s, int k) {
     img.SetNumberOfDimensions(2);
     img.SetDimension(0, unsigned(s.cols));
     img.SetDimension(1, unsigned(s.rows));
-    img.SetPixelFormat(gdcm::PixelFormat::INT16);
+    img.SetPixelFormat(gdcm::PixelFormat(s.type));
     img.SetPhotometricInterpretation(gdcm::PhotometricInterpretation::MONOCHROME2);
     img.SetSpacing(0, s.pixelSpacing[1]);
     img.SetSpacing(1, s.pixelSpacing[0]);
@@ -72,14 +79,24 @@ void writeSlice(const fs::path& path, const SliceSpec& s, int k) {
         pixels.SetValue(*frags);
         img.SetTransferSyntax(gdcm::TransferSyntax::JPEG2000Lossless);
     } else {
-        std::vector<int16_t> v;
+        // The stored values in the pixel type's bytes (little endian; 8 bit: modulo 256).
+        const size_t bytes = img.GetPixelFormat().GetPixelSize();
+        std::vector<char> v;
         for (int r = 0; r < s.rows; ++r)
             for (int c = 0; c < s.cols; ++c)
-                v.push_back(stored(c, r, k));
-        pixels.SetByteValue(reinterpret_cast<const char*>(v.data()), uint32_t(v.size() * 2));
+                for (size_t b = 0; b < bytes; ++b)
+                    v.push_back(char(b < 2 ? (uint16_t(stored(c, r, k)) >> (8 * b)) & 0xff : 0));
+        pixels.SetByteValue(v.data(), uint32_t(v.size()));
         img.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
     }
     img.SetDataElement(pixels);
+    if (!s.jpeg2000Garbage && s.syntax != gdcm::TransferSyntax::ExplicitVRLittleEndian) {
+        gdcm::ImageChangeTransferSyntax change;
+        change.SetTransferSyntax(gdcm::TransferSyntax(s.syntax));
+        change.SetInput(img);
+        ASSERT_TRUE(change.Change()) << path;
+        w.SetImage(change.GetOutput());
+    }
     gdcm::DataSet& ds = w.GetFile().GetDataSet();
     gdcm::Attribute<0x0008, 0x0016> sopClass = {"1.2.840.10008.5.1.4.1.1.2"}; // CT Image Storage
     ds.Replace(sopClass.GetAsDataElement());
@@ -249,6 +266,186 @@ TEST(DicomIoErrors, FuzzRegressionsAreErrorsNotCrashes) {
     }
     EXPECT_GE(inputs, 10);
     EXPECT_GE(refused, inputs - 2); // at most the two that load after their fix
+}
+
+// [SECTION] The child process that runs GDCM (DicomIo.cpp, docs/reliability.md)
+
+namespace {
+
+using dicomio::testing::ChildFault;
+using dicomio::testing::Decode;
+
+// Restores the default path and clears any fault when a test ends, passed or not.
+struct ChildHooks {
+    ~ChildHooks() {
+        dicomio::testing::setChildFault(ChildFault::None);
+        dicomio::testing::setChildTimeoutMs(0);
+        dicomio::testing::setDecode(Decode::FromEnvironment);
+    }
+};
+
+// What a load gives: the volume, or the error's text.
+struct Outcome {
+    std::optional<Volume> volume;
+    std::string error;
+};
+Outcome loadThrough(Decode decode, const fs::path& path) {
+    dicomio::testing::setDecode(decode);
+    Outcome out;
+    try {
+        out.volume = loadDicomSeries(path);
+    } catch (const Error& e) {
+        out.error = e.what();
+    }
+    dicomio::testing::setDecode(Decode::FromEnvironment);
+    return out;
+}
+
+// Bit for bit: dims, spacing, voxels, raw range, window, histogram, type, name.
+void expectSameOutcome(const Outcome& a, const Outcome& b, const std::string& what) {
+    ASSERT_EQ(a.volume.has_value(), b.volume.has_value()) << what << ": " << a.error << " | " << b.error;
+    EXPECT_EQ(a.error, b.error) << what;
+    if (!a.volume) return;
+    const Volume &x = *a.volume, &y = *b.volume;
+    EXPECT_EQ(x.dims, y.dims) << what;
+    EXPECT_EQ(std::memcmp(x.spacing.data(), y.spacing.data(), sizeof x.spacing), 0) << what;
+    ASSERT_EQ(x.data.size(), y.data.size()) << what;
+    EXPECT_EQ(std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float)), 0) << what;
+    EXPECT_EQ(std::memcmp(x.sourceRange.data(), y.sourceRange.data(), sizeof x.sourceRange), 0) << what;
+    EXPECT_EQ(x.window.low, y.window.low) << what;
+    EXPECT_EQ(x.window.high, y.window.high) << what;
+    EXPECT_EQ(x.histogram, y.histogram) << what;
+    EXPECT_EQ(x.sourceType, y.sourceType) << what;
+    EXPECT_EQ(x.name, y.name) << what;
+}
+
+} // namespace
+
+// Valid series in every syntax and pixel type the seeds cover (explicit and implicit VR little
+// endian, RLE Lossless; 8 and 16 bit, signed and unsigned; rescaled or not): the child's volume is
+// the in-process volume bit for bit. And the errors GDCM's side reports without crashing (JPEG 2000
+// it cannot decode, a slice of another size) reach the user word for word either way.
+TEST(DicomIo, ChildProcessGivesTheInProcessVolumeBitForBit) {
+    ChildHooks hooks;
+    struct Case {
+        const char* name;
+        gdcm::PixelFormat::ScalarType type;
+        gdcm::TransferSyntax::TSType syntax;
+        double slope, intercept;
+    };
+    const Case cases[] = {
+        {"explicit_int16", gdcm::PixelFormat::INT16, gdcm::TransferSyntax::ExplicitVRLittleEndian, 2, -1024},
+        {"implicit_int16", gdcm::PixelFormat::INT16, gdcm::TransferSyntax::ImplicitVRLittleEndian, 2, -1024},
+        {"rle_int16", gdcm::PixelFormat::INT16, gdcm::TransferSyntax::RLELossless, 2, -1024},
+        {"explicit_uint16", gdcm::PixelFormat::UINT16, gdcm::TransferSyntax::ExplicitVRLittleEndian, 1, 0},
+        {"rle_uint16", gdcm::PixelFormat::UINT16, gdcm::TransferSyntax::RLELossless, 1, 0},
+        {"explicit_uint8", gdcm::PixelFormat::UINT8, gdcm::TransferSyntax::ExplicitVRLittleEndian, 1, 0},
+        {"implicit_uint8", gdcm::PixelFormat::UINT8, gdcm::TransferSyntax::ImplicitVRLittleEndian, 0.5, 3},
+        {"rle_uint8", gdcm::PixelFormat::UINT8, gdcm::TransferSyntax::RLELossless, 1, 0},
+    };
+    for (const Case& c : cases) {
+        const fs::path dir = axialSeries(test::tempDir() / "same" / c.name, 4, [&](SliceSpec& s, int) {
+            s.cols = 8, s.rows = 6;
+            s.type = c.type, s.syntax = c.syntax, s.slope = c.slope, s.intercept = c.intercept;
+        });
+        const Outcome inProcess = loadThrough(Decode::InProcess, dir),
+                      child = loadThrough(Decode::Child, dir);
+        ASSERT_TRUE(child.volume) << c.name << ": " << child.error;
+        EXPECT_EQ(child.volume->dims, (std::array<int, 3>{8, 4, 6})) << c.name;
+        expectSameOutcome(inProcess, child, c.name);
+        // Not a constant: the volume holds the stored values.
+        EXPECT_LT(child.volume->sourceRange[0], child.volume->sourceRange[1]) << c.name;
+    }
+    // One slice of garbage JPEG 2000 (GDCM refuses it without crashing), one of another size.
+    const fs::path jp2 = axialSeries(test::tempDir() / "same" / "jp2", 3,
+                                     [](SliceSpec& s, int k) { s.jpeg2000Garbage = k == 1; });
+    const Outcome jp2Child = loadThrough(Decode::Child, jp2);
+    EXPECT_NE(jp2Child.error.find("cannot decode the DICOM pixel data (transfer syntax JPEG 2000"),
+              std::string::npos)
+        << jp2Child.error;
+    expectSameOutcome(loadThrough(Decode::InProcess, jp2), jp2Child, "jp2");
+    const fs::path sizes = axialSeries(test::tempDir() / "same" / "sizes", 3,
+                                       [](SliceSpec& s, int k) { s.cols = k == 2 ? 5 : 4; });
+    expectSameOutcome(loadThrough(Decode::InProcess, sizes), loadThrough(Decode::Child, sizes), "sizes");
+}
+
+// Every fuzz regression input gives the same outcome (volume or error text) through both paths.
+TEST(DicomIoErrors, FuzzRegressionsGiveTheSameOutcomeInTheChild) {
+    ChildHooks hooks;
+    const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
+    int inputs = 0;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+        std::ifstream in(e.path(), std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+        const fs::path folder = test::tempDir() / ("same-regression-" + std::to_string(inputs++));
+        fs::create_directories(folder);
+        const std::string marker = "\n--SLICE--\n";
+        const size_t cut = bytes.find(marker);
+        std::ofstream(folder / "a.dcm", std::ios::binary) << bytes.substr(0, cut);
+        if (cut != std::string::npos)
+            std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
+        const fs::path path = cut == std::string::npos ? folder / "a.dcm" : folder;
+        expectSameOutcome(loadThrough(Decode::InProcess, path), loadThrough(Decode::Child, path),
+                          e.path().filename().string());
+    }
+    EXPECT_GE(inputs, 10);
+}
+
+// Containment: the child crashes (abort after printing a line, as a failed assertion does; a
+// segfault), exits non-zero, sends half a record, claims a 4 GiB value or message, or hangs --
+// during the header scan of one file or the decode of one slice. Each time the load is an error
+// naming that file and what happened, this process lives on, and the next load of the same series
+// works.
+TEST(DicomIoErrors, ChildCrashIsAnErrorNamingTheFile) {
+    ChildHooks hooks;
+    dicomio::testing::setDecode(Decode::Child);
+    // Slice k is file IM((7k + 3) % 4): position order 0..3 is IM3, IM2, IM1, IM0; the scan reads
+    // the files in name order (IM0, IM1, IM2, IM3).
+    const fs::path dir = axialSeries(test::tempDir() / "crash", 4);
+    const Volume good = loadDicomSeries(dir);
+    struct Case {
+        ChildFault fault;
+        bool inScan;
+        size_t index;
+        std::vector<std::string> expected;
+    };
+    const std::string inHeader = "while reading this file's header";
+    const Case cases[] = {
+        {ChildFault::Abort,
+         false,
+         1,
+         {"IM2: ", "crashed on this slice (signal 6, SIGABRT", "it printed", "failed."}},
+        {ChildFault::Segfault, false, 3, {"IM0: ", "crashed on this slice (signal 11, SIGSEGV)"}},
+        {ChildFault::ExitNonZero, false, 0, {"IM3: ", "failed on this slice (exit status 3)"}},
+        {ChildFault::CutShort, false, 2, {"IM1: ", "ended on this slice without its result (exit status 0)"}},
+        {ChildFault::Oversized, false, 1, {"IM2: ", "sent a message of 4294967294 bytes (at most 4096)"}},
+        {ChildFault::Hang, false, 0, {"IM3: ", "made no progress for 0.3 s on this slice (stopped)"}},
+        {ChildFault::Abort, true, 2, {"IM2: ", "crashed " + inHeader + " (signal 6, SIGABRT"}},
+        {ChildFault::Segfault, true, 0, {"IM0: ", "crashed " + inHeader + " (signal 11, SIGSEGV)"}},
+        {ChildFault::CutShort, true, 3, {"IM3: ", "ended " + inHeader + " without its result"}},
+        {ChildFault::Oversized, true, 1, {"IM1: ", "sent a header value of 4294967294 bytes (at most 1024)"}},
+        {ChildFault::Hang, true, 1, {"IM1: ", "made no progress for 0.3 s " + inHeader}},
+    };
+    for (const Case& c : cases) {
+        dicomio::testing::setChildTimeoutMs(c.fault == ChildFault::Hang ? 300 : 0);
+        dicomio::testing::setChildFault(c.fault, c.inScan, c.index);
+        std::vector<std::string> parts = c.expected;
+        parts[0] = (dir / parts[0]).string(); // "<folder>/IMn: ": the file, at the message's start
+        try {
+            (void)loadDicomSeries(dir);
+            ADD_FAILURE() << "no error for fault " << int(c.fault) << (c.inScan ? " in the scan" : "");
+        } catch (const Error& e) {
+            const std::string what = e.what();
+            EXPECT_EQ(what.rfind(parts[0], 0), 0u) << what;
+            for (const std::string& p : parts)
+                EXPECT_NE(what.find(p), std::string::npos) << "expected '" << p << "' in: " << what;
+            EXPECT_EQ(what.find('\n'), std::string::npos) << what; // one line
+        }
+        dicomio::testing::setChildFault(ChildFault::None);
+        dicomio::testing::setChildTimeoutMs(0);
+        const Volume again = loadDicomSeries(dir);
+        EXPECT_EQ(again.data, good.data);
+    }
 }
 
 #endif

@@ -1,0 +1,172 @@
+#include "ChildProcess.h"
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <fcntl.h>
+#include <poll.h>
+#include <stdexcept>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+// Set by a sanitizer runtime where one is linked (libFuzzer registers a death callback through it
+// that writes the current input as a crash file); absent otherwise.
+extern "C" void __sanitizer_set_death_callback(void (*callback)(void)) __attribute__((weak));
+
+namespace eigenpack::detail {
+
+namespace {
+
+constexpr int kCrashSignals[] = {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGTRAP, SIGSYS, SIGPIPE};
+constexpr int kChildPipeFd = 3;
+constexpr rlim_t kStderrLimit = rlim_t(1) << 20;
+
+// Runs in the child between fork and work: only system calls.
+void prepareChild(int writeFd, int stderrFd) {
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    sigemptyset(&dfl.sa_mask);
+    sigset_t unblock;
+    sigemptyset(&unblock);
+    for (int s : kCrashSignals) {
+        sigaction(s, &dfl, nullptr);
+        sigaddset(&unblock, s);
+    }
+    sigprocmask(SIG_UNBLOCK, &unblock, nullptr);
+    // A child that writes more than the limit to its stderr capture gets EFBIG, not SIGXFSZ.
+    struct sigaction ign {};
+    ign.sa_handler = SIG_IGN;
+    sigemptyset(&ign.sa_mask);
+    sigaction(SIGXFSZ, &ign, nullptr);
+    if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
+    if (stderrFd >= 0) {
+        const struct rlimit limit { kStderrLimit, kStderrLimit };
+        setrlimit(RLIMIT_FSIZE, &limit);
+        dup2(stderrFd, STDERR_FILENO);
+    }
+    if (writeFd != kChildPipeFd) dup2(writeFd, kChildPipeFd);
+#if defined(__linux__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 34))
+    close_range(kChildPipeFd + 1, ~0U, 0);
+#else
+    if (stderrFd > kChildPipeFd) close(stderrFd);
+    if (writeFd != kChildPipeFd) close(writeFd);
+#endif
+}
+
+std::string lastLineOf(int fd) {
+    struct stat st {};
+    if (fd < 0 || fstat(fd, &st) != 0 || st.st_size <= 0) return {};
+    const off_t size = st.st_size, from = size > 4096 ? size - 4096 : 0;
+    std::string text(size_t(size - from), '\0');
+    const ssize_t got = pread(fd, text.data(), text.size(), from);
+    text.resize(got > 0 ? size_t(got) : 0);
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' '))
+        text.pop_back();
+    const size_t start = text.find_last_of('\n');
+    std::string line = start == std::string::npos ? text : text.substr(start + 1);
+    for (char& c : line)
+        if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+    if (line.size() > 240) line = line.substr(0, 237) + "...";
+    return line;
+}
+
+} // namespace
+
+ChildProcess::ChildProcess(const std::function<void(int fd)>& work) {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0)
+        throw std::runtime_error(std::string("cannot create a pipe: ") + std::strerror(errno));
+#ifdef __linux__
+    mStderr = memfd_create("eigenpack-child-stderr", MFD_CLOEXEC); // -1: not captured
+#endif
+    const pid_t pid = fork();
+    if (pid < 0) {
+        const int e = errno;
+        close(fds[0]);
+        close(fds[1]);
+        if (mStderr >= 0) close(mStderr);
+        throw std::runtime_error(std::string("cannot start a child process: ") + std::strerror(e));
+    }
+    if (pid == 0) {
+        close(fds[0]);
+        prepareChild(fds[1], mStderr);
+        try {
+            work(kChildPipeFd);
+        } catch (...) {
+            _exit(kWorkThrewStatus);
+        }
+        _exit(0);
+    }
+    mPid = pid;
+    mRead = fds[0];
+    close(fds[1]);
+}
+
+ChildProcess::~ChildProcess() {
+    if (!mReaped) wait(true);
+    if (mStderr >= 0) close(mStderr);
+}
+
+ChildProcess::ReadResult ChildProcess::read(void* out, size_t n, int timeoutMs) {
+    auto* p = static_cast<unsigned char*>(out);
+    while (n > 0) {
+        if (mRead < 0) return ReadResult::Ended;
+        struct pollfd pfd {
+            mRead, POLLIN, 0
+        };
+        const int ready = poll(&pfd, 1, timeoutMs);
+        if (ready < 0 && errno == EINTR) continue;
+        if (ready == 0) return ReadResult::TimedOut;
+        if (ready < 0) return ReadResult::Ended;
+        const ssize_t got = ::read(mRead, p, n);
+        if (got < 0 && errno == EINTR) continue;
+        if (got <= 0) return ReadResult::Ended;
+        p += got;
+        n -= size_t(got);
+    }
+    return ReadResult::Ok;
+}
+
+ChildProcess::Exit ChildProcess::wait(bool kill) {
+    if (mReaped) return mExit;
+    if (kill) ::kill(mPid, SIGKILL);
+    // Closed first: a child still writing then gets SIGPIPE instead of blocking this wait.
+    if (mRead >= 0) close(mRead);
+    mRead = -1;
+    int status = 0;
+    while (waitpid(mPid, &status, 0) < 0 && errno == EINTR) {
+    }
+    mReaped = true;
+    mExit.signaled = WIFSIGNALED(status);
+    mExit.code = mExit.signaled ? WTERMSIG(status) : WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    mExit.lastLine = lastLineOf(mStderr);
+    return mExit;
+}
+
+std::string ChildProcess::describe(const Exit& exit) {
+    if (!exit.signaled) return "exit status " + std::to_string(exit.code);
+    std::string text = "signal " + std::to_string(exit.code);
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 32))
+    if (const char* name = sigabbrev_np(exit.code)) text += std::string(", SIG") + name;
+#else
+    if (const char* name = strsignal(exit.code)) text += std::string(", ") + name;
+#endif
+    return text;
+}
+
+bool writeAll(int fd, const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    while (n > 0) {
+        const ssize_t put = ::write(fd, p, n);
+        if (put < 0 && errno == EINTR) continue;
+        if (put <= 0) return false;
+        p += put;
+        n -= size_t(put);
+    }
+    return true;
+}
+
+} // namespace eigenpack::detail
