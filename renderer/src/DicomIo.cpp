@@ -608,6 +608,7 @@ std::atomic<int> gFaultKind{int(dicomio::testing::ChildFault::None)};
 std::atomic<bool> gFaultInScan{false};
 std::atomic<size_t> gFaultIndex{0};
 std::atomic<int> gTimeoutMs{0};
+std::atomic<bool> gSkipStructureCheck{false};
 
 bool decodeInProcess() {
     using dicomio::testing::Decode;
@@ -835,6 +836,9 @@ void setChildFault(ChildFault fault, bool inScan, size_t index) {
 void setChildTimeoutMs(int ms) {
     gTimeoutMs = ms;
 }
+void setSkipStructureCheck(bool skip) {
+    gSkipStructureCheck = skip;
+}
 } // namespace dicomio::testing
 
 Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
@@ -853,8 +857,10 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     if (ec) throw Error(folder, "cannot list the DICOM folder: " + ec.message());
     std::sort(files.begin(), files.end());
     std::string why;
-    if (!isFolder && !plausibleDicomFile(path.string(), why)) throw Error(path, "not a DICOM file: " + why);
-    std::erase_if(files, [&](const std::string& f) { return !plausibleDicomFile(f, why); });
+    const bool check = !gSkipStructureCheck.load();
+    if (check && !isFolder && !plausibleDicomFile(path.string(), why))
+        throw Error(path, "not a DICOM file: " + why);
+    if (check) std::erase_if(files, [&](const std::string& f) { return !plausibleDicomFile(f, why); });
 
     std::map<std::string, ScannedFile> scanned;
     {

@@ -21,4 +21,8 @@ void setChildFault(ChildFault fault, bool inScan = false, size_t index = 0);
 // How long the parent waits for a byte from the child (0: the default, 60 s).
 void setChildTimeoutMs(int ms);
 
+// Hands every file to GDCM without the structural check (plausibleDicomFile): the inputs that
+// crash GDCM itself then reach it, to show the child contains them. Never safe in-process.
+void setSkipStructureCheck(bool skip);
+
 } // namespace eigenpack::dicomio::testing

@@ -281,6 +281,7 @@ struct ChildHooks {
         dicomio::testing::setChildFault(ChildFault::None);
         dicomio::testing::setChildTimeoutMs(0);
         dicomio::testing::setDecode(Decode::FromEnvironment);
+        dicomio::testing::setSkipStructureCheck(false);
     }
 };
 
@@ -446,6 +447,47 @@ TEST(DicomIoErrors, ChildCrashIsAnErrorNamingTheFile) {
         const Volume again = loadDicomSeries(dir);
         EXPECT_EQ(again.data, good.data);
     }
+}
+
+// The real thing: the fuzz regression inputs handed to GDCM without the structural check that
+// keeps them from it, in the child. GDCM asserts (or reads out of bounds) on them: each load is an
+// error naming a file of the input's folder -- most of them "crashed ... SIGABRT" with GDCM's
+// assertion in the message -- and this process lives on to load a valid series afterwards.
+// (Without the child, this test dies at its first input.)
+TEST(DicomIoErrors, GdcmCrashesOnUncheckedInputsAreContained) {
+    ChildHooks hooks;
+    dicomio::testing::setDecode(Decode::Child);
+    dicomio::testing::setSkipStructureCheck(true);
+    const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
+    int inputs = 0, crashed = 0, asserted = 0;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+        // GDCM zeroes 805 MB for this one without the check: slow, not a crash.
+        if (e.path().filename().string().find("805MB") != std::string::npos) continue;
+        std::ifstream in(e.path(), std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+        const fs::path folder = test::tempDir() / ("unchecked-" + std::to_string(inputs++));
+        fs::create_directories(folder);
+        const std::string marker = "\n--SLICE--\n";
+        const size_t cut = bytes.find(marker);
+        std::ofstream(folder / "a.dcm", std::ios::binary) << bytes.substr(0, cut);
+        if (cut != std::string::npos)
+            std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
+        try {
+            (void)loadDicomSeries(cut == std::string::npos ? folder / "a.dcm" : folder);
+        } catch (const Error& err) {
+            const std::string what = err.what();
+            EXPECT_EQ(what.rfind(folder.string(), 0), 0u) << e.path() << ": " << what;
+            EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+            if (what.find("the DICOM decoder (GDCM) crashed") != std::string::npos) ++crashed;
+            if (what.find("Assertion") != std::string::npos) ++asserted;
+        }
+    }
+    dicomio::testing::setSkipStructureCheck(false);
+    EXPECT_GE(inputs, 10);
+    EXPECT_GE(crashed, inputs / 2) << crashed << " of " << inputs << " crashed GDCM";
+    EXPECT_GE(asserted, 1);
+    const fs::path valid = axialSeries(test::tempDir() / "after", 3);
+    EXPECT_EQ(loadDicomSeries(valid).dims, (std::array<int, 3>{4, 3, 3}));
 }
 
 #endif
