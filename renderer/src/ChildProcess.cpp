@@ -1,5 +1,6 @@
 #include "ChildProcess.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -82,6 +83,11 @@ ChildProcess::ChildProcess(const std::function<void(int fd)>& work) {
 #ifdef __linux__
     mStderr = memfd_create("eigenpack-child-stderr", MFD_CLOEXEC); // -1: not captured
 #endif
+#ifdef F_SETPIPE_SZ
+    // 1 MiB (Linux's default limit for a process) instead of 64 KiB: the child blocks on a full
+    // pipe, and waits for the parent's next time slice, 16 times less often.
+    fcntl(fds[1], F_SETPIPE_SZ, 1 << 20); // a failure leaves the default
+#endif
     const pid_t pid = fork();
     if (pid < 0) {
         const int e = errno;
@@ -113,6 +119,12 @@ ChildProcess::~ChildProcess() {
 ChildProcess::ReadResult ChildProcess::read(void* out, size_t n, int timeoutMs) {
     auto* p = static_cast<unsigned char*>(out);
     while (n > 0) {
+        if (mBegin < mEnd) { // what an earlier read took in
+            const size_t take = std::min(n, mEnd - mBegin);
+            std::memcpy(p, mBuffer.get() + mBegin, take);
+            mBegin += take, p += take, n -= take;
+            continue;
+        }
         if (mRead < 0) return ReadResult::Ended;
         struct pollfd pfd {
             mRead, POLLIN, 0
@@ -121,11 +133,19 @@ ChildProcess::ReadResult ChildProcess::read(void* out, size_t n, int timeoutMs) 
         if (ready < 0 && errno == EINTR) continue;
         if (ready == 0) return ReadResult::TimedOut;
         if (ready < 0) return ReadResult::Ended;
-        const ssize_t got = ::read(mRead, p, n);
+        // Large reads go straight to `out`; small ones through the buffer, as much as is there.
+        const bool direct = n >= kBufferBytes;
+        if (!direct && !mBuffer) mBuffer = std::make_unique<unsigned char[]>(kBufferBytes);
+        const ssize_t got = ::read(mRead, direct ? p : mBuffer.get(), direct ? n : kBufferBytes);
         if (got < 0 && errno == EINTR) continue;
         if (got <= 0) return ReadResult::Ended;
-        p += got;
-        n -= size_t(got);
+        if (direct) {
+            p += got;
+            n -= size_t(got);
+        } else {
+            mBegin = 0;
+            mEnd = size_t(got);
+        }
     }
     return ReadResult::Ok;
 }

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <string>
 #include <sys/types.h>
 
@@ -49,6 +50,10 @@ class ChildProcess {
     static std::string describe(const Exit& exit);
 
   private:
+    // Bytes read from the pipe but not yet asked for: the records are small, read in one go.
+    static constexpr size_t kBufferBytes = size_t(1) << 16;
+    std::unique_ptr<unsigned char[]> mBuffer;
+    size_t mBegin = 0, mEnd = 0;
     pid_t mPid = -1;
     int mRead = -1;   // the pipe's read end
     int mStderr = -1; // the child's stderr capture (-1: the child writes to the parent's stderr)

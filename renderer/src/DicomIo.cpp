@@ -767,6 +767,7 @@ void decodeSlices(const std::vector<std::string>& files, long long cols, long lo
     const size_t perSlice = size_t(cols) * size_t(rows);
     DecodedSlice s;
     if (decodeInProcess()) {
+        values.assign(perSlice * files.size(), 0.0f);
         for (size_t z = 0; z < files.size(); ++z) {
             decodeSlice(files[z], cols, rows, s);
             if (!s.problem.empty()) throw Error(files[z], s.problem);
@@ -789,6 +790,9 @@ void decodeSlices(const std::vector<std::string>& files, long long cols, long lo
             }
         },
         where);
+    // Allocated after the fork: memory the parent writes while the child lives costs a copy-on-write
+    // fault per page if it existed at the fork (a 64 MiB volume: about 10 times the decode itself).
+    values.assign(perSlice * files.size(), 0.0f);
     const std::string during = "on this slice";
     for (size_t z = 0; z < files.size(); ++z) {
         const std::string& f = files[z];
@@ -979,9 +983,8 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
         sliceSpacing = median;
     }
     std::array<int, 3> dims = checkDims({cols, rows, (long long)slices.size()}, where);
-    const size_t perSlice = size_t(cols) * size_t(rows);
 
-    std::vector<float> values(perSlice * slices.size());
+    std::vector<float> values; // allocated by decodeSlices
     bool rescaled = false;
     VoxelType sourceType = VoxelType::Float32;
     std::vector<std::string> ordered;

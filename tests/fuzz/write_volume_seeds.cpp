@@ -55,6 +55,29 @@ void vdbSeeds(const fs::path& dir) {
     openvdb::FloatGrid::Ptr half = eigenpack::test::smokeGrid("density", {6, 0, 0}, {4, 2, 2}, 1);
     half->setSaveFloatAsHalf(true);
     writeVdb(dir / "density_half.vdb", {half}, openvdb::io::COMPRESS_ACTIVE_MASK);
+    // Zip and blosc blocks of float and half-float values. OpenVDB compresses a grid's values only
+    // when it is not a fog volume (Archive::setGridCompression): density_zip above has the active
+    // mask alone, so these are of unknown class. (The structural check decodes both kinds of
+    // block, renderer/src/VdbPrecheck.cpp; two of fuzz_volume_vdb's findings came only from such
+    // seeds, docs/reliability.md.)
+    struct Compressed {
+        const char* name;
+        uint32_t compression;
+        bool half;
+    };
+    for (const Compressed& c :
+         {Compressed{"values_zip.vdb", openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK, false},
+          Compressed{"values_blosc.vdb", openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK,
+                     false},
+          Compressed{"values_zip_half.vdb", openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK,
+                     true},
+          Compressed{"values_blosc_half.vdb", openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK,
+                     true}}) {
+        openvdb::FloatGrid::Ptr g = eigenpack::test::smokeGrid("density", {0, 0, 0}, {5, 4, 3}, 1);
+        g->setGridClass(openvdb::GRID_UNKNOWN);
+        g->setSaveFloatAsHalf(c.half);
+        writeVdb(dir / c.name, {g}, c.compression);
+    }
     // No "density": the single float grid is taken; beside it a vector grid.
     openvdb::Vec3SGrid::Ptr vel = openvdb::Vec3SGrid::create();
     vel->setName("vel");

@@ -3,10 +3,15 @@
 #include "eigenpack/player/Error.h"
 #include "eigenpack/renderer/VolumeIo.h"
 
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <gtest/gtest.h>
 #include <iterator>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -488,6 +493,41 @@ TEST(DicomIoErrors, GdcmCrashesOnUncheckedInputsAreContained) {
     EXPECT_GE(asserted, 1);
     const fs::path valid = axialSeries(test::tempDir() / "after", 3);
     EXPECT_EQ(loadDicomSeries(valid).dims, (std::array<int, 3>{4, 3, 3}));
+}
+
+// The child's cost (docs/reliability.md, "The DICOM decoder in a child process"): a 256-slice
+// series of 256 x 256 int16 slices (explicit VR, 32 MiB of pixels) loaded through both paths, runs
+// interleaved, with the process holding `EIGENPACK_DICOM_BENCH_BALLAST_MB` (default 0) of touched
+// memory (a studio with volumes open: fork copies the page tables). A measurement, not a test:
+//   build/tests/renderer_tests --gtest_also_run_disabled_tests --gtest_filter='DicomIoBench.*'
+TEST(DicomIoBench, DISABLED_ChildAgainstInProcess) {
+    ChildHooks hooks;
+    const int slices = 256, size = 256;
+    const fs::path dir = axialSeries(test::tempDir() / "bench", slices,
+                                     [&](SliceSpec& s, int) { s.cols = size, s.rows = size; });
+    const char* ballastEnv = std::getenv("EIGENPACK_DICOM_BENCH_BALLAST_MB");
+    std::vector<char> ballast(size_t(ballastEnv ? std::atoi(ballastEnv) : 0) << 20);
+    for (size_t i = 0; i < ballast.size(); i += 4096)
+        ballast[i] = char(i >> 12);
+    std::map<std::string, std::vector<double>> ms;
+    std::vector<float> reference;
+    for (int run = 0; run < 5; ++run)
+        for (Decode d : {Decode::InProcess, Decode::Child}) {
+            dicomio::testing::setDecode(d);
+            const auto t0 = std::chrono::steady_clock::now();
+            const Volume v = loadDicomSeries(dir);
+            const double t =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            ms[d == Decode::Child ? "child" : "in-process"].push_back(t);
+            if (reference.empty()) reference = v.data;
+            ASSERT_EQ(v.data, reference);
+        }
+    for (auto& [name, t] : ms) {
+        std::sort(t.begin(), t.end());
+        std::printf("DicomIoBench: %s: %d x %d x %d int16, ballast %zu MiB: median %.1f ms, min %.1f, max "
+                    "%.1f (5 runs)\n",
+                    name.c_str(), size, size, slices, ballast.size() >> 20, t[2], t[0], t[4]);
+    }
 }
 
 #endif
