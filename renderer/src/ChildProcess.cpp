@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
 #include <stdexcept>
 #include <sys/mman.h>
 #include <sys/resource.h>
@@ -22,11 +23,11 @@ namespace eigenpack::detail {
 namespace {
 
 constexpr int kCrashSignals[] = {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGTRAP, SIGSYS, SIGPIPE};
-constexpr int kChildPipeFd = 3;
+constexpr int kChildInFd = 3, kChildOutFd = 4;
 constexpr rlim_t kStderrLimit = rlim_t(1) << 20;
 
 // Runs in the child between fork and work: only system calls.
-void prepareChild(int writeFd, int stderrFd) {
+void prepareChild(int readFd, int writeFd, int stderrFd) {
     struct sigaction dfl {};
     dfl.sa_handler = SIG_DFL;
     sigemptyset(&dfl.sa_mask);
@@ -48,12 +49,15 @@ void prepareChild(int writeFd, int stderrFd) {
         setrlimit(RLIMIT_FSIZE, &limit);
         dup2(stderrFd, STDERR_FILENO);
     }
-    if (writeFd != kChildPipeFd) dup2(writeFd, kChildPipeFd);
+    // The two pipe ends to 3 and 4 (copied above 10 first: one may sit on the other's number).
+    const int in = fcntl(readFd, F_DUPFD, 10), out = fcntl(writeFd, F_DUPFD, 10);
+    dup2(in, kChildInFd);
+    dup2(out, kChildOutFd);
 #if defined(__linux__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 34))
-    close_range(kChildPipeFd + 1, ~0U, 0);
+    close_range(kChildOutFd + 1, ~0U, 0);
 #else
-    if (stderrFd > kChildPipeFd) close(stderrFd);
-    if (writeFd != kChildPipeFd) close(writeFd);
+    for (int fd : {in, out, readFd, writeFd, stderrFd})
+        if (fd > kChildOutFd) close(fd);
 #endif
 }
 
@@ -76,39 +80,47 @@ std::string lastLineOf(int fd) {
 
 } // namespace
 
-ChildProcess::ChildProcess(const std::function<void(int fd)>& work) {
-    int fds[2];
-    if (pipe2(fds, O_CLOEXEC) != 0)
+ChildProcess::ChildProcess(const std::function<void(int in, int out)>& work) {
+    int results[2], requests[2];
+    if (pipe2(results, O_CLOEXEC) != 0)
         throw std::runtime_error(std::string("cannot create a pipe: ") + std::strerror(errno));
-#ifdef __linux__
-    mStderr = memfd_create("eigenpack-child-stderr", MFD_CLOEXEC); // -1: not captured
-#endif
+    if (pipe2(requests, O_CLOEXEC) != 0) {
+        const int e = errno;
+        close(results[0]);
+        close(results[1]);
+        throw std::runtime_error(std::string("cannot create a pipe: ") + std::strerror(e));
+    }
 #ifdef F_SETPIPE_SZ
     // 1 MiB (Linux's default limit for a process) instead of 64 KiB: the child blocks on a full
     // pipe, and waits for the parent's next time slice, 16 times less often.
-    fcntl(fds[1], F_SETPIPE_SZ, 1 << 20); // a failure leaves the default
+    fcntl(results[1], F_SETPIPE_SZ, 1 << 20); // a failure leaves the default
+#endif
+#ifdef __linux__
+    mStderr = memfd_create("eigenpack-child-stderr", MFD_CLOEXEC); // -1: not captured
 #endif
     const pid_t pid = fork();
     if (pid < 0) {
         const int e = errno;
-        close(fds[0]);
-        close(fds[1]);
-        if (mStderr >= 0) close(mStderr);
+        for (int fd : {results[0], results[1], requests[0], requests[1], mStderr})
+            if (fd >= 0) close(fd);
         throw std::runtime_error(std::string("cannot start a child process: ") + std::strerror(e));
     }
     if (pid == 0) {
-        close(fds[0]);
-        prepareChild(fds[1], mStderr);
+        close(results[0]);
+        close(requests[1]);
+        prepareChild(requests[0], results[1], mStderr);
         try {
-            work(kChildPipeFd);
+            work(kChildInFd, kChildOutFd);
         } catch (...) {
             _exit(kWorkThrewStatus);
         }
         _exit(0);
     }
     mPid = pid;
-    mRead = fds[0];
-    close(fds[1]);
+    mRead = results[0];
+    mWrite = requests[1];
+    close(results[1]);
+    close(requests[0]);
 }
 
 ChildProcess::~ChildProcess() {
@@ -153,9 +165,11 @@ ChildProcess::ReadResult ChildProcess::read(void* out, size_t n, int timeoutMs) 
 ChildProcess::Exit ChildProcess::wait(bool kill) {
     if (mReaped) return mExit;
     if (kill) ::kill(mPid, SIGKILL);
-    // Closed first: a child still writing then gets SIGPIPE instead of blocking this wait.
+    // Closed first: a child still writing then gets SIGPIPE, one waiting for a request the end of
+    // the file, instead of blocking this wait.
     if (mRead >= 0) close(mRead);
-    mRead = -1;
+    if (mWrite >= 0) close(mWrite);
+    mRead = mWrite = -1;
     int status = 0;
     while (waitpid(mPid, &status, 0) < 0 && errno == EINTR) {
     }
@@ -164,6 +178,27 @@ ChildProcess::Exit ChildProcess::wait(bool kill) {
     mExit.code = mExit.signaled ? WTERMSIG(status) : WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     mExit.lastLine = lastLineOf(mStderr);
     return mExit;
+}
+
+bool ChildProcess::write(const void* data, size_t n) {
+    if (mWrite < 0) return false;
+    // SIGPIPE blocked in this thread while writing: a child that has died gives EPIPE, and the
+    // signal that raised is taken back before unblocking (the parent may not ignore SIGPIPE).
+    sigset_t pipeSignal, old, pending;
+    sigemptyset(&pipeSignal);
+    sigaddset(&pipeSignal, SIGPIPE);
+    sigemptyset(&pending);
+    sigpending(&pending);
+    const bool wasPending = sigismember(&pending, SIGPIPE) == 1;
+    pthread_sigmask(SIG_BLOCK, &pipeSignal, &old);
+    const bool ok = writeAll(mWrite, data, n);
+    if (!ok && errno == EPIPE && !wasPending) {
+        const struct timespec zero {};
+        while (sigtimedwait(&pipeSignal, nullptr, &zero) < 0 && errno == EINTR) {
+        }
+    }
+    pthread_sigmask(SIG_SETMASK, &old, nullptr);
+    return ok;
 }
 
 std::string ChildProcess::describe(const Exit& exit) {
@@ -185,6 +220,18 @@ bool writeAll(int fd, const void* data, size_t n) {
         if (put <= 0) return false;
         p += put;
         n -= size_t(put);
+    }
+    return true;
+}
+
+bool readAll(int fd, void* data, size_t n) {
+    auto* p = static_cast<unsigned char*>(data);
+    while (n > 0) {
+        const ssize_t got = ::read(fd, p, n);
+        if (got < 0 && errno == EINTR) continue;
+        if (got <= 0) return false;
+        p += got;
+        n -= size_t(got);
     }
     return true;
 }

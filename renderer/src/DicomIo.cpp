@@ -698,117 +698,154 @@ void checkChildEnd(detail::ChildProcess& child, const fs::path& where, const std
     if (e.signaled || e.code != 0) throw Error(where, childFailure(e, after));
 }
 
-std::unique_ptr<detail::ChildProcess> startChild(const std::function<void(int)>& work,
-                                                 const fs::path& where) {
-    try {
-        return std::make_unique<detail::ChildProcess>(work);
-    } catch (const std::runtime_error& e) {
-        throw Error(where, std::string("cannot start the DICOM decoder process: ") + e.what());
+// GDCM's two passes of one load, in one child process (or, EIGENPACK_DICOM_IN_PROCESS=1, in this
+// one): scan() reads the header of every file, decode() the slices the parent then picked, in
+// position order. Between the two the child waits for the parent's pick (a DecodeRequest and the
+// files' indices): one fork per load.
+struct DecodeRequest {
+    uint64_t count = 0; // slices, then as many uint64 indices into the files
+    int64_t cols = 0, rows = 0;
+};
+
+class GdcmPasses {
+  public:
+    GdcmPasses(std::vector<std::string> files, fs::path folder)
+        : mFiles(std::move(files)), mFolder(std::move(folder)), mInProcess(decodeInProcess()) {}
+
+    // Error(folder) when GDCM's scanner refuses to run.
+    std::vector<ScannedFile> scan();
+    // The slices mFiles[order[z]], z = 0.., into values (cols x rows floats each).
+    void decode(const std::vector<size_t>& order, long long cols, long long rows, std::vector<float>& values,
+                VoxelType& sourceType, bool& rescaled, const fs::path& where);
+
+  private:
+    static void childWork(const std::vector<std::string>& files, int in, int out);
+
+    std::vector<std::string> mFiles;
+    fs::path mFolder;
+    bool mInProcess;
+    std::unique_ptr<detail::ChildProcess> mChild; // from scan() to decode()
+};
+
+// The child: scan records, then -- once the parent asks -- slice records. Returns (exit 0) when
+// the parent no longer reads or asks for nothing more.
+void GdcmPasses::childWork(const std::vector<std::string>& files, int in, int out) {
+    // Scan record per file: a status byte (0 the scanner refused, 1 not read, 2 read), then per
+    // tag a 32-bit length (kNoValue: absent) and the value's bytes.
+    for (size_t i = 0; i < files.size(); ++i) {
+        if (injectFault(true, i, out)) continue;
+        ScannedFile s;
+        const unsigned char status = !scanFile(files[i], s) ? 0 : s.read ? 2 : 1;
+        if (!detail::writeAll(out, &status, 1)) return;
+        for (const std::optional<std::string>& v : s.values) {
+            const uint32_t n = v ? uint32_t(v->size()) : kNoValue;
+            if (!detail::writeAll(out, &n, sizeof n) || (v && !detail::writeAll(out, v->data(), n))) return;
+        }
+        if (status == 0) return;
+    }
+    injectFault(true, files.size(), out); // between the passes
+    DecodeRequest request;
+    if (!detail::readAll(in, &request, sizeof request) || request.count > files.size() || request.cols < 1 ||
+        request.rows < 1 || request.cols > kMaxVolumeDim || request.rows > kMaxVolumeDim)
+        return;
+    std::vector<uint64_t> order(size_t(request.count));
+    if (!detail::readAll(in, order.data(), order.size() * sizeof(uint64_t))) return;
+    // Slice record per slice: a SliceRecord, then the message (problemBytes > 0) or the pixels.
+    DecodedSlice d;
+    for (size_t z = 0; z < order.size(); ++z) {
+        if (order[z] >= files.size() || injectFault(false, z, out)) return;
+        decodeSlice(files[size_t(order[z])], request.cols, request.rows, d);
+        if (d.problem.size() > kMaxProblem) d.problem.resize(kMaxProblem);
+        const SliceRecord r{uint32_t(d.problem.size()), uint32_t(d.type), d.slope, d.intercept};
+        if (!detail::writeAll(out, &r, sizeof r)) return;
+        if (!d.problem.empty()) return void(detail::writeAll(out, d.problem.data(), d.problem.size()));
+        if (!detail::writeAll(out, d.pixels.data(), d.pixels.size())) return;
     }
 }
 
-// The first pass over `files`; Error(folder) when GDCM's scanner refuses to run.
-std::vector<ScannedFile> scanHeaders(const std::vector<std::string>& files, const fs::path& folder) {
-    std::vector<ScannedFile> out(files.size());
-    if (decodeInProcess()) {
-        for (size_t i = 0; i < files.size(); ++i)
-            if (!scanFile(files[i], out[i])) throw Error(folder, "cannot scan the DICOM folder");
+std::vector<ScannedFile> GdcmPasses::scan() {
+    std::vector<ScannedFile> out(mFiles.size());
+    if (mFiles.empty()) return out; // no child for nothing
+    if (mInProcess) {
+        for (size_t i = 0; i < mFiles.size(); ++i)
+            if (!scanFile(mFiles[i], out[i])) throw Error(mFolder, "cannot scan the DICOM folder");
         return out;
     }
-    // Record per file: a status byte (0 the scanner refused, 1 not read, 2 read), then per tag a
-    // 32-bit length (kNoValue: absent) and the value's bytes.
-    auto child = startChild(
-        [&](int fd) {
-            for (size_t i = 0; i < files.size(); ++i) {
-                if (injectFault(true, i, fd)) continue;
-                ScannedFile s;
-                const unsigned char status = !scanFile(files[i], s) ? 0 : s.read ? 2 : 1;
-                if (!detail::writeAll(fd, &status, 1)) return;
-                for (const std::optional<std::string>& v : s.values) {
-                    const uint32_t n = v ? uint32_t(v->size()) : kNoValue;
-                    if (!detail::writeAll(fd, &n, sizeof n) || (v && !detail::writeAll(fd, v->data(), n)))
-                        return;
-                }
-                if (status == 0) return;
-            }
-        },
-        folder);
+    try {
+        const std::vector<std::string>& files = mFiles;
+        mChild = std::make_unique<detail::ChildProcess>([&files](int in, int o) { childWork(files, in, o); });
+    } catch (const std::runtime_error& e) {
+        throw Error(mFolder, std::string("cannot start the DICOM decoder process: ") + e.what());
+    }
+    detail::ChildProcess& child = *mChild;
     const std::string during = "while reading this file's header";
-    for (size_t i = 0; i < files.size(); ++i) {
+    for (size_t i = 0; i < mFiles.size(); ++i) {
+        const std::string& f = mFiles[i];
         unsigned char status = 0;
-        if (auto r = child->read(&status, 1, childTimeoutMs()); r != detail::ChildProcess::ReadResult::Ok)
-            childGone(*child, r, files[i], during);
-        if (status > 2) throw Error(files[i], "the DICOM decoder process sent a malformed header record");
+        if (auto r = child.read(&status, 1, childTimeoutMs()); r != detail::ChildProcess::ReadResult::Ok)
+            childGone(child, r, f, during);
+        if (status > 2) throw Error(f, "the DICOM decoder process sent a malformed header record");
         for (std::optional<std::string>& v : out[i].values) {
             uint32_t n = 0;
-            if (auto r = child->read(&n, sizeof n, childTimeoutMs());
+            if (auto r = child.read(&n, sizeof n, childTimeoutMs());
                 r != detail::ChildProcess::ReadResult::Ok)
-                childGone(*child, r, files[i], during);
+                childGone(child, r, f, during);
             if (n == kNoValue) continue;
             if (n > kMaxScanValue)
-                throw Error(files[i], "the DICOM decoder process sent a header value of " +
-                                          std::to_string(n) + " bytes (at most " +
-                                          std::to_string(kMaxScanValue) + ")");
+                throw Error(f, "the DICOM decoder process sent a header value of " + std::to_string(n) +
+                                   " bytes (at most " + std::to_string(kMaxScanValue) + ")");
             v.emplace(size_t(n), '\0');
-            if (auto r = child->read(v->data(), n, childTimeoutMs());
+            if (auto r = child.read(v->data(), n, childTimeoutMs());
                 r != detail::ChildProcess::ReadResult::Ok)
-                childGone(*child, r, files[i], during);
+                childGone(child, r, f, during);
         }
-        if (status == 0) throw Error(folder, "cannot scan the DICOM folder");
+        if (status == 0) throw Error(mFolder, "cannot scan the DICOM folder");
         out[i].read = status == 2;
     }
-    checkChildEnd(*child, folder, "after reading the headers");
     return out;
 }
 
-// The second pass: every slice decoded, in position order, into values (perSlice floats each).
-void decodeSlices(const std::vector<std::string>& files, long long cols, long long rows,
-                  std::vector<float>& values, VoxelType& sourceType, bool& rescaled, const fs::path& where) {
+void GdcmPasses::decode(const std::vector<size_t>& order, long long cols, long long rows,
+                        std::vector<float>& values, VoxelType& sourceType, bool& rescaled,
+                        const fs::path& where) {
     const size_t perSlice = size_t(cols) * size_t(rows);
     DecodedSlice s;
-    if (decodeInProcess()) {
-        values.assign(perSlice * files.size(), 0.0f);
-        for (size_t z = 0; z < files.size(); ++z) {
-            decodeSlice(files[z], cols, rows, s);
-            if (!s.problem.empty()) throw Error(files[z], s.problem);
+    if (mInProcess) {
+        values.assign(perSlice * order.size(), 0.0f);
+        for (size_t z = 0; z < order.size(); ++z) {
+            decodeSlice(mFiles[order[z]], cols, rows, s);
+            if (!s.problem.empty()) throw Error(mFiles[order[z]], s.problem);
             storeSlice(s, perSlice, values.data() + z * perSlice, sourceType, rescaled);
         }
         return;
     }
-    // Record per slice: a SliceRecord, then the message (problemBytes > 0) or the pixels.
-    auto child = startChild(
-        [&](int fd) {
-            DecodedSlice d;
-            for (size_t z = 0; z < files.size(); ++z) {
-                if (injectFault(false, z, fd)) return;
-                decodeSlice(files[z], cols, rows, d);
-                if (d.problem.size() > kMaxProblem) d.problem.resize(kMaxProblem);
-                const SliceRecord r{uint32_t(d.problem.size()), uint32_t(d.type), d.slope, d.intercept};
-                if (!detail::writeAll(fd, &r, sizeof r)) return;
-                if (!d.problem.empty()) return void(detail::writeAll(fd, d.problem.data(), d.problem.size()));
-                if (!detail::writeAll(fd, d.pixels.data(), d.pixels.size())) return;
-            }
-        },
-        where);
+    if (!mChild || order.empty()) throw Error(where, "no DICOM slices to decode");
+    detail::ChildProcess& child = *mChild;
+    const DecodeRequest request{order.size(), cols, rows};
+    std::vector<uint64_t> indices(order.begin(), order.end());
+    const std::string& first = mFiles[order.front()];
+    if (!child.write(&request, sizeof request) ||
+        !child.write(indices.data(), indices.size() * sizeof(uint64_t)))
+        childGone(child, detail::ChildProcess::ReadResult::Ended, first, "on this slice");
     // Allocated after the fork: memory the parent writes while the child lives costs a copy-on-write
     // fault per page if it existed at the fork (a 64 MiB volume: about 10 times the decode itself).
-    values.assign(perSlice * files.size(), 0.0f);
+    values.assign(perSlice * order.size(), 0.0f);
     const std::string during = "on this slice";
-    for (size_t z = 0; z < files.size(); ++z) {
-        const std::string& f = files[z];
+    for (size_t z = 0; z < order.size(); ++z) {
+        const std::string& f = mFiles[order[z]];
         SliceRecord r;
-        if (auto got = child->read(&r, sizeof r, childTimeoutMs());
+        if (auto got = child.read(&r, sizeof r, childTimeoutMs());
             got != detail::ChildProcess::ReadResult::Ok)
-            childGone(*child, got, f, during);
+            childGone(child, got, f, during);
         if (r.problemBytes > 0) {
             if (r.problemBytes > kMaxProblem)
                 throw Error(f, "the DICOM decoder process sent a message of " +
                                    std::to_string(r.problemBytes) + " bytes (at most " +
                                    std::to_string(kMaxProblem) + ")");
             std::string problem(r.problemBytes, '\0');
-            if (auto got = child->read(problem.data(), problem.size(), childTimeoutMs());
+            if (auto got = child.read(problem.data(), problem.size(), childTimeoutMs());
                 got != detail::ChildProcess::ReadResult::Ok)
-                childGone(*child, got, f, during);
+                childGone(child, got, f, during);
             throw Error(f, problem);
         }
         if (r.type >= uint32_t(PixelType::Count))
@@ -816,14 +853,14 @@ void decodeSlices(const std::vector<std::string>& files, long long cols, long lo
         s.type = PixelType(r.type);
         s.slope = r.slope;
         s.intercept = r.intercept;
-        s.pixels.resize(perSlice *
-                        kPixelBytes[r.type]); // what Rows x Columns justify, at most 8 bytes a pixel
-        if (auto got = child->read(s.pixels.data(), s.pixels.size(), childTimeoutMs());
+        // What Rows x Columns justify, at most 8 bytes a pixel.
+        s.pixels.resize(perSlice * kPixelBytes[r.type]);
+        if (auto got = child.read(s.pixels.data(), s.pixels.size(), childTimeoutMs());
             got != detail::ChildProcess::ReadResult::Ok)
-            childGone(*child, got, f, during);
+            childGone(child, got, f, during);
         storeSlice(s, perSlice, values.data() + z * perSlice, sourceType, rescaled);
     }
-    checkChildEnd(*child, where, "after decoding the slices");
+    checkChildEnd(child, where, "after decoding the slices");
 }
 
 } // namespace
@@ -866,9 +903,10 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
         throw Error(path, "not a DICOM file: " + why);
     if (check) std::erase_if(files, [&](const std::string& f) { return !plausibleDicomFile(f, why); });
 
+    GdcmPasses gdcm(files, folder);
     std::map<std::string, ScannedFile> scanned;
     {
-        std::vector<ScannedFile> headers = scanHeaders(files, folder);
+        std::vector<ScannedFile> headers = gdcm.scan();
         for (size_t i = 0; i < files.size(); ++i)
             scanned.emplace(files[i], std::move(headers[i]));
     }
@@ -984,13 +1022,13 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     }
     std::array<int, 3> dims = checkDims({cols, rows, (long long)slices.size()}, where);
 
-    std::vector<float> values; // allocated by decodeSlices
+    std::vector<float> values; // allocated by GdcmPasses::decode
     bool rescaled = false;
     VoxelType sourceType = VoxelType::Float32;
-    std::vector<std::string> ordered;
+    std::vector<size_t> order; // the slices' indices in `files`, in position order
     for (const Slice& sl : slices)
-        ordered.push_back(sl.file);
-    decodeSlices(ordered, cols, rows, values, sourceType, rescaled, where);
+        order.push_back(size_t(std::lower_bound(files.begin(), files.end(), sl.file) - files.begin()));
+    gdcm.decode(order, cols, rows, values, sourceType, rescaled, where);
     if (rescaled) sourceType = VoxelType::Float32;
     requireFinite(values, dims, where);
 

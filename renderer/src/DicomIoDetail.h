@@ -13,7 +13,8 @@ enum class Decode { FromEnvironment, Child, InProcess };
 void setDecode(Decode decode);
 
 // A fault the child raises right before GDCM reads item `index`: a file of the header scan
-// (inScan) or a slice of the decode, in position order. CutShort: half a record, then exit 0;
+// (inScan; index = the number of files: after the scan, before the parent's request for the
+// slices) or a slice of the decode, in position order. CutShort: half a record, then exit 0;
 // Oversized: a record claiming a 4 GiB value or message; Hang: waits for ever.
 enum class ChildFault { None, Abort, Segfault, ExitNonZero, CutShort, Oversized, Hang };
 void setChildFault(ChildFault fault, bool inScan = false, size_t index = 0);

@@ -431,6 +431,9 @@ TEST(DicomIoErrors, ChildCrashIsAnErrorNamingTheFile) {
         {ChildFault::CutShort, true, 3, {"IM3: ", "ended " + inHeader + " without its result"}},
         {ChildFault::Oversized, true, 1, {"IM1: ", "sent a header value of 4294967294 bytes (at most 1024)"}},
         {ChildFault::Hang, true, 1, {"IM1: ", "made no progress for 0.3 s " + inHeader}},
+        // Between the passes: the parent's request for the slices meets a dead child (EPIPE, not
+        // SIGPIPE, in this process), or the child dies before answering it.
+        {ChildFault::Segfault, true, 4, {"IM3: ", "crashed on this slice (signal 11, SIGSEGV)"}},
     };
     for (const Case& c : cases) {
         dicomio::testing::setChildTimeoutMs(c.fault == ChildFault::Hang ? 300 : 0);
