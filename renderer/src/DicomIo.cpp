@@ -957,13 +957,17 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     long long rows = 0, cols = 0;
     if (!parseInt(value(first, kRows), rows) || !parseInt(value(first, kColumns), cols))
         throw Error(first, "DICOM Rows / Columns are not integers");
-    if (std::string s = value(first, kSamples); !s.empty() && s != "1")
-        throw Error(first,
-                    "DICOM SamplesPerPixel " + s + ": only grey-scale (1 sample) images are supported");
-    if (std::string s = value(first, kFrames); !s.empty() && s != "1")
-        throw Error(first, "multi-frame DICOM (" + s +
+    // Every slice, not only the first (GDCM asserts on a SamplesPerPixel over 4 when it decodes).
+    auto greySingleFrame = [&](const std::string& f) {
+        if (std::string s = value(f, kSamples); !s.empty() && s != "1")
+            throw Error(f,
+                        "DICOM SamplesPerPixel " + s + ": only grey-scale (1 sample) images are supported");
+        if (std::string s = value(f, kFrames); !s.empty() && s != "1")
+            throw Error(f, "multi-frame DICOM (" + s +
                                " frames in one file) is not supported; a series of "
                                "single-frame slices is");
+    };
+    greySingleFrame(first);
     std::vector<double> iop = numbers(get(first, kOrientation));
     if (iop.empty()) iop = {1, 0, 0, 0, 1, 0};
     if (iop.size() != 6 || !std::all_of(iop.begin(), iop.end(), [](double v) { return std::isfinite(v); }))
@@ -979,6 +983,7 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
                                        rowDir[0] * colDir[1] - rowDir[1] * colDir[0]};
     std::vector<Slice> slices;
     for (const std::string& f : series) {
+        greySingleFrame(f);
         if (value(f, kRows) != value(first, kRows) || value(f, kColumns) != value(first, kColumns))
             throw Error(f, "DICOM slice is " + value(f, kColumns) + "x" + value(f, kRows) + ", but " +
                                shortName(first) + " is " + value(first, kColumns) + "x" +

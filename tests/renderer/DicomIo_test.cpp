@@ -245,8 +245,8 @@ TEST(DicomIoErrors, SliceCutShortAnywhereIsAnError) {
 // Every input the DICOM fuzzer found crashing the process inside GDCM (an assertion, or the
 // RLE decoder's out-of-bounds read) is in tests/fuzz/regressions/fuzz_volume_dicom/; read as the
 // harness reads them (one slice, or two split by "--SLICE--" read as a folder), each loads or is
-// an Error naming the file. Without the reader's checks this binary aborts here. (The sanitizer
-// build's short fuzz pass skips fuzz_volume_dicom while a finding is open: this replays them.)
+// an Error naming the file (through the default path, GDCM in a child process; in-process:
+// FuzzRegressionsGiveTheSameOutcomeInTheChild, where without the reader's checks this binary aborts).
 TEST(DicomIoErrors, FuzzRegressionsAreErrorsNotCrashes) {
     const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
     ASSERT_TRUE(fs::is_directory(dir)) << dir;
@@ -376,10 +376,13 @@ TEST(DicomIo, ChildProcessGivesTheInProcessVolumeBitForBit) {
 }
 
 // Every fuzz regression input gives the same outcome (volume or error text) through both paths.
+// In-process, the structural check alone keeps GDCM from aborting this binary (as in the fuzz
+// campaign, EIGENPACK_DICOM_IN_PROCESS=1); an input that crashes GDCM in the child is not run
+// in-process (none does now: each has its check).
 TEST(DicomIoErrors, FuzzRegressionsGiveTheSameOutcomeInTheChild) {
     ChildHooks hooks;
     const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
-    int inputs = 0;
+    int inputs = 0, crashing = 0;
     for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
         std::ifstream in(e.path(), std::ios::binary);
         const std::string bytes((std::istreambuf_iterator<char>(in)), {});
@@ -391,10 +394,15 @@ TEST(DicomIoErrors, FuzzRegressionsGiveTheSameOutcomeInTheChild) {
         if (cut != std::string::npos)
             std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
         const fs::path path = cut == std::string::npos ? folder / "a.dcm" : folder;
-        expectSameOutcome(loadThrough(Decode::InProcess, path), loadThrough(Decode::Child, path),
-                          e.path().filename().string());
+        const Outcome child = loadThrough(Decode::Child, path);
+        if (child.error.find("the DICOM decoder (GDCM) crashed") != std::string::npos) {
+            ++crashing;
+            continue;
+        }
+        expectSameOutcome(loadThrough(Decode::InProcess, path), child, e.path().filename().string());
     }
     EXPECT_GE(inputs, 10);
+    EXPECT_EQ(crashing, 0);
 }
 
 // Containment: the child crashes (abort after printing a line, as a failed assertion does; a
