@@ -74,7 +74,8 @@ std::string lastLineOf(int fd) {
     std::string line = start == std::string::npos ? text : text.substr(start + 1);
     for (char& c : line)
         if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
-    if (line.size() > 240) line = line.substr(0, 237) + "...";
+    // The start (program, file and line) and the end (an assertion's expression) matter most.
+    if (line.size() > 240) line = line.substr(0, 100) + " ... " + line.substr(line.size() - 135);
     return line;
 }
 

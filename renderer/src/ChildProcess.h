@@ -45,7 +45,7 @@ class ChildProcess {
     struct Exit {
         bool signaled = false; // killed by a signal (code: its number), else exited (code: status)
         int code = 0;
-        std::string lastLine; // the last non-empty line the child wrote to stderr, cut to 240 chars
+        std::string lastLine; // the last non-empty line the child wrote to stderr (240 chars: its middle cut)
     };
     // Waits for the child's end; kill: SIGKILL it first (after a timeout, or when the parent stops
     // reading early).

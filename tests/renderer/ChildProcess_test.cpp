@@ -72,6 +72,20 @@ TEST(ChildProcess, CrashReportsTheSignalAndTheLastLine) {
     EXPECT_EQ(e.lastLine, "something: Assertion `x' failed.");
     EXPECT_EQ(ChildProcess::describe(e), "signal 6, SIGABRT");
 
+    // A long line keeps its start and its end.
+    const std::string longLine =
+        "prog: file.cxx:12: " + std::string(300, 'f') + ": Assertion `spp <= 4' failed.";
+    ChildProcess verbose([&](int, int) {
+        std::fprintf(stderr, "%s\n", longLine.c_str());
+        std::abort();
+    });
+    const std::string kept = verbose.wait().lastLine;
+    EXPECT_EQ(kept.size(), 240u);
+    EXPECT_EQ(kept.rfind("prog: file.cxx:12: ", 0), 0u) << kept;
+    EXPECT_NE(kept.find(" ... "), std::string::npos) << kept;
+    const std::string tail = "Assertion `spp <= 4' failed.";
+    EXPECT_EQ(kept.substr(kept.size() - tail.size()), tail) << kept;
+
     ChildProcess thrower([](int, int) { throw std::runtime_error("no"); });
     EXPECT_EQ(thrower.wait().code, ChildProcess::kWorkThrewStatus);
 }
