@@ -166,6 +166,9 @@ int bakeBench(const std::string& projectFile, const std::map<std::string, std::s
     const std::string device = get(o, "--device", "cuda");
     if (device != "gpu" && device != "cuda" && device != "cpu")
         throw Error("raycast_cuda_bench: --device is gpu, cuda or cpu");
+    if (project.bake.separateAlpha)
+        throw Error(std::filesystem::path(projectFile),
+                    "raycast_cuda_bench: bake.alpha separate is not benchmarked (keep or drop)");
     BakeRequest request = bakeRequest(project);
     const double bytes = std::stod(get(o, "--bytes", "0"));
     if (bytes > 0) {

@@ -349,7 +349,7 @@ BakeSettings separateRgbSettings(const BakeSettings& settings) {
     if (settings.channelMode != ChannelMode::JointRgba)
         throw Error("separate alpha: needs joint RGBA (per-channel bakes model alpha apart already)");
     BakeSettings rgbSettings = settings;
-    rgbSettings.dropAlpha = true;
+    setAlphaMode(rgbSettings, AlphaMode::Drop); // a project's separateAlpha is what is asked for here
     return rgbSettings;
 }
 
@@ -397,6 +397,7 @@ PackModel bakePackAlphaWeighted(ImageSet& images, const BakeSettings& settings, 
             img.rgba[p * 4 + 3] *= gamma;
         }
     BakeSettings s = settings;
+    setAlphaMode(s, AlphaMode::Keep); // the weighted joint PCA (a project's separateAlpha asks for it)
     s.budget.transparentAlpha *= gamma;
     PackModel pack;
     try {

@@ -150,7 +150,7 @@ std::string packInfoJson(const PackModel& model, std::span<const std::byte> pack
     j["score_storage"] = model.scoreStep > 0 ? "quantized" : "fp32";
     if (model.scoreStep > 0) j["score_step"] = model.scoreStep;
     j["basis_coding"] = basisCodingName(model);
-    if (model.basisAlphaFactor > 1) j["basis_alpha_factor"] = model.basisAlphaFactor;
+    if (model.quantizedBasis && model.basisAlphaFactor > 1) j["basis_alpha_factor"] = model.basisAlphaFactor;
     j["view_count"] = model.viewCount();
     if (model.viewLayout != ViewLayout::AzimuthElevation) { // section VSET
         j["view_layout"] = viewLayoutName(model.viewLayout);

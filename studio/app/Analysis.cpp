@@ -4,6 +4,7 @@
 #include "Analysis.h"
 
 #include "RdBudget.h"
+#include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/Metrics.h"
 #include "eigenpack/core/PackInfo.h"
 #include "eigenpack/core/PackWriter.h"
@@ -204,6 +205,10 @@ std::shared_ptr<const PackModel> Analysis::bakeStage(const AnalysisInput& in, co
     request.bake.budget.mode = BudgetMode::FixedK;
     request.bake.budget.fixedK = kBaked;
     if (rd.active()) request.bake = fullBakeSettings(bakeRequest(in.project));
+    // A per-block budget chooses k on RGB with separate alpha, as the bake does (the RGB-only bake,
+    // then the fit): the RGB-only bake is truncated and alpha fitted after (blockBudgetStage).
+    else if (request.bake.separateAlpha)
+        setAlphaMode(request.bake, AlphaMode::Drop);
     BakeProgress progress;
     progress.cancel = &cancel;
     progress.report = [this](const char* stage, int done, int total) { setStage(stage, done, total); };
@@ -342,7 +347,13 @@ bool blockBudgetStage(const AnalysisInput& in, const PackModel& fullModel, Analy
     AnalysisResult* r = &result;
     const PackModel* full = &fullModel;
     const ImageSet* images = result.images.get();
-    r->model = std::make_shared<const PackModel>(rebudget(*full, in.project.bake.budget));
+    // The pack a budget gives: truncated, with separate alpha fitted on the kept components.
+    auto budgeted = [&](const BudgetSettings& budget) {
+        PackModel p = rebudget(*full, budget);
+        if (in.project.bake.separateAlpha) fitSeparateAlpha(p, *images);
+        return p;
+    };
+    r->model = std::make_shared<const PackModel>(budgeted(in.project.bake.budget));
     r->estimate = estimatePack(*r->model);
     r->curve = qualityCurve(*full, in.project.bake.budget);
     // The chart's sweep on RGB: predicted from the same eigenvalues as the rate-distortion
@@ -354,7 +365,7 @@ bool blockBudgetStage(const AnalysisInput& in, const PackModel& fullModel, Analy
     for (size_t i = 0; i < shown; ++i) {
         if (cancel) return false;
         const QualityPoint& q = r->curve[shown == 1 ? 0 : i * (m - 1) / (shown - 1)];
-        const PackModel p = rebudget(*full, q.budget);
+        const PackModel p = budgeted(q.budget);
         char label[48];
         if (q.budget.mode == BudgetMode::FixedK)
             std::snprintf(label, sizeof label, "k = %d", q.budget.fixedK);

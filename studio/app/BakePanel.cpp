@@ -209,7 +209,7 @@ void BakePanel::draw(App& app) {
                         formatBytes(double(s.summary.packBytes), buf, sizeof buf),
                         static_cast<unsigned long long>(s.summary.packBytes),
                         p.bake.dropAlpha       ? "RGB + alpha 0"
-                        : p.bake.separateAlpha ? "RGB + fitted alpha"
+                        : p.bake.separateAlpha ? "RGB; alpha fit error not counted"
                                                : "RGBA",
                         s.summary.predictedPsnr);
             ImGui::Text("measured over all views: PSNR (RGB) %.2f dB, SSIM %.4f", s.summary.measuredPsnr,

@@ -310,7 +310,7 @@ void EstimatePanel::draw(App& app) {
     char buf[48];
     const bool dropAlpha = app.doc.project.bake.dropAlpha;
     const char* predictedOf = dropAlpha                            ? "RGB + alpha 0"
-                              : app.doc.project.bake.separateAlpha ? "RGB + fitted alpha"
+                              : app.doc.project.bake.separateAlpha ? "RGB; alpha fit error not counted"
                                                                    : "RGBA";
     const float leftWidth = 420;
     ImGui::BeginChild("estimate-numbers", ImVec2(leftWidth, 0));

@@ -39,11 +39,16 @@ void setValue(App& app, const std::string& key, const std::string& value) {
     bool edit = true;
     if (key == "cell_size")
         p.bake.cellSize = std::stoi(value);
-    else if (key == "channel_mode")
-        p.bake.channelMode = parseSetting(kChannelModeNames, value, key);
-    else if (key == "alpha")
-        setAlphaMode(p.bake, parseSetting(kAlphaNames, value, key));
-    else if (key == "storage")
+    else if (key == "channel_mode" || key == "alpha") {
+        BakeSettings b = p.bake;
+        if (key == "channel_mode")
+            b.channelMode = parseSetting(kChannelModeNames, value, key);
+        else
+            setAlphaMode(b, parseSetting(kAlphaNames, value, key));
+        if (b.separateAlpha && b.channelMode != ChannelMode::JointRgba) // what loadProject refuses
+            throw Error("alpha separate needs channel_mode joint-rgba");
+        p.bake = b;
+    } else if (key == "storage")
         p.bake.storage = parseSetting(kStorageNames, value, key);
     else if (key == "budget.mode") {
         // fixed-k / explained-variance: bake.budget (the rate-distortion budget off); bytes /

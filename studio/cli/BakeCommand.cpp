@@ -98,6 +98,9 @@ BakeRequest requestFrom(const BakeOptions& o, BakeSettings settings) {
     if (!rd.active() && o.scoreStep > 0) request.scoreStep = float(o.scoreStep);
     // The basis coding: the flag, else the project's (also under --bytes / --target-psnr).
     if (!o.basisCoding.empty()) {
+        if (!rd.active())
+            throw Error("--basis-coding codes the rows of a budgeted pack: add --bytes or --target-psnr (or "
+                        "a project with bake.rate_distortion)");
         rd.transformBasis = o.basisCoding == "transform";
     } else if (!o.settingsFrom.empty() || !fs::is_directory(o.input)) {
         rd.transformBasis =

@@ -5,6 +5,7 @@
 #include "TestSupport.h"
 #include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/PackWriter.h"
+#include "eigenpack/core/Rebudget.h"
 #include "eigenpack/pipeline/BakeProject.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
@@ -143,4 +144,58 @@ TEST(BakeProjectBasisCoding, TheProjectsCodingIsThePlannersAndReadsBack) {
         EXPECT_EQ(read.transformedBasis, transform);
         EXPECT_EQ(serializePack(read), baked.file);
     }
+}
+
+// Cells clipped at the right and bottom edges and bands of several rows of cells (a block's rows
+// then start inside its band): the streamed fit is still mergeAlphaComponents' pack, bit for bit.
+TEST(BakeProjectAlpha, ClippedCellsAndTallBandsGiveTheMergesPack) {
+    Project p = smallProject();
+    p.imageWidth = 42;
+    p.imageHeight = 37;
+    p.rdBudget.mode = RdBudgetMode::Off;
+    p.bake.budget.mode = BudgetMode::FixedK;
+    p.bake.budget.fixedK = 4;
+    const Volume volume = loadProjectVolume(p);
+    const ImageSet set = renderViews(p, volume);
+    Project drop = p;
+    setAlphaMode(drop.bake, AlphaMode::Drop);
+    const PackModel rgb = bakeProject(set, bakeRequest(drop)).pack;
+    const std::vector<std::byte> expected =
+        serializePack(mergeAlphaComponents(rgb, set, 0.0, -1, AlphaRows::Regressed));
+    for (int bandCellRows : {1, 3}) {
+        StreamingBakeSettings stream;
+        stream.bandCellRows = bandCellRows;
+        EXPECT_EQ(serializePack(bakeProjectStreamed(p, volume, bakeRequest(p), stream).pack), expected)
+            << bandCellRows << " rows of cells per band";
+    }
+    ImageSet owned = set;
+    EXPECT_EQ(serializePack(bakeProject(std::move(owned), bakeRequest(p)).pack), expected);
+}
+
+// A per-block budget with separate alpha chooses k on RGB, as the RGB-only bake does; the studio's
+// estimate (Analysis.cpp) truncates a generous RGB-only bake and fits alpha after: the same k in
+// every cell and the same file size as the bake.
+TEST(BakeProjectAlpha, PerBlockBudgetIsTheTruncatedRgbBakeFitted) {
+    Project p = smallProject();
+    p.rdBudget.mode = RdBudgetMode::Off;
+    p.bake.budget.mode = BudgetMode::ExplainedVariance;
+    p.bake.budget.explainedVariance = 0.99;
+    p.bake.budget.maxK = 12;
+    const ImageSet set = renderViews(p, loadProjectVolume(p));
+    const PackModel baked = bakeProject(set, bakeRequest(p)).pack;
+    Project generous = p;
+    setAlphaMode(generous.bake, AlphaMode::Drop);
+    generous.bake.budget.mode = BudgetMode::FixedK;
+    generous.bake.budget.fixedK = 64;
+    generous.bake.budget.maxK = 64;
+    PackModel estimate = rebudget(bakeProject(set, bakeRequest(generous)).pack, p.bake.budget);
+    fitSeparateAlpha(estimate, set);
+    ASSERT_EQ(estimate.blocks.size(), baked.blocks.size());
+    int components = 0;
+    for (size_t b = 0; b < baked.blocks.size(); ++b) {
+        EXPECT_EQ(estimate.blocks[b].k, baked.blocks[b].k) << "cell " << b;
+        components += baked.blocks[b].k;
+    }
+    EXPECT_GT(components, 0);
+    EXPECT_EQ(serializePack(estimate).size(), serializePack(baked).size());
 }

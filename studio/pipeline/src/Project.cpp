@@ -190,7 +190,7 @@ json projectToJson(const Project& p) {
     const RdBudgetSettings d;
     const RdBudgetSettings& r = p.rdBudget;
     if (r.active() || r.bytes != d.bytes || r.targetPsnr != d.targetPsnr || r.scoreStep != d.scoreStep ||
-        r.maxK != d.maxK || r.transformBasis != d.transformBasis)
+        r.maxK != d.maxK || r.transformBasis != kRdTransformBasisDefault)
         bake["rate_distortion"] = rdBudgetToJson(r);
     return {{"format", "eigenpack-project"},
             {"version", kProjectVersion},

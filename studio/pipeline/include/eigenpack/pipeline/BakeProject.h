@@ -24,8 +24,8 @@ struct BakeRequest {
     // rd Off only: > 0 rounds the scores to multiples of this step (`eigenpack bake --score-step`).
     float scoreStep = 0;
     // rd active: where the plan keeps every baked component of a block and the next one may still
-    // pay, those blocks are re-baked with more components and the pack re-planned (rdPlanGrowing),
-    // when the views are at hand (bakeProject; not applyBudget, bakeProjectStreamed).
+    // pay, those blocks are re-baked with more components and the pack re-planned (rdPlanGrowing):
+    // bakeProject and bakeProjectStreamed (its rows rendered again), not applyBudget.
     RdGrowth growth;
 };
 
@@ -61,7 +61,7 @@ BakedPack planBudget(const RdPlanner& planner, const RdBudgetSettings& rd, const
 
 // request.rd's plan over `full` (baked with fullBakeSettings(request)) with the blocks it caps
 // re-baked by `regrow` (rdPlanGrowing, request.growth), coded: what bakeProject does with growth,
-// for bakes whose re-bake is not bakePack's (separate alpha: alphaSeparateRegrow).
+// with the re-bake left to the caller (bakeRegrow, or AlphaSplit.h alphaSeparateRegrow).
 BakedPack planGrowing(const RdRegrow& regrow, PackModel& full, const BakeRequest& request,
                       const BakeProgress& progress = {});
 
