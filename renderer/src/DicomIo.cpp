@@ -148,6 +148,7 @@ struct ImageInfo {
     bool rle = false;    // RLE Lossless (1.2.840.10008.1.2.5)
     unsigned long long rows = 0, columns = 0, bits = 0, samples = 1, frames = 1, stored = 0, highBit = 0;
     unsigned long long representation = 0; // PixelRepresentation: 0 unsigned, 1 two's complement
+    std::string photometric;               // PhotometricInterpretation, trimmed (empty: absent)
 };
 
 bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end, Encoding enc, int depth,
@@ -331,6 +332,25 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
             if (element == 0x0101) image->stored = us;
             if (element == 0x0102) image->highBit = us;
             if (element == 0x0103) image->representation = us;
+            if (element == 0x0004) {
+                unsigned char text[16] = {};
+                const size_t m = size_t(std::min<unsigned long long>(length, sizeof(text)));
+                if (!f.read(pos, m, text)) return why = "a data element runs past the end of the file", false;
+                std::string_view value(reinterpret_cast<const char*>(text), m);
+                while (!value.empty() && value.back() == '\0') // padding of a value of odd length
+                    value.remove_suffix(1);
+                image->photometric = std::string(trim(value)) + (length > sizeof(text) ? "..." : "");
+                for (char& c : image->photometric) // into the message as printable text
+                    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f)
+                        c = '?';
+                // Grey-scale only (the reader's one sample per pixel). GDCM asserts on a PALETTE
+                // COLOR image without its lookup tables (before it looks for pixel data at all),
+                // and on an interpretation it does not know.
+                if (image->photometric != "MONOCHROME1" && image->photometric != "MONOCHROME2")
+                    return why = "PhotometricInterpretation '" + image->photometric +
+                                 "': only grey-scale images (MONOCHROME1, MONOCHROME2) are supported",
+                           false;
+            }
             long long frames = 1;
             if (element == 0x0008 &&
                 parseInt(trim(std::string_view(reinterpret_cast<const char*>(v), n)), frames) && frames > 0)
