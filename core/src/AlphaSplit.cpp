@@ -116,6 +116,12 @@ AlphaPart alphaPart(const ImageSet& images, int firstRow, const BlockModel& b, c
     return part;
 }
 
+// The pack-level alpha functions' check: joint RGBA blocks (a per-channel pack models alpha apart).
+void requireJointRgba(const PackModel& pack) {
+    if (pack.channelMode != ChannelMode::JointRgba)
+        throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
+}
+
 } // namespace
 
 void fitSeparateAlpha(BlockModel& block, const ImageSet& band, int firstRow, const float* scores,
@@ -156,8 +162,7 @@ void fitSeparateAlpha(BlockModel& block, const ImageSet& band, int firstRow, con
 }
 
 void fitSeparateAlpha(PackModel& pack, const ImageSet& images, int threads) {
-    if (pack.channelMode != ChannelMode::JointRgba)
-        throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
+    requireJointRgba(pack);
     if (images.size() != pack.viewCount() || images.width() != pack.imageWidth ||
         images.height() != pack.imageHeight)
         throw Error("separate alpha: the views are not the pack's (count or size)");
@@ -172,8 +177,7 @@ void fitSeparateAlpha(PackModel& pack, const ImageSet& images, int threads) {
 }
 
 void fitSeparateAlpha(PackModel& pack, const std::vector<int>& blocks, const RegrowRows& rows, int threads) {
-    if (pack.channelMode != ChannelMode::JointRgba)
-        throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
+    requireJointRgba(pack);
     // One band per row of cells that holds a listed block, read once.
     std::vector<int> sorted = blocks;
     for (int b : sorted)
@@ -223,8 +227,7 @@ uint32_t alphaSeparateRowFactor() {
 PackModel mergeAlphaComponents(const PackModel& rgb, const ImageSet& images, double alphaWeight,
                                int alphaMaxK, AlphaRows alphaRows, int threads) {
     if (!(alphaWeight >= 0)) throw Error("separate alpha: the alpha weight must be >= 0");
-    if (rgb.channelMode != ChannelMode::JointRgba)
-        throw Error("separate alpha: needs joint RGBA blocks (per-channel packs model alpha apart already)");
+    requireJointRgba(rgb);
     if (images.size() != rgb.viewCount() || images.width() != rgb.imageWidth ||
         images.height() != rgb.imageHeight)
         throw Error("separate alpha: the views (" + std::to_string(images.size()) + " of " +

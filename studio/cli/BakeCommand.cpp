@@ -72,7 +72,14 @@ void printStreamStats(const StreamingBakeStats& st, int views, int w, int h) {
 // The request the command line asks for: the input's (or --settings-from's) bake settings with
 // the flags applied, and the project's rate-distortion budget unless the flags give one.
 BakeRequest requestFrom(const BakeOptions& o, BakeSettings settings) {
-    if (!o.settingsFrom.empty()) settings = loadProject(o.settingsFrom).bake;
+    // --settings-from's project, or the input when it is a project file: read once, when needed.
+    std::optional<Project> loaded;
+    auto project = [&]() -> const Project& {
+        if (!loaded) loaded = loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom);
+        return *loaded;
+    };
+    const bool fromProject = !o.settingsFrom.empty() || !fs::is_directory(o.input);
+    if (!o.settingsFrom.empty()) settings = project().bake;
     BakeRequest request;
     request.bake = applyOverrides(settings, o.overrides);
     RdBudgetSettings& rd = request.rd;
@@ -84,12 +91,10 @@ BakeRequest requestFrom(const BakeOptions& o, BakeSettings settings) {
     } else if (o.targetPsnr > 0) {
         rd.mode = RdBudgetMode::TargetPsnr;
         rd.targetPsnr = o.targetPsnr;
-    } else if (!o.settingsFrom.empty() || !fs::is_directory(o.input)) {
+    } else if (fromProject) {
         // The project's own budget (bake.rate_distortion, as the studio writes it).
-        const RdBudgetSettings project =
-            loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom).rdBudget;
-        if (project.active()) {
-            rd = project;
+        if (project().rdBudget.active()) {
+            rd = project().rdBudget;
             if (o.scoreStepGiven) rd.scoreStep = o.scoreStep;
             if (o.rdMaxKGiven) rd.maxK = o.rdMaxK;
             if (rd.maxK < 1) throw Error("--rd-max-k must be at least 1");
@@ -102,9 +107,8 @@ BakeRequest requestFrom(const BakeOptions& o, BakeSettings settings) {
             throw Error("--basis-coding codes the rows of a budgeted pack: add --bytes or --target-psnr (or "
                         "a project with bake.rate_distortion)");
         rd.transformBasis = o.basisCoding == "transform";
-    } else if (!o.settingsFrom.empty() || !fs::is_directory(o.input)) {
-        rd.transformBasis =
-            loadProject(o.settingsFrom.empty() ? o.input : o.settingsFrom).rdBudget.transformBasis;
+    } else if (fromProject) {
+        rd.transformBasis = project().rdBudget.transformBasis;
     }
     return request;
 }

@@ -130,6 +130,26 @@ double rawAt(const Volume& v, int x, int y, int z) {
     return v.sourceRange[0] + v.at(x, y, z) * (v.sourceRange[1] - v.sourceRange[0]);
 }
 
+// The fuzz regression inputs of the DICOM harness, tests/fuzz/regressions/fuzz_volume_dicom/.
+fs::path regressionDir() {
+    return fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
+}
+
+// A regression input written into `folder` as the harness writes it (fuzz_volume_dicom.cpp):
+// a.dcm, and after a "\n--SLICE--\n" separator b.dcm; returns what the harness loads, a.dcm alone
+// or the folder.
+fs::path writeRegressionSeries(const fs::path& input, const fs::path& folder) {
+    std::ifstream in(input, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    fs::create_directories(folder);
+    const std::string marker = "\n--SLICE--\n";
+    const size_t cut = bytes.find(marker);
+    std::ofstream(folder / "a.dcm", std::ios::binary) << bytes.substr(0, cut);
+    if (cut == std::string::npos) return folder / "a.dcm";
+    std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
+    return folder;
+}
+
 } // namespace
 
 TEST(DicomIo, AxialSeriesSortedRescaledUpright) {
@@ -248,21 +268,14 @@ TEST(DicomIoErrors, SliceCutShortAnywhereIsAnError) {
 // an Error naming the file (through the default path, GDCM in a child process; in-process:
 // FuzzRegressionsGiveTheSameOutcomeInTheChild, where without the reader's checks this binary aborts).
 TEST(DicomIoErrors, FuzzRegressionsAreErrorsNotCrashes) {
-    const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
+    const fs::path dir = regressionDir();
     ASSERT_TRUE(fs::is_directory(dir)) << dir;
     int inputs = 0, refused = 0;
     for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
-        std::ifstream in(e.path(), std::ios::binary);
-        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
         const fs::path folder = test::tempDir() / ("regression-" + std::to_string(inputs++));
-        fs::create_directories(folder);
-        const std::string marker = "\n--SLICE--\n";
-        const size_t cut = bytes.find(marker);
-        std::ofstream(folder / "a.dcm", std::ios::binary) << bytes.substr(0, cut);
-        if (cut != std::string::npos)
-            std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
+        const fs::path path = writeRegressionSeries(e.path(), folder);
         try {
-            (void)loadDicomSeries(cut == std::string::npos ? folder / "a.dcm" : folder);
+            (void)loadDicomSeries(path);
         } catch (const Error& err) {
             ++refused;
             EXPECT_NE(std::string(err.what()).find(folder.string()), std::string::npos)
@@ -381,19 +394,10 @@ TEST(DicomIo, ChildProcessGivesTheInProcessVolumeBitForBit) {
 // in-process (none does now: each has its check).
 TEST(DicomIoErrors, FuzzRegressionsGiveTheSameOutcomeInTheChild) {
     ChildHooks hooks;
-    const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
     int inputs = 0, crashing = 0;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
-        std::ifstream in(e.path(), std::ios::binary);
-        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
-        const fs::path folder = test::tempDir() / ("same-regression-" + std::to_string(inputs++));
-        fs::create_directories(folder);
-        const std::string marker = "\n--SLICE--\n";
-        const size_t cut = bytes.find(marker);
-        std::ofstream(folder / "a.dcm", std::ios::binary) << bytes.substr(0, cut);
-        if (cut != std::string::npos)
-            std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
-        const fs::path path = cut == std::string::npos ? folder / "a.dcm" : folder;
+    for (const fs::directory_entry& e : fs::directory_iterator(regressionDir())) {
+        const fs::path path = writeRegressionSeries(
+            e.path(), test::tempDir() / ("same-regression-" + std::to_string(inputs++)));
         const Outcome child = loadThrough(Decode::Child, path);
         if (child.error.find("the DICOM decoder (GDCM) crashed") != std::string::npos) {
             ++crashing;
@@ -474,22 +478,14 @@ TEST(DicomIoErrors, GdcmCrashesOnUncheckedInputsAreContained) {
     ChildHooks hooks;
     dicomio::testing::setDecode(Decode::Child);
     dicomio::testing::setSkipStructureCheck(true);
-    const fs::path dir = fs::path(EIGENPACK_SOURCE_DIR) / "tests/fuzz/regressions/fuzz_volume_dicom";
     int inputs = 0, crashed = 0, asserted = 0;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    for (const fs::directory_entry& e : fs::directory_iterator(regressionDir())) {
         // GDCM zeroes 805 MB for this one without the check: slow, not a crash.
         if (e.path().filename().string().find("805MB") != std::string::npos) continue;
-        std::ifstream in(e.path(), std::ios::binary);
-        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
         const fs::path folder = test::tempDir() / ("unchecked-" + std::to_string(inputs++));
-        fs::create_directories(folder);
-        const std::string marker = "\n--SLICE--\n";
-        const size_t cut = bytes.find(marker);
-        std::ofstream(folder / "a.dcm", std::ios::binary) << bytes.substr(0, cut);
-        if (cut != std::string::npos)
-            std::ofstream(folder / "b.dcm", std::ios::binary) << bytes.substr(cut + marker.size());
+        const fs::path path = writeRegressionSeries(e.path(), folder);
         try {
-            (void)loadDicomSeries(cut == std::string::npos ? folder / "a.dcm" : folder);
+            (void)loadDicomSeries(path);
         } catch (const Error& err) {
             const std::string what = err.what();
             EXPECT_EQ(what.rfind(folder.string(), 0), 0u) << e.path() << ": " << what;

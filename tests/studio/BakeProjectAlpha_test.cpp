@@ -34,15 +34,6 @@ Project smallProject() {
     return p;
 }
 
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "";
-}
-
 } // namespace
 
 TEST(BakeProjectAlpha, EveryPipelineBakeIsTheAlphaSplitsPackGrowthIncluded) {
@@ -119,11 +110,10 @@ TEST(BakeProjectAlpha, BadCombinationsAreErrors) {
     Project p = smallProject();
     p.bake.channelMode = ChannelMode::PerChannel;
     const ImageSet set = renderViews(p, loadProjectVolume(p));
-    EXPECT_NE(errorOf([&] { bakeProject(set, bakeRequest(p)); }).find("separate alpha needs joint-rgba"),
-              std::string::npos);
+    test::expectErrorContaining([&] { bakeProject(set, bakeRequest(p)); }, "separate alpha needs joint-rgba");
     // The bakes below the pipeline refuse the setting rather than ignore it.
     BakeSettings s = smallProject().bake;
-    EXPECT_NE(errorOf([&] { bakePack(set, s); }).find("separate alpha"), std::string::npos);
+    test::expectErrorContaining([&] { bakePack(set, s); }, "separate alpha");
 }
 
 TEST(BakeProjectBasisCoding, TheProjectsCodingIsThePlannersAndReadsBack) {

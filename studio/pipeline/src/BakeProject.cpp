@@ -93,6 +93,18 @@ RdRegrow regrowFromRows(const RegrowRows& rows, const ViewSet& viewSet, const Ba
 
 } // namespace
 
+namespace {
+
+// Rows [firstRow, firstRow + rowCount) of `image`, as an image of their own.
+ImageRGBA copyRows(const ImageRGBA& image, int firstRow, int rowCount) {
+    ImageRGBA rows(image.width, rowCount);
+    std::copy_n(image.rgba.begin() + ptrdiff_t(size_t(firstRow) * size_t(image.width) * 4),
+                size_t(rowCount) * size_t(image.width) * 4, rows.rgba.begin());
+    return rows;
+}
+
+} // namespace
+
 RdRegrow bakeRegrow(const ImageSet& views, const BakeRequest& request, const BakeProgress& progress) {
     if (!request.bake.separateAlpha) {
         const BakeSettings settings = bakeItself(request);
@@ -101,15 +113,11 @@ RdRegrow bakeRegrow(const ImageSet& views, const BakeRequest& request, const Bak
             regrowBlocks(views, settings, pack, blocks, k, progress);
         };
     }
-    const int w = views.width();
-    const RegrowRows rows = [&views, w](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
+    const RegrowRows rows = [&views](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
         if (band.size() != views.images.size())
             throw Error("bake: internal error, a band of the wrong view count");
-        for (size_t v = 0; v < band.size(); ++v) {
-            band[v] = ImageRGBA(w, rowCount);
-            std::copy_n(views.images[v].rgba.begin() + ptrdiff_t(size_t(firstRow) * size_t(w) * 4),
-                        size_t(rowCount) * size_t(w) * 4, band[v].rgba.begin());
-        }
+        for (size_t v = 0; v < band.size(); ++v)
+            band[v] = copyRows(views.images[v], firstRow, rowCount);
     };
     return regrowFromRows(rows, views.viewSet, request, progress);
 }
@@ -219,9 +227,7 @@ BakedPack bakeProject(ImageSet&& views, const BakeRequest& request, const BakePr
         BandSource source = [&](int firstRow, int rowCount, std::vector<ImageRGBA>& band) {
             for (size_t v = 0; v < views.images.size(); ++v) {
                 ImageRGBA& img = views.images[v];
-                band[v] = ImageRGBA(w, rowCount);
-                std::copy_n(img.rgba.begin() + ptrdiff_t(size_t(firstRow) * size_t(w) * 4),
-                            size_t(rowCount) * size_t(w) * 4, band[v].rgba.begin());
+                band[v] = copyRows(img, firstRow, rowCount);
                 releaseRows(img, firstRow + rowCount);
             }
         };
