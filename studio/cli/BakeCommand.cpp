@@ -14,6 +14,7 @@
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/io/ImageIo.h"
 #include "eigenpack/pipeline/BakeProject.h"
+#include "eigenpack/pipeline/BestCellSize.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/player/Error.h"
 #ifdef EIGENPACK_HAVE_CUDA_BAKE
@@ -49,7 +50,8 @@ struct BakeOptions {
     std::string device = "cpu"; // --render-stream: cpu, or cuda (the whole bake on the GPU)
     double alphaWeight = kAlphaSeparateWeight; // --alpha separate: the planner's weight of alpha
     bool scoreStepGiven = false, rdMaxKGiven = false;
-    std::string basisCoding; // --basis-coding levels|transform; empty: the project's (or the default)
+    std::string basisCoding;    // --basis-coding levels|transform; empty: the project's (or the default)
+    std::vector<int> cellSizes; // --cell-sizes: bake at each, keep the best (BestCellSize.h)
 };
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
@@ -143,6 +145,11 @@ void runBake(const BakeOptions& o) {
             "with the CUDA toolkit)");
 #endif
     if (!(o.alphaWeight >= 0)) throw Error("--alpha-weight must be >= 0");
+    if (!o.cellSizes.empty()) {
+        if (o.overrides.cellSize) throw Error("--cell and --cell-sizes exclude each other");
+        if (o.renderStream)
+            throw Error("--cell-sizes bakes the views in memory once per size: leave out --render-stream");
+    }
     if (o.renderStream && fs::is_directory(o.input))
         throw Error(fs::path(o.input),
                     "--render-stream renders a project: give its project file, not an image folder");
@@ -161,11 +168,16 @@ void runBake(const BakeOptions& o) {
     const double loadSeconds = secondsSince(t0);
     const BakeRequest request = requestFrom(o, inputSettings);
     const BakeSettings& settings = request.bake;
+    if (!o.cellSizes.empty() && !request.rd.active())
+        throw Error("--cell-sizes: the budget chooses the cell size: add --bytes or --target-psnr (or bake a "
+                    "project that has a rate-distortion budget)");
     // Separate alpha at weight 0 is the pipeline's (bakeProject, AlphaSplit.h fitSeparateAlpha);
     // a weight above 0 is a PCA in the planner's metric over the views in memory.
     const bool alphaSeparate = settings.separateAlpha;
     const bool alphaWeighted = alphaSeparate && o.alphaWeight > 0;
     if (o.alphaWeight > 0 && !alphaSeparate) throw Error("--alpha-weight needs --alpha separate");
+    if (alphaWeighted && !o.cellSizes.empty())
+        throw Error("--cell-sizes with --alpha-weight > 0: not supported; bake each --cell and compare");
     if (alphaWeighted && o.renderStream)
         throw Error("--alpha separate with --alpha-weight > 0 bakes from the views in memory: leave out "
                     "--render-stream");
@@ -176,8 +188,16 @@ void runBake(const BakeOptions& o) {
     const int width = project ? project->imageWidth : set.width();
     const int height = project ? project->imageHeight : set.height();
 
-    std::printf("bake     %s: %d views of %d x %d%s, %d px cells, %s, %s, %s\n", name.c_str(), viewCount,
-                width, height, project ? " (rendered in bands)" : "", settings.cellSize,
+    std::string cellText = std::to_string(settings.cellSize) + " px cells";
+    if (!o.cellSizes.empty()) {
+        cellText = "cells of";
+        for (size_t i = 0; i < o.cellSizes.size(); ++i)
+            cellText +=
+                (i ? i + 1 == o.cellSizes.size() ? " or " : ", " : " ") + std::to_string(o.cellSizes[i]);
+        cellText += " px (the budget's choice)";
+    }
+    std::printf("bake     %s: %d views of %d x %d%s, %s, %s, %s, %s\n", name.c_str(), viewCount, width,
+                height, project ? " (rendered in bands)" : "", cellText.c_str(),
                 settings.channelMode == ChannelMode::JointRgba
                     ? (alphaSeparate        ? "joint RGBA, alpha separate"
                        : settings.dropAlpha ? "joint RGB (alpha dropped)"
@@ -256,6 +276,24 @@ void runBake(const BakeOptions& o) {
         } else {
             baked = applyBudget(std::move(full), request, progress);
         }
+    } else if (!o.cellSizes.empty()) {
+        // One bake per size from the views in memory, each measured against them.
+        BestCellSizeBake best =
+            bakeBestCellSize(set, request, o.cellSizes, progress, [&](const CellSizeTrial& t) {
+                for (auto& [stage, bar] : bars)
+                    bar->finish();
+                bars.clear();
+                std::printf("cell     %d px: %s, predicted %.2f dB, measured %.2f dB\n", t.cellSize,
+                            formatBytes(double(t.bytes)).c_str(), t.predictedPsnr, t.psnr);
+                std::fflush(stdout);
+            });
+        std::printf("cell     kept %d px: %s\n", best.cellSize,
+                    request.rd.mode == RdBudgetMode::Bytes
+                        ? "the highest measured PSNR"
+                        : "the smallest pack reaching the target (measured)");
+        baked = std::move(best.baked);
+        set = ImageSet{};
+        bakeSeconds = secondsSince(tBake);
     } else {
         // The views go once the PCA is done: planning needs only the baked model.
         baked = bakeProject(std::move(set), request, progress, [&] {
@@ -350,6 +388,11 @@ void addBakeCommand(CLI::App& app) {
                     "cell's eigen-images DCT-coded: the smallest file, about twice the players' GPU memory; "
                     "docs/spatial-coding.md). Default: the project's bake.rate_distortion.basis_coding")
         ->check(CLI::IsMember({"levels", "transform"}));
+    cmd->add_option("--cell-sizes", options->cellSizes,
+                    "With a budget: bake at each of these cell sizes (e.g. 5,10,20) and keep the pack the "
+                    "budget likes best, measured over every view (one bake and one evaluation per size)")
+        ->delimiter(',')
+        ->check(CLI::Range(1, 256));
     cmd->add_flag(
         "--render-stream", options->renderStream,
         "Render the project band by band straight into the bake (no image set on disk or in memory; "
