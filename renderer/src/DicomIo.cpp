@@ -902,6 +902,34 @@ void setSkipStructureCheck(bool skip) {
 }
 } // namespace dicomio::testing
 
+// The volume the slices' Rows and Columns ask for must be one their files can hold: at most
+// kDecodedBytesPerFileByte decoded float bytes per byte of the slice files, plus
+// kDecodedAllowance. Native pixel data take at least their bytes, RLE one byte per 64 decoded at
+// best and deflate about 1 per 1000; only the JPEG family compresses further, and a real series of
+// 1024 to 1 is small anyway. Checked before the volume is allocated (the decode allocates it
+// whole), so a small file claiming Rows x Columns of 30000 x 30000 is an error, not gigabytes
+// (the DICOM fuzzer's out-of-memory finding 9, docs/reliability.md).
+constexpr unsigned long long kDecodedBytesPerFileByte = 1024;
+constexpr unsigned long long kDecodedAllowance = 64ull << 20;
+
+template <class Slices>
+void checkDecodedSize(const Slices& slices, long long cols, long long rows, const fs::path& where) {
+    unsigned long long fileBytes = 0;
+    for (const auto& sl : slices) {
+        std::error_code ec;
+        const auto n = fs::file_size(sl.file, ec);
+        if (!ec) fileBytes += n;
+    }
+    const unsigned long long decoded =
+        4ull * (unsigned long long)cols * (unsigned long long)rows * slices.size();
+    if (decoded > kDecodedBytesPerFileByte * fileBytes + kDecodedAllowance)
+        throw Error(where, "the DICOM slices claim " + std::to_string(cols) + " x " + std::to_string(rows) +
+                               " pixels each (" + std::to_string(slices.size()) + " slices, " +
+                               std::to_string(decoded >> 20) + " MiB as floats) but their files hold only " +
+                               std::to_string(fileBytes) +
+                               " bytes: Rows / Columns do not match the pixel data");
+}
+
 Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     checkWindow(options, path);
     std::error_code ec;
@@ -1046,6 +1074,7 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
         sliceSpacing = median;
     }
     std::array<int, 3> dims = checkDims({cols, rows, (long long)slices.size()}, where);
+    checkDecodedSize(slices, cols, rows, where);
 
     std::vector<float> values; // allocated by GdcmPasses::decode
     bool rescaled = false;

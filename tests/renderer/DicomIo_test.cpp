@@ -262,6 +262,29 @@ TEST(DicomIoErrors, SliceCutShortAnywhereIsAnError) {
     EXPECT_EQ(loadVolume(cut).dims[0], spec.cols);
 }
 
+// Rows x Columns that the slices' files cannot hold (a JPEG 2000 fragment of 16 bytes for 6000 x
+// 6000 pixels) are an error naming the folder before the volume is allocated (finding 9 of
+// docs/reliability.md: 2 GB asked for by a 703-byte input); the same slices at a size their bytes
+// can hold get as far as the decoder.
+TEST(DicomIoErrors, RowsAndColumnsTheFilesCannotHoldAreAnError) {
+    const fs::path big = axialSeries(test::tempDir() / "claims", 3, [](SliceSpec& s, int) {
+        s.cols = s.rows = 6000;
+        s.jpeg2000Garbage = true;
+    });
+    expectErrorContaining([&] { loadVolume(big); },
+                          {big.string(), "6000 x 6000", "do not match the pixel data"});
+    const fs::path small = axialSeries(test::tempDir() / "small-claims", 3, [](SliceSpec& s, int) {
+        s.cols = s.rows = 64;
+        s.jpeg2000Garbage = true;
+    });
+    try {
+        loadVolume(small);
+        ADD_FAILURE() << "garbage JPEG 2000 decoded";
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()).find("do not match the pixel data"), std::string::npos) << e.what();
+    }
+}
+
 // Every input the DICOM fuzzer found crashing the process inside GDCM (an assertion, or the
 // RLE decoder's out-of-bounds read) is in tests/fuzz/regressions/fuzz_volume_dicom/; read as the
 // harness reads them (one slice, or two split by "--SLICE--" read as a folder), each loads or is
