@@ -39,10 +39,10 @@ constexpr double kBlockOverhead = 3 + 8; // CBLK record + f32 energy pair, per b
 // One cell size's blocks priced at one score step.
 struct PricedGrid {
     int columns = 0, rows = 0;
-    std::vector<double> error0;                // per block: RGB squared error with k = 0
-    std::vector<std::vector<double>> bytes;    // per block: bytes of its first k components, k = 0..
-    std::vector<std::vector<double>> gain;     // per block: RGB error they remove
-    double sharedError = 0, sharedBytes = 0;   // what no block choice changes (means, tables)
+    std::vector<double> error0;              // per block: RGB squared error with k = 0
+    std::vector<std::vector<double>> bytes;  // per block: bytes of its first k components, k = 0..
+    std::vector<std::vector<double>> gain;   // per block: RGB error they remove
+    double sharedError = 0, sharedBytes = 0; // what no block choice changes (means, tables)
 };
 
 PricedGrid price(const PackModel& full, const RdProblem& p) {
@@ -59,7 +59,8 @@ PricedGrid price(const PackModel& full, const RdProblem& p) {
         for (int j = 0; m.kind == BlockKind::Pca && j < m.k; ++j) {
             double rgb = 0;
             for (int i = 0; i < n; ++i)
-                if (m.channelCount != 4 || i % 4 < 3) rgb += double(m.basis[size_t(j) * n + i]) * m.basis[size_t(j) * n + i];
+                if (m.channelCount != 4 || i % 4 < 3)
+                    rgb += double(m.basis[size_t(j) * n + i]) * m.basis[size_t(j) * n + i];
             e += rgb * m.eigenvalues[size_t(j)];
         }
         g.error0.push_back(e);
@@ -202,13 +203,16 @@ int probe(const char* views, const std::vector<double>& budgets) {
             o.bytes = budget;
             o.transformBasis = transform;
             const RdPlan plan = planner.plan(o);
-            planned += std::to_string(cells[s]) + " px " + std::to_string(plan.predicted.psnr).substr(0, 5) + "; ";
-            centres.push_back(size_t(std::lower_bound(ladder.begin(), ladder.end(), plan.scoreStep) - ladder.begin()));
+            planned +=
+                std::to_string(cells[s]) + " px " + std::to_string(plan.predicted.psnr).substr(0, 5) + "; ";
+            centres.push_back(
+                size_t(std::lower_bound(ladder.begin(), ladder.end(), plan.scoreStep) - ladder.begin()));
         }
         std::vector<size_t> steps;
         for (size_t c : centres)
             for (int d = -3; d <= 3; ++d)
-                if (int(c) + d >= 0 && size_t(int(c) + d) < ladder.size()) steps.push_back(size_t(int(c) + d));
+                if (int(c) + d >= 0 && size_t(int(c) + d) < ladder.size())
+                    steps.push_back(size_t(int(c) + d));
         std::sort(steps.begin(), steps.end());
         steps.erase(std::unique(steps.begin(), steps.end()), steps.end());
         std::vector<double> single(fulls.size(), -1);
@@ -230,8 +234,9 @@ int probe(const char* views, const std::vector<double>& budgets) {
             one += std::to_string(cells[s]) + " px " + std::to_string(single[s]).substr(0, 5) + "; ";
             keptText += std::to_string(cells[s]) + " px " + std::to_string(mixKept[s]) + "; ";
         }
-        std::printf("| %.2f MB | %s | %s | %.2f dB | %+.2f dB | %s |\n", budget / 1e6, planned.c_str(), one.c_str(),
-                    mix, mix - *std::max_element(single.begin(), single.end()), keptText.c_str());
+        std::printf("| %.2f MB | %s | %s | %.2f dB | %+.2f dB | %s |\n", budget / 1e6, planned.c_str(),
+                    one.c_str(), mix, mix - *std::max_element(single.begin(), single.end()),
+                    keptText.c_str());
         std::fflush(stdout);
     }
     return 0;
@@ -240,7 +245,8 @@ int probe(const char* views, const std::vector<double>& budgets) {
 int dumpLevels(const char* packPath, const std::string& dir) {
     const PackModel m = parsePack(readPackBytes(packPath), packPath);
     if (!(m.scoreStep > 0)) throw Error(packPath, "the pack's scores are not quantised");
-    std::ofstream(dir + "/header.txt") << m.viewCount() << ' ' << m.scoresPerView << ' ' << m.scoreStep << '\n';
+    std::ofstream(dir + "/header.txt")
+        << m.viewCount() << ' ' << m.scoresPerView << ' ' << m.scoreStep << '\n';
     std::vector<int32_t> levels(m.scores.size());
     for (size_t i = 0; i < levels.size(); ++i)
         levels[i] = int32_t(std::lround(m.scores[i] / m.scoreStep));

@@ -84,7 +84,9 @@ TEST(BestCellSize, APsnrTargetKeepsTheSmallestPackThatReachesIt) {
                 continue;
             }
             const bool expectReaches = expect->psnr >= target;
-            if (reaches != expectReaches ? reaches : reaches ? t.bytes < expect->bytes : t.psnr > expect->psnr)
+            if (reaches != expectReaches ? reaches
+                : reaches                ? t.bytes < expect->bytes
+                                         : t.psnr > expect->psnr)
                 expect = &t;
         }
         ASSERT_NE(expect, nullptr);
