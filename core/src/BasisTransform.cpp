@@ -9,7 +9,9 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
+#include <string_view>
 
 namespace eigenpack {
 
@@ -38,8 +40,21 @@ bool basisTransformFits(const PackModel& model) {
     return true;
 }
 
-BasisTransformer basisTransformerOf(const BlockModel& m) {
-    return BasisTransformer(m.width, m.height, m.channelCount);
+BasisTransformer basisTransformerOf(const BlockModel& m, bool channelDifferences) {
+    return BasisTransformer(m.width, m.height, m.channelCount, channelDifferences);
+}
+
+bool basisChannelDifferencesDefault() {
+    const char* v = std::getenv("EIGENPACK_BASIS_CHANNELS");
+    if (!v || !*v) return kBasisChannelDifferencesDefault;
+    return std::string_view(v) != "hadamard";
+}
+
+void transformCodedLevels(const BasisTransformer& t, std::span<const double> coeffs, float step,
+                          std::span<int32_t> coded) {
+    for (size_t i = 0; i < coeffs.size(); ++i)
+        coded[i] = transformLevel(coeffs[i], step);
+    t.differenceChannels(coded);
 }
 
 void forwardBasisTransform(const BasisTransformer& t, std::span<const float> row, std::span<double> coeffs) {
@@ -56,9 +71,9 @@ void forwardBasisTransform(const BasisTransformer& t, std::span<const float> row
     }
     std::vector<double> x(plane), tmp(plane), c(plane);
     for (size_t p = 0; p < ch; ++p) {
-        // The plane's pixel values: channel p, or Hadamard plane p for joint RGBA.
+        // The plane's pixel values: channel p, or Hadamard plane p (joint RGBA of basisStorage 6).
         for (size_t i = 0; i < plane; ++i) {
-            if (ch == 4) {
+            if (t.hadamard()) {
                 double v = 0;
                 for (size_t k = 0; k < 4; ++k)
                     v += (std::popcount(k & p) & 1 ? -1.0 : 1.0) * double(row[i * 4 + k]);
@@ -106,14 +121,14 @@ int32_t transformLevel(double coefficient, float step) {
     return int32_t(coefficient < 0 ? -clamped : clamped);
 }
 
-void transformQuantizeBasis(PackModel& model, float scoreStep) {
+void transformQuantizeBasis(PackModel& model, float scoreStep, bool channelDifferences) {
     if (!basisTransformFits(model))
         throw Error(cat("basis transform: cells of at most ", kBasisTransformMaxSide,
                         " pixels a side and 1 to 4 channels only"));
     for (BlockModel& b : model.blocks) {
         b.basisScale.assign(size_t(b.k), 0.0f);
         if (b.kind != BlockKind::Pca || b.k == 0) continue;
-        const BasisTransformer t = basisTransformerOf(b);
+        const BasisTransformer t = basisTransformerOf(b, channelDifferences);
         const size_t n = t.valueCount();
         std::vector<double> coeffs(n);
         std::vector<int32_t> levels(n);
@@ -122,14 +137,14 @@ void transformQuantizeBasis(PackModel& model, float scoreStep) {
             forwardBasisTransform(t, row, coeffs);
             const double eigenvalue = size_t(j) < b.eigenvalues.size() ? b.eigenvalues[size_t(j)] : 0.0;
             const float step = transformRowStep(coeffs, eigenvalue, scoreStep);
-            for (size_t i = 0; i < n; ++i)
-                levels[i] = transformLevel(coeffs[i], step);
+            transformCodedLevels(t, coeffs, step, levels);
             b.basisScale[size_t(j)] = step;
             t.inverse(levels, step, row);
         }
     }
     model.quantizedBasis = true;
     model.transformedBasis = true;
+    model.transformChannelDifferences = channelDifferences;
     model.basisAlphaFactor = 1; // transform-coded rows have no coarse alpha (basisStorage 6)
 }
 
@@ -143,6 +158,7 @@ bool transformRowLevels(const BasisTransformer& t, std::span<const float> row, f
         if (!(std::fabs(q) <= double(kBasisWideMaxMagnitude))) return false;
         levels[i] = int32_t(q);
     }
+    t.differenceChannels(levels);
     std::vector<float> back(n);
     t.inverse(levels, step, back);
     return std::equal(back.begin(), back.end(), row.begin());

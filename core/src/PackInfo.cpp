@@ -15,7 +15,7 @@ const char* channelModeName(ChannelMode mode) {
     return mode == ChannelMode::PerChannel ? "per_channel" : "joint_rgba";
 }
 // How the basis rows are stored: "float" (in `storage`), "levels" (coded integer levels,
-// basisStorage 3/4/5/7) or "transform" (DCT-coded levels, basisStorage 6).
+// basisStorage 3/4/5/7) or "transform" (DCT-coded levels, basisStorage 6 or 8).
 const char* basisCodingName(const PackModel& model) {
     return !model.quantizedBasis ? "float" : model.transformedBasis ? "transform" : "levels";
 }
@@ -97,8 +97,10 @@ std::string packInfoText(const PackModel& model, std::span<const std::byte> pack
         char step[32];
         std::snprintf(step, sizeof step, "%.4g", double(model.scoreStep));
         s.append(" (scores quantised, step ").append(step).append("; basis ");
-        s.append(!model.quantizedBasis        ? storageName(model.storage)
-                 : model.transformedBasis     ? "DCT-coded levels"
+        s.append(!model.quantizedBasis ? storageName(model.storage)
+                 : model.transformedBasis
+                     ? (model.transformChannelDifferences ? "DCT-coded levels, channel differences"
+                                                          : "DCT-coded levels")
                  : model.basisAlphaFactor > 1 ? "coded levels, alpha coarser"
                                               : "coded levels");
         s.append(")\n");

@@ -151,7 +151,7 @@ std::vector<std::byte> transformBasisSection(const PackModel& model) {
         if (m.k == 0) continue;
         if (m.basisScale.size() != size_t(m.k))
             throw Error(cat("pack writer: block ", b, ": a transform-coded basis needs a step per row"));
-        const BasisTransformer t = basisTransformerOf(m);
+        const BasisTransformer t = basisTransformerOf(m, model.transformChannelDifferences);
         const size_t n = t.valueCount();
         for (int j = 0; j < m.k; ++j) {
             const size_t at = levels.size();
@@ -513,7 +513,8 @@ std::vector<std::byte> serializePack(const PackModel& model, const PackWriteOpti
     h.storage = uint8_t(model.storage);
     h.scoreStorage = quantized ? kScoreStorageQuantizedRans : kScoreStorageFloat32;
     h.basisStorage = model.transformedBasis && model.quantizedBasis && !codedBase.empty()
-                         ? kBasisStorageTransformCoded
+                         ? (model.transformChannelDifferences ? kBasisStorageTransformChannels
+                                                              : kBasisStorageTransformCoded)
                      : coded.alphaCoarse    ? kBasisStorageAlphaCoarse
                      : !codedBase.empty()   ? (coded.wide ? kBasisStorageWideCoded : kBasisStorageInt8Coded)
                      : model.quantizedBasis ? kBasisStorageInt8Rows

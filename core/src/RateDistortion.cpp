@@ -385,10 +385,11 @@ Int8RowCosts int8RowCosts(const PackModel& full, float scoreStep, ProblemScratch
     return c;
 }
 
-// Transform-coded rows (basisStorage 6): per Pca block and component its step, coded bits and
-// squared coefficient rounding error (= the row's squared error: the transform is orthonormal),
-// split into RGB and alpha (joint RGBA: the Hadamard spreads every coefficient's error over the
-// four channels equally, so 3/4 and 1/4); plus the models' bytes.
+// Transform-coded rows (basisStorage 6 or 8, basisChannelDifferencesDefault()): per Pca block and
+// component its step, coded bits and squared coefficient rounding error (= the row's squared
+// error: the transform is orthonormal), split into RGB and alpha (8: each channel plane's own; 6,
+// joint RGBA: the Hadamard spreads a coefficient's error over the four channels, 3/4 and 1/4 on
+// average); plus the models' bytes.
 struct TransformRowCosts {
     std::vector<std::vector<double>> bits, rgbError, alphaError;
     double modelBytes = 0;
@@ -402,26 +403,34 @@ TransformRowCosts transformRowCosts(const PackModel& full, float scoreStep) {
     std::vector<int32_t> levels;
     std::vector<uint32_t> lengths, planes;
     std::vector<std::pair<size_t, int>> rowOf; // (block, component) per row
+    const bool differences = basisChannelDifferencesDefault();
     for (size_t b = 0; b < full.blocks.size(); ++b) {
         const BlockModel& m = full.blocks[b];
         if (m.kind != BlockKind::Pca || m.k == 0) continue;
-        const BasisTransformer t = basisTransformerOf(m);
-        const size_t n = t.valueCount();
+        const BasisTransformer t = basisTransformerOf(m, differences);
+        const size_t n = t.valueCount(), plane = t.planeSize();
         std::vector<double> coeffs(n);
+        std::vector<int32_t> coded(n);
         for (int j = 0; j < m.k; ++j) {
             forwardBasisTransform(t, std::span<const float>(m.basis.data() + size_t(j) * n, n), coeffs);
             const float step = transformRowStep(
                 coeffs, j < int(m.eigenvalues.size()) ? m.eigenvalues[size_t(j)] : 0.0, scoreStep);
-            double error = 0;
-            for (double v : coeffs) {
-                const int32_t q = transformLevel(v, step);
-                levels.push_back(q);
-                const double e = v - double(q) * double(step);
-                error += e * e;
+            transformCodedLevels(t, coeffs, step, coded);
+            levels.insert(levels.end(), coded.begin(), coded.end());
+            double rgb = 0, alpha = 0;
+            for (size_t i = 0; i < n; ++i) {
+                const double e = coeffs[i] - double(transformLevel(coeffs[i], step)) * double(step);
+                // The channel of coefficient i's plane (joint rows), or the block's one channel.
+                const bool onAlpha = m.channelCount == 4 ? i / plane == 3 : m.firstChannel == 3;
+                (onAlpha ? alpha : rgb) += e * e;
             }
-            const double rgbShare = m.channelCount == 4 ? 0.75 : (m.firstChannel < 3 ? 1.0 : 0.0);
-            c.rgbError[b].push_back(rgbShare * error);
-            c.alphaError[b].push_back((1.0 - rgbShare) * error);
+            if (t.hadamard()) { // the Hadamard's planes each land on all four channels
+                const double all = rgb + alpha;
+                rgb = 0.75 * all;
+                alpha = 0.25 * all;
+            }
+            c.rgbError[b].push_back(rgb);
+            c.alphaError[b].push_back(alpha);
             lengths.push_back(uint32_t(n));
             planes.push_back(uint32_t(t.planeSize()));
             rowOf.emplace_back(b, j);
@@ -1175,7 +1184,7 @@ PackModel RdPlanner::planModel(const RdPlan& plan) const {
     quantizeMeans(pack, meanStepFor(plan.scoreStep, pack.viewCount()));
     if (plan.quantizedBasis) {
         if (plan.candidate < mCandidates.size() && mCandidates[plan.candidate].transformBasis)
-            transformQuantizeBasis(pack, plan.scoreStep);
+            transformQuantizeBasis(pack, plan.scoreStep, basisChannelDifferencesDefault());
         else
             quantizeBasis(pack, plan.scoreStep);
     }

@@ -150,6 +150,7 @@ PackModel parsePack(std::span<const std::byte> bytes, const std::string& sourceN
     model.scoresPerView = h.scoresPerView;
     model.quantizedBasis = encoding.int8Basis;
     model.transformedBasis = encoding.transformBasis;
+    model.transformChannelDifferences = encoding.transformChannels;
 
     decodeViewSection(bytes, layout, sections, model, sourceName);
     const BlockCursors cursors = decodeBlockSection(bytes, layout, encoding, sections, model, sourceName);

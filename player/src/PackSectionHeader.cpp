@@ -30,7 +30,9 @@ PackEncoding checkPackHeader(const PackLayout& layout, const std::string& source
     if (h.scoreStorage != kScoreStorageFloat32 && !(quantized && h.version >= 2))
         fail(sourceName, cat("header: score storage ", h.scoreStorage, " is not supported in version ",
                              h.version, " (0 float32; 2 quantised, from version 2)"));
-    const bool transformBasis = e.transformBasis = h.basisStorage == kBasisStorageTransformCoded;
+    e.transformChannels = h.basisStorage == kBasisStorageTransformChannels;
+    const bool transformBasis = e.transformBasis =
+        h.basisStorage == kBasisStorageTransformCoded || e.transformChannels;
     const bool alphaCoarse = e.alphaCoarseBasis = h.basisStorage == kBasisStorageAlphaCoarse;
     const bool wideBasis = e.wideBasis = h.basisStorage == kBasisStorageWideCoded || alphaCoarse;
     const bool codedBasis = e.codedBasis =
@@ -40,8 +42,8 @@ PackEncoding checkPackHeader(const PackLayout& layout, const std::string& source
         fail(sourceName,
              cat("header: basis storage ", h.basisStorage, " is not supported in version ", h.version,
                  " (0 as the storage type; 3 int8 rows, from version 2; 4 coded int8 rows, 5 coded "
-                 "rows of levels up to 2047, 6 transform-coded rows and 7 coded rows with coarse alpha, "
-                 "from version 3)"));
+                 "rows of levels up to 2047, 6 transform-coded rows, 7 coded rows with coarse alpha and 8 "
+                 "transform-coded rows with channel differences, from version 3)"));
     if (h.imageWidth < 1 || h.imageWidth > kPackMaxImageSide || h.imageHeight < 1 ||
         h.imageHeight > kPackMaxImageSide)
         fail(sourceName, cat("header: image size ", h.imageWidth, "x", h.imageHeight, " outside [1, ",

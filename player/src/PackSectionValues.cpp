@@ -67,10 +67,12 @@ void decodeCodedBasis(std::span<const std::byte> section, PackModel& model, uint
     }
 }
 
-// BASE with basisStorage 6: Σk f32 steps, then transform-coded rows (decodeTransformRows), each
-// row's levels turned into its basis values by its block's BasisTransformer.
+// BASE with basisStorage 6 or 8: Σk f32 steps, then transform-coded rows (decodeTransformRows),
+// each row's levels turned into its basis values by its block's BasisTransformer (8: channel
+// differences, model.transformChannelDifferences).
 void decodeTransformBasis(std::span<const std::byte> section, PackModel& model, uint64_t valueCount,
                           const std::string& sourceName) {
+    const bool differences = model.transformChannelDifferences;
     std::vector<uint32_t> lengths, planes;
     for (const BlockModel& m : model.blocks) {
         if (m.k > 0 && (m.width > kBasisTransformMaxSide || m.height > kBasisTransformMaxSide ||
@@ -84,7 +86,8 @@ void decodeTransformBasis(std::span<const std::byte> section, PackModel& model, 
         fail(sourceName, cat("section BASE: ", section.size(), " bytes cannot hold the steps of ",
                              lengths.size(), " basis rows"));
     std::vector<int32_t> levels(static_cast<size_t>(valueCount));
-    decodeTransformRows(section.subspan(4 * lengths.size()), lengths, planes, levels, sourceName);
+    decodeTransformRows(section.subspan(4 * lengths.size()), lengths, planes, levels, sourceName,
+                        differences ? 2 * kBasisWideMaxMagnitude : kBasisWideMaxMagnitude);
     size_t row = 0, at = 0;
     std::vector<BasisTransformer> shapes; // the few cell shapes (interior, right, bottom, corner)
     for (size_t b = 0; b < model.blocks.size(); ++b) {
@@ -94,7 +97,8 @@ void decodeTransformBasis(std::span<const std::byte> section, PackModel& model, 
             return t.width() == m.width && t.height() == m.height && t.channels() == m.channelCount;
         });
         if (it == shapes.end())
-            it = shapes.insert(shapes.end(), BasisTransformer(m.width, m.height, m.channelCount));
+            it =
+                shapes.insert(shapes.end(), BasisTransformer(m.width, m.height, m.channelCount, differences));
         const size_t n = size_t(m.valueCount());
         for (int j = 0; j < m.k; ++j, ++row) {
             const float step = loadLeF32(section.data() + 4 * row);
@@ -102,8 +106,12 @@ void decodeTransformBasis(std::span<const std::byte> section, PackModel& model, 
                 fail(sourceName,
                      cat("section BASE: block ", b, " row ", j, ": step ", step, " is not >= 0 and finite"));
             m.basisScale[size_t(j)] = step;
-            it->inverse(std::span<const int32_t>(levels.data() + at, n), step,
-                        std::span<float>(m.basis.data() + size_t(j) * n, n));
+            try {
+                it->inverse(std::span<const int32_t>(levels.data() + at, n), step,
+                            std::span<float>(m.basis.data() + size_t(j) * n, n));
+            } catch (const Error& e) { // a channel level out of range (basisStorage 8)
+                fail(sourceName, cat("section BASE: block ", b, " row ", j, ": ", e.what()));
+            }
             at += n;
         }
         requireFinite<float>(m.basis, cat("section BASE: block ", b, " (inverse transform): "), sourceName);

@@ -27,12 +27,13 @@ namespace eigenpack {
 
 // BASE of basisStorage 6 after the row steps (RowDecoding.cpp): u32 model count M (a multiple of
 // kBasisTransformContexts, at most kBasisTransformMaxClasses of them), M models, one u8 class per
-// row, one rANS stream. Decodes every row's levels (rowLength[r] values, in planes of
-// planeLength[r]) into out, checking that the stream holds exactly them and every |level| <=
-// kBasisWideMaxMagnitude; throws Error(sourceName, "section BASE: ...").
+// row, one rANS stream. Decodes every row's coded values (rowLength[r] values, in planes of
+// planeLength[r]) into out, checking that the stream holds exactly them and every |value| <=
+// maxMagnitude (kBasisWideMaxMagnitude; twice that for basisStorage 8's channel differences);
+// throws Error(sourceName, "section BASE: ...").
 void decodeTransformRows(std::span<const std::byte> bytes, std::span<const uint32_t> rowLength,
                          std::span<const uint32_t> planeLength, std::span<int32_t> out,
-                         const std::string& sourceName);
+                         const std::string& sourceName, int32_t maxMagnitude = kBasisWideMaxMagnitude);
 
 } // namespace eigenpack
 
@@ -58,14 +59,15 @@ const char* kindName(BlockKind kind);
 
 // How the header says the sections are stored (checkPackHeader).
 struct PackEncoding {
-    bool quantized = false;        // QSCR instead of SCOR
-    bool wideBasis = false;        // basisStorage 5 or 7: coded rows of levels up to 2047
-    bool alphaCoarseBasis = false; // basisStorage 7: basisStorage 5 with coarse alpha values
-    bool transformBasis = false;   // basisStorage 6: transform-coded rows
-    bool codedBasis = false;       // basisStorage 4, 5, 6 or 7
-    bool int8Basis = false;        // basisStorage 3, 4, 5 or 7: rows of levels times a scale
-    bool compactBlocks = false;    // CBLK instead of BLCK
-    bool codedMeans = false;       // QMEA instead of MEAN
+    bool quantized = false;         // QSCR instead of SCOR
+    bool wideBasis = false;         // basisStorage 5 or 7: coded rows of levels up to 2047
+    bool alphaCoarseBasis = false;  // basisStorage 7: basisStorage 5 with coarse alpha values
+    bool transformBasis = false;    // basisStorage 6 or 8: transform-coded rows
+    bool transformChannels = false; // basisStorage 8: their channel levels differenced, no Hadamard
+    bool codedBasis = false;        // basisStorage 4, 5, 6 or 7
+    bool int8Basis = false;         // basisStorage 3, 4, 5 or 7: rows of levels times a scale
+    bool compactBlocks = false;     // CBLK instead of BLCK
+    bool codedMeans = false;        // QMEA instead of MEAN
     bool perChannel = false;
     StorageType storage = StorageType::Float32;
     uint64_t elementSize = 4; // bytes of one MEAN / BASE value in `storage`

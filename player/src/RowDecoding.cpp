@@ -5,6 +5,7 @@
 #include "eigenpack/player/ScoreDecoding.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace eigenpack {
@@ -107,8 +108,8 @@ std::vector<int64_t> cosineMatrix(int n) {
 
 } // namespace
 
-BasisTransformer::BasisTransformer(int width, int height, int channels)
-    : mWidth(width), mHeight(height), mChannels(channels) {
+BasisTransformer::BasisTransformer(int width, int height, int channels, bool channelDifferences)
+    : mWidth(width), mHeight(height), mChannels(channels), mDifferences(channelDifferences) {
     if (width < 1 || height < 1 || width > kBasisTransformMaxSide || height > kBasisTransformMaxSide ||
         channels < 1 || channels > 4)
         throw Error("basis transform: unsupported cell shape " + std::to_string(width) + "x" +
@@ -124,16 +125,46 @@ BasisTransformer::BasisTransformer(int width, int height, int channels)
             mCwT[size_t(u) * size_t(width) + size_t(x)] = mCw[size_t(x) * size_t(width) + size_t(u)];
 }
 
-void BasisTransformer::inverse(std::span<const int32_t> levels, float scale, std::span<float> out) const {
+void BasisTransformer::differenceChannels(std::span<int32_t> levels) const {
+    if (!mDifferences || mChannels != 4) return;
+    const size_t plane = planeSize();
+    for (size_t i = 0; i < plane; ++i) { // B - G first: it needs G's level, not G - R
+        levels[2 * plane + i] -= levels[plane + i];
+        levels[plane + i] -= levels[i];
+    }
+}
+
+void BasisTransformer::undifferenceChannels(std::span<int32_t> levels) const {
+    if (!mDifferences || mChannels != 4) return;
+    const size_t plane = planeSize();
+    for (size_t i = 0; i < plane; ++i) {
+        levels[plane + i] += levels[i];
+        levels[2 * plane + i] += levels[plane + i];
+        if (std::abs(levels[plane + i]) > kBasisWideMaxMagnitude ||
+            std::abs(levels[2 * plane + i]) > kBasisWideMaxMagnitude)
+            throw Error("basis transform: a channel level beyond " + std::to_string(kBasisWideMaxMagnitude) +
+                        " after undoing the channel differences");
+    }
+}
+
+void BasisTransformer::inverse(std::span<const int32_t> codedLevels, float scale,
+                               std::span<float> out) const {
     const size_t w = size_t(mWidth), h = size_t(mHeight), plane = planeSize(), ch = size_t(mChannels);
-    if (levels.size() != valueCount() || out.size() != valueCount())
-        throw Error("basis transform: " + std::to_string(levels.size()) + " levels and " +
+    if (codedLevels.size() != valueCount() || out.size() != valueCount())
+        throw Error("basis transform: " + std::to_string(codedLevels.size()) + " levels and " +
                     std::to_string(out.size()) + " outputs for a row of " + std::to_string(valueCount()) +
                     " values");
-    const bool hadamard = mChannels == 4;
+    const bool hadamard = this->hadamard();
     // Scratch kept per thread: a load decodes many rows of one shape.
     thread_local std::vector<int64_t> q, t, a;
     thread_local std::vector<uint8_t> rowUsed;
+    thread_local std::vector<int32_t> channelLevels;
+    std::span<const int32_t> levels = codedLevels;
+    if (mDifferences && mChannels == 4) {
+        channelLevels.assign(codedLevels.begin(), codedLevels.end());
+        undifferenceChannels(channelLevels);
+        levels = channelLevels;
+    }
     q.assign(plane, 0);
     t.resize(plane);
     a.assign(plane * ch, 0);
@@ -193,7 +224,7 @@ void BasisTransformer::inverse(std::span<const int32_t> levels, float scale, std
 
 void decodeTransformRows(std::span<const std::byte> bytes, std::span<const uint32_t> rowLength,
                          std::span<const uint32_t> planeLength, std::span<int32_t> out,
-                         const std::string& sourceName) {
+                         const std::string& sourceName, int32_t maxMagnitude) {
     const std::string section = "BASE";
     struct Entry {
         uint16_t start = 0, freq = 0;
@@ -255,10 +286,10 @@ void decodeTransformRows(std::span<const std::byte> bytes, std::span<const uint3
                 int64_t q = 0;
                 if (!in.value(lookup[k], entries[k], q))
                     failIn(sourceName, section, cat("transform rows: stream ends early in row ", r));
-                if (q > kBasisWideMaxMagnitude || -q > kBasisWideMaxMagnitude)
-                    failIn(sourceName, section,
-                           cat("row ", r, ": level ", q, " outside [-", kBasisWideMaxMagnitude, ", ",
-                               kBasisWideMaxMagnitude, "]"));
+                if (q > maxMagnitude || -q > maxMagnitude)
+                    failIn(
+                        sourceName, section,
+                        cat("row ", r, ": level ", q, " outside [-", maxMagnitude, ", ", maxMagnitude, "]"));
                 out[pos++] = int32_t(q);
                 before = prev;
                 prev = int32_t(q);

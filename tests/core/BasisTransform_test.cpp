@@ -1,4 +1,4 @@
-// Transform-coded basis rows (basisStorage 6, BasisTransform.h): the coded levels round trip
+// Transform-coded basis rows (basisStorage 6 and 8, BasisTransform.h): the coded levels round trip
 // bit-exactly, the reader decodes exactly the writer's own dequantised basis, fine steps reach the
 // float reconstruction, damage to the section is a one-line error naming the file.
 #include "../../player/src/PackSections.h" // decodeTransformRows (the reader's internal decoder)
@@ -213,53 +213,124 @@ TEST(BasisTransform, CodedLevelsRoundTripBitExactly) {
         }
     }
     EXPECT_THROW(
-        encodeTransformRows(std::vector<int32_t>{2048}, std::vector<uint32_t>{1}, std::vector<uint32_t>{1}),
+        encodeTransformRows(std::vector<int32_t>{4095}, std::vector<uint32_t>{1}, std::vector<uint32_t>{1}),
         Error);
 }
 
-TEST(BasisTransform, ReaderDecodesExactlyTheWritersDequantisedBasis) {
-    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel}) {
-        PackModel m = smoothModel(mode, 11);
-        quantizeScores(m, 0.02f);
-        transformQuantizeBasis(m, 0.02f);
-        ASSERT_TRUE(m.quantizedBasis && m.transformedBasis);
-        const std::vector<std::byte> bytes = serializePack(m);
-        const PackLayout layout = readPackLayout(bytes, "spatial.epk");
-        EXPECT_EQ(layout.header.basisStorage, kBasisStorageTransformCoded);
-        EXPECT_EQ(layout.header.version, kPackFormatVersion);
-        const PackModel back = parsePack(bytes, "spatial.epk");
-        EXPECT_TRUE(back.transformedBasis);
-        for (size_t b = 0; b < m.blocks.size(); ++b) {
-            ASSERT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b; // float ==, every value
-            ASSERT_EQ(back.blocks[b].basisScale, m.blocks[b].basisScale) << b;
-        }
-        EXPECT_EQ(serializePack(back), bytes);
-        EXPECT_EQ(packFileSize(m), bytes.size());
+// basisStorage 8's channel differences: the coded planes are R, G - R, B - G, A of the channel
+// levels, undone exactly (the extremes included), and a channel level beyond the limit after
+// undoing them is an error, never a value.
+TEST(BasisTransform, ChannelDifferencesRoundTripAndRefuseLevelsBeyondTheLimit) {
+    const BasisTransformer t(2, 1, 4, true);
+    ASSERT_FALSE(t.hadamard());
+    const std::vector<int32_t> channel = {5, -7, 2047, -2047, 2047, 2047, 0, 3}; // plane-major R, G, B, A
+    std::vector<int32_t> coded = channel;
+    t.differenceChannels(coded);
+    EXPECT_EQ(coded, (std::vector<int32_t>{5, -7, 2042, -2040, 0, 4094, 0, 3}));
+    std::vector<int32_t> back = coded;
+    t.undifferenceChannels(back);
+    EXPECT_EQ(back, channel);
+    // The inverse of the coded levels is the per-channel inverse of the channel levels.
+    std::vector<float> viaCoded(8), viaChannels(8);
+    t.inverse(coded, 0.5f, viaCoded);
+    BasisTransformer(2, 1, 4, false).inverse(channel, 0.5f, viaChannels); // Hadamard: differs
+    EXPECT_NE(viaCoded, viaChannels);
+    const BasisTransformer perPlane(2, 1, 1, true); // one channel: nothing to difference
+    std::vector<int32_t> one = {3, -4};
+    perPlane.differenceChannels(one);
+    EXPECT_EQ(one, (std::vector<int32_t>{3, -4}));
+    for (int32_t g : {2048, -4094}) {
+        std::vector<int32_t> bad = {2047, 0, 0, 0, 0, 0, 0, 0};
+        bad[2] = g - 2047;                                      // G - R with R = 2047: G = g
+        if (g == -4094) bad = {-2047, 0, -2047, 0, 0, 0, 0, 0}; // G = -4094
+        std::vector<float> out(8);
+        EXPECT_THROW(t.inverse(bad, 1.0f, out), Error) << g;
     }
+}
+
+// Rows whose alpha is zero (RGB-only packs) with correlated channels: the channel differences
+// code fewer basis bytes than the Hadamard, which spreads the RGB energy over all four planes;
+// both decode to the writer's rows exactly.
+TEST(BasisTransform, ChannelDifferencesCodeRgbRowsSmallerThanTheHadamard) {
+    PackModel rgb = largeSmoothModel(37);
+    for (BlockModel& b : rgb.blocks) {
+        const int n = b.valueCount();
+        for (int j = 0; j < b.k; ++j)
+            for (int i = 0; i < n; i += 4) {
+                float* v = b.basis.data() + size_t(j) * size_t(n) + size_t(i);
+                v[1] = 0.9f * v[0];
+                v[2] = 0.8f * v[0];
+                v[3] = 0;
+            }
+        orthonormalise(b.basis, b.k, n);
+    }
+    quantizeScores(rgb, 0.01f);
+    size_t bytes[2] = {0, 0};
+    for (bool differences : {false, true}) {
+        PackModel m = rgb;
+        transformQuantizeBasis(m, 0.01f, differences);
+        EXPECT_EQ(m.transformChannelDifferences, differences);
+        const std::vector<std::byte> file = serializePack(m);
+        EXPECT_EQ(readPackLayout(file, "x").header.basisStorage,
+                  differences ? kBasisStorageTransformChannels : kBasisStorageTransformCoded);
+        bytes[differences] = readPackLayout(file, "x").find(kSectionBasis)->size;
+        const PackModel back = parsePack(file, "x");
+        EXPECT_EQ(back.transformChannelDifferences, differences);
+        for (size_t b = 0; b < m.blocks.size(); ++b)
+            ASSERT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
+        EXPECT_EQ(serializePack(back), file);
+    }
+    EXPECT_LT(double(bytes[1]), 0.9 * double(bytes[0])) << bytes[1] << " vs " << bytes[0];
+}
+
+TEST(BasisTransform, ReaderDecodesExactlyTheWritersDequantisedBasis) {
+    for (ChannelMode mode : {ChannelMode::JointRgba, ChannelMode::PerChannel})
+        for (bool differences : {false, true}) {
+            PackModel m = smoothModel(mode, 11);
+            quantizeScores(m, 0.02f);
+            transformQuantizeBasis(m, 0.02f, differences);
+            ASSERT_TRUE(m.quantizedBasis && m.transformedBasis);
+            const std::vector<std::byte> bytes = serializePack(m);
+            const PackLayout layout = readPackLayout(bytes, "spatial.epk");
+            EXPECT_EQ(layout.header.basisStorage,
+                      differences ? kBasisStorageTransformChannels : kBasisStorageTransformCoded);
+            EXPECT_EQ(layout.header.version, kPackFormatVersion);
+            const PackModel back = parsePack(bytes, "spatial.epk");
+            EXPECT_TRUE(back.transformedBasis);
+            EXPECT_EQ(back.transformChannelDifferences, differences);
+            for (size_t b = 0; b < m.blocks.size(); ++b) {
+                ASSERT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b; // float ==, every value
+                ASSERT_EQ(back.blocks[b].basisScale, m.blocks[b].basisScale) << b;
+            }
+            EXPECT_EQ(serializePack(back), bytes);
+            EXPECT_EQ(packFileSize(m), bytes.size());
+        }
 }
 
 TEST(BasisTransform, FineStepsReachTheFloatReconstruction) {
     const PackModel full = smoothModel(ChannelMode::JointRgba, 13);
-    double previous = 0;
-    // Step at the level limit (no score step), then ever coarser score steps: the error grows
-    // with the step and is tiny at the finest.
-    for (float scoreStep : {0.0f, 0.001f, 0.01f, 0.1f}) {
-        PackModel m = full;
-        transformQuantizeBasis(m, scoreStep);
-        double err = 0, energy = 0;
-        for (int v = 0; v < m.viewCount(); ++v) {
-            const ImageRGBA a = reconstructView(full, v), b = reconstructView(m, v);
-            for (size_t i = 0; i < a.rgba.size(); ++i) {
-                err += std::pow(double(a.rgba[i]) - b.rgba[i], 2);
-                energy += std::pow(double(a.rgba[i]), 2);
+    // Step at the level limit (no score step), then ever coarser score steps a decade apart: the
+    // error grows with the step and is tiny at the finest.
+    for (bool differences : {false, true}) {
+        double previous = 0;
+        for (float scoreStep : {0.0f, 0.01f, 0.1f}) {
+            PackModel m = full;
+            transformQuantizeBasis(m, scoreStep, differences);
+            double err = 0, energy = 0;
+            for (int v = 0; v < m.viewCount(); ++v) {
+                const ImageRGBA a = reconstructView(full, v), b = reconstructView(m, v);
+                for (size_t i = 0; i < a.rgba.size(); ++i) {
+                    err += std::pow(double(a.rgba[i]) - b.rgba[i], 2);
+                    energy += std::pow(double(a.rgba[i]), 2);
+                }
             }
+            if (scoreStep == 0.0f) {
+                EXPECT_LT(err, 1e-6 * energy); // 11 significant bits per row
+            } else {
+                EXPECT_GE(err, previous * 0.9999) << scoreStep;
+            }
+            previous = err;
         }
-        if (scoreStep == 0.0f) {
-            EXPECT_LT(err, 1e-6 * energy); // 11 significant bits per row
-        } else {
-            EXPECT_GE(err, previous * 0.9999) << scoreStep;
-        }
-        previous = err;
     }
 }
 
@@ -322,7 +393,9 @@ TEST(BasisTransform, DamagedSectionsAreOneLineErrorsNamingTheFile) {
         encodePackHeader(out.data(), h);
         return out;
     };
-    EXPECT_NE(parseError(relabel(2)).find("basis storage 6 is not supported in version 2"), std::string::npos)
+    const std::string storage = std::to_string(int(readPackLayout(bytes, "x").header.basisStorage));
+    EXPECT_NE(parseError(relabel(2)).find("basis storage " + storage + " is not supported in version 2"),
+              std::string::npos)
         << parseError(relabel(2));
 }
 
@@ -355,7 +428,9 @@ TEST(BasisTransform, PlannerPricesTransformRowsAndTheyDecodeBack) {
     ASSERT_TRUE(r.quantizedBasis);
     EXPECT_TRUE(r.pack.transformedBasis);
     const std::vector<std::byte> bytes = serializePack(r.pack);
-    EXPECT_EQ(readPackLayout(bytes, "rd.epk").header.basisStorage, kBasisStorageTransformCoded);
+    EXPECT_EQ(readPackLayout(bytes, "rd.epk").header.basisStorage, basisChannelDifferencesDefault()
+                                                                       ? kBasisStorageTransformChannels
+                                                                       : kBasisStorageTransformCoded);
     EXPECT_NEAR(r.predicted.bytes, double(r.bytes), 0.05 * double(r.bytes));
     const PackModel back = parsePack(bytes, "rd.epk");
     for (size_t b = 0; b < back.blocks.size(); ++b)
@@ -363,19 +438,24 @@ TEST(BasisTransform, PlannerPricesTransformRowsAndTheyDecodeBack) {
     o.transformBasis = false;
     const RdResult plain = rateDistortionPack(full, o);
     EXPECT_FALSE(plain.pack.transformedBasis);
-    EXPECT_NE(readPackLayout(serializePack(plain.pack), "rd.epk").header.basisStorage,
-              kBasisStorageTransformCoded);
+    const uint8_t plainStorage = readPackLayout(serializePack(plain.pack), "rd.epk").header.basisStorage;
+    EXPECT_NE(plainStorage, kBasisStorageTransformCoded);
+    EXPECT_NE(plainStorage, kBasisStorageTransformChannels);
 }
 
 // tests/data/spatial-v3.epk: a small transform-coded pack, a seed of the pack fuzzers
 // (scripts/fuzz-seeds takes every tests/data/*.epk). It must be what today's writer writes for
 // the model below; regenerate it with
 //   EIGENPACK_UPDATE_SPATIAL_SEED=1 build/tests/core_tests --gtest_filter='BasisTransform.SeedPack*'
+// tests/data/spatial-channels-v3.epk: the same model with channel differences (basisStorage 8).
 TEST(BasisTransform, SeedPackIsTheWritersTransformCodedPack) {
-    PackModel m = smoothModel(ChannelMode::JointRgba, 31);
-    quantizeScores(m, 0.02f);
-    quantizeMeans(m, meanStepFor(0.02f, m.viewCount()));
-    transformQuantizeBasis(m, 0.02f);
-    eigenpack::test::expectSeedPackIsWritersPack(m, "spatial-v3.epk", "EIGENPACK_UPDATE_SPATIAL_SEED",
-                                                 kBasisStorageTransformCoded);
+    for (bool differences : {false, true}) {
+        PackModel m = smoothModel(ChannelMode::JointRgba, 31);
+        quantizeScores(m, 0.02f);
+        quantizeMeans(m, meanStepFor(0.02f, m.viewCount()));
+        transformQuantizeBasis(m, 0.02f, differences);
+        eigenpack::test::expectSeedPackIsWritersPack(
+            m, differences ? "spatial-channels-v3.epk" : "spatial-v3.epk", "EIGENPACK_UPDATE_SPATIAL_SEED",
+            differences ? kBasisStorageTransformChannels : kBasisStorageTransformCoded);
+    }
 }

@@ -22,11 +22,19 @@ namespace eigenpack {
 // kBasisTransformMaxSide pixels, Pca blocks of 1 to 4 channels).
 bool basisTransformFits(const PackModel& model);
 
-// The transformer of block m's shape.
-BasisTransformer basisTransformerOf(const BlockModel& m);
+// The transformer of block m's shape; channelDifferences: basisStorage 8's (no Hadamard, channel
+// levels differenced), else 6's.
+BasisTransformer basisTransformerOf(const BlockModel& m, bool channelDifferences = false);
+
+// Whether new transform-coded packs difference their channel levels (basisStorage 8) rather than
+// mix the channels with the Hadamard (6): kBasisChannelDifferencesDefault, or the environment
+// variable EIGENPACK_BASIS_CHANNELS ("hadamard" 6, "differences" 8) when set, for measurements.
+inline constexpr bool kBasisChannelDifferencesDefault = true;
+bool basisChannelDifferencesDefault();
 
 // The exact (double) orthonormal transform of one row (t.valueCount() values, pixels row-major,
-// channels interleaved) into coefficients in t's layout (planes, each in scan order).
+// channels interleaved) into coefficients in t's layout (planes, each in scan order): per channel,
+// or per Hadamard plane (t.hadamard()).
 void forwardBasisTransform(const BasisTransformer& t, std::span<const float> row, std::span<double> coeffs);
 
 // A row's coefficient step: max |coefficient| / kBasisWideMaxMagnitude, coarsened to
@@ -39,11 +47,19 @@ int32_t transformLevel(double coefficient, float step);
 
 // Transform-quantises every Pca row of the model: levels at transformRowStep, the row replaced by
 // BasisTransformer::inverse of them (what a reader decodes), basisScale = the steps; sets
-// quantizedBasis and transformedBasis. Throws Error when !basisTransformFits(model).
-void transformQuantizeBasis(PackModel& model, float scoreStep);
+// quantizedBasis, transformedBasis and transformChannelDifferences (basisStorage 8 when true, 6
+// when false). Throws Error when !basisTransformFits(model).
+void transformQuantizeBasis(PackModel& model, float scoreStep,
+                            bool channelDifferences = basisChannelDifferencesDefault());
 
-// The levels of a transform-coded row (the writer's side: forward transform of the row / step,
-// rounded); false when the row is not exactly BasisTransformer::inverse of them.
+// The coded values of a row's coefficients at a step: each coefficient's transformLevel, then the
+// channel differences of t (BasisTransformer::differenceChannels).
+void transformCodedLevels(const BasisTransformer& t, std::span<const double> coeffs, float step,
+                          std::span<int32_t> coded);
+
+// The coded levels of a transform-coded row (the writer's side: forward transform of the row /
+// step, rounded, channel-differenced as t codes them); false when the row is not exactly
+// BasisTransformer::inverse of them.
 bool transformRowLevels(const BasisTransformer& t, std::span<const float> row, float step,
                         std::span<int32_t> levels);
 

@@ -58,6 +58,15 @@ inline constexpr int32_t kBasisWideMaxMagnitude = 2047;
 // kBasisTransformMaxSide pixels a side.
 inline constexpr uint8_t kBasisStorageTransformCoded = 6;
 inline constexpr int32_t kBasisTransformMaxSide = 64;
+// 8 (v3, added 2026-12-24): transform-coded rows without the Hadamard. Every channel plane of a
+// row is its channel's own 2-D DCT-II, rounded to levels up to kBasisWideMaxMagnitude as in 6, and
+// a joint RGBA row codes its channel levels differenced: plane 0 the R levels, plane 1 G - R,
+// plane 2 B - G, plane 3 the A levels (coded values up to 2 kBasisWideMaxMagnitude). The layout
+// of the section is 6's. The channels of an eigen-image are strongly correlated, so G - R and
+// B - G are mostly zero; and a row whose alpha is zero (RGB-only packs, alpha dropped) codes a
+// zero alpha plane and spends its rounding error on RGB alone, where the Hadamard spreads the
+// RGB energy over all four planes (docs/spatial-coding.md, "Channel differences").
+inline constexpr uint8_t kBasisStorageTransformChannels = 8;
 // The coefficient models: kBasisTransformContexts per row class, at most kBasisTransformMaxClasses classes.
 inline constexpr int kBasisTransformContexts = 8;
 inline constexpr int kBasisTransformMaxClasses = 32;
@@ -444,14 +453,30 @@ inline constexpr uint64_t kPackEigenPairSize = 2 * kPackEigenValueSize;
 //   joint RGBA: a_c = sum_p (-1)^popcount(c & p) a_p;  value = float(double(a) * (scale * 2^-s))
 // with Cn[x][u] = round(2^20 c_u cos(pi (2x + 1) u / 2n)), c_0 = sqrt(1/n), c_u = sqrt(2/n), and
 // s = 40 (41 with the Hadamard's 1/2). Built in the player (RowDecoding.cpp).
+// channelDifferences (basisStorage 8): no Hadamard; a joint RGBA row's coded planes are the channel
+// levels differenced (R, G - R, B - G, A), undone before the same per-plane inverse with s = 40.
 class BasisTransformer {
   public:
     // Throws std::invalid_argument unless 1 <= width, height <= kBasisTransformMaxSide and
     // channels is 1..4.
-    BasisTransformer(int width, int height, int channels);
+    BasisTransformer(int width, int height, int channels, bool channelDifferences = false);
     int width() const { return mWidth; }
     int height() const { return mHeight; }
     int channels() const { return mChannels; }
+    bool channelDifferences() const { return mDifferences; }
+    // The channels mixed by the 4-point Hadamard (joint RGBA rows of basisStorage 6).
+    bool hadamard() const { return mChannels == 4 && !mDifferences; }
+    // Whether coded plane p holds a difference of channel levels (basisStorage 8: G - R, B - G).
+    bool differencedPlane(size_t p) const { return mDifferences && mChannels == 4 && (p == 1 || p == 2); }
+    // The largest coded value: a channel level, or the difference of two.
+    int32_t codedMaxMagnitude() const {
+        return mDifferences ? 2 * kBasisWideMaxMagnitude : kBasisWideMaxMagnitude;
+    }
+    // Channel levels (plane-major, as the DCT of each plane gives them) -> the coded values, in
+    // place: identity unless channelDifferences. And back (throws Error for a channel level
+    // beyond kBasisWideMaxMagnitude).
+    void differenceChannels(std::span<int32_t> levels) const;
+    void undifferenceChannels(std::span<int32_t> levels) const;
     size_t planeSize() const { return size_t(mWidth) * size_t(mHeight); }
     size_t valueCount() const { return planeSize() * size_t(mChannels); }
     // Scan index -> position v * width + u in a plane: anti-diagonals d = u + v in increasing
@@ -464,6 +489,7 @@ class BasisTransformer {
 
   private:
     int mWidth, mHeight, mChannels;
+    bool mDifferences;
     std::vector<uint32_t> mScan;
     std::vector<int64_t> mCw, mCh;
     std::vector<int64_t> mCwT; // Cw transposed, [u * width + x]

@@ -88,6 +88,9 @@ struct PackModel {
     // (BasisTransformer, PackFormat.h) at the row's basisScale, the levels' step; set it with
     // transformQuantizeBasis (BasisTransform.h) so the floats are exactly what a reader decodes.
     bool transformedBasis = false;
+    // With transformedBasis: no Hadamard across a joint row's channels; its channel levels are
+    // coded differenced (basisStorage 8; BasisTransformer's channelDifferences). false: 6.
+    bool transformChannelDifferences = false;
     // 0: MEAN in `storage`. > 0: every mean value is a multiple q * meanStep, stored as coded
     // integers (format v3, section QMEA instead of MEAN); set it with quantizeMeans.
     float meanStep = 0;
