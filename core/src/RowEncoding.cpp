@@ -117,7 +117,7 @@ void checkTransformRows(std::span<const int32_t> levels, std::span<const uint32_
         throw Error(cat("transform rows: ", levels.size(), " levels for rows of ", total, " in all"));
     // The widest coded value: basisStorage 8's difference of two channel levels (6's levels are at
     // most kBasisWideMaxMagnitude; the writer's transformRowLevels checks the channel levels).
-    constexpr int32_t widest = 2 * kBasisWideMaxMagnitude;
+    constexpr int32_t widest = basisTransformCodedMax(true);
     for (int32_t q : levels)
         if (q > widest || q < -widest) throw Error(cat("transform rows: level ", q, " beyond ", widest));
 }

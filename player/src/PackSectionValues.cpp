@@ -87,7 +87,7 @@ void decodeTransformBasis(std::span<const std::byte> section, PackModel& model, 
                              lengths.size(), " basis rows"));
     std::vector<int32_t> levels(static_cast<size_t>(valueCount));
     decodeTransformRows(section.subspan(4 * lengths.size()), lengths, planes, levels, sourceName,
-                        differences ? 2 * kBasisWideMaxMagnitude : kBasisWideMaxMagnitude);
+                        basisTransformCodedMax(differences));
     size_t row = 0, at = 0;
     std::vector<BasisTransformer> shapes; // the few cell shapes (interior, right, bottom, corner)
     for (size_t b = 0; b < model.blocks.size(); ++b) {

@@ -67,6 +67,10 @@ inline constexpr int32_t kBasisTransformMaxSide = 64;
 // zero alpha plane and spends its rounding error on RGB alone, where the Hadamard spreads the
 // RGB energy over all four planes (docs/spatial-coding.md, "Channel differences").
 inline constexpr uint8_t kBasisStorageTransformChannels = 8;
+// The largest coded value of a transform-coded row: a channel level (6), or the difference of two (8).
+inline constexpr int32_t basisTransformCodedMax(bool channelDifferences) {
+    return channelDifferences ? 2 * kBasisWideMaxMagnitude : kBasisWideMaxMagnitude;
+}
 // The coefficient models: kBasisTransformContexts per row class, at most kBasisTransformMaxClasses classes.
 inline constexpr int kBasisTransformContexts = 8;
 inline constexpr int kBasisTransformMaxClasses = 32;
@@ -466,12 +470,6 @@ class BasisTransformer {
     bool channelDifferences() const { return mDifferences; }
     // The channels mixed by the 4-point Hadamard (joint RGBA rows of basisStorage 6).
     bool hadamard() const { return mChannels == 4 && !mDifferences; }
-    // Whether coded plane p holds a difference of channel levels (basisStorage 8: G - R, B - G).
-    bool differencedPlane(size_t p) const { return mDifferences && mChannels == 4 && (p == 1 || p == 2); }
-    // The largest coded value: a channel level, or the difference of two.
-    int32_t codedMaxMagnitude() const {
-        return mDifferences ? 2 * kBasisWideMaxMagnitude : kBasisWideMaxMagnitude;
-    }
     // Channel levels (plane-major, as the DCT of each plane gives them) -> the coded values, in
     // place: identity unless channelDifferences. And back (throws Error for a channel level
     // beyond kBasisWideMaxMagnitude).
