@@ -245,16 +245,30 @@ int probe(const char* views, const std::vector<double>& budgets) {
 int dumpLevels(const char* packPath, const std::string& dir) {
     const PackModel m = parsePack(readPackBytes(packPath), packPath);
     if (!(m.scoreStep > 0)) throw Error(packPath, "the pack's scores are not quantised");
-    std::ofstream(dir + "/header.txt")
-        << m.viewCount() << ' ' << m.scoresPerView << ' ' << m.scoreStep << '\n';
+    auto check = [&](const std::ostream& out, const char* name) {
+        if (!out) throw Error(dir + "/" + name, "cannot write");
+    };
+    std::ofstream header(dir + "/header.txt");
+    header << m.viewCount() << ' ' << m.scoresPerView << ' ' << m.scoreStep << '\n';
+    header.close();
+    check(header, "header.txt");
     std::vector<int32_t> levels(m.scores.size());
     for (size_t i = 0; i < levels.size(); ++i)
         levels[i] = int32_t(std::lround(m.scores[i] / m.scoreStep));
-    std::ofstream(dir + "/levels.i32", std::ios::binary)
-        .write(reinterpret_cast<const char*>(levels.data()), std::streamsize(levels.size() * 4));
+    std::ofstream raw(dir + "/levels.i32", std::ios::binary);
+    raw.write(reinterpret_cast<const char*>(levels.data()), std::streamsize(levels.size() * 4));
+    raw.close();
+    check(raw, "levels.i32");
+    std::ofstream starts(dir + "/block_starts.u8", std::ios::binary); // 1 at each block's first slot
+    const std::vector<uint8_t> first = scoreBlockStarts(m);
+    starts.write(reinterpret_cast<const char*>(first.data()), std::streamsize(first.size()));
+    starts.close();
+    check(starts, "block_starts.u8");
     std::ofstream directions(dir + "/view_az_el.txt");
     for (const auto& v : m.viewAzEl)
         directions << v[0] << ' ' << v[1] << '\n';
+    directions.close();
+    check(directions, "view_az_el.txt");
     return 0;
 }
 

@@ -168,7 +168,8 @@ std::vector<std::byte> transformBasisSection(const PackModel& model) {
         }
     }
     if (levels.empty()) return {};
-    const std::vector<std::byte> rows = serializeTransformRows(encodeTransformRows(levels, lengths, planes));
+    const std::vector<std::byte> rows = serializeTransformRows(encodeTransformRows(
+        levels, lengths, planes, false, basisTransformCodedMax(model.transformChannelDifferences)));
     std::vector<std::byte> out(4 * steps.size());
     for (size_t i = 0; i < steps.size(); ++i)
         storeLeF32(out.data() + 4 * i, steps[i]);

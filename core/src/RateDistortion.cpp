@@ -438,7 +438,8 @@ TransformRowCosts transformRowCosts(const PackModel& full, float scoreStep) {
     }
     c.modelBytes = 4;
     if (lengths.empty()) return c;
-    const CodedRows models = encodeTransformRows(levels, lengths, planes, true);
+    const CodedRows models =
+        encodeTransformRows(levels, lengths, planes, true, basisTransformCodedMax(differences));
     for (const auto& f : models.classFreq)
         c.modelBytes += 2 + 2.0 * double(f.size());
     const std::vector<double> bits = transformRowBits(models, levels, lengths, planes);

@@ -44,6 +44,7 @@ PackModel truncatePack(const PackModel& full, const std::vector<int>& k, float s
     out.scoreStep = scoreStep > 0 ? scoreStep : full.scoreStep;
     out.quantizedBasis = full.quantizedBasis;
     out.transformedBasis = full.transformedBasis;
+    out.transformChannelDifferences = full.transformChannelDifferences;
     out.basisAlphaFactor = full.basisAlphaFactor;
     out.meanStep = full.meanStep;
     out.viewAzEl = full.viewAzEl;

@@ -106,7 +106,7 @@ void forEachTransformLevel(const std::vector<uint8_t>& rowClass, std::span<const
 }
 
 void checkTransformRows(std::span<const int32_t> levels, std::span<const uint32_t> rowLength,
-                        std::span<const uint32_t> planeLength) {
+                        std::span<const uint32_t> planeLength, int32_t widest) {
     uint64_t total = 0;
     for (size_t r = 0; r < rowLength.size(); ++r) {
         if (r >= planeLength.size() || planeLength[r] == 0 || rowLength[r] % planeLength[r] != 0)
@@ -115,9 +115,6 @@ void checkTransformRows(std::span<const int32_t> levels, std::span<const uint32_
     }
     if (total != levels.size())
         throw Error(cat("transform rows: ", levels.size(), " levels for rows of ", total, " in all"));
-    // The widest coded value: basisStorage 8's difference of two channel levels (6's levels are at
-    // most kBasisWideMaxMagnitude; the writer's transformRowLevels checks the channel levels).
-    constexpr int32_t widest = basisTransformCodedMax(true);
     for (int32_t q : levels)
         if (q > widest || q < -widest) throw Error(cat("transform rows: level ", q, " beyond ", widest));
 }
@@ -125,8 +122,8 @@ void checkTransformRows(std::span<const int32_t> levels, std::span<const uint32_
 } // namespace
 
 CodedRows encodeTransformRows(std::span<const int32_t> levels, std::span<const uint32_t> rowLength,
-                              std::span<const uint32_t> planeLength, bool modelsOnly) {
-    checkTransformRows(levels, rowLength, planeLength);
+                              std::span<const uint32_t> planeLength, bool modelsOnly, int32_t maxMagnitude) {
+    checkTransformRows(levels, rowLength, planeLength, maxMagnitude);
     CodedRows r;
     r.rowClass.resize(rowLength.size());
     int classCount = 1;
@@ -166,7 +163,8 @@ CodedRows encodeTransformRows(std::span<const int32_t> levels, std::span<const u
 std::vector<double> transformRowBits(const CodedRows& models, std::span<const int32_t> levels,
                                      std::span<const uint32_t> rowLength,
                                      std::span<const uint32_t> planeLength) {
-    checkTransformRows(levels, rowLength, planeLength);
+    // The models were built by encodeTransformRows, which checked the values' range.
+    checkTransformRows(levels, rowLength, planeLength, basisTransformCodedMax(true));
     std::vector<std::vector<double>> table(models.classFreq.size());
     std::vector<double> bits(rowLength.size(), 0.0);
     forEachTransformLevel(models.rowClass, levels, rowLength, planeLength,

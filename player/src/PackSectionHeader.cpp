@@ -52,7 +52,7 @@ PackEncoding checkPackHeader(const PackLayout& layout, const std::string& source
         fail(sourceName, cat("header: cell size ", h.cellSize, " outside [1, ", kPackMaxCellSize, "]"));
     if (transformBasis && h.cellSize > uint32_t(kBasisTransformMaxSide))
         fail(sourceName, cat("header: cell size ", h.cellSize, " is beyond transform-coded rows' ",
-                             kBasisTransformMaxSide, " (basis storage 6)"));
+                             kBasisTransformMaxSide, " (basis storage 6 or 8)"));
     const uint32_t columns = (h.imageWidth + h.cellSize - 1) / h.cellSize;
     const uint32_t rows = (h.imageHeight + h.cellSize - 1) / h.cellSize;
     if (h.gridColumns != columns || h.gridRows != rows)

@@ -135,16 +135,18 @@ void BasisTransformer::differenceChannels(std::span<int32_t> levels) const {
 }
 
 void BasisTransformer::undifferenceChannels(std::span<int32_t> levels) const {
-    if (!mDifferences || mChannels != 4) return;
+    if (!mDifferences) return;
     const size_t plane = planeSize();
-    for (size_t i = 0; i < plane; ++i) {
-        levels[plane + i] += levels[i];
-        levels[2 * plane + i] += levels[plane + i];
-        if (std::abs(levels[plane + i]) > kBasisWideMaxMagnitude ||
-            std::abs(levels[2 * plane + i]) > kBasisWideMaxMagnitude)
+    if (mChannels == 4)
+        for (size_t i = 0; i < plane; ++i) {
+            levels[plane + i] += levels[i];
+            levels[2 * plane + i] += levels[plane + i];
+        }
+    // Every channel level, undifferenced or not: the coded values may reach twice the limit.
+    for (const int32_t v : levels)
+        if (std::abs(v) > kBasisWideMaxMagnitude)
             throw Error("basis transform: a channel level beyond " + std::to_string(kBasisWideMaxMagnitude) +
-                        " after undoing the channel differences");
-    }
+                        " (after undoing the channel differences)");
 }
 
 void BasisTransformer::inverse(std::span<const int32_t> codedLevels, float scale,
@@ -160,7 +162,7 @@ void BasisTransformer::inverse(std::span<const int32_t> codedLevels, float scale
     thread_local std::vector<uint8_t> rowUsed;
     thread_local std::vector<int32_t> channelLevels;
     std::span<const int32_t> levels = codedLevels;
-    if (mDifferences && mChannels == 4) {
+    if (mDifferences) {
         channelLevels.assign(codedLevels.begin(), codedLevels.end());
         undifferenceChannels(channelLevels);
         levels = channelLevels;

@@ -283,14 +283,21 @@ void runBake(const BakeOptions& o) {
                 for (auto& [stage, bar] : bars)
                     bar->finish();
                 bars.clear();
-                std::printf("cell     %d px: %s, predicted %.2f dB, measured %.2f dB\n", t.cellSize,
-                            formatBytes(double(t.bytes)).c_str(), t.predictedPsnr, t.psnr);
+                if (!t.failed.empty())
+                    std::printf("cell     %d px: cannot meet the budget (%s)\n", t.cellSize,
+                                t.failed.c_str());
+                else
+                    std::printf("cell     %d px: %s, predicted %.2f dB, measured %.2f dB\n", t.cellSize,
+                                formatBytes(double(t.bytes)).c_str(), t.predictedPsnr, t.psnr);
                 std::fflush(stdout);
             });
-        std::printf("cell     kept %d px: %s\n", best.cellSize,
-                    request.rd.mode == RdBudgetMode::Bytes
-                        ? "the highest measured PSNR"
-                        : "the smallest pack reaching the target (measured)");
+        std::printf("cell     kept %d px: %s; %zu bakes and evaluations in %.2f s (the figures below are "
+                    "the kept bake's, its PCA stage the whole search)\n",
+                    best.cellSize,
+                    request.rd.mode == RdBudgetMode::Bytes ? "the highest measured PSNR"
+                    : best.reached ? "the smallest pack reaching the target (measured)"
+                                   : "no size reaches the target (measured): the highest PSNR",
+                    best.trials.size(), secondsSince(tBake));
         baked = std::move(best.baked);
         set = ImageSet{};
         bakeSeconds = secondsSince(tBake);

@@ -8,6 +8,7 @@
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/core/Quantize.h"
 #include "eigenpack/core/RateDistortion.h"
+#include "eigenpack/core/Rebudget.h"
 #include "eigenpack/core/SyntheticPack.h"
 #include "eigenpack/player/Error.h"
 #include "eigenpack/player/PackReader.h"
@@ -213,8 +214,14 @@ TEST(BasisTransform, CodedLevelsRoundTripBitExactly) {
         }
     }
     EXPECT_THROW(
-        encodeTransformRows(std::vector<int32_t>{4095}, std::vector<uint32_t>{1}, std::vector<uint32_t>{1}),
+        encodeTransformRows(std::vector<int32_t>{2048}, std::vector<uint32_t>{1}, std::vector<uint32_t>{1}),
         Error);
+    // basisStorage 8's coded values reach twice that, no further.
+    EXPECT_NO_THROW(encodeTransformRows(std::vector<int32_t>{4094}, std::vector<uint32_t>{1},
+                                        std::vector<uint32_t>{1}, false, basisTransformCodedMax(true)));
+    EXPECT_THROW(encodeTransformRows(std::vector<int32_t>{4095}, std::vector<uint32_t>{1},
+                                     std::vector<uint32_t>{1}, false, basisTransformCodedMax(true)),
+                 Error);
 }
 
 // basisStorage 8's channel differences: the coded planes are R, G - R, B - G, A of the channel
@@ -239,13 +246,20 @@ TEST(BasisTransform, ChannelDifferencesRoundTripAndRefuseLevelsBeyondTheLimit) {
     std::vector<int32_t> one = {3, -4};
     perPlane.differenceChannels(one);
     EXPECT_EQ(one, (std::vector<int32_t>{3, -4}));
-    for (int32_t g : {2048, -4094}) {
-        std::vector<int32_t> bad = {2047, 0, 0, 0, 0, 0, 0, 0};
-        bad[2] = g - 2047;                                      // G - R with R = 2047: G = g
-        if (g == -4094) bad = {-2047, 0, -2047, 0, 0, 0, 0, 0}; // G = -4094
+    // Coded values up to 4094 pass the stream's bound; every channel level beyond 2047 after
+    // undoing the differences is refused: G, B, and the undifferenced R and A planes alike.
+    const std::vector<std::vector<int32_t>> beyond = {{2047, 0, 1, 0, 0, 0, 0, 0},      // G = 2048
+                                                      {-2047, 0, -2047, 0, 0, 0, 0, 0}, // G = -4094
+                                                      {0, 0, 2047, 0, 1, 0, 0, 0},      // B = 2048
+                                                      {2048, 0, -2048, 0, 0, 0, 0, 0},  // R = 2048 (G = 0)
+                                                      {0, 0, 0, 0, 0, 0, 0, 4094}};     // A = 4094
+    for (const std::vector<int32_t>& bad : beyond) {
         std::vector<float> out(8);
-        EXPECT_THROW(t.inverse(bad, 1.0f, out), Error) << g;
+        EXPECT_THROW(t.inverse(bad, 1.0f, out), Error) << bad[0] << " " << bad[2] << " " << bad[7];
     }
+    std::vector<float> two(2);
+    EXPECT_THROW(perPlane.inverse(std::vector<int32_t>{2048, 0}, 1.0f, two), Error) << "one channel";
+    EXPECT_NO_THROW(perPlane.inverse(std::vector<int32_t>{2047, -2047}, 1.0f, two));
 }
 
 // Rows whose alpha is zero (RGB-only packs) with correlated channels: the channel differences
@@ -276,6 +290,12 @@ TEST(BasisTransform, ChannelDifferencesCodeRgbRowsSmallerThanTheHadamard) {
         bytes[differences] = readPackLayout(file, "x").find(kSectionBasis)->size;
         const PackModel back = parsePack(file, "x");
         EXPECT_EQ(back.transformChannelDifferences, differences);
+        // A re-budget keeps the coding (truncatePack copies the flag; the rows stay coded rows).
+        std::vector<int> fewer;
+        for (const BlockModel& b : m.blocks)
+            fewer.push_back(std::max(0, b.k - 1));
+        EXPECT_EQ(readPackLayout(serializePack(truncatePack(m, fewer)), "x").header.basisStorage,
+                  readPackLayout(file, "x").header.basisStorage);
         for (size_t b = 0; b < m.blocks.size(); ++b)
             ASSERT_EQ(back.blocks[b].basis, m.blocks[b].basis) << b;
         EXPECT_EQ(serializePack(back), file);

@@ -5,6 +5,7 @@
 #include "eigenpack/pipeline/EvaluatePack.h"
 #include "eigenpack/pipeline/Project.h"
 #include "eigenpack/pipeline/RenderViews.h"
+#include "eigenpack/player/Error.h"
 
 #include <gtest/gtest.h>
 
@@ -92,10 +93,54 @@ TEST(BestCellSize, APsnrTargetKeepsTheSmallestPackThatReachesIt) {
         ASSERT_NE(expect, nullptr);
         EXPECT_EQ(best.cellSize, expect->cellSize) << target;
         EXPECT_EQ(best.baked.bytes, expect->bytes) << target;
+        EXPECT_EQ(best.reached, expect->psnr >= target) << target;
         if (target == 40.0) {
             EXPECT_GE(expect->psnr, target); // reachable here
         }
     }
+}
+
+// A byte budget below one size's pack with no components (4 px: many more block records) but not
+// another's: that size is a failed trial, the other is kept; when every size fails it is an error.
+TEST(BestCellSize, ASizeThatCannotMeetTheBudgetIsSkipped) {
+    Project p = smallProject();
+    p.rdBudget.mode = RdBudgetMode::Bytes;
+    const ImageSet views = renderViews(p, loadProjectVolume(p));
+    bool found = false;
+    for (double budget = 20000; budget > 500 && !found; budget *= 0.85) {
+        p.rdBudget.bytes = budget;
+        BakeRequest small = bakeRequest(p), large = small;
+        small.bake.cellSize = 4;
+        large.bake.cellSize = 20;
+        bool smallFails = false, largeFits = true;
+        try {
+            bakeProject(views, small);
+        } catch (const Error&) {
+            smallFails = true;
+        }
+        try {
+            bakeProject(views, large);
+        } catch (const Error&) {
+            largeFits = false;
+        }
+        if (!smallFails) continue;
+        if (!largeFits) {
+            test::expectErrorContaining(
+                [&] {
+                    bakeBestCellSize(views, bakeRequest(p), {4, 20});
+                },
+                "no size meets the budget");
+            break;
+        }
+        found = true;
+        const BestCellSizeBake best = bakeBestCellSize(views, bakeRequest(p), {4, 20});
+        ASSERT_EQ(best.trials.size(), 2u);
+        EXPECT_FALSE(best.trials[0].failed.empty());
+        EXPECT_TRUE(best.trials[1].failed.empty());
+        EXPECT_EQ(best.cellSize, 20);
+        EXPECT_LE(double(best.baked.bytes), budget);
+    }
+    EXPECT_TRUE(found) << "no budget between the two sizes' smallest packs";
 }
 
 TEST(BestCellSize, BadRequestsAreErrors) {

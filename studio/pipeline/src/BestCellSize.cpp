@@ -33,20 +33,38 @@ BestCellSizeBake bakeBestCellSize(const ImageSet& views, const BakeRequest& requ
     for (int c : cellSizes) {
         BakeRequest r = request;
         r.bake.cellSize = c;
-        BakedPack baked = bakeProject(views, r, progress);
+        BakedPack baked;
+        try {
+            baked = bakeProject(views, r, progress);
+        } catch (const Error& e) {
+            if (progress.cancel && progress.cancel->load()) throw;
+            CellSizeTrial failed;
+            failed.cellSize = c;
+            failed.failed = e.what();
+            best.trials.push_back(failed);
+            if (tried) tried(failed);
+            continue;
+        }
         EvaluateOptions evaluate;
         evaluate.ssims = SsimSet::None;
         evaluate.threads = request.bake.threads;
-        CellSizeTrial trial{c, baked.bytes, baked.predicted.psnr,
-                            evaluatePack(baked.pack, views, evaluate).psnrOverall};
+        CellSizeTrial trial;
+        trial.cellSize = c;
+        trial.bytes = baked.bytes;
+        trial.predictedPsnr = baked.predicted.psnr;
+        trial.psnr = evaluatePack(baked.pack, views, evaluate).psnrOverall;
         best.trials.push_back(trial);
         if (tried) tried(trial);
-        if (best.trials.size() == 1 || better(trial, best.trials[kept], request.rd)) {
+        if (best.cellSize == 0 || better(trial, best.trials[kept], request.rd)) {
             best.baked = std::move(baked);
             best.cellSize = c;
             kept = best.trials.size() - 1;
         }
     }
+    if (best.cellSize == 0)
+        throw Error("cell sizes: no size meets the budget (" + best.trials.front().failed + ")");
+    best.reached =
+        request.rd.mode != RdBudgetMode::TargetPsnr || best.trials[kept].psnr >= request.rd.targetPsnr;
     return best;
 }
 

@@ -70,8 +70,11 @@ int transformRowClass(std::span<const int32_t> levels);
 // Coding (RowEncoding.cpp). Rows of levels (rowLength[r] each, in planes of planeLength[r]) as one
 // rANS stream, coefficient models per (row class, context): classFreq holds classes x
 // kBasisTransformContexts models. modelsOnly: the models and classes, no stream (cost estimates).
+// maxMagnitude: the widest coded value (basisTransformCodedMax: 2047 for basisStorage 6, 4094 for
+// 8's channel differences); a value beyond it is an Error.
 CodedRows encodeTransformRows(std::span<const int32_t> levels, std::span<const uint32_t> rowLength,
-                              std::span<const uint32_t> planeLength, bool modelsOnly = false);
+                              std::span<const uint32_t> planeLength, bool modelsOnly = false,
+                              int32_t maxMagnitude = kBasisWideMaxMagnitude);
 // Bits the models of encodeTransformRows spend on each row (symbols and extra bits).
 std::vector<double> transformRowBits(const CodedRows& models, std::span<const int32_t> levels,
                                      std::span<const uint32_t> rowLength,

@@ -9,13 +9,15 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace eigenpack {
 
-// One cell size tried: its pack's size and its quality over every view.
+// One cell size tried: its pack's size and its quality over every view, or why it has none.
 struct CellSizeTrial {
     int cellSize = 0;
+    std::string failed;       // non-empty: this size cannot meet the budget (the Error's text)
     uint64_t bytes = 0;       // the pack file
     double predictedPsnr = 0; // the planner's (RGB), dB
     double psnr = 0;          // measured: evaluatePack's set PSNR over all views (what eval prints)
@@ -24,12 +26,15 @@ struct CellSizeTrial {
 struct BestCellSizeBake {
     BakedPack baked; // the pack kept (bakeProject at its cell size, byte for byte)
     int cellSize = 0;
+    bool reached = true; // PSNR target: whether the kept pack reaches it (else the highest PSNR)
     std::vector<CellSizeTrial> trials; // one per size, in the order asked
 };
 
 // Bakes `views` with request's budget (which must be active) at each of `cellSizes` and keeps,
 // for a byte budget, the pack of the highest measured PSNR; for a PSNR target, the smallest pack
 // whose measured PSNR reaches it, or the highest PSNR when none does. Ties go to the earlier size.
+// A size whose bake cannot meet the budget (a byte budget below its pack with no components) is
+// a trial with `failed` set; only when every size fails is that an Error.
 // Measured rather than predicted: the planner's prediction of transform-coded rows in large cells
 // runs up to about 0.5 dB above the pack (docs/compression.md), which could pick the wrong size.
 // Costs one bake and one reconstruction of every view per size. `tried` (optional) is told of
