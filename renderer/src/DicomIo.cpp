@@ -122,8 +122,10 @@ bool knownVr(std::string_view v) {
 
 constexpr unsigned long long kUndefined = 0xffffffffULL;
 
-// The VR (and, for US, the length: one value) that the attributes GDCM's image reader reads
-// through gdcm::Attribute must have: it asserts on another VR.
+// The VR (and, for US, the length: one value; for AT, at least one tag) that the attributes GDCM's
+// image reader reads through gdcm::Attribute must have: it asserts on another VR. (0028,0009)
+// Frame Increment Pointer and the (0018,1063) Frame Time it may point to are read for the spacing
+// (ImageHelper::GetSpacingValue; the campaign's finding 10).
 bool attributeFits(unsigned group, unsigned element, std::string_view vr, unsigned long long length) {
     struct Expected {
         unsigned group, element;
@@ -131,13 +133,16 @@ bool attributeFits(unsigned group, unsigned element, std::string_view vr, unsign
     };
     static constexpr Expected kExpected[] = {
         {0x0008, 0x0016, "UI"}, {0x0008, 0x0060, "CS"}, {0x0018, 0x0050, "DS"}, {0x0018, 0x0088, "DS"},
-        {0x0020, 0x0032, "DS"}, {0x0020, 0x0037, "DS"}, {0x0028, 0x0002, "US"}, {0x0028, 0x0004, "CS"},
-        {0x0028, 0x0006, "US"}, {0x0028, 0x0008, "IS"}, {0x0028, 0x0010, "US"}, {0x0028, 0x0011, "US"},
-        {0x0028, 0x0030, "DS"}, {0x0028, 0x0034, "IS"}, {0x0028, 0x0100, "US"}, {0x0028, 0x0101, "US"},
-        {0x0028, 0x0102, "US"}, {0x0028, 0x0103, "US"}, {0x0028, 0x1050, "DS"}, {0x0028, 0x1051, "DS"},
-        {0x0028, 0x1052, "DS"}, {0x0028, 0x1053, "DS"}, {0x0028, 0x1054, "LO"}};
+        {0x0018, 0x1063, "DS"}, {0x0028, 0x0009, "AT"}, {0x0020, 0x0032, "DS"}, {0x0020, 0x0037, "DS"},
+        {0x0028, 0x0002, "US"}, {0x0028, 0x0004, "CS"}, {0x0028, 0x0006, "US"}, {0x0028, 0x0008, "IS"},
+        {0x0028, 0x0010, "US"}, {0x0028, 0x0011, "US"}, {0x0028, 0x0030, "DS"}, {0x0028, 0x0034, "IS"},
+        {0x0028, 0x0100, "US"}, {0x0028, 0x0101, "US"}, {0x0028, 0x0102, "US"}, {0x0028, 0x0103, "US"},
+        {0x0028, 0x1050, "DS"}, {0x0028, 0x1051, "DS"}, {0x0028, 0x1052, "DS"}, {0x0028, 0x1053, "DS"},
+        {0x0028, 0x1054, "LO"}};
     for (const Expected& e : kExpected)
-        if (e.group == group && e.element == element) return vr == e.vr && (vr != "US" || length == 2);
+        if (e.group == group && e.element == element)
+            return vr == e.vr && (vr != "US" || length == 2) &&
+                   (vr != "AT" || (length >= 4 && length % 4 == 0));
     return true;
 }
 
