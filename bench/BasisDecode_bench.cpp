@@ -1,7 +1,8 @@
 // Load-time decoding of a pack's basis (docs/spatial-coding.md): parsePack of a 720x720 pack in
 // 10-pixel cells (5184 joint-RGBA cells) with its rows coded as basisStorage 5 (coded pixel
-// levels) and as basisStorage 6 (transform-coded), so both are measured in one run; the
-// difference is the transform's decoding. The target: <= 1 s for a 720^2 pack here.
+// levels), as basisStorage 6 (transform-coded, Hadamard) and as basisStorage 8 (transform-coded,
+// channel differences), all measured in one run; the difference is the transform's decoding. The issue's
+// target: <= 1 s for a 720^2 pack here.
 //   BM_LoadTiled720: EIGENPACK_BENCH_PACK=baked.epk (a real bake, e.g. a rate-distortion pack of
 //     the engine): its interior cells tiled over 720 x 720 (same k, rows, means and scores per
 //     cell; its first 16 views, so that the basis dominates the load), the basis quantised both
@@ -64,20 +65,24 @@ PackModel tiled(const PackModel& src, int side) {
     return m;
 }
 
-std::vector<std::byte> coded(PackModel m, bool transform, float step) {
-    if (transform)
-        transformQuantizeBasis(m, step);
+// coding 0: basisStorage 5 (pixel levels), 1: 6 (transform, Hadamard), 2: 8 (transform, channel
+// differences).
+std::vector<std::byte> coded(PackModel m, int coding, float step) {
+    if (coding > 0)
+        transformQuantizeBasis(m, step, coding == 2);
     else
         quantizeBasis(m, step);
     return serializePack(m);
 }
 
-void timeLoad(benchmark::State& state, const std::vector<std::byte>& bytes, bool transform) {
+void timeLoad(benchmark::State& state, const std::vector<std::byte>& bytes, int coding) {
     for (auto _ : state) {
         PackModel m = parsePack(bytes, "bench.epk");
         benchmark::DoNotOptimize(m.blocks.data());
     }
-    state.SetLabel(transform ? "basisStorage 6 (transform)" : "basisStorage 5 (pixel levels)");
+    state.SetLabel(coding == 2   ? "basisStorage 8 (transform, channel differences)"
+                   : coding == 1 ? "basisStorage 6 (transform, Hadamard)"
+                                 : "basisStorage 5 (pixel levels)");
     state.counters["pack MB"] = double(bytes.size()) / 1e6;
 }
 
@@ -87,27 +92,27 @@ void BM_LoadTiled720(benchmark::State& state) {
         state.SkipWithError("set EIGENPACK_BENCH_PACK=baked.epk");
         return;
     }
-    const bool transform = state.range(0) != 0;
-    static std::vector<std::byte> bytes[2];
-    if (bytes[transform].empty()) {
+    const int coding = int(state.range(0));
+    static std::vector<std::byte> bytes[3];
+    if (bytes[coding].empty()) {
         const PackModel src = parsePack(readPackBytes(path), path);
-        bytes[transform] = coded(tiled(src, 72 * src.cellSize), transform, src.scoreStep);
+        bytes[coding] = coded(tiled(src, 72 * src.cellSize), coding, src.scoreStep);
     }
-    timeLoad(state, bytes[transform], transform);
+    timeLoad(state, bytes[coding], coding);
 }
-BENCHMARK(BM_LoadTiled720)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LoadTiled720)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 void BM_LoadSynthetic720(benchmark::State& state) {
-    const bool transform = state.range(0) != 0;
-    static std::vector<std::byte> bytes[2];
-    if (bytes[transform].empty()) {
+    const int coding = int(state.range(0));
+    static std::vector<std::byte> bytes[3];
+    if (bytes[coding].empty()) {
         PackModel m = syntheticPackModel(720, 720, 10, 24, ChannelMode::JointRgba, 64);
         quantizeScores(m, 0.01f);
-        bytes[transform] = coded(std::move(m), transform, 0.01f);
+        bytes[coding] = coded(std::move(m), coding, 0.01f);
     }
-    timeLoad(state, bytes[transform], transform);
+    timeLoad(state, bytes[coding], coding);
 }
-BENCHMARK(BM_LoadSynthetic720)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LoadSynthetic720)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 } // namespace
 
