@@ -154,6 +154,7 @@ struct ImageInfo {
     unsigned long long rows = 0, columns = 0, bits = 0, samples = 1, frames = 1, stored = 0, highBit = 0;
     unsigned long long representation = 0; // PixelRepresentation: 0 unsigned, 1 two's complement
     std::string photometric;               // PhotometricInterpretation, trimmed (empty: absent)
+    bool intercept = false, slope = false; // RescaleIntercept (0028,1052), RescaleSlope (0028,1053) seen
 };
 
 bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end, Encoding enc, int depth,
@@ -298,6 +299,21 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
         if (!vr.empty() && !attributeFits(group, element, vr, length))
             return why = "an image attribute with the wrong value representation or size", false;
         pos += header;
+        // RescaleSlope, at any depth (enhanced images keep it in a functional group): GDCM's
+        // GetRescaleInterceptSlopeValue asserts that it is not 0 (the campaign's finding 11), and a
+        // value it cannot parse reads as 0.
+        if (group == 0x0028 && element == 0x1053 && length != kUndefined) {
+            char text[65] = {};
+            if (length > 64 || !f.read(pos, size_t(length), reinterpret_cast<unsigned char*>(text)))
+                return why = "a RescaleSlope (0028,1053) longer than a decimal string", false;
+            std::string_view value(text, size_t(length));
+            while (!value.empty() && value.back() == '\0')
+                value.remove_suffix(1);
+            value = trim(value.substr(0, value.find('\\')));
+            double slope = 0;
+            if (!parseDouble(value, slope) || !std::isfinite(slope) || slope == 0)
+                return why = "RescaleSlope (0028,1053) is not a non-zero number", false;
+        }
         // The pixel format, for native and encapsulated (undefined-length) pixel data alike: the
         // image attributes (group 0028) come before it in tag order.
         if (image && group == 0x7fe0 && element == 0x0010 &&
@@ -337,6 +353,8 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
             if (element == 0x0101) image->stored = us;
             if (element == 0x0102) image->highBit = us;
             if (element == 0x0103) image->representation = us;
+            if (element == 0x1052) image->intercept = true;
+            if (element == 0x1053) image->slope = true;
             if (element == 0x0004) {
                 unsigned char text[16] = {};
                 const size_t m = size_t(std::min<unsigned long long>(length, sizeof(text)));
@@ -456,6 +474,12 @@ bool plausibleDicomFile(const std::string& file, std::string& why) {
     image.rle = syntax == "1.2.840.10008.1.2.5";
     if (!walkElements(f, at, f.size, enc, 0, false, why, &image))
         return why = "malformed data set: " + why, false;
+    // GDCM's rescale for MR images reads a missing slope beside an intercept as 0 and asserts that
+    // it is not (the campaign's finding 11); DICOM requires the two together (PS3.3 C.7.6.16.2.9).
+    if (image.intercept && !image.slope)
+        return why =
+                   "malformed data set: a RescaleIntercept (0028,1052) without its RescaleSlope (0028,1053)",
+               false;
     return true;
 }
 
