@@ -2,6 +2,7 @@
 // "separate": every bake -- the views in memory, the views released while planning, the views
 // rendered in bands -- gives the pack the alpha split's own functions give, AlphaSplit.h, growth
 // included) and the basis coding (bake.rate_distortion.basis_coding).
+#include "SmallProject.h"
 #include "TestSupport.h"
 #include "eigenpack/core/AlphaSplit.h"
 #include "eigenpack/core/PackWriter.h"
@@ -20,16 +21,10 @@ using namespace eigenpack;
 
 namespace {
 
-// The default project shrunk to a few views of 40 x 40 (fast).
+// The small default project (SmallProject.h) in 5 px cells with separate alpha.
 Project smallProject() {
-    Project p = loadProject(test::sourceDir() / "projects/default/project.json");
-    p.viewSet.azimuthCount = 12;
-    p.viewSet.elevationCount = 3;
-    p.imageWidth = p.imageHeight = 40;
+    Project p = test::smallDefaultProject();
     p.bake.cellSize = 5;
-    p.bake.threads = 2;
-    p.volume.phantomSize = 48;
-    p.volume.phantomSupersample = 1;
     setAlphaMode(p.bake, AlphaMode::Separate);
     return p;
 }

@@ -1,4 +1,5 @@
 // bakeBestCellSize (BestCellSize.h): the budget's choice of one cell size for the pack.
+#include "SmallProject.h"
 #include "TestSupport.h"
 #include "eigenpack/core/PackWriter.h"
 #include "eigenpack/pipeline/BestCellSize.h"
@@ -13,14 +14,9 @@ using namespace eigenpack;
 
 namespace {
 
+// The small default project (SmallProject.h), RGB only.
 Project smallProject() {
-    Project p = loadProject(test::sourceDir() / "projects/default/project.json");
-    p.viewSet.azimuthCount = 12;
-    p.viewSet.elevationCount = 3;
-    p.imageWidth = p.imageHeight = 40;
-    p.bake.threads = 2;
-    p.volume.phantomSize = 48;
-    p.volume.phantomSupersample = 1;
+    Project p = test::smallDefaultProject();
     setAlphaMode(p.bake, AlphaMode::Drop);
     return p;
 }
