@@ -21,7 +21,9 @@
 #include <cstring>
 #include <fstream>
 #include <gdcmImageReader.h>
+#include <gdcmMediaStorage.h>
 #include <gdcmPixelFormat.h>
+#include <gdcmReader.h>
 #include <gdcmScanner.h>
 #include <gdcmTrace.h>
 #include <gdcmTransferSyntax.h>
@@ -539,10 +541,45 @@ struct DecodedSlice {
     std::vector<char> pixels; // Rows x Columns x kPixelBytes[type] bytes, native byte order
 };
 
+std::atomic<bool> gSkipStructureCheck{false}; // dicomio::testing: hand GDCM unchecked files
+
+// Whether GDCM's image reader will settle on an image storage class for the parsed file. It takes
+// the file meta's Media Storage SOP Class (0002,0002), else the data set's SOP Class (0008,0016),
+// else its own guess from the whole file, and asserts that the class its last resort settles on is
+// an image one (gdcm::PixmapReader::ReadImageInternal; the campaign's finding 12: an unknown meta
+// class and a data set naming Siemens' CSA Non-Image Storage). A class GDCM knows as not an image
+// (a structured report, a DICOMDIR, spectroscopy, ...) is refused here, before it reads the image.
+bool imageStorageClass(const gdcm::File& file, std::string& why) {
+    using MS = gdcm::MediaStorage;
+    const MS::MSType meta = file.GetHeader().GetMediaStorage();
+    if (MS::IsImage(meta)) return true;
+    const MS::MSType data = file.GetDataSet().GetMediaStorage();
+    if (data != MS::MS_END && MS::IsImage(data)) return true;
+    MS guessed;
+    guessed.SetFromFile(file);
+    if (MS::IsImage(guessed)) return true;
+    const MS::MSType named = meta != MS::MS_END ? meta : data != MS::MS_END ? data : MS::MSType(guessed);
+    const char* uid = named != MS::MS_END ? MS::GetMSString(named) : nullptr;
+    if (!uid)
+        return why = "not an image: neither its file meta (0002,0002) nor its SOP Class UID (0008,0016) "
+                     "names an image storage class",
+               false;
+    gdcm::UIDs names;
+    const std::string name =
+        names.SetFromUID(uid) && names.GetName() ? std::string(names.GetName()) + ", " : "";
+    return why = "not an image: its SOP class (" + name + uid + ") is not an image storage class", false;
+}
+
 // One slice through GDCM: read, checked against the series' size, decoded.
 void decodeSlice(const std::string& f, long long cols, long long rows, DecodedSlice& out) {
     out.problem.clear();
     const size_t perSlice = size_t(cols) * size_t(rows);
+    if (!gSkipStructureCheck.load()) { // a parse of its own first: the image reader asserts
+        gdcm::Reader parse;
+        parse.SetFileName(f.c_str());
+        if (!parse.Read()) return void(out.problem = "GDCM cannot read this DICOM slice");
+        if (std::string why; !imageStorageClass(parse.GetFile(), why)) return void(out.problem = why);
+    }
     gdcm::ImageReader reader;
     reader.SetFileName(f.c_str());
     if (!reader.Read()) return void(out.problem = "GDCM cannot read this DICOM slice");
@@ -657,7 +694,6 @@ std::atomic<int> gFaultKind{int(dicomio::testing::ChildFault::None)};
 std::atomic<bool> gFaultInScan{false};
 std::atomic<size_t> gFaultIndex{0};
 std::atomic<int> gTimeoutMs{0};
-std::atomic<bool> gSkipStructureCheck{false};
 
 bool decodeInProcess() {
     using dicomio::testing::Decode;

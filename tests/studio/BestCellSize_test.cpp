@@ -125,7 +125,7 @@ TEST(BestCellSize, ASizeThatCannotMeetTheBudgetIsSkipped) {
                 [&] {
                     bakeBestCellSize(views, bakeRequest(p), {4, 20});
                 },
-                "no size meets the budget");
+                "no size could be baked (4 px: ");
             break;
         }
         found = true;

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 using namespace eigenpack;
@@ -36,16 +37,32 @@ const char* const kStudio = "";
 const char* const kXvfbRun = "";
 #endif
 
+std::string logOf(const fs::path& dir) {
+    std::ifstream in(dir / "studio.log");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
 // Runs the studio on `project` with `script` (lines), config in dir/config; returns the exit status.
+// ctest runs these tests in parallel, and `xvfb-run -a` picks its display by looking for a free
+// lock file, so two runs starting together can pick the same one and one fails ("Xvfb failed to
+// start", exit 1; seen once under load). Each process starts its search at its own number (from
+// its pid; the GL ctest entries use 200 and 300), and a run whose Xvfb did not start is retried.
 int runStudio(const fs::path& dir, const fs::path& project, const std::string& script) {
     const fs::path scriptFile = dir / "script.txt";
     std::ofstream(scriptFile) << script;
-    std::string cmd = "XDG_CONFIG_HOME='" + (dir / "config").string() + "' '" + kXvfbRun +
-                      "' -a -s '-screen 0 1280x800x24' '" + kStudio + "' --project '" + project.string() +
-                      "' --script '" + scriptFile.string() + "' > '" + (dir / "studio.log").string() +
-                      "' 2>&1";
-    const int status = std::system(cmd.c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    const int display = 1000 + int(getpid() % 20000);
+    std::string cmd = "XDG_CONFIG_HOME='" + (dir / "config").string() + "' '" + kXvfbRun + "' -a -n " +
+                      std::to_string(display) + " -s '-screen 0 1280x800x24' '" + kStudio + "' --project '" +
+                      project.string() + "' --script '" + scriptFile.string() + "' > '" +
+                      (dir / "studio.log").string() + "' 2>&1";
+    for (int attempt = 0;; ++attempt) {
+        const int status = std::system(cmd.c_str());
+        const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        if (rc == 1 && attempt < 3 && logOf(dir).find("Xvfb failed to start") != std::string::npos) continue;
+        return rc;
+    }
 }
 
 json readJson(const fs::path& file) {
@@ -60,13 +77,6 @@ fs::path copyDefaultProject(const fs::path& dir) {
     fs::copy_file(test::sourceDir() / "projects/default/project.json", p,
                   fs::copy_options::overwrite_existing);
     return p;
-}
-
-std::string logOf(const fs::path& dir) {
-    std::ifstream in(dir / "studio.log");
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
 }
 
 // The pack size the pipeline gives for a project: render every view, bake with the project's settings.

@@ -61,8 +61,12 @@ BestCellSizeBake bakeBestCellSize(const ImageSet& views, const BakeRequest& requ
             kept = best.trials.size() - 1;
         }
     }
-    if (best.cellSize == 0)
-        throw Error("cell sizes: no size meets the budget (" + best.trials.front().failed + ")");
+    if (best.cellSize == 0) { // every size failed: name each one's reason (not always the budget)
+        std::string why;
+        for (const CellSizeTrial& t : best.trials)
+            why += (why.empty() ? "" : "; ") + std::to_string(t.cellSize) + " px: " + t.failed;
+        throw Error("cell sizes: no size could be baked (" + why + ")");
+    }
     best.reached =
         request.rd.mode != RdBudgetMode::TargetPsnr || best.trials[kept].psnr >= request.rd.targetPsnr;
     return best;

@@ -17,7 +17,7 @@ namespace eigenpack {
 // One cell size tried: its pack's size and its quality over every view, or why it has none.
 struct CellSizeTrial {
     int cellSize = 0;
-    std::string failed;       // non-empty: this size cannot meet the budget (the Error's text)
+    std::string failed;       // non-empty: this size could not be baked (bakeProject's Error text)
     uint64_t bytes = 0;       // the pack file
     double predictedPsnr = 0; // the planner's (RGB), dB
     double psnr = 0;          // measured: evaluatePack's set PSNR over all views (what eval prints)
@@ -33,8 +33,9 @@ struct BestCellSizeBake {
 // Bakes `views` with request's budget (which must be active) at each of `cellSizes` and keeps,
 // for a byte budget, the pack of the highest measured PSNR; for a PSNR target, the smallest pack
 // whose measured PSNR reaches it, or the highest PSNR when none does. Ties go to the earlier size.
-// A size whose bake cannot meet the budget (a byte budget below its pack with no components) is
-// a trial with `failed` set; only when every size fails is that an Error.
+// A size whose bake fails (a byte budget below its pack with no components, or any other
+// Error of bakeProject's at that size) is a trial with `failed` set; only when every size fails is that
+// an Error, naming each size's reason.
 // Measured rather than predicted: the planner's prediction of transform-coded rows in large cells
 // runs up to about 0.5 dB above the pack (docs/compression.md), which could pick the wrong size.
 // Costs one bake and one reconstruction of every view per size. `tried` (optional) is told of
