@@ -329,6 +329,20 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
         // GDCM's codecs assert on a representation other than these two.
         if (image && group == 0x7fe0 && element == 0x0010 && image->representation > 1)
             return why = "PixelRepresentation " + std::to_string(image->representation) + " (0 or 1)", false;
+        // GDCM's image reader takes a RecognitionCode (0008,0010), retired since ACR-NEMA, as the
+        // mark of an ACR-NEMA file and asserts that it says so: "ACR-NEMA", "ACRNEMA" or "MIPS 2.0"
+        // (PixmapReader::ReadImageInternal; the campaign's finding 13). It reads the value as text,
+        // so a sequence there (no text to read) would crash it too.
+        if (image && group == 0x0008 && element == 0x0010 && length != 0) {
+            unsigned char text[8] = {};
+            const std::string_view v(reinterpret_cast<const char*>(text), sizeof text);
+            if (length == kUndefined || vr == "SQ" || length < sizeof text || length > end - pos ||
+                !f.read(pos, sizeof text, text) ||
+                !(v.starts_with("ACR-NEMA") || v.starts_with("ACRNEMA") || v.starts_with("MIPS 2.0")))
+                return why = "a RecognitionCode (0008,0010) that is not an ACR-NEMA one (ACR-NEMA, ACRNEMA, "
+                             "MIPS 2.0)",
+                       false;
+        }
         if (length == kUndefined) {
             // Undefined-length UN is a sequence in implicit VR (CP-246); OB / OW only as encapsulated
             // pixel data (GDCM asserts that any other undefined-length element is UN).
