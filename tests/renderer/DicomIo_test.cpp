@@ -541,17 +541,22 @@ TEST(DicomIoBench, DISABLED_ChildAgainstInProcess) {
         ballast[i] = char(i >> 12);
     std::map<std::string, std::vector<double>> ms;
     std::vector<float> reference;
+    // Three ways: in-process, in the child, and in-process without the reader's checks (the
+    // structural check of each file and the parse for its storage class before GDCM's image
+    // reader): what the checks cost.
     for (int run = 0; run < 5; ++run)
-        for (Decode d : {Decode::InProcess, Decode::Child}) {
-            dicomio::testing::setDecode(d);
+        for (int way = 0; way < 3; ++way) {
+            dicomio::testing::setDecode(way == 1 ? Decode::Child : Decode::InProcess);
+            dicomio::testing::setSkipStructureCheck(way == 2);
             const auto t0 = std::chrono::steady_clock::now();
             const Volume v = loadDicomSeries(dir);
             const double t =
                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-            ms[d == Decode::Child ? "child" : "in-process"].push_back(t);
+            ms[way == 1 ? "child" : way == 0 ? "in-process" : "in-process, unchecked"].push_back(t);
             if (reference.empty()) reference = v.data;
             ASSERT_EQ(v.data, reference);
         }
+    dicomio::testing::setSkipStructureCheck(false);
     for (auto& [name, t] : ms) {
         std::sort(t.begin(), t.end());
         std::printf("DicomIoBench: %s: %d x %d x %d int16, ballast %zu MiB: median %.1f ms, min %.1f, max "
