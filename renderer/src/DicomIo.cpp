@@ -140,11 +140,50 @@ bool attributeFits(unsigned group, unsigned element, std::string_view vr, unsign
         {0x0028, 0x0010, "US"}, {0x0028, 0x0011, "US"}, {0x0028, 0x0030, "DS"}, {0x0028, 0x0034, "IS"},
         {0x0028, 0x0100, "US"}, {0x0028, 0x0101, "US"}, {0x0028, 0x0102, "US"}, {0x0028, 0x0103, "US"},
         {0x0028, 0x1050, "DS"}, {0x0028, 0x1051, "DS"}, {0x0028, 0x1052, "DS"}, {0x0028, 0x1053, "DS"},
-        {0x0028, 0x1054, "LO"}};
+        {0x0028, 0x1054, "LO"}, {0x0028, 0x2110, "CS"}, {0x0018, 0x1164, "DS"}, {0x0018, 0x2010, "DS"}};
     for (const Expected& e : kExpected)
         if (e.group == group && e.element == element)
             return vr == e.vr && (vr != "US" || length == 2) &&
                    (vr != "AT" || (length >= 4 && length % 4 == 0));
+    return true;
+}
+
+// Overlay planes (groups 6000-601E, even) at the top level, as GDCM's image reader reads them
+// (gdcm::Overlay::Update, DoOverlays): it asserts on an element of the group it does not know,
+// on the VR of those it reads through gdcm::Attribute, on an OverlayCompressionCode other than
+// NONE and an OverlayFormat other than RECT, and on more than 16 overlays; an overlay without its
+// Overlay Data (kept in the pixel data's unused bits, retired since 2004) goes through asserting
+// code that reads the pixel data. So an overlay group must hold only these elements, with these
+// VRs (explicit VR) and lengths, and its (60xx,3000) data. `value` is the element's first bytes.
+struct OverlayElement {
+    unsigned element;
+    const char* vr;            // nullptr: any (GDCM keeps the text or ignores it)
+    unsigned long long length; // 0: any
+};
+constexpr OverlayElement kOverlayElements[] = {
+    {0x0000, "UL", 4},    {0x0010, "US", 2},    {0x0011, "US", 2},    {0x0015, "IS", 0},
+    {0x0022, nullptr, 0}, {0x0040, nullptr, 0}, {0x0045, nullptr, 0}, {0x0050, "SS", 4},
+    {0x0051, "US", 2},    {0x0060, nullptr, 4}, {0x0100, "US", 2},    {0x0102, "US", 2},
+    {0x0110, nullptr, 4}, {0x0200, "US", 2},    {0x1301, nullptr, 0}, {0x1302, nullptr, 0},
+    {0x1303, nullptr, 0}, {0x1500, nullptr, 0}, {0x3000, nullptr, 0}};
+
+bool overlayElementFits(unsigned group, unsigned element, std::string_view vr, unsigned long long length,
+                        std::string_view value, std::string& why) {
+    const std::string tag = "(" + hex4(group) + "," + hex4(element) + ")";
+    if (group > 0x601e)
+        return why = "an overlay group " + hex4(group) + " beyond 601E (at most 16 overlays, PS3.3 C.9.2)",
+               false;
+    const OverlayElement* known = nullptr;
+    for (const OverlayElement& e : kOverlayElements)
+        if (e.element == element) known = &e;
+    if (!known) return why = "an overlay element " + tag + " that is not an Overlay Plane attribute", false;
+    if (length == 0) return true; // GDCM skips an empty element
+    if ((known->vr && !vr.empty() && vr != known->vr) || (known->length && length != known->length))
+        return why = "an overlay element " + tag + " with the wrong value representation or size", false;
+    if ((element == 0x0060 && value != "NONE") || (element == 0x0110 && value != "RECT"))
+        return why = "an overlay element " + tag + " whose value is not " +
+                     (element == 0x0060 ? "NONE" : "RECT"),
+               false;
     return true;
 }
 
@@ -264,6 +303,14 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
     const bool big = enc == Encoding::ExplicitBig;
     unsigned char b[12];
     long long previousTag = -1; // data elements in ascending tag order (PS3.5 7.1)
+    unsigned overlay = 0;       // the overlay group being walked (top level), 0: none
+    bool overlayData = false;   // ... and whether it has had its non-empty (60xx,3000)
+    const auto overlayEnds = [&](std::string& why) {
+        if (overlay == 0 || overlayData) return overlay = 0, true;
+        return why = "an overlay (group " + hex4(overlay) +
+                     ") without its Overlay Data (60xx,3000): overlays in the pixel data are not supported",
+               false;
+    };
     while (pos < end) {
         if (!f.read(pos, 8, b)) return why = "a data element is cut short by the end of the file", false;
         const unsigned group = word16(b, big), element = word16(b + 2, big);
@@ -343,6 +390,32 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
                              "MIPS 2.0)",
                        false;
         }
+        // Curves (groups 5000-50FF, even; retired since 2004): GDCM's image reader asserts on most
+        // of what a malformed one can hold (an element it does not know, a VR, a group without its
+        // curve data, which makes its count and its loop disagree). Not read here, so refused.
+        if (image && group >= 0x5000 && group <= 0x50ff && group % 2 == 0)
+            return why = "curve data (group " + hex4(group) + ", retired since 2004) are not supported",
+                   false;
+        if (image && group != overlay && !overlayEnds(why)) return false;
+        if (image && group >= 0x6000 && group <= 0x60ff && group % 2 == 0) {
+            overlay = group;
+            unsigned char text[4] = {};
+            if (length == kUndefined || length > end - pos ||
+                (length == 4 && (element == 0x0060 || element == 0x0110) && !f.read(pos, 4, text)))
+                return why = "an overlay element (" + hex4(group) + "," + hex4(element) +
+                             ") of undefined length or past the end of the file",
+                       false;
+            if (!overlayElementFits(group, element, vr, length,
+                                    std::string_view(reinterpret_cast<const char*>(text), sizeof text), why))
+                return false;
+            if (element == 0x3000 && length > 0) overlayData = true;
+        }
+        // GDCM reads an icon's segmented palette lookup table with `assert(0 && "Please report
+        // this image")` (DoIconImage); top-level palette images are refused below, nested ones
+        // matter only in an icon.
+        if (depth > 0 && group == 0x0028 && element >= 0x1221 && element <= 0x1223)
+            return why = "a segmented palette lookup table (0028," + hex4(element) + ") in a nested data set",
+                   false;
         if (length == kUndefined) {
             // Undefined-length UN is a sequence in implicit VR (CP-246); OB / OW only as encapsulated
             // pixel data (GDCM asserts that any other undefined-length element is UN).
@@ -410,7 +483,7 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
         pos += length;
     }
     if (untilItemEnd) return why = "an item of undefined length without its delimiter", false;
-    return true;
+    return !image || overlayEnds(why);
 }
 
 // Debian's GDCM keeps its assertions, and corrupt files abort the process inside gdcm::Reader:
@@ -1028,7 +1101,16 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     const bool check = !gSkipStructureCheck.load();
     if (check && !isFolder && !plausibleDicomFile(path.string(), why))
         throw Error(path, "not a DICOM file: " + why);
-    if (check) std::erase_if(files, [&](const std::string& f) { return !plausibleDicomFile(f, why); });
+    // Files the check refuses are skipped (a folder may hold notes, DICOMDIRs, ...); the first one's
+    // reason is said when nothing else is left.
+    std::string firstRefused;
+    size_t refused = 0;
+    if (check)
+        std::erase_if(files, [&](const std::string& f) {
+            if (plausibleDicomFile(f, why)) return false;
+            if (refused++ == 0) firstRefused = fs::path(f).filename().string() + ": " + why;
+            return true;
+        });
 
     GdcmPasses gdcm(files, folder);
     std::map<std::string, ScannedFile> scanned;
@@ -1058,7 +1140,10 @@ Volume loadDicomSeries(const fs::path& path, const VolumeLoadOptions& options) {
     const fs::path where = isFolder ? folder : path;
     if (bySeries.empty())
         throw Error(where,
-                    "no DICOM images (files with an image position and pixel data) in " + folder.string());
+                    "no DICOM images (files with an image position and pixel data) in " + folder.string() +
+                        (refused ? " (" + std::to_string(refused) + " file" + (refused > 1 ? "s" : "") +
+                                       " not read as DICOM, the first " + firstRefused + ")"
+                                 : std::string()));
     std::vector<std::string> series;
     if (!isFolder) {
         if (!isKey(path.string()) || !get(path.string(), kRows)) throw Error(path, "not a DICOM image file");

@@ -48,6 +48,8 @@ struct SliceSpec {
     double slope = 1, intercept = 0;
     std::string series = "1.2.3.4.5";
     bool jpeg2000Garbage = false;
+    bool overlay = false; // an overlay plane (6000,xxxx) as a scanner writes one
+    bool curve = false;   // curve data (5000,xxxx), retired since 2004
     gdcm::PixelFormat::ScalarType type = gdcm::PixelFormat::INT16; // of the stored values
     gdcm::TransferSyntax::TSType syntax = gdcm::TransferSyntax::ExplicitVRLittleEndian;
 };
@@ -108,6 +110,28 @@ void writeSlice(const fs::path& path, const SliceSpec& s, int k) {
     gdcm::Attribute<0x0020, 0x000e> series;
     series.SetValue(s.series.c_str());
     ds.Replace(series.GetAsDataElement());
+    if (s.overlay) {
+        ds.Replace(gdcm::Attribute<0x6000, 0x0010>{uint16_t(s.rows)}.GetAsDataElement());
+        ds.Replace(gdcm::Attribute<0x6000, 0x0011>{uint16_t(s.cols)}.GetAsDataElement());
+        ds.Replace(gdcm::Attribute<0x6000, 0x0040>{"G"}.GetAsDataElement());
+        ds.Replace(gdcm::Attribute<0x6000, 0x0050>{{1, 1}}.GetAsDataElement());
+        ds.Replace(gdcm::Attribute<0x6000, 0x0100>{1}.GetAsDataElement());
+        ds.Replace(gdcm::Attribute<0x6000, 0x0102>{0}.GetAsDataElement());
+        const size_t bytes = (size_t(s.rows * s.cols) + 7) / 8;
+        std::vector<char> bits(bytes + bytes % 2, char(0x5a));
+        gdcm::DataElement data(gdcm::Tag(0x6000, 0x3000), 0, gdcm::VR::OW);
+        data.SetByteValue(bits.data(), uint32_t(bits.size()));
+        ds.Replace(data);
+    }
+    if (s.curve) {
+        ds.Replace(gdcm::Attribute<0x5000, 0x0005>{1}.GetAsDataElement());
+        ds.Replace(gdcm::Attribute<0x5000, 0x0010>{2}.GetAsDataElement());
+        ds.Replace(gdcm::Attribute<0x5000, 0x0103>{0}.GetAsDataElement());
+        const char points[4] = {1, 0, 2, 0};
+        gdcm::DataElement data(gdcm::Tag(0x5000, 0x3000), 0, gdcm::VR::OW);
+        data.SetByteValue(points, sizeof points);
+        ds.Replace(data);
+    }
     w.SetFileName(path.c_str());
     ASSERT_TRUE(w.Write()) << path;
 }
@@ -307,6 +331,31 @@ TEST(DicomIoErrors, FuzzRegressionsAreErrorsNotCrashes) {
     }
     EXPECT_GE(inputs, 10);
     EXPECT_GE(refused, inputs - 2); // at most the two that load after their fix
+}
+
+// Overlay planes, as scanners write them, are read past (the volume is the one without them);
+// curve data (retired since 2004; GDCM's reader asserts on most malformed ones, so the structural
+// check refuses them all) are an error naming the file, and for a folder of such slices the error
+// says why its files were not read.
+TEST(DicomIo, OverlaysAreReadPastCurvesAreRefused) {
+    const Volume plain = loadDicomSeries(axialSeries(test::tempDir() / "plain", 3));
+    const fs::path overlays =
+        axialSeries(test::tempDir() / "overlay", 3, [](SliceSpec& s, int) { s.overlay = true; });
+    std::ifstream in(overlays / "IM0", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_NE(bytes.find(std::string("\x00\x60\x00\x30OW", 6)), std::string::npos)
+        << "no (6000,3000) written";
+    const Volume withOverlay = loadDicomSeries(overlays);
+    EXPECT_EQ(withOverlay.dims, plain.dims);
+    EXPECT_EQ(withOverlay.data, plain.data);
+    const fs::path curves =
+        axialSeries(test::tempDir() / "curves", 3, [](SliceSpec& s, int) { s.curve = true; });
+    test::expectErrorContaining([&] { (void)loadDicomSeries(curves / "IM0"); },
+                                (curves / "IM0").string() +
+                                    ": not a DICOM file: malformed data set: curve data "
+                                    "(group 5000, retired since 2004) are not supported");
+    test::expectErrorContaining([&] { (void)loadDicomSeries(curves); },
+                                "(3 files not read as DICOM, the first IM0: malformed data set: curve data");
 }
 
 // [SECTION] The child process that runs GDCM (DicomIo.cpp, docs/reliability.md)
