@@ -410,6 +410,21 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
                 return false;
             if (element == 0x3000 && length > 0) overlayData = true;
         }
+        // The PixelMeasuresSequence and the PixelValueTransformationSequence of an enhanced
+        // image's functional groups, at any depth: GDCM's spacing and rescale helpers take their
+        // first item and assert that there is one (ImageHelper::GetSpacingValueFromSequence,
+        // GetInterceptSlopeValueFromSequence).
+        if (group == 0x0028 && (element == 0x9110 || element == 0x9145)) {
+            unsigned char d[4] = {};
+            const bool empty = length == 0 || (length == kUndefined && f.read(pos, 4, d) &&
+                                               word16(d, big) == 0xfffe && word16(d + 2, big) == 0xe0dd);
+            if (empty || (!vr.empty() && vr != "SQ"))
+                return why =
+                           std::string(element == 0x9110 ? "a PixelMeasuresSequence (0028,9110)"
+                                                         : "a PixelValueTransformationSequence (0028,9145)") +
+                           " that is not a sequence of at least one item",
+                       false;
+        }
         // GDCM reads an icon's segmented palette lookup table with `assert(0 && "Please report
         // this image")` (DoIconImage); top-level palette images are refused below, nested ones
         // matter only in an icon.
