@@ -303,13 +303,31 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
     const bool big = enc == Encoding::ExplicitBig;
     unsigned char b[12];
     long long previousTag = -1; // data elements in ascending tag order (PS3.5 7.1)
-    unsigned overlay = 0;       // the overlay group being walked (top level), 0: none
-    bool overlayData = false;   // ... and whether it has had its non-empty (60xx,3000)
+    // The overlay group being walked (top level; group 0: none): its rows, columns, frames and
+    // the length of its (60xx,3000) data, checked when the group ends. GDCM unpacks the overlay
+    // to a byte a pixel for Rows x Columns (the campaign's finding 15: 634 million pixels for
+    // 2 bytes of data), so the data must be exactly the bits the plane needs.
+    struct {
+        unsigned group = 0;
+        unsigned long long rows = 0, columns = 0, frames = 1, data = 0;
+    } overlay;
     const auto overlayEnds = [&](std::string& why) {
-        if (overlay == 0 || overlayData) return overlay = 0, true;
-        return why = "an overlay (group " + hex4(overlay) +
-                     ") without its Overlay Data (60xx,3000): overlays in the pixel data are not supported",
-               false;
+        if (overlay.group == 0) return true;
+        const std::string name = "an overlay (group " + hex4(overlay.group) + ")";
+        const unsigned long long bits = overlay.rows * overlay.columns * overlay.frames,
+                                 bytes = (bits + 7) / 8;
+        if (overlay.data == 0)
+            return why =
+                       name +
+                       " without its Overlay Data (60xx,3000): overlays in the pixel data are not supported",
+                   false;
+        if (bits == 0 || (overlay.data != bytes && overlay.data != bytes + (bytes & 1)))
+            return why = name + " of " + std::to_string(overlay.rows) + " x " +
+                         std::to_string(overlay.columns) + " x " + std::to_string(overlay.frames) +
+                         " bits whose Overlay Data hold " + std::to_string(overlay.data) + " bytes",
+                   false;
+        overlay = {};
+        return true;
     };
     while (pos < end) {
         if (!f.read(pos, 8, b)) return why = "a data element is cut short by the end of the file", false;
@@ -396,19 +414,36 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
         if (image && group >= 0x5000 && group <= 0x50ff && group % 2 == 0)
             return why = "curve data (group " + hex4(group) + ", retired since 2004) are not supported",
                    false;
-        if (image && group != overlay && !overlayEnds(why)) return false;
+        if (image && group != overlay.group && !overlayEnds(why)) return false;
         if (image && group >= 0x6000 && group <= 0x60ff && group % 2 == 0) {
-            overlay = group;
-            unsigned char text[4] = {};
+            overlay.group = group;
+            unsigned char text[12] = {};
+            const bool read = element == 0x0060 || element == 0x0110 || element == 0x0010 ||
+                              element == 0x0011 || element == 0x0015;
             if (length == kUndefined || length > end - pos ||
-                (length == 4 && (element == 0x0060 || element == 0x0110) && !f.read(pos, 4, text)))
+                (read && !f.read(pos, size_t(std::min<unsigned long long>(length, sizeof text)), text)))
                 return why = "an overlay element (" + hex4(group) + "," + hex4(element) +
                              ") of undefined length or past the end of the file",
                        false;
+            const std::string_view value(reinterpret_cast<const char*>(text),
+                                         size_t(std::min<unsigned long long>(length, sizeof text)));
             if (!overlayElementFits(group, element, vr, length,
-                                    std::string_view(reinterpret_cast<const char*>(text), sizeof text), why))
+                                    value.substr(0, std::min<size_t>(4, value.size())), why))
                 return false;
-            if (element == 0x3000 && length > 0) overlayData = true;
+            if (element == 0x0010 && length == 2) overlay.rows = word16(text, big);
+            if (element == 0x0011 && length == 2) overlay.columns = word16(text, big);
+            long long frames = 1;
+            if (element == 0x0015 && length > 0) {
+                std::string_view v = value;
+                while (!v.empty() && v.back() == '\0')
+                    v.remove_suffix(1);
+                if (!parseInt(trim(v), frames) || frames < 1 || frames > 65535)
+                    return why = "an overlay's NumberOfFramesInOverlay (" + hex4(group) +
+                                 ",0015) that is not a count of frames",
+                           false;
+                overlay.frames = (unsigned long long)frames;
+            }
+            if (element == 0x3000) overlay.data = length;
         }
         // The PixelMeasuresSequence and the PixelValueTransformationSequence of an enhanced
         // image's functional groups, at any depth: GDCM's spacing and rescale helpers take their

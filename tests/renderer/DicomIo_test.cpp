@@ -552,8 +552,9 @@ TEST(DicomIoErrors, GdcmCrashesOnUncheckedInputsAreContained) {
     dicomio::testing::setSkipStructureCheck(true);
     int inputs = 0, crashed = 0, asserted = 0;
     for (const fs::directory_entry& e : fs::directory_iterator(regressionDir())) {
-        // GDCM zeroes 805 MB for this one without the check: slow, not a crash.
-        if (e.path().filename().string().find("805MB") != std::string::npos) continue;
+        // GDCM allocates 805 MB / 1 GB for these without the check: slow, not a crash.
+        const std::string name = e.path().filename().string();
+        if (name.find("805MB") != std::string::npos || name.find("1GB") != std::string::npos) continue;
         const fs::path folder = test::tempDir() / ("unchecked-" + std::to_string(inputs++));
         const fs::path path = writeRegressionSeries(e.path(), folder);
         try {
