@@ -14,7 +14,7 @@ if(TARGET eigenpack_player_gl)
   find_program(EIGENPACK_XVFB_RUN xvfb-run)
   if(EIGENPACK_XVFB_RUN)
     add_test(NAME player_gl_conformance
-             COMMAND ${EIGENPACK_XVFB_RUN} -a -n 200 -s "-screen 0 1280x800x24" $<TARGET_FILE:player_gl_tests>
+             COMMAND ${EIGENPACK_XVFB_RUN} -a -n 200 -f ${CMAKE_CURRENT_BINARY_DIR}/Xauthority-conformance -s "-screen 0 1280x800x24" $<TARGET_FILE:player_gl_tests>
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   else()
     add_test(NAME player_gl_conformance COMMAND ${CMAKE_COMMAND} -E echo "xvfb-run not found: skipped")
@@ -24,7 +24,7 @@ if(TARGET eigenpack_player_gl)
   # The minimal example, headless on a golden pack (77: no display).
   if(TARGET eigenpack_gl_example AND EIGENPACK_XVFB_RUN)
     add_test(NAME player_gl_example
-             COMMAND ${EIGENPACK_XVFB_RUN} -a -n 300 -s "-screen 0 1280x800x24" $<TARGET_FILE:eigenpack_gl_example>
+             COMMAND ${EIGENPACK_XVFB_RUN} -a -n 300 -f ${CMAKE_CURRENT_BINARY_DIR}/Xauthority-example -s "-screen 0 1280x800x24" $<TARGET_FILE:eigenpack_gl_example>
                      ${PROJECT_SOURCE_DIR}/tests/data/golden-v3.epk --check --frames 5
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     set_tests_properties(player_gl_example PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)

@@ -47,16 +47,21 @@ std::string logOf(const fs::path& dir) {
 // Runs the studio on `project` with `script` (lines), config in dir/config; returns the exit status.
 // ctest runs these tests in parallel, and `xvfb-run -a` picks its display by looking for a free
 // lock file, so two runs starting together can pick the same one and one fails ("Xvfb failed to
-// start", exit 1; seen once under load). Each process starts its search at its own number (from
-// its pid; the GL ctest entries use 200 and 300), and a run whose Xvfb did not start is retried.
+// start", exit 1). Each process starts its search at its own number (from its pid; the GL ctest
+// entries use 200 and 300), and a run whose Xvfb did not start is retried. The X authority file
+// is the test's own (-f): by default xvfb-run keeps it in a temporary folder that it removes
+// after the command, and a failure there replaces the studio's exit status with 5 ("problem
+// while cleaning up temporary directory"; BadScriptCommandFailsNamingIt failed so in a fresh
+// clone, ninth session).
 int runStudio(const fs::path& dir, const fs::path& project, const std::string& script) {
     const fs::path scriptFile = dir / "script.txt";
     std::ofstream(scriptFile) << script;
     const int display = 1000 + int(getpid() % 20000);
     std::string cmd = "XDG_CONFIG_HOME='" + (dir / "config").string() + "' '" + kXvfbRun + "' -a -n " +
-                      std::to_string(display) + " -s '-screen 0 1280x800x24' '" + kStudio + "' --project '" +
-                      project.string() + "' --script '" + scriptFile.string() + "' > '" +
-                      (dir / "studio.log").string() + "' 2>&1";
+                      std::to_string(display) + " -f '" + (dir / "Xauthority").string() +
+                      "' -s '-screen 0 1280x800x24' '" + kStudio + "' --project '" + project.string() +
+                      "' --script '" + scriptFile.string() + "' > '" + (dir / "studio.log").string() +
+                      "' 2>&1";
     for (int attempt = 0;; ++attempt) {
         const int status = std::system(cmd.c_str());
         const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
