@@ -417,11 +417,9 @@ bool walkElements(FileBytes& f, unsigned long long& pos, unsigned long long end,
         if (image && group != overlay.group && !overlayEnds(why)) return false;
         if (image && group >= 0x6000 && group <= 0x60ff && group % 2 == 0) {
             overlay.group = group;
-            unsigned char text[12] = {};
-            const bool read = element == 0x0060 || element == 0x0110 || element == 0x0010 ||
-                              element == 0x0011 || element == 0x0015;
+            unsigned char text[12] = {}; // the value's first bytes (all the checks below read)
             if (length == kUndefined || length > end - pos ||
-                (read && !f.read(pos, size_t(std::min<unsigned long long>(length, sizeof text)), text)))
+                !f.read(pos, size_t(std::min<unsigned long long>(length, sizeof text)), text))
                 return why = "an overlay element (" + hex4(group) + "," + hex4(element) +
                              ") of undefined length or past the end of the file",
                        false;
